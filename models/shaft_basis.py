@@ -1,0 +1,208 @@
+"""Ritz bases for the bending of a shaft in one plane (Eqs. 2-3), on x in [0, L].
+
+Three kinds (:data:`BASIS_KINDS`):
+
+``modes``     the two rigid-body modes (translation, tilt) and the free-free
+              Euler-Bernoulli modes of Eq. 3 — ``n`` functions in all (the default);
+``elastic``   the paper's basis: free-free elastic modes only (cannot translate or tilt a
+              shaft on its bearings: kept for reproduction, never the default);
+``enriched``  ``modes`` plus the inertia-relief static deflection shapes of a free-free
+              uniform beam under a unit force and a unit moment at each given load point
+              (gears, bearings), orthonormalised against the rest.  They carry the jumps of
+              shear force and bending moment at those points that smooth modes resolve only
+              as ~1/n, so frequencies converge fast.
+
+Free-free modes, cancellation-free: with xi = beta x and
+sigma = (cosh bL - cos bL) / (sinh bL - sin bL),
+``phi = cos xi - sigma sin xi + ((1 - sigma) e^xi + (1 + sigma) e^-xi) / 2``
+(equal to Eq. 3 up to the factor -1/sigma), where ``(1 - sigma) e^xi`` is evaluated as
+``A e^(xi - bL)`` with ``A = 2 (cos bL - sin bL - e^-bL) / (1 - e^-2bL - 2 sin bL e^-bL)``:
+no sinh/cosh of large arguments is ever formed.  Roots of cos(bL) cosh(bL) = 1 are found
+from cos(x) - 1/cosh(x) = 0 near (n + 1/2) pi.
+
+All functions are scaled to unit mean square over the shaft (int phi^2 dx = L).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+from functools import cache
+
+import numpy as np
+from scipy.optimize import brentq
+
+__all__ = [
+    "BASIS_KINDS",
+    "free_free_roots",
+    "ShaftBasis",
+    "make_shaft_basis",
+    "segment_quadrature",
+]
+
+BASIS_KINDS = ("modes", "elastic", "enriched")
+
+
+@cache
+def _root(n: int) -> float:
+    c = (n + 0.5) * math.pi
+    return brentq(lambda x: math.cos(x) - 1.0 / math.cosh(x), c - 0.3, c + 0.3, xtol=1e-15)
+
+
+def free_free_roots(n: int) -> np.ndarray:
+    """First ``n`` roots beta_k L of cos(bL) cosh(bL) = 1 (4.7300407, 7.8532046, ...)."""
+    return np.array([_root(k) for k in range(1, n + 1)])
+
+
+def _free_free(bl: float, s: np.ndarray, d: int) -> np.ndarray:
+    """d-th derivative w.r.t. s = x/L of the free-free mode with root bl, at s in [0, 1]."""
+    e1 = math.exp(-bl)
+    den = 1 - e1 * e1 - 2 * math.sin(bl) * e1
+    sigma = (1 + e1 * e1 - 2 * math.cos(bl) * e1) / den
+    a = 2 * (math.cos(bl) - math.sin(bl) - e1) / den
+    xi = bl * s
+    ep = a * np.exp(xi - bl)  # (1 - sigma) e^xi
+    em = (1 + sigma) * np.exp(-xi)
+    c, sn = np.cos(xi), np.sin(xi)
+    trig = [c - sigma * sn, -sn - sigma * c, -c + sigma * sn, sn + sigma * c][d % 4]
+    hyp = 0.5 * (ep + em) if d % 2 == 0 else 0.5 * (ep - em)
+    return bl**d * (trig + hyp)
+
+
+def _relief_force(a: float, s: np.ndarray, d: int) -> np.ndarray:
+    """Static shape (x/L units, EI = L = 1) of a free-free beam under a unit force at a,
+    equilibrated by the uniform and linear inertia-relief loads; d-th derivative."""
+    g = 12 * (0.5 - a)
+    r = np.maximum(s - a, 0.0)
+    h = (s > a).astype(float)
+    if d == 0:
+        return r**3 / 6 - s**4 / 24 + g * (s**5 / 120 - s**4 / 48)
+    if d == 1:
+        return r**2 / 2 - s**3 / 6 + g * (s**4 / 24 - s**3 / 12)
+    if d == 2:
+        return r - s**2 / 2 + g * (s**3 / 6 - s**2 / 4)
+    raise ValueError(d)
+
+
+def _relief_moment(a: float, s: np.ndarray, d: int) -> np.ndarray:
+    """As :func:`_relief_force` for a unit couple at a."""
+    al = 12.0
+    r = np.maximum(s - a, 0.0)
+    h = (s > a).astype(float)
+    if d == 0:
+        return r**2 / 2 + al * (s**5 / 120 - s**4 / 48)
+    if d == 1:
+        return r + al * (s**4 / 24 - s**3 / 12)
+    if d == 2:
+        return h + al * (s**3 / 6 - s**2 / 4)
+    raise ValueError(d)
+
+
+def segment_quadrature(length: float, breaks=(), order: int = 24, segments: int = 8):
+    """Composite Gauss-Legendre rule on [0, length] split at ``breaks`` (kinks of the
+    enrichment functions) and into at least ``segments`` pieces.  Returns (x, w)."""
+    pts = sorted({0.0, length, *[b for b in breaks if 0 < b < length]})
+    fine = []
+    for lo, hi in zip(pts[:-1], pts[1:], strict=True):
+        k = max(1, math.ceil(segments * (hi - lo) / length))
+        fine.extend(np.linspace(lo, hi, k + 1)[:-1])
+    fine.append(length)
+    xg, wg = np.polynomial.legendre.leggauss(order)
+    xs, ws = [], []
+    for lo, hi in zip(fine[:-1], fine[1:], strict=True):
+        xs.append(lo + (hi - lo) * (xg + 1) / 2)
+        ws.append(wg * (hi - lo) / 2)
+    return np.concatenate(xs), np.concatenate(ws)
+
+
+@dataclass(frozen=True)
+class ShaftBasis:
+    """A Ritz basis for one bending plane of a shaft of length ``length`` (m).
+
+    ``evaluate(x, d)`` returns the d-th x-derivative of every function at the points x:
+    an array of shape (len(x), n_functions), units 1/m^d.
+    """
+
+    length: float
+    kind: str
+    n_modes: int
+    roots: tuple[float, ...]
+    load_points: tuple[float, ...] = ()
+    # combination matrix (n_raw, n_functions): functions = raw @ T
+    transform: np.ndarray | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def n_functions(self) -> int:
+        return self.n_raw if self.transform is None else self.transform.shape[1]
+
+    @property
+    def n_raw(self) -> int:
+        rigid = 0 if self.kind == "elastic" else 2
+        enrich = 2 * len(self.load_points) if self.kind == "enriched" else 0
+        return rigid + len(self.roots) + enrich
+
+    def _raw(self, x, d: int) -> np.ndarray:
+        L = self.length
+        s = np.asarray(x, float) / L
+        cols = []
+        if self.kind != "elastic":
+            one = np.ones_like(s)
+            cols.append(one if d == 0 else 0 * one)
+            tilt = math.sqrt(3.0) * (2 * s - 1)
+            cols.append(tilt if d == 0 else (2 * math.sqrt(3.0) * one if d == 1 else 0 * one))
+        for bl in self.roots:
+            cols.append(_free_free(bl, s, d))
+        if self.kind == "enriched":
+            for a in self.load_points:
+                cols.append(_relief_force(a / L, s, d))
+                cols.append(_relief_moment(a / L, s, d))
+        return np.stack(cols, axis=-1) / L**d
+
+    def evaluate(self, x, d: int = 0) -> np.ndarray:
+        raw = self._raw(x, d)
+        return raw if self.transform is None else raw @ self.transform
+
+    def quadrature(self, order: int = 24, segments: int | None = None):
+        """(x, w) integrating products of the functions (and derivatives) accurately."""
+        if segments is None:
+            top = max(self.roots, default=1.0)
+            segments = max(4, math.ceil(top / 6))
+        return segment_quadrature(self.length, self.load_points, order, segments)
+
+
+def make_shaft_basis(length: float, n: int, kind: str = "modes", load_points=(),
+                     tol: float = 1e-8) -> ShaftBasis:
+    """A :class:`ShaftBasis` with ``n`` modes (rigid + elastic for ``modes``/``enriched``,
+    elastic only for ``elastic``) and, for ``enriched``, the static shapes at
+    ``load_points`` (m), orthonormalised (mass-like inner product int f g dx / L) against
+    the modes; nearly dependent shapes (relative residual < ``tol``) are dropped."""
+    if kind not in BASIS_KINDS:
+        raise ValueError(f"basis = {kind!r}: expected one of {', '.join(BASIS_KINDS)}")
+    if not isinstance(n, int) or n < (1 if kind == "elastic" else 2):
+        raise ValueError(f"modes_per_plane = {n!r}: expected an integer >= "
+                         f"{1 if kind == 'elastic' else 2} for basis {kind!r}")
+    n_el = n if kind == "elastic" else n - 2
+    roots = tuple(float(r) for r in free_free_roots(n_el))
+    pts = tuple(sorted({float(p) for p in load_points})) if kind == "enriched" else ()
+    base = ShaftBasis(length, kind, n, roots, pts)
+    x, w = base.quadrature()
+    raw = base._raw(x, 0)
+    gram = raw.T @ (w[:, None] * raw) / length
+    n_modes = n
+    # modes: scale to unit mean square (they are mutually orthogonal already)
+    cols = []
+    for k in range(n_modes):
+        v = np.zeros(base.n_raw)
+        v[k] = 1.0 / math.sqrt(gram[k, k])
+        cols.append(v)
+    for k in range(n_modes, base.n_raw):
+        v = np.zeros(base.n_raw)
+        v[k] = 1.0
+        norm0 = math.sqrt(v @ gram @ v)
+        for _ in range(2):  # modified Gram-Schmidt, twice for stability
+            for c in cols:
+                v = v - (c @ gram @ v) * c
+        norm = math.sqrt(max(v @ gram @ v, 0.0))
+        if norm > tol * norm0:
+            cols.append(v / norm)
+    return ShaftBasis(length, kind, n, roots, pts, np.array(cols).T)
