@@ -1,0 +1,410 @@
+"""Hill's hyper-eigenproblem (Eq. 22) for the Floquet exponents.
+
+With ``y = [x, x']`` and ``A(t) = sum_j A_j exp(i j w t)``, ``A_j = [[0, d_j0 I],
+[-M^-1 K_j, -M^-1 C_j]]``, a Floquet solution ``y = exp(lambda t) sum_j u_j exp(i j w t)``
+satisfies ``lambda u_j = sum_k A_{j-k} u_k - i j w u_j``.  Truncated to ``|j| <= H`` this is the
+eigenproblem of the block-banded Hill matrix
+
+    Hill = H0 + w D,    H0[j, k] = A_{j-k},    D = block-diag(-i j I),
+
+of size ``(2H + 1) 2n``.  ``H0`` only depends on the harmonics in phase, so at another speed
+(fundamental) only ``w`` changes: :class:`HillOperator` keeps ``H0`` and ``D`` for reuse
+(:func:`floquet.campbell`).
+
+Internally the state is scaled, ``z = L^T x`` (``M = L L^T``) and ``y = [z, z' / s]`` with
+``s = sqrt(||L^-1 K_0 L^-T||)``, which balances the blocks without changing the eigenvalues.
+For real K(t), C(t) the Hill matrix is centro-Hermitian (block reversal ``P``:
+``P conj(Hill) P = Hill``) and is solved as the similar real matrix ``Q^H Hill Q``,
+``Q = (I + i P) / sqrt 2`` (real LAPACK ``geev``, several times faster than complex).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg as sla
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
+from scipy.optimize import linear_sum_assignment
+
+from .result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
+from .rigid import split_rigid_body
+from .selection import HillModes, get_strategy
+from .system import PeriodicSystem
+
+__all__ = ["HillOperator", "hill", "hill_operator", "match_exponents"]
+
+#: Hill matrices up to this size are solved densely by ``method="auto"``.
+DENSE_MAX = 4000
+
+
+@dataclass(frozen=True, eq=False)
+class HillOperator:
+    """Assembled Hill matrix parts for one system and truncation.
+
+    Attributes
+    ----------
+    H : int
+        Harmonics ``-H..H``.
+    m : int
+        State size per harmonic block (``2n``).
+    H0 : scipy.sparse.csr_matrix, complex, shape (N, N)
+        Block-Toeplitz part ``H0[j, k] = A_{j-k}`` (scaled state), ``N = (2H + 1) m``.
+    d : ndarray, complex, shape (N,)
+        Diagonal of ``D`` (``-i j`` on block j).
+    omega : float
+        Fundamental the system was given with (rad/s).
+    real : bool
+        True when the coefficients are real (centro-Hermitian Hill matrix).
+    mean : ndarray, shape (m, m)
+        ``A_0`` in the scaled state.
+    """
+
+    H: int
+    m: int
+    H0: sp.csr_matrix
+    d: np.ndarray
+    omega: float
+    real: bool
+    mean: np.ndarray
+
+    @property
+    def size(self) -> int:
+        """Hill matrix size ``N = (2H + 1) m``."""
+        return self.H0.shape[0]
+
+    def matrix(self, omega: float | None = None, sparse: bool = False):
+        """``H0 + omega D``; dense ndarray, or CSC sparse with ``sparse=True``."""
+        w = self.omega if omega is None else float(omega)
+        if sparse:
+            return (self.H0 + sp.diags(w * self.d)).tocsc()
+        A = self.H0.toarray()
+        A[np.diag_indices_from(A)] += w * self.d
+        return A
+
+
+def _state_blocks(system: PeriodicSystem, H: int):
+    """Scaled state-space harmonics ``{d: A_d}`` for ``|d| <= 2H``."""
+    n = system.n
+    L = np.linalg.cholesky(system.M)
+
+    def congr(X):
+        Y = sla.solve_triangular(L, X, lower=True)
+        return sla.solve_triangular(L, Y.T, lower=True).T
+
+    K0 = congr(system.K_harmonic(0).real)
+    s = float(np.sqrt(np.linalg.norm(K0, 2))) or 1.0
+    blocks = {}
+    for d in system.harmonic_indices(2 * H):
+        Kd = congr(system.K_harmonic(d))
+        Cd = congr(system.C_harmonic(d))
+        A = np.zeros((2 * n, 2 * n), dtype=complex)
+        if d == 0:
+            A[:n, n:] = s * np.eye(n)
+        A[n:, :n] = -Kd / s
+        A[n:, n:] = -Cd
+        if d == 0 or np.abs(A).max() > 0:
+            blocks[d] = A
+    if 0 not in blocks:
+        A = np.zeros((2 * n, 2 * n), dtype=complex)
+        A[:n, n:] = s * np.eye(n)
+        blocks[0] = A
+    return blocks, s
+
+
+def hill_operator(system: PeriodicSystem, harmonics: int) -> HillOperator:
+    """Assemble :class:`HillOperator` (block-banded, sparse) for ``|j| <= harmonics``."""
+    H = _check_H(harmonics, "harmonics")
+    blocks, _ = _state_blocks(system, H)
+    m = 2 * system.n
+    nb = 2 * H + 1
+    rows, cols, vals = [], [], []
+    r0, c0 = np.meshgrid(np.arange(m), np.arange(m), indexing="ij")
+    for d, A in blocks.items():
+        nz = A != 0
+        if not nz.any():
+            continue
+        for bj in range(nb):
+            bk = bj - d
+            if 0 <= bk < nb:
+                rows.append(bj * m + r0[nz])
+                cols.append(bk * m + c0[nz])
+                vals.append(A[nz])
+    N = nb * m
+    H0 = sp.csr_matrix(
+        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(N, N)
+    )
+    d = np.repeat(-1j * np.arange(-H, H + 1), m)
+    real = all(
+        np.allclose(blocks[j], blocks[-j].conj(), rtol=0, atol=1e-13 * np.abs(blocks[0]).max())
+        for j in blocks
+        if -j in blocks
+    ) and all(-j in blocks for j in blocks)
+    return HillOperator(H, m, H0, d, system.omega, real, blocks[0])
+
+
+def _check_H(H, name: str) -> int:
+    if isinstance(H, bool) or not isinstance(H, int | np.integer) or H < 0:
+        raise ValueError(f"{name}: expected an integer >= 0 or 'auto', got {H!r}")
+    return int(H)
+
+
+# ---------------------------------------------------------------------- eigen-solvers
+def _dense_eig(op: HillOperator, omega: float):
+    A = op.matrix(omega)
+    if not op.real:
+        return sla.eig(A, overwrite_a=True, check_finite=False)
+    N, m = op.size, op.m
+    perm = (np.arange(N).reshape(-1, m)[::-1]).ravel()  # block reversal P
+    # B = Q^H A Q, Q = (I + iP)/sqrt2  ->  B = (A + P A P)/2 + i (A P - P A)/2, real
+    APm = A[:, perm]
+    B = 0.5 * (A + APm[perm, :]).real - 0.5 * (APm - A[perm, :]).imag
+    del A, APm
+    lam, W = sla.eig(B, overwrite_a=True, check_finite=False)
+    V = (W + 1j * W[perm, :]) / np.sqrt(2.0)
+    return lam, V
+
+
+def _sparse_eig(op: HillOperator, omega: float, shifts, k: int):
+    A = op.matrix(omega, sparse=True)
+    N = op.size
+    k = int(min(k, N - 2))
+    lams, vecs = [], []
+    for sigma in shifts:
+        lam, V = spla.eigs(A, k=k, sigma=complex(sigma), which="LM", tol=1e-12)
+        lams.append(lam)
+        vecs.append(V)
+    lam = np.concatenate(lams)
+    V = np.concatenate(vecs, axis=1)
+    if op.real:
+        perm = (np.arange(N).reshape(-1, op.m)[::-1]).ravel()
+        lam = np.concatenate([lam, lam.conj()])
+        V = np.concatenate([V, V[perm, :].conj()], axis=1)
+    # drop duplicates
+    scale = 1e-9 * (np.abs(lam).max() + omega)
+    keep: list[int] = []
+    for i in np.argsort(lam.imag):
+        if all(abs(lam[i] - lam[j]) > scale for j in keep[-8:]):
+            keep.append(int(i))
+    keep = np.array(sorted(keep))
+    return lam[keep], V[:, keep]
+
+
+# ---------------------------------------------------------------------- solve one H
+def match_exponents(a, b) -> tuple[np.ndarray, np.ndarray]:
+    """Optimal one-to-one matching of two exponent sets; returns index arrays (ia, ib)."""
+    a = np.asarray(a)
+    b = np.asarray(b)
+    cost = np.abs(a[:, None] - b[None, :])
+    return linear_sum_assignment(cost)
+
+
+def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options: dict,
+           method: str, around_hz, k: int | None, dense_max: int):
+    """Eigen-solve and select at fundamental ``omega``; returns a dict of result fields."""
+    N = op.size
+    if method == "auto":
+        method = "dense" if N <= dense_max else "sparse"
+    if method not in ("dense", "sparse"):
+        raise ValueError(f"method: unknown method {method!r}; options: 'auto', 'dense', 'sparse'")
+    partial = False
+    if method == "dense":
+        lam, V = _dense_eig(op, omega)
+    else:
+        if around_hz is None:
+            mean_eig = np.linalg.eigvals(op.mean)
+            shifts = mean_eig[mean_eig.imag >= 0]
+        else:
+            shifts = 1j * 2 * np.pi * np.atleast_1d(np.asarray(around_hz, dtype=float))
+            partial = True
+        lam, V = _sparse_eig(op, omega, shifts, k or 16)
+    modes = HillModes.from_eig(lam, V, op.H, omega)
+    select = get_strategy(strategy)
+    mask = select(modes, None if partial else n_basis, **options)
+    idx = np.flatnonzero(mask)
+    sel = modes.eigenvalues[idx]
+    unfolded = sel + 1j * np.rint(modes.centroids[idx]) * omega
+    if strategy == "eigenvector":
+        unfolded = sel.copy()
+    problems = []
+    if not partial and idx.size != n_basis:
+        problems.append(f"found {idx.size} basis exponents, expected {n_basis}")
+    cmax = float(np.abs(modes.centroids[idx]).max(initial=0.0))
+    if strategy == "eigenvector" and cmax > 0.5 + 0.1:
+        problems.append(f"a basis eigenvector is not centred on harmonic 0 (centroid {cmax:.2f})")
+    edge = 0.0
+    if op.H >= 1:
+        edge = float(np.maximum(modes.energies[0, idx], modes.energies[-1, idx]).max(initial=0.0))
+    if op.H >= 1 and not partial and idx.size:
+        tol_img = 1e-4 * (omega + np.abs(sel))
+        for sgn in (1, -1):
+            target = sel + sgn * 1j * omega
+            dist = np.abs(target[:, None] - modes.eigenvalues[None, :]).min(axis=1)
+            bad = dist > tol_img
+            if bad.any():
+                problems.append(
+                    f"{int(bad.sum())} basis exponent(s) lack their image at {'+-'[sgn < 0]}i w"
+                )
+    ordr = order_exponents(unfolded)
+    is_basis = np.zeros(lam.size, dtype=bool)
+    is_basis[idx] = True
+    return {
+        "eigenvalues": modes.eigenvalues,
+        "is_basis": is_basis,
+        "centroids": modes.centroids,
+        "exponents": sel[ordr] if strategy != "eigenvector" else unfolded[ordr],
+        "unfolded_exponents": unfolded[ordr],
+        "edge_energy": edge,
+        "hill_size": N,
+        "solver": method,
+        "partial": partial,
+        "problems": problems,
+    }
+
+
+def _finish(fields: dict, system: PeriodicSystem, rigid: int, note: str, stable_tol: float,
+            extra_message: str = "") -> FloquetResult:
+    st = stability_fields(fields["unfolded_exponents"], system.period, stable_tol)
+    st["multipliers"] = np.exp(fields["exponents"] * system.period)
+    problems = fields.pop("problems")
+    msgs = list(problems)
+    if note:
+        msgs.append(note)
+    if fields["edge_energy"] > 1e-3:
+        msgs.append(
+            f"basis eigenvectors carry {fields['edge_energy']:.1e} of their energy on the "
+            "truncation harmonics: increase harmonics"
+        )
+    if extra_message:
+        msgs.append(extra_message)
+    success = not problems
+    if fields.get("converged") is False:
+        success = False
+    message = "; ".join(msgs) if msgs else "basis exponents identified"
+    res = FloquetResult(
+        method="hill",
+        success=success,
+        message=message,
+        period=system.period,
+        omega=system.omega,
+        rigid_body=rigid,
+        **fields,
+        **st,
+    )
+    return res
+
+
+def hill(system: PeriodicSystem, harmonics=8, *, strategy: str = "eigenvector",
+         strategy_options: dict | None = None, method: str = "auto", around_hz=None,
+         k: int | None = None, tol: float = 1e-8, max_harmonics: int = 60,
+         start_harmonics: int | None = None, rigid_body: str = "deflate",
+         stable_tol: float = STABLE_TOL, dense_max: int = DENSE_MAX) -> FloquetResult:
+    """Floquet exponents from Hill's hyper-eigenproblem (Eq. 22) with basis selection.
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+    harmonics : int or "auto"
+        Truncation ``H`` (harmonics ``-H..H``; Hill size ``(2H+1) 2n``), or ``"auto"``: raise H
+        from ``start_harmonics`` (default ``max(2, highest harmonic of the system)``) by
+        ``max(2, H // 4)`` until the basis exponents change by less than ``tol`` (relative,
+        ``max |d lambda_i| / max(|lambda_i|, w)``) from one H to the next, at most
+        ``max_harmonics``; ``success`` is False if that is not reached.
+    strategy : str
+        Basis selection, a key of :data:`floquet.selection.STRATEGIES` (``"eigenvector"``,
+        ``"strip"``).
+    strategy_options : dict, optional
+        Keyword options of the strategy (e.g. ``{"strip": "positive"}``).
+    method : {"auto", "dense", "sparse"}
+        ``dense``: all eigenvalues (``scipy.linalg.eig``).  ``sparse``: shift-invert
+        ``scipy.sparse.linalg.eigs`` around ``around_hz`` (then only the basis exponents found
+        there are returned, ``partial=True``) or, by default, around every mean-system
+        eigenvalue (the full basis).  ``auto``: dense up to ``dense_max`` rows.
+    around_hz : array_like, optional
+        Frequencies (Hz) for the sparse shifts ``sigma = 2 pi i f``.
+    k : int, optional
+        Eigenvalues per shift (sparse; default 16).
+    tol, max_harmonics, start_harmonics
+        Convergence control for ``harmonics="auto"``.
+    rigid_body : {"deflate", "keep"}
+        ``deflate`` (default): rigid-body modes (common null space of all K and C) are projected
+        out and counted in ``rigid_body``; ``keep``: solve as given.
+    stable_tol : float
+        Tolerance of ``stable`` on ``|multiplier| - 1``.
+    dense_max : int
+
+    Returns
+    -------
+    FloquetResult
+        See :class:`floquet.FloquetResult`; ``exponents`` has ``2 (n - rigid_body)`` entries
+        (fewer when ``partial``), ``eigenvalues``/``is_basis`` cover the (deflated) Hill matrix.
+    """
+    if not isinstance(system, PeriodicSystem):
+        raise TypeError("system: expected a PeriodicSystem")
+    if rigid_body not in ("deflate", "keep"):
+        raise ValueError(f"rigid_body: expected 'deflate' or 'keep', got {rigid_body!r}")
+    get_strategy(strategy)
+    options = dict(strategy_options or {})
+    if rigid_body == "deflate":
+        split = split_rigid_body(system)
+        sys_e, r, note = split.system, split.count, split.note
+    else:
+        sys_e, r, note = system, 0, ""
+    n_basis = 2 * sys_e.n
+    w = system.omega
+
+    def run(H):
+        t0 = time.perf_counter()
+        op = hill_operator(sys_e, H)
+        f = _solve(op, w, n_basis, strategy, options, method, around_hz, k, dense_max)
+        f["harmonics"] = H
+        f["strategy"] = strategy
+        return f, time.perf_counter() - t0
+
+    if isinstance(harmonics, str):
+        if harmonics != "auto":
+            raise ValueError(f"harmonics: expected an integer >= 0 or 'auto', got {harmonics!r}")
+        if not (tol > 0):
+            raise ValueError(f"tol: expected a positive number, got {tol!r}")
+        top = sys_e.max_harmonic
+        H = start_harmonics if start_harmonics is not None else max(2, min(top or 2, max_harmonics))
+        H = _check_H(H, "start_harmonics")
+        record = []
+        prev = None
+        fields = None
+        converged = False
+        while True:
+            fields, dt = run(H)
+            ex = fields["unfolded_exponents"]
+            change = np.nan
+            if prev is not None and not fields["problems"] and prev.size == ex.size and ex.size:
+                ia, ib = match_exponents(prev, ex)
+                change = float(np.max(np.abs(prev[ia] - ex[ib]) / np.maximum(np.abs(ex[ib]), w)))
+            record.append({"harmonics": H, "hill_size": fields["hill_size"], "change": change,
+                           "seconds": dt, "identified": not fields["problems"]})
+            if np.isfinite(change) and change < tol:
+                converged = True
+                break
+            prev = ex if not fields["problems"] else None
+            if H >= max_harmonics:
+                break
+            H = min(H + max(2, H // 4), max_harmonics)
+        fields["convergence"] = record
+        fields["converged"] = converged
+        last = record[-1]["change"]
+        extra = (
+            f"converged to {tol:g} at H={fields['harmonics']}"
+            if converged
+            else f"not converged to tol={tol:g} by max_harmonics={max_harmonics} "
+            f"(last change {last:.2e})"
+        )
+        return _finish(fields, system, r, note, stable_tol, extra)
+    H = _check_H(harmonics, "harmonics")
+    fields, dt = run(H)
+    fields["convergence"] = [{"harmonics": H, "hill_size": fields["hill_size"],
+                              "change": np.nan, "seconds": dt,
+                              "identified": not fields["problems"]}]
+    fields["converged"] = None
+    return _finish(fields, system, r, note, stable_tol)

@@ -1,0 +1,328 @@
+"""Monodromy matrix ``Phi(T)`` and the Floquet multipliers ``mu = exp(lambda T)``.
+
+* Piecewise-constant systems: the exact product ``expm(A_m d_m) ... expm(A_1 d_1)``
+  (``scipy.linalg.expm``), never an ODE.
+* Otherwise the fundamental matrix ``Phi' = A(t) Phi``, ``Phi(0) = I`` is integrated over one
+  period, either with :func:`scipy.integrate.solve_ivp` (``DOP853`` by default, or ``Radau``,
+  ``LSODA``, ...; ``rtol``/``atol`` control) on the exact coefficient (``K_function`` of
+  :meth:`PeriodicSystem.from_function`, else the Fourier series), or with the fourth-order
+  Magnus method (``method="magnus4"``) whose step count is doubled until two successive
+  results agree to ``rtol``.
+
+The exponents ``log(mu) / T`` have imaginary parts known only modulo ``w``: they come folded
+into ``(-w/2, w/2]`` and are unfolded by matching them to reference exponents (the
+time-averaged system's eigenvalues by default, or a Hill result).
+
+Where it fails: ``mu`` of a strongly damped mode, ``exp(Re(lambda) T)``, falls below the
+round-off ``eps ||Phi||`` of the largest multiplier (e.g. ``Re(lambda) T < -30`` next to a
+lightly damped mode); the eigenvalue of ``Phi`` is then noise and its exponent meaningless.
+Such multipliers are flagged in ``unreliable`` and reported in ``message``; use
+:func:`floquet.hill`, which works on the exponents directly and has no such limit.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg as sla
+from scipy.integrate import solve_ivp
+from scipy.optimize import linear_sum_assignment
+
+from .result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
+from .rigid import split_rigid_body
+from .system import PeriodicSystem
+
+__all__ = ["fold_exponents", "monodromy", "monodromy_matrix", "unfold_exponents"]
+
+_IVP_METHODS = ("DOP853", "Radau", "RK45", "LSODA", "BDF")
+
+
+class _ScaledState:
+    """``y_s = [L^T x, L^T x' / s]`` with ``M = L L^T``; ``A_s = S^-1 A S``."""
+
+    def __init__(self, system: PeriodicSystem):
+        self.system = system
+        self.n = system.n
+        self.L = np.linalg.cholesky(system.M)
+        K0 = self.congr(system.K_harmonic(0).real)
+        self.s = float(np.sqrt(np.linalg.norm(K0, 2))) or 1.0
+
+    def congr(self, X):
+        L = self.L
+        Y = sla.solve_triangular(L, X, lower=True)
+        return sla.solve_triangular(L, Y.T, lower=True).T
+
+    def block(self, K, C, eye: bool = True):
+        n, s = self.n, self.s
+        A = np.zeros((2 * n, 2 * n), dtype=np.result_type(K, C, float))
+        if eye:
+            A[:n, n:] = s * np.eye(n)
+        A[n:, :n] = -self.congr(K) / s
+        A[n:, n:] = -self.congr(C)
+        return A
+
+    def to_physical(self, Phi_s):
+        """``S Phi_s S^-1`` with ``S = blockdiag(L^-T, s L^-T)``: matrix on ``[x, x']``."""
+        n, s = self.n, self.s
+        Li = sla.solve_triangular(self.L, np.eye(n), lower=True).T  # L^-T
+        S = np.zeros((2 * n, 2 * n))
+        S[:n, :n] = Li
+        S[n:, n:] = s * Li
+        Si = np.zeros_like(S)
+        Si[:n, :n] = self.L.T
+        Si[n:, n:] = self.L.T / s
+        return S @ Phi_s @ Si
+
+
+def _A_of_t(st: _ScaledState):
+    sysm = st.system
+    if sysm.K_function is not None or sysm.C_function is not None:
+        def A(t):
+            return st.block(sysm.K(t), sysm.C(t))
+        return A
+    idx = sorted(set(sysm.K_harmonics) | set(sysm.C_harmonics))
+    blocks = np.array([st.block(sysm.K_harmonic(j), sysm.C_harmonic(j), eye=(j == 0))
+                       for j in idx])
+    jj = np.array(idx, dtype=float)
+    w = sysm.omega
+
+    def A(t):
+        return np.tensordot(np.exp(1j * jj * w * t), blocks, axes=1).real
+    return A
+
+
+def _expm_product(st: _ScaledState) -> np.ndarray:
+    m = 2 * st.n
+    Phi = np.eye(m)
+    for p in st.system.pieces:
+        Phi = sla.expm(st.block(p.K, p.C) * p.duration) @ Phi
+    return Phi
+
+
+def _ivp(st: _ScaledState, method: str, rtol: float, atol: float):
+    A = _A_of_t(st)
+    m = 2 * st.n
+    T = st.system.period
+
+    def rhs(t, y):
+        return (A(t) @ y.reshape(m, m)).ravel()
+
+    sol = solve_ivp(rhs, (0.0, T), np.eye(m).ravel(), method=method, rtol=rtol, atol=atol)
+    info = {"method": method, "nfev": int(sol.nfev), "status": int(sol.status),
+            "message": sol.message, "rtol": rtol, "atol": atol}
+    if not sol.success:
+        return None, info
+    return sol.y[:, -1].reshape(m, m), info
+
+
+def _magnus4(st: _ScaledState, n_steps: int) -> np.ndarray:
+    A = _A_of_t(st)
+    T = st.system.period
+    h = T / n_steps
+    c1, c2 = 0.5 - np.sqrt(3) / 6, 0.5 + np.sqrt(3) / 6
+    Phi = np.eye(2 * st.n)
+    for k in range(n_steps):
+        A1 = A((k + c1) * h)
+        A2 = A((k + c2) * h)
+        Om = 0.5 * h * (A1 + A2) + (np.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
+        Phi = sla.expm(Om) @ Phi
+    return Phi
+
+
+def _magnus_controlled(st: _ScaledState, rtol: float, n_steps: int | None, max_steps: int):
+    n = n_steps or 64
+    prev = _magnus4(st, n)
+    history = [n]
+    while True:
+        if 2 * n > max_steps:
+            return prev, {"method": "magnus4", "n_steps": n, "history": history,
+                          "error_estimate": np.nan, "converged": False}
+        n *= 2
+        cur = _magnus4(st, n)
+        history.append(n)
+        err = np.abs(cur - prev).max() / max(np.abs(cur).max(), 1.0)
+        # fourth order: the finer result's error is ~ err / 15
+        if err / 15 < rtol:
+            return cur, {"method": "magnus4", "n_steps": n, "history": history,
+                         "error_estimate": err / 15, "converged": True}
+        prev = cur
+
+
+def monodromy_matrix(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-11,
+                     atol: float = 1e-13, n_steps: int | None = None, max_steps: int = 65536):
+    """Monodromy matrix on the state ``[x, x']`` of ``system`` (no deflation).
+
+    Returns
+    -------
+    Phi : ndarray, shape (2n, 2n)
+    info : dict
+        Method and integration details (``success`` key).
+    """
+    st = _ScaledState(system)
+    Phi_s, info = _compute(st, method, rtol, atol, n_steps, max_steps)
+    return (None if Phi_s is None else st.to_physical(Phi_s)), info
+
+
+def _compute(st, method, rtol, atol, n_steps, max_steps):
+    system = st.system
+    if method == "auto":
+        method = "expm" if system.is_piecewise else "DOP853"
+    if method == "expm":
+        if not system.is_piecewise:
+            raise ValueError("method: 'expm' needs a piecewise-constant system")
+        return _expm_product(st), {"method": "expm", "success": True}
+    if method == "magnus4":
+        Phi, info = _magnus_controlled(st, rtol, n_steps, max_steps)
+        info["success"] = info["converged"]
+        return Phi, info
+    if method in _IVP_METHODS:
+        Phi, info = _ivp(st, method, rtol, atol)
+        info["success"] = Phi is not None
+        return Phi, info
+    opts = ", ".join(repr(o) for o in ("auto", "expm", "magnus4", *_IVP_METHODS))
+    raise ValueError(f"method: unknown method {method!r}; options: {opts}")
+
+
+def fold_exponents(multipliers, period: float) -> np.ndarray:
+    """``log(mu) / T`` with the principal logarithm: ``Im`` in ``(-w/2, w/2]`` (rad/s)."""
+    mu = np.asarray(multipliers, dtype=complex)
+    with np.errstate(divide="ignore"):
+        return np.log(mu) / period
+
+
+def unfold_exponents(folded, reference, omega: float) -> np.ndarray:
+    """Shift each folded exponent by ``i m w`` to match one reference exponent (one-to-one).
+
+    Parameters
+    ----------
+    folded : complex array, shape (p,)
+    reference : complex array, shape (q,), q >= p
+        E.g. the eigenvalues of the time-averaged system, or Hill basis exponents.
+    omega : float
+        Fundamental (rad/s).
+
+    Returns
+    -------
+    complex ndarray, shape (p,)
+    """
+    lam = np.asarray(folded, dtype=complex)
+    ref = np.asarray(reference, dtype=complex)
+    shift = np.rint((ref[None, :].imag - lam[:, None].imag) / omega)
+    cand = lam[:, None] + 1j * omega * shift
+    cost = np.abs(cand - ref[None, :])
+    cost[~np.isfinite(cost)] = 1e300
+    r, c = linear_sum_assignment(cost)
+    out = lam.copy()
+    out[r] = cand[r, c]
+    return out
+
+
+def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-11,
+              atol: float = 1e-13, n_steps: int | None = None, max_steps: int = 65536,
+              unfold="mean", rigid_body: str = "deflate",
+              stable_tol: float = STABLE_TOL) -> FloquetResult:
+    """Floquet multipliers and exponents from the monodromy matrix.
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+    method : str
+        ``"auto"`` (``"expm"`` for piecewise systems, else ``"DOP853"``), ``"expm"``,
+        ``"magnus4"`` or a :func:`scipy.integrate.solve_ivp` method name.
+    rtol, atol : float
+        Integration tolerances (state scaled to O(1), see :mod:`floquet.hill`).  For
+        ``magnus4``, ``rtol`` bounds the estimated error of the matrix.
+    n_steps, max_steps : int
+        Initial and maximum step counts of ``magnus4``.
+    unfold : "mean", None, FloquetResult or array_like
+        Reference exponents for unfolding the imaginary parts: the time-averaged system
+        (``"mean"``), a Hill result, explicit exponents, or None (stay folded).
+    rigid_body : {"deflate", "keep"}
+        As in :func:`floquet.hill`.
+    stable_tol : float
+        Tolerance of ``stable`` on ``|multiplier| - 1``.
+
+    Returns
+    -------
+    FloquetResult
+        ``exponents`` (unfolded), ``folded_exponents``, ``multipliers`` (eigenvalues of the
+        monodromy matrix), ``monodromy`` (on the state ``[x, x']`` of the elastic system),
+        ``unreliable``, ``integration``.
+    """
+    if not isinstance(system, PeriodicSystem):
+        raise TypeError("system: expected a PeriodicSystem")
+    if rigid_body not in ("deflate", "keep"):
+        raise ValueError(f"rigid_body: expected 'deflate' or 'keep', got {rigid_body!r}")
+    note = ""
+    r = 0
+    if rigid_body == "deflate":
+        split = split_rigid_body(system)
+        system_e, r, note = split.system, split.count, split.note
+    else:
+        system_e = system
+    st = _ScaledState(system_e)
+    Phi_s, info = _compute(st, method, rtol, atol, n_steps, max_steps)
+    T, w = system.period, system.omega
+    if Phi_s is None:
+        m = 2 * system_e.n
+        nan = np.full(m, np.nan + 0j)
+        return FloquetResult(method="monodromy", success=False,
+                             message=f"integration failed: {info.get('message', '')}",
+                             exponents=nan, multipliers=nan, frequencies_hz=np.full(m, np.nan),
+                             stable=False, max_growth_rate=np.nan, period=T, omega=w,
+                             rigid_body=r, monodromy=None, integration=info)
+    mu = np.linalg.eigvals(Phi_s)
+    folded = fold_exponents(mu, T)
+    big = np.abs(mu).max()
+    unreliable = np.abs(mu) < 1e2 * np.finfo(float).eps * np.linalg.norm(Phi_s, 2)
+    if unfold is None:
+        ex = folded.copy()
+    else:
+        if isinstance(unfold, str):
+            if unfold != "mean":
+                raise ValueError(f"unfold: expected 'mean', None, a result or exponents, got {unfold!r}")
+            ref = np.linalg.eigvals(_mean_block(st))
+        elif isinstance(unfold, FloquetResult):
+            ref = np.asarray(unfold.get("unfolded_exponents", unfold["exponents"]))
+        else:
+            ref = np.asarray(unfold, dtype=complex)
+        if ref.size < folded.size:
+            raise ValueError(f"unfold: {ref.size} reference exponents for {folded.size} multipliers")
+        good = np.isfinite(folded) & ~unreliable
+        ex = folded.copy()
+        if good.any():
+            ex[good] = unfold_exponents(folded[good], ref, w)
+    o = order_exponents(np.where(np.isfinite(ex), ex, -np.inf))
+    ex, folded, mu, unreliable = ex[o], folded[o], mu[o], unreliable[o]
+    st_fields = stability_fields(np.where(np.isfinite(ex), ex, -1e300), T, stable_tol)
+    st_fields["multipliers"] = mu
+    st_fields["stable"] = bool(np.all(np.abs(mu) <= 1 + stable_tol))
+    msgs = []
+    success = bool(info.get("success", True))
+    if not success:
+        msgs.append(f"integration accuracy not reached: {info}")
+    if unreliable.any():
+        msgs.append(
+            f"{int(unreliable.sum())} multiplier(s) below round-off of the largest "
+            f"({big:.2e}): strongly damped exponents lost by underflow, use hill()"
+        )
+    if note:
+        msgs.append(note)
+    return FloquetResult(
+        method="monodromy",
+        success=success,
+        message="; ".join(msgs) if msgs else "monodromy computed",
+        exponents=ex,
+        folded_exponents=folded,
+        unreliable=unreliable,
+        period=T,
+        omega=w,
+        rigid_body=r,
+        monodromy=st.to_physical(Phi_s),
+        integration=info,
+        **st_fields,
+    )
+
+
+def _mean_block(st: _ScaledState) -> np.ndarray:
+    s = st.system
+    return st.block(s.K_harmonic(0).real, s.C_harmonic(0).real)

@@ -1,0 +1,82 @@
+"""Result bunch of the Floquet analyses (like :class:`scipy.integrate.OdeResult`)."""
+
+from __future__ import annotations
+
+import numpy as np
+from scipy.optimize import OptimizeResult
+
+__all__ = ["FloquetResult", "order_exponents", "stability_fields"]
+
+#: Default tolerance on ``|multiplier| - 1`` for :attr:`FloquetResult.stable`.
+STABLE_TOL = 1e-6
+
+
+class FloquetResult(OptimizeResult):
+    """Outcome of :func:`floquet.hill` or :func:`floquet.monodromy`; a dict with attributes.
+
+    Common attributes
+    -----------------
+    method : str
+        ``"hill"`` or ``"monodromy"``.
+    success : bool
+        False when the basis could not be identified, the integration failed, or convergence
+        in the harmonics was requested and not reached; ``message`` says why.
+    message : str
+    exponents : complex ndarray, shape (2n - 2 r,)
+        Basis Floquet exponents (rad/s; ``r`` = ``rigid_body``), ordered by ascending
+        ``|Im|``, positive imaginary part first within a conjugate pair.
+    multipliers : complex ndarray, same shape
+        ``exp(exponents * period)``.
+    frequencies_hz : ndarray, same shape
+        ``|Im(exponent)| / 2 pi`` of the unfolded exponents (Hz).
+    stable : bool
+        All ``|multipliers| <= 1 + stable_tol``.
+    max_growth_rate : float
+        ``max Re(exponents)`` (1/s).
+    period, omega : float
+        Period (s) and fundamental ``2 pi / period`` (rad/s).
+    rigid_body : int
+        Number of rigid-body (zero-exponent Jordan pair) modes detected and kept out of the
+        basis.
+
+    Hill only: ``eigenvalues`` (all Hill eigenvalues, shape (N,)), ``is_basis`` (bool (N,)),
+    ``centroids`` (energy-weighted mean harmonic index of each eigenvector, (N,)),
+    ``harmonics``, ``hill_size``, ``strategy``, ``converged`` (True/False, or None when
+    convergence was not checked), ``convergence`` (list of dicts: harmonics, hill_size,
+    change, seconds), ``edge_energy`` (largest energy fraction of a basis eigenvector on the
+    truncation harmonics +-H).
+
+    Monodromy only: ``monodromy`` (the (2n, 2n) matrix), ``folded_exponents`` (Im in the
+    strip (-w/2, w/2]), ``unreliable`` (bool mask: multiplier below round-off of the largest,
+    i.e. a strongly damped exponent lost by underflow), ``integration`` (details).
+    """
+
+    def __repr__(self) -> str:
+        keys = ["method", "success", "message", "exponents", "frequencies_hz", "stable"]
+        parts = [f"{k}: {self[k]!r}" for k in keys if k in self]
+        return "FloquetResult(\n  " + ",\n  ".join(parts) + "\n)"
+
+    @property
+    def positive_frequencies_hz(self) -> np.ndarray:
+        """One frequency per oscillating mode: those of the exponents with ``Im > 0``, ascending."""
+        ex = np.asarray(self["exponents"])
+        f = np.abs(ex.imag[ex.imag > 0]) / (2 * np.pi)
+        return np.sort(f)
+
+
+def order_exponents(exponents: np.ndarray) -> np.ndarray:
+    """Indices sorting exponents by ``|Im|``, then positive ``Im`` first, then ``Re``."""
+    ex = np.asarray(exponents)
+    return np.lexsort((ex.real, -np.sign(np.round(ex.imag, 12)), np.round(np.abs(ex.imag), 9)))
+
+
+def stability_fields(exponents: np.ndarray, period: float, stable_tol: float = STABLE_TOL) -> dict:
+    """``multipliers``, ``frequencies_hz``, ``stable``, ``max_growth_rate`` of basis exponents."""
+    ex = np.asarray(exponents, dtype=complex)
+    mult = np.exp(ex * period)
+    return {
+        "multipliers": mult,
+        "frequencies_hz": np.abs(ex.imag) / (2 * np.pi),
+        "stable": bool(np.all(np.abs(mult) <= 1.0 + stable_tol)) if ex.size else True,
+        "max_growth_rate": float(ex.real.max()) if ex.size else -np.inf,
+    }
