@@ -1,0 +1,219 @@
+"""Gear-mesh force user functions for Exudyn ``ObjectGenericODE2`` mesh elements.
+
+A mesh element is an ``ObjectGenericODE2`` (zero mass matrix) over the nodes whose coordinates
+the mesh deflection uses.  With ``w`` the weight vector over those coordinates (from
+:mod:`models.geometry`: ``u = rb_A theta_A - rb_B theta_B + l . (d_A - d_B)``) the generalized
+force is ``-w F`` with the mesh force (Eq. 12)
+
+    F = k(p(t)) f(u) + c f(u'),   f from Eqs. 10-11 (half backlash u_c, ratio lambda),
+
+and the mesh phase ``p(t)`` in cycles (``order * motor angle / 2 pi``).
+
+Two implementations:
+
+* :func:`python_mesh_function` -- a Python ``forceUserFunction`` (any stiffness model, any
+  speed profile);
+* :func:`symbolic_mesh_function` -- a C++ function recorded with ``exudyn.symbolic``.  In
+  Exudyn 1.13.6 a symbolic vector argument may have at most 7 entries (see
+  :mod:`models.exudyn_esym_repro`), so the symbolic mesh element acts on a small auxiliary
+  node holding the two partial deflections ``u_A = w_A . q_A`` and ``u_B = w_B . q_B``, tied
+  to the gear coordinates by two linear ``CoordinateVectorConstraint``\\ s
+  (:func:`add_symbolic_mesh`).  Supported there: constant and sinusoidal stiffness at
+  constant speed (the phase is then ``f_mesh t``), backlash, damping.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["python_mesh_function", "symbolic_mesh_function", "add_symbolic_mesh", "MeshLaw"]
+
+
+class MeshLaw:
+    """Mesh force law of one mesh: stiffness model at the phase, damping, backlash.
+
+    Parameters
+    ----------
+    stiffness : object with ``value(p)`` and ``mean``
+        Stiffness model (N/m) of :mod:`models.mesh_stiffness` at phase p in cycles.
+    phase : callable
+        ``phase(t)`` -> mesh phase in cycles at time t (s).
+    damping : float
+        Mesh damping c (N s/m).
+    half_backlash : float
+        u_c (m), >= 0.
+    stiffness_ratio : float
+        lambda in [0, 1].
+    linear : bool
+        Ignore backlash (in-contact linear model).
+    constant : bool
+        Use the mean stiffness (no variation).
+    """
+
+    def __init__(self, stiffness, phase, damping=0.0, half_backlash=0.0, stiffness_ratio=0.0,
+                 linear=False, constant=False):
+        self.stiffness = stiffness
+        self.phase = phase
+        self.c = float(damping)
+        self.uc = float(half_backlash)
+        self.lam = float(stiffness_ratio)
+        self.linear = bool(linear) or self.uc == 0.0
+        self.constant = bool(constant)
+        self.k_mean = float(stiffness.mean)
+
+    def k(self, t: float) -> float:
+        """Mesh stiffness (N/m) at time t."""
+        if self.constant:
+            return self.k_mean
+        return float(self.stiffness.value(self.phase(t)))
+
+    def force(self, t: float, u: float, ud: float) -> float:
+        """Mesh force F (N), compression positive."""
+        k = self.k(t)
+        if self.linear:
+            return k * u + self.c * ud
+        uc, lam = self.uc, self.lam
+        if u > uc:
+            return k * (u - (1.0 - lam) * uc) + self.c * ud
+        if u < -uc:
+            return k * (u + (1.0 - lam) * uc) + self.c * ud
+        return lam * (k * u + self.c * ud)
+
+
+def python_mesh_function(weights, law: MeshLaw):
+    """Python ``forceUserFunction(mbs, t, itemNumber, q, q_t)`` of a mesh GenericODE2.
+
+    Parameters
+    ----------
+    weights : array_like, shape (n_coordinates,)
+        ``u = weights . q`` (m) over all coordinates of the element's nodes.
+    law : MeshLaw
+
+    Returns
+    -------
+    callable
+        Returns the generalized force ``-weights * F`` (list, length n_coordinates).
+    """
+    w = np.asarray(weights, float)
+    nz = np.nonzero(w)[0]
+    wnz = w[nz]
+    n = w.size
+
+    def mesh_force(mbs, t, itemNumber, q, q_t):
+        qa = np.asarray(q)
+        qv = np.asarray(q_t)
+        u = float(wnz @ qa[nz])
+        ud = float(wnz @ qv[nz])
+        F = law.force(t, u, ud)
+        out = np.zeros(n)
+        out[nz] = -F * wnz
+        return out
+
+    return mesh_force
+
+
+def symbolic_mesh_function(mbs, item, law: MeshLaw, mesh_frequency_hz: float,
+                           variation: float = 0.0):
+    """Record a C++ (``exudyn.symbolic``) force function of the 2-coordinate auxiliary node.
+
+    The element's coordinates are ``[u_A, u_B]`` with ``u = u_A + u_B``; the returned force is
+    ``[-F, -F]``.  Stiffness ``k_mean (1 + variation cos(2 pi f_mesh t))``.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+    item : ObjectIndex
+        The mesh ``ObjectGenericODE2`` (on the auxiliary node).
+    law : MeshLaw
+    mesh_frequency_hz : float
+    variation : float
+        Relative stiffness variation (0 for constant).
+
+    Returns
+    -------
+    exudyn.symbolic.UserFunction
+        Keep it alive as long as the system (the builder stores it in ``mbs.variables``).
+    """
+    import exudyn as exu
+
+    esym = exu.symbolic
+    esym.SetRecording(True)
+    try:
+        t = esym.Real("t", 0.0)
+        item_number = esym.Real("itemNumber", 0)
+        q = esym.Vector("q", [0.0, 0.0])
+        q_t = esym.Vector("q_t", [0.0, 0.0])
+        u = q[0] + q[1]
+        ud = q_t[0] + q_t[1]
+        k = esym.Real(law.k_mean)
+        if not law.constant and variation != 0.0:
+            k = law.k_mean * (1.0 + variation * esym.cos(2.0 * math.pi * mesh_frequency_hz * t))
+        c = esym.Real(law.c)
+        if law.linear:
+            F = k * u + c * ud
+        else:
+            uc, lam = esym.Real(law.uc), esym.Real(law.lam)
+            one = esym.Real(1.0)
+            f_pos = k * (u - (one - lam) * uc) + c * ud
+            f_neg = k * (u + (one - lam) * uc) + c * ud
+            f_in = lam * (k * u + c * ud)
+            F = esym.IfThenElse(u > uc, f_pos, esym.IfThenElse(u < -uc, f_neg, f_in))
+        ret = esym.Vector([-F, -F])
+    finally:
+        esym.SetRecording(False)
+    fn = {"functionName": "meshForce", "argList": [mbs, t, item_number, q, q_t],
+          "argTypeList": ["MainSystem", "Real", "Index", "StdVector", "StdVector"],
+          "returnValue": ret, "returnType": "StdVector"}
+    uf = esym.UserFunction()
+    uf.SetUserFunctionFromDict(mbs, fn, "forceUserFunction", item, "None")
+    # the expression tree must live as long as the function: keep these too
+    keep = mbs.variables.setdefault("_symbolic_keep_alive", [])
+    keep.append((t, item_number, q, q_t, ret, fn, uf))
+    return uf
+
+
+def add_symbolic_mesh(mbs, node_a, weights_a, node_b, weights_b, law: MeshLaw,
+                      mesh_frequency_hz: float, variation: float = 0.0):
+    """Mesh element with a C++ force function on an auxiliary 2-coordinate node.
+
+    Adds a ``NodeGenericODE2`` with coordinates ``[u_A, u_B]``, two
+    ``CoordinateVectorConstraint``\\ s ``u_A - w_A . q_A = 0`` and ``u_B - w_B . q_B = 0``, and
+    an ``ObjectGenericODE2`` on the auxiliary node whose symbolic force is ``-F [1, 1]``.  The
+    Lagrange multipliers carry ``-F w_A`` and ``-F w_B`` onto the gear coordinates.
+
+    Parameters
+    ----------
+    node_a, node_b : NodeIndex
+        Nodes of the two gears (or their shafts' modal / torsion nodes).
+    weights_a, weights_b : array_like
+        Weights over all coordinates of ``node_a`` / ``node_b``.
+    law : MeshLaw
+    mesh_frequency_hz, variation : float
+        See :func:`symbolic_mesh_function`.
+
+    Returns
+    -------
+    dict
+        ``node``, ``object``, ``constraints``, ``function``.
+    """
+    import exudyn.itemInterface as eii  # noqa: N813
+
+    aux = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0, 0.0],
+                                          initialCoordinates=[0.0, 0.0],
+                                          initialCoordinates_t=[0.0, 0.0],
+                                          numberOfODE2Coordinates=2))
+    m_aux = mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=aux))
+    cons = []
+    for j, (node, w) in enumerate(((node_a, weights_a), (node_b, weights_b))):
+        m = mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=node))
+        sel = np.zeros((1, 2))
+        sel[0, j] = 1.0
+        cons.append(mbs.AddObject(eii.CoordinateVectorConstraint(
+            markerNumbers=[m_aux, m], scalingMarker0=sel,
+            scalingMarker1=-np.asarray(w, float).reshape(1, -1), offset=[0.0])))
+    obj = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[aux], massMatrix=np.zeros((2, 2))))
+    uf = symbolic_mesh_function(mbs, obj, law, mesh_frequency_hz, variation)
+    mbs.SetObjectParameter(obj, "forceUserFunction", uf)
+    return {"node": aux, "object": obj, "constraints": cons, "function": uf}
