@@ -1,0 +1,62 @@
+"""Small gearbox descriptions for physics tests (plain dicts -> checked Gearbox)."""
+
+from __future__ import annotations
+
+import copy
+
+from models import gearbox_from_dict
+
+STEEL = {"density": 7850.0, "youngs_modulus": 2.1e11, "poissons_ratio": 0.3}
+
+
+def single_pair_dict(
+    *,
+    length=0.2,
+    diameter=0.03,
+    bearing_k=1e8,
+    bearings=(0.02, 0.18),
+    gear_pos=0.1,
+    teeth=(20, 40),
+    module=0.003,
+    mesh_k=2e8,
+    coupling_k=1000.0,
+    inertia=(0.01, 0.02),
+    load_torque=0.0,
+    gear_props=None,
+) -> dict:
+    """A single spur pair: motor -> shaft a (gear 'p') -> mesh -> shaft b (gear 'g') -> load."""
+    d = {
+        "name": "single pair",
+        "operating": {"speed_rpm": 1200.0},
+        "motor": {"inertia": inertia[0], "shaft": "a", "position": 0.0,
+                  "coupling_stiffness": coupling_k},
+        "load": {"inertia": inertia[1], "shaft": "b", "position": length,
+                 "coupling_stiffness": coupling_k, "torque": load_torque},
+        "shafts": [
+            {"name": "a", "length": length, "diameter": diameter, **STEEL},
+            {"name": "b", "length": length, "diameter": diameter, **STEEL},
+        ],
+        "bearings": [
+            {"shaft": s, "position": x, "stiffness_y": bearing_k, "stiffness_z": bearing_k}
+            for s in ("a", "b")
+            for x in bearings
+        ],
+        "gears": [
+            {"name": "p", "shaft": "a", "position": gear_pos, "teeth": teeth[0],
+             "module": module, "face_width": 0.02, "pressure_angle_deg": 20.0},
+            {"name": "g", "shaft": "b", "position": gear_pos, "teeth": teeth[1],
+             "module": module, "face_width": 0.02, "pressure_angle_deg": 20.0},
+        ],
+        "meshes": [
+            {"name": "m", "driver": "p", "driven": "g",
+             "stiffness": {"model": "constant", "mean": mesh_k}},
+        ],
+    }
+    if gear_props:
+        for g, props in zip(d["gears"], gear_props, strict=True):
+            g.update(props)
+    return copy.deepcopy(d)
+
+
+def single_pair(**kw):
+    return gearbox_from_dict(single_pair_dict(**kw))
