@@ -737,8 +737,8 @@ def with_value(gb: Gearbox, path: str, value) -> Gearbox:
             if isinstance(key, str):
                 names = [item.get("name") for item in node]
                 if key not in names:
-                    raise DescriptionError(path, value,
-                                           f"a known item name at {key!r} ({', '.join(map(str, names))})")
+                    known = ", ".join(map(str, names))
+                    raise DescriptionError(path, value, f"a known item name at {key!r} ({known})")
                 key = names.index(key)
             if not 0 <= key < len(node):
                 raise DescriptionError(path, value, f"an index below {len(node)}")

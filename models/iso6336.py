@@ -11,8 +11,6 @@ The load correction for F_t/b < 100 N/mm is not applied (stated in the result).
 
 from __future__ import annotations
 
-import math
-
 __all__ = ["single_pair_stiffness", "mesh_stiffness_iso"]
 
 

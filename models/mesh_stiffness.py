@@ -142,6 +142,7 @@ def make_stiffness(spec, mean: float, contact_ratio: float):
         return SinusoidalStiffness(mean, spec.variation)
     if spec.model == "rectangular":
         if spec.low is not None:
-            return RectangularStiffness(spec.low, spec.high, contact_ratio - math.floor(contact_ratio))
+            duty = contact_ratio - math.floor(contact_ratio)
+            return RectangularStiffness(spec.low, spec.high, duty)
         return RectangularStiffness.from_contact_ratio(mean, contact_ratio)
     return TabulatedStiffness(tuple(spec.samples))

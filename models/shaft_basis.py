@@ -74,7 +74,6 @@ def _relief_force(a: float, s: np.ndarray, d: int) -> np.ndarray:
     equilibrated by the uniform and linear inertia-relief loads; d-th derivative."""
     g = 12 * (0.5 - a)
     r = np.maximum(s - a, 0.0)
-    h = (s > a).astype(float)
     if d == 0:
         return r**3 / 6 - s**4 / 24 + g * (s**5 / 120 - s**4 / 48)
     if d == 1:

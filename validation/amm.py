@@ -152,7 +152,8 @@ class AMMModel:
             for m, c in enumerate(coef):
                 if c == 0:
                     continue
-                pairs = [(int(m * h), c)] if m == 0 else [(int(m * h), c), (-int(m * h), np.conj(c))]
+                j = int(m * h)
+                pairs = [(j, c)] if m == 0 else [(j, c), (-j, np.conj(c))]
                 for j, cj in pairs:
                     out[j] = out.get(j, 0) + cj * ww
         return {j: out[j] for j in sorted(out)}
