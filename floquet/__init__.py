@@ -7,25 +7,62 @@ commensurate excitations (:func:`common_fundamental`).
 """
 
 from .errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
-from .exudyn import from_exudyn
 from .hill import HillOperator, hill, hill_operator, match_exponents
+from .monodromy import fold_exponents, monodromy, monodromy_matrix, unfold_exponents
+from .period import common_fundamental, gear_train_frequencies, harmonic_numbers
+from .response import ResponseResult, floquet_response
 from .result import FloquetResult
-from .selection import STRATEGIES, register_strategy
+from .rigid import RigidBodySplit, split_rigid_body
+from .selection import STRATEGIES, HillModes, register_strategy
+from .stability import (
+    CampbellResult,
+    campbell,
+    is_stable,
+    max_growth_rate,
+    scale_variation,
+    stability_map,
+)
 from .system import PeriodicSystem, Piece
 
 __all__ = [
     "STRATEGIES",
+    "CampbellResult",
     "FloquetInputError",
     "FloquetResult",
+    "HillModes",
     "HillOperator",
     "IncommensurateError",
     "PeriodError",
     "PeriodicSystem",
     "Piece",
+    "ResponseResult",
+    "RigidBodySplit",
     "ShapeError",
-    "from_exudyn",
+    "campbell",
+    "common_fundamental",
+    "floquet_response",
+    "fold_exponents",
+    "gear_train_frequencies",
+    "harmonic_numbers",
     "hill",
     "hill_operator",
+    "is_stable",
     "match_exponents",
+    "max_growth_rate",
+    "monodromy",
+    "monodromy_matrix",
     "register_strategy",
+    "scale_variation",
+    "split_rigid_body",
+    "stability_map",
+    "unfold_exponents",
 ]
+
+
+def __getattr__(name):
+    # from_exudyn lives in floquet.exudyn (imports Exudyn lazily, inside the function)
+    if name == "from_exudyn":
+        from .exudyn import from_exudyn
+
+        return from_exudyn
+    raise AttributeError(f"module 'floquet' has no attribute {name!r}")

@@ -77,7 +77,7 @@ def _A_of_t(st: _ScaledState):
     sysm = st.system
     if sysm.K_function is not None or sysm.C_function is not None:
         def A(t):
-            return st.block(sysm.K(t), sysm.C(t))
+            return st.block(sysm.K_at(t), sysm.C_at(t))
         return A
     idx = sorted(set(sysm.K_harmonics) | set(sysm.C_harmonics))
     blocks = np.array([st.block(sysm.K_harmonic(j), sysm.C_harmonic(j), eye=(j == 0))
@@ -279,14 +279,18 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
     else:
         if isinstance(unfold, str):
             if unfold != "mean":
-                raise ValueError(f"unfold: expected 'mean', None, a result or exponents, got {unfold!r}")
+                raise ValueError(
+                    f"unfold: expected 'mean', None, a result or exponents, got {unfold!r}"
+                )
             ref = np.linalg.eigvals(_mean_block(st))
         elif isinstance(unfold, FloquetResult):
             ref = np.asarray(unfold.get("unfolded_exponents", unfold["exponents"]))
         else:
             ref = np.asarray(unfold, dtype=complex)
         if ref.size < folded.size:
-            raise ValueError(f"unfold: {ref.size} reference exponents for {folded.size} multipliers")
+            raise ValueError(
+                f"unfold: {ref.size} reference exponents for {folded.size} multipliers"
+            )
         good = np.isfinite(folded) & ~unreliable
         ex = folded.copy()
         if good.any():

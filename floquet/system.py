@@ -341,7 +341,9 @@ class PeriodicSystem:
         try:
             C_arr = np.asarray(C, dtype=float)
         except (TypeError, ValueError):
-            raise ShapeError("C", "expected an (n, n) array or one (n, n) array per piece") from None
+            raise ShapeError(
+                "C", "expected an (n, n) array or one (n, n) array per piece"
+            ) from None
         if C_arr.ndim == 3:
             if C_arr.shape[0] != m:
                 raise ShapeError(
@@ -438,11 +440,11 @@ class PeriodicSystem:
         idx = set(self.K_harmonics) | set(self.C_harmonics)
         return sorted(j for j in idx if abs(j) <= H)
 
-    def K(self, t) -> np.ndarray:
+    def K_at(self, t) -> np.ndarray:
         """Stiffness at time ``t`` (s), real (n, n)."""
         return self._evaluate(t, "K")
 
-    def C(self, t) -> np.ndarray:
+    def C_at(self, t) -> np.ndarray:
         """Damping at time ``t`` (s), real (n, n)."""
         return self._evaluate(t, "C")
 
@@ -468,8 +470,8 @@ class PeriodicSystem:
         n = self.n
         A = np.zeros((2 * n, 2 * n))
         A[:n, n:] = np.eye(n)
-        A[n:, :n] = -np.linalg.solve(self.M, self.K(t))
-        A[n:, n:] = -np.linalg.solve(self.M, self.C(t))
+        A[n:, :n] = -np.linalg.solve(self.M, self.K_at(t))
+        A[n:, n:] = -np.linalg.solve(self.M, self.C_at(t))
         return A
 
     def mean(self) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
