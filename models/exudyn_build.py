@@ -1,0 +1,750 @@
+"""Build a gearbox description into an Exudyn ``MainSystem``; analyses on top of it.
+
+:func:`build_exudyn_gearbox` adds the whole gearbox to an existing system and returns an
+:class:`ExudynGearbox` handle.  Two shaft models:
+
+``"beam"``   every shaft a chain of ``ObjectBeamGeometricallyExact`` elements on
+             ``NodeRigidBodyRxyz`` nodes (nodes at gears, bearings, motor and load); gears are
+             ``ObjectRigidBody`` items sharing their node (mass, polar and diametral inertia);
+             torsion, bending in Y and Z, shear and axial stiffness come from the beam; the
+             axial coordinate of each shaft's first bearing node is held; bearings are
+             ``CartesianSpringDamper``\\ s to ground; motor and load are 1-coordinate rotors
+             coupled to their shaft node's x rotation by ``CoordinateSpringDamper``\\ s.
+``"modal"``  the AMM structure in Exudyn items: one ``NodeGenericODE2`` per torsional DOF
+             (motor, gears, load; lumped shaft torsion of :func:`models.derived.torsion_springs`
+             as ``CoordinateSpringDamper``\\ s), and per shaft one ``NodeGenericODE2`` with the
+             Ritz coordinates of both bending planes (``ObjectGenericODE2`` with the shaft's
+             modal mass and stiffness; the default basis is the AMM one of
+             :mod:`models.shaft_basis`); gears add their mass and diametral inertia through
+             mode-shape rows, bearings their stiffness and damping.
+
+Coordinates are vibrations about the nominal rigid rotation (the shafts do not spin); the mesh
+phase is ``order * motor angle / 2 pi``.  Torsional vibration angles are reported in each
+gear's own nominal rotation sense.  Units: m, kg, N, s, rad.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .derived import (
+    gear_mass,
+    mesh_damping,
+    mesh_stiffness_model,
+    torsion_springs,
+    torsional_dofs,
+    torsional_inertias,
+)
+from .description import Gearbox
+from .exudyn_mesh import MeshLaw, add_symbolic_mesh, python_mesh_function
+from .exudyn_shafts import add_beam_shaft
+from .geometry import (
+    fundamental_hz,
+    mesh_frequencies_hz,
+    mesh_geometry,
+    mesh_orders,
+    rotation_senses,
+    shaft_centres,
+    shaft_speed_ratios,
+)
+from .shaft_basis import make_shaft_basis
+
+__all__ = [
+    "ExudynGearbox",
+    "build_exudyn_gearbox",
+    "exudyn_natural_frequencies",
+    "exudyn_periodic_system",
+    "simulate_exudyn",
+]
+
+SHAFT_MODELS = ("beam", "modal")
+MESH_FUNCTIONS = ("python", "symbolic", "linear")
+
+
+@dataclass
+class ExudynGearbox:
+    """Handle of a gearbox built into an Exudyn system.
+
+    Linear output rows are stored as lists of ``(node, coordinate, weight)`` terms and turned
+    into dense rows over the system's ODE2 coordinates after ``mbs.Assemble()``
+    (:meth:`row`).
+
+    Attributes
+    ----------
+    mbs : exudyn.MainSystem
+    gearbox : Gearbox
+    model : {"beam", "modal"}
+    dofs : dict
+        Named scalar DOFs -> (node, coordinate): ``theta.<motor|gear|load>`` (vibration angle
+        in the nominal sense, rad) and, for the beam model, ``<gear>.y`` / ``<gear>.z`` (m).
+    gear_nodes : dict
+        Gear name -> node (beam: its ``NodeRigidBodyRxyz``; modal: the torsion node).
+    shaft_nodes : dict
+        Shaft name -> list of nodes (beam) or [modal node] (modal).
+    mesh_objects : list
+        Mesh element object numbers.
+    mesh_terms : list of list
+        Per mesh the deflection ``u`` as (node, coordinate, weight) terms.
+    mesh_laws : list of MeshLaw
+    gear_translation_terms : dict
+        Gear -> ([y terms], [z terms]).
+    bearing_terms : list
+        Per bearing ([y terms], [z terms], (k_y, k_z), (c_y, c_z)).
+    sensors : dict
+        Sensor name -> sensor number (node coordinate sensors feeding :meth:`outputs`).
+    constrained : list
+        (node, coordinate) held by ``CoordinateConstraint``.
+    mesh_frequencies_hz : dict
+    fundamental_hz : float
+    """
+
+    mbs: object
+    gearbox: Gearbox
+    model: str
+    dofs: dict = field(default_factory=dict)
+    gear_nodes: dict = field(default_factory=dict)
+    shaft_nodes: dict = field(default_factory=dict)
+    mesh_objects: list = field(default_factory=list)
+    mesh_terms: list = field(default_factory=list)
+    mesh_laws: list = field(default_factory=list)
+    gear_translation_terms: dict = field(default_factory=dict)
+    bearing_terms: list = field(default_factory=list)
+    sensors: dict = field(default_factory=dict)
+    sensor_nodes: list = field(default_factory=list)
+    constrained: list = field(default_factory=list)
+    mesh_frequencies_hz: dict = field(default_factory=dict)
+    fundamental_hz: float = 0.0
+    speed_rpm: float = 0.0
+    info: dict = field(default_factory=dict)
+
+    @property
+    def period(self) -> float:
+        """Common period (s) of the mesh stiffness variation."""
+        return 1.0 / self.fundamental_hz
+
+    def coordinate(self, node, coordinate: int = 0) -> int:
+        """Global ODE2 index of a node coordinate (system must be assembled)."""
+        return int(self.mbs.GetNodeODE2Index(node)) + int(coordinate)
+
+    def dof_index(self, name: str) -> int:
+        """Global ODE2 index of a named DOF (see ``dofs``)."""
+        node, c = self.dofs[name][:2]
+        return self.coordinate(node, c)
+
+    def row(self, terms) -> np.ndarray:
+        """Dense row (n_ode2,) of a linear output given as (node, coordinate, weight) terms."""
+        r = np.zeros(int(self.mbs.systemData.ODE2Size()))
+        for node, c, w in terms:
+            r[self.coordinate(node, c)] += w
+        return r
+
+    def constrained_coordinates(self) -> list[int]:
+        """Global ODE2 indices held by constraints (motor angle, axial restraints)."""
+        return sorted(self.coordinate(n, c) for n, c in self.constrained)
+
+    def mesh_deflection_rows(self) -> np.ndarray:
+        """(n_mesh, n_ode2): u = rows @ q (m)."""
+        return np.array([self.row(t) for t in self.mesh_terms])
+
+    def mesh_deflections(self, q=None) -> np.ndarray:
+        """Mesh deflections (m) at the current (or given) coordinates."""
+        q = self.mbs.systemData.GetODE2Coordinates() if q is None else q
+        return self.mesh_deflection_rows() @ np.asarray(q)
+
+    def bearing_forces(self, q=None, q_t=None) -> np.ndarray:
+        """(n_bearing, 2) forces (N, Y and Z) the bearings transmit to the housing."""
+        sd = self.mbs.systemData
+        q = sd.GetODE2Coordinates() if q is None else q
+        q_t = sd.GetODE2Coordinates_t() if q_t is None else q_t
+        out = []
+        for ty, tz, k, c in self.bearing_terms:
+            d = np.array([self.row(ty) @ q, self.row(tz) @ q])
+            v = np.array([self.row(ty) @ q_t, self.row(tz) @ q_t])
+            out.append(np.asarray(k) * d + np.asarray(c) * v)
+        return np.array(out)
+
+    def outputs(self) -> dict:
+        """Time series from the stored node sensors (after ``SolveDynamic``).
+
+        Returns
+        -------
+        dict
+            ``t`` (n_t,) s; ``gear_angular_velocity`` {gear: (n_t,) rad/s, nominal sense};
+            ``gear_translation`` {gear: (n_t, 2) m}; ``mesh_deflection`` and ``mesh_force``
+            {mesh: (n_t,)} in m and N; ``bearing_force`` {bearing name: (n_t, 2) N}.
+        """
+        n = int(self.mbs.systemData.ODE2Size())
+        t = None
+        Q = V = None
+        for node in self.sensor_nodes:
+            dq = self.mbs.GetSensorStoredData(self.sensors[f"q.{node}"])
+            dv = self.mbs.GetSensorStoredData(self.sensors[f"v.{node}"])
+            if t is None:
+                t = dq[:, 0]
+                Q = np.zeros((len(t), n))
+                V = np.zeros((len(t), n))
+            i0 = self.coordinate(node, 0)
+            Q[:, i0:i0 + dq.shape[1] - 1] = dq[:, 1:]
+            V[:, i0:i0 + dv.shape[1] - 1] = dv[:, 1:]
+        gb = self.gearbox
+        out = {"t": t, "gear_angular_velocity": {}, "gear_translation": {},
+               "mesh_deflection": {}, "mesh_force": {}, "bearing_force": {}}
+        for g in gb.gears:
+            node, c, s = self.dofs[f"theta.{g.name}"]
+            out["gear_angular_velocity"][g.name] = s * V[:, self.coordinate(node, c)]
+            ty, tz = self.gear_translation_terms[g.name]
+            out["gear_translation"][g.name] = np.stack([Q @ self.row(ty), Q @ self.row(tz)], 1)
+        for m, terms, law in zip(gb.meshes, self.mesh_terms, self.mesh_laws, strict=True):
+            r = self.row(terms)
+            u, ud = Q @ r, V @ r
+            out["mesh_deflection"][m.name] = u
+            out["mesh_force"][m.name] = np.array(
+                [law.force(ti, ui, vi) for ti, ui, vi in zip(t, u, ud, strict=True)])
+        for i, (ty, tz, k, c) in enumerate(self.bearing_terms):
+            ry, rz = self.row(ty), self.row(tz)
+            f = np.stack([k[0] * (Q @ ry) + c[0] * (V @ ry), k[1] * (Q @ rz) + c[1] * (V @ rz)],
+                         1)
+            out["bearing_force"][gb.bearings[i].name or f"bearing{i}"] = f
+        return out
+
+
+# --------------------------------------------------------------------------- helpers
+def _phase_function(gb: Gearbox, order: float, speed_rpm: float):
+    """Mesh phase (cycles) at time t: order * motor angle / 2 pi."""
+    prof = gb.operating.profile
+    if prof is None:
+        f = order * speed_rpm / 60.0
+        return lambda t: f * t
+    return lambda t: order * float(prof.angle(t)) / (2 * math.pi)
+
+
+def _add_rotor(mbs, eii, inertia):
+    n = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0], initialCoordinates=[0.0],
+                                        initialCoordinates_t=[0.0], numberOfODE2Coordinates=1))
+    mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[n], massMatrix=np.array([[inertia]])))
+    return n
+
+
+def _coord_spring(mbs, eii, na, ca, nb, cb, k, c):
+    ma = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=na, coordinate=ca))
+    mb = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=nb, coordinate=cb))
+    return mbs.AddObject(eii.CoordinateSpringDamper(markerNumbers=[ma, mb], stiffness=k,
+                                                    damping=c))
+
+
+def _hold(mbs, eii, handle, node, coord):
+    ground = handle.info.setdefault("ground_node", mbs.AddNode(eii.NodePointGround()))
+    mg = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=ground, coordinate=0))
+    mn = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=coord))
+    mbs.AddObject(eii.CoordinateConstraint(markerNumbers=[mg, mn]))
+    handle.constrained.append((node, coord))
+
+
+def _merge_terms(terms):
+    acc = {}
+    for n, c, w in terms:
+        acc[(n, c)] = acc.get((n, c), 0.0) + w
+    return [(n, c, w) for (n, c), w in acc.items() if w != 0.0]
+
+
+# --------------------------------------------------------------------------- builder
+def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
+                         elements_per_shaft: int = 16, modes_per_plane: int = 3,
+                         basis: str = "modes", mesh_function: str = "python",
+                         linear_mesh: bool = False, constant_mesh_stiffness: bool = False,
+                         drive: str | None = None, speed_rpm: float | None = None,
+                         sensor_rate_hz: float = 20000.0, sensors: bool = True,
+                         shear_correction: float | None = None) -> ExudynGearbox:
+    """Add a gearbox to an Exudyn ``MainSystem``.
+
+    Parameters
+    ----------
+    mbs : exudyn.MainSystem
+        Target system (other items may already be there; ``Assemble`` is left to the caller).
+    gearbox : Gearbox
+        Description (:mod:`models.description`).
+    shafts : {"beam", "modal"}
+        Shaft model (module docstring).
+    elements_per_shaft : int
+        Beam elements per shaft (target; nodes are forced at attachment points).
+    modes_per_plane : int
+        Ritz functions per shaft and bending plane (modal model).
+    basis : {"modes", "elastic", "enriched"}
+        Ritz basis kind (:func:`models.shaft_basis.make_shaft_basis`).
+    mesh_function : {"python", "symbolic", "linear"}
+        Mesh force: Python user function, C++ symbolic function (auxiliary-node route; constant
+        or sinusoidal stiffness at constant speed), or ``"linear"``: constant linear spring-
+        dampers with the mean stiffness as GenericODE2 matrices (no user function; the engine's
+        cost floor).
+    linear_mesh : bool
+        Ignore backlash (linear in-contact mesh; for linearization and eigenvalues).
+    constant_mesh_stiffness : bool
+        Use the mean mesh stiffness.
+    drive : {"speed", "torque"}, optional
+        Motor at prescribed speed (vibration angle held at 0) or torque driven (balancing the
+        load torque); default the description's ``motor.drive``.
+    speed_rpm : float, optional
+        Motor speed; default the description's operating speed.
+    sensor_rate_hz : float
+        Sensor storage rate (Hz); set ``sim.solution.sensors.writePeriod`` accordingly
+        (:func:`simulate_exudyn` does).
+    sensors : bool
+        Add node-coordinate sensors (``storeInternal``) for :meth:`ExudynGearbox.outputs`.
+    shear_correction : float, optional
+        Beam shear correction factor (default Cowper's).
+
+    Returns
+    -------
+    ExudynGearbox
+    """
+    import exudyn as exu
+    import exudyn.itemInterface as eii  # noqa: N813
+
+    if shafts not in SHAFT_MODELS:
+        raise ValueError(f"shafts = {shafts!r}: expected one of {', '.join(SHAFT_MODELS)}")
+    if mesh_function not in MESH_FUNCTIONS:
+        raise ValueError(f"mesh_function = {mesh_function!r}: expected one of "
+                         f"{', '.join(MESH_FUNCTIONS)}")
+    gb = gearbox
+    drive = gb.motor.drive if drive is None else drive
+    if drive not in ("speed", "torque"):
+        raise ValueError(f"drive = {drive!r}: expected 'speed' or 'torque'")
+    speed = gb.operating.speed_rpm if speed_rpm is None else float(speed_rpm)
+    h = ExudynGearbox(mbs=mbs, gearbox=gb, model=shafts, speed_rpm=speed)
+    h.mesh_frequencies_hz = mesh_frequencies_hz(gb, speed)
+    h.fundamental_hz = fundamental_hz(gb, speed)
+    senses = rotation_senses(gb)
+    centres = shaft_centres(gb)
+
+    if shafts == "beam":
+        _build_beam(mbs, eii, h, elements_per_shaft, senses, centres, shear_correction)
+    else:
+        _build_modal(mbs, eii, h, modes_per_plane, basis)
+
+    # drive and load
+    mnode, mc = h.dofs["theta.motor"][:2]
+    lnode, lc, lsense = h.dofs["theta.load"]
+    ratio = float(shaft_speed_ratios(gb)[gb.load.shaft])
+    if gb.load.torque != 0.0:
+        m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=lnode, coordinate=lc))
+        mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=-lsense * gb.load.torque))
+    if drive == "speed":
+        _hold(mbs, eii, h, mnode, mc)
+    elif gb.load.torque != 0.0:
+        m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=mnode, coordinate=mc))
+        msense = h.dofs["theta.motor"][2]
+        mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=msense * gb.load.torque * ratio))
+
+    # meshes
+    geos = mesh_geometry(gb)
+    orders = mesh_orders(gb)
+    for i, (mesh, geo) in enumerate(zip(gb.meshes, geos, strict=True)):
+        model = mesh_stiffness_model(gb, i)
+        law = MeshLaw(model, _phase_function(gb, float(orders[mesh.name]), speed),
+                      damping=mesh_damping(gb, i), half_backlash=mesh.backlash / 2,
+                      stiffness_ratio=mesh.stiffness_ratio,
+                      linear=linear_mesh or mesh_function == "linear",
+                      constant=constant_mesh_stiffness or mesh_function == "linear")
+        terms_a, terms_b = h.info["mesh_side_terms"](geo)
+        terms = _merge_terms(terms_a + terms_b)
+        h.mesh_terms.append(terms)
+        h.mesh_laws.append(law)
+        nodes = sorted({n for n, _, _ in terms}, key=int)
+        sizes = {n: h.info["node_size"][n] for n in nodes}
+        offs, o = {}, 0
+        for n in nodes:
+            offs[n] = o
+            o += sizes[n]
+        w = np.zeros(o)
+        for n, c, wt in terms:
+            w[offs[n] + c] += wt
+        if mesh_function == "linear":
+            obj = mbs.AddObject(eii.ObjectGenericODE2(
+                nodeNumbers=nodes, massMatrix=np.zeros((o, o)),
+                stiffnessMatrix=law.k_mean * np.outer(w, w),
+                dampingMatrix=law.c * np.outer(w, w)))
+        elif mesh_function == "python":
+            obj = mbs.AddObject(eii.ObjectGenericODE2(
+                nodeNumbers=nodes, massMatrix=np.zeros((o, o)),
+                forceUserFunction=python_mesh_function(w, law)))
+        else:
+            variation = _symbolic_variation(mesh, gb, law)
+            side = []
+            for tset in (terms_a, terms_b):
+                tset = _merge_terms(tset)
+                ns = sorted({n for n, _, _ in tset}, key=int)
+                if len(ns) != 1:
+                    raise NotImplementedError("symbolic mesh: each side on one node")
+                wv = np.zeros(h.info["node_size"][ns[0]])
+                for _, c, wt in tset:
+                    wv[c] += wt
+                side.append((ns[0], wv))
+            res = add_symbolic_mesh(mbs, side[0][0], side[0][1], side[1][0], side[1][1], law,
+                                    h.mesh_frequencies_hz[mesh.name], variation)
+            obj = res["object"]
+            h.info.setdefault("symbolic", []).append(res)
+        h.mesh_objects.append(obj)
+
+    if sensors:
+        period = 1.0 / float(sensor_rate_hz)
+        for node in h.sensor_nodes:
+            for key, var in (("q", exu.OutputVariableType.Coordinates),
+                             ("v", exu.OutputVariableType.Coordinates_t)):
+                h.sensors[f"{key}.{node}"] = mbs.AddSensor(eii.SensorNode(
+                    nodeNumber=node, storeInternal=True, outputVariableType=var,
+                    writeToFile=False))
+        h.info["sensor_period"] = period
+    return h
+
+
+def _symbolic_variation(mesh, gb, law):
+    if law.constant or mesh.stiffness.model == "constant":
+        return 0.0
+    if mesh.stiffness.model != "sinusoidal" or gb.operating.profile is not None:
+        raise NotImplementedError(
+            f"mesh_function='symbolic' supports constant or sinusoidal stiffness at constant "
+            f"speed; mesh {mesh.name!r} has {mesh.stiffness.model!r}"
+            + (" under a speed profile" if gb.operating.profile is not None else ""))
+    return float(mesh.stiffness.variation)
+
+
+def _build_beam(mbs, eii, h, elements, senses, centres, shear_correction):
+    gb = h.gearbox
+    ground = mbs.AddObject(eii.ObjectGround())
+    h.info["node_size"] = {}
+    beams = {}
+    for s in gb.shafts:
+        pts = [g.position for g in gb.gears if g.shaft == s.name]
+        pts += [b.position for b in gb.bearings if b.shaft == s.name]
+        if gb.motor.shaft == s.name:
+            pts.append(gb.motor.position)
+        if gb.load.shaft == s.name:
+            pts.append(gb.load.position)
+        yz = centres[s.name]
+        tors_damp = s.torsional_damping * s.length
+        b = add_beam_shaft(mbs, s, pts, elements, origin=(0.0, yz[0], yz[1]),
+                           shear_correction=shear_correction)
+        if tors_damp > 0.0:
+            # torsional damping (N m^2 s / rad) of the section, about the lumped value per
+            # shaft length; bending/axial undamped (bearings damp)
+            sec = b.info["section"]
+            D = np.zeros((6, 6))
+            D[3, 3] = tors_damp
+            sec.dampingMatrix = D
+            for e in b.elements:
+                mbs.SetObjectParameter(e, "sectionData", sec)
+        beams[s.name] = b
+        h.shaft_nodes[s.name] = list(b.nodes)
+        for n in b.nodes:
+            h.info["node_size"][n] = 6
+        h.sensor_nodes.extend(b.nodes)
+    h.info["beams"] = beams
+    # gears: rigid bodies sharing the beam node
+    for g in gb.gears:
+        b = beams[g.shaft]
+        node = b.node_at(g.position)
+        gm = gear_mass(gb, g.name)
+        mbs.AddObject(eii.ObjectRigidBody(nodeNumber=node, mass=gm.mass,
+                                          inertia=[gm.polar_inertia, gm.diametral_inertia,
+                                                   gm.diametral_inertia, 0.0, 0.0, 0.0]))
+        s = senses[g.shaft]
+        h.gear_nodes[g.name] = node
+        h.dofs[f"theta.{g.name}"] = (node, 3, s)
+        h.dofs[f"{g.name}.y"] = (node, 1, 1)
+        h.dofs[f"{g.name}.z"] = (node, 2, 1)
+        h.gear_translation_terms[g.name] = ([(node, 1, 1.0)], [(node, 2, 1.0)])
+    # bearings; axial restraint at each shaft's first bearing
+    held = set()
+    for b in gb.bearings:
+        node = beams[b.shaft].node_at(b.position)
+        bs = beams[b.shaft]
+        pos = bs.origin + np.array([b.position, 0.0, 0.0])
+        mg = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(pos)))
+        mn = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=node))
+        mbs.AddObject(eii.CartesianSpringDamper(
+            markerNumbers=[mg, mn], stiffness=[0.0, b.stiffness_y, b.stiffness_z],
+            damping=[0.0, b.damping_y, b.damping_z]))
+        if b.shaft not in held:
+            _hold(mbs, eii, h, node, 0)
+            held.add(b.shaft)
+        h.bearing_terms.append(([(node, 1, 1.0)], [(node, 2, 1.0)],
+                                (b.stiffness_y, b.stiffness_z), (b.damping_y, b.damping_z)))
+    # motor and load rotors (coordinate = physical rotation about +x)
+    for key, part in (("motor", gb.motor), ("load", gb.load)):
+        rn = _add_rotor(mbs, eii, part.inertia)
+        h.info["node_size"][rn] = 1
+        node = beams[part.shaft].node_at(part.position)
+        _coord_spring(mbs, eii, rn, 0, node, 3, part.coupling_stiffness, part.coupling_damping)
+        h.dofs[f"theta.{key}"] = (rn, 0, senses[part.shaft])
+        h.sensor_nodes.append(rn)
+
+    def side_terms(geo):
+        la = geo.line_of_action
+        na, nb = h.gear_nodes[geo.driver], h.gear_nodes[geo.driven]
+        ta = [(na, 3, geo.sense_driver * geo.base_radius_driver), (na, 1, la[0]),
+              (na, 2, la[1])]
+        tb = [(nb, 3, -geo.sense_driven * geo.base_radius_driven), (nb, 1, -la[0]),
+              (nb, 2, -la[1])]
+        return ta, tb
+
+    h.info["mesh_side_terms"] = side_terms
+
+
+def _build_modal(mbs, eii, h, modes_per_plane, basis):
+    gb = h.gearbox
+    h.info["node_size"] = {}
+    # torsion: one node per torsional DOF, coordinate = angle in the nominal sense
+    inertia = torsional_inertias(gb)
+    tnode = {}
+    for name in torsional_dofs(gb):
+        n = _add_rotor(mbs, eii, inertia[name])
+        tnode[name] = n
+        h.info["node_size"][n] = 1
+        h.dofs[f"theta.{name}"] = (n, 0, 1)
+        h.sensor_nodes.append(n)
+    for sp in torsion_springs(gb):
+        _coord_spring(mbs, eii, tnode[sp.a], 0, tnode[sp.b], 0, sp.stiffness, sp.damping)
+    # bending: one node per shaft with [y-plane coords, z-plane coords]
+    bases, snode = {}, {}
+    for s in gb.shafts:
+        pts = [g.position for g in gb.gears if g.shaft == s.name]
+        pts += [b.position for b in gb.bearings if b.shaft == s.name]
+        B = make_shaft_basis(s.length, modes_per_plane, basis, pts)
+        bases[s.name] = B
+        nf = B.n_functions
+        x, w = B.quadrature()
+        phi, dphi, ddphi = (B.evaluate(x, d) for d in range(3))
+        Ms = (s.density * s.area * phi.T @ (w[:, None] * phi)
+              + s.density * s.second_moment * dphi.T @ (w[:, None] * dphi))
+        Ks = s.youngs_modulus * s.second_moment * ddphi.T @ (w[:, None] * ddphi)
+        Z = np.zeros((nf, nf))
+        n = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0] * 2 * nf,
+                                            initialCoordinates=[0.0] * 2 * nf,
+                                            initialCoordinates_t=[0.0] * 2 * nf,
+                                            numberOfODE2Coordinates=2 * nf))
+        snode[s.name] = n
+        h.info["node_size"][n] = 2 * nf
+        h.shaft_nodes[s.name] = [n]
+        h.sensor_nodes.append(n)
+        mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[n], massMatrix=np.block([[Ms, Z],
+                                                                                 [Z, Ms]]),
+                                            stiffnessMatrix=np.block([[Ks, Z], [Z, Ks]])))
+    h.info["bases"] = bases
+    h.info["shaft_modal_nodes"] = snode
+
+    def rows(shaft, x, d=0):
+        B = bases[shaft]
+        p = B.evaluate(np.array([x]), d)[0]
+        nf = B.n_functions
+        n = snode[shaft]
+        return ([(n, k, float(p[k])) for k in range(nf)],
+                [(n, nf + k, float(p[k])) for k in range(nf)])
+
+    for g in gb.gears:
+        B = bases[g.shaft]
+        nf = B.n_functions
+        p0 = B.evaluate(np.array([g.position]), 0)[0]
+        p1 = B.evaluate(np.array([g.position]), 1)[0]
+        gm = gear_mass(gb, g.name)
+        Mg = gm.mass * np.outer(p0, p0) + gm.diametral_inertia * np.outer(p1, p1)
+        Z = np.zeros((nf, nf))
+        # the gear's rigid body (mass, tilt inertia) seen through the mode-shape rows
+        mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[snode[g.shaft]],
+                                            massMatrix=np.block([[Mg, Z], [Z, Mg]])))
+        h.gear_nodes[g.name] = tnode[g.name]
+        h.gear_translation_terms[g.name] = rows(g.shaft, g.position)
+    for b in gb.bearings:
+        B = bases[b.shaft]
+        nf = B.n_functions
+        p0 = B.evaluate(np.array([b.position]), 0)[0]
+        P = np.outer(p0, p0)
+        Z = np.zeros((nf, nf))
+        mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=[snode[b.shaft]], massMatrix=np.zeros((2 * nf, 2 * nf)),
+            stiffnessMatrix=np.block([[b.stiffness_y * P, Z], [Z, b.stiffness_z * P]]),
+            dampingMatrix=np.block([[b.damping_y * P, Z], [Z, b.damping_z * P]])))
+        ty, tz = rows(b.shaft, b.position)
+        h.bearing_terms.append((ty, tz, (b.stiffness_y, b.stiffness_z),
+                                (b.damping_y, b.damping_z)))
+
+    def side_terms(geo):
+        la = geo.line_of_action
+        out = []
+        for gear, shaft, sign, rb in ((geo.driver, geo.driver_shaft, 1.0,
+                                       geo.base_radius_driver),
+                                      (geo.driven, geo.driven_shaft, -1.0,
+                                       geo.base_radius_driven)):
+            ty, tz = rows(shaft, gb.gear(gear).position)
+            t = [(tnode[gear], 0, sign * rb)]
+            t += [(n, c, sign * la[0] * w) for n, c, w in ty]
+            t += [(n, c, sign * la[1] * w) for n, c, w in tz]
+            out.append(t)
+        return out[0], out[1]
+
+    h.info["mesh_side_terms"] = side_terms
+
+
+# --------------------------------------------------------------------------- analyses
+def _new_system():
+    import exudyn as exu
+
+    SC = exu.SystemContainer()
+    return SC, SC.AddSystem()
+
+
+def exudyn_natural_frequencies(gearbox: Gearbox, model: str = "modal", fix_motor: bool = False,
+                               rigid_tol_hz: float = 0.5, **build_options) -> dict:
+    """Undamped natural frequencies (Hz) at mean mesh stiffness (linear, in contact).
+
+    Parameters
+    ----------
+    gearbox : Gearbox
+    model : {"modal", "beam", "exudyn-modal", "exudyn-beam"}
+    fix_motor : bool
+        Hold the motor angle (prescribed speed); otherwise the free drive train's rotation is
+        a rigid-body mode (counted, left out).
+    rigid_tol_hz : float
+        Frequencies below this are rigid-body modes.
+    **build_options
+        Passed to :func:`build_exudyn_gearbox` (``elements_per_shaft``, ``modes_per_plane``,
+        ``basis``...).
+
+    Returns
+    -------
+    dict
+        ``model``, ``frequencies_hz`` (ascending, ndarray), ``rigid_body_modes``, ``n_dof``.
+    """
+    shafts = model.removeprefix("exudyn-")
+    SC, mbs = _new_system()
+    h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function="linear",
+                             drive="speed" if fix_motor else "torque", sensors=False,
+                             **build_options)
+    mbs.Assemble()
+    cons = h.constrained_coordinates()
+    f, _ = mbs.ComputeODE2Eigenvalues(constrainedCoordinates=cons, convert2Frequencies=True,
+                                      ignoreAlgebraicEquations=bool(cons))
+    f = np.sort(np.asarray(f))
+    rigid = f < rigid_tol_hz
+    return {"model": f"exudyn-{shafts}", "frequencies_hz": f[~rigid],
+            "rigid_body_modes": int(rigid.sum()),
+            "n_dof": int(mbs.systemData.ODE2Size()) - len(cons)}
+
+
+def exudyn_periodic_system(gearbox: Gearbox, model: str = "modal", n_samples: int = 64,
+                           fix_motor: bool = True, return_handle: bool = False,
+                           **build_options):
+    """The linear time-periodic system of an Exudyn gearbox model via ``floquet.from_exudyn``.
+
+    The mesh is linear (in contact) with the description's periodic stiffness; the period is
+    the common fundamental of the mesh frequencies.  Constrained coordinates (motor angle when
+    ``fix_motor``, beam axial restraints) are left out.
+
+    Returns
+    -------
+    floquet.PeriodicSystem, or (PeriodicSystem, ExudynGearbox, ExudynSamples)
+    """
+    from floquet.exudyn import from_exudyn
+
+    shafts = model.removeprefix("exudyn-")
+    SC, mbs = _new_system()
+    h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function="python",
+                             linear_mesh=True, drive="speed" if fix_motor else "torque",
+                             sensors=False, **build_options)
+    mbs.Assemble()
+    system, samples = from_exudyn(mbs, h.period, n_samples=n_samples, return_samples=True)
+    h.info["system_container"] = SC
+    return (system, h, samples) if return_handle else system
+
+
+def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.05,
+                    step: float | None = None, sample_rate_hz: float = 20000.0,
+                    mesh_function: str = "python", solver: str = "GeneralizedAlpha",
+                    static_start: bool = True, **build_options) -> dict:
+    """Time response of an Exudyn gearbox model on a uniform time grid.
+
+    Parameters
+    ----------
+    gearbox : Gearbox
+    model : {"modal", "beam", "exudyn-modal", "exudyn-beam"}
+    duration : float
+        Simulated time (s).
+    step : float, optional
+        Fixed time step (s); default a quarter of the sample period.
+    sample_rate_hz : float
+        Output rate (Hz), default 20 kHz.
+    mesh_function : {"python", "symbolic", "linear"}
+    solver : str
+        Name of an ``exudyn.DynamicSolverType``.
+    static_start : bool
+        Start from the static deflection under the load torque (in-contact, mean stiffness,
+        computed with a linear copy of the model), so the meshes start loaded.
+    **build_options
+        Passed to :func:`build_exudyn_gearbox`.
+
+    Returns
+    -------
+    dict
+        :meth:`ExudynGearbox.outputs` plus ``wall_time_s``, ``realtime_factor`` (simulated
+        seconds per wall second), ``model``, ``mesh_function``.
+    """
+    import exudyn as exu
+
+    shafts = model.removeprefix("exudyn-")
+    SC, mbs = _new_system()
+    h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function=mesh_function,
+                             sensor_rate_hz=sample_rate_hz, **build_options)
+    mbs.Assemble()
+    if static_start:
+        q0 = _static_state(gearbox, shafts, build_options)
+        if q0 is not None and q0.size == mbs.systemData.ODE2Size():
+            _set_initial(mbs, q0)
+    sim = exu.SimulationSettings()
+    h_step = (0.25 / sample_rate_hz) if step is None else float(step)
+    sim.timeIntegration.endTime = float(duration)
+    sim.timeIntegration.numberOfSteps = int(round(duration / h_step))
+    sim.timeIntegration.verboseMode = 0
+    sim.solution.file.write = False
+    sim.solution.sensors.writePeriod = 1.0 / sample_rate_hz
+    sim.timeIntegration.newton.useModifiedNewton = True
+    sim.timeIntegration.generalizedAlpha.spectralRadius = 0.9
+    t0 = time.perf_counter()
+    mbs.SolveDynamic(sim, solverType=getattr(exu.DynamicSolverType, solver))
+    wall = time.perf_counter() - t0
+    out = h.outputs()
+    for key in ("gear_angular_velocity", "mesh_deflection"):
+        for v in out[key].values():
+            if not np.all(np.isfinite(v)):
+                raise FloatingPointError("Exudyn simulation diverged (non-finite output)")
+    out.update(wall_time_s=wall, realtime_factor=duration / wall, model=f"exudyn-{shafts}",
+               mesh_function=mesh_function, n_ode2=int(mbs.systemData.ODE2Size()))
+    return out
+
+
+def _static_state(gearbox, shafts, build_options):
+    """Static deflection (ODE2 coordinates) under the load torque, linear mean mesh."""
+    SC, mbs = _new_system()
+    opts = {k: v for k, v in build_options.items() if k not in ("drive",)}
+    h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function="linear",
+                             sensors=False, drive="speed", **opts)
+    mbs.Assemble()
+    M, K, D = (np.asarray(a) for a in mbs.ComputeLinearizedSystem()[:3])
+    n = K.shape[0]
+    f = np.zeros(n)
+    for i in range(mbs.systemData.NumberOfLoads()):
+        ld = mbs.GetLoad(i)
+        mk = mbs.GetMarker(int(ld["markerNumber"]))
+        f[h.coordinate(int(mk["nodeNumber"]), int(mk["coordinate"]))] += float(ld["load"])
+    keep = np.setdiff1d(np.arange(n), h.constrained_coordinates())
+    q = np.zeros(n)
+    q[keep] = np.linalg.solve(K[np.ix_(keep, keep)], f[keep])
+    return q
+
+
+def _set_initial(mbs, q0):
+    import exudyn as exu
+
+    mbs.systemData.SetODE2Coordinates(list(q0), configuration=exu.ConfigurationType.Initial)
