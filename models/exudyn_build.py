@@ -373,18 +373,12 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                 forceUserFunction=python_mesh_function(w, law)))
         else:
             variation = _symbolic_variation(mesh, gb, law)
-            side = []
-            for tset in (terms_a, terms_b):
-                tset = _merge_terms(tset)
-                ns = sorted({n for n, _, _ in tset}, key=int)
-                if len(ns) != 1:
-                    raise NotImplementedError("symbolic mesh: each side on one node")
-                wv = np.zeros(h.info["node_size"][ns[0]])
-                for _, c, wt in tset:
-                    wv[c] += wt
-                side.append((ns[0], wv))
-            res = add_symbolic_mesh(mbs, side[0][0], side[0][1], side[1][0], side[1][1], law,
-                                    h.mesh_frequencies_hz[mesh.name], variation)
+            parts = []
+            for n in nodes:
+                wv = w[offs[n]:offs[n] + sizes[n]]
+                parts.append((n, wv, h.info["node_reference"].get(n)))
+            res = add_symbolic_mesh(mbs, parts, law, h.mesh_frequencies_hz[mesh.name],
+                                    variation)
             obj = res["object"]
             h.info.setdefault("symbolic", []).append(res)
         h.mesh_objects.append(obj)
@@ -416,6 +410,7 @@ def _build_beam(mbs, eii, h, elements, senses, centres, shear_correction):
     gb = h.gearbox
     ground = mbs.AddObject(eii.ObjectGround())
     h.info["node_size"] = {}
+    h.info["node_reference"] = {}
     beams = {}
     for s in gb.shafts:
         pts = [g.position for g in gb.gears if g.shaft == s.name]
@@ -439,8 +434,9 @@ def _build_beam(mbs, eii, h, elements, senses, centres, shear_correction):
                 mbs.SetObjectParameter(e, "sectionData", sec)
         beams[s.name] = b
         h.shaft_nodes[s.name] = list(b.nodes)
-        for n in b.nodes:
+        for n, xn in zip(b.nodes, b.x, strict=True):
             h.info["node_size"][n] = 6
+            h.info["node_reference"][n] = np.array([xn, yz[0], yz[1], 0.0, 0.0, 0.0])
         h.sensor_nodes.extend(b.nodes)
     h.info["beams"] = beams
     # gears: rigid bodies sharing the beam node
@@ -497,6 +493,7 @@ def _build_beam(mbs, eii, h, elements, senses, centres, shear_correction):
 def _build_modal(mbs, eii, h, modes_per_plane, basis):
     gb = h.gearbox
     h.info["node_size"] = {}
+    h.info["node_reference"] = {}
     # torsion: one node per torsional DOF, coordinate = angle in the nominal sense
     inertia = torsional_inertias(gb)
     tnode = {}
@@ -700,8 +697,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     mbs.Assemble()
     if static_start:
         q0 = _static_state(gearbox, shafts, build_options)
-        if q0 is not None and q0.size == mbs.systemData.ODE2Size():
-            _set_initial(mbs, q0)
+        _set_initial(mbs, h, q0)
     sim = exu.SimulationSettings()
     h_step = (0.25 / sample_rate_hz) if step is None else float(step)
     sim.timeIntegration.endTime = float(duration)
@@ -744,7 +740,17 @@ def _static_state(gearbox, shafts, build_options):
     return q
 
 
-def _set_initial(mbs, q0):
+def _set_initial(mbs, h, q0):
+    """Set initial ODE2 coordinates: the structural ones from q0 (the auxiliary mesh nodes of
+    the symbolic route come last), the auxiliary partial deflections consistently."""
     import exudyn as exu
 
-    mbs.systemData.SetODE2Coordinates(list(q0), configuration=exu.ConfigurationType.Initial)
+    n = int(mbs.systemData.ODE2Size())
+    q = np.zeros(n)
+    q[:q0.size] = q0
+    for res in h.info.get("symbolic", []):
+        i0 = h.coordinate(res["node"], 0)
+        for j, (node, w) in enumerate(zip(res["parts"], res["weights"], strict=True)):
+            k0 = h.coordinate(node, 0)
+            q[i0 + j] = float(w @ q[k0:k0 + w.size])
+    mbs.systemData.SetODE2Coordinates(list(q), configuration=exu.ConfigurationType.Initial)

@@ -16,8 +16,8 @@ Two implementations:
 * :func:`symbolic_mesh_function` -- a C++ function recorded with ``exudyn.symbolic``.  In
   Exudyn 1.13.6 a symbolic vector argument may have at most 7 entries (see
   :mod:`models.exudyn_esym_repro`), so the symbolic mesh element acts on a small auxiliary
-  node holding the two partial deflections ``u_A = w_A . q_A`` and ``u_B = w_B . q_B``, tied
-  to the gear coordinates by two linear ``CoordinateVectorConstraint``\\ s
+  node holding partial deflections ``u_j = w_j . q_j`` (one per node the mesh touches), tied
+  to the node coordinates by linear ``CoordinateVectorConstraint``\\ s
   (:func:`add_symbolic_mesh`).  Supported there: constant and sinusoidal stiffness at
   constant speed (the phase is then ``f_mesh t``), backlash, damping.
 """
@@ -115,11 +115,12 @@ def python_mesh_function(weights, law: MeshLaw):
 
 
 def symbolic_mesh_function(mbs, item, law: MeshLaw, mesh_frequency_hz: float,
-                           variation: float = 0.0):
+                           variation: float = 0.0, n_parts: int = 2):
     """Record a C++ (``exudyn.symbolic``) force function of the 2-coordinate auxiliary node.
 
-    The element's coordinates are ``[u_A, u_B]`` with ``u = u_A + u_B``; the returned force is
-    ``[-F, -F]``.  Stiffness ``k_mean (1 + variation cos(2 pi f_mesh t))``.
+    The element's ``n_parts`` coordinates are partial deflections ``u_j`` with
+    ``u = sum_j u_j``; the returned force is ``-F`` on each.  Stiffness
+    ``k_mean (1 + variation cos(2 pi f_mesh t))``.
 
     Parameters
     ----------
@@ -143,10 +144,13 @@ def symbolic_mesh_function(mbs, item, law: MeshLaw, mesh_frequency_hz: float,
     try:
         t = esym.Real("t", 0.0)
         item_number = esym.Real("itemNumber", 0)
-        q = esym.Vector("q", [0.0, 0.0])
-        q_t = esym.Vector("q_t", [0.0, 0.0])
-        u = q[0] + q[1]
-        ud = q_t[0] + q_t[1]
+        q = esym.Vector("q", [0.0] * n_parts)
+        q_t = esym.Vector("q_t", [0.0] * n_parts)
+        u = q[0]
+        ud = q_t[0]
+        for j in range(1, n_parts):
+            u = u + q[j]
+            ud = ud + q_t[j]
         k = esym.Real(law.k_mean)
         if not law.constant and variation != 0.0:
             k = law.k_mean * (1.0 + variation * esym.cos(2.0 * math.pi * mesh_frequency_hz * t))
@@ -160,7 +164,7 @@ def symbolic_mesh_function(mbs, item, law: MeshLaw, mesh_frequency_hz: float,
             f_neg = k * (u + (one - lam) * uc) + c * ud
             f_in = lam * (k * u + c * ud)
             F = esym.IfThenElse(u > uc, f_pos, esym.IfThenElse(u < -uc, f_neg, f_in))
-        ret = esym.Vector([-F, -F])
+        ret = esym.Vector([-F] * n_parts)
     finally:
         esym.SetRecording(False)
     fn = {"functionName": "meshForce", "argList": [mbs, t, item_number, q, q_t],
@@ -174,21 +178,21 @@ def symbolic_mesh_function(mbs, item, law: MeshLaw, mesh_frequency_hz: float,
     return uf
 
 
-def add_symbolic_mesh(mbs, node_a, weights_a, node_b, weights_b, law: MeshLaw,
-                      mesh_frequency_hz: float, variation: float = 0.0):
-    """Mesh element with a C++ force function on an auxiliary 2-coordinate node.
+def add_symbolic_mesh(mbs, parts, law: MeshLaw, mesh_frequency_hz: float,
+                      variation: float = 0.0):
+    """Mesh element with a C++ force function on an auxiliary node of partial deflections.
 
-    Adds a ``NodeGenericODE2`` with coordinates ``[u_A, u_B]``, two
-    ``CoordinateVectorConstraint``\\ s ``u_A - w_A . q_A = 0`` and ``u_B - w_B . q_B = 0``, and
-    an ``ObjectGenericODE2`` on the auxiliary node whose symbolic force is ``-F [1, 1]``.  The
-    Lagrange multipliers carry ``-F w_A`` and ``-F w_B`` onto the gear coordinates.
+    For parts ``(node_j, w_j, ref_j)`` the auxiliary ``NodeGenericODE2`` holds
+    ``u_j = w_j . q_j`` (at most 7 parts), each tied to its node by a linear
+    ``CoordinateVectorConstraint`` ``u_j - w_j . (ref_j + q_j) = -w_j . ref_j``
+    (``MarkerNodeCoordinates`` include the reference coordinates ``ref_j``).  The symbolic
+    ``ObjectGenericODE2`` on the auxiliary node returns ``-F [1, ..., 1]`` with
+    ``u = sum_j u_j``; the Lagrange multipliers carry ``-F w_j`` onto the node coordinates.
 
     Parameters
     ----------
-    node_a, node_b : NodeIndex
-        Nodes of the two gears (or their shafts' modal / torsion nodes).
-    weights_a, weights_b : array_like
-        Weights over all coordinates of ``node_a`` / ``node_b``.
+    parts : sequence of (NodeIndex, array_like, array_like or None)
+        Node, weights over all its coordinates, its reference coordinates (None: zeros).
     law : MeshLaw
     mesh_frequency_hz, variation : float
         See :func:`symbolic_mesh_function`.
@@ -196,24 +200,31 @@ def add_symbolic_mesh(mbs, node_a, weights_a, node_b, weights_b, law: MeshLaw,
     Returns
     -------
     dict
-        ``node``, ``object``, ``constraints``, ``function``.
+        ``node``, ``object``, ``constraints``, ``function``, ``weights``.
     """
     import exudyn.itemInterface as eii  # noqa: N813
 
-    aux = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0, 0.0],
-                                          initialCoordinates=[0.0, 0.0],
-                                          initialCoordinates_t=[0.0, 0.0],
-                                          numberOfODE2Coordinates=2))
+    n = len(parts)
+    if not 1 <= n <= 7:
+        raise ValueError(f"symbolic mesh: 1..7 parts supported, got {n}")
+    aux = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0] * n,
+                                          initialCoordinates=[0.0] * n,
+                                          initialCoordinates_t=[0.0] * n,
+                                          numberOfODE2Coordinates=n))
     m_aux = mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=aux))
     cons = []
-    for j, (node, w) in enumerate(((node_a, weights_a), (node_b, weights_b))):
+    for j, (node, w, ref) in enumerate(parts):
+        w = np.asarray(w, float)
+        ref = np.zeros_like(w) if ref is None else np.asarray(ref, float)
         m = mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=node))
-        sel = np.zeros((1, 2))
+        sel = np.zeros((1, n))
         sel[0, j] = 1.0
         cons.append(mbs.AddObject(eii.CoordinateVectorConstraint(
-            markerNumbers=[m_aux, m], scalingMarker0=sel,
-            scalingMarker1=-np.asarray(w, float).reshape(1, -1), offset=[0.0])))
-    obj = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[aux], massMatrix=np.zeros((2, 2))))
-    uf = symbolic_mesh_function(mbs, obj, law, mesh_frequency_hz, variation)
+            markerNumbers=[m_aux, m], scalingMarker0=sel, scalingMarker1=-w.reshape(1, -1),
+            offset=[-float(w @ ref)])))
+    obj = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[aux], massMatrix=np.zeros((n, n))))
+    uf = symbolic_mesh_function(mbs, obj, law, mesh_frequency_hz, variation, n)
     mbs.SetObjectParameter(obj, "forceUserFunction", uf)
-    return {"node": aux, "object": obj, "constraints": cons, "function": uf}
+    return {"node": aux, "object": obj, "constraints": cons, "function": uf,
+            "weights": [np.asarray(p[1], float) for p in parts],
+            "parts": [p[0] for p in parts]}
