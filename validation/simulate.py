@@ -393,6 +393,9 @@ def simulate(
             raise ValueError("profile = True: the description has no operating.profile")
     elif profile is False:
         profile = None
+    for name in ("M", "C", "K0", "W", "f"):
+        if not np.all(np.isfinite(getattr(model, name))):
+            raise ValueError(f"model.{name}: expected finite values")
     n, nm = model.n, len(model.mesh_models)
     speed = model.speed_rpm if speed_rpm is None else float(speed_rpm)
     drive = _Drive(speed, profile)
