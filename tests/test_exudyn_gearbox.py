@@ -1,0 +1,120 @@
+"""Exudyn gearbox models (models.exudyn_build) against the standalone AMM model.
+
+* modal shafts with the AMM Ritz basis: natural frequencies at mean mesh stiffness equal AMM's
+  (< 0.1 %, in practice ~1e-12) for the lowest 10 modes;
+* beam shafts (16 elements per shaft): within 3 % of a converged AMM (20 functions per plane)
+  for the lowest 8;
+* the linearized stiffness sampled by floquet.from_exudyn at phases equals AMM's K(t);
+* Python and symbolic (C++) mesh functions give the same time response.
+"""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("exudyn")
+
+from models.exudyn_build import (  # noqa: E402
+    build_exudyn_gearbox,
+    exudyn_natural_frequencies,
+    exudyn_periodic_system,
+    simulate_exudyn,
+)
+from models.testbed import testbed  # noqa: E402
+from validation.amm import build_amm  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def gb():
+    return testbed()
+
+
+@pytest.mark.parametrize("fix_motor", [False, True])
+def test_modal_equals_amm_same_basis(gb, fix_motor):
+    amm = build_amm(gb, 3, fix_motor=fix_motor).natural_frequencies()
+    ex = exudyn_natural_frequencies(gb, "exudyn-modal", fix_motor=fix_motor, modes_per_plane=3)
+    assert ex["rigid_body_modes"] == amm.rigid_body_modes
+    np.testing.assert_allclose(ex["frequencies_hz"][:10], amm.frequencies_hz[:10], rtol=1e-3)
+    np.testing.assert_allclose(ex["frequencies_hz"][:10], amm.frequencies_hz[:10], rtol=1e-9)
+
+
+def test_modal_enriched_basis_equals_amm(gb):
+    amm = build_amm(gb, 4, basis="enriched").natural_frequencies()
+    ex = exudyn_natural_frequencies(gb, "modal", modes_per_plane=4, basis="enriched")
+    np.testing.assert_allclose(ex["frequencies_hz"][:10], amm.frequencies_hz[:10], rtol=1e-9)
+
+
+def test_beam_within_3_percent_of_converged_amm(gb):
+    amm = build_amm(gb, 20).natural_frequencies()
+    ex = exudyn_natural_frequencies(gb, "exudyn-beam", elements_per_shaft=16)
+    assert ex["rigid_body_modes"] == 1
+    err = ex["frequencies_hz"][:8] / amm.frequencies_hz[:8] - 1
+    assert np.max(np.abs(err)) < 0.03, err
+
+
+def test_linearized_stiffness_at_phases_equals_amm(gb):
+    amm = build_amm(gb, 3, fix_motor=True)
+    system, h, s = exudyn_periodic_system(gb, "modal", n_samples=8, return_handle=True,
+                                          modes_per_plane=3)
+    # Exudyn coordinate of every AMM DOF
+    idx = []
+    for name in amm.dof_names:
+        if name.startswith("theta."):
+            gidx = h.dof_index(name)
+        else:
+            shaft, plane, k = name.split(".")
+            nf = h.info["bases"][shaft].n_functions
+            node = h.info["shaft_modal_nodes"][shaft]
+            gidx = h.coordinate(node, int(k) + (nf if plane == "z" else 0))
+        idx.append(int(np.nonzero(s.coordinates == gidx)[0][0]))
+    idx = np.array(idx)
+    assert len(idx) == s.M.shape[0]
+    np.testing.assert_allclose(s.M[np.ix_(idx, idx)], amm.M, rtol=1e-10, atol=1e-12)
+    for t, K in zip(s.times, s.K_samples, strict=True):
+        Ka = amm.K(t)
+        np.testing.assert_allclose(K[np.ix_(idx, idx)], Ka, rtol=0, atol=1e-6 * np.abs(Ka).max())
+    # mesh damping enters the linearized damping as c w w^T
+    np.testing.assert_allclose(s.C[np.ix_(idx, idx)], amm.C, rtol=0,
+                               atol=1e-6 * np.abs(amm.C).max())
+
+
+def test_python_and_symbolic_mesh_functions_agree(gb):
+    # in contact (linear mesh, periodic stiffness).  Known difference: the symbolic route
+    # (constraints to an auxiliary node) starts with a transient even from the static state
+    # (its Lagrange multipliers start at zero), so first sample and mean levels are compared.
+    kw = dict(duration=0.004, linear_mesh=True)
+    rp = simulate_exudyn(gb, "modal", mesh_function="python", **kw)
+    rs = simulate_exudyn(gb, "modal", mesh_function="symbolic", **kw)
+    np.testing.assert_allclose(rp["t"], rs["t"])
+    for m in rp["mesh_deflection"]:
+        u_p, u_s = rp["mesh_deflection"][m], rs["mesh_deflection"][m]
+        assert u_p[0] == pytest.approx(u_s[0], rel=1e-9)
+        assert abs(u_p[-40:].mean() / u_s[-40:].mean() - 1) < 0.02
+    # with backlash: the static start is the in-contact (linear) deflection, so the gears
+    # first close the backlash; the impact transient amplifies solver differences, so only
+    # the mean loaded deflection is compared
+    rp = simulate_exudyn(gb, "modal", duration=0.004, mesh_function="python")
+    rs = simulate_exudyn(gb, "modal", duration=0.004, mesh_function="symbolic")
+    for m in rp["mesh_deflection"]:
+        u_p, u_s = rp["mesh_deflection"][m], rs["mesh_deflection"][m]
+        assert u_p[0] == pytest.approx(u_s[0], rel=1e-9)
+        assert abs(u_p[-40:].mean() / u_s[-40:].mean() - 1) < 0.01
+
+
+def test_handle_and_sensors(gb):
+    import exudyn as exu
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    h = build_exudyn_gearbox(mbs, gb, shafts="beam", elements_per_shaft=4)
+    mbs.Assemble()
+    assert h.fundamental_hz == pytest.approx(182.4)
+    assert sorted(h.mesh_frequencies_hz.values()) == pytest.approx([547.2, 912.0])
+    assert len(h.mesh_objects) == 2 and len(h.bearing_terms) == len(gb.bearings)
+    assert h.mesh_deflections().shape == (2,)
+    assert h.bearing_forces().shape == (len(gb.bearings), 2)
+    r = simulate_exudyn(gb, "beam", duration=0.001, elements_per_shaft=4)
+    assert np.allclose(np.diff(r["t"]), 5e-5)
+    assert set(r["bearing_force"]) == {b.name for b in gb.bearings}
+    # in contact under the 50 N m load: deflection beyond half the backlash
+    for m, u in r["mesh_deflection"].items():
+        assert u[-5:].mean() > 0.9 * gb.meshes[0].backlash / 2, m
