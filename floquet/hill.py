@@ -89,10 +89,10 @@ def _state_blocks(system: PeriodicSystem, H: int):
     """Scaled state-space harmonics ``{d: A_d}`` for ``|d| <= 2H``."""
     n = system.n
     L = np.linalg.cholesky(system.M)
+    Li = sla.solve_triangular(L, np.eye(n), lower=True)
 
     def congr(X):
-        Y = sla.solve_triangular(L, X, lower=True)
-        return sla.solve_triangular(L, Y.T, lower=True).T
+        return Li @ X @ Li.T
 
     K0 = congr(system.K_harmonic(0).real)
     s = float(np.sqrt(np.linalg.norm(K0, 2))) or 1.0

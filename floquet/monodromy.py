@@ -43,13 +43,12 @@ class _ScaledState:
         self.system = system
         self.n = system.n
         self.L = np.linalg.cholesky(system.M)
+        self.Li = sla.solve_triangular(self.L, np.eye(self.n), lower=True)
         K0 = self.congr(system.K_harmonic(0).real)
         self.s = float(np.sqrt(np.linalg.norm(K0, 2))) or 1.0
 
     def congr(self, X):
-        L = self.L
-        Y = sla.solve_triangular(L, X, lower=True)
-        return sla.solve_triangular(L, Y.T, lower=True).T
+        return self.Li @ X @ self.Li.T
 
     def block(self, K, C, eye: bool = True):
         n, s = self.n, self.s
@@ -63,7 +62,7 @@ class _ScaledState:
     def to_physical(self, Phi_s):
         """``S Phi_s S^-1`` with ``S = blockdiag(L^-T, s L^-T)``: matrix on ``[x, x']``."""
         n, s = self.n, self.s
-        Li = sla.solve_triangular(self.L, np.eye(n), lower=True).T  # L^-T
+        Li = self.Li.T  # L^-T
         S = np.zeros((2 * n, 2 * n))
         S[:n, :n] = Li
         S[n:, n:] = s * Li

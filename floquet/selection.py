@@ -81,7 +81,7 @@ class HillModes:
 def same_family(modes: HillModes, k: int, a: int, lam_tol: float, overlap_min: float = 0.5) -> bool:
     """True when eigenpair ``k`` is an image ``lambda_a + i m w`` (m != 0) of eigenpair ``a``.
 
-    Both the eigenvalue (within ``lam_tol``) and the shifted eigenvector (normalized overlap
+    Both the eigenvalue (within ``lam_tol (w + |lambda_a|)``) and the shifted eigenvector (overlap
     at least ``overlap_min`` over the common blocks) must match.
     """
     lk, la = modes.eigenvalues[k], modes.eigenvalues[a]
@@ -89,7 +89,7 @@ def same_family(modes: HillModes, k: int, a: int, lam_tol: float, overlap_min: f
     m = int(np.rint((lk - la).imag / w))
     if m == 0 or abs(m) > 2 * modes.H:
         return False
-    if abs(lk - la - 1j * m * w) > lam_tol:
+    if abs(lk - la - 1j * m * w) > lam_tol * (w + abs(la)):
         return False
     # u^k_j ~ u^a_{j+m}
     nb = 2 * modes.H + 1
@@ -104,6 +104,23 @@ def same_family(modes: HillModes, k: int, a: int, lam_tol: float, overlap_min: f
 
 
 def _greedy(modes: HillModes, order: np.ndarray, n_basis: int | None, lam_tol: float) -> np.ndarray:
+    """Walk ``order``; skip members of accepted families; retry tighter if too few are found.
+
+    Two distinct families can come within ``lam_tol`` of being images of each other (just
+    outside a parametric tongue, where two multipliers approach coalescence); then the loose
+    test merges them and the count falls short, and the walk is repeated with the tolerance
+    tightened by 100 (down to 1e-11).
+    """
+    tol = lam_tol
+    while True:
+        mask = _greedy_once(modes, order, n_basis, tol)
+        if n_basis is None or mask.sum() >= n_basis or tol < 1e-11:
+            return mask
+        tol *= 1e-2
+
+
+def _greedy_once(modes: HillModes, order: np.ndarray, n_basis: int | None,
+                 lam_tol: float) -> np.ndarray:
     mask = np.zeros(modes.eigenvalues.size, dtype=bool)
     accepted: list[int] = []
     for k in order:
@@ -114,10 +131,6 @@ def _greedy(modes: HillModes, order: np.ndarray, n_basis: int | None, lam_tol: f
         if n_basis is not None and len(accepted) == n_basis:
             break
     return mask
-
-
-def _lam_tol(modes: HillModes, rel: float) -> float:
-    return rel * (modes.omega + np.abs(modes.eigenvalues).max(initial=0.0))
 
 
 def _centred_order(modes: HillModes) -> np.ndarray:
@@ -136,13 +149,13 @@ def eigenvector_strategy(modes: HillModes, n_basis: int | None, *, family_tol: f
     n_basis : int or None
         Number of basis exponents wanted (``2n``), or None to take every family found.
     family_tol : float
-        Eigenvalue tolerance of the family test, relative to ``w + max |lambda|``.
+        Eigenvalue tolerance of the family test, relative to ``w + |lambda|``.
     max_centroid : float
         Candidates with ``|c|`` above this are never taken.
     """
     order = _centred_order(modes)
     order = order[np.abs(modes.centroids[order]) <= max_centroid]
-    return _greedy(modes, order, n_basis, _lam_tol(modes, family_tol))
+    return _greedy(modes, order, n_basis, family_tol)
 
 
 def strip_strategy(modes: HillModes, n_basis: int | None, *, strip: str = "symmetric",
@@ -164,7 +177,7 @@ def strip_strategy(modes: HillModes, n_basis: int | None, *, strip: str = "symme
         raise ValueError(f"strip: unknown strip {strip!r}; options: 'symmetric', 'positive'")
     order = _centred_order(modes)
     order = order[inside[order]]
-    return _greedy(modes, order, n_basis, _lam_tol(modes, family_tol))
+    return _greedy(modes, order, n_basis, family_tol)
 
 
 #: Registry of selection strategies by name.
