@@ -76,7 +76,7 @@ def test_linear_constant_stiffness_vs_expm():
     assert res.success and res.n_steps > 0 and res.nfev > res.n_steps
 
 
-@pytest.mark.parametrize("method", ["Radau", "LSODA"])
+@pytest.mark.parametrize("method", ["Radau", "LSODA", "odeint"])
 def test_implicit_methods_linear_vs_expm(method):
     gb = _gearbox(stiffness={"model": "constant"}, backlash=0.0, lam=0.0)
     model = _model(gb)
@@ -284,3 +284,16 @@ def test_bad_arguments():
         simulate(model, 0.01, initial="moving")
     with pytest.raises(ValueError, match="profile"):
         simulate(model, 0.01, profile=True)
+
+
+def test_odeint_piecewise_and_divergence():
+    gb = _gearbox(stiffness={"model": "rectangular"}, backlash=1e-4, lam=1.0)
+    model = _model(gb)
+    a = simulate(model, 0.004, n_out=17, initial="rest", method="odeint", rtol=1e-10,
+                 atol=1e-16)
+    b = simulate(model, 0.004, n_out=17, initial="rest", method="DOP853", rtol=1e-10,
+                 atol=1e-16)
+    assert np.max(np.abs(a.u_mesh - b.u_mesh)) < 1e-5 * np.max(np.ptp(b.u_mesh, axis=0))
+    unstable = dataclasses.replace(model, C=-20 * model.C)
+    with pytest.raises(SimulationError, match="diverged|failed"):
+        simulate(unstable, 0.5, n_out=101, method="odeint", max_deflection=1e-3)

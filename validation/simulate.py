@@ -98,7 +98,45 @@ _METHODS = {
     "BDF": scipy.integrate.BDF,
     "LSODA": scipy.integrate.LSODA,
 }
+_METHODS["odeint"] = None  # LSODA stepped inside Fortran (scipy.integrate.odeint)
 _IMPLICIT = ("Radau", "BDF", "LSODA")
+
+
+def _odeint_segment(rhs, jac, a, b, y, t_out, Y, filled, rtol, atol, max_step, stats,
+                    check, chunk=64):
+    """Integrate [a, b] with odeint (LSODA in Fortran), filling the output rows in it.
+
+    Integrates in chunks of ``chunk`` output points so that divergence is caught early.
+    Returns the state at ``b``.
+    """
+    inside = np.flatnonzero((t_out >= a) & (t_out <= b) & ~filled)
+    times = np.concatenate([[a], t_out[inside], [b]])
+    hmax = 0.0 if not np.isfinite(max_step) else float(max_step)
+    pos = 0
+    while pos < times.size - 1:
+        tt = times[pos:pos + chunk + 1]
+        if tt[-1] <= tt[0] and tt.size == 2:
+            pos += 1
+            continue
+        sol, info = scipy.integrate.odeint(
+            rhs, y, tt, Dfun=jac, tfirst=True, rtol=rtol, atol=atol, hmax=hmax,
+            full_output=True, mxstep=10**6,
+        )
+        if info["message"] != "Integration successful.":
+            raise SimulationError(f"simulate: odeint failed between t = {tt[0]:.6g} and "
+                                  f"{tt[-1]:.6g} s: {info['message']}")
+        check(tt[-1], sol.T)
+        stats["nfev"] += int(info["nfe"][-1])
+        stats["njev"] += int(info["nje"][-1])
+        stats["nlu"] += int(info["nje"][-1])
+        stats["n_steps"] += int(info["nst"][-1])
+        rows = inside[pos:pos + chunk]  # output rows among tt[1:]
+        m = min(rows.size, tt.size - 1)
+        Y[rows[:m]] = sol[1:1 + m]
+        filled[rows[:m]] = True
+        y = sol[-1]
+        pos += tt.size - 1
+    return y
 
 
 class SimulationError(RuntimeError):
@@ -515,7 +553,18 @@ def simulate(
     atol_vec = np.concatenate([np.full(n, atol), np.full(n, atol * omega_ref)])
     y = np.concatenate([x0 - x_ref, v0])
     stats = dict(nfev=0, njev=0, nlu=0, n_steps=0)
-    solver_cls = _METHODS[method]
+    solver_cls = _METHODS.get(method)
+
+    def check(t, yt):
+        if not np.all(np.isfinite(yt)):
+            raise SimulationError(f"simulate: non-finite state at t = {t:.6g} s")
+        umax = float(np.max(np.abs(u_ref[:, None] + W @ yt.reshape(2 * n, -1)[:n])))
+        if umax > max_deflection:
+            raise SimulationError(
+                f"simulate: diverged at t = {t:.6g} s: mesh deflection "
+                f"{umax:.3g} m exceeds max_deflection = {max_deflection:g} m"
+            )
+
     kw = {"jac": jac} if method in _IMPLICIT else {}
     filled = np.zeros(t_out.size, bool)
     tic = time.perf_counter()
@@ -526,35 +575,33 @@ def simulate(
             pm = phases(mid)
             seg["k"] = np.array([float(m.value(pm[i])) if isinstance(m, RectangularStiffness)
                                  else np.nan for i, m in enumerate(models_)])
-        solver = solver_cls(rhs, a, y, b, rtol=rtol, atol=atol_vec, max_step=max_step,
-                            vectorized=False, **kw)
-        t_prev = a
-        while solver.status == "running":
-            msg = solver.step()
-            if solver.status == "failed":
-                raise SimulationError(f"simulate: {method} failed at t = {solver.t:.6g} s: {msg}")
-            stats["n_steps"] += 1
-            yt = solver.y
-            if not np.all(np.isfinite(yt)):
-                raise SimulationError(f"simulate: non-finite state at t = {solver.t:.6g} s")
-            umax = float(np.max(np.abs(u_ref + W @ yt[:n])))
-            if umax > max_deflection:
-                raise SimulationError(
-                    f"simulate: diverged at t = {solver.t:.6g} s: mesh deflection "
-                    f"{umax:.3g} m exceeds max_deflection = {max_deflection:g} m"
-                )
-            sel = (t_out >= t_prev) & (t_out <= solver.t) & ~filled
-            if np.any(sel):
-                if solver.t == t_prev:
-                    Y[sel] = yt
-                else:
-                    Y[sel] = solver.dense_output()(t_out[sel]).T
-                filled |= sel
-            t_prev = solver.t
-        stats["nfev"] += solver.nfev
-        stats["njev"] += getattr(solver, "njev", 0)
-        stats["nlu"] += getattr(solver, "nlu", 0)
-        y = solver.y
+        if method == "odeint":
+            y = _odeint_segment(rhs, jac, a, b, y, t_out, Y, filled, rtol, atol_vec,
+                                max_step, stats, check)
+        else:
+            solver = solver_cls(rhs, a, y, b, rtol=rtol, atol=atol_vec, max_step=max_step,
+                                vectorized=False, **kw)
+            t_prev = a
+            while solver.status == "running":
+                msg = solver.step()
+                if solver.status == "failed":
+                    raise SimulationError(
+                        f"simulate: {method} failed at t = {solver.t:.6g} s: {msg}")
+                stats["n_steps"] += 1
+                yt = solver.y
+                check(solver.t, yt)
+                sel = (t_out >= t_prev) & (t_out <= solver.t) & ~filled
+                if np.any(sel):
+                    if solver.t == t_prev:
+                        Y[sel] = yt
+                    else:
+                        Y[sel] = solver.dense_output()(t_out[sel]).T
+                    filled |= sel
+                t_prev = solver.t
+            stats["nfev"] += solver.nfev
+            stats["njev"] += getattr(solver, "njev", 0)
+            stats["nlu"] += getattr(solver, "nlu", 0)
+            y = solver.y
     wall = time.perf_counter() - tic
     if not np.all(filled) or not np.all(np.isfinite(Y)):
         raise SimulationError("simulate: output grid not filled with finite values")
@@ -590,8 +637,8 @@ def compare_methods(model=None, duration=0.2, cases=None, reference=("DOP853", 1
 
         model = build_amm(testbed(), fix_motor=True)
     if cases is None:
-        cases = [("DOP853", 1e-8), ("DOP853", 1e-6), ("RK45", 1e-6), ("Radau", 1e-6),
-                 ("BDF", 1e-6), ("LSODA", 1e-6), ("Radau", 1e-8)]
+        cases = [("odeint", 1e-6), ("odeint", 1e-8), ("DOP853", 1e-6), ("DOP853", 1e-8),
+                 ("RK45", 1e-6), ("LSODA", 1e-6), ("BDF", 1e-6), ("Radau", 1e-6)]
     ref = simulate(model, duration, method=reference[0], rtol=reference[1], atol=1e-16)
     span = np.ptp(ref.u_mesh, axis=0)
     rows = []
