@@ -51,7 +51,7 @@ def gear_mass(gb: Gearbox, name: str) -> GearMass:
 def mesh_mean_stiffness(gb: Gearbox, i: int) -> float:
     """Mean mesh stiffness (N/m): the description's, else ISO 6336-1 method B."""
     m = gb.meshes[i]
-    if m.stiffness.low is not None:
+    if m.stiffness.low is not None and m.stiffness.model == "rectangular":
         return make_stiffness(m.stiffness, 0.0, contact_ratio(gb, i)).mean
     if m.stiffness.mean is not None:
         return m.stiffness.mean

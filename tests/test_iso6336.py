@@ -66,3 +66,15 @@ def test_stiffness_scales_with_face_width_and_not_module():
     k40 = mesh_stiffness_iso(32, 80, 0.04, 2.0, pressure_angle_deg=15.5)
     assert k40 == pytest.approx(2 * k20, rel=1e-14)
     assert math.isfinite(k20)
+
+
+def test_low_high_only_set_the_mean_of_rectangular_model():
+    # low/high given with another model must not turn the mean into 0 N/m
+    d = gearbox_to_dict(tb())
+    d["meshes"][0]["stiffness"] = {"model": "constant", "low": 2e8, "high": 3e8}
+    k = mesh_mean_stiffness(gearbox_from_dict(d), 0)
+    assert 1e8 < k < 1e9
+    d["meshes"][0]["stiffness"] = {"model": "rectangular", "low": 2e8, "high": 3e8}
+    eps = contact_ratio(gearbox_from_dict(d), 0)
+    assert mesh_mean_stiffness(gearbox_from_dict(d), 0) == pytest.approx(
+        2e8 + 1e8 * (eps - 2), rel=1e-12)
