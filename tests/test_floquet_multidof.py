@@ -96,14 +96,14 @@ def test_stiff_damping_hill_recovers_what_monodromy_loses():
     """One lightly and one strongly damped mode coupled by periodic stiffness.
 
     Liouville: the exponents sum to the mean trace of A(t), -tr(M^-1 C) (exact).  The strong
-    exponent (~ -400 1/s, multiplier e^-2500) underflows in the monodromy, which is flagged;
+    exponent (~ -400 1/s, multiplier e^-250) underflows in the monodromy, which is flagged;
     Hill recovers it and the sum.
     """
     M = np.eye(2)
     C = np.diag([0.02, 400.0])
     K0 = np.array([[4.0, -1.0], [-1.0, 3.0]])
     K1 = np.array([[0.4, -0.3], [-0.3, 0.2]])
-    sysm = PeriodicSystem.from_harmonics(M, C, {0: K0, 1: K1}, 2 * np.pi)
+    sysm = PeriodicSystem.from_harmonics(M, C, {0: K0, 1: K1}, 0.2 * np.pi)
     res = hill(sysm, harmonics="auto", tol=1e-12)
     assert res.success and res.converged, res.message
     assert res.exponents.sum().real == pytest.approx(-np.trace(C), rel=1e-12)
