@@ -17,7 +17,7 @@ import numpy as np
 
 __all__ = ["main", "build_parser"]
 
-MODELS = ("amm", "exudyn-beam", "exudyn-modal")
+MODELS = ("amm", "exudyn-beam", "exudyn-modal")  # as validation.analyses.MODELS
 
 
 class CLIError(ValueError):
@@ -137,31 +137,9 @@ def cmd_info(args) -> int:
     return 0
 
 
-def modes_data(gb, model: str, modes_per_plane: int, basis: str, elements: int) -> dict:
-    if model == "amm":
-        from .amm import build_amm
-
-        amm = build_amm(gb, modes_per_plane, basis)
-        r = amm.natural_frequencies()
-        return {
-            "model": model,
-            "basis": basis,
-            "modes_per_plane": modes_per_plane,
-            "n_dof": amm.n,
-            "frequencies_hz": r.frequencies_hz,
-            "rigid_body_modes": r.rigid_body_modes,
-        }
-    from models.exudyn_build import exudyn_natural_frequencies
-
-    shafts = "beam" if model == "exudyn-beam" else "modal"
-    r = exudyn_natural_frequencies(gb, shafts=shafts, modes_per_plane=modes_per_plane,
-                                   elements_per_shaft=elements, basis=basis)
-    out = {"model": model}
-    out.update(r)
-    return out
-
-
 def cmd_modes(args) -> int:
+    from .analyses import modes_data
+
     gb = _gearbox(args)
     d = modes_data(gb, args.model, args.modes_per_plane, args.basis, args.elements_per_shaft)
     f = np.asarray(d["frequencies_hz"])

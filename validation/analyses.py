@@ -1,0 +1,254 @@
+"""The analyses behind the CLI and the sweeps: one gearbox description in, plain data out.
+
+Each function takes a checked :class:`models.Gearbox` and keyword options, dispatches on
+the model name (:data:`MODELS`) and returns a JSON-ready dict (numpy arrays allowed), so
+a batch task is one description and one options dict, picklable both ways.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from models.description import Gearbox
+
+__all__ = [
+    "MODELS",
+    "ANALYSES",
+    "periodic_system",
+    "modes_data",
+    "floquet_data",
+    "simulate_data",
+    "simulate_to_dir",
+    "run_analysis",
+]
+
+MODELS = ("amm", "exudyn-beam", "exudyn-modal")
+
+
+def _check_model(model: str) -> str:
+    if model not in MODELS:
+        raise ValueError(f"model = {model!r}: expected one of {', '.join(MODELS)}")
+    return model
+
+
+def periodic_system(gb: Gearbox, model: str = "amm", modes_per_plane: int = 3,
+                    basis: str = "modes", elements_per_shaft: int = 16,
+                    fix_motor: bool = False, n_samples: int = 64):
+    """The linear time-periodic system (in contact, mean operating speed) of a model.
+
+    ``amm`` gives exact Fourier harmonics; the Exudyn models are sampled through
+    :func:`floquet.from_exudyn` at ``n_samples`` phases of the common period.
+    """
+    _check_model(model)
+    if model == "amm":
+        from .amm import build_amm
+
+        return build_amm(gb, modes_per_plane, basis, fix_motor=fix_motor).to_periodic_system()
+    from models.exudyn_build import exudyn_periodic_system
+
+    opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
+        else {"elements_per_shaft": elements_per_shaft}
+    return exudyn_periodic_system(gb, model=model, n_samples=n_samples, fix_motor=fix_motor,
+                                  **opts)
+
+
+def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = 3,
+               basis: str = "modes", elements_per_shaft: int = 16) -> dict:
+    """Natural frequencies at mean mesh stiffness (JSON keys of DESIGN ``modes``)."""
+    _check_model(model)
+    if model == "amm":
+        from .amm import build_amm
+
+        amm = build_amm(gb, modes_per_plane, basis)
+        r = amm.natural_frequencies()
+        return {
+            "model": model,
+            "basis": basis,
+            "modes_per_plane": modes_per_plane,
+            "n_dof": amm.n,
+            "frequencies_hz": r.frequencies_hz,
+            "rigid_body_modes": r.rigid_body_modes,
+        }
+    from models.exudyn_build import exudyn_natural_frequencies
+
+    if model == "exudyn-modal":
+        r = exudyn_natural_frequencies(gb, model="modal", modes_per_plane=modes_per_plane,
+                                       basis=basis)
+        r.update(modes_per_plane=modes_per_plane, basis=basis)
+    else:
+        r = exudyn_natural_frequencies(gb, model="beam", elements_per_shaft=elements_per_shaft)
+        r.update(elements_per_shaft=elements_per_shaft)
+    r["model"] = model
+    return r
+
+
+def floquet_data(gb: Gearbox, model: str = "amm", method: str = "hill", harmonics=None,
+                 modes_per_plane: int = 3, basis: str = "modes",
+                 elements_per_shaft: int = 16, tol: float = 1e-8) -> dict:
+    """Floquet exponents of the linear periodic model (JSON keys of DESIGN ``floquet``).
+
+    ``harmonics=None`` raises the Hill truncation until the basis exponents change by less
+    than ``tol``; non-convergence is reported in ``success``/``message``.
+    """
+    from floquet import hill, monodromy
+
+    if method not in ("hill", "monodromy"):
+        raise ValueError(f"method = {method!r}: expected 'hill' or 'monodromy'")
+    system = periodic_system(gb, model, modes_per_plane, basis, elements_per_shaft)
+    if method == "hill":
+        res = hill(system, harmonics="auto" if harmonics is None else harmonics, tol=tol)
+    else:
+        ref = hill(system, harmonics="auto" if harmonics is None else harmonics, tol=tol)
+        res = monodromy(system, unfold=ref)
+    ex = np.asarray(res.exponents)
+    return {
+        "model": model,
+        "method": method,
+        "fundamental_hz": 1.0 / system.period,
+        "harmonics": int(res.get("harmonics", 0) or 0),
+        "hill_size": int(res.get("hill_size", 0) or 0),
+        "frequencies_hz": np.asarray(res.frequencies_hz),
+        "exponents": np.column_stack([ex.real, ex.imag]),
+        "multipliers_abs": np.abs(np.asarray(res.multipliers)),
+        "stable": bool(res.stable),
+        "max_growth_rate": float(res.max_growth_rate),
+        "rigid_body_modes": int(res.get("rigid_body", 0)),
+        "success": bool(res.success),
+        "message": str(res.message),
+        "n_dof": system.n,
+    }
+
+
+def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
+                  sample_rate_hz: float = 20000.0, modes_per_plane: int = 3,
+                  basis: str = "modes", elements_per_shaft: int = 16,
+                  profile: bool = False) -> dict:
+    """Time response: gear angular velocities (rad/s, vibration part), gear-centre
+    translations (m), mesh deflections (m) and bearing forces (N) on a uniform grid."""
+    _check_model(model)
+    if model == "amm":
+        from .amm import build_amm
+        from .simulate import simulate
+
+        amm = build_amm(gb, modes_per_plane, basis, fix_motor=gb.motor.drive == "speed")
+        r = simulate(amm, duration, dt_out=1.0 / sample_rate_hz,
+                     profile=True if profile else None)
+        sig = {}
+        for g in gb.gears:
+            sig[f"{g.name}.angular_velocity"] = r.v[:, amm.index(f"theta.{g.name}")]
+            ty, tz = amm.gear_translation_rows(g.name)
+            sig[f"{g.name}.y"] = r.x @ ty
+            sig[f"{g.name}.z"] = r.x @ tz
+        for i, name in enumerate(r.mesh_names):
+            sig[f"{name}.deflection"] = r.u_mesh[:, i]
+            sig[f"{name}.force"] = r.f_mesh[:, i]
+        for i, b in enumerate(gb.bearings):
+            kr, cr = amm.bearing_force_rows(i)
+            fb = r.x @ kr.T + r.v @ cr.T
+            label = b.name or f"bearing{i}"
+            sig[f"{label}.force_y"] = fb[:, 0]
+            sig[f"{label}.force_z"] = fb[:, 1]
+        return {"model": model, "t": r.t, "signals": sig, "wall_time_s": r.wall_time,
+                "realtime_factor": r.simulated_per_wall, "method": r.method}
+    from models.exudyn_build import simulate_exudyn
+
+    opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
+        else {"elements_per_shaft": elements_per_shaft}
+    out = simulate_exudyn(gb, model=model.removeprefix("exudyn-"), duration=duration,
+                          sample_rate_hz=sample_rate_hz, **opts)
+    sig = {}
+    for key, group in out.items():
+        if isinstance(group, dict):
+            for name, v in group.items():
+                v = np.asarray(v)
+                if v.ndim == 1 and v.size == np.asarray(out["t"]).size:
+                    sig[f"{name}.{key}"] = v
+                elif v.ndim == 2 and v.shape[0] == np.asarray(out["t"]).size:
+                    for j in range(v.shape[1]):
+                        sig[f"{name}.{key}[{j}]"] = v[:, j]
+    return {"model": model, "t": np.asarray(out["t"]), "signals": sig,
+            "wall_time_s": out["wall_time_s"], "realtime_factor": out["realtime_factor"],
+            "method": "exudyn"}
+
+
+def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
+                    out: str | Path = "out/simulate", **options) -> str:
+    """Run :func:`simulate_data` and write ``timeseries.csv``, ``spectra.csv``,
+    ``summary.json`` and ``spectra.png`` into ``out`` (each file written atomically).
+    Returns a one-line summary."""
+    from .io import write_json_atomic, write_text_atomic
+    from .spectra import amplitude_spectrum, find_peaks
+
+    d = simulate_data(gb, model=model, duration=duration, **options)
+    out = Path(out)
+    t, sig = d["t"], d["signals"]
+    names = list(sig)
+    table = np.column_stack([t] + [sig[k] for k in names])
+    write_text_atomic(out / "timeseries.csv", _csv(["t_s"] + names, table))
+    fs = 1.0 / (t[1] - t[0])
+    half = t >= t[0] + 0.5 * (t[-1] - t[0])  # drop the start transient
+    specs = {k: amplitude_spectrum(v[half], fs) for k, v in sig.items()}
+    f = next(iter(specs.values())).f
+    write_text_atomic(out / "spectra.csv",
+                      _csv(["f_hz"] + names, np.column_stack([f] + [specs[k].amplitude
+                                                                    for k in names])))
+    peaks = {}
+    for k, s in specs.items():
+        fp, ap = find_peaks(s)
+        peaks[k] = {"frequencies_hz": fp[:30], "amplitudes": ap[:30]}
+    from .figures import spectra_figure
+
+    spectra_figure(specs, out / "spectra.png", title=f"{gb.name}: {model}, "
+                   f"{gb.operating.speed_rpm:g} rpm")
+    summary = {"model": model, "duration_s": duration, "sample_rate_hz": fs,
+               "wall_time_s": d["wall_time_s"], "realtime_factor": d["realtime_factor"],
+               "signals": names, "peaks": peaks}
+    write_json_atomic(out / "summary.json", summary, default=_jsonable)
+    return (f"{model}: simulated {duration:g} s in {d['wall_time_s']:.2f} s "
+            f"({d['realtime_factor']:.3g} simulated s per wall s); wrote {out}/")
+
+
+def _csv(header, table) -> str:
+    import io
+
+    buf = io.StringIO()
+    np.savetxt(buf, table, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
+    return buf.getvalue()
+
+
+def _jsonable(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.integer | np.floating):
+        return o.item()
+    raise TypeError(type(o))
+
+
+ANALYSES = ("modes", "floquet", "simulate")
+
+
+def run_analysis(gb: Gearbox, analysis: str, options: dict | None = None) -> dict:
+    """One sweep case: ``analysis`` in :data:`ANALYSES` with keyword ``options``; returns
+    a JSON-ready dict whose scalar entries go into the sweep's summary table."""
+    options = dict(options or {})
+    if analysis == "modes":
+        return modes_data(gb, **options)
+    if analysis == "floquet":
+        return floquet_data(gb, **options)
+    if analysis == "simulate":
+        from .spectra import amplitude_spectrum
+
+        d = simulate_data(gb, **options)
+        t = d["t"]
+        fs = 1.0 / (t[1] - t[0])
+        half = t >= t[0] + 0.5 * (t[-1] - t[0])
+        out = {"model": d["model"], "wall_time_s": d["wall_time_s"],
+               "realtime_factor": d["realtime_factor"]}
+        for k, v in d["signals"].items():
+            s = amplitude_spectrum(v[half], fs)
+            out[f"{k}.rms"] = float(np.sqrt(np.mean((v[half] - v[half].mean()) ** 2)))
+            out[f"{k}.peak_hz"] = float(s.f[np.argmax(s.amplitude)])
+        return out
+    raise ValueError(f"analysis = {analysis!r}: expected one of {', '.join(ANALYSES)}")
