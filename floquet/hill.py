@@ -237,7 +237,9 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
     edge = 0.0
     if op.H >= 1:
         edge = float(np.maximum(modes.energies[0, idx], modes.energies[-1, idx]).max(initial=0.0))
-    if op.H >= 1 and not partial and idx.size:
+    # images lambda +- i w of each basis exponent (dense only: a shift-invert window need not
+    # contain them; there the edge energy below plays that role)
+    if op.H >= 1 and method == "dense" and idx.size:
         tol_img = 1e-4 * (omega + np.abs(sel))
         for sgn in (1, -1):
             target = sel + sgn * 1j * omega

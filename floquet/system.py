@@ -333,7 +333,12 @@ class PeriodicSystem:
             raise ShapeError("K_pieces", "expected a non-empty sequence of (n, n) arrays")
         Ks = [_square(K, f"K_pieces[{i}]", n) for i, K in enumerate(K_pieces)]
         m = len(Ks)
-        d = np.atleast_1d(np.asarray(durations, dtype=float))
+        try:
+            d = np.atleast_1d(np.asarray(durations, dtype=float))
+        except (TypeError, ValueError):
+            raise PeriodError(
+                "durations", f"expected positive numbers, got {durations!r}"
+            ) from None
         if d.shape != (m,):
             raise ShapeError("durations", f"expected {m} durations (one per piece), got {d.shape}")
         for i, di in enumerate(d):
