@@ -184,8 +184,13 @@ def add_symbolic_mesh(mbs, parts, law: MeshLaw, mesh_frequency_hz: float,
 
     For parts ``(node_j, w_j, ref_j)`` the auxiliary ``NodeGenericODE2`` holds
     ``u_j = w_j . q_j`` (at most 7 parts), each tied to its node by a linear
-    ``CoordinateVectorConstraint`` ``u_j - w_j . (ref_j + q_j) = -w_j . ref_j``
-    (``MarkerNodeCoordinates`` include the reference coordinates ``ref_j``).  The symbolic
+    ``CoordinateVectorConstraint`` with marker 0 on the node and marker 1 on the auxiliary
+    node: Exudyn's equation is ``X_1 q_m1 - X_0 q_m0 - offset = 0`` (marker 1 minus marker
+    0) and ``MarkerNodeCoordinates`` vectors include the reference coordinates ``ref_j``, so
+    ``X_0 = w_j``, ``X_1 = e_j`` and ``offset = -w_j . ref_j``.  Initial values of the
+    auxiliary coordinates must satisfy the constraints (``u_j = w_j . q_j(0)``; see
+    :func:`models.exudyn_build.static_initial_state`), otherwise the index-3 solver
+    starts with a jump that excites a transient.  The symbolic
     ``ObjectGenericODE2`` on the auxiliary node returns ``-F [1, ..., 1]`` with
     ``u = sum_j u_j``; the Lagrange multipliers carry ``-F w_j`` onto the node coordinates.
 
@@ -219,8 +224,10 @@ def add_symbolic_mesh(mbs, parts, law: MeshLaw, mesh_frequency_hz: float,
         m = mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=node))
         sel = np.zeros((1, n))
         sel[0, j] = 1.0
+        # c = X1 q_m1 - X0 q_m0 - offset = 0 (marker 1 minus marker 0), and the
+        # MarkerNodeCoordinates vectors include the reference values: u_j = w . q_j
         cons.append(mbs.AddObject(eii.CoordinateVectorConstraint(
-            markerNumbers=[m_aux, m], scalingMarker0=sel, scalingMarker1=-w.reshape(1, -1),
+            markerNumbers=[m, m_aux], scalingMarker0=w.reshape(1, -1), scalingMarker1=sel,
             offset=[-float(w @ ref)])))
     obj = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[aux], massMatrix=np.zeros((n, n))))
     uf = symbolic_mesh_function(mbs, obj, law, mesh_frequency_hz, variation, n)

@@ -5,7 +5,7 @@
 * beam shafts (16 elements per shaft): within 3 % of a converged AMM (20 functions per plane)
   for the lowest 8;
 * the linearized stiffness sampled by floquet.from_exudyn at phases equals AMM's K(t);
-* Python and symbolic (C++) mesh functions give the same time response.
+* Python and symbolic (C++) mesh functions give the same time response (whole trace).
 """
 
 import numpy as np
@@ -77,27 +77,30 @@ def test_linearized_stiffness_at_phases_equals_amm(gb):
                                atol=1e-6 * np.abs(amm.C).max())
 
 
-def test_python_and_symbolic_mesh_functions_agree(gb):
-    # in contact (linear mesh, periodic stiffness).  Known difference: the symbolic route
-    # (constraints to an auxiliary node) starts with a transient even from the static state
-    # (its Lagrange multipliers start at zero), so first sample and mean levels are compared.
-    kw = dict(duration=0.004, linear_mesh=True)
-    rp = simulate_exudyn(gb, "modal", mesh_function="python", **kw)
-    rs = simulate_exudyn(gb, "modal", mesh_function="symbolic", **kw)
+def _rel_err(a, b):
+    """max |a - b| relative to the RMS of a's variation (or of a, if a is constant)."""
+    scale = np.sqrt(np.mean((a - a.mean()) ** 2)) or np.sqrt(np.mean(a ** 2))
+    return np.max(np.abs(a - b)) / scale
+
+
+@pytest.mark.parametrize("model,opts", [
+    ("modal", {"linear_mesh": True}),
+    ("modal", {}),
+    ("beam", {"elements_per_shaft": 4}),
+])
+def test_python_and_symbolic_mesh_functions_agree(gb, model, opts):
+    # whole trace from the static start: the symbolic route (auxiliary node of partial
+    # deflections + constraints) must give the Python route's response, not only its
+    # first sample (measured: ~1e-6 of the RMS variation, the Newton tolerance)
+    kw = dict(duration=0.004, **opts)
+    rp = simulate_exudyn(gb, model, mesh_function="python", **kw)
+    rs = simulate_exudyn(gb, model, mesh_function="symbolic", **kw)
     np.testing.assert_allclose(rp["t"], rs["t"])
     for m in rp["mesh_deflection"]:
-        u_p, u_s = rp["mesh_deflection"][m], rs["mesh_deflection"][m]
-        assert u_p[0] == pytest.approx(u_s[0], rel=1e-9)
-        assert abs(u_p[-40:].mean() / u_s[-40:].mean() - 1) < 0.02
-    # with backlash: the static start is the in-contact (linear) deflection, so the gears
-    # first close the backlash; the impact transient amplifies solver differences, so only
-    # the mean loaded deflection is compared
-    rp = simulate_exudyn(gb, "modal", duration=0.004, mesh_function="python")
-    rs = simulate_exudyn(gb, "modal", duration=0.004, mesh_function="symbolic")
-    for m in rp["mesh_deflection"]:
-        u_p, u_s = rp["mesh_deflection"][m], rs["mesh_deflection"][m]
-        assert u_p[0] == pytest.approx(u_s[0], rel=1e-9)
-        assert abs(u_p[-40:].mean() / u_s[-40:].mean() - 1) < 0.01
+        assert _rel_err(rp["mesh_deflection"][m], rs["mesh_deflection"][m]) < 1e-4, m
+    for g in ("gear1", "gear4"):
+        w_p, w_s = rp["gear_angular_velocity"][g], rs["gear_angular_velocity"][g]
+        assert np.max(np.abs(w_p - w_s)) < 1e-4 * np.sqrt(np.mean(w_p ** 2)), g
 
 
 def test_handle_and_sensors(gb):
