@@ -1,0 +1,171 @@
+"""V2: Floquet response (Eqs. 15-17) of the 4-DOF torsional gear pair vs direct integration.
+
+The system of the paper's Fig. 5: motor, gear 1, gear 2 and load on torsional springs
+(the testbed's coupling + input-shaft and output couplings), gears 1-2 meshing with a
+rectangular stiffness wave (two/one tooth pairs, contact ratio 1.6) whose period is the
+mesh period at 2100 rpm, plus coupling and mesh damping; the motor torque balances the
+load torque.  Two starts as in Figs. 6-7: from standstill (the load applied at t = 0) and
+with the whole train turning at 2100 rpm from the mean static deflection.  The Floquet
+response is the product of transition matrices (``floquet.floquet_response``); the
+reference integrates each
+constant-stiffness interval with ``solve_ivp`` (DOP853, rtol 1e-12) restarted at every
+stiffness switch.  Errors are relative to the peak vibration (the deviation from the
+initial state moving in rigid rotation) of theta_4 and omega_4; in the running case the
+velocity error is round-off of the 220 rad/s rotation (about 1e-13 of it).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+from scipy.integrate import solve_ivp
+
+from floquet import PeriodicSystem
+from floquet.response import floquet_response
+from models.derived import gear_mass, torsion_springs
+from models.mesh_stiffness import RectangularStiffness
+
+from .base import CaseResult, check_max
+
+TITLE = "V2 Floquet response of the 4-DOF gear pair vs direct integration"
+SPEED_RPM = 2100.0
+CONTACT_RATIO = 1.6
+
+
+def gear_pair_system(gb):
+    """(PeriodicSystem.piecewise, forcing (4,), rigid-rotation direction (4,), info)."""
+    m0 = gb.meshes[0]
+    g1, g2 = gb.gear(m0.driver), gb.gear(m0.driven)
+    r1, r2 = g1.base_radius_value, g2.base_radius_value
+    springs = {(s.a, s.b): s for s in torsion_springs(gb)}
+    kin = springs[("motor", g1.name)]
+    I = np.array([gb.motor.inertia, gear_mass(gb, g1.name).polar_inertia,
+                  gear_mass(gb, g2.name).polar_inertia, gb.load.inertia])
+    k3, c3 = gb.load.coupling_stiffness, gb.load.coupling_damping
+    from models.derived import mesh_mean_stiffness
+
+    kmean = mesh_mean_stiffness(gb, 0)
+    rect = RectangularStiffness.from_contact_ratio(kmean, CONTACT_RATIO)
+    w = np.array([0.0, r1, -r2, 0.0])
+    Kb = np.zeros((4, 4))
+    Cb = np.zeros((4, 4))
+    for (a, b), k, c in (((0, 1), kin.stiffness, kin.damping), ((2, 3), k3, c3)):
+        for mat, v in ((Kb, k), (Cb, c)):
+            mat[a, a] += v
+            mat[b, b] += v
+            mat[a, b] -= v
+            mat[b, a] -= v
+    me = 1 / (r1**2 / I[1] + r2**2 / I[2])
+    cm = 2 * 0.02 * np.sqrt(kmean * me)
+    C = Cb + cm * np.outer(w, w)
+    f_mesh = g1.teeth * SPEED_RPM / 60.0
+    T = 1.0 / f_mesh
+    lo, hi = rect.switch_phases()  # high on [0, lo) U [hi, 1)
+    K_hi = Kb + rect.high * np.outer(w, w)
+    K_lo = Kb + rect.low * np.outer(w, w)
+    pieces = [K_hi, K_lo, K_hi]
+    durations = [lo * T, (hi - lo) * T, (1 - hi) * T]
+    system = PeriodicSystem.piecewise(np.diag(I), C, pieces, durations)
+    TL = 20.0
+    force = np.array([TL * r1 / r2, 0.0, 0.0, -TL])
+    rigid = np.array([1.0, 1.0, r1 / r2, r1 / r2])
+    return system, force, rigid, {"mesh_frequency_hz": f_mesh, "k_low": rect.low,
+                                  "k_high": rect.high, "load_torque": TL}
+
+
+def direct_integration(system: PeriodicSystem, force, x0, v0, t):
+    """Reference: DOP853 (rtol 1e-12) restarted on each constant-stiffness interval."""
+    n = system.n
+    Minv = np.linalg.inv(system.M)
+    C = system.pieces[0].C
+    T = system.period
+    edges = np.cumsum([0.0] + [p.duration for p in system.pieces])
+    n_periods = int(np.ceil((t[-1] - t[0]) / T)) + 1
+    cuts = {t[0] + j * T + e for j in range(n_periods) for e in edges[:-1]}
+    bounds = sorted(b for b in cuts | {t[-1]} if t[0] <= b <= t[-1])
+    y = np.concatenate([x0, v0])
+    out = np.empty((t.size, 2 * n))
+    out[0] = y
+    g = np.concatenate([np.zeros(n), Minv @ force])
+    for a, b in zip(bounds[:-1], bounds[1:], strict=True):
+        i = int(np.searchsorted(edges, ((a + b) / 2 - t[0]) % T, side="right") - 1)
+        A = np.block([[np.zeros((n, n)), np.eye(n)], [-Minv @ system.pieces[i].K, -Minv @ C]])
+        sel = np.flatnonzero((t > a) & (t <= b))
+        t_eval = np.unique(np.append(t[sel], b))
+        sol = solve_ivp(lambda _t, yy, A=A: A @ yy + g, (a, b), y, method="DOP853",
+                        rtol=1e-12, atol=1e-15, t_eval=t_eval)
+        if not sol.success:
+            raise RuntimeError(f"reference integration failed: {sol.message}")
+        out[sel] = sol.y.T[: sel.size]
+        y = sol.y[:, -1]
+    return out[:, :n], out[:, n:]
+
+
+def run(gb, quick: bool = False, out: Path | None = None) -> CaseResult:
+    t0 = time.perf_counter()
+    system, force, rigid, info = gear_pair_system(gb)
+    n_periods = 40 if quick else 200
+    t = np.linspace(0.0, n_periods * system.period, 20 * n_periods + 1)
+    cases = {"standstill": 0.0, f"{SPEED_RPM:g} rpm": SPEED_RPM * 2 * np.pi / 60}
+    checks, curves = [], {}
+    # static deflection under the load at mean stiffness (motor angle held at 0)
+    Kmean = sum(p.K * p.duration for p in system.pieces) / system.period
+    x_static = np.zeros(4)
+    x_static[1:] = np.linalg.solve(Kmean[1:, 1:], force[1:])
+    for label, omega in cases.items():
+        # standstill: at rest, the load applied at t = 0 (Fig. 6); running: the train
+        # turning at 2100 rpm from the mean static deflection, so what remains is the
+        # parametric response to the mesh stiffness switching (Fig. 7)
+        x0 = np.zeros(4) if omega == 0 else x_static
+        v0 = omega * rigid
+        fr = floquet_response(system, x0, v0, t, forcing=force)
+        xr, vr = direct_integration(system, force, x0, v0, t)
+        xf, vf = fr.x.T, fr.v.T
+        base_x = x0 + np.outer(omega * t, rigid)
+        vib_x, vib_v = xr - base_x, vr - omega * rigid
+        ex = np.abs(xf[:, 3] - xr[:, 3]) / np.abs(vib_x[:, 3]).max()
+        ev = np.abs(vf[:, 3] - vr[:, 3]) / np.abs(vib_v[:, 3]).max()
+        curves[label] = (t, vib_x[:, 3], (xf - base_x)[:, 3], vib_v[:, 3],
+                         (vf - omega * rigid)[:, 3], ex, ev)
+        checks.append(check_max(
+            f"response_{label.replace(' ', '_')}", np.concatenate([ex, ev]), 1e-6,
+            "max |Floquet - integration| of theta_4 and omega_4 / peak vibration",
+            {"theta4_max_rel_error": float(ex.max()), "omega4_max_rel_error": float(ev.max()),
+             "n_expm": int(fr.get("n_expm", 0)), "periods": n_periods}))
+    figs = ()
+    if out is not None:
+        figs = (_figure(Path(out), curves, info),)
+        checks = [type(c)(c.name, c.passed, c.criterion, c.values, figs) for c in checks]
+    return CaseResult("V2", TITLE, tuple(checks), figs, notes=__doc__.split("\n", 1)[1].strip(),
+                      wall_time_s=time.perf_counter() - t0)
+
+
+def _figure(out: Path, curves, info) -> str:
+    import matplotlib.pyplot as plt
+
+    from ..figures import save
+
+    fig, axes = plt.subplots(3, len(curves), figsize=(10, 7), sharex="col", squeeze=False)
+    for j, (label, (t, xr, xf, vr, vf, ex, ev)) in enumerate(curves.items()):
+        ms = t * 1e3
+        ax = axes[0, j]
+        ax.plot(ms, xr * 1e6, "k-", lw=1.2, label="direct integration")
+        ax.plot(ms, xf * 1e6, "C1--", lw=0.9, label="Floquet (transition matrices)")
+        ax.set_ylabel(r"$\theta_4$ vibration ($\mu$rad)")
+        ax.set_title(f"start: {label}", fontsize=9)
+        ax.legend(fontsize=7)
+        ax = axes[1, j]
+        ax.plot(ms, vr, "k-", lw=1.2)
+        ax.plot(ms, vf, "C1--", lw=0.9)
+        ax.set_ylabel(r"$\omega_4$ vibration (rad/s)")
+        ax = axes[2, j]
+        ax.semilogy(ms, np.maximum(ex, 1e-17), lw=0.8, label=r"Error($\theta_4$)")
+        ax.semilogy(ms, np.maximum(ev, 1e-17), lw=0.8, label=r"Error($\omega_4$)")
+        ax.set_ylabel("error / peak vibration")
+        ax.set_xlabel("time (ms)")
+        ax.legend(fontsize=7)
+    fig.suptitle(f"4-DOF gear pair, rectangular mesh stiffness {info['k_low']:.3g}/"
+                 f"{info['k_high']:.3g} N/m at {info['mesh_frequency_hz']:.0f} Hz", fontsize=9)
+    return save(fig, out / "v2_floquet_response.png")
