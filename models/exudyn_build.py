@@ -59,6 +59,7 @@ __all__ = [
     "exudyn_natural_frequencies",
     "exudyn_periodic_system",
     "simulate_exudyn",
+    "static_initial_state",
 ]
 
 SHAFT_MODELS = ("beam", "modal")
@@ -166,6 +167,58 @@ class ExudynGearbox:
             v = np.array([self.row(ty) @ q_t, self.row(tz) @ q_t])
             out.append(np.asarray(k) * d + np.asarray(c) * v)
         return np.array(out)
+
+    def consistent_coordinates(self, q, q_t=None):
+        """Fill the auxiliary coordinates of symbolic meshes from the structural ones.
+
+        The auxiliary node of a symbolic mesh holds partial deflections ``u_j = w_j . q_j``
+        tied to the structure by constraints; initial values must satisfy them.
+
+        Parameters
+        ----------
+        q : array_like, shape (n_ode2,)
+        q_t : array_like, shape (n_ode2,), optional
+
+        Returns
+        -------
+        ndarray, shape (n_ode2,), or (q, q_t)
+        """
+        out = []
+        for v in (q, q_t):
+            if v is None:
+                continue
+            v = np.array(v, float)
+            for res in self.info.get("symbolic", []):
+                i0 = self.coordinate(res["node"], 0)
+                for j, (node, w) in enumerate(zip(res["parts"], res["weights"], strict=True)):
+                    k0 = self.coordinate(node, 0)
+                    v[i0 + j] = float(w @ v[k0:k0 + w.size])
+            out.append(v)
+        return out[0] if q_t is None else tuple(out)
+
+    def set_initial_state(self, q, q_t=None) -> None:
+        """Set the initial ODE2 coordinates (and velocities) of the system (assembled).
+
+        Auxiliary coordinates of symbolic meshes are made consistent
+        (:meth:`consistent_coordinates`).
+
+        Parameters
+        ----------
+        q : array_like, shape (n_ode2,)
+            Coordinates (m, rad), e.g. :func:`static_initial_state`.
+        q_t : array_like, shape (n_ode2,), optional
+            Velocities (m/s, rad/s); default unchanged (zero unless set).
+        """
+        import exudyn as exu
+
+        sd = self.mbs.systemData
+        initial = exu.ConfigurationType.Initial
+        if q_t is None:
+            sd.SetODE2Coordinates(list(self.consistent_coordinates(q)), configuration=initial)
+            return
+        q, q_t = self.consistent_coordinates(q, q_t)
+        sd.SetODE2Coordinates(list(q), configuration=initial)
+        sd.SetODE2Coordinates_t(list(q_t), configuration=initial)
 
     def outputs(self) -> dict:
         """Time series from the stored node sensors (after ``SolveDynamic``).
@@ -315,6 +368,9 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
         raise ValueError(f"drive = {drive!r}: expected 'speed' or 'torque'")
     speed = gb.operating.speed_rpm if speed_rpm is None else float(speed_rpm)
     h = ExudynGearbox(mbs=mbs, gearbox=gb, model=shafts, speed_rpm=speed)
+    h.info["build_options"] = dict(elements_per_shaft=elements_per_shaft,
+                                   modes_per_plane=modes_per_plane, basis=basis,
+                                   shear_correction=shear_correction)
     h.mesh_frequencies_hz = mesh_frequencies_hz(gb, speed)
     h.fundamental_hz = fundamental_hz(gb, speed)
     senses = rotation_senses(gb)
@@ -677,8 +733,9 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     solver : str
         Name of an ``exudyn.DynamicSolverType``.
     static_start : bool
-        Start from the static deflection under the load torque (in-contact, mean stiffness,
-        computed with a linear copy of the model), so the meshes start loaded.
+        Start from the static deflection under the load torque with backlash and the mesh
+        stiffness at t = 0 (:func:`static_initial_state`), so the meshes start loaded and
+        near steady state.
     **build_options
         Passed to :func:`build_exudyn_gearbox`.
 
@@ -696,8 +753,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
                              sensor_rate_hz=sample_rate_hz, **build_options)
     mbs.Assemble()
     if static_start:
-        q0 = _static_state(gearbox, shafts, build_options)
-        _set_initial(mbs, h, q0)
+        h.set_initial_state(static_initial_state(h))
     sim = exu.SimulationSettings()
     h_step = (0.25 / sample_rate_hz) if step is None else float(step)
     sim.timeIntegration.endTime = float(duration)
@@ -720,37 +776,80 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     return out
 
 
-def _static_state(gearbox, shafts, build_options):
-    """Static deflection (ODE2 coordinates) under the load torque, linear mean mesh."""
+def static_initial_state(handle: ExudynGearbox, time: float = 0.0,
+                         max_iter: int = 50) -> np.ndarray:
+    """Static deflection under the load torque, with backlash, at the mesh phase of ``time``.
+
+    Solves ``K0 x + W^T (k(t) f(W x)) = f`` (Eq. 10: ``f(u) = u - (1 - lambda) u_c`` in
+    contact, ``lambda u`` inside the dead zone) by an active-set iteration on the backlash
+    branches, each branch being linear.  ``K0`` (structure without meshes) and the load
+    vector ``f`` come from a linear copy of the gearbox (built with the handle's options, the
+    motor angle held: a torque-driven drive train's free rotation is fixed at 0); ``W`` are
+    the mesh deflection rows and ``k(t)`` the stiffness of each mesh law at ``time``.  The
+    loaded mesh deflection is thus ``u_c + F / k`` (``lambda = 0``), not ``F / k``.
+
+    Parameters
+    ----------
+    handle : ExudynGearbox
+        Built and assembled; the user's own items (added before or after the gearbox) keep
+        zero coordinates.
+    time : float
+        Start time (s): sets the mesh stiffness phase.
+    max_iter : int
+        Active-set iterations.
+
+    Returns
+    -------
+    ndarray, shape (n_ode2,)
+        Initial ODE2 coordinates of the handle's system (m, rad; auxiliary partial
+        deflections of symbolic meshes included), for :meth:`ExudynGearbox.set_initial_state`.
+
+    Raises
+    ------
+    RuntimeError
+        The backlash branches did not settle.
+    """
+    opts = dict(handle.info.get("build_options", {}))
     SC, mbs = _new_system()
-    opts = {k: v for k, v in build_options.items() if k not in ("drive",)}
-    h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function="linear",
-                             sensors=False, drive="speed", **opts)
+    h2 = build_exudyn_gearbox(mbs, handle.gearbox, shafts=handle.model, mesh_function="linear",
+                              sensors=False, drive="speed", speed_rpm=handle.speed_rpm, **opts)
     mbs.Assemble()
-    M, K, D = (np.asarray(a) for a in mbs.ComputeLinearizedSystem()[:3])
+    K = np.asarray(mbs.ComputeLinearizedSystem()[1])
     n = K.shape[0]
+    W = h2.mesh_deflection_rows()
+    laws = h2.mesh_laws
+    K0 = K - W.T @ (np.array([law.k_mean for law in laws])[:, None] * W)
     f = np.zeros(n)
     for i in range(mbs.systemData.NumberOfLoads()):
         ld = mbs.GetLoad(i)
         mk = mbs.GetMarker(int(ld["markerNumber"]))
-        f[h.coordinate(int(mk["nodeNumber"]), int(mk["coordinate"]))] += float(ld["load"])
-    keep = np.setdiff1d(np.arange(n), h.constrained_coordinates())
-    q = np.zeros(n)
-    q[keep] = np.linalg.solve(K[np.ix_(keep, keep)], f[keep])
-    return q
-
-
-def _set_initial(mbs, h, q0):
-    """Set initial ODE2 coordinates: the structural ones from q0 (the auxiliary mesh nodes of
-    the symbolic route come last), the auxiliary partial deflections consistently."""
-    import exudyn as exu
-
-    n = int(mbs.systemData.ODE2Size())
-    q = np.zeros(n)
-    q[:q0.size] = q0
-    for res in h.info.get("symbolic", []):
-        i0 = h.coordinate(res["node"], 0)
-        for j, (node, w) in enumerate(zip(res["parts"], res["weights"], strict=True)):
-            k0 = h.coordinate(node, 0)
-            q[i0 + j] = float(w @ q[k0:k0 + w.size])
-    mbs.systemData.SetODE2Coordinates(list(q), configuration=exu.ConfigurationType.Initial)
+        f[h2.coordinate(int(mk["nodeNumber"]), int(mk["coordinate"]))] += float(ld["load"])
+    keep = np.setdiff1d(np.arange(n), h2.constrained_coordinates())
+    k = np.array([law.k(time) for law in handle.mesh_laws])
+    uc = np.array([0.0 if law.linear else law.uc for law in handle.mesh_laws])
+    lam = np.array([law.lam for law in handle.mesh_laws])
+    x = np.zeros(n)
+    x[keep] = np.linalg.solve((K0 + W.T @ (k[:, None] * W))[np.ix_(keep, keep)], f[keep])
+    branch = np.sign(W @ x)
+    for _ in range(max_iter):
+        sl = np.where(branch == 0, lam, 1.0)
+        off = np.where(branch > 0, -(1 - lam) * uc, np.where(branch < 0, (1 - lam) * uc, 0.0))
+        Kb = K0 + W.T @ ((k * sl)[:, None] * W)
+        rhs = f - W.T @ (k * off)
+        x = np.zeros(n)
+        x[keep] = np.linalg.lstsq(Kb[np.ix_(keep, keep)], rhs[keep], rcond=None)[0]
+        u = W @ x
+        new = np.where(u > uc, 1.0, np.where(u < -uc, -1.0, 0.0))
+        if np.array_equal(new, branch):
+            break
+        branch = new
+    else:
+        raise RuntimeError(f"static_initial_state: backlash branches did not settle after "
+                           f"{max_iter} iterations (u = {u} m)")
+    # copy -> handle's system, node by node (both built in the same order)
+    q = np.zeros(int(handle.mbs.systemData.ODE2Size()))
+    for n1, n2 in zip(handle.info["node_size"], h2.info["node_size"], strict=True):
+        size = handle.info["node_size"][n1]
+        i1, i2 = handle.coordinate(n1, 0), h2.coordinate(n2, 0)
+        q[i1:i1 + size] = x[i2:i2 + size]
+    return handle.consistent_coordinates(q)

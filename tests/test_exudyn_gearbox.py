@@ -121,3 +121,36 @@ def test_handle_and_sensors(gb):
     # in contact under the 50 N m load: deflection beyond half the backlash
     for m, u in r["mesh_deflection"].items():
         assert u[-5:].mean() > 0.9 * gb.meshes[0].backlash / 2, m
+
+
+@pytest.mark.parametrize("model,mesh_function", [("modal", "python"), ("modal", "symbolic"),
+                                                 ("beam", "python")])
+def test_static_start_includes_backlash(gb, model, mesh_function):
+    # Eq. 10 with lambda = 0: the loaded mesh deflection is u_c + F / k(0), the same as the
+    # standalone AMM static state (the static mesh forces follow from the load torque alone)
+    import exudyn as exu
+
+    from models.exudyn_build import static_initial_state
+    from validation.simulate import static_state
+
+    amm = build_amm(gb, 3, fix_motor=True)
+    u_amm = amm.W @ static_state(amm, np.zeros(len(gb.meshes)))
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    h = build_exudyn_gearbox(mbs, gb, shafts=model, mesh_function=mesh_function,
+                             elements_per_shaft=4, sensors=False)
+    mbs.Assemble()
+    u = h.mesh_deflections(static_initial_state(h))
+    np.testing.assert_allclose(u, u_amm, rtol=1e-9)
+    assert np.all(u > 0.5 * np.array([m.backlash for m in gb.meshes]))
+
+
+def test_simulation_at_1710_rpm_starts_near_steady_state(gb):
+    # from the static state with backlash the meshes stay in contact and the deflection
+    # only oscillates about its start value (stiffness variation), no impact transient
+    r = simulate_exudyn(gb, "modal", duration=0.01, mesh_function="symbolic")
+    for m in gb.meshes:
+        u = r["mesh_deflection"][m.name]
+        elastic0 = u[0] - m.backlash / 2
+        assert u.min() > m.backlash / 2
+        assert np.max(np.abs(u - u[0])) < 0.5 * elastic0, m.name
