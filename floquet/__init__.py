@@ -3,10 +3,12 @@
 Hill's hyper-eigenproblem with basis selection (:func:`hill`), the monodromy matrix
 (:func:`monodromy`), stability over parameter grids (:func:`campbell`, :func:`stability_map`),
 the response of piecewise-constant systems (:func:`floquet_response`) and the common period of
-commensurate excitations (:func:`common_fundamental`).
+commensurate excitations (:func:`common_fundamental`); :func:`from_exudyn` samples an Exudyn
+system's linearization (Exudyn is imported inside that function only).
 """
 
 from .errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
+from .exudyn import from_exudyn
 from .hill import HillOperator, hill, hill_operator, match_exponents
 from .monodromy import fold_exponents, monodromy, monodromy_matrix, unfold_exponents
 from .period import common_fundamental, gear_train_frequencies, harmonic_numbers
@@ -41,6 +43,7 @@ __all__ = [
     "campbell",
     "common_fundamental",
     "floquet_response",
+    "from_exudyn",
     "fold_exponents",
     "gear_train_frequencies",
     "harmonic_numbers",
@@ -58,11 +61,3 @@ __all__ = [
     "unfold_exponents",
 ]
 
-
-def __getattr__(name):
-    # from_exudyn lives in floquet.exudyn (imports Exudyn lazily, inside the function)
-    if name == "from_exudyn":
-        from .exudyn import from_exudyn
-
-        return from_exudyn
-    raise AttributeError(f"module 'floquet' has no attribute {name!r}")
