@@ -72,10 +72,11 @@ def rigid_velocity(rpm):
     return np.array([w, w, -w * R1 / R2, -w * R1 / R2])
 
 
-@pytest.mark.parametrize("rpm", [0.0, 2100.0])
-def test_gear_pair_response_vs_direct_integration(rpm):
+@pytest.mark.parametrize("rpm,start", [(0.0, 0.0), (2100.0, 0.0), (2100.0, 0.37)])
+def test_gear_pair_response_vs_direct_integration(rpm, start):
     sysm, M, C, pieces, durations = gear_pair()
-    t = np.linspace(0.0, 40 * TM, 4001)  # uniform grid, not aligned with the jumps
+    # uniform grid, not aligned with the jumps; optionally starting inside a mesh period
+    t = start * TM + np.linspace(0.0, 40 * TM, 4001)
     x0 = np.zeros(4)
     v0 = rigid_velocity(rpm)
     res = floquet_response(sysm, x0, v0, t)
@@ -93,7 +94,7 @@ def test_gear_pair_response_vs_direct_integration(rpm):
     # physics: the forced twist oscillates about the static mesh deflection under the torque
     mesh = R1 * res.x[1] + R2 * res.x[2]
     static = TORQUE / R1 / (0.5 * (KD + KSINGLE))
-    assert abs(mesh[t > 20 * TM].mean() / static - 1) < 0.3
+    assert abs(mesh[t > t[0] + 20 * TM].mean() / static - 1) < 0.3
     # with 2100 rpm the load turns at the rigid speed on average
     if rpm:
         assert om.mean() == pytest.approx(v0[3], rel=1e-2)
