@@ -171,22 +171,44 @@ def _sparse_eig(op: HillOperator, omega: float, shifts, k: int):
     A = op.matrix(omega, sparse=True)
     N = op.size
     k = int(min(k, N - 2))
-    lams, vecs = [], []
-    for sigma in shifts:
+    shifts = np.asarray(shifts, dtype=complex)
+    every = np.concatenate([shifts, shifts.conj()]) if op.real else shifts
+    lams, vecs, dists = [], [], []
+    for i, sigma in enumerate(shifts):
         lam, V = spla.eigs(A, k=k, sigma=complex(sigma), which="LM", tol=1e-12)
-        lams.append(lam)
-        vecs.append(V)
+        # shift-invert is accurate near its shift: keep the eigenvalues in this shift's
+        # Voronoi cell (nearest shift), the others come from their own shifts
+        own = np.argmin(np.abs(lam[:, None] - every[None, :]), axis=1)
+        sel = (own == i) | (np.abs(every[own] - sigma) < 1e-12 * (abs(sigma) + omega))
+        lams.append(lam[sel])
+        vecs.append(V[:, sel])
+        dists.append(np.abs(lam[sel] - sigma))
     lam = np.concatenate(lams)
     V = np.concatenate(vecs, axis=1)
+    dist = np.concatenate(dists)
     if op.real:
         perm = (np.arange(N).reshape(-1, op.m)[::-1]).ravel()
         lam = np.concatenate([lam, lam.conj()])
         V = np.concatenate([V, V[perm, :].conj()], axis=1)
-    # drop duplicates
-    scale = 1e-9 * (np.abs(lam).max() + omega)
+        dist = np.concatenate([dist, dist])
+    # drop duplicates found from several shifts: same eigenvalue (to the accuracy of an
+    # eigenvalue far from its shift) and parallel eigenvector; a genuinely repeated exponent
+    # has independent eigenvectors and is kept
+    V = V / np.linalg.norm(V, axis=0)
+    order = np.argsort(lam.imag)
     keep: list[int] = []
-    for i in np.argsort(lam.imag):
-        if all(abs(lam[i] - lam[j]) > scale for j in keep[-8:]):
+    for i in order:
+        tol = 1e-6 * (abs(lam[i]) + omega)
+        dup = False
+        for j in reversed(keep):
+            if lam[i].imag - lam[j].imag > tol:
+                break
+            if abs(lam[i] - lam[j]) <= tol and abs(np.vdot(V[:, j], V[:, i])) > 0.99:
+                dup = True
+                if dist[i] < dist[j]:  # keep the copy found nearest to its shift
+                    keep[keep.index(j)] = int(i)
+                break
+        if not dup:
             keep.append(int(i))
     keep = np.array(sorted(keep))
     return lam[keep], V[:, keep]
