@@ -1,0 +1,199 @@
+"""V1: the Exudyn gearbox models (modal and beam shafts) against the standalone AMM model.
+
+1. Natural frequencies at mean mesh stiffness: the modal model with the AMM's own Ritz basis
+   must reproduce AMM to 0.1 % (lowest 10: the same equations assembled by another code);
+   the beam-element model must be within 3 % of a converged AMM (20 functions per plane,
+   lowest 8).
+2. Linearized mesh coupling: Exudyn's linearized stiffness (ComputeLinearizedSystem with the
+   mesh user function, sampled at phases of the period) must equal AMM's K(t).
+3. Floquet basis frequencies of the sampled Exudyn system vs AMM (Hill, same truncation).
+4. Time response at the operating speed (same description, same static start, same output
+   grid): gear 1 angular velocity and the stage-1 mesh deflection, Exudyn modal model
+   (generalized-alpha, fixed step) vs the standalone scipy integration.
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from models.description import Gearbox
+
+from .base import CaseResult, Check, check_max
+
+TITLE = "V1 Exudyn models vs the standalone AMM model"
+
+
+def _match(a, b):
+    """Relative differences of two ascending frequency lists (first len(b) compared)."""
+    n = min(len(a), len(b))
+    return np.abs(np.asarray(a[:n]) / np.asarray(b[:n]) - 1)
+
+
+def _amm_index(h, amm, coordinates):
+    """Exudyn coordinate positions (in the sampled system) of every AMM DOF."""
+    idx = []
+    for name in amm.dof_names:
+        if name.startswith("theta."):
+            g = h.dof_index(name)
+        else:
+            shaft, plane, k = name.split(".")
+            nf = h.info["bases"][shaft].n_functions
+            g = h.coordinate(h.info["shaft_modal_nodes"][shaft], int(k) + (nf if plane == "z"
+                                                                             else 0))
+        idx.append(int(np.nonzero(coordinates == g)[0][0]))
+    return np.array(idx)
+
+
+def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None) -> CaseResult:
+    from floquet import hill
+    from models.exudyn_build import (
+        exudyn_natural_frequencies,
+        exudyn_periodic_system,
+        simulate_exudyn,
+    )
+
+    from ..amm import build_amm
+    from ..simulate import simulate
+
+    t0 = time.perf_counter()
+    step = progress or (lambda msg: None)
+    checks, tables, figs = [], [], []
+    mpp = 3
+    elements = 8 if quick else 16
+
+    # 1. natural frequencies
+    step("V1: natural frequencies (AMM, Exudyn modal, Exudyn beam)")
+    amm = build_amm(gb, mpp)
+    f_amm = amm.natural_frequencies().frequencies_hz
+    f_mod = exudyn_natural_frequencies(gb, model="modal", modes_per_plane=mpp)["frequencies_hz"]
+    f_conv = build_amm(gb, 20).natural_frequencies().frequencies_hz
+    f_beam = exudyn_natural_frequencies(gb, model="beam",
+                                        elements_per_shaft=elements)["frequencies_hz"]
+    e_mod = _match(f_mod, f_amm)[:10]
+    e_beam = _match(f_beam, f_conv)[:8]
+    checks.append(check_max("modal_vs_amm_frequencies", e_mod, 1e-3,
+                            "relative difference of the lowest 10 natural frequencies, "
+                            f"Exudyn modal ({mpp} functions/plane) vs AMM (same basis)"))
+    checks.append(check_max("beam_vs_converged_amm_frequencies", e_beam, 3e-2,
+                            "relative difference of the lowest 8, Exudyn beam "
+                            f"({elements} elements/shaft) vs AMM with 20 functions/plane",
+                            {"elements_per_shaft": elements}))
+    rows = [[i + 1, f"{f_amm[i]:.2f}", f"{f_mod[i]:.2f}", f"{f_conv[i]:.2f}",
+             f"{f_beam[i]:.2f}", f"{100 * (f_beam[i] / f_conv[i] - 1):+.2f}"]
+            for i in range(min(12, len(f_beam)))]
+    tables.append(("Natural frequencies at mean mesh stiffness (Hz)",
+                   ["#", f"AMM {mpp}/plane", "Exudyn modal", "AMM 20/plane",
+                    f"Exudyn beam {elements} el.", "beam vs AMM20 (%)"], rows))
+
+    # 2. linearized mesh coupling at sampled phases
+    step("V1: linearized stiffness at sampled phases")
+    amm_fixed = build_amm(gb, mpp, fix_motor=True)
+    n_samples = 16 if quick else 64
+    system, h, samples = exudyn_periodic_system(gb, "modal", n_samples=n_samples,
+                                                return_handle=True, modes_per_plane=mpp)
+    idx = _amm_index(h, amm_fixed, samples.coordinates)
+    errs = []
+    for t, K in zip(samples.times, samples.K_samples, strict=True):
+        Ka = amm_fixed.K(t)
+        dK = (Ka - amm_fixed.K0)  # the mesh part: sum_i k_i(t) w_i w_i^T
+        errs.append(np.abs(K[np.ix_(idx, idx)] - Ka).max() / np.abs(dK).max())
+    checks.append(check_max("linearized_mesh_coupling", errs, 1e-5,
+                            "max |K_exudyn(t) - K_amm(t)| / max |mesh part of K_amm(t)| over "
+                            f"{n_samples} phases"))
+
+    # 3. Floquet basis frequencies
+    H = 12 if quick else 16
+    step(f"V1: Hill (H={H}) of AMM and of the sampled Exudyn modal system")
+    ra = hill(amm_fixed.to_periodic_system(), harmonics=H)
+    re = hill(system, harmonics=H)
+    ok = bool(ra.success and re.success)
+    fa, fe = np.sort(ra.positive_frequencies_hz), np.sort(re.positive_frequencies_hz)
+    e_fl = _match(fe, fa) if ok and fa.size == fe.size else np.array([np.inf])
+    checks.append(Check("floquet_basis_frequencies", ok and float(e_fl.max()) <= 1e-6,
+                        f"Hill (H={H}) basis frequencies of Exudyn modal vs AMM agree to 1e-6 "
+                        "(both bases identified)",
+                        {"max_rel_difference": float(e_fl.max()), "amm_message": ra.message,
+                         "exudyn_message": re.message, "hill_size": int(ra.hill_size)}))
+    tables.append((f"Floquet basis frequencies (Hz), Hill H={H}", ["AMM", "Exudyn modal"],
+                   [[f"{a:.3f}", f"{b:.3f}"] for a, b in zip(fa, fe, strict=False)]))
+
+    # 4. time response
+    duration = 0.06 if quick else 0.2
+    step(f"V1: time response, {duration:g} s at {gb.operating.speed_rpm:g} rpm")
+    ex = simulate_exudyn(gb, model="modal", duration=duration, modes_per_plane=mpp)
+    sa = simulate(amm_fixed, duration, dt_out=float(ex["t"][1] - ex["t"][0]))
+    n = min(len(ex["t"]), len(sa.t))
+    half = slice(n // 2, n)
+    g1 = gb.meshes[0].driver
+    pairs = {
+        f"{g1} angular velocity (rad/s)": (ex["gear_angular_velocity"][g1][:n],
+                                   sa.v[:n, amm_fixed.index(f"theta.{g1}")]),
+        f"{gb.meshes[0].name} mesh deflection (m)": (ex["mesh_deflection"][gb.meshes[0].name][:n],
+                                            sa.u_mesh[:n, 0]),
+    }
+    vals, errs = {}, []
+    for name, (a, b) in pairs.items():
+        ac = b[half] - b[half].mean()
+        e = np.sqrt(np.mean((a[half] - b[half]) ** 2)) / np.sqrt(np.mean(ac**2))
+        vals[name] = float(e)
+        errs.append(e)
+    checks.append(check_max("time_response", errs, 5e-2,
+                            "RMS difference over the second half / RMS of the AMM vibration",
+                            {**vals, "duration_s": duration,
+                             "exudyn_realtime_factor": float(ex["realtime_factor"]),
+                             "amm_realtime_factor": float(sa.simulated_per_wall)}))
+    if out is not None:
+        out = Path(out)
+        figs.append(_frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements))
+        figs.append(_response_figure(out, sa.t[:n], pairs))
+        checks = [Check(c.name, c.passed, c.criterion, c.values,
+                        (figs[0],) if "frequencies" in c.name else (figs[1],)
+                        if c.name == "time_response" else ()) for c in checks]
+    return CaseResult("V1", TITLE, tuple(checks), tuple(figs),
+                      notes=__doc__.split("\n", 1)[1].strip(), tables=tuple(tables),
+                      wall_time_s=time.perf_counter() - t0)
+
+
+def _frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements) -> str:
+    import matplotlib.pyplot as plt
+
+    from ..figures import save
+
+    n = min(16, len(f_beam), len(f_amm))
+    k = np.arange(1, n + 1)
+    fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
+    a1.plot(k, f_conv[:n], "ko", mfc="none", label="AMM, 20 functions/plane")
+    a1.plot(k, f_amm[:n], "C0s", mfc="none", label="AMM, 3 functions/plane")
+    a1.plot(k, f_mod[:n], "C0+", label="Exudyn modal, same basis")
+    a1.plot(k, f_beam[:n], "C3x", label=f"Exudyn beam, {elements} elements/shaft")
+    a1.set_ylabel("natural frequency (Hz)")
+    a1.legend(fontsize=8)
+    a2.semilogy(k, np.maximum(_match(f_mod, f_amm)[:n], 1e-16), "C0+-",
+                label="modal vs AMM (same basis)")
+    a2.semilogy(k, _match(f_beam, f_conv)[:n], "C3x-", label="beam vs AMM 20/plane")
+    a2.axhline(1e-3, color="C0", ls=":", lw=0.8)
+    a2.axhline(3e-2, color="C3", ls=":", lw=0.8)
+    a2.set_ylabel("relative difference")
+    a2.set_xlabel("mode number")
+    a2.legend(fontsize=8)
+    fig.suptitle("Natural frequencies at mean mesh stiffness: Exudyn vs AMM", fontsize=9)
+    return save(fig, out / "v1_frequencies.png")
+
+
+def _response_figure(out, t, pairs) -> str:
+    import matplotlib.pyplot as plt
+
+    from ..figures import save
+
+    fig, axes = plt.subplots(len(pairs), 1, figsize=(8, 5), sharex=True)
+    for ax, (name, (a, b)) in zip(axes, pairs.items(), strict=True):
+        ax.plot(t * 1e3, b, "k-", lw=1.0, label="AMM (scipy odeint)")
+        ax.plot(t * 1e3, a, "C1--", lw=0.8, label="Exudyn modal (generalized-alpha)")
+        ax.set_ylabel(name, fontsize=8)
+        ax.legend(fontsize=7)
+    axes[-1].set_xlabel("time (ms)")
+    fig.suptitle("Time response at the operating speed, static start", fontsize=9)
+    return save(fig, out / "v1_time_response.png")
