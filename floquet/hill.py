@@ -306,7 +306,9 @@ def _finish(fields: dict, system: PeriodicSystem, rigid: int, note: str, stable_
     success = not problems
     if fields.get("converged") is False:
         success = False
-    message = "; ".join(msgs) if msgs else "basis exponents identified"
+    if not problems:
+        msgs.insert(0, "basis exponents identified")
+    message = "; ".join(msgs)
     res = FloquetResult(
         method="hill",
         success=success,
@@ -431,4 +433,5 @@ def hill(system: PeriodicSystem, harmonics=8, *, strategy: str = "eigenvector",
                               "change": np.nan, "seconds": dt,
                               "identified": not fields["problems"]}]
     fields["converged"] = None
-    return _finish(fields, system, r, note, stable_tol)
+    return _finish(fields, system, r, note, stable_tol,
+                   f"H={H}: convergence in H not checked (use harmonics='auto')")
