@@ -280,6 +280,7 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
         "centroids": modes.centroids,
         "exponents": sel[ordr] if strategy != "eigenvector" else unfolded[ordr],
         "unfolded_exponents": unfolded[ordr],
+        "harmonic_energies": modes.energies[:, idx][:, ordr],
         "edge_energy": edge,
         "hill_size": N,
         "solver": method,

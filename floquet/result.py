@@ -43,7 +43,9 @@ class FloquetResult(OptimizeResult):
     ``centroids`` (energy-weighted mean harmonic index of each eigenvector, (N,)),
     ``harmonics``, ``hill_size``, ``strategy``, ``converged`` (True/False, or None when
     convergence was not checked), ``convergence`` (list of dicts: harmonics, hill_size,
-    change, seconds), ``edge_energy`` (largest energy fraction of a basis eigenvector on the
+    change, seconds), ``harmonic_energies`` ((2H + 1, 2n - 2r): energy fraction of each basis
+    eigenvector, in ``exponents`` order, on harmonics -H..H: the weight of its sideband at
+    ``exponent + i j w``), ``edge_energy`` (largest energy fraction of a basis eigenvector on the
     truncation harmonics +-H).
 
     Monodromy only: ``monodromy`` (the (2n, 2n) matrix), ``folded_exponents`` (Im in the
