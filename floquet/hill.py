@@ -16,6 +16,11 @@ Internally the state is scaled, ``z = L^T x`` (``M = L L^T``) and ``y = [z, z' /
 For real K(t), C(t) the Hill matrix is centro-Hermitian (block reversal ``P``:
 ``P conj(Hill) P = Hill``) and is solved as the similar real matrix ``Q^H Hill Q``,
 ``Q = (I + i P) / sqrt 2`` (real LAPACK ``geev``, several times faster than complex).
+
+Cost: the dense solve is ``O(N^3)``; for the 24-DOF AMM testbed (46 elastic states) H = 25
+gives N = 2346.  The sparse shift-invert path factors the banded matrix once per shift and is
+the better choice for large H.  On a shared machine a multi-threaded BLAS can be far slower
+than one thread (oversubscription); ``OPENBLAS_NUM_THREADS=1`` avoids that.
 """
 
 from __future__ import annotations
