@@ -196,7 +196,8 @@ def cmd_sweep(args) -> int:
     from .batch import run_sweep_file
 
     res = run_sweep_file(args.sweep, out=Path(args.out), workers=args.workers,
-                         scheduler=args.scheduler)
+                         scheduler=args.scheduler, retry_failed=args.retry_failed,
+                         quiet=args.quiet)
     print(res.summary_text())
     return 0 if res.n_failed == 0 else 1
 
@@ -280,6 +281,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--workers", type=_positive_int("--workers"), default=None, metavar="N")
     sp.add_argument("--scheduler", default=None, metavar="ADDRESS",
                     help="Dask distributed scheduler address")
+    sp.add_argument("--retry-failed", action="store_true",
+                    help="recompute the cases recorded as failed")
+    sp.add_argument("--quiet", action="store_true", help="no progress bar")
     sp.set_defaults(func=cmd_sweep)
 
     sp = sub.add_parser("bench", help="performance figures measured side by side")

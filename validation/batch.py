@@ -1,0 +1,596 @@
+"""Batch sweeps: run every case of a sweep file on a process pool or a Dask cluster.
+
+Output directory layout::
+
+    DIR/sweep.json          the checked sweep definition (base description included)
+    DIR/cases/<hash>.json   one file per finished case: definition, status, result or error
+    DIR/summary.csv         one row per finished case: hash, status, grid values, scalars
+
+Every file is written atomically (:mod:`validation.io`) by the parent process alone, as
+each case completes, so a killed sweep loses no finished case and never leaves a partial
+result behind.  A rerun computes only the cases without a result file and leaves the
+others byte-identical; failed cases are recorded with their error and are recomputed
+only with ``retry_failed=True`` (``--retry-failed``).
+
+Executors: ``workers=1`` runs in this process (easy debugging); more workers use a
+``concurrent.futures.ProcessPoolExecutor`` (spawned processes, single-threaded BLAS so
+that workers do not oversubscribe the cores); ``scheduler=ADDRESS`` submits the same task
+function to a Dask distributed cluster (the ``distributed`` extra; the workers need this
+package installed).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import csv
+import io
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+import traceback
+from dataclasses import dataclass
+from pathlib import Path
+
+from .io import write_json_atomic, write_text_atomic
+from .sweepfile import (
+    Case,
+    SweepError,
+    SweepSpec,
+    gearbox_for,
+    load_sweep,
+    loads_sweep,
+    sweep_from_dict,
+)
+
+__all__ = [
+    "CaseOutcome",
+    "SweepResult",
+    "run_sweep",
+    "run_sweep_file",
+    "run_case",
+    "jsonable",
+    "parallel_efficiency",
+    "N_FREQUENCY_COLUMNS",
+]
+
+N_FREQUENCY_COLUMNS = 6  # f1..fN columns of the summary (lowest distinct frequencies)
+SUMMARY_INTERVAL_S = 1.0  # summary.csv is rewritten at most this often (and at the end)
+_THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
+               "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
+
+
+# ----------------------------------------------------------------------------- results
+@dataclass(frozen=True)
+class CaseOutcome:
+    """One case of a sweep after the run.
+
+    ``status`` is ``"ok"`` or ``"failed"``; ``computed`` tells whether it ran in this call
+    (False: its result file existed and was left untouched).
+    """
+
+    hash: str
+    index: int
+    grid: dict
+    status: str
+    computed: bool
+    wall_time_s: float
+    path: Path
+    error: str | None = None
+
+
+@dataclass(frozen=True)
+class SweepResult:
+    """What :func:`run_sweep` did.
+
+    Attributes
+    ----------
+    n_cases : int
+        Cases in the sweep.
+    n_done : int
+        Cases computed in this run (succeeded or failed).
+    n_skipped : int
+        Cases whose result file already existed and were not recomputed.
+    n_failed : int
+        Cases whose recorded status is ``failed`` after the run (recomputed or not).
+    out : Path
+        The output directory.
+    wall_time_s : float
+        Wall time of the whole call.
+    cases : tuple of CaseOutcome
+        Per case, in grid order.
+    executor : str
+        ``"in-process"``, ``"processes(N)"`` or ``"dask(ADDRESS)"``.
+    """
+
+    n_cases: int
+    n_done: int
+    n_skipped: int
+    n_failed: int
+    out: Path
+    wall_time_s: float
+    cases: tuple
+    executor: str = "in-process"
+    name: str = "sweep"
+
+    @property
+    def n_ok(self) -> int:
+        return self.n_cases - self.n_failed
+
+    def summary_text(self) -> str:
+        """A few lines for the terminal: counts, time, where the files are, failures."""
+        lines = [
+            f"sweep {self.name!r}: {self.n_cases} case(s), {self.n_done} computed, "
+            f"{self.n_skipped} already done, {self.n_failed} failed; "
+            f"{self.wall_time_s:.1f} s on {self.executor}",
+            f"  results: {self.out / 'cases'}/  summary: {self.out / 'summary.csv'}",
+        ]
+        failed = [c for c in self.cases if c.status == "failed"]
+        for c in failed[:10]:
+            grid = ", ".join(f"{k}={v!r}" for k, v in c.grid.items())
+            lines.append(f"  FAILED {c.hash} ({grid}): {c.error}")
+        if len(failed) > 10:
+            lines.append(f"  ... and {len(failed) - 10} more failed case(s)")
+        if failed:
+            lines.append("  failed cases are kept; rerun with --retry-failed to recompute them")
+        return "\n".join(lines)
+
+
+# ----------------------------------------------------------------------------- JSON
+def jsonable(obj, where: str = "result"):
+    """A JSON-ready copy of ``obj``: numpy arrays to lists, numpy scalars to Python,
+    complex to ``[re, im]``, tuples to lists.  Non-finite numbers raise ValueError naming
+    their place (no NaN result is recorded as valid)."""
+    import numpy as np
+
+    if isinstance(obj, dict):
+        return {str(k): jsonable(v, f"{where}.{k}") for k, v in obj.items()}
+    if isinstance(obj, np.ndarray):
+        if np.iscomplexobj(obj):
+            obj = np.stack([obj.real, obj.imag], axis=-1)
+        if obj.dtype.kind in "fc" and not np.all(np.isfinite(obj)):
+            bad = np.argwhere(~np.isfinite(obj))[0]
+            raise ValueError(f"{where}{list(bad.tolist())} = {obj[tuple(bad)]}: "
+                             "expected a finite number")
+        return obj.tolist()
+    if isinstance(obj, list | tuple):
+        return [jsonable(v, f"{where}[{i}]") for i, v in enumerate(obj)]
+    if isinstance(obj, bool | np.bool_):
+        return bool(obj)
+    if isinstance(obj, int | np.integer):
+        return int(obj)
+    if isinstance(obj, complex | np.complexfloating):
+        return [jsonable(float(obj.real), where), jsonable(float(obj.imag), where)]
+    if isinstance(obj, float | np.floating):
+        if not math.isfinite(obj):
+            raise ValueError(f"{where} = {float(obj)}: expected a finite number")
+        return float(obj)
+    if obj is None or isinstance(obj, str):
+        return obj
+    if isinstance(obj, Path):
+        return str(obj)
+    raise TypeError(f"{where}: cannot store a {type(obj).__name__} in a result file")
+
+
+# ----------------------------------------------------------------------------- task
+def run_case(task: dict) -> dict:
+    """Run one case (the worker function; plain data in, plain data out).
+
+    ``task`` is :meth:`Case.task`.  Never raises for a failing case: the error type,
+    message and traceback are returned with ``status = "failed"``.
+    """
+    from .analyses import run_analysis
+
+    t0 = time.perf_counter()
+    try:
+        gb = gearbox_for(task)
+        result = jsonable(run_analysis(gb, task["analysis"],
+                                       dict(task["options"], model=task["model"])))
+    except Exception as exc:  # a failing case is recorded, the sweep goes on
+        tb = traceback.format_exception(type(exc), exc, exc.__traceback__)
+        return {"status": "failed", "wall_time_s": time.perf_counter() - t0,
+                "error": {"type": type(exc).__name__,
+                          "message": str(exc).splitlines()[0] if str(exc) else "",
+                          "traceback": "".join(tb[-12:])}}
+    return {"status": "ok", "wall_time_s": time.perf_counter() - t0, "result": result}
+
+
+def _case_record(case: Case, outcome: dict) -> dict:
+    rec = {
+        "hash": case.hash,
+        "analysis": case.analysis,
+        "model": case.model,
+        "options": case.options,
+        "grid": case.grid,
+        "status": outcome["status"],
+        "wall_time_s": outcome["wall_time_s"],
+        "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+    }
+    if outcome["status"] == "ok":
+        rec["result"] = outcome["result"]
+    else:
+        rec["error"] = outcome["error"]
+    return rec
+
+
+def _error_text(err: dict | None) -> str | None:
+    if not err:
+        return None
+    return f"{err.get('type', 'Error')}: {err.get('message', '')}"
+
+
+# ----------------------------------------------------------------------------- summary
+def _scalars(result: dict) -> dict:
+    """Top-level numbers, bools and strings of a result, plus f1..fN (lowest distinct
+    frequencies) from ``frequencies_hz``."""
+    out = {}
+    for k, v in result.items():
+        if isinstance(v, bool | int | float | str):
+            out[k] = v
+    f = result.get("frequencies_hz")
+    if isinstance(f, list) and all(isinstance(x, int | float) for x in f):
+        distinct = []
+        for x in sorted(abs(x) for x in f):
+            if not distinct or x - distinct[-1] > 1e-9 * max(1.0, x):
+                distinct.append(x)
+        for i, x in enumerate(distinct[:N_FREQUENCY_COLUMNS]):
+            out[f"f{i + 1}"] = x
+    return out
+
+
+def _summary_csv(spec: SweepSpec, records: list[tuple[Case, dict]]) -> str:
+    grid_cols = [p for p, _ in spec.grid]
+    scal = []
+    rows = []
+    for case, rec in records:
+        row = {"hash": case.hash, "status": rec["status"],
+               "wall_time_s": rec.get("wall_time_s")}
+        for p in grid_cols:
+            v = case.grid[p]
+            row[p] = v if isinstance(v, bool | int | float | str) else json.dumps(v)
+        if rec["status"] == "ok":
+            s = _scalars(rec.get("result") or {})
+        else:
+            s = {"error": _error_text(rec.get("error"))}
+        for k in s:
+            if k not in scal and k not in row:
+                scal.append(k)
+        row.update({k: v for k, v in s.items() if k not in ("hash", "status")})
+        rows.append(row)
+    cols = ["hash", "status", *grid_cols, "wall_time_s", *[c for c in scal if c not in
+                                                           ("hash", "status", "wall_time_s")]]
+    buf = io.StringIO()
+    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
+    w.writeheader()
+    for row in rows:
+        w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+    return buf.getvalue()
+
+
+# ----------------------------------------------------------------------------- files
+def _read_record(path: Path) -> dict | None:
+    try:
+        rec = json.loads(path.read_text())
+    except (OSError, ValueError):
+        return None
+    if not isinstance(rec, dict) or rec.get("status") not in ("ok", "failed"):
+        return None
+    return rec
+
+
+@contextlib.contextmanager
+def _lock(out: Path):
+    """Refuse a second sweep writing into the same directory at the same time."""
+    import fcntl
+
+    fh = open(out / ".lock", "a")  # noqa: SIM115 - held for the whole run
+    try:
+        try:
+            fcntl.flock(fh.fileno(), fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except OSError:
+            raise SweepError(f"out = {str(out)!r}: another sweep is writing there") from None
+        yield
+    finally:
+        fh.close()
+
+
+def _remove_stale_temporaries(cases_dir: Path) -> None:
+    # left by a process killed inside write_bytes_atomic; never read as results
+    for p in cases_dir.glob(".*.tmp"):
+        with contextlib.suppress(OSError):
+            p.unlink()
+
+
+@contextlib.contextmanager
+def _single_threaded_blas_env():
+    """Worker processes started inside this block get one BLAS/OpenMP thread each."""
+    saved = {k: os.environ.get(k) for k in _THREAD_ENV}
+    for k in _THREAD_ENV:
+        os.environ.setdefault(k, "1")
+    try:
+        yield
+    finally:
+        for k, v in saved.items():
+            if v is None:
+                os.environ.pop(k, None)
+            else:
+                os.environ[k] = v
+
+
+# ----------------------------------------------------------------------------- executors
+def _iter_in_process(todo):
+    for case, task in todo:
+        yield case, run_case(task)
+
+
+def _iter_pool(todo, workers):
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = multiprocessing.get_context("spawn")
+    with _single_threaded_blas_env():
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        try:
+            futures = {ex.submit(run_case, task): case for case, task in todo}
+            for fut in as_completed(futures):
+                case = futures[fut]
+                try:
+                    outcome = fut.result()
+                except BrokenProcessPool as exc:
+                    outcome = _lost(exc, "a worker process died (killed or crashed)")
+                yield case, outcome
+        finally:
+            ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _lost(exc, what):
+    return {"status": "failed", "wall_time_s": 0.0,
+            "error": {"type": type(exc).__name__, "message": f"{what}: {exc}",
+                      "traceback": ""}}
+
+
+def _dask_client(scheduler):
+    try:
+        from distributed import Client
+    except ImportError:
+        raise SweepError("scheduler: the Dask path needs the 'distributed' extra "
+                         "(pip install 'gearbox-floquet[distributed]')") from None
+    if isinstance(scheduler, Client):
+        return scheduler, False, str(scheduler.scheduler.address)
+    address = getattr(scheduler, "scheduler_address", scheduler)  # a cluster object
+    if not isinstance(address, str) or not address:
+        raise SweepError(f"scheduler = {scheduler!r}: expected a Dask scheduler address")
+    try:
+        client = Client(address, timeout="20s")
+    except OSError as exc:
+        raise SweepError(f"scheduler = {address!r}: cannot connect ({exc})") from None
+    return client, True, address
+
+
+def _iter_dask(todo, client):
+    from distributed import as_completed
+
+    futures = {}
+    for case, task in todo:
+        fut = client.submit(run_case, task, key=f"gearbox-floquet-case-{case.hash}",
+                            pure=False, retries=0)
+        futures[fut] = case
+    try:
+        for fut in as_completed(list(futures)):
+            case = futures[fut]
+            try:
+                outcome = fut.result()
+            except Exception as exc:  # worker lost, task killed: recorded as failed
+                outcome = _lost(exc, "the Dask task failed")
+            yield case, outcome
+    finally:
+        client.cancel(list(futures))
+
+
+# ----------------------------------------------------------------------------- run
+def _as_spec(spec_or_path) -> SweepSpec:
+    if isinstance(spec_or_path, SweepSpec):
+        return spec_or_path
+    if isinstance(spec_or_path, dict):
+        return sweep_from_dict(spec_or_path)
+    if isinstance(spec_or_path, str) and "\n" in spec_or_path:
+        return loads_sweep(spec_or_path)
+    return load_sweep(spec_or_path)
+
+
+def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
+              retry_failed: bool = False, progress: bool | None = None,
+              pool: bool = False) -> SweepResult:
+    """Run a sweep; write ``out/sweep.json``, ``out/cases/<hash>.json``, ``out/summary.csv``.
+
+    Parameters
+    ----------
+    spec_or_path : SweepSpec, path, dict or str
+        A checked spec, a sweep file, its parsed tables, or its TOML text.
+    out : path
+        Output directory (created).  Nothing is written when the sweep is malformed.
+    workers : int, optional
+        Local worker processes (default ``os.cpu_count()``, capped at the number of cases
+        to compute); 1 runs the cases in this process.
+    scheduler : str, distributed.Client or cluster, optional
+        Send the cases to this Dask distributed scheduler instead of a local pool.
+    retry_failed : bool
+        Recompute cases recorded as failed (default: keep their record).
+    progress : bool, optional
+        Progress bar on stderr; default: only when stderr is a terminal.
+    pool : bool
+        Use the process pool even for one worker (default: ``workers=1`` runs in-process).
+
+    Returns
+    -------
+    SweepResult
+
+    Raises
+    ------
+    SweepError
+        A malformed sweep (before anything is written), or an unusable scheduler.
+    """
+    t0 = time.perf_counter()
+    spec = _as_spec(spec_or_path)
+    if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
+                                or workers < 1):
+        raise SweepError(f"workers = {workers!r}: expected an integer >= 1")
+    cases = spec.cases()
+    out = Path(out)
+    cases_dir = out / "cases"
+    cases_dir.mkdir(parents=True, exist_ok=True)
+    with _lock(out):
+        _remove_stale_temporaries(cases_dir)
+        _remove_stale_temporaries(out)
+        definition = json.dumps(jsonable(spec.to_dict()), indent=2) + "\n"
+        sweep_json = out / "sweep.json"
+        if not sweep_json.exists() or sweep_json.read_text() != definition:
+            write_text_atomic(sweep_json, definition)
+
+        records: dict[str, dict] = {}
+        todo = []
+        for case in cases:
+            rec = _read_record(cases_dir / f"{case.hash}.json")
+            if rec is not None and (rec["status"] == "ok" or not retry_failed):
+                records[case.hash] = rec
+            else:
+                todo.append((case, case.task(spec.base)))
+        skipped = set(records)
+
+        summary_csv = out / "summary.csv"
+
+        def write_summary():
+            done = [(c, records[c.hash]) for c in cases if c.hash in records]
+            text = _summary_csv(spec, done)
+            if not summary_csv.exists() or summary_csv.read_text() != text:
+                write_text_atomic(summary_csv, text)
+
+        n_workers = (os.cpu_count() or 1) if workers is None else workers
+        n_workers = max(1, min(n_workers, len(todo)))
+        client = None
+        own_client = False
+        if not todo:
+            executor = "nothing to compute"
+            stream = iter(())
+        elif scheduler is not None:
+            client, own_client, address = _dask_client(scheduler)
+            executor = f"dask({address})"
+            stream = _iter_dask(todo, client)
+        elif n_workers == 1 and not pool:
+            executor = "in-process"
+            stream = _iter_in_process(todo)
+        else:
+            executor = f"processes({n_workers})"
+            stream = _iter_pool(todo, n_workers)
+
+        from tqdm import tqdm
+
+        show = sys.stderr.isatty() if progress is None else bool(progress)
+        bar = tqdm(total=len(todo), disable=not show or not todo, file=sys.stderr,
+                   unit="case", desc=spec.name, dynamic_ncols=True)
+        last_summary = 0.0
+        n_failed_now = 0
+        try:
+            write_summary()
+            for case, outcome in stream:
+                rec = _case_record(case, outcome)
+                try:
+                    write_json_atomic(cases_dir / f"{case.hash}.json", rec)
+                except (TypeError, ValueError) as exc:  # not storable: record the failure
+                    rec = _case_record(case, _lost(exc, "result not storable"))
+                    write_json_atomic(cases_dir / f"{case.hash}.json", rec)
+                records[case.hash] = rec
+                n_failed_now += rec["status"] == "failed"
+                bar.update(1)
+                bar.set_postfix(failed=n_failed_now, refresh=False)
+                now = time.perf_counter()
+                if now - last_summary >= SUMMARY_INTERVAL_S:
+                    write_summary()
+                    last_summary = now
+        finally:
+            bar.close()
+            if hasattr(stream, "close"):
+                stream.close()
+            if own_client:
+                client.close()
+            write_summary()
+
+    outcomes = []
+    for case in cases:
+        rec = records.get(case.hash)
+        if rec is None:  # interrupted before this case finished
+            continue
+        outcomes.append(CaseOutcome(
+            hash=case.hash, index=case.index, grid=case.grid, status=rec["status"],
+            computed=case.hash not in skipped, wall_time_s=float(rec.get("wall_time_s", 0.0)),
+            path=cases_dir / f"{case.hash}.json", error=_error_text(rec.get("error"))))
+    return SweepResult(
+        n_cases=len(cases),
+        n_done=sum(c.computed for c in outcomes),
+        n_skipped=len(skipped),
+        n_failed=sum(c.status == "failed" for c in outcomes),
+        out=out,
+        wall_time_s=time.perf_counter() - t0,
+        cases=tuple(outcomes),
+        executor=executor,
+        name=spec.name,
+    )
+
+
+def run_sweep_file(path, out, workers: int | None = None, scheduler=None,
+                   retry_failed: bool = False, quiet: bool = False) -> SweepResult:
+    """The CLI entry: :func:`run_sweep` on a sweep file (progress bar unless ``quiet``)."""
+    return run_sweep(load_sweep(path), out, workers=workers, scheduler=scheduler,
+                     retry_failed=retry_failed, progress=False if quiet else None)
+
+
+# ----------------------------------------------------------------------------- bench
+def bench_spec(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 8,
+               duration: float = 0.05) -> SweepSpec:
+    """A sweep of ``n_cases`` similar cases of about 1-3 s each (motor speeds 1200-2400
+    rpm on the testbed, AMM model) for :func:`parallel_efficiency`."""
+    speeds = [1200.0 + 1200.0 * i / max(1, n_cases - 1) for i in range(n_cases)]
+    sweep = {"analysis": analysis, "model": "amm", "name": f"bench-{analysis}"}
+    if analysis == "floquet":
+        sweep["harmonics"] = harmonics
+    elif analysis == "simulate":
+        sweep["duration"] = duration
+    return sweep_from_dict({"sweep": sweep, "grid": {"operating.speed_rpm": speeds}})
+
+
+def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 8,
+                        duration: float = 0.05, workers: int = 2) -> dict:
+    """Measure the same sweep on 1 and on ``workers`` local worker processes.
+
+    Both runs use the process pool (``workers`` processes vs one worker process, each
+    with single-threaded BLAS), into fresh temporary directories, so the ratio measures
+    the executor's scaling and not BLAS threading.  On a machine with fewer free cores
+    than ``workers`` the efficiency is bounded by the free cores.
+
+    Returns
+    -------
+    dict
+        ``t1_s``, ``tN_s`` (wall times), ``workers``, ``n_cases``, ``speedup`` = t1 / tN,
+        ``efficiency`` = t1 / (workers tN), ``case_time_s`` (mean per-case wall time of
+        the serial run) and ``analysis``.
+    """
+    spec = bench_spec(n_cases, analysis, harmonics, duration)
+    times = {}
+    case_time = 0.0
+    for w in (1, workers):
+        with tempfile.TemporaryDirectory(prefix="gearbox-sweep-bench-") as tmp:
+            t = time.perf_counter()
+            # one worker process (not in-process) so both runs start processes alike
+            res = run_sweep(spec, Path(tmp), workers=w, progress=False, pool=True)
+            times[w] = time.perf_counter() - t
+            if res.n_failed:
+                raise RuntimeError(f"benchmark sweep had {res.n_failed} failed case(s)")
+            if w == 1:
+                case_time = sum(c.wall_time_s for c in res.cases) / max(1, len(res.cases))
+    t1, tn = times[1], times[workers]
+    return {"analysis": analysis, "n_cases": n_cases, "workers": workers,
+            "t1_s": t1, "tN_s": tn, "speedup": t1 / tn,
+            "efficiency": t1 / (workers * tn), "case_time_s": case_time}
