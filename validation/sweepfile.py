@@ -364,12 +364,28 @@ def sweep_from_dict(d: dict, base_dir: str | Path | None = None,
                      base=base, config=config_path, name=label, source=source)
 
 
+_PATH_ERRORS = ("no such key", "a path into", "a known item name", "an index below")
+
+
+def _path_hint(expected: str) -> str:
+    if expected.startswith("no such key (known: "):
+        return f" (known keys there: {expected[len('no such key (known: '):]}"
+    if expected.startswith("a known item name at "):
+        return f" (known names: {expected.split(' (', 1)[1]}" if " (" in expected else ""
+    if expected.startswith("an index below "):
+        return f" (index must be below {expected[len('an index below '):]})"
+    return ""
+
+
 def _check_grid_value(base_gb, path: str, value):
     """Apply one grid value alone to the base; return it as the checked description stores
     it (e.g. 1500 -> 1500.0 for a float field), so hashes do not depend on spelling."""
     try:
         variant = with_value(base_gb, path, value)
     except DescriptionError as exc:
+        if exc.path == path and exc.expected.startswith(_PATH_ERRORS):
+            raise SweepError(f"grid.{path}: not a path in the gearbox description"
+                             f"{_path_hint(exc.expected)}") from None
         if exc.path == path:
             raise SweepError(f"grid.{exc}") from None
         raise SweepError(f"grid.{path} = {value!r}: {exc}") from None
