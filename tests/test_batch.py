@@ -200,7 +200,28 @@ def test_failing_case_recorded_others_go_on_retry(tmp_path):
                  "--workers", "1"]) == 1
 
 
-def test_kill_and_resume(tmp_path):
+def _children(pid: int) -> list[int]:
+    out = []
+    for stat in Path("/proc").glob("[0-9]*/stat"):
+        try:
+            fields = stat.read_text().rsplit(")", 1)[1].split()
+        except OSError:
+            continue
+        if int(fields[1]) == pid:
+            out.append(int(stat.parent.name))
+    return out
+
+
+def _alive(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except OSError:
+        return False
+    return state not in ("Z", "X")
+
+
+@pytest.mark.parametrize("workers", [1, 2])
+def test_kill_and_resume(tmp_path, workers):
     speeds = [1000.0 + 100.0 * i for i in range(8)]
     f = _write(tmp_path, f"""
     [sweep]
@@ -212,26 +233,33 @@ def test_kill_and_resume(tmp_path):
     out = tmp_path / "out"
     cases = out / "cases"
     cmd = [sys.executable, "-m", "validation.cli", "sweep", str(f), "--out", str(out),
-           "--workers", "1"]
+           "--workers", str(workers)]
     proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL,
                             stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
-            if cases.is_dir() and len(list(cases.glob("*.json"))) >= 2:
+            if cases.is_dir() and len(list(cases.glob("*.json"))) >= 1:
                 break
             if proc.poll() is not None:
                 pytest.fail("the sweep ended before it could be killed")
             time.sleep(0.01)
         else:
             pytest.fail("no case file appeared in 60 s")
+        children = _children(proc.pid)
         proc.send_signal(signal.SIGKILL)
         proc.wait(10)
     finally:
         if proc.poll() is None:
             proc.kill()
+    if workers > 1:  # pool workers notice their parent is gone and exit
+        assert len(children) >= workers
+        deadline = time.monotonic() + 10
+        while any(_alive(c) for c in children) and time.monotonic() < deadline:
+            time.sleep(0.1)
+        assert not any(_alive(c) for c in children)
     done = sorted(cases.glob("*.json"))
-    assert 2 <= len(done) < 8, "kill the sweep while it is still running"
+    assert 1 <= len(done) < 8, "kill the sweep while it is still running"
     # every visible result is complete and valid; temporaries are hidden dot files
     for p in cases.iterdir():
         if p.name.startswith("."):

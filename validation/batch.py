@@ -53,6 +53,7 @@ __all__ = [
     "run_case",
     "jsonable",
     "parallel_efficiency",
+    "host_parallel_efficiency",
     "N_FREQUENCY_COLUMNS",
 ]
 
@@ -332,7 +333,8 @@ def _iter_pool(todo, workers):
 
     ctx = multiprocessing.get_context("spawn")
     with _single_threaded_blas_env():
-        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx)
+        ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
+                                 initializer=_worker_init, initargs=(os.getpid(),))
         try:
             futures = {ex.submit(run_case, task): case for case, task in todo}
             for fut in as_completed(futures):
@@ -344,6 +346,21 @@ def _iter_pool(todo, workers):
                 yield case, outcome
         finally:
             ex.shutdown(wait=True, cancel_futures=True)
+
+
+def _watch_parent(parent_pid: int, interval_s: float = 0.5) -> None:
+    while os.getppid() == parent_pid:
+        time.sleep(interval_s)
+    os._exit(1)  # the sweep process is gone (killed): do not linger as an orphan
+
+
+def _worker_init(parent_pid: int) -> None:
+    """Pool worker start-up: exit when the parent sweep process dies (a SIGKILLed
+    parent cannot shut its pool down, and idle workers would wait forever)."""
+    import threading
+
+    threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True,
+                     name="gearbox-floquet-parent-watch").start()
 
 
 def _lost(exc, what):
@@ -561,8 +578,9 @@ def bench_spec(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 8,
     return sweep_from_dict({"sweep": sweep, "grid": {"operating.speed_rpm": speeds}})
 
 
-def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 8,
-                        duration: float = 0.05, workers: int = 2) -> dict:
+def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 10,
+                        duration: float = 0.05, workers: int = 2,
+                        host_check: bool = True) -> dict:
     """Measure the same sweep on 1 and on ``workers`` local worker processes.
 
     Both runs use the process pool (``workers`` processes vs one worker process, each
@@ -575,7 +593,9 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
     dict
         ``t1_s``, ``tN_s`` (wall times), ``workers``, ``n_cases``, ``speedup`` = t1 / tN,
         ``efficiency`` = t1 / (workers tN), ``case_time_s`` (mean per-case wall time of
-        the serial run) and ``analysis``.
+        the serial run), ``analysis`` and, with ``host_check``, ``host_efficiency``: the
+        same ratio for a pure-Python busy loop (:func:`host_parallel_efficiency`), the
+        ceiling the host allows at the moment of the measurement.
     """
     spec = bench_spec(n_cases, analysis, harmonics, duration)
     times = {}
@@ -591,6 +611,39 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
             if w == 1:
                 case_time = sum(c.wall_time_s for c in res.cases) / max(1, len(res.cases))
     t1, tn = times[1], times[workers]
-    return {"analysis": analysis, "n_cases": n_cases, "workers": workers,
-            "t1_s": t1, "tN_s": tn, "speedup": t1 / tn,
-            "efficiency": t1 / (workers * tn), "case_time_s": case_time}
+    out = {"analysis": analysis, "n_cases": n_cases, "workers": workers,
+           "t1_s": t1, "tN_s": tn, "speedup": t1 / tn,
+           "efficiency": t1 / (workers * tn), "case_time_s": case_time}
+    if host_check:
+        out["host_efficiency"] = host_parallel_efficiency(workers)
+    return out
+
+
+def _spin(n: int) -> int:
+    s = 0
+    for i in range(n):
+        s += i * i
+    return s
+
+
+def host_parallel_efficiency(workers: int = 2, seconds: float = 1.0) -> float:
+    """Efficiency of ``workers`` processes running a pure-Python busy loop vs one.
+
+    A control for :func:`parallel_efficiency`: on a host whose cores are busy with
+    other work it is well below 1, and no executor can do better than it.
+    """
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor
+
+    t = time.perf_counter()
+    _spin(200_000)
+    n = max(100_000, int(200_000 * seconds / max(time.perf_counter() - t, 1e-6) / 2))
+    ctx = multiprocessing.get_context("spawn")
+    times = {}
+    for w in (1, workers):
+        with ProcessPoolExecutor(max_workers=w, mp_context=ctx) as ex:
+            list(ex.map(_spin, [1000] * w))  # start the processes first
+            t = time.perf_counter()
+            list(ex.map(_spin, [n] * (2 * workers)))
+            times[w] = time.perf_counter() - t
+    return times[1] / (workers * times[workers])
