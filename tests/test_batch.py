@@ -81,6 +81,11 @@ def test_grid_expansion_order_and_hashes_stable():
     other = loads_sweep(textwrap.dedent(reordered)).cases()
     assert {c.hash for c in other} == {c.hash for c in cases}
 
+    # an option given at its default value: the same cases
+    explicit = loads_sweep(MODES_2X2.replace("modes_per_plane = 3",
+                                             'modes_per_plane = 3\nbasis = "modes"'))
+    assert [c.hash for c in explicit.cases()] == [c.hash for c in cases]
+
     # another option or base value: other hashes
     changed = loads_sweep(MODES_2X2.replace("modes_per_plane = 3", "modes_per_plane = 4"))
     assert not {c.hash for c in changed.cases()} & {c.hash for c in cases}

@@ -376,7 +376,7 @@ def _dask_client(scheduler):
         raise SweepError("scheduler: the Dask path needs the 'distributed' extra "
                          "(pip install 'gearbox-floquet[distributed]')") from None
     if isinstance(scheduler, Client):
-        return scheduler, False, str(scheduler.scheduler.address)
+        return scheduler, False, str(scheduler.scheduler.address)  # caller's client
     address = getattr(scheduler, "scheduler_address", scheduler)  # a cluster object
     if not isinstance(address, str) or not address:
         raise SweepError(f"scheduler = {scheduler!r}: expected a Dask scheduler address")
@@ -388,11 +388,14 @@ def _dask_client(scheduler):
 
 
 def _iter_dask(todo, client):
+    import uuid
+
     from distributed import as_completed
 
+    run = uuid.uuid4().hex[:8]  # fresh keys: a reused client may still know old ones
     futures = {}
     for case, task in todo:
-        fut = client.submit(run_case, task, key=f"gearbox-floquet-case-{case.hash}",
+        fut = client.submit(run_case, task, key=f"gearbox-floquet-case-{case.hash}-{run}",
                             pure=False, retries=0)
         futures[fut] = case
     try:
@@ -614,6 +617,7 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
     out = {"analysis": analysis, "n_cases": n_cases, "workers": workers,
            "t1_s": t1, "tN_s": tn, "speedup": t1 / tn,
            "efficiency": t1 / (workers * tn), "case_time_s": case_time}
+    out[f"t{workers}_s"] = tn
     if host_check:
         out["host_efficiency"] = host_parallel_efficiency(workers)
     return out

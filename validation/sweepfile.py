@@ -238,11 +238,12 @@ class SweepSpec:
     def cases(self) -> list[Case]:
         """All cases, in grid order (last key fastest), with their hashes."""
         paths = [p for p, _ in self.grid]
+        defaults = analysis_options(self.analysis)  # explicit defaults hash alike
         out = []
         for i, combo in enumerate(itertools.product(*(v for _, v in self.grid))):
             values = dict(zip(paths, combo, strict=True))
             model = values.get(OPTION_PREFIX + "model", self.model)
-            opts = dict(self.options)
+            opts = {**defaults, **self.options}
             for p, v in values.items():
                 if p.startswith(OPTION_PREFIX) and p != OPTION_PREFIX + "model":
                     opts[p[len(OPTION_PREFIX):]] = v
