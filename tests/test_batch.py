@@ -145,7 +145,7 @@ def test_modes_sweep_1_vs_2_workers_identical_and_rerun_untouched(tmp_path):
     lines = (tmp_path / "w1" / "summary.csv").read_text().splitlines()
     header = lines[0].split(",")
     assert header[:4] == ["hash", "status", "operating.speed_rpm", "bearings[0].stiffness_y"]
-    assert {"f1", "f6", "n_dof", "rigid_body_modes", "wall_time_s"} <= set(header)
+    assert {"f1", "f6", "n_dof", "rigid_body_modes", "case_time_s"} <= set(header)
     assert len(lines) == 5 and all(",ok," in ln for ln in lines[1:])
     rec = json.loads(next((tmp_path / "w1" / "cases").glob("*.json")).read_text())
     assert {"hash", "grid", "status", "result", "wall_time_s", "analysis", "model",

@@ -242,12 +242,16 @@ def _scalars(result: dict) -> dict:
 
 
 def _summary_csv(spec: SweepSpec, records: list[tuple[Case, dict]]) -> str:
+    """CSV text: ``hash, status, <grid paths>, case_time_s`` then the scalar outcomes
+    (``error`` for failed cases); a result key equal to one of the first columns is
+    written as ``result.<key>``."""
     grid_cols = [p for p, _ in spec.grid]
-    scal = []
+    fixed = ["hash", "status", *grid_cols, "case_time_s"]
+    scal: list[str] = []
     rows = []
     for case, rec in records:
         row = {"hash": case.hash, "status": rec["status"],
-               "wall_time_s": rec.get("wall_time_s")}
+               "case_time_s": rec.get("wall_time_s")}
         for p in grid_cols:
             v = case.grid[p]
             row[p] = v if isinstance(v, bool | int | float | str) else json.dumps(v)
@@ -255,15 +259,14 @@ def _summary_csv(spec: SweepSpec, records: list[tuple[Case, dict]]) -> str:
             s = _scalars(rec.get("result") or {})
         else:
             s = {"error": _error_text(rec.get("error"))}
-        for k in s:
-            if k not in scal and k not in row:
-                scal.append(k)
-        row.update({k: v for k, v in s.items() if k not in ("hash", "status")})
+        for k, v in s.items():
+            col = f"result.{k}" if k in fixed else k
+            if col not in scal:
+                scal.append(col)
+            row[col] = v
         rows.append(row)
-    cols = ["hash", "status", *grid_cols, "wall_time_s", *[c for c in scal if c not in
-                                                           ("hash", "status", "wall_time_s")]]
     buf = io.StringIO()
-    w = csv.DictWriter(buf, fieldnames=cols, extrasaction="ignore", lineterminator="\n")
+    w = csv.DictWriter(buf, fieldnames=fixed + scal, lineterminator="\n")
     w.writeheader()
     for row in rows:
         w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
