@@ -546,6 +546,7 @@ def simulate(
         if not dt_out > 0:
             raise ValueError(f"dt_out = {dt_out!r}: expected a number > 0 (s)")
         t_out = t0 + dt_out * np.arange(int(math.floor(duration / dt_out + 1e-9)) + 1)
+        t_out = np.minimum(t_out, t1)  # round-off may put the last point past t1
     Y = np.empty((t_out.size, 2 * n))
 
     # ---- segments between restarts
