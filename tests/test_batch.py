@@ -225,8 +225,9 @@ def _alive(pid: int) -> bool:
     return state not in ("Z", "X")
 
 
-@pytest.mark.parametrize("workers", [1, 2])
-def test_kill_and_resume(tmp_path, workers):
+@pytest.mark.parametrize(("workers", "sig"), [(1, signal.SIGKILL), (2, signal.SIGKILL),
+                                             (2, signal.SIGINT)])
+def test_kill_and_resume(tmp_path, workers, sig):
     speeds = [1000.0 + 100.0 * i for i in range(8)]
     f = _write(tmp_path, f"""
     [sweep]
@@ -252,8 +253,11 @@ def test_kill_and_resume(tmp_path, workers):
         else:
             pytest.fail("no case file appeared in 60 s")
         children = _children(proc.pid)
-        proc.send_signal(signal.SIGKILL)
-        proc.wait(10)
+        proc.send_signal(sig)
+        t_signal = time.monotonic()
+        rc = proc.wait(30)
+        if sig == signal.SIGINT:  # Ctrl-C: stops at once (no waiting for running cases)
+            assert rc == 130 and time.monotonic() - t_signal < 5
     finally:
         if proc.poll() is None:
             proc.kill()
@@ -274,6 +278,9 @@ def test_kill_and_resume(tmp_path, workers):
         assert rec["status"] == "ok" and rec["hash"] == p.stem
     before = _snapshot(cases)
     before = {k: v for k, v in before.items() if not k.startswith(".")}
+    if (out / "summary.csv").exists():  # may lag the case files, never lists a missing one
+        rows = (out / "summary.csv").read_text().splitlines()[1:]
+        assert {row.split(",")[0] + ".json" for row in rows} <= set(before)
 
     r = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
@@ -286,7 +293,6 @@ def test_kill_and_resume(tmp_path, workers):
     assert len(rows) == 9
 
 
-@pytest.mark.slow
 def test_dask_local_cluster_same_results(tmp_path):
     distributed = pytest.importorskip("distributed")
     f = _write(tmp_path, MODES_2X2)
@@ -366,3 +372,9 @@ def test_config_relative_to_sweep_file_and_cli_exit_codes(tmp_path, capsys):
     # a missing sweep file is a one-line error, exit 2
     assert main(["sweep", str(tmp_path / "missing.toml"), "--out", str(out)]) == 2
     assert "missing.toml" in capsys.readouterr().err
+
+
+def test_example_sweep_file_is_valid():
+    spec = load_sweep(ROOT / "examples" / "sweep_speed.toml")
+    assert spec.analysis == "floquet" and spec.n_cases == 10
+    assert spec.options["harmonics"] >= 1

@@ -347,8 +347,15 @@ def _iter_pool(todo, workers):
                 except BrokenProcessPool as exc:
                     outcome = _lost(exc, "a worker process died (killed or crashed)")
                 yield case, outcome
-        finally:
-            ex.shutdown(wait=True, cancel_futures=True)
+        except BaseException:  # interrupted (or closed early): do not wait for the workers
+            # (the running cases have no result file yet; a rerun computes them)
+            processes = list((getattr(ex, "_processes", None) or {}).values())
+            ex.shutdown(wait=False, cancel_futures=True)
+            for proc in processes:
+                with contextlib.suppress(Exception):
+                    proc.terminate()
+            raise
+        ex.shutdown(wait=True)
 
 
 def _watch_parent(parent_pid: int, interval_s: float = 0.5) -> None:
