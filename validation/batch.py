@@ -469,7 +469,17 @@ def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
                                 or workers < 1):
         raise SweepError(f"workers = {workers!r}: expected an integer >= 1")
     cases = spec.cases()
-    out = Path(out)
+    client, own_client, address = (None, False, "") if scheduler is None \
+        else _dask_client(scheduler)  # an unusable scheduler fails before any writing
+    try:
+        return _run(spec, cases, Path(out), workers, client, address, retry_failed,
+                    progress, pool, t0)
+    finally:
+        if own_client:
+            client.close()
+
+
+def _run(spec, cases, out, workers, client, address, retry_failed, progress, pool, t0):
     cases_dir = out / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
     with _lock(out):
@@ -500,13 +510,10 @@ def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
 
         n_workers = (os.cpu_count() or 1) if workers is None else workers
         n_workers = max(1, min(n_workers, len(todo)))
-        client = None
-        own_client = False
         if not todo:
             executor = "nothing to compute"
             stream = iter(())
-        elif scheduler is not None:
-            client, own_client, address = _dask_client(scheduler)
+        elif client is not None:
             executor = f"dask({address})"
             stream = _iter_dask(todo, client)
         elif n_workers == 1 and not pool:
@@ -544,8 +551,6 @@ def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
             bar.close()
             if hasattr(stream, "close"):
                 stream.close()
-            if own_client:
-                client.close()
             write_summary()
 
     outcomes = []
