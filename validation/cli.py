@@ -276,11 +276,14 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_validate)
 
     sp = sub.add_parser("sweep", help="batch of cases from a sweep file")
-    sp.add_argument("sweep", metavar="SWEEP.toml")
-    sp.add_argument("--out", default="out/sweep", metavar="DIR")
-    sp.add_argument("--workers", type=_positive_int("--workers"), default=None, metavar="N")
+    sp.add_argument("sweep", metavar="SWEEP.toml",
+                    help="[sweep] analysis, model, options; [grid] description paths = lists")
+    sp.add_argument("--out", default="out/sweep", metavar="DIR",
+                    help="output folder: cases/<hash>.json, summary.csv, sweep.json")
+    sp.add_argument("--workers", type=_positive_int("--workers"), default=None, metavar="N",
+                    help="local worker processes (default: the core count; 1: in-process)")
     sp.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="Dask distributed scheduler address")
+                    help="Dask distributed scheduler address (e.g. tcp://host:8786)")
     sp.add_argument("--retry-failed", action="store_true",
                     help="recompute the cases recorded as failed")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
