@@ -110,6 +110,7 @@ analysis = "floquet"
 """)
     cases = spec.cases()
     assert [c.options["harmonics"] for c in cases] == [2, 3]
+    assert "method" not in cases[0].options  # defaults are implied, not hashed
     assert all(c.model == "amm" for c in cases)
     assert all(c.task(spec.base)["grid"] == {} for c in cases)
 

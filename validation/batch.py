@@ -208,12 +208,22 @@ def _case_record(case: Case, outcome: dict) -> dict:
         "status": outcome["status"],
         "wall_time_s": outcome["wall_time_s"],
         "finished": time.strftime("%Y-%m-%dT%H:%M:%S%z"),
+        "version": _version(),
     }
     if outcome["status"] == "ok":
         rec["result"] = outcome["result"]
     else:
         rec["error"] = outcome["error"]
     return rec
+
+
+def _version() -> str:
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("gearbox-floquet")
+    except PackageNotFoundError:
+        return "unknown"
 
 
 def _error_text(err: dict | None) -> str | None:

@@ -238,15 +238,19 @@ class SweepSpec:
     def cases(self) -> list[Case]:
         """All cases, in grid order (last key fastest), with their hashes."""
         paths = [p for p, _ in self.grid]
-        defaults = analysis_options(self.analysis)  # explicit defaults hash alike
+        # options at their default value are left out: an explicit default hashes as an
+        # omitted one, and a new analysis option does not change the existing hashes
+        defaults = analysis_options(self.analysis)
         out = []
         for i, combo in enumerate(itertools.product(*(v for _, v in self.grid))):
             values = dict(zip(paths, combo, strict=True))
             model = values.get(OPTION_PREFIX + "model", self.model)
-            opts = {**defaults, **self.options}
+            opts = dict(self.options)
             for p, v in values.items():
                 if p.startswith(OPTION_PREFIX) and p != OPTION_PREFIX + "model":
                     opts[p[len(OPTION_PREFIX):]] = v
+            opts = {k: v for k, v in opts.items()
+                    if k not in defaults or not _same(v, defaults[k])}
             desc = {p: v for p, v in values.items() if not p.startswith(OPTION_PREFIX)}
             h = case_hash(self.analysis, model, opts, desc, self.base)
             out.append(Case(i, h, values, self.analysis, model, opts))
@@ -395,6 +399,12 @@ def _check_grid_value(base_gb, path: str, value):
                          f"description ({exc})") from None
     stored = _get_path(gearbox_to_dict(variant), path)
     return value if stored is None else stored
+
+
+def _same(a, b) -> bool:
+    return type(a) is type(b) and a == b or (
+        isinstance(a, int | float) and isinstance(b, int | float)
+        and not isinstance(a, bool) and not isinstance(b, bool) and a == b)
 
 
 def _first_duplicate(values):
