@@ -379,3 +379,13 @@ def test_example_sweep_file_is_valid():
     spec = load_sweep(ROOT / "examples" / "sweep_speed.toml")
     assert spec.analysis == "floquet" and spec.n_cases == 10
     assert spec.options["harmonics"] >= 1
+
+
+def test_second_sweep_into_same_folder_refused(tmp_path):
+    from validation.batch import _lock
+
+    out = tmp_path / "out"
+    out.mkdir()
+    with _lock(out), pytest.raises(SweepError, match="another sweep"):
+        run_sweep(loads_sweep(MODES_2X2), out, workers=1)
+    assert not list((out / "cases").glob("*.json"))

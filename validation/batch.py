@@ -297,8 +297,11 @@ def _read_record(path: Path) -> dict | None:
 @contextlib.contextmanager
 def _lock(out: Path):
     """Refuse a second sweep writing into the same directory at the same time."""
-    import fcntl
-
+    try:
+        import fcntl
+    except ImportError:  # not POSIX: no lock
+        yield
+        return
     fh = open(out / ".lock", "a")  # noqa: SIM115 - held for the whole run
     try:
         try:
