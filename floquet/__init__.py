@@ -1,12 +1,14 @@
 """Floquet analysis of linear time-periodic systems ``M x'' + C(t) x' + K(t) x = f(t)``.
 
 Hill's hyper-eigenproblem with basis selection (:func:`hill`), the monodromy matrix
-(:func:`monodromy`), stability over parameter grids (:func:`campbell`, :func:`stability_map`),
-the response of piecewise-constant systems (:func:`floquet_response`) and the common period of
-commensurate excitations (:func:`common_fundamental`); :func:`from_exudyn` samples an Exudyn
-system's linearization (Exudyn is imported inside that function only).
+(:func:`monodromy`), the fast default route to the basis exponents (:func:`analyze`),
+stability over parameter grids (:func:`campbell`, :func:`stability_map`), the response of
+piecewise-constant systems (:func:`floquet_response`) and the common period of commensurate
+excitations (:func:`common_fundamental`); :func:`from_exudyn` samples an Exudyn system's
+linearization (Exudyn is imported inside that function only).
 """
 
+from .auto import analyze
 from .errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
 from .exudyn import from_exudyn
 from .hill import HillOperator, hill, hill_operator, match_exponents
@@ -40,6 +42,7 @@ __all__ = [
     "ResponseResult",
     "RigidBodySplit",
     "ShapeError",
+    "analyze",
     "campbell",
     "common_fundamental",
     "floquet_response",

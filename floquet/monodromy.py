@@ -2,7 +2,8 @@
 
 * Piecewise-constant systems: the exact product ``expm(A_m d_m) ... expm(A_1 d_1)``
   (``scipy.linalg.expm``), never an ODE.
-* Otherwise the fundamental matrix ``Phi' = A(t) Phi``, ``Phi(0) = I`` is integrated over one
+* Otherwise (``"batched"``: sub-intervals side by side, the default for harmonic systems)
+  the fundamental matrix ``Phi' = A(t) Phi``, ``Phi(0) = I`` is integrated over one
   period, either with :func:`scipy.integrate.solve_ivp` (``DOP853`` by default, or ``Radau``,
   ``LSODA``, ...; ``rtol``/``atol`` control) on the exact coefficient (``K_function`` of
   :meth:`PeriodicSystem.from_function`, else the Fourier series), or with the fourth-order
@@ -31,9 +32,13 @@ from .result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
 from .rigid import split_rigid_body
 from .system import PeriodicSystem
 
-__all__ = ["fold_exponents", "monodromy", "monodromy_matrix", "unfold_exponents"]
+__all__ = ["fold_exponents", "monodromy", "monodromy_matrix", "periodic_centroids",
+           "unfold_exponents"]
 
 _IVP_METHODS = ("DOP853", "Radau", "RK45", "LSODA", "BDF")
+
+#: Sub-intervals of the period integrated side by side by ``method="batched"``.
+BATCH_INTERVALS = 32
 
 
 class _ScaledState:
@@ -113,6 +118,104 @@ def _ivp(st: _ScaledState, method: str, rtol: float, atol: float):
     return sol.y[:, -1].reshape(m, m), info
 
 
+def _low_rank(blocks: list[np.ndarray], tol: float = 1e-13):
+    """Orthonormal bases ``U`` (rows) and ``W`` (columns) spanning all ``blocks`` (p, q)."""
+    R = np.hstack(blocks)
+    Cm = np.vstack(blocks)
+    scale = max(float(np.abs(R).max(initial=0.0)), 1e-300)
+    u, sv, _ = np.linalg.svd(R, full_matrices=False)
+    U = u[:, sv > tol * max(sv.max(initial=0.0), scale)]
+    _, sv2, wt = np.linalg.svd(Cm, full_matrices=False)
+    W = wt[sv2 > tol * max(sv2.max(initial=0.0), scale)].T
+    return U, W
+
+
+class _BatchedRHS:
+    """Right-hand side of ``Phi_p' = A(t_p + tau) Phi_p`` for ``P`` sub-intervals at once.
+
+    The propagators of the sub-intervals ``[t_p, t_p + T/P]``, ``t_p = p T / P``, are stored
+    side by side, ``Y`` of shape (m, P m), so the constant part ``A_0 Y`` is one matrix
+    product.  The time-varying part lives in the lower block row ``[-dK(t)/s, -dC(t)]``
+    (n, m); it is factored once as ``U S(t) W^T`` with orthonormal ``U`` (n, r1), ``W``
+    (m, r2) spanning all its harmonics (for a gearbox ``r1 = r2`` = number of meshes), so the
+    per-point work is ``r1 x r2`` blocks.
+    """
+
+    def __init__(self, st: _ScaledState, P: int):
+        sysm = st.system
+        n, m = st.n, 2 * st.n
+        self.n, self.m, self.P = n, m, P
+        self.T = sysm.period
+        self.w = sysm.omega
+        idx = sorted(j for j in set(sysm.K_harmonics) | set(sysm.C_harmonics) if j > 0)
+        self.A0 = st.block(sysm.K_harmonic(0).real, sysm.C_harmonic(0).real)
+        self.s = st.s
+        self.L0 = np.ascontiguousarray(self.A0[n:])  # lower block row (upper: [0, s I])
+        # lower rows of A_j e^{ij th} + A_-j e^{-ij th} = cos(j th) Lc_j + sin(j th) Ls_j
+        Lc, Ls = [], []
+        for j in idx:
+            Aj = st.block(sysm.K_harmonic(j), sysm.C_harmonic(j), eye=False)[n:]
+            Lc.append(2 * Aj.real)
+            Ls.append(-2 * Aj.imag)
+        self.jj = np.array(idx, dtype=float)
+        if idx:
+            U, W = _low_rank(Lc + Ls)
+        else:
+            U, W = np.zeros((n, 0)), np.zeros((m, 0))
+        self.U, self.W = U, W
+        self.Sc = np.array([U.T @ L @ W for L in Lc]).reshape(len(idx), U.shape[1], W.shape[1])
+        self.Ss = np.array([U.T @ L @ W for L in Ls]).reshape(len(idx), U.shape[1], W.shape[1])
+        self.tp = np.arange(P) * self.T / P
+        self.nfev = 0
+
+    def __call__(self, tau, y):
+        self.nfev += 1
+        m, P = self.m, self.P
+        n = self.n
+        Y = y.reshape(m, P * m)
+        out = np.empty_like(Y)
+        out[:n] = self.s * Y[n:]
+        out[n:] = self.L0 @ Y
+        if self.jj.size:
+            th = np.outer(self.tp + tau, self.jj) * self.w  # (P, nh)
+            S = np.einsum("ph,hab->pab", np.cos(th), self.Sc)
+            S += np.einsum("ph,hab->pab", np.sin(th), self.Ss)  # (P, r1, r2)
+            Z = (self.W.T @ Y).reshape(-1, P, m)  # (r2, P, m)
+            out[n:] += self.U @ np.einsum("pab,bpm->apm", S, Z).reshape(-1, P * m)
+        return out.ravel()
+
+
+def _batched(st: _ScaledState, rtol: float, atol: float, P: int, Q: int = 1):
+    """Monodromy as the product of ``P`` sub-interval propagators integrated together.
+
+    Returns ``(Phi, info)``; ``info["samples"]`` holds ``Phi(t_k)`` at ``t_k = k T / (P Q)``,
+    ``k = 0 .. P Q - 1``, shape (P Q, m, m) (DOP853 dense output inside the sub-intervals).
+    """
+    f = _BatchedRHS(st, P)
+    m = f.m
+    y0 = np.tile(np.eye(m), (1, P)).ravel()
+    h = f.T / P
+    t_eval = np.append(np.arange(Q) * h / Q, h)
+    sol = solve_ivp(f, (0.0, h), y0, method="DOP853", rtol=rtol, atol=atol, t_eval=t_eval)
+    info = {"method": "batched", "nfev": int(sol.nfev), "status": int(sol.status),
+            "message": sol.message, "rtol": rtol, "atol": atol, "intervals": P,
+            "rank": (int(f.U.shape[1]), int(f.W.shape[1]))}
+    if not sol.success:
+        return None, info
+    E = sol.y.T.reshape(Q + 1, m, P, m).transpose(2, 0, 1, 3)  # (P, Q + 1, m, m)
+    Phi = np.eye(m)
+    samples = np.empty((P * Q, m, m))
+    for p in range(P):
+        if Q > 1:
+            samples[p * Q:(p + 1) * Q] = E[p, :Q] @ Phi
+        else:
+            samples[p] = Phi
+        Phi = E[p, Q] @ Phi
+    info["samples"] = samples
+    info["samples_per_interval"] = Q
+    return Phi, info
+
+
 def _magnus4(st: _ScaledState, n_steps: int) -> np.ndarray:
     A = _A_of_t(st)
     T = st.system.period
@@ -164,7 +267,26 @@ def monodromy_matrix(system: PeriodicSystem, *, method: str = "auto", rtol: floa
 def _compute(st, method, rtol, atol, n_steps, max_steps):
     system = st.system
     if method == "auto":
-        method = "expm" if system.is_piecewise else "DOP853"
+        if system.is_piecewise:
+            method = "expm"
+        elif system.K_function is None and system.C_function is None:
+            method = "batched"
+        else:
+            method = "DOP853"
+    if method == "batched":
+        if system.is_piecewise or system.K_function is not None or (
+                system.C_function is not None):
+            raise ValueError("method: 'batched' needs a system given by its harmonics")
+        P = max(1, int(n_steps or BATCH_INTERVALS))
+        # enough samples of Phi(t) for the centroids: carriers up to the largest mean
+        # frequency plus the coefficients' bandwidth, without aliasing
+        lam0 = np.linalg.eigvals(_mean_block(st))
+        kmax = np.abs(lam0.imag).max(initial=0.0) / system.omega + 2 * (
+            system.max_harmonic or 0) + 4
+        Q = max(1, int(np.ceil(2 * kmax / P)))
+        Phi, info = _batched(st, rtol, atol, P, Q)
+        info["success"] = Phi is not None
+        return Phi, info
     if method == "expm":
         if not system.is_piecewise:
             raise ValueError("method: 'expm' needs a piecewise-constant system")
@@ -177,7 +299,7 @@ def _compute(st, method, rtol, atol, n_steps, max_steps):
         Phi, info = _ivp(st, method, rtol, atol)
         info["success"] = Phi is not None
         return Phi, info
-    opts = ", ".join(repr(o) for o in ("auto", "expm", "magnus4", *_IVP_METHODS))
+    opts = ", ".join(repr(o) for o in ("auto", "expm", "batched", "magnus4", *_IVP_METHODS))
     raise ValueError(f"method: unknown method {method!r}; options: {opts}")
 
 
@@ -225,16 +347,25 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
     ----------
     system : PeriodicSystem
     method : str
-        ``"auto"`` (``"expm"`` for piecewise systems, else ``"DOP853"``), ``"expm"``,
-        ``"magnus4"`` or a :func:`scipy.integrate.solve_ivp` method name.
+        ``"auto"`` (``"expm"`` for piecewise systems, ``"batched"`` for systems given by
+        harmonics, else ``"DOP853"``), ``"expm"``, ``"batched"``, ``"magnus4"`` or a
+        :func:`scipy.integrate.solve_ivp` method name.  ``"batched"``: the period split into
+        ``n_steps`` (default :data:`BATCH_INTERVALS`) sub-intervals whose propagators are
+        integrated side by side by one DOP853 run (one vectorized right-hand side, the
+        time-varying stiffness as a low-rank update), then multiplied: several times faster
+        than the plain DOP853 run on a gearbox, and it samples ``Phi(t)`` in the period.
     rtol, atol : float
         Integration tolerances (state scaled to O(1), see :mod:`floquet.hill`).  For
         ``magnus4``, ``rtol`` bounds the estimated error of the matrix.
     n_steps, max_steps : int
-        Initial and maximum step counts of ``magnus4``.
-    unfold : "mean", None, FloquetResult or array_like
+        Initial and maximum step counts of ``magnus4``; ``n_steps`` is the number of
+        sub-intervals of ``batched``.
+    unfold : "mean", "centroid", None, FloquetResult or array_like
         Reference exponents for unfolding the imaginary parts: the time-averaged system
         (``"mean"``), a Hill result, explicit exponents, or None (stay folded).
+        ``"centroid"`` (``method="batched"``; else falls back to ``"mean"``): Hill's
+        eigenvector-centred criterion applied to the sampled Floquet solutions
+        (:func:`periodic_centroids`), no Hill solve needed.
     rigid_body : {"deflate", "keep"}
         As in :func:`floquet.hill`.
     stable_tol : float
@@ -269,18 +400,30 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
                              exponents=nan, multipliers=nan, frequencies_hz=np.full(m, np.nan),
                              stable=False, max_growth_rate=np.nan, period=T, omega=w,
                              rigid_body=r, monodromy=None, integration=info)
-    mu = np.linalg.eigvals(Phi_s)
+    boundaries = info.pop("samples", None)
+    want_centroid = isinstance(unfold, str) and unfold == "centroid"
+    if want_centroid and boundaries is None:
+        unfold = "mean"  # no samples of Phi(t) inside the period: unfold on the mean system
+        want_centroid = False
+    if want_centroid:
+        mu, vecs = np.linalg.eig(Phi_s)
+    else:
+        mu = np.linalg.eigvals(Phi_s)
     folded = fold_exponents(mu, T)
     big = np.abs(mu).max()
     unreliable = np.abs(mu) < 1e2 * np.finfo(float).eps * np.linalg.norm(Phi_s, 2)
+    centroids = None
     if unfold is None:
         ex = folded.copy()
     else:
         if isinstance(unfold, str):
-            if unfold != "mean":
+            if unfold not in ("mean", "centroid"):
                 raise ValueError(
-                    f"unfold: expected 'mean', None, a result or exponents, got {unfold!r}"
+                    "unfold: expected 'mean', 'centroid', None, a result or exponents, "
+                    f"got {unfold!r}"
                 )
+            ref = np.linalg.eigvals(_mean_block(st))
+        elif want_centroid:
             ref = np.linalg.eigvals(_mean_block(st))
         elif isinstance(unfold, FloquetResult):
             ref = np.asarray(unfold.get("unfolded_exponents", unfold["exponents"]))
@@ -294,8 +437,18 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
         ex = folded.copy()
         if good.any():
             ex[good] = unfold_exponents(folded[good], ref, w)
+        if want_centroid:
+            # Hill's eigenvector-centred member of each family, from the sampled Floquet
+            # solution (the mean-system matching above can pick the wrong one of a
+            # conjugate pair when the multipliers are nearly real)
+            centroids = periodic_centroids(boundaries, vecs, np.where(good, folded, 0), T)
+            ex[good] = folded[good] + 1j * w * np.rint(centroids[good])
+            centroids = centroids - np.rint(centroids)
     o = order_exponents(np.where(np.isfinite(ex), ex, -np.inf))
     ex, folded, mu, unreliable = ex[o], folded[o], mu[o], unreliable[o]
+    extra = {}
+    if centroids is not None:
+        extra["centroids"] = centroids[o]
     st_fields = stability_fields(np.where(np.isfinite(ex), ex, -1e300), T, stable_tol)
     st_fields["multipliers"] = mu
     st_fields["stable"] = bool(np.all(np.abs(mu) <= 1 + stable_tol))
@@ -322,8 +475,47 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
         rigid_body=r,
         monodromy=st.to_physical(Phi_s),
         integration=info,
+        **extra,
         **st_fields,
     )
+
+
+def periodic_centroids(Phis, vectors, folded, period: float) -> np.ndarray:
+    """Harmonic centroids of the periodic parts of Floquet solutions from samples of Phi(t).
+
+    The Floquet solution ``y(t) = Phi(t) v = exp(lambda t) p(t)`` (``v`` an eigenvector of
+    ``Phi(T)``, ``lambda`` its folded exponent) has a ``T``-periodic part ``p`` whose Fourier
+    coefficients are the Hill eigenvector blocks ``u_j``.  Their energy centroid
+    ``c = sum_j j |u_j|^2 / sum_j |u_j|^2`` is Hill's eigenvector-centred criterion:
+    the basis exponent is ``lambda + i round(c) w``.
+
+    Parameters
+    ----------
+    Phis : ndarray, shape (P, m, m)
+        ``Phi(t_k)`` at ``t_k = k T / P`` (``Phis[0]`` = identity), scaled state.  ``P``
+        must exceed twice the largest harmonic of ``p``.
+    vectors : complex ndarray, shape (m, q)
+        Eigenvectors of ``Phi(T)``.
+    folded : complex ndarray, shape (q,)
+        Their folded exponents (rad/s).
+    period : float
+        ``T`` (s).
+
+    Returns
+    -------
+    ndarray, shape (q,)
+        Centroids (harmonic index units); harmonics beyond ``+-P/2`` alias.
+    """
+    P = Phis.shape[0]
+    t = np.arange(P) * period / P
+    Y = np.einsum("kab,bq->kaq", Phis, vectors)  # (P, m, q)
+    with np.errstate(over="ignore", invalid="ignore"):
+        p = Y * np.exp(-np.outer(t, np.where(np.isfinite(folded), folded, 0.0)))[:, None, :]
+    c = np.fft.fft(p, axis=0) / P
+    e = np.sum(np.abs(c) ** 2, axis=1)  # (P, q)
+    e /= np.maximum(e.sum(axis=0), 1e-300)
+    j = np.rint(np.fft.fftfreq(P) * P)
+    return j @ e
 
 
 def _mean_block(st: _ScaledState) -> np.ndarray:
