@@ -157,16 +157,51 @@ def _check_H(H, name: str) -> int:
 
 
 # ---------------------------------------------------------------------- eigen-solvers
+def _real_form(A: np.ndarray, perm: np.ndarray) -> np.ndarray:
+    """``Q^H A Q`` for centro-Hermitian ``A``, ``Q = (I + iP)/sqrt2`` (real; linear in A)."""
+    # B = (A + P A P)/2 + i (A P - P A)/2, real
+    APm = A[:, perm]
+    return 0.5 * (A + APm[perm, :]).real - 0.5 * (APm - A[perm, :]).imag
+
+
+class DenseParts:
+    """Dense Hill matrix at any fundamental without re-assembly: ``B0 + w Bd``.
+
+    For real coefficients ``B0``, ``Bd`` are the real (centro-Hermitian) forms of ``H0`` and
+    ``D`` (the transform is linear), else ``H0`` and ``D`` themselves; a sweep over speeds
+    (:func:`floquet.campbell`) builds this once and per speed only adds ``w Bd`` and solves.
+    """
+
+    def __init__(self, op: HillOperator):
+        N, m = op.size, op.m
+        self.real = op.real
+        self.perm = (np.arange(N).reshape(-1, m)[::-1]).ravel()  # block reversal P
+        A0 = op.H0.toarray()
+        if op.real:
+            self.B0 = _real_form(A0, self.perm)
+            # D = diag(d): only the diagonal and the anti-block-diagonal of its real form
+            self.Bd = _real_form(np.diag(op.d), self.perm)
+        else:
+            self.B0 = A0
+            self.Bd = np.diag(op.d)
+
+    def eig(self, omega: float):
+        """Eigenvalues (N,) and eigenvectors (N, N) of ``H0 + omega D``."""
+        B = self.B0 + omega * self.Bd
+        lam, W = sla.eig(B, overwrite_a=True, check_finite=False)
+        if not self.real:
+            return lam, W
+        return lam, (W + 1j * W[self.perm, :]) / np.sqrt(2.0)
+
+
 def _dense_eig(op: HillOperator, omega: float):
     A = op.matrix(omega)
     if not op.real:
         return sla.eig(A, overwrite_a=True, check_finite=False)
     N, m = op.size, op.m
     perm = (np.arange(N).reshape(-1, m)[::-1]).ravel()  # block reversal P
-    # B = Q^H A Q, Q = (I + iP)/sqrt2  ->  B = (A + P A P)/2 + i (A P - P A)/2, real
-    APm = A[:, perm]
-    B = 0.5 * (A + APm[perm, :]).real - 0.5 * (APm - A[perm, :]).imag
-    del A, APm
+    B = _real_form(A, perm)
+    del A
     lam, W = sla.eig(B, overwrite_a=True, check_finite=False)
     V = (W + 1j * W[perm, :]) / np.sqrt(2.0)
     return lam, V
@@ -229,8 +264,12 @@ def match_exponents(a, b) -> tuple[np.ndarray, np.ndarray]:
 
 
 def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options: dict,
-           method: str, around_hz, k: int | None, dense_max: int):
-    """Eigen-solve and select at fundamental ``omega``; returns a dict of result fields."""
+           method: str, around_hz, k: int | None, dense_max: int,
+           parts: DenseParts | None = None):
+    """Eigen-solve and select at fundamental ``omega``; returns a dict of result fields.
+
+    ``parts`` (dense only): precomputed :class:`DenseParts` of ``op`` (sweeps).
+    """
     N = op.size
     if method == "auto":
         method = "dense" if N <= dense_max else "sparse"
@@ -238,7 +277,7 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
         raise ValueError(f"method: unknown method {method!r}; options: 'auto', 'dense', 'sparse'")
     partial = False
     if method == "dense":
-        lam, V = _dense_eig(op, omega)
+        lam, V = parts.eig(omega) if parts is not None else _dense_eig(op, omega)
     else:
         if around_hz is None:
             mean_eig = np.linalg.eigvals(op.mean)

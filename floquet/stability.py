@@ -2,9 +2,10 @@
 
 For a gearbox the mesh stiffness is periodic in the mesh *phase*, so its harmonics ``K_j`` do not
 depend on speed and only the fundamental ``w`` changes: the Hill matrix at fundamental ``w`` is
-``H0 + w D`` (:class:`floquet.HillOperator`).  :func:`campbell` assembles ``H0`` and ``D`` once
-and per fundamental only adds the diagonal and solves, so a sweep costs one eigen-solve per
-point.
+``H0 + w D`` (:class:`floquet.HillOperator`).  :func:`campbell` assembles ``H0`` and ``D`` once,
+in their dense real (centro-Hermitian) form for the dense solver
+(:class:`floquet.hill.DenseParts`), and per fundamental only adds ``w D`` and solves, so a sweep
+costs one eigen-solve per point.
 """
 
 from __future__ import annotations
@@ -15,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .hill import DENSE_MAX, _solve, hill_operator
+from .hill import DENSE_MAX, DenseParts, _solve, hill_operator
 from .monodromy import monodromy
 from .result import STABLE_TOL, FloquetResult
 from .rigid import split_rigid_body
@@ -132,9 +133,11 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
     msgs = []
     eigs, basis = [], []
     opts = dict(strategy_options or {})
+    dense = method == "dense" or (method == "auto" and op.size <= dense_max)
+    parts = DenseParts(op) if dense else None
     for i, fi in enumerate(f):
         w = 2 * np.pi * fi
-        fields = _solve(op, w, p, strategy, opts, method, around_hz, k, dense_max)
+        fields = _solve(op, w, p, strategy, opts, method, around_hz, k, dense_max, parts)
         u = fields["unfolded_exponents"]
         problems = fields["problems"]
         if u.size == p and not problems:
