@@ -163,8 +163,10 @@ class _BatchedRHS:
         else:
             U, W = np.zeros((n, 0)), np.zeros((m, 0))
         self.U, self.W = U, W
-        self.Sc = np.array([U.T @ L @ W for L in Lc]).reshape(len(idx), U.shape[1], W.shape[1])
-        self.Ss = np.array([U.T @ L @ W for L in Ls]).reshape(len(idx), U.shape[1], W.shape[1])
+        self.rank = (U.shape[1], W.shape[1])
+        r12 = U.shape[1] * W.shape[1]
+        self.Sc = np.array([(U.T @ L @ W).ravel() for L in Lc]).reshape(len(idx), r12)
+        self.Ss = np.array([(U.T @ L @ W).ravel() for L in Ls]).reshape(len(idx), r12)
         self.tp = np.arange(P) * self.T / P
         self.nfev = 0
 
@@ -178,10 +180,10 @@ class _BatchedRHS:
         out[n:] = self.L0 @ Y
         if self.jj.size:
             th = np.outer(self.tp + tau, self.jj) * self.w  # (P, nh)
-            S = np.einsum("ph,hab->pab", np.cos(th), self.Sc)
-            S += np.einsum("ph,hab->pab", np.sin(th), self.Ss)  # (P, r1, r2)
-            Z = (self.W.T @ Y).reshape(-1, P, m)  # (r2, P, m)
-            out[n:] += self.U @ np.einsum("pab,bpm->apm", S, Z).reshape(-1, P * m)
+            S = (np.cos(th) @ self.Sc + np.sin(th) @ self.Ss).reshape(P, *self.rank)
+            Z = (self.W.T @ Y).reshape(-1, P, m).transpose(1, 0, 2)  # (P, r2, m)
+            SZ = np.matmul(S, Z).transpose(1, 0, 2).reshape(-1, P * m)  # (r1, P m)
+            out[n:] += self.U @ SZ
         return out.ravel()
 
 
@@ -441,14 +443,26 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
             # Hill's eigenvector-centred member of each family, from the sampled Floquet
             # solution (the mean-system matching above can pick the wrong one of a
             # conjugate pair when the multipliers are nearly real)
-            centroids = periodic_centroids(boundaries, vecs, np.where(good, folded, 0), T)
-            ex[good] = folded[good] + 1j * w * np.rint(centroids[good])
-            centroids = centroids - np.rint(centroids)
+            centroids, e, jh = periodic_centroids(boundaries, vecs, np.where(good, folded, 0),
+                                                  T, energies=True)
+            k = np.where(good, np.rint(centroids), 0).astype(int)
+            ex[good] = folded[good] + 1j * w * k[good]
+            centroids = centroids - k
+            # energy on harmonics -P/2..P/2-1 relative to the unfolded member
+            Ps = e.shape[0]
+            rows = (np.arange(Ps)[:, None] + k[None, :]) % Ps
+            e = np.take_along_axis(e, rows, axis=0)
+            order_j = np.argsort(np.rint(np.fft.fftfreq(Ps) * Ps))
+            extra_energies = e[order_j]
     o = order_exponents(np.where(np.isfinite(ex), ex, -np.inf))
     ex, folded, mu, unreliable = ex[o], folded[o], mu[o], unreliable[o]
     extra = {}
     if centroids is not None:
         extra["centroids"] = centroids[o]
+        extra["harmonic_energies"] = extra_energies[:, o]
+        extra["energy_harmonics"] = np.arange(-(extra_energies.shape[0] // 2),
+                                              extra_energies.shape[0]
+                                              - extra_energies.shape[0] // 2)
     st_fields = stability_fields(np.where(np.isfinite(ex), ex, -1e300), T, stable_tol)
     st_fields["multipliers"] = mu
     st_fields["stable"] = bool(np.all(np.abs(mu) <= 1 + stable_tol))
@@ -480,7 +494,7 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
     )
 
 
-def periodic_centroids(Phis, vectors, folded, period: float) -> np.ndarray:
+def periodic_centroids(Phis, vectors, folded, period: float, energies: bool = False):
     """Harmonic centroids of the periodic parts of Floquet solutions from samples of Phi(t).
 
     The Floquet solution ``y(t) = Phi(t) v = exp(lambda t) p(t)`` (``v`` an eigenvector of
@@ -501,20 +515,27 @@ def periodic_centroids(Phis, vectors, folded, period: float) -> np.ndarray:
     period : float
         ``T`` (s).
 
+    energies : bool
+        Also return the energy fractions ``e`` (P, q) on harmonics ``j`` (P,) (FFT order).
+
     Returns
     -------
     ndarray, shape (q,)
-        Centroids (harmonic index units); harmonics beyond ``+-P/2`` alias.
+        Centroids (harmonic index units); harmonics beyond ``+-P/2`` alias.  With
+        ``energies``: ``(centroids, e, j)``.
     """
     P = Phis.shape[0]
     t = np.arange(P) * period / P
-    Y = np.einsum("kab,bq->kaq", Phis, vectors)  # (P, m, q)
+    V = np.asarray(vectors)
+    Y = (Phis @ V.real) + 1j * (Phis @ V.imag)  # (P, m, q)
     with np.errstate(over="ignore", invalid="ignore"):
         p = Y * np.exp(-np.outer(t, np.where(np.isfinite(folded), folded, 0.0)))[:, None, :]
     c = np.fft.fft(p, axis=0) / P
     e = np.sum(np.abs(c) ** 2, axis=1)  # (P, q)
     e /= np.maximum(e.sum(axis=0), 1e-300)
     j = np.rint(np.fft.fftfreq(P) * P)
+    if energies:
+        return j @ e, e, j
     return j @ e
 
 

@@ -1,0 +1,50 @@
+"""`gearbox-floquet bench --quick --json`: every figure of issue 6 present and finite.
+
+The targets themselves are not tested (timings depend on the machine); see validation.bench.
+"""
+
+import json
+import math
+import os
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+KEYS = (
+    "exudyn.python_over_floor",
+    "exudyn.symbolic_over_floor",
+    "exudyn.beam_over_modal",
+    "exudyn.vs_standalone",
+    "floquet.dense_hill_s",
+    "floquet.default_s",
+    "floquet.speedup",
+    "floquet.max_multiplier_error",
+    "campbell.per_speed_s",
+    "campbell.over_single",
+    "batch.parallel_efficiency",
+    "memory.peak_mb",
+)
+
+
+@pytest.mark.slow
+@pytest.mark.exudyn
+def test_bench_quick_json_has_every_key_finite():
+    root = Path(__file__).resolve().parents[1]
+    env = dict(os.environ)
+    env["PYTHONPATH"] = str(root) + os.pathsep + env.get("PYTHONPATH", "")
+    out = subprocess.run(
+        [sys.executable, "-c", "from validation.cli import main; raise SystemExit(main())",
+         "bench", "--quick", "--json"],
+        capture_output=True, text=True, env=env, cwd=root, timeout=600, check=False,
+    )
+    assert out.returncode == 0, out.stderr[-2000:]
+    lines = out.stdout.splitlines()
+    start = max(i for i, line in enumerate(lines) if line == "{")  # engine warnings come first
+    figures = json.loads("\n".join(lines[start:]))
+    for key in KEYS:
+        assert key in figures, key
+        assert isinstance(figures[key], int | float) and math.isfinite(figures[key]), (
+            key, figures[key])
+    assert figures["floquet.default_s"] > 0 and figures["memory.peak_mb"] > 0
