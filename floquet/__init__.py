@@ -8,7 +8,7 @@ excitations (:func:`common_fundamental`); :func:`from_exudyn` samples an Exudyn 
 linearization (Exudyn is imported inside that function only).
 """
 
-from .auto import analyze
+from .auto import analyze, converged_hill
 from .errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
 from .exudyn import from_exudyn
 from .hill import HillOperator, hill, hill_operator, match_exponents
@@ -45,6 +45,7 @@ __all__ = [
     "analyze",
     "campbell",
     "common_fundamental",
+    "converged_hill",
     "floquet_response",
     "from_exudyn",
     "fold_exponents",

@@ -17,6 +17,11 @@ monodromy cannot deliver: strongly damped multipliers lost below round-off (see
 :mod:`floquet.monodromy`), a piecewise or function-defined system is handled by
 :func:`floquet.monodromy` directly.
 
+:func:`converged_hill` uses the same sampled Floquet solutions to predict the Hill truncation
+the basis needs (their harmonic energy beyond +-H below ``tol``), solves Hill once at that H
+and checks its multipliers against the monodromy's: one Hill solve instead of the sequence of
+``hill(harmonics="auto")``.
+
 For the 24-DOF AMM testbed this is ~50-100x faster than the converged dense Hill solve
 (H = 25, N = 2346) and its multipliers agree with it to ~1e-11 (``validation.bench``).
 """
@@ -32,7 +37,7 @@ from .monodromy import monodromy
 from .result import STABLE_TOL, FloquetResult
 from .system import PeriodicSystem
 
-__all__ = ["analyze"]
+__all__ = ["analyze", "converged_hill", "predict_harmonics"]
 
 
 def analyze(system: PeriodicSystem, *, tol: float = 1e-8, rtol: float = 1e-10,
@@ -107,4 +112,91 @@ def analyze(system: PeriodicSystem, *, tol: float = 1e-8, rtol: float = 1e-10,
     res["success"] = bool(res.success and converged is not False)
     res["message"] = "; ".join(m for m in msgs if m)
     res["seconds"] = time.perf_counter() - t0
+    return res
+
+
+def predict_harmonics(result: FloquetResult, tol: float = 1e-8) -> int | None:
+    """Smallest H whose basis eigenvectors carry at most ``tol`` of their energy beyond +-H.
+
+    Parameters
+    ----------
+    result : FloquetResult
+        From :func:`analyze` (monodromy route: ``harmonic_energies``, ``energy_harmonics``).
+    tol : float
+
+    Returns
+    -------
+    int or None
+        None when the result has no sampled energies.
+    """
+    e = result.get("harmonic_energies")
+    j = result.get("energy_harmonics")
+    if e is None or j is None or result.get("method") != "monodromy":
+        return None
+    e = np.asarray(e)
+    j = np.abs(np.asarray(j))
+    for H in range(int(j.max()) + 1):
+        if e[j > H].sum(axis=0).max(initial=0.0) <= tol:
+            return H
+    return int(j.max())
+
+
+def converged_hill(system: PeriodicSystem, *, tol: float = 1e-8, reference=None,
+                   max_harmonics: int = 60, sparse_above: int = 1200, **hill_options):
+    """Hill solve at the truncation the basis needs, checked against the monodromy.
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+    tol : float
+        Energy tail for the prediction of H, and the accepted multiplier difference
+        (absolute) between Hill and the monodromy.
+    reference : FloquetResult, optional
+        A monodromy-route :func:`analyze` result of ``system`` (computed when not given).
+    max_harmonics : int
+    sparse_above : int
+        Hill sizes above this are solved by sparse shift-invert, else densely.
+    **hill_options
+        Passed to :func:`floquet.hill`.
+
+    Returns
+    -------
+    FloquetResult
+        The Hill result plus ``converged`` (multipliers within ``tol`` of the monodromy's),
+        ``monodromy_difference`` (largest matched multiplier difference) and
+        ``predicted_harmonics``.
+    """
+    ref = analyze(system, tol=tol) if reference is None else reference
+    H0 = predict_harmonics(ref, tol)
+    if H0 is None:
+        res = hill(system, harmonics="auto", tol=tol, max_harmonics=max_harmonics,
+                   **hill_options)
+        res["predicted_harmonics"] = None
+        res["monodromy_difference"] = np.nan
+        return res
+    H = max(1, min(H0, max_harmonics))
+    m = 2 * system.n
+    while True:
+        method = "sparse" if (2 * H + 1) * m > sparse_above else "dense"
+        res = hill(system, harmonics=H, method=hill_options.pop("method", method),
+                   **hill_options)
+        diff = np.nan
+        a, b = np.asarray(res.multipliers), np.asarray(ref.multipliers)
+        if a.size == b.size and a.size:
+            ia, ib = match_exponents(a, b)
+            diff = float(np.abs(a[ia] - b[ib]).max())
+        ok = bool(diff <= tol)
+        if ok or H >= max_harmonics:
+            break
+        H = min(H + max(2, H // 4), max_harmonics)
+    res["converged"] = ok
+    res["monodromy_difference"] = diff
+    res["predicted_harmonics"] = H0
+    res["success"] = bool(res.success and ok)
+    note = (f"H={H} (predicted {H0} from the monodromy's Floquet solutions): multipliers "
+            f"within {diff:.1e} of the monodromy's" + ("" if ok else f", above tol {tol:g}"))
+    res["message"] = res.message.replace(
+        f"H={H}: convergence in H not checked (use harmonics='auto')", note)
+    if note not in res["message"]:
+        res["message"] += "; " + note
     return res

@@ -84,24 +84,41 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = 3,
     return r
 
 
-def floquet_data(gb: Gearbox, model: str = "amm", method: str = "hill", harmonics=None,
+def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonics=None,
                  modes_per_plane: int = 3, basis: str = "modes",
                  elements_per_shaft: int = 16, tol: float = 1e-8) -> dict:
     """Floquet exponents of the linear periodic model (JSON keys of DESIGN ``floquet``).
 
-    ``harmonics=None`` raises the Hill truncation until the basis exponents change by less
-    than ``tol``; non-convergence is reported in ``success``/``message``.
-    """
-    from floquet import hill, monodromy
+    ``method``:
 
-    if method not in ("hill", "monodromy"):
-        raise ValueError(f"method = {method!r}: expected 'hill' or 'monodromy'")
+    * ``"auto"`` (fast default): :func:`floquet.analyze`, the monodromy integrated over one
+      period (exact multipliers, no truncation in harmonics), unfolded by Hill's
+      eigenvector-centred criterion on the sampled Floquet solutions; its integration error
+      is estimated by a second, looser run and must be below ``tol``.  Falls back to Hill
+      where the monodromy loses strongly damped multipliers (``route`` says which).
+    * ``"monodromy"``: the same without the fallback; with ``harmonics`` the exponents are
+      unfolded against a Hill solve at that truncation instead.
+    * ``"hill"``: with ``harmonics`` the Hill solve at that truncation (convergence not
+      checked); without, :func:`floquet.converged_hill`: the truncation predicted from the
+      monodromy's Floquet solutions (energy beyond +-H below ``tol``), one Hill solve, its
+      multipliers checked against the monodromy's to ``tol`` (raised while they are not).
+
+    Non-convergence is reported in ``success``/``message``.
+    """
+    from floquet import analyze, converged_hill, hill, monodromy
+
+    if method not in ("auto", "hill", "monodromy"):
+        raise ValueError(f"method = {method!r}: expected 'auto', 'hill' or 'monodromy'")
     system = periodic_system(gb, model, modes_per_plane, basis, elements_per_shaft)
     if method == "hill":
-        res = hill(system, harmonics="auto" if harmonics is None else harmonics, tol=tol)
+        if harmonics is None:
+            res = converged_hill(system, tol=tol)
+        else:
+            res = hill(system, harmonics=harmonics, tol=tol)
+    elif method == "monodromy" and harmonics is not None:
+        res = monodromy(system, unfold=hill(system, harmonics=harmonics))
     else:
-        ref = hill(system, harmonics="auto" if harmonics is None else harmonics, tol=tol)
-        res = monodromy(system, unfold=ref)
+        res = analyze(system, tol=tol, fallback=method == "auto")
     ex = np.asarray(res.exponents)
     return {
         "model": model,
@@ -118,6 +135,9 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "hill", harmonic
         "success": bool(res.success),
         "message": str(res.message),
         "n_dof": system.n,
+        "route": str(res.get("route", res.get("method", method))),
+        "error_estimate": float(res.get("error_estimate", res.get("monodromy_difference",
+                                                                   np.nan))),
     }
 
 
