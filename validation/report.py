@@ -1,0 +1,123 @@
+"""The validation report (Markdown, readable alone) and ``summary.json``."""
+
+from __future__ import annotations
+
+import json
+import math
+import platform
+import time
+
+import numpy as np
+
+from .io import write_json_atomic, write_text_atomic
+
+__all__ = ["write_report", "format_value"]
+
+
+def format_value(v) -> str:
+    if isinstance(v, bool):
+        return "yes" if v else "no"
+    if isinstance(v, float):
+        if math.isnan(v) or math.isinf(v):
+            return str(v)
+        return f"{v:.4g}"
+    if isinstance(v, list):
+        return "[" + ", ".join(format_value(x) for x in v[:8]) + (", ..." if len(v) > 8 else
+                                                                   "") + "]"
+    return str(v)
+
+
+def _table(header, rows) -> list[str]:
+    out = ["| " + " | ".join(str(h) for h in header) + " |",
+           "|" + "|".join("---" for _ in header) + "|"]
+    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    return out
+
+
+def _plain(o):
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, np.generic):
+        return o.item()
+    return str(o)
+
+
+def write_report(res, gb) -> None:
+    """Write ``report.md`` and ``summary.json`` of a :class:`validation.suite.SuiteResult`."""
+    from .analyses import modes_data
+    from .cli import info_data
+
+    info = info_data(gb)
+    lines = [
+        f"# gearbox-floquet validation report: {gb.name}",
+        "",
+        f"**{'PASSED' if res.passed else 'FAILED'}**: "
+        f"{sum(k.passed for _, k in res.checks)} of {len(res.checks)} checks passed "
+        f"({'quick' if res.quick else 'full'} run, {res.wall_time_s:.0f} s wall time, "
+        f"{time.strftime('%Y-%m-%d %H:%M UTC', time.gmtime())}, Python "
+        f"{platform.python_version()}).",
+        "",
+        "What is checked: the Exudyn gearbox models against the independent assumed-mode "
+        "model (V1), the Floquet response of a piecewise-constant system against direct "
+        "integration (V2), Hill basis frequencies and sidebands against FFT peaks of "
+        "simulated responses (V3), the behaviour under a speed profile (V4) and the Floquet "
+        "solvers on equations with known exponents (V5). Each check states its criterion; "
+        "the numbers are in the tables and in `summary.json`.",
+        "",
+        "## The gearbox",
+        "",
+    ]
+    rows = [["motor speed", f"{info['speed_rpm']:g} rpm"]]
+    rows += [[f"shaft {s}", f"{f:.4g} Hz"] for s, f in zip(info["shafts"],
+                                                           info["shaft_speeds_hz"], strict=True)]
+    for i, m in enumerate(info["meshes"]):
+        rows.append([f"mesh {m}", f"{info['mesh_frequencies_hz'][i]:.4g} Hz (harmonic "
+                     f"{info['mesh_harmonics'][i]} of f0), contact ratio "
+                     f"{info['contact_ratios'][i]:.3f}, mean stiffness "
+                     f"{info['mean_mesh_stiffness_n_per_m'][i]:.3g} N/m"])
+    rows.append(["common fundamental f0", f"{info['fundamental_hz']:.4g} Hz"])
+    try:
+        md = modes_data(gb)
+        f = np.asarray(md["frequencies_hz"])[:12]
+        rows.append(["AMM natural frequencies (3/plane)",
+                     ", ".join(f"{x:.1f}" for x in f) + " Hz"])
+    except (ValueError, np.linalg.LinAlgError) as exc:  # reported, not fatal
+        rows.append(["AMM natural frequencies", f"not computed: {exc}"])
+    lines += _table(["quantity", "value"], rows)
+    lines += ["", "## Summary of checks", ""]
+    srows = []
+    for case, k in res.checks:
+        key = next(iter(k.values.items()), ("", ""))
+        srows.append([case, k.name, "pass" if k.passed else "**FAIL**", k.criterion,
+                      f"{key[0]} = {format_value(key[1])}" if key[0] else ""])
+    lines += _table(["case", "check", "result", "criterion", "key value"], srows)
+    for c in res.cases:
+        lines += ["", f"## {c.title}", "", f"Result: **{'pass' if c.passed else 'FAIL'}** "
+                  f"({c.wall_time_s:.1f} s).", ""]
+        if c.notes:
+            lines += [c.notes, ""]
+        for k in c.checks:
+            lines.append(f"- **{k.name}** — {'pass' if k.passed else 'FAIL'}: {k.criterion}.")
+            vals = "; ".join(f"{a} = {format_value(b)}" for a, b in k.values.items()
+                             if a != "traceback")
+            if vals:
+                lines.append(f"  Values: {vals}.")
+            if "traceback" in k.values:
+                lines += ["", "```", str(k.values["traceback"]), "```"]
+        for caption, header, trows in c.tables:
+            lines += ["", f"**{caption}**", ""]
+            lines += _table(header, trows[:80])
+            if len(trows) > 80:
+                lines.append(f"({len(trows) - 80} more rows in summary.json)")
+        for fig in c.figures:
+            lines += ["", f"![{fig}]({fig})"]
+    lines.append("")
+    write_text_atomic(res.out / "report.md", "\n".join(lines))
+    summary = res.to_dict()
+    summary["gearbox"] = {"name": gb.name, **{k: info[k] for k in ("speed_rpm",
+                                                                   "fundamental_hz",
+                                                                   "mesh_frequencies_hz")}}
+    summary["tables"] = {c.case: [{"caption": t[0], "header": t[1], "rows": t[2]}
+                                  for t in c.tables] for c in res.cases}
+    # round-trip through json to turn numpy scalars into plain numbers
+    write_json_atomic(res.out / "summary.json", json.loads(json.dumps(summary, default=_plain)))
