@@ -169,12 +169,71 @@ class _BatchedRHS:
         self.Ss = np.array([(U.T @ L @ W).ravel() for L in Ls]).reshape(len(idx), r12)
         self.tp = np.arange(P) * self.T / P
         self.nfev = 0
+        self.modal = self._try_modal()
+
+    def _try_modal(self, max_cond: float = 1e8) -> bool:
+        """Real modal coordinates of ``A_0`` (2 x 2 blocks ``[[a, b], [-b, a]]`` per pair).
+
+        ``Y = R Psi R^-1``: ``A_0`` becomes (block) diagonal and the time-varying part stays a
+        rank-``r`` update, so a right-hand side costs ``O((2 + 2 r) m^2 P)`` instead of
+        ``O(n m^2 P)``.  Not used when the eigenvector matrix is ill-conditioned.
+        """
+        m, n = self.m, self.n
+        lam, X = np.linalg.eig(self.A0)
+        R = np.empty((m, m))
+        da = np.empty(m)
+        db = np.zeros(m)
+        partner = np.arange(m)
+        i = 0
+        used = np.zeros(m, dtype=bool)
+        order = np.argsort(-lam.imag)
+        for k in order:
+            if used[k]:
+                continue
+            used[k] = True
+            if lam[k].imag > 0:
+                # its conjugate partner
+                cand = np.flatnonzero(~used)
+                if cand.size == 0:
+                    return False
+                c = cand[np.argmin(np.abs(lam[cand] - lam[k].conj()))]
+                used[c] = True
+                x = X[:, k] / np.linalg.norm(X[:, k])
+                R[:, i], R[:, i + 1] = x.real, x.imag
+                da[i] = da[i + 1] = lam[k].real
+                db[i], db[i + 1] = lam[k].imag, -lam[k].imag
+                partner[i], partner[i + 1] = i + 1, i
+                i += 2
+            else:
+                x = X[:, k].real
+                R[:, i] = x / max(np.linalg.norm(x), 1e-300)
+                da[i] = lam[k].real
+                i += 1
+        if i != m or not np.isfinite(R).all() or np.linalg.cond(R) > max_cond:
+            return False
+        Ri = np.linalg.inv(R)
+        self.R, self.Ri = R, Ri
+        self.da, self.db, self.partner = da[:, None], db[:, None], partner
+        Ufull = np.zeros((m, self.U.shape[1]))
+        Ufull[n:] = self.U
+        self.Um = Ri @ Ufull  # (m, r1)
+        self.Wm = R.T @ self.W  # (m, r2)
+        return True
 
     def __call__(self, tau, y):
         self.nfev += 1
         m, P = self.m, self.P
         n = self.n
         Y = y.reshape(m, P * m)
+        if self.modal:
+            out = self.da * Y + self.db * Y[self.partner]
+            if self.jj.size:
+                th = np.outer(self.tp + tau, self.jj) * self.w
+                S = (np.cos(th) @ self.Sc + np.sin(th) @ self.Ss).reshape(P, *self.rank)
+                Z = (self.Wm.T @ Y).reshape(-1, P, m).transpose(1, 0, 2)
+                SZ = np.matmul(S, Z).transpose(1, 0, 2).reshape(-1, P * m)
+                out += self.Um @ SZ
+            return out.ravel()
         out = np.empty_like(Y)
         out[:n] = self.s * Y[n:]
         out[n:] = self.L0 @ Y
@@ -213,6 +272,10 @@ def _batched(st: _ScaledState, rtol: float, atol: float, P: int, Q: int = 1):
         else:
             samples[p] = Phi
         Phi = E[p, Q] @ Phi
+    if f.modal:  # back from modal coordinates: Phi = R Psi R^-1
+        Phi = f.R @ Phi @ f.Ri
+        samples = f.R @ samples @ f.Ri
+    info["modal"] = bool(f.modal)
     info["samples"] = samples
     info["samples_per_interval"] = Q
     return Phi, info
