@@ -91,7 +91,8 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
 
     ``method``:
 
-    * ``"auto"`` (fast default): :func:`floquet.analyze`, the monodromy integrated over one
+    * ``"auto"`` (fast default; with ``harmonics`` given it means ``"hill"``):
+      :func:`floquet.analyze`, the monodromy integrated over one
       period (exact multipliers, no truncation in harmonics), unfolded by Hill's
       eigenvector-centred criterion on the sampled Floquet solutions; its integration error
       is estimated by a second, looser run and must be below ``tol``.  Falls back to Hill
@@ -110,6 +111,8 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
     if method not in ("auto", "hill", "monodromy"):
         raise ValueError(f"method = {method!r}: expected 'auto', 'hill' or 'monodromy'")
     system = periodic_system(gb, model, modes_per_plane, basis, elements_per_shaft)
+    if method == "auto" and harmonics is not None:
+        method = "hill"  # an explicit truncation asks for Hill (as sweep files give it)
     if method == "hill":
         if harmonics is None:
             res = converged_hill(system, tol=tol)
