@@ -30,7 +30,7 @@ def format_value(v) -> str:
 def _table(header, rows) -> list[str]:
     out = ["| " + " | ".join(str(h) for h in header) + " |",
            "|" + "|".join("---" for _ in header) + "|"]
-    out += ["| " + " | ".join(str(c) for c in row) + " |" for row in rows]
+    out += ["| " + " | ".join(str(c).replace("|", "\\|") for c in row) + " |" for row in rows]
     return out
 
 

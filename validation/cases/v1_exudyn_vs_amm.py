@@ -47,7 +47,10 @@ def _amm_index(h, amm, coordinates):
     return np.array(idx)
 
 
-def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None) -> CaseResult:
+def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
+        reference_gearbox: Gearbox | None = None) -> CaseResult:
+    """Run V1.  The AMM reference is built from ``reference_gearbox`` (default ``gb``): a
+    deliberately different description makes the checks fail."""
     from floquet import hill
     from models.exudyn_build import (
         exudyn_natural_frequencies,
@@ -66,10 +69,11 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
 
     # 1. natural frequencies
     step("V1: natural frequencies (AMM, Exudyn modal, Exudyn beam)")
-    amm = build_amm(gb, mpp)
+    ref = gb if reference_gearbox is None else reference_gearbox
+    amm = build_amm(ref, mpp)
     f_amm = amm.natural_frequencies().frequencies_hz
     f_mod = exudyn_natural_frequencies(gb, model="modal", modes_per_plane=mpp)["frequencies_hz"]
-    f_conv = build_amm(gb, 20).natural_frequencies().frequencies_hz
+    f_conv = build_amm(ref, 20).natural_frequencies().frequencies_hz
     f_beam = exudyn_natural_frequencies(gb, model="beam",
                                         elements_per_shaft=elements)["frequencies_hz"]
     e_mod = _match(f_mod, f_amm)[:10]
@@ -90,7 +94,7 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
 
     # 2. linearized mesh coupling at sampled phases
     step("V1: linearized stiffness at sampled phases")
-    amm_fixed = build_amm(gb, mpp, fix_motor=True)
+    amm_fixed = build_amm(ref, mpp, fix_motor=True)
     n_samples = 16 if quick else 64
     system, h, samples = exudyn_periodic_system(gb, "modal", n_samples=n_samples,
                                                 return_handle=True, modes_per_plane=mpp)

@@ -103,9 +103,12 @@ def direct_integration(system: PeriodicSystem, force, x0, v0, t):
     return out[:, :n], out[:, n:]
 
 
-def run(gb, quick: bool = False, out: Path | None = None) -> CaseResult:
+def run(gb, quick: bool = False, out: Path | None = None, reference_gearbox=None) -> CaseResult:
+    """Run V2.  The direct integration uses the gear pair of ``reference_gearbox``
+    (default ``gb``): a deliberately different one makes the checks fail."""
     t0 = time.perf_counter()
     system, force, rigid, info = gear_pair_system(gb)
+    ref_system = system if reference_gearbox is None else gear_pair_system(reference_gearbox)[0]
     n_periods = 40 if quick else 200
     t = np.linspace(0.0, n_periods * system.period, 20 * n_periods + 1)
     cases = {"standstill": 0.0, f"{SPEED_RPM:g} rpm": SPEED_RPM * 2 * np.pi / 60}
@@ -121,7 +124,7 @@ def run(gb, quick: bool = False, out: Path | None = None) -> CaseResult:
         x0 = np.zeros(4) if omega == 0 else x_static
         v0 = omega * rigid
         fr = floquet_response(system, x0, v0, t, forcing=force)
-        xr, vr = direct_integration(system, force, x0, v0, t)
+        xr, vr = direct_integration(ref_system, force, x0, v0, t)
         xf, vf = fr.x.T, fr.v.T
         base_x = x0 + np.outer(omega * t, rigid)
         vib_x, vib_v = xr - base_x, vr - omega * rigid

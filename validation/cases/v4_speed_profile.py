@@ -33,10 +33,11 @@ from .base import CaseResult, Check, check_max
 TITLE = "V4 Speed profile: basis frequencies stay, sidebands follow the speed"
 
 
-def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None) -> CaseResult:
-    from floquet import hill
-    from floquet.stability import campbell, stability_map
-
+def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
+        prediction_gearbox: Gearbox | None = None, sweeps: bool = True) -> CaseResult:
+    """Run V4.  ``prediction_gearbox`` (default ``gb``) gives the predicted tracks (a
+    deliberately wrong one makes the track checks fail); ``sweeps=False`` skips the
+    Campbell diagram and the stability map."""
     from ..amm import build_amm
     from ..simulate import simulate
     from ..spectra import spectrogram
@@ -61,7 +62,8 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     tf = tf + res.t[0]
     df = ff[1] - ff[0]
     speed = prof.speed_rpm(tf)
-    orders = amm.mesh_orders  # mesh frequency / motor rotation frequency
+    pred_amm = amm if prediction_gearbox is None else build_amm(prediction_gearbox, 3)
+    orders = pred_amm.mesh_orders  # mesh frequency / motor rotation frequency
     rate = (rpm1 - rpm0) / 60.0 / t_ramp  # motor Hz per s during the ramp
     checks, figs = [], []
     track_err = {}
@@ -72,34 +74,18 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         for k in range(tf.size):
             band = np.abs(ff - pred[k]) <= 0.08 * pred[k]
             j = np.flatnonzero(band)[np.argmax(Z[band, k])]
-            errs.append(abs(ff[j] - pred[k]) / (df + drift * (tf[k] < t_ramp)))
+            in_ramp = tf[k] - window / 2 < t_ramp
+            errs.append(abs(ff[j] - pred[k]) / (df + drift * in_ramp))
         track_err[name] = np.array(errs)
         checks.append(check_max(f"mesh_track[{name}]", errs, 1.0,
                                 "|spectrogram ridge - teeth x shaft speed| / (frame "
                                 "resolution + drift within the frame), every frame",
                                 {"frames": int(tf.size), "resolution_hz": float(df)}))
 
-    # basis frequencies over the speed range (Campbell, Hill matrix reused)
     H = 12
-    n_speeds = 6 if quick else 40
-    rpms = np.linspace(rpm0, 1.2 * rpm1, n_speeds) if quick else np.linspace(300.0, 3000.0,
-                                                                             n_speeds)
-    f0_per_rpm = amm.fundamental_hz / rpm1
-    system = amm.to_periodic_system()
-    step(f"V4: Campbell diagram, {n_speeds} speeds, Hill H={H}")
-    camp = campbell(system, rpms * f0_per_rpm, harmonics=H, method="dense" if quick else "sparse")
-    ok = np.asarray(camp.success)
-    fb = np.asarray(camp.frequencies_hz)
-    # lowest 12 positive basis frequencies per speed (exponents come in conjugate pairs)
-    low = np.sort(fb, axis=1)[:, ::2][:, :12]
     f_ref = amm.natural_frequencies().frequencies_hz[:12]
-    band = (rpms >= rpm0) & (rpms <= rpm1) & ok
-    move = np.abs(low[band] / f_ref - 1).max(axis=0) if band.any() else np.array([np.inf])
-    checks.append(check_max("basis_frequencies_stay", move, 2e-2,
-                            "max relative change of the lowest 12 Floquet basis frequencies "
-                            f"between {rpm0:g} and {rpm1:g} rpm vs the mean-stiffness "
-                            "natural frequencies",
-                            {"speeds_identified": int(ok.sum()), "speeds": int(n_speeds)}))
+    system = amm.to_periodic_system()
+    f0_per_rpm = amm.fundamental_hz / rpm1
     # free-response peak at the lowest basis frequency, frame by frame
     f_low = f_ref[0]
     errs = []
@@ -110,8 +96,43 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     checks.append(check_max("basis_peak_stays", errs, 1.0,
                             f"|spectrogram peak near {f_low:.1f} Hz - basis frequency| / frame "
                             "resolution, every frame (ramp and steady)"))
+    if out is not None:
+        figs.append(_spectrogram_figure(Path(out), res, tf, ff, Z, prof, orders, f_ref,
+                                        amm.fundamental_hz, rpm1))
+    checks = [Check(c.name, c.passed, c.criterion, c.values, tuple(figs)) for c in checks]
+    if sweeps:
+        sweep_checks, sweep_figs = _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H,
+                                           quick, out, step)
+        checks += sweep_checks
+        figs += sweep_figs
+    return CaseResult("V4", TITLE, tuple(checks), tuple(figs),
+                      notes=__doc__.split("\n", 1)[1].strip(),
+                      wall_time_s=time.perf_counter() - t0)
 
-    # stability map: speed x stiffness variation
+
+def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
+    """Campbell diagram (basis frequencies stay) and stability map; (checks, figures)."""
+    from floquet import hill
+    from floquet.stability import campbell, stability_map
+
+    checks, figs = [], []
+    n_speeds = 6 if quick else 40
+    rpms = (np.linspace(rpm0, 1.2 * rpm1, n_speeds) if quick
+            else np.linspace(300.0, 3000.0, n_speeds))
+    step(f"V4: Campbell diagram, {n_speeds} speeds, Hill H={H}")
+    camp = campbell(system, rpms * f0_per_rpm, harmonics=H,
+                    method="dense" if quick else "sparse")
+    ok = np.asarray(camp.success)
+    fb = np.asarray(camp.frequencies_hz)
+    # lowest 12 positive basis frequencies per speed (exponents come in conjugate pairs)
+    low = np.sort(fb, axis=1)[:, ::2][:, :12]
+    band = (rpms >= rpm0) & (rpms <= rpm1) & ok
+    move = np.abs(low[band] / f_ref - 1).max(axis=0) if band.any() else np.array([np.inf])
+    checks.append(check_max("basis_frequencies_stay", move, 2e-2,
+                            "max relative change of the lowest 12 Floquet basis frequencies "
+                            f"between {rpm0:g} and {rpm1:g} rpm vs the mean-stiffness "
+                            "natural frequencies",
+                            {"speeds_identified": int(ok.sum()), "speeds": int(n_speeds)}))
     nv, nsp = (2, 4) if quick else (6, 20)
     variations = np.linspace(0.5, 3.0, nv)
     map_rpm = np.linspace(600.0 if quick else 300.0, 3000.0, nsp)
@@ -125,19 +146,13 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
                         {"max_growth_rate": float(at_op.max_growth_rate),
                          "max_abs_multiplier": float(np.abs(at_op.multipliers).max())}))
     if out is not None:
-        out = Path(out)
-        figs = [
-            _spectrogram_figure(out, res, tf, ff, Z, prof, orders, f_ref, amm.fundamental_hz,
-                                rpm1),
-            _campbell_figure(out, rpms, low, ok, f0_per_rpm, orders, rpm1),
-            _stability_figure(out, map_rpm, variations, smap, rpm1),
-        ]
-        checks = [Check(c.name, c.passed, c.criterion, c.values,
-                        (figs[0],) if "track" in c.name or "peak" in c.name else (figs[1],)
-                        if "basis" in c.name else (figs[2],)) for c in checks]
-    return CaseResult("V4", TITLE, tuple(checks), tuple(figs),
-                      notes=__doc__.split("\n", 1)[1].strip(),
-                      wall_time_s=time.perf_counter() - t0)
+        figs = [_campbell_figure(Path(out), rpms, low, ok, f0_per_rpm, orders, rpm1),
+                _stability_figure(Path(out), map_rpm, variations, smap, rpm1)]
+        checks = [Check(checks[0].name, checks[0].passed, checks[0].criterion,
+                        checks[0].values, (figs[0],)),
+                  Check(checks[1].name, checks[1].passed, checks[1].criterion,
+                        checks[1].values, (figs[1],))]
+    return checks, figs
 
 
 def _spectrogram_figure(out, res, tf, ff, Z, prof, orders, f_ref, f0_ref, rpm_ref) -> str:

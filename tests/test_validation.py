@@ -1,0 +1,102 @@
+"""The validation suite: end to end on the testbed, and every case's criterion shown failing
+on a deliberately wrong input (so a pass means something)."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import pytest
+
+from models import testbed, with_value
+from validation.cases import get_case
+
+pytestmark = pytest.mark.slow
+
+
+def _scaled_bearings(gb, factor):
+    for i, b in enumerate(gb.bearings):
+        gb = with_value(gb, f"bearings[{i}].stiffness_y", b.stiffness_y * factor)
+        gb = with_value(gb, f"bearings[{i}].stiffness_z", b.stiffness_z * factor)
+    return gb
+
+
+def test_validate_quick_end_to_end(tmp_path):
+    out = tmp_path / "val"
+    r = subprocess.run([sys.executable, "-m", "validation.cli", "validate", "--quick",
+                        "--out", str(out)], capture_output=True, text=True, timeout=900)
+    assert r.returncode == 0, r.stdout + r.stderr
+    assert "validation PASSED" in r.stdout
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["passed"] is True and summary["quick"] is True
+    names = {c["name"] for c in summary["checks"]}
+    for case in ("V1", "V2", "V3", "V4", "V5"):
+        assert any(n.startswith(case + ".") for n in names), case
+    for c in summary["checks"]:
+        assert set(c) >= {"name", "passed", "criterion", "values", "figures"}
+        for fig in c["figures"]:
+            assert (out / fig).stat().st_size > 10_000
+    report = (out / "report.md").read_text()
+    assert "PASSED" in report and "![v3_spectra.png](v3_spectra.png)" in report
+    assert not list(out.glob(".*.tmp"))  # nothing half-written
+
+
+def test_v1_fails_against_a_different_reference():
+    wrong = _scaled_bearings(testbed(), 1.2)
+    r = get_case("V1").run(testbed(), quick=True, reference_gearbox=wrong)
+    failed = {c.name for c in r.checks if not c.passed}
+    assert "modal_vs_amm_frequencies" in failed and "time_response" in failed
+
+
+def test_v2_fails_against_a_different_reference():
+    gb = testbed()
+    wrong = with_value(gb, "meshes[0].stiffness.mean", 1.01 * 4.564e8)
+    r = get_case("V2").run(gb, quick=True, reference_gearbox=wrong)
+    assert not any(c.passed for c in r.checks)
+
+
+def test_v3_fails_with_a_prediction_at_another_speed():
+    gb = testbed()
+    r = get_case("V3").run(gb, quick=True, harmonics=12,
+                           prediction_gearbox=with_value(gb, "operating.speed_rpm", 1750.0))
+    failed = {c.name for c in r.checks if not c.passed}
+    assert any(n.startswith("peaks_explained") for n in failed)
+
+
+def test_v4_fails_with_wrong_teeth_counts():
+    gb = testbed()
+    wrong = with_value(gb, "gears[0].teeth", 34)
+    r = get_case("V4").run(gb, quick=True, prediction_gearbox=wrong, sweeps=False)
+    failed = {c.name for c in r.checks if not c.passed}
+    assert "mesh_track[stage1]" in failed
+    assert "basis_peak_stays" not in failed  # the structure's resonance does not move
+
+
+def test_v5_fails_with_too_few_harmonics():
+    r = get_case("V5").run(quick=True, harmonics=1)
+    assert not r.passed
+
+
+def test_suite_records_a_failing_case_and_goes_on(tmp_path, monkeypatch):
+    from validation import suite
+
+    def boom(case_id, gb, quick, out, say):
+        if case_id == "V2":
+            raise RuntimeError("deliberate failure")
+        return get_case("V5").run(quick=True)
+
+    monkeypatch.setattr(suite, "_runner", boom)
+    res = suite.run_suite(testbed(), quick=True, out=tmp_path, cases=["V2", "V5"],
+                          progress=False)
+    assert not res.passed
+    assert [c.case for c in res.cases] == ["V2", "V5"]
+    assert res.cases[1].passed
+    s = json.loads((tmp_path / "summary.json").read_text())
+    bad = [c for c in s["checks"] if not c["passed"]]
+    assert bad and "deliberate failure" in bad[0]["values"]["error"]
+
+
+def test_unknown_case_is_refused():
+    with pytest.raises(ValueError, match="V9"):
+        get_case("V9")
