@@ -124,6 +124,10 @@ def test_jsonable_converts_numpy_and_refuses_nan():
                  "e": [True, False]}
     with pytest.raises(ValueError, match=r"result\.x\[1\]"):
         jsonable({"x": np.array([1.0, np.nan])})
+    places = []
+    assert jsonable({"x": np.array([1.0, np.nan]), "y": float("inf")},
+                    non_finite=places) == {"x": [1.0, None], "y": None}
+    assert places == ["result.x[1]", "result.y"]
 
 
 # ----------------------------------------------------------------------------- executors

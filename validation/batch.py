@@ -140,33 +140,47 @@ class SweepResult:
 
 
 # ----------------------------------------------------------------------------- JSON
-def jsonable(obj, where: str = "result"):
+def jsonable(obj, where: str = "result", non_finite: list | None = None):
     """A JSON-ready copy of ``obj``: numpy arrays to lists, numpy scalars to Python,
-    complex to ``[re, im]``, tuples to lists.  Non-finite numbers raise ValueError naming
-    their place (no NaN result is recorded as valid)."""
+    complex to ``[re, im]``, tuples to lists.
+
+    Non-finite numbers (NaN, inf) become ``null``; their places (``result.key[i]``) are
+    appended to ``non_finite`` when a list is given, else they raise ValueError, so a
+    NaN is never stored as if it were a valid number.
+    """
     import numpy as np
 
+    def bad(place, value):
+        if non_finite is None:
+            raise ValueError(f"{place} = {value}: expected a finite number")
+        non_finite.append(place)
+
     if isinstance(obj, dict):
-        return {str(k): jsonable(v, f"{where}.{k}") for k, v in obj.items()}
+        return {str(k): jsonable(v, f"{where}.{k}", non_finite) for k, v in obj.items()}
     if isinstance(obj, np.ndarray):
         if np.iscomplexobj(obj):
             obj = np.stack([obj.real, obj.imag], axis=-1)
-        if obj.dtype.kind in "fc" and not np.all(np.isfinite(obj)):
-            bad = np.argwhere(~np.isfinite(obj))[0]
-            raise ValueError(f"{where}{list(bad.tolist())} = {obj[tuple(bad)]}: "
-                             "expected a finite number")
+        if obj.dtype.kind == "f" and not np.all(np.isfinite(obj)):
+            places = np.argwhere(~np.isfinite(obj))
+            for idx in places[:10]:
+                bad(f"{where}{idx.tolist()}", obj[tuple(idx)])
+            if len(places) > 10:
+                non_finite.append(f"{where}: {len(places) - 10} more")
+            return np.where(np.isfinite(obj), obj, None).tolist()
         return obj.tolist()
     if isinstance(obj, list | tuple):
-        return [jsonable(v, f"{where}[{i}]") for i, v in enumerate(obj)]
+        return [jsonable(v, f"{where}[{i}]", non_finite) for i, v in enumerate(obj)]
     if isinstance(obj, bool | np.bool_):
         return bool(obj)
     if isinstance(obj, int | np.integer):
         return int(obj)
     if isinstance(obj, complex | np.complexfloating):
-        return [jsonable(float(obj.real), where), jsonable(float(obj.imag), where)]
+        return [jsonable(float(obj.real), f"{where}.real", non_finite),
+                jsonable(float(obj.imag), f"{where}.imag", non_finite)]
     if isinstance(obj, float | np.floating):
         if not math.isfinite(obj):
-            raise ValueError(f"{where} = {float(obj)}: expected a finite number")
+            bad(where, float(obj))
+            return None
         return float(obj)
     if obj is None or isinstance(obj, str):
         return obj
@@ -187,15 +201,20 @@ def run_case(task: dict) -> dict:
     t0 = time.perf_counter()
     try:
         gb = gearbox_for(task)
+        non_finite: list[str] = []
         result = jsonable(run_analysis(gb, task["analysis"],
-                                       dict(task["options"], model=task["model"])))
+                                       dict(task["options"], model=task["model"])),
+                          non_finite=non_finite)
     except Exception as exc:  # a failing case is recorded, the sweep goes on
         tb = traceback.format_exception(type(exc), exc, exc.__traceback__)
         return {"status": "failed", "wall_time_s": time.perf_counter() - t0,
                 "error": {"type": type(exc).__name__,
                           "message": str(exc).splitlines()[0] if str(exc) else "",
                           "traceback": "".join(tb[-12:])}}
-    return {"status": "ok", "wall_time_s": time.perf_counter() - t0, "result": result}
+    out = {"status": "ok", "wall_time_s": time.perf_counter() - t0, "result": result}
+    if non_finite:  # stored as null, listed so that no NaN passes for a number
+        out["non_finite"] = non_finite
+    return out
 
 
 def _case_record(case: Case, outcome: dict) -> dict:
@@ -212,6 +231,8 @@ def _case_record(case: Case, outcome: dict) -> dict:
     }
     if outcome["status"] == "ok":
         rec["result"] = outcome["result"]
+        if outcome.get("non_finite"):
+            rec["non_finite"] = outcome["non_finite"]
     else:
         rec["error"] = outcome["error"]
     return rec
