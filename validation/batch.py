@@ -561,7 +561,7 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
 
         show = sys.stderr.isatty() if progress is None else bool(progress)
         bar = tqdm(total=len(todo), disable=not show or not todo, file=sys.stderr,
-                   unit="case", desc=spec.name, dynamic_ncols=True)
+                   unit="case", desc=spec.name)
         last_summary = 0.0
         n_failed_now = 0
         try:
