@@ -478,7 +478,8 @@ def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
         Output directory (created).  Nothing is written when the sweep is malformed.
     workers : int, optional
         Local worker processes (default ``os.cpu_count()``, capped at the number of cases
-        to compute); 1 runs the cases in this process.
+        to compute); ``workers=1`` runs the cases in this process (with this process's
+        BLAS threads; pool workers get one BLAS thread each).
     scheduler : str, distributed.Client or cluster, optional
         Send the cases to this Dask distributed scheduler instead of a local pool.
     retry_failed : bool
@@ -550,7 +551,7 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         elif client is not None:
             executor = f"dask({address})"
             stream = _iter_dask(todo, client)
-        elif n_workers == 1 and not pool:
+        elif workers == 1 and not pool:  # asked for: in-process (debugging)
             executor = "in-process"
             stream = _iter_in_process(todo)
         else:
