@@ -111,7 +111,8 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
         ``fundamentals_hz`` (ns,), ``exponents`` (ns, p) with ``p = 2 (n - rigid_body)``
         (NaN where the basis was not identified), ``frequencies_hz`` (ns, p), ``growth_rates``
         (ns, p) = Re, ``max_growth_rate`` (ns,), ``stable`` (ns,), ``success`` (ns,),
-        ``messages`` (list), ``harmonics``, ``hill_size``, ``rigid_body``, ``seconds``.
+        ``messages`` (list), ``harmonics``, ``hill_size``, ``rigid_body``, ``seconds``
+        (total), ``point_seconds`` (ns,) (per fundamental, after the shared set-up).
     """
     f = np.atleast_1d(np.asarray(fundamentals_hz, dtype=float))
     if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f <= 0):
@@ -135,7 +136,9 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
     opts = dict(strategy_options or {})
     dense = method == "dense" or (method == "auto" and op.size <= dense_max)
     parts = DenseParts(op) if dense else None
+    point_seconds = np.zeros(ns)
     for i, fi in enumerate(f):
+        tp = time.perf_counter()
         w = 2 * np.pi * fi
         fields = _solve(op, w, p, strategy, opts, method, around_hz, k, dense_max, parts)
         u = fields["unfolded_exponents"]
@@ -150,6 +153,7 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
         if keep_eigenvalues:
             eigs.append(fields["eigenvalues"])
             basis.append(fields["is_basis"])
+        point_seconds[i] = time.perf_counter() - tp
     T = 1.0 / f
     with np.errstate(invalid="ignore"):
         growth = ex.real
@@ -168,6 +172,7 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
         hill_size=op.size,
         rigid_body=r,
         seconds=time.perf_counter() - t0,
+        point_seconds=point_seconds,
     )
     if keep_eigenvalues:
         out["eigenvalues"] = _stack(eigs)

@@ -19,8 +19,9 @@ testbed (AMM: 24 DOF, 46 elastic states, fundamental 182.4 Hz at 1710 rpm):
     vs :func:`floquet.analyze` (the default route of ``floquet_data``), and the largest
     multiplier difference between them.
 ``campbell.*``
-    :func:`floquet.campbell` over 300 speeds 10-3000 rpm, time per speed over one isolated
-    :func:`floquet.hill` solve with the same truncation.
+    :func:`floquet.campbell` over 300 speeds 10-3000 rpm (H = 8), time per speed, and the
+    sweep's time per speed over an isolated :func:`floquet.hill` solve with the same
+    truncation, both on the same sub-sample of speeds.
 ``batch.parallel_efficiency``
     :func:`validation.batch.parallel_efficiency`: the same sweep on 2 worker processes vs 1.
 ``memory.peak_mb``
@@ -145,13 +146,22 @@ def bench_floquet(quick: bool = False) -> dict:
 
 
 def bench_campbell(quick: bool = False) -> dict:
-    """Campbell sweep 10-3000 rpm vs one isolated Hill solve (same truncation), interleaved.
+    """Campbell sweep 10-3000 rpm vs isolated Hill solves (same truncation), interleaved.
+
+    The isolated solves (:func:`floquet.hill` on the system at that speed: rigid-body split,
+    assembly, eigen-solve, selection) run at a uniform sub-sample of the sweep's speeds,
+    interleaved with the sweep's per-speed work at the same speed (``point_seconds``, the
+    shared set-up being amortized over the sweep), minimum of repeats, so the ratio compares
+    the same matrices (the eigen-solver's iteration count depends on the speed).
 
     Returns
     -------
     dict
-        ``per_speed_s``, ``single_s``, ``over_single``, ``n_speeds``, ``harmonics``,
-        ``identified`` (fraction of speeds whose basis was identified).
+        ``per_speed_s`` (full sweep, set-up included), ``single_s`` (mean isolated solve),
+        ``over_single`` (sweep per-speed work over isolated solve, summed over the
+        sub-sample), ``setup_s`` (shared set-up of the full sweep), ``n_speeds``,
+        ``harmonics``, ``hill_size``, ``identified`` (fraction of speeds whose basis was
+        identified), ``subsample``.
     """
     from floquet import campbell, hill
 
@@ -162,19 +172,22 @@ def bench_campbell(quick: bool = False) -> dict:
     Hc = 8
     rpm = np.linspace(10.0, 3000.0, ns)
     fund = f0 * rpm / rpm0
-    t_single = []
-    sweep = None
-    for _ in range(2):
-        t, _r = _min_time(lambda: hill(system, harmonics=Hc), 1)
-        t_single.append(t)
-        if sweep is None:
-            sweep = campbell(system, fund, harmonics=Hc)
-    t_single.append(_min_time(lambda: hill(system, harmonics=Hc), 1)[0])
+    sub = fund[np.linspace(0, ns - 1, 3 if quick else 6).round().astype(int)]
+    t_iso = np.full(sub.size, np.inf)
+    t_pt = np.full(sub.size, np.inf)
+    for _ in range(2 if quick else 3):
+        for i, fi in enumerate(sub):
+            t = time.perf_counter()
+            hill(system.with_period(1.0 / fi), harmonics=Hc)
+            t_iso[i] = min(t_iso[i], time.perf_counter() - t)
+            t_pt[i] = min(t_pt[i], campbell(system, [fi], harmonics=Hc)["point_seconds"][0])
+    sweep = campbell(system, fund, harmonics=Hc)
     per = sweep["seconds"] / ns
-    single = min(t_single)
-    return {"per_speed_s": per, "single_s": single, "over_single": per / single,
+    return {"per_speed_s": per, "single_s": float(t_iso.mean()),
+            "over_single": float(t_pt.sum() / t_iso.sum()),
             "n_speeds": ns, "harmonics": Hc, "hill_size": int(sweep["hill_size"]),
-            "identified": float(np.mean(sweep["success"]))}
+            "identified": float(np.mean(sweep["success"])), "subsample": int(sub.size),
+            "setup_s": float(sweep["seconds"] - sweep["point_seconds"].sum())}
 
 
 # ---------------------------------------------------------------------- Exudyn
