@@ -716,7 +716,8 @@ def exudyn_periodic_system(gearbox: Gearbox, model: str = "modal", n_samples: in
 def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.05,
                     step: float | None = None, sample_rate_hz: float = 20000.0,
                     mesh_function: str = "python", solver: str = "GeneralizedAlpha",
-                    static_start: bool = True, **build_options) -> dict:
+                    static_start: bool = True, newton_absolute_tolerance: float = 1e-4,
+                    **build_options) -> dict:
     """Time response of an Exudyn gearbox model on a uniform time grid.
 
     Parameters
@@ -736,6 +737,15 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         Start from the static deflection under the load torque with backlash and the mesh
         stiffness at t = 0 (:func:`static_initial_state`), so the meshes start loaded and
         near steady state.
+    newton_absolute_tolerance : float
+        ``timeIntegration.newton.absoluteTolerance`` (residual norm / number of coordinates,
+        N and N m).  Exudyn's default 1e-10 lies below the round-off floor of the loaded
+        gearbox's residual: near equilibrium Newton meets neither it nor the relative
+        tolerance (1e-8 of a step's small initial residual), each failed step is halved and
+        retried, and a run slows down by orders of magnitude.  Measured on the testbed with
+        beam shafts: failures from t ~ 5 ms with 1e-10 and 1e-6, none with 1e-4, which is
+        2e-7 of the static mesh forces (a deflection error below 1e-12 m through the mesh
+        stiffness).
     **build_options
         Passed to :func:`build_exudyn_gearbox`.
 
@@ -762,6 +772,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     sim.solution.file.write = False
     sim.solution.sensors.writePeriod = 1.0 / sample_rate_hz
     sim.timeIntegration.newton.useModifiedNewton = True
+    sim.timeIntegration.newton.absoluteTolerance = float(newton_absolute_tolerance)
     sim.timeIntegration.generalizedAlpha.spectralRadius = 0.9
     t0 = time.perf_counter()
     mbs.SolveDynamic(sim, solverType=getattr(exu.DynamicSolverType, solver))

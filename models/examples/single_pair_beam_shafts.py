@@ -67,7 +67,7 @@ def main():
     sim.timeIntegration.verboseMode = 0
     # the default absolute Newton tolerance (1e-10) is below the round-off of the beam
     # residuals near equilibrium: Newton would fail and the step be cut again and again
-    sim.timeIntegration.newton.absoluteTolerance = 1e-6
+    sim.timeIntegration.newton.absoluteTolerance = 1e-4
     sim.solution.file.write = False
     sim.solution.sensors.writePeriod = 1e-4
     mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
