@@ -19,7 +19,10 @@ For real K(t), C(t) the Hill matrix is centro-Hermitian (block reversal ``P``:
 
 Cost: the dense solve is ``O(N^3)``; for the 24-DOF AMM testbed (46 elastic states) H = 25
 gives N = 2346.  The sparse shift-invert path factors the banded matrix once per shift and is
-the better choice for large H.  On a shared machine a multi-threaded BLAS can be far slower
+the better choice for large H.  For the multipliers alone, :func:`floquet.analyze` (batched
+monodromy) is ~50x faster than the converged dense solve on the testbed, and
+:func:`floquet.converged_hill` predicts the H the basis needs from it (one Hill solve instead of
+the ``harmonics="auto"`` sequence).  On a shared machine a multi-threaded BLAS can be far slower
 than one thread (oversubscription); ``OPENBLAS_NUM_THREADS=1`` avoids that.
 """
 
