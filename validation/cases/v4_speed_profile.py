@@ -121,7 +121,7 @@ def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
             else np.linspace(300.0, 3000.0, n_speeds))
     step(f"V4: Campbell diagram, {n_speeds} speeds, Hill H={H}")
     camp = campbell(system, rpms * f0_per_rpm, harmonics=H,
-                    method="dense" if quick else "sparse")
+                    method="auto")
     ok = np.asarray(camp.success)
     fb = np.asarray(camp.frequencies_hz)
     # lowest 12 positive basis frequencies per speed (exponents come in conjugate pairs)
