@@ -219,13 +219,24 @@ def _exudyn_own(duration: float, repeat: int) -> dict:
 
 
 def bench_exudyn(quick: bool = False) -> dict:
-    """The engine ratios, from :mod:`models.exudyn_bench` when present."""
+    """The engine ratios, from :func:`models.exudyn_bench.exudyn_timings` when present.
+
+    Fixed step 12.5 us (a quarter of the 20 kHz output period), testbed at 1710 rpm; the
+    fastest of ``repeat`` runs per route.
+    """
     duration = 0.01 if quick else 0.1
+    step = 0.25 / 20000.0
+    repeat = 1 if quick else 2
     try:
         from models.exudyn_bench import exudyn_timings
     except ImportError:
-        return _exudyn_own(duration, 1 if quick else 2)
-    d = dict(exudyn_timings(duration=duration, step=None))
+        return _exudyn_own(duration, repeat)
+    try:
+        d = dict(exudyn_timings(duration=duration, step=step, repeat=repeat))
+    except (TypeError, ValueError, RuntimeError) as exc:
+        d = _exudyn_own(duration, repeat)
+        d["source"] += f" (models.exudyn_bench failed: {exc})"
+        return d
     d.setdefault("source", "models.exudyn_bench")
     return d
 
