@@ -393,3 +393,12 @@ def test_second_sweep_into_same_folder_refused(tmp_path):
     with _lock(out), pytest.raises(SweepError, match="another sweep"):
         run_sweep(loads_sweep(MODES_2X2), out, workers=1)
     assert not list((out / "cases").glob("*.json"))
+
+
+def test_parallel_efficiency_reports_times():
+    from validation.batch import parallel_efficiency
+
+    r = parallel_efficiency(n_cases=2, analysis="modes", host_check=False)
+    assert {"t1_s", "t2_s", "speedup", "efficiency", "case_time_s"} <= set(r)
+    assert r["t1_s"] > 0 and r["t2_s"] > 0
+    assert r["efficiency"] == pytest.approx(r["t1_s"] / (2 * r["t2_s"]))

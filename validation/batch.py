@@ -632,44 +632,65 @@ def bench_spec(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 8,
 
 
 def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 10,
-                        duration: float = 0.05, workers: int = 2,
+                        duration: float = 0.05, workers: int = 2, repeats: int = 1,
                         host_check: bool = True) -> dict:
     """Measure the same sweep on 1 and on ``workers`` local worker processes.
 
     Both runs use the process pool (``workers`` processes vs one worker process, each
-    with single-threaded BLAS), into fresh temporary directories, so the ratio measures
-    the executor's scaling and not BLAS threading.  On a machine with fewer free cores
-    than ``workers`` the efficiency is bounded by the free cores.
+    with single-threaded BLAS) into fresh temporary directories, so the ratio measures
+    the executor's scaling (process start-up included) and not BLAS threading.  With
+    ``repeats > 1`` the two runs alternate and the shortest time of each is kept.  On a
+    host whose cores are busy with other work the efficiency is bounded by the free
+    cores: ``host_efficiency`` measures that bound.
+
+    Parameters
+    ----------
+    n_cases : int
+        Cases in the sweep (:func:`bench_spec`: motor speeds 1200-2400 rpm).
+    analysis : str
+        ``floquet`` (Hill at ``harmonics``) or ``simulate`` (``duration`` s) or ``modes``.
+    workers : int
+        Worker processes of the parallel run.
+    repeats : int
+        Alternating repetitions of the pair of runs.
+    host_check : bool
+        Also measure :func:`host_parallel_efficiency` (before and after; about 2 s each).
 
     Returns
     -------
     dict
-        ``t1_s``, ``tN_s`` (wall times), ``workers``, ``n_cases``, ``speedup`` = t1 / tN,
-        ``efficiency`` = t1 / (workers tN), ``case_time_s`` (mean per-case wall time of
-        the serial run), ``analysis`` and, with ``host_check``, ``host_efficiency``: the
-        same ratio for a pure-Python busy loop (:func:`host_parallel_efficiency`), the
-        ceiling the host allows at the moment of the measurement.
+        ``t1_s``, ``tN_s`` and ``t{workers}_s`` (wall times), ``workers``, ``n_cases``,
+        ``speedup`` = t1 / tN, ``efficiency`` = t1 / (workers tN), ``case_time_s`` (mean
+        per-case time of the serial run), ``analysis`` and, with ``host_check``,
+        ``host_efficiency`` (the same ratio for a pure-Python busy loop, mean of before
+        and after: the ceiling the host allowed) and ``relative_efficiency`` =
+        efficiency / host_efficiency.
     """
     spec = bench_spec(n_cases, analysis, harmonics, duration)
-    times = {}
+    host = [host_parallel_efficiency(workers)] if host_check else []
+    times: dict[int, list[float]] = {1: [], workers: []}
     case_time = 0.0
-    for w in (1, workers):
-        with tempfile.TemporaryDirectory(prefix="gearbox-sweep-bench-") as tmp:
-            t = time.perf_counter()
-            # one worker process (not in-process) so both runs start processes alike
-            res = run_sweep(spec, Path(tmp), workers=w, progress=False, pool=True)
-            times[w] = time.perf_counter() - t
+    for _ in range(max(1, repeats)):
+        for w in (1, workers):
+            with tempfile.TemporaryDirectory(prefix="gearbox-sweep-bench-") as tmp:
+                t = time.perf_counter()
+                # one worker process (not in-process) so both runs start processes alike
+                res = run_sweep(spec, Path(tmp), workers=w, progress=False, pool=True)
+                times[w].append(time.perf_counter() - t)
             if res.n_failed:
-                raise RuntimeError(f"benchmark sweep had {res.n_failed} failed case(s)")
+                bad = next(c for c in res.cases if c.status == "failed")
+                raise RuntimeError(f"benchmark sweep had {res.n_failed} failed case(s): "
+                                   f"{bad.error}")
             if w == 1:
                 case_time = sum(c.wall_time_s for c in res.cases) / max(1, len(res.cases))
-    t1, tn = times[1], times[workers]
+    t1, tn = min(times[1]), min(times[workers])
     out = {"analysis": analysis, "n_cases": n_cases, "workers": workers,
-           "t1_s": t1, "tN_s": tn, "speedup": t1 / tn,
+           "t1_s": t1, "tN_s": tn, f"t{workers}_s": tn, "speedup": t1 / tn,
            "efficiency": t1 / (workers * tn), "case_time_s": case_time}
-    out[f"t{workers}_s"] = tn
     if host_check:
-        out["host_efficiency"] = host_parallel_efficiency(workers)
+        host.append(host_parallel_efficiency(workers))
+        out["host_efficiency"] = sum(host) / len(host)
+        out["relative_efficiency"] = out["efficiency"] / out["host_efficiency"]
     return out
 
 
