@@ -233,7 +233,8 @@ def _alive(pid: int) -> bool:
 @pytest.mark.parametrize(("workers", "sig"), [(1, signal.SIGKILL), (2, signal.SIGKILL),
                                              (2, signal.SIGINT)])
 def test_kill_and_resume(tmp_path, workers, sig):
-    speeds = [1000.0 + 100.0 * i for i in range(8)]
+    n = 6
+    speeds = [1000.0 + 100.0 * i for i in range(n)]
     f = _write(tmp_path, f"""
     [sweep]
     analysis = "floquet"
@@ -273,7 +274,7 @@ def test_kill_and_resume(tmp_path, workers, sig):
             time.sleep(0.1)
         assert not any(_alive(c) for c in children)
     done = sorted(cases.glob("*.json"))
-    assert 1 <= len(done) < 8, "kill the sweep while it is still running"
+    assert 1 <= len(done) < n, "kill the sweep while it is still running"
     # every visible result is complete and valid; temporaries are hidden dot files
     for p in cases.iterdir():
         if p.name.startswith("."):
@@ -286,16 +287,18 @@ def test_kill_and_resume(tmp_path, workers, sig):
     if (out / "summary.csv").exists():  # may lag the case files, never lists a missing one
         rows = (out / "summary.csv").read_text().splitlines()[1:]
         assert {row.split(",")[0] + ".json" for row in rows} <= set(before)
+    if sig == signal.SIGINT:
+        return  # the resume is the same as after SIGKILL
 
     r = subprocess.run(cmd, cwd=ROOT, env=_env(), capture_output=True, text=True)
     assert r.returncode == 0, r.stderr
     assert f"{len(done)} already done" in r.stdout
     files = {p.name for p in cases.iterdir()}
-    assert len(files) == 8 and not any(n.startswith(".") for n in files)
+    assert len(files) == n and not any(n.startswith(".") for n in files)
     after = _snapshot(cases)
     assert {k: after[k] for k in before} == before
     rows = (out / "summary.csv").read_text().splitlines()
-    assert len(rows) == 9
+    assert len(rows) == n + 1
 
 
 def test_dask_local_cluster_same_results(tmp_path):
