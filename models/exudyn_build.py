@@ -40,7 +40,12 @@ from .derived import (
     torsional_inertias,
 )
 from .description import Gearbox
-from .exudyn_mesh import MeshLaw, add_symbolic_mesh, python_mesh_function
+from .exudyn_mesh import (
+    MeshLaw,
+    add_symbolic_mesh,
+    python_mesh_function,
+    python_meshes_function,
+)
 from .exudyn_shafts import add_beam_shaft
 from .geometry import (
     fundamental_hz,
@@ -87,7 +92,8 @@ class ExudynGearbox:
     shaft_nodes : dict
         Shaft name -> list of nodes (beam) or [modal node] (modal).
     mesh_objects : list
-        Mesh element object numbers.
+        Mesh element object number per mesh (the same combined element for every mesh
+        with the Python mesh function, see ``combine_python_meshes``).
     mesh_terms : list of list
         Per mesh the deflection ``u`` as (node, coordinate, weight) terms.
     mesh_laws : list of MeshLaw
@@ -311,7 +317,8 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                          linear_mesh: bool = False, constant_mesh_stiffness: bool = False,
                          drive: str | None = None, speed_rpm: float | None = None,
                          sensor_rate_hz: float = 20000.0, sensors: bool = True,
-                         shear_correction: float | None = None) -> ExudynGearbox:
+                         shear_correction: float | None = None,
+                         combine_python_meshes: bool = True) -> ExudynGearbox:
     """Add a gearbox to an Exudyn ``MainSystem``.
 
     Parameters
@@ -349,6 +356,10 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
         Add node-coordinate sensors (``storeInternal``) for :meth:`ExudynGearbox.outputs`.
     shear_correction : float, optional
         Beam shear correction factor (default Cowper's).
+    combine_python_meshes : bool
+        Python mesh function: one element (and one Python call per residual) for all
+        meshes (default; ``mesh_objects`` then lists that element once per mesh), or one
+        element per mesh.
 
     Returns
     -------
@@ -423,6 +434,8 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                 nodeNumbers=nodes, massMatrix=np.zeros((o, o)),
                 stiffnessMatrix=law.k_mean * np.outer(w, w),
                 dampingMatrix=law.c * np.outer(w, w)))
+        elif mesh_function == "python" and combine_python_meshes:
+            obj = None  # one element for all meshes, added after the loop
         elif mesh_function == "python":
             obj = mbs.AddObject(eii.ObjectGenericODE2(
                 nodeNumbers=nodes, massMatrix=np.zeros((o, o)),
@@ -438,6 +451,24 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
             obj = res["object"]
             h.info.setdefault("symbolic", []).append(res)
         h.mesh_objects.append(obj)
+    if mesh_function == "python" and combine_python_meshes and gb.meshes:
+        # one GenericODE2 over the union of the meshes' nodes, one Python call per residual
+        # evaluation for all meshes (half the calls and numpy operations of one element per
+        # mesh on the two-stage testbed)
+        nodes = sorted({n for terms in h.mesh_terms for n, _, _ in terms}, key=int)
+        offs, o = {}, 0
+        for n in nodes:
+            offs[n] = o
+            o += h.info["node_size"][n]
+        W = np.zeros((len(gb.meshes), o))
+        for i, terms in enumerate(h.mesh_terms):
+            for n, c, wt in terms:
+                W[i, offs[n] + c] += wt
+        obj = mbs.AddObject(eii.ObjectGenericODE2(
+            nodeNumbers=nodes, massMatrix=np.zeros((o, o)),
+            forceUserFunction=python_meshes_function(W, h.mesh_laws)))
+        h.mesh_objects = [obj] * len(gb.meshes)
+        h.info["python_mesh_element"] = obj
 
     if sensors:
         period = 1.0 / float(sensor_rate_hz)
@@ -717,7 +748,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
                     step: float | None = None, sample_rate_hz: float = 20000.0,
                     mesh_function: str = "python", solver: str = "GeneralizedAlpha",
                     static_start: bool = True, newton_absolute_tolerance: float = 1e-4,
-                    **build_options) -> dict:
+                    newton_relative_tolerance: float = 1e-8, **build_options) -> dict:
     """Time response of an Exudyn gearbox model on a uniform time grid.
 
     Parameters
@@ -746,6 +777,11 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         beam shafts: failures from t ~ 5 ms with 1e-10 and 1e-6, none with 1e-4, which is
         2e-7 of the static mesh forces (a deflection error below 1e-12 m through the mesh
         stiffness).
+    newton_relative_tolerance : float
+        ``timeIntegration.newton.relativeTolerance`` (residual reduction per step).  With
+        modified Newton (Jacobian kept from the start) a time-varying or backlash mesh
+        converges linearly, ~3 orders of magnitude per iteration on the testbed at a
+        10 us step: 1e-8 takes ~3.5 iterations per step, 1e-5 ~2.3.
     **build_options
         Passed to :func:`build_exudyn_gearbox`.
 
@@ -773,6 +809,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     sim.solution.sensors.writePeriod = 1.0 / sample_rate_hz
     sim.timeIntegration.newton.useModifiedNewton = True
     sim.timeIntegration.newton.absoluteTolerance = float(newton_absolute_tolerance)
+    sim.timeIntegration.newton.relativeTolerance = float(newton_relative_tolerance)
     sim.timeIntegration.generalizedAlpha.spectralRadius = 0.9
     t0 = time.perf_counter()
     mbs.SolveDynamic(sim, solverType=getattr(exu.DynamicSolverType, solver))
