@@ -10,7 +10,9 @@ Every file is written atomically (:mod:`validation.io`) by the parent process al
 each case completes, so a killed sweep loses no finished case and never leaves a partial
 result behind.  A rerun computes only the cases without a result file and leaves the
 others byte-identical; failed cases are recorded with their error and are recomputed
-only with ``retry_failed=True`` (``--retry-failed``).
+only with ``retry_failed=True`` (``--retry-failed``).  Results are made JSON-ready in the
+worker (:func:`jsonable`); a non-finite number is stored as ``null`` and its place listed
+under ``non_finite`` in the case file, never written as if it were a valid value.
 
 Executors: ``workers=1`` runs in this process (easy debugging); more workers use a
 ``concurrent.futures.ProcessPoolExecutor`` (spawned processes, single-threaded BLAS so
