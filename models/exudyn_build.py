@@ -43,6 +43,7 @@ from .description import Gearbox
 from .exudyn_mesh import (
     MeshLaw,
     add_symbolic_mesh,
+    add_symbolic_meshes,
     python_mesh_function,
     python_meshes_function,
 )
@@ -194,6 +195,11 @@ class ExudynGearbox:
             if v is None:
                 continue
             v = np.array(v, float)
+            res = self.info.get("symbolic_meshes")
+            if res is not None:
+                i0 = self.coordinate(res["node"], 0)
+                for i, terms in enumerate(self.mesh_terms):
+                    v[i0 + i] = float(self.row(terms) @ v)
             for res in self.info.get("symbolic", []):
                 i0 = self.coordinate(res["node"], 0)
                 for j, (node, w) in enumerate(zip(res["parts"], res["weights"], strict=True)):
@@ -407,6 +413,8 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
         mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=msense * gb.load.torque * ratio))
 
     # meshes
+    symbolic_meshes = []
+    combine_symbolic_meshes = mesh_function == "symbolic" and 1 <= len(gb.meshes) <= 7
     geos = mesh_geometry(gb)
     orders = mesh_orders(gb)
     for i, (mesh, geo) in enumerate(zip(gb.meshes, geos, strict=True)):
@@ -440,6 +448,12 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
             obj = mbs.AddObject(eii.ObjectGenericODE2(
                 nodeNumbers=nodes, massMatrix=np.zeros((o, o)),
                 forceUserFunction=python_mesh_function(w, law)))
+        elif combine_symbolic_meshes:
+            ref = np.concatenate([h.info["node_reference"].get(n, np.zeros(sizes[n]))
+                                  for n in nodes])
+            symbolic_meshes.append((nodes, w, ref, _symbolic_variation(mesh, gb, law),
+                                    h.mesh_frequencies_hz[mesh.name]))
+            obj = None  # added after the loop
         else:
             variation = _symbolic_variation(mesh, gb, law)
             parts = []
@@ -469,6 +483,12 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
             forceUserFunction=python_meshes_function(W, h.mesh_laws)))
         h.mesh_objects = [obj] * len(gb.meshes)
         h.info["python_mesh_element"] = obj
+    if symbolic_meshes:
+        res = add_symbolic_meshes(mbs, [m[:3] for m in symbolic_meshes], h.mesh_laws,
+                                  [m[4] for m in symbolic_meshes],
+                                  [m[3] for m in symbolic_meshes])
+        h.mesh_objects = [res["object"]] * len(gb.meshes)
+        h.info["symbolic_meshes"] = res
 
     if sensors:
         period = 1.0 / float(sensor_rate_hz)

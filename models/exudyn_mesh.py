@@ -33,6 +33,7 @@ __all__ = [
     "python_meshes_function",
     "symbolic_mesh_function",
     "add_symbolic_mesh",
+    "add_symbolic_meshes",
     "MeshLaw",
 ]
 
@@ -291,3 +292,95 @@ def add_symbolic_mesh(mbs, parts, law: MeshLaw, mesh_frequency_hz: float,
     return {"node": aux, "object": obj, "constraints": cons, "function": uf,
             "weights": [np.asarray(p[1], float) for p in parts],
             "parts": [p[0] for p in parts]}
+
+
+def _symbolic_force(esym, law: MeshLaw, u, ud, t, mesh_frequency_hz: float, variation: float):
+    """Recorded expression of the mesh force F(t, u, u') (Eqs. 10-12)."""
+    k = esym.Real(law.k_mean)
+    if not law.constant and variation != 0.0:
+        k = law.k_mean * (1.0 + variation * esym.cos(2.0 * math.pi * mesh_frequency_hz * t))
+    c = esym.Real(law.c)
+    if law.linear:
+        return k * u + c * ud
+    uc, lam = esym.Real(law.uc), esym.Real(law.lam)
+    one = esym.Real(1.0)
+    f_pos = k * (u - (one - lam) * uc) + c * ud
+    f_neg = k * (u + (one - lam) * uc) + c * ud
+    f_in = lam * (k * u + c * ud)
+    return esym.IfThenElse(u > uc, f_pos, esym.IfThenElse(u < -uc, f_neg, f_in))
+
+
+def add_symbolic_meshes(mbs, meshes, laws, mesh_frequencies_hz, variations):
+    """All meshes as one C++ force function on an auxiliary node of mesh deflections.
+
+    Mesh i spans nodes with weights ``w_i`` (its deflection ``u_i = w_i . q``).  A
+    zero-matrix ``ObjectGenericODE2`` over those nodes gives a
+    ``MarkerObjectODE2Coordinates`` (its vector includes the reference coordinates, like
+    ``MarkerNodeCoordinates``), and one ``CoordinateVectorConstraint`` per mesh ties
+    coordinate i of the auxiliary node to ``u_i``: marker 0 on the span, marker 1 on the
+    auxiliary node, ``X_0 = w_i``, ``X_1 = e_i``, ``offset = -w_i . ref_i``.  One symbolic
+    ``ObjectGenericODE2`` on the auxiliary node returns ``[-F_1, ..., -F_m]``.  Compared with
+    :func:`add_symbolic_mesh` per mesh (one partial deflection per node): one algebraic
+    equation per mesh instead of one per node, and one function call for all meshes.
+
+    Parameters
+    ----------
+    meshes : sequence of (list of NodeIndex, array_like, array_like)
+        Per mesh: its nodes, weights over their stacked coordinates (n_c,) and the stacked
+        reference coordinates (n_c,).  At most 7 meshes (one symbolic vector entry each).
+    laws : sequence of MeshLaw
+    mesh_frequencies_hz, variations : sequence of float
+        Per mesh, see :func:`symbolic_mesh_function`.
+
+    Returns
+    -------
+    dict
+        ``node`` (auxiliary), ``object`` (symbolic element), ``spans``, ``constraints``,
+        ``function``.
+    """
+    import exudyn as exu
+    import exudyn.itemInterface as eii  # noqa: N813
+
+    n = len(meshes)
+    if not 1 <= n <= 7:
+        raise ValueError(f"symbolic meshes: 1..7 meshes per function supported, got {n}")
+    aux = mbs.AddNode(eii.NodeGenericODE2(referenceCoordinates=[0.0] * n,
+                                          initialCoordinates=[0.0] * n,
+                                          initialCoordinates_t=[0.0] * n,
+                                          numberOfODE2Coordinates=n))
+    m_aux = mbs.AddMarker(eii.MarkerNodeCoordinates(nodeNumber=aux))
+    spans, cons = [], []
+    for i, (nodes, w, ref) in enumerate(meshes):
+        w = np.asarray(w, float)
+        ref = np.zeros_like(w) if ref is None else np.asarray(ref, float)
+        span = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=list(nodes),
+                                                   massMatrix=np.zeros((w.size, w.size))))
+        m = mbs.AddMarker(eii.MarkerObjectODE2Coordinates(objectNumber=span))
+        sel = np.zeros((1, n))
+        sel[0, i] = 1.0
+        cons.append(mbs.AddObject(eii.CoordinateVectorConstraint(
+            markerNumbers=[m, m_aux], scalingMarker0=w.reshape(1, -1), scalingMarker1=sel,
+            offset=[-float(w @ ref)])))
+        spans.append(span)
+    obj = mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[aux], massMatrix=np.zeros((n, n))))
+    esym = exu.symbolic
+    esym.SetRecording(True)
+    try:
+        t = esym.Real("t", 0.0)
+        item_number = esym.Real("itemNumber", 0)
+        q = esym.Vector("q", [0.0] * n)
+        q_t = esym.Vector("q_t", [0.0] * n)
+        ret = esym.Vector([-_symbolic_force(esym, law, q[i], q_t[i], t, f, v)
+                           for i, (law, f, v) in enumerate(zip(laws, mesh_frequencies_hz,
+                                                                variations, strict=True))])
+    finally:
+        esym.SetRecording(False)
+    fn = {"functionName": "meshForces", "argList": [mbs, t, item_number, q, q_t],
+          "argTypeList": ["MainSystem", "Real", "Index", "StdVector", "StdVector"],
+          "returnValue": ret, "returnType": "StdVector"}
+    uf = esym.UserFunction()
+    uf.SetUserFunctionFromDict(mbs, fn, "forceUserFunction", obj, "None")
+    mbs.SetObjectParameter(obj, "forceUserFunction", uf)
+    keep = mbs.variables.setdefault("_symbolic_keep_alive", [])
+    keep.append((t, item_number, q, q_t, ret, fn, uf))
+    return {"node": aux, "object": obj, "spans": spans, "constraints": cons, "function": uf}
