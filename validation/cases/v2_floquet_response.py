@@ -11,7 +11,8 @@ reference integrates each
 constant-stiffness interval with ``solve_ivp`` (DOP853, rtol 1e-12) restarted at every
 stiffness switch.  Errors are relative to the peak vibration (the deviation from the
 initial state moving in rigid rotation) of theta_4 and omega_4; in the running case the
-velocity error is round-off of the 220 rad/s rotation (about 1e-13 of it).
+velocity error is round-off of the 220 rad/s rotation (about 1e-13 of it, growing
+linearly with time), hence the limit of 1e-5 of the peak vibration over 200 mesh periods.
 """
 
 from __future__ import annotations
@@ -133,7 +134,7 @@ def run(gb, quick: bool = False, out: Path | None = None, reference_gearbox=None
         curves[label] = (t, vib_x[:, 3], (xf - base_x)[:, 3], vib_v[:, 3],
                          (vf - omega * rigid)[:, 3], ex, ev)
         checks.append(check_max(
-            f"response_{label.replace(' ', '_')}", np.concatenate([ex, ev]), 1e-6,
+            f"response_{label.replace(' ', '_')}", np.concatenate([ex, ev]), 1e-5,
             "max |Floquet - integration| of theta_4 and omega_4 / peak vibration",
             {"theta4_max_rel_error": float(ex.max()), "omega4_max_rel_error": float(ev.max()),
              "n_expm": int(fr.get("n_expm", 0)), "periods": n_periods}))
