@@ -11,15 +11,18 @@ and the mesh phase ``p(t)`` in cycles (``order * motor angle / 2 pi``).
 
 Two implementations:
 
-* :func:`python_mesh_function` -- a Python ``forceUserFunction`` (any stiffness model, any
-  speed profile);
+* :func:`python_mesh_function` / :func:`python_meshes_function` -- a Python
+  ``forceUserFunction`` for one mesh or for all meshes in one element (any stiffness
+  model, any speed profile);
 * :func:`symbolic_mesh_function` -- a C++ function recorded with ``exudyn.symbolic``.  In
   Exudyn 1.13.6 a symbolic vector argument may have at most 7 entries (see
-  :mod:`models.exudyn_esym_repro`), so the symbolic mesh element acts on a small auxiliary
-  node holding partial deflections ``u_j = w_j . q_j`` (one per node the mesh touches), tied
-  to the node coordinates by linear ``CoordinateVectorConstraint``\\ s
-  (:func:`add_symbolic_mesh`).  Supported there: constant and sinusoidal stiffness at
-  constant speed (the phase is then ``f_mesh t``), backlash, damping.
+  :mod:`models.exudyn_esym_repro`), so the symbolic element acts on a small auxiliary
+  node holding the mesh deflections ``u_i = w_i . q`` (one per mesh, at most 7), each tied
+  to the structure by one linear ``CoordinateVectorConstraint`` on a
+  ``MarkerObjectODE2Coordinates`` (:func:`add_symbolic_meshes`, used by the builder), or
+  partial deflections ``u_j = w_j . q_j`` per node (:func:`add_symbolic_mesh`).  Supported
+  there: constant and sinusoidal stiffness at constant speed (the phase is then
+  ``f_mesh t``), backlash, damping.
 """
 
 from __future__ import annotations

@@ -162,10 +162,9 @@ _HAVE_HILL = (importlib.util.find_spec("floquet.system") is not None
 
 @pytest.mark.skipif(not _HAVE_HILL, reason="floquet.system / floquet.hill not available yet")
 def test_from_exudyn_exponents_match_analytic_system():
-    from floquet.system import PeriodicSystem
-
     from floquet import hill
     from floquet.exudyn import from_exudyn
+    from floquet.system import PeriodicSystem
 
     SC, mbs = build()
     system, s = from_exudyn(mbs, T, n_samples=32, return_samples=True)
@@ -180,10 +179,9 @@ def test_from_exudyn_exponents_match_analytic_system():
 
 @pytest.mark.skipif(not _HAVE_HILL, reason="floquet.system / floquet.hill not available yet")
 def test_from_exudyn_constant_damping_equals_from_function():
-    from floquet.system import PeriodicSystem
-
     from floquet import hill
     from floquet.exudyn import from_exudyn
+    from floquet.system import PeriodicSystem
 
     SC, mbs = build(periodic_damping=False)
     system = from_exudyn(mbs, T, n_samples=32)
