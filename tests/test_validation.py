@@ -53,7 +53,10 @@ def test_v2_fails_against_a_different_reference():
     gb = testbed()
     wrong = with_value(gb, "meshes[0].stiffness.mean", 1.01 * 4.564e8)
     r = get_case("V2").run(gb, quick=True, reference_gearbox=wrong)
-    assert not any(c.passed for c in r.checks)
+    failed = {c.name for c in r.checks if not c.passed}
+    # the running start's full signal is the rigid rotation to 1e-8: only its vibration
+    # check can see a 1 % stiffness error there
+    assert {"response_standstill", "vibration_2100_rpm"} <= failed
 
 
 def test_v3_fails_with_a_prediction_at_another_speed():

@@ -9,10 +9,11 @@ with the whole train turning at 2100 rpm from the mean static deflection.  The F
 response is the product of transition matrices (``floquet.floquet_response``); the
 reference integrates each
 constant-stiffness interval with ``solve_ivp`` (DOP853, rtol 1e-12) restarted at every
-stiffness switch.  Errors are relative to the peak vibration (the deviation from the
-initial state moving in rigid rotation) of theta_4 and omega_4; in the running case the
-velocity error is round-off of the 220 rad/s rotation (about 1e-13 of it, growing
-linearly with time), hence the limit of 1e-5 of the peak vibration over 200 mesh periods.
+stiffness switch.  Errors of theta_4 and omega_4 are relative to their peak values; for
+the running start the vibration (the deviation from the rigid rotation, which lies in
+the null space of K and C and so obeys the same equations) is also compared on its own,
+relative to its peak, so that round-off of the large rotation cannot hide a wrong
+vibration.
 """
 
 from __future__ import annotations
@@ -127,17 +128,31 @@ def run(gb, quick: bool = False, out: Path | None = None, reference_gearbox=None
         fr = floquet_response(system, x0, v0, t, forcing=force)
         xr, vr = direct_integration(ref_system, force, x0, v0, t)
         xf, vf = fr.x.T, fr.v.T
-        base_x = x0 + np.outer(omega * t, rigid)
-        vib_x, vib_v = xr - base_x, vr - omega * rigid
-        ex = np.abs(xf[:, 3] - xr[:, 3]) / np.abs(vib_x[:, 3]).max()
-        ev = np.abs(vf[:, 3] - vr[:, 3]) / np.abs(vib_v[:, 3]).max()
-        curves[label] = (t, vib_x[:, 3], (xf - base_x)[:, 3], vib_v[:, 3],
-                         (vf - omega * rigid)[:, 3], ex, ev)
+        # the signals as the paper plots them: errors relative to their peak
+        sx = np.abs(xf[:, 3] - xr[:, 3]) / np.abs(xr[:, 3]).max()
+        sv = np.abs(vf[:, 3] - vr[:, 3]) / np.abs(vr[:, 3]).max()
+        key = label.replace(" ", "_")
         checks.append(check_max(
-            f"response_{label.replace(' ', '_')}", np.concatenate([ex, ev]), 1e-5,
-            "max |Floquet - integration| of theta_4 and omega_4 / peak vibration",
-            {"theta4_max_rel_error": float(ex.max()), "omega4_max_rel_error": float(ev.max()),
+            f"response_{key}", np.concatenate([sx, sv]), 1e-9,
+            "max |Floquet - integration| of theta_4 and omega_4 / their peak values",
+            {"theta4_max_rel_error": float(sx.max()), "omega4_max_rel_error": float(sv.max()),
              "n_expm": int(fr.get("n_expm", 0)), "periods": n_periods}))
+        # the vibration itself: the rigid rotation is in the null space of K and C, so the
+        # deviation from it obeys the same equations from (x0, v0 - omega r); solving for it
+        # directly keeps round-off of the large rotation out of the comparison
+        fz = floquet_response(system, x0, v0 - omega * rigid, t, forcing=force)
+        xz, vz = direct_integration(ref_system, force, x0, v0 - omega * rigid, t)
+        vib_x, vib_v = xz - x0, vz
+        ex = np.abs(fz.x.T[:, 3] - xz[:, 3]) / np.abs(vib_x[:, 3]).max()
+        ev = np.abs(fz.v.T[:, 3] - vz[:, 3]) / np.abs(vib_v[:, 3]).max()
+        curves[label] = (t, vib_x[:, 3], fz.x.T[:, 3] - x0[3], vib_v[:, 3], fz.v.T[:, 3], ex, ev)
+        if omega:
+            checks.append(check_max(
+                f"vibration_{key}", np.concatenate([ex, ev]), 1e-6,
+                "max |Floquet - integration| of the vibration of theta_4 and omega_4 "
+                "(deviation from the rigid rotation) / its peak",
+                {"theta4_max_rel_error": float(ex.max()),
+                 "omega4_max_rel_error": float(ev.max())}))
     figs = ()
     if out is not None:
         figs = (_figure(Path(out), curves, info),)

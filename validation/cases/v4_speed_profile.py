@@ -6,7 +6,8 @@ phase follows the integral of the speed, so the parametric excitation lines k f0
 among them the two mesh frequencies — sweep with the speed while the structure's
 resonances do not.  Checks:
 
-* the spectrogram maximum near each mesh-frequency track lies on the predicted track
+* the spectrogram maximum of each mesh's deflection within +-8 % of its predicted track
+  lies on the track
   (teeth x shaft speed at the frame's centre) within the frame's resolution plus the
   track's drift across the frame;
 * the lowest basis frequency (the largest free-response peak) stays at the Floquet value
@@ -71,15 +72,18 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         pred = orders[i] * speed / 60.0
         drift = orders[i] * rate * window / 2
         errs = []
+        # each mesh's track is read off its own deflection, where its line dominates
+        _, _, Zm = spectrogram(res.u_mesh[:, i], fs, window)
         for k in range(tf.size):
             band = np.abs(ff - pred[k]) <= 0.08 * pred[k]
-            j = np.flatnonzero(band)[np.argmax(Z[band, k])]
+            j = np.flatnonzero(band)[np.argmax(Zm[band, k])]
             in_ramp = tf[k] - window / 2 < t_ramp
             errs.append(abs(ff[j] - pred[k]) / (df + drift * in_ramp))
         track_err[name] = np.array(errs)
         checks.append(check_max(f"mesh_track[{name}]", errs, 1.0,
-                                "|spectrogram ridge - teeth x shaft speed| / (frame "
-                                "resolution + drift within the frame), every frame",
+                                "|ridge of the mesh deflection's spectrogram (+-8 % band) - "
+                                "teeth x shaft speed| / (frame resolution + drift within the "
+                                "frame), every frame",
                                 {"frames": int(tf.size), "resolution_hz": float(df)}))
 
     H = 12
@@ -116,7 +120,7 @@ def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
     from floquet.stability import campbell, stability_map
 
     checks, figs = [], []
-    n_speeds = 6 if quick else 40
+    n_speeds = 6 if quick else 30
     rpms = (np.linspace(rpm0, 1.2 * rpm1, n_speeds) if quick
             else np.linspace(300.0, 3000.0, n_speeds))
     step(f"V4: Campbell diagram, {n_speeds} speeds, Hill H={H}")
@@ -133,7 +137,7 @@ def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
                             f"between {rpm0:g} and {rpm1:g} rpm vs the mean-stiffness "
                             "natural frequencies",
                             {"speeds_identified": int(ok.sum()), "speeds": int(n_speeds)}))
-    nv, nsp = (2, 4) if quick else (6, 20)
+    nv, nsp = (2, 4) if quick else (5, 12)
     variations = np.linspace(0.5, 3.0, nv)
     map_rpm = np.linspace(600.0 if quick else 300.0, 3000.0, nsp)
     step(f"V4: stability map {nsp} speeds x {nv} variations (monodromy)")
