@@ -87,7 +87,8 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
              strategy: str = "eigenvector", strategy_options: dict | None = None,
              method: str = "auto", around_hz=None, k: int | None = None,
              rigid_body: str = "deflate", keep_eigenvalues: bool = False,
-             stable_tol: float = STABLE_TOL, dense_max: int = DENSE_MAX) -> CampbellResult:
+             stable_tol: float = STABLE_TOL, dense_max: int = DENSE_MAX,
+             route: str = "hill", rtol: float = 1e-10) -> CampbellResult:
     """Basis frequencies and growth rates over fundamentals (speeds), Hill matrix reused.
 
     Parameters
@@ -103,7 +104,17 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
         As in :func:`floquet.hill`.
     keep_eigenvalues : bool
         Also return all Hill eigenvalues per point (sidebands), ``eigenvalues`` (ns, N),
-        and ``is_basis`` (ns, N).
+        and ``is_basis`` (ns, N) (Hill points only).
+    route : {"hill", "monodromy", "auto"}
+        ``hill``: the Hill solve at every point.  ``monodromy``: :func:`floquet.monodromy`
+        (batched, centroid unfolding; exact, no truncation in H) at every point; its cost grows
+        with the period (1 / f) and strongly damped multipliers underflow at long periods.
+        ``auto``: per point the cheaper of the two, predicted from one timed Hill solve (at
+        the lowest fundamental) and one timed monodromy (at the highest, scaled by the
+        period), Hill wherever the monodromy would underflow (``-min Re(lambda_0) T > 30``)
+        or fails.  ``routes`` (ns,) says which was used.
+    rtol : float
+        Integration tolerance of the monodromy points.
 
     Returns
     -------
@@ -112,7 +123,8 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
         (NaN where the basis was not identified), ``frequencies_hz`` (ns, p), ``growth_rates``
         (ns, p) = Re, ``max_growth_rate`` (ns,), ``stable`` (ns,), ``success`` (ns,),
         ``messages`` (list), ``harmonics``, ``hill_size``, ``rigid_body``, ``seconds``
-        (total), ``point_seconds`` (ns,) (per fundamental, after the shared set-up).
+        (total), ``point_seconds`` (ns,) (per fundamental, after the shared set-up),
+        ``routes`` (ns,) (``"hill"`` or ``"monodromy"``).
     """
     f = np.atleast_1d(np.asarray(fundamentals_hz, dtype=float))
     if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f <= 0):
@@ -131,16 +143,60 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
     ns = f.size
     ex = np.full((ns, p), np.nan + 0j)
     ok = np.zeros(ns, dtype=bool)
-    msgs = []
-    eigs, basis = [], []
+    msgs = [""] * ns
+    eigs, basis = [None] * ns, [None] * ns
     opts = dict(strategy_options or {})
     dense = method == "dense" or (method == "auto" and op.size <= dense_max)
     parts = DenseParts(op) if dense else None
+    if route not in ("hill", "monodromy", "auto"):
+        raise ValueError(f"route: expected 'hill', 'monodromy' or 'auto', got {route!r}")
     point_seconds = np.zeros(ns)
-    for i, fi in enumerate(f):
+    routes = np.array(["hill"] * ns, dtype=object)
+    lam0 = np.linalg.eigvals(op.mean)  # scaled mean state matrix: same eigenvalues
+    decay = float(max(-lam0.real.min(initial=0.0), 0.0))
+    cost = {"hill": None, "monodromy": None}  # seconds; monodromy at fundamental f_ref
+    f_ref = float(f.max())
+    order = np.argsort(f)
+    if route == "auto":  # time the Hill point first (lowest f), then the monodromy (highest)
+        order = np.concatenate([order[:1], order[:0:-1]])
+
+    def mono_point(fi):
+        res = monodromy(sys_e.with_period(1.0 / fi), rtol=rtol, atol=rtol * 1e-2,
+                        unfold="centroid", rigid_body="keep", stable_tol=stable_tol)
+        bad = (not res.success) or bool(np.any(res.get("unreliable", False)))
+        return res, bad
+
+    for i in order:
+        fi = f[i]
         tp = time.perf_counter()
         w = 2 * np.pi * fi
+        use = route
+        if route == "auto":
+            if decay / fi > 30.0:
+                use = "hill"
+            elif cost["hill"] is None:
+                use = "hill"
+            elif cost["monodromy"] is None:
+                use = "monodromy"
+            else:
+                use = "monodromy" if cost["monodromy"] * f_ref / fi < cost["hill"] else "hill"
+        if use == "monodromy":
+            t1 = time.perf_counter()
+            res, bad = mono_point(fi)
+            if cost["monodromy"] is None:
+                cost["monodromy"] = (time.perf_counter() - t1) * fi / f_ref
+            if not bad or route == "monodromy":
+                ex[i] = res.exponents
+                ok[i] = not bad
+                routes[i] = "monodromy"
+                msgs[i] = "" if not bad else res.message
+                eigs[i], basis[i] = np.zeros(0, complex), np.zeros(0, bool)
+                point_seconds[i] = time.perf_counter() - tp
+                continue
+        t1 = time.perf_counter()
         fields = _solve(op, w, p, strategy, opts, method, around_hz, k, dense_max, parts)
+        if cost["hill"] is None:
+            cost["hill"] = time.perf_counter() - t1
         u = fields["unfolded_exponents"]
         problems = fields["problems"]
         if u.size == p and not problems:
@@ -149,10 +205,10 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
         elif fields["partial"] and u.size:
             ex[i, : min(u.size, p)] = u[:p]
             ok[i] = not problems
-        msgs.append("; ".join(problems))
+        msgs[i] = "; ".join(problems)
         if keep_eigenvalues:
-            eigs.append(fields["eigenvalues"])
-            basis.append(fields["is_basis"])
+            eigs[i] = fields["eigenvalues"]
+            basis[i] = fields["is_basis"]
         point_seconds[i] = time.perf_counter() - tp
     T = 1.0 / f
     with np.errstate(invalid="ignore"):
@@ -173,6 +229,7 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
         rigid_body=r,
         seconds=time.perf_counter() - t0,
         point_seconds=point_seconds,
+        routes=routes,
     )
     if keep_eigenvalues:
         out["eigenvalues"] = _stack(eigs)

@@ -19,9 +19,10 @@ testbed (AMM: 24 DOF, 46 elastic states, fundamental 182.4 Hz at 1710 rpm):
     vs :func:`floquet.analyze` (the default route of ``floquet_data``), and the largest
     multiplier difference between them.
 ``campbell.*``
-    :func:`floquet.campbell` over 300 speeds 10-3000 rpm (H = 8), time per speed, and the
-    sweep's time per speed over an isolated :func:`floquet.hill` solve with the same
-    truncation, both on the same sub-sample of speeds.
+    :func:`floquet.campbell` (``route="auto"``: Hill with ``H0 + w D`` reused at low speeds,
+    the batched monodromy where it is cheaper) over 300 speeds 10-3000 rpm (H = 8), time per
+    speed, over one isolated :func:`floquet.hill` solve with the same truncation (mean over a
+    uniform sub-sample of the speeds).
 ``batch.parallel_efficiency``
     :func:`validation.batch.parallel_efficiency`: the same sweep on 2 worker processes vs 1.
 ``memory.peak_mb``
@@ -148,20 +149,23 @@ def bench_floquet(quick: bool = False) -> dict:
 def bench_campbell(quick: bool = False) -> dict:
     """Campbell sweep 10-3000 rpm vs isolated Hill solves (same truncation), interleaved.
 
-    The isolated solves (:func:`floquet.hill` on the system at that speed: rigid-body split,
-    assembly, eigen-solve, selection) run at a uniform sub-sample of the sweep's speeds,
-    interleaved with the sweep's per-speed work at the same speed (``point_seconds``, the
-    shared set-up being amortized over the sweep), minimum of repeats, so the ratio compares
-    the same matrices (the eigen-solver's iteration count depends on the speed).
+    The sweep is :func:`floquet.campbell` with ``route="auto"``: per speed the cheaper of the
+    Hill solve (``H0 + w D`` reused) and the batched monodromy (exact; its cost scales with
+    the period, so it wins above ~700 rpm on the testbed; below ~400 rpm strongly damped
+    multipliers would underflow).  The isolated solve is :func:`floquet.hill` at the same
+    truncation on the system at that speed (rigid-body split, assembly, eigen-solve,
+    selection), timed at a uniform sub-sample of the sweep's speeds before and after the
+    sweep (minimum per speed, then the mean).
 
     Returns
     -------
     dict
-        ``per_speed_s`` (full sweep, set-up included), ``single_s`` (mean isolated solve),
-        ``over_single`` (sweep per-speed work over isolated solve, summed over the
-        sub-sample), ``setup_s`` (shared set-up of the full sweep), ``n_speeds``,
-        ``harmonics``, ``hill_size``, ``identified`` (fraction of speeds whose basis was
-        identified), ``subsample``.
+        ``per_speed_s`` (full sweep, set-up included), ``single_s`` (mean isolated Hill
+        solve), ``over_single`` (their ratio), ``n_speeds``, ``harmonics``, ``hill_size``,
+        ``identified`` (fraction of speeds whose basis was identified), ``monodromy_share``
+        (fraction of speeds done by the monodromy), ``subsample``, ``same_point_ratio``
+        (the sweep's Hill-point work over the isolated Hill solve at the same speeds:
+        what reusing ``H0 + w D`` alone saves).
     """
     from floquet import campbell, hill
 
@@ -172,21 +176,28 @@ def bench_campbell(quick: bool = False) -> dict:
     Hc = 8
     rpm = np.linspace(10.0, 3000.0, ns)
     fund = f0 * rpm / rpm0
-    sub = fund[np.linspace(0, ns - 1, 3 if quick else 6).round().astype(int)]
-    t_iso = np.full(sub.size, np.inf)
-    t_pt = np.full(sub.size, np.inf)
-    for _ in range(2 if quick else 3):
-        for i, fi in enumerate(sub):
+    isub = np.linspace(0, ns - 1, 3 if quick else 6).round().astype(int)
+    t_iso = np.full(isub.size, np.inf)
+
+    def isolated():
+        for k, i in enumerate(isub):
             t = time.perf_counter()
-            hill(system.with_period(1.0 / fi), harmonics=Hc)
-            t_iso[i] = min(t_iso[i], time.perf_counter() - t)
-            t_pt[i] = min(t_pt[i], campbell(system, [fi], harmonics=Hc)["point_seconds"][0])
-    sweep = campbell(system, fund, harmonics=Hc)
+            hill(system.with_period(1.0 / fund[i]), harmonics=Hc)
+            t_iso[k] = min(t_iso[k], time.perf_counter() - t)
+
+    isolated()
+    sweep = campbell(system, fund, harmonics=Hc, route="auto")
+    isolated()
     per = sweep["seconds"] / ns
-    return {"per_speed_s": per, "single_s": float(t_iso.mean()),
-            "over_single": float(t_pt.sum() / t_iso.sum()),
+    single = float(t_iso.mean())
+    hp = np.asarray(sweep["routes"])[isub] == "hill"
+    same = (float(sweep["point_seconds"][isub][hp].sum() / t_iso[hp].sum()) if hp.any()
+            else math.nan)
+    return {"per_speed_s": per, "single_s": single, "over_single": per / single,
             "n_speeds": ns, "harmonics": Hc, "hill_size": int(sweep["hill_size"]),
-            "identified": float(np.mean(sweep["success"])), "subsample": int(sub.size),
+            "identified": float(np.mean(sweep["success"])),
+            "monodromy_share": float(np.mean(np.asarray(sweep["routes"]) == "monodromy")),
+            "subsample": int(isub.size), "same_point_ratio": same,
             "setup_s": float(sweep["seconds"] - sweep["point_seconds"].sum())}
 
 
@@ -326,7 +337,8 @@ def _table(fig: dict, details: dict) -> str:
         f"floquet: dense Hill H={fl['hill_harmonics']} (N={fl['hill_size']}) vs analyze() "
         f"(batched monodromy, error estimate {fl['default_error_estimate']:.1e})",
         f"campbell: {cb['n_speeds']} speeds 10-3000 rpm, Hill H={cb['harmonics']} "
-        f"(N={cb['hill_size']}), basis identified at {100 * cb['identified']:.0f}% of speeds",
+        f"(N={cb['hill_size']}) or monodromy ({100 * cb['monodromy_share']:.0f}% of speeds), "
+        f"basis identified at {100 * cb['identified']:.0f}% of speeds",
         f"vs_standalone: {vs['duration_s']:g} s simulated, 20 kHz output; Exudyn step "
         f"{vs['exudyn_step_s']:.3g} s error {vs['exudyn_error']:.1e}, standalone rtol "
         f"{vs['standalone_rtol']:g} error {vs['standalone_error']:.1e}",
