@@ -707,7 +707,10 @@ def host_parallel_efficiency(workers: int = 2, seconds: float = 1.0) -> float:
     """Efficiency of ``workers`` processes running a pure-Python busy loop vs one.
 
     A control for :func:`parallel_efficiency`: on a host whose cores are busy with
-    other work it is well below 1, and no executor can do better than it.
+    other work it is well below 1, and no executor can do better than it.  (With Linux
+    scheduler autogroups, ``/proc/sys/kernel/sched_autogroup_enabled``, CPU time is shared
+    per session: while another session keeps the cores busy, a sweep gets its share and
+    extra worker processes do not add to it; the control then reads about 0.5.)
     """
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor
