@@ -53,14 +53,18 @@ def test_floquet_json_keys():
     assert all(len(e) == 2 for e in d["exponents"]) and d["stable"] is True
 
 
-def test_simulate_writes_time_series_and_spectra(tmp_path):
+@pytest.mark.parametrize("model", ["amm", "exudyn-modal"])
+def test_simulate_writes_time_series_and_spectra(tmp_path, model):
     out = tmp_path / "sim"
-    r = cli("simulate", "--duration", "0.05", "--out", str(out))
+    r = cli("simulate", "--model", model, "--duration", "0.05", "--out", str(out))
     assert r.returncode == 0, r.stderr
     for name in ("timeseries.csv", "spectra.csv", "summary.json", "spectra.png"):
         assert (out / name).stat().st_size > 0, name
     header = (out / "timeseries.csv").read_text().splitlines()[0]
-    assert header.startswith("t_s,") and "gear1.angular_velocity" in header
+    assert header.startswith("t_s,")
+    for col in ("gear1.angular_velocity", "gear2.z", "stage1.deflection", "stage2.force",
+                "input-far.force_y"):
+        assert col in header.split(","), col
 
 
 @pytest.mark.parametrize("edit, field", [

@@ -181,16 +181,17 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
         else {"elements_per_shaft": elements_per_shaft}
     out = simulate_exudyn(gb, model=model.removeprefix("exudyn-"), duration=duration,
                           sample_rate_hz=sample_rate_hz, **opts)
+    # the same signal names as the AMM branch
+    names = {"gear_angular_velocity": ("angular_velocity",), "gear_translation": ("y", "z"),
+             "mesh_deflection": ("deflection",), "mesh_force": ("force",),
+             "bearing_force": ("force_y", "force_z")}
     sig = {}
-    for key, group in out.items():
-        if isinstance(group, dict):
-            for name, v in group.items():
-                v = np.asarray(v)
-                if v.ndim == 1 and v.size == np.asarray(out["t"]).size:
-                    sig[f"{name}.{key}"] = v
-                elif v.ndim == 2 and v.shape[0] == np.asarray(out["t"]).size:
-                    for j in range(v.shape[1]):
-                        sig[f"{name}.{key}[{j}]"] = v[:, j]
+    nt = np.asarray(out["t"]).size
+    for key, labels in names.items():
+        for name, v in out.get(key, {}).items():
+            v = np.asarray(v).reshape(nt, -1)
+            for j, label in enumerate(labels[: v.shape[1]]):
+                sig[f"{name}.{label}"] = v[:, j]
     return {"model": model, "t": np.asarray(out["t"]), "signals": sig,
             "wall_time_s": out["wall_time_s"], "realtime_factor": out["realtime_factor"],
             "method": "exudyn"}
