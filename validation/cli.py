@@ -256,7 +256,10 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("floquet", help="Floquet exponents (Hill or monodromy)")
     common(sp, model=True)
-    sp.add_argument("--method", choices=("hill", "monodromy"), default="hill")
+    sp.add_argument("--method", choices=("hill", "monodromy", "auto"), default="hill",
+                    help="hill (default: truncation predicted from the monodromy, one Hill "
+                    "solve checked against it), monodromy, or auto (monodromy with "
+                    "eigenvector-centred unfolding, the fastest)")
     sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=None,
                     metavar="H", help="Hill truncation (default: raised until converged)")
     sp.add_argument("--json", action="store_true")
