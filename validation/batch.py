@@ -620,8 +620,8 @@ def run_sweep_file(path, out, workers: int | None = None, scheduler=None,
 
 
 # ----------------------------------------------------------------------------- bench
-def bench_spec(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 8,
-               duration: float = 0.05) -> SweepSpec:
+def bench_spec(n_cases: int = 8, analysis: str = "simulate", harmonics: int = 10,
+               duration: float = 0.2) -> SweepSpec:
     """A sweep of ``n_cases`` similar cases of about 1-3 s each (motor speeds 1200-2400
     rpm on the testbed, AMM model) for :func:`parallel_efficiency`."""
     speeds = [1200.0 + 1200.0 * i / max(1, n_cases - 1) for i in range(n_cases)]
@@ -633,8 +633,8 @@ def bench_spec(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 8,
     return sweep_from_dict({"sweep": sweep, "grid": {"operating.speed_rpm": speeds}})
 
 
-def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 10,
-                        duration: float = 0.05, workers: int = 2, repeats: int = 1,
+def parallel_efficiency(n_cases: int = 8, analysis: str = "simulate", harmonics: int = 10,
+                        duration: float = 0.2, workers: int = 2, repeats: int = 1,
                         host_check: bool = True) -> dict:
     """Measure the same sweep on 1 and on ``workers`` local worker processes.
 
@@ -650,7 +650,11 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
     n_cases : int
         Cases in the sweep (:func:`bench_spec`: motor speeds 1200-2400 rpm).
     analysis : str
-        ``floquet`` (Hill at ``harmonics``) or ``simulate`` (``duration`` s) or ``modes``.
+        ``simulate`` (default: ``duration`` s of the AMM time response, about 1.4 s a
+        case, compute-bound), ``floquet`` (Hill at ``harmonics``: dense eigenproblems of
+        order 1000 at H = 10, which share the memory bandwidth and scale less well;
+        measured 2-vs-1 worker speed-up 1.35 where simulate gave 1.64 in the same
+        window) or ``modes`` (too short: process start-up dominates).
     workers : int
         Worker processes of the parallel run.
     repeats : int
