@@ -143,6 +143,16 @@ class ExudynGearbox:
         node, c = self.dofs[name][:2]
         return self.coordinate(node, c)
 
+    def modal_index(self, name: str) -> int:
+        """Global ODE2 index of a DOF named as in the AMM model (modal shafts only):
+        ``theta.<motor|gear|load>`` or ``<shaft>.<y|z>.<k>`` (k-th Ritz function)."""
+        if name.startswith("theta."):
+            return self.dof_index(name)
+        shaft, plane, k = name.split(".")
+        nf = self.info["bases"][shaft].n_functions
+        node = self.info["shaft_modal_nodes"][shaft]
+        return self.coordinate(node, int(k) + (nf if plane == "z" else 0))
+
     def row(self, terms) -> np.ndarray:
         """Dense row (n_ode2,) of a linear output given as (node, coordinate, weight) terms."""
         r = np.zeros(int(self.mbs.systemData.ODE2Size()))

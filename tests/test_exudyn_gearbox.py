@@ -56,17 +56,8 @@ def test_linearized_stiffness_at_phases_equals_amm(gb):
     system, h, s = exudyn_periodic_system(gb, "modal", n_samples=8, return_handle=True,
                                           modes_per_plane=3)
     # Exudyn coordinate of every AMM DOF
-    idx = []
-    for name in amm.dof_names:
-        if name.startswith("theta."):
-            gidx = h.dof_index(name)
-        else:
-            shaft, plane, k = name.split(".")
-            nf = h.info["bases"][shaft].n_functions
-            node = h.info["shaft_modal_nodes"][shaft]
-            gidx = h.coordinate(node, int(k) + (nf if plane == "z" else 0))
-        idx.append(int(np.nonzero(s.coordinates == gidx)[0][0]))
-    idx = np.array(idx)
+    idx = np.array([int(np.nonzero(s.coordinates == h.modal_index(name))[0][0])
+                    for name in amm.dof_names])
     assert len(idx) == s.M.shape[0]
     np.testing.assert_allclose(s.M[np.ix_(idx, idx)], amm.M, rtol=1e-10, atol=1e-12)
     for t, K in zip(s.times, s.K_samples, strict=True):

@@ -34,17 +34,8 @@ def _match(a, b):
 
 def _amm_index(h, amm, coordinates):
     """Exudyn coordinate positions (in the sampled system) of every AMM DOF."""
-    idx = []
-    for name in amm.dof_names:
-        if name.startswith("theta."):
-            g = h.dof_index(name)
-        else:
-            shaft, plane, k = name.split(".")
-            nf = h.info["bases"][shaft].n_functions
-            g = h.coordinate(h.info["shaft_modal_nodes"][shaft], int(k) + (nf if plane == "z"
-                                                                             else 0))
-        idx.append(int(np.nonzero(coordinates == g)[0][0]))
-    return np.array(idx)
+    return np.array([int(np.nonzero(coordinates == h.modal_index(name))[0][0])
+                     for name in amm.dof_names])
 
 
 def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
