@@ -75,12 +75,11 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         # each mesh's track is read off its own deflection, where its line dominates
         _, _, Zm = spectrogram(res.u_mesh[:, i], fs, window)
         for k in range(tf.size):
-            band = np.abs(ff - pred[k]) <= 0.08 * pred[k]
-            j = np.flatnonzero(band)[np.argmax(Zm[band, k])]
             in_ramp = tf[k] - window / 2 < t_ramp
-            errs.append(abs(ff[j] - pred[k]) / (df + drift * in_ramp))
+            f_pk = _ridge(ff, Zm[:, k], np.abs(ff - pred[k]) <= 0.08 * pred[k])
+            errs.append(abs(f_pk - pred[k]) / (df + drift * in_ramp))
         track_err[name] = np.array(errs)
-        checks.append(check_max(f"mesh_track[{name}]", errs, 1.0,
+        checks.append(check_max(f"mesh_track[{name}]", errs, 0.5,
                                 "|ridge of the mesh deflection's spectrogram (+-8 % band) - "
                                 "teeth x shaft speed| / (frame resolution + drift within the "
                                 "frame), every frame",
@@ -94,9 +93,8 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     f_low = f_ref[0]
     errs = []
     for k in range(tf.size):
-        band_k = np.abs(ff - f_low) <= max(3 * df, 0.3 * f_low)
-        j = np.flatnonzero(band_k)[np.argmax(Z[band_k, k])]
-        errs.append(abs(ff[j] - f_low) / df)
+        f_pk = _ridge(ff, Z[:, k], np.abs(ff - f_low) <= max(3 * df, 0.3 * f_low))
+        errs.append(abs(f_pk - f_low) / df)
     checks.append(check_max("basis_peak_stays", errs, 1.0,
                             f"|spectrogram peak near {f_low:.1f} Hz - basis frequency| / frame "
                             "resolution, every frame (ramp and steady)"))
@@ -112,6 +110,19 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     return CaseResult("V4", TITLE, tuple(checks), tuple(figs),
                       notes=__doc__.split("\n", 1)[1].strip(),
                       wall_time_s=time.perf_counter() - t0)
+
+
+def _ridge(f, z, band) -> float:
+    """Frequency of the largest bin of ``z`` inside ``band``, refined by a parabola through
+    the log amplitudes of the bin and its neighbours (Hann window: ~0.1 bin accuracy)."""
+    idx = np.flatnonzero(band)
+    j = idx[np.argmax(z[idx])]
+    if 0 < j < len(z) - 1:
+        y0, y1, y2 = np.log(np.maximum(z[j - 1:j + 2], 1e-300))
+        den = y0 - 2 * y1 + y2
+        if den < 0:
+            return float(f[j] + 0.5 * (y0 - y2) / den * (f[1] - f[0]))
+    return float(f[j])
 
 
 def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
