@@ -148,8 +148,9 @@ def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
                             f"between {rpm0:g} and {rpm1:g} rpm vs the mean-stiffness "
                             "natural frequencies",
                             {"speeds_identified": int(ok.sum()), "speeds": int(n_speeds)}))
-    nv, nsp = (2, 4) if quick else (5, 12)
-    variations = np.linspace(0.5, 3.0, nv)
+    nv, nsp = (2, 4) if quick else (6, 40)
+    # factors on the testbed's variation; 6 x 15 % = 90 % keeps k(t) > 0
+    variations = np.linspace(1.0, 6.0, nv)
     map_rpm = np.linspace(600.0 if quick else 300.0, 3000.0, nsp)
     step(f"V4: stability map {nsp} speeds x {nv} variations (monodromy)")
     smap = stability_map(system, map_rpm * f0_per_rpm, variations, method="monodromy",
@@ -243,13 +244,16 @@ def _stability_figure(out, rpms, variations, smap, rpm_ref) -> str:
 
     g = np.asarray(smap.max_growth_rate, float)
     fig, ax = plt.subplots(figsize=(7, 4))
-    lim = max(np.nanmax(np.abs(g)), 1e-9)
-    pc = ax.pcolormesh(rpms, variations, g, shading="auto", cmap="RdBu_r", vmin=-lim, vmax=lim)
+    from matplotlib.colors import TwoSlopeNorm
+
+    lo, hi = float(np.nanmin(g)), float(np.nanmax(g))
+    norm = TwoSlopeNorm(vcenter=0.0, vmin=min(lo, -1e-9), vmax=max(hi, 1e-9))
+    pc = ax.pcolormesh(rpms, variations, g, shading="nearest", cmap="RdBu_r", norm=norm)
     fig.colorbar(pc, ax=ax, label="max growth rate Re(lambda) (1/s)")
     if np.nanmax(g) > 0 > np.nanmin(g):
         ax.contour(rpms, variations, g, levels=[0.0], colors="k", linewidths=1)
     ax.axvline(rpm_ref, color="g", lw=0.8)
     ax.set_xlabel("motor speed (rpm)")
-    ax.set_ylabel("mesh stiffness variation (x testbed)")
+    ax.set_ylabel("mesh stiffness variation (x testbed's 15 %)")
     ax.set_title("Stability map (monodromy): growth > 0 is parametric instability", fontsize=9)
     return save(fig, out / "v4_stability_map.png")
