@@ -197,7 +197,7 @@ def _hill_figure(out: Path, hr, f0) -> str:
     ax.set_ylim(-4000, 4000)
     ax.set_title(f"Hill eigenvalues, H = {hr.harmonics} (size {hr.hill_size}), "
                  f"f0 = {f0:.1f} Hz", fontsize=9)
-    ax.legend(fontsize=8)
+    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
     ax.grid(alpha=0.3)
     return save(fig, out / "v3_hill_eigenvalues.png")
 
