@@ -15,9 +15,10 @@ from pathlib import Path
 
 import numpy as np
 
+from .analyses import MODELS
+
 __all__ = ["main", "build_parser"]
 
-MODELS = ("amm", "exudyn-beam", "exudyn-modal")  # as validation.analyses.MODELS
 
 
 class CLIError(ValueError):
