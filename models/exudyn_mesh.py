@@ -31,6 +31,8 @@ import math
 
 import numpy as np
 
+from .mesh_stiffness import scalar_function
+
 __all__ = [
     "python_mesh_function",
     "python_meshes_function",
@@ -39,32 +41,6 @@ __all__ = [
     "add_symbolic_meshes",
     "MeshLaw",
 ]
-
-
-def _scalar_stiffness(model):
-    """A scalar ``k(p)`` (N/m, p in cycles) with ``math`` for the closed-form models.
-
-    Same values as ``model.value(p)``; about 20x cheaper per call than the numpy version,
-    which matters in a user function called ~10^4 times per simulated 10 ms.
-    """
-    from .mesh_stiffness import ConstantStiffness, RectangularStiffness, SinusoidalStiffness
-
-    if isinstance(model, ConstantStiffness):
-        mean = float(model.mean)
-        return lambda p: mean
-    if isinstance(model, SinusoidalStiffness):
-        mean, var = float(model.mean), float(model.variation)
-        two_pi = 2.0 * math.pi
-        return lambda p: mean * (1.0 + var * math.cos(two_pi * p))
-    if isinstance(model, RectangularStiffness):
-        lo, hi, half = float(model.low), float(model.high), 0.5 * float(model.duty)
-
-        def rect(p):
-            frac = (p + 0.5) % 1.0 - 0.5
-            return hi if abs(frac) < half else lo
-
-        return rect
-    return lambda p: float(model.value(p))
 
 
 class MeshLaw:
@@ -98,7 +74,7 @@ class MeshLaw:
         self.linear = bool(linear) or self.uc == 0.0
         self.constant = bool(constant)
         self.k_mean = float(stiffness.mean)
-        self._k_of_phase = _scalar_stiffness(stiffness)
+        self._k_of_phase = scalar_function(stiffness)
 
     def k(self, t: float) -> float:
         """Mesh stiffness (N/m) at time t."""

@@ -165,3 +165,20 @@ def test_testbed_stiffness_model_and_variants():
     d["meshes"][0]["stiffness"] = {"model": "tabulated", "samples": list(SAMPLES)}
     g3 = gearbox_from_dict(d)
     assert mesh_mean_stiffness(g3, 0) == pytest.approx(np.mean(SAMPLES))
+
+
+def test_scalar_function_equals_the_vector_value():
+    from models.mesh_stiffness import (
+        ConstantStiffness,
+        RectangularStiffness,
+        SinusoidalStiffness,
+        TabulatedStiffness,
+        scalar_function,
+    )
+
+    p = np.linspace(-2.0, 3.0, 1001)
+    for m in (ConstantStiffness(3e8), SinusoidalStiffness(3e8, 0.2),
+              RectangularStiffness.from_contact_ratio(3e8, 1.6),
+              TabulatedStiffness((1e8, 3e8, 2e8))):
+        k = scalar_function(m)
+        assert np.allclose([k(x) for x in p], m.value(p), rtol=1e-14, atol=0)

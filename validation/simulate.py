@@ -81,9 +81,8 @@ from scipy.optimize import brentq
 from models.description import SpeedProfile
 from models.geometry import shaft_speed_ratios
 from models.mesh_stiffness import (
-    ConstantStiffness,
     RectangularStiffness,
-    SinusoidalStiffness,
+    scalar_function,
 )
 
 __all__ = [
@@ -335,25 +334,6 @@ def _switch_times(model, drive: _Drive, phase0, t0, t1) -> list[float]:
     return sorted(out)
 
 
-def _scalar_stiffness(m):
-    """A fast scalar k(p) (N/m) for a mesh stiffness model (p in cycles)."""
-    if isinstance(m, ConstantStiffness):
-        mean = float(m.mean)
-        return lambda p: mean
-    if isinstance(m, SinusoidalStiffness):
-        mean, var = float(m.mean), float(m.variation)
-        return lambda p: mean * (1.0 + var * math.cos(2 * math.pi * p))
-    if isinstance(m, RectangularStiffness):
-        lo, hi, half = float(m.low), float(m.high), 0.5 * float(m.duty)
-
-        def rect(p):
-            frac = (p + 0.5) % 1.0 - 0.5
-            return hi if abs(frac) < half else lo
-
-        return rect
-    return lambda p: float(m.value(p))
-
-
 # ----------------------------------------------------------------------- integrator
 def simulate(
     model,
@@ -482,7 +462,7 @@ def simulate(
     # stiffness (nan: evaluate k(p)) and the nominal acceleration, held over the segment
     # so that a stage evaluated exactly at a switch does not see the next level
     seg = {"k": np.full(nm, np.nan), "alpha": 0.0}
-    kfun = [_scalar_stiffness(m) for m in models_]
+    kfun = [scalar_function(m) for m in models_]
     G = np.block([[np.zeros((n, n)), np.eye(n)], [-A_K0, -A_Cs]])
     g0 = np.concatenate([np.zeros(n), a_ref])
     Wy = np.block([[W, np.zeros((nm, n))], [np.zeros((nm, n)), W]])
