@@ -103,3 +103,17 @@ def test_suite_records_a_failing_case_and_goes_on(tmp_path, monkeypatch):
 def test_unknown_case_is_refused():
     with pytest.raises(ValueError, match="V9"):
         get_case("V9")
+
+
+def test_linear_variant_removes_backlash_and_mesh_damping_given_either_way():
+    from models import gearbox_from_dict, gearbox_to_dict
+    from models.derived import mesh_damping
+    from validation.cases.v3_spectra import linear_variant
+
+    d = gearbox_to_dict(testbed())
+    del d["meshes"][0]["damping_ratio"]
+    d["meshes"][0]["damping"] = 500.0  # absolute damping instead of a ratio
+    for gb in (testbed(), gearbox_from_dict(d)):
+        lin = linear_variant(gb)
+        assert [mesh_damping(lin, i) for i in range(2)] == [0.0, 0.0]
+        assert all(m.backlash == 0.0 for m in lin.meshes)

@@ -45,8 +45,8 @@ def linear_variant(gb: Gearbox) -> Gearbox:
     """The description with backlash and mesh damping removed (the paper's V3 setting)."""
     for i in range(len(gb.meshes)):
         gb = with_value(gb, f"meshes[{i}].backlash", 0.0)
-        gb = with_value(gb, f"meshes[{i}].damping_ratio", 0.0)
-        gb = with_value(gb, f"meshes[{i}].damping", None) if gb.meshes[i].damping else gb
+        key = "damping" if gb.meshes[i].damping is not None else "damping_ratio"
+        gb = with_value(gb, f"meshes[{i}].{key}", 0.0)
     return gb
 
 
