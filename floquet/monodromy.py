@@ -506,7 +506,7 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
             # Hill's eigenvector-centred member of each family, from the sampled Floquet
             # solution (the mean-system matching above can pick the wrong one of a
             # conjugate pair when the multipliers are nearly real)
-            centroids, e, jh = periodic_centroids(boundaries, vecs, np.where(good, folded, 0),
+            centroids, e, _ = periodic_centroids(boundaries, vecs, np.where(good, folded, 0),
                                                   T, energies=True)
             k = np.where(good, np.rint(centroids), 0).astype(int)
             ex[good] = folded[good] + 1j * w * k[good]

@@ -145,12 +145,6 @@ class Piece:
     duration: float
 
 
-def _zero(n: int) -> np.ndarray:
-    z = np.zeros((n, n))
-    z.setflags(write=False)
-    return z
-
-
 @dataclass(frozen=True, eq=False)
 class PeriodicSystem:
     """``M x'' + C(t) x' + K(t) x = f(t)`` with ``K`` and ``C`` periodic of period ``period``.

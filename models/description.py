@@ -343,12 +343,6 @@ class Gearbox:
     def gear(self, name: str) -> Gear:
         return next(g for g in self.gears if g.name == name)
 
-    def shaft_index(self, name: str) -> int:
-        return [s.name for s in self.shafts].index(name)
-
-    def gear_index(self, name: str) -> int:
-        return [g.name for g in self.gears].index(name)
-
 
 # --------------------------------------------------------------------------- loading
 def _shaft(path, d):
