@@ -264,6 +264,9 @@ class Motor:
 
     ``drive = "speed"`` prescribes the motor speed (the motor's vibration angle is held at
     zero); ``"torque"`` applies the torque that balances the load torque.
+    ``rotation`` is the motor shaft's nominal sense about the housing's +x axis (the shaft
+    axis, right-hand rule): ``"positive"`` or ``"negative"``; it sets every shaft's sense
+    and so the side of each tooth flank in contact (see :mod:`models.geometry`).
     """
 
     inertia: float  # kg m^2
@@ -272,6 +275,7 @@ class Motor:
     coupling_stiffness: float = 1.0e4  # N m/rad
     coupling_damping: float = 0.0  # N m s/rad
     drive: str = "speed"
+    rotation: str = "positive"
 
 
 @dataclass(frozen=True)
@@ -492,6 +496,8 @@ def _motor(path, d):
         coupling_damping=_num(f"{path}.coupling_damping", d.get("coupling_damping", 0.0), ge=0,
                               unit="N m s/rad"),
         drive=_str(f"{path}.drive", d.get("drive", "speed"), ("speed", "torque")),
+        rotation=_str(f"{path}.rotation", d.get("rotation", "positive"),
+                      ("positive", "negative")),
     )
 
 

@@ -5,8 +5,8 @@ Conventions (used by every model in the project):
 * The housing frame has x along the shafts and Y, Z across.  The motor shaft's centre is
   at (Y, Z) = (0, 0); a mesh's driven shaft sits at the centre distance (sum of pitch
   radii) from the driver's shaft in the direction ``center_angle_deg`` (from +Y towards +Z).
-* Rotation senses: the motor shaft turns positively about +x; every external mesh
-  reverses the sense.  A gear's torsional vibration angle ``theta`` is measured in its own
+* Rotation senses: the motor shaft turns about +x in the sense ``motor.rotation``
+  (positive by default, right-hand rule); every external mesh reverses the sense.  A gear's torsional vibration angle ``theta`` is measured in its own
   nominal rotation sense, so its physical rotation about +x is ``sense * theta``.
 * Line of action: with ``e`` the unit vector from driver to driven centre and
   ``t = sense_driver * (x_hat cross e) = sense_driver * (-e_z, e_y)`` the driver's pitch
@@ -143,9 +143,9 @@ def mesh_harmonic_numbers(gb: Gearbox) -> dict[str, int]:
 
 
 def rotation_senses(gb: Gearbox) -> dict[str, int]:
-    """+1 or -1 per shaft: nominal rotation sense about +x."""
+    """+1 or -1 per shaft: nominal rotation sense about +x (the motor's ``rotation``)."""
     gear = {g.name: g for g in gb.gears}
-    sense = {gb.motor.shaft: 1}
+    sense = {gb.motor.shaft: 1 if gb.motor.rotation == "positive" else -1}
     for _ in gb.meshes:
         for m in gb.meshes:
             a, b = gear[m.driver], gear[m.driven]
