@@ -55,6 +55,10 @@ def mesh_mean_stiffness(gb: Gearbox, i: int) -> float:
         return make_stiffness(m.stiffness, 0.0, contact_ratio(gb, i)).mean
     if m.stiffness.mean is not None:
         return m.stiffness.mean
+    if m.stiffness.model == "potential_energy":
+        from .tooth_stiffness import potential_energy_model
+
+        return potential_energy_model(gb, i).mean
     if m.stiffness.model == "tabulated":
         return float(sum(m.stiffness.samples) / len(m.stiffness.samples))
     a, b = gb.gear(m.driver), gb.gear(m.driven)
@@ -66,6 +70,10 @@ def mesh_mean_stiffness(gb: Gearbox, i: int) -> float:
 
 def mesh_stiffness_model(gb: Gearbox, i: int):
     """The stiffness model (``value(phase)``, ``coefficients(n)``) of mesh ``i``."""
+    if gb.meshes[i].stiffness.model == "potential_energy":
+        from .tooth_stiffness import potential_energy_model
+
+        return potential_energy_model(gb, i, mean=gb.meshes[i].stiffness.mean)
     return make_stiffness(gb.meshes[i].stiffness, mesh_mean_stiffness(gb, i), contact_ratio(gb, i))
 
 

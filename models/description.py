@@ -233,7 +233,7 @@ class MeshStiffness:
     samples: tuple[float, ...] | None = None  # N/m, tabulated, equally spaced in phase
 
 
-MESH_STIFFNESS_MODELS = ("constant", "sinusoidal", "rectangular", "tabulated")
+MESH_STIFFNESS_MODELS = ("constant", "sinusoidal", "rectangular", "tabulated", "potential_energy")
 
 
 @dataclass(frozen=True)

@@ -16,6 +16,10 @@ Models (registry :data:`MODELS`, keyed by the description's ``stiffness.model``)
                  c_0 = low + (high - low) d, c_j = (high - low) sin(j pi d) / (j pi).
 ``tabulated``    samples s_0..s_{N-1} at p = i/N, periodic linear interpolation; the Fourier
                  coefficients of the interpolant are c_j = sinc^2(j/N) * DFT_j / N.
+``potential_energy``  the tooth-pair stiffnesses of :mod:`models.tooth_stiffness` summed over
+                 the pairs in contact, sampled at N phases per cycle and interpolated as
+                 ``tabulated`` (same exact coefficients of the interpolant); built from the
+                 gear geometry by :func:`models.derived.mesh_stiffness_model`.
 """
 
 from __future__ import annotations
@@ -32,6 +36,7 @@ __all__ = [
     "SinusoidalStiffness",
     "RectangularStiffness",
     "TabulatedStiffness",
+    "PotentialEnergyStiffness",
     "make_stiffness",
 ]
 
@@ -119,6 +124,17 @@ class TabulatedStiffness:
         return np.sinc(j / N) ** 2 * dft[j % N]
 
 
+@dataclass(frozen=True)
+class PotentialEnergyStiffness(TabulatedStiffness):
+    """``potential_energy``: PEM mesh stiffness samples over one mesh cycle (N/m), with the
+    periodic linear interpolation and exact coefficients of :class:`TabulatedStiffness`.
+
+    ``contact_ratio`` is the mesh's; the double/triple-contact interval is centred on p = 0.
+    """
+
+    contact_ratio: float = 0.0
+
+
 def scalar_function(model):
     """A scalar ``k(p)`` (N/m, p in cycles) with ``math`` for the closed-form models.
 
@@ -149,6 +165,7 @@ MODELS = {
     "sinusoidal": SinusoidalStiffness,
     "rectangular": RectangularStiffness,
     "tabulated": TabulatedStiffness,
+    "potential_energy": PotentialEnergyStiffness,
 }
 
 
@@ -162,6 +179,9 @@ def make_stiffness(spec, mean: float, contact_ratio: float):
         raise ValueError(
             f"stiffness.model = {spec.model!r}: expected one of {', '.join(MODELS)}"
         )
+    if spec.model == "potential_energy":
+        raise ValueError("stiffness.model = 'potential_energy' needs the gear geometry: "
+                         "use models.derived.mesh_stiffness_model")
     if spec.model == "constant":
         return ConstantStiffness(mean)
     if spec.model == "sinusoidal":
