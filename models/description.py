@@ -6,21 +6,31 @@ Units are SI throughout (m, kg, N, s, rad) except where a field name says otherw
 Every field is checked at load time; an invalid value raises :class:`DescriptionError`
 (a ``ValueError``) whose one-line message names the field path, the value and what was
 expected, e.g. ``shafts[1].length = -0.3: expected a number > 0 (m)``.  Unknown keys are
-refused by name.  Variants are made with :func:`dataclasses.replace` or
+refused by name.  Besides the types and signs, what cannot be a gearbox is refused
+(non-finite or absurd magnitudes, a shaft without two distinct bearings, a contact ratio
+below 1, a backlash wider than a tooth, ...) and what is legal but implausible gives a
+:class:`DescriptionWarning` with the likely fix (``module = 2 m: ... did you mean
+0.002?``); ``docs/reliability.md`` lists them all.  Names of shafts, gears, meshes and
+bearings are unique and made of letters, digits, ``_`` and ``-`` (they become column
+names and description paths).  Variants are made with :func:`dataclasses.replace` or
 :func:`with_value` (dotted paths as written by ``gearbox-floquet config``).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import difflib
 import math
+import re
 import tomllib
+import warnings
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 __all__ = [
     "DescriptionError",
+    "DescriptionWarning",
     "Shaft",
     "Bearing",
     "Gear",
@@ -50,6 +60,30 @@ class DescriptionError(ValueError):
         super().__init__(f"{path} = {value!r}: expected {expected}")
 
 
+class DescriptionWarning(UserWarning):
+    """A legal but implausible value; the message names the field and the likely fix."""
+
+
+def _warn(path: str, value: Any, why: str) -> None:
+    warnings.warn(f"{path} = {value!r}: {why}", DescriptionWarning, stacklevel=2)
+
+
+# Magnitudes beyond which a value cannot describe a gearbox (refused).  Loose on purpose:
+# tests and studies use 1e-6 N/m bearings for free ends and E = 2e17 Pa for rigid shafts.
+MAX_LENGTH = 100.0  # m: shafts, positions
+MAX_DIAMETER = 10.0  # m: shaft diameters, face widths, modules, base radii
+YOUNGS_RANGE = (1e5, 1e20)  # Pa (rubber to "rigid" idealisations)
+DENSITY_RANGE = (10.0, 1e5)  # kg/m^3 (foam to beyond osmium)
+MAX_MESH_STIFFNESS = 1e12  # N/m (the ISO 6336 value is ~1e10 per m of face width)
+MAX_INERTIA = 1e9  # kg m^2, and kg for masses
+MAX_TORQUE = 1e9  # N m
+MAX_SPEED_RPM = 1e6
+MAX_TIME_S = 1e7
+MAX_TEETH = 10000
+MIN_TEETH = 5
+MAX_LOAD_PER_FACE = 1e8  # N/m (1e5 N/mm: no tooth carries that; ~1e5-1e6 N/m is usual)
+NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
+RESERVED_GEAR_NAMES = ("motor", "load")  # torsional DOFs theta.motor, theta.load
 # --------------------------------------------------------------------------- checks
 def _num(path, v, *, gt=None, ge=None, le=None, lt=None, unit=""):
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
@@ -90,6 +124,15 @@ def _str(path, v, choices=None):
     return v
 
 
+def _name(path, v):
+    """A name that becomes a column name and a description path: a safe character set."""
+    _str(path, v)
+    if not NAME_PATTERN.fullmatch(v):
+        raise DescriptionError(path, v, "a name of letters, digits, '_' and '-' (starting "
+                               "with a letter or digit, at most 64 characters)")
+    return v
+
+
 def _opt(fn, path, v, **kw):
     return None if v is None else fn(path, v, **kw)
 
@@ -100,10 +143,12 @@ def _table(path, d, cls):
     names = {f.name for f in dataclasses.fields(cls)}
     for key in d:
         if key not in names:
+            close = difflib.get_close_matches(str(key), sorted(names), n=1)
+            hint = f"did you mean {close[0]!r}? " if close else ""
             raise DescriptionError(
                 f"{path}.{key}" if path else key,
                 d[key],
-                f"no such key (known: {', '.join(sorted(names))})",
+                f"a known key ({hint}known: {', '.join(sorted(names))})",
             )
     return d
 
@@ -355,23 +400,27 @@ def _shaft(path, d):
         if req not in d:
             raise DescriptionError(f"{path}.{req}", None, "a value (required)")
     return Shaft(
-        name=_str(f"{path}.name", d["name"]),
-        length=_num(f"{path}.length", d["length"], gt=0, unit="m"),
-        diameter=_num(f"{path}.diameter", d["diameter"], gt=0, unit="m"),
-        density=_num(f"{path}.density", d.get("density", 7850.0), gt=0, unit="kg/m^3"),
+        name=_name(f"{path}.name", d["name"]),
+        length=_num(f"{path}.length", d["length"], gt=0, le=MAX_LENGTH, unit="m"),
+        diameter=_num(f"{path}.diameter", d["diameter"], gt=0, le=MAX_DIAMETER, unit="m"),
+        density=_num(f"{path}.density", d.get("density", 7850.0), ge=DENSITY_RANGE[0],
+                     le=DENSITY_RANGE[1], unit="kg/m^3"),
         youngs_modulus=_num(
-            f"{path}.youngs_modulus", d.get("youngs_modulus", 2.1e11), gt=0, unit="Pa"
+            f"{path}.youngs_modulus", d.get("youngs_modulus", 2.1e11), ge=YOUNGS_RANGE[0],
+            le=YOUNGS_RANGE[1], unit="Pa"
         ),
-        shear_modulus=_opt(_num, f"{path}.shear_modulus", d.get("shear_modulus"), gt=0, unit="Pa"),
+        shear_modulus=_opt(_num, f"{path}.shear_modulus", d.get("shear_modulus"),
+                           ge=YOUNGS_RANGE[0] / 3, le=YOUNGS_RANGE[1], unit="Pa"),
         poissons_ratio=_num(
             f"{path}.poissons_ratio", d.get("poissons_ratio", 0.3), gt=-1, lt=0.5
         ),
         torsional_stiffness=_opt(
             _num, f"{path}.torsional_stiffness", d.get("torsional_stiffness"), gt=0,
-            unit="N m/rad",
+            le=1e15, unit="N m/rad",
         ),
         torsional_damping=_num(
-            f"{path}.torsional_damping", d.get("torsional_damping", 0.0), ge=0, unit="N m s/rad"
+            f"{path}.torsional_damping", d.get("torsional_damping", 0.0), ge=0, le=1e12,
+            unit="N m s/rad"
         ),
     )
 
@@ -387,28 +436,36 @@ def _bearing(path, d):
     _req(path, d, "shaft", "position", "stiffness_y", "stiffness_z")
     return Bearing(
         shaft=_str(f"{path}.shaft", d["shaft"]),
-        position=_num(f"{path}.position", d["position"], ge=0, unit="m"),
-        stiffness_y=_num(f"{path}.stiffness_y", d["stiffness_y"], gt=0, unit="N/m"),
-        stiffness_z=_num(f"{path}.stiffness_z", d["stiffness_z"], gt=0, unit="N/m"),
-        damping_y=_num(f"{path}.damping_y", d.get("damping_y", 0.0), ge=0, unit="N s/m"),
-        damping_z=_num(f"{path}.damping_z", d.get("damping_z", 0.0), ge=0, unit="N s/m"),
-        name=d.get("name", "") if isinstance(d.get("name", ""), str) else _str(
-            f"{path}.name", d["name"]
-        ),
+        position=_num(f"{path}.position", d["position"], ge=0, le=MAX_LENGTH, unit="m"),
+        stiffness_y=_num(f"{path}.stiffness_y", d["stiffness_y"], gt=0, le=1e18, unit="N/m"),
+        stiffness_z=_num(f"{path}.stiffness_z", d["stiffness_z"], gt=0, le=1e18, unit="N/m"),
+        damping_y=_num(f"{path}.damping_y", d.get("damping_y", 0.0), ge=0, le=1e12,
+                       unit="N s/m"),
+        damping_z=_num(f"{path}.damping_z", d.get("damping_z", 0.0), ge=0, le=1e12,
+                       unit="N s/m"),
+        name=_name(f"{path}.name", d["name"]) if d.get("name", "") != "" else "",
     )
+
+
+def _teeth(path, v):
+    if isinstance(v, bool) or not isinstance(v, int) or not MIN_TEETH <= v <= MAX_TEETH:
+        raise DescriptionError(path, v, f"an integer from {MIN_TEETH} to {MAX_TEETH}")
+    return int(v)
 
 
 def _gear(path, d):
     d = _table(path, d, Gear)
     _req(path, d, "name", "shaft", "position", "teeth", "face_width")
     g = Gear(
-        name=_str(f"{path}.name", d["name"]),
+        name=_name(f"{path}.name", d["name"]),
         shaft=_str(f"{path}.shaft", d["shaft"]),
-        position=_num(f"{path}.position", d["position"], ge=0, unit="m"),
-        teeth=_int(f"{path}.teeth", d["teeth"], ge=1),
-        face_width=_num(f"{path}.face_width", d["face_width"], gt=0, unit="m"),
-        module=_opt(_num, f"{path}.module", d.get("module"), gt=0, unit="m"),
-        base_radius=_opt(_num, f"{path}.base_radius", d.get("base_radius"), gt=0, unit="m"),
+        position=_num(f"{path}.position", d["position"], ge=0, le=MAX_LENGTH, unit="m"),
+        teeth=_teeth(f"{path}.teeth", d["teeth"]),
+        face_width=_num(f"{path}.face_width", d["face_width"], gt=0, le=MAX_DIAMETER,
+                        unit="m"),
+        module=_opt(_num, f"{path}.module", d.get("module"), gt=0, le=MAX_DIAMETER, unit="m"),
+        base_radius=_opt(_num, f"{path}.base_radius", d.get("base_radius"), gt=0,
+                         le=MAX_LENGTH, unit="m"),
         pressure_angle_deg=_num(
             f"{path}.pressure_angle_deg", d.get("pressure_angle_deg", 15.5), gt=0, lt=45,
             unit="deg",
@@ -417,12 +474,14 @@ def _gear(path, d):
             f"{path}.addendum_coefficient", d.get("addendum_coefficient", 1.0), gt=0, le=2
         ),
         profile_shift=_num(f"{path}.profile_shift", d.get("profile_shift", 0.0), ge=-1, le=1),
-        density=_opt(_num, f"{path}.density", d.get("density"), gt=0, unit="kg/m^3"),
-        mass=_opt(_num, f"{path}.mass", d.get("mass"), gt=0, unit="kg"),
+        density=_opt(_num, f"{path}.density", d.get("density"), ge=DENSITY_RANGE[0],
+                     le=DENSITY_RANGE[1], unit="kg/m^3"),
+        mass=_opt(_num, f"{path}.mass", d.get("mass"), gt=0, le=MAX_INERTIA, unit="kg"),
         polar_inertia=_opt(_num, f"{path}.polar_inertia", d.get("polar_inertia"), gt=0,
-                           unit="kg m^2"),
+                           le=MAX_INERTIA, unit="kg m^2"),
         diametral_inertia=_opt(
-            _num, f"{path}.diametral_inertia", d.get("diametral_inertia"), ge=0, unit="kg m^2"
+            _num, f"{path}.diametral_inertia", d.get("diametral_inertia"), ge=0,
+            le=MAX_INERTIA, unit="kg m^2"
         ),
     )
     if g.module is None and g.base_radius is None:
@@ -436,20 +495,23 @@ def _gear(path, d):
 def _stiffness(path, d):
     d = _table(path, d, MeshStiffness)
     model = _str(f"{path}.model", d.get("model", "sinusoidal"), MESH_STIFFNESS_MODELS)
+    hi = MAX_MESH_STIFFNESS  # no floor: tests decouple meshes with 1e-6 N/m (warned)
     samples = d.get("samples")
     if samples is not None:
         if not isinstance(samples, list | tuple) or len(samples) < 2:
             raise DescriptionError(f"{path}.samples", samples, "a list of >= 2 stiffness values")
         samples = tuple(
-            _num(f"{path}.samples[{i}]", s, gt=0, unit="N/m") for i, s in enumerate(samples)
+            _num(f"{path}.samples[{i}]", s, gt=0, le=hi, unit="N/m")
+            for i, s in enumerate(samples)
         )
     s = MeshStiffness(
         model=model,
-        mean=_opt(_num, f"{path}.mean", d.get("mean"), gt=0, unit="N/m"),
+        mean=_opt(_num, f"{path}.mean", d.get("mean"), gt=0, le=hi, unit="N/m"),
         variation=_num(f"{path}.variation", d.get("variation", 0.0), ge=0, lt=1),
-        low=_opt(_num, f"{path}.low", d.get("low"), gt=0, unit="N/m"),
-        high=_opt(_num, f"{path}.high", d.get("high"), gt=0, unit="N/m"),
-        contact_ratio=_opt(_num, f"{path}.contact_ratio", d.get("contact_ratio"), ge=1),
+        low=_opt(_num, f"{path}.low", d.get("low"), gt=0, le=hi, unit="N/m"),
+        high=_opt(_num, f"{path}.high", d.get("high"), gt=0, le=hi, unit="N/m"),
+        contact_ratio=_opt(_num, f"{path}.contact_ratio", d.get("contact_ratio"), ge=1,
+                           le=10),
         samples=samples,
     )
     if model == "tabulated" and samples is None:
@@ -466,13 +528,14 @@ def _mesh(path, d):
     d = _table(path, d, Mesh)
     _req(path, d, "name", "driver", "driven")
     m = Mesh(
-        name=_str(f"{path}.name", d["name"]),
+        name=_name(f"{path}.name", d["name"]),
         driver=_str(f"{path}.driver", d["driver"]),
         driven=_str(f"{path}.driven", d["driven"]),
         stiffness=_stiffness(f"{path}.stiffness", d.get("stiffness", {})),
-        damping=_opt(_num, f"{path}.damping", d.get("damping"), ge=0, unit="N s/m"),
+        damping=_opt(_num, f"{path}.damping", d.get("damping"), ge=0, le=1e12, unit="N s/m"),
         damping_ratio=_opt(_num, f"{path}.damping_ratio", d.get("damping_ratio"), ge=0, lt=1),
-        backlash=_num(f"{path}.backlash", d.get("backlash", 0.0), ge=0, unit="m"),
+        backlash=_num(f"{path}.backlash", d.get("backlash", 0.0), ge=0, le=MAX_DIAMETER,
+                      unit="m"),
         stiffness_ratio=_num(f"{path}.stiffness_ratio", d.get("stiffness_ratio", 0.0), ge=0,
                              le=1),
         center_angle_deg=_num(f"{path}.center_angle_deg", d.get("center_angle_deg", 0.0),
@@ -488,13 +551,14 @@ def _motor(path, d):
     d = _table(path, d, Motor)
     _req(path, d, "inertia", "shaft")
     return Motor(
-        inertia=_num(f"{path}.inertia", d["inertia"], gt=0, unit="kg m^2"),
+        inertia=_num(f"{path}.inertia", d["inertia"], gt=0, le=MAX_INERTIA, unit="kg m^2"),
         shaft=_str(f"{path}.shaft", d["shaft"]),
-        position=_num(f"{path}.position", d.get("position", 0.0), ge=0, unit="m"),
+        position=_num(f"{path}.position", d.get("position", 0.0), ge=0, le=MAX_LENGTH,
+                      unit="m"),
         coupling_stiffness=_num(f"{path}.coupling_stiffness", d.get("coupling_stiffness", 1e4),
-                                gt=0, unit="N m/rad"),
+                                gt=0, le=1e15, unit="N m/rad"),
         coupling_damping=_num(f"{path}.coupling_damping", d.get("coupling_damping", 0.0), ge=0,
-                              unit="N m s/rad"),
+                              le=1e12, unit="N m s/rad"),
         drive=_str(f"{path}.drive", d.get("drive", "speed"), ("speed", "torque")),
         rotation=_str(f"{path}.rotation", d.get("rotation", "positive"),
                       ("positive", "negative")),
@@ -505,14 +569,15 @@ def _load(path, d):
     d = _table(path, d, Load)
     _req(path, d, "inertia", "shaft", "position")
     return Load(
-        inertia=_num(f"{path}.inertia", d["inertia"], gt=0, unit="kg m^2"),
+        inertia=_num(f"{path}.inertia", d["inertia"], gt=0, le=MAX_INERTIA, unit="kg m^2"),
         shaft=_str(f"{path}.shaft", d["shaft"]),
-        position=_num(f"{path}.position", d["position"], ge=0, unit="m"),
+        position=_num(f"{path}.position", d["position"], ge=0, le=MAX_LENGTH, unit="m"),
         coupling_stiffness=_num(f"{path}.coupling_stiffness", d.get("coupling_stiffness", 1e4),
-                                gt=0, unit="N m/rad"),
+                                gt=0, le=1e15, unit="N m/rad"),
         coupling_damping=_num(f"{path}.coupling_damping", d.get("coupling_damping", 0.0), ge=0,
-                              unit="N m s/rad"),
-        torque=_num(f"{path}.torque", d.get("torque", 0.0), unit="N m"),
+                              le=1e12, unit="N m s/rad"),
+        torque=_num(f"{path}.torque", d.get("torque", 0.0), ge=-MAX_TORQUE, le=MAX_TORQUE,
+                    unit="N m"),
     )
 
 
@@ -530,17 +595,18 @@ def _operating(path, d):
         if len(ts) != len(ss):
             raise DescriptionError(f"{path}.profile.speeds_rpm", ss,
                                    f"as many values as times_s ({len(ts)})")
-        ts = tuple(_num(f"{path}.profile.times_s[{i}]", v, ge=0, unit="s")
+        ts = tuple(_num(f"{path}.profile.times_s[{i}]", v, ge=0, le=MAX_TIME_S, unit="s")
                    for i, v in enumerate(ts))
-        ss = tuple(_num(f"{path}.profile.speeds_rpm[{i}]", v, ge=0, unit="rpm")
-                   for i, v in enumerate(ss))
+        ss = tuple(_num(f"{path}.profile.speeds_rpm[{i}]", v, ge=0, le=MAX_SPEED_RPM,
+                        unit="rpm") for i, v in enumerate(ss))
         for i in range(1, len(ts)):
             if ts[i] <= ts[i - 1]:
                 raise DescriptionError(f"{path}.profile.times_s[{i}]", ts[i],
                                        f"a time > {ts[i - 1]} (strictly increasing)")
         profile = SpeedProfile(ts, ss)
     return Operating(
-        speed_rpm=_num(f"{path}.speed_rpm", d.get("speed_rpm", 1710.0), ge=0, unit="rpm"),
+        speed_rpm=_num(f"{path}.speed_rpm", d.get("speed_rpm", 1710.0), ge=0,
+                       le=MAX_SPEED_RPM, unit="rpm"),
         profile=profile,
     )
 
@@ -590,14 +656,30 @@ def _check_references(gb: Gearbox) -> None:
             raise DescriptionError(f"{path}.position", pos,
                                    f"a position on shaft {shaft_name!r} (0 to {length} m)")
 
+    labels = {}
     for i, b in enumerate(gb.bearings):
         on_shaft(f"bearings[{i}]", b.shaft, b.position)
+        label = b.name or f"bearing{i}"  # the label of its output columns
+        if label in labels:
+            raise DescriptionError(f"bearings[{i}].name", b.name,
+                                   f"a unique bearing name ({label!r} is bearings"
+                                   f"[{labels[label]}]'s{'' if b.name else ' default'})")
+        labels[label] = i
     gears = {}
     for i, g in enumerate(gb.gears):
         on_shaft(f"gears[{i}]", g.shaft, g.position)
         if g.name in gears:
             raise DescriptionError(f"gears[{i}].name", g.name, "a unique gear name")
+        if g.name in RESERVED_GEAR_NAMES:
+            raise DescriptionError(f"gears[{i}].name", g.name,
+                                   "a gear name other than 'motor' and 'load' (reserved)")
         gears[g.name] = g
+    meshes = {}
+    for i, m in enumerate(gb.meshes):
+        if m.name in meshes:
+            raise DescriptionError(f"meshes[{i}].name", m.name,
+                                   f"a unique mesh name (meshes[{meshes[m.name]}] has it)")
+        meshes[m.name] = i
     on_shaft("motor", gb.motor.shaft, gb.motor.position)
     on_shaft("load", gb.load.shaft, gb.load.position)
     used = set()
@@ -626,6 +708,86 @@ def _check_references(gb: Gearbox) -> None:
     from .geometry import drive_order  # local import: geometry depends on this module
 
     drive_order(gb)
+    _check_physics(gb)
+
+
+def _check_physics(gb: Gearbox) -> None:
+    """Refuse what cannot be a gearbox; warn on what is legal but implausible."""
+    from .geometry import contact_ratio, shaft_speed_ratios  # geometry imports this module
+
+    for si, s in enumerate(gb.shafts):
+        on = [(i, b) for i, b in enumerate(gb.bearings) if b.shaft == s.name]
+        for j, (i, b) in enumerate(on):
+            for i2, b2 in on[:j]:
+                if abs(b.position - b2.position) <= 1e-6 * s.length:
+                    raise DescriptionError(
+                        f"bearings[{i}].position", b.position,
+                        f"a position other than that of bearings[{i2}] on shaft {s.name!r} "
+                        "(coincident bearings: give one bearing with the summed stiffness)")
+        if len(on) < 2:
+            raise DescriptionError(
+                f"shafts[{si}]", s.name,
+                f"a shaft held radially by at least two bearings at distinct positions "
+                f"(it has {len(on)}: its tilt or translation would be free)")
+    for i, g in enumerate(gb.gears):
+        path = f"gears[{i}]"
+        m = g.module_value
+        if not 2e-4 <= m <= 0.05:
+            fix = f": did you mean {m / 1000:g} (mm given as m)?" if m > 0.05 else ""
+            _warn(f"{path}.module", m, f"a module far outside the usual 0.0002-0.05 m{fix}")
+        sin2 = math.sin(g.pressure_angle) ** 2
+        z_min = 2 * (g.addendum_coefficient - g.profile_shift) / sin2
+        if g.teeth < z_min:
+            x_min = g.addendum_coefficient - g.teeth * sin2 / 2
+            _warn(f"{path}.teeth", g.teeth,
+                  f"below the undercut limit {math.ceil(z_min)} at {g.pressure_angle_deg:g} deg "
+                  f"and profile shift {g.profile_shift:g} (give profile_shift >= {x_min:.2f}, "
+                  "more teeth or a larger pressure angle)")
+        r_shaft = gb.shaft(g.shaft).diameter / 2
+        if g.pitch_radius <= r_shaft and (g.mass is None or g.polar_inertia is None):
+            # (a warning, not a refusal: pure-geometry studies use such pairs)
+            _warn(f"{path}.teeth", g.teeth,
+                  f"a pitch radius ({g.pitch_radius:g} m) inside the shaft (radius "
+                  f"{r_shaft:g} m): the disc mass and inertia come out <= 0; give mass, "
+                  "polar_inertia and diametral_inertia, or a larger gear")
+    ratio = shaft_speed_ratios(gb)
+    from .derived import mesh_mean_stiffness
+    from .iso6336 import mesh_stiffness_iso
+
+    for i, mesh in enumerate(gb.meshes):
+        path = f"meshes[{i}]"
+        a, b = gb.gear(mesh.driver), gb.gear(mesh.driven)
+        eps = contact_ratio(gb, i)
+        if not eps >= 1.0:
+            raise DescriptionError(
+                f"{path}.driven", mesh.driven,
+                f"a pair with a contact ratio >= 1 (got {eps:.3f} from the teeth, module, "
+                "pressure angle and addenda: the teeth would lose contact)")
+        thickness = math.pi * a.module_value / 2
+        if mesh.backlash >= thickness:
+            fix = f"; did you mean {mesh.backlash / 1000:g} (mm given as m)?" \
+                if mesh.backlash / 1000 < thickness else ""
+            raise DescriptionError(f"{path}.backlash", mesh.backlash,
+                                   f"a backlash below the tooth thickness pi m / 2 = "
+                                   f"{thickness:.3g} m{fix}")
+        if mesh.backlash > 0.2 * a.module_value:
+            _warn(f"{path}.backlash", mesh.backlash,
+                  f"far above the usual 0.02-0.1 x module ({a.module_value:g} m): did you mean "
+                  f"{mesh.backlash / 1000:g} (mm given as m)?")
+        k = mesh_mean_stiffness(gb, i)
+        iso = mesh_stiffness_iso(a.teeth, b.teeth, min(a.face_width, b.face_width), eps,
+                                 a.profile_shift, b.profile_shift, a.pressure_angle_deg)
+        if not iso / 10 <= k <= 10 * iso:
+            _warn(f"{path}.stiffness.mean", k,
+                  f"more than 10x away from the ISO 6336-1 value {iso:.3g} N/m for this pair")
+        # steady tangential load (lossless): the torque the driven shaft passes on to the load
+        torque = abs(gb.load.torque) * float(ratio[gb.load.shaft] / ratio[b.shaft])
+        per_face = torque / b.pitch_radius / min(a.face_width, b.face_width)
+        if per_face > MAX_LOAD_PER_FACE:
+            raise DescriptionError(
+                "load.torque", gb.load.torque,
+                f"a torque the teeth can carry (it loads {mesh.name!r} with {per_face / 1e3:.3g} "
+                f"N/mm of face width; above {MAX_LOAD_PER_FACE / 1e3:g} N/mm no tooth holds)")
 
 
 # --------------------------------------------------------------------------- TOML
@@ -633,17 +795,23 @@ def load_gearbox(path: str | Path) -> Gearbox:
     """Read and check a gearbox description from a TOML file."""
     p = Path(path)
     try:
-        text = p.read_text()
+        data = p.read_bytes()
     except OSError as exc:
         raise DescriptionError("config", str(p), f"a readable file ({exc.strerror})") from None
-    return loads_gearbox(text)
+    try:
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as exc:
+        raise DescriptionError("config", str(p), f"a TOML text file (byte {exc.start} is not "
+                               "UTF-8 text: a binary file?)") from None
+    return loads_gearbox(text, source=str(p))
 
 
-def loads_gearbox(text: str) -> Gearbox:
+def loads_gearbox(text: str, source: str = "TOML text") -> Gearbox:
+    """Parse and check a description from TOML text; ``source`` names it in messages."""
     try:
         d = tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
-        raise DescriptionError("config", "<toml>", f"valid TOML ({exc})") from None
+        raise DescriptionError("config", source, f"valid TOML ({exc})") from None
     return gearbox_from_dict(d)
 
 
