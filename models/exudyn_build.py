@@ -57,7 +57,7 @@ from .geometry import (
     shaft_centres,
     shaft_speed_ratios,
 )
-from .shaft_basis import make_shaft_basis
+from .shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, make_shaft_basis
 
 __all__ = [
     "ExudynGearbox",
@@ -328,8 +328,9 @@ def _merge_terms(terms):
 
 # --------------------------------------------------------------------------- builder
 def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
-                         elements_per_shaft: int = 16, modes_per_plane: int = 3,
-                         basis: str = "modes", mesh_function: str = "python",
+                         elements_per_shaft: int = 16,
+                         modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
+                         basis: str = DEFAULT_BASIS, mesh_function: str = "python",
                          linear_mesh: bool = False, constant_mesh_stiffness: bool = False,
                          drive: str | None = None, speed_rpm: float | None = None,
                          sensor_rate_hz: float = 20000.0, sensors: bool = True,

@@ -6,8 +6,9 @@ Conventions (used by every model in the project):
   at (Y, Z) = (0, 0); a mesh's driven shaft sits at the centre distance (sum of pitch
   radii) from the driver's shaft in the direction ``center_angle_deg`` (from +Y towards +Z).
 * Rotation senses: the motor shaft turns about +x in the sense ``motor.rotation``
-  (positive by default, right-hand rule); every external mesh reverses the sense.  A gear's torsional vibration angle ``theta`` is measured in its own
-  nominal rotation sense, so its physical rotation about +x is ``sense * theta``.
+  (positive by default, right-hand rule); every external mesh reverses the sense.  A
+  gear's torsional vibration angle ``theta`` is measured in its own nominal rotation
+  sense, so its physical rotation about +x is ``sense * theta``.
 * Line of action: with ``e`` the unit vector from driver to driven centre and
   ``t = sense_driver * (x_hat cross e) = sense_driver * (-e_z, e_y)`` the driver's pitch
   point velocity direction, the force on the driven gear acts along

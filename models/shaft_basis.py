@@ -34,6 +34,8 @@ from scipy.optimize import brentq
 
 __all__ = [
     "BASIS_KINDS",
+    "DEFAULT_BASIS",
+    "DEFAULT_MODES_PER_PLANE",
     "free_free_roots",
     "ShaftBasis",
     "make_shaft_basis",
@@ -41,6 +43,13 @@ __all__ = [
 ]
 
 BASIS_KINDS = ("modes", "elastic", "enriched")
+
+#: The default basis of every model built from a description (AMM, Exudyn modal): the
+#: enriched basis with 3 modes per plane is within 0.1 % of the converged natural
+#: frequencies below 3 kHz on the testbed (7.2e-4; 64 DOF), where the paper's 24-DOF size
+#: (``modes`` or ``elastic`` with 3 per plane) is 35 % off above the 9th mode.
+DEFAULT_BASIS = "enriched"
+DEFAULT_MODES_PER_PLANE = 3
 
 
 @cache

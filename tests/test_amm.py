@@ -52,7 +52,7 @@ def test_free_free_shaft_frequencies_match_euler_bernoulli():
     L, d = 1.0, 0.001  # very slender: rotary inertia shifts f by < 2e-5
     gb = single_pair(length=L, diameter=d, bearing_k=1e-6, bearings=(0.0, L), gear_pos=0.5,
                      mesh_k=1e-6, gear_props=_tiny_gears())
-    amm = build_amm(gb, modes_per_plane=6)
+    amm = build_amm(gb, modes_per_plane=6, basis="modes")
     f = np.sort(_bending_frequencies(amm, "a"))[2:]
     s = gb.shaft("a")
     c = math.sqrt(s.youngs_modulus * s.second_moment / (s.density * s.area)) / (2 * np.pi * L**2)
@@ -85,7 +85,7 @@ def test_rigid_shaft_on_bearing_springs_matches_two_dof_closed_form():
     for b in dct["bearings"]:
         b["stiffness_y"] = b["stiffness_z"] = k1 if b["position"] == x1 else k2
     gb = gearbox_from_dict(dct)
-    f = np.sort(_bending_frequencies(build_amm(gb, 3), "a"))[:2]
+    f = np.sort(_bending_frequencies(build_amm(gb, 3, "modes"), "a"))[:2]
     s = gb.shaft("a")
     m = s.density * s.area * L
     jc = m * L**2 / 12 + s.density * s.second_moment * L  # tilt inertia about the centre
@@ -117,12 +117,26 @@ def test_gear_pair_torsional_frequency():
     assert np.min(np.abs(f / expected - 1)) < 1e-4
 
 
-def test_mesh_deflection_follows_rotation_and_translation():
-    # u = rb1 theta1 - rb2 theta2 + l.(d1 - d2): a pure rigid rotation of the train
+def _rigid_translation(amm, shaft, plane):
+    """Ritz coordinates of a rigid unit translation of one shaft in one plane."""
+    basis = amm.bases[shaft]
+    xs = np.linspace(0.0, basis.length, 41)
+    phi = basis.evaluate(xs, 0)
+    a, *_ = np.linalg.lstsq(phi, np.ones_like(xs), rcond=None)
+    assert np.max(np.abs(phi @ a - 1.0)) < 1e-12
+    x = np.zeros(amm.n)
+    x[[amm.index(f"{shaft}.{plane}.{k}") for k in range(basis.n_functions)]] = a
+    return x
+
+
+@pytest.mark.parametrize("basis", ["modes", "enriched"])
+def test_mesh_deflection_follows_rotation_and_translation(basis):
+    # u = rb1 theta1 - rb2 theta2 + l.(d1 - d2)
     gb = testbed()
-    amm = build_amm(gb, 3)
+    amm = build_amm(gb, 3, basis)
     from models.geometry import shaft_speed_ratios
 
+    # a pure rigid rotation of the train: no deflection, no elastic force
     x = np.zeros(amm.n)
     ratio = shaft_speed_ratios(gb)
     for g in gb.gears:
@@ -131,6 +145,26 @@ def test_mesh_deflection_follows_rotation_and_translation():
     x[amm.index("theta.load")] = float(ratio["output"])
     assert np.allclose(amm.W @ x, 0.0, atol=1e-15)
     assert np.allclose(amm.K_mean @ x, 0.0, atol=1e-6 * np.abs(amm.K_mean).max())
+
+    # a rigid translation (dy, dz) of all three shafts together (the housing moving):
+    # the gear centres keep their distances, so no mesh deflects
+    dy, dz = 3e-5, -2e-5
+    x = sum(dy * _rigid_translation(amm, s.name, "y") + dz * _rigid_translation(amm, s.name, "z")
+            for s in gb.shafts)
+    assert np.allclose(amm.W @ x, 0.0, atol=1e-12 * 3e-5)
+
+    # the input shaft alone translated by (dy, dz): stage 1 deflects by l1 . (dy, dz) with
+    # l1 = (-sin a, cos a) (the paper's Eq. 6 for the reverted testbed), stage 2 not at all
+    a = math.radians(15.5)
+    x = dy * _rigid_translation(amm, "input", "y") + dz * _rigid_translation(amm, "input", "z")
+    u = amm.W @ x
+    assert u[0] == pytest.approx(-math.sin(a) * dy + math.cos(a) * dz, rel=1e-12)
+    assert u[1] == pytest.approx(0.0, abs=1e-12 * 3e-5)
+    # and the output shaft alone: stage 2 deflects by -l2 . (dy, dz), l2 = (sin a, cos a)
+    x = dy * _rigid_translation(amm, "output", "y") + dz * _rigid_translation(amm, "output", "z")
+    u = amm.W @ x
+    assert u[0] == pytest.approx(0.0, abs=1e-12 * 3e-5)
+    assert u[1] == pytest.approx(-(math.sin(a) * dy + math.cos(a) * dz), rel=1e-12)
 
 
 def test_elastic_only_basis_overestimates_low_frequencies():
@@ -141,12 +175,33 @@ def test_elastic_only_basis_overestimates_low_frequencies():
 
 
 def test_testbed_dof_count_and_rigid_body_mode():
-    amm = build_amm(testbed(), 3)
+    # the paper's size: 6 torsional + 3 shafts x 2 planes x 3 functions
+    amm = build_amm(testbed(), 3, "modes")
     assert amm.n == 24
     r = amm.natural_frequencies()
     assert r.rigid_body_modes == 1 and len(r.frequencies_hz) == 23
-    fixed = build_amm(testbed(), 3, fix_motor=True)
+    fixed = build_amm(testbed(), 3, "modes", fix_motor=True)
     assert fixed.n == 23 and fixed.natural_frequencies().rigid_body_modes == 0
+    # the default: + 2 static shapes per gear or bearing and plane (3 + 4 + 3 points)
+    default = build_amm(testbed())
+    assert default.n == 24 + 2 * 2 * (3 + 4 + 3)
+    assert default.natural_frequencies().rigid_body_modes == 1
+
+
+def test_default_model_within_0p1_percent_below_3khz():
+    """The default basis against the converged enriched basis (16 modes per plane, whose
+    change from 12 is < 1e-6): every natural frequency below 3 kHz within 0.1 %."""
+    gb = testbed()
+    ref = build_amm(gb, 16, "enriched").natural_frequencies().frequencies_hz
+    ref12 = build_amm(gb, 12, "enriched").natural_frequencies().frequencies_hz
+    n = int(np.sum(ref < 3000.0))
+    assert n >= 20
+    assert np.abs(ref12[:n] / ref[:n] - 1).max() < 1e-6  # the reference is converged
+    f = build_amm(gb).natural_frequencies().frequencies_hz
+    assert np.abs(f[:n] / ref[:n] - 1).max() < 1e-3
+    # negative control: the paper's 24-DOF size misses it by far
+    f24 = build_amm(gb, 3, "modes").natural_frequencies().frequencies_hz
+    assert np.abs(f24[:n] / ref[:n] - 1).max() > 0.1
 
 
 def test_convergence_with_modes_per_plane():
@@ -156,7 +211,8 @@ def test_convergence_with_modes_per_plane():
     ref = build_amm(gb, 20, "enriched").natural_frequencies().frequencies_hz[:12]
     ns = np.array([6, 8, 12, 16, 24, 32])
     errs = np.array(
-        [np.abs(build_amm(gb, int(n)).natural_frequencies().frequencies_hz[:12] / ref - 1)
+        [np.abs(build_amm(gb, int(n), "modes").natural_frequencies().frequencies_hz[:12]
+                / ref - 1)
          for n in ns]
     )
     rate = np.polyfit(np.log(ns), np.log(errs.max(axis=1)), 1)[0]

@@ -35,13 +35,15 @@ def test_config_round_trip_and_modes_json(tmp_path):
     r = cli("modes", "--config", str(path), "--json", "--modes-per-plane", "4")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
-    assert d["model"] == "amm" and d["rigid_body_modes"] == 1 and d["n_dof"] == 30
+    # default enriched basis: 6 torsional + 2 planes x (3 shafts x 4 modes + 2 shapes at
+    # each of the 10 gears and bearings)
+    assert d["model"] == "amm" and d["rigid_body_modes"] == 1 and d["n_dof"] == 6 + 2 * (12 + 20)
     f = np.array(d["frequencies_hz"])
     assert np.all(np.diff(f) > 0) and f[0] > 1.0
 
 
 def test_floquet_json_keys():
-    r = cli("floquet", "--json", "--harmonics", "12")
+    r = cli("floquet", "--json", "--harmonics", "12", "--basis", "modes")
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     for key in ("model", "method", "fundamental_hz", "harmonics", "hill_size", "frequencies_hz",

@@ -1,4 +1,5 @@
-"""Default AMM testbed (24 DOF, fundamental 182.4 Hz): Hill vs monodromy multipliers to 1e-8.
+"""AMM testbed at the paper's size (24 DOF, fundamental 182.4 Hz): Hill vs monodromy
+multipliers to 1e-8.
 
 The two are independent routes: Hill's truncated hyper-eigenproblem (harmonics of K(t)) and
 the DOP853-integrated fundamental matrix over one period (K(t) from the same harmonics).
@@ -15,7 +16,7 @@ from validation.amm import build_amm
 
 @pytest.fixture(scope="module")
 def testbed_system():
-    m = build_amm(testbed(), modes_per_plane=3)
+    m = build_amm(testbed(), modes_per_plane=3, basis="modes")
     return m, m.to_periodic_system()
 
 

@@ -105,11 +105,99 @@ def test_coprime_teeth_fundamental_is_motor_order_fraction():
 
 def test_rotation_senses_and_centres():
     gb = tb()
-    assert rotation_senses(gb) == {"input": 1, "intermediate": -1, "output": 1}
+    # the motor turns negatively about +x; every external mesh reverses the sense
+    assert rotation_senses(gb) == {"input": -1, "intermediate": 1, "output": -1}
     c = shaft_centres(gb)
     # centre distances m (z1 + z2) / 2: 2 mm * 112 / 2 = 112 mm for both stages
     assert math.dist(c["input"], c["intermediate"]) == pytest.approx(0.112, rel=1e-12)
     assert math.dist(c["intermediate"], c["output"]) == pytest.approx(0.112, rel=1e-12)
+    # reverted train: the output shaft is coaxial with the input shaft
+    assert math.dist(c["input"], c["output"]) == pytest.approx(0.0, abs=1e-15)
+
+
+# ------------------------------------------------------------------ paper's Eqs. 6-7
+# u1 = R1 th1 - R2 th2 - sin(a) y1 + cos(a) z1 + sin(a) y2 - cos(a) z2       (Eq. 6)
+# u2 = R3 th3 - R4 th4 + sin(a) y2 + cos(a) z2 - sin(a) y3 - cos(a) z3       (Eq. 7)
+# (y_k, z_k: translation of the gear centre of that mesh on shaft k; R: base radii)
+_PAPER = {
+    "stage1": {"theta.gear1": +1, "theta.gear2": -1, "input.y": -1, "input.z": +1,
+               "intermediate.y": +1, "intermediate.z": -1},
+    "stage2": {"theta.gear3": +1, "theta.gear4": -1, "intermediate.y": +1,
+               "intermediate.z": +1, "output.y": -1, "output.z": -1},
+}
+
+
+def _mesh_coefficients(gb):
+    """The 12 coefficients of u1, u2 read off the AMM mesh vectors W (u = W x).
+
+    Torsion: the entry of theta.<gear>.  Translation: the deflection caused by a rigid unit
+    translation of the whole shaft in y or z (built from the Ritz basis by least squares
+    on a grid of points and checked to be rigid); only one gear of each mesh sits on the
+    shaft, so this is the coefficient of that gear centre's translation.
+    """
+    import numpy as np
+
+    from validation.amm import build_amm
+
+    amm = build_amm(gb, modes_per_plane=3, basis="modes")
+    out = {}
+    for i, name in enumerate(amm.mesh_names):
+        co = {}
+        for dof in _PAPER[name]:
+            if dof.startswith("theta."):
+                co[dof] = amm.W[i, amm.index(dof)]
+                continue
+            shaft, plane = dof.split(".")
+            basis = amm.bases[shaft]
+            xs = np.linspace(0.0, basis.length, 41)
+            phi = basis.evaluate(xs, 0)
+            a, *_ = np.linalg.lstsq(phi, np.ones_like(xs), rcond=None)
+            assert np.max(np.abs(phi @ a - 1.0)) < 1e-12  # an exact rigid translation
+            q = np.zeros(amm.n)
+            q[[amm.index(f"{shaft}.{plane}.{k}") for k in range(basis.n_functions)]] = a
+            co[dof] = float(amm.W[i] @ q)
+        out[name] = co
+    return out
+
+
+def _departures_from_paper(gb):
+    """Coefficients whose sign or magnitude differs from Eqs. 6-7 (empty: all 12 agree)."""
+    alpha = math.radians(15.5)
+    bad = []
+    for mesh, co in _mesh_coefficients(gb).items():
+        for dof, value in co.items():
+            sign = _PAPER[mesh][dof]
+            if dof.startswith("theta."):
+                mag = gb.gear(dof.split(".")[1]).base_radius_value
+            else:
+                mag = math.sin(alpha) if dof.endswith(".y") else math.cos(alpha)
+            if abs(value - sign * mag) > 1e-12 * max(mag, 1.0):
+                bad.append((mesh, dof, value, sign * mag))
+    return bad
+
+
+def test_testbed_reproduces_paper_eqs_6_7_coefficient_by_coefficient():
+    assert _departures_from_paper(tb()) == []
+
+
+@pytest.mark.parametrize(
+    "changes",
+    [
+        # the former inline layout (both centre angles 0, motor positive)
+        {"meshes[0].center_angle_deg": 0.0, "motor.rotation": "positive"},
+        # the reverted train's mirror image (motor turning the other way)
+        {"motor.rotation": "positive"},
+        # the inline layout with the negative motor sense
+        {"meshes[0].center_angle_deg": 0.0},
+    ],
+)
+def test_other_layouts_depart_from_paper_eqs_6_7(changes):
+    from models import with_value
+
+    gb = tb()
+    for path, value in changes.items():
+        gb = with_value(gb, path, value)
+    assert len(_departures_from_paper(gb)) >= 2
 
 
 def test_line_of_action_is_unit_at_pressure_angle():

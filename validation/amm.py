@@ -40,7 +40,13 @@ from models.geometry import (
     mesh_orders,
     shaft_speed_ratios,
 )
-from models.shaft_basis import BASIS_KINDS, ShaftBasis, make_shaft_basis
+from models.shaft_basis import (
+    BASIS_KINDS,
+    DEFAULT_BASIS,
+    DEFAULT_MODES_PER_PLANE,
+    ShaftBasis,
+    make_shaft_basis,
+)
 
 __all__ = ["AMMModel", "build_amm", "ModalResult"]
 
@@ -220,8 +226,8 @@ class AMMModel:
 
 def build_amm(
     gb: Gearbox,
-    modes_per_plane: int = 3,
-    basis: str = "modes",
+    modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
+    basis: str = DEFAULT_BASIS,
     fix_motor: bool = False,
     speed_rpm: float | None = None,
     lump_shaft_inertia: bool = True,

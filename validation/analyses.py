@@ -12,6 +12,7 @@ from pathlib import Path
 import numpy as np
 
 from models.description import Gearbox
+from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
 
 __all__ = [
     "MODELS",
@@ -33,8 +34,8 @@ def _check_model(model: str) -> str:
     return model
 
 
-def periodic_system(gb: Gearbox, model: str = "amm", modes_per_plane: int = 3,
-                    basis: str = "modes", elements_per_shaft: int = 16,
+def periodic_system(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
+                    basis: str = DEFAULT_BASIS, elements_per_shaft: int = 16,
                     fix_motor: bool = False, n_samples: int = 64):
     """The linear time-periodic system (in contact, mean operating speed) of a model.
 
@@ -54,8 +55,8 @@ def periodic_system(gb: Gearbox, model: str = "amm", modes_per_plane: int = 3,
                                   **opts)
 
 
-def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = 3,
-               basis: str = "modes", elements_per_shaft: int = 16) -> dict:
+def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
+               basis: str = DEFAULT_BASIS, elements_per_shaft: int = 16) -> dict:
     """Natural frequencies at mean mesh stiffness (JSON keys of DESIGN ``modes``)."""
     _check_model(model)
     if model == "amm":
@@ -85,7 +86,7 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = 3,
 
 
 def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonics=None,
-                 modes_per_plane: int = 3, basis: str = "modes",
+                 modes_per_plane: int = DEFAULT_MODES_PER_PLANE, basis: str = DEFAULT_BASIS,
                  elements_per_shaft: int = 16, tol: float = 1e-8) -> dict:
     """Floquet exponents of the linear periodic model (JSON keys of DESIGN ``floquet``).
 
@@ -145,8 +146,8 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
 
 
 def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
-                  sample_rate_hz: float = 20000.0, modes_per_plane: int = 3,
-                  basis: str = "modes", elements_per_shaft: int = 16,
+                  sample_rate_hz: float = 20000.0, modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
+                  basis: str = DEFAULT_BASIS, elements_per_shaft: int = 16,
                   profile: bool = False) -> dict:
     """Time response: gear angular velocities (rad/s, vibration part), gear-centre
     translations (m), mesh deflections (m) and bearing forces (N) on a uniform grid."""

@@ -15,6 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
+from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+
 from .analyses import MODELS
 
 __all__ = ["main", "build_parser"]
@@ -229,12 +231,14 @@ def build_parser() -> argparse.ArgumentParser:
         if model:
             sp.add_argument("--model", choices=MODELS, default="amm")
             sp.add_argument("--modes-per-plane", type=_positive_int("--modes-per-plane"),
-                            default=3, metavar="N",
-                            help="assumed/modal functions per shaft and plane (default 3)")
-            sp.add_argument("--basis", choices=("modes", "elastic", "enriched"),
-                            default="modes",
-                            help="Ritz basis: rigid+elastic free-free modes (default), the "
-                            "paper's elastic-only, or enriched with static shapes")
+                            default=DEFAULT_MODES_PER_PLANE, metavar="N",
+                            help="assumed/modal functions per shaft and plane before "
+                            f"enrichment (default {DEFAULT_MODES_PER_PLANE})")
+            sp.add_argument("--basis", choices=BASIS_KINDS, default=DEFAULT_BASIS,
+                            help="Ritz basis: free-free modes enriched with static shapes at "
+                            "gears and bearings (default, 0.1 %% below 3 kHz), rigid+elastic "
+                            "free-free modes, or the paper's elastic-only modes (with "
+                            "--modes-per-plane 3 these two are the paper's 24-DOF size)")
             sp.add_argument("--elements-per-shaft", type=_positive_int("--elements-per-shaft"),
                             default=16, metavar="N", help="beam elements per shaft (exudyn-beam)")
 
