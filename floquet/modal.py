@@ -39,7 +39,7 @@ from velocity rows: each Fourier term ``exp(s t)`` is multiplied by ``s^d``).
 from __future__ import annotations
 
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from types import MappingProxyType
 
 import numpy as np
@@ -362,29 +362,37 @@ class FloquetModes:
         h = self.harmonics
         lam = self.exponents
         good = np.isfinite(lam)
-        QB = np.einsum("jki,im->jkm", self.left, Bs)  # (nh, q, m_in)
+        lam_g = np.where(good, lam, 0.0)
+        static = replace(outputs, derivative=np.zeros_like(outputs.derivative))
+        ch, Cp = static.apply(np.where(good, self.right, 0.0), h, 0.0, w)  # (nc, p, q)
+        QB = np.einsum("jki,im->jkm", np.where(good[None, :, None], self.left, 0.0), Bs)
         out = np.zeros((Om.size, len(orders), outputs.p, B.shape[1]), dtype=complex)
-        nh = h.size
-        for a, Omega in enumerate(Om):
-            den = 1j * (Omega + w * h)[:, None] - lam[None, :]  # (nh, q)
-            beta = np.where(good[None, :, None], QB / den[:, :, None], 0.0)  # (nh_m, q, m)
-            # state harmonic l + m of p_k(t) (harmonic l) times beta (harmonic m)
-            Y = np.zeros((2 * nh - 1, 2 * n, B.shape[1]), dtype=complex)
-            for mi in range(nh):
-                Y[mi:mi + nh] += np.einsum("lik,km->lim", np.where(good, self.right, 0.0),
-                                           beta[mi])
-            hs = np.arange(2 * h[0], 2 * h[-1] + 1)
-            oh, Yo = outputs.apply(Y, hs, 1j * Omega, w)
-            if self.R.size:
-                # rigid body: x = R R^T B u / (-Omega^2), v = i Omega x (no harmonics)
-                xr = self.R @ (self.R.T @ B) / (-(Omega ** 2)) if Omega != 0 else np.full(
-                    (n, B.shape[1]), np.nan)
-                Yr = np.concatenate([xr, 1j * Omega * xr])[None]
-                ohr, Yro = outputs.apply(Yr, np.array([0]), 1j * Omega, w)
-                Yo[ohr[0] - oh[0]:ohr[-1] - oh[0] + 1] += Yro
+        with np.errstate(divide="ignore", invalid="ignore"):
+            D = [np.where(good, 1.0 / (1j * (Om[:, None] + w * m) - lam_g[None, :]), 0.0)
+                 for m in h]
+        for b, o in enumerate(orders):
+            acc = np.zeros((Om.size, outputs.p, B.shape[1]), dtype=complex)
+            for mi, m in enumerate(h):
+                c = o - int(m) - int(ch[0])
+                if 0 <= c < ch.size:
+                    acc += np.einsum("pk,fk,km->fpm", Cp[c], D[mi], QB[mi])
+            out[:, b] = acc
+        if self.R.size:
+            # rigid body: x = R R^T B u / (-Omega^2), v = i Omega x (constant coefficients)
+            RRB = self.R @ (self.R.T @ B)
+            with np.errstate(divide="ignore", invalid="ignore"):
+                a_x, a_v = -1.0 / Om ** 2, -1j / Om
             for b, o in enumerate(orders):
-                if oh[0] <= o <= oh[-1]:
-                    out[a, b] = Yo[o - oh[0]]
+                Co = static.rows.get(o)
+                if Co is None:
+                    continue
+                Co = np.asarray(Co)
+                out[:, b] += (a_x[:, None, None] * (Co[:, :n] @ RRB)[None]
+                              + a_v[:, None, None] * (Co[:, n:] @ RRB)[None])
+        d = outputs.derivative
+        if np.any(d):
+            for b, o in enumerate(orders):
+                out[:, b] *= (1j * (Om[:, None, None] + w * o)) ** d[None, :, None]
         return out
 
 
