@@ -45,7 +45,9 @@ from .exudyn_mesh import (
     add_symbolic_mesh,
     add_symbolic_meshes,
     python_mesh_function,
+    python_mesh_jacobian,
     python_meshes_function,
+    python_meshes_jacobian,
 )
 from .exudyn_shafts import add_beam_shaft
 from .geometry import (
@@ -62,6 +64,7 @@ from .shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, make_shaft_basi
 __all__ = [
     "ExudynGearbox",
     "build_exudyn_gearbox",
+    "default_simulation_settings",
     "exudyn_natural_frequencies",
     "exudyn_periodic_system",
     "simulate_exudyn",
@@ -335,7 +338,10 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                          drive: str | None = None, speed_rpm: float | None = None,
                          sensor_rate_hz: float = 20000.0, sensors: bool = True,
                          shear_correction: float | None = None,
-                         combine_python_meshes: bool = True) -> ExudynGearbox:
+                         combine_python_meshes: bool = True,
+                         analytic_jacobian: bool = True,
+                         graphics: bool = True,
+                         quantity_sensors: bool = True) -> ExudynGearbox:
     """Add a gearbox to an Exudyn ``MainSystem``.
 
     Parameters
@@ -377,6 +383,17 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
         Python mesh function: one element (and one Python call per residual) for all
         meshes (default; ``mesh_objects`` then lists that element once per mesh), or one
         element per mesh.
+    analytic_jacobian : bool
+        Give the mesh elements their analytic ``jacobianUserFunction``
+        (:mod:`models.exudyn_mesh`); otherwise Exudyn differentiates them numerically.
+    graphics : bool
+        Graphics data for gears (discs at the pitch radius) and bearings
+        (:func:`models.exudyn_outputs.add_graphics`); nothing is rendered.
+    quantity_sensors : bool
+        With ``sensors``: also the ``SensorUserFunction`` sensors ``mesh_deflection``,
+        ``mesh_force`` and ``bearing_force`` (:func:`models.exudyn_outputs.
+        add_quantity_sensors`) for ``mbs.PlotSensor``; three Python calls per stored sample
+        (measured ~50 us each, about the cost of the whole modal floor route at 20 kHz).
 
     Returns
     -------
@@ -458,7 +475,8 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
         elif mesh_function == "python":
             obj = mbs.AddObject(eii.ObjectGenericODE2(
                 nodeNumbers=nodes, massMatrix=np.zeros((o, o)),
-                forceUserFunction=python_mesh_function(w, law)))
+                forceUserFunction=python_mesh_function(w, law),
+                jacobianUserFunction=python_mesh_jacobian(w, law) if analytic_jacobian else 0))
         elif combine_symbolic_meshes:
             ref = np.concatenate([h.info["node_reference"].get(n, np.zeros(sizes[n]))
                                   for n in nodes])
@@ -491,13 +509,16 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                 W[i, offs[n] + c] += wt
         obj = mbs.AddObject(eii.ObjectGenericODE2(
             nodeNumbers=nodes, massMatrix=np.zeros((o, o)),
-            forceUserFunction=python_meshes_function(W, h.mesh_laws)))
+            forceUserFunction=python_meshes_function(W, h.mesh_laws),
+            jacobianUserFunction=(python_meshes_jacobian(W, h.mesh_laws)
+                                  if analytic_jacobian else 0)))
         h.mesh_objects = [obj] * len(gb.meshes)
         h.info["python_mesh_element"] = obj
     if symbolic_meshes:
         res = add_symbolic_meshes(mbs, [m[:3] for m in symbolic_meshes], h.mesh_laws,
                                   [m[4] for m in symbolic_meshes],
-                                  [m[3] for m in symbolic_meshes])
+                                  [m[3] for m in symbolic_meshes],
+                                  analytic_jacobian=analytic_jacobian)
         h.mesh_objects = [res["object"]] * len(gb.meshes)
         h.info["symbolic_meshes"] = res
 
@@ -510,6 +531,14 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                     nodeNumber=node, storeInternal=True, outputVariableType=var,
                     writeToFile=False))
         h.info["sensor_period"] = period
+        if quantity_sensors:
+            from .exudyn_outputs import add_quantity_sensors
+
+            add_quantity_sensors(h)
+    if graphics:
+        from .exudyn_outputs import add_graphics
+
+        add_graphics(h)
     return h
 
 
@@ -775,11 +804,88 @@ def exudyn_periodic_system(gearbox: Gearbox, model: str = "modal", n_samples: in
     return (system, h, samples) if return_handle else system
 
 
+def default_simulation_settings(duration: float = 0.05, step: float | None = None,
+                                sample_rate_hz: float = 20000.0,
+                                newton_absolute_tolerance: float = 1e-4,
+                                newton_relative_tolerance: float = 1e-8):
+    """The ``exudyn.SimulationSettings`` that :func:`simulate_exudyn` uses by default.
+
+    Fixed step (default a quarter of the output period), generalized-alpha with spectral
+    radius 0.9, modified Newton with the tolerances explained in :func:`simulate_exudyn`,
+    sensors stored every ``1 / sample_rate_hz``, no solution file.  Change what you need and
+    pass it as ``simulation_settings``.
+
+    Returns
+    -------
+    exudyn.SimulationSettings
+    """
+    import exudyn as exu
+
+    sim = exu.SimulationSettings()
+    _set_time_grid(sim, duration, step, sample_rate_hz)
+    sim.timeIntegration.verboseMode = 0
+    sim.solution.file.write = False
+    sim.timeIntegration.newton.useModifiedNewton = True
+    sim.timeIntegration.newton.absoluteTolerance = float(newton_absolute_tolerance)
+    sim.timeIntegration.newton.relativeTolerance = float(newton_relative_tolerance)
+    sim.timeIntegration.generalizedAlpha.spectralRadius = 0.9
+    return sim
+
+
+def _set_time_grid(sim, duration, step, sample_rate_hz):
+    h_step = (0.25 / sample_rate_hz) if step is None else float(step)
+    sim.timeIntegration.endTime = float(duration)
+    sim.timeIntegration.numberOfSteps = max(1, int(round(duration / h_step)))
+    sim.solution.sensors.writePeriod = 1.0 / sample_rate_hz
+
+
+class _AllocationCheck:
+    """Exudyn's "large amount of memory allocations" check, raised for one solve.
+
+    After each ``SolveDynamic`` Exudyn (``exudyn.solver.CheckSolverInfoStatistics``) counts
+    the vectors and matrices allocated during the solve and warns when there are more than
+    ``exudyn.solver.solverCheckMemoryAllocationsThreshold`` (1e5) and at least one per Newton
+    iteration.  A Python user function allocates by design: every call converts ``q`` and
+    ``q_t`` to numpy arrays and its returned array into an Exudyn vector, and so does each
+    ``SensorUserFunction`` sample.  A 0.1 s run of the Python mesh route (8000 steps,
+    ~2.5 Newton iterations each) passes the threshold although the count per call is
+    constant (no leak).  The threshold is raised for the duration of the solve only and
+    the count per Newton iteration is reported instead (``allocations_per_iteration``).
+    """
+
+    def __enter__(self):
+        import exudyn as exu
+        import exudyn.solver as exs
+
+        self._exs = exs
+        self._old = exs.solverCheckMemoryAllocationsThreshold
+        exs.solverCheckMemoryAllocationsThreshold = float("inf")
+        try:
+            self._start = np.array(exu.special.InfoStat(False), float)
+        except (AttributeError, RuntimeError, TypeError):
+            self._start = None
+        return self
+
+    def count(self) -> float:
+        """Vectors/arrays/matrices allocated since entering (NaN if Exudyn cannot tell)."""
+        import exudyn as exu
+
+        if self._start is None:
+            return float("nan")
+        stat = np.array(exu.special.InfoStat(False), float) - self._start
+        return float(max(stat[0], stat[2], stat[4]))
+
+    def __exit__(self, *exc):
+        self._exs.solverCheckMemoryAllocationsThreshold = self._old
+        return False
+
+
 def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.05,
                     step: float | None = None, sample_rate_hz: float = 20000.0,
                     mesh_function: str = "python", solver: str = "GeneralizedAlpha",
                     static_start: bool = True, newton_absolute_tolerance: float = 1e-4,
-                    newton_relative_tolerance: float = 1e-8, **build_options) -> dict:
+                    newton_relative_tolerance: float = 1e-8, simulation_settings=None,
+                    return_handle: bool = False, **build_options) -> dict:
     """Time response of an Exudyn gearbox model on a uniform time grid.
 
     Parameters
@@ -813,6 +919,16 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         modified Newton (Jacobian kept from the start) a time-varying or backlash mesh
         converges linearly, ~3 orders of magnitude per iteration on the testbed at a
         10 us step: 1e-8 takes ~3.5 iterations per step, 1e-5 ~2.3.
+    simulation_settings : exudyn.SimulationSettings, optional
+        Solver settings to use instead of :func:`default_simulation_settings` (then the two
+        Newton tolerances above are ignored).  Its ``timeIntegration.endTime``,
+        ``numberOfSteps`` and ``solution.sensors.writePeriod`` are set from ``duration``,
+        ``step`` and ``sample_rate_hz``; everything else is the caller's.
+    return_handle : bool
+        Put the :class:`ExudynGearbox` handle (its ``mbs`` with the stored sensors, e.g. for
+        ``mbs.PlotSensor(h.sensors["mesh_force"])``; the system container is kept in
+        ``handle.info["system_container"]``) in the result under ``"handle"``.  The
+        quantity sensors are built only then (unless ``quantity_sensors`` is given).
     **build_options
         Passed to :func:`build_exudyn_gearbox`.
 
@@ -820,39 +936,60 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     -------
     dict
         :meth:`ExudynGearbox.outputs` plus ``wall_time_s``, ``realtime_factor`` (simulated
-        seconds per wall second), ``model``, ``mesh_function``.
+        seconds per wall second), ``model``, ``mesh_function``, ``n_ode2``, ``newton``
+        (``iterations``, ``steps``, ``iterations_per_step``, ``jacobian_updates``,
+        ``rejected_modified_newton``, ``allocations_per_iteration``) and, with
+        ``return_handle``, ``handle``.
     """
     import exudyn as exu
 
     shafts = model.removeprefix("exudyn-")
     SC, mbs = _new_system()
+    # the quantity sensors repeat what outputs() computes afterwards: only for the handle
+    build_options.setdefault("quantity_sensors", bool(return_handle))
     h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function=mesh_function,
                              sensor_rate_hz=sample_rate_hz, **build_options)
+    h.info["system_container"] = SC
     mbs.Assemble()
     if static_start:
         h.set_initial_state(static_initial_state(h))
-    sim = exu.SimulationSettings()
-    h_step = (0.25 / sample_rate_hz) if step is None else float(step)
-    sim.timeIntegration.endTime = float(duration)
-    sim.timeIntegration.numberOfSteps = int(round(duration / h_step))
-    sim.timeIntegration.verboseMode = 0
-    sim.solution.file.write = False
-    sim.solution.sensors.writePeriod = 1.0 / sample_rate_hz
-    sim.timeIntegration.newton.useModifiedNewton = True
-    sim.timeIntegration.newton.absoluteTolerance = float(newton_absolute_tolerance)
-    sim.timeIntegration.newton.relativeTolerance = float(newton_relative_tolerance)
-    sim.timeIntegration.generalizedAlpha.spectralRadius = 0.9
-    t0 = time.perf_counter()
-    mbs.SolveDynamic(sim, solverType=getattr(exu.DynamicSolverType, solver))
-    wall = time.perf_counter() - t0
+    if simulation_settings is None:
+        sim = default_simulation_settings(duration, step, sample_rate_hz,
+                                          newton_absolute_tolerance,
+                                          newton_relative_tolerance)
+    else:
+        sim = simulation_settings
+        _set_time_grid(sim, duration, step, sample_rate_hz)
+    with _AllocationCheck() as alloc:
+        t0 = time.perf_counter()
+        mbs.SolveDynamic(sim, solverType=getattr(exu.DynamicSolverType, solver))
+        wall = time.perf_counter() - t0
+        n_alloc = alloc.count()
     out = h.outputs()
     for key in ("gear_angular_velocity", "mesh_deflection"):
         for v in out[key].values():
             if not np.all(np.isfinite(v)):
                 raise FloatingPointError("Exudyn simulation diverged (non-finite output)")
     out.update(wall_time_s=wall, realtime_factor=duration / wall, model=f"exudyn-{shafts}",
-               mesh_function=mesh_function, n_ode2=int(mbs.systemData.ODE2Size()))
+               mesh_function=mesh_function, n_ode2=int(mbs.systemData.ODE2Size()),
+               newton=_newton_statistics(mbs, n_alloc))
+    if return_handle:
+        out["handle"] = h
     return out
+
+
+def _newton_statistics(mbs, n_alloc: float) -> dict:
+    """Newton counters of the last implicit solve (empty for explicit solvers)."""
+    s = mbs.sys.get("dynamicSolver")
+    it = getattr(s, "it", None)
+    if it is None or not hasattr(it, "newtonStepsCount"):
+        return {}
+    steps = max(int(it.currentStepIndex) - 1, 1)
+    n = int(it.newtonStepsCount)
+    return {"iterations": n, "steps": steps, "iterations_per_step": n / steps,
+            "jacobian_updates": int(it.newtonJacobiCount),
+            "rejected_modified_newton": int(it.rejectedModifiedNewtonSteps),
+            "allocations_per_iteration": n_alloc / max(n, 1)}
 
 
 def static_initial_state(handle: ExudynGearbox, time: float = 0.0,

@@ -9,7 +9,8 @@ force is ``-w F`` with the mesh force (Eq. 12)
 
 and the mesh phase ``p(t)`` in cycles (``order * motor angle / 2 pi``).
 
-Two implementations:
+Two implementations, each with an analytic ``jacobianUserFunction``
+(``w w^T (fODE2 dF/du + fODE2_t dF/du')``, exact on each backlash branch):
 
 * :func:`python_mesh_function` / :func:`python_meshes_function` -- a Python
   ``forceUserFunction`` for one mesh or for all meshes in one element (any stiffness
@@ -36,6 +37,9 @@ from .mesh_stiffness import scalar_function
 __all__ = [
     "python_mesh_function",
     "python_meshes_function",
+    "python_mesh_jacobian",
+    "python_meshes_jacobian",
+    "deflection_jacobian",
     "symbolic_mesh_function",
     "add_symbolic_mesh",
     "add_symbolic_meshes",
@@ -94,6 +98,17 @@ class MeshLaw:
             return k * (u + (1.0 - lam) * uc) + self.c * ud
         return lam * (k * u + self.c * ud)
 
+    def derivatives(self, t: float, u: float, ud: float) -> tuple[float, float]:
+        """Partial derivatives of :meth:`force`: (dF/du in N/m, dF/du' in N s/m).
+
+        Exact on each backlash branch (the law is piecewise linear in u and u'); at a
+        branch boundary the branch that :meth:`force` uses is taken.
+        """
+        k = self.k(t)
+        if self.linear or u > self.uc or u < -self.uc:
+            return k, self.c
+        return self.lam * k, self.lam * self.c
+
 
 def python_mesh_function(weights, law: MeshLaw):
     """Python ``forceUserFunction(mbs, t, itemNumber, q, q_t)`` of a mesh GenericODE2.
@@ -148,6 +163,68 @@ def python_meshes_function(weights, laws):
         return minus_wt @ [f(t, float(a), float(b)) for f, a, b in zip(forces, u, ud, strict=True)]
 
     return meshes_force
+
+
+def python_mesh_jacobian(weights, law: MeshLaw):
+    """Analytic ``jacobianUserFunction`` of the mesh element of :func:`python_mesh_function`.
+
+    Exudyn's signature ``(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t)``; it returns the
+    derivative of the element's left-hand side ``+w F`` (the user force ``-w F`` is on the
+    right-hand side), ``w w^T (fODE2 dF/du + fODE2_t dF/du')``, dense
+    (n_coordinates, n_coordinates).
+    """
+    return python_meshes_jacobian(np.asarray(weights, float)[None, :], [law])
+
+
+def python_meshes_jacobian(weights, laws):
+    """Analytic ``jacobianUserFunction`` of the element of :func:`python_meshes_function`.
+
+    Parameters
+    ----------
+    weights : array_like, shape (n_mesh, n_coordinates)
+    laws : sequence of MeshLaw
+
+    Returns
+    -------
+    callable
+        ``(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t)`` ->
+        ``W^T diag(fODE2 dF_i/du_i + fODE2_t dF_i/du_i') W``, ndarray
+        (n_coordinates, n_coordinates): the derivative of the left-hand side ``+W^T F``.
+    """
+    W = np.asarray(weights, float)
+    wt = W.T.copy()
+    derivs = [law.derivatives for law in laws]
+
+    def meshes_jacobian(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        g = []
+        for d, a, b in zip(derivs, W @ q, W @ q_t, strict=True):
+            ku, cu = d(t, float(a), float(b))
+            g.append(fODE2 * ku + fODE2_t * cu)
+        return (wt * g) @ W
+
+    return meshes_jacobian
+
+
+def deflection_jacobian(laws):
+    """Analytic ``jacobianUserFunction`` of the symbolic element on the auxiliary node.
+
+    The auxiliary coordinates are the mesh deflections themselves and the element returns
+    ``[-F_1, ..., -F_m]``, so its left-hand-side derivative is
+    ``diag(fODE2 dF_i/du_i + fODE2_t dF_i/du_i')``.  A Python function: Exudyn 1.13.6 cannot
+    record a symbolic function that returns a matrix (``SetUserFunctionFromDict`` with
+    ``returnType`` ``"NumpyMatrix"`` raises "Matrix returnType not implemented"); it is
+    called only when the Newton Jacobian is updated, not per iteration.
+    """
+    derivs = [law.derivatives for law in laws]
+
+    def aux_jacobian(mbs, t, itemNumber, q, q_t, fODE2, fODE2_t):
+        g = []
+        for d, a, b in zip(derivs, q, q_t, strict=True):
+            ku, cu = d(t, float(a), float(b))
+            g.append(fODE2 * ku + fODE2_t * cu)
+        return np.diag(g)
+
+    return aux_jacobian
 
 
 def symbolic_mesh_function(mbs, item, law: MeshLaw, mesh_frequency_hz: float,
@@ -289,7 +366,8 @@ def _symbolic_force(esym, law: MeshLaw, u, ud, t, mesh_frequency_hz: float, vari
     return esym.IfThenElse(u > uc, f_pos, esym.IfThenElse(u < -uc, f_neg, f_in))
 
 
-def add_symbolic_meshes(mbs, meshes, laws, mesh_frequencies_hz, variations):
+def add_symbolic_meshes(mbs, meshes, laws, mesh_frequencies_hz, variations,
+                        analytic_jacobian: bool = True):
     """All meshes as one C++ force function on an auxiliary node of mesh deflections.
 
     Mesh i spans nodes with weights ``w_i`` (its deflection ``u_i = w_i . q``).  A
@@ -310,6 +388,9 @@ def add_symbolic_meshes(mbs, meshes, laws, mesh_frequencies_hz, variations):
     laws : sequence of MeshLaw
     mesh_frequencies_hz, variations : sequence of float
         Per mesh, see :func:`symbolic_mesh_function`.
+    analytic_jacobian : bool
+        Give the element the analytic Jacobian of :func:`deflection_jacobian` (otherwise
+        Exudyn differentiates the C++ function numerically).
 
     Returns
     -------
@@ -360,6 +441,8 @@ def add_symbolic_meshes(mbs, meshes, laws, mesh_frequencies_hz, variations):
     uf = esym.UserFunction()
     uf.SetUserFunctionFromDict(mbs, fn, "forceUserFunction", obj, "None")
     mbs.SetObjectParameter(obj, "forceUserFunction", uf)
+    if analytic_jacobian:
+        mbs.SetObjectParameter(obj, "jacobianUserFunction", deflection_jacobian(laws))
     keep = mbs.variables.setdefault("_symbolic_keep_alive", [])
     keep.append((t, item_number, q, q_t, ret, fn, uf))
     return {"node": aux, "object": obj, "spans": spans, "constraints": cons, "function": uf}

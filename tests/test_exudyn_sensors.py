@@ -1,0 +1,177 @@
+"""Exudyn-native outputs (models.exudyn_outputs) and the simulate_exudyn hook.
+
+* the ``bearing_force`` sensor equals Exudyn's own force output of each bearing's
+  ``CartesianSpringDamper`` (beam shafts; independent of the project's output rows), to
+  round-off;
+* ``mesh_deflection`` / ``mesh_force`` sensors equal the post-processed outputs (same equations
+  read at the same instants: 1e-9);
+* ``mbs.PlotSensor`` writes a figure with the Agg backend (no screen);
+* gear discs at the pitch radius, one bearing ring per bearing;
+* ``simulate_exudyn`` takes a ``SimulationSettings`` and returns the handle on request;
+* Exudyn's "large amount of memory allocations" check is raised only during its own solve.
+"""
+
+import numpy as np
+import pytest
+
+pytest.importorskip("exudyn")
+
+from models.exudyn_build import (  # noqa: E402
+    default_simulation_settings,
+    simulate_exudyn,
+)
+from models.testbed import testbed  # noqa: E402
+
+
+@pytest.fixture(scope="module")
+def gb():
+    return testbed()
+
+
+@pytest.fixture(scope="module")
+def beam_run(gb):
+    import exudyn as exu
+    import exudyn.itemInterface as eii  # noqa: N813
+
+    # the project's run (quantity sensors on), and the same system built again with
+    # Exudyn's own force sensors on the bearings' spring-dampers (added before solving)
+    r = simulate_exudyn(gb, "beam", duration=0.002, elements_per_shaft=4, return_handle=True)
+    h = r["handle"]
+    mbs = h.mbs
+    springs = [i for i in range(mbs.systemData.NumberOfObjects())
+               if mbs.GetObject(i)["objectType"] == "ConnectorCartesianSpringDamper"]
+    assert len(springs) == len(gb.bearings)
+    SC = exu.SystemContainer()
+    mbs2 = SC.AddSystem()
+    from models.exudyn_build import build_exudyn_gearbox, static_initial_state
+
+    h2 = build_exudyn_gearbox(mbs2, gb, shafts="beam", elements_per_shaft=4)
+    native = [mbs2.AddSensor(eii.SensorObject(objectNumber=i, storeInternal=True,
+                                              writeToFile=False,
+                                              outputVariableType=exu.OutputVariableType.Force))
+              for i in springs]
+    mbs2.Assemble()
+    h2.set_initial_state(static_initial_state(h2))
+    sim = default_simulation_settings(duration=0.002)
+    mbs2.SolveDynamic(sim)
+    return r, h, h2, native
+
+
+def test_bearing_force_sensor_equals_exudyn_connector_force(gb, beam_run):
+    _, _, h2, native = beam_run
+    mbs = h2.mbs
+    fb = mbs.GetSensorStoredData(h2.sensors["bearing_force"])
+    scale = np.abs(fb[:, 1:]).max()
+    for i, s in enumerate(native):
+        f = mbs.GetSensorStoredData(s)
+        np.testing.assert_allclose(fb[:, 0], f[:, 0])
+        # Exudyn's connector force (x, y, z) on marker 1 (the shaft node); y, z transmitted
+        np.testing.assert_allclose(fb[:, 1 + 2 * i], f[:, 2], rtol=0, atol=1e-9 * scale)
+        np.testing.assert_allclose(fb[:, 2 + 2 * i], f[:, 3], rtol=0, atol=1e-9 * scale)
+    # negative control: the bearings are not interchangeable (their forces differ)
+    assert np.abs(fb[:, 1] - fb[:, 3]).max() > 1e-3 * scale
+
+
+def test_mesh_sensors_equal_outputs(gb, beam_run):
+    r, h, _, _ = beam_run
+    mbs = h.mbs
+    for name, key in (("mesh_deflection", "mesh_deflection"), ("mesh_force", "mesh_force")):
+        d = mbs.GetSensorStoredData(h.sensors[name])
+        np.testing.assert_allclose(d[:, 0], r["t"])
+        for j, m in enumerate(h.info["sensor_labels"][name]):
+            ref = r[key][m]
+            np.testing.assert_allclose(d[:, 1 + j], ref, rtol=1e-9,
+                                       atol=1e-9 * np.abs(ref).max())
+    # in contact: force = k(t) (u - u_c) with lambda = 0 (Eq. 10), k within its variation
+    u = mbs.GetSensorStoredData(h.sensors["mesh_deflection"])[:, 1]
+    f = mbs.GetSensorStoredData(h.sensors["mesh_force"])[:, 1]
+    law = h.mesh_laws[0]
+    k = f / (u - law.uc)
+    assert np.all(np.abs(k / law.k_mean - 1) <= gb.meshes[0].stiffness.variation + 0.05)
+
+
+def test_plot_sensor_writes_figure_without_screen(beam_run, tmp_path):
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from models.exudyn_outputs import plot_quantity
+
+    _, h, _, _ = beam_run
+    out = tmp_path / "mesh_force.png"
+    plot_quantity(h, "mesh_force", str(out), closeAll=True)
+    assert out.stat().st_size > 10_000
+    assert plt.gca().get_ylabel() == "mesh force (N)"
+    plt.close("all")
+    with pytest.raises(KeyError, match="mesh_torque"):
+        plot_quantity(h, "mesh_torque")
+
+
+def test_graphics_discs_at_pitch_radius(gb, beam_run):
+    _, h, _, _ = beam_run
+    mbs = h.mbs
+    radii = []
+    for i in range(mbs.systemData.NumberOfObjects()):
+        o = mbs.GetObject(i)
+        if o["objectType"] == "RigidBody":
+            gd = mbs.GetObjectParameter(i, "VgraphicsData")
+            assert len(gd) == 1
+            p = np.asarray(gd[0]["points"]).reshape(-1, 3)
+            radii.append(np.hypot(p[:, 1], p[:, 2]).max())
+    expected = sorted(g.pitch_radius for g in gb.gears)
+    # Exudyn stores graphics points in single precision (eps 6e-8)
+    np.testing.assert_allclose(sorted(radii), expected, rtol=2e-7)
+    # bearing rings on the ground (Exudyn merges them into one triangle list): each bearing
+    # has points at its axial position on a ring 1.8 shaft radii around its shaft centre
+    from models.geometry import shaft_centres
+
+    ground = h.info["graphics_ground"]
+    p = np.vstack([np.asarray(g["points"]).reshape(-1, 3)
+                   for g in mbs.GetObjectParameter(ground, "VgraphicsData")])
+    centres = shaft_centres(gb)
+    for b in gb.bearings:
+        w = 0.5 * next(s.diameter for s in gb.shafts if s.name == b.shaft)
+        yz = np.asarray(centres[b.shaft])
+        r = np.hypot(p[:, 1] - yz[0], p[:, 2] - yz[1])
+        near = np.abs(p[:, 0] - b.position) <= 0.5 * w + 1e-6  # (coaxial shafts share x)
+        assert np.any(near & (np.abs(r - 1.8 * w) <= 1e-6)), b.name
+        assert np.any(near & (np.abs(r - 1.05 * w) <= 1e-6)), b.name
+
+
+def test_simulation_settings_and_handle(gb):
+    sim = default_simulation_settings()
+    sim.timeIntegration.generalizedAlpha.spectralRadius = 0.6
+    sim.timeIntegration.newton.relativeTolerance = 1e-6
+    r = simulate_exudyn(gb, "modal", duration=0.001, simulation_settings=sim,
+                        return_handle=True)
+    h = r["handle"]
+    used = h.mbs.sys["simulationSettings"]
+    assert used.timeIntegration.generalizedAlpha.spectralRadius == 0.6
+    assert used.timeIntegration.endTime == 0.001
+    assert used.timeIntegration.numberOfSteps == 80
+    assert r["newton"]["steps"] == 80
+    assert set(h.sensors) >= {"mesh_deflection", "mesh_force", "bearing_force"}
+    # old callers: no handle, no quantity sensors (they cost a Python call per sample)
+    r0 = simulate_exudyn(gb, "modal", duration=0.001)
+    assert "handle" not in r0
+    np.testing.assert_allclose(r0["t"], r["t"])
+
+
+def test_allocation_warning_raised_only_inside(gb, capsys):
+    import exudyn.solver as exs
+
+    old = exs.solverCheckMemoryAllocationsThreshold
+    try:
+        exs.solverCheckMemoryAllocationsThreshold = 10  # would warn on any Python mesh run
+        r = simulate_exudyn(gb, "modal", duration=0.002, return_handle=True)
+        assert "memory allocations" not in capsys.readouterr().out
+        assert exs.solverCheckMemoryAllocationsThreshold == 10
+        # negative control: the same system solved by Exudyn directly prints the warning
+        h = r["handle"]
+        h.mbs.SolveDynamic(h.mbs.sys["simulationSettings"])
+        assert "memory allocations" in capsys.readouterr().out
+    finally:
+        exs.solverCheckMemoryAllocationsThreshold = old
+    # a constant count per Newton iteration (per user-function call), not a leak
+    assert 0 < r["newton"]["allocations_per_iteration"] < 20
