@@ -82,8 +82,10 @@ def test_grid_expansion_order_and_hashes_stable():
     assert {c.hash for c in other} == {c.hash for c in cases}
 
     # an option given at its default value: the same cases
+    from models.shaft_basis import DEFAULT_BASIS
+
     explicit = loads_sweep(MODES_2X2.replace("modes_per_plane = 3",
-                                             'modes_per_plane = 3\nbasis = "modes"'))
+                                             f'modes_per_plane = 3\nbasis = "{DEFAULT_BASIS}"'))
     assert [c.hash for c in explicit.cases()] == [c.hash for c in cases]
 
     # another option or base value: other hashes
@@ -173,7 +175,8 @@ def test_modes_sweep_1_vs_2_workers_identical_and_rerun_untouched(tmp_path):
 
 
 def test_failing_case_recorded_others_go_on_retry(tmp_path):
-    # speed 0 is a valid description but the Floquet analysis has no period: it raises
+    # speed 0 is a valid description but the Floquet analysis has no period: refused
+    # (RequestError, was a ZeroDivisionError) as a failed case of its own
     f = _write(tmp_path, """
     [sweep]
     analysis = "floquet"
@@ -186,14 +189,14 @@ def test_failing_case_recorded_others_go_on_retry(tmp_path):
     assert (r.n_cases, r.n_done, r.n_failed) == (2, 2, 1)
     bad, good = r.cases
     assert bad.status == "failed" and good.status == "ok"
-    assert "ZeroDivisionError" in bad.error
+    assert "RequestError" in bad.error and "operating.speed_rpm = 0.0" in bad.error
     rec = json.loads(bad.path.read_text())
     assert rec["status"] == "failed" and "result" not in rec
-    assert rec["error"]["type"] == "ZeroDivisionError"
+    assert rec["error"]["type"] == "RequestError"
     assert "Traceback" in rec["error"]["traceback"]
     assert "FAILED" in r.summary_text() and "--retry-failed" in r.summary_text()
     rows = (out / "summary.csv").read_text().splitlines()
-    assert len(rows) == 3 and any(",failed," in x and "ZeroDivisionError" in x for x in rows)
+    assert len(rows) == 3 and any(",failed," in x and "RequestError" in x for x in rows)
 
     before = _snapshot(out / "cases")
     r2 = run_sweep(f, out, workers=1)  # failed case kept, not retried

@@ -19,6 +19,18 @@ Executors: ``workers=1`` runs in this process (easy debugging); more workers use
 that workers do not oversubscribe the cores); ``scheduler=ADDRESS`` submits the same task
 function to a Dask distributed cluster (the ``distributed`` extra; the workers need this
 package installed).
+
+Faults: a case whose own run raises is recorded as failed, with its error.  A worker
+process that dies (killed, crashed, out of memory) breaks a local pool: the cases it had
+not finished never ran, so they are not failures; the pool is restarted and they go on.
+The cases that may have been running when it broke run again alone, so a case that kills
+its worker once more is failed by itself and no other case is charged.  After
+:data:`MAX_POOL_RESTARTS` breaks the rest is left not run (a rerun computes it).  A Dask
+sweep whose cluster has had no worker for ``dask_timeout_s`` stops with
+:class:`SweepAborted`, the finished cases kept.  A result file that does not hold a
+complete record of its case (hash, analysis, model, a result or an error) does not count
+as finished.  Grids above ``max_cases`` (:data:`MAX_CASES`) are refused before anything
+is expanded or written.
 """
 
 from __future__ import annotations
@@ -39,6 +51,7 @@ from pathlib import Path
 from .io import write_json_atomic, write_text_atomic
 from .sweepfile import (
     Case,
+    SweepAborted,
     SweepError,
     SweepSpec,
     gearbox_for,
@@ -48,6 +61,10 @@ from .sweepfile import (
 )
 
 __all__ = [
+    "SweepAborted",
+    "MAX_CASES",
+    "MAX_POOL_RESTARTS",
+    "DASK_TIMEOUT_S",
     "CaseOutcome",
     "SweepResult",
     "run_sweep",
@@ -59,6 +76,9 @@ __all__ = [
     "N_FREQUENCY_COLUMNS",
 ]
 
+MAX_CASES = 10_000  # larger grids need max_cases= / --max-cases
+MAX_POOL_RESTARTS = 10  # pool breaks tolerated before the rest is left not run
+DASK_TIMEOUT_S = 60.0  # a Dask cluster without workers this long aborts the sweep
 N_FREQUENCY_COLUMNS = 6  # f1..fN columns of the summary (lowest distinct frequencies)
 SUMMARY_INTERVAL_S = 1.0  # summary.csv is rewritten at most this often (and at the end)
 _THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
@@ -117,6 +137,8 @@ class SweepResult:
     cases: tuple
     executor: str = "in-process"
     name: str = "sweep"
+    n_not_run: int = 0
+    pool_restarts: int = 0
 
     @property
     def n_ok(self) -> int:
@@ -126,7 +148,8 @@ class SweepResult:
         """A few lines for the terminal: counts, time, where the files are, failures."""
         lines = [
             f"sweep {self.name!r}: {self.n_cases} case(s), {self.n_done} computed, "
-            f"{self.n_skipped} already done, {self.n_failed} failed; "
+            f"{self.n_skipped} already done, {self.n_failed} failed"
+            f"{f', {self.n_not_run} not run' if self.n_not_run else ''}; "
             f"{self.wall_time_s:.1f} s on {self.executor}",
             f"  results: {self.out / 'cases'}/  summary: {self.out / 'summary.csv'}",
         ]
@@ -138,6 +161,12 @@ class SweepResult:
             lines.append(f"  ... and {len(failed) - 10} more failed case(s)")
         if failed:
             lines.append("  failed cases are kept; rerun with --retry-failed to recompute them")
+        if self.pool_restarts:
+            lines.append(f"  the worker pool broke {self.pool_restarts} time(s) (a worker "
+                         "process died) and was restarted")
+        if self.n_not_run:
+            lines.append(f"  {self.n_not_run} case(s) not run (no result, not failed): rerun "
+                         "the sweep to compute them")
         return "\n".join(lines)
 
 
@@ -199,10 +228,12 @@ def run_case(task: dict) -> dict:
     message and traceback are returned with ``status = "failed"``.
     """
     from .analyses import run_analysis
+    from .limits import check_request
 
     t0 = time.perf_counter()
     try:
         gb = gearbox_for(task)
+        check_request(gb, task["analysis"], dict(task["options"], model=task["model"]))
         non_finite: list[str] = []
         result = jsonable(run_analysis(gb, task["analysis"],
                                        dict(task["options"], model=task["model"])),
@@ -307,12 +338,21 @@ def _summary_csv(spec: SweepSpec, records: list[tuple[Case, dict]]) -> str:
 
 
 # ----------------------------------------------------------------------------- files
-def _read_record(path: Path) -> dict | None:
+def _read_record(path: Path, case: Case | None = None) -> dict | None:
+    """The record in a case file, or None when it is missing or not a complete record
+    (of ``case``): such a file does not count as finished and is recomputed."""
     try:
         rec = json.loads(path.read_text())
     except (OSError, ValueError):
         return None
     if not isinstance(rec, dict) or rec.get("status") not in ("ok", "failed"):
+        return None
+    if rec["status"] == "ok" and not (isinstance(rec.get("result"), dict) and rec["result"]):
+        return None
+    if rec["status"] == "failed" and not isinstance(rec.get("error"), dict):
+        return None
+    if case is not None and (rec.get("hash") != case.hash or rec.get("analysis") != case.analysis
+                             or rec.get("model") != case.model):
         return None
     return rec
 
@@ -365,23 +405,68 @@ def _iter_in_process(todo):
         yield case, run_case(task)
 
 
-def _iter_pool(todo, workers):
+def _iter_pool(todo, workers, fn=None, max_restarts: int = MAX_POOL_RESTARTS,
+               stats: dict | None = None):
+    """Yield ``(case, outcome)`` from a local process pool, surviving dead workers.
+
+    A worker that dies breaks the pool: its unfinished cases never ran and are not
+    failures.  The pool is restarted; the cases that may have been running (the first
+    ``workers + 1`` unfinished in submission order: the running ones and the one queued
+    ahead) run alone next, so a case that kills its worker again is failed by itself.
+    After ``max_restarts`` breaks the remaining cases are not yielded (not run).
+    ``stats`` receives ``restarts`` and ``not_run``.
+    """
+    fn = run_case if fn is None else fn
+    stats = {} if stats is None else stats
+    stats.update(restarts=0, not_run=0)
+    queue = list(todo)
+    suspects: set[str] = set()
+    while queue:
+        alone = [item for item in queue if item[0].hash in suspects]
+        batch = alone[:1] if alone else queue
+        done: set[str] = set()
+        broke = yield from _pool_round(batch, 1 if alone else min(workers, len(batch)), fn,
+                                       done)
+        queue = [item for item in queue if item[0].hash not in done]
+        if alone:
+            case = batch[0][0]
+            suspects.discard(case.hash)
+            if broke and case.hash not in done:  # died again, alone: its own failure
+                queue = [item for item in queue if item[0].hash != case.hash]
+                yield case, _lost(RuntimeError("worker process died"),
+                                  "its worker process died while running this case alone "
+                                  "(killed, crashed or out of memory)")
+        elif broke:
+            stats["restarts"] += 1
+            unfinished = [item[0].hash for item in batch if item[0].hash not in done]
+            suspects.update(unfinished[: min(workers, len(batch)) + 1])
+            if stats["restarts"] > max_restarts:
+                stats["not_run"] = len(queue)
+                return
+
+
+def _pool_round(batch, workers, fn, done):
+    """One pool's life: yields the finished cases (adding their hashes to ``done``);
+    returns True when the pool broke (a worker died)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
     ctx = multiprocessing.get_context("spawn")
+    broke = False
     with _single_threaded_blas_env():
         ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
                                  initializer=_worker_init, initargs=(os.getpid(),))
         try:
-            futures = {ex.submit(run_case, task): case for case, task in todo}
+            futures = {ex.submit(fn, task): case for case, task in batch}
             for fut in as_completed(futures):
                 case = futures[fut]
                 try:
                     outcome = fut.result()
-                except BrokenProcessPool as exc:
-                    outcome = _lost(exc, "a worker process died (killed or crashed)")
+                except BrokenProcessPool:  # never ran to the end: not a failure of its own
+                    broke = True
+                    continue
+                done.add(case.hash)
                 yield case, outcome
         except BaseException:  # interrupted (or closed early): do not wait for the workers
             # (the running cases have no result file yet; a rerun computes them)
@@ -392,6 +477,7 @@ def _iter_pool(todo, workers):
                     proc.terminate()
             raise
         ex.shutdown(wait=True)
+    return broke
 
 
 def _watch_parent(parent_pid: int, interval_s: float = 0.5) -> None:
@@ -433,10 +519,12 @@ def _dask_client(scheduler):
     return client, True, address
 
 
-def _iter_dask(todo, client):
+def _iter_dask(todo, client, timeout_s: float = DASK_TIMEOUT_S, poll_s: float = 1.0):
+    """Yield ``(case, outcome)`` from a Dask cluster; raise :class:`SweepAborted` when the
+    cluster has had no worker for ``timeout_s`` (the finished cases are already yielded)."""
     import uuid
 
-    from distributed import as_completed
+    from distributed import wait
 
     run = uuid.uuid4().hex[:8]  # fresh keys: a reused client may still know old ones
     futures = {}
@@ -444,14 +532,35 @@ def _iter_dask(todo, client):
         fut = client.submit(run_case, task, key=f"gearbox-floquet-case-{case.hash}-{run}",
                             pure=False, retries=0)
         futures[fut] = case
+    pending = set(futures)
+    n_done = 0
+    no_workers_since = None
     try:
-        for fut in as_completed(list(futures)):
-            case = futures[fut]
+        while pending:
             try:
-                outcome = fut.result()
-            except Exception as exc:  # worker lost, task killed: recorded as failed
-                outcome = _lost(exc, "the Dask task failed")
-            yield case, outcome
+                done, pending = wait(pending, timeout=poll_s, return_when="FIRST_COMPLETED")
+            except Exception as exc:  # distributed's TimeoutError (its class varies)
+                if "Timeout" not in type(exc).__name__:
+                    raise
+                done = set()
+            for fut in done:
+                case = futures[fut]
+                try:
+                    outcome = fut.result()
+                except Exception as exc:  # task killed with its workers: recorded as failed
+                    outcome = _lost(exc, "the Dask task failed")
+                n_done += 1
+                yield case, outcome
+            if not pending:
+                break
+            if client.nthreads():
+                no_workers_since = None
+            elif no_workers_since is None:
+                no_workers_since = time.monotonic()
+            elif time.monotonic() - no_workers_since > timeout_s:
+                raise SweepAborted(
+                    f"scheduler: no Dask worker for {timeout_s:g} s; {len(pending)} case(s) "
+                    f"not run, {n_done} finished in this run kept (rerun to compute the rest)")
     finally:
         client.cancel(list(futures))
 
@@ -469,7 +578,8 @@ def _as_spec(spec_or_path) -> SweepSpec:
 
 def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
               retry_failed: bool = False, progress: bool | None = None,
-              pool: bool = False) -> SweepResult:
+              pool: bool = False, max_cases: int | None = None,
+              dask_timeout_s: float = DASK_TIMEOUT_S) -> SweepResult:
     """Run a sweep; write ``out/sweep.json``, ``out/cases/<hash>.json``, ``out/summary.csv``.
 
     Parameters
@@ -490,6 +600,11 @@ def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
         Progress bar on stderr; default: only when stderr is a terminal.
     pool : bool
         Use the process pool even for one worker (default: ``workers=1`` runs in-process).
+    max_cases : int, optional
+        Largest grid run (default :data:`MAX_CASES`); larger ones are refused before
+        their cases are expanded.
+    dask_timeout_s : float
+        Abort a Dask sweep whose cluster has had no worker this long (s).
 
     Returns
     -------
@@ -499,24 +614,32 @@ def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
     ------
     SweepError
         A malformed sweep (before anything is written), or an unusable scheduler.
+    SweepAborted
+        The Dask cluster lost all its workers (finished cases are kept).
     """
     t0 = time.perf_counter()
     spec = _as_spec(spec_or_path)
     if workers is not None and (isinstance(workers, bool) or not isinstance(workers, int)
                                 or workers < 1):
         raise SweepError(f"workers = {workers!r}: expected an integer >= 1")
+    limit = MAX_CASES if max_cases is None else max_cases
+    if spec.n_cases > limit:  # counted, not expanded
+        sizes = " x ".join(str(len(v)) for _, v in spec.grid)
+        raise SweepError(f"grid: {spec.n_cases} cases ({sizes}): expected at most {limit} "
+                         f"(--max-cases {spec.n_cases} runs them)")
     cases = spec.cases()
     client, own_client, address = (None, False, "") if scheduler is None \
         else _dask_client(scheduler)  # an unusable scheduler fails before any writing
     try:
         return _run(spec, cases, Path(out), workers, client, address, retry_failed,
-                    progress, pool, t0)
+                    progress, pool, t0, dask_timeout_s)
     finally:
         if own_client:
             client.close()
 
 
-def _run(spec, cases, out, workers, client, address, retry_failed, progress, pool, t0):
+def _run(spec, cases, out, workers, client, address, retry_failed, progress, pool, t0,
+         dask_timeout_s=DASK_TIMEOUT_S):
     cases_dir = out / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
     with _lock(out):
@@ -530,7 +653,7 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         records: dict[str, dict] = {}
         todo = []
         for case in cases:
-            rec = _read_record(cases_dir / f"{case.hash}.json")
+            rec = _read_record(cases_dir / f"{case.hash}.json", case)
             if rec is not None and (rec["status"] == "ok" or not retry_failed):
                 records[case.hash] = rec
             else:
@@ -547,18 +670,19 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
 
         n_workers = (os.cpu_count() or 1) if workers is None else workers
         n_workers = max(1, min(n_workers, len(todo)))
+        pool_stats: dict = {}
         if not todo:
             executor = "nothing to compute"
             stream = iter(())
         elif client is not None:
             executor = f"dask({address})"
-            stream = _iter_dask(todo, client)
+            stream = _iter_dask(todo, client, timeout_s=dask_timeout_s)
         elif workers == 1 and not pool:  # asked for: in-process (debugging)
             executor = "in-process"
             stream = _iter_in_process(todo)
         else:
             executor = f"processes({n_workers})"
-            stream = _iter_pool(todo, n_workers)
+            stream = _iter_pool(todo, n_workers, stats=pool_stats)
 
         from tqdm import tqdm
 
@@ -609,14 +733,18 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         cases=tuple(outcomes),
         executor=executor,
         name=spec.name,
+        n_not_run=pool_stats.get("not_run", 0),
+        pool_restarts=pool_stats.get("restarts", 0),
     )
 
 
 def run_sweep_file(path, out, workers: int | None = None, scheduler=None,
-                   retry_failed: bool = False, quiet: bool = False) -> SweepResult:
+                   retry_failed: bool = False, quiet: bool = False,
+                   max_cases: int | None = None) -> SweepResult:
     """The CLI entry: :func:`run_sweep` on a sweep file (progress bar unless ``quiet``)."""
     return run_sweep(load_sweep(path), out, workers=workers, scheduler=scheduler,
-                     retry_failed=retry_failed, progress=False if quiet else None)
+                     retry_failed=retry_failed, progress=False if quiet else None,
+                     max_cases=max_cases)
 
 
 # ----------------------------------------------------------------------------- bench

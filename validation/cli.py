@@ -1,16 +1,24 @@
 """Command line: ``gearbox-floquet COMMAND [options]`` (see DESIGN, "Command line").
 
 Every command defaults to the embedded testbed.  Bad input exits with status 2 and one
-line ``gearbox-floquet: error: <field path> = <value>: expected ...``, never a traceback.
+line ``gearbox-floquet: error: <field path> = <value>: expected ...``, never a traceback:
+every error type the code raises on purpose (bad descriptions and options, requests too
+large for the machine, estimated before allocating, diverging simulations, failed solvers,
+file-system errors, naming the file) is turned into that line; anything else is a bug and
+says so in one line (exit 1; ``GEARBOX_FLOQUET_DEBUG=1`` shows the traceback).  Implausible
+but legal input prints ``gearbox-floquet: warning: ...`` lines and goes on.  A closed
+output pipe (``| head``) ends the command quietly.  ``docs/reliability.md`` has the table.
 """
 
 from __future__ import annotations
 
 import argparse
+import errno
 import json
 import math
 import os
 import sys
+import warnings
 from pathlib import Path
 
 import numpy as np
@@ -71,11 +79,36 @@ def _json_default(o):
     raise TypeError(type(o))
 
 
+def _json_text(data: dict) -> str:
+    """Valid JSON: NaN and infinities become null, their places listed under
+    ``non_finite`` with the reason (a NaN is a value that was not determined)."""
+    from .batch import jsonable
+
+    places: list[str] = []
+    out = jsonable(data, where="", non_finite=places)
+    if places:
+        out["non_finite"] = [p.lstrip(".") for p in places]
+        out["non_finite_note"] = ("null: a value that was not determined (NaN) or is "
+                                  "infinite; JSON has no NaN")
+    return json.dumps(out, indent=2, allow_nan=False)
+
+
 def _emit(data: dict, as_json: bool, text: str) -> None:
     if as_json:
-        print(json.dumps(data, indent=2, default=_json_default))
+        print(_json_text(data))
     else:
         print(text)
+
+
+def _check_request(gb, analysis: str, args, **options) -> None:
+    """Refuse a request too large for this machine before anything is allocated."""
+    from .limits import check_request
+
+    opts = {"model": getattr(args, "model", "amm"),
+            "modes_per_plane": getattr(args, "modes_per_plane", None),
+            "basis": getattr(args, "basis", None),
+            "elements_per_shaft": getattr(args, "elements_per_shaft", None), **options}
+    check_request(gb, analysis, {k: v for k, v in opts.items() if v is not None})
 
 
 # ----------------------------------------------------------------------------- commands
@@ -83,11 +116,21 @@ def cmd_config(args) -> int:
     from models import dumps_gearbox
     from models.testbed import testbed_toml
 
+    if args.out is not None:
+        out = Path(args.out)
+        if not args.out.strip():
+            raise CLIError(f"--out = {args.out!r}: expected a file name (leave --out out to "
+                           "print to the terminal)")
+        if out.is_dir():
+            raise CLIError(f"--out = {args.out!r}: expected a file name, not a folder")
+        if out.exists() and not args.force:
+            raise CLIError(f"--out = {args.out!r}: expected a new file (it exists; --force "
+                           "overwrites it)")
     if args.config is not None:
         text = dumps_gearbox(_gearbox(args))
     else:
         text = testbed_toml()
-    if args.out:
+    if args.out is not None:
         from .io import write_text_atomic
 
         write_text_atomic(Path(args.out), text)
@@ -144,6 +187,7 @@ def cmd_modes(args) -> int:
     from .analyses import modes_data
 
     gb = _gearbox(args)
+    _check_request(gb, "modes", args)
     d = modes_data(gb, args.model, args.modes_per_plane, args.basis, args.elements_per_shaft)
     f = np.asarray(d["frequencies_hz"])
     show = f[: args.count] if args.count else f
@@ -158,6 +202,7 @@ def cmd_floquet(args) -> int:
     from .analyses import floquet_data
 
     gb = _gearbox(args)
+    _check_request(gb, "floquet", args, harmonics=args.harmonics)
     d = floquet_data(gb, model=args.model, method=args.method, harmonics=args.harmonics,
                      modes_per_plane=args.modes_per_plane, basis=args.basis,
                      elements_per_shaft=args.elements_per_shaft)
@@ -178,12 +223,26 @@ def cmd_floquet(args) -> int:
 def cmd_simulate(args) -> int:
     from .analyses import simulate_to_dir
 
+    from .io import atomic_folder, write_text_atomic
+
     gb = _gearbox(args)
-    out = simulate_to_dir(gb, model=args.model, duration=args.duration, out=args.out,
-                          modes_per_plane=args.modes_per_plane, basis=args.basis,
-                          elements_per_shaft=args.elements_per_shaft)
-    print(out)
+    _check_request(gb, "simulate", args, duration=args.duration)
+    final = Path(args.out)
+    # a folder this command wrote (marker) or holding only its files may be replaced
+    ours = (final / SIMULATE_MARKER).is_file()
+    replaceable = tuple(p.name for p in final.iterdir()) if ours else SIMULATE_FILES
+    with atomic_folder(final, replaceable=replaceable) as tmp:  # old or new, never mixed
+        line = simulate_to_dir(gb, model=args.model, duration=args.duration, out=tmp,
+                               modes_per_plane=args.modes_per_plane, basis=args.basis,
+                               elements_per_shaft=args.elements_per_shaft)
+        write_text_atomic(tmp / SIMULATE_MARKER, "written by gearbox-floquet simulate\n")
+    print(line.replace(str(tmp), str(final)))
     return 0
+
+
+SIMULATE_MARKER = ".gearbox-floquet-simulate"
+SIMULATE_FILES = ("timeseries.csv", "spectra.csv", "summary.json", "spectra.png",
+                  SIMULATE_MARKER)
 
 
 def cmd_validate(args) -> int:
@@ -198,11 +257,17 @@ def cmd_validate(args) -> int:
 def cmd_sweep(args) -> int:
     from .batch import run_sweep_file
 
-    res = run_sweep_file(args.sweep, out=Path(args.out), workers=args.workers,
-                         scheduler=args.scheduler, retry_failed=args.retry_failed,
-                         quiet=args.quiet)
+    from .batch import SweepAborted
+
+    try:
+        res = run_sweep_file(args.sweep, out=Path(args.out), workers=args.workers,
+                             scheduler=args.scheduler, retry_failed=args.retry_failed,
+                             quiet=args.quiet, max_cases=args.max_cases)
+    except SweepAborted as exc:  # finished cases are kept; a rerun computes the rest
+        print(f"gearbox-floquet: error: {exc}", file=sys.stderr)
+        return 1
     print(res.summary_text())
-    return 0 if res.n_failed == 0 else 1
+    return 0 if res.n_failed == 0 and res.n_not_run == 0 else 1
 
 
 def cmd_bench(args) -> int:
@@ -244,7 +309,8 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("config", help="write the default description as TOML")
     common(sp)
-    sp.add_argument("--out", metavar="FILE")
+    sp.add_argument("--out", metavar="FILE", help="write to FILE (default: print)")
+    sp.add_argument("--force", action="store_true", help="overwrite an existing FILE")
     sp.set_defaults(func=cmd_config)
 
     sp = sub.add_parser("info", help="speeds, mesh frequencies, fundamental, contact ratios")
@@ -295,6 +361,8 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--retry-failed", action="store_true",
                     help="recompute the cases recorded as failed")
     sp.add_argument("--quiet", action="store_true", help="no progress bar")
+    sp.add_argument("--max-cases", type=_positive_int("--max-cases"), default=None,
+                    metavar="N", help="run grids of more than 10000 cases (default limit)")
     sp.set_defaults(func=cmd_sweep)
 
     sp = sub.add_parser("bench", help="performance figures measured side by side")
@@ -304,20 +372,77 @@ def build_parser() -> argparse.ArgumentParser:
     return p
 
 
+def _error_line(exc: BaseException) -> str:
+    """One line for an error raised on purpose; file-system errors name the file."""
+    if isinstance(exc, OSError) and exc.strerror:
+        name = f"{exc.filename!s}: " if exc.filename else ""
+        if exc.errno == errno.ENOSPC:
+            return f"{name}no space left on the device (nothing half-written is kept)"
+        if exc.errno == errno.EEXIST:
+            return f"{name}{'exists' if exc.strerror == 'File exists' else exc.strerror}"
+        return f"{name}{exc.strerror}"
+    if isinstance(exc, MemoryError):
+        return (f"out of memory ({str(exc).splitlines()[0] if str(exc) else 'MemoryError'}): "
+                "ask for fewer harmonics, modes, samples or a shorter duration")
+    import numpy.linalg
+
+    text = str(exc).splitlines()[0] if str(exc) else ""
+    if isinstance(exc, numpy.linalg.LinAlgError):
+        return (f"linear algebra failed ({text}): the model is singular or badly "
+                "conditioned; check stiffnesses, masses and supports")
+    if isinstance(exc, ArithmeticError | NotImplementedError):
+        return f"{type(exc).__name__}: {text}" if text else type(exc).__name__
+    return text or type(exc).__name__
+
+
+def _show_warning(message, category, filename, lineno, file=None, line=None):
+    from models.description import DescriptionWarning
+
+    text = str(message).splitlines()[0] if str(message) else category.__name__
+    label = "warning" if issubclass(category, DescriptionWarning) else \
+        f"warning ({category.__name__})"
+    print(f"gearbox-floquet: {label}: {text}", file=sys.stderr)
+
+
+def _pipe_closed() -> int:
+    # the reader (e.g. `| head`) has gone: end quietly; stdout to devnull so that the
+    # interpreter's final flush does not complain either
+    try:
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+    except (OSError, ValueError, AttributeError):
+        pass
+    return 0
+
+
 def main(argv=None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
-    try:
-        return args.func(args)
-    except (ValueError, OSError) as exc:
-        if os.environ.get("GEARBOX_FLOQUET_DEBUG"):
-            raise
-        msg = str(exc).splitlines()[0] if str(exc) else type(exc).__name__
-        print(f"gearbox-floquet: error: {msg}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print("gearbox-floquet: interrupted", file=sys.stderr)
-        return 130
+    debug = bool(os.environ.get("GEARBOX_FLOQUET_DEBUG"))
+    with warnings.catch_warnings():
+        warnings.simplefilter("default")
+        warnings.showwarning = _show_warning
+        try:
+            code = args.func(args)
+            sys.stdout.flush()
+            return code
+        except BrokenPipeError:
+            return _pipe_closed()
+        except KeyboardInterrupt:
+            print("gearbox-floquet: interrupted", file=sys.stderr)
+            return 130
+        except (ValueError, OSError, ArithmeticError, MemoryError, RuntimeError) as exc:
+            # bad input, requests too large, diverged or failed solvers, file errors
+            if debug:
+                raise
+            print(f"gearbox-floquet: error: {_error_line(exc)}", file=sys.stderr)
+            return 2
+        except Exception as exc:  # a bug: still one line, and say so
+            if debug:
+                raise
+            print(f"gearbox-floquet: internal error (a bug; GEARBOX_FLOQUET_DEBUG=1 shows the "
+                  f"traceback): {type(exc).__name__}: {_error_line(exc)}", file=sys.stderr)
+            return 1
 
 
 if __name__ == "__main__":

@@ -41,6 +41,7 @@ from models.description import DescriptionError, gearbox_from_dict, gearbox_to_d
 
 __all__ = [
     "SweepError",
+    "SweepAborted",
     "SweepSpec",
     "Case",
     "load_sweep",
@@ -62,6 +63,10 @@ SWEEP_KEYS = ("analysis", "model", "config", "name")
 
 class SweepError(ValueError):
     """A malformed sweep file; the one-line message names the offending item."""
+
+
+class SweepAborted(SweepError):
+    """A sweep stopped before its end (e.g. no Dask worker left); finished cases kept."""
 
 
 # ----------------------------------------------------------------------------- options
@@ -142,11 +147,18 @@ def canonical_json(obj) -> str:
                       allow_nan=False)
 
 
-def case_hash(analysis: str, model: str, options: dict, grid_values: dict, base: dict) -> str:
-    """Stable identifier of a case: sha256 of the canonical JSON of its definition."""
+def case_hash(analysis: str, model: str, options: dict, grid_values: dict, base: dict,
+              _base_json: str | None = None) -> str:
+    """Stable identifier of a case: sha256 of the canonical JSON of its definition.
+
+    ``_base_json`` is ``canonical_json(base)`` when the caller has it (many cases)."""
     payload = {"analysis": analysis, "model": model, "options": options,
-               "grid": grid_values, "base": base}
-    return hashlib.sha256(canonical_json(payload).encode()).hexdigest()[:HASH_LENGTH]
+               "grid": grid_values, "base": None}
+    text = canonical_json(payload)
+    # the same text as with base in place ("base" sorts first): splice its JSON in
+    base_json = canonical_json(base) if _base_json is None else _base_json
+    text = text.replace('"base":null', '"base":' + base_json, 1)
+    return hashlib.sha256(text.encode()).hexdigest()[:HASH_LENGTH]
 
 
 # ----------------------------------------------------------------------------- paths
@@ -241,6 +253,7 @@ class SweepSpec:
         # options at their default value are left out: an explicit default hashes as an
         # omitted one, and a new analysis option does not change the existing hashes
         defaults = analysis_options(self.analysis)
+        base_json = canonical_json(self.base)
         out = []
         for i, combo in enumerate(itertools.product(*(v for _, v in self.grid))):
             values = dict(zip(paths, combo, strict=True))
@@ -252,7 +265,7 @@ class SweepSpec:
             opts = {k: v for k, v in opts.items()
                     if k not in defaults or not _same(v, defaults[k])}
             desc = {p: v for p, v in values.items() if not p.startswith(OPTION_PREFIX)}
-            h = case_hash(self.analysis, model, opts, desc, self.base)
+            h = case_hash(self.analysis, model, opts, desc, self.base, base_json)
             out.append(Case(i, h, values, self.analysis, model, opts))
         return out
 
@@ -369,12 +382,12 @@ def sweep_from_dict(d: dict, base_dir: str | Path | None = None,
                      base=base, config=config_path, name=label, source=source)
 
 
-_PATH_ERRORS = ("no such key", "a path into", "a known item name", "an index below")
+_PATH_ERRORS = ("a known key (", "a path into", "a known item name", "an index below")
 
 
 def _path_hint(expected: str) -> str:
-    if expected.startswith("no such key (known: "):
-        return f" (known keys there: {expected[len('no such key (known: '):]}"
+    if expected.startswith("a known key ("):
+        return f" ({expected[len('a known key ('):].replace('known:', 'known keys there:')}"
     if expected.startswith("a known item name at "):
         return f" (known names: {expected.split(' (', 1)[1]}" if " (" in expected else ""
     if expected.startswith("an index below "):
@@ -431,10 +444,13 @@ def load_sweep(path: str | Path) -> SweepSpec:
     """Read and check a sweep file; ``sweep.config`` is relative to its folder."""
     p = Path(path)
     try:
-        text = p.read_text()
+        text = p.read_bytes().decode("utf-8")
     except OSError as exc:
         raise SweepError(f"sweep file = {str(p)!r}: expected a readable file "
                          f"({exc.strerror})") from None
+    except UnicodeDecodeError as exc:
+        raise SweepError(f"sweep file = {str(p)!r}: expected a TOML text file (byte "
+                         f"{exc.start} is not UTF-8 text: a binary file?)") from None
     return loads_sweep(text, base_dir=p.parent, name=p.stem, source=str(p))
 
 
