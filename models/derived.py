@@ -70,6 +70,10 @@ def mesh_mean_stiffness(gb: Gearbox, i: int) -> float:
 
 def mesh_stiffness_model(gb: Gearbox, i: int):
     """The stiffness model (``value(phase)``, ``coefficients(n)``) of mesh ``i``."""
+    if getattr(gb, "faults", ()):
+        from .faults import faulted_stiffness_model  # revolution-periodic with tooth faults
+
+        return faulted_stiffness_model(gb, i)
     if gb.meshes[i].stiffness.model == "potential_energy":
         from .tooth_stiffness import potential_energy_model
 

@@ -385,6 +385,7 @@ class Gearbox:
     load: Load
     operating: Operating = field(default_factory=Operating)
     name: str = "gearbox"
+    faults: tuple = ()  # models.faults.Fault, checked by models.faults.parse_faults
 
     def shaft(self, name: str) -> Shaft:
         return next(s for s in self.shafts if s.name == name)
@@ -637,6 +638,10 @@ def gearbox_from_dict(d: dict) -> Gearbox:
         name=_str("name", name),
     )
     _check_references(gb)
+    if d.get("faults") is not None:
+        from .faults import parse_faults  # local import: faults depends on this module
+
+        gb = dataclasses.replace(gb, faults=parse_faults(d["faults"], gb))
     return gb
 
 
@@ -867,8 +872,8 @@ def dumps_gearbox(gb: Gearbox, header: str = "") -> str:
             if isinstance(v, dict):
                 lines.append(f"{k} = {_fmt(v)}")
         lines.append("")
-    for key in ("shafts", "bearings", "gears", "meshes"):
-        for item in d[key]:
+    for key in ("shafts", "bearings", "gears", "meshes", "faults"):
+        for item in d.get(key, []):
             lines.append(f"[[{key}]]")
             for k, v in item.items():
                 lines.append(f"{k} = {_fmt(v)}")

@@ -309,11 +309,14 @@ class MeshPEM:
 
     def pair_stiffness(self, q, damage_driver: ToothDamage | None = None,
                        damage_driven: ToothDamage | None = None, parts=False):
-        """Stiffness (N/m) of one tooth pair at local phases ``q`` (K,) in [0, eps].
+        """Stiffness (N/m) of one tooth pair at local phases ``q`` (any shape) in [0, eps].
 
         ``parts=True`` returns the compliances (m/N) by term and tooth instead.
         """
-        q = np.atleast_1d(np.asarray(q, float))
+        q = np.asarray(q, float)
+        if q.ndim != 1 and not parts:
+            return self.pair_stiffness(q.ravel(), damage_driver, damage_driven).reshape(q.shape)
+        q = np.atleast_1d(q)
         r1, r2 = self.contact_radii(q)
         s = self.path_position(q)
         L = np.full(q.shape, min(self.driver.face_width, self.driven.face_width))
@@ -366,14 +369,21 @@ class MeshPEM:
         k = np.zeros(Q.shape)
         on = np.isfinite(Q)
         if damage is None:
-            k[on] = self.pair_stiffness(Q[on])
+            uq, back = np.unique(np.round(Q[on], 13), return_inverse=True)
+            k[on] = self.pair_stiffness(uq)[back]
         else:
-            keys = {}
-            for idx in zip(*np.nonzero(on), strict=True):
-                keys.setdefault(damage(int(J[idx])), []).append(idx)
-            for (d1, d2), idxs in keys.items():
-                rows = tuple(np.array(i) for i in zip(*idxs, strict=True))
-                k[rows] = self.pair_stiffness(Q[rows], d1, d2)
+            q_on = Q[on]
+            uniq, inv = np.unique(J[on], return_inverse=True)
+            groups: dict = {}
+            for u, j in enumerate(uniq):
+                groups.setdefault(damage(int(j)), []).append(u)
+            k_on = np.empty(q_on.shape)
+            for (d1, d2), us in groups.items():
+                sel = np.isin(inv, us)
+                # phases on a regular grid repeat the same local phases: evaluate each once
+                uq, back = np.unique(np.round(q_on[sel], 13), return_inverse=True)
+                k_on[sel] = self.pair_stiffness(uq, d1, d2)[back]
+            k[on] = k_on
         return k.sum(axis=1).reshape(p.shape)
 
 

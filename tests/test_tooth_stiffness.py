@@ -14,7 +14,6 @@ import math
 
 import numpy as np
 import pytest
-from scipy.integrate import quad
 
 from models.derived import mesh_mean_stiffness
 from models.iso6336 import mesh_stiffness_iso
@@ -74,18 +73,23 @@ def test_bending_grows_towards_the_tip():
 
 
 def _mean_from_pair(pem):
-    val, _ = quad(lambda q: float(pem.pair_stiffness(np.array([q]))[0]), 0.0,
-                  pem.contact_ratio, epsrel=1e-11, limit=200)
-    return val
+    """int_0^eps k_pair(q) dq by 64-point Gauss-Legendre (k_pair is smooth in q)."""
+    x, w = np.polynomial.legendre.leggauss(64)
+    eps = pem.contact_ratio
+    return float(np.sum(w * pem.pair_stiffness(0.5 * eps * (x + 1))) * 0.5 * eps)
 
 
 @pytest.mark.parametrize("mesh", [0, 1])
 def test_mean_is_pair_stiffness_integrated_over_engagement(mesh):
     pem = mesh_pem(testbed(), mesh)
-    p = (np.arange(20000) + 0.5) / 20000
-    k = pem.mesh_stiffness(p)
-    # midpoint rule over a function with two jumps per cycle: error ~ jump / N
-    assert k.mean() == pytest.approx(_mean_from_pair(pem), rel=5e-5)
+    # the mesh stiffness over one cycle, by Gauss-Legendre on its two smooth pieces
+    # between the jumps at +-d/2 (d = eps - floor(eps))
+    d = pem.contact_ratio - math.floor(pem.contact_ratio)
+    x, w = np.polynomial.legendre.leggauss(64)
+    mean = 0.0
+    for a, b in ((-d / 2, d / 2), (d / 2, 1 - d / 2)):
+        mean += 0.5 * (b - a) * np.sum(w * pem.mesh_stiffness(a + 0.5 * (b - a) * (x + 1)))
+    assert mean == pytest.approx(_mean_from_pair(pem), rel=1e-11)
 
 
 def test_steps_at_contact_ratio_points():
