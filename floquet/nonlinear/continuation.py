@@ -1,0 +1,437 @@
+"""Pseudo-arclength continuation of harmonic-balance orbits over a parameter.
+
+Parameters: ``"omega"`` (the excitation fundamental, rad/s: speed) or ``"force_scale"``
+(the forcing factor ``s``: load).  Unknowns ``y = [U / L, p / p_ref]`` (L the length scale of
+the first point, p_ref the range); predictor along the tangent, corrector by Newton on
+``[R(U, p); t . (y - y_pred)] = 0`` with the analytic Jacobian in U.  Step control by the
+corrector's iteration count and the angle between successive tangents; a corrector that fails
+halves the step down to ``min_step``, and then the continuation stops with
+``success = False`` and a message naming the parameter value and the reason: never a silent
+gap.  Folds (sign change of ``dp/ds``) are located on the cubic Hermite interpolant.  With
+``stability=True`` every point gets its Floquet multipliers
+(:func:`~floquet.nonlinear.stability.orbit_multipliers`) and changes of the number of
+multipliers outside the unit circle are bifurcations, classified and located by
+interpolation of ``|mu_crit| - 1``.
+
+:func:`switch_period_doubling` starts the branch of period ``2 m`` at a period-doubling
+point (the null vector of the ``2 m`` Jacobian in the new sub-harmonics).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+
+from .hbm import HarmonicBalance, HBMSolution
+from .stability import classify, orbit_multipliers
+from .system import NonlinearSystem
+
+__all__ = ["Bifurcation", "Branch", "continuation", "switch_period_doubling"]
+
+PARAMETERS = ("omega", "force_scale")
+
+
+@dataclass(frozen=True)
+class Bifurcation:
+    """A bifurcation or fold on a branch.
+
+    ``type``: ``"fold"``, ``"period_doubling"`` or ``"neimark_sacker"``; ``parameter`` its
+    located value; ``index`` the branch point after which it lies; ``multiplier`` the
+    critical multiplier at the point after it.
+    """
+
+    type: str
+    parameter: float
+    index: int
+    multiplier: complex
+    detected_by: str
+
+
+@dataclass(frozen=True, eq=False)
+class Branch:
+    """A continued branch of periodic orbits.
+
+    Attributes
+    ----------
+    parameter_name : str
+    parameter : (n_p,) array
+    solutions : list of HBMSolution
+    stable : (n_p,) bool array (all False-or-True only if stability was computed, else None)
+    multipliers : list of arrays (by descending modulus) or None
+    bifurcations : list of Bifurcation
+    success : bool
+        The whole requested range was covered with converged points whose harmonic
+        truncation meets ``harmonic_tol``.
+    message : str
+    truncation_ok : (n_p,) bool array
+    """
+
+    parameter_name: str
+    parameter: np.ndarray
+    solutions: list
+    stable: np.ndarray | None
+    multipliers: list | None
+    bifurcations: list
+    success: bool
+    message: str
+    truncation_ok: np.ndarray
+    period_multiple: int = 1
+    harmonics: int = 0
+    arclength: np.ndarray = field(default=None, repr=False)
+
+    def __len__(self) -> int:
+        return len(self.solutions)
+
+    @property
+    def rms(self) -> np.ndarray:
+        return np.array([s.rms for s in self.solutions])
+
+    @property
+    def folds(self) -> list:
+        return [b for b in self.bifurcations if b.type == "fold"]
+
+    def metric(self, name: str = "rms") -> np.ndarray:
+        if name == "rms":
+            return self.rms
+        if name == "peak_to_peak":
+            return np.array([s.peak_to_peak() for s in self.solutions])
+        if name == "contact_loss_fraction":
+            return np.array([s.contact_loss_fraction() for s in self.solutions])
+        raise ValueError(f"metric = {name!r}: expected rms, peak_to_peak or contact_loss_fraction")
+
+
+class _Problem:
+    """R(y) and its Jacobian in the scaled variables y = [U/L, p/p_ref]."""
+
+    def __init__(self, hb: HarmonicBalance, name: str, fixed: float, L, p_ref: float):
+        self.hb, self.name, self.fixed, self.p_ref = hb, name, fixed, p_ref
+        self.L = np.broadcast_to(np.asarray(L, float), (hb.S * hb.ng,)).copy()
+
+    def params(self, p):
+        return (p, self.fixed) if self.name == "omega" else (self.fixed, p)
+
+    def split(self, y):
+        return y[:-1] * self.L, y[-1] * self.p_ref
+
+    def R(self, y):
+        U, p = self.split(y)
+        w, s = self.params(p)
+        return self.hb.residual(U, w, s) / self.L
+
+    def J(self, y):
+        U, p = self.split(y)
+        w, s = self.params(p)
+        JU = self.hb.jacobian(U, w, switch_terms=True)
+        if self.name == "omega":
+            Jp = self.hb.d_omega(U, w, s)
+        else:
+            Jp = self.hb.d_scale(U, w)
+        return np.column_stack([JU * self.L[None, :] / self.L[:, None],
+                                Jp * self.p_ref / self.L])
+
+
+def _scales(hb: HarmonicBalance, U0, L: float):
+    """Unknown scales: ``L`` for the means, the RMS of the first orbit's fluctuation (at
+    least 1e-3 L) for the harmonics, so steps resolve the fluctuation, not just the mean."""
+    Ug = np.asarray(U0).reshape(hb.S, hb.ng)
+    ac = np.sqrt(2 * np.sum(Ug[1:] ** 2, axis=0))
+    sc = np.empty((hb.S, hb.ng))
+    sc[0] = L
+    sc[1:] = np.maximum(ac, 1e-3 * L)[None, :]
+    return sc.reshape(-1)
+
+
+def _tangent(J, t_prev):
+    A = np.vstack([J, t_prev])
+    rhs = np.zeros(A.shape[0])
+    rhs[-1] = 1.0
+    t = np.linalg.solve(A, rhs)
+    t /= np.linalg.norm(t)
+    return t if t @ t_prev >= 0 else -t
+
+
+def _hermite_fold(p0, p1, dp0, dp1, h):
+    """Extremum of the cubic Hermite p(s) on [0, h] with slopes dp0, dp1 of opposite sign."""
+    # p(s) = p0 + dp0 s + c2 s^2 + c3 s^3
+    c2 = (3 * (p1 - p0) / h - 2 * dp0 - dp1) / h
+    c3 = (dp0 + dp1 - 2 * (p1 - p0) / h) / h**2
+    roots = np.roots([3 * c3, 2 * c2, dp0]) if abs(c3) > 0 else np.array([-dp0 / (2 * c2)])
+    roots = [r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and -1e-9 <= r.real <= h * (1 + 1e-9)]
+    if not roots:
+        s = h * dp0 / (dp0 - dp1)
+    else:
+        s = roots[0]
+    return p0 + dp0 * s + c2 * s**2 + c3 * s**3
+
+
+def _unstable_signature(mu, tol=1e-6):
+    mu = np.asarray(mu)
+    return int(np.sum(np.abs(mu) > 1 + tol))
+
+
+def continuation(system: NonlinearSystem, start: float, stop: float, *,
+                 parameter: str = "omega", omega: float | None = None,
+                 force_scale: float = 1.0, harmonics: int = 10, period_multiple: int = 1,
+                 n_samples: int | None = None, step: float | None = None,
+                 max_step: float | None = None, min_step: float | None = None,
+                 max_points: int = 2000, tol: float = 1e-9, harmonic_tol: float = 1e-3,
+                 stability: bool = True, monodromy_steps: int | None = None,
+                 initial: HBMSolution | None = None, max_iter: int = 8,
+                 callback=None) -> Branch:
+    """Continue periodic orbits from ``parameter = start`` to ``stop``.
+
+    Parameters
+    ----------
+    system : NonlinearSystem
+    start, stop : float
+        Parameter range (omega in rad/s, or the force scale); both > 0 for omega.
+    parameter : {"omega", "force_scale"}
+    omega, force_scale : float
+        The value of the other parameter (``omega`` required for ``"force_scale"``).
+    harmonics, period_multiple, n_samples
+        Harmonic-balance discretization (:class:`~floquet.nonlinear.hbm.HarmonicBalance`).
+    step, max_step, min_step : float, optional
+        Arclength steps in the scaled variables (defaults 1/100, 1/25, 1e-6 of the range).
+    tol : float
+        Corrector tolerance on ``|R|/L``.
+    harmonic_tol : float
+        Truncation indicator limit; points above it are flagged (``truncation_ok``) and the
+        branch's ``success`` is False with a message.
+    stability : bool
+        Multipliers and bifurcations at every point.
+    initial : HBMSolution, optional
+        A converged orbit at ``start`` (else solved from the linear response).
+
+    Returns
+    -------
+    Branch
+    """
+    if parameter not in PARAMETERS:
+        raise ValueError(f"parameter = {parameter!r}: expected one of {', '.join(PARAMETERS)}")
+    for nm, v in (("start", start), ("stop", stop)):
+        if not np.isfinite(v):
+            raise ValueError(f"{nm} = {v!r}: expected a finite number")
+    if parameter == "omega":
+        if start <= 0 or stop <= 0:
+            raise ValueError(f"omega range {start:g}..{stop:g} rad/s: expected both > 0 "
+                             "(a range through zero has no periodic orbit at omega = 0)")
+        fixed = force_scale
+    else:
+        if omega is None or not omega > 0:
+            raise ValueError(f"omega = {omega!r}: required (> 0) for parameter = 'force_scale'")
+        fixed = omega
+    if start == stop:
+        raise ValueError(f"start = stop = {start:g}: expected a range")
+    direction = 1.0 if stop > start else -1.0
+    hb = HarmonicBalance(system, harmonics, period_multiple, n_samples)
+    w0, s0 = (start, fixed) if parameter == "omega" else (fixed, start)
+    if initial is not None:
+        U0 = hb.embed(initial.coefficients, initial.harmonics, initial.period_multiple)
+    else:
+        U0 = hb.initial_guess(w0, s0)
+    L = hb.length_scale(w0, s0)
+    U0, ok, it, r = hb.newton(U0, w0, s0, tol, 40, L)
+    p_ref = abs(stop - start)
+    prob = _Problem(hb, parameter, fixed, _scales(hb, U0, L), p_ref)
+    step = 0.01 if step is None else step
+    max_step = 0.04 if max_step is None else max_step
+    min_step = 1e-6 if min_step is None else min_step
+
+    sols, params, mults, stab, trunc_ok, arc = [], [], [], [], [], []
+    bifs: list[Bifurcation] = []
+    messages = []
+
+    def record(y, s_arc):
+        U, p = prob.split(y)
+        w, s = prob.params(p)
+        sol = hb.solution(U, w, s, True, 0, float(np.linalg.norm(prob.R(y), np.inf)))
+        sols.append(sol)
+        params.append(p)
+        arc.append(s_arc)
+        trunc_ok.append(sol.truncation_error <= harmonic_tol)
+        if stability:
+            mu = orbit_multipliers(system, sol, monodromy_steps)
+            mults.append(mu)
+            stab.append(_unstable_signature(mu) == 0)
+        if callback is not None:
+            callback(sol)
+
+    if not ok:
+        msg = (f"no converged orbit at the start {parameter} = {start:.6g} "
+               f"(|R|/L = {r:.2e} after {it} Newton iterations)")
+        return Branch(parameter, np.array([]), [], None, None, [], False, msg,
+                      np.array([], bool), period_multiple, harmonics, np.array([]))
+    y = np.concatenate([U0 / prob.L, [start / p_ref]])
+    t = _tangent(prob.J(y), np.concatenate([np.zeros(y.size - 1), [direction]]))
+    record(y, 0.0)
+    h, s_arc = step, 0.0
+    success, stop_msg = True, ""
+    lo, hi = min(start, stop), max(start, stop)
+    while True:
+        if len(sols) >= max_points:
+            success = False
+            stop_msg = f"max_points = {max_points} reached at {parameter} = {params[-1]:.6g}"
+            break
+        accepted = False
+        while not accepted:
+            yp = y + h * t
+            yc = yp.copy()
+            conv = False
+            for k in range(max_iter):
+                Rv = prob.R(yc)
+                res = np.concatenate([Rv, [t @ (yc - yp)]])
+                Jv = np.vstack([prob.J(yc), t])
+                dy = np.linalg.solve(Jv, -res)
+                yc = yc + dy
+                if np.linalg.norm(dy, np.inf) < 1e2 * tol and \
+                        np.linalg.norm(prob.R(yc), np.inf) < tol:
+                    conv = True
+                    break
+            reason = ""
+            if conv:
+                tn = _tangent(prob.J(yc), t)
+                if tn @ t < 0.9:
+                    conv, reason = False, f"tangent turned by {math.degrees(math.acos(max(-1, min(1, tn @ t)))):.0f} deg"
+            else:
+                reason = f"corrector did not converge in {max_iter} iterations (|R|/L = {np.linalg.norm(prob.R(yc), np.inf):.1e})"
+            if conv:
+                accepted = True
+            else:
+                h *= 0.5
+                if h < min_step:
+                    success = False
+                    stop_msg = (f"continuation stopped at {parameter} = {params[-1]:.6g}: "
+                                f"{reason} down to the minimum step {min_step:g}")
+                    break
+        if not accepted:
+            break
+        # fold: sign change of dp/ds
+        if np.sign(tn[-1]) != np.sign(t[-1]) and t[-1] != 0:
+            pf = _hermite_fold(y[-1], yc[-1], t[-1], tn[-1], h) * p_ref
+            bifs.append(Bifurcation("fold", float(pf), len(sols) - 1, complex(1.0), "tangent"))
+        y, t = yc, tn
+        s_arc += h
+        record(y, s_arc)
+        if stability and len(mults) >= 2:
+            n0, n1 = _unstable_signature(mults[-2]), _unstable_signature(mults[-1])
+            if n0 != n1:
+                m0, m1 = mults[-2], mults[-1]
+                crit = m1[0] if n1 > n0 else m0[0]
+                kind = classify(crit)
+                a0, a1 = abs(m0[0]) - 1, abs(m1[0]) - 1
+                f = a0 / (a0 - a1) if a0 != a1 else 0.5
+                pb = params[-2] + f * (params[-1] - params[-2])
+                if kind == "fold" and any(b.type == "fold" and b.index == len(sols) - 2
+                                          for b in bifs):
+                    pass  # already located by the tangent
+                else:
+                    bifs.append(Bifurcation(kind, float(pb), len(sols) - 2, complex(crit),
+                                            "multipliers"))
+        k_used = k + 1
+        if k_used <= 3:
+            h = min(1.5 * h, max_step)
+        elif k_used >= 6:
+            h = max(0.7 * h, min_step)
+        p_now = params[-1]
+        if p_now > hi or p_now < lo:
+            break
+    bifs = _merge_folds(bifs)
+    par = np.array(params)
+    inside = (par >= lo - 1e-12 * p_ref) & (par <= hi + 1e-12 * p_ref)
+    # keep the first point past the end too (it closes the curve), but say so
+    tok = np.array(trunc_ok, bool)
+    if not np.all(tok):
+        bad = par[~tok]
+        success = False
+        messages.append(f"harmonic count H = {harmonics} too small for harmonic_tol = "
+                        f"{harmonic_tol:g} at {int((~tok).sum())} point(s), "
+                        f"{parameter} = {bad.min():.6g}..{bad.max():.6g}")
+    if stop_msg:
+        messages.insert(0, stop_msg)
+    if not messages:
+        messages.append(f"covered {parameter} = {lo:.6g}..{hi:.6g} with {len(sols)} points")
+    del inside
+    return Branch(parameter, par, sols, np.array(stab) if stability else None,
+                  mults if stability else None, bifs, success, "; ".join(messages), tok,
+                  period_multiple, harmonics, np.array(arc))
+
+
+def _merge_folds(bifs):
+    """One entry per fold: a multiplier-detected fold within one point of a tangent-detected
+    one is the same fold (the tangent's location is kept)."""
+    tangent = [b for b in bifs if b.type == "fold" and b.detected_by == "tangent"]
+    out = []
+    for b in bifs:
+        if b.type == "fold" and b.detected_by == "multipliers" and any(
+                abs(b.index - t.index) <= 1 for t in tangent):
+            continue
+        out.append(b)
+    return sorted(out, key=lambda b: b.index)
+
+
+def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation: Bifurcation,
+                           stop: float, *, amplitude: float = 1e-2, **options) -> Branch:
+    """Continue the period-doubled branch born at ``bifurcation`` of ``branch`` to ``stop``.
+
+    The orbit at the point before the bifurcation is embedded in the harmonics of twice its
+    period; the singular vector of the doubled Jacobian at the bifurcation (interpolated
+    between the two bracketing points) with the smallest singular value, which lives in the
+    new odd sub-harmonics, gives the direction of the new branch; a first point at
+    ``amplitude`` (relative to the length scale) along it, with the parameter free, is
+    solved by Newton, and the branch is continued from there.
+    """
+    if bifurcation.type != "period_doubling":
+        raise ValueError(f"bifurcation.type = {bifurcation.type!r}: expected 'period_doubling'")
+    name = branch.parameter_name
+    i = bifurcation.index
+    sa, sb = branch.solutions[i], branch.solutions[i + 1]
+    pa, pb = branch.parameter[i], branch.parameter[i + 1]
+    f = (bifurcation.parameter - pa) / (pb - pa) if pb != pa else 0.0
+    m2 = 2 * sa.period_multiple
+    H2 = options.pop("harmonics", 2 * sa.harmonics)
+    hb = HarmonicBalance(system, H2, m2, options.get("n_samples"))
+    Ua = hb.embed(sa.coefficients, sa.harmonics, sa.period_multiple)
+    Ub = hb.embed(sb.coefficients, sb.harmonics, sb.period_multiple)
+    U0 = (1 - f) * Ua + f * Ub
+    p0 = float(bifurcation.parameter)
+    fixed = sa.force_scale if name == "omega" else sa.omega
+    w0, s0 = (p0, fixed) if name == "omega" else (fixed, p0)
+    L = hb.length_scale(w0, s0)
+    J = hb.jacobian(U0, w0, switch_terms=True)
+    _, sv, Vt = np.linalg.svd(J)
+    phi = Vt[-1]
+    p_ref = abs(stop - p0)
+    prob = _Problem(hb, name, fixed, _scales(hb, U0, L), p_ref)
+    y_b = np.concatenate([U0 / prob.L, [p0 / p_ref]])
+    last = None
+    for sgn in (1.0, -1.0):
+        y = y_b.copy()
+        y[:-1] += sgn * amplitude * phi
+        target = sgn * amplitude
+        ok = False
+        for _ in range(30):
+            Rv = prob.R(y)
+            res = np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
+            Jv = np.vstack([prob.J(y), np.concatenate([phi, [0.0]])])
+            dy = np.linalg.lstsq(Jv, -res, rcond=None)[0]
+            y = y + dy
+            if np.linalg.norm(dy, np.inf) < 1e-9 and np.linalg.norm(prob.R(y), np.inf) < 1e-9:
+                ok = True
+                break
+        if ok:
+            last = y
+            break
+    if last is None:
+        return Branch(name, np.array([]), [], None, None, [], False,
+                      f"branch switching at {name} = {p0:.6g} failed: no period-{m2} orbit "
+                      f"converged at amplitude {amplitude:g} along the critical direction",
+                      np.array([], bool), m2, H2, np.array([]))
+    U1, p1 = prob.split(last)
+    w1, s1 = prob.params(p1)
+    sol1 = hb.solution(U1, w1, s1, True, 0, 0.0)
+    return continuation(system, p1, stop, parameter=name,
+                        omega=None if name == "omega" else fixed,
+                        force_scale=s1 if name == "omega" else 1.0,
+                        harmonics=H2, period_multiple=m2, initial=sol1, **options)
