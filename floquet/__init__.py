@@ -8,6 +8,8 @@ excitations (:func:`common_fundamental`); :func:`from_exudyn` samples an Exudyn 
 linearization (Exudyn is imported inside that function only).
 """
 
+from importlib.metadata import PackageNotFoundError, version
+
 from .auto import analyze, converged_hill
 from .errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
 from .exudyn import from_exudyn
@@ -27,6 +29,12 @@ from .stability import (
     stability_map,
 )
 from .system import PeriodicSystem, Piece
+
+try:  # the distribution's version (pyproject.toml) is the single source
+    __version__ = version("gearbox-floquet")
+except PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
+del PackageNotFoundError, version
 
 __all__ = [
     "STRATEGIES",

@@ -1,5 +1,7 @@
 """Gearbox description, embedded testbed, mesh stiffness, backlash and Exudyn builders."""
 
+from importlib.metadata import PackageNotFoundError, version
+
 from .description import (
     DescriptionError,
     Gearbox,
@@ -11,6 +13,12 @@ from .description import (
     with_value,
 )
 from .testbed import testbed
+
+try:  # the distribution's version (pyproject.toml) is the single source
+    __version__ = version("gearbox-floquet")
+except PackageNotFoundError:  # a source tree that was never installed
+    __version__ = "0+unknown"
+del PackageNotFoundError, version
 
 __all__ = [
     "DescriptionError",

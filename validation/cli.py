@@ -25,6 +25,7 @@ import numpy as np
 
 from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
 
+from . import __version__
 from .analyses import MODELS
 
 __all__ = ["main", "build_parser"]
@@ -288,6 +289,7 @@ def build_parser() -> argparse.ArgumentParser:
         description="Gearbox vibration from first principles: AMM and Exudyn models, "
         "Floquet/Hill analysis, cross-validation.",
     )
+    p.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def common(sp, model=False):

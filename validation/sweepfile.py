@@ -39,6 +39,8 @@ from typing import Any
 
 from models.description import DescriptionError, gearbox_from_dict, gearbox_to_dict, with_value
 
+from . import __version__
+
 __all__ = [
     "SweepError",
     "SweepAborted",
@@ -149,11 +151,13 @@ def canonical_json(obj) -> str:
 
 def case_hash(analysis: str, model: str, options: dict, grid_values: dict, base: dict,
               _base_json: str | None = None) -> str:
-    """Stable identifier of a case: sha256 of the canonical JSON of its definition.
+    """Stable identifier of a case: sha256 of the canonical JSON of its definition and
+    the code version (``validation.__version__``).
 
     ``_base_json`` is ``canonical_json(base)`` when the caller has it (many cases)."""
+    # the code version: results of another version are not reused
     payload = {"analysis": analysis, "model": model, "options": options,
-               "grid": grid_values, "base": None}
+               "grid": grid_values, "base": None, "version": __version__}
     text = canonical_json(payload)
     # the same text as with base in place ("base" sorts first): splice its JSON in
     base_json = canonical_json(base) if _base_json is None else _base_json
