@@ -157,6 +157,20 @@ def scalar_function(model):
             return hi if abs(frac) < half else lo
 
         return rect
+    samples = getattr(model, "samples", None)
+    if samples is not None:  # tabulated-like: periodic linear interpolation over `cycles`
+        s = [float(v) for v in samples]
+        n = len(s)
+        cycles = int(getattr(model, "cycles", 1))
+        scale = n / cycles
+
+        def interp(p):
+            x = (p % cycles) * scale
+            i = int(x)
+            a = s[i % n]
+            return a + (x - i) * (s[(i + 1) % n] - a)
+
+        return interp
     return lambda p: float(model.value(p))
 
 
