@@ -935,8 +935,9 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     Returns
     -------
     dict
-        :meth:`ExudynGearbox.outputs` plus ``wall_time_s``, ``realtime_factor`` (simulated
-        seconds per wall second), ``model``, ``mesh_function``, ``n_ode2``, ``newton``
+        :meth:`ExudynGearbox.outputs` plus ``wall_time_s``, ``cpu_time_s`` (of this
+        process, less sensitive to other load), ``realtime_factor`` (simulated seconds per
+        wall second), ``model``, ``mesh_function``, ``n_ode2``, ``newton``
         (``iterations``, ``steps``, ``iterations_per_step``, ``jacobian_updates``,
         ``rejected_modified_newton``, ``allocations_per_iteration``) and, with
         ``return_handle``, ``handle``.
@@ -961,16 +962,17 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         sim = simulation_settings
         _set_time_grid(sim, duration, step, sample_rate_hz)
     with _AllocationCheck() as alloc:
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         mbs.SolveDynamic(sim, solverType=getattr(exu.DynamicSolverType, solver))
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         n_alloc = alloc.count()
     out = h.outputs()
     for key in ("gear_angular_velocity", "mesh_deflection"):
         for v in out[key].values():
             if not np.all(np.isfinite(v)):
                 raise FloatingPointError("Exudyn simulation diverged (non-finite output)")
-    out.update(wall_time_s=wall, realtime_factor=duration / wall, model=f"exudyn-{shafts}",
+    out.update(wall_time_s=wall, cpu_time_s=cpu, realtime_factor=duration / wall,
+               model=f"exudyn-{shafts}",
                mesh_function=mesh_function, n_ode2=int(mbs.systemData.ODE2Size()),
                newton=_newton_statistics(mbs, n_alloc))
     if return_handle:
