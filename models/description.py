@@ -64,10 +64,6 @@ class DescriptionWarning(UserWarning):
     """A legal but implausible value; the message names the field and the likely fix."""
 
 
-def _warn(path: str, value: Any, why: str) -> None:
-    warnings.warn(f"{path} = {value!r}: {why}", DescriptionWarning, stacklevel=2)
-
-
 # Magnitudes beyond which a value cannot describe a gearbox (refused).  Loose on purpose:
 # tests and studies use 1e-6 N/m bearings for free ends and E = 2e17 Pa for rigid shafts.
 MAX_LENGTH = 100.0  # m: shafts, positions
@@ -90,13 +86,13 @@ def _num(path, v, *, gt=None, ge=None, le=None, lt=None, unit=""):
         raise DescriptionError(path, v, f"a finite number{f' ({unit})' if unit else ''}")
     cond = []
     if gt is not None:
-        cond.append(f"> {gt}")
+        cond.append(f"> {gt:g}")
     if ge is not None:
-        cond.append(f">= {ge}")
+        cond.append(f">= {ge:g}")
     if lt is not None:
-        cond.append(f"< {lt}")
+        cond.append(f"< {lt:g}")
     if le is not None:
-        cond.append(f"<= {le}")
+        cond.append(f"<= {le:g}")
     ok = (
         (gt is None or v > gt)
         and (ge is None or v >= ge)
@@ -717,7 +713,13 @@ def _check_references(gb: Gearbox) -> None:
 
 
 def _check_physics(gb: Gearbox) -> None:
-    """Refuse what cannot be a gearbox; warn on what is legal but implausible."""
+    """Refuse what cannot be a gearbox; warn on what is legal but implausible (the
+    warnings are given once nothing is refused, so a refused description never warns)."""
+    pending: list[tuple[str, Any, str]] = []
+
+    def _warn(path, value, why):
+        pending.append((path, value, why))
+
     from .geometry import contact_ratio, shaft_speed_ratios  # geometry imports this module
 
     for si, s in enumerate(gb.shafts):
@@ -793,6 +795,8 @@ def _check_physics(gb: Gearbox) -> None:
                 "load.torque", gb.load.torque,
                 f"a torque the teeth can carry (it loads {mesh.name!r} with {per_face / 1e3:.3g} "
                 f"N/mm of face width; above {MAX_LOAD_PER_FACE / 1e3:g} N/mm no tooth holds)")
+    for path, value, why in pending:
+        warnings.warn(f"{path} = {value!r}: {why}", DescriptionWarning, stacklevel=4)
 
 
 # --------------------------------------------------------------------------- TOML
