@@ -409,7 +409,7 @@ def _blockdiag(a, b):
 
 def floquet_modes(system: PeriodicSystem, method: str = "monodromy", *, harmonics: int = 16,
                   rtol: float = 1e-11, tail_tol: float = 1e-12,
-                  intervals: int = 64) -> FloquetModes:
+                  intervals: int = 32) -> FloquetModes:
     """Right and left periodic Floquet shapes of ``system``'s basis exponents.
 
     Parameters
@@ -484,21 +484,28 @@ def _monodromy_shapes(se: PeriodicSystem, rtol: float, tail_tol: float, interval
     with np.errstate(divide="ignore"):
         folded = np.log(mu) / T
     folded = np.where(unreliable, 0.0, folded)
-    Y = S @ V  # (Ps, m, q)
     jf = np.rint(np.fft.fftfreq(Ps) * Ps)
-    p = Y * np.exp(-np.outer(t, folded))[:, None, :]
-    c = np.fft.fft(p, axis=0) / Ps
-    e = np.sum(np.abs(c) ** 2, axis=1)
-    e /= np.maximum(e.sum(axis=0), 1e-300)
-    k = np.rint(jf @ e)
-    lam = folded + 1j * w * k
-    # periodic parts relative to the unfolded exponents; left rows from Phi(t)^-1
-    p = Y * np.exp(-np.outer(t, lam))[:, None, :]
     Vi = np.linalg.inv(V)
     Si = np.linalg.inv(S)
-    q = (Vi[None] @ Si) * np.exp(np.outer(t, lam))[:, :, None]  # (Ps, q, m)
-    cp = np.fft.fftshift(np.fft.fft(p, axis=0) / Ps, axes=0)
-    cq = np.fft.fftshift(np.fft.fft(q, axis=0) / Ps, axes=0)
+    lam = np.empty_like(folded)
+    cp = np.empty((Ps, m, m), complex)
+    cq = np.empty((Ps, m, m), complex)
+    for k0 in range(0, m, 16):  # chunks of modes: memory (Ps, m, 16) per array
+        sl = slice(k0, min(m, k0 + 16))
+        Y = S @ V[:, sl]  # (Ps, m, c)
+        p = Y * np.exp(-np.outer(t, folded[sl]))[:, None, :]
+        c = np.fft.fft(p, axis=0)
+        e = np.sum(np.abs(c) ** 2, axis=1)
+        e /= np.maximum(e.sum(axis=0), 1e-300)
+        lam[sl] = folded[sl] + 1j * w * np.rint(jf @ e)
+        # periodic parts relative to the unfolded exponents; left rows from Phi(t)^-1
+        p = Y * np.exp(-np.outer(t, lam[sl]))[:, None, :]
+        cp[:, :, sl] = np.fft.fft(p, axis=0) / Ps
+        q = (Vi[None, sl] @ Si) * np.exp(np.outer(t, lam[sl]))[:, :, None]  # (Ps, c, m)
+        cq[:, sl, :] = np.fft.fft(q, axis=0) / Ps
+    del Si
+    cp = np.fft.fftshift(cp, axes=0)
+    cq = np.fft.fftshift(cq, axes=0)
     hs_all = np.arange(-(Ps // 2), Ps - Ps // 2)
     ep = np.sum(np.abs(cp) ** 2, axis=1)
     ep /= np.maximum(ep.sum(axis=0), 1e-300)
