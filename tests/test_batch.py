@@ -404,7 +404,15 @@ def test_second_sweep_into_same_folder_refused(tmp_path):
 def test_parallel_efficiency_reports_times():
     from validation.batch import parallel_efficiency
 
+    t0 = time.perf_counter()
     r = parallel_efficiency(n_cases=2, analysis="modes", host_check=False)
+    wall = time.perf_counter() - t0
     assert {"t1_s", "t2_s", "speedup", "efficiency", "case_time_s"} <= set(r)
-    assert r["t1_s"] > 0 and r["t2_s"] > 0
-    assert r["efficiency"] == pytest.approx(r["t1_s"] / (2 * r["t2_s"]))
+    # checked against clocks the function does not share: the serial run contains both
+    # cases (their times measured inside the worker by run_case), the call contains
+    # both runs, and two workers cannot beat two cases' worth of serial work by more
+    # than the noise of process start-up
+    assert r["t1_s"] >= r["n_cases"] * r["case_time_s"] > 0
+    assert wall >= r["t1_s"] + r["t2_s"]
+    assert r["t2_s"] >= r["case_time_s"] * 0.5
+    assert 0 < r["speedup"] < 1.5 * r["workers"]

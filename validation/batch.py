@@ -423,26 +423,60 @@ def _iter_pool(todo, workers, fn=None, max_restarts: int = MAX_POOL_RESTARTS,
     suspects: set[str] = set()
     while queue:
         alone = [item for item in queue if item[0].hash in suspects]
-        batch = alone[:1] if alone else queue
         done: set[str] = set()
-        broke = yield from _pool_round(batch, 1 if alone else min(workers, len(batch)), fn,
-                                       done)
+        if alone:  # each suspect in a pool of its own, side by side: a break is its own
+            yield from _alone_round(alone, fn, done)
+            suspects.clear()
+            queue = [item for item in queue if item[0].hash not in done]
+            continue
+        broke = yield from _pool_round(queue, min(workers, len(queue)), fn, done)
+        unfinished = [item[0].hash for item in queue if item[0].hash not in done]
         queue = [item for item in queue if item[0].hash not in done]
-        if alone:
-            case = batch[0][0]
-            suspects.discard(case.hash)
-            if broke and case.hash not in done:  # died again, alone: its own failure
-                queue = [item for item in queue if item[0].hash != case.hash]
-                yield case, _lost(RuntimeError("worker process died"),
-                                  "its worker process died while running this case alone "
-                                  "(killed, crashed or out of memory)")
-        elif broke:
+        if broke:
             stats["restarts"] += 1
-            unfinished = [item[0].hash for item in batch if item[0].hash not in done]
-            suspects.update(unfinished[: min(workers, len(batch)) + 1])
+            suspects.update(unfinished[: min(workers, len(unfinished)) + 1])
             if stats["restarts"] > max_restarts:
                 stats["not_run"] = len(queue)
                 return
+
+
+def _alone_round(items, fn, done):
+    """Run each case in a one-worker pool of its own, all at once; a case whose pool
+    breaks has killed its worker by itself and is failed."""
+    import multiprocessing
+    from concurrent.futures import ProcessPoolExecutor, as_completed
+    from concurrent.futures.process import BrokenProcessPool
+
+    ctx = multiprocessing.get_context("spawn")
+    pools = []
+    try:
+        with _single_threaded_blas_env():
+            futures = {}
+            for case, task in items:
+                ex = ProcessPoolExecutor(max_workers=1, mp_context=ctx,
+                                         initializer=_worker_init, initargs=(os.getpid(),))
+                pools.append(ex)
+                futures[ex.submit(fn, task)] = case
+        for fut in as_completed(futures):
+            case = futures[fut]
+            try:
+                outcome = fut.result()
+            except BrokenProcessPool:
+                outcome = _lost(RuntimeError("worker process died"),
+                                "its worker process died while running this case alone "
+                                "(killed, crashed or out of memory)")
+            done.add(case.hash)
+            yield case, outcome
+    except BaseException:  # interrupted: do not wait for the workers
+        for ex in pools:
+            processes = list((getattr(ex, "_processes", None) or {}).values())
+            ex.shutdown(wait=False, cancel_futures=True)
+            for proc in processes:
+                with contextlib.suppress(Exception):
+                    proc.terminate()
+        raise
+    for ex in pools:
+        ex.shutdown(wait=True)
 
 
 def _pool_round(batch, workers, fn, done):
