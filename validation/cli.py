@@ -371,6 +371,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--quick", action="store_true")
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_bench)
+    __import__("validation.nonlinear", fromlist=["register"]).register(sub)  # issue 13
     return p
 
 

@@ -179,6 +179,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
                  max_points: int = 2000, tol: float = 1e-9, harmonic_tol: float = 1e-3,
                  stability: bool = True, monodromy_steps: int | None = None,
                  initial: HBMSolution | None = None, max_iter: int = 8,
+                 scales=None, bounds=None, max_parameter_step: float | None = None,
                  callback=None) -> Branch:
     """Continue periodic orbits from ``parameter = start`` to ``stop``.
 
@@ -203,6 +204,14 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
         Multipliers and bifurcations at every point.
     initial : HBMSolution, optional
         A converged orbit at ``start`` (else solved from the linear response).
+    max_parameter_step : float, optional
+        Largest parameter increment per step (resolves the curve at least that finely).
+    bounds : (float, float), optional
+        The continuation stops when the parameter leaves them (default the range
+        ``start..stop``); a branch that turns back may leave through the start side.
+    scales : (S n_g,) array, optional
+        Scales of the unknowns (default: the length scale for the means, the RMS of the
+        first orbit's fluctuation for the harmonics).
 
     Returns
     -------
@@ -234,7 +243,8 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     L = hb.length_scale(w0, s0)
     U0, ok, it, r = hb.newton(U0, w0, s0, tol, 40, L)
     p_ref = abs(stop - start)
-    prob = _Problem(hb, parameter, fixed, _scales(hb, U0, L), p_ref)
+    prob = _Problem(hb, parameter, fixed, _scales(hb, U0, L) if scales is None else scales,
+                    p_ref)
     step = 0.01 if step is None else step
     max_step = 0.04 if max_step is None else max_step
     min_step = 1e-6 if min_step is None else min_step
@@ -268,7 +278,9 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     record(y, 0.0)
     h, s_arc = step, 0.0
     success, stop_msg = True, ""
-    lo, hi = min(start, stop), max(start, stop)
+    lo, hi = (min(start, stop), max(start, stop)) if bounds is None else \
+        (min(bounds), max(bounds))
+    end_msg = ""
     while True:
         if len(sols) >= max_points:
             success = False
@@ -276,6 +288,8 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
             break
         accepted = False
         while not accepted:
+            if max_parameter_step and t[-1] != 0:
+                h = min(h, max_parameter_step / (abs(t[-1]) * p_ref))
             yp = y + h * t
             yc = yp.copy()
             conv = False
@@ -308,7 +322,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
         if not accepted:
             break
         # fold: sign change of dp/ds
-        if np.sign(tn[-1]) != np.sign(t[-1]) and t[-1] != 0:
+        if np.sign(tn[-1]) != np.sign(t[-1]) and min(abs(t[-1]), abs(tn[-1])) > 1e-9:
             pf = _hermite_fold(y[-1], yc[-1], t[-1], tn[-1], h) * p_ref
             bifs.append(Bifurcation("fold", float(pf), len(sols) - 1, complex(1.0), "tangent"))
         y, t = yc, tn
@@ -320,9 +334,9 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
                 m0, m1 = mults[-2], mults[-1]
                 crit = m1[0] if n1 > n0 else m0[0]
                 kind = classify(crit)
-                a0, a1 = abs(m0[0]) - 1, abs(m1[0]) - 1
-                f = a0 / (a0 - a1) if a0 != a1 else 0.5
-                pb = params[-2] + f * (params[-1] - params[-2])
+                pb, crit = _refine_crossing(hb, prob, system, sols[-2], sols[-1], m0, m1,
+                                            monodromy_steps, tol)
+                kind = classify(crit)
                 if kind == "fold" and any(b.type == "fold" and b.index == len(sols) - 2
                                           for b in bifs):
                     pass  # already located by the tangent
@@ -336,6 +350,9 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
             h = max(0.7 * h, min_step)
         p_now = params[-1]
         if p_now > hi or p_now < lo:
+            side = "upper" if p_now > hi else "lower"
+            end_msg = (f"left the range through its {side} end ({parameter} = {p_now:.6g}) "
+                       f"after {len(sols)} points")
             break
     bifs = _merge_folds(bifs)
     par = np.array(params)
@@ -351,11 +368,45 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     if stop_msg:
         messages.insert(0, stop_msg)
     if not messages:
-        messages.append(f"covered {parameter} = {lo:.6g}..{hi:.6g} with {len(sols)} points")
+        messages.append(end_msg or f"{len(sols)} points")
     del inside
     return Branch(parameter, par, sols, np.array(stab) if stability else None,
                   mults if stability else None, bifs, success, "; ".join(messages), tok,
                   period_multiple, harmonics, np.array(arc))
+
+
+def _refine_crossing(hb, prob, system, sa, sb, ma, mb, steps, tol, iters=5):
+    """Parameter where the critical multiplier crosses the unit circle between two
+    points: regula falsi on ``|mu_crit| - 1`` with orbits solved at fixed parameter."""
+    def par(sol):
+        return sol.omega if prob.name == "omega" else sol.force_scale
+
+    pa, pb = par(sa), par(sb)
+    fa, fb = abs(ma[0]) - 1, abs(mb[0]) - 1
+    Ua, Ub = sa.coefficients.reshape(-1), sb.coefficients.reshape(-1)
+    crit = mb[0] if fb > 0 else ma[0]
+    p = pa + fa / (fa - fb) * (pb - pa) if fa != fb else 0.5 * (pa + pb)
+    for _ in range(iters):
+        if fa == fb:
+            break
+        f = fa / (fa - fb)
+        p = pa + f * (pb - pa)
+        w, sc = prob.params(p)
+        U, ok, _, _ = hb.newton((1 - f) * Ua + f * Ub, w, sc, tol, 20)
+        if not ok:
+            break
+        mu = orbit_multipliers(system, hb.solution(U, w, sc, True, 0, 0.0, with_truncation=False),
+                               steps)
+        fp = abs(mu[0]) - 1
+        if fp > 0:
+            crit = mu[0]
+        if abs(fp) < 1e-8:
+            break
+        if (fp > 0) == (fa > 0):
+            pa, fa, Ua = p, fp, U
+        else:
+            pb, fb, Ub = p, fp, U
+    return float(p), complex(crit)
 
 
 def _merge_folds(bifs):
@@ -400,11 +451,20 @@ def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation:
     w0, s0 = (p0, fixed) if name == "omega" else (fixed, p0)
     L = hb.length_scale(w0, s0)
     J = hb.jacobian(U0, w0, switch_terms=True)
-    _, sv, Vt = np.linalg.svd(J)
-    phi = Vt[-1]
+    # the doubled orbit's new coefficients: odd harmonics of the doubled fundamental; at
+    # the old orbit the Jacobian does not couple them to the even ones
+    k_of_slot = np.repeat(np.concatenate([[0], np.repeat(np.arange(1, hb.H + 1), 2)]), hb.ng)
+    odd = (k_of_slot % 2) == 1
+    _, sv, Vt = np.linalg.svd(J[np.ix_(odd, odd)])
+    phi = np.zeros(J.shape[0])
+    phi[odd] = Vt[-1]
     p_ref = abs(stop - p0)
-    prob = _Problem(hb, name, fixed, _scales(hb, U0, L), p_ref)
+    sc = _scales(hb, U0, L)
+    sc[odd] = L  # the new sub-harmonics grow to the size of the switch points
+    prob = _Problem(hb, name, fixed, sc, p_ref)
     y_b = np.concatenate([U0 / prob.L, [p0 / p_ref]])
+    phi = phi / prob.L
+    phi /= np.linalg.norm(phi)
     last = None
     for sgn in (1.0, -1.0):
         y = y_b.copy()
@@ -434,4 +494,4 @@ def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation:
     return continuation(system, p1, stop, parameter=name,
                         omega=None if name == "omega" else fixed,
                         force_scale=s1 if name == "omega" else 1.0,
-                        harmonics=H2, period_multiple=m2, initial=sol1, **options)
+                        harmonics=H2, period_multiple=m2, initial=sol1, scales=sc, **options)

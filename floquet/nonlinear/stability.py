@@ -100,13 +100,13 @@ def orbit_monodromy(system: NonlinearSystem, sol: HBMSolution, n_steps: int | No
     Parameters
     ----------
     n_steps : int, optional
-        Magnus steps per orbit period (default ``max(128, 8 (2H + 1))``), distributed over
+        Magnus steps per orbit period (default ``max(32 m, 2 (2H + 1))``), distributed over
         the segments between switches.
     """
     T = sol.period
     n = system.n
     if n_steps is None:
-        n_steps = max(128, 8 * (2 * sol.harmonics + 1))
+        n_steps = max(32 * sol.period_multiple, 2 * (2 * sol.harmonics + 1))
     A_at, MW = _state_matrix_factory(system, sol)
     jumps = _switch_times(system, sol)
     edges = sorted(set([0.0, T] + [t for t in _region_times(system, sol) if 0 < t < T]))

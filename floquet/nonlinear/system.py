@@ -155,10 +155,11 @@ class NonlinearSystem:
         if extra is not None:
             cols.append(np.atleast_2d(np.asarray(extra, float).T))
         B = np.hstack(cols)
+        B = B / np.sqrt(np.einsum("ij,ik,kj->j", B, self.M, B))  # unit M-norm columns
         # M-orthonormal basis of the span (drop dependent directions)
         Mb = B.T @ self.M @ B
         w, Q = np.linalg.eigh(Mb)
-        ok = w > 1e-12 * w.max()
+        ok = w > 1e-10 * w.max()
         T = B @ (Q[:, ok] / np.sqrt(w[ok]))
         # diagonalise the reduced stiffness (modal coordinates of the enriched basis)
         Kr = T.T @ Kl @ T
