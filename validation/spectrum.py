@@ -527,3 +527,48 @@ def _psd_peaks(f, S, unit, weights):
         out.append(Line(float(f[i]), float(S[i]), unit, f"PSD peak at {origin}",
                         "basis" if j == 0 else "sideband", num, j))
     return out
+
+
+def simulated_spectra(gb: Gearbox, result: SpectrumResult, duration_s: float = 0.5,
+                      sample_rate_hz: float = 20000.0, modes_per_plane: int = 3,
+                      basis: str | None = None) -> SpectrumResult:
+    """The result with amplitude spectra (Hann) of an AMM time simulation attached.
+
+    Transient: from rest (the whole record); load: from the static deflection, the second
+    half of the record (transients left to decay over the first).  Rows are the
+    prediction's (harmonic-0 part); mesh forces come from the simulator (backlash
+    included); acceleration spectra are ``2 pi f`` times the velocity spectra.
+    """
+    from dataclasses import replace
+
+    from models.sensors import amm_outputs
+
+    from .amm import build_amm
+    from .simulate import simulate
+    from .spectra import amplitude_spectrum
+
+    if result.excitation == "noise":
+        return result
+    kw = {} if basis is None else {"basis": basis}
+    gb_r = with_value(gb, "operating.speed_rpm", result.speed_rpm)
+    amm = build_amm(gb_r, modes_per_plane, fix_motor=gb_r.motor.drive == "speed", **kw)
+    init = "rest" if result.excitation == "transient" else "static"
+    res = simulate(amm, duration_s, dt_out=1.0 / sample_rate_hz, initial=init)
+    keep = slice(None) if init == "rest" else slice(res.t.size // 2, None)
+    names = list(result.sensors)
+    out = amm_outputs(amm, names, 1)
+    n = amm.n
+    C0 = np.asarray(out.rows[0]).real
+    sim = {}
+    for i, nm in enumerate(names):
+        if nm.endswith(".force") and nm[:-6] in amm.mesh_names:
+            x = res.f_mesh[:, amm.mesh_names.index(nm[:-6])]
+        else:
+            x = res.x @ C0[i, :n] + res.v @ C0[i, n:]
+        s = amplitude_spectrum(x[keep], sample_rate_hz)
+        a = s.amplitude * (2 * np.pi * s.f) ** int(out.derivative[i])
+        sim[nm] = (s.f, a)
+    return replace(result, simulated=sim, details={**result.details,
+                                                   "simulated_s": duration_s,
+                                                   "simulated_record_s":
+                                                   float(res.t[keep][-1] - res.t[keep][0])})
