@@ -372,6 +372,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_bench)
     __import__("validation.nonlinear", fromlist=["register"]).register(sub)  # issue 13
+    __import__("validation.spectrum_cli", fromlist=["register"]).register(sub)  # issue 10
     return p
 
 
