@@ -15,13 +15,6 @@ from validation.cases import get_case
 pytestmark = pytest.mark.slow
 
 
-def _scaled_bearings(gb, factor):
-    for i, b in enumerate(gb.bearings):
-        gb = with_value(gb, f"bearings[{i}].stiffness_y", b.stiffness_y * factor)
-        gb = with_value(gb, f"bearings[{i}].stiffness_z", b.stiffness_z * factor)
-    return gb
-
-
 def test_validate_quick_end_to_end(tmp_path):
     out = tmp_path / "val"
     r = subprocess.run([sys.executable, "-m", "validation.cli", "validate", "--quick",
@@ -42,16 +35,29 @@ def test_validate_quick_end_to_end(tmp_path):
     assert not list(out.glob(".*.tmp"))  # nothing half-written
 
 
-def test_v1_fails_against_a_different_reference():
-    wrong = _scaled_bearings(testbed(), 1.2)
+def _intermediate_bearings_stiffer(gb, factor):
+    for i, b in enumerate(gb.bearings):
+        if b.shaft == "intermediate":
+            gb = with_value(gb, f"bearings[{i}].stiffness_y", b.stiffness_y * factor)
+            gb = with_value(gb, f"bearings[{i}].stiffness_z", b.stiffness_z * factor)
+    return gb
+
+
+def test_v1_fails_against_a_reference_with_stiffer_intermediate_bearings():
+    # structural negative control: the AMM reference's intermediate bearings 5 % stiffer
+    wrong = _intermediate_bearings_stiffer(testbed(), 1.05)
     r = get_case("V1").run(testbed(), quick=True, reference_gearbox=wrong)
     failed = {c.name for c in r.checks if not c.passed}
-    assert "modal_vs_amm_frequencies" in failed and "time_response" in failed
+    assert {"modal_vs_amm_frequencies", "linearized_mesh_coupling",
+            "floquet_basis_frequencies", "time_response"} <= failed
 
 
 def test_v2_fails_against_a_different_reference():
+    from models.derived import mesh_stiffness_model
+
     gb = testbed()
-    wrong = with_value(gb, "meshes[0].stiffness.mean", 1.01 * 4.564e8)
+    mean = mesh_stiffness_model(gb, 0).mean  # ISO 6336 method B, computed
+    wrong = with_value(gb, "meshes[0].stiffness.mean", 1.01 * mean)
     r = get_case("V2").run(gb, quick=True, reference_gearbox=wrong)
     failed = {c.name for c in r.checks if not c.passed}
     # the running start's full signal is the rigid rotation to 1e-8: only its vibration

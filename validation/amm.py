@@ -20,6 +20,7 @@ Torsion is lumped (see :func:`models.derived.torsion_springs`).
 
 from __future__ import annotations
 
+import warnings
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -40,6 +41,7 @@ from models.geometry import (
     mesh_orders,
     shaft_speed_ratios,
 )
+from models.mesh_stiffness import ConstantStiffness, RectangularStiffness, SinusoidalStiffness
 from models.shaft_basis import (
     BASIS_KINDS,
     DEFAULT_BASIS,
@@ -48,7 +50,69 @@ from models.shaft_basis import (
     make_shaft_basis,
 )
 
-__all__ = ["AMMModel", "build_amm", "ModalResult"]
+__all__ = [
+    "AMMModel",
+    "build_amm",
+    "ModalResult",
+    "STIFFNESS_TOL",
+    "MAX_STIFFNESS_HARMONICS",
+    "StiffnessTruncationWarning",
+]
+
+#: Default accuracy (relative RMS) of the mesh stiffness Fourier series.
+STIFFNESS_TOL = 1e-10
+#: Cap on the harmonics of the fundamental a stiffness series may keep (memory: one dense
+#: (n, n) block per kept harmonic).
+MAX_STIFFNESS_HARMONICS = 512
+#: Coefficients summed explicitly for the tail of a series (beyond: a 1/j^2 bound).
+_TAIL_TERMS = 1 << 15
+
+
+class StiffnessTruncationWarning(RuntimeWarning):
+    """A mesh stiffness series was truncated above the requested accuracy."""
+
+
+def _finite_length(model) -> int | None:
+    """Number of mesh harmonics of a finite series (None: infinite)."""
+    if isinstance(model, ConstantStiffness):
+        return 0
+    if isinstance(model, SinusoidalStiffness):
+        return 1
+    return None
+
+
+def _tail_squares(model, m: int) -> float:
+    """sum_{j > m} |c_j|^2 of a mesh stiffness series: explicit to _TAIL_TERMS, then the
+    bound A / J with A = max j^2 |c_j|^2 over the last half of the explicit terms (exact
+    for the 1/j decay of a rectangular wave, conservative for faster decay)."""
+    J = max(_TAIL_TERMS, 2 * m)
+    c = np.abs(model.coefficients(J)) ** 2
+    j = np.arange(J + 1)
+    rest = float(np.max(j[J // 2:] ** 2 * c[J // 2:])) / J
+    return float(np.sum(c[m + 1:])) + rest
+
+
+def _series_tail(model, m: int) -> float:
+    fin = _finite_length(model)
+    if fin is not None:
+        return 0.0 if m >= fin else float(np.sqrt(2 * np.sum(
+            np.abs(model.coefficients(fin)[m + 1:]) ** 2)) / abs(model.mean))
+    return float(np.sqrt(2 * _tail_squares(model, m)) / abs(model.mean))
+
+
+def _series_length(model, tol: float, cap: int) -> int:
+    """Fewest mesh harmonics (<= cap) whose series tail is within ``tol``."""
+    fin = _finite_length(model)
+    if fin is not None:
+        return fin
+    J = max(_TAIL_TERMS, 2 * cap)
+    c = np.abs(model.coefficients(J)) ** 2
+    j = np.arange(J + 1)
+    rest = float(np.max(j[J // 2:] ** 2 * c[J // 2:])) / J
+    tails = np.cumsum(c[::-1])[::-1]  # tails[m] = sum_{j >= m} |c_j|^2
+    err = np.sqrt(2 * (np.append(tails[1:], 0.0) + rest)) / abs(model.mean)
+    ok = np.nonzero(err[: cap + 1] <= tol)[0]
+    return int(ok[0]) if ok.size else cap
 
 
 @dataclass(frozen=True)
@@ -142,15 +206,64 @@ class AMMModel:
     def K_mean(self) -> np.ndarray:
         return self.K_from_mesh([m.mean for m in self.mesh_models])
 
-    def K_harmonics(self, n_harmonics: int | None = None) -> dict[int, np.ndarray]:
+    def stiffness_truncation(self, n_harmonics: int) -> np.ndarray:
+        """Relative RMS error (n_mesh,) of each mesh stiffness series kept by
+        :meth:`K_harmonics` at ``n_harmonics`` harmonics of the fundamental:
+        ``sqrt(2 sum_{m > M_i} |c_m|^2) / c_0`` with ``M_i = n_harmonics // h_i``
+        (Parseval; 0 for the finite constant and sinusoidal series)."""
+        return np.array([_series_tail(model, int(n_harmonics) // int(h))
+                         for model, h in zip(self.mesh_models, self.harmonics, strict=True)])
+
+    def harmonics_for(self, tol: float = STIFFNESS_TOL,
+                      max_harmonics: int = MAX_STIFFNESS_HARMONICS) -> int:
+        """The fewest harmonics of the fundamental whose stiffness series are within ``tol``
+        (relative RMS, :meth:`stiffness_truncation`) for every mesh, at most
+        ``max_harmonics``; check :meth:`stiffness_truncation` when the cap is reached."""
+        n = 0
+        for model, h in zip(self.mesh_models, self.harmonics, strict=True):
+            h = int(h)
+            m = _series_length(model, tol, max(1, max_harmonics // h))
+            n = max(n, m * h)
+        return min(max(n, int(self.harmonics.max())), max_harmonics)
+
+    @property
+    def is_piecewise_constant(self) -> bool:
+        """True when every mesh stiffness is piecewise constant in its phase (constant or
+        rectangular): K(t) is then exactly a sequence of constant pieces."""
+        return all(isinstance(m, ConstantStiffness | RectangularStiffness)
+                   for m in self.mesh_models)
+
+    def K_pieces(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """Exact piecewise-constant form of K(t) over one common period: the stiffness
+        matrices and the durations (s) between consecutive level switches of all meshes
+        (only for :attr:`is_piecewise_constant` models)."""
+        if not self.is_piecewise_constant:
+            raise ValueError("K_pieces: a mesh stiffness is not piecewise constant "
+                             f"({', '.join(type(m).__name__ for m in self.mesh_models)})")
+        T = self.period
+        cuts = {0.0, T}
+        for model, h in zip(self.mesh_models, self.harmonics, strict=True):
+            if isinstance(model, RectangularStiffness) and 0.0 < model.duty < 1.0:
+                for p in model.switch_phases():
+                    for k in range(int(h)):
+                        cuts.add((k + p) / int(h) * T)
+        t = np.array(sorted(cuts))
+        t = t[np.concatenate([[True], np.diff(t) > 1e-15 * T])]
+        mid = 0.5 * (t[:-1] + t[1:])
+        return [self.K(tm) for tm in mid], np.diff(t)
+
+    def K_harmonics(self, n_harmonics: int | None = None,
+                    tol: float = STIFFNESS_TOL) -> dict[int, np.ndarray]:
         """Fourier blocks of K(t) in the common fundamental: K(t) = sum_j K_j e^(i j w t).
 
         Mesh i contributes at multiples of its harmonic number h_i; harmonics up to
-        ``n_harmonics`` of the fundamental (default: 4 mesh harmonics of the lowest mesh)
-        are returned for j = -n..n (only nonzero blocks).
+        ``n_harmonics`` of the fundamental are returned for j = -n..n (only nonzero blocks).
+        By default ``n_harmonics`` follows from the requested accuracy ``tol`` of every mesh
+        stiffness series (:meth:`harmonics_for`; the error left is
+        :meth:`stiffness_truncation`).
         """
         if n_harmonics is None:
-            n_harmonics = 4 * int(self.harmonics.max())
+            n_harmonics = self.harmonics_for(tol)
         out: dict[int, np.ndarray] = {0: self.K0.astype(complex)}
         for i, (model, h) in enumerate(zip(self.mesh_models, self.harmonics, strict=True)):
             ww = np.outer(self.W[i], self.W[i])
@@ -164,10 +277,31 @@ class AMMModel:
                     out[j] = out.get(j, 0) + cj * ww
         return {j: out[j] for j in sorted(out)}
 
-    def to_periodic_system(self, n_harmonics: int | None = None):
-        """A :class:`floquet.PeriodicSystem` in the common fundamental."""
+    def to_periodic_system(self, n_harmonics: int | None = None,
+                           tol: float = STIFFNESS_TOL):
+        """A :class:`floquet.PeriodicSystem` in the common fundamental.
+
+        Exact by default: piecewise-constant stiffness (rectangular, constant) gives the
+        exact pieces (:meth:`K_pieces`; the monodromy is then a product of matrix
+        exponentials and Hill takes the pieces' analytic coefficients), otherwise the
+        Fourier series with as many harmonics as ``tol`` asks (:meth:`harmonics_for`;
+        exact for sinusoidal stiffness).  ``n_harmonics`` forces a truncated series.
+        A :class:`StiffnessTruncationWarning` says when the series cannot meet ``tol``
+        within :data:`MAX_STIFFNESS_HARMONICS`.
+        """
         from floquet import PeriodicSystem
 
+        if n_harmonics is None and self.is_piecewise_constant:
+            Ks, durations = self.K_pieces()
+            return PeriodicSystem.piecewise(self.M, self.C, Ks, durations)
+        if n_harmonics is None:
+            n_harmonics = self.harmonics_for(tol)
+            err = self.stiffness_truncation(n_harmonics).max()
+            if err > tol:
+                warnings.warn(
+                    f"mesh stiffness series: relative RMS truncation error {err:.2e} at "
+                    f"{n_harmonics} harmonics of the fundamental, above tol = {tol:.0e}",
+                    StiffnessTruncationWarning, stacklevel=2)
         return PeriodicSystem.from_harmonics(self.M, self.C, self.K_harmonics(n_harmonics),
                                              self.period)
 

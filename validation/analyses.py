@@ -34,8 +34,9 @@ def _check_model(model: str) -> str:
     return model
 
 
-def periodic_system(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
-                    basis: str = DEFAULT_BASIS, elements_per_shaft: int = 16,
+def periodic_system(gb: Gearbox, model: str = "amm",
+                    modes_per_plane: int = DEFAULT_MODES_PER_PLANE, basis: str = DEFAULT_BASIS,
+                    elements_per_shaft: int = 16,
                     fix_motor: bool = False, n_samples: int = 64):
     """The linear time-periodic system (in contact, mean operating speed) of a model.
 
@@ -124,6 +125,19 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
     else:
         res = analyze(system, tol=tol, fallback=method == "auto")
     ex = np.asarray(res.exponents)
+    success, message = bool(res.success), str(res.message)
+    # the AMM's stiffness series (exact pieces for piecewise-constant stiffness, otherwise
+    # as many harmonics as STIFFNESS_TOL asks, capped): its truncation error is reported
+    trunc = 0.0
+    if model == "amm" and not system.is_piecewise:
+        from .amm import STIFFNESS_TOL, build_amm
+
+        amm = build_amm(gb, modes_per_plane, basis)
+        trunc = float(amm.stiffness_truncation(max(system.K_harmonics)).max())
+        if trunc > STIFFNESS_TOL:
+            success = False
+            message += (f"; mesh stiffness series truncated: relative RMS error {trunc:.1e} "
+                        f"> {STIFFNESS_TOL:.0e}")
     return {
         "model": model,
         "method": method,
@@ -136,8 +150,9 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
         "stable": bool(res.stable),
         "max_growth_rate": float(res.max_growth_rate),
         "rigid_body_modes": int(res.get("rigid_body", 0)),
-        "success": bool(res.success),
-        "message": str(res.message),
+        "success": success,
+        "message": message,
+        "stiffness_truncation_error": trunc,
         "n_dof": system.n,
         "route": str(res.get("route", res.get("method", method))),
         "error_estimate": float(res.get("error_estimate", res.get("monodromy_difference",
@@ -146,8 +161,9 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
 
 
 def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
-                  sample_rate_hz: float = 20000.0, modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
-                  basis: str = DEFAULT_BASIS, elements_per_shaft: int = 16,
+                  sample_rate_hz: float = 20000.0,
+                  modes_per_plane: int = DEFAULT_MODES_PER_PLANE, basis: str = DEFAULT_BASIS,
+                  elements_per_shaft: int = 16,
                   profile: bool = False) -> dict:
     """Time response: gear angular velocities (rad/s, vibration part), gear-centre
     translations (m), mesh deflections (m) and bearing forces (N) on a uniform grid."""

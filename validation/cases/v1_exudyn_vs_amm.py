@@ -1,15 +1,28 @@
 """V1: the Exudyn gearbox models (modal and beam shafts) against the standalone AMM model.
 
-1. Natural frequencies at mean mesh stiffness: the modal model with the AMM's own Ritz basis
-   must reproduce AMM to 0.1 % (lowest 10: the same equations assembled by another code);
-   the beam-element model must be within 3 % of a converged AMM (20 functions per plane,
-   lowest 8).
+1. Natural frequencies at mean mesh stiffness.  The modal model with the AMM's own Ritz
+   basis (the default, enriched) is the same equations assembled by another code: the
+   lowest 20 must agree to the eigensolver's round-off, ``max(1e-10, 100 eps
+   (f_max / f_i)^2)`` relative (a backward-stable symmetric eigensolver perturbs lambda_i by
+   ~eps lambda_max).  The beam-element model (Timoshenko beams, Cowper shear factor,
+   distributed torsional inertia) against the converged AMM (Rayleigh shafts, enriched
+   basis with 12 modes per plane, itself converged to 1e-6 below 3 kHz), lowest 12:
+   different physics, so the criterion is the size of the shear correction it neglects,
+   1.3 x the largest first-mode estimate ``(pi^2 / 2) (r_g / L)^2 E / (kappa G)`` over the
+   bearing spans (2.3 % for the testbed).
 2. Linearized mesh coupling: Exudyn's linearized stiffness (ComputeLinearizedSystem with the
-   mesh user function, sampled at phases of the period) must equal AMM's K(t).
-3. Floquet basis frequencies of the sampled Exudyn system vs AMM (Hill, same truncation).
+   mesh user function, sampled at phases of the period) must equal AMM's K(t) to 1e-10 of
+   the mesh part (same equations; the force is linear in the coordinates).
+3. Floquet basis frequencies of the sampled Exudyn system vs AMM (Hill at the same
+   truncation, same equations): 1e-10.
 4. Time response at the operating speed (same description, same static start, same output
    grid): gear 1 angular velocity and the stage-1 mesh deflection, Exudyn modal model
-   (generalized-alpha, fixed step) vs the standalone scipy integration.
+   (generalized-alpha, fixed step h) vs the standalone scipy integration (rtol 1e-9).  The
+   criterion is the integrator's own step error: twice its Richardson estimate
+   ``|x_h - x_{h/2}| * 4 / 3`` (second order), from a second Exudyn run at h / 2.
+
+Checks 2-4 use the paper's 24-DOF basis (``modes``, 3 per plane): they compare the same
+equations, which any basis shows, and the sampled Hill problem stays small.
 """
 
 from __future__ import annotations
@@ -18,8 +31,10 @@ import time
 from pathlib import Path
 
 import numpy as np
+import scipy.linalg
 
 from models.description import Gearbox
+from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
 
 from .base import CaseResult, Check, check_max
 
@@ -30,6 +45,20 @@ def _match(a, b):
     """Relative differences of two ascending frequency lists (first len(b) compared)."""
     n = min(len(a), len(b))
     return np.abs(np.asarray(a[:n]) / np.asarray(b[:n]) - 1)
+
+
+def _shear_estimate(gb: Gearbox) -> float:
+    """Largest first-mode Timoshenko shear correction over the shafts' bearing spans:
+    (pi^2 / 2) (r_g / L)^2 E / (kappa G), r_g = d / 4, Cowper's kappa for a circle."""
+    out = 0.0
+    for s in gb.shafts:
+        xs = sorted(b.position for b in gb.bearings if b.shaft == s.name)
+        span = (xs[-1] - xs[0]) if len(xs) > 1 else s.length
+        nu = s.poissons_ratio
+        kappa = 6 * (1 + nu) / (7 + 6 * nu)
+        e_over_kg = 2 * (1 + nu) / kappa
+        out = max(out, 0.5 * np.pi**2 * (s.diameter / 4 / span) ** 2 * e_over_kg)
+    return float(out)
 
 
 def _amm_index(h, amm, coordinates):
@@ -55,47 +84,61 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     t0 = time.perf_counter()
     step = progress or (lambda msg: None)
     checks, tables, figs = [], [], []
-    mpp = 3
+    mpp = DEFAULT_MODES_PER_PLANE
     elements = 8 if quick else 16
 
     # 1. natural frequencies
     step("V1: natural frequencies (AMM, Exudyn modal, Exudyn beam)")
     ref = gb if reference_gearbox is None else reference_gearbox
-    amm = build_amm(ref, mpp)
-    f_amm = amm.natural_frequencies().frequencies_hz
-    f_mod = exudyn_natural_frequencies(gb, model="modal", modes_per_plane=mpp)["frequencies_hz"]
-    f_conv = build_amm(ref, 20).natural_frequencies().frequencies_hz
+    amm = build_amm(ref)
+    modal = amm.natural_frequencies()
+    f_amm = modal.frequencies_hz
+    f_mod = exudyn_natural_frequencies(gb, model="modal")["frequencies_hz"]
+    f_conv = build_amm(ref, 12, "enriched").natural_frequencies().frequencies_hz
     f_beam = exudyn_natural_frequencies(gb, model="beam",
                                         elements_per_shaft=elements)["frequencies_hz"]
-    e_mod = _match(f_mod, f_amm)[:10]
-    e_beam = _match(f_beam, f_conv)[:8]
-    checks.append(check_max("modal_vs_amm_frequencies", e_mod, 1e-3,
-                            "relative difference of the lowest 10 natural frequencies, "
-                            f"Exudyn modal ({mpp} functions/plane) vs AMM (same basis)"))
-    checks.append(check_max("beam_vs_converged_amm_frequencies", e_beam, 3e-2,
-                            "relative difference of the lowest 8, Exudyn beam "
-                            f"({elements} elements/shaft) vs AMM with 20 functions/plane",
-                            {"elements_per_shaft": elements}))
+    n_mod = min(20, len(f_amm), len(f_mod))
+    e_mod = _match(f_mod, f_amm)[:n_mod]
+    lam = scipy.linalg.eigvalsh(amm.K_mean, amm.M)
+    f_max = float(np.sqrt(lam.max()) / (2 * np.pi))
+    roundoff = np.maximum(1e-10, 100 * np.finfo(float).eps * (f_max / f_amm[:n_mod]) ** 2)
+    checks.append(Check(
+        "modal_vs_amm_frequencies", bool(np.all(e_mod <= roundoff)),
+        f"relative difference of the lowest {n_mod} natural frequencies, Exudyn modal vs AMM "
+        f"(same {DEFAULT_BASIS} basis, {mpp} modes/plane) <= max(1e-10, 100 eps "
+        "(f_max/f_i)^2)",
+        {"max_error": float(e_mod.max()), "max_error_over_limit": float(np.max(e_mod / roundoff)),
+         "f_max_hz": f_max}))
+    shear = _shear_estimate(ref)
+    n_beam = 12
+    e_beam = _match(f_beam, f_conv)[:n_beam]
+    checks.append(check_max("beam_vs_converged_amm_frequencies", e_beam, 1.3 * shear,
+                            f"relative difference of the lowest {n_beam}, Exudyn beam "
+                            f"({elements} elements/shaft, Timoshenko) vs converged AMM "
+                            "(Rayleigh; enriched, 12 modes/plane): 1.3 x the first-mode shear "
+                            "correction",
+                            {"elements_per_shaft": elements, "shear_estimate": shear}))
     rows = [[i + 1, f"{f_amm[i]:.2f}", f"{f_mod[i]:.2f}", f"{f_conv[i]:.2f}",
              f"{f_beam[i]:.2f}", f"{100 * (f_beam[i] / f_conv[i] - 1):+.2f}"]
-            for i in range(min(12, len(f_beam)))]
+            for i in range(min(15, len(f_beam)))]
     tables.append(("Natural frequencies at mean mesh stiffness (Hz)",
-                   ["#", f"AMM {mpp}/plane", "Exudyn modal", "AMM 20/plane",
-                    f"Exudyn beam {elements} el.", "beam vs AMM20 (%)"], rows))
+                   ["#", f"AMM default ({amm.n} DOF)", "Exudyn modal", "AMM converged",
+                    f"Exudyn beam {elements} el.", "beam vs converged (%)"], rows))
 
-    # 2. linearized mesh coupling at sampled phases
+    # 2. linearized mesh coupling at sampled phases (the paper's 24-DOF basis)
     step("V1: linearized stiffness at sampled phases")
-    amm_fixed = build_amm(ref, mpp, fix_motor=True)
+    amm_fixed = build_amm(ref, 3, "modes", fix_motor=True)
     n_samples = 16 if quick else 64
     system, h, samples = exudyn_periodic_system(gb, "modal", n_samples=n_samples,
-                                                return_handle=True, modes_per_plane=mpp)
+                                                return_handle=True, modes_per_plane=3,
+                                                basis="modes")
     idx = _amm_index(h, amm_fixed, samples.coordinates)
     errs = []
     for t, K in zip(samples.times, samples.K_samples, strict=True):
         Ka = amm_fixed.K(t)
         dK = (Ka - amm_fixed.K0)  # the mesh part: sum_i k_i(t) w_i w_i^T
         errs.append(np.abs(K[np.ix_(idx, idx)] - Ka).max() / np.abs(dK).max())
-    checks.append(check_max("linearized_mesh_coupling", errs, 1e-5,
+    checks.append(check_max("linearized_mesh_coupling", errs, 1e-10,
                             "max |K_exudyn(t) - K_amm(t)| / max |mesh part of K_amm(t)| over "
                             f"{n_samples} phases"))
 
@@ -107,9 +150,9 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     ok = bool(ra.success and re.success)
     fa, fe = np.sort(ra.positive_frequencies_hz), np.sort(re.positive_frequencies_hz)
     e_fl = _match(fe, fa) if ok and fa.size == fe.size else np.array([np.inf])
-    checks.append(Check("floquet_basis_frequencies", ok and float(e_fl.max()) <= 1e-6,
-                        f"Hill (H={H}) basis frequencies of Exudyn modal vs AMM agree to 1e-6 "
-                        "(both bases identified)",
+    checks.append(Check("floquet_basis_frequencies", ok and float(e_fl.max()) <= 1e-10,
+                        f"Hill (H={H}) basis frequencies of Exudyn modal vs AMM agree to 1e-10 "
+                        "(same equations, same truncation; both bases identified)",
                         {"max_rel_difference": float(e_fl.max()), "amm_message": ra.message,
                          "exudyn_message": re.message, "hill_size": int(ra.hill_size)}))
     tables.append((f"Floquet basis frequencies (Hz), Hill H={H}", ["AMM", "Exudyn modal"],
@@ -118,28 +161,38 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     # 4. time response
     duration = 0.06 if quick else 0.2
     step(f"V1: time response, {duration:g} s at {gb.operating.speed_rpm:g} rpm")
-    ex = simulate_exudyn(gb, model="modal", duration=duration, modes_per_plane=mpp)
-    sa = simulate(amm_fixed, duration, dt_out=float(ex["t"][1] - ex["t"][0]))
-    n = min(len(ex["t"]), len(sa.t))
+    h_step = 12.5e-6
+    ex = simulate_exudyn(gb, model="modal", duration=duration, modes_per_plane=3,
+                         basis="modes", step=h_step, mesh_function="symbolic")
+    ex2 = simulate_exudyn(gb, model="modal", duration=duration, modes_per_plane=3,
+                          basis="modes", step=h_step / 2, mesh_function="symbolic")
+    sa = simulate(amm_fixed, duration, dt_out=float(ex["t"][1] - ex["t"][0]), rtol=1e-9)
+    n = min(len(ex["t"]), len(ex2["t"]), len(sa.t))
     half = slice(n // 2, n)
     g1 = gb.meshes[0].driver
+    m1 = gb.meshes[0].name
     pairs = {
         f"{g1} angular velocity (rad/s)": (ex["gear_angular_velocity"][g1][:n],
-                                   sa.v[:n, amm_fixed.index(f"theta.{g1}")]),
-        f"{gb.meshes[0].name} mesh deflection (m)": (ex["mesh_deflection"][gb.meshes[0].name][:n],
-                                            sa.u_mesh[:n, 0]),
+                                           sa.v[:n, amm_fixed.index(f"theta.{g1}")],
+                                           ex2["gear_angular_velocity"][g1][:n]),
+        f"{m1} mesh deflection (m)": (ex["mesh_deflection"][m1][:n], sa.u_mesh[:n, 0],
+                                      ex2["mesh_deflection"][m1][:n]),
     }
-    vals, errs = {}, []
-    for name, (a, b) in pairs.items():
-        ac = b[half] - b[half].mean()
-        e = np.sqrt(np.mean((a[half] - b[half]) ** 2)) / np.sqrt(np.mean(ac**2))
-        vals[name] = float(e)
-        errs.append(e)
-    checks.append(check_max("time_response", errs, 5e-2,
-                            "RMS difference over the second half / RMS of the AMM vibration",
-                            {**vals, "duration_s": duration,
+    vals, ratios = {}, []
+    for name, (a, b, a2) in pairs.items():
+        ac = np.sqrt(np.mean((b[half] - b[half].mean()) ** 2))
+        e = np.sqrt(np.mean((a[half] - b[half]) ** 2)) / ac
+        est = 4.0 / 3.0 * np.sqrt(np.mean((a[half] - a2[half]) ** 2)) / ac
+        vals[name] = {"difference": float(e), "step_error_estimate": float(est)}
+        ratios.append(e / (2 * est) if est > 0 else np.inf)
+    checks.append(check_max("time_response", ratios, 1.0,
+                            "RMS difference over the second half / RMS of the AMM vibration, "
+                            "divided by twice the Richardson estimate of Exudyn's step error "
+                            f"(h = {h_step * 1e6:g} us vs h/2)",
+                            {**vals, "duration_s": duration, "step_s": h_step,
                              "exudyn_realtime_factor": float(ex["realtime_factor"]),
                              "amm_realtime_factor": float(sa.simulated_per_wall)}))
+    pairs = {k: v[:2] for k, v in pairs.items()}
     if out is not None:
         out = Path(out)
         figs.append(_frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements))

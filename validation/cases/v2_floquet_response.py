@@ -14,6 +14,12 @@ the running start the vibration (the deviation from the rigid rotation, which li
 the null space of K and C and so obeys the same equations) is also compared on its own,
 relative to its peak, so that round-off of the large rotation cannot hide a wrong
 vibration.
+
+Criteria from the reference integration's error: DOP853 with local tolerance rtol = 1e-12,
+restarted at each of the 2 stiffness switches per period, accumulates at most about
+rtol per restart, so the response must agree to ``2.5 rtol n_restarts`` of its peak (1e-9
+over 200 periods).  The vibration of the running start is compared relative to its own
+(smaller) peak: the bound is amplified by peak(theta_4) / peak(vibration).
 """
 
 from __future__ import annotations
@@ -119,6 +125,9 @@ def run(gb, quick: bool = False, out: Path | None = None, reference_gearbox=None
     Kmean = sum(p.K * p.duration for p in system.pieces) / system.period
     x_static = np.zeros(4)
     x_static[1:] = np.linalg.solve(Kmean[1:, 1:], force[1:])
+    rtol = 1e-12
+    n_restarts = 2 * n_periods
+    limit = 2.5 * rtol * n_restarts
     for label, omega in cases.items():
         # standstill: at rest, the load applied at t = 0 (Fig. 6); running: the train
         # turning at 2100 rpm from the mean static deflection, so what remains is the
@@ -133,8 +142,9 @@ def run(gb, quick: bool = False, out: Path | None = None, reference_gearbox=None
         sv = np.abs(vf[:, 3] - vr[:, 3]) / np.abs(vr[:, 3]).max()
         key = label.replace(" ", "_")
         checks.append(check_max(
-            f"response_{key}", np.concatenate([sx, sv]), 1e-9,
-            "max |Floquet - integration| of theta_4 and omega_4 / their peak values",
+            f"response_{key}", np.concatenate([sx, sv]), limit,
+            "max |Floquet - integration| of theta_4 and omega_4 / their peak values "
+            f"(2.5 x rtol x {n_restarts} restarts of the reference integration)",
             {"theta4_max_rel_error": float(sx.max()), "omega4_max_rel_error": float(sv.max()),
              "n_expm": int(fr.get("n_expm", 0)), "periods": n_periods}))
         # the vibration itself: the rigid rotation is in the null space of K and C, so the
@@ -147,12 +157,15 @@ def run(gb, quick: bool = False, out: Path | None = None, reference_gearbox=None
         ev = np.abs(fz.v.T[:, 3] - vz[:, 3]) / np.abs(vib_v[:, 3]).max()
         curves[label] = (t, vib_x[:, 3], fz.x.T[:, 3] - x0[3], vib_v[:, 3], fz.v.T[:, 3], ex, ev)
         if omega:
+            amp = max(np.abs(xz[:, 3]).max() / np.abs(vib_x[:, 3]).max(),
+                      np.abs(vz[:, 3]).max() / np.abs(vib_v[:, 3]).max())
             checks.append(check_max(
-                f"vibration_{key}", np.concatenate([ex, ev]), 1e-6,
+                f"vibration_{key}", np.concatenate([ex, ev]), limit * amp,
                 "max |Floquet - integration| of the vibration of theta_4 and omega_4 "
-                "(deviation from the rigid rotation) / its peak",
+                "(deviation from the rigid rotation) / its peak (the response's bound x "
+                "peak of the integrated state / peak of the vibration)",
                 {"theta4_max_rel_error": float(ex.max()),
-                 "omega4_max_rel_error": float(ev.max())}))
+                 "omega4_max_rel_error": float(ev.max()), "amplification": float(amp)}))
     figs = ()
     if out is not None:
         figs = (_figure(Path(out), curves, info),)

@@ -72,25 +72,32 @@ def run(quick: bool = False, out: Path | None = None, harmonics: int = 12) -> Ca
         "mathieu_a/b) are stable, the tongue centres unstable; Hill and monodromy",
         {"points": len(rows), "misclassified": wrong}))
 
-    # growth inside a tongue: Hill vs monodromy exponent
+    # growth inside a tongue: Hill vs monodromy exponent.  The monodromy's multipliers carry
+    # its integration error ~rtol (1e-11); the growth rate ln|mu| / T then has the relative
+    # error rtol / |ln|mu||: the limit is 100 x that (Hill at this H converges faster)
+    rtol = 1e-11
     errs = []
     for q in qs:
         a = 0.5 * (mathieu_b(1, q) + mathieu_a(1, q))
-        rh, rm = hill(mathieu(a, q), harmonics=harmonics), monodromy(mathieu(a, q))
-        errs.append(abs(rh.max_growth_rate - rm.max_growth_rate) / abs(rm.max_growth_rate))
-    checks.append(check_max("mathieu_growth_hill_vs_monodromy", errs, 1e-8,
-                            "relative difference of the growth rate in the first tongue"))
+        rh, rm = hill(mathieu(a, q), harmonics=harmonics), monodromy(mathieu(a, q), rtol=rtol)
+        lim = 100 * rtol / abs(rm.max_growth_rate * np.pi)
+        errs.append(abs(rh.max_growth_rate - rm.max_growth_rate) / abs(rm.max_growth_rate)
+                    / lim)
+    checks.append(check_max("mathieu_growth_hill_vs_monodromy", errs, 1.0,
+                            "relative difference of the growth rate in the first tongue / "
+                            "(100 rtol / |ln mu|), rtol = 1e-11 of the monodromy"))
 
     # damped Mathieu: exponents shift by -zeta
     errs = []
     for q in qs:
         z = 0.05
         a0 = 0.5 * (mathieu_b(1, q) + mathieu_a(1, q))
-        ru = monodromy(mathieu(a0, q))
+        ru = monodromy(mathieu(a0, q), rtol=rtol)
         rd = hill(mathieu(a0 + z * z, q, zeta=z), harmonics=harmonics)
         errs.append(abs((ru.max_growth_rate - z) - rd.max_growth_rate))
-    checks.append(check_max("damped_mathieu_shift", errs, 1e-8,
-                            "|Re(lambda_damped) - (Re(lambda_undamped) - zeta)| (1/s)"))
+    checks.append(check_max("damped_mathieu_shift", errs, 100 * rtol / np.pi,
+                            "|Re(lambda_damped) - (Re(lambda_undamped) - zeta)| (1/s) <= "
+                            "100 rtol / T (the monodromy's error in Re lambda)"))
 
     # Meissner closed form
     errs = []
@@ -100,9 +107,12 @@ def run(quick: bool = False, out: Path | None = None, harmonics: int = 12) -> Ca
                                      [np.pi, np.pi])
         rm = monodromy(s)
         tr = float(np.real(np.sum(rm.multipliers)))
-        errs.append(abs(tr - meissner_trace(a, b)))
-    checks.append(check_max("meissner_trace", errs, 1e-10,
-                            "|trace of the expm monodromy - closed-form Meissner trace|"))
+        exact = meissner_trace(a, b)
+        errs.append(abs(tr - exact) / max(1.0, abs(exact)))
+    checks.append(check_max("meissner_trace", errs, 1e-12,
+                            "|trace of the expm monodromy - closed-form Meissner trace| / "
+                            "max(1, |trace|) (round-off of a 2 x 2 matrix exponential "
+                            "product)"))
 
     if out is not None:
         figs.append(_chart(Path(out), quick))
