@@ -57,8 +57,6 @@ __all__ = [
     "tooth_damage",
     "faulted_stiffness_model",
     "transmission_error",
-    "long_fundamental_hz",
-    "periodic_system",
 ]
 
 SAMPLES_PER_CYCLE = 256
@@ -215,7 +213,8 @@ class RevolutionStiffness:
     periodic linear interpolation.  Its Fourier series is in harmonics of the revolution:
     ``k(p) = sum_j c_j exp(2 pi i j p / cycles)`` (:meth:`revolution_coefficients`, exact
     for the interpolant).  :meth:`coefficients` in mesh harmonics is refused: the mesh
-    period is not a period of this stiffness (use :func:`periodic_system`).
+    period is not a period of this stiffness (use
+    :func:`validation.faulted.periodic_system`).
     """
 
     samples: tuple[float, ...]
@@ -245,7 +244,7 @@ class RevolutionStiffness:
     def coefficients(self, n: int) -> np.ndarray:
         raise ValueError(
             f"the mesh stiffness is periodic over {self.cycles} mesh cycles (a faulty gear's "
-            "revolution), not one: use models.faults.periodic_system for its Fourier blocks")
+            "revolution), not one: use validation.faulted for its Fourier blocks")
 
 
 def mesh_period_cycles(gb, i: int) -> int:
@@ -359,46 +358,3 @@ def transmission_error(gb, i: int, p):
         eJ = ej(J)
         e = e + ((k * eJ).sum(axis=1) / k.sum(axis=1)).reshape(p.shape)
     return e
-
-
-# --------------------------------------------------------------------------- Floquet
-def long_fundamental_hz(model) -> float:
-    """Common fundamental (Hz) of an AMM model's meshes and its stiffness models' periods:
-    ``gcd`` of ``f_mesh_i / cycles_i`` (cycles_i = 1 for healthy meshes)."""
-    from floquet.period import common_fundamental
-
-    f = [float(fm) / getattr(mm, "cycles", 1)
-         for fm, mm in zip(model.mesh_frequencies_hz, model.mesh_models, strict=True)]
-    return float(common_fundamental(f))
-
-
-def periodic_system(model, n_harmonics: int | None = None, max_frequency_hz: float | None = None):
-    """A :class:`floquet.PeriodicSystem` of an AMM model over the long common period.
-
-    Works for healthy and revolution-periodic (:class:`RevolutionStiffness`) mesh models.
-    Harmonics of the long fundamental up to ``n_harmonics`` (default: up to
-    ``max_frequency_hz``, default 4 times the highest mesh frequency).
-    """
-    from floquet import PeriodicSystem
-
-    f0 = long_fundamental_hz(model)
-    if n_harmonics is None:
-        top = 4 * float(np.max(model.mesh_frequencies_hz)) if max_frequency_hz is None \
-            else float(max_frequency_hz)
-        n_harmonics = int(top / f0)
-    out: dict[int, np.ndarray] = {0: model.K0.astype(complex)}
-    for i, mm in enumerate(model.mesh_models):
-        cycles = getattr(mm, "cycles", 1)
-        h = int(round(float(model.mesh_frequencies_hz[i]) / cycles / f0))
-        ww = np.outer(model.W[i], model.W[i])
-        coef = (mm.revolution_coefficients(n_harmonics // h) if cycles > 1
-                else mm.coefficients(n_harmonics // h))
-        for m_, c in enumerate(coef):
-            if c == 0:
-                continue
-            j = m_ * h
-            out[j] = out.get(j, 0) + c * ww
-            if m_:
-                out[-j] = out.get(-j, 0) + np.conj(c) * ww
-    return PeriodicSystem.from_harmonics(model.M, model.C, {j: out[j] for j in sorted(out)},
-                                         1.0 / f0)

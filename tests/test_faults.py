@@ -19,12 +19,7 @@ import pytest
 from models import gearbox_from_dict, gearbox_to_dict, testbed, with_value
 from models.derived import mesh_stiffness_model
 from models.description import DescriptionError
-from models.faults import (
-    RevolutionStiffness,
-    long_fundamental_hz,
-    periodic_system,
-    transmission_error,
-)
+from models.faults import RevolutionStiffness, transmission_error
 from models.tooth_stiffness import mesh_pem
 
 
@@ -196,6 +191,7 @@ def test_transmission_errors():
 
 def test_long_period_harmonics_reassemble_K():
     from validation.amm import build_amm
+    from validation.faulted import long_fundamental_hz, periodic_system
 
     gb = _with_faults([dict(gear="gear1", type="crack", tooth=1, depth=1e-3)])
     model = build_amm(gb, fix_motor=True)

@@ -102,7 +102,8 @@ def tsa(x, fs: float, shaft_hz: float, samples_per_revolution: int | None = None
     n = samples_per_revolution or int(round(fs / shaft_hz))
     n += n % 2
     duration = (x.size - 1) / fs
-    n_rev = int(np.floor(duration * shaft_hz * (1 + 1e-12)))
+    # whole revolutions whose n samples lie in the record (the last at (n-1)/n of a turn)
+    n_rev = int(np.floor(duration * shaft_hz + 1.0 / n + 1e-9))
     if n_rev < 1:
         raise ValueError(f"x: {duration:g} s of signal, expected at least one revolution "
                          f"({1 / shaft_hz:g} s)")

@@ -17,6 +17,7 @@ CASES = {
     "V3": "v3_spectra",
     "V4": "v4_speed_profile",
     "V5": "v5_classical",
+    "V6": "v6_faults",
 }
 
 
