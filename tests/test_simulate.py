@@ -38,7 +38,10 @@ def _gearbox(stiffness=None, backlash=1e-4, lam=0.0, torque=50.0, profile=None):
 
 
 def _model(gb, fix_motor=True, modes=2):
-    return build_amm(gb, modes_per_plane=modes, fix_motor=fix_motor)
+    # the integrator's tests: the small rigid+elastic modes basis (the default enriched
+    # basis adds static shapes with modes far above 10 kHz, a stiffer problem than these
+    # references need)
+    return build_amm(gb, modes_per_plane=modes, basis="modes", fix_motor=fix_motor)
 
 
 def _state_matrix(model, K):

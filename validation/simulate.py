@@ -64,8 +64,17 @@ model the level switch times are computed in advance and the integration is rest
 there (the integrand jumps; the level is held over each segment), likewise at the
 corners of a speed profile.
 
-Errors: a solver failure, a non-finite state or a mesh deflection beyond
-``max_deflection`` raises :class:`SimulationError`; no partial or NaN result is returned.
+Errors: a solver failure, a non-finite state, a mesh deflection beyond
+``max_deflection`` or a response diverging from the static state raises
+:class:`SimulationError`; no partial or NaN result is returned.  Divergence is judged
+relative to the static state at the start (checked every 64 output points, so an
+unstable operating point stops early): a mesh force above ``divergence_factor`` times
+its static value, or a mesh deflection above ``divergence_factor`` times (static
+deflection + half the backlash).  Factor 50 by default: a stable gearbox's transients
+from the static state or from rest (at most 2x) and parametric resonances (about
+variation / (2 zeta), 4x for the testbed's 15 % at 2 % damping) stay well below it, an
+undamped testbed with 90 % stiffness variation reaches 23x by rattling, while an unstable
+one's grows without bound (the 24-DOF basis of that undamped case: 2000x in 0.5 s).
 """
 
 from __future__ import annotations
@@ -128,7 +137,7 @@ def _odeint_segment(rhs, jac, a, b, y, t_out, Y, filled, rtol, atol, max_step, s
         if info["message"] != "Integration successful.":
             raise SimulationError(f"simulate: odeint failed between t = {tt[0]:.6g} and "
                                   f"{tt[-1]:.6g} s: {info['message']}")
-        check(tt[-1], sol.T)
+        check(tt, sol.T)
         stats["nfev"] += int(info["nfe"][-1])
         stats["njev"] += int(info["nje"][-1])
         stats["nlu"] += int(info["nje"][-1])
@@ -353,6 +362,7 @@ def simulate(
     atol: float = 1e-13,
     max_step: float = np.inf,
     max_deflection: float = 1e-2,
+    divergence_factor: float | None = 50.0,
     restart_at_switches: bool = True,
 ) -> SimulationResult:
     """Integrate the nonlinear AMM gearbox model.
@@ -389,6 +399,10 @@ def simulate(
         Largest solver step (s).
     max_deflection : float
         A mesh deflection beyond this (m) is divergence.
+    divergence_factor : float or None
+        A mesh force beyond this many times its static value, or a mesh deflection beyond
+        this many times (static deflection + half the backlash), is divergence (see the
+        module docstring); None switches the relative criteria off.
     restart_at_switches : bool
         Restart at the level switches of rectangular stiffness models.
 
@@ -405,6 +419,10 @@ def simulate(
     """
     if method not in _METHODS:
         raise ValueError(f"method = {method!r}: expected one of {', '.join(_METHODS)}")
+    if divergence_factor is not None and not (isinstance(divergence_factor, int | float)
+                                              and divergence_factor > 1):
+        raise ValueError(f"divergence_factor = {divergence_factor!r}: expected a number > 1 "
+                         "or None")
     if not (isinstance(duration, int | float) and math.isfinite(duration) and duration > 0):
         raise ValueError(f"duration = {duration!r}: expected a number > 0 (s)")
     if initial not in ("static", "rest"):
@@ -540,15 +558,52 @@ def simulate(
     stats = dict(nfev=0, njev=0, nlu=0, n_steps=0)
     solver_cls = _METHODS.get(method)
 
-    def check(t, yt):
+    # static references of the divergence criteria (the state integrated from)
+    k_static = np.array([float(m.value(p)) for m, p in zip(models_, phases(t0), strict=True)])
+    s_st, o_st = _backlash_parts(u_ref, uc, lam)
+    f_static = np.abs(k_static * (s_st * u_ref + o_st))
+    u_scale = np.abs(u_ref) + uc
+    names = tuple(model.mesh_names)
+
+    def check(ts, yt):
+        ts = np.atleast_1d(np.asarray(ts, float))
+        yt = yt.reshape(2 * n, -1)
         if not np.all(np.isfinite(yt)):
-            raise SimulationError(f"simulate: diverged at t = {t:.6g} s: non-finite state")
-        umax = float(np.max(np.abs(u_ref[:, None] + W @ yt.reshape(2 * n, -1)[:n])))
+            bad = int(np.argmax(~np.all(np.isfinite(yt), axis=0)))
+            raise SimulationError(f"simulate: diverged at t = {ts[min(bad, ts.size - 1)]:.6g} "
+                                  "s: non-finite state")
+        u = u_ref[:, None] + W @ yt[:n]  # (n_mesh, n_t)
+        umax = float(np.max(np.abs(u)))
         if umax > max_deflection:
             raise SimulationError(
-                f"simulate: diverged at t = {t:.6g} s: mesh deflection "
+                f"simulate: diverged by t = {ts[-1]:.6g} s: mesh deflection "
                 f"{umax:.3g} m exceeds max_deflection = {max_deflection:g} m"
             )
+        if divergence_factor is None:
+            return
+        du = W @ yt[n:]
+        ph = orders[:, None] * np.asarray(drive.angle(ts))[None, :] / (2 * math.pi) \
+            + phase0[:, None]
+        kk = np.stack([np.asarray(m.value(ph[i]), float) * np.ones(ts.size)
+                       for i, m in enumerate(models_)])
+        sl, of = _backlash_parts(u, uc[:, None], lam[:, None])
+        force = np.abs(kk * (sl * u + of) + cm[:, None] * sl * du)
+        for i in range(nm):
+            j = None
+            if f_static[i] > 0 and np.any(force[i] > divergence_factor * f_static[i]):
+                j = int(np.argmax(force[i] > divergence_factor * f_static[i]))
+                what = (f"mesh {names[i]!r} force {force[i, j]:.3g} N is "
+                        f"{force[i, j] / f_static[i]:.0f}x its static {f_static[i]:.3g} N")
+            elif u_scale[i] > 0 and np.any(np.abs(u[i]) > divergence_factor * u_scale[i]):
+                j = int(np.argmax(np.abs(u[i]) > divergence_factor * u_scale[i]))
+                what = (f"mesh {names[i]!r} deflection {u[i, j]:.3g} m is "
+                        f"{abs(u[i, j]) / u_scale[i]:.0f}x (static deflection + half the "
+                        f"backlash) = {u_scale[i]:.3g} m")
+            if j is not None:
+                raise SimulationError(
+                    f"simulate: diverged at t = {ts[min(j, ts.size - 1)]:.6g} s: {what} "
+                    f"(limit {divergence_factor:g}x: the operating point is probably "
+                    "unstable, see `floquet`)")
 
     kw = {"jac": jac} if method in _IMPLICIT else {}
     filled = np.zeros(t_out.size, bool)
@@ -575,7 +630,7 @@ def simulate(
                             f"simulate: {method} failed at t = {solver.t:.6g} s: {msg}")
                     stats["n_steps"] += 1
                     yt = solver.y
-                    check(solver.t, yt)
+                    check(solver.t, yt)  # one time, one state
                     sel = (t_out >= t_prev) & (t_out <= solver.t) & ~filled
                     if np.any(sel):
                         if solver.t == t_prev:
