@@ -913,7 +913,13 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         retried, and a run slows down by orders of magnitude.  Measured on the testbed with
         beam shafts: failures from t ~ 5 ms with 1e-10 and 1e-6, none with 1e-4, which is
         2e-7 of the static mesh forces (a deflection error below 1e-12 m through the mesh
-        stiffness).
+        stiffness).  Looser is faster (``python -m models.exudyn_bench --profile``; testbed,
+        modal shafts, 12.5 us step): 1e-2 takes 1.94 (Python route) and 1.48 (symbolic)
+        Newton iterations per step instead of 2.89 and 2.53, and moves the mesh deflections
+        by 6e-5 and 5e-4 of their RMS variation, against a time-step error of 6e-3 (the
+        difference from a run at half the step).  The symbolic route's residual holds the
+        mesh law on the massless auxiliary node, where a residual r means a deflection error
+        r / k rather than r / (M / (beta h^2)), hence its larger deviation.
     newton_relative_tolerance : float
         ``timeIntegration.newton.relativeTolerance`` (residual reduction per step).  With
         modified Newton (Jacobian kept from the start) a time-varying or backlash mesh
