@@ -10,8 +10,10 @@ stored internally, so ``mbs.PlotSensor`` and ``exudyn.plot`` show them directly:
                      bearing transmits to the housing (N).
 
 Their sensor numbers are in ``handle.sensors`` under those names and the component labels
-in ``handle.info["sensor_labels"][name]``.  Each is one Python call per stored sample (not per
-Newton iteration), at ``sim.solution.sensors.writePeriod``.
+(the names of :mod:`models.sensors`: ``<mesh>.deflection``, ``<mesh>.force``,
+``<bearing>.force_y`` / ``_z``) in ``handle.info["sensor_labels"][name]``.  Each is one
+Python call per stored sample (not per Newton iteration), at
+``sim.solution.sensors.writePeriod``.
 
 :func:`add_graphics` adds graphics data (nothing is rendered): gears as discs at their pitch
 radius and face width, bearings as rings around the shaft at their position.  With beam shafts
@@ -83,11 +85,12 @@ def add_quantity_sensors(handle) -> dict:
         r = rows()
         return list(r["k"] * (r["B"] @ q) + r["c"] * (r["B"] @ v))
 
+    # component labels: the project's sensor names (models.sensors)
     labels = {
-        "mesh_deflection": [m.name for m in gb.meshes],
-        "mesh_force": [m.name for m in gb.meshes],
-        "bearing_force": [f"{b.name or f'bearing{i}'}.{ax}" for i, b in enumerate(gb.bearings)
-                          for ax in ("y", "z")],
+        "mesh_deflection": [f"{m.name}.deflection" for m in gb.meshes],
+        "mesh_force": [f"{m.name}.force" for m in gb.meshes],
+        "bearing_force": [f"{b.name or f'bearing{i}'}.force_{ax}"
+                          for i, b in enumerate(gb.bearings) for ax in ("y", "z")],
     }
     out = {}
     for name, fn in (("mesh_deflection", mesh_deflection), ("mesh_force", mesh_force),

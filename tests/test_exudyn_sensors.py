@@ -78,8 +78,10 @@ def test_mesh_sensors_equal_outputs(gb, beam_run):
     for name, key in (("mesh_deflection", "mesh_deflection"), ("mesh_force", "mesh_force")):
         d = mbs.GetSensorStoredData(h.sensors[name])
         np.testing.assert_allclose(d[:, 0], r["t"])
-        for j, m in enumerate(h.info["sensor_labels"][name]):
-            ref = r[key][m]
+        labels = h.info["sensor_labels"][name]
+        assert labels == [f"{m.name}.{key.split('_')[1]}" for m in gb.meshes]
+        for j, m in enumerate(gb.meshes):
+            ref = r[key][m.name]
             np.testing.assert_allclose(d[:, 1 + j], ref, rtol=1e-9,
                                        atol=1e-9 * np.abs(ref).max())
     # in contact: force = k(t) (u - u_c) with lambda = 0 (Eq. 10), k within its variation
