@@ -69,8 +69,21 @@ class LowRankResponse:
         t = np.atleast_1d(np.asarray(t, float))
         X = self.X if rows is None else self.X @ np.asarray(rows).T
         fac = (1j * self.harmonics * self.omega) ** derivative
+        Y = fac[:, None] * X
+        if t.size > 2:
+            dt = t[1] - t[0]
+            P = 2 * np.pi / (self.omega * dt) if dt > 0 else 0.0
+            uniform = np.allclose(np.diff(t), dt, rtol=1e-12, atol=0.0)
+            if uniform and P >= 1 and abs(P - round(P)) < 1e-9 * P:
+                # samples on a grid of P per period: fold the harmonics into P bins, one FFT
+                P = int(round(P))
+                Yf = np.zeros((P, Y.shape[1]), complex)
+                np.add.at(Yf, self.harmonics % P, Y * np.exp(1j * self.harmonics * self.omega
+                                                             * t[0])[:, None])
+                y = np.fft.ifft(Yf, axis=0) * P
+                return np.real(y[np.arange(t.size) % P])
         E = np.exp(1j * np.outer(t, self.harmonics * self.omega))
-        return np.real(E @ (fac[:, None] * X))
+        return np.real(E @ Y)
 
     def line_amplitudes(self, rows, derivative: int = 0) -> tuple[np.ndarray, np.ndarray]:
         """Frequencies (Hz, k >= 0) and single-sided amplitudes of ``rows @ x`` (or its

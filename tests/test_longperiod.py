@@ -111,3 +111,15 @@ def test_long_period_monodromy_error_estimate():
     assert r.success, r.message
     assert r.error_estimate <= 1e-8
     assert np.allclose(np.asarray(r.result.exponents).real, -z, atol=1e-8)
+
+
+def test_evaluation_on_a_uniform_grid_equals_the_direct_sum():
+    M, C, K, W, omega = _system()
+    H = 12
+    r = lowrank_periodic_response(M, C, K, W, _dk(H, AMPS), omega, {0: np.ones(3)})
+    T = 2 * np.pi / omega
+    t = 0.3 + np.arange(70) * T / 32  # 32 per period, over two periods
+    fast = r.at(t, derivative=1)
+    E = np.exp(1j * np.outer(t, r.harmonics * omega))
+    direct = np.real(E @ ((1j * r.harmonics * omega)[:, None] * r.X))
+    assert np.allclose(fast, direct, atol=1e-12 * np.abs(direct).max())

@@ -97,8 +97,12 @@ def _lines(y, n_rev, n, z):
 
 
 def prediction_vs_simulation(gb, depth, rpm, revolutions, prediction_gearbox=None,
-                             progress=None):
-    """Simulate from the predicted orbit; returns the check values (dict)."""
+                             progress=None, simulation=None):
+    """Simulate from the predicted orbit; returns the check values (dict).
+
+    ``simulation``: the ``"simulation"`` entry of an earlier result on the same ``gb``,
+    depth and speed, reused instead of integrating again (to compare another prediction).
+    """
     from ..faulted import diagnosis_gearbox, housing_signal
     from ..simulate import simulate
 
@@ -115,15 +119,16 @@ def prediction_vs_simulation(gb, depth, rpm, revolutions, prediction_gearbox=Non
     x0, v0 = r.at(0.0)[0], r.at(0.0, derivative=1)[0]
     if x0.size != model.n:
         raise ValueError("prediction_gearbox: expected a model with the same DOFs")
-    step(f"V6: simulating {revolutions} revolution(s) of {_gear(gb)} at {rpm:g} rpm from the "
-         "predicted orbit")
     T = revolutions / sim_sig.shaft_hz
-    n_pts = revolutions * SAMPLES
-    res = simulate(model, (n_pts - 1) / sim_sig.fs, x0=x0, v0=v0, dt_out=1.0 / sim_sig.fs,
-                   rtol=1e-8)
-    kr, cr = sim_sig.rows
-    y_sim = res.x @ kr + res.v @ cr
-    t = res.t
+    if simulation is None:
+        step(f"V6: simulating {revolutions} revolution(s) of {_gear(gb)} at {rpm:g} rpm from "
+             "the predicted orbit")
+        n_pts = revolutions * SAMPLES
+        res = simulate(model, (n_pts - 1) / sim_sig.fs, x0=x0, v0=v0,
+                       dt_out=1.0 / sim_sig.fs, rtol=1e-8)
+        kr, cr = sim_sig.rows
+        simulation = (res.t, res.x @ kr + res.v @ cr, res.wall_time)
+    t, y_sim, sim_wall = simulation
 
     def predicted(sig):
         rr = sig.response
@@ -143,9 +148,9 @@ def prediction_vs_simulation(gb, depth, rpm, revolutions, prediction_gearbox=Non
         "mesh_line": mesh_line, "orders": orders.tolist(),
         "sideband_sim": a_sim.tolist(), "sideband_pred": a_pred.tolist(),
         "time_max_error_rel": float(np.max(np.abs(y_sim - y_pred)) / np.ptp(y_pred)),
-        "simulated_s": T, "sim_wall_s": res.wall_time, "hb_harmonics":
+        "simulated_s": T, "sim_wall_s": sim_wall, "hb_harmonics":
             int((r.harmonics.size - 1) // 2), "hb_message": r.message,
-        "t": t, "y_sim": y_sim, "y_pred": y_pred,
+        "t": t, "y_sim": y_sim, "y_pred": y_pred, "simulation": simulation,
     }
 
 
@@ -224,7 +229,7 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         bool(pv["max_line_error"] <= pv["limit"]),
         "|A_sim - A_pred| over mesh harmonics 1-2 of gear 1 and their +-6 sidebands <= "
         "max(2 x HB truncation estimate, 1e-3 x mesh line)",
-        {k: v for k, v in pv.items() if k not in ("t", "y_sim", "y_pred")}))
+        {k: v for k, v in pv.items() if k not in ("t", "y_sim", "y_pred", "simulation")}))
     figs = ()
     if out is not None:
         figs = (_figure(Path(out), rows, pv, thr),)
