@@ -108,13 +108,9 @@ def gearbox_system(gb, f_max_hz: float | None = None, top_speed_rpm: float | Non
 def _jump_speeds(branch, to_rpm):
     """Folds: a local maximum of the speed along the branch is a jump on the way up, a
     local minimum one on the way down."""
-    up, down = [], []
-    par = branch.parameter
-    for b in branch.folds:
-        i = b.index
-        before = par[i] - par[max(i - 1, 0)] if i > 0 else par[i + 1] - par[i]
-        (up if before > 0 else down).append(b.parameter / to_rpm)
-    return sorted(up), sorted(down)
+    up = sorted(b.parameter / to_rpm for b in branch.folds if b.turn == "max")
+    down = sorted(b.parameter / to_rpm for b in branch.folds if b.turn == "min")
+    return up, down
 
 
 def _branch_dict(branch, names, to_rpm, index):

@@ -39,7 +39,9 @@ class Bifurcation:
 
     ``type``: ``"fold"``, ``"period_doubling"`` or ``"neimark_sacker"``; ``parameter`` its
     located value; ``index`` the branch point after which it lies; ``multiplier`` the
-    critical multiplier at the point after it.
+    critical multiplier at the point after it.  For a fold ``turn`` is ``"max"`` when the
+    parameter increased before it (a jump when the parameter is swept up) or ``"min"``
+    (swept down).
     """
 
     type: str
@@ -47,6 +49,7 @@ class Bifurcation:
     index: int
     multiplier: complex
     detected_by: str
+    turn: str = ""
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,7 +197,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     harmonics, period_multiple, n_samples
         Harmonic-balance discretization (:class:`~floquet.nonlinear.hbm.HarmonicBalance`).
     step, max_step, min_step : float, optional
-        Arclength steps in the scaled variables (defaults 1/100, 1/25, 1e-6 of the range).
+        Arclength steps in the scaled variables (defaults 0.01, 0.2, 1e-6).
     tol : float
         Corrector tolerance on ``|R|/L``.
     harmonic_tol : float
@@ -246,7 +249,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     prob = _Problem(hb, parameter, fixed, _scales(hb, U0, L) if scales is None else scales,
                     p_ref)
     step = 0.01 if step is None else step
-    max_step = 0.04 if max_step is None else max_step
+    max_step = 0.2 if max_step is None else max_step
     min_step = 1e-6 if min_step is None else min_step
 
     sols, params, mults, stab, trunc_ok, arc = [], [], [], [], [], []
@@ -324,7 +327,8 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
         # fold: sign change of dp/ds
         if np.sign(tn[-1]) != np.sign(t[-1]) and min(abs(t[-1]), abs(tn[-1])) > 1e-9:
             pf = _hermite_fold(y[-1], yc[-1], t[-1], tn[-1], h) * p_ref
-            bifs.append(Bifurcation("fold", float(pf), len(sols) - 1, complex(1.0), "tangent"))
+            bifs.append(Bifurcation("fold", float(pf), len(sols) - 1, complex(1.0), "tangent",
+                                    "max" if t[-1] * direction > 0 else "min"))
         y, t = yc, tn
         s_arc += h
         record(y, s_arc)
@@ -411,12 +415,14 @@ def _refine_crossing(hb, prob, system, sa, sb, ma, mb, steps, tol, iters=5):
 
 def _merge_folds(bifs):
     """One entry per fold: a multiplier-detected fold within one point of a tangent-detected
-    one is the same fold (the tangent's location is kept)."""
+    one (three points or 0.1 % of the parameter) is the same fold (the tangent's location
+    is kept)."""
     tangent = [b for b in bifs if b.type == "fold" and b.detected_by == "tangent"]
     out = []
     for b in bifs:
         if b.type == "fold" and b.detected_by == "multipliers" and any(
-                abs(b.index - t.index) <= 1 for t in tangent):
+                abs(b.index - t.index) <= 3 or abs(b.parameter - t.parameter)
+                <= 1e-3 * abs(t.parameter) for t in tangent):
             continue
         out.append(b)
     return sorted(out, key=lambda b: b.index)
