@@ -72,6 +72,8 @@ YOUNGS_RANGE = (1e5, 1e20)  # Pa (rubber to "rigid" idealisations)
 DENSITY_RANGE = (10.0, 1e5)  # kg/m^3 (foam to beyond osmium)
 MAX_MESH_STIFFNESS = 1e12  # N/m (the ISO 6336 value is ~1e10 per m of face width)
 MAX_INERTIA = 1e9  # kg m^2, and kg for masses
+MIN_INERTIA = 1e-9  # kg m^2 and kg (tests use 1e-9 kg gears as "negligible"; 1e-300 is noise)
+MIN_SPRING = 1e-9  # N/m, N m/rad (1e-6 N/m bearings emulate free ends; 1e-300 divides by 0)
 MAX_TORQUE = 1e9  # N m
 MAX_SPEED_RPM = 1e6
 MAX_TIME_S = 1e7
@@ -398,8 +400,8 @@ def _shaft(path, d):
             raise DescriptionError(f"{path}.{req}", None, "a value (required)")
     return Shaft(
         name=_name(f"{path}.name", d["name"]),
-        length=_num(f"{path}.length", d["length"], gt=0, le=MAX_LENGTH, unit="m"),
-        diameter=_num(f"{path}.diameter", d["diameter"], gt=0, le=MAX_DIAMETER, unit="m"),
+        length=_num(f"{path}.length", d["length"], ge=1e-3, le=MAX_LENGTH, unit="m"),
+        diameter=_num(f"{path}.diameter", d["diameter"], ge=1e-4, le=MAX_DIAMETER, unit="m"),
         density=_num(f"{path}.density", d.get("density", 7850.0), ge=DENSITY_RANGE[0],
                      le=DENSITY_RANGE[1], unit="kg/m^3"),
         youngs_modulus=_num(
@@ -412,7 +414,7 @@ def _shaft(path, d):
             f"{path}.poissons_ratio", d.get("poissons_ratio", 0.3), gt=-1, lt=0.5
         ),
         torsional_stiffness=_opt(
-            _num, f"{path}.torsional_stiffness", d.get("torsional_stiffness"), gt=0,
+            _num, f"{path}.torsional_stiffness", d.get("torsional_stiffness"), ge=MIN_SPRING,
             le=1e15, unit="N m/rad",
         ),
         torsional_damping=_num(
@@ -434,8 +436,10 @@ def _bearing(path, d):
     return Bearing(
         shaft=_str(f"{path}.shaft", d["shaft"]),
         position=_num(f"{path}.position", d["position"], ge=0, le=MAX_LENGTH, unit="m"),
-        stiffness_y=_num(f"{path}.stiffness_y", d["stiffness_y"], gt=0, le=1e18, unit="N/m"),
-        stiffness_z=_num(f"{path}.stiffness_z", d["stiffness_z"], gt=0, le=1e18, unit="N/m"),
+        stiffness_y=_num(f"{path}.stiffness_y", d["stiffness_y"], ge=MIN_SPRING, le=1e18,
+                         unit="N/m"),
+        stiffness_z=_num(f"{path}.stiffness_z", d["stiffness_z"], ge=MIN_SPRING, le=1e18,
+                         unit="N/m"),
         damping_y=_num(f"{path}.damping_y", d.get("damping_y", 0.0), ge=0, le=1e12,
                        unit="N s/m"),
         damping_z=_num(f"{path}.damping_z", d.get("damping_z", 0.0), ge=0, le=1e12,
@@ -458,24 +462,26 @@ def _gear(path, d):
         shaft=_str(f"{path}.shaft", d["shaft"]),
         position=_num(f"{path}.position", d["position"], ge=0, le=MAX_LENGTH, unit="m"),
         teeth=_teeth(f"{path}.teeth", d["teeth"]),
-        face_width=_num(f"{path}.face_width", d["face_width"], gt=0, le=MAX_DIAMETER,
+        face_width=_num(f"{path}.face_width", d["face_width"], ge=1e-4, le=MAX_DIAMETER,
                         unit="m"),
-        module=_opt(_num, f"{path}.module", d.get("module"), gt=0, le=MAX_DIAMETER, unit="m"),
-        base_radius=_opt(_num, f"{path}.base_radius", d.get("base_radius"), gt=0,
+        module=_opt(_num, f"{path}.module", d.get("module"), ge=1e-5, le=MAX_DIAMETER,
+                    unit="m"),
+        base_radius=_opt(_num, f"{path}.base_radius", d.get("base_radius"), ge=1e-5,
                          le=MAX_LENGTH, unit="m"),
         pressure_angle_deg=_num(
-            f"{path}.pressure_angle_deg", d.get("pressure_angle_deg", 15.5), gt=0, lt=45,
+            f"{path}.pressure_angle_deg", d.get("pressure_angle_deg", 15.5), ge=5, lt=45,
             unit="deg",
         ),
         addendum_coefficient=_num(
-            f"{path}.addendum_coefficient", d.get("addendum_coefficient", 1.0), gt=0, le=2
+            f"{path}.addendum_coefficient", d.get("addendum_coefficient", 1.0), ge=0.25, le=2
         ),
         profile_shift=_num(f"{path}.profile_shift", d.get("profile_shift", 0.0), ge=-1, le=1),
         density=_opt(_num, f"{path}.density", d.get("density"), ge=DENSITY_RANGE[0],
                      le=DENSITY_RANGE[1], unit="kg/m^3"),
-        mass=_opt(_num, f"{path}.mass", d.get("mass"), gt=0, le=MAX_INERTIA, unit="kg"),
-        polar_inertia=_opt(_num, f"{path}.polar_inertia", d.get("polar_inertia"), gt=0,
-                           le=MAX_INERTIA, unit="kg m^2"),
+        mass=_opt(_num, f"{path}.mass", d.get("mass"), ge=MIN_INERTIA, le=MAX_INERTIA,
+                  unit="kg"),
+        polar_inertia=_opt(_num, f"{path}.polar_inertia", d.get("polar_inertia"),
+                           ge=MIN_INERTIA, le=MAX_INERTIA, unit="kg m^2"),
         diametral_inertia=_opt(
             _num, f"{path}.diametral_inertia", d.get("diametral_inertia"), ge=0,
             le=MAX_INERTIA, unit="kg m^2"
@@ -498,15 +504,15 @@ def _stiffness(path, d):
         if not isinstance(samples, list | tuple) or len(samples) < 2:
             raise DescriptionError(f"{path}.samples", samples, "a list of >= 2 stiffness values")
         samples = tuple(
-            _num(f"{path}.samples[{i}]", s, gt=0, le=hi, unit="N/m")
+            _num(f"{path}.samples[{i}]", s, ge=MIN_SPRING, le=hi, unit="N/m")
             for i, s in enumerate(samples)
         )
     s = MeshStiffness(
         model=model,
-        mean=_opt(_num, f"{path}.mean", d.get("mean"), gt=0, le=hi, unit="N/m"),
+        mean=_opt(_num, f"{path}.mean", d.get("mean"), ge=MIN_SPRING, le=hi, unit="N/m"),
         variation=_num(f"{path}.variation", d.get("variation", 0.0), ge=0, lt=1),
-        low=_opt(_num, f"{path}.low", d.get("low"), gt=0, le=hi, unit="N/m"),
-        high=_opt(_num, f"{path}.high", d.get("high"), gt=0, le=hi, unit="N/m"),
+        low=_opt(_num, f"{path}.low", d.get("low"), ge=MIN_SPRING, le=hi, unit="N/m"),
+        high=_opt(_num, f"{path}.high", d.get("high"), ge=MIN_SPRING, le=hi, unit="N/m"),
         contact_ratio=_opt(_num, f"{path}.contact_ratio", d.get("contact_ratio"), ge=1,
                            le=10),
         samples=samples,
@@ -548,12 +554,13 @@ def _motor(path, d):
     d = _table(path, d, Motor)
     _req(path, d, "inertia", "shaft")
     return Motor(
-        inertia=_num(f"{path}.inertia", d["inertia"], gt=0, le=MAX_INERTIA, unit="kg m^2"),
+        inertia=_num(f"{path}.inertia", d["inertia"], ge=MIN_INERTIA, le=MAX_INERTIA,
+                     unit="kg m^2"),
         shaft=_str(f"{path}.shaft", d["shaft"]),
         position=_num(f"{path}.position", d.get("position", 0.0), ge=0, le=MAX_LENGTH,
                       unit="m"),
         coupling_stiffness=_num(f"{path}.coupling_stiffness", d.get("coupling_stiffness", 1e4),
-                                gt=0, le=1e15, unit="N m/rad"),
+                                ge=MIN_SPRING, le=1e15, unit="N m/rad"),
         coupling_damping=_num(f"{path}.coupling_damping", d.get("coupling_damping", 0.0), ge=0,
                               le=1e12, unit="N m s/rad"),
         drive=_str(f"{path}.drive", d.get("drive", "speed"), ("speed", "torque")),
@@ -566,11 +573,12 @@ def _load(path, d):
     d = _table(path, d, Load)
     _req(path, d, "inertia", "shaft", "position")
     return Load(
-        inertia=_num(f"{path}.inertia", d["inertia"], gt=0, le=MAX_INERTIA, unit="kg m^2"),
+        inertia=_num(f"{path}.inertia", d["inertia"], ge=MIN_INERTIA, le=MAX_INERTIA,
+                     unit="kg m^2"),
         shaft=_str(f"{path}.shaft", d["shaft"]),
         position=_num(f"{path}.position", d["position"], ge=0, le=MAX_LENGTH, unit="m"),
         coupling_stiffness=_num(f"{path}.coupling_stiffness", d.get("coupling_stiffness", 1e4),
-                                gt=0, le=1e15, unit="N m/rad"),
+                                ge=MIN_SPRING, le=1e15, unit="N m/rad"),
         coupling_damping=_num(f"{path}.coupling_damping", d.get("coupling_damping", 0.0), ge=0,
                               le=1e12, unit="N m s/rad"),
         torque=_num(f"{path}.torque", d.get("torque", 0.0), ge=-MAX_TORQUE, le=MAX_TORQUE,
@@ -750,6 +758,12 @@ def _check_physics(gb: Gearbox) -> None:
                   f"below the undercut limit {math.ceil(z_min)} at {g.pressure_angle_deg:g} deg "
                   f"and profile shift {g.profile_shift:g} (give profile_shift >= {x_min:.2f}, "
                   "more teeth or a larger pressure angle)")
+        if not g.tip_radius > g.base_radius_value:
+            raise DescriptionError(
+                f"{path}.profile_shift", g.profile_shift,
+                f"a tip circle outside the base circle (tip radius {g.tip_radius:.4g} m <= base "
+                f"radius {g.base_radius_value:.4g} m: no involute flank; raise "
+                "addendum_coefficient or profile_shift)")
         r_shaft = gb.shaft(g.shaft).diameter / 2
         if g.pitch_radius <= r_shaft and (g.mass is None or g.polar_inertia is None):
             # (a warning, not a refusal: pure-geometry studies use such pairs)

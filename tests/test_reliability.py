@@ -137,7 +137,7 @@ def _with(path_fn):
      r"\(Pa\)$"),
     (lambda d: d["shafts"][0].update(density=1e30), r"^shafts\[0\]\.density = 1e\+30: "),
     (lambda d: d["meshes"][0].update(stiffness={"model": "constant", "mean": 1e20}),
-     r"^meshes\[0\]\.stiffness\.mean = 1e\+20: expected a number > 0 and <= 1e\+12"),
+     r"^meshes\[0\]\.stiffness\.mean = 1e\+20: expected a number >= 1e-09 and <= 1e\+12"),
     (lambda d: d["meshes"][0].update(backlash=1.0),
      r"^meshes\[0\]\.backlash = 1\.0: expected a backlash below the tooth thickness"),
     (lambda d: d["load"].update(torque=-1e9), r"^load\.torque = -1000000000\.0: expected a torque "
@@ -149,6 +149,28 @@ def _with(path_fn):
 def test_meaningless_descriptions_refused(edit, match):
     with pytest.raises(DescriptionError, match=match):
         gearbox_from_dict(_with(edit))
+
+
+def test_tip_inside_base_circle_refused_was_math_domain_error():
+    d = _with(lambda d: [g.update(profile_shift=-1.0, addendum_coefficient=0.25)
+                         for g in d["gears"]])
+    with pytest.raises(DescriptionError, match=r"^gears\[0\]\.profile_shift = -1\.0: expected "
+                                               r"a tip circle outside the base circle"):
+        gearbox_from_dict(d)
+
+
+def test_gear_inside_its_shaft_warned_and_refused_for_dynamics(tmp_path, capsys):
+    # was: "math domain error" (square root of the negative disc mass)
+    d = _with(lambda d: d["shafts"][0].update(diameter=0.1))
+    cfg = _toml(tmp_path, d)
+    code, out, err = _run(capsys, "info", "--config", cfg)  # kinematics need no mass
+    assert code == 0 and "inside the shaft" in err
+    code, out, err = _run(capsys, "modes", "--config", cfg)
+    lines = err.strip().splitlines()
+    assert code == 2 and "math domain" not in err and len(lines) == 2
+    assert lines[0].startswith("gearbox-floquet: warning: gears[0].teeth = 32")
+    assert lines[1].startswith("gearbox-floquet: error: gears[0].teeth = 32: expected a gear "
+                               "larger than its shaft")
 
 
 @pytest.mark.parametrize("edit, match", [
@@ -416,7 +438,7 @@ def test_written_files_get_the_umask_permissions(tmp_path, mask, mode):
 # -------------------------------------------------------------------------- fuzz
 BAD_NUMBERS = {"str": "x", "list": [1.0], "table": {"a": 1.0}, "bool": True,
                "nan": float("nan"), "inf": float("inf"), "-inf": float("-inf"),
-               "zero": 0.0, "negative": -1.0, "huge": 1e300}
+               "zero": 0.0, "negative": -1.0, "huge": 1e300, "tiny": 1e-300}
 # (field name -> kinds of the values above that are legal there)
 LEGAL = {
     "position": {"zero"}, "damping_y": {"zero"}, "damping_z": {"zero"},
@@ -477,7 +499,9 @@ def _fuzz_cases():
         elif isinstance(good, list):
             values = {"empty": [], "nan": [float("nan")] * len(good), "str": "x"}
         else:
-            values = {k: v for k, v in BAD_NUMBERS.items() if k not in LEGAL.get(field, ())}
+            legal = LEGAL.get(field, set())
+            legal = legal | {"tiny"} if "zero" in legal else legal  # 1e-300 is 0 there
+            values = {k: v for k, v in BAD_NUMBERS.items() if k not in legal}
             if field == "teeth":
                 values.update(one=1, huge_int=10**9)
         for kind, value in values.items():

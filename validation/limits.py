@@ -11,7 +11,9 @@ sweep), instead of a ``MemoryError`` after minutes or an allocation of terabytes
   workspace: ``4 x 16 N^2`` bytes) above the memory budget;
 * a time response whose output arrays and CSV text exceed the memory budget;
 * more assumed modes per plane than :data:`MAX_MODES_PER_PLANE` (the free-free beam
-  functions overflow double precision near 225).
+  functions overflow double precision near 225);
+* a gear whose derived disc mass is not positive (pitch circle inside its shaft: warned
+  when the description is loaded, refused for a dynamic analysis).
 
 The memory budget is half the physical memory, or ``GEARBOX_FLOQUET_MEMORY_GB``.
 """
@@ -105,6 +107,16 @@ def check_request(gb, analysis: str, options: dict | None = None) -> None:
         raise RequestError(f"modes_per_plane = {mpp}: expected at most {MAX_MODES_PER_PLANE} "
                            "(the free-free beam functions overflow double precision near 225; "
                            "8-16 converge every mode below 10 kHz)")
+    from models.derived import gear_mass
+
+    for i, g in enumerate(gb.gears):  # warned at load (geometry-only studies use them)
+        gm = gear_mass(gb, g.name)
+        if not (gm.mass > 0 and gm.polar_inertia > 0):
+            raise RequestError(
+                f"gears[{i}].teeth = {g.teeth}: expected a gear larger than its shaft for a "
+                f"dynamic analysis (pitch radius {g.pitch_radius:.4g} m, shaft radius "
+                f"{gb.shaft(g.shaft).diameter / 2:.4g} m: its disc mass comes out "
+                f"{gm.mass:.3g} kg; give mass, polar_inertia and diametral_inertia)")
     if analysis not in ("floquet", "simulate"):
         return
     speed = gb.operating.speed_rpm
