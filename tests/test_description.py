@@ -241,5 +241,6 @@ def test_invalid_toml_and_missing_file(tmp_path):
 
 def test_invalid_in_toml_text_names_path():
     text = tb_toml().replace("teeth = 48", "teeth = 0")
-    with pytest.raises(ValueError, match=r"^gears\[2\]\.teeth = 0: expected an integer from 5 to 10000"):
+    with pytest.raises(ValueError,
+                       match=r"^gears\[2\]\.teeth = 0: expected an integer from 5 to 10000"):
         loads_gearbox(text)

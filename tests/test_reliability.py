@@ -21,7 +21,7 @@ import warnings
 import pytest
 
 from models import gearbox_from_dict, gearbox_to_dict, testbed
-from models.description import DescriptionError, DescriptionWarning, dumps_gearbox
+from models.description import DescriptionError, DescriptionWarning
 from validation.cli import main
 
 

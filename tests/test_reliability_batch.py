@@ -13,7 +13,7 @@ from types import SimpleNamespace
 
 import pytest
 
-from validation.batch import SweepAborted, _iter_pool, run_sweep
+from validation.batch import SweepAbortError, _iter_pool, run_sweep
 from validation.cli import main
 from validation.sweepfile import SweepError, loads_sweep
 
@@ -81,7 +81,7 @@ def test_dask_without_workers_aborts_and_keeps_finished_cases(tmp_path):
     kept = {p.name: p.read_bytes() for p in files[2:]}
     with distributed.LocalCluster(n_workers=0, processes=False, dashboard_address=None) as lc:
         t0 = time.perf_counter()
-        with pytest.raises(SweepAborted, match=r"no Dask worker for 1 s; 2 case\(s\) not run"):
+        with pytest.raises(SweepAbortError, match=r"no Dask worker for 1 s; 2 case\(s\) not run"):
             run_sweep(spec, out, scheduler=lc.scheduler_address, dask_timeout_s=1.0)
         assert time.perf_counter() - t0 < 30  # was: waited forever
     now = {p.name: p.read_bytes() for p in (out / "cases").glob("*.json")}

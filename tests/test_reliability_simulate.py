@@ -13,9 +13,9 @@ from __future__ import annotations
 import numpy as np
 import pytest
 import scipy.linalg
+from gearbox_cases import single_pair_dict
 
 from floquet import monodromy
-from gearbox_cases import single_pair_dict
 from models import gearbox_from_dict
 from models.description import dumps_gearbox, with_value
 from validation.amm import build_amm

@@ -27,7 +27,7 @@ The cases that may have been running when it broke run again alone, so a case th
 its worker once more is failed by itself and no other case is charged.  After
 :data:`MAX_POOL_RESTARTS` breaks the rest is left not run (a rerun computes it).  A Dask
 sweep whose cluster has had no worker for ``dask_timeout_s`` stops with
-:class:`SweepAborted`, the finished cases kept.  A result file that does not hold a
+:class:`SweepAbortError`, the finished cases kept.  A result file that does not hold a
 complete record of its case (hash, analysis, model, a result or an error) does not count
 as finished.  Grids above ``max_cases`` (:data:`MAX_CASES`) are refused before anything
 is expanded or written.
@@ -51,7 +51,7 @@ from pathlib import Path
 from .io import write_json_atomic, write_text_atomic
 from .sweepfile import (
     Case,
-    SweepAborted,
+    SweepAbortError,
     SweepError,
     SweepSpec,
     gearbox_for,
@@ -61,7 +61,7 @@ from .sweepfile import (
 )
 
 __all__ = [
-    "SweepAborted",
+    "SweepAbortError",
     "MAX_CASES",
     "MAX_POOL_RESTARTS",
     "DASK_TIMEOUT_S",
@@ -554,7 +554,7 @@ def _dask_client(scheduler):
 
 
 def _iter_dask(todo, client, timeout_s: float = DASK_TIMEOUT_S, poll_s: float = 1.0):
-    """Yield ``(case, outcome)`` from a Dask cluster; raise :class:`SweepAborted` when the
+    """Yield ``(case, outcome)`` from a Dask cluster; raise :class:`SweepAbortError` when the
     cluster has had no worker for ``timeout_s`` (the finished cases are already yielded)."""
     import uuid
 
@@ -592,7 +592,7 @@ def _iter_dask(todo, client, timeout_s: float = DASK_TIMEOUT_S, poll_s: float = 
             elif no_workers_since is None:
                 no_workers_since = time.monotonic()
             elif time.monotonic() - no_workers_since > timeout_s:
-                raise SweepAborted(
+                raise SweepAbortError(
                     f"scheduler: no Dask worker for {timeout_s:g} s; {len(pending)} case(s) "
                     f"not run, {n_done} finished in this run kept (rerun to compute the rest)")
     finally:
@@ -648,7 +648,7 @@ def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
     ------
     SweepError
         A malformed sweep (before anything is written), or an unusable scheduler.
-    SweepAborted
+    SweepAbortError
         The Dask cluster lost all its workers (finished cases are kept).
     """
     t0 = time.perf_counter()
@@ -674,6 +674,8 @@ def run_sweep(spec_or_path, out, workers: int | None = None, scheduler=None,
 
 def _run(spec, cases, out, workers, client, address, retry_failed, progress, pool, t0,
          dask_timeout_s=DASK_TIMEOUT_S):
+    if out.exists() and not out.is_dir():
+        raise SweepError(f"out = {str(out)!r}: expected a folder (a file of that name exists)")
     cases_dir = out / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
     with _lock(out):

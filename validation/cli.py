@@ -223,7 +223,6 @@ def cmd_floquet(args) -> int:
 
 def cmd_simulate(args) -> int:
     from .analyses import simulate_to_dir
-
     from .io import atomic_folder, write_text_atomic
 
     gb = _gearbox(args)
@@ -256,15 +255,13 @@ def cmd_validate(args) -> int:
 
 
 def cmd_sweep(args) -> int:
-    from .batch import run_sweep_file
-
-    from .batch import SweepAborted
+    from .batch import SweepAbortError, run_sweep_file
 
     try:
         res = run_sweep_file(args.sweep, out=Path(args.out), workers=args.workers,
                              scheduler=args.scheduler, retry_failed=args.retry_failed,
                              quiet=args.quiet, max_cases=args.max_cases)
-    except SweepAborted as exc:  # finished cases are kept; a rerun computes the rest
+    except SweepAbortError as exc:  # finished cases are kept; a rerun computes the rest
         print(f"gearbox-floquet: error: {exc}", file=sys.stderr)
         return 1
     print(res.summary_text())

@@ -43,7 +43,7 @@ from . import __version__
 
 __all__ = [
     "SweepError",
-    "SweepAborted",
+    "SweepAbortError",
     "SweepSpec",
     "Case",
     "load_sweep",
@@ -67,7 +67,7 @@ class SweepError(ValueError):
     """A malformed sweep file; the one-line message names the offending item."""
 
 
-class SweepAborted(SweepError):
+class SweepAbortError(SweepError):
     """A sweep stopped before its end (e.g. no Dask worker left); finished cases kept."""
 
 
