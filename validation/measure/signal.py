@@ -49,6 +49,7 @@ __all__ = [
     "TSA",
     "welch_psd",
     "find_peaks",
+    "find_resonances",
     "interpolate_peak",
     "tach_pulses",
     "shaft_angle",
@@ -173,6 +174,7 @@ class Peaks:
     snr_db: np.ndarray
     resolution_hz: float
     estimator: str = "two-bin Hann interpolation (Grandke 1983)"
+    width_hz: np.ndarray | None = None  # half-power bandwidth (resonances)
 
     def __len__(self) -> int:
         return self.frequency_hz.size
@@ -211,6 +213,55 @@ def find_peaks(psd: PSD, *, min_snr_db: float = 10.0, fmin: float = 0.0,
     f = np.array([v[0] for v in fa]) + psd.f[0]
     a = np.array([v[1] for v in fa])
     return Peaks(f, a, snr[idx], df)
+
+
+def find_resonances(psd: PSD, *, min_prominence_db: float = 6.0, min_width_bins: float = 3.0,
+                    fmin: float = 0.0, fmax: float | None = None, smooth_bins: int = 3,
+                    ) -> Peaks:
+    """Resonance peaks of a broadband response: local maxima of the (``smooth_bins``-median
+    smoothed) log PSD with ``min_prominence_db`` prominence that are wider than
+    ``min_width_bins`` at half prominence (narrower ones are lines: a sinusoid occupies
+    the window's main lobe, 2 bins of a Hann window at -6 dB).
+
+    Frequency: the vertex of the parabola ``1 / PSD = a (f - f0)^2 + c`` fitted by least
+    squares to the bins above half the peak's power (the half-power band; a single mode's
+    |H|^2 is such a Lorentzian near its peak, vertex at the damped frequency to O(zeta^2));
+    a peak whose half-power band spans at most 3 bins is shaped by the window, not by the
+    damping, and is interpolated as a line (:func:`interpolate_peak`).
+    ``amplitude`` holds the peak PSD (unit^2/Hz), ``snr_db`` the prominence, ``width_hz``
+    the half-power bandwidth (~ 2 zeta f for a single mode, at least one bin).
+    """
+    fmax = psd.f[-1] if fmax is None else fmax
+    p = scipy.ndimage.median_filter(psd.psd, size=smooth_bins, mode="nearest")
+    db = 10 * np.log10(np.maximum(p, np.finfo(float).tiny))
+    idx, props = scipy.signal.find_peaks(db, prominence=min_prominence_db,
+                                         width=min_width_bins, rel_height=0.5)
+    sel = (psd.f[idx] >= fmin) & (psd.f[idx] <= fmax)
+    out_f, out_a, out_s, out_w = [], [], [], []
+    for i, prom in zip(idx[sel], props["prominences"][sel], strict=True):
+        lo = i
+        while lo > 0 and p[lo - 1] >= 0.5 * p[i] and i - lo < 50:
+            lo -= 1
+        hi = i
+        while hi < p.size - 1 and p[hi + 1] >= 0.5 * p[i] and hi - i < 50:
+            hi += 1
+        f0 = psd.f[i]
+        if hi - lo <= 2:  # narrower than the window's main lobe: a line-like peak
+            f0 = psd.f[0] + interpolate_peak(psd.amplitude, int(i), psd.resolution_hz)[0]
+        else:
+            ff = psd.f[lo:hi + 1] - psd.f[i]
+            y = 1.0 / psd.psd[lo:hi + 1]
+            a2, a1, _ = np.linalg.lstsq(np.column_stack([ff**2, ff, np.ones_like(ff)]), y,
+                                        rcond=None)[0]
+            if a2 > 0:
+                f0 = psd.f[i] + float(np.clip(-a1 / (2 * a2), ff[0], ff[-1]))
+        out_f.append(f0)
+        out_a.append(p[i])
+        out_s.append(prom)
+        out_w.append((hi - lo + 1) * psd.resolution_hz)
+    return Peaks(np.array(out_f), np.array(out_a), np.array(out_s), psd.resolution_hz,
+                 estimator="Lorentzian (1/PSD parabola) over the half-power band",
+                 width_hz=np.array(out_w))
 
 
 def peak_estimator_error(n_lines: int = 20, fs: float = 20000.0, seconds: float = 2.0,

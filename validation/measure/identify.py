@@ -1,0 +1,659 @@
+"""Identify gearbox parameters from measured natural (or Floquet) frequencies.
+
+Parameters are dotted description paths (as :func:`models.description.with_value` takes
+them, list items by name: ``bearings.intermediate-a.stiffness_y``) with bounds; the
+variant for a parameter vector is made by ``with_value`` (so every variant is checked like
+a loaded description).  The fit is :func:`scipy.optimize.least_squares` (trust-region
+reflective, bounds) in scaled parameters ``x_j = ln(p_j / p_j0)`` on relative frequency
+residuals ``r_k = (f_model(k) - f_meas(k)) / f_meas(k)``.
+
+Model frequencies
+    ``quantity="natural"``: undamped natural frequencies of the AMM model
+    (:func:`validation.amm.build_amm` with its defaults) at mean mesh stiffness, rigid-body
+    mode left out.  ``"damped"``: the damped frequencies at mean stiffness (what a resonance
+    peak shows); ``"floquet"``: the Floquet basis frequencies of the periodic system
+    (:func:`floquet.analyze`; slow on the 64-DOF default).  Both are written as the natural
+    frequency plus a shift, ``f = f_n + delta``; ``delta`` is computed at the start and
+    again after each converged fit (outer iteration) while the sensitivities are those of
+    ``f_n`` (the shift is small, O(zeta^2 f) for damping, second order in the stiffness
+    variation for the periodic part; its parameter dependence is neglected within one
+    inner fit).  On the testbed the periodic part is below 0.1 Hz for every mode below
+    3 kHz (damped minus Floquet), the damping shift up to 0.8 Hz.
+Sensitivities
+    Analytic eigenvalue derivatives of the symmetric problem ``K phi = lambda M phi`` with
+    mass-normalized ``phi``: ``d lambda_i = phi_i^T (dK - lambda_i dM) phi_i`` and
+    ``df_i = d lambda_i / (8 pi^2 f_i)``; ``dK/dx_j`` and ``dM/dx_j`` are central differences
+    of the assembled matrices (step ``h`` in ``x``; exact to round-off where the matrices
+    are linear in ``p``, ``O(h^2)`` otherwise).  Valid for distinct eigenvalues (a repeated
+    one has no derivative of its own, only of the pair's mean).
+Pairing
+    Measured targets and model modes are assigned one to one jointly with a linearized fit
+    (:func:`pair_global`): with ``f(x) = f0 + S x`` the assignment
+    (:func:`scipy.optimize.linear_sum_assignment` on the relative frequency distance) and the
+    bounded linear fit of ``x`` alternate from ``x = 0`` and Sobol starts in the bounds, so a
+    target goes to the mode the parameters can move onto it, not merely the nearest one.
+    With mode shapes (a column per sensor in ``modes.csv``, or the magnitudes of the
+    channels' PSDs at a measured resonance) the cost adds ``1 - MAC`` (of magnitudes for
+    the latter).  Targets more than ``outlier`` (2 %) from every reachable mode are left out
+    and reported.  Model modes keep their identity through crossings by mass-weighted
+    cross-orthogonality with the start modes (:func:`track`).  The pairing is redone about
+    each fit and the fit repeated while it changes (at most ``max_outer`` times).
+Uncertainty and identifiability
+    ``J = S / f_meas`` (relative frequency per log-parameter).  With ``m > n`` targets the
+    residual variance ``s^2 = sum r^2 / (m - n)`` gives ``cov(x) = s^2 (J^T J)^-1`` and the
+    standard uncertainty of ``p_j`` is ``p_j sqrt(cov_jj)`` (linearized); with ``m = n``
+    there is no residual: uncertainties are NaN.  The identifiability report uses the
+    singular values of ``J`` and the correlations of ``(J^T J)^-1``; a parameter is
+    *identifiable* when its relative uncertainty, with the residual floored at the
+    frequency ``precision`` (default 1e-3 relative), is below ``max_relative_uncertainty``
+    (default 0.3) and it is not a member of a correlated pair (|rho| > 0.99) nor carried
+    by a singular direction below the same limit.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+import scipy.optimize
+
+from models.description import DescriptionError, Gearbox, gearbox_to_dict, with_value
+
+__all__ = [
+    "IdentifyError",
+    "Parameter",
+    "Targets",
+    "IdentifyResult",
+    "parse_param",
+    "make_parameters",
+    "parameter_value",
+    "model_frequencies",
+    "frequency_sensitivities",
+    "pair_global",
+    "track",
+    "identify",
+]
+
+
+QUANTITIES = ("natural", "damped", "floquet")
+
+
+class IdentifyError(ValueError):
+    """Bad identification input; one line naming the argument, value and expectation."""
+
+
+# --------------------------------------------------------------------------- parameters
+@dataclass(frozen=True)
+class Parameter:
+    """A description path with bounds and its start value (SI units of the field)."""
+
+    path: str
+    lower: float
+    upper: float
+    start: float
+
+    @property
+    def log_bounds(self) -> tuple[float, float]:
+        return math.log(self.lower / self.start), math.log(self.upper / self.start)
+
+
+def parse_param(text: str) -> tuple[str, float, float]:
+    """``"path=lower:upper"`` -> (path, lower, upper)."""
+    path, sep, rng = text.partition("=")
+    lo, sep2, hi = rng.partition(":")
+    if not sep or not sep2 or not path.strip():
+        raise IdentifyError(f"--param = {text!r}: expected PATH=LOWER:UPPER "
+                            "(e.g. bearings.intermediate-a.stiffness_y=2e7:5e8)")
+    try:
+        lo_v, hi_v = float(lo), float(hi)
+    except ValueError:
+        raise IdentifyError(f"--param {path.strip()} = {rng!r}: expected two numbers "
+                            "LOWER:UPPER") from None
+    return path.strip(), lo_v, hi_v
+
+
+def _lookup(gb: Gearbox, path: str):
+    node = gearbox_to_dict(gb)
+    for token in path.split("."):
+        name, idx = token, None
+        if "[" in token and token.endswith("]"):
+            name, idx = token[:-1].split("[", 1)
+        for key in ([name] if idx is None else [name, int(idx)]):
+            if isinstance(node, list):
+                if isinstance(key, str):
+                    names = [item.get("name") for item in node]
+                    if key not in names:
+                        return None
+                    key = names.index(key)
+                if not 0 <= key < len(node):
+                    return None
+                node = node[key]
+            elif isinstance(node, dict):
+                if key not in node:
+                    return None
+                node = node[key]
+            else:
+                return None
+    return node
+
+
+def parameter_value(gb: Gearbox, path: str) -> float:
+    """Current value of a numeric field; a mesh's omitted ``stiffness.mean`` and a gear's
+    omitted mass properties are their derived values (ISO 6336 mean, steel disc)."""
+    v = _lookup(gb, path)
+    if isinstance(v, int | float) and not isinstance(v, bool):
+        return float(v)
+    parts = path.split(".")
+    from models import derived
+
+    if v is None and len(parts) == 4 and parts[0] == "meshes" and parts[2:] == ["stiffness",
+                                                                                  "mean"]:
+        names = [m.name for m in gb.meshes]
+        if parts[1] in names:
+            return float(derived.mesh_mean_stiffness(gb, names.index(parts[1])))
+    if v is None and len(parts) == 3 and parts[0] == "gears" and parts[2] in (
+            "mass", "polar_inertia", "diametral_inertia"):
+        if parts[1] in [g.name for g in gb.gears]:
+            return float(getattr(derived.gear_mass(gb, parts[1]), parts[2]))
+    raise IdentifyError(f"--param {path}: expected a path to a number in the gearbox "
+                        f"description (found {v!r})")
+
+
+def make_parameters(gb: Gearbox, specs) -> tuple[Parameter, ...]:
+    """Check ``(path, lower, upper)`` specs against ``gb``: the path names a number, the
+    bounds are positive, ordered and contain the current value."""
+    out = []
+    seen = set()
+    for path, lo, hi in specs:
+        if path in seen:
+            raise IdentifyError(f"--param {path}: expected each path once")
+        seen.add(path)
+        start = parameter_value(gb, path)
+        if not (math.isfinite(lo) and math.isfinite(hi) and lo > 0):
+            raise IdentifyError(f"--param {path} = {lo:g}:{hi:g}: expected finite bounds > 0 "
+                                "(the fit is in log-parameters)")
+        if not lo < hi:
+            raise IdentifyError(f"--param {path} = {lo:g}:{hi:g}: expected LOWER < UPPER")
+        if not lo <= start <= hi:
+            raise IdentifyError(f"--param {path} = {lo:g}:{hi:g}: expected bounds that "
+                                f"contain the current value {start:g}")
+        if start <= 0:
+            raise IdentifyError(f"--param {path}: current value {start:g}: expected > 0")
+        try:
+            with_value(gb, path, start * (1 + 1e-6))
+        except DescriptionError as exc:
+            raise IdentifyError(f"--param {exc}") from None
+        out.append(Parameter(path, float(lo), float(hi), start))
+    if not out:
+        raise IdentifyError("--param: expected at least one parameter")
+    return tuple(out)
+
+
+def apply(gb: Gearbox, params, values) -> Gearbox:
+    """The description with each parameter path set to its value (checked)."""
+    for p, v in zip(params, values, strict=True):
+        gb = with_value(gb, p.path, float(v))
+    return gb
+
+
+# --------------------------------------------------------------------------- model
+def _build(gb: Gearbox):
+    from validation.amm import build_amm
+
+    return build_amm(gb)
+
+
+def _eig(amm):
+    lam, vec = scipy.linalg.eigh(amm.K_mean, amm.M)
+    f = np.sqrt(np.abs(lam)) / (2 * np.pi)
+    keep = f >= 1e-6 * f.max()
+    return lam[keep], vec[:, keep], f[keep]
+
+
+def model_frequencies(gb: Gearbox) -> np.ndarray:
+    """Natural frequencies (Hz) at mean mesh stiffness, rigid-body modes left out."""
+    return _eig(_build(gb))[2]
+
+
+def track(phi_ref: np.ndarray, M: np.ndarray, phi: np.ndarray) -> np.ndarray:
+    """Order of the modes ``phi`` (n, m) that follows the reference modes' identities:
+    index (m_ref,) by :func:`scipy.optimize.linear_sum_assignment` on ``1 - MAC`` with
+    the mass-weighted cross-orthogonality ``(phi_ref^T M phi)^2`` (mass-normalized modes)."""
+    c = (phi_ref.T @ M @ phi) ** 2
+    rows, cols = scipy.optimize.linear_sum_assignment(1 - c)
+    order = np.empty(phi_ref.shape[1], int)
+    order[rows] = cols
+    return order
+
+
+def frequency_sensitivities(gb: Gearbox, params, values=None, h: float = 1e-3,
+                            phi_ref: np.ndarray | None = None):
+    """Natural frequencies and their derivatives with respect to ``x_j = ln p_j``.
+
+    Returns
+    -------
+    f : (m,) array
+        Natural frequencies (Hz), ascending, rigid-body modes left out.
+    S : (m, n_par) array
+        ``df_i / d ln p_j`` (Hz): analytic eigenvalue derivatives with finite-differenced
+        assembled matrices (see the module docstring).
+    phi : (n, m) array
+        Mass-normalized mode shapes.
+    amm : AMMModel
+        The model at ``values``.
+
+    With ``phi_ref`` (n, m_ref) the modes are returned in the order of the reference modes'
+    identities (:func:`track`), not ascending: a mode keeps its index through crossings.
+    """
+    values = np.array([p.start for p in params] if values is None else values, float)
+    amm = _build(apply(gb, params, values))
+    lam, phi, f = _eig(amm)
+    if phi_ref is not None:
+        order = track(phi_ref, amm.M, phi)
+        lam, phi, f = lam[order], phi[:, order], f[order]
+    S = np.zeros((f.size, len(params)))
+    for j in range(len(params)):
+        vp, vm = values.copy(), values.copy()
+        vp[j] *= math.exp(h)
+        vm[j] *= math.exp(-h)
+        ap, am = _build(apply(gb, params, vp)), _build(apply(gb, params, vm))
+        dK = (ap.K_mean - am.K_mean) / (2 * h)
+        dM = (ap.M - am.M) / (2 * h)
+        dlam = np.einsum("ik,ij,jk->k", phi, dK, phi) - lam * np.einsum("ik,ij,jk->k", phi,
+                                                                         dM, phi)
+        S[:, j] = dlam / (8 * np.pi**2 * f)
+    return f, S, phi, amm
+
+
+def _match(f_nat: np.ndarray, fb: np.ndarray) -> np.ndarray:
+    delta = np.zeros(f_nat.size)
+    for i, f in enumerate(f_nat):
+        j = int(np.argmin(np.abs(fb - f)))
+        if abs(fb[j] - f) < 0.05 * f:
+            delta[i] = fb[j] - f
+    return delta
+
+
+def frequency_shift(gb: Gearbox, f_nat: np.ndarray, quantity: str) -> tuple[np.ndarray, str]:
+    """Modelled minus natural frequency per mode (Hz) for ``quantity``, and a message.
+
+    ``damped``: |Im s| / 2 pi of the damped eigenvalues s at mean mesh stiffness (viscous
+    bearing, coupling and mesh damping); ``floquet``: the Floquet basis frequencies of the
+    periodic system (:func:`floquet.analyze`; slow for large models).  Each is matched to
+    the nearest natural frequency (within 5 %, else no shift).
+    """
+    if quantity == "natural":
+        return np.zeros(f_nat.size), ""
+    amm = _build(gb)
+    if quantity == "damped":
+        n = amm.n
+        A = np.block([[np.zeros((n, n)), np.eye(n)],
+                      [-np.linalg.solve(amm.M, amm.K_mean), -np.linalg.solve(amm.M, amm.C)]])
+        ev = np.linalg.eigvals(A)
+        fb = np.sort(ev.imag[ev.imag > 0]) / (2 * np.pi)
+        return _match(f_nat, fb), ""
+    from floquet import analyze
+
+    res = analyze(amm.to_periodic_system())
+    fb = np.unique(np.round(np.abs(np.asarray(res.frequencies_hz)), 9))
+    fb = fb[fb > 1e-6 * fb.max()]
+    msg = "" if res.success else f"Floquet analysis: {res.message}"
+    return _match(f_nat, fb), msg
+
+
+# --------------------------------------------------------------------------- targets
+@dataclass(frozen=True)
+class Targets:
+    """Measured frequencies (Hz) with optional labels and mode shapes at sensors."""
+
+    frequency_hz: np.ndarray
+    labels: tuple[str, ...]
+    shapes: np.ndarray | None = None  # (m, n_sensors)
+    sensors: tuple[str, ...] = ()
+    source: str = ""
+    magnitude: bool = False  # shapes are magnitudes (from PSD peaks), compared as |shape|
+
+    def __len__(self) -> int:
+        return self.frequency_hz.size
+
+
+def model_shapes(amm, phi: np.ndarray, f: np.ndarray, sensors) -> np.ndarray:
+    """Mode shapes at the sensors (n_modes, n_sensors), each sensor at its derivative
+    level (``(i omega)^d`` taken real: ``omega^d`` with the sign of ``i^d`` for even d)."""
+    from .sensors import sensor_row
+
+    out = np.zeros((phi.shape[1], len(sensors)))
+    w = 2 * np.pi * f
+    for s, name in enumerate(sensors):
+        c, d = sensor_row(amm, name)
+        fac = w**d * (-1.0 if d % 4 == 2 else 1.0)
+        out[:, s] = (c @ phi) * fac
+    return out
+
+
+def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Modal assurance criterion between rows of a (m, s) and rows of b (k, s): (m, k)."""
+    num = np.abs(a @ b.T) ** 2
+    den = np.outer(np.sum(a * a, 1), np.sum(b * b, 1))
+    return num / np.where(den > 0, den, np.inf)
+
+
+def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float = 2e-3,
+                outlier: float = 0.02, max_iter: int = 20, seed: int = 0, init=None,
+                mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0):
+    """Joint pairing and linearized fit from several starts (sensitivity-aware assignment).
+
+    With the model linearized in the log-parameters, ``f(x) = f0 + S x``, alternate the
+    assignment (:func:`scipy.optimize.linear_sum_assignment` on ``((f_meas - f(x)) /
+    (rel_floor f_meas))^2``) and the bounded linear least-squares fit of ``x`` to it
+    (:func:`scipy.optimize.lsq_linear`) until the assignment repeats, from ``x = 0`` and
+    ``n_starts`` Sobol points in the bounds.  Targets farther than ``outlier`` (relative)
+    from their mode are left out of the fit and marked -1 (a spurious or heavily damped
+    peak must not pull the pairing); the assignment with the smallest truncated-quadratic
+    score ``sum min(r^2, outlier^2)`` wins.  With ``mac_matrix`` (m, n_modes) between the
+    measured and the model shapes, ``mac_weight (1 - MAC) outlier^2`` is added to every
+    pair's cost and score (a MAC of 0 costs as much as an outlier).  Costs no model
+    evaluation.  Returns (assignment (m,), x (n,), score).
+    """
+    macc = 0.0 if mac_matrix is None else mac_weight * (1 - mac_matrix) * outlier**2
+    f_meas = np.asarray(f_meas, float)
+    starts = [np.zeros(len(lo))]
+    if n_starts > 0:
+        import scipy.stats.qmc
+
+        u = scipy.stats.qmc.Sobol(len(lo), seed=seed).random(n_starts)
+        starts += list(lo + u * (hi - lo))
+    def _score(assign, x):
+        full = np.maximum(assign, 0)
+        r = (f0[full] + S[full] @ x - f_meas) / f_meas
+        r[assign < 0] = outlier
+        extra = 0.0
+        if mac_matrix is not None:
+            k = np.flatnonzero(assign >= 0)
+            extra = float(np.sum(macc[k, assign[k]]))
+        return float(np.sum(np.minimum(r**2, outlier**2))) + extra
+
+    best = (None, None, np.inf)
+    if init is not None:  # the current assignment, kept unless another scores better
+        best = (np.asarray(init), np.zeros(len(lo)), _score(np.asarray(init),
+                                                           np.zeros(len(lo))))
+    for x in starts:
+        prev = None
+        for _ in range(max_iter):
+            f = f0 + S @ x
+            rel = (f_meas[:, None] - f[None, :]) / f_meas[:, None]
+            cost = (np.minimum(rel**2, outlier**2) + macc) / rel_floor**2
+            rows, cols = scipy.optimize.linear_sum_assignment(cost)
+            assign = np.full(f_meas.size, -1)
+            assign[rows] = cols
+            r_all = np.abs(rel[np.arange(f_meas.size), assign])
+            assign[r_all > outlier] = -1
+            if prev is not None and np.array_equal(assign, prev):
+                break
+            prev = assign
+            use = assign >= 0
+            if use.sum() < len(lo):
+                break
+            A = S[assign[use]] / f_meas[use, None]
+            b = (f_meas[use] - f0[assign[use]]) / f_meas[use]
+            x = scipy.optimize.lsq_linear(A, b, bounds=(lo, hi)).x
+        score = _score(assign, x)
+        if score < best[2] - 1e-15:
+            best = (assign, x, score)
+    return best
+
+
+# --------------------------------------------------------------------------- result
+@dataclass(frozen=True)
+class IdentifyResult:
+    """Outcome of :func:`identify` (all frequencies in Hz, parameters in SI units).
+
+    ``uncertainty`` is the standard uncertainty (1 sigma, linearized, from the residual);
+    NaN where it cannot be determined.  ``success`` is True when the optimizer converged,
+    every parameter is identifiable and the pairing settled.
+    """
+
+    parameters: tuple[Parameter, ...]
+    identified: np.ndarray
+    uncertainty: np.ndarray
+    identifiable: np.ndarray
+    targets: Targets
+    pairs: np.ndarray  # model mode per target, -1 unpaired
+    model_before_hz: np.ndarray  # per target (NaN unpaired)
+    model_after_hz: np.ndarray
+    mac: np.ndarray | None
+    residual_rms_hz: float
+    residual_rms_rel: float
+    singular_values: np.ndarray
+    singular_vectors: np.ndarray  # (n_par, n_par), columns
+    correlation: np.ndarray
+    undetermined: tuple[str, ...]
+    gearbox: Gearbox
+    quantity: str
+    success: bool
+    message: str
+    nfev: int
+    outer_iterations: int
+    seconds: float
+    extra: dict = field(default_factory=dict)
+
+    def to_dict(self) -> dict:
+        """The ``--json`` form (see issue 11)."""
+        t = self.targets
+        return {
+            "parameters": [
+                {"path": p.path, "lower": p.lower, "upper": p.upper, "start": p.start,
+                 "identified": float(v), "uncertainty": _nan(u), "identifiable": bool(ok)}
+                for p, v, u, ok in zip(self.parameters, self.identified, self.uncertainty,
+                                       self.identifiable, strict=True)],
+            "targets": [
+                {"measured_hz": float(t.frequency_hz[k]), "mode": t.labels[k],
+                 "model_mode": int(self.pairs[k]) + 1 if self.pairs[k] >= 0 else None,
+                 "model_start_hz": _nan(self.model_before_hz[k]),
+                 "model_hz": _nan(self.model_after_hz[k]),
+                 "mac": None if self.mac is None else _nan(self.mac[k])}
+                for k in range(len(t))],
+            "residual_rms_hz": _nan(self.residual_rms_hz),
+            "residual_rms_relative": _nan(self.residual_rms_rel),
+            "singular_values": [float(s) for s in self.singular_values],
+            "correlation": [[_nan(c) for c in row] for row in self.correlation],
+            "undetermined": list(self.undetermined),
+            "quantity": self.quantity,
+            "nfev": self.nfev,
+            "outer_iterations": self.outer_iterations,
+            "seconds": self.seconds,
+            "success": bool(self.success),
+            "message": self.message,
+        }
+
+
+def _nan(v):
+    v = float(v)
+    return None if not math.isfinite(v) else v
+
+
+# --------------------------------------------------------------------------- identify
+def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural",
+             precision: float = 1e-3, max_relative_uncertainty: float = 0.3,
+             max_outer: int = 4, h: float = 1e-3, n_starts: int = 256,
+             outlier: float = 0.02) -> IdentifyResult:
+    """Fit ``params`` so that the model's frequencies match ``targets``.
+
+    Parameters
+    ----------
+    gb : Gearbox
+        Start description.
+    params : sequence of Parameter
+        From :func:`make_parameters`.
+    targets : Targets
+    quantity : {"natural", "damped", "floquet"}
+        See :func:`frequency_shift`.
+    precision : float
+        Relative frequency precision assumed where the residual is smaller (or absent)
+        for the identifiability verdict.
+    max_relative_uncertainty : float
+        Largest relative standard uncertainty of an identifiable parameter.
+    n_starts, outlier : int, float
+        Starts and outlier limit (relative) of the frequency pairing (:func:`pair_global`).
+    max_outer : int
+        Re-pairing / Floquet-shift updates.
+
+    Raises
+    ------
+    IdentifyError
+        Fewer targets than parameters, or fewer pairs than parameters.
+    """
+    t0 = time.perf_counter()
+    if quantity not in QUANTITIES:
+        raise IdentifyError(f"--quantity = {quantity!r}: expected one of "
+                            f"{', '.join(QUANTITIES)}")
+    params = tuple(params)
+    n = len(params)
+    fm = np.asarray(targets.frequency_hz, float)
+    if fm.size < n:
+        raise IdentifyError(f"--targets: {fm.size} target frequencies for {n} parameters: "
+                            "expected at least as many targets as parameters")
+    start = np.array([p.start for p in params])
+    lo = np.array([p.log_bounds[0] for p in params])
+    hi = np.array([p.log_bounds[1] for p in params])
+    messages = []
+
+    f0, S0, phi0, amm0 = frequency_sensitivities(gb, params, start, h)
+    delta, msg = frequency_shift(gb, f0, quantity)
+    delta0 = delta
+    if msg:
+        messages.append(msg)
+    shapes = targets.shapes
+    dist = np.full(fm.size, np.nan)
+
+    # sensitivity-aware start: joint linearized pairing and fit from several starts
+    def mac_of(amm_, phi_, f_):
+        if shapes is None:
+            return None
+        ms = model_shapes(amm_, phi_, f_, targets.sensors)
+        if targets.magnitude:
+            ms = np.abs(ms)
+        return mac(shapes, ms)
+
+    macm = mac_of(amm0, phi0, f0)
+    pairs, x_lin, _ = pair_global(fm, f0 + delta, S0, lo, hi, n_starts=n_starts,
+                                  outlier=outlier, mac_matrix=macm)
+    x = np.clip(x_lin, lo, hi)
+    nfev = 0
+    cache: dict = {}
+    fcache: dict = {}
+
+    def evaluate(xv):
+        key = tuple(np.round(xv, 14))
+        if key not in cache:
+            cache.clear()
+            cache[key] = frequency_sensitivities(gb, params, start * np.exp(xv), h, phi0)
+        return cache[key]
+
+    def frequencies(xv):
+        key = tuple(np.round(xv, 14))
+        if key in cache:
+            return cache[key][0]
+        if key not in fcache:
+            fcache.clear()
+            amm = _build(apply(gb, params, start * np.exp(xv)))
+            _, phi, f = _eig(amm)
+            fcache[key] = f[track(phi0, amm.M, phi)]
+        return fcache[key]
+
+    sol = None
+    outer = 0
+    for outer in range(1, max_outer + 1):  # noqa: B007 (outer is reported)
+        use = pairs >= 0
+        if use.sum() < n:
+            raise IdentifyError(f"--targets: {int(use.sum())} of {fm.size} targets pair with a "
+                                f"model mode for {n} parameters: expected at least {n} pairs "
+                                "(targets out of reach of the bounds?)")
+        p_use, f_use = pairs[use], fm[use]
+        d_use = delta[p_use]
+
+        def fun(xv, p_use=p_use, f_use=f_use, d_use=d_use):
+            f = frequencies(xv)
+            return (f[p_use] + d_use - f_use) / f_use
+
+        def jac(xv, p_use=p_use, f_use=f_use):
+            return evaluate(xv)[1][p_use] / f_use[:, None]
+
+        sol = scipy.optimize.least_squares(fun, x, jac=jac, bounds=(lo, hi), method="trf",
+                                           x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-12,
+                                           max_nfev=60)
+        nfev += sol.nfev
+        x = sol.x
+        f1, S1, phi1, amm1 = evaluate(x)
+        delta_new, msg = frequency_shift(apply(gb, params, start * np.exp(x)), f1, quantity)
+        if msg:
+            messages.append(msg)
+        macm = mac_of(amm1, phi1, f1)  # re-pair, linearized about the fit, few starts
+        new_pairs, _, _ = pair_global(fm, f1 + delta_new, S1, lo - x, hi - x, n_starts=8,
+                                      outlier=outlier, init=pairs, mac_matrix=macm)
+        shift_changed = np.max(np.abs(delta_new - delta) / f1, initial=0.0) > 1e-7
+        delta = delta_new
+        if np.array_equal(new_pairs, pairs) and not shift_changed:
+            break
+        pairs = new_pairs
+    settled = outer < max_outer or sol is None
+
+    f1, S1, phi1, amm1 = evaluate(x)
+    macm = mac_of(amm1, phi1, f1)
+    macs = None if macm is None else np.where(
+        pairs >= 0, macm[np.arange(fm.size), np.maximum(pairs, 0)], np.nan)
+    use = pairs >= 0
+    p_use, f_use = pairs[use], fm[use]
+    model_after = np.where(pairs >= 0, (f1 + delta)[np.maximum(pairs, 0)], np.nan)
+    before = np.where(pairs >= 0, (f0 + delta0)[np.maximum(pairs, 0)], np.nan)
+    r = (f1[p_use] + delta[p_use] - f_use) / f_use
+    J = S1[p_use] / f_use[:, None]
+    m = int(use.sum())
+    U, sv, Vt = np.linalg.svd(J, full_matrices=False)
+    JtJinv = np.linalg.pinv(J.T @ J, rcond=1e-13)
+    d = np.sqrt(np.abs(np.diag(JtJinv)))
+    with np.errstate(invalid="ignore", divide="ignore"):
+        corr = JtJinv / np.outer(d, d)
+    s_res = math.sqrt(float(r @ r) / (m - n)) if m > n else math.nan
+    s_floor = max(precision, s_res) if math.isfinite(s_res) else precision
+    rel_unc_floor = s_floor * d
+    rel_unc = s_res * d if math.isfinite(s_res) else np.full(n, np.nan)
+    weak = sv < s_floor / max_relative_uncertainty
+    carried = (Vt[weak] ** 2).sum(0) > 0.5 if weak.any() else np.zeros(n, bool)
+    corr_bad = np.array([any(abs(corr[j, k]) > 0.99 for k in range(n) if k != j)
+                         for j in range(n)])
+    identifiable = (rel_unc_floor < max_relative_uncertainty) & ~carried & ~corr_bad
+    values = start * np.exp(x)
+    unc = values * rel_unc
+    undetermined = tuple(p.path for p, ok in zip(params, identifiable, strict=True) if not ok)
+    at_bound = [p.path for p, xv, a, b in zip(params, x, lo, hi, strict=True)
+                if min(xv - a, b - xv) < 1e-6]
+    if at_bound:
+        messages.append(f"at a bound: {', '.join(at_bound)}")
+    if undetermined:
+        messages.append(f"not determined by these targets: {', '.join(undetermined)}")
+    if not settled:
+        messages.append(f"pairing did not settle in {max_outer} outer iterations")
+    unpaired = [targets.labels[k] for k in range(fm.size) if pairs[k] < 0]
+    if unpaired:
+        messages.append(f"unpaired targets (more than {100 * outlier:g} % from every "
+                        f"reachable mode): {', '.join(unpaired)}")
+    if m == n:
+        messages.append("as many pairs as parameters: no residual, uncertainty undetermined")
+    ok = bool(sol is not None and sol.success and settled and not undetermined)
+    msg = (f"{'converged' if sol is not None and sol.success else 'NOT converged'}: "
+           f"{sol.message if sol is not None else ''}"
+           + ("; " + "; ".join(messages) if messages else ""))
+    return IdentifyResult(
+        parameters=params, identified=values, uncertainty=unc, identifiable=identifiable,
+        targets=targets, pairs=pairs, model_before_hz=before, model_after_hz=model_after,
+        mac=macs, residual_rms_hz=float(np.sqrt(np.mean((r * f_use) ** 2))),
+        residual_rms_rel=float(np.sqrt(np.mean(r**2))), singular_values=sv,
+        singular_vectors=Vt.T, correlation=corr, undetermined=undetermined,
+        gearbox=apply(gb, params, values), quantity=quantity, success=ok, message=msg,
+        nfev=int(nfev), outer_iterations=outer, seconds=time.perf_counter() - t0,
+        extra={"relative_uncertainty": rel_unc, "distance": dist, "at_bound": at_bound},
+    )

@@ -1,0 +1,255 @@
+"""Synthetic measurements: a gearbox's response to random impacts while running, with sensor
+noise, written as a measurement description and its data file.
+
+The response is that of the linear time-periodic AMM model in contact (the meshes never
+separate: checked), ``M x'' + C x' + K(t) x = f``, at constant speed with the motor speed
+prescribed, excited by random impulses (hammer hits at every bearing in Y and Z and on every
+gear in torsion, at jittered intervals) on top of the static load.  It is integrated by an
+exponential (Magnus, order 2) integrator: the sample rate is a whole multiple ``P`` of the
+common mesh fundamental, so the one-sample transition matrices of the augmented affine
+state ``[x, v, 1]`` repeat every period and are computed once, each as a product of
+``substeps`` midpoint matrix exponentials; the record is then a sequence of matrix-vector
+products.  Its error against :func:`validation.simulate.simulate` (LSODA, same equations) is
+measured in the tests (:func:`compare_with_simulate`).
+
+This is the same AMM description as the identification model (an independent integrator, not
+an independent model): the identification test checks the chain measurement -> peaks ->
+pairing -> fit -> uncertainty, with the model error of the simulation excluded.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import scipy.linalg
+
+from models.description import Gearbox
+
+__all__ = ["ImpactResponse", "impact_response", "write_measurement", "compare_with_simulate"]
+
+
+@dataclass(frozen=True)
+class ImpactResponse:
+    """Sampled sensor signals of :func:`impact_response` (SI units)."""
+
+    t: np.ndarray
+    signals: dict
+    fs: float
+    impact_times: np.ndarray
+    min_contact_margin: float  # smallest (u / u_static) over meshes and samples
+    x: np.ndarray | None = None
+
+
+def _load(amm, t) -> np.ndarray:
+    """Right-hand side in contact: the static load plus the backlash offset of the mesh
+    springs, f + sum_i k_i(t) u_c,i w_i (the mesh force is k_i (u_i - u_c,i), Eq. 10)."""
+    k = amm.mesh_stiffness(amm.phases(t))
+    return amm.f + amm.W.T @ (k * amm.backlash_half)
+
+
+def _static(amm) -> np.ndarray:
+    return np.linalg.solve(amm.K(0.0), _load(amm, 0.0))
+
+
+def _transitions(amm, P: int, substeps: int) -> list[np.ndarray]:
+    n = amm.n
+    Minv = np.linalg.inv(amm.M)
+    T = amm.period
+    h = T / P
+    hs = h / substeps
+    A = np.zeros((2 * n + 1, 2 * n + 1))
+    A[:n, n:2 * n] = np.eye(n)
+    A[n:2 * n, n:2 * n] = -Minv @ amm.C
+    out = []
+    for k in range(P):
+        Phi = np.eye(2 * n + 1)
+        for s in range(substeps):
+            tm = k * h + (s + 0.5) * hs
+            A[n:2 * n, :n] = -Minv @ amm.K(tm)
+            A[n:2 * n, -1] = Minv @ _load(amm, tm)
+            Phi = scipy.linalg.expm(A * hs) @ Phi
+        out.append(Phi)
+    return out
+
+
+def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period: int = 110,
+                    substeps: int = 4, impact_interval: float = 0.05,
+                    impulse: float = 0.002, force_rms: float = 0.0,
+                    band_hz: float | None = None, seed: int = 0,
+                    keep_state: bool = False,
+                    ) -> ImpactResponse:
+    """Response of the running gearbox to random impacts (see the module docstring).
+
+    Parameters
+    ----------
+    gb : Gearbox
+    duration : float
+        Record length (s).
+    sensors : sequence of str
+        Sensor names of :mod:`validation.measure.sensors`.
+    samples_per_period : int
+        Samples per period of the common mesh fundamental (fs = this x fundamental).
+    impact_interval : float
+        Mean time between impacts (s), jittered by +-30 %.
+    impulse : float
+        RMS impulse of each hit (N s at bearings; N m s x 0.05 m for torsion).
+    force_rms : float
+        RMS of white random forces at the same points, a new value every sample (N;
+        ``impact_interval`` and ``impulse`` still apply, set ``impulse=0`` for none).
+    band_hz : float, optional
+        Excitation band (default 0.3 fs): impulses and forces are projected on the modes
+        (at mean stiffness) below it, so that modes above the Nyquist frequency, which the
+        sampled record would alias into the band, are not excited.  Their quasi-static
+        share of the sensor signals is lost with them (it moves antiresonances, not
+        resonances).
+    seed : int
+    """
+    from validation.amm import build_amm
+
+    from .sensors import sensor_row
+
+    amm = build_amm(gb, fix_motor=True)
+    n = amm.n
+    P = samples_per_period
+    fs = P * amm.fundamental_hz
+    steps = int(round(duration * fs))
+    Phis = _transitions(amm, P, substeps)
+    Minv = np.linalg.inv(amm.M)
+    rng = np.random.default_rng(seed)
+    # impulse distribution: every bearing point in y and z, every gear in torsion
+    B = []
+    for i in range(len(gb.bearings)):
+        b = gb.bearings[i]
+        B.extend(amm._point_rows(b.shaft, b.position))
+    for g in gb.gears:
+        e = np.zeros(n)
+        e[amm.index(f"theta.{g.name}")] = 0.05  # 50 mm lever
+        B.append(e)
+    B = np.array(B)
+    times = []
+    t = impact_interval * rng.uniform(0.2, 0.5)
+    while t < duration:
+        times.append(t)
+        t += impact_interval * rng.uniform(0.7, 1.3)
+    hit_steps = {int(round(tt * fs)): None for tt in times}
+    rows = {s: sensor_row(amm, s) for s in sensors}
+    x0 = _static(amm)
+    z = np.concatenate([x0, np.zeros(n), [1.0]])
+    X = np.empty((steps, n))
+    V = np.empty((steps, n))
+    # band-limit the excitation: forces projected on the modes below band_hz (mean
+    # stiffness), so that no mode above the Nyquist frequency is excited and aliased
+    lam, phi = scipy.linalg.eigh(amm.K_mean, amm.M)
+    low = np.sqrt(np.abs(lam)) / (2 * np.pi) < (0.3 * fs if band_hz is None else band_hz)
+    proj = phi[:, low] @ phi[:, low].T  # = M^-1 restricted to the low modes
+    G = proj @ B.T / fs  # velocity change per sample from a unit force
+    chunk = 4096
+    for k in range(steps):
+        if force_rms > 0:
+            if k % chunk == 0:
+                xi = force_rms * rng.standard_normal((min(chunk, steps - k), B.shape[0]))
+            z[n:2 * n] += G @ xi[k % chunk]
+        if impulse > 0 and k in hit_steps:
+            z[n:2 * n] += proj @ (B.T @ (impulse * rng.standard_normal(B.shape[0])))
+        X[k] = z[:n]
+        V[k] = z[n:2 * n]
+        z = Phis[k % P] @ z
+    tt = np.arange(steps) / fs
+    sig = {}
+    acc_needed = any(d == 2 for _, d in rows.values())
+    if acc_needed:
+        Kt = [amm.K(k / fs) for k in range(P)]
+        Aacc = np.empty_like(X)
+        for k in range(P):
+            sl = slice(k, steps, P)
+            Aacc[sl] = (_load(amm, k / fs) - X[sl] @ Kt[k].T - V[sl] @ amm.C.T) @ Minv.T
+    for s, (c, d) in rows.items():
+        sig[s] = (X, V, Aacc if acc_needed else None)[d] @ c
+    u = X @ amm.W.T - amm.backlash_half
+    u_static = amm.W @ _static(amm) - amm.backlash_half
+    margin = float(np.min(u / u_static))
+    if margin <= 0:
+        raise ValueError(f"impulse = {impulse!r}: the meshes separate (u/u_static down to "
+                         f"{margin:.3g}); expected hits small enough to stay in contact")
+    return ImpactResponse(tt, sig, float(fs), np.array(times), margin,
+                          X if keep_state else None)
+
+
+def compare_with_simulate(gb: Gearbox, duration: float = 0.01, seed: int = 0) -> float:
+    """Largest difference of the mesh deflections between :func:`impact_response` (no impacts
+    after t = 0, started from a kicked static state) and :func:`validation.simulate.simulate`
+    (LSODA at rtol 1e-10), relative to their dynamic range."""
+    from validation.amm import build_amm
+    from validation.simulate import simulate
+
+    amm = build_amm(gb, fix_motor=True)
+    n = amm.n
+    P = 110
+    fs = P * amm.fundamental_hz
+    rng = np.random.default_rng(seed)
+    x0 = _static(amm)
+    v0 = np.linalg.solve(amm.M, rng.standard_normal(n)) * 1e-4
+    Phis = _transitions(amm, P, 4)
+    steps = int(round(duration * fs))
+    z = np.concatenate([x0, v0, [1.0]])
+    U = np.empty((steps, amm.W.shape[0]))
+    for k in range(steps):
+        U[k] = amm.W @ z[:n]
+        z = Phis[k % P] @ z
+    r = simulate(amm, (steps - 1) / fs, dt_out=1 / fs, x0=x0, v0=v0, rtol=1e-10,
+                 atol=1e-16)
+    m = min(steps, r.t.size)
+    diff = np.max(np.abs(U[:m] - r.u_mesh[:m]))
+    rng_u = np.max(U[:m], 0) - np.min(U[:m], 0)
+    return float(diff / np.max(rng_u))
+
+
+def write_measurement(folder: Path, response: ImpactResponse, speed_rpm: float, *,
+                      noise: float = 0.01, seed: int = 1, name: str = "synthetic",
+                      extra: dict | None = None) -> Path:
+    """Write ``meas.csv`` (a column per sensor, seeded Gaussian noise of ``noise`` times each
+    channel's RMS) and ``meas.toml``; returns the TOML path.  ``extra`` maps more column
+    names to ``(sensor, samples)`` (e.g. an injected line)."""
+    from validation.io import write_text_atomic
+
+    from .sensors import _SI
+
+    folder = Path(folder)
+    rng = np.random.default_rng(seed)
+    cols = {}
+    units = {}
+    for s, x in response.signals.items():
+        x = x - x.mean()
+        cols[s] = x + noise * np.std(x) * rng.standard_normal(x.size)
+        units[s] = s
+    for col, (s, x) in (extra or {}).items():
+        cols[col] = x
+        units[col] = s
+    names = list(cols)
+    arr = np.column_stack([cols[k] for k in names])
+    lines = [",".join(names)]
+    lines += [",".join(f"{v:.9e}" for v in row) for row in arr]
+    write_text_atomic(folder / "meas.csv", "\n".join(lines) + "\n")
+    toml = [f"# {name}: synthetic measurement (validation.measure.synthetic)",
+            "[measurement]", f"name = \"{name}\"", f"speed_rpm = {float(speed_rpm)!r}", ""]
+    for col in names:
+        sensor = units[col]
+        quantity = _quantity(sensor)
+        toml += ["[[channels]]", 'file = "meas.csv"', f'column = "{col}"', f'name = "{col}"',
+                 f'sensor = "{sensor}"', f'unit = "{_SI[quantity]}"',
+                 f"sample_rate = {response.fs!r}", ""]
+    write_text_atomic(folder / "meas.toml", "\n".join(toml))
+    return folder / "meas.toml"
+
+
+def _quantity(sensor: str) -> str:
+    what = sensor.rpartition(".")[2]
+    if what.startswith("acceleration"):
+        return "acceleration"
+    if what.startswith("force"):
+        return "force"
+    if what == "angular_velocity":
+        return "angular_velocity"
+    return "displacement"

@@ -1,0 +1,150 @@
+"""Identification targets: measured natural frequencies from a CSV table or from the
+resonance peaks of a measurement.
+
+``modes.csv``: a header row; column ``frequency_hz`` (required, Hz, > 0), optional ``mode``
+(labels), every other column a sensor name of the gearbox (mode-shape components, real,
+any common scale per mode).  A measurement (``.toml``): per vibration channel the Welch PSD
+at the description's ``resolution_hz`` (default 1 Hz), its resonances
+(:func:`validation.measure.signal.find_resonances`: peaks wider than the window's main
+lobe), less those within two bins of a multiple of the common mesh fundamental (forced
+lines: mesh harmonics and their combinations) and those whose half-power bandwidth says
+damping above ``max_damping`` (their peaks are biased by O(zeta^2) and by neighbouring
+modes); peaks of several channels within ``max(2 bins, 0.3 %, half the bandwidth)`` are one
+target, estimated from the channel where it is most prominent.  Its shape is the magnitude
+``sqrt(PSD)`` of every channel at that frequency (SI units): under a common broadband
+excitation it is proportional to the mode's magnitudes at the sensors, and pairing compares
+it with ``|model shape|`` (MAC of magnitudes).
+"""
+
+from __future__ import annotations
+
+import csv
+from pathlib import Path
+
+import numpy as np
+
+from .identify import IdentifyError, Targets
+
+__all__ = ["read_targets_csv", "targets_from_measurement", "load_targets"]
+
+
+def read_targets_csv(path: str | Path, gb) -> Targets:
+    """Read ``modes.csv`` (see the module docstring)."""
+    from .sensors import sensor_catalogue
+
+    p = Path(path)
+    try:
+        with open(p, newline="") as fh:
+            rows = list(csv.reader(fh))
+    except OSError as exc:
+        raise IdentifyError(f"--targets = {str(p)!r}: expected a readable file "
+                            f"({exc.strerror})") from None
+    rows = [r for r in rows if r and any(c.strip() for c in r)]
+    if not rows:
+        raise IdentifyError(f"--targets = {str(p)!r}: expected a header row and data rows")
+    header = [h.strip() for h in rows[0]]
+    if "frequency_hz" not in header:
+        raise IdentifyError(f"--targets {p.name}: header {header}: expected a column "
+                            "'frequency_hz'")
+    cat = sensor_catalogue(gb)
+    sensors = [h for h in header if h not in ("frequency_hz", "mode")]
+    for s in sensors:
+        if s not in cat:
+            raise IdentifyError(f"--targets {p.name}: column {s!r}: expected 'frequency_hz', "
+                                f"'mode' or a sensor name (e.g. {', '.join(list(cat)[:3])})")
+    fi = header.index("frequency_hz")
+    freqs, labels, shapes = [], [], []
+    for k, r in enumerate(rows[1:], start=2):
+        if len(r) != len(header):
+            raise IdentifyError(f"--targets {p.name} line {k}: {len(r)} fields: expected "
+                                f"{len(header)}")
+        try:
+            f = float(r[fi])
+        except ValueError:
+            raise IdentifyError(f"--targets {p.name} line {k}: frequency_hz = {r[fi]!r}: "
+                                "expected a number (Hz)") from None
+        if not (np.isfinite(f) and f > 0):
+            raise IdentifyError(f"--targets {p.name} line {k}: frequency_hz = {f!r}: "
+                                "expected a number > 0 (Hz)")
+        freqs.append(f)
+        labels.append(r[header.index("mode")].strip() if "mode" in header
+                      else f"target{k - 1}")
+        if sensors:
+            try:
+                shapes.append([float(r[header.index(s)]) for s in sensors])
+            except ValueError:
+                raise IdentifyError(f"--targets {p.name} line {k}: expected numbers in the "
+                                    "mode-shape columns") from None
+    if not freqs:
+        raise IdentifyError(f"--targets {p.name}: expected at least one data row")
+    return Targets(np.array(freqs), tuple(labels),
+                   np.array(shapes) if sensors else None, tuple(sensors), str(p))
+
+
+def targets_from_measurement(path: str | Path, gb, *, fmax: float | None = None,
+                             min_prominence_db: float = 6.0, max_damping: float = 0.03,
+                             ) -> Targets:
+    """Resonance frequencies of a measurement (see the module docstring)."""
+    from models.geometry import fundamental_hz
+
+    from .description import load_measurement
+    from .readers import read_measurement
+    from .sensors import check_sensors
+    from .signal import find_resonances, welch_psd
+
+    meas = load_measurement(path)
+    check_sensors(meas, gb)
+    res = meas.resolution_hz or 1.0
+    rec = read_measurement(meas, res)
+    speed = meas.speed_rpm if meas.speed_rpm is not None else gb.operating.speed_rpm
+    f_fund = fundamental_hz(gb, speed)
+    found = []
+    psds = {}
+    for name, d in rec.vibration.items():
+        p = welch_psd(d.x, d.fs, res)
+        psds[name] = (p, d.channel)
+        pk = find_resonances(p, min_prominence_db=min_prominence_db, fmin=2 * res,
+                             fmax=fmax if fmax is not None else 0.4 * d.fs)
+        for f, prom, w in zip(pk.frequency_hz, pk.snr_db, pk.width_hz, strict=True):
+            k = round(f / f_fund)
+            if k >= 1 and abs(f - k * f_fund) <= 2 * p.resolution_hz:
+                continue
+            if w / (2 * f) > max_damping and w > 3 * p.resolution_hz:
+                continue  # heavily damped: the peak is biased, O(zeta^2) and by neighbours
+            found.append((f, prom, name, p.resolution_hz, w))
+    found.sort()
+    clusters: list[list] = []
+    for item in found:
+        tol = max(2 * item[3], 3e-3 * item[0], 0.5 * item[4])
+        if clusters and item[0] - clusters[-1][-1][0] <= tol:
+            clusters[-1].append(item)
+        else:
+            clusters.append([item])
+    freqs, labels = [], []
+    for c in clusters:
+        best = max(c, key=lambda it: it[1])
+        freqs.append(best[0])
+        labels.append(f"{best[2]}@{best[0]:.1f}")
+    if not freqs:
+        raise IdentifyError(f"--targets {Path(path).name}: no resonance peaks found")
+    # magnitude shapes: sqrt of each channel's PSD at the target (SI units)
+    names = list(psds)
+    shapes = np.zeros((len(freqs), len(names)))
+    for j, nm in enumerate(names):
+        p, _ = psds[nm]
+        for i, f in enumerate(freqs):
+            k = int(np.argmin(np.abs(p.f - f)))
+            shapes[i, j] = np.sqrt(np.max(p.psd[max(k - 1, 0):k + 2]))
+    sensors = tuple(psds[nm][1].sensor for nm in names)
+    return Targets(np.array(freqs), tuple(labels), shapes, sensors, str(path), magnitude=True)
+
+
+def load_targets(path: str | Path, gb, **kw) -> Targets:
+    """``.csv`` -> :func:`read_targets_csv`; ``.toml`` -> :func:`targets_from_measurement`."""
+    suffix = Path(path).suffix.lower()
+    if suffix == ".csv":
+        return read_targets_csv(path, gb)
+    if suffix == ".toml":
+        return targets_from_measurement(path, gb, **kw)
+    raise IdentifyError(f"--targets = {str(path)!r}: expected a .csv table of frequencies "
+                        "or a measurement .toml")
