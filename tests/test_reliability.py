@@ -248,6 +248,15 @@ def test_binary_file_and_toml_error_name_the_file(tmp_path, capsys):
     assert code == 2 and str(p) in line and "<toml>" not in line and "valid TOML" in line
 
 
+def test_binary_sweep_file_names_the_file(tmp_path, capsys):
+    p = tmp_path / "sweep.toml"
+    p.write_bytes(b"\xff\xfe[sweep]")
+    code, _, err = _run(capsys, "sweep", p, "--out", tmp_path / "out")
+    line = _one_error_line(err)
+    assert code == 2 and str(p) in line and "not UTF-8 text" in line
+    assert not (tmp_path / "out").exists()
+
+
 def test_config_out_empty_or_existing_refused_force_overwrites(tmp_path, capsys):
     code, out, err = _run(capsys, "config", "--out", "")
     assert code == 2 and "--out = ''" in _one_error_line(err) and out == ""

@@ -26,7 +26,7 @@ import numpy as np
 from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
 
 from . import __version__
-from .analyses import MODELS
+from .analyses import FLOQUET_CUTOFF_HZ, MODELS
 
 __all__ = ["main", "build_parser"]
 
@@ -206,7 +206,7 @@ def cmd_floquet(args) -> int:
     _check_request(gb, "floquet", args, harmonics=args.harmonics)
     d = floquet_data(gb, model=args.model, method=args.method, harmonics=args.harmonics,
                      modes_per_plane=args.modes_per_plane, basis=args.basis,
-                     elements_per_shaft=args.elements_per_shaft)
+                     elements_per_shaft=args.elements_per_shaft, cutoff_hz=args.cutoff_hz)
     f = np.asarray(d["frequencies_hz"])
     lines = [
         f"{args.model} / {args.method}: fundamental {d['fundamental_hz']:.4f} Hz, "
@@ -273,7 +273,7 @@ def cmd_bench(args) -> int:
 
     d = run_bench(quick=args.quick)
     if args.json:
-        print(json.dumps(d["figures"], indent=2, default=_json_default))
+        print(_json_text(d["figures"]))
     else:
         print(d["table"])
     return 0
@@ -332,6 +332,9 @@ def build_parser() -> argparse.ArgumentParser:
                     "eigenvector-centred unfolding, the fastest)")
     sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=None,
                     metavar="H", help="Hill truncation (default: raised until converged)")
+    sp.add_argument("--cutoff-hz", type=float, default=FLOQUET_CUTOFF_HZ, metavar="F",
+                    help="reduce to the mean system's modes below F Hz plus the static "
+                    f"correction of the rest (default {FLOQUET_CUTOFF_HZ:g}; 0 keeps all)")
     sp.add_argument("--json", action="store_true")
     sp.set_defaults(func=cmd_floquet)
 
