@@ -1,7 +1,7 @@
 """Build a gearbox description into an Exudyn ``MainSystem``; analyses on top of it.
 
 :func:`build_exudyn_gearbox` adds the whole gearbox to an existing system and returns an
-:class:`ExudynGearbox` handle.  Two shaft models:
+:class:`ExudynGearbox` handle.  Three shaft models:
 
 ``"beam"``   every shaft a chain of ``ObjectBeamGeometricallyExact`` elements on
              ``NodeRigidBodyRxyz`` nodes (nodes at gears, bearings, motor and load); gears are
@@ -10,6 +10,9 @@
              axial coordinate of each shaft's first bearing node is held; bearings are
              ``CartesianSpringDamper``\\ s to ground; motor and load are 1-coordinate rotors
              coupled to their shaft node's x rotation by ``CoordinateSpringDamper``\\ s.
+``"ancf"``   every shaft a chain of 3D ANCF beams (``ObjectANCFBeam``, nodes with position
+             and slope coordinates; :mod:`models.exudyn_ancf`, which also documents what
+             was corrected in Exudyn's element); otherwise as ``"beam"``.
 ``"modal"``  the AMM structure in Exudyn items: one ``NodeGenericODE2`` per torsional DOF
              (motor, gears, load; lumped shaft torsion of :func:`models.derived.torsion_springs`
              as ``CoordinateSpringDamper``\\ s), and per shaft one ``NodeGenericODE2`` with the
@@ -71,7 +74,7 @@ __all__ = [
     "static_initial_state",
 ]
 
-SHAFT_MODELS = ("beam", "modal")
+SHAFT_MODELS = ("beam", "modal", "ancf")
 MESH_FUNCTIONS = ("python", "symbolic", "linear")
 
 
@@ -338,6 +341,7 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                          drive: str | None = None, speed_rpm: float | None = None,
                          sensor_rate_hz: float = 20000.0, sensors: bool = True,
                          shear_correction: float | None = None,
+                         ancf: dict | None = None,
                          combine_python_meshes: bool = True,
                          analytic_jacobian: bool = True,
                          graphics: bool = True,
@@ -350,7 +354,7 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
         Target system (other items may already be there; ``Assemble`` is left to the caller).
     gearbox : Gearbox
         Description (:mod:`models.description`).
-    shafts : {"beam", "modal"}
+    shafts : {"beam", "modal", "ancf"}
         Shaft model (module docstring).
     elements_per_shaft : int
         Beam elements per shaft (target; nodes are forced at attachment points).
@@ -379,6 +383,8 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
         Add node-coordinate sensors (``storeInternal``) for :meth:`ExudynGearbox.outputs`.
     shear_correction : float, optional
         Beam shear correction factor (default Cowper's).
+    ancf : dict, optional
+        Options of the ANCF shafts (:func:`models.exudyn_ancf.ancf_options`).
     combine_python_meshes : bool
         Python mesh function: one element (and one Python call per residual) for all
         meshes (default; ``mesh_objects`` then lists that element once per mesh), or one
@@ -415,7 +421,7 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
     h = ExudynGearbox(mbs=mbs, gearbox=gb, model=shafts, speed_rpm=speed)
     h.info["build_options"] = dict(elements_per_shaft=elements_per_shaft,
                                    modes_per_plane=modes_per_plane, basis=basis,
-                                   shear_correction=shear_correction)
+                                   shear_correction=shear_correction, ancf=ancf)
     h.mesh_frequencies_hz = mesh_frequencies_hz(gb, speed)
     h.fundamental_hz = fundamental_hz(gb, speed)
     senses = rotation_senses(gb)
@@ -423,6 +429,11 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
 
     if shafts == "beam":
         _build_beam(mbs, eii, h, elements_per_shaft, senses, centres, shear_correction)
+    elif shafts == "ancf":
+        from .exudyn_ancf import build_ancf_shafts
+
+        build_ancf_shafts(mbs, eii, h, elements_per_shaft, senses, centres, shear_correction,
+                          ancf)
     else:
         _build_modal(mbs, eii, h, modes_per_plane, basis)
 
