@@ -122,3 +122,19 @@ def test_noise_psd_and_lines(gb):
     fk = res.basis_frequencies_hz[top.mode - 1]
     assert abs(abs(fk + top.harmonic * res.fundamental_hz) - top.frequency_hz) < \
         2 * res.fundamental_hz / 20
+
+
+def test_exudyn_modal_sensors_match_the_amm(gb):
+    """Same Ritz basis: the Exudyn modal model's load lines equal the AMM's (sensor rows
+    mapped through the handle's public attributes; independent assembly of the model)."""
+    names = ["stage1.deflection", "stage1.force", "intermediate-a.housing_acceleration_z",
+             "gear2.angular_velocity", "gear2.z"]
+    a = predict_spectrum(gb, names, excitation="load", basis=BASIS, fmax_hz=2000.0)
+    e = predict_spectrum(gb, names, model="exudyn-modal", excitation="load", basis=BASIS,
+                         fmax_hz=2000.0)
+    for nm in names:
+        la = {ln.harmonic: ln.amplitude for ln in a.sensors[nm].lines}
+        le = {ln.harmonic: ln.amplitude for ln in e.sensors[nm].lines}
+        top = max(la.values())
+        for j in (3, 5, 6, 10):
+            assert abs(la[j] - le[j]) < 1e-4 * top, (nm, j, la[j], le[j])

@@ -425,8 +425,9 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
     else:
         from models.exudyn_sensors import exudyn_spectrum_model
 
-        mdl, H = exudyn_spectrum_model(gb_r, sel, model, rpm, fmax_hz, n_harmonics,
-                                       modes_per_plane, basis, elements_per_shaft, hm)
+        fields, H = exudyn_spectrum_model(gb_r, sel, model, rpm, fmax_hz, n_harmonics,
+                                          modes_per_plane, basis, elements_per_shaft, hm)
+        mdl = _Model(**fields)
     f0 = mdl.f0
     msgs = []
     ok = True
