@@ -18,6 +18,7 @@ CASES = {
     "V4": "v4_speed_profile",
     "V5": "v5_classical",
     "V6": "v6_faults",
+    "V7": "v7_nonlinear",
 }
 
 

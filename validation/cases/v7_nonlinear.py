@@ -68,7 +68,8 @@ PRIMARY = GearPair(c=0.1, eps=0.2, load=0.1)
 PARAMETRIC = GearPair(c=0.04, eps=0.2, load=0.1)
 
 
-def integrate(gp: GearPair, omega, duration: float, y0, n_out: int, rtol: float = 1e-9):
+def integrate(gp: GearPair, omega, duration: float, y0, n_out: int, rtol: float = 1e-9,
+              phase: bool = False):
     """Brute-force time integration; ``omega`` a number or ``(w0, w1)`` for a linear sweep.
 
     Returns ``t`` (n_out,), ``u`` (n_out,), ``omega(t)`` (n_out,), and the final state
@@ -90,7 +91,8 @@ def integrate(gp: GearPair, omega, duration: float, y0, n_out: int, rtol: float 
 
     t = np.linspace(0.0, D, n_out)
     y = odeint(rhs, list(y0), t, rtol=rtol, atol=1e-11, hmax=0.2, mxstep=10**7)
-    return t, y[:, 0], w0 + (w1 - w0) * t / D, y[-1]
+    out = (t, y[:, 0], w0 + (w1 - w0) * t / D, y[-1])
+    return out + (y[:, 2],) if phase else out
 
 
 def sweep(gp: GearPair, w0: float, w1: float, periods: int = 3000, window: int = 10,
@@ -100,33 +102,58 @@ def sweep(gp: GearPair, w0: float, w1: float, periods: int = 3000, window: int =
     wm = 0.5 * (w0 + w1)
     D = 2 * math.pi * periods / wm
     n = periods * samples_per_period
-    t, u, w, _ = integrate(gp, (w0, w1), D, [gp.uc * (1 - gp.lam) + gp.load / gp.k, 0, 0], n)
-    nw = window * samples_per_period
-    starts = np.arange(0, n - nw, nw // 2)
-    rms = np.array([np.std(u[i:i + nw]) for i in starts])
-    wc = np.array([w[i + nw // 2] for i in starts])
+    t, u, w, _, tau = integrate(gp, (w0, w1), D, [gp.uc * (1 - gp.lam) + gp.load / gp.k, 0, 0],
+                                n, phase=True)
+    # consecutive windows of exactly ``window`` excitation periods (from the integrated
+    # phase); RMS by the trapezoidal rule over the window
+    edges = np.arange(0.0, tau[-1] - 2 * np.pi * window, 2 * np.pi * window)
+    rms, wc = [], []
+    for e0 in edges:
+        tq = np.interp([e0, e0 + 2 * np.pi * window], tau, t)
+        sel = (t >= tq[0]) & (t <= tq[1])
+        ts = np.concatenate([[tq[0]], t[sel], [tq[1]]])
+        us = np.interp(ts, t, u)
+        m = np.trapezoid(us, ts) / (ts[-1] - ts[0])
+        rms.append(math.sqrt(np.trapezoid((us - m) ** 2, ts) / (ts[-1] - ts[0])))
+        wc.append(float(np.interp(0.5 * (tq[0] + tq[1]), t, w)))
+    rms, wc = np.array(rms), np.array(wc)
     jumps = np.abs(np.diff(rms))
     j = int(np.argmax(jumps))
     return {"omega": wc, "rms": rms, "jump_omega": 0.5 * (wc[j] + wc[j + 1]),
             "jump_size": float(jumps[j]), "w0": w0, "w1": w1, "periods": periods}
 
 
-def primary_branch(gp: GearPair = PRIMARY, w0: float = 0.5, w1: float = 1.5):
+SWEEP = (0.6, 1.4)  # the primary resonance, clear of the superharmonic one at w = 1/2
+
+
+def primary_branch(gp: GearPair = PRIMARY, w0: float = SWEEP[0], w1: float = SWEEP[1]):
     return continuation(gp.system(), w0, w1, harmonics=12, harmonic_tol=1e-3, max_step=0.1)
 
 
-def _stable_values(branch, w):
-    """RMS of the stable segments of a branch at frequency w (all of them)."""
+def _stable_values(branch, w, system=None):
+    """RMS of the stable segments of a branch at frequency w (all of them): the orbit
+    re-solved at w (Newton from the interpolated bracketing orbits) when ``system`` is
+    given, else interpolated linearly."""
+    from floquet.nonlinear import HarmonicBalance
+
     p, r, st = branch.parameter, branch.rms[:, 0], branch.stable
     out = []
+    hb = None if system is None else HarmonicBalance(system, branch.harmonics,
+                                                     branch.period_multiple)
     for i in range(len(p) - 1):
         if st[i] and st[i + 1] and (p[i] - w) * (p[i + 1] - w) <= 0 and p[i] != p[i + 1]:
             f = (w - p[i]) / (p[i + 1] - p[i])
-            out.append(r[i] + f * (r[i + 1] - r[i]))
+            if hb is None:
+                out.append(r[i] + f * (r[i + 1] - r[i]))
+                continue
+            U0 = (1 - f) * branch.solutions[i].coefficients + f * branch.solutions[i + 1].coefficients
+            U, ok, _, _ = hb.newton(U0.reshape(-1), w, 1.0, 1e-10, 20)
+            if ok:
+                out.append(float(np.sqrt(2 * np.sum(U.reshape(hb.S, -1)[1:] ** 2))))
     return out
 
 
-def sweep_checks(branch, up: dict, down: dict, rms_tol: float = 0.01,
+def sweep_checks(branch, up: dict, down: dict, system=None, rms_tol: float = 0.01,
                  jump_tol: float = 0.015, fold_margin: float = 0.03,
                  settle: float = 0.08) -> list[Check]:
     """Jumps of the sweeps at the folds; windowed sweep RMS on the stable branches (away
@@ -161,7 +188,7 @@ def sweep_checks(branch, up: dict, down: dict, rms_tol: float = 0.01,
                 continue
             if abs(w - sw["w0"]) < settle * abs(sw["w1"] - sw["w0"]):
                 continue
-            vals = _stable_values(branch, w)
+            vals = _stable_values(branch, w, system)
             if not vals:
                 continue
             v = min(vals, key=lambda x: abs(x - r))
@@ -239,13 +266,15 @@ def parametric_checks(gp: GearPair = PARAMETRIC, w_test: float = 2.03, rms_tol: 
     return checks, data
 
 
-def run(quick: bool = False, out: Path | None = None) -> CaseResult:
+def run(gb=None, quick: bool = False, out: Path | None = None, progress=None) -> CaseResult:
+    """Run V7.  ``gb`` (the suite's gearbox description) is not used: the case is the
+    nondimensional gear pair above; ``quick`` runs the same (it is ~30 s either way)."""
     t0 = time.perf_counter()
     periods = 3000
     br = primary_branch()
-    up = sweep(PRIMARY, 0.5, 1.5, periods)
-    down = sweep(PRIMARY, 1.5, 0.5, periods)
-    checks = sweep_checks(br, up, down)
+    up = sweep(PRIMARY, SWEEP[0], SWEEP[1], periods)
+    down = sweep(PRIMARY, SWEEP[1], SWEEP[0], periods)
+    checks = sweep_checks(br, up, down, PRIMARY.system())
     pchecks, pdata = parametric_checks()
     checks += pchecks
     figs = []
@@ -267,6 +296,7 @@ def _figure(out: Path, br, up, down, pdata) -> str:
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for b, lab in ((br, "primary resonance"),):
         r, st = b.rms[:, 0], b.stable
+        ax[0].plot(b.parameter, r, "-", color="0.7", lw=0.6)
         ax[0].plot(b.parameter, np.where(st, r, np.nan), "k-", lw=1.5, label="HBM stable")
         ax[0].plot(b.parameter, np.where(~st, r, np.nan), "k--", lw=1.0, label="HBM unstable")
     ax[0].plot(up["omega"], up["rms"], "-", color="C0", lw=0.8, label="time integration, sweep up")
@@ -279,6 +309,7 @@ def _figure(out: Path, br, up, down, pdata) -> str:
     ax[0].set_title("Gear pair with backlash: primary resonance")
     ax[0].legend(fontsize=7)
     b = pdata["branch"]
+    ax[1].plot(b.parameter, b.rms[:, 0], "-", color="0.7", lw=0.6)
     ax[1].plot(b.parameter, np.where(b.stable, b.rms[:, 0], np.nan), "k-", label="T orbit stable")
     ax[1].plot(b.parameter, np.where(~b.stable, b.rms[:, 0], np.nan), "r--",
                label="T orbit unstable")
