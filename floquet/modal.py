@@ -537,7 +537,8 @@ def _monodromy_shapes(se: PeriodicSystem, rtol: float, tail_tol: float, interval
         msgs.append(f"!{int(unreliable.sum())} multiplier(s) below round-off of the largest: "
                     "strongly damped shapes undetermined (NaN), use method='hill'")
     if tail > 1e-6:
-        msgs.append(f"!shapes carry {tail:.1e} of their norm near the sampling limit "
+        bad = "!" if tail > 1e-4 else ""
+        msgs.append(f"{bad}shapes carry {tail:.1e} of their norm near the sampling limit "
                     f"({Ps} samples per period): aliasing")
     if not info.get("success", True):
         msgs.append(f"!integration accuracy not reached: {info.get('message', '')}")
