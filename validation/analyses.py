@@ -25,7 +25,7 @@ __all__ = [
     "run_analysis",
 ]
 
-MODELS = ("amm", "exudyn-beam", "exudyn-modal")
+MODELS = ("amm", "exudyn-beam", "exudyn-modal", "exudyn-ancf")
 
 
 def _check_model(model: str) -> str:
@@ -80,7 +80,8 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
                                        basis=basis)
         r.update(modes_per_plane=modes_per_plane, basis=basis)
     else:
-        r = exudyn_natural_frequencies(gb, model="beam", elements_per_shaft=elements_per_shaft)
+        r = exudyn_natural_frequencies(gb, model=model.removeprefix("exudyn-"),
+                                       elements_per_shaft=elements_per_shaft)
         r.update(elements_per_shaft=elements_per_shaft)
     r["model"] = model
     return r
