@@ -30,7 +30,7 @@ def _csv(tmp_path, cols, name="meas.csv"):
     np.savetxt(tmp_path / name, arr, delimiter=",", header=",".join(names), comments="")
 
 
-SENSOR = "input-far.acceleration_y"
+SENSOR = "input-far.housing_acceleration_y"
 
 
 def test_csv_with_time_column_and_sample_rate(tmp_path):

@@ -373,6 +373,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp.set_defaults(func=cmd_bench)
     __import__("validation.nonlinear", fromlist=["register"]).register(sub)  # issue 13
     __import__("validation.spectrum_cli", fromlist=["register"]).register(sub)  # issue 10
+    __import__("validation.measure.cli", fromlist=["register"]).register(sub)  # issue 11
     return p
 
 

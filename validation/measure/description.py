@@ -11,7 +11,7 @@ unknown keys are refused by name.  File paths are relative to the measurement fi
     [[channels]]
     file = "meas.csv"           # .csv (a column per channel), .npy/.npz, .wav, .uff/.unv, .tdms
     column = "acc"              # CSV column, npz key, wav/npy/uff index, tdms "group/channel"
-    sensor = "input-far.acceleration_y"   # a sensor name of the spectrum command
+    sensor = "input-far.housing_acceleration_y"  # a sensor name of the spectrum command
     unit = "m/s^2"
     sample_rate = 20000.0       # or time_column = "t"
 

@@ -321,16 +321,17 @@ class Targets:
 
 
 def model_shapes(amm, phi: np.ndarray, f: np.ndarray, sensors) -> np.ndarray:
-    """Mode shapes at the sensors (n_modes, n_sensors), each sensor at its derivative
-    level (``(i omega)^d`` taken real: ``omega^d`` with the sign of ``i^d`` for even d)."""
+    """Mode shapes at the sensors (n_modes, n_sensors) for harmonic motion ``phi e^{iwt}``:
+    ``(c_x + i w c_v) (i w)^d phi``, taken real as ``Re`` of the undamped part times the
+    sign of ``i^d`` (its magnitude, ``|...|``, is what a PSD peak sees)."""
     from .sensors import sensor_row
 
     out = np.zeros((phi.shape[1], len(sensors)))
     w = 2 * np.pi * f
     for s, name in enumerate(sensors):
-        c, d = sensor_row(amm, name)
+        cx, _, d = sensor_row(amm, name)
         fac = w**d * (-1.0 if d % 4 == 2 else 1.0)
-        out[:, s] = (c @ phi) * fac
+        out[:, s] = (cx @ phi) * fac
     return out
 
 

@@ -40,6 +40,7 @@ class ImpactResponse:
     impact_times: np.ndarray
     min_contact_margin: float  # smallest (u / u_static) over meshes and samples
     x: np.ndarray | None = None
+    gearbox: Gearbox | None = None
 
 
 def _load(amm, t) -> np.ndarray:
@@ -158,15 +159,20 @@ def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period
         z = Phis[k % P] @ z
     tt = np.arange(steps) / fs
     sig = {}
-    acc_needed = any(d == 2 for _, d in rows.values())
+    acc_needed = any(d + bool(np.any(cv)) >= 2 for _, cv, d in rows.values())
     if acc_needed:
         Kt = [amm.K(k / fs) for k in range(P)]
         Aacc = np.empty_like(X)
         for k in range(P):
             sl = slice(k, steps, P)
             Aacc[sl] = (_load(amm, k / fs) - X[sl] @ Kt[k].T - V[sl] @ amm.C.T) @ Minv.T
-    for s, (c, d) in rows.items():
-        sig[s] = (X, V, Aacc if acc_needed else None)[d] @ c
+    levels = (X, V, Aacc if acc_needed else None)
+    for s, (cx, cv, d) in rows.items():
+        sig[s] = levels[d] @ cx
+        if np.any(cv):
+            if d >= 2:
+                raise ValueError(f"sensor {s!r}: a rate term on an acceleration level")
+            sig[s] = sig[s] + levels[d + 1] @ cv
     u = X @ amm.W.T - amm.backlash_half
     u_static = amm.W @ _static(amm) - amm.backlash_half
     margin = float(np.min(u / u_static))
@@ -174,7 +180,7 @@ def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period
         raise ValueError(f"impulse = {impulse!r}: the meshes separate (u/u_static down to "
                          f"{margin:.3g}); expected hits small enough to stay in contact")
     return ImpactResponse(tt, sig, float(fs), np.array(times), margin,
-                          X if keep_state else None)
+                          X if keep_state else None, gb)
 
 
 def compare_with_simulate(gb: Gearbox, duration: float = 0.01, seed: int = 0) -> float:
@@ -214,7 +220,7 @@ def write_measurement(folder: Path, response: ImpactResponse, speed_rpm: float, 
     names to ``(sensor, samples)`` (e.g. an injected line)."""
     from validation.io import write_text_atomic
 
-    from .sensors import _SI
+    from .sensors import sensor_catalogue
 
     folder = Path(folder)
     rng = np.random.default_rng(seed)
@@ -234,22 +240,12 @@ def write_measurement(folder: Path, response: ImpactResponse, speed_rpm: float, 
     write_text_atomic(folder / "meas.csv", "\n".join(lines) + "\n")
     toml = [f"# {name}: synthetic measurement (validation.measure.synthetic)",
             "[measurement]", f"name = \"{name}\"", f"speed_rpm = {float(speed_rpm)!r}", ""]
+    cat = sensor_catalogue(response.gearbox) if response.gearbox is not None else {}
     for col in names:
         sensor = units[col]
-        quantity = _quantity(sensor)
+        unit = cat[sensor].unit if sensor in cat else "1"
         toml += ["[[channels]]", 'file = "meas.csv"', f'column = "{col}"', f'name = "{col}"',
-                 f'sensor = "{sensor}"', f'unit = "{_SI[quantity]}"',
+                 f'sensor = "{sensor}"', f'unit = "{unit}"',
                  f"sample_rate = {response.fs!r}", ""]
     write_text_atomic(folder / "meas.toml", "\n".join(toml))
     return folder / "meas.toml"
-
-
-def _quantity(sensor: str) -> str:
-    what = sensor.rpartition(".")[2]
-    if what.startswith("acceleration"):
-        return "acceleration"
-    if what.startswith("force"):
-        return "force"
-    if what == "angular_velocity":
-        return "angular_velocity"
-    return "displacement"
