@@ -87,9 +87,22 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
     return r
 
 
+#: Default modal cutoff of the Floquet analyses (Hz): the mean system's modes below it plus
+#: the static correction of the rest (:func:`floquet.reduction.reduce_modal`).  2 x the
+#: 3 kHz band of interest: on the testbed (64 DOF -> 36) the exponents below 3 kHz move by
+#: < 1e-4 (relative) against the unreduced model, 10x below the basis's own 7e-4, while the
+#: monodromy is ~10x cheaper.
+FLOQUET_CUTOFF_HZ = 6000.0
+#: Integration tolerances of the default monodromy route and of its error check (a run 100x
+#: tighter, so the difference estimates the reported run's own error; the batched
+#: integration's multiplier error scales about like rtol: 4e-8 at 1e-10 on the testbed).
+MONODROMY_RTOL, MONODROMY_CHECK_RTOL = 1e-11, 1e-13
+
+
 def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonics=None,
                  modes_per_plane: int = DEFAULT_MODES_PER_PLANE, basis: str = DEFAULT_BASIS,
-                 elements_per_shaft: int = 16, tol: float = 1e-8) -> dict:
+                 elements_per_shaft: int = 16, tol: float = 1e-8,
+                 cutoff_hz: float | None = FLOQUET_CUTOFF_HZ) -> dict:
     """Floquet exponents of the linear periodic model (JSON keys of DESIGN ``floquet``).
 
     ``method``:
@@ -107,34 +120,52 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
       monodromy's Floquet solutions (energy beyond +-H below ``tol``), one Hill solve, its
       multipliers checked against the monodromy's to ``tol`` (raised while they are not).
 
+    ``cutoff_hz``: the system is first reduced to the mean system's modes below it plus the
+    static correction of the modes left out (:func:`floquet.reduction.reduce_modal`; None
+    or 0 keeps every mode); ``reduction`` in the result says what was kept.
+
     Non-convergence is reported in ``success``/``message``.
     """
     from floquet import analyze, converged_hill, hill, monodromy
+    from floquet.reduction import reduce_modal
 
     if method not in ("auto", "hill", "monodromy"):
         raise ValueError(f"method = {method!r}: expected 'auto', 'hill' or 'monodromy'")
-    system = periodic_system(gb, model, modes_per_plane, basis, elements_per_shaft)
+    full = periodic_system(gb, model, modes_per_plane, basis, elements_per_shaft)
+    system, reduction = full, None
+    if cutoff_hz:
+        red = reduce_modal(full, cutoff_hz)
+        if red.basis.shape[1] < full.n:
+            system = red.system
+            reduction = {"cutoff_hz": float(cutoff_hz), "modes": red.n_modes,
+                         "static_correction": red.n_static, "full_n_dof": full.n,
+                         "lowest_dropped_hz": red.dropped_min_hz}
+
+    def reference():
+        return analyze(system, tol=tol, rtol=MONODROMY_RTOL, check_rtol=MONODROMY_CHECK_RTOL,
+                       fallback=method == "auto")
+
     if method == "auto" and harmonics is not None:
         method = "hill"  # an explicit truncation asks for Hill (as sweep files give it)
     if method == "hill":
         if harmonics is None:
-            res = converged_hill(system, tol=tol)
+            res = converged_hill(system, tol=tol, reference=reference())
         else:
             res = hill(system, harmonics=harmonics, tol=tol)
     elif method == "monodromy" and harmonics is not None:
         res = monodromy(system, unfold=hill(system, harmonics=harmonics))
     else:
-        res = analyze(system, tol=tol, fallback=method == "auto")
+        res = reference()
     ex = np.asarray(res.exponents)
     success, message = bool(res.success), str(res.message)
     # the AMM's stiffness series (exact pieces for piecewise-constant stiffness, otherwise
     # as many harmonics as STIFFNESS_TOL asks, capped): its truncation error is reported
     trunc = 0.0
-    if model == "amm" and not system.is_piecewise:
+    if model == "amm" and not full.is_piecewise:
         from .amm import STIFFNESS_TOL, build_amm
 
         amm = build_amm(gb, modes_per_plane, basis)
-        trunc = float(amm.stiffness_truncation(max(system.K_harmonics)).max())
+        trunc = float(amm.stiffness_truncation(max(full.K_harmonics)).max())
         if trunc > STIFFNESS_TOL:
             success = False
             message += (f"; mesh stiffness series truncated: relative RMS error {trunc:.1e} "
@@ -154,6 +185,7 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
         "success": success,
         "message": message,
         "stiffness_truncation_error": trunc,
+        "reduction": reduction,
         "n_dof": system.n,
         "route": str(res.get("route", res.get("method", method))),
         "error_estimate": float(res.get("error_estimate", res.get("monodromy_difference",
