@@ -34,10 +34,11 @@ Pairing
     target goes to the mode the parameters can move onto it, not merely the nearest one.
     With mode shapes (a column per sensor in ``modes.csv``, or the magnitudes of the
     channels' PSDs at a measured resonance) the cost adds ``1 - MAC`` (of magnitudes for
-    the latter).  Targets more than ``outlier`` (2 %) from every reachable mode are left out
-    and reported.  Model modes keep their identity through crossings by mass-weighted
-    cross-orthogonality with the start modes (:func:`track`).  The pairing is redone about
-    each fit and the fit repeated while it changes (at most ``max_outer`` times).
+    the latter).  Targets more than ``outlier`` (3 %) from every reachable mode are left out
+    and reported.  After each fit the targets are re-paired with the nearest modes there
+    (:func:`nearest_pairs`, same cost) and the fit is repeated while that changes (at most
+    ``max_outer`` times).  Model modes keep their identity through crossings by
+    mass-weighted cross-orthogonality with the start modes (:func:`track`).
 Uncertainty and identifiability
     ``J = S / f_meas`` (relative frequency per log-parameter).  With ``m > n`` targets the
     residual variance ``s^2 = sum r^2 / (m - n)`` gives ``cov(x) = s^2 (J^T J)^-1`` and the
@@ -73,6 +74,7 @@ __all__ = [
     "model_frequencies",
     "frequency_sensitivities",
     "pair_global",
+    "nearest_pairs",
     "track",
     "identify",
 ]
@@ -342,8 +344,24 @@ def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
     return num / np.where(den > 0, den, np.inf)
 
 
+def nearest_pairs(f_meas, f_model, *, outlier: float = 0.03, rel_floor: float = 2e-3,
+                  mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0):
+    """One-to-one assignment at fixed parameters (the cost of :func:`pair_global` at its
+    point); targets farther than ``outlier`` from their mode are -1."""
+    f_meas = np.asarray(f_meas, float)
+    rel = (f_meas[:, None] - f_model[None, :]) / f_meas[:, None]
+    cost = np.minimum(rel**2, outlier**2)
+    if mac_matrix is not None:
+        cost = cost + mac_weight * (1 - mac_matrix) * outlier**2
+    rows, cols = scipy.optimize.linear_sum_assignment(cost / rel_floor**2)
+    assign = np.full(f_meas.size, -1)
+    assign[rows] = cols
+    assign[np.abs(rel[np.arange(f_meas.size), assign]) > outlier] = -1
+    return assign
+
+
 def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float = 2e-3,
-                outlier: float = 0.02, max_iter: int = 20, seed: int = 0, init=None,
+                outlier: float = 0.03, max_iter: int = 20, seed: int = 0, init=None,
                 mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0):
     """Joint pairing and linearized fit from several starts (sensitivity-aware assignment).
 
@@ -480,7 +498,7 @@ def _nan(v):
 def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural",
              precision: float = 1e-3, max_relative_uncertainty: float = 0.3,
              max_outer: int = 4, h: float = 1e-3, n_starts: int = 256,
-             outlier: float = 0.02) -> IdentifyResult:
+             outlier: float = 0.03) -> IdentifyResult:
     """Fit ``params`` so that the model's frequencies match ``targets``.
 
     Parameters
@@ -592,9 +610,8 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         delta_new, msg = frequency_shift(apply(gb, params, start * np.exp(x)), f1, quantity)
         if msg:
             messages.append(msg)
-        macm = mac_of(amm1, phi1, f1)  # re-pair, linearized about the fit, few starts
-        new_pairs, _, _ = pair_global(fm, f1 + delta_new, S1, lo - x, hi - x, n_starts=8,
-                                      outlier=outlier, init=pairs, mac_matrix=macm)
+        macm = mac_of(amm1, phi1, f1)  # re-pair at the fit: nearest modes, no move
+        new_pairs = nearest_pairs(fm, f1 + delta_new, outlier=outlier, mac_matrix=macm)
         shift_changed = np.max(np.abs(delta_new - delta) / f1, initial=0.0) > 1e-7
         delta = delta_new
         if np.array_equal(new_pairs, pairs) and not shift_changed:
