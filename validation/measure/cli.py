@@ -149,9 +149,11 @@ def register(subparsers) -> None:
     sp.add_argument("--config", metavar="CONFIG",
                     help="TOML gearbox description (default: the testbed)")
     sp.add_argument("--model", default="amm", help="model of the prediction (default amm)")
-    sp.add_argument("--excitation", default="transient",
-                    help="excitation of the predicted spectrum (spectrum command; default "
-                    "transient: forced lines plus the free lines of every basis mode)")
+    sp.add_argument("--excitation", default="load",
+                    help="excitation of the predicted spectrum (spectrum command): load "
+                    "(default: its mesh and forced lines, plus basis and sideband "
+                    "frequencies of the damped modes) or transient (slow: its free lines "
+                    "of every basis mode with their sidebands)")
     sp.add_argument("--fmax", type=float, default=None, metavar="HZ",
                     help="upper end of the compared band (default 0.4 x sample rate, "
                     "at most 5 kHz)")

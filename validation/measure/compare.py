@@ -85,9 +85,16 @@ def fallback_lines(gb, sensors, fmax: float, speed_rpm: float, n_sidebands: int 
     return out
 
 
-def predict_lines(gb, sensors, *, model: str = "amm", excitation: str = "transient",
+def predict_lines(gb, sensors, *, model: str = "amm", excitation: str = "load",
                   fmax: float = 5000.0, speed_rpm: float | None = None):
-    """Predicted lines per sensor and a note on where they come from."""
+    """Predicted lines per sensor and a note on where they come from.
+
+    ``excitation="load"`` (default, fast): the mesh and forced lines with amplitudes from the
+    spectrum command's load excitation, plus the basis and sideband frequencies of
+    :func:`fallback_lines` (damped modes at mean stiffness, amplitudes NaN).  Any other
+    excitation of the spectrum command (``transient``, slow: Floquet shapes of every mode)
+    gives its own lines only.
+    """
     rpm = gb.operating.speed_rpm if speed_rpm is None else speed_rpm
     try:
         from validation.spectrum import predict_spectrum
@@ -101,6 +108,12 @@ def predict_lines(gb, sensors, *, model: str = "amm", excitation: str = "transie
     out = {k: list(v.lines) for k, v in res.sensors.items()}
     note = (f"predicted by the spectrum command ({model}, {excitation} excitation at "
             f"{rpm:g} rpm): {res.message}")
+    if excitation == "load":
+        free = fallback_lines(gb, sensors, fmax, rpm)
+        for k in out:
+            out[k] += [ln for ln in free[k] if ln.kind in ("basis", "sideband")]
+        note += ("; basis and sideband frequencies from the damped modes at mean mesh "
+                 "stiffness (no amplitudes)")
     if not res.success:
         note = "NOT converged: " + note
     return out, note

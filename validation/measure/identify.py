@@ -9,9 +9,10 @@ residuals ``r_k = (f_model(k) - f_meas(k)) / f_meas(k)``.
 
 Model frequencies
     ``quantity="natural"``: undamped natural frequencies of the AMM model
-    (:func:`validation.amm.build_amm` with its defaults) at mean mesh stiffness, rigid-body
-    mode left out.  ``"damped"``: the damped frequencies at mean stiffness (what a resonance
-    peak shows); ``"floquet"``: the Floquet basis frequencies of the periodic system
+    (:func:`validation.amm.build_amm` with its defaults, the motor angle held when the motor
+    is speed-driven, as in ``simulate`` and ``spectrum``) at mean mesh stiffness, a
+    rigid-body mode left out.  ``"damped"``: the damped frequencies at mean stiffness (what
+    a resonance peak shows); ``"floquet"``: the Floquet basis frequencies of the periodic system
     (:func:`floquet.analyze`; slow on the 64-DOF default).  Both are written as the natural
     frequency plus a shift, ``f = f_n + delta``; ``delta`` is computed at the start and
     again after each converged fit (outer iteration) while the sensitivities are those of
@@ -205,7 +206,9 @@ def apply(gb: Gearbox, params, values) -> Gearbox:
 def _build(gb: Gearbox):
     from validation.amm import build_amm
 
-    return build_amm(gb)
+    # the motor as it is driven: a prescribed speed holds the motor angle (as in simulate
+    # and the spectrum command); a torque-driven train keeps its rigid-body mode (left out)
+    return build_amm(gb, fix_motor=gb.motor.drive == "speed")
 
 
 def _eig(amm):
