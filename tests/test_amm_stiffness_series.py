@@ -144,3 +144,22 @@ def test_rectangular_testbed_multipliers_equal_an_exact_expm_product():
     cost = np.abs(mu[:, None] - bad[None, :])
     r, c = linear_sum_assignment(cost)
     assert np.abs(mu[r] - bad[c]).max() > 1e-6
+
+
+def test_singular_statics_are_reported_not_solved_silently():
+    """Without load both meshes (lambda = 0) sit inside their dead zone: the stiffness is
+    singular (the gear train turns freely within the backlash), the static state is not
+    unique, and static_state says so instead of returning a least-squares answer quietly.
+    With a load the active-set iteration closes the gaps (u = u_c + F / k): no warning."""
+    import warnings as _w
+
+    from validation.simulate import static_state
+
+    amm = build_amm(testbed(), 3, "modes")
+    with pytest.warns(RuntimeWarning, match="not unique"):
+        x = static_state(amm, [0.0, 0.0], load=np.zeros(amm.n))
+    assert np.allclose(x, 0.0)
+    with _w.catch_warnings():
+        _w.simplefilter("error", RuntimeWarning)
+        u = amm.W @ static_state(amm, [0.0, 0.0])
+    assert np.all(u > amm.backlash_half)

@@ -81,6 +81,7 @@ from __future__ import annotations
 
 import math
 import time
+import warnings
 from dataclasses import dataclass
 
 import numpy as np
@@ -275,7 +276,24 @@ def static_state(model, phases, load=None, max_iter=50) -> np.ndarray:
         rhs = f - model.W.T @ (k * o)
         x = np.zeros(model.n)
         Kk = K[np.ix_(keep, keep)]
-        x[keep] = np.linalg.lstsq(Kk, rhs[keep], rcond=None)[0]
+        sol, _, rank, sv = np.linalg.lstsq(Kk, rhs[keep], rcond=None)
+        if rank < Kk.shape[0]:
+            # singular on this branch (a mesh inside its dead zone with lambda = 0 frees a
+            # rotation): the load must lie in the range, and the state is then not unique
+            resid = np.linalg.norm(Kk @ sol - rhs[keep]) / max(np.linalg.norm(rhs[keep]),
+                                                               1e-300)
+            open_meshes = [model.mesh_names[i] for i in np.flatnonzero(branch == 0)]
+            where = (f" (meshes inside their backlash: {', '.join(open_meshes)})"
+                     if open_meshes else "")
+            if resid > 1e-9:
+                raise SimulationError(
+                    f"static_state: no static equilibrium: the stiffness is singular "
+                    f"(rank {rank} of {Kk.shape[0]}){where} and the load is not carried "
+                    f"(residual {resid:.1e} of the load)")
+            warnings.warn(f"static_state: singular stiffness (rank {rank} of {Kk.shape[0]})"
+                          f"{where}: the static state is not unique, the minimum-norm one "
+                          "is used", RuntimeWarning, stacklevel=2)
+        x[keep] = sol
         u = model.W @ x
         new = np.where(u > uc, 1.0, np.where(u < -uc, -1.0, 0.0))
         if np.array_equal(new, branch):
