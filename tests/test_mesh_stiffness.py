@@ -159,9 +159,20 @@ def test_testbed_stiffness_model_and_variants():
     d["meshes"][0]["stiffness"] = {"model": "rectangular", "mean": 5e8}
     g2 = gearbox_from_dict(d)
     r = mesh_stiffness_model(g2, 0)
-    # testbed stage 1 eps ~ 2.04: two or three pairs, per-pair stiffness mean / eps
-    assert r.low == pytest.approx(2 * 5e8 / 2.037965778637863, rel=1e-12)
-    assert r.high == pytest.approx(3 * 5e8 / 2.037965778637863, rel=1e-12)
+    # testbed stage 1 (32/80 teeth, m = 2 mm, 15.5 deg, standard addendum): the contact
+    # ratio from the involute roll angles, eps = [z1 (tan a_a1 - tan a) + z2 (tan a_a2 -
+    # tan a)] / (2 pi) with cos a_a = r_b / r_a, computed here by hand (~2.04): two or
+    # three pairs in contact, per-pair stiffness mean / eps
+    import math
+
+    a = math.radians(15.5)
+    z1, z2, mod = 32, 80, 0.002
+    aa1 = math.acos((z1 * mod / 2 * math.cos(a)) / (z1 * mod / 2 + mod))
+    aa2 = math.acos((z2 * mod / 2 * math.cos(a)) / (z2 * mod / 2 + mod))
+    eps = (z1 * (math.tan(aa1) - math.tan(a)) + z2 * (math.tan(aa2) - math.tan(a))) / (2 * math.pi)
+    assert 2.0 < eps < 2.1
+    assert r.low == pytest.approx(2 * 5e8 / eps, rel=1e-12)
+    assert r.high == pytest.approx(3 * 5e8 / eps, rel=1e-12)
     d["meshes"][0]["stiffness"] = {"model": "tabulated", "samples": list(SAMPLES)}
     g3 = gearbox_from_dict(d)
     assert mesh_mean_stiffness(g3, 0) == pytest.approx(np.mean(SAMPLES))
