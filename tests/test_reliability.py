@@ -335,6 +335,23 @@ def test_simulation_error_is_one_line(tmp_path, capsys, monkeypatch):
     assert not out.exists() and not list(tmp_path.iterdir())  # no temporary folder left
 
 
+def test_lapack_failure_is_explained(capsys, monkeypatch):
+    import numpy as np
+
+    import validation.analyses as analyses
+
+    def fail(*a, **k):
+        raise np.linalg.LinAlgError("The leading minor of order 7 of B is not positive "
+                                    "definite.\nThe factorization of B could not be completed")
+
+    monkeypatch.setattr(analyses, "modes_data", fail)
+    code, _, err = _run(capsys, "modes")
+    line = _one_error_line(err)
+    assert code == 2 and line.startswith("gearbox-floquet: error: linear algebra failed (The "
+                                         "leading minor of order 7 of B is not positive "
+                                         "definite.): the model is singular or badly")
+
+
 def test_unexpected_exception_is_one_line_marked_as_a_bug(capsys, monkeypatch):
     import validation.cli as cli
 

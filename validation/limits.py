@@ -78,11 +78,18 @@ def _n_dof(gb, model: str, modes_per_plane: int, basis: str, elements_per_shaft:
     ``top``, the AMM's highest natural frequency (Hz) at mean mesh stiffness."""
     from .amm import build_amm
 
-    amm = build_amm(gb, modes_per_plane, basis)
-    f_top = float(max(amm.natural_frequencies().frequencies_hz, default=0.0)) if top else None
+    beam = 4 * (elements_per_shaft + 1) * len(gb.shafts)  # bending DOFs, a lower bound
+    try:
+        amm = build_amm(gb, modes_per_plane, basis)
+        f_top = float(max(amm.natural_frequencies().frequencies_hz, default=0.0)) \
+            if top else None
+    except Exception:  # noqa: BLE001 - only an estimate for the Exudyn models
+        if model == "amm":
+            raise
+        return beam, None  # the Exudyn model reports its own errors
     n = amm.n
-    if model == "exudyn-beam":
-        n = max(n, 4 * (elements_per_shaft + 1) * len(gb.shafts))
+    if model.startswith("exudyn-") and model != "exudyn-modal":
+        n = max(n, beam)
     return n, f_top
 
 
@@ -131,7 +138,7 @@ def check_request(gb, analysis: str, options: dict | None = None) -> None:
         from models.geometry import fundamental_hz
 
         f0 = fundamental_hz(gb)
-        ratio = f_top / f0
+        ratio = 0.0 if f_top is None else f_top / f0
         if ratio > MAX_PERIOD_RATIO:
             raise RequestError(
                 f"operating.speed_rpm = {speed!r}: expected a speed >= "
