@@ -300,7 +300,7 @@ def _jsonable(o):
     raise TypeError(type(o))
 
 
-ANALYSES = ("modes", "floquet", "simulate")
+ANALYSES = ("modes", "floquet", "simulate", "dataset")
 
 
 def run_analysis(gb: Gearbox, analysis: str, options: dict | None = None) -> dict:
@@ -325,4 +325,8 @@ def run_analysis(gb: Gearbox, analysis: str, options: dict | None = None) -> dic
             out[f"{k}.rms"] = float(np.sqrt(np.mean((v[half] - v[half].mean()) ** 2)))
             out[f"{k}.peak_hz"] = float(s.f[np.argmax(s.amplitude)])
         return out
+    if analysis == "dataset":  # labelled diagnosis data (validation.dataset)
+        from .dataset import dataset_case
+
+        return dataset_case(gb, **options)
     raise ValueError(f"analysis = {analysis!r}: expected one of {', '.join(ANALYSES)}")

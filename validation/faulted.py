@@ -31,6 +31,7 @@ __all__ = [
     "stiffness_series",
     "periodic_system",
     "steady_state",
+    "transmission_error_load",
     "housing_acceleration_rows",
     "nearest_bearing",
     "diagnosis_gearbox",
@@ -43,14 +44,49 @@ __all__ = [
 HOUSING_MASS = 10.0
 
 
+def _cycles(model, i: int) -> int:
+    from models.faults import mesh_period_cycles
+
+    return math.lcm(int(getattr(model.mesh_models[i], "cycles", 1)),
+                    mesh_period_cycles(model.gearbox, i))
+
+
 def long_fundamental_hz(model) -> float:
-    """Common fundamental (Hz) of the meshes and their stiffness periods:
-    ``gcd(f_mesh_i / cycles_i)`` (cycles_i = 1 for healthy meshes)."""
+    """Common fundamental (Hz) of the meshes and their fault periods:
+    ``gcd(f_mesh_i / cycles_i)`` (cycles_i: lcm of the teeth of the mesh's faulty gears,
+    stiffness or transmission-error faults; 1 for healthy meshes)."""
     from floquet.period import common_fundamental
 
-    f = [float(fm) / getattr(mm, "cycles", 1)
-         for fm, mm in zip(model.mesh_frequencies_hz, model.mesh_models, strict=True)]
+    f = [float(fm) / _cycles(model, i) for i, fm in enumerate(model.mesh_frequencies_hz)]
     return float(common_fundamental(f))
+
+
+def transmission_error_load(model, n_harmonics: int, fundamental_hz: float | None = None,
+                            per_cycle: int = 256) -> dict:
+    """Forcing harmonics ``{k: (n,)}`` (k = 0..n) of the transmission errors (runout, pitch
+    errors, :func:`models.faults.transmission_error`): with the mesh force ``k (u + e)`` the
+    load is ``-W^T (k e)``; ``k e`` sampled at ``per_cycle`` phases per mesh cycle over its
+    period (trigonometric interpolation).  Empty without such faults."""
+    from models.faults import transmission_error
+
+    gb = model.gearbox
+    if not any(f.type in ("runout", "pitch_error") for f in gb.faults):
+        return {}
+    f0 = _fundamental(model, fundamental_hz)
+    out: dict[int, np.ndarray] = {}
+    for i, mm in enumerate(model.mesh_models):
+        cycles = _cycles(model, i)
+        p = np.arange(cycles * per_cycle) / per_cycle
+        e = transmission_error(gb, i, p)
+        if not np.any(e):
+            continue
+        g = np.asarray(mm.value(p), float) * e
+        G = np.fft.rfft(g) / g.size
+        h = int(round(float(model.mesh_frequencies_hz[i]) / cycles / f0))
+        for m_ in range(min(G.size - 1, n_harmonics // h) + 1):
+            k = m_ * h
+            out[k] = out.get(k, 0) - G[m_] * model.W[i]  # e^{+i k w t} coefficient
+    return out
 
 
 def _fundamental(model, fundamental_hz):
@@ -115,8 +151,10 @@ def steady_state(model, n_harmonics: int | None = None, max_frequency_hz: float 
     H = n_harmonics or int(max_frequency_hz / f0)
     mean, c = stiffness_series(model, 2 * H, f0)
     K = model.K0 + (model.W.T * mean) @ model.W
+    load = transmission_error_load(model, H, f0)
+    load[0] = load.get(0, 0) + model.f
     return lowrank_periodic_response(model.M, model.C, K, model.W, c, 2 * np.pi * f0,
-                                     {0: model.f}, rtol=rtol)
+                                     load, rtol=rtol)
 
 
 def nearest_bearing(gb, gear: str) -> int:

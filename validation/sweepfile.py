@@ -56,7 +56,7 @@ __all__ = [
     "HASH_LENGTH",
 ]
 
-ANALYSES = ("modes", "floquet", "simulate")  # as validation.analyses.ANALYSES
+ANALYSES = ("modes", "floquet", "simulate", "dataset")  # as validation.analyses.ANALYSES
 MODELS = ("amm", "exudyn-beam", "exudyn-modal")  # as validation.analyses.MODELS
 HASH_LENGTH = 16  # hex digits of sha256 kept in case file names (64 bits)
 OPTION_PREFIX = "sweep."
@@ -75,6 +75,10 @@ class SweepAbortError(SweepError):
 def _analysis_function(analysis: str):
     from . import analyses
 
+    if analysis == "dataset":  # labelled diagnosis data (validation.dataset)
+        from .dataset import dataset_case
+
+        return dataset_case
     return {"modes": analyses.modes_data, "floquet": analyses.floquet_data,
             "simulate": analyses.simulate_data}[analysis]
 
