@@ -234,7 +234,7 @@ def track(phi_ref: np.ndarray, M: np.ndarray, phi: np.ndarray) -> np.ndarray:
     return order
 
 
-def frequency_sensitivities(gb: Gearbox, params, values=None, h: float = 1e-3,
+def frequency_sensitivities(gb: Gearbox, params, values=None, h: float = 1e-4,
                             phi_ref: np.ndarray | None = None):
     """Natural frequencies and their derivatives with respect to ``x_j = ln p_j``.
 
@@ -500,7 +500,7 @@ def _nan(v):
 # --------------------------------------------------------------------------- identify
 def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural",
              precision: float = 1e-3, max_relative_uncertainty: float = 0.3,
-             max_outer: int = 4, h: float = 1e-3, n_starts: int = 256,
+             max_outer: int = 4, h: float = 1e-4, n_starts: int = 256,
              outlier: float = 0.03) -> IdentifyResult:
     """Fit ``params`` so that the model's frequencies match ``targets``.
 
