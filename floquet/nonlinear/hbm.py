@@ -291,13 +291,17 @@ class HarmonicBalance:
         nu = omega / self.m
         Kl, Cl, M, W = sysm.K_lin, sysm.C_lin, sysm.M, sysm.W
         nf = self.force_hat.shape[0]
+        ks = np.arange(self.H + 1, kmax + 1)
         tail = 0.0
-        for k in range(self.H + 1, kmax + 1):
-            w = k * nu
-            D = Kl - w * w * M + 1j * w * Cl
-            rhs = scale * (self.force_hat[k] if k < nf else 0.0) - W.T @ ghat[k]
-            uk = W @ np.linalg.solve(D, rhs)
-            tail += 2 * float(np.sum(np.abs(uk) ** 2))
+        if ks.size:
+            w = ks * nu
+            D = Kl[None] - (w * w)[:, None, None] * M[None] + 1j * w[:, None, None] * Cl[None]
+            Fk = np.zeros((ks.size, sysm.n), complex)
+            inside = ks < nf
+            Fk[inside] = self.force_hat[ks[inside]]
+            rhs = scale * Fk - ghat[ks] @ W
+            uk = np.linalg.solve(D, rhs[:, :, None])[:, :, 0] @ W.T
+            tail = 2 * float(np.sum(np.abs(uk) ** 2))
         Ug = np.asarray(U).reshape(self.S, self.ng)
         ac = 2 * float(np.sum(Ug[1:] ** 2)) / 1.0  # sum over k of 2|c_k|^2 = sum (Re^2+Im^2)*2
         ac = max(ac, 1e-300)

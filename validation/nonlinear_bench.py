@@ -1,0 +1,78 @@
+"""Benchmark ``nonlinear.over_brute_force``: continuation vs a time-integration sweep.
+
+The testbed's DTE frequency-response curve over ``n`` speeds (300-3000 rpm, 50 N m): wall
+time of :func:`validation.nonlinear.nonlinear_data` (continuation at least every
+``(3000 - 300) / (n - 1)`` rpm, stability included) over the wall time of a brute-force
+sweep, :func:`validation.simulate.simulate` (odeint, the project's fastest integrator) at
+each speed from the static deflection until the DTE RMS over the last 10 fundamental
+periods is within 1 % of the converged orbit's (its harmonic-balance value, so the sweep is
+credited with stopping at the earliest moment it is that accurate: a lower bound of its
+cost).  The brute force is timed on a uniform sub-sample of the speeds and scaled to ``n``
+(its cost per speed is the simulated time to settle, which varies smoothly with speed).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+__all__ = ["bench_nonlinear"]
+
+
+def _settle_cost(gb, speed_rpm, ref_rms, max_periods=4000, chunk_periods=200):
+    """Wall time of simulate() to the first 10-period window within 1 % of ``ref_rms`` on
+    every mesh; returns (seconds, periods needed)."""
+    from models.geometry import fundamental_hz
+
+    from .amm import build_amm
+    from .simulate import simulate
+
+    am = build_amm(gb, fix_motor=True)
+    T = 1.0 / fundamental_hz(gb, speed_rpm)
+    x0 = v0 = None
+    wall = 0.0
+    done = 0
+    n_per = 64
+    while done < max_periods:
+        tic = time.perf_counter()
+        r = simulate(am, chunk_periods * T, speed_rpm=speed_rpm, t0=done * T,
+                     n_out=chunk_periods * n_per + 1, x0=x0, v0=v0)
+        dt = time.perf_counter() - tic
+        u = r.u_mesh
+        for j in range(10, chunk_periods + 1):
+            w = u[(j - 10) * n_per:j * n_per + 1]
+            rms = np.std(w, axis=0)
+            if np.all(np.abs(rms - ref_rms) <= 0.01 * ref_rms):
+                return wall + dt * j / chunk_periods, done + j
+        wall += dt
+        done += chunk_periods
+        x0, v0 = r.x[-1], r.v[-1]
+    return math.inf, done
+
+
+def bench_nonlinear(quick: bool = False, n: int = 200, samples: int | None = None) -> dict:
+    from models.testbed import testbed
+
+    from .nonlinear import nonlinear_data
+
+    gb = testbed()
+    a, b = 300.0, 3000.0
+    tic = time.perf_counter()
+    d = nonlinear_data(gb, (a, b, n), harmonics=30, period_doubling=False,
+                       check_reduction=False)
+    t_cont = time.perf_counter() - tic
+    br = d["branches"][0]
+    sp = np.asarray(br["speed_rpm"])
+    k = samples or (2 if quick else 5)
+    test = np.linspace(a, b, k + 2)[1:-1]
+    per = []
+    for s in test:
+        ref = np.array([np.interp(s, sp, br["dte_rms"][m]) for m in d["meshes"]])
+        sec, periods = _settle_cost(gb, s, ref)
+        per.append({"speed_rpm": float(s), "seconds": sec, "periods": periods})
+    brute = float(np.mean([p["seconds"] for p in per])) * n
+    return {"continuation_s": t_cont, "continuation_points": len(sp),
+            "brute_force_s_estimated": brute, "brute_force_samples": per,
+            "ratio": t_cont / brute, "success": bool(d["success"]), "n_speeds": n}
