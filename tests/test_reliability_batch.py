@@ -107,6 +107,15 @@ def test_case_file_without_a_result_does_not_count_as_finished(tmp_path):
         assert rec["status"] == "ok" and rec["hash"] == p.stem and rec["result"]["n_dof"] > 0
 
 
+def test_case_warnings_are_kept_in_its_file(tmp_path):
+    spec = loads_sweep(MODES_2X2.replace('"bearings[0].stiffness_y" = [5.0e7, 1.0e8]',
+                                         '"meshes[0].backlash" = [1.0e-4, 1.0e-3]'))
+    r = run_sweep(spec, tmp_path / "out", workers=1)
+    recs = {c.grid["meshes[0].backlash"]: json.loads(c.path.read_text()) for c in r.cases}
+    assert "warnings" not in recs[1e-4]
+    assert any("meshes[0].backlash = 0.001: far above" in w for w in recs[1e-3]["warnings"])
+
+
 # ----------------------------------------------------------------------- huge grids
 def test_million_case_grid_refused_at_once(tmp_path, capsys):
     values = ", ".join(f"{1000.0 + i}" for i in range(100))

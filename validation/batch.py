@@ -45,6 +45,7 @@ import sys
 import tempfile
 import time
 import traceback
+import warnings
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -231,22 +232,29 @@ def run_case(task: dict) -> dict:
     from .limits import check_request
 
     t0 = time.perf_counter()
-    try:
-        gb = gearbox_for(task)
-        check_request(gb, task["analysis"], dict(task["options"], model=task["model"]))
-        non_finite: list[str] = []
-        result = jsonable(run_analysis(gb, task["analysis"],
-                                       dict(task["options"], model=task["model"])),
-                          non_finite=non_finite)
-    except Exception as exc:  # a failing case is recorded, the sweep goes on
-        tb = traceback.format_exception(type(exc), exc, exc.__traceback__)
-        return {"status": "failed", "wall_time_s": time.perf_counter() - t0,
-                "error": {"type": type(exc).__name__,
-                          "message": str(exc).splitlines()[0] if str(exc) else "",
-                          "traceback": "".join(tb[-12:])}}
-    out = {"status": "ok", "wall_time_s": time.perf_counter() - t0, "result": result}
-    if non_finite:  # stored as null, listed so that no NaN passes for a number
-        out["non_finite"] = non_finite
+    with warnings.catch_warnings(record=True) as caught:  # kept in the case file
+        warnings.simplefilter("always")
+        try:
+            gb = gearbox_for(task)
+            check_request(gb, task["analysis"], dict(task["options"], model=task["model"]))
+            non_finite: list[str] = []
+            result = jsonable(run_analysis(gb, task["analysis"],
+                                           dict(task["options"], model=task["model"])),
+                              non_finite=non_finite)
+        except Exception as exc:  # a failing case is recorded, the sweep goes on
+            tb = traceback.format_exception(type(exc), exc, exc.__traceback__)
+            out = {"status": "failed", "wall_time_s": time.perf_counter() - t0,
+                   "error": {"type": type(exc).__name__,
+                             "message": str(exc).splitlines()[0] if str(exc) else "",
+                             "traceback": "".join(tb[-12:])}}
+        else:
+            out = {"status": "ok", "wall_time_s": time.perf_counter() - t0, "result": result}
+            if non_finite:  # stored as null, listed so that no NaN passes for a number
+                out["non_finite"] = non_finite
+    texts = list(dict.fromkeys(f"{w.category.__name__}: {str(w.message).splitlines()[0]}"
+                               for w in caught if str(w.message)))
+    if texts:
+        out["warnings"] = texts[:20]
     return out
 
 
@@ -268,6 +276,8 @@ def _case_record(case: Case, outcome: dict) -> dict:
             rec["non_finite"] = outcome["non_finite"]
     else:
         rec["error"] = outcome["error"]
+    if outcome.get("warnings"):
+        rec["warnings"] = outcome["warnings"]
     return rec
 
 
