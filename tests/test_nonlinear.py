@@ -204,3 +204,25 @@ def test_cli_nonlinear_json_and_figure(tmp_path, capsys):
                and x < 1)
     assert (out / "nonlinear.png").stat().st_size > 10000
     assert json.loads((out / "nonlinear.json").read_text())["success"]
+
+
+def test_load_continuation_scale_invariance_of_the_dead_zone():
+    # with lambda = 0 the in-contact deflection u - u_c is homogeneous in the load: orbits
+    # with contact loss scale with it (contact-loss fraction constant) until the back flank
+    # is reached at u = -u_c; the continuation over the force scale must show exactly that
+    br = continuation(gear_pair(), 1.0, 3.0, parameter="force_scale", omega=1.0, harmonics=12,
+                      harmonic_tol=1e-3, stability=False)
+    assert br.success, br.message
+    ratio = br.rms[:, 0] / br.parameter
+    assert np.ptp(ratio) / ratio.mean() < 1e-6
+    clf = np.array([s.contact_loss_fraction()[0] for s in br.solutions])
+    assert clf.min() > 0.1 and np.ptp(clf) < 2e-3
+    # negative control: a dead zone that does not start at the contact point (lambda > 0)
+    # breaks the homogeneity
+    law = BacklashLaw(lambda tau: 1 + 0.2 * np.cos(tau), damping=0.1, half_backlash=1.0,
+                      stiffness_ratio=0.3, mean=1.0)
+    sysl = gear_pair().with_laws([law])
+    br2 = continuation(sysl, 1.0, 3.0, parameter="force_scale", omega=1.0, harmonics=12,
+                       harmonic_tol=1e-3, stability=False)
+    ratio2 = br2.rms[:, 0] / br2.parameter
+    assert np.ptp(ratio2) / ratio2.mean() > 1e-3
