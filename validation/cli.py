@@ -374,6 +374,7 @@ def build_parser() -> argparse.ArgumentParser:
     __import__("validation.nonlinear", fromlist=["register"]).register(sub)  # issue 13
     __import__("validation.spectrum_cli", fromlist=["register"]).register(sub)  # issue 10
     __import__("validation.measure.cli", fromlist=["register"]).register(sub)  # issue 11
+    __import__("validation.dataset", fromlist=["register"]).register(sub)  # issue 12
     return p
 
 
