@@ -360,7 +360,7 @@ def _hbm(se: PeriodicSystem, Fe: dict, H, tol: float, max_harmonics: int):
         pad[H2 - Hc:H2 + Hc + 1] = Z
         err = float(np.abs(Z2 - pad).max() / big)
         Hc, Z = H2, Z2
-        if err <= tol * 1e-2 or Hc >= max_harmonics:
+        if err <= tol or Hc >= max_harmonics:
             break
     h = np.arange(-Hc, Hc + 1)
     return h, Z, err, f"harmonic balance, H={Hc}: change {err:.1e} from the previous H"

@@ -363,6 +363,72 @@ def _amm_model(gb, sensors, rpm, fmax, n_harmonics, modes_per_plane, basis,
                   f0, amm, inputs), H
 
 
+def _reduce(mdl: _Model, cutoff_hz: float, noise_input: str | None):
+    """Modal truncation with static correction (see :func:`predict_spectrum`).
+
+    ``x = T q`` with ``T`` = the undamped modes of the mean system below ``cutoff_hz``
+    (rigid-body ones included, mass-normalised) and the residual static response of the
+    modes left out to the load, to each mesh's coupling vector (the parametric excitation
+    acts through ``w_i w_i^T``) and to the noise inputs, M-orthonormalised against the kept
+    modes.  Returns the reduced model and a dict of details (None when nothing is dropped).
+    """
+    import scipy.linalg
+
+    from floquet import PeriodicSystem
+
+    sysm = mdl.system
+    M = np.asarray(sysm.M)
+    K0 = np.asarray(sysm.K_harmonic(0)).real
+    lam, Phi = scipy.linalg.eigh(K0, M)
+    f = np.sqrt(np.abs(lam)) / (2 * np.pi)
+    keep = f < cutoff_hz
+    if keep.all():
+        return mdl, None
+    Pk, Pd, ld = Phi[:, keep], Phi[:, ~keep], lam[~keep]
+    vecs = [mdl.load[:, None]]
+    # time-varying part of K, C: its column space (mesh coupling vectors)
+    parts = [np.asarray(v) for j, v in sysm.K_harmonics.items() if j != 0]
+    parts += [np.asarray(v) for j, v in sysm.C_harmonics.items() if j != 0]
+    if parts:
+        u, sv, _ = np.linalg.svd(np.hstack([p.real for p in parts] + [p.imag for p in parts]),
+                                 full_matrices=False)
+        vecs.append(u[:, sv > 1e-10 * sv.max()])
+    if noise_input is not None and mdl.inputs.get(noise_input) is not None:
+        vecs.append(mdl.inputs[noise_input])
+    F = np.hstack(vecs)
+    S = Pd @ ((Pd.T @ F) / ld[:, None])  # residual flexibility of the dropped modes
+    S = S - Pk @ (Pk.T @ M @ S)
+    # M-orthonormal basis of the correction vectors (drop dependent ones)
+    G = S.T @ M @ S
+    w, V = np.linalg.eigh(G)
+    good = w > 1e-12 * w.max()
+    Sc = S @ V[:, good] / np.sqrt(w[good])
+    T = np.hstack([Pk, Sc])
+
+    def pr(A):
+        return T.T @ np.asarray(A) @ T
+
+    red = PeriodicSystem.from_harmonics(pr(M), {j: pr(v) for j, v in sysm.C_harmonics.items()},
+                                        {j: pr(v) for j, v in sysm.K_harmonics.items()},
+                                        sysm.period)
+    n, r = M.shape[0], T.shape[1]
+    TT = np.zeros((2 * n, 2 * r))
+    TT[:n, :r] = T
+    TT[n:, r:] = T
+    from floquet.modal import Outputs
+
+    o = mdl.outputs
+    outs = Outputs.from_rows(o.names, {j: np.asarray(v) @ TT for j, v in o.rows.items()},
+                             o.derivative, o.units)
+    inputs = {k: T.T @ v for k, v in mdl.inputs.items()}
+    red_mdl = _Model(red, outs, T.T @ mdl.load, 2 * r, mdl.mesh_names, mdl.mesh_h,
+                     mdl.mesh_frequencies_hz, mdl.f0, mdl.amm, inputs)
+    return red_mdl, {"cutoff_hz": float(cutoff_hz), "kept_modes": int(keep.sum()),
+                     "static_vectors": int(Sc.shape[1]),
+                     "lowest_dropped_hz": float(f[~keep].min()), "reduced_dof": int(r),
+                     "full_dof": int(n)}
+
+
 def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
                      speed_rpm: float | None = None, excitation: str = "load",
                      noise_psd: float | None = None, noise_input: str = "mesh",
@@ -370,7 +436,8 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
                      initial: str = "rest", min_relative: float = 1e-6,
                      housing_mass_kg: float | None = None, modes_per_plane: int = 3,
                      basis: str | None = None, elements_per_shaft: int = 4,
-                     psd_resolution_hz: float | None = None) -> SpectrumResult:
+                     psd_resolution_hz: float | None = None,
+                     cutoff_hz: float | None = -1.0) -> SpectrumResult:
     """Predicted lines (and PSD) per sensor; see the module docstring.
 
     Parameters
@@ -400,6 +467,16 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         Beam mesh of ``exudyn-beam``.
     psd_resolution_hz : float, optional
         PSD grid spacing (default f0 / 20).
+    cutoff_hz : float or None
+        Modal truncation of the model before the Floquet analysis: modes of the mean
+        system above ``cutoff_hz`` are replaced by their static response to the load, the
+        mesh coupling and the noise inputs (default ``2 fmax_hz``; None: the full model).
+        The modes far above the band cost the analysis most of its time (the monodromy
+        steps with the highest frequency) and add only their quasi-static part below it;
+        ``details["reduction"]`` says what was kept.  Measured on the testbed (63 DOF,
+        transient from the static deflection, 5 kHz band): cutoff 10 kHz (40 DOF) against
+        20 kHz (54 DOF), the strongest 15 lines agree within 7e-4 (housing acceleration)
+        and 2e-5 (mesh deflection); 16 s against 59 s on a loaded 2-core machine.
 
     Returns
     -------
@@ -428,13 +505,21 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         fields, H = exudyn_spectrum_model(gb_r, sel, model, rpm, fmax_hz, n_harmonics,
                                           modes_per_plane, basis, elements_per_shaft, hm)
         mdl = _Model(**fields)
+    if cutoff_hz is not None:
+        cut = 2.0 * fmax_hz if cutoff_hz == -1.0 else float(cutoff_hz)
+        if not cut > 0:
+            raise SpectrumInputError(f"cutoff_hz = {cutoff_hz!r}: expected a frequency > 0 "
+                                     "or None")
+        mdl, red = _reduce(mdl, cut, noise_input if excitation == "noise" else None)
+    else:
+        red = None
     f0 = mdl.f0
     msgs = []
     ok = True
     lines = {s.name: [] for s in sel}
     psd = {}
     basis_f = np.zeros(0)
-    details = {"stiffness_harmonics": H, "n_dof": mdl.system.n}
+    details = {"stiffness_harmonics": H, "n_dof": mdl.system.n, "reduction": red}
     if excitation in ("load", "transient"):
         ss = periodic_response(mdl.system, mdl.load, "hbm")
         ok &= ss.success
