@@ -335,6 +335,15 @@ def test_simulation_error_is_one_line(tmp_path, capsys, monkeypatch):
     assert not out.exists() and not list(tmp_path.iterdir())  # no temporary folder left
 
 
+@pytest.mark.parametrize("argv", [["modes", "--modes-per-plane", "0"], ["modes", "--model",
+                                                                          "fem"], ["nosuch"]])
+def test_bad_argument_is_one_line(capsys, argv):
+    with pytest.raises(SystemExit) as exc:
+        main(argv)
+    assert exc.value.code == 2
+    assert "--help" in _one_error_line(capsys.readouterr().err)
+
+
 def test_lapack_failure_is_explained(capsys, monkeypatch):
     import numpy as np
 

@@ -280,8 +280,15 @@ def cmd_bench(args) -> int:
 
 
 # ----------------------------------------------------------------------------- parser
+class _Parser(argparse.ArgumentParser):
+    """Argument errors as one line (``--help`` still shows the usage)."""
+
+    def error(self, message):
+        self.exit(2, f"gearbox-floquet: error: {message} (see {self.prog} --help)\n")
+
+
 def build_parser() -> argparse.ArgumentParser:
-    p = argparse.ArgumentParser(
+    p = _Parser(
         prog="gearbox-floquet",
         description="Gearbox vibration from first principles: AMM and Exudyn models, "
         "Floquet/Hill analysis, cross-validation.",
