@@ -210,3 +210,31 @@ def test_long_period_harmonics_reassemble_K():
         # the tail beyond 40 mesh harmonics is ~1e-3 of the stiffness variation
         scale = np.abs(model.W[0][:, None] * model.W[0][None, :]).max() * 4e8
         assert np.abs(sys_.K_at(ti) - direct).max() < 2e-3 * scale
+
+
+def test_runout_forcing_against_the_lti_solution():
+    """Constant mesh stiffness: the steady state is LTI, x_1 = A(w)^-1 (-w k e_1) with the
+    runout's complex amplitude e_1 = a/2 exp(-2 pi i tooth / z) at gear 1's shaft order."""
+    from validation.amm import build_amm
+    from validation.faulted import diagnosis_gearbox, long_fundamental_hz, steady_state
+
+    a, tooth = 1.0e-5, 3
+    base = with_value(testbed(), "meshes[1].stiffness.model", "constant")
+    gb = diagnosis_gearbox(base, [dict(gear="gear1", type="runout", tooth=tooth,
+                                       amplitude=a)], stiffness_model="constant")
+    assert all(m.stiffness.model == "constant" for m in gb.meshes)
+    model = build_amm(gb, 2, basis="modes", fix_motor=True)
+    f0 = long_fundamental_hz(model)
+    assert f0 == pytest.approx(5.7, rel=1e-12)  # gcd(28.5, 547.2)
+    r = steady_state(model, n_harmonics=400)  # beyond both mesh frequencies
+    k = model.mesh_models[0].mean
+    h = int(round(model.mesh_frequencies_hz[0] / 32 / f0))  # shaft order 1 = harmonic 5
+    w = 2 * np.pi * f0 * h
+    A = model.K_mean - w**2 * model.M + 1j * w * model.C
+    e1 = 0.5 * a * np.exp(-2j * np.pi * tooth / 32)
+    x1 = np.linalg.solve(A, -model.W[0] * k * e1)
+    H = (r.harmonics.size - 1) // 2
+    assert np.allclose(r.X[H + h], x1, rtol=1e-9, atol=1e-9 * np.abs(x1).max())
+    # nothing at the other harmonics but the static load
+    others = [j for j in range(1, H + 1) if j != h]
+    assert np.abs(r.X[H + np.array(others)]).max() < 1e-9 * np.abs(x1).max()

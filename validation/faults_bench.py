@@ -1,0 +1,111 @@
+"""Benchmarks of issue 12: the long-period Floquet solve and the dataset sweep.
+
+``floquet.long_period_s``
+    Wall time of :func:`floquet.longperiod.long_period_monodromy` (batched sub-interval
+    monodromy at ``rtol`` and at ``rtol / 100``, the error estimate from their difference)
+    on the faulted testbed at 1710 rpm: a 1 mm root crack on tooth 0 of gear 1 with the
+    potential-energy stiffness, period 1 / 5.7 Hz, stiffness harmonics of 5.7 Hz up to the
+    highest natural frequency of the model (AMM, ``modes`` basis, 3 per plane, motor speed
+    prescribed).  ``floquet.long_period_error`` is the error estimate (required <= 1e-8).
+``dataset.cases_per_hour``, ``dataset.parallel_efficiency``
+    The same ``dataset`` sweep (crack depths x seeds at 1710 rpm) on 2 worker processes and
+    on 1 (process pool both times, fresh directories): cases per hour on 2 workers and
+    t1 / (2 t2).
+"""
+
+from __future__ import annotations
+
+import tempfile
+import time
+from pathlib import Path
+
+import numpy as np
+
+__all__ = ["bench_long_period", "bench_dataset", "bench_faults", "TARGETS"]
+
+TARGETS = (
+    ("floquet.long_period_s", "<=", 10.0),
+    ("floquet.long_period_error", "<=", 1e-8),
+    ("dataset.parallel_efficiency", ">=", 0.8),
+)
+
+
+def faulted_testbed_system(max_frequency_hz: float | None = None):
+    """The faulted testbed's AMM model and its PeriodicSystem over the long period."""
+    from models import testbed
+
+    from .amm import build_amm
+    from .faulted import diagnosis_gearbox, long_fundamental_hz, periodic_system
+
+    gb = diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=0, depth=1e-3)])
+    model = build_amm(gb, 3, basis="modes", fix_motor=True)
+    f0 = long_fundamental_hz(model)
+    top = max_frequency_hz or float(model.natural_frequencies().frequencies_hz.max())
+    return model, periodic_system(model, n_harmonics=int(np.ceil(top / f0)))
+
+
+def bench_long_period(quick: bool = False, rtol: float = 1e-6) -> dict:
+    from floquet.longperiod import long_period_monodromy
+
+    model, system = faulted_testbed_system(2000.0 if quick else None)
+    t = time.perf_counter()
+    r = long_period_monodromy(system, tol=1e-8, rtol=rtol)
+    wall = time.perf_counter() - t
+    mu = np.abs(np.asarray(r.result.multipliers))
+    return {"seconds": wall, "error_estimate": r.error_estimate, "success": r.success,
+            "message": r.message, "period_s": system.period, "n_dof": model.n,
+            "harmonics": int(system.max_harmonic or 0), "max_abs_multiplier": float(mu.max()),
+            "unreliable": int(np.sum(np.asarray(getattr(r.result, "unreliable", []), bool))),
+            "quick": bool(quick)}
+
+
+def _dataset_spec(n_cases: int):
+    from .sweepfile import sweep_from_dict
+
+    depths = [0.0, 0.25e-3, 0.5e-3, 1.0e-3]
+    seeds = list(range(max(1, (n_cases + len(depths) - 1) // len(depths))))
+    return sweep_from_dict({
+        "sweep": {"name": "bench-dataset", "analysis": "dataset", "model": "amm",
+                  "fault_type": "crack", "gear": "gear1"},
+        "grid": {"sweep.fault_size": depths, "sweep.seed": seeds,
+                 "operating.speed_rpm": [1710.0]},
+    })
+
+
+def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
+    from .batch import run_sweep
+
+    spec = _dataset_spec(4 if quick else 8)
+    times = {}
+    n = 0
+    for w in (1, workers):
+        with tempfile.TemporaryDirectory(prefix="gearbox-dataset-bench-") as tmp:
+            t = time.perf_counter()
+            res = run_sweep(spec, Path(tmp), workers=w, progress=False, pool=True)
+            times[w] = time.perf_counter() - t
+            if res.n_failed:
+                raise RuntimeError(f"dataset benchmark: {res.n_failed} failed case(s)")
+            n = res.n_cases
+    return {"n_cases": n, "t1_s": times[1], f"t{workers}_s": times[workers],
+            "cases_per_hour": 3600.0 * n / times[workers],
+            "efficiency": times[1] / (workers * times[workers]), "workers": workers}
+
+
+def bench_faults(quick: bool = False) -> dict:
+    """Both parts; ``figures`` holds the flat keys."""
+    lp = bench_long_period(quick)
+    ds = bench_dataset(quick)
+    return {"long_period": lp, "dataset": ds, "figures": {
+        "floquet.long_period_s": float(lp["seconds"]),
+        "floquet.long_period_error": float(lp["error_estimate"]),
+        "dataset.cases_per_hour": float(ds["cases_per_hour"]),
+        "dataset.parallel_efficiency": float(ds["efficiency"]),
+    }}
+
+
+if __name__ == "__main__":  # pragma: no cover - benchmark script
+    import json
+    import sys
+
+    out = bench_faults(quick="--quick" in sys.argv)
+    print(json.dumps(out, indent=2, default=str))
