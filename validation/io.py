@@ -15,6 +15,7 @@ import os
 import shutil
 import stat
 import tempfile
+import time
 from pathlib import Path
 
 __all__ = ["write_text_atomic", "write_json_atomic", "write_bytes_atomic", "atomic_folder",
@@ -105,8 +106,10 @@ def atomic_folder(out: Path, replaceable: tuple[str, ...] = ()):
                                   ": choose a new or empty folder", str(out))
     try:
         out.parent.mkdir(parents=True, exist_ok=True)
-        for stale in out.parent.glob(f".{out.name}.tmp-*"):  # left by a killed run
-            shutil.rmtree(stale, ignore_errors=True)
+        for stale in out.parent.glob(f".{out.name}.tmp-*"):  # left by a killed run (an
+            with contextlib.suppress(OSError):  # hour old: not a concurrent run's)
+                if time.time() - stale.stat().st_mtime > 3600:
+                    shutil.rmtree(stale, ignore_errors=True)
         tmp = Path(tempfile.mkdtemp(prefix=f".{out.name}.tmp-", dir=out.parent))
         os.chmod(tmp, default_mode(directory=True))
     except OSError as exc:
