@@ -16,7 +16,7 @@ Per channel (Welch PSD at the measurement's ``resolution_hz``, default 1 Hz):
 * a peak is *explained* by the nearest predicted line within the tolerance: two bins plus
   ``1e-4 f`` for mesh and forced lines (kinematically exact: multiples of the mesh
   fundamental), ``max(2 bins, rel_tol f)`` for basis and sideband lines (a model's natural
-  frequencies are uncertain by ``rel_tol``, 3 % by default); it gets the line's origin, the
+  frequencies are uncertain by ``rel_tol``, 1 % by default); it gets the line's origin, the
   frequency error, and the amplitude ratio in dB (measured / predicted line amplitude) where
   the prediction has an amplitude comparable with a stationary line (mesh and forced lines;
   free-decay lines of a transient have no stationary amplitude: NaN);
@@ -47,7 +47,7 @@ class PredictedLine:
     kind: str
 
 
-def fallback_lines(gb, sensors, fmax: float, speed_rpm: float, n_sidebands: int = 2):
+def fallback_lines(gb, sensors, fmax: float, speed_rpm: float, n_sidebands: int = 1):
     """Line frequencies without amplitudes: mesh-fundamental multiples (mesh harmonics
     labelled), damped natural frequencies at mean stiffness (the basis frequencies to within
     the periodic shift) and their sidebands ``+- j f0``."""
@@ -181,7 +181,7 @@ def _measured_peaks(psd, fmax):
 
 
 def compare_record(record, lines_by_sensor: dict, *, fmax: float | None = None,
-                   rel_tol: float = 0.03, strong: float = 0.1, resolution_hz: float = 1.0,
+                   rel_tol: float = 0.01, strong: float = 0.1, resolution_hz: float = 1.0,
                    prediction: str = "", speed_rpm: float = math.nan) -> CompareResult:
     """Compare every vibration channel of a record with the lines of its sensor."""
     from .signal import welch_psd

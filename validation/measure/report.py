@@ -127,7 +127,7 @@ def compare_markdown(res, figures: dict | None = None) -> str:
     out = ["# Measurement against prediction", "", f"{res.message}.", "",
            f"Prediction: {res.prediction}.", "",
            "A peak is explained by the nearest predicted line within two bins (+1e-4 f) for "
-           "mesh and forced lines, within max(2 bins, 3 %) for basis and sideband lines. "
+           "mesh and forced lines, within max(2 bins, 1 %) for basis and sideband lines. "
            "Amplitude ratios (measured / predicted, dB) are given for mesh and forced lines "
            "only: free lines have no stationary amplitude.", ""]
     for name, c in res.channels.items():
