@@ -432,6 +432,13 @@ def test_simulate_folder_is_replaced_whole_or_not_at_all(tmp_path, capsys, monke
     assert {p.name: p.read_bytes() for p in out.iterdir()} == first  # old, not mixed
     assert sorted(p.name for p in tmp_path.iterdir()) == ["sim"]
 
+    # a file of the user's added to the output folder: refused, nothing deleted
+    (out / "my-notes.txt").write_text("keep\n")
+    code, _, err = _run(capsys, "simulate", "--out", out, "--duration", "0.01")
+    assert code == 2 and "my-notes.txt" in _one_error_line(err)
+    assert (out / "my-notes.txt").read_text() == "keep\n"
+    (out / "my-notes.txt").unlink()
+
     # a folder with files of the user's is never replaced
     mine = tmp_path / "mine"
     mine.mkdir()

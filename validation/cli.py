@@ -228,14 +228,21 @@ def cmd_simulate(args) -> int:
     gb = _gearbox(args)
     _check_request(gb, "simulate", args, duration=args.duration)
     final = Path(args.out)
-    # a folder this command wrote (marker) or holding only its files may be replaced
-    ours = (final / SIMULATE_MARKER).is_file()
-    replaceable = tuple(p.name for p in final.iterdir()) if ours else SIMULATE_FILES
-    with atomic_folder(final, replaceable=replaceable) as tmp:  # old or new, never mixed
+    # only a folder holding nothing but what simulate wrote (listed in its marker) is
+    # replaced: a file of the user's there makes it refuse
+    written = ()
+    try:
+        written = tuple((final / SIMULATE_MARKER).read_text().splitlines()[1:])
+    except (OSError, UnicodeDecodeError):
+        pass
+    with atomic_folder(final, replaceable=SIMULATE_FILES + written) as tmp:  # old or new
         line = simulate_to_dir(gb, model=args.model, duration=args.duration, out=tmp,
                                modes_per_plane=args.modes_per_plane, basis=args.basis,
                                elements_per_shaft=args.elements_per_shaft)
-        write_text_atomic(tmp / SIMULATE_MARKER, "written by gearbox-floquet simulate\n")
+        names = sorted(p.name for p in tmp.iterdir())
+        write_text_atomic(tmp / SIMULATE_MARKER, "\n".join(
+            ["written by gearbox-floquet simulate; these files are replaced by the next run:",
+             *names]) + "\n")
     print(line.replace(str(tmp), str(final)))
     return 0
 
