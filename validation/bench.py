@@ -54,6 +54,7 @@ TARGETS = (
     ("floquet.max_multiplier_error", "<=", 1e-8),
     ("campbell.over_single", "<=", 1.0),
     ("batch.parallel_efficiency", ">=", 0.8),
+    ("nonlinear.over_brute_force", "<=", 1 / 30),
 )
 
 
@@ -375,6 +376,9 @@ def run_bench(quick: bool = False) -> dict:
     details["exudyn"] = bench_exudyn(quick)
     details["vs_standalone"] = bench_vs_standalone(quick)
     details["batch"] = bench_batch(quick)
+    from .nonlinear_bench import bench_nonlinear  # issue 13
+
+    details["nonlinear"] = bench_nonlinear(quick)
     ex, fl, cb = details["exudyn"], details["floquet"], details["campbell"]
     fig = {
         "exudyn.python_over_floor": float(ex["python_over_floor"]),
@@ -389,6 +393,7 @@ def run_bench(quick: bool = False) -> dict:
         "campbell.over_single": float(cb["over_single"]),
         "batch.parallel_efficiency": float(details["batch"]["efficiency"]),
         "memory.peak_mb": float(fl["peak_mb"]),
+        "nonlinear.over_brute_force": float(details["nonlinear"]["ratio"]),
     }
     ops = {"<=": lambda a, b: a <= b, ">=": lambda a, b: a >= b}
     targets = {k: bool(ops[rel](fig[k], b)) for k, rel, b in TARGETS}

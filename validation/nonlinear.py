@@ -168,6 +168,16 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
     branches = [br]
     bif_list = [(0, x) for x in br.bifurcations]
     notes = [br.message]
+    if br.solutions and "lower end" in br.message and b > a or \
+            br.solutions and "upper end" in br.message and b < a:
+        # the branch turned back and left through the start: the rest of the curve is
+        # reached from the other end of the range
+        bb = continuation(red, b * to, a * to, harmonics=harmonics, harmonic_tol=harmonic_tol,
+                          stability=stability, max_parameter_step=abs(b - a) * to / (n - 1),
+                          max_step=0.05)
+        branches.append(bb)
+        bif_list += [(1, x) for x in bb.bifurcations]
+        notes.append(f"branch 1 continued from the other end of the range: {bb.message}")
     if period_doubling and stability:
         for bf in [x for x in br.bifurcations if x.type == "period_doubling"]:
             b2 = switch_period_doubling(red, br, bf, b * to if bf.parameter < b * to else a * to,
@@ -178,7 +188,13 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
             branches.append(b2)
             bif_list += [(len(branches) - 1, x) for x in b2.bifurcations]
             notes.append(f"period-2 branch from {bf.parameter / to:.1f} rpm: {b2.message}")
-    up, down = _jump_speeds(br, to)
+    up, down = [], []
+    for x in branches:
+        if x.period_multiple == 1:
+            u1, d1 = _jump_speeds(x, to)
+            up += u1
+            down += d1
+    up, down = sorted(set(round(v, 6) for v in up)), sorted(set(round(v, 6) for v in down))
     out = {
         "load_nm": float(gb.load.torque),
         "speeds_rpm": [a, b, n],

@@ -52,20 +52,27 @@ def _settle_cost(gb, speed_rpm, ref_rms, max_periods=4000, chunk_periods=200):
     return math.inf, done
 
 
-def bench_nonlinear(quick: bool = False, n: int = 200, samples: int | None = None) -> dict:
+def bench_nonlinear(quick: bool = False, n: int | None = None,
+                    samples: int | None = None) -> dict:
+    """``ratio`` = continuation wall time / estimated brute-force sweep wall time.
+
+    ``quick``: 40 speeds, no stability, one brute-force sample (a rough figure for CI; the
+    target is stated for the full run: 200 speeds with stability, 5 samples).
+    """
     from models.testbed import testbed
 
     from .nonlinear import nonlinear_data
 
     gb = testbed()
     a, b = 300.0, 3000.0
+    n = n or (40 if quick else 200)
     tic = time.perf_counter()
     d = nonlinear_data(gb, (a, b, n), harmonics=30, period_doubling=False,
-                       check_reduction=False)
+                       check_reduction=False, stability=not quick)
     t_cont = time.perf_counter() - tic
     br = d["branches"][0]
     sp = np.asarray(br["speed_rpm"])
-    k = samples or (2 if quick else 5)
+    k = samples or (1 if quick else 5)
     test = np.linspace(a, b, k + 2)[1:-1]
     per = []
     for s in test:
@@ -75,4 +82,5 @@ def bench_nonlinear(quick: bool = False, n: int = 200, samples: int | None = Non
     brute = float(np.mean([p["seconds"] for p in per])) * n
     return {"continuation_s": t_cont, "continuation_points": len(sp),
             "brute_force_s_estimated": brute, "brute_force_samples": per,
-            "ratio": t_cont / brute, "success": bool(d["success"]), "n_speeds": n}
+            "ratio": t_cont / brute, "success": bool(d["success"]), "n_speeds": n,
+            "stability": not quick}

@@ -328,7 +328,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
         if np.sign(tn[-1]) != np.sign(t[-1]) and min(abs(t[-1]), abs(tn[-1])) > 1e-9:
             pf = _hermite_fold(y[-1], yc[-1], t[-1], tn[-1], h) * p_ref
             bifs.append(Bifurcation("fold", float(pf), len(sols) - 1, complex(1.0), "tangent",
-                                    "max" if t[-1] * direction > 0 else "min"))
+                                    "max" if t[-1] > 0 else "min"))
         y, t = yc, tn
         s_arc += h
         record(y, s_arc)
@@ -389,11 +389,13 @@ def _refine_crossing(hb, prob, system, sa, sb, ma, mb, steps, tol, iters=5):
     fa, fb = abs(ma[0]) - 1, abs(mb[0]) - 1
     Ua, Ub = sa.coefficients.reshape(-1), sb.coefficients.reshape(-1)
     crit = mb[0] if fb > 0 else ma[0]
-    p = pa + fa / (fa - fb) * (pb - pa) if fa != fb else 0.5 * (pa + pb)
+    p = 0.5 * (pa + pb)
+    if (fa > 0) == (fb > 0):  # the count changed but not through the largest modulus
+        return 0.5 * (pa + pb), complex(crit)
     for _ in range(iters):
         if fa == fb:
             break
-        f = fa / (fa - fb)
+        f = min(max(fa / (fa - fb), 0.0), 1.0)
         p = pa + f * (pb - pa)
         w, sc = prob.params(p)
         U, ok, _, _ = hb.newton((1 - f) * Ua + f * Ub, w, sc, tol, 20)
