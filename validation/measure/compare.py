@@ -12,7 +12,9 @@ Per channel (Welch PSD at the measurement's ``resolution_hz``, default 1 Hz):
 
 * measured peaks: lines standing 10 dB above the running-median floor
   (:func:`~validation.measure.signal.find_peaks`, two-bin Hann interpolation) and resonances
-  (:func:`~validation.measure.signal.find_resonances`), merged within two bins;
+  (:func:`~validation.measure.signal.find_resonances`), merged within two bins; a local
+  maximum inside a resonance's half-power band counts as that resonance unless it stands
+  20 dB above the floor;
 * a peak is *explained* by the nearest predicted line within the tolerance: two bins plus
   ``1e-4 f`` for mesh and forced lines (kinematically exact: multiples of the mesh
   fundamental), ``max(2 bins, rel_tol f)`` for basis and sideband lines (a model's natural
@@ -170,8 +172,14 @@ def _measured_peaks(psd, fmax):
 
     lines = find_peaks(psd, min_snr_db=10.0, fmin=2 * psd.resolution_hz, fmax=fmax)
     res = find_resonances(psd, fmin=2 * psd.resolution_hz, fmax=fmax)
+    # a resonance wider than the window shows local maxima on its top: those within its
+    # half-power band are the resonance, unless they stand 20 dB above the floor (a line)
+    bands = [(f - w / 2, f + w / 2) for f, w in zip(res.frequency_hz, res.width_hz,
+                                                    strict=True)]
     peaks = [(f, a, s, "line") for f, a, s in zip(lines.frequency_hz, lines.amplitude,
-                                                   lines.snr_db, strict=True)]
+                                                   lines.snr_db, strict=True)
+             if s >= 20.0 or not any(lo - psd.resolution_hz <= f <= hi + psd.resolution_hz
+                                     for lo, hi in bands)]
     for f, s in zip(res.frequency_hz, res.snr_db, strict=True):
         if not any(abs(f - p[0]) <= 2 * psd.resolution_hz for p in peaks):
             k = int(np.argmin(np.abs(psd.f - f)))

@@ -116,6 +116,7 @@ def identify_figure(res, path: Path) -> str:
     a1.legend()
     a2.semilogy(np.arange(1, res.singular_values.size + 1), res.singular_values, "o-")
     a2.set_xlabel("index")
+    a2.set_xticks(np.arange(1, res.singular_values.size + 1))
     a2.set_ylabel("singular value of J (1)")
     a2.set_title("identifiability")
     fig.tight_layout()
