@@ -496,7 +496,10 @@ OPTIONAL = {  # fields the testbed leaves out, with a valid value to start from
     "gears[0].density": 7850.0, "gears[0].mass": 1.0, "gears[0].polar_inertia": 1e-3,
     "gears[0].diametral_inertia": 5e-4, "meshes[0].stiffness.mean": 4e8,
     "meshes[0].stiffness.contact_ratio": 1.5, "meshes[0].damping": 100.0,
+    "meshes[1].stiffness.samples": [3e8, 5e8, 4e8],
+    "operating.profile.times_s": [0.0, 1.0], "operating.profile.speeds_rpm": [0.0, 1710.0],
 }
+PROFILE = {"times_s": [0.0, 1.0], "speeds_rpm": [0.0, 1710.0]}
 
 
 def _leaves(d, prefix=""):
@@ -565,9 +568,11 @@ def test_fuzz_every_field_bad_values_one_line_exit_2_nothing_written(tmp_path, c
     out = tmp_path / "out.toml"
     for i, (path, kind, value) in enumerate(FUZZ):
         d = _base()
+        if path.startswith("operating.profile"):
+            d["operating"]["profile"] = copy.deepcopy(PROFILE)
         for opt, good in OPTIONAL.items():  # start from the valid optional values
             if opt == path:
-                _set(d, opt, good)
+                _set(d, opt, copy.deepcopy(good))
         if path == "meshes[0].damping":
             d["meshes"][0].pop("damping_ratio", None)
         _set(d, path, copy.deepcopy(value))
