@@ -194,7 +194,7 @@ def test_long_period_harmonics_reassemble_K():
     from validation.faulted import long_fundamental_hz, periodic_system
 
     gb = _with_faults([dict(gear="gear1", type="crack", tooth=1, depth=1e-3)])
-    model = build_amm(gb, fix_motor=True)
+    model = build_amm(gb, 2, basis="modes", fix_motor=True)
     f0 = long_fundamental_hz(model)
     # gcd(mesh 1 / 32 = shaft of gear1, mesh 2)
     f_shaft = model.mesh_frequencies_hz[0] / 32

@@ -175,17 +175,15 @@ def diagnosis_gearbox(gb, faults=(), speed_rpm: float | None = None,
                       load_torque: float | None = None, stiffness_model="potential_energy"):
     """The description used for diagnosis signals: ``faults`` (dicts or
     :class:`models.faults.Fault`) on ``gb``, every mesh in contact (backlash 0: the linear
-    in-contact model), the meshes with a faulty gear on the ``stiffness_model`` (default the
-    potential-energy stiffness), optional speed and load torque."""
+    in-contact model) and on the ``stiffness_model`` (default the potential-energy
+    stiffness; None keeps the description's), optional speed and load torque.  Healthy and
+    faulted variants differ only by the faults."""
     from models.description import gearbox_from_dict, gearbox_to_dict
 
     d = gearbox_to_dict(gb)
-    names = {f["gear"] if isinstance(f, dict) else f.gear for f in faults}
-    names |= {f.gear for f in gb.faults}
     for m in d["meshes"]:
         m["backlash"] = 0.0
-        if stiffness_model and (m["driver"] in names or m["driven"] in names
-                                or not names):
+        if stiffness_model:
             m.setdefault("stiffness", {})
             m["stiffness"] = {k: v for k, v in m["stiffness"].items()
                               if k in ("mean", "contact_ratio")}

@@ -10,7 +10,8 @@
 ``dataset.cases_per_hour``, ``dataset.parallel_efficiency``
     The same ``dataset`` sweep (crack depths x seeds at 1710 rpm) on 2 worker processes and
     on 1 (process pool both times, fresh directories): cases per hour on 2 workers and
-    t1 / (2 t2).
+    t1 / (2 t2), with the host's ceiling (:func:`validation.batch.host_parallel_efficiency`)
+    beside it.
 """
 
 from __future__ import annotations
@@ -73,9 +74,10 @@ def _dataset_spec(n_cases: int):
 
 
 def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
-    from .batch import run_sweep
+    from .batch import host_parallel_efficiency, run_sweep
 
     spec = _dataset_spec(4 if quick else 8)
+    host = [host_parallel_efficiency(workers)]
     times = {}
     n = 0
     for w in (1, workers):
@@ -86,9 +88,14 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
             if res.n_failed:
                 raise RuntimeError(f"dataset benchmark: {res.n_failed} failed case(s)")
             n = res.n_cases
+    host.append(host_parallel_efficiency(workers))
+    eff = times[1] / (workers * times[workers])
+    # the host's own ceiling (a pure-Python busy loop on the same worker count): on a
+    # shared machine the efficiency is bounded by it
     return {"n_cases": n, "t1_s": times[1], f"t{workers}_s": times[workers],
-            "cases_per_hour": 3600.0 * n / times[workers],
-            "efficiency": times[1] / (workers * times[workers]), "workers": workers}
+            "cases_per_hour": 3600.0 * n / times[workers], "efficiency": eff,
+            "host_efficiency": sum(host) / 2, "relative_efficiency": eff / (sum(host) / 2),
+            "workers": workers}
 
 
 def bench_faults(quick: bool = False) -> dict:

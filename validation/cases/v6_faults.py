@@ -1,8 +1,8 @@
 """V6: a tooth root crack on gear 1: shaft-order sidebands and condition indicators grow with
 the crack; the Floquet (long-period harmonic balance) prediction matches time integration.
 
-Model: the description with the potential-energy stiffness on the faulty gear's mesh and
-every mesh in contact (backlash 0), a root crack of depth 0 (healthy) .. 1.5 mm at 45 deg on
+Model: the description with the potential-energy stiffness on every mesh and every mesh
+in contact (backlash 0), a root crack of depth 0 (healthy) .. 1.5 mm at 45 deg on
 tooth 0 of gear 1, the AMM model with the ``modes`` basis (3 per plane) and the motor speed
 prescribed.  The stiffness is periodic in gear 1's revolution, the common period that of
 gcd(shaft and mesh frequencies) (5.7 Hz at 1710 rpm).  Signal: the housing acceleration
