@@ -13,6 +13,7 @@ import copy
 import json
 import math
 import os
+import re
 import stat
 import subprocess
 import sys
@@ -514,8 +515,6 @@ def _leaves(d, prefix=""):
 
 
 def _set(d, path, value):
-    import re
-
     node = d
     parts = [int(p) if p.isdigit() else p for p in re.split(r"\.|\[|\]\.?", path) if p != ""]
     for p in parts[:-1]:
@@ -549,6 +548,8 @@ def _fuzz_cases():
             values = {k: v for k, v in BAD_NUMBERS.items() if k not in legal}
             if field == "teeth":
                 values.update(one=1, huge_int=10**9)
+        if re.search(r"\[[1-9]\d*\]", path):  # other items of a list: the same checks
+            values = dict(list(values.items())[:2])  # (all kinds on item 0), two kinds here
         for kind, value in values.items():
             yield path, kind, value
 
@@ -558,7 +559,7 @@ FUZZ = list(_fuzz_cases())
 
 def test_fuzz_covers_every_field():
     fields = {p for p, _, _ in FUZZ}
-    assert set(dict(_leaves(_base()))) <= fields and len(FUZZ) > 400
+    assert set(dict(_leaves(_base()))) <= fields and len(FUZZ) > 300
 
 
 def test_fuzz_every_field_bad_values_one_line_exit_2_nothing_written(tmp_path, capsys):
