@@ -7,7 +7,7 @@ from importlib.resources import files
 
 from .description import Gearbox, loads_gearbox
 
-__all__ = ["testbed", "testbed_toml"]
+__all__ = ["testbed", "testbed_toml", "paper_testbed", "paper_testbed_toml"]
 
 
 def testbed_toml() -> str:
@@ -19,3 +19,16 @@ def testbed_toml() -> str:
 def testbed() -> Gearbox:
     """The two-stage laboratory testbed (32/80, 48/64 teeth, 15.5 deg, 1710 rpm)."""
     return loads_gearbox(testbed_toml())
+
+
+def paper_testbed_toml() -> str:
+    """TOML text of the testbed calibrated to the paper's four basis frequencies (issue 11;
+    the derivation and its identifiability caveat are in its comments)."""
+    return files("models").joinpath("paper_testbed.toml").read_text()
+
+
+@cache
+def paper_testbed() -> Gearbox:
+    """The testbed with four parameters fitted to the paper's basis frequencies at 1710 rpm
+    (464.6, 937.2, 2401.6, 2939.7 Hz, each matched within 1 %): one of many such sets."""
+    return loads_gearbox(paper_testbed_toml())

@@ -162,3 +162,21 @@ def test_cli_identify_bad_targets(tmp_path, capsys):
     with pytest.raises(IdentifyError, match="expected at least as many targets"):
         identify(testbed(), make_parameters(testbed(), SPECS), Targets(np.array([500.0]),
                                                                          ("a",)))
+
+
+def test_paper_testbed_matches_the_paper_within_one_percent():
+    from models.testbed import paper_testbed
+    from validation.measure.identify import frequency_shift
+
+    g = paper_testbed()
+    f = model_frequencies(g)
+    d, _ = frequency_shift(g, f, "damped")
+    fd = f + d
+    paper = np.array([464.6, 937.2, 2401.6, 2939.7])
+    near = np.array([fd[np.argmin(np.abs(fd - p))] for p in paper])
+    assert np.all(np.abs(near / paper - 1) < 0.01), near
+    # negative control: the default testbed does not (its nearest modes are 2-12 % off)
+    f0 = model_frequencies(testbed())
+    d0, _ = frequency_shift(testbed(), f0, "damped")
+    near0 = np.array([(f0 + d0)[np.argmin(np.abs(f0 + d0 - p))] for p in paper])
+    assert np.max(np.abs(near0 / paper - 1)) > 0.02
