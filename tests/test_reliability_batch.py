@@ -89,6 +89,49 @@ def test_dask_without_workers_aborts_and_keeps_finished_cases(tmp_path):
     assert len((out / "summary.csv").read_text().splitlines()) == 1 + 2
 
 
+def test_dask_workers_gone_mid_sweep_abort_and_keep_finished_cases(tmp_path):
+    # reproduction: the sweep waited forever once its only worker had gone
+    distributed = pytest.importorskip("distributed")
+    import threading
+
+    speeds = ", ".join(f"{1200.0 + 100 * i}" for i in range(6))
+    spec = loads_sweep(f"""
+[sweep]
+analysis = "floquet"
+basis = "modes"
+harmonics = 2
+[grid]
+"operating.speed_rpm" = [{speeds}]
+""")
+    out = tmp_path / "out"
+    with distributed.LocalCluster(n_workers=1, processes=False, threads_per_worker=1,
+                                  dashboard_address=None) as lc:
+        got = {}
+
+        def sweep():
+            try:
+                got["result"] = run_sweep(spec, out, scheduler=lc.scheduler_address,
+                                          dask_timeout_s=1.0)
+            except SweepAbortError as exc:
+                got["error"] = exc
+
+        th = threading.Thread(target=sweep)
+        th.start()
+        t0 = time.perf_counter()
+        while not (out / "cases").is_dir() or not list((out / "cases").glob("*.json")):
+            assert time.perf_counter() - t0 < 120 and th.is_alive()
+            time.sleep(0.02)
+        lc.scale(0)  # the only worker goes (about 1 s a case: most still pending)
+        th.join(60)
+        assert not th.is_alive()
+    assert "error" in got, got
+    n_files = len(list((out / "cases").glob("*.json")))
+    assert 1 <= n_files < 6
+    assert f"{6 - n_files} case(s) not run" in str(got["error"])
+    for p in (out / "cases").glob("*.json"):
+        assert json.loads(p.read_text())["status"] == "ok"
+
+
 # -------------------------------------------------------------------- result files
 def test_case_file_without_a_result_does_not_count_as_finished(tmp_path):
     spec = loads_sweep(MODES_2X2)
