@@ -55,6 +55,8 @@ TARGETS = (
     ("campbell.over_single", "<=", 1.0),
     ("batch.parallel_efficiency", ">=", 0.8),
     ("nonlinear.over_brute_force", "<=", 1 / 30),
+    ("identify.frequencies_s", "<=", 30.0),
+    ("compare.per_minute_of_signal_s", "<=", 10.0),
 )
 
 
@@ -379,6 +381,8 @@ def run_bench(quick: bool = False) -> dict:
     from .nonlinear_bench import bench_nonlinear  # issue 13
 
     details["nonlinear"] = bench_nonlinear(quick)
+    details["measure"] = __import__("validation.measure.bench",
+                                    fromlist=["bench_measure"]).bench_measure(quick)  # issue 11
     ex, fl, cb = details["exudyn"], details["floquet"], details["campbell"]
     fig = {
         "exudyn.python_over_floor": float(ex["python_over_floor"]),
@@ -394,6 +398,8 @@ def run_bench(quick: bool = False) -> dict:
         "batch.parallel_efficiency": float(details["batch"]["efficiency"]),
         "memory.peak_mb": float(fl["peak_mb"]),
         "nonlinear.over_brute_force": float(details["nonlinear"]["ratio"]),
+        "identify.frequencies_s": float(details["measure"]["identify_s"]),
+        "compare.per_minute_of_signal_s": float(details["measure"]["compare_s"]),
     }
     ops = {"<=": lambda a, b: a <= b, ">=": lambda a, b: a >= b}
     targets = {k: bool(ops[rel](fig[k], b)) for k, rel, b in TARGETS}
