@@ -23,7 +23,8 @@ Per channel (Welch PSD at the measurement's ``resolution_hz``, default 1 Hz):
   the prediction has an amplitude comparable with a stationary line (mesh and forced lines;
   free-decay lines of a transient have no stationary amplitude: NaN);
 * *missed lines*: predicted mesh/forced lines at least ``strong`` (10 %) of the sensor's
-  strongest one that no measured peak matches.
+  strongest one that no measured peak matches and where the measured amplitude spectrum
+  stays below half the predicted amplitude (a line hidden on a resonance is not missed).
 """
 
 from __future__ import annotations
@@ -236,6 +237,8 @@ def compare_record(record, lines_by_sensor: dict, *, fmax: float | None = None,
             if i in matched or ln.amplitude < strong * top or ln.frequency_hz < 2 * res:
                 continue
             k = int(np.argmin(np.abs(psd.f - ln.frequency_hz)))
+            if psd.amplitude[k] >= 0.5 * ln.amplitude:
+                continue  # present but not resolved as a peak (e.g. on a resonance)
             missed.append({"frequency_hz": float(ln.frequency_hz),
                            "amplitude": float(ln.amplitude), "origin": ln.origin,
                            "kind": ln.kind, "measured_amplitude": float(psd.amplitude[k])})

@@ -14,7 +14,7 @@ __all__ = ["markdown_table", "to_html", "identify_markdown", "identify_figure", 
            "compare_figure"]
 
 
-def _fmt(v, digits: int = 4) -> str:
+def _fmt(v, digits: int = 6) -> str:
     if v is None:
         return "-"
     if isinstance(v, bool | np.bool_):
