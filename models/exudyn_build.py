@@ -1087,4 +1087,8 @@ def static_initial_state(handle: ExudynGearbox, time: float = 0.0,
         size = handle.info["node_size"][n1]
         i1, i2 = handle.coordinate(n1, 0), h2.coordinate(n2, 0)
         q[i1:i1 + size] = x[i2:i2 + size]
+    if handle.model == "ancf":
+        from .exudyn_ancf import finite_rotation_slopes
+
+        q = finite_rotation_slopes(handle, q)  # slopes of exact rotations (wind-up)
     return handle.consistent_coordinates(q)
