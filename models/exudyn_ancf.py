@@ -47,6 +47,7 @@ the other shaft models).  Units: m, kg, N, s, rad.
 
 from __future__ import annotations
 
+import math
 import warnings
 
 import numpy as np
@@ -60,6 +61,7 @@ __all__ = [
     "ancf_options",
     "check_elements",
     "gear_mass_matrix",
+    "finite_rotation_slopes",
     "ancf_mass_correction",
     "add_ancf_shaft",
     "build_ancf_shafts",
@@ -365,3 +367,49 @@ def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
         return ta, tb
 
     h.info["mesh_side_terms"] = side_terms
+
+
+def _rotation(theta) -> np.ndarray:
+    """Rotation matrix of the rotation vector ``theta`` (rad), Rodrigues' formula."""
+    a = float(np.linalg.norm(theta))
+    if a == 0.0:
+        return np.eye(3)
+    k = np.asarray(theta, float) / a
+    kx = np.array([[0.0, -k[2], k[1]], [k[2], 0.0, -k[0]], [-k[1], k[0], 0.0]])
+    return np.eye(3) + math.sin(a) * kx + (1.0 - math.cos(a)) * (kx @ kx)
+
+
+def finite_rotation_slopes(handle, q) -> np.ndarray:
+    """Make the slope coordinates of a linear (small-rotation) state exact rotations.
+
+    A linear static solution gives each node's slope vectors ``e + theta x e``: for the
+    testbed's static torsional wind-up (0.04 rad) their length is off by theta^2 / 2
+    (8e-4), which the element's cross-section stretch penalty (E A) turns into a spurious
+    load at the start of a time integration.  Each ANCF node's slope vectors are replaced by
+    ``R(theta) e`` (Rodrigues, theta = (q[5] - q[7]) / 2, q[6], -q[3]) plus the
+    cross-section deformation part of the linear state; other coordinates are unchanged.
+
+    Parameters
+    ----------
+    handle : ExudynGearbox
+        Assembled, ANCF shafts.
+    q : array_like, shape (n_ode2,)
+        Coordinates (vibration part, without reference values).
+
+    Returns
+    -------
+    ndarray, shape (n_ode2,)
+    """
+    q = np.array(q, float)
+    ey, ez = np.array([0.0, 1.0, 0.0]), np.array([0.0, 0.0, 1.0])
+    for nodes in handle.shaft_nodes.values():
+        for n in nodes:
+            i = handle.coordinate(n, 0)
+            d = q[i:i + NODE_SIZE]
+            theta = np.array([0.5 * (d[5] - d[7]), d[6], -d[3]])
+            R = _rotation(theta)
+            dy = d[3:6] - np.cross(theta, ey)  # cross-section deformation part
+            dz = d[6:9] - np.cross(theta, ez)
+            q[i + 3:i + 6] = R @ ey - ey + dy
+            q[i + 6:i + 9] = R @ ez - ez + dz
+    return q
