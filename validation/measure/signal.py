@@ -217,9 +217,12 @@ def find_peaks(psd: PSD, *, min_snr_db: float = 10.0, fmin: float = 0.0,
 
 def find_resonances(psd: PSD, *, min_prominence_db: float = 6.0, min_width_bins: float = 3.0,
                     fmin: float = 0.0, fmax: float | None = None, smooth_bins: int = 3,
-                    ) -> Peaks:
+                    min_snr_db: float = 10.0, floor_bins: int = 201) -> Peaks:
     """Resonance peaks of a broadband response: local maxima of the (``smooth_bins``-median
-    smoothed) log PSD with ``min_prominence_db`` prominence that are wider than
+    smoothed) log PSD with ``min_prominence_db`` prominence, ``min_snr_db`` above the
+    running median over ``floor_bins`` bins (averaged noise alone scatters a few dB about
+    its median: chi-square with the PSD's dof; a 3-bin median of it does not reach
+    10 dB), that are wider than
     ``min_width_bins`` at half prominence (narrower ones are lines: a sinusoid occupies
     the window's main lobe, 2 bins of a Hann window at -6 dB).
 
@@ -236,7 +239,10 @@ def find_resonances(psd: PSD, *, min_prominence_db: float = 6.0, min_width_bins:
     db = 10 * np.log10(np.maximum(p, np.finfo(float).tiny))
     idx, props = scipy.signal.find_peaks(db, prominence=min_prominence_db,
                                          width=min_width_bins, rel_height=0.5)
-    sel = (psd.f[idx] >= fmin) & (psd.f[idx] <= fmax)
+    floor = scipy.ndimage.median_filter(psd.psd, size=floor_bins, mode="nearest")
+    snr = 10 * np.log10(np.maximum(p[idx], np.finfo(float).tiny)
+                        / np.maximum(floor[idx], np.finfo(float).tiny))
+    sel = (psd.f[idx] >= fmin) & (psd.f[idx] <= fmax) & (snr >= min_snr_db)
     out_f, out_a, out_s, out_w = [], [], [], []
     for i, prom in zip(idx[sel], props["prominences"][sel], strict=True):
         lo = i
