@@ -57,6 +57,8 @@ TARGETS = (
     ("nonlinear.over_brute_force", "<=", 1 / 30),
     ("identify.frequencies_s", "<=", 30.0),
     ("compare.per_minute_of_signal_s", "<=", 10.0),
+    ("spectrum.steady_state_over_integration", "<=", 0.01),
+    ("spectrum.psd_over_montecarlo", "<=", 0.01),
 )
 
 
@@ -383,6 +385,8 @@ def run_bench(quick: bool = False) -> dict:
     details["nonlinear"] = bench_nonlinear(quick)
     details["measure"] = __import__("validation.measure.bench",
                                     fromlist=["bench_measure"]).bench_measure(quick)  # issue 11
+    details["spectrum"] = __import__("validation.spectrum_bench",
+                                     fromlist=["bench_spectrum"]).bench_spectrum(quick)  # issue 10
     ex, fl, cb = details["exudyn"], details["floquet"], details["campbell"]
     fig = {
         "exudyn.python_over_floor": float(ex["python_over_floor"]),
@@ -400,6 +404,9 @@ def run_bench(quick: bool = False) -> dict:
         "nonlinear.over_brute_force": float(details["nonlinear"]["ratio"]),
         "identify.frequencies_s": float(details["measure"]["identify_s"]),
         "compare.per_minute_of_signal_s": float(details["measure"]["compare_s"]),
+        "spectrum.steady_state_over_integration":
+            float(details["spectrum"]["steady_state_over_integration"]),
+        "spectrum.psd_over_montecarlo": float(details["spectrum"]["psd_over_montecarlo"]),
     }
     ops = {"<=": lambda a, b: a <= b, ">=": lambda a, b: a >= b}
     targets = {k: bool(ops[rel](fig[k], b)) for k, rel, b in TARGETS}
