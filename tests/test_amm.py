@@ -9,7 +9,7 @@ import numpy as np
 import pytest
 from gearbox_cases import single_pair, single_pair_dict
 
-from models import gearbox_from_dict, testbed
+from models import gearbox_from_dict, testbed, with_value
 from models.shaft_basis import free_free_roots, make_shaft_basis
 from validation.amm import build_amm
 
@@ -186,6 +186,29 @@ def test_testbed_dof_count_and_rigid_body_mode():
     default = build_amm(testbed())
     assert default.n == 24 + 2 * 2 * (3 + 4 + 3)
     assert default.natural_frequencies().rigid_body_modes == 1
+
+
+@pytest.mark.parametrize("path, factor", [("shafts[{i}].youngs_modulus", 4e8),
+                                          ("bearings[{i}].stiffness_y", 1e10)])
+def test_rigid_body_count_is_the_description_freedom_not_a_threshold(path, factor):
+    """Extreme but legal stiffness ratios (E x 4e8, bearings x 1e10) make elastic modes
+    tiny relative to the top one: they are still elastic modes, and the only rigid-body mode
+    is the free drive train's rotation (none with the motor fixed)."""
+    gb = testbed()
+    items = gb.shafts if path.startswith("shafts") else gb.bearings
+    for i, item in enumerate(items):
+        p = path.format(i=i)
+        attr = p.split(".")[-1]
+        gb = with_value(gb, p, getattr(item, attr) * factor)
+    free = build_amm(gb, 3, "modes")
+    r = free.natural_frequencies()
+    assert r.rigid_body_modes == 1 and len(r.frequencies_hz) == free.n - 1
+    assert np.all(r.frequencies_hz > 1.0)
+    # the left-out mode is the rotation itself: K r = 0, W r = 0
+    rot = free.rigid_rotation()
+    assert np.abs(free.W @ rot).max() < 1e-14
+    fixed = build_amm(gb, 3, "modes", fix_motor=True).natural_frequencies()
+    assert fixed.rigid_body_modes == 0 and len(fixed.frequencies_hz) == free.n - 1
 
 
 def test_default_model_within_0p1_percent_below_3khz():

@@ -306,14 +306,40 @@ class AMMModel:
                                              self.period)
 
     # ----------------------------------------------------------------- analyses
-    def natural_frequencies(self, rigid_tol: float = 1e-6) -> ModalResult:
-        """Undamped natural frequencies (Hz) at mean mesh stiffness; rigid-body modes
-        (the free drive train's rotation: |f| < ``rigid_tol`` times the highest
-        frequency) counted and left out."""
-        lam, vec = scipy.linalg.eigh(self.K_mean, self.M)
+    def rigid_rotation(self) -> np.ndarray:
+        """(n,) the free drive train's rigid rotation (motor angle 1 rad, every gear and the
+        load at its speed ratio; no bending): ``K(t) r = 0``, ``W r = 0``.  Only a model
+        with a free motor (``fix_motor=False``) has this freedom."""
+        if self.fix_motor:
+            raise ValueError("rigid_rotation: the motor angle is fixed (fix_motor=True): the "
+                             "drive train has no rigid rotation")
+        ratio = shaft_speed_ratios(self.gearbox)
+        r = np.zeros(self.n)
+        r[self.index("theta.motor")] = 1.0
+        for g in self.gearbox.gears:
+            r[self.index(f"theta.{g.name}")] = float(ratio[g.shaft])
+        r[self.index("theta.load")] = float(ratio[self.gearbox.load.shaft])
+        return r
+
+    def natural_frequencies(self) -> ModalResult:
+        """Undamped natural frequencies (Hz) at mean mesh stiffness.
+
+        The rigid-body modes are the freedoms the description has, not whatever comes out
+        near zero: the free drive train's rotation (:meth:`rigid_rotation`, a free motor)
+        is counted in ``rigid_body_modes`` and left out; every other mode is reported, even a
+        near-zero one (a nearly unsupported shaft shows as a very low frequency, not as a
+        "rigid-body mode")."""
+        if self.fix_motor:
+            lam, vec = scipy.linalg.eigh(self.K_mean, self.M)
+            rigid = 0
+        else:
+            r = self.rigid_rotation()
+            E = scipy.linalg.null_space((self.M @ r)[None, :])  # M-orthogonal complement
+            lam, phi = scipy.linalg.eigh(E.T @ self.K_mean @ E, E.T @ self.M @ E)
+            vec = E @ phi
+            rigid = 1
         f = np.sqrt(np.abs(lam)) * np.sign(lam) / (2 * np.pi)
-        rigid = np.abs(f) < rigid_tol * np.abs(f).max()
-        return ModalResult(f[~rigid], vec[:, ~rigid], int(rigid.sum()))
+        return ModalResult(f, vec, rigid)
 
     def static_deflection(self, phase=None) -> np.ndarray:
         """Static deflection x (n,) under the load vector at mesh phases ``phase``
