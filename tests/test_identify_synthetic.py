@@ -97,7 +97,8 @@ def test_compare_flags_the_injected_line(synthetic):
     others = [p for c in res.channels.values() for p in c.peaks
               if abs(p["frequency_hz"] - f_inj) >= 1.0]
     explained = np.mean([p["explained"] for p in others])
-    assert explained >= 0.85, [(p["frequency_hz"], p["explained"]) for p in others]
+    # 23 of 23 here: the identified model explains every resonance and line but the injected
+    assert explained >= 0.9, [(p["frequency_hz"], p["explained"]) for p in others]
     # negative control: a predicted line at the injected frequency explains it
     extra = dict(lines)
     extra[INJECT_SENSOR] = lines[INJECT_SENSOR] + [
