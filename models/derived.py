@@ -6,7 +6,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from .description import Gearbox
+from .description import DescriptionError, Gearbox
 from .geometry import contact_ratio, mesh_geometry
 from .iso6336 import mesh_stiffness_iso
 from .mesh_stiffness import make_stiffness
@@ -38,6 +38,12 @@ def gear_mass(gb: Gearbox, name: str) -> GearMass:
     shaft = gb.shaft(g.shaft)
     rho = g.density if g.density is not None else shaft.density
     r, ri, b = g.pitch_radius, shaft.diameter / 2, g.face_width
+    if r <= ri and (g.mass is None or g.polar_inertia is None or g.diametral_inertia is None):
+        i = [x.name for x in gb.gears].index(name)
+        raise DescriptionError(f"gears[{i}].teeth", g.teeth,
+                               f"a pitch radius ({r:g} m) above the radius of shaft "
+                               f"{shaft.name!r} ({ri:g} m), or the gear's mass and inertias "
+                               "given")
     m = rho * math.pi * (r**2 - ri**2) * b
     jp = 0.5 * m * (r**2 + ri**2)
     jd = m * (3 * (r**2 + ri**2) + b**2) / 12

@@ -327,3 +327,18 @@ def test_mesh_damping_from_ratio_by_hand():
     me = 1.0 / (rb1**2 / ia + rb2**2 / ib)
     k = mesh_mean_stiffness(gb, 0)
     assert mesh_damping(gb, 0) == pytest.approx(2 * 0.02 * math.sqrt(k * me), rel=1e-12)
+
+
+def test_gear_smaller_than_its_shaft_has_no_disc_mass():
+    """A 20-tooth, 1 mm module pinion (pitch radius 10 mm) on a 25 mm shaft: a disc of the
+    pitch diameter would have a negative mass; refused with the field named, unless the
+    gear's mass and inertias are given."""
+    from models import with_value
+    from models.description import DescriptionError
+
+    gb = _pair(20, 40, 0.001, 20.0)
+    with pytest.raises(DescriptionError, match=r"gears\[0\]\.teeth.*pitch radius"):
+        gear_mass(gb, "gear1")
+    for key, value in (("mass", 0.05), ("polar_inertia", 1e-5), ("diametral_inertia", 5e-6)):
+        gb = with_value(gb, f"gears[0].{key}", value)
+    assert gear_mass(gb, "gear1").mass == 0.05
