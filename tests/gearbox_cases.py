@@ -60,3 +60,18 @@ def single_pair_dict(
 
 def single_pair(**kw):
     return gearbox_from_dict(single_pair_dict(**kw))
+
+
+def rigid_translation(amm, shaft: str, plane: str):
+    """AMM coordinates (n,) of a rigid unit translation of one shaft in one bending plane,
+    built from its Ritz basis by least squares on a grid and checked to be rigid (1e-12)."""
+    import numpy as np
+
+    basis = amm.bases[shaft]
+    xs = np.linspace(0.0, basis.length, 41)
+    phi = basis.evaluate(xs, 0)
+    a, *_ = np.linalg.lstsq(phi, np.ones_like(xs), rcond=None)
+    assert np.max(np.abs(phi @ a - 1.0)) < 1e-12  # an exact rigid translation
+    x = np.zeros(amm.n)
+    x[[amm.index(f"{shaft}.{plane}.{k}") for k in range(basis.n_functions)]] = a
+    return x

@@ -7,7 +7,7 @@ import math
 
 import numpy as np
 import pytest
-from gearbox_cases import single_pair, single_pair_dict
+from gearbox_cases import rigid_translation, single_pair, single_pair_dict
 
 from models import gearbox_from_dict, testbed, with_value
 from models.shaft_basis import free_free_roots, make_shaft_basis
@@ -117,18 +117,6 @@ def test_gear_pair_torsional_frequency():
     assert np.min(np.abs(f / expected - 1)) < 1e-4
 
 
-def _rigid_translation(amm, shaft, plane):
-    """Ritz coordinates of a rigid unit translation of one shaft in one plane."""
-    basis = amm.bases[shaft]
-    xs = np.linspace(0.0, basis.length, 41)
-    phi = basis.evaluate(xs, 0)
-    a, *_ = np.linalg.lstsq(phi, np.ones_like(xs), rcond=None)
-    assert np.max(np.abs(phi @ a - 1.0)) < 1e-12
-    x = np.zeros(amm.n)
-    x[[amm.index(f"{shaft}.{plane}.{k}") for k in range(basis.n_functions)]] = a
-    return x
-
-
 @pytest.mark.parametrize("basis", ["modes", "enriched"])
 def test_mesh_deflection_follows_rotation_and_translation(basis):
     # u = rb1 theta1 - rb2 theta2 + l.(d1 - d2)
@@ -149,19 +137,19 @@ def test_mesh_deflection_follows_rotation_and_translation(basis):
     # a rigid translation (dy, dz) of all three shafts together (the housing moving):
     # the gear centres keep their distances, so no mesh deflects
     dy, dz = 3e-5, -2e-5
-    x = sum(dy * _rigid_translation(amm, s.name, "y") + dz * _rigid_translation(amm, s.name, "z")
+    x = sum(dy * rigid_translation(amm, s.name, "y") + dz * rigid_translation(amm, s.name, "z")
             for s in gb.shafts)
     assert np.allclose(amm.W @ x, 0.0, atol=1e-12 * 3e-5)
 
     # the input shaft alone translated by (dy, dz): stage 1 deflects by l1 . (dy, dz) with
     # l1 = (-sin a, cos a) (the paper's Eq. 6 for the reverted testbed), stage 2 not at all
     a = math.radians(15.5)
-    x = dy * _rigid_translation(amm, "input", "y") + dz * _rigid_translation(amm, "input", "z")
+    x = dy * rigid_translation(amm, "input", "y") + dz * rigid_translation(amm, "input", "z")
     u = amm.W @ x
     assert u[0] == pytest.approx(-math.sin(a) * dy + math.cos(a) * dz, rel=1e-12)
     assert u[1] == pytest.approx(0.0, abs=1e-12 * 3e-5)
     # and the output shaft alone: stage 2 deflects by -l2 . (dy, dz), l2 = (sin a, cos a)
-    x = dy * _rigid_translation(amm, "output", "y") + dz * _rigid_translation(amm, "output", "z")
+    x = dy * rigid_translation(amm, "output", "y") + dz * rigid_translation(amm, "output", "z")
     u = amm.W @ x
     assert u[0] == pytest.approx(0.0, abs=1e-12 * 3e-5)
     assert u[1] == pytest.approx(-(math.sin(a) * dy + math.cos(a) * dz), rel=1e-12)

@@ -135,7 +135,7 @@ def _mesh_coefficients(gb):
     on a grid of points and checked to be rigid); only one gear of each mesh sits on the
     shaft, so this is the coefficient of that gear centre's translation.
     """
-    import numpy as np
+    from gearbox_cases import rigid_translation
 
     from validation.amm import build_amm
 
@@ -148,14 +148,7 @@ def _mesh_coefficients(gb):
                 co[dof] = amm.W[i, amm.index(dof)]
                 continue
             shaft, plane = dof.split(".")
-            basis = amm.bases[shaft]
-            xs = np.linspace(0.0, basis.length, 41)
-            phi = basis.evaluate(xs, 0)
-            a, *_ = np.linalg.lstsq(phi, np.ones_like(xs), rcond=None)
-            assert np.max(np.abs(phi @ a - 1.0)) < 1e-12  # an exact rigid translation
-            q = np.zeros(amm.n)
-            q[[amm.index(f"{shaft}.{plane}.{k}") for k in range(basis.n_functions)]] = a
-            co[dof] = float(amm.W[i] @ q)
+            co[dof] = float(amm.W[i] @ rigid_translation(amm, shaft, plane))
         out[name] = co
     return out
 
