@@ -180,3 +180,28 @@ def test_paper_testbed_matches_the_paper_within_one_percent():
     d0, _ = frequency_shift(testbed(), f0, "damped")
     near0 = np.array([(f0 + d0)[np.argmin(np.abs(f0 + d0 - p))] for p in paper])
     assert np.max(np.abs(near0 / paper - 1)) > 0.02
+
+
+def test_mode_shapes_pair_by_mac(gb, tmp_path):
+    from validation.measure.identify import _build, _eig, model_shapes
+    from validation.measure.targets import read_targets_csv
+
+    ps = make_parameters(gb, SPECS)
+    fac = [0.8, 1.25, 1.3, 1.15]
+    truth = apply(gb, ps, [p.start * f for p, f in zip(ps, fac, strict=True)])
+    amm = _build(truth)
+    _, phi, f = _eig(amm)
+    sensors = ["input-far.force_y", "intermediate-a.force_z", "output-a.force_y",
+               "gear2.angular_velocity", "gear1.y", "gear1.z"]
+    sh = model_shapes(amm, phi, f, sensors)
+    rows = ["frequency_hz,mode," + ",".join(sensors)]
+    for k in range(2, 12):
+        rows.append(f"{float(f[k])!r},m{k + 1}," + ",".join(f"{float(v)!r}" for v in sh[k]))
+    (tmp_path / "modes.csv").write_text("\n".join(rows) + "\n")
+    tg = read_targets_csv(tmp_path / "modes.csv", gb)
+    assert tg.shapes.shape == (10, 6) and not tg.magnitude
+    res = identify(gb, ps, tg)
+    np.testing.assert_allclose(res.identified, [p.start * f for p, f in zip(ps, fac,
+                                                                            strict=True)],
+                               rtol=1e-6)
+    assert np.all(res.mac > 0.99)
