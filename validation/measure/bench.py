@@ -8,7 +8,8 @@
     Wall time to read a 60 s, 20 kHz, 4-channel record (``.npz``) and compare it
     (:func:`validation.measure.compare.compare_record`: Welch PSD, peaks, line matching,
     missed lines) with precomputed lines; the prediction, which does not scale with the
-    record, is timed apart (``prediction_s``, the fallback line set).
+    record, is timed apart (``prediction_s``, the fallback line set).  ``quick``: a 15 s
+    record, the time scaled to 60 s (the work is linear in the record length).
 """
 
 from __future__ import annotations
@@ -44,7 +45,7 @@ def bench_measure(quick: bool = False) -> dict:
     t_id = time.perf_counter() - t0
     err = float(np.max(np.abs(res.identified / (np.array([p.start for p in ps]) * fac) - 1)))
 
-    fs, seconds = 20000.0, 60.0
+    fs, seconds = 20000.0, (15.0 if quick else 60.0)  # quick: a quarter, scaled to 60 s
     sensors = ["input-far.force_y", "intermediate-a.force_z",
                "output-a.housing_acceleration_y", "gear1.angular_velocity"]
     rng = np.random.default_rng(0)
