@@ -18,6 +18,7 @@ names and description paths).  Variants are made with :func:`dataclasses.replace
 
 from __future__ import annotations
 
+import contextvars
 import dataclasses
 import difflib
 import math
@@ -47,6 +48,7 @@ __all__ = [
     "gearbox_to_dict",
     "dumps_gearbox",
     "with_value",
+    "field_units",
 ]
 
 
@@ -83,7 +85,20 @@ MAX_LOAD_PER_FACE = 1e8  # N/m (1e5 N/mm: no tooth carries that; ~1e5-1e6 N/m is
 NAME_PATTERN = re.compile(r"[A-Za-z0-9][A-Za-z0-9_-]{0,63}")
 RESERVED_GEAR_NAMES = ("motor", "load")  # torsional DOFs theta.motor, theta.load
 # --------------------------------------------------------------------------- checks
+# While :func:`field_units` runs, the checks below record the unit they name for each path:
+# the loader's own ``unit=`` arguments are the one table of units ("-": dimensionless).
+_UNIT_LOG: contextvars.ContextVar[dict | None] = contextvars.ContextVar("_UNIT_LOG",
+                                                                       default=None)
+
+
+def _record_unit(path, unit):
+    log = _UNIT_LOG.get()
+    if log is not None:
+        log[path] = unit or "-"
+
+
 def _num(path, v, *, gt=None, ge=None, le=None, lt=None, unit=""):
+    _record_unit(path, unit)
     if isinstance(v, bool) or not isinstance(v, int | float) or not math.isfinite(v):
         raise DescriptionError(path, v, f"a finite number{f' ({unit})' if unit else ''}")
     cond = []
@@ -109,6 +124,7 @@ def _num(path, v, *, gt=None, ge=None, le=None, lt=None, unit=""):
 
 
 def _int(path, v, *, ge=1):
+    _record_unit(path, "-")
     if isinstance(v, bool) or not isinstance(v, int) or v < ge:
         raise DescriptionError(path, v, f"an integer >= {ge}")
     return int(v)
@@ -385,6 +401,16 @@ class Gearbox:
     name: str = "gearbox"
     faults: tuple = ()  # models.faults.Fault, checked by models.faults.parse_faults
 
+    def __repr__(self) -> str:
+        stages = ", ".join(
+            f"{m.name} {self.gear(m.driver).teeth}/{self.gear(m.driven).teeth}"
+            for m in self.meshes if m.driver in {g.name for g in self.gears}
+            and m.driven in {g.name for g in self.gears})
+        faults = f", {len(self.faults)} faults" if self.faults else ""
+        return (f"<Gearbox {self.name!r}: {len(self.shafts)} shafts, {len(self.bearings)} "
+                f"bearings, {len(self.gears)} gears, meshes {stages}, "
+                f"{self.operating.speed_rpm:g} rpm{faults}>")
+
     def shaft(self, name: str) -> Shaft:
         return next(s for s in self.shafts if s.name == name)
 
@@ -449,6 +475,7 @@ def _bearing(path, d):
 
 
 def _teeth(path, v):
+    _record_unit(path, "-")
     if isinstance(v, bool) or not isinstance(v, int) or not MIN_TEETH <= v <= MAX_TEETH:
         raise DescriptionError(path, v, f"an integer from {MIN_TEETH} to {MAX_TEETH}")
     return int(v)
@@ -857,13 +884,29 @@ def gearbox_to_dict(gb: Gearbox) -> dict:
     return _clean(gb)
 
 
+def _float_text(v: float) -> str:
+    """Shortest exact text of ``v`` (``2.1e11``, not ``210000000000.0``)."""
+    text = repr(v)
+    if not math.isfinite(v) or 1e-4 <= abs(v) < 1e6 or v == 0:
+        return text
+    for digits in range(17):
+        sci = f"{v:.{digits}e}"
+        if float(sci) == v:
+            break
+    mant, exp = sci.split("e")
+    sci = f"{mant}e{int(exp)}"
+    if "." not in mant:
+        sci = f"{mant}.0e{int(exp)}"
+    return sci if len(sci) <= len(text) else text
+
+
 def _fmt(v) -> str:
     if isinstance(v, bool):
         return "true" if v else "false"
     if isinstance(v, int):
         return str(v)
     if isinstance(v, float):
-        return repr(v)
+        return _float_text(v)
     if isinstance(v, str):
         return '"' + v.replace("\\", "\\\\").replace('"', '\\"') + '"'
     if isinstance(v, list):
@@ -873,29 +916,75 @@ def _fmt(v) -> str:
     raise TypeError(type(v))
 
 
+def field_units(gb: Gearbox) -> dict[str, str]:
+    """Unit of every numeric field of ``gb`` by description path, as the loader checks it.
+
+    Returns a dict such as ``{"shafts[0].length": "m", "gears[0].teeth": "-", ...}``
+    ("-": dimensionless).  The units are recorded from the loader's own checks while
+    ``gb`` is loaded again, so they cannot drift from what the loader's messages say.
+    Fault parameters (``[[faults]]``, checked in :mod:`models.faults`) are not included.
+    """
+    token = _UNIT_LOG.set({})
+    try:
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")
+            gearbox_from_dict(gearbox_to_dict(gb))
+        return dict(_UNIT_LOG.get())
+    finally:
+        _UNIT_LOG.reset(token)
+
+
+_COMMENT_COLUMN = 40
+
+
+def _line(key, value, path, units) -> str:
+    text = f"{key} = {_fmt(value)}"
+    unit = units.get(path, units.get(f"{path}[0]"))
+    if unit is None:
+        return text
+    return f"{text:<{_COMMENT_COLUMN - 1}} # [{unit}]"
+
+
+def _table_lines(header, sub: dict, path: str, units) -> list[str]:
+    lines = [header]
+    nested = []
+    for k, v in sub.items():
+        if isinstance(v, dict):
+            nested.append((k, v))
+        else:
+            lines.append(_line(k, v, f"{path}.{k}", units))
+    for k, v in nested:
+        name = header.strip("[]")
+        lines.append("")
+        lines.extend(_table_lines(f"[{name}.{k}]", v, f"{path}.{k}", units))
+    return lines
+
+
 def dumps_gearbox(gb: Gearbox, header: str = "") -> str:
-    """TOML text of a description; loading it gives back an equal :class:`Gearbox`."""
+    """TOML text of a description; loading it gives back an equal :class:`Gearbox`.
+
+    Every numeric key carries its unit as a trailing comment (``length = 0.25  # [m]``,
+    ``[-]`` for dimensionless ones), taken from :func:`field_units`.  Nested tables
+    (``operating.profile``, ``meshes[i].stiffness``) are written as sub-tables so that
+    their keys carry comments too.
+    """
     d = gearbox_to_dict(gb)
-    lines = [f"# {h}" for h in header.splitlines()] if header else []
+    units = field_units(gb)
+    lines = [f"# {h}" if h else "#" for h in header.splitlines()] if header else []
+    lines.append("# Units: SI; each key's unit in [brackets] ([-]: dimensionless).")
     lines.append(f"name = {_fmt(d['name'])}")
     lines.append("")
     for key in ("operating", "motor", "load"):
-        sub = d[key]
-        lines.append(f"[{key}]")
-        for k, v in sub.items():
-            if isinstance(v, dict):
-                continue
-            lines.append(f"{k} = {_fmt(v)}")
-        for k, v in sub.items():
-            if isinstance(v, dict):
-                lines.append(f"{k} = {_fmt(v)}")
+        lines.extend(_table_lines(f"[{key}]", d[key], key, units))
         lines.append("")
-    for key in ("shafts", "bearings", "gears", "meshes", "faults"):
-        for item in d.get(key, []):
-            lines.append(f"[[{key}]]")
-            for k, v in item.items():
-                lines.append(f"{k} = {_fmt(v)}")
+    for key in ("shafts", "bearings", "gears", "meshes"):
+        for i, item in enumerate(d.get(key, [])):
+            lines.extend(_table_lines(f"[[{key}]]", item, f"{key}[{i}]", units))
             lines.append("")
+    for item in d.get("faults", []):  # units checked in models.faults: not annotated here
+        lines.append("[[faults]]")
+        lines.extend(f"{k} = {_fmt(v)}" for k, v in item.items())
+        lines.append("")
     return "\n".join(lines)
 
 

@@ -65,7 +65,41 @@ def _positive_float(name):
 def _gearbox(args):
     from models import load_gearbox, testbed
 
-    return testbed() if getattr(args, "config", None) is None else load_gearbox(args.config)
+    gb = testbed() if getattr(args, "config", None) is None else load_gearbox(args.config)
+    return apply_sets(gb, getattr(args, "set", None) or ())
+
+
+def _set_value(text: str):
+    """``VALUE`` of ``--set PATH=VALUE`` as a TOML value; a bare word is a string."""
+    import tomllib
+
+    try:
+        return tomllib.loads(f"v = {text}")["v"]
+    except tomllib.TOMLDecodeError:
+        if text.strip() and all(c.isalnum() or c in "_-." for c in text.strip()):
+            return text.strip()  # motor.drive=torque: a string without the quotes
+        raise CLIError(f"--set VALUE {text!r}: expected a TOML value (a number, true/false, "
+                       "\"text\" or a [list])") from None
+
+
+def apply_sets(gb, sets):
+    """``gb`` with each ``PATH=VALUE`` of ``--set`` applied in order (checked like a file)."""
+    from models.description import with_value
+
+    for item in sets:
+        path, sep, text = item.partition("=")
+        if not sep or not path.strip():
+            raise CLIError(f"--set {item!r}: expected PATH=VALUE, e.g. "
+                           "operating.speed_rpm=2000 or meshes[0].stiffness.variation=0.1")
+        gb = with_value(gb, path.strip(), _set_value(text.strip()))
+    return gb
+
+
+def _add_set_option(sp) -> None:
+    sp.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
+                    help="change one description value (repeatable), paths as written by "
+                    "`gearbox-floquet config`: operating.speed_rpm=2000, "
+                    "meshes[0].stiffness.variation=0.1, shafts.input.diameter=0.03")
 
 
 def _json_default(o):
@@ -129,8 +163,10 @@ def cmd_config(args) -> int:
                            "overwrites it)")
     if args.config is not None:
         text = dumps_gearbox(_gearbox(args))
-    else:
-        text = testbed_toml()
+    else:  # the testbed with its documentation header and a unit on every key
+        header = "\n".join(line[2:] if line.startswith("# ") else line.lstrip("#")
+                           for line in testbed_toml().splitlines() if line.startswith("#"))
+        text = dumps_gearbox(_gearbox(args), header=header)
     if args.out is not None:
         from .io import write_text_atomic
 
@@ -306,6 +342,7 @@ def build_parser() -> argparse.ArgumentParser:
     def common(sp, model=False):
         sp.add_argument("--config", metavar="CONFIG",
                         help="TOML gearbox description (default: the embedded testbed)")
+        _add_set_option(sp)
         if model:
             sp.add_argument("--model", choices=MODELS, default="amm")
             sp.add_argument("--modes-per-plane", type=_positive_int("--modes-per-plane"),
@@ -389,6 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
     __import__("validation.spectrum_cli", fromlist=["register"]).register(sub)  # issue 10
     __import__("validation.measure.cli", fromlist=["register"]).register(sub)  # issue 11
     __import__("validation.dataset", fromlist=["register"]).register(sub)  # issue 12
+    _add_set_option(sub.choices["spectrum"])  # issue 14: it loads through _gearbox
     return p
 
 
