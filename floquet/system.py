@@ -369,6 +369,18 @@ class PeriodicSystem:
             source="piecewise",
         )
 
+    # ------------------------------------------------------------------ display
+    def __repr__(self) -> str:
+        h = "piecewise" if self.is_piecewise else f"harmonics <= {self.max_harmonic}"
+        forced = ", forced" if self.forcing is not None else ""
+        return (f"<PeriodicSystem n={self.n}, period={self.period:.6g} s "
+                f"({self.fundamental_hz:.6g} Hz), {h}, from {self.source}{forced}>")
+
+    def _repr_html_(self) -> str:
+        import html
+
+        return f"<code>{html.escape(repr(self))}</code>"
+
     # ------------------------------------------------------------------ properties
     @property
     def n(self) -> int:
