@@ -253,8 +253,11 @@ def add_ancf_shaft(mbs, shaft, attachments=(), elements: int = 16, origin=(0.0, 
         if opts["mass"] == "corrected":
             extra["massMatrix"] = ancf_mass_correction(sec, le)
         if torsional_damping > 0.0:
+            # twist rate of the cross section (theta_x = (r_y.e_z - r_z.e_y) / 2), so that
+            # the cross-section shear r_y.e_z + r_z.e_y is not damped
             w = np.zeros(2 * NODE_SIZE)
-            w[THETA_X], w[NODE_SIZE + THETA_X] = -1.0, 1.0
+            w[[THETA_X, 7]] = -0.5, 0.5
+            w[[NODE_SIZE + THETA_X, NODE_SIZE + 7]] = 0.5, -0.5
             extra["dampingMatrix"] = float(torsional_damping) / le * np.outer(w, w)
         if extra:
             extra.setdefault("massMatrix", np.zeros((2 * NODE_SIZE, 2 * NODE_SIZE)))
