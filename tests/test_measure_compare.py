@@ -62,3 +62,39 @@ def test_speed_from_tachometer(tmp_path):
     rpm, note = _speed(rec, gb)
     assert rpm == pytest.approx(1710.0 * 2.5, rel=1e-4)
     assert "tachometer" in note
+
+
+def test_tsa_per_shaft_from_the_input_tachometer(tmp_path):
+    # tach on the input shaft; TSA of the intermediate shaft (speed ratio 32/80) recovers a
+    # waveform periodic in the intermediate shaft's angle, amplitude 1 (noise sd 1 averaged)
+    from models.geometry import shaft_speed_ratios
+    from validation.measure.compare import shaft_angle_of
+    from validation.measure.signal import time_synchronous_average
+
+    gb = testbed()
+    r = float(shaft_speed_ratios(gb)["intermediate"])
+    t = np.arange(int(4 * FS)) / FS
+    th_in = 2 * np.pi * (28.5 * t + 2.0 * t**2)  # run-up from 28.5 Hz
+    tach = (np.mod(th_in, 2 * np.pi) < 0.3).astype(float)
+    th = r * th_in
+    rng = np.random.default_rng(1)
+    x = np.cos(3 * th) + rng.standard_normal(t.size)
+    rec = _record(tmp_path, {"a": x, "tach": tach},
+                  meas='tachometer = "tach"\nshaft = "input"', tach="tach")
+    fn, t0, t1 = shaft_angle_of(rec, gb, "intermediate")
+    tsa = time_synchronous_average(rec.channels["a"].x, FS, fn, t0, t1, samples_per_rev=64)
+
+    def order3(avg):  # amplitude of order 3 (the tach fixes the angle origin up to a phase)
+        return 2 * abs(np.mean(avg * np.exp(-3j * tsa.angle)))
+
+    # noise sd 1 per sample; the resampling interpolates (one sample's noise per angle
+    # point), the average over N revolutions leaves 1/sqrt(N) per point
+    sigma = 1 / np.sqrt(tsa.revolutions)
+    assert abs(order3(tsa.average) - 1) < 4 * sigma * np.sqrt(2 / 64)
+    others = tsa.average - order3(tsa.average) * np.cos(3 * tsa.angle + np.angle(
+        np.mean(tsa.average * np.exp(-3j * tsa.angle))))
+    assert 0.6 * sigma < np.std(others) < 1.4 * sigma
+    # negative control: the input shaft's angle does not synchronize the intermediate's order
+    fn2, a, b = shaft_angle_of(rec, gb, "input")
+    wrong = time_synchronous_average(rec.channels["a"].x, FS, fn2, a, b, samples_per_rev=64)
+    assert np.std(wrong.average) < 0.3

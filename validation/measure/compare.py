@@ -36,7 +36,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 __all__ = ["PredictedLine", "ChannelComparison", "CompareResult", "predict_lines",
-           "fallback_lines", "compare_record", "run_compare"]
+           "fallback_lines", "compare_record", "shaft_angle_of", "run_compare"]
 
 COMPARE_FILES = ("report.md", "report.html", "compare.json")
 
@@ -279,6 +279,29 @@ def _speed(record, gb):
     spread = float((motor.max() - motor.min()) / motor.mean())
     note = f"speed from the tachometer: {motor.mean():.2f} rpm (spread {100 * spread:.2g} %)"
     return float(motor.mean()), note
+
+
+def shaft_angle_of(record, gb, shaft: str):
+    """Angle function of ``shaft`` over the record (for TSA and order tracking per shaft):
+    from the tachometer (pulses per revolution of ``measurement.shaft``, scaled by the
+    speed ratio of the gear train) or, at constant speed, ``2 pi f_shaft t``.
+
+    Returns (angle(t) in rad, t_first, t_last) as :func:`validation.measure.signal.shaft_angle`.
+    """
+    from models.geometry import shaft_speed_ratios
+
+    from .signal import constant_speed_angle, shaft_angle, tach_pulses
+
+    ratio = shaft_speed_ratios(gb)
+    if shaft not in ratio:
+        raise ValueError(f"shaft = {shaft!r}: expected one of {', '.join(ratio)}")
+    meas = record.measurement
+    if meas.speed_rpm is not None:
+        return constant_speed_angle(meas.speed_rpm / 60 * float(ratio[shaft]), record.duration)
+    tach = record.tachometer
+    seen = meas.shaft or gb.motor.shaft
+    return shaft_angle(tach_pulses(tach.x, tach.fs), meas.pulses_per_rev,
+                       float(ratio[shaft] / ratio[seen]))
 
 
 def run_compare(args) -> int:
