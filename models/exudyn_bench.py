@@ -9,6 +9,8 @@ at its operating speed, 1710 rpm) with
 * ``modal_linear``   modal shafts, constant linear mesh springs (no user function: the
   engine's own floor for this model);
 * ``beam_python``, ``beam_symbolic``  beam shafts, Python / C++ mesh function;
+* ``ancf_python``    ANCF shafts (:mod:`models.exudyn_ancf`), Python mesh function
+  (``ancf_over_modal``: over ``modal_python``);
 
 and returns wall times, simulated seconds per wall second, Newton iterations per step and
 the ratios ``python_over_floor``, ``symbolic_over_floor`` (modal wall time over
@@ -50,6 +52,7 @@ ROUTES = {
     "modal_linear": ("modal", "linear", {}),
     "beam_python": ("beam", "python", {}),
     "beam_symbolic": ("beam", "symbolic", {}),
+    "ancf_python": ("ancf", "python", {}),
 }
 
 #: profile routes: numerical Jacobians, and a Jacobian update in every step
@@ -85,7 +88,7 @@ def _run(gearbox, model, mesh, opts, duration, step, elements_per_shaft, modes_p
     if opts.pop("jac_per_step", False):
         sim = default_simulation_settings(duration, step)
         sim.timeIntegration.newton.modifiedNewtonJacUpdatePerStep = True
-    shaft = ({"elements_per_shaft": elements_per_shaft} if model == "beam"
+    shaft = ({"elements_per_shaft": elements_per_shaft} if model in ("beam", "ancf")
              else {} if modes_per_plane is None else {"modes_per_plane": modes_per_plane})
     return simulate_exudyn(gearbox, model, duration=duration, step=step, mesh_function=mesh,
                            simulation_settings=sim, **shaft, **opts)
@@ -196,6 +199,8 @@ def exudyn_timings(gearbox=None, duration: float = 0.05, step: float = 1e-5,
         out["beam_over_modal"] = wall["beam_python"] / wall["modal_python"]
     if "beam_symbolic" in wall and "modal_symbolic" in wall:
         out["beam_symbolic_over_modal"] = wall["beam_symbolic"] / wall["modal_symbolic"]
+    if "ancf_python" in wall and "modal_python" in wall:
+        out["ancf_over_modal"] = wall["ancf_python"] / wall["modal_python"]
     if profile:
         out["callback_us"] = _callback_us(gearbox, modes_per_plane)
         # accuracy of the loose-tolerance routes: against the default-tolerance run of the
@@ -231,7 +236,7 @@ def main(argv=None) -> None:
               f"{nw.get('jacobian_updates', -1):6d}  us/iteration "
               f"{nw.get('us_per_iteration', float('nan')):7.1f}")
     for k in ("python_over_floor", "symbolic_over_floor", "beam_over_modal",
-              "beam_symbolic_over_modal", "callback_us"):
+              "beam_symbolic_over_modal", "ancf_over_modal", "callback_us"):
         if k in res:
             print(f"  {k:28s} {res[k]:.2f}")
     for k, v in res.get("cpu_over_floor", {}).items():

@@ -392,6 +392,9 @@ def run_bench(quick: bool = False) -> dict:
         "exudyn.python_over_floor": float(ex["python_over_floor"]),
         "exudyn.symbolic_over_floor": float(ex["symbolic_over_floor"]),
         "exudyn.beam_over_modal": float(ex["beam_over_modal"]),
+        "exudyn.ancf_over_modal": float(ex.get("ancf_over_modal", math.nan)),  # issue 16
+        "exudyn.ancf_realtime_factor": float(ex.get("realtime_factor", {}).get(
+            "ancf_python", math.nan)),  # simulated s per wall s, ANCF shafts (issue 16)
         "exudyn.vs_standalone": float(details["vs_standalone"]["ratio"]),
         "floquet.dense_hill_s": float(fl["dense_hill_s"]),
         "floquet.default_s": float(fl["default_s"]),
