@@ -34,6 +34,7 @@ from models.derived import (
     torsional_dofs,
     torsional_inertias,
 )
+from floquet.resultstyle import Quantity, ResultStyle, figure_axes
 from models.description import Gearbox
 from models.geometry import (
     fundamental_hz,
@@ -115,13 +116,110 @@ def _series_length(model, tol: float, cap: int) -> int:
     return int(ok[0]) if ok.size else cap
 
 
-@dataclass(frozen=True)
-class ModalResult:
-    """Undamped natural frequencies at mean mesh stiffness."""
+@dataclass(frozen=True, repr=False, eq=False)
+class ModalResult(ResultStyle):
+    """Natural frequencies at mean mesh stiffness, with damping ratios and mode labels.
+
+    Attributes
+    ----------
+    frequencies_hz : (m,) array
+        Undamped natural frequencies (Hz), ascending; rigid-body modes left out.
+    mode_shapes : (n, m) array
+        Mass-normalised undamped mode shapes, rows in ``dof_names`` order.
+    rigid_body_modes : int
+        Rigid-body modes left out (the free drive train's rotation).
+    damping_ratio : (m,) array
+        Damping ratio of each mode from the damped eigenproblem (state-space eigenvalues of
+        ``M``, ``C``, ``K_mean``, paired with the undamped shapes by MAC); NaN if overdamped.
+    damped_frequencies_hz : (m,) array
+        Damped natural frequencies ``Im(s) / 2 pi`` (Hz).
+    torsional_fraction : (m,) array
+        Share of each mode's kinetic energy in the torsional (``theta.*``) DOFs.
+    labels : tuple of str
+        ``"torsional"`` (share > 0.9), ``"bending"`` (< 0.1) or ``"coupled"``.
+    dof_names : tuple of str
+    """
 
     frequencies_hz: np.ndarray  # (m,) ascending, rigid-body modes left out
     mode_shapes: np.ndarray  # (n, m) mass-normalised
     rigid_body_modes: int
+    damping_ratio: np.ndarray | None = None
+    damped_frequencies_hz: np.ndarray | None = None
+    torsional_fraction: np.ndarray | None = None
+    labels: tuple[str, ...] = ()
+    dof_names: tuple[str, ...] = ()
+
+    def _summary(self) -> str:
+        f = self.frequencies_hz
+        counts = ", ".join(f"{self.labels.count(k)} {k}" for k in
+                           ("torsional", "coupled", "bending") if k in self.labels)
+        span = f"{f[0]:.4g}-{f[-1]:.4g} Hz" if f.size else "none"
+        z = self.damping_ratio
+        zs = (f", damping {np.nanmin(z) * 100:.2g}-{np.nanmax(z) * 100:.2g} %"
+              if z is not None and np.isfinite(z).any() else "")
+        return (f"{f.size} modes ({counts or 'unlabelled'}), {span}{zs}, "
+                f"{self.rigid_body_modes} rigid-body left out")
+
+    def _quantities(self):
+        m = self.frequencies_hz.size
+        nan = np.full(m, np.nan)
+        return {
+            "frequencies_hz": Quantity(self.frequencies_hz, "Hz", "undamped natural frequency"),
+            "damping_ratio": Quantity(nan if self.damping_ratio is None else
+                                      self.damping_ratio, "-", "modal damping ratio"),
+            "damped_frequencies_hz": Quantity(nan if self.damped_frequencies_hz is None else
+                                              self.damped_frequencies_hz, "Hz",
+                                              "damped natural frequency"),
+            "torsional_fraction": Quantity(nan if self.torsional_fraction is None else
+                                           self.torsional_fraction, "-",
+                                           "kinetic-energy share in torsional DOFs"),
+            "mode_shapes": Quantity(self.mode_shapes, "m or rad per sqrt(kg)",
+                                    "mass-normalised shapes (n_dof x n_modes)"),
+        }
+
+    def _columns(self):
+        qs = self._quantities()
+        cols = {k: q for k, q in qs.items() if k != "mode_shapes"}
+        cols["label"] = Quantity(np.array(self.labels or [""] * self.frequencies_hz.size),
+                                 "-", "torsional / bending / coupled")
+        return ("mode", Quantity(np.arange(1, self.frequencies_hz.size + 1), "-")), cols
+
+    def _metadata(self):
+        return {"rigid_body_modes": self.rigid_body_modes, "labels": list(self.labels),
+                "dof_names": list(self.dof_names)}
+
+    @classmethod
+    def _from_saved(cls, arrays, meta):
+        md = meta["metadata"]
+        return cls(arrays["frequencies_hz"], arrays["mode_shapes"], md["rigid_body_modes"],
+                   arrays["damping_ratio"], arrays["damped_frequencies_hz"],
+                   arrays["torsional_fraction"], tuple(md["labels"]), tuple(md["dof_names"]))
+
+    def plot(self, ax=None):
+        """Natural frequency (Hz) and damping ratio (%) per mode, marked by label.
+
+        ``ax``: two axes to draw on (default: a new figure).  Returns the figure.
+        """
+        fig, (a0, a1) = figure_axes(ax, nrows=2)
+        n = np.arange(1, self.frequencies_hz.size + 1)
+        labels = np.array(self.labels or ["unlabelled"] * n.size)
+        z = (np.full(n.size, np.nan) if self.damping_ratio is None else self.damping_ratio)
+        for kind, mk in (("torsional", "o"), ("coupled", "D"), ("bending", "s"),
+                         ("unlabelled", "x")):
+            sel = labels == kind
+            if sel.any():
+                a0.plot(n[sel], self.frequencies_hz[sel], mk, ls="none", label=kind)
+                a1.plot(n[sel], 100 * z[sel], mk, ls="none", label=kind)
+        a0.set_ylabel("natural frequency (Hz)")
+        a0.set_yscale("log")
+        a0.legend(title="mode (kinetic energy)", fontsize="small")
+        a0.grid(True, which="both", alpha=0.3)
+        a1.set_ylabel("damping ratio (%)")
+        a1.set_xlabel("mode number (-)")
+        a1.grid(True, alpha=0.3)
+        a0.set_title(f"Modes at mean mesh stiffness: {self.frequencies_hz.size} modes, "
+                     f"{self.rigid_body_modes} rigid-body left out", fontsize="medium")
+        return fig
 
 
 @dataclass(frozen=True)
@@ -339,7 +437,13 @@ class AMMModel:
             vec = E @ phi
             rigid = 1
         f = np.sqrt(np.abs(lam)) * np.sign(lam) / (2 * np.pi)
-        return ModalResult(f, vec, rigid)
+        from .modal import damped_modes, mode_labels, torsional_fraction
+
+        zeta, fd = damped_modes(self.M, self.C, self.K_mean, vec)
+        share = torsional_fraction(self.M, vec, [d.startswith("theta.")
+                                                 for d in self.dof_names])
+        return ModalResult(f, vec, rigid, zeta, fd, share, mode_labels(share),
+                           tuple(self.dof_names))
 
     def static_deflection(self, phase=None) -> np.ndarray:
         """Static deflection x (n,) under the load vector at mesh phases ``phase``
