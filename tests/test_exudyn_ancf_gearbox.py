@@ -151,8 +151,10 @@ def test_time_response_vs_beam_model():
     deflections of ANCF vs beam shafts, RMS difference over the second half within 5 % of
     the beam model's vibration RMS (V1's time-response criterion; measured 0.1-3 %).  The
     beam model itself changes by ~1 % between generalized-alpha spectral radii 0.9 and 0.5.
-    Bearing and mesh forces (with their damping terms) are not compared: their vibration
-    part differs by up to 35 % (docs/exudyn_notes.md)."""
+    Bearing and mesh forces are compared from a nonlinear static start
+    (:func:`test_time_response_from_nonlinear_static_state`): from the linear one their
+    vibration part differs by up to 35 %, the start transient of the two elements'
+    different second-order errors in the 0.04 rad static wind-up."""
     gb = _without_torsional_damping(testbed())
     a = simulate_exudyn(gb, "ancf", duration=0.006, elements_per_shaft=8)
     b = simulate_exudyn(gb, "beam", duration=0.006, elements_per_shaft=8)
@@ -163,3 +165,50 @@ def test_time_response_vs_beam_model():
             x, y = v[:n][half], b[key][name][:n][half]
             rel = np.sqrt(np.mean((x - y) ** 2)) / np.sqrt(np.mean((y - y.mean()) ** 2))
             assert rel < 5e-2, (key, name, rel)
+
+
+def _run_from_nonlinear_static_state(gb, model, duration=0.006, step=1.25e-5):
+    """As simulate_exudyn, but the linear static estimate refined by Exudyn's (nonlinear)
+    static solver before the time integration."""
+    from models.exudyn_build import static_initial_state
+
+    SC = exu.SystemContainer()
+    mbs = SC.AddSystem()
+    h = build_exudyn_gearbox(mbs, gb, shafts=model, elements_per_shaft=8, graphics=False)
+    mbs.Assemble()
+    h.set_initial_state(static_initial_state(h))
+    st = exu.SimulationSettings()
+    st.staticSolver.verboseMode = 0
+    st.staticSolver.newton.absoluteTolerance = 1e-5
+    mbs.SolveStatic(st, updateInitialValues=True)
+    q = np.asarray(mbs.systemData.GetODE2Coordinates(
+        configuration=exu.ConfigurationType.Initial))
+    h.set_initial_state(q, np.zeros_like(q))
+    sim = exu.SimulationSettings()
+    ti = sim.timeIntegration
+    ti.endTime, ti.numberOfSteps, ti.verboseMode = duration, int(round(duration / step)), 0
+    sim.solution.file.write = False
+    sim.solution.sensors.writePeriod = 5e-5
+    ti.newton.useModifiedNewton = True
+    ti.newton.absoluteTolerance, ti.newton.relativeTolerance = 1e-4, 1e-8
+    ti.generalizedAlpha.spectralRadius = 0.9
+    mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+    return h.outputs()
+
+
+@pytest.mark.slow
+def test_time_response_from_nonlinear_static_state():
+    """From a nonlinear static start, every output of ANCF and beam shafts agrees: gear
+    speeds to 1e-3, mesh and bearing forces (damping x velocity included) to 3 % of the
+    vibration RMS (measured 2e-4-6e-4 and 0.1-2.2 %)."""
+    gb = _without_torsional_damping(testbed())
+    a = _run_from_nonlinear_static_state(gb, "ancf")
+    b = _run_from_nonlinear_static_state(gb, "beam")
+    n = len(a["t"])
+    half = slice(n // 2, n)
+    for key, tol in (("gear_angular_velocity", 1e-3), ("mesh_deflection", 1e-2),
+                     ("mesh_force", 3e-2), ("bearing_force", 3e-2)):
+        for name, v in a[key].items():
+            x, y = v[half], b[key][name][half]
+            rel = np.sqrt(np.mean((x - y) ** 2)) / np.sqrt(np.mean((y - y.mean(0)) ** 2))
+            assert rel < tol, (key, name, rel)
