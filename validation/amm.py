@@ -26,6 +26,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from floquet.resultstyle import Quantity, ResultStyle, figure_axes
 from models.derived import (
     gear_mass,
     mesh_damping,
@@ -34,7 +35,6 @@ from models.derived import (
     torsional_dofs,
     torsional_inertias,
 )
-from floquet.resultstyle import Quantity, ResultStyle, figure_axes
 from models.description import Gearbox
 from models.geometry import (
     fundamental_hz,

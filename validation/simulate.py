@@ -88,6 +88,7 @@ import numpy as np
 import scipy.integrate
 from scipy.optimize import brentq
 
+from floquet.resultstyle import Quantity, ResultStyle, figure_axes
 from models.description import SpeedProfile
 from models.geometry import shaft_speed_ratios
 from models.mesh_stiffness import (
@@ -156,8 +157,18 @@ class SimulationError(RuntimeError):
     """The integration failed or diverged; the message says where and why."""
 
 
-@dataclass(frozen=True)
-class SimulationResult:
+_SIM_ARRAYS = ("t", "x", "v", "u_mesh", "f_mesh", "phase", "motor_speed_rpm")
+_SIM_SCALARS = ("success", "message", "method", "nfev", "njev", "nlu", "n_steps",
+                "n_restarts", "wall_time")
+
+
+def _dof_unit(name: str, rate: bool = False) -> str:
+    base = "rad" if name.startswith("theta.") else "m"
+    return f"{base}/s" if rate else base
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class SimulationResult(ResultStyle):
     """Time series on a uniform output grid.
 
     Attributes
@@ -215,6 +226,89 @@ class SimulationResult:
     def simulated_per_wall(self) -> float:
         """Simulated seconds per wall-clock second."""
         return float(self.t[-1] - self.t[0]) / max(self.wall_time, 1e-12)
+
+    # ------------------------------------------------------------- result style
+    def _summary(self) -> str:
+        t = self.t
+        dt = float(t[1] - t[0]) if t.size > 1 else float("nan")
+        rpm = self.motor_speed_rpm
+        speed = (f"{rpm[0]:.5g} rpm" if np.ptp(rpm) == 0 else
+                 f"{rpm.min():.5g}-{rpm.max():.5g} rpm")
+        return (f"{t[-1] - t[0]:.4g} s at {speed}, {t.size} samples (dt {dt:.3g} s), "
+                f"{len(self.dof_names)} DOF, meshes {', '.join(self.mesh_names)}, "
+                f"{self.method}, {self.n_steps} steps in {self.wall_time:.3g} s wall")
+
+    def _quantities(self):
+        return {
+            "t": Quantity(self.t, "s", "output times"),
+            "x": Quantity(self.x, "rad or m", "vibration coordinates (theta.*: rad; Ritz "
+                          "coordinates: m)"),
+            "v": Quantity(self.v, "rad/s or m/s", "rates of x"),
+            "u_mesh": Quantity(self.u_mesh, "m", "mesh deflection along the line of action"),
+            "f_mesh": Quantity(self.f_mesh, "N", "mesh force"),
+            "phase": Quantity(self.phase, "cycles", "mesh phase"),
+            "motor_speed_rpm": Quantity(self.motor_speed_rpm, "rpm", "nominal motor speed"),
+        }
+
+    def _columns(self):
+        cols = {}
+        for j, d in enumerate(self.dof_names):
+            cols[f"x.{d}"] = Quantity(self.x[:, j], _dof_unit(d))
+        for j, d in enumerate(self.dof_names):
+            cols[f"v.{d}"] = Quantity(self.v[:, j], _dof_unit(d, rate=True))
+        for key, unit in (("u_mesh", "m"), ("f_mesh", "N"), ("phase", "cycles")):
+            for j, m in enumerate(self.mesh_names):
+                cols[f"{key}.{m}"] = Quantity(getattr(self, key)[:, j], unit)
+        cols["motor_speed_rpm"] = Quantity(self.motor_speed_rpm, "rpm")
+        return ("t", Quantity(self.t, "s")), cols
+
+    def _metadata(self):
+        md = {k: getattr(self, k) for k in _SIM_SCALARS}
+        md["dof_names"] = list(self.dof_names)
+        md["mesh_names"] = list(self.mesh_names)
+        md["dof_units"] = [_dof_unit(d) for d in self.dof_names]
+        return md
+
+    @classmethod
+    def _from_saved(cls, arrays, meta):
+        md = meta["metadata"]
+        return cls(**{k: arrays[k] for k in _SIM_ARRAYS},
+                   dof_names=tuple(md["dof_names"]), mesh_names=tuple(md["mesh_names"]),
+                   **{k: md[k] for k in _SIM_SCALARS})
+
+    def plot(self, ax=None, dofs=()):
+        """Mesh deflection (µm), mesh force (N) and motor speed (rpm) against time (s).
+
+        ``dofs``: DOF names to add in a panel of their own (rad or m, by name).  ``ax``:
+        as many axes as panels (default: a new figure).  Returns the figure.
+        """
+        panels = 3 + bool(dofs)
+        fig, axes = figure_axes(ax, nrows=panels)
+        for j, m in enumerate(self.mesh_names):
+            axes[0].plot(self.t, self.u_mesh[:, j] * 1e6, lw=0.8, label=m)
+            axes[1].plot(self.t, self.f_mesh[:, j], lw=0.8, label=m)
+        axes[0].set_ylabel("mesh deflection (µm)")
+        axes[1].set_ylabel("mesh force (N)")
+        for a in axes[:2]:
+            a.legend(title="mesh", fontsize="small", loc="upper right")
+        axes[2].plot(self.t, self.motor_speed_rpm, "k", lw=1)
+        axes[2].set_ylabel("motor speed (rpm)")
+        lo, hi = float(self.motor_speed_rpm.min()), float(self.motor_speed_rpm.max())
+        pad = max(0.05 * (hi - lo), 0.01 * max(abs(hi), 1.0))
+        axes[2].set_ylim(lo - pad, hi + pad)
+        if dofs:
+            units = {_dof_unit(d) for d in dofs}
+            for d in dofs:
+                axes[3].plot(self.t, self.dof(d), lw=0.8, label=d)
+            axes[3].set_ylabel(f"coordinate ({' or '.join(sorted(units))})")
+            axes[3].legend(fontsize="small", loc="upper right")
+        for a in axes:
+            a.grid(True, alpha=0.3)
+        axes[-1].set_xlabel("time (s)")
+        axes[-1].set_xlim(self.t[0], self.t[-1])
+        axes[0].set_title(f"Simulation: {self._summary().split(', meshes')[0]}",
+                          fontsize="medium")
+        return fig
 
 
 # ----------------------------------------------------------------------- helpers
