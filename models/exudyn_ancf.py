@@ -27,18 +27,20 @@ What Exudyn 1.13.6's element does and what this module changes (the evidence is 
   wave couples into the cross-section shear and converges to a frequency below the exact
   one by ~0.056 % n^2 for a 1 m, 40 mm shaft (n-th torsion mode; the error grows like
   (d / wavelength)^2); on the testbed's short shafts torsion-dominated gearbox modes are
-  up to 0.15 % low.  The error falls like 1 / f_yz: ``shear_penalty`` (default 1e4)
+  up to 7 % low.  The error falls like 1 / f_yz: ``shear_penalty`` (default 1e4)
   removes it (the gearbox frequencies then equal the geometrically exact beam's to
-  5e-5, the torsion frequencies of a shaft converge like h^2 to sqrt(G / rho) n / 2L).
+  1e-5 on the same mesh, the torsion frequencies of a shaft converge like h^2 to
+  sqrt(G / rho) n / 2L).
 * **Ill-conditioning.**  The penalty scales with the shear stiffness k G A: when
   ``shear_penalty`` times the shear correction factor exceeds ~1e5 (e.g. a "shear-rigid"
   ``shear_correction = 300`` with ``f_yz = 1e3``) the linearized system breaks down
   (gearbox frequencies off by up to 99 %); :data:`ANCF_MAX_PENALTY_PRODUCT` refuses it.
 * **Damping.**  The element ignores ``BeamSection.dampingMatrix``; the shaft's torsional
-  damping (``Shaft.torsional_damping`` per shaft length, as for the beam shafts) is added
-  as a damping matrix on the twist between neighbouring nodes.
+  damping (``Shaft.torsional_damping`` per shaft length, as meant for the beam shafts,
+  whose element ignores it as well) is added as a damping matrix on the twist rate
+  between neighbouring nodes.
 
-The torsion angle of a node is taken as ``theta_x = r_y . e_z`` (coordinate 4+1 = 5, the
+The torsion angle of a node is taken as ``theta_x = r_y . e_z`` (coordinate 5, the
 rotation of the cross-section's y axis about x); tilts are ``theta_y = r_z . e_x``
 (coordinate 6) and ``theta_z = -r_y . e_x`` (coordinate 3).  These are the small-rotation
 values the gears, motor and load couple to (linear vibration about the reference, as in
