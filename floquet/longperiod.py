@@ -192,9 +192,12 @@ def lowrank_periodic_response(M, C, K, W, dk, omega: float, load, *, rtol: float
 class LongPeriodFloquet:
     """Floquet exponents over a long period with an error estimate.
 
-    ``error_estimate``: max over the multipliers of ``|mu - mu_ref|`` between the solve at
-    ``rtol`` and the reference at ``rtol / 100`` (matched one-to-one), which bounds the
-    error of the reference result ``result``.  ``success`` when the estimate is at most
+    ``error_estimate``: max over the determined multipliers of ``|mu - mu_ref|`` between
+    the solve at ``rtol`` and the reference at ``rtol / 100`` (matched one-to-one), which
+    bounds the error of the reference result ``result``; NaN when the two determine
+    different numbers of multipliers.  Multipliers below round-off of the largest (heavily
+    damped modes over a long period) are NaN in ``result`` (its ``unreliable``): their
+    exponents need :func:`floquet.hill`.  ``success`` when the estimate is at most
     ``tol``.
     """
 
@@ -222,14 +225,19 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
         n_steps = max(64, int(system.max_harmonic or 64))
     coarse = monodromy(system, method="batched", n_steps=n_steps, rtol=rtol, **kw)
     fine = monodromy(system, method="batched", n_steps=n_steps, rtol=rtol / 100, **kw)
+    # multipliers below round-off of the largest are NaN (``unreliable``): over a long
+    # period the heavily damped ones are; the estimate covers the determined ones
     a, b = np.asarray(coarse.multipliers), np.asarray(fine.multipliers)
-    if a.size and a.size == b.size and np.all(np.isfinite(a)) and np.all(np.isfinite(b)):
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if a.size and a.size == b.size:
         cost = np.abs(a[:, None] - b[None, :])
         r, c = linear_sum_assignment(cost)
         err = float(cost[r, c].max())
     else:
         err = float("nan")
     ok = bool(coarse.success and fine.success and np.isfinite(err) and err <= tol)
-    msg = (f"multipliers agree to {err:.2e} between rtol {rtol:g} and {rtol / 100:g}"
+    n_all = np.asarray(fine.multipliers).size
+    msg = (f"{b.size} of {n_all} multipliers determined (the others below round-off); they "
+           f"agree to {err:.2e} between rtol {rtol:g} and {rtol / 100:g}"
            + ("" if ok else f" (required <= {tol:g})"))
     return LongPeriodFloquet(fine, coarse, err, tol, ok, msg, time.perf_counter() - tic)

@@ -50,7 +50,7 @@ def bench_long_period(quick: bool = False, rtol: float = 1e-6) -> dict:
 
     model, system = faulted_testbed_system(2000.0 if quick else None)
     t = time.perf_counter()
-    r = long_period_monodromy(system, tol=1e-8, rtol=rtol)
+    r = long_period_monodromy(system, tol=1e-8, rtol=rtol, n_steps=64)
     wall = time.perf_counter() - t
     mu = np.abs(np.asarray(r.result.multipliers))
     return {"seconds": wall, "error_estimate": r.error_estimate, "success": r.success,
