@@ -4,7 +4,7 @@ A sweep file has two tables (DESIGN, "Sweeps")::
 
     [sweep]
     analysis = "modes"          # modes | floquet | simulate
-    model = "amm"               # amm | exudyn-beam | exudyn-modal
+    model = "amm"               # amm | exudyn-beam | exudyn-modal | exudyn-ancf
     config = "gearbox.toml"     # optional base description, relative to this file
     modes_per_plane = 3         # analysis options (keyword arguments of the analysis)
 
@@ -57,7 +57,7 @@ __all__ = [
 ]
 
 ANALYSES = ("modes", "floquet", "simulate", "dataset")  # as validation.analyses.ANALYSES
-MODELS = ("amm", "exudyn-beam", "exudyn-modal")  # as validation.analyses.MODELS
+MODELS = ("amm", "exudyn-beam", "exudyn-modal", "exudyn-ancf")  # as validation.analyses.MODELS
 HASH_LENGTH = 16  # hex digits of sha256 kept in case file names (64 bits)
 OPTION_PREFIX = "sweep."
 SWEEP_KEYS = ("analysis", "model", "config", "name")
