@@ -121,6 +121,7 @@ def _without_torsional_damping(gb):
     return gb
 
 
+@pytest.mark.slow
 def test_floquet_exponents_vs_beam_model():
     """floquet.from_exudyn on both models (16 phases, 8 elements), reduced to the modes
     below 4 kHz plus static correction, Hill with 12 harmonics: basis frequencies and
