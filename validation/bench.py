@@ -54,6 +54,9 @@ TARGETS = (
     ("floquet.max_multiplier_error", "<=", 1e-8),
     ("campbell.over_single", "<=", 1.0),
     ("batch.parallel_efficiency", ">=", 0.8),
+    ("floquet.long_period_s", "<=", 10.0),  # issue 12 (validation.faults_bench)
+    ("floquet.long_period_error", "<=", 1e-8),
+    ("dataset.parallel_efficiency", ">=", 0.8),
     ("nonlinear.over_brute_force", "<=", 1 / 30),
     ("identify.frequencies_s", "<=", 30.0),
     ("compare.per_minute_of_signal_s", "<=", 10.0),
@@ -380,6 +383,9 @@ def run_bench(quick: bool = False) -> dict:
     details["exudyn"] = bench_exudyn(quick)
     details["vs_standalone"] = bench_vs_standalone(quick)
     details["batch"] = bench_batch(quick)
+    from .faults_bench import bench_faults  # issue 12
+
+    details["faults"] = bench_faults(quick)
     from .nonlinear_bench import bench_nonlinear  # issue 13
 
     details["nonlinear"] = bench_nonlinear(quick)
@@ -404,6 +410,7 @@ def run_bench(quick: bool = False) -> dict:
         "campbell.over_single": float(cb["over_single"]),
         "batch.parallel_efficiency": float(details["batch"]["efficiency"]),
         "memory.peak_mb": float(fl["peak_mb"]),
+        **details["faults"]["figures"],  # floquet.long_period_*, dataset.*
         "nonlinear.over_brute_force": float(details["nonlinear"]["ratio"]),
         "identify.frequencies_s": float(details["measure"]["identify_s"]),
         "compare.per_minute_of_signal_s": float(details["measure"]["compare_s"]),
