@@ -48,7 +48,7 @@ def faulted_testbed_system(max_frequency_hz: float | None = None):
 def bench_long_period(quick: bool = False, rtol: float = 1e-6) -> dict:
     from floquet.longperiod import long_period_monodromy
 
-    model, system = faulted_testbed_system(2000.0 if quick else None)
+    model, system = faulted_testbed_system(1000.0 if quick else None)
     t = time.perf_counter()
     r = long_period_monodromy(system, tol=1e-8, rtol=rtol, n_steps=64)
     wall = time.perf_counter() - t
