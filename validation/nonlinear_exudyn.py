@@ -125,10 +125,14 @@ def cross_check(gb, speeds_rpm, hysteresis_rpm=None, load: float | None = None,
     to = info["rpm_to_omega"]
     br = continuation(red, lo * to, hi * to, harmonics=harmonics, max_step=0.05,
                       max_parameter_step=(hi - lo) * to / n)
+    br_above = br
+    if "lower end" in br.message:  # turned back: the high-speed side from the other end
+        br_above = continuation(red, hi * to, lo * to, harmonics=harmonics, max_step=0.05,
+                                max_parameter_step=(hi - lo) * to / n)
     rows = []
 
     def compare(sp, ex, side):
-        sol = predicted_orbit(red, br, sp * to, side)
+        sol = predicted_orbit(red, br if side == "below" else br_above, sp * to, side)
         if sol is None:
             return {"speed_rpm": sp, "side": side, "passed": False,
                     "message": "no stable predicted orbit at this speed"}
@@ -158,7 +162,7 @@ def cross_check(gb, speeds_rpm, hysteresis_rpm=None, load: float | None = None,
                                    ramp_time=ramp_s, sample_rate_hz=sample_rate_hz)
             rows.append(compare(hysteresis_rpm, ex, side))
     return {"rows": rows, "tol": tol, "passed": all(r["passed"] for r in rows),
-            "folds_rpm": [b.parameter / to for b in br.folds]}
+            "folds_rpm": sorted({b.parameter / to for x in (br, br_above) for b in x.folds})}
 
 
 if __name__ == "__main__":  # pragma: no cover - long run
