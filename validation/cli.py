@@ -426,6 +426,7 @@ def build_parser() -> argparse.ArgumentParser:
     __import__("validation.spectrum_cli", fromlist=["register"]).register(sub)  # issue 10
     __import__("validation.measure.cli", fromlist=["register"]).register(sub)  # issue 11
     __import__("validation.dataset", fromlist=["register"]).register(sub)  # issue 12
+    __import__("validation.campbell_cli", fromlist=["register"]).register(sub)  # issue 14
     _add_set_option(sub.choices["spectrum"])  # issue 14: it loads through _gearbox
     return p
 
