@@ -65,21 +65,26 @@ def test_v2_fails_against_a_different_reference():
     assert {"response_standstill", "vibration_2100_rpm"} <= failed
 
 
-def test_v3_fails_with_a_prediction_at_another_speed():
+def test_v3_passes_and_fails_with_stiffer_intermediate_bearings():
+    """Structural negative control: the prediction made with the intermediate bearings
+    10 % stiffer misses the beam model's peaks (the simulation is cached between runs)."""
     gb = testbed()
-    r = get_case("V3").run(gb, quick=True, harmonics=12,
-                           prediction_gearbox=with_value(gb, "operating.speed_rpm", 1750.0))
+    good = get_case("V3").run(gb, quick=True)
+    assert good.passed, [(c.name, c.values) for c in good.checks if not c.passed]
+    wrong = _intermediate_bearings_stiffer(gb, 1.10)
+    r = get_case("V3").run(gb, quick=True, prediction_gearbox=wrong)
     failed = {c.name for c in r.checks if not c.passed}
-    assert any(n.startswith("peaks_explained") for n in failed)
+    assert any(n.startswith("peaks_explained") for n in failed), failed
 
 
-def test_v4_fails_with_wrong_teeth_counts():
+def test_v4_fails_with_a_wrong_speed_profile():
+    from validation.cases.v4_speed_profile import ramp_profile
+
     gb = testbed()
-    wrong = with_value(gb, "gears[0].teeth", 34)
-    r = get_case("V4").run(gb, quick=True, prediction_gearbox=wrong, sweeps=False)
+    wrong = ramp_profile(gb.operating.speed_rpm, quick=True, start_fraction=0.5)
+    r = get_case("V4").run(gb, quick=True, prediction_profile=wrong, sweeps=False)
     failed = {c.name for c in r.checks if not c.passed}
-    assert "mesh_track[stage1]" in failed
-    assert "basis_peak_stays" not in failed  # the structure's resonance does not move
+    assert {"mesh_track[stage1]", "mesh_track[stage2]"} <= failed, failed
 
 
 def test_v5_fails_with_too_few_harmonics():

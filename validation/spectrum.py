@@ -195,15 +195,24 @@ class SpectrumResult:
                                 label="simulated (Hann)")
                     top = float(a[sel].max(initial=0.0))
                 seen = set()
+                rec = self.details.get("simulated_record_s") if sim is not None else None
+                tt = np.linspace(0.0, rec, 4001) if rec else None
+                ww = np.hanning(tt.size) if rec else None
                 for ln in s.lines:
                     if ln.frequency_hz > fmax:
                         continue
+                    amp = ln.amplitude
+                    if rec and ln.decay_rate > 0:  # expected Hann amplitude over the record
+                        amp *= float(np.sum(ww * np.exp(-ln.decay_rate * tt)) / ww.sum())
                     lab = ln.kind if ln.kind not in seen else None
                     seen.add(ln.kind)
-                    ax.vlines(ln.frequency_hz, 1e-300, ln.amplitude, color=colors[ln.kind],
+                    ax.vlines(ln.frequency_hz, 1e-300, amp, color=colors[ln.kind],
                               lw=1.0, label=f"predicted {lab}" if lab else None)
-                    ax.plot(ln.frequency_hz, ln.amplitude, "o", ms=2.5, color=colors[ln.kind])
-                    top = max(top, ln.amplitude)
+                    ax.plot(ln.frequency_hz, amp, "o", ms=2.5, color=colors[ln.kind])
+                    top = max(top, amp)
+                if rec:
+                    ax.plot([], [], " ", label="(decaying lines: expected\nHann amplitude over "
+                            f"the {rec:.2g} s record)")
                 ax.set_yscale("log")
                 ax.set_ylabel(f"amplitude ({s.unit})", fontsize=8)
             if top > 0:

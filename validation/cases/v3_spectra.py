@@ -1,22 +1,44 @@
-"""V3: Hill basis frequencies and sidebands vs the FFT peaks of simulated responses.
+"""V3: the predicted spectrum per sensor (AMM Floquet lines with amplitudes) against an
+independent simulation, the Exudyn beam-element model.
 
 As in the paper's eigenvalue study, backlash and mesh damping are set to zero (the system is
-then exactly linear time-periodic).  The AMM model is integrated from rest with the load
-applied at t = 0, which excites every mode; the record's amplitude spectra (Hann window) of
-gear 1's angular velocity, gear 2's translation along Z and the Z force of the bearing
-nearest gear 2 are searched for significant peaks (above 1e-3 of the largest, 10 dB
-prominence).  Predicted lines:
+then exactly linear time-periodic).  Prediction: :func:`validation.spectrum.predict_spectrum`
+on the AMM (default basis), transient excitation from the static deflection at t = 0 (the
+start the Exudyn simulation uses): the forced lines ``k f0`` of the periodic steady state
+under the load plus every basis Floquet mode's lines ``|f_k + j f0|`` with their amplitude
+and decay.  Reference: the Exudyn model with beam-element shafts (other discretization,
+generalized-alpha integrator), simulated from the same start; Hann amplitude spectra of
+three sensors (stage 1 mesh deflection, the housing acceleration beside gear 2, gear 1's
+angular velocity).
 
-* forced response: the multiples k f0 of the common fundamental f0 (the mesh harmonics
-  and their combinations), and
-* free response: each basis frequency f_b and its sidebands |f_b + j f0| whose Hill
-  eigenvector carries a harmonic-j energy fraction above ``energy_min``.
+Every significant peak (above 1e-3 of the largest, 10 dB prominence, 20 Hz to ``fmax``,
+frequency by parabolic interpolation of the log amplitude) must be explained by a predicted
+line whose expected FFT amplitude (line amplitude times the Hann-weighted decay over the
+record) is within the amplitude band, at a frequency within the per-peak tolerance:
 
-A peak is explained when a predicted line lies within the FFT resolution 1/T of it.  The
-result lists every peak with its match; ``coverage`` is the fraction of the frequency axis
-within the tolerance of some line (the chance that a random peak would be "explained"),
-reported so that a pass is seen to mean something, and the median deviation of the
-matches must be a small fraction of the resolution (chance matches would not be).
+* forced lines (exact multiples of f0): 0.1 of a bin (the interpolated estimator's
+  accuracy for an isolated Hann peak), 0.5 bin when another predicted line of at least a
+  tenth of its amplitude lies within 4 bins (overlapping Hann main lobes bias the peak);
+* free lines of basis mode k (its basis line and sidebands): 0.1 bin plus the period error
+  of the simulation's integrator at that frequency (trapezoidal bound ``f (2 pi f h)^2 /
+  12``, step ``h``) plus the two models' own difference of the k-th undamped natural
+  frequency at mean mesh stiffness, computed here (the beam model converges 1-3 % below
+  the AMM between 0.4 and 3 kHz as its mesh is refined, 8 elements per shaft being closest:
+  a model difference, reported, not tuned).
+
+A peak is explained by a line of comparable strength (within 20 dB) at its frequency.
+Amplitudes, separate checks: forced lines within 3 dB (all), free lines with a median
+|difference| within 6 dB (their amplitudes are the small difference between the static
+start and the periodic state, sensitive to both models' mode shapes line by line; those
+beyond 10 dB are listed); neither applies where the amplitude is known to be
+model-sensitive: forced
+lines near a resonance (within the model difference plus 1 % of a natural frequency of
+either model: the line's amplitude follows the resonance's position), lines with such a
+neighbour within 4 bins (leakage), and the lines of a mode whose nearest neighbour
+lies closer than the two models' difference of its frequency (such a mode cannot be
+paired one to one between the models: close modes mix their shapes).  The tables give every peak's dB difference.  The report gives each peak's match, the coverage of the band by the
+tolerance windows of the significant lines and the chance that every peak of a random set
+would be explained (coverage to the power of the number of peaks).
 """
 
 from __future__ import annotations
@@ -31,14 +53,12 @@ from models.description import Gearbox, with_value
 
 from .base import CaseResult, Check
 
-TITLE = "V3 Hill basis frequencies and sidebands vs FFT peaks at the operating speed"
+TITLE = "V3 Predicted lines per sensor (AMM Floquet) vs the Exudyn beam model's spectra"
 
+FORCED_DB, FREE_DB, SENSITIVE_DB, FREE_MEDIAN_DB = 3.0, 10.0, 20.0, 6.0
+ESTIMATOR_BINS = 0.1
 
-@dataclass(frozen=True)
-class Line:
-    f: float  # Hz
-    label: str
-    kind: str  # "forced", "basis" or "sideband"
+_SIM_CACHE: dict = {}
 
 
 def linear_variant(gb: Gearbox) -> Gearbox:
@@ -50,189 +70,273 @@ def linear_variant(gb: Gearbox) -> Gearbox:
     return gb
 
 
-def predicted_lines(hill_result, f0: float, fmax: float, energy_min: float = 1e-8):
-    """Forced lines k f0 and free lines |f_b + j f0| with harmonic energy >= energy_min."""
-    lines = [Line(k * f0, f"{k} f0", "forced") for k in range(1, int(fmax / f0) + 1)]
-    ex = np.asarray(hill_result.exponents)
-    E = np.asarray(hill_result.harmonic_energies)
-    H = (E.shape[0] - 1) // 2
-    for i in np.flatnonzero(ex.imag > 0):
-        fb = ex[i].imag / (2 * np.pi)
-        for j in range(-H, H + 1):
-            f = abs(fb + j * f0)
-            if f > fmax or (j and E[j + H, i] < energy_min):
-                continue
-            lines.append(Line(f, f"{fb:.1f} Hz" if j == 0 else f"{fb:.1f} Hz {j:+d} f0",
-                              "basis" if j == 0 else "sideband"))
-    return sorted(lines, key=lambda ln: ln.f)
+def v3_sensors(gb: Gearbox) -> list[str]:
+    """Stage 1 mesh deflection, housing acceleration Z at the bearing nearest to stage 1's
+    driven gear, stage 1 driver's angular velocity."""
+    from ..spectrum import default_sensors
+
+    return default_sensors(gb) + [f"{gb.meshes[0].driver}.angular_velocity"]
 
 
-def match_peaks(peaks_hz, lines, tol_hz: float):
-    """Nearest predicted line of each peak; returns a list of (peak, line or None, dev)."""
-    fl = np.array([ln.f for ln in lines])
-    out = []
-    for p in peaks_hz:
-        k = int(np.argmin(np.abs(fl - p)))
-        dev = float(p - fl[k])
-        out.append((float(p), lines[k] if abs(dev) <= tol_hz else None, dev))
+@dataclass(frozen=True)
+class Match:
+    peak_hz: float
+    peak_amplitude: float
+    line: object  # validation.spectrum.Line or None
+    expected: float  # expected FFT amplitude of the line (0 if none)
+    deviation_hz: float
+    tolerance_hz: float
+    db: float
+    band_db: float = np.inf  # amplitude band of the matched line
+
+
+def _simulate(lin: Gearbox, duration: float, elements: int, fs: float):
+    from models.exudyn_build import simulate_exudyn
+    from models.mesh_stiffness import ConstantStiffness, SinusoidalStiffness
+    from models.derived import mesh_stiffness_model
+
+    key = (repr(lin), duration, elements, fs)
+    hit = _SIM_CACHE.get(key)
+    if hit is not None:
+        return hit
+    smooth = all(isinstance(mesh_stiffness_model(lin, i),
+                            ConstantStiffness | SinusoidalStiffness)
+                 for i in range(len(lin.meshes)))
+    out = simulate_exudyn(lin, model="beam", duration=duration, sample_rate_hz=fs,
+                          mesh_function="symbolic" if smooth else "python",
+                          elements_per_shaft=elements, static_start=True)
+    _SIM_CACHE.clear()
+    _SIM_CACHE[key] = out
     return out
 
 
-def coverage(lines, tol_hz: float, fmin: float, fmax: float) -> float:
-    """Fraction of [fmin, fmax] within tol_hz of a line."""
+def model_frequencies(lin: Gearbox, elements: int):
+    """Undamped natural frequencies (mean mesh stiffness, ascending) of the AMM and of the
+    beam model: (f_amm, f_beam)."""
+    from models.exudyn_build import exudyn_natural_frequencies
+
+    from ..amm import build_amm
+
+    fix = lin.motor.drive == "speed"
+    fa = build_amm(lin, 3, fix_motor=fix).natural_frequencies().frequencies_hz
+    fb = exudyn_natural_frequencies(lin, model="beam", fix_motor=fix,
+                                    elements_per_shaft=elements)["frequencies_hz"]
+    m = min(fa.size, fb.size)
+    return np.asarray(fa[:m]), np.asarray(fb[:m])
+
+
+def match_peaks(pf, pa, lines, t, df, h, fa, fb, threshold=0.0):
+    """Match each peak to the predicted line that explains it (see the module doc).
+
+    Free lines of basis mode k: tolerance 0.1 bin + integrator period error + the two
+    models' difference ``|fb_k - fa_k|`` of the k-th natural frequency.  Forced lines: 0.1
+    bin; their amplitude is not checked when they lie near a resonance (within the model
+    difference plus 1 % of a natural frequency of either model), where it is sensitive to
+    the resonance's position.
+    """
+    w = np.hanning(t.size)
+    out = []
+    exp = np.array([ln.amplitude * np.sum(w * np.exp(-ln.decay_rate * t)) / w.sum()
+                    for ln in lines])
+    fl = np.array([ln.frequency_hz for ln in lines])
+    free = np.array([ln.kind in ("basis", "sideband") for ln in lines])
+    shift = np.abs(fb - fa)
+    mode_shift = np.array([shift[ln.mode - 1] if ln.mode and ln.mode <= shift.size else
+                           np.inf for ln in lines])
+    # a line with a neighbour within 4 bins (Hann main lobes +-2 bins overlap) of at least
+    # a tenth of its own expected amplitude (or visible, for a line itself below the
+    # detection threshold): the peak's frequency and amplitude are biased by the leakage
+    crowded = np.array([bool(np.any((np.abs(fl - f) < 4 * df) & (np.arange(fl.size) != i)
+                                    & (exp >= min(0.1 * exp[i], threshold))))
+                        for i, f in enumerate(fl)])
+    est = np.where(crowded, 0.5, ESTIMATOR_BINS) * df
+    tol = est + np.where(free, fl * (2 * np.pi * fl * h) ** 2 / 12 + mode_shift, 0.0)
+    near = np.zeros(fl.size, bool)
+    for fk, sk in zip(np.concatenate([fa, fb]), np.concatenate([shift, shift]), strict=True):
+        near |= np.abs(fl - fk) <= sk + 0.01 * fk
+    # a mode whose neighbour is closer than the models' difference of its frequency cannot
+    # be paired one to one between the models (close modes mix): frequency only
+    gap = np.minimum(np.abs(np.diff(fa, prepend=-np.inf)), np.abs(np.diff(fa, append=np.inf)))
+    paired = np.array([bool(ln.mode and ln.mode <= gap.size and
+                            gap[ln.mode - 1] > shift[ln.mode - 1]) for ln in lines])
+    band = np.where(free, np.where(paired & ~crowded, FREE_DB, SENSITIVE_DB),
+                    np.where(near | crowded, SENSITIVE_DB, FORCED_DB))
+    for f, a in zip(pf, pa, strict=True):
+        dev = f - fl
+        db = 20 * np.log10(np.maximum(a, 1e-300) / np.maximum(exp, 1e-300))
+        ok = (np.abs(dev) <= tol) & (np.abs(db) <= SENSITIVE_DB)
+        if ok.any():
+            k = int(np.flatnonzero(ok)[np.argmax(exp[ok])])
+            out.append(Match(float(f), float(a), lines[k], float(exp[k]), float(dev[k]),
+                             float(tol[k]), float(db[k]), float(band[k])))
+        else:
+            k = int(np.argmin(np.abs(dev) / tol - np.log10(np.maximum(exp, 1e-300))))
+            out.append(Match(float(f), float(a), None, float(exp[k]), float(dev[k]),
+                             float(tol[k]), float(db[k]), float(band[k])))
+    return out, exp, tol
+
+
+def coverage(lines, exp, tol, threshold, fmin, fmax) -> float:
+    """Fraction of [fmin, fmax] within the tolerance of a line that could be seen (expected
+    amplitude above ``threshold``)."""
     grid = np.linspace(fmin, fmax, 200001)
-    fl = np.sort([ln.f for ln in lines])
-    k = np.clip(np.searchsorted(fl, grid), 1, len(fl) - 1)
-    d = np.minimum(np.abs(grid - fl[k - 1]), np.abs(grid - fl[k]))
-    return float(np.mean(d <= tol_hz))
-
-
-def _signals(gb, amm, res):
-    gear2 = gb.meshes[0].driven
-    ty, tz = amm.gear_translation_rows(gear2)
-    shaft2 = gb.gear(gear2).shaft
-    bi = min((i for i, b in enumerate(gb.bearings) if b.shaft == shaft2),
-             key=lambda i: abs(gb.bearings[i].position - gb.gear(gear2).position))
-    kr, cr = amm.bearing_force_rows(bi)
-    g1 = gb.meshes[0].driver
-    return {
-        f"{g1} angular velocity (rad/s)": res.v[:, amm.index(f"theta.{g1}")],
-        f"{gear2} translation Z (m)": res.x @ tz,
-        f"bearing {gb.bearings[bi].name or bi} force Z (N)": res.x @ kr[1] + res.v @ cr[1],
-    }
+    hit = np.zeros(grid.size, bool)
+    for ln, e, tl in zip(lines, exp, tol, strict=True):
+        if e >= threshold:
+            hit |= np.abs(grid - ln.frequency_hz) <= tl
+    return float(hit.mean())
 
 
 def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
-        prediction_gearbox: Gearbox | None = None, harmonics: int | None = None,
-        energy_min: float = 1e-16, rel_height: float = 1e-5) -> CaseResult:
-    """Run V3.  ``prediction_gearbox`` (default ``gb``) is the description the Hill
-    prediction is computed from: a deliberately different one makes the check fail."""
-    from floquet import hill
+        prediction_gearbox: Gearbox | None = None, elements_per_shaft: int = 8,
+        rel_height: float = 1e-3) -> CaseResult:
+    """Run V3.  ``prediction_gearbox`` (default ``gb``) is the description the prediction
+    is computed from: a deliberately different one makes the check fail."""
+    from models.exudyn_sensors import exudyn_signals
 
-    from ..amm import build_amm
-    from ..simulate import simulate
     from ..spectra import amplitude_spectrum, find_peaks
+    from ..spectrum import predict_spectrum
 
     t0 = time.perf_counter()
     step = progress or (lambda msg: None)
     lin = linear_variant(gb)
-    fs = 20000.0
-    duration = 0.4 if quick else 1.0
-    H = harmonics or 16
-    amm = build_amm(lin, 3, fix_motor=lin.motor.drive == "speed")
-    step(f"V3: simulating {duration:g} s from rest at {gb.operating.speed_rpm:g} rpm (AMM)")
-    res = simulate(amm, duration, dt_out=1.0 / fs, initial="rest")
     pred_gb = linear_variant(prediction_gearbox) if prediction_gearbox is not None else lin
-    pred = build_amm(pred_gb, 3, fix_motor=pred_gb.motor.drive == "speed")
-    step(f"V3: Hill eigenvalues (H={H})")
-    hr = hill(pred.to_periodic_system(), harmonics=H)
-    f0 = pred.fundamental_hz
-    fmax = 4000.0
-    lines = predicted_lines(hr, f0, fmax, energy_min)
-    tol = 1.0 / duration
-    checks, tables, specs, matched_all = [], [], {}, {}
-    for name, x in _signals(lin, amm, res).items():
+    fs = 20000.0
+    duration = 0.15 if quick else 0.4
+    fmax = 3000.0 if quick else 4000.0
+    names = v3_sensors(lin)
+    step(f"V3: Floquet prediction (AMM, transient from the static deflection, {fmax:g} Hz)")
+    pred = predict_spectrum(pred_gb, names, excitation="transient", initial="static",
+                            fmax_hz=fmax, min_relative=1e-7)
+    step(f"V3: Exudyn beam model, {elements_per_shaft} elements per shaft, {duration:g} s "
+         f"at {fs:g} Hz")
+    sim = _simulate(lin, duration, elements_per_shaft, fs)
+    sig = exudyn_signals(sim, names)
+    t = np.asarray(sim["t"]) - float(sim["t"][0])
+    h = 0.25 / fs  # simulate_exudyn's default step
+    fa, fb = model_frequencies(lin, elements_per_shaft)
+    # modes up to twice the band (paired by order; far above, the pairing means nothing)
+    fa, fb = fa[fa < 2 * fmax], fb[fa < 2 * fmax]
+    inband = fa < fmax
+    model_rel = float(np.max(np.abs(fb[inband] / fa[inband] - 1)))
+    checks, tables, specs, matched = [], [], {}, {}
+    all_matches = []
+    cov_all = []
+    for nm in names:
+        x = sig[nm]
         s = amplitude_spectrum(x, fs)
-        specs[name] = s
-        pf, pa = find_peaks(s, rel_height=rel_height, prominence_db=10.0, fmin=20.0, fmax=fmax)
-        m = match_peaks(pf, lines, tol)
-        matched_all[name] = (m, pa)
-        n_bad = sum(ln is None for _, ln, _ in m)
+        specs[nm] = s
+        pf, pa = find_peaks(s, rel_height=rel_height, prominence_db=10.0, fmin=20.0,
+                            fmax=fmax)
+        lines = list(pred.sensors[nm].lines)
+        thr = rel_height * (pa.max() if pa.size else 0.0) * 10 ** (-FREE_DB / 20)
+        m, exp, tol = match_peaks(pf, pa, lines, t, s.resolution_hz, h, fa, fb, thr)
+        matched[nm] = (m, lines, exp)
+        all_matches += m
+        bad = [x for x in m if x.line is None]
+        cov = coverage(lines, exp, tol, thr, 20.0, fmax)
+        cov_all.append(cov)
         checks.append(Check(
-            f"peaks_explained[{name.split(' (')[0]}]", bool(hr.success and m and n_bad == 0),
-            f"every significant FFT peak (> {rel_height:g} of max, 10 dB prominence, "
-            f"20-{fmax:g} Hz) within the resolution {tol:.2f} Hz of a predicted line",
-            {"peaks": len(m), "unexplained": n_bad,
-             "unexplained_hz": [round(p, 2) for p, ln, _ in m if ln is None],
-             "max_abs_deviation_hz": max((abs(d) for _, ln, d in m if ln is not None),
-                                         default=float("nan"))}))
-        tables.append((f"Peaks of {name}", ["peak (Hz)", "amplitude", "match",
-                                             "kind", "deviation (Hz)"],
-                       [[f"{p:.2f}", f"{a:.3g}", ln.label if ln else "UNEXPLAINED",
-                         ln.kind if ln else "", f"{d:+.2f}" if ln else ""]
-                        for (p, ln, d), a in zip(m, pa, strict=True)]))
-    devs = [abs(d) for m, _ in matched_all.values() for _, ln, d in m if ln is not None]
-    med = float(np.median(devs)) if devs else float("inf")
+            f"peaks_explained[{nm}]", bool(pred.success and m and not bad),
+            f"every significant peak (> {rel_height:g} of max, 10 dB prominence, 20-{fmax:g} "
+            f"Hz) explained by a predicted line of comparable strength (within "
+            f"{SENSITIVE_DB:g} dB) at its frequency: forced lines within {ESTIMATOR_BINS:g} "
+            "bin (0.5 with a neighbour within 4 bins), free lines within that plus the "
+            "integrator's period error plus the models' difference of that mode's frequency "
+            f"(up to {model_rel:.2%})",
+            {"peaks": len(m), "unexplained": len(bad),
+             "unexplained_hz": [round(x.peak_hz, 2) for x in bad],
+             "max_abs_deviation_over_tolerance": max(
+                 (abs(x.deviation_hz) / x.tolerance_hz for x in m if x.line), default=np.nan),
+             "max_abs_db": max((abs(x.db) for x in m if x.line), default=np.nan),
+             "coverage": cov, "chance_all_explained": cov ** len(m) if m else np.nan}))
+        tables.append((f"Peaks of {nm} ({pred.sensors[nm].unit})",
+                       ["peak (Hz)", "amplitude", "predicted", "origin", "kind",
+                        "dev (Hz)", "tol (Hz)", "dB"],
+                       [[f"{x.peak_hz:.2f}", f"{x.peak_amplitude:.3g}", f"{x.expected:.3g}",
+                         x.line.origin if x.line else "UNEXPLAINED",
+                         x.line.kind if x.line else "", f"{x.deviation_hz:+.2f}",
+                         f"{x.tolerance_hz:.2f}", f"{x.db:+.1f}"] for x in m]))
+    forced = [x for x in all_matches if x.line is not None and x.line.kind in
+              ("mesh", "forced") and x.band_db == FORCED_DB]
+    bad_f = [x for x in forced if abs(x.db) > FORCED_DB]
     checks.append(Check(
-        "match_quality", med <= 0.1 * tol,
-        "median |peak - matched line| <= 0.1 x resolution (chance matches would spread "
-        "uniformly over +- resolution, median 0.5 x)",
-        {"median_abs_deviation_hz": med, "resolution_hz": tol, "matched_peaks": len(devs)}))
-    cov = coverage(lines, tol, 20.0, fmax)
-    basis_hit = {ln.f for name, (m, _) in matched_all.items() for _, ln, _ in m
-                 if ln is not None and ln.kind == "basis"}
+        "forced_line_amplitudes", bool(forced and not bad_f),
+        f"every matched forced line away from resonances and neighbours within {FORCED_DB:g} "
+        "dB of its prediction (all sensors)",
+        {"lines": len(forced), "outside": [f"{x.peak_hz:.1f} Hz {x.db:+.1f} dB"
+                                           for x in bad_f],
+         "max_abs_db": max((abs(x.db) for x in forced), default=np.nan)}))
+    free_m = [x for x in all_matches if x.line is not None and x.line.kind in
+              ("basis", "sideband") and x.band_db == FREE_DB]
+    med = float(np.median([abs(x.db) for x in free_m])) if free_m else np.nan
     checks.append(Check(
-        "prediction_is_selective", cov < 0.5 and hr.success,
-        "predicted lines +- resolution cover < 50 % of 20-4000 Hz (a random peak is more "
-        "likely unexplained than explained); Hill basis identified",
-        {"coverage": cov, "lines": len(lines), "hill_message": hr.message,
-         "hill_size": int(hr.hill_size), "basis_frequencies_seen": len(basis_hit)}))
+        "free_line_amplitudes", bool(free_m and med <= FREE_MEDIAN_DB),
+        f"median |dB| of the matched free lines of paired, isolated modes <= "
+        f"{FREE_MEDIAN_DB:g} dB (a factor 2: free-line amplitudes are the small "
+        "difference of the static start and the periodic state, model-sensitive line by "
+        "line; the typical level must be right)",
+        {"lines": len(free_m), "median_abs_db": med,
+         "beyond_10_db": [f"{x.peak_hz:.1f} Hz {x.db:+.1f} dB" for x in free_m
+                          if abs(x.db) > FREE_DB]}))
+    n_free = sum(1 for x in all_matches if x.line is not None and x.line.kind in
+                 ("basis", "sideband"))
+    checks.append(Check(
+        "free_lines_seen", n_free >= 3,
+        "at least 3 peaks explained by free Floquet lines (basis or sideband): the check "
+        "is not only about the forced mesh lines",
+        {"free_line_peaks": n_free, "model_frequency_difference": model_rel,
+         "resolution_hz": 1.0 / duration, "record_s": duration,
+         "beam_elements_per_shaft": elements_per_shaft, "step_s": h,
+         "prediction": pred.message, "reduction": pred.details.get("reduction"),
+         "exudyn_realtime_factor": sim.get("realtime_factor")}))
     figs = ()
     if out is not None:
-        out = Path(out)
-        figs = (_hill_figure(out, hr, f0), _spectra_figure(out, specs, lines, matched_all, fmax,
-                                                           gb.operating.speed_rpm))
-        checks = [Check(c.name, c.passed, c.criterion, c.values,
-                        (figs[1],) if c.name.startswith("peaks") else (figs[0],))
-                  for c in checks]
-    return CaseResult("V3", TITLE, tuple(checks), figs, notes=__doc__.split("\n", 1)[1].strip(),
-                      tables=tuple(tables), wall_time_s=time.perf_counter() - t0)
+        units = {nm: pred.sensors[nm].unit for nm in names}
+        fig = _spectra_figure(Path(out), specs, matched, fmax, gb.operating.speed_rpm,
+                              elements_per_shaft, units)
+        figs = (fig,)
+        checks = [Check(c.name, c.passed, c.criterion, c.values, figs) for c in checks]
+    notes = __doc__.split("\n", 1)[1].strip() + (
+        f"\n\nRecord {duration:g} s (resolution {1 / duration:.2f} Hz) at {fs:g} Hz, beam "
+        f"mesh {elements_per_shaft} elements per shaft, model frequency difference "
+        f"{model_rel:.2%}, band coverage per sensor "
+        + ", ".join(f"{c:.1%}" for c in cov_all) + ".")
+    return CaseResult("V3", TITLE, tuple(checks), figs, notes=notes, tables=tuple(tables),
+                      wall_time_s=time.perf_counter() - t0)
 
 
-def _hill_figure(out: Path, hr, f0) -> str:
-    """Hill eigenvalues in the complex plane, basis and redundant marked (paper Fig. 8)."""
+def _spectra_figure(out: Path, specs, matched, fmax, rpm, elements, units) -> str:
+    """Simulated spectra with the predicted lines at their expected amplitudes."""
     import matplotlib.pyplot as plt
 
     from ..figures import save
 
-    lam = np.asarray(hr.eigenvalues)
-    basis = np.asarray(hr.is_basis)
-    fig, ax = plt.subplots(figsize=(7, 5))
-    ax.plot(lam.real[~basis], lam.imag[~basis] / (2 * np.pi), "o", ms=3, mfc="none",
-            color="C0", label="redundant (sidebands)")
-    ax.plot(lam.real[basis], lam.imag[basis] / (2 * np.pi), "s", ms=4, color="C3",
-            label="basis")
-    ax.set_xlabel(r"Re $\lambda$ (1/s)")
-    ax.set_ylabel(r"Im $\lambda$ / 2$\pi$ (Hz)")
-    ax.set_ylim(-4000, 4000)
-    ax.set_title(f"Hill eigenvalues, H = {hr.harmonics} (size {hr.hill_size}), "
-                 f"f0 = {f0:.1f} Hz", fontsize=9)
-    ax.legend(fontsize=8, loc="upper left", bbox_to_anchor=(1.01, 1.0))
-    ax.grid(alpha=0.3)
-    return save(fig, out / "v3_hill_eigenvalues.png")
-
-
-def _spectra_figure(out: Path, specs, lines, matched, fmax, rpm) -> str:
-    """Spectra with predicted basis and sideband frequencies marked (paper Figs. 9-10)."""
-    import matplotlib.pyplot as plt
-
-    from ..figures import save
-
-    fig, axes = plt.subplots(len(specs), 1, figsize=(9, 2.6 * len(specs)), sharex=True)
-    for ax, (name, s) in zip(np.atleast_1d(axes), specs.items(), strict=True):
+    colors = {"mesh": "C3", "forced": "C2", "basis": "C0", "sideband": "C1"}
+    fig, axes = plt.subplots(len(specs), 1, figsize=(9, 2.8 * len(specs)), squeeze=False)
+    for ax, (nm, s) in zip(axes[:, 0], specs.items(), strict=True):
         sel = s.f <= fmax
-        ax.semilogy(s.f[sel], np.maximum(s.amplitude[sel], 1e-30), "k-", lw=0.6)
+        ax.semilogy(s.f[sel], np.maximum(s.amplitude[sel], 1e-300), "k-", lw=0.5,
+                    label=f"Exudyn beam ({elements} el./shaft), Hann")
         top = s.amplitude[sel].max()
-        lo = top * 1e-6
-        ax.set_ylim(lo / 30, top * 3)
-        fb = [ln.f for ln in lines if ln.kind == "basis"]
-        fsb = [ln.f for ln in lines if ln.kind == "sideband"]
-        ffo = [ln.f for ln in lines if ln.kind == "forced"]
-        ax.plot(fb, np.full(len(fb), lo / 3), "s", color="C3", ms=4, label="Hill basis")
-        ax.plot(fsb, np.full(len(fsb), lo / 10), "o", color="C0", ms=3, mfc="none",
-                label="Hill sidebands")
-        ax.plot(ffo, np.full(len(ffo), lo / 20), "|", color="C2", ms=8,
-                label="k f0 (forced)")
-        m, pa = matched[name]
-        ok = [(p, a) for (p, ln, _), a in zip(m, pa, strict=True) if ln is not None]
-        bad = [(p, a) for (p, ln, _), a in zip(m, pa, strict=True) if ln is None]
-        if ok:
-            ax.plot(*zip(*ok, strict=True), "v", color="C1", ms=4, label="peak, explained")
+        m, lines, exp = matched[nm]
+        seen = set()
+        for ln, e in zip(lines, exp, strict=True):
+            if e < top * 1e-5 or ln.frequency_hz > fmax:
+                continue
+            lab = f"predicted {ln.kind}" if ln.kind not in seen else None
+            seen.add(ln.kind)
+            ax.vlines(ln.frequency_hz, top * 1e-6, e, color=colors[ln.kind], lw=0.8,
+                      label=lab)
+        bad = [(x.peak_hz, x.peak_amplitude) for x in m if x.line is None]
         if bad:
-            ax.plot(*zip(*bad, strict=True), "x", color="m", ms=7, label="peak, UNEXPLAINED")
-        ax.set_ylabel(name, fontsize=8)
-    np.atleast_1d(axes)[0].legend(fontsize=7, ncol=3, loc="upper right")
-    np.atleast_1d(axes)[-1].set_xlabel("frequency (Hz)")
-    fig.suptitle(f"Amplitude spectra at {rpm:g} rpm (AMM, from rest) and Hill prediction",
-                 fontsize=9)
+            ax.plot(*zip(*bad, strict=True), "x", color="m", ms=8, label="peak UNEXPLAINED")
+        ax.set_ylim(top * 1e-6, top * 3)
+        ax.set_xlim(0, fmax)
+        ax.set_ylabel(f"{nm}\n({units[nm]})", fontsize=7)
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=6, loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    axes[-1, 0].set_xlabel("frequency (Hz)")
+    fig.suptitle(f"V3 at {rpm:g} rpm: predicted lines at their expected FFT amplitude (AMM "
+                 "Floquet) over the Exudyn beam model's spectra", fontsize=9)
     return save(fig, out / "v3_spectra.png")

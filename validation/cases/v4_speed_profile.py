@@ -1,22 +1,28 @@
-"""V4: a motor speed profile (ramp, then steady): basis frequencies stay, sidebands move.
+"""V4: a motor speed ramp, frame by frame against the Floquet prediction at the frame's speed.
 
 The linear variant of V3 (no backlash, no mesh damping) runs from rest under a motor speed
-ramp from 60 % of the operating speed to the operating speed, then steady.  The mesh
-phase follows the integral of the speed, so the parametric excitation lines k f0(t) —
-among them the two mesh frequencies — sweep with the speed while the structure's
-resonances do not.  Checks:
+ramp from 60 % of the operating speed to the operating speed, then steady (AMM
+integration, 23-DOF basis, the mesh phase following the integral of the speed).  The Floquet prediction
+(:func:`validation.spectrum.predict_spectrum`, transient from rest) is computed at a few
+speeds over the ramp and interpolated linearly in speed to each spectrogram frame's speed;
+the interpolation error is bounded by the change between neighbouring computed speeds
+(reported).  Checks, every frame:
 
-* the spectrogram maximum of each mesh's deflection within +-8 % of its predicted track
-  lies on the track
-  (teeth x shaft speed at the frame's centre) within the frame's resolution plus the
-  track's drift across the frame;
-* the lowest basis frequency (the largest free-response peak) stays at the Floquet value
-  computed at the frame's speed, within the frame resolution, in every frame;
-* Floquet basis frequencies themselves barely move over the speed range (Campbell
-  diagram, Hill with the matrix reused across speeds), while their sidebands
-  f_b + j f0 move with j times the fundamental;
-* the stability map (maximum growth rate over speed and mesh-stiffness variation) is
-  computed and shown; the testbed's operating point must be stable.
+* mesh tracks: the spectrogram ridge of each mesh's deflection within +-8 % of the
+  predicted mesh line (the Floquet forced line ``h_i f0`` at the frame's speed) lies on it
+  within half the frame resolution plus the track's drift across the frame;
+* Floquet tracks: the three strongest predicted free lines of gear 1's angular velocity at
+  the frame (basis lines and sidebands ``|f_k + j f0|``, each weighted by its decay since
+  the start) that stand out of the leakage of all other predicted lines (free or forced;
+  Hann kernel, at least 3 x their summed leakage at its frequency) are ridges of its
+  spectrogram within half the frame resolution plus the
+  line's drift across the frame (``|j| df0/dt`` times half the window) plus the
+  interpolation bound;
+* the Campbell diagram (Hill, matrix reused over speeds) and the stability map
+  (maximum growth rate over speed and mesh-stiffness variation); the testbed's operating
+  point must be stable.
+
+A prediction made for another speed profile fails the mesh and Floquet track checks.
 """
 
 from __future__ import annotations
@@ -27,18 +33,60 @@ from pathlib import Path
 
 import numpy as np
 
-from models.description import Gearbox, SpeedProfile
+from models.description import Gearbox, SpeedProfile, with_value
 
 from .base import CaseResult, Check, check_max
 
-TITLE = "V4 Speed profile: basis frequencies stay, sidebands follow the speed"
+TITLE = "V4 Speed ramp: every frame against the Floquet prediction at its speed"
+
+#: Ritz basis of the simulated and predicted AMM: the 23-DOF one (its highest mode 7.5 kHz
+#: against 45 kHz for the default enriched basis, whose stiff integration under a speed
+#: profile would dominate the suite's time); simulation and prediction use the same model,
+#: which is what this case compares.
+BASIS = "modes"
+
+#: (ramp, steady) durations (s), quick and full.
+DURATIONS = {True: (0.6, 0.3), False: (1.2, 0.4)}
+
+
+def ramp_profile(rpm1: float, quick: bool, start_fraction: float = 0.6) -> SpeedProfile:
+    """The V4 ramp: ``start_fraction`` of ``rpm1`` to ``rpm1``, then steady."""
+    t_ramp, t_steady = DURATIONS[quick]
+    return SpeedProfile((0.0, t_ramp, t_ramp + t_steady),
+                        (start_fraction * rpm1, rpm1, rpm1))
+
+
+def _predictions(lin: Gearbox, rpms, fmax: float, sensor: str):
+    """Free lines of ``sensor`` at each speed: {(mode, harmonic): (f (ns,), a (ns,),
+    decay (ns,))} and the forced mesh harmonics per mesh."""
+    from ..spectrum import predict_spectrum
+
+    tracks: dict = {}
+    forced: dict = {}
+    res = None
+    for i, r in enumerate(rpms):
+        res = predict_spectrum(with_value(lin, "operating.speed_rpm", float(r)), [sensor],
+                               excitation="transient", initial="rest", fmax_hz=fmax,
+                               min_relative=0.0, basis=BASIS, cutoff_hz=None)
+        for ln in res.sensors[sensor].lines:
+            if ln.kind not in ("basis", "sideband"):
+                d = forced.setdefault(ln.harmonic, np.zeros(len(rpms)))
+                d[i] = ln.amplitude
+                continue
+            d = tracks.setdefault((ln.mode, ln.harmonic), np.full((3, len(rpms)), np.nan))
+            d[:, i] = (ln.frequency_hz, ln.amplitude, ln.decay_rate)
+    full = {k: v for k, v in tracks.items() if np.all(np.isfinite(v))}
+    return full, forced, res
 
 
 def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
-        prediction_gearbox: Gearbox | None = None, sweeps: bool = True) -> CaseResult:
-    """Run V4.  ``prediction_gearbox`` (default ``gb``) gives the predicted tracks (a
-    deliberately wrong one makes the track checks fail); ``sweeps=False`` skips the
-    Campbell diagram and the stability map."""
+        prediction_gearbox: Gearbox | None = None,
+        prediction_profile: SpeedProfile | None = None, sweeps: bool = True) -> CaseResult:
+    """Run V4.  ``prediction_gearbox`` / ``prediction_profile`` (default: the simulated
+    ones) give the predicted tracks: a wrong one makes the track checks fail;
+    ``sweeps=False`` skips the Campbell diagram and the stability map."""
+    from models.sensors import amm_outputs
+
     from ..amm import build_amm
     from ..simulate import simulate
     from ..spectra import spectrogram
@@ -48,68 +96,117 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     step = progress or (lambda msg: None)
     lin = linear_variant(gb)
     rpm1 = gb.operating.speed_rpm
-    rpm0 = 0.6 * rpm1
-    t_ramp, t_steady = (0.6, 0.3) if quick else (1.5, 0.5)
-    prof = SpeedProfile((0.0, t_ramp, t_ramp + t_steady), (rpm0, rpm1, rpm1))
-    lin = replace(lin, operating=replace(lin.operating, profile=prof))
-    amm = build_amm(lin, 3, fix_motor=lin.motor.drive == "speed")
+    prof = ramp_profile(rpm1, quick)
+    rpm0 = prof.speeds_rpm[0]
+    t_end = prof.times_s[-1]
+    lin_p = replace(lin, operating=replace(lin.operating, profile=prof))
+    amm = build_amm(lin_p, 3, BASIS, fix_motor=lin.motor.drive == "speed")
     fs = 20000.0
-    step(f"V4: simulating the speed profile {rpm0:g} -> {rpm1:g} rpm ({t_ramp + t_steady:g} s)")
-    res = simulate(amm, t_ramp + t_steady, dt_out=1.0 / fs, profile=prof, initial="rest")
+    step(f"V4: simulating the speed profile {rpm0:g} -> {rpm1:g} rpm ({t_end:g} s)")
+    res = simulate(amm, t_end, dt_out=1.0 / fs, profile=prof, initial="rest")
     g1 = lin.meshes[0].driver
+    sensor = f"{g1}.angular_velocity"
     sig = res.v[:, amm.index(f"theta.{g1}")]
     window = 0.05 if quick else 0.1
     tf, ff, Z = spectrogram(sig, fs, window)
     tf = tf + res.t[0]
     df = ff[1] - ff[0]
-    speed = prof.speed_rpm(tf)
-    pred_amm = amm if prediction_gearbox is None else build_amm(prediction_gearbox, 3)
-    orders = pred_amm.mesh_orders  # mesh frequency / motor rotation frequency
-    rate = (rpm1 - rpm0) / 60.0 / t_ramp  # motor Hz per s during the ramp
+    pgb = linear_variant(prediction_gearbox) if prediction_gearbox is not None else lin
+    pprof = prediction_profile if prediction_profile is not None else prof
+    speed = pprof.speed_rpm(tf)
+    pred_amm = build_amm(pgb, 3, BASIS, fix_motor=pgb.motor.drive == "speed")
+    f0_per_rpm = pred_amm.fundamental_hz / pred_amm.speed_rpm
+    ns = 3 if quick else 5
+    lo, hi = min(pprof.speeds_rpm), max(pprof.speeds_rpm)
+    rpms = np.linspace(lo, hi, ns)
+    fmax = 1500.0
+    step(f"V4: Floquet predictions at {ns} speeds {lo:g}..{hi:g} rpm")
+    tracks, forced, last = _predictions(pgb, rpms, fmax, sensor)
+    mesh_h = np.asarray(pred_amm.harmonics)
+    dspeed = np.gradient(pprof.speed_rpm(tf), tf)  # rpm/s at the frames
     checks, figs = [], []
-    track_err = {}
+    # mesh tracks: the Floquet forced line h_i f0 at the frame's speed
     for i, name in enumerate(amm.mesh_names):
-        pred = orders[i] * speed / 60.0
-        drift = orders[i] * rate * window / 2
-        errs = []
-        # each mesh's track is read off its own deflection, where its line dominates
+        pred = mesh_h[i] * f0_per_rpm * speed
+        drift = np.abs(mesh_h[i] * f0_per_rpm * dspeed) * window / 2
         _, _, Zm = spectrogram(res.u_mesh[:, i], fs, window)
-        for k in range(tf.size):
-            in_ramp = tf[k] - window / 2 < t_ramp
-            f_pk = _ridge(ff, Zm[:, k], np.abs(ff - pred[k]) <= 0.08 * pred[k])
-            errs.append(abs(f_pk - pred[k]) / (df + drift * in_ramp))
-        track_err[name] = np.array(errs)
-        checks.append(check_max(f"mesh_track[{name}]", errs, 0.5,
+        errs = [abs(_ridge(ff, Zm[:, k], np.abs(ff - pred[k]) <= 0.08 * pred[k]) - pred[k])
+                / (df / 2 + drift[k]) for k in range(tf.size)]
+        checks.append(check_max(f"mesh_track[{name}]", errs, 1.0,
                                 "|ridge of the mesh deflection's spectrogram (+-8 % band) - "
-                                "teeth x shaft speed| / (frame resolution + drift within the "
-                                "frame), every frame",
+                                "Floquet mesh line at the frame's speed| / (half the frame "
+                                "resolution + drift within the frame), every frame",
                                 {"frames": int(tf.size), "resolution_hz": float(df)}))
-
-    H = 12
-    f_ref = amm.natural_frequencies().frequencies_hz[:12]
-    system = amm.to_periodic_system()
-    f0_per_rpm = amm.fundamental_hz / rpm1
-    # free-response peak at the lowest basis frequency, frame by frame
-    f_low = f_ref[0]
-    errs = []
+    # Floquet free tracks at the frame's speed
+    keys = list(tracks)
+    F = np.array([np.interp(speed, rpms, tracks[k][0]) for k in keys])  # (nl, nf)
+    A = np.array([np.interp(speed, rpms, tracks[k][1]) for k in keys])
+    S = np.array([np.interp(speed, rpms, tracks[k][2]) for k in keys])
+    # interpolation bound: largest second difference of the frequency over the speeds
+    interp = np.array([np.max(np.abs(np.diff(tracks[k][0], 2)), initial=0.0) for k in keys])
+    vis = A * np.exp(-S * tf[None, :])
+    fj = np.array(sorted(forced), dtype=float)
+    FF = fj[:, None] * f0_per_rpm * speed[None, :]  # forced lines at the frames
+    AF = np.array([np.interp(speed, rpms, forced[int(j)]) for j in fj]).reshape(fj.size, -1)
+    errs, used, worst = [], [], []
     for k in range(tf.size):
-        f_pk = _ridge(ff, Z[:, k], np.abs(ff - f_low) <= max(3 * df, 0.3 * f_low))
-        errs.append(abs(f_pk - f_low) / df)
-    checks.append(check_max("basis_peak_stays", errs, 1.0,
-                            f"|spectrogram peak near {f_low:.1f} Hz - basis frequency| / frame "
-                            "resolution, every frame (ramp and steady)"))
+        inside = (F[:, k] > 2 * df) & (F[:, k] < fmax - 2 * df)
+        # only lines clear of any comparable predicted line (free or forced) by 3 bins:
+        # a ridge is a single line's only when no neighbour's main lobe overlaps
+        allf = np.concatenate([F[:, k], FF[:, k]])
+        alla = np.concatenate([vis[:, k], AF[:, k]])
+        for li in range(len(keys)):
+            d = np.abs(allf - F[li, k]) / df
+            leak = alla * _hann_leakage(d)
+            leak[li] = 0.0
+            inside[li] &= bool(vis[li, k] >= 3 * leak.sum())
+        order = np.argsort(-np.where(inside, vis[:, k], -1.0))[:3]
+        for li in order:
+            if not inside[li]:
+                continue
+            j = keys[li][1]
+            drift = abs(j) * f0_per_rpm * abs(dspeed[k]) * window / 2
+            f_pk = _ridge(ff, Z[:, k], np.abs(ff - F[li, k]) <= 2 * df + drift)
+            errs.append(abs(f_pk - F[li, k]) / (df / 2 + drift + interp[li]))
+            used.append(keys[li])
+            worst.append((errs[-1], float(tf[k]), keys[li], float(F[li, k]), f_pk))
+    checks.append(check_max("floquet_tracks", errs, 1.0,
+                            "|spectrogram ridge - predicted free line (Floquet at the frame's "
+                            "speed)| / (half the frame resolution + drift + interpolation "
+                            "bound), the 3 strongest basis/sideband lines of gear 1's angular "
+                            "velocity in every frame",
+                            {"checked": len(errs), "lines": sorted({f"mode {m} {j:+d} f0"
+                                                                   for m, j in used}),
+                             "speeds_computed": rpms.tolist(),
+                             "worst": [f"t={w[1]:.3f} s mode {w[2][0]} {w[2][1]:+d} f0: "
+                                       f"{w[3]:.1f} Hz predicted, ridge {w[4]:.1f} Hz"
+                                       for w in sorted(worst, reverse=True)[:3]],
+                             "sidebands_checked": int(sum(1 for _, j in used if j != 0))}))
     if out is not None:
-        figs.append(_spectrogram_figure(Path(out), res, tf, ff, Z, prof, orders, f_ref,
-                                        amm.fundamental_hz, rpm1))
+        figs.append(_spectrogram_figure(Path(out), res, tf, ff, Z, prof, speed, mesh_h,
+                                        f0_per_rpm, keys, F, vis, fmax))
     checks = [Check(c.name, c.passed, c.criterion, c.values, tuple(figs)) for c in checks]
     if sweeps:
-        sweep_checks, sweep_figs = _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H,
+        system = amm.to_periodic_system()
+        f_ref = amm.natural_frequencies().frequencies_hz[:12]
+        orders = amm.mesh_orders
+        sweep_checks, sweep_figs = _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, 12,
                                            quick, out, step)
         checks += sweep_checks
         figs += sweep_figs
     return CaseResult("V4", TITLE, tuple(checks), tuple(figs),
                       notes=__doc__.split("\n", 1)[1].strip(),
                       wall_time_s=time.perf_counter() - t0)
+
+
+def _hann_leakage(d):
+    """Envelope of the Hann window's spectral kernel ``d`` bins from a line: 1 inside the
+    main lobe widened by up to a bin of drift during a ramp (|d| < 3), else the sidelobe
+    envelope ``1 / (pi |d| (d^2 - 1))`` (-31.5 dB at the first sidelobe, 18 dB per
+    octave)."""
+    d = np.abs(np.asarray(d, float))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        return np.where(d < 3.0, 1.0, 1.0 / (np.pi * d * (d ** 2 - 1)))
 
 
 def _ridge(f, z, band) -> float:
@@ -121,7 +218,8 @@ def _ridge(f, z, band) -> float:
         y0, y1, y2 = np.log(np.maximum(z[j - 1:j + 2], 1e-300))
         den = y0 - 2 * y1 + y2
         if den < 0:
-            return float(f[j] + 0.5 * (y0 - y2) / den * (f[1] - f[0]))
+            off = float(np.clip(0.5 * (y0 - y2) / den, -0.5, 0.5))
+            return float(f[j] + off * (f[1] - f[0]))
     return float(f[j])
 
 
@@ -171,7 +269,9 @@ def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
     return checks, figs
 
 
-def _spectrogram_figure(out, res, tf, ff, Z, prof, orders, f_ref, f0_ref, rpm_ref) -> str:
+def _spectrogram_figure(out, res, tf, ff, Z, prof, speed, mesh_h, f0_per_rpm, keys, F, vis,
+                        fmax) -> str:
+    """Spectrogram with the Floquet tracks at each frame's speed (marker size: level)."""
     import matplotlib.pyplot as plt
 
     from ..figures import save
@@ -180,28 +280,29 @@ def _spectrogram_figure(out, res, tf, ff, Z, prof, orders, f_ref, f0_ref, rpm_re
                                  gridspec_kw={"height_ratios": [1, 3]})
     a0.plot(res.t, res.motor_speed_rpm, "k-")
     a0.set_ylabel("motor speed (rpm)")
-    fmax = 2000.0
     sel = ff <= fmax
     pc = a1.pcolormesh(tf, ff[sel], 20 * np.log10(np.maximum(Z[sel], 1e-12)), shading="auto",
                        cmap="viridis")
     fig.colorbar(pc, ax=(a0, a1), label="amplitude (dB re 1 rad/s)", pad=0.01)
-    tt = np.linspace(res.t[0], res.t[-1], 200)
-    sp = prof.speed_rpm(tt) / 60.0
-    for i, o in enumerate(orders):
-        a1.plot(tt, o * sp, "w--", lw=1, label="mesh frequencies" if i == 0 else None)
-    f0 = f0_ref * prof.speed_rpm(tt) / rpm_ref
-    for j in (-5, -3, 3, 5):
-        a1.plot(tt, np.abs(f_ref[0] + j * f0), ":", color="orange", lw=0.9,
-                label="sidebands |f_b1 + j f0|, j = ±3, ±5" if j == -5 else None)
-    for f in f_ref[f_ref < fmax]:
-        a1.axhline(f, color="r", lw=0.5, alpha=0.7)
-    a1.plot([], [], "r-", lw=0.5, label="basis frequencies")
+    for i, h in enumerate(mesh_h):
+        a1.plot(tf, h * f0_per_rpm * speed, "w--", lw=1,
+                label="Floquet mesh lines" if i == 0 else None)
+    top = vis.max() if vis.size else 1.0
+    for li, (m, j) in enumerate(keys):
+        lev = vis[li] / top
+        show = lev > 1e-3
+        if show.any():
+            a1.scatter(tf[show], F[li, show], s=2 + 20 * (1 + np.log10(lev[show]) / 3),
+                       color="C1" if j else "r", marker="o", linewidths=0,
+                       label=None)
+    a1.scatter([], [], s=8, color="r", label="Floquet basis lines (size: predicted level)")
+    a1.scatter([], [], s=8, color="C1", label="Floquet sidebands |f_k + j f0|")
     a1.set_ylim(0, fmax)
     a1.set_ylabel("frequency (Hz)")
     a1.set_xlabel("time (s)")
-    a1.legend(fontsize=7, loc="upper left")
-    fig.suptitle("Gear 1 angular velocity under a speed ramp: spectrogram and predicted tracks",
-                 fontsize=9)
+    a1.legend(fontsize=7, loc="upper right")
+    fig.suptitle("Gear 1 angular velocity under a speed ramp: spectrogram and the Floquet "
+                 "prediction at each frame's speed", fontsize=9)
     return save(fig, out / "v4_spectrogram.png")
 
 
