@@ -39,6 +39,7 @@ def test_bvp_and_harmonic_balance_agree():
         assert np.abs(a.coefficient(j) - b.coefficient(j)).max() < 1e-10 * big
 
 
+@pytest.mark.slow
 def test_steady_state_matches_long_integration():
     """1e-6 relative per harmonic (harmonics above 1e-4 of the largest) against DOP853
     from rest until every transient decayed below 1e-9 of its start."""

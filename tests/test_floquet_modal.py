@@ -127,6 +127,7 @@ def test_rigid_body_mode_is_split_off():
     assert np.abs(rec - ref).max() < 1e-8 * np.abs(ref).max()
 
 
+@pytest.mark.slow
 def test_from_rest_line_amplitudes_match_the_fft_of_a_simulation():
     """From rest under a constant force: forced lines k f0 (periodic steady state) plus free
     lines |f_k + j f0| (modes, amplitude decaying at -Re lambda).  The Hann amplitude
