@@ -272,13 +272,34 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     for k, s in specs.items():
         fp, ap = find_peaks(s)
         peaks[k] = {"frequencies_hz": fp[:30], "amplitudes": ap[:30]}
-    from .figures import spectra_figure
+    import warnings
 
-    spectra_figure(specs, out / "spectra.png", title=f"{gb.name}: {model}, "
-                   f"{gb.operating.speed_rpm:g} rpm")
+    from models.geometry import mesh_frequencies_hz
+
+    from .figures import grouped_spectra_figure
+    from .spectrum_marks import (
+        SpectrumResolutionWarning,
+        group_signals,
+        predicted_lines,
+        resolution_note,
+    )
+
+    record_s = float(t[half][-1] - t[half][0] + (t[1] - t[0]))
+    note = resolution_note(gb, record_s)
+    if note:
+        warnings.warn(note, SpectrumResolutionWarning, stacklevel=2)
+    fmax = min(fs / 2, 3.3 * max(mesh_frequencies_hz(gb).values()))
+    groups, left_out = group_signals(names)
+    marks = predicted_lines(gb, fmax, options.get("modes_per_plane"), options.get("basis"))
+    grouped_spectra_figure(specs, out / "spectra.png", groups, left_out, marks,
+                           notes=[note] if note else [], fmax=fmax,
+                           title=f"{gb.name}: {model}, {gb.operating.speed_rpm:g} rpm, "
+                           f"spectra of the last {record_s:.3g} s (Hann, bins "
+                           f"{1 / record_s:.3g} Hz)")
     summary = {"model": model, "duration_s": duration, "sample_rate_hz": fs,
                "wall_time_s": d["wall_time_s"], "realtime_factor": d["realtime_factor"],
-               "signals": names, "peaks": peaks}
+               "signals": names, "peaks": peaks,
+               "spectrum_record_s": record_s, "warnings": [note] if note else []}
     write_json_atomic(out / "summary.json", summary, default=_jsonable)
     return (f"{model}: simulated {duration:g} s in {d['wall_time_s']:.2f} s "
             f"({d['realtime_factor']:.3g} simulated s per wall s); wrote {out}/")
