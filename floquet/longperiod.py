@@ -235,7 +235,11 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
         err = float(cost[r, c].max())
     else:
         err = float("nan")
-    ok = bool(coarse.success and fine.success and np.isfinite(err) and err <= tol)
+    # integration succeeded (the results' own ``success`` is False whenever multipliers are
+    # below round-off, which is the rule over long periods: counted in the message)
+    integrated = all(bool((r.integration or {}).get("success", r.success))
+                     for r in (coarse, fine))
+    ok = bool(integrated and np.isfinite(err) and err <= tol)
     n_all = np.asarray(fine.multipliers).size
     msg = (f"{b.size} of {n_all} multipliers determined (the others below round-off); they "
            f"agree to {err:.2e} between rtol {rtol:g} and {rtol / 100:g}"

@@ -55,7 +55,7 @@ def bench_long_period(quick: bool = False, rtol: float = 1e-6) -> dict:
     mu = np.abs(np.asarray(r.result.multipliers))
     return {"seconds": wall, "error_estimate": r.error_estimate, "success": r.success,
             "message": r.message, "period_s": system.period, "n_dof": model.n,
-            "harmonics": int(system.max_harmonic or 0), "max_abs_multiplier": float(mu.max()),
+            "harmonics": int(system.max_harmonic or 0), "max_abs_multiplier": float(np.nanmax(mu)),
             "unreliable": int(np.sum(np.asarray(getattr(r.result, "unreliable", []), bool))),
             "quick": bool(quick)}
 
