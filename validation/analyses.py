@@ -253,6 +253,7 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     ``summary.json`` and ``spectra.png`` into ``out`` (each file written atomically).
     Returns a one-line summary."""
     from .io import write_json_atomic, write_text_atomic
+    from .jsonify import json_ready
     from .spectra import amplitude_spectrum, find_peaks
 
     d = simulate_data(gb, model=model, duration=duration, **options)
@@ -300,7 +301,7 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
                "wall_time_s": d["wall_time_s"], "realtime_factor": d["realtime_factor"],
                "signals": names, "peaks": peaks,
                "spectrum_record_s": record_s, "warnings": [note] if note else []}
-    write_json_atomic(out / "summary.json", summary, default=_jsonable)
+    write_json_atomic(out / "summary.json", json_ready(summary))
     return (f"{model}: simulated {duration:g} s in {d['wall_time_s']:.2f} s "
             f"({d['realtime_factor']:.3g} simulated s per wall s); wrote {out}/")
 
@@ -311,14 +312,6 @@ def _csv(header, table) -> str:
     buf = io.StringIO()
     np.savetxt(buf, table, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
     return buf.getvalue()
-
-
-def _jsonable(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.integer | np.floating):
-        return o.item()
-    raise TypeError(type(o))
 
 
 ANALYSES = ("modes", "floquet", "simulate", "dataset")

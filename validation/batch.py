@@ -39,7 +39,6 @@ import contextlib
 import csv
 import io
 import json
-import math
 import os
 import sys
 import tempfile
@@ -50,6 +49,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from .io import write_json_atomic, write_text_atomic
+from .jsonify import jsonable  # the one converter (validation.jsonify), importable from here
 from .sweepfile import (
     Case,
     SweepAbortError,
@@ -169,56 +169,6 @@ class SweepResult:
             lines.append(f"  {self.n_not_run} case(s) not run (no result, not failed): rerun "
                          "the sweep to compute them")
         return "\n".join(lines)
-
-
-# ----------------------------------------------------------------------------- JSON
-def jsonable(obj, where: str = "result", non_finite: list | None = None):
-    """A JSON-ready copy of ``obj``: numpy arrays to lists, numpy scalars to Python,
-    complex to ``[re, im]``, tuples to lists.
-
-    Non-finite numbers (NaN, inf) become ``null``; their places (``result.key[i]``) are
-    appended to ``non_finite`` when a list is given, else they raise ValueError, so a
-    NaN is never stored as if it were a valid number.
-    """
-    import numpy as np
-
-    def bad(place, value):
-        if non_finite is None:
-            raise ValueError(f"{place} = {value}: expected a finite number")
-        non_finite.append(place)
-
-    if isinstance(obj, dict):
-        return {str(k): jsonable(v, f"{where}.{k}", non_finite) for k, v in obj.items()}
-    if isinstance(obj, np.ndarray):
-        if np.iscomplexobj(obj):
-            obj = np.stack([obj.real, obj.imag], axis=-1)
-        if obj.dtype.kind == "f" and not np.all(np.isfinite(obj)):
-            places = np.argwhere(~np.isfinite(obj))
-            for idx in places[:10]:
-                bad(f"{where}{idx.tolist()}", obj[tuple(idx)])
-            if len(places) > 10:
-                non_finite.append(f"{where}: {len(places) - 10} more")
-            return np.where(np.isfinite(obj), obj, None).tolist()
-        return obj.tolist()
-    if isinstance(obj, list | tuple):
-        return [jsonable(v, f"{where}[{i}]", non_finite) for i, v in enumerate(obj)]
-    if isinstance(obj, bool | np.bool_):
-        return bool(obj)
-    if isinstance(obj, int | np.integer):
-        return int(obj)
-    if isinstance(obj, complex | np.complexfloating):
-        return [jsonable(float(obj.real), f"{where}.real", non_finite),
-                jsonable(float(obj.imag), f"{where}.imag", non_finite)]
-    if isinstance(obj, float | np.floating):
-        if not math.isfinite(obj):
-            bad(where, float(obj))
-            return None
-        return float(obj)
-    if obj is None or isinstance(obj, str):
-        return obj
-    if isinstance(obj, Path):
-        return str(obj)
-    raise TypeError(f"{where}: cannot store a {type(obj).__name__} in a result file")
 
 
 # ----------------------------------------------------------------------------- task

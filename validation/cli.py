@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import errno
-import json
 import math
 import os
 import sys
@@ -102,30 +101,12 @@ def _add_set_option(sp) -> None:
                     "meshes[0].stiffness.variation=0.1, shafts.input.diameter=0.03")
 
 
-def _json_default(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return float(o)
-    if isinstance(o, complex | np.complexfloating):
-        return [float(o.real), float(o.imag)]
-    raise TypeError(type(o))
-
-
 def _json_text(data: dict) -> str:
     """Valid JSON: NaN and infinities become null, their places listed under
     ``non_finite`` with the reason (a NaN is a value that was not determined)."""
-    from .batch import jsonable
+    from .jsonify import json_text
 
-    places: list[str] = []
-    out = jsonable(data, where="", non_finite=places)
-    if places:
-        out["non_finite"] = [p.lstrip(".") for p in places]
-        out["non_finite_note"] = ("null: a value that was not determined (NaN) or is "
-                                  "infinite; JSON has no NaN")
-    return json.dumps(out, indent=2, allow_nan=False)
+    return json_text(data)
 
 
 def _emit(data: dict, as_json: bool, text: str) -> None:

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import math
 import platform
 import time
@@ -10,8 +9,9 @@ import time
 import numpy as np
 
 from .io import write_json_atomic, write_text_atomic
+from .jsonify import json_ready
 
-__all__ = ["write_report", "format_value"]
+__all__ = ["write_report", "format_value", "markdown_to_html"]
 
 
 def format_value(v) -> str:
@@ -34,16 +34,46 @@ def _table(header, rows) -> list[str]:
     return out
 
 
-def _plain(o):
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.generic):
-        return o.item()
-    return str(o)
+_CSS = """body{font-family:system-ui,sans-serif;max-width:64rem;margin:2rem auto;padding:0 1rem;
+line-height:1.45;color:#222}table{border-collapse:collapse;margin:.6rem 0;font-size:.9rem}
+th,td{border:1px solid #ccc;padding:.2rem .5rem;text-align:left;vertical-align:top}
+th{background:#f2f2f2}img{max-width:100%;border:1px solid #ddd}code,pre{background:#f6f6f6}
+pre{padding:.5rem;overflow-x:auto}strong{color:#111}"""
+
+
+def markdown_to_html(text: str, folder, title: str = "report") -> str:
+    """A standalone HTML page of Markdown ``text`` (markdown-it-py, CommonMark + tables).
+
+    Images whose source is a PNG file in ``folder`` are embedded as base64 data, so the
+    page can be mailed or moved alone; other sources are left as links.
+    """
+    import base64
+    import html
+    from pathlib import Path
+
+    from markdown_it import MarkdownIt
+
+    md = MarkdownIt("commonmark", {"html": False}).enable("table")
+    tokens = md.parse(text)
+    folder = Path(folder)
+    for tok in tokens:
+        for child in tok.children or ():
+            if child.type != "image":
+                continue
+            src = child.attrGet("src") or ""
+            f = folder / src
+            if src and "/" not in src and f.suffix.lower() == ".png" and f.is_file():
+                data = base64.b64encode(f.read_bytes()).decode("ascii")
+                child.attrSet("src", f"data:image/png;base64,{data}")
+    body = md.renderer.render(tokens, md.options, {})
+    return (f"<!DOCTYPE html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
+            f"<title>{html.escape(title)}</title><style>{_CSS}</style></head>\n<body>\n"
+            f"{body}</body></html>\n")
 
 
 def write_report(res, gb) -> None:
-    """Write ``report.md`` and ``summary.json`` of a :class:`validation.suite.SuiteResult`."""
+    """Write ``report.md``, ``report.html`` (the same, figures embedded) and
+    ``summary.json`` of a :class:`validation.suite.SuiteResult`."""
     from .analyses import modes_data
     from .cli import info_data
 
@@ -113,11 +143,13 @@ def write_report(res, gb) -> None:
             lines += ["", f"![{fig}]({fig})"]
     lines.append("")
     write_text_atomic(res.out / "report.md", "\n".join(lines))
+    write_text_atomic(res.out / "report.html",
+                      markdown_to_html("\n".join(lines), res.out,
+                                       title=f"gearbox-floquet validation report: {gb.name}"))
     summary = res.to_dict()
     summary["gearbox"] = {"name": gb.name, **{k: info[k] for k in ("speed_rpm",
                                                                    "fundamental_hz",
                                                                    "mesh_frequencies_hz")}}
     summary["tables"] = {c.case: [{"caption": t[0], "header": t[1], "rows": t[2]}
                                   for t in c.tables] for c in res.cases}
-    # round-trip through json to turn numpy scalars into plain numbers
-    write_json_atomic(res.out / "summary.json", json.loads(json.dumps(summary, default=_plain)))
+    write_json_atomic(res.out / "summary.json", json_ready(summary))

@@ -6,21 +6,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from ..jsonify import NON_FINITE_NOTE, jsonable
+
 __all__ = ["Check", "CaseResult", "check_max"]
-
-
-def _plain(v):
-    if isinstance(v, np.ndarray):
-        return [_plain(x) for x in v.tolist()] if v.ndim else _plain(v.item())
-    if isinstance(v, np.generic):
-        return _plain(v.item())
-    if isinstance(v, float) and not np.isfinite(v):
-        return str(v)
-    if isinstance(v, dict):
-        return {k: _plain(x) for k, x in v.items()}
-    if isinstance(v, list | tuple):
-        return [_plain(x) for x in v]
-    return v
 
 
 @dataclass(frozen=True)
@@ -34,8 +22,15 @@ class Check:
     figures: tuple[str, ...] = ()
 
     def to_dict(self) -> dict:
-        return {"name": self.name, "passed": bool(self.passed), "criterion": self.criterion,
-                "values": _plain(self.values), "figures": list(self.figures)}
+        """JSON-ready; undetermined (NaN) or infinite values are null, listed under
+        ``non_finite``."""
+        places: list[str] = []
+        d = {"name": self.name, "passed": bool(self.passed), "criterion": self.criterion,
+             "values": jsonable(self.values, "values", places), "figures": list(self.figures)}
+        if places:
+            d["non_finite"] = places
+            d["non_finite_note"] = NON_FINITE_NOTE
+        return d
 
 
 def check_max(name: str, errors, limit: float, what: str, values: dict | None = None,
