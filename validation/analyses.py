@@ -72,6 +72,10 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
             "n_dof": amm.n,
             "frequencies_hz": r.frequencies_hz,
             "rigid_body_modes": r.rigid_body_modes,
+            "damping_ratio": r.damping_ratio,
+            "damped_frequencies_hz": r.damped_frequencies_hz,
+            "torsional_fraction": r.torsional_fraction,
+            "labels": list(r.labels),
         }
     from models.exudyn_build import exudyn_natural_frequencies
 

@@ -211,7 +211,10 @@ def cmd_modes(args) -> int:
     show = f[: args.count] if args.count else f
     lines = [f"{args.model}: {len(f)} natural frequencies at mean mesh stiffness "
              f"({d['rigid_body_modes']} rigid-body mode(s) left out)"]
-    lines += [f"  {i + 1:3d}  {v:12.3f} Hz" for i, v in enumerate(show)]
+    z, lab = d.get("damping_ratio"), d.get("labels")
+    lines += [f"  {i + 1:3d}  {v:12.3f} Hz" + (f"  zeta {z[i] * 100:6.3f} %  {lab[i]}"
+                                               if z is not None and lab else "")
+              for i, v in enumerate(show)]
     _emit(d, args.json, "\n".join(lines))
     return 0
 
