@@ -95,9 +95,14 @@ def analyze(system: PeriodicSystem, *, tol: float = 1e-8, rtol: float = 1e-10,
         chk = monodromy(system, rtol=check_rtol, atol=check_rtol * 1e-2, unfold=None,
                         rigid_body=rigid_body, stable_tol=stable_tol)
         a, b = res.multipliers, chk.multipliers
-        if chk.success and a.size == b.size:
+        if a.size == b.size and bool(chk.get("integration", {}).get("success", True)):
             ia, ib = match_exponents(a, b)
-            err = float(np.abs(a[ia] - b[ib]).max(initial=0.0))
+            d = np.abs(a[ia] - b[ib])
+            # multipliers lost by underflow (NaN) are not compared; both runs must agree
+            # on which are lost
+            both = np.isfinite(a[ia]) & np.isfinite(b[ib])
+            if np.array_equal(np.isfinite(a[ia]), np.isfinite(b[ib])):
+                err = float(d[both].max(initial=0.0))
         converged = bool(err <= tol)
         msgs.append(f"multiplier error estimate {err:.1e} (vs run at rtol {check_rtol:g})"
                     + ("" if converged else f" above tol {tol:g}"))
@@ -184,7 +189,9 @@ def converged_hill(system: PeriodicSystem, *, tol: float = 1e-8, reference=None,
         a, b = np.asarray(res.multipliers), np.asarray(ref.multipliers)
         if a.size == b.size and a.size:
             ia, ib = match_exponents(a, b)
-            diff = float(np.abs(a[ia] - b[ib]).max())
+            d = np.abs(a[ia] - b[ib])
+            good = np.isfinite(b[ib])  # reference multipliers lost by underflow: not compared
+            diff = float(d[good].max(initial=0.0)) if np.isfinite(d[good]).all() else np.nan
         ok = bool(diff <= tol)
         if ok or H >= max_harmonics:
             break

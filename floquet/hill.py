@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import time
 from dataclasses import dataclass
+from functools import cached_property
 
 import numpy as np
 import scipy.linalg as sla
@@ -37,6 +38,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
+from .hill_shift import LowRankParts, lowrank_parts, rayleigh_eigs
 from .result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
 from .rigid import split_rigid_body
 from .selection import HillModes, get_strategy
@@ -46,6 +48,20 @@ __all__ = ["HillOperator", "hill", "hill_operator", "match_exponents"]
 
 #: Hill matrices up to this size are solved densely by ``method="auto"``.
 DENSE_MAX = 4000
+#: ... unless the variation is of low rank (:mod:`floquet.hill_shift`): then only up to this.
+DENSE_MAX_LOWRANK = 600
+
+
+def auto_method(op: HillOperator, dense_max: int = DENSE_MAX) -> str:
+    """``"dense"`` or ``"sparse"`` for ``method="auto"``.
+
+    Dense up to ``dense_max`` rows; but when the variation is of low rank and the mean modes
+    well conditioned (structured shift-invert available), dense only up to
+    ``min(dense_max, DENSE_MAX_LOWRANK)``: beyond that the Rayleigh-quotient route is faster
+    (measured 0.9 s against 17 s at N = 1638 on the 64-DOF testbed).
+    """
+    limit = dense_max if op.lowrank is None else min(dense_max, DENSE_MAX_LOWRANK)
+    return "dense" if op.size <= limit else "sparse"
 
 
 @dataclass(frozen=True, eq=False)
@@ -77,6 +93,14 @@ class HillOperator:
     omega: float
     real: bool
     mean: np.ndarray
+    blocks: dict | None = None
+
+    @cached_property
+    def lowrank(self) -> LowRankParts | None:
+        """Factors for the structured shift-invert (:mod:`floquet.hill_shift`), or None."""
+        if self.blocks is None:
+            return None
+        return lowrank_parts(self.blocks, self.H)
 
     @property
     def size(self) -> int:
@@ -123,34 +147,38 @@ def _state_blocks(system: PeriodicSystem, H: int):
 
 
 def hill_operator(system: PeriodicSystem, harmonics: int) -> HillOperator:
-    """Assemble :class:`HillOperator` (block-banded, sparse) for ``|j| <= harmonics``."""
+    """Assemble :class:`HillOperator` (block-banded, sparse) for ``|j| <= harmonics``.
+
+    Vectorized: the nonzeros of every coefficient block ``A_d`` are placed on all harmonic
+    blocks ``(j, j - d)`` at once (one COO construction, no loop over harmonic blocks).
+    """
     H = _check_H(harmonics, "harmonics")
     blocks, _ = _state_blocks(system, H)
     m = 2 * system.n
     nb = 2 * H + 1
-    rows, cols, vals = [], [], []
-    r0, c0 = np.meshgrid(np.arange(m), np.arange(m), indexing="ij")
-    for d, A in blocks.items():
-        nz = A != 0
-        if not nz.any():
-            continue
-        for bj in range(nb):
-            bk = bj - d
-            if 0 <= bk < nb:
-                rows.append(bj * m + r0[nz])
-                cols.append(bk * m + c0[nz])
-                vals.append(A[nz])
     N = nb * m
-    H0 = sp.csr_matrix(
-        (np.concatenate(vals), (np.concatenate(rows), np.concatenate(cols))), shape=(N, N)
-    )
+    ds, rs, cs, vs = [], [], [], []
+    for d, A in blocks.items():
+        r, c = np.nonzero(A)
+        ds.append(np.full(r.size, d))
+        rs.append(r)
+        cs.append(c)
+        vs.append(A[r, c])
+    dd, rr, cc, vv = (np.concatenate(a) for a in (ds, rs, cs, vs))
+    bj = np.arange(nb)[:, None]
+    bk = bj - dd[None, :]
+    ok = (bk >= 0) & (bk < nb)
+    rows = (bj * m + rr[None, :])[ok]
+    cols = (bk * m + cc[None, :])[ok]
+    vals = np.broadcast_to(vv, ok.shape)[ok]
+    H0 = sp.csr_matrix((vals, (rows, cols)), shape=(N, N))
     d = np.repeat(-1j * np.arange(-H, H + 1), m)
     real = all(
         np.allclose(blocks[j], blocks[-j].conj(), rtol=0, atol=1e-13 * np.abs(blocks[0]).max())
         for j in blocks
         if -j in blocks
     ) and all(-j in blocks for j in blocks)
-    return HillOperator(H, m, H0, d, system.omega, real, blocks[0])
+    return HillOperator(H, m, H0, d, system.omega, real, blocks[0], blocks)
 
 
 def _check_H(H, name: str) -> int:
@@ -210,15 +238,84 @@ def _dense_eig(op: HillOperator, omega: float):
     return lam, V
 
 
+def _modal_matvec(lr: LowRankParts, omega: float) -> spla.LinearOperator:
+    """The Hill matrix in the mean system's modal coordinates (diagonal + low rank)."""
+    nb, m = 2 * lr.H + 1, lr.m
+    r1, _ = lr.rank
+    D0 = lr.lam0[None, :] - 1j * omega * np.arange(-lr.H, lr.H + 1)[:, None]
+    Qh = lr.Q.conj().T
+
+    def matvec(b):
+        b = np.asarray(b).reshape(nb, m)
+        t = (b @ Qh.T).reshape(-1)
+        c = (lr.T @ t).reshape(nb, r1) @ lr.P.T
+        return (D0 * b + c).reshape(-1)
+
+    return spla.LinearOperator((nb * m, nb * m), matvec=matvec, dtype=complex)
+
+
+def _rayleigh_eig(op: HillOperator, omega: float):
+    """One eigenpair per mean mode (``Im >= 0`` ones for real systems) by RQI; or None."""
+    lr = op.lowrank
+    if lr is None:
+        return None
+    modes = np.flatnonzero(lr.lam0.imag >= 0) if op.real else np.arange(lr.m)
+    lam, Y, conv = rayleigh_eigs(lr, omega, modes)
+    if not conv.all():
+        return None
+    # continue each to the family member centred on harmonic 0 (RQI may land on an image
+    # lambda + i k w): shift the eigenvector by k = round(centroid) blocks and iterate again
+    nb, m = 2 * op.H + 1, op.m
+    V = lr.to_state(Y)
+    e = np.sum(np.abs(V.reshape(nb, m, -1)) ** 2, axis=1)
+    kk = np.rint(np.arange(-op.H, op.H + 1) @ (e / e.sum(axis=0))).astype(int)
+    moved = np.flatnonzero(kk != 0)
+    if moved.size:
+        Yb = Y.reshape(nb, m, -1)
+        Y0 = np.zeros((nb, m, moved.size), complex)
+        for c, q in enumerate(moved):
+            k = int(kk[q])
+            lo, hi = max(0, -k), min(nb, nb - k)
+            Y0[lo:hi, :, c] = Yb[lo + k:hi + k, :, q]
+        lam2, Y2, conv2 = rayleigh_eigs(lr, omega, None, start=(
+            lam[moved] + 1j * kk[moved] * omega, Y0.reshape(nb * m, -1)))
+        if not conv2.all():
+            return None
+        lam[moved], Y[:, moved] = lam2, Y2
+        V = lr.to_state(Y)
+    if op.real:
+        perm = (np.arange(op.size).reshape(-1, op.m)[::-1]).ravel()
+        lam = np.concatenate([lam, lam.conj()])
+        V = np.concatenate([V, V[perm, :].conj()], axis=1)
+    # the same eigenpair reached from two starts (or a real one and its conjugate): keep one
+    Vn = V / np.linalg.norm(V, axis=0)
+    keep = []
+    for i in range(lam.size):
+        tol = 1e-8 * (abs(lam[i]) + omega)
+        if not any(abs(lam[i] - lam[j]) <= tol and abs(np.vdot(Vn[:, j], Vn[:, i])) > 0.99
+                   for j in keep):
+            keep.append(i)
+    return lam[keep], V[:, keep]
+
+
 def _sparse_eig(op: HillOperator, omega: float, shifts, k: int):
-    A = op.matrix(omega, sparse=True)
+    lr = op.lowrank
     N = op.size
+    if lr is None:
+        A = op.matrix(omega, sparse=True)
+    else:  # structured shift-invert in modal coordinates (floquet.hill_shift)
+        A = _modal_matvec(lr, omega)
     k = int(min(k, N - 2))
     shifts = np.asarray(shifts, dtype=complex)
     every = np.concatenate([shifts, shifts.conj()]) if op.real else shifts
     lams, vecs, dists = [], [], []
     for i, sigma in enumerate(shifts):
-        lam, V = spla.eigs(A, k=k, sigma=complex(sigma), which="LM", tol=1e-12)
+        if lr is None:
+            lam, V = spla.eigs(A, k=k, sigma=complex(sigma), which="LM", tol=1e-12)
+        else:
+            lam, V = spla.eigs(A, k=k, sigma=complex(sigma), which="LM", tol=1e-12,
+                               OPinv=lr.shift_invert(omega, complex(sigma)))
+            V = lr.to_state(V)
         # shift-invert is accurate near its shift: keep the eigenvalues in this shift's
         # Voronoi cell (nearest shift), the others come from their own shifts
         own = np.argmin(np.abs(lam[:, None] - every[None, :]), axis=1)
@@ -259,10 +356,14 @@ def _sparse_eig(op: HillOperator, omega: float, shifts, k: int):
 
 # ---------------------------------------------------------------------- solve one H
 def match_exponents(a, b) -> tuple[np.ndarray, np.ndarray]:
-    """Optimal one-to-one matching of two exponent sets; returns index arrays (ia, ib)."""
+    """Optimal one-to-one matching of two exponent sets; returns index arrays (ia, ib).
+
+    Non-finite entries (undetermined exponents) are matched only among themselves or last.
+    """
     a = np.asarray(a)
     b = np.asarray(b)
     cost = np.abs(a[:, None] - b[None, :])
+    cost[~np.isfinite(cost)] = 1e300  # undetermined (NaN) entries are matched last
     return linear_sum_assignment(cost)
 
 
@@ -275,7 +376,7 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
     """
     N = op.size
     if method == "auto":
-        method = "dense" if N <= dense_max else "sparse"
+        method = "dense" if parts is not None else auto_method(op, dense_max)
     if method not in ("dense", "sparse"):
         raise ValueError(f"method: unknown method {method!r}; options: 'auto', 'dense', 'sparse'")
     partial = False
@@ -288,7 +389,15 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
         else:
             shifts = 1j * 2 * np.pi * np.atleast_1d(np.asarray(around_hz, dtype=float))
             partial = True
-        lam, V = _sparse_eig(op, omega, shifts, k or 16)
+        found = None if partial or k is not None else _rayleigh_eig(op, omega)
+        if found is not None:
+            lam, V = found
+            modes = HillModes.from_eig(lam, V, op.H, omega)
+            mask = get_strategy(strategy)(modes, n_basis, **options)
+            if mask.sum() != n_basis:
+                found = None  # RQI missed a family: shift-invert ARPACK at every shift
+        if found is None:
+            lam, V = _sparse_eig(op, omega, shifts, k or 16)
     modes = HillModes.from_eig(lam, V, op.H, omega)
     select = get_strategy(strategy)
     mask = select(modes, None if partial else n_basis, **options)
@@ -304,8 +413,12 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
     if strategy == "eigenvector" and cmax > 0.5 + 0.1:
         problems.append(f"a basis eigenvector is not centred on harmonic 0 (centroid {cmax:.2f})")
     edge = 0.0
+    # energy of every eigenvector on the truncation harmonics +-H: an eigenvalue whose
+    # eigenvector has little there is an eigenvalue of the untruncated problem (resolved)
+    edge_all = (np.maximum(modes.energies[0], modes.energies[-1]) if op.H >= 1
+                else np.zeros(lam.size))
     if op.H >= 1:
-        edge = float(np.maximum(modes.energies[0, idx], modes.energies[-1, idx]).max(initial=0.0))
+        edge = float(edge_all[idx].max(initial=0.0))
     # images lambda +- i w of each basis exponent (dense only: a shift-invert window need not
     # contain them; there the edge energy below plays that role)
     if op.H >= 1 and method == "dense" and idx.size:
@@ -329,6 +442,7 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
         "unfolded_exponents": unfolded[ordr],
         "harmonic_energies": modes.energies[:, idx][:, ordr],
         "edge_energy": edge,
+        "eigenvalue_edge_energies": edge_all,
         "hill_size": N,
         "solver": method,
         "partial": partial,
@@ -336,22 +450,76 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
     }
 
 
+def _stability(fields: dict, period: float, omega: float, stable_tol: float,
+               edge_tol: float, complete: bool, family_tol: float = 1e-3) -> dict:
+    """``stable``, ``max_growth_rate``, ``stability_determined`` from ALL Hill eigenvalues.
+
+    Every member ``lambda + i k w`` of a Floquet family shares its real part, so an exponent
+    that the basis misses still shows as a resolved Hill eigenvalue (eigenvector energy on
+    the truncation harmonics at most ``edge_tol``) outside every basis family.  The growth
+    rate is the largest real part of the basis exponents and of such outsiders.  Stability
+    is determined when the basis is complete and resolved (``complete``), or when a resolved
+    eigenvalue grows (instability found); otherwise ``stable`` is False (not shown stable).
+    """
+    lam = np.asarray(fields["eigenvalues"])
+    resolved = np.asarray(fields["eigenvalue_edge_energies"]) <= edge_tol
+    ex = np.asarray(fields["unfolded_exponents"])
+    growth_basis = float(ex.real.max()) if ex.size else -np.inf
+    cand = lam[resolved]
+    if ex.size and cand.size:
+        k = np.rint((cand.imag[:, None] - ex.imag[None, :]) / omega)
+        d = cand[:, None] - ex[None, :] - 1j * k * omega
+        scale = omega + np.abs(ex)[None, :]
+        # same family: the imaginary part to family_tol, the real part (the growth rate,
+        # what stability depends on) much tighter
+        member = ((np.abs(d.imag) <= family_tol * scale)
+                  & (np.abs(d.real) <= 1e-4 * scale + np.log1p(stable_tol) / period)
+                  ).any(axis=1)
+        outsiders = cand[~member]
+    else:
+        outsiders = cand
+    growth_out = float(outsiders.real.max()) if outsiders.size else -np.inf
+    growth_all = float(cand.real.max()) if cand.size else -np.inf
+    growth = max(growth_basis, growth_out)
+    limit = np.log1p(stable_tol) / period
+    determined = bool(growth_all > limit or complete)
+    stable = bool(determined and growth <= limit and growth_all <= limit)
+    return {"stable": stable, "max_growth_rate": growth, "stability_determined": determined,
+            "basis_growth_rate": growth_basis, "missed_growth_rate": growth_out}
+
+
 def _finish(fields: dict, system: PeriodicSystem, rigid: int, note: str, stable_tol: float,
-            extra_message: str = "") -> FloquetResult:
+            extra_message: str = "", edge_tol: float = 1e-3) -> FloquetResult:
     st = stability_fields(fields["unfolded_exponents"], system.period, stable_tol)
     st["multipliers"] = np.exp(fields["exponents"] * system.period)
     problems = fields.pop("problems")
     msgs = list(problems)
     if note:
         msgs.append(note)
-    if fields["edge_energy"] > 1e-3:
+    edge_bad = fields["edge_energy"] > edge_tol
+    if edge_bad:
         msgs.append(
             f"basis eigenvectors carry {fields['edge_energy']:.1e} of their energy on the "
-            "truncation harmonics: increase harmonics"
+            f"truncation harmonics (tolerance {edge_tol:g}): increase harmonics"
         )
+    partial = bool(fields.get("partial", False))
+    ok = not problems and not edge_bad
+    stab = _stability(fields, system.period, system.omega, stable_tol, edge_tol,
+                      ok and not partial)
+    missed = stab.pop("missed_growth_rate")
+    st.update(stab)
+    if not partial and missed > stab["basis_growth_rate"] + 1e-4 * system.omega:
+        msgs.append(
+            f"a resolved Hill eigenvalue outside every basis family grows at {missed:.4g} "
+            f"1/s, faster than every basis exponent ({stab['basis_growth_rate']:.4g} 1/s): "
+            "the basis misses an exponent"
+        )
+        ok = False
+    if not stab["stability_determined"]:
+        msgs.append("stability not determined (reported as not stable)")
     if extra_message:
         msgs.append(extra_message)
-    success = not problems
+    success = ok
     if fields.get("converged") is False:
         success = False
     if not problems:
@@ -374,7 +542,8 @@ def hill(system: PeriodicSystem, harmonics=8, *, strategy: str = "eigenvector",
          strategy_options: dict | None = None, method: str = "auto", around_hz=None,
          k: int | None = None, tol: float = 1e-8, max_harmonics: int = 60,
          start_harmonics: int | None = None, rigid_body: str = "deflate",
-         stable_tol: float = STABLE_TOL, dense_max: int = DENSE_MAX) -> FloquetResult:
+         stable_tol: float = STABLE_TOL, dense_max: int = DENSE_MAX,
+         edge_tol: float = 1e-3) -> FloquetResult:
     """Floquet exponents from Hill's hyper-eigenproblem (Eq. 22) with basis selection.
 
     Parameters
@@ -408,6 +577,11 @@ def hill(system: PeriodicSystem, harmonics=8, *, strategy: str = "eigenvector",
     stable_tol : float
         Tolerance of ``stable`` on ``|multiplier| - 1``.
     dense_max : int
+    edge_tol : float
+        Largest energy fraction a basis eigenvector may carry on the truncation harmonics
+        ``+-H`` (``edge_energy``); above it ``success`` is False.  Hill eigenvalues whose
+        eigenvectors carry at most this much there count as resolved: ``stable`` and
+        ``max_growth_rate`` come from all resolved eigenvalues, not from the basis alone.
 
     Returns
     -------
@@ -474,7 +648,7 @@ def hill(system: PeriodicSystem, harmonics=8, *, strategy: str = "eigenvector",
             else f"not converged to tol={tol:g} by max_harmonics={max_harmonics} "
             f"(last change {last:.2e})"
         )
-        return _finish(fields, system, r, note, stable_tol, extra)
+        return _finish(fields, system, r, note, stable_tol, extra, edge_tol)
     H = _check_H(harmonics, "harmonics")
     fields, dt = run(H)
     fields["convergence"] = [{"harmonics": H, "hill_size": fields["hill_size"],
@@ -482,4 +656,4 @@ def hill(system: PeriodicSystem, harmonics=8, *, strategy: str = "eigenvector",
                               "identified": not fields["problems"]}]
     fields["converged"] = None
     return _finish(fields, system, r, note, stable_tol,
-                   f"H={H}: convergence in H not checked (use harmonics='auto')")
+                   f"H={H}: convergence in H not checked (use harmonics='auto')", edge_tol)

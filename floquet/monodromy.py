@@ -526,17 +526,30 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
         extra["energy_harmonics"] = np.arange(-(extra_energies.shape[0] // 2),
                                               extra_energies.shape[0]
                                               - extra_energies.shape[0] // 2)
+    # stability from every multiplier: the unreliable ones are below 1e2 eps ||Phi||, i.e.
+    # below 1 unless the largest already is far above it
+    stable = bool(np.all(np.abs(mu) <= 1 + stable_tol))
+    # exponents of multipliers lost below round-off are not determined: NaN, named in
+    # ``unreliable`` (their folded values would be meaningless numbers)
+    nan = complex(np.nan, np.nan)
+    ex = np.where(unreliable, nan, ex)
+    folded = np.where(unreliable, nan, folded)
+    mu = np.where(unreliable, nan, mu)
     st_fields = stability_fields(np.where(np.isfinite(ex), ex, -1e300), T, stable_tol)
     st_fields["multipliers"] = mu
-    st_fields["stable"] = bool(np.all(np.abs(mu) <= 1 + stable_tol))
+    st_fields["frequencies_hz"] = np.abs(ex.imag) / (2 * np.pi)
+    st_fields["stable"] = stable
+    st_fields["stability_determined"] = True
     msgs = []
     success = bool(info.get("success", True))
     if not success:
         msgs.append(f"integration accuracy not reached: {info}")
     if unreliable.any():
+        success = False
         msgs.append(
             f"{int(unreliable.sum())} multiplier(s) below round-off of the largest "
-            f"({big:.2e}): strongly damped exponents lost by underflow, use hill()"
+            f"({big:.2e}): strongly damped exponents lost by underflow, left NaN "
+            "(see unreliable); stability is determined, use hill() for those exponents"
         )
     if note:
         msgs.append(note)

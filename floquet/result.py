@@ -30,9 +30,15 @@ class FloquetResult(OptimizeResult):
     frequencies_hz : ndarray, same shape
         ``|Im(exponent)| / 2 pi`` of the unfolded exponents (Hz).
     stable : bool
-        All ``|multipliers| <= 1 + stable_tol``.
+        All ``|multipliers| <= 1 + stable_tol``, shown: False when stability could not be
+        determined (``stability_determined`` False, e.g. an incomplete or unresolved Hill
+        basis).  Hill: from all resolved Hill eigenvalues, not from the basis alone.
+    stability_determined : bool
+        True when ``stable`` rests on all exponents (Hill: complete resolved basis, or a
+        resolved growing eigenvalue found; monodromy: always, the multipliers lost by
+        underflow are below round-off of the largest).
     max_growth_rate : float
-        ``max Re(exponents)`` (1/s).
+        Largest growth rate ``Re(exponent)`` (1/s) (Hill: over all resolved eigenvalues).
     period, omega : float
         Period (s) and fundamental ``2 pi / period`` (rad/s).
     rigid_body : int
@@ -50,7 +56,9 @@ class FloquetResult(OptimizeResult):
 
     Monodromy only: ``monodromy`` (the (2n, 2n) matrix), ``folded_exponents`` (Im in the
     strip (-w/2, w/2]), ``unreliable`` (bool mask: multiplier below round-off of the largest,
-    i.e. a strongly damped exponent lost by underflow), ``integration`` (details).
+    i.e. a strongly damped exponent lost by underflow: its ``exponents``,
+    ``folded_exponents``, ``multipliers`` and ``frequencies_hz`` entries are NaN and
+    ``success`` is False), ``integration`` (details).
     """
 
     def __repr__(self) -> str:

@@ -57,14 +57,54 @@ def _coefficient_stack(system: PeriodicSystem, which: str, H: int) -> list[np.nd
     return out
 
 
-def split_rigid_body(system: PeriodicSystem, rtol: float = 1e-10) -> RigidBodySplit:
+def _structural_null(system: PeriodicSystem, V: np.ndarray, mats: list[np.ndarray],
+                     struct_tol: float) -> np.ndarray:
+    """The part of ``span(V)`` annihilated by every matrix in ``mats`` row by row.
+
+    Each row ``i`` of ``A V c`` is divided by ``(|A| w)_i``, ``w_j = ||V[j, :]||``: the size
+    the row would have without cancellation.  An exact null vector leaves round-off
+    (``~ n eps``) in every row, whatever the units and magnitudes of the rows (a 1e-3 N m/rad
+    coupling next to 1e14 N/m bearings); a soft elastic mode leaves O(1) in the rows of its
+    soft springs.  Returns the combinations ``V c`` with scaled residual below ``struct_tol``.
+    """
+    w = np.linalg.norm(V, axis=1)
+    rows = []
+    for A in mats:
+        d = np.abs(A) @ w
+        live = d > 0
+        if live.any():
+            rows.append((A[live] @ V) / d[live, None])
+    if not rows:
+        return V
+    _, sv, Vh = np.linalg.svd(np.vstack(rows), full_matrices=True)
+    sv = np.concatenate([sv, np.zeros(V.shape[1] - sv.size)]) if sv.size < V.shape[1] else sv
+    return V @ Vh[sv <= struct_tol].T
+
+
+def split_rigid_body(system: PeriodicSystem, rtol: float = 1e-8,
+                     struct_tol: float = 1e-8) -> RigidBodySplit:
     """Find the common null space of all K (and C) coefficients and project it out.
+
+    Two steps, so that mixed units and magnitudes cannot turn a soft elastic mode into a
+    rigid-body mode:
+
+    1. candidates: the near-null space of the mass-normalized coefficients
+       ``L^-1 K_j L^-T``, ``L^-1 C_j L^-T`` (``M = L L^T``, all in 1/s^2 or 1/s), singular
+       values below ``rtol`` times the largest;
+    2. the structural test: of that space, only the vectors that every coefficient matrix
+       annihilates row by row (residual of each row below ``struct_tol`` times the row's
+       size without cancellation, see :func:`_structural_null`).  An exact rigid-body motion
+       (the free drive train's rotation) passes at round-off; the mode of a 1e-3 N m/rad
+       coupling next to 1e14 N/m bearings (0.1 Hz, 1e-16 of the largest eigenvalue, below
+       the round-off of any global eigen-solve) fails in the coupling's rows by O(1).
 
     Parameters
     ----------
     system : PeriodicSystem
     rtol : float
-        Singular values below ``rtol * largest`` count as zero.
+        Candidate threshold of step 1 (relative singular value).
+    struct_tol : float
+        Row-relative residual of step 2.
 
     Returns
     -------
@@ -73,14 +113,20 @@ def split_rigid_body(system: PeriodicSystem, rtol: float = 1e-10) -> RigidBodySp
     n = system.n
     Ks = _coefficient_stack(system, "K", -1)
     Cs = _coefficient_stack(system, "C", -1)
-    S = np.vstack(Ks + Cs)
-    scale = np.abs(S).max()
+    mats = [a for a in Ks + Cs if np.any(a)]
+    scale = max((float(np.abs(a).max()) for a in mats), default=0.0)
     if scale == 0.0:
         R = np.eye(n)
     else:
+        L = np.linalg.cholesky(system.M)
+        Li = sla.solve_triangular(L, np.eye(n), lower=True)
+        S = np.vstack([Li @ a @ Li.T for a in mats])
         _, sv, Vh = np.linalg.svd(S)
         sv = np.concatenate([sv, np.zeros(n - sv.size)]) if sv.size < n else sv
-        R = Vh[sv <= rtol * sv[0]].T
+        Z = Vh[sv <= rtol * sv[0]].T  # mass-normalized coordinates z = L^T x
+        R = Li.T @ Z
+        if R.shape[1]:
+            R = _structural_null(system, R, mats, struct_tol)
     r = R.shape[1]
     empty = np.zeros((n, 0))
     if r == 0:

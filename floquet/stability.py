@@ -16,7 +16,7 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .hill import DENSE_MAX, DenseParts, _solve, hill_operator
+from .hill import DENSE_MAX, DenseParts, _solve, auto_method, hill_operator
 from .monodromy import monodromy
 from .result import STABLE_TOL, FloquetResult
 from .rigid import split_rigid_body
@@ -146,7 +146,7 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
     msgs = [""] * ns
     eigs, basis = [None] * ns, [None] * ns
     opts = dict(strategy_options or {})
-    dense = method == "dense" or (method == "auto" and op.size <= dense_max)
+    dense = method == "dense" or (method == "auto" and auto_method(op, dense_max) == "dense")
     parts = DenseParts(op) if dense else None
     if route not in ("hill", "monodromy", "auto"):
         raise ValueError(f"route: expected 'hill', 'monodromy' or 'auto', got {route!r}")

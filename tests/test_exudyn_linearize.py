@@ -8,17 +8,15 @@ c(t) = c0 (1 + e_c cos(w t)), written as an ``ObjectGenericODE2`` with ``forceUs
 The mesh deflection is u = r_a thA - r_b thB + (yA - yB).
 """
 
-import importlib.util
-
+import exudyn as exu
+import exudyn.itemInterface as eii  # noqa: N813
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-exu = pytest.importorskip("exudyn")
-
-import exudyn.itemInterface as eii  # noqa: E402, N813
-
-from floquet.exudyn import constrained_coordinates, sample_exudyn  # noqa: E402
+from floquet import hill
+from floquet.exudyn import constrained_coordinates, from_exudyn, sample_exudyn
+from floquet.system import PeriodicSystem
 
 m_a, j_a, r_a = 2.0, 4e-3, 0.05
 m_b, j_b, r_b = 5.0, 2e-2, 0.08
@@ -156,16 +154,7 @@ def _monodromy_multipliers(M, C_of_t, K_of_t, period):
     return np.linalg.eigvals(sol.y[:, -1].reshape(2 * n, 2 * n))
 
 
-_HAVE_HILL = (importlib.util.find_spec("floquet.system") is not None
-              and importlib.util.find_spec("floquet.hill") is not None)
-
-
-@pytest.mark.skipif(not _HAVE_HILL, reason="floquet.system / floquet.hill not available yet")
 def test_from_exudyn_exponents_match_analytic_system():
-    from floquet import hill
-    from floquet.exudyn import from_exudyn
-    from floquet.system import PeriodicSystem
-
     SC, mbs = build()
     system, s = from_exudyn(mbs, T, n_samples=32, return_samples=True)
     assert isinstance(system, PeriodicSystem)
@@ -177,12 +166,7 @@ def test_from_exudyn_exponents_match_analytic_system():
         assert np.min(np.abs(ref - mu)) < 1e-6 * max(1.0, abs(mu))
 
 
-@pytest.mark.skipif(not _HAVE_HILL, reason="floquet.system / floquet.hill not available yet")
 def test_from_exudyn_constant_damping_equals_from_function():
-    from floquet import hill
-    from floquet.exudyn import from_exudyn
-    from floquet.system import PeriodicSystem
-
     SC, mbs = build(periodic_damping=False)
     system = from_exudyn(mbs, T, n_samples=32)
     analytic = PeriodicSystem.from_function(M_AN, c0 * np.outer(W, W), K_analytic, T,

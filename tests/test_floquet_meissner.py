@@ -9,7 +9,6 @@ multipliers solve mu^2 - tr mu + 1 = 0.
 
 import numpy as np
 import pytest
-from scipy.special import mathieu_a
 
 from floquet import PeriodicSystem, hill, monodromy
 
@@ -136,4 +135,3 @@ def test_rectangular_tongue_boundary_meissner():
     for k1, expect in [(ks[i - 1], True), (ks[i], False)]:
         assert monodromy(meissner(k1, k2, d1, d2)).stable is expect
         assert hill(meissner(k1, k2, d1, d2), harmonics=60).stable is expect
-    assert mathieu_a(0, 0.0) == 0.0  # sanity of the imported reference module

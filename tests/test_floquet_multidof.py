@@ -109,10 +109,15 @@ def test_stiff_damping_hill_recovers_what_monodromy_loses():
     assert res.exponents.sum().real == pytest.approx(-np.trace(C), rel=1e-12)
     assert abs(res.exponents.sum().imag) < 1e-9
     mo = monodromy(sysm, unfold=res)
+    # the multiplier e^-250 is below round-off of the largest: flagged, its exponent not
+    # returned as a number, the result not a success; stability still determined
     assert mo.unreliable.sum() == 1
-    assert "underflow" in mo.message
-    lost = mo.exponents[mo.unreliable]
-    assert abs(lost.real[0] - res.exponents.real.min()) > 100  # garbage, not -400
+    assert "underflow" in mo.message and not mo.success
+    for key in ("exponents", "folded_exponents", "multipliers", "frequencies_hz"):
+        assert np.isnan(np.asarray(mo[key])[mo.unreliable]).all(), key
+        assert np.isfinite(np.asarray(mo[key])[~mo.unreliable]).all(), key
+    assert mo.stable and mo.stability_determined
+    assert mo.max_growth_rate == pytest.approx(res.exponents.real.max(), abs=1e-9)
     # the well-conditioned exponents agree
     good = mo.exponents[~mo.unreliable]
     d = np.abs(good[:, None] - res.exponents[None, :]).min(axis=1)

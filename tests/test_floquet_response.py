@@ -91,10 +91,6 @@ def test_gear_pair_response_vs_direct_integration(rpm, start):
     # no error growth over time beyond round-off accumulation: compare first and last quarters
     q = t.size // 4
     assert err_th[-q:].max() < 1e-8 and err_om[-q:].max() < 1e-7
-    # physics: the forced twist oscillates about the static mesh deflection under the torque
-    mesh = R1 * res.x[1] + R2 * res.x[2]
-    static = TORQUE / R1 / (0.5 * (KD + KSINGLE))
-    assert abs(mesh[t > t[0] + 20 * TM].mean() / static - 1) < 0.3
     # with 2100 rpm the load turns at the rigid speed on average
     if rpm:
         assert om.mean() == pytest.approx(v0[3], rel=1e-2)
@@ -136,3 +132,48 @@ def test_response_bad_input():
     harm = PeriodicSystem.from_harmonics(np.eye(1), np.zeros((1, 1)), {0: [[1.0]]}, 1.0)
     with pytest.raises(ValueError, match="piecewise"):
         floquet_response(harm, [0.0], [0.0], [0.0, 1.0])
+
+
+def _simpson(y, dt):
+    return dt / 3 * (y[0] + y[-1] + 4 * y[1:-1:2].sum() + 2 * y[2:-1:2].sum())
+
+
+def test_gear_pair_angular_impulse_balance():
+    """Motor + gear 1: J0 w0' + J1 w1' + R1 F = torque, exact for any motion (shafts cancel).
+
+    Over whole mesh periods ``R1 (int k(t) d dt + c_m [d]) = torque dt - [J0 w0 + J1 w1]``
+    with the mesh deflection ``d = R1 t1 + R2 t2`` and the mesh part ``c_m`` of the damping.
+    The integral is Simpson's rule on each constant-stiffness piece (grid aligned with the
+    jumps); its error is estimated by halving the points, and the balance must hold to 10x
+    that.  Independent of the reference integrator: a check of the Floquet response alone.
+    """
+    sysm, *_ = gear_pair()
+    d1, d2 = (EPS - 1) * TM, (2 - EPS) * TM
+    n_per = 200  # Simpson intervals per piece (even)
+    periods = 10
+    t = [0.0]
+    for p in range(periods):
+        for a, d in ((p * TM, d1), (p * TM + d1, d2)):
+            t.extend(a + d * np.arange(1, n_per + 1) / n_per)
+    t = np.array(t)
+    res = floquet_response(sysm, np.zeros(4), rigid_velocity(2100.0), t)
+    defl = R1 * res.x[1] + R2 * res.x[2]
+    c_m = 2e-6 * 0.5 * (KD + KSINGLE)
+
+    def force_impulse(step):
+        total = 0.0
+        for i in range(2 * periods):
+            seg = slice(i * n_per, (i + 1) * n_per + 1, step)
+            k = KD if i % 2 == 0 else KSINGLE
+            d = (d1, d2)[i % 2]
+            total += _simpson(k * defl[seg], d * step / n_per)
+        return total
+
+    fine, coarse = force_impulse(1), force_impulse(2)
+    lhs = R1 * (fine + c_m * (defl[-1] - defl[0]))
+    rhs = TORQUE * (t[-1] - t[0]) - (J[0] * (res.v[0, -1] - res.v[0, 0])
+                                       + J[1] * (res.v[1, -1] - res.v[1, 0]))
+    quad_err = R1 * abs(fine - coarse) / 15
+    scale = TORQUE * (t[-1] - t[0])
+    assert quad_err < 1e-6 * scale  # the balance is resolved
+    assert abs(lhs - rhs) <= 10 * quad_err + 1e-9 * scale, (lhs, rhs, quad_err)
