@@ -33,6 +33,12 @@ def test_campbell_matches_monodromy_at_a_speed(tmp_path, capsys):
     orders = np.asarray(data["mesh_orders"])
     # mesh order = teeth of each stage's driving gear x its shaft's order (1, then 32/80)
     assert np.allclose(orders, [32, 48 * 32 / 80])
+    # stage 1 at 1x crosses each basis frequency between 900 rpm (480 Hz) and 1710 rpm
+    # (912 Hz) once, at rpm = 60 f_k / 32 (f_k nearly constant over speed)
+    c1 = [c for c in data["crossings"] if c["mesh"] == "stage1" and c["harmonic"] == 1]
+    fk = f_ref[(f_ref > 480) & (f_ref < 912)]
+    assert len(c1) == fk.size > 0
+    assert np.allclose([c["speed_rpm"] for c in c1], 60 * fk / 32, rtol=1e-3)
 
 
 @pytest.mark.parametrize("text", ["3000:500:5", "500:3000:1", "a:b:c", "0,100", "1e9"])

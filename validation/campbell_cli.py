@@ -56,8 +56,8 @@ def campbell_data(gb, speeds_rpm, *, model="amm", harmonics=12, cutoff_hz=None,
     basis frequencies, ascending; NaN where not identified), ``growth_rates`` (ns, p)
     (one per conjugate pair, largest first),
     ``max_growth_rate`` (ns,), ``stable`` (ns,), ``mesh_orders`` and ``shaft_orders``
-    (frequency per motor rotation frequency), ``truncation_change``, ``success``,
-    ``message``.
+    (frequency per motor rotation frequency), ``crossings`` (speeds where a mesh harmonic
+    1x-3x meets a basis frequency), ``truncation_change``, ``success``, ``message``.
     """
     from floquet.reduction import reduce_modal
     from floquet.stability import campbell
@@ -105,6 +105,7 @@ def campbell_data(gb, speeds_rpm, *, model="amm", harmonics=12, cutoff_hz=None,
     shaft_orders = np.asarray(info["shaft_speeds_hz"]) / (rpm_op / 60.0)
     mesh_orders = np.asarray(info["mesh_frequencies_hz"]) / (rpm_op / 60.0)
     success = not msgs
+    crossings = _crossings(speeds, freqs, list(info["meshes"]), mesh_orders)
     return {
         "model": model,
         "speeds_rpm": speeds,
@@ -121,12 +122,32 @@ def campbell_data(gb, speeds_rpm, *, model="amm", harmonics=12, cutoff_hz=None,
         "mesh_orders": mesh_orders,
         "shaft_names": list(info["shafts"]),
         "shaft_orders": shaft_orders,
+        "crossings": crossings,
         "seconds": float(res.seconds),
         "success": success,
         "message": "; ".join(msgs) if msgs else (
             f"basis identified at all {ok.size} speeds; truncation change "
             f"{change:.1e} <= {TRUNCATION_TOL:g}"),
     }
+
+
+def _crossings(speeds, freqs, mesh_names, mesh_orders, harmonics=(1, 2, 3)) -> list[dict]:
+    """Speeds where a mesh harmonic ``h x order x rpm / 60`` meets a basis frequency
+    (linear interpolation between the sweep's speeds): candidate resonance speeds."""
+    out = []
+    for name, order in zip(mesh_names, mesh_orders, strict=True):
+        for h in harmonics:
+            line = h * order * speeds / 60.0
+            for k in range(freqs.shape[1]):
+                d = freqs[:, k] - line
+                for i in np.flatnonzero(np.isfinite(d[:-1]) & np.isfinite(d[1:])
+                                        & (np.sign(d[:-1]) * np.sign(d[1:]) < 0)):
+                    w = d[i] / (d[i] - d[i + 1])
+                    rpm = speeds[i] + w * (speeds[i + 1] - speeds[i])
+                    out.append({"mesh": name, "harmonic": h, "mode": k + 1,
+                                "speed_rpm": float(rpm),
+                                "frequency_hz": float(h * order * rpm / 60.0)})
+    return sorted(out, key=lambda c: c["speed_rpm"])
 
 
 def campbell_figure(data: dict, path, fmax_hz=None) -> Path:
@@ -162,6 +183,10 @@ def campbell_figure(data: dict, path, fmax_hz=None) -> Path:
                                           strict=True)):
         ax.plot(xs, order * xs / 60.0, ls=(0, (1, 1 + k)), color="0.55", lw=0.8,
                 label=f"shaft {name} 1x (order {order:.3g})")
+    cross = [c for c in data.get("crossings", []) if c["frequency_hz"] <= fmax]
+    if cross:
+        ax.plot([c["speed_rpm"] for c in cross], [c["frequency_hz"] for c in cross], "o",
+                mfc="none", mec="k", ms=5, label="mesh harmonic = basis frequency")
     ax.set_xlim(rpm.min(), rpm.max())
     ax.set_ylim(0, fmax)
     ax.set_xlabel("motor speed (rpm)")
