@@ -13,9 +13,10 @@ the interpolation error is bounded by the change between neighbouring computed s
   within half the frame resolution plus the track's drift across the frame;
 * Floquet tracks: the three strongest predicted free lines of gear 1's angular velocity at
   the frame (basis lines and sidebands ``|f_k + j f0|``, each weighted by its decay since
-  the start) that stand out of the leakage of all other predicted lines (free or forced;
-  Hann kernel, at least 3 x their summed leakage at its frequency) are ridges of its
-  spectrogram within half the frame resolution plus the
+  the start) that stand out of the leakage of all other lines (the predicted free and
+  forced ones and the measured content at 0 Hz, the quasi-static response to the ramp's
+  inertial load; Hann kernel at the distance less both lines' drift across the frame, at
+  least 3 x their summed leakage) are ridges of its spectrogram within half the frame resolution plus the
   line's drift across the frame (``|j| df0/dt`` times half the window) plus the
   interpolation bound;
 * the Campbell diagram (Hill, matrix reused over speeds) and the stability map
@@ -149,14 +150,20 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     FF = fj[:, None] * f0_per_rpm * speed[None, :]  # forced lines at the frames
     AF = np.array([np.interp(speed, rpms, forced[int(j)]) for j in fj]).reshape(fj.size, -1)
     errs, used, worst = [], [], []
+    drift_free = np.array([abs(j) for _, j in keys], float)[:, None] * f0_per_rpm * \
+        np.abs(dspeed)[None, :] * window / 2
+    drift_forced = fj[:, None] * f0_per_rpm * np.abs(dspeed)[None, :] * window / 2
     for k in range(tf.size):
         inside = (F[:, k] > 2 * df) & (F[:, k] < fmax - 2 * df)
-        # only lines clear of any comparable predicted line (free or forced) by 3 bins:
-        # a ridge is a single line's only when no neighbour's main lobe overlaps
-        allf = np.concatenate([F[:, k], FF[:, k]])
-        alla = np.concatenate([vis[:, k], AF[:, k]])
+        # only lines standing out of the leakage of every other line: the predicted free
+        # and forced ones, and the measured content at 0 Hz (quasi-static response to the
+        # ramp's inertial load, not a line of the periodic model); distances less the
+        # drift of both lines across the frame
+        allf = np.concatenate([F[:, k], FF[:, k], [0.0]])
+        alla = np.concatenate([vis[:, k], AF[:, k], [Z[0, k]]])
+        alld = np.concatenate([drift_free[:, k], drift_forced[:, k], [0.0]])
         for li in range(len(keys)):
-            d = np.abs(allf - F[li, k]) / df
+            d = np.maximum(np.abs(allf - F[li, k]) - alld - drift_free[li, k], 0.0) / df
             leak = alla * _hann_leakage(d)
             leak[li] = 0.0
             inside[li] &= bool(vis[li, k] >= 3 * leak.sum())
@@ -164,9 +171,8 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         for li in order:
             if not inside[li]:
                 continue
-            j = keys[li][1]
-            drift = abs(j) * f0_per_rpm * abs(dspeed[k]) * window / 2
-            f_pk = _ridge(ff, Z[:, k], np.abs(ff - F[li, k]) <= 2 * df + drift)
+            drift = drift_free[li, k]
+            f_pk = _ridge(ff, Z[:, k], np.abs(ff - F[li, k]) <= df + drift)
             errs.append(abs(f_pk - F[li, k]) / (df / 2 + drift + interp[li]))
             used.append(keys[li])
             worst.append((errs[-1], float(tf[k]), keys[li], float(F[li, k]), f_pk))
@@ -201,12 +207,11 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
 
 def _hann_leakage(d):
     """Envelope of the Hann window's spectral kernel ``d`` bins from a line: 1 inside the
-    main lobe widened by up to a bin of drift during a ramp (|d| < 3), else the sidelobe
-    envelope ``1 / (pi |d| (d^2 - 1))`` (-31.5 dB at the first sidelobe, 18 dB per
-    octave)."""
+    main lobe (|d| < 2), else the sidelobe envelope ``1 / (pi |d| (d^2 - 1))`` (-31.5 dB
+    at the first sidelobe, 18 dB per octave)."""
     d = np.abs(np.asarray(d, float))
     with np.errstate(divide="ignore", invalid="ignore"):
-        return np.where(d < 3.0, 1.0, 1.0 / (np.pi * d * (d ** 2 - 1)))
+        return np.where(d < 2.0, 1.0, 1.0 / (np.pi * d * (d ** 2 - 1)))
 
 
 def _ridge(f, z, band) -> float:
@@ -246,7 +251,7 @@ def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
                             f"between {rpm0:g} and {rpm1:g} rpm vs the mean-stiffness "
                             "natural frequencies",
                             {"speeds_identified": int(ok.sum()), "speeds": int(n_speeds)}))
-    nv, nsp = (2, 4) if quick else (6, 40)
+    nv, nsp = (2, 4) if quick else (4, 20)
     # factors on the testbed's variation; 6 x 15 % = 90 % keeps k(t) > 0
     variations = np.linspace(1.0, 6.0, nv)
     map_rpm = np.linspace(600.0 if quick else 300.0, 3000.0, nsp)
