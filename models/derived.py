@@ -41,9 +41,9 @@ def gear_mass(gb: Gearbox, name: str) -> GearMass:
     if r <= ri and (g.mass is None or g.polar_inertia is None or g.diametral_inertia is None):
         i = [x.name for x in gb.gears].index(name)
         raise DescriptionError(f"gears[{i}].teeth", g.teeth,
-                               f"a pitch radius ({r:g} m) above the radius of shaft "
-                               f"{shaft.name!r} ({ri:g} m), or the gear's mass and inertias "
-                               "given")
+                               f"a gear larger than its shaft (pitch radius {r:g} m, radius "
+                               f"of shaft {shaft.name!r} {ri:g} m), or the gear's mass and "
+                               "inertias given")
     m = rho * math.pi * (r**2 - ri**2) * b
     jp = 0.5 * m * (r**2 + ri**2)
     jd = m * (3 * (r**2 + ri**2) + b**2) / 12

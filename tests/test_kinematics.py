@@ -330,7 +330,7 @@ def test_gear_smaller_than_its_shaft_has_no_disc_mass():
     from models.description import DescriptionError
 
     gb = _pair(20, 40, 0.001, 20.0)
-    with pytest.raises(DescriptionError, match=r"gears\[0\]\.teeth.*pitch radius"):
+    with pytest.raises(DescriptionError, match=r"gears\[0\]\.teeth.*larger than its shaft"):
         gear_mass(gb, "gear1")
     for key, value in (("mass", 0.05), ("polar_inertia", 1e-5), ("diametral_inertia", 5e-6)):
         gb = with_value(gb, f"gears[0].{key}", value)
