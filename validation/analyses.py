@@ -120,9 +120,10 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
     * ``"monodromy"``: the same without the fallback; with ``harmonics`` the exponents are
       unfolded against a Hill solve at that truncation instead.
     * ``"hill"``: with ``harmonics`` the Hill solve at that truncation (convergence not
-      checked); without, :func:`floquet.converged_hill`: the truncation predicted from the
-      monodromy's Floquet solutions (energy beyond +-H below ``tol``), one Hill solve, its
-      multipliers checked against the monodromy's to ``tol`` (raised while they are not).
+      checked, ``success`` False when the basis carries energy on the truncation harmonics);
+      without, ``hill(harmonics="auto")``: H raised until the basis exponents change by
+      less than ``tol`` between successive truncations.  ``stable`` comes from all Hill
+      eigenvalues; an incomplete basis is a failure.
 
     ``cutoff_hz``: the system is first reduced to the mean system's modes below it plus the
     static correction of the modes left out (:func:`floquet.reduction.reduce_modal`; None
@@ -130,7 +131,7 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
 
     Non-convergence is reported in ``success``/``message``.
     """
-    from floquet import analyze, converged_hill, hill, monodromy
+    from floquet import analyze, hill, monodromy
     from floquet.reduction import reduce_modal
 
     if method not in ("auto", "hill", "monodromy"):
@@ -153,7 +154,9 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
         method = "hill"  # an explicit truncation asks for Hill (as sweep files give it)
     if method == "hill":
         if harmonics is None:
-            res = converged_hill(system, tol=tol, reference=reference())
+            # Hill's own convergence in H (structured shift-invert, floquet.hill_shift): the
+            # monodromy reference of converged_hill costs more than the Hill solves
+            res = hill(system, harmonics="auto", tol=tol)
         else:
             res = hill(system, harmonics=harmonics, tol=tol)
     elif method == "monodromy" and harmonics is not None:
