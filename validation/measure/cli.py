@@ -10,8 +10,6 @@ folder is written as a whole (:func:`validation.io.atomic_folder`).
 
 from __future__ import annotations
 
-import json
-import math
 import tomllib
 from pathlib import Path
 
@@ -21,9 +19,10 @@ IDENTIFY_FILES = ("report.md", "report.html", "identify.json", "updated.toml", "
 
 
 def _gearbox(args):
-    from models import load_gearbox, testbed
+    """The description of ``--config`` (default the testbed) with the ``--set`` changes."""
+    from validation.cli import _gearbox as gearbox
 
-    return testbed() if args.config is None else load_gearbox(args.config)
+    return gearbox(args)
 
 
 def read_param_file(path: str) -> list[tuple[str, float, float]]:
@@ -53,21 +52,10 @@ def read_param_file(path: str) -> list[tuple[str, float, float]]:
     return out
 
 
-def _json_default(o):
-    import numpy as np
-
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.floating):
-        return None if not math.isfinite(float(o)) else float(o)
-    raise TypeError(type(o))
-
-
 def cmd_identify(args) -> int:
     from models.description import dumps_gearbox
     from validation.io import atomic_folder, write_json_atomic, write_text_atomic
+    from validation.jsonify import json_ready, json_text
 
     from .identify import identify, make_parameters, parse_param
     from .report import identify_figure, identify_markdown, to_html
@@ -81,7 +69,7 @@ def cmd_identify(args) -> int:
     targets = load_targets(args.targets, gb, **({"fmax": args.fmax} if args.fmax and
                                                 str(args.targets).endswith(".toml") else {}))
     res = identify(gb, params, targets, quantity=args.quantity)
-    data = res.to_dict()
+    data = json_ready(res.to_dict())
     header = ["identified by gearbox-floquet identify from " + str(args.targets)]
     for p, v, u in zip(res.parameters, res.identified, res.uncertainty, strict=True):
         header.append(f"{p.path} = {v:.6g} +- {u:.3g} (start {p.start:.6g})")
@@ -93,11 +81,11 @@ def cmd_identify(args) -> int:
             md = identify_markdown(res, fig)
             write_text_atomic(tmp / "report.md", md)
             write_text_atomic(tmp / "report.html", to_html(md, "identification"))
-            write_json_atomic(tmp / "identify.json", data, default=_json_default)
+            write_json_atomic(tmp / "identify.json", data)
             write_text_atomic(tmp / "updated.toml", dumps_gearbox(res.gearbox,
                                                                   "\n".join(header)))
     if args.json:
-        print(json.dumps(data, indent=2, default=_json_default))
+        print(json_text(data))
     else:
         lines = [res.message, f"residual RMS {res.residual_rms_hz:.4g} Hz"]
         for p, v, u, ok in zip(res.parameters, res.identified, res.uncertainty,
@@ -118,12 +106,15 @@ def cmd_compare(args) -> int:
 
 def register(subparsers) -> None:
     """Add ``identify`` and ``compare`` to the main parser's subcommands."""
+    from validation.cli import _add_set_option
+
     from .identify import QUANTITIES
 
     sp = subparsers.add_parser(
         "identify", help="fit description parameters to measured natural frequencies")
     sp.add_argument("--config", metavar="CONFIG",
                     help="TOML gearbox description to start from (default: the testbed)")
+    _add_set_option(sp)
     sp.add_argument("--param", action="append", metavar="PATH=LOWER:UPPER",
                     help="a description path with bounds, e.g. "
                     "bearings.intermediate-a.stiffness_y=2e7:5e8 (repeatable)")
@@ -148,6 +139,7 @@ def register(subparsers) -> None:
     sp.add_argument("measurement", metavar="MEAS.toml")
     sp.add_argument("--config", metavar="CONFIG",
                     help="TOML gearbox description (default: the testbed)")
+    _add_set_option(sp)
     sp.add_argument("--model", default="amm", help="model of the prediction (default amm)")
     sp.add_argument("--excitation", default="load",
                     help="excitation of the predicted spectrum (spectrum command): load "

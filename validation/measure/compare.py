@@ -306,18 +306,18 @@ def shaft_angle_of(record, gb, shaft: str):
 
 def run_compare(args) -> int:
     """The ``compare`` command (see :mod:`validation.measure.cli`)."""
-    import json
     from pathlib import Path
 
-    from models import load_gearbox, testbed
+    from validation.cli import _gearbox
     from validation.io import atomic_folder, write_json_atomic, write_text_atomic
+    from validation.jsonify import json_ready, json_text
 
     from .description import load_measurement
     from .readers import read_measurement
     from .report import compare_figure, compare_markdown, to_html
     from .sensors import check_sensors
 
-    gb = testbed() if args.config is None else load_gearbox(args.config)
+    gb = _gearbox(args)  # --config and --set
     meas = load_measurement(args.measurement)
     check_sensors(meas, gb)
     res_hz = meas.resolution_hz or 1.0
@@ -333,7 +333,7 @@ def run_compare(args) -> int:
     if note:
         res = CompareResult(res.channels, res.prediction, res.speed_rpm, res.success,
                             res.message + "; " + note, res.seconds)
-    data = res.to_dict()
+    data = json_ready(res.to_dict())
     if args.out:
         out = Path(args.out)
         names = list(res.channels)
@@ -346,7 +346,7 @@ def run_compare(args) -> int:
             write_text_atomic(tmp / "report.html", to_html(md, "measurement comparison"))
             write_json_atomic(tmp / "compare.json", data)
     if args.json:
-        print(json.dumps(data, indent=2))
+        print(json_text(data))
     else:
         print(res.message)
         for n, c in res.channels.items():
