@@ -16,7 +16,9 @@ the interpolation error is bounded by the change between neighbouring computed s
   the start) that stand out of the leakage of all other lines (the predicted free and
   forced ones and the measured content at 0 Hz, the quasi-static response to the ramp's
   inertial load; Hann kernel at the distance less both lines' drift across the frame, at
-  least 3 x their summed leakage) are ridges of its spectrogram within half the frame resolution plus the
+  least 3 x their summed leakage) are ridges of its spectrogram (frames holding a corner of
+  the speed profile are skipped: the step in the inertial load starts a new free response
+  there, not a quasi-stationary one) within half the frame resolution plus the
   line's drift across the frame (``|j| df0/dt`` times half the window) plus the
   interpolation bound;
 * the Campbell diagram (Hill, matrix reused over speeds) and the stability map
@@ -153,7 +155,12 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     drift_free = np.array([abs(j) for _, j in keys], float)[:, None] * f0_per_rpm * \
         np.abs(dspeed)[None, :] * window / 2
     drift_forced = fj[:, None] * f0_per_rpm * np.abs(dspeed)[None, :] * window / 2
+    corners = np.asarray(prof.times_s[1:-1] if len(prof.times_s) > 2 else [], float)
+    skipped = 0
     for k in range(tf.size):
+        if np.any(np.abs(corners - tf[k]) < window / 2):
+            skipped += 1  # a corner of the profile inside the frame: a step response
+            continue
         inside = (F[:, k] > 2 * df) & (F[:, k] < fmax - 2 * df)
         # only lines standing out of the leakage of every other line: the predicted free
         # and forced ones, and the measured content at 0 Hz (quasi-static response to the
@@ -187,7 +194,8 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
                              "worst": [f"t={w[1]:.3f} s mode {w[2][0]} {w[2][1]:+d} f0: "
                                        f"{w[3]:.1f} Hz predicted, ridge {w[4]:.1f} Hz"
                                        for w in sorted(worst, reverse=True)[:3]],
-                             "sidebands_checked": int(sum(1 for _, j in used if j != 0))}))
+                             "sidebands_checked": int(sum(1 for _, j in used if j != 0)),
+                             "frames_at_profile_corners_skipped": skipped}))
     if out is not None:
         figs.append(_spectrogram_figure(Path(out), res, tf, ff, Z, prof, speed, mesh_h,
                                         f0_per_rpm, keys, F, vis, fmax))
