@@ -193,6 +193,9 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
                              "exudyn_realtime_factor": float(ex["realtime_factor"]),
                              "amm_realtime_factor": float(sa.simulated_per_wall)}))
     pairs = {k: v[:2] for k, v in pairs.items()}
+    ancf_checks, ancf_table = _ancf_checks(gb, ref, f_conv, quick, step)  # issue 16
+    checks += ancf_checks
+    tables.append(ancf_table)
     if out is not None:
         out = Path(out)
         figs.append(_frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements))
@@ -245,3 +248,48 @@ def _response_figure(out, t, pairs) -> str:
     axes[-1].set_xlabel("time (ms)")
     fig.suptitle("Time response at the operating speed, static start", fontsize=9)
     return save(fig, out / "v1_time_response.png")
+
+
+def _ancf_checks(gb: Gearbox, ref: Gearbox, f_conv, quick: bool, step) -> tuple:
+    """V1 rows of the ANCF shafts (issue 16): the same mesh as the beam shafts, and made
+    shear-rigid and h^2-extrapolated against the converged (Euler-Bernoulli) AMM."""
+    from models.exudyn_build import exudyn_natural_frequencies
+
+    n = 14
+    elements = 8 if quick else 16
+    step(f"V1: ANCF shafts ({elements} and {2 * elements} elements/shaft)")
+
+    def freqs(model, ne, **kw):
+        return exudyn_natural_frequencies(gb, model=model, elements_per_shaft=ne,
+                                          **kw)["frequencies_hz"][:n]
+
+    f_ancf = freqs("ancf", elements)
+    f_beam = freqs("beam", elements)
+    rigid = {"shear_correction": 30.0, "ancf": {"shear_penalty": 1e3}}
+    f_r1, f_r2 = freqs("ancf", elements, **rigid), freqs("ancf", 2 * elements, **rigid)
+    f_rigid = (4 * f_r2 - f_r1) / 3
+    e_beam = _match(f_ancf, f_beam)
+    e_rigid = _match(f_rigid, f_conv)
+    checks = [
+        check_max("ancf_vs_beam_frequencies", e_beam, 1e-4,
+                  f"relative difference of the lowest {n}, Exudyn ANCF vs beam shafts "
+                  f"({elements} elements/shaft each): the same linear Timoshenko "
+                  "discretization, so only the numerical Jacobian of the ANCF "
+                  "cross-section penalty differs (measured ~7e-6)",
+                  {"elements_per_shaft": elements}),
+        check_max("ancf_shear_rigid_vs_converged_amm", e_rigid, 2e-3,
+                  f"relative difference of the lowest {n}, Exudyn ANCF made shear-rigid "
+                  f"(k = 30), h^2-extrapolated from {elements} and {2 * elements} "
+                  "elements/shaft, vs the converged AMM (Euler-Bernoulli): the AMM's "
+                  "lumped shaft torsional inertia and the h^4 remainder (~0.1 %)",
+                  {"elements_per_shaft": [elements, 2 * elements]}),
+    ]
+    m = min(n, len(f_conv))
+    rows = [[i + 1, f"{f_conv[i]:.2f}", f"{f_beam[i]:.2f}", f"{f_ancf[i]:.2f}",
+             f"{100 * (f_ancf[i] / f_conv[i] - 1):+.2f}", f"{f_rigid[i]:.2f}",
+             f"{100 * (f_rigid[i] / f_conv[i] - 1):+.3f}"] for i in range(m)]
+    table = ("ANCF shafts: natural frequencies at mean mesh stiffness (Hz)",
+             ["#", "AMM converged", f"Exudyn beam {elements} el.",
+              f"Exudyn ANCF {elements} el.", "ANCF vs AMM (%): shear, h^2 error",
+              "ANCF shear-rigid, extrapolated", "vs AMM (%)"], rows)
+    return checks, table
