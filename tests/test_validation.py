@@ -49,7 +49,8 @@ def test_v1_fails_against_a_reference_with_stiffer_intermediate_bearings():
     r = get_case("V1").run(testbed(), quick=True, reference_gearbox=wrong)
     failed = {c.name for c in r.checks if not c.passed}
     assert {"modal_vs_amm_frequencies", "linearized_mesh_coupling",
-            "floquet_basis_frequencies", "time_response"} <= failed
+            "floquet_basis_frequencies", "time_response",
+            "ancf_shear_rigid_vs_converged_amm"} <= failed
 
 
 def test_v2_fails_against_a_different_reference():
