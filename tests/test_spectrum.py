@@ -40,10 +40,9 @@ def test_testbed_steady_state_routes_agree(gb):
 @pytest.mark.slow
 def test_testbed_from_rest_lines_match_the_amm_simulation(gb):
     """Strongest well-separated, narrow (decay time > record) lines of the from-rest
-    prediction (forced + free, decay weighted by the Hann window) against the Hann spectrum of the AMM integration
-    (validation.simulate: exact rectangular mesh stiffness, LSODA), within 3 %."""
+    prediction (forced + free, decay weighted by the Hann window) against the Hann
+    spectrum of the AMM integration (validation.simulate, LSODA), within 3 %."""
     from validation.simulate import simulate
-    from validation.spectra import amplitude_spectrum
 
     res = predict_spectrum(gb, ["stage1.deflection", "gear1.angular_velocity"],
                            excitation="transient", basis=BASIS, fmax_hz=3000.0)

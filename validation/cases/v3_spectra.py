@@ -28,17 +28,17 @@ record) is within the amplitude band, at a frequency within the per-peak toleran
 
 A peak is explained by a line of comparable strength (within 20 dB) at its frequency.
 Amplitudes, separate checks: forced lines within 3 dB (all), free lines with a median
-|difference| within 6 dB (their amplitudes are the small difference between the static
-start and the periodic state, sensitive to both models' mode shapes line by line; those
-beyond 10 dB are listed); neither applies where the amplitude is known to be
-model-sensitive: forced
+|difference| within 6 dB (their amplitudes are the small difference between the static start
+and the periodic state, sensitive to both models' mode shapes line by line; those beyond 10
+dB are listed); neither applies where the amplitude is known to be model-sensitive: forced
 lines near a resonance (within the model difference plus 1 % of a natural frequency of
 either model: the line's amplitude follows the resonance's position), lines with such a
-neighbour within 4 bins (leakage), and the lines of a mode whose nearest neighbour
-lies closer than the two models' difference of its frequency (such a mode cannot be
-paired one to one between the models: close modes mix their shapes).  The tables give every peak's dB difference.  The report gives each peak's match, the coverage of the band by the
-tolerance windows of the significant lines and the chance that every peak of a random set
-would be explained (coverage to the power of the number of peaks).
+neighbour within 4 bins (leakage), and the lines of a mode whose nearest neighbour lies
+closer than the two models' difference of its frequency (such a mode cannot be paired one to
+one between the models: close modes mix their shapes).  The tables give every peak's dB
+difference.  The report gives each peak's match, the coverage of the band by the tolerance
+windows of the significant lines and the chance that every peak of a random set would be
+explained (coverage to the power of the number of peaks).
 """
 
 from __future__ import annotations
@@ -91,9 +91,9 @@ class Match:
 
 
 def _simulate(lin: Gearbox, duration: float, elements: int, fs: float):
+    from models.derived import mesh_stiffness_model
     from models.exudyn_build import simulate_exudyn
     from models.mesh_stiffness import ConstantStiffness, SinusoidalStiffness
-    from models.derived import mesh_stiffness_model
 
     key = (repr(lin), duration, elements, fs)
     hit = _SIM_CACHE.get(key)

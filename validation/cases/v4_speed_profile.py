@@ -1,8 +1,8 @@
 """V4: a motor speed ramp, frame by frame against the Floquet prediction at the frame's speed.
 
 The linear variant of V3 (no backlash, no mesh damping) runs from rest under a motor speed
-ramp from 60 % of the operating speed to the operating speed, then steady (AMM
-integration, 23-DOF basis, the mesh phase following the integral of the speed).  The Floquet prediction
+ramp from 60 % of the operating speed to the operating speed, then steady (AMM integration,
+23-DOF basis, the mesh phase following the integral of the speed).  The Floquet prediction
 (:func:`validation.spectrum.predict_spectrum`, transient from rest) is computed at a few
 speeds over the ramp and interpolated linearly in speed to each spectrogram frame's speed;
 the interpolation error is bounded by the change between neighbouring computed speeds
@@ -88,7 +88,6 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     """Run V4.  ``prediction_gearbox`` / ``prediction_profile`` (default: the simulated
     ones) give the predicted tracks: a wrong one makes the track checks fail;
     ``sweeps=False`` skips the Campbell diagram and the stability map."""
-    from models.sensors import amm_outputs
 
     from ..amm import build_amm
     from ..simulate import simulate
@@ -301,7 +300,7 @@ def _spectrogram_figure(out, res, tf, ff, Z, prof, speed, mesh_h, f0_per_rpm, ke
         a1.plot(tf, h * f0_per_rpm * speed, "w--", lw=1,
                 label="Floquet mesh lines" if i == 0 else None)
     top = vis.max() if vis.size else 1.0
-    for li, (m, j) in enumerate(keys):
+    for li, (_m, j) in enumerate(keys):
         lev = vis[li] / top
         show = lev > 1e-3
         if show.any():
