@@ -88,24 +88,27 @@ class HillOperator:
 
     H: int
     m: int
-    H0: sp.csr_matrix
     d: np.ndarray
     omega: float
     real: bool
     mean: np.ndarray
-    blocks: dict | None = None
+    blocks: dict
+
+    @cached_property
+    def H0(self) -> sp.csr_matrix:  # noqa: N802
+        """Block-Toeplitz part (sparse), assembled on first use (the structured solver of
+        :mod:`floquet.hill_shift` works on ``blocks`` and never needs it)."""
+        return _assemble(self.blocks, self.H, self.m)
 
     @cached_property
     def lowrank(self) -> LowRankParts | None:
         """Factors for the structured shift-invert (:mod:`floquet.hill_shift`), or None."""
-        if self.blocks is None:
-            return None
         return lowrank_parts(self.blocks, self.H)
 
     @property
     def size(self) -> int:
         """Hill matrix size ``N = (2H + 1) m``."""
-        return self.H0.shape[0]
+        return (2 * self.H + 1) * self.m
 
     def matrix(self, omega: float | None = None, sparse: bool = False):
         """``H0 + omega D``; dense ndarray, or CSC sparse with ``sparse=True``."""
@@ -118,31 +121,23 @@ class HillOperator:
 
 
 def _state_blocks(system: PeriodicSystem, H: int):
-    """Scaled state-space harmonics ``{d: A_d}`` for ``|d| <= 2H``."""
+    """Scaled state-space harmonics ``{d: A_d}`` for ``|d| <= 2H`` (batched over d)."""
     n = system.n
     L = np.linalg.cholesky(system.M)
     Li = sla.solve_triangular(L, np.eye(n), lower=True)
-
-    def congr(X):
-        return Li @ X @ Li.T
-
-    K0 = congr(system.K_harmonic(0).real)
+    K0 = Li @ system.K_harmonic(0).real @ Li.T
     s = float(np.sqrt(np.linalg.norm(K0, 2))) or 1.0
-    blocks = {}
-    for d in system.harmonic_indices(2 * H):
-        Kd = congr(system.K_harmonic(d))
-        Cd = congr(system.C_harmonic(d))
-        A = np.zeros((2 * n, 2 * n), dtype=complex)
-        if d == 0:
-            A[:n, n:] = s * np.eye(n)
-        A[n:, :n] = -Kd / s
-        A[n:, n:] = -Cd
-        if d == 0 or np.abs(A).max() > 0:
-            blocks[d] = A
-    if 0 not in blocks:
-        A = np.zeros((2 * n, 2 * n), dtype=complex)
-        A[:n, n:] = s * np.eye(n)
-        blocks[0] = A
+    idx = [int(d) for d in system.harmonic_indices(2 * H)]
+    if 0 not in idx:
+        idx.append(0)
+    Kd = np.array([system.K_harmonic(d) for d in idx], dtype=complex)
+    Cd = np.array([system.C_harmonic(d) for d in idx], dtype=complex)
+    A = np.zeros((len(idx), 2 * n, 2 * n), dtype=complex)
+    A[:, n:, :n] = -(Li @ Kd @ Li.T) / s
+    A[:, n:, n:] = -(Li @ Cd @ Li.T)
+    A[idx.index(0), :n, n:] = s * np.eye(n)
+    live = np.abs(A).reshape(len(idx), -1).max(axis=1) > 0
+    blocks = {d: A[i] for i, d in enumerate(idx) if d == 0 or live[i]}
     return blocks, s
 
 
@@ -155,6 +150,18 @@ def hill_operator(system: PeriodicSystem, harmonics: int) -> HillOperator:
     H = _check_H(harmonics, "harmonics")
     blocks, _ = _state_blocks(system, H)
     m = 2 * system.n
+    d = np.repeat(-1j * np.arange(-H, H + 1), m)
+    real = all(-j in blocks for j in blocks)
+    if real:
+        keys = list(blocks)
+        P = np.array([blocks[j] for j in keys])
+        Q = np.array([blocks[-j] for j in keys]).conj()
+        real = bool(np.abs(P - Q).max() <= 1e-13 * np.abs(blocks[0]).max())
+    return HillOperator(H, m, d, system.omega, real, blocks[0], blocks)
+
+
+def _assemble(blocks: dict, H: int, m: int) -> sp.csr_matrix:
+    """``H0[j, k] = A_{j-k}``: every block's nonzeros placed on all harmonic blocks at once."""
     nb = 2 * H + 1
     N = nb * m
     ds, rs, cs, vs = [], [], [], []
@@ -171,14 +178,7 @@ def hill_operator(system: PeriodicSystem, harmonics: int) -> HillOperator:
     rows = (bj * m + rr[None, :])[ok]
     cols = (bk * m + cc[None, :])[ok]
     vals = np.broadcast_to(vv, ok.shape)[ok]
-    H0 = sp.csr_matrix((vals, (rows, cols)), shape=(N, N))
-    d = np.repeat(-1j * np.arange(-H, H + 1), m)
-    real = all(
-        np.allclose(blocks[j], blocks[-j].conj(), rtol=0, atol=1e-13 * np.abs(blocks[0]).max())
-        for j in blocks
-        if -j in blocks
-    ) and all(-j in blocks for j in blocks)
-    return HillOperator(H, m, H0, d, system.omega, real, blocks[0], blocks)
+    return sp.csr_matrix((vals, (rows, cols)), shape=(N, N))
 
 
 def _check_H(H, name: str) -> int:

@@ -25,6 +25,10 @@ KEYS = (
     "campbell.over_single",
     "batch.parallel_efficiency",
     "memory.peak_mb",
+    "hill.default_model_s",
+    "hill.modes8_s",
+    "hill.assembly_share",
+    "floquet.beam_model_s",
 )
 
 

@@ -62,6 +62,9 @@ TARGETS = (
     ("compare.per_minute_of_signal_s", "<=", 10.0),
     ("spectrum.steady_state_over_integration", "<=", 0.01),
     ("spectrum.psd_over_montecarlo", "<=", 0.01),
+    ("hill.default_model_s", "<=", 30.0),  # issue 9 (validation.hill_bench)
+    ("hill.modes8_s", "<=", 60.0),
+    ("floquet.beam_model_s", "<=", 60.0),
 )
 
 
@@ -393,6 +396,9 @@ def run_bench(quick: bool = False) -> dict:
                                     fromlist=["bench_measure"]).bench_measure(quick)  # issue 11
     details["spectrum"] = __import__("validation.spectrum_bench",
                                      fromlist=["bench_spectrum"]).bench_spectrum(quick)  # issue 10
+    from .hill_bench import bench_hill  # issue 9
+
+    details["hill"] = bench_hill(quick)
     ex, fl, cb = details["exudyn"], details["floquet"], details["campbell"]
     fig = {
         "exudyn.python_over_floor": float(ex["python_over_floor"]),
@@ -417,6 +423,7 @@ def run_bench(quick: bool = False) -> dict:
         "spectrum.steady_state_over_integration":
             float(details["spectrum"]["steady_state_over_integration"]),
         "spectrum.psd_over_montecarlo": float(details["spectrum"]["psd_over_montecarlo"]),
+        **details["hill"]["figures"],  # hill.*, floquet.beam_model_s (issue 9)
     }
     ops = {"<=": lambda a, b: a <= b, ">=": lambda a, b: a >= b}
     targets = {k: bool(ops[rel](fig[k], b)) for k, rel, b in TARGETS}
