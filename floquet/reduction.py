@@ -78,7 +78,7 @@ def _range_of(blocks, n: int, rtol: float = 1e-10) -> np.ndarray:
 
 
 def reduce_modal(system: PeriodicSystem, cutoff_hz: float, *,
-                 static_correction: bool = True) -> ReducedSystem:
+                 static_correction: bool = True, loads=None) -> ReducedSystem:
     """Reduce ``system`` to the modes of its mean system below ``cutoff_hz``.
 
     Parameters
@@ -91,6 +91,9 @@ def reduce_modal(system: PeriodicSystem, cutoff_hz: float, *,
     static_correction : bool
         Add the residual-flexibility vectors of the dropped modes on the column space of the
         time-varying part of K and C (default True).
+    loads : array_like, shape (n,) or (n, p), optional
+        Force patterns (static load, input locations of a forced or random excitation) whose
+        residual static response is added to the static correction too.
 
     Returns
     -------
@@ -129,6 +132,9 @@ def reduce_modal(system: PeriodicSystem, cutoff_hz: float, *,
     dropped = ~keep
     if static_correction and np.any(dropped):
         V = _range_of(varying, n)
+        if loads is not None:
+            F = np.asarray(loads, dtype=float).reshape(n, -1)
+            V = np.hstack([V, F[:, np.abs(F).max(axis=0) > 0]])
         if V.shape[1]:
             Pd = phi[:, dropped]
             X = Pd @ ((Pd.T @ V) / lam[dropped][:, None])  # residual flexibility on range(V)

@@ -381,46 +381,20 @@ def _reduce(mdl: _Model, cutoff_hz: float, noise_input: str | None):
     acts through ``w_i w_i^T``) and to the noise inputs, M-orthonormalised against the kept
     modes.  Returns the reduced model and a dict of details (None when nothing is dropped).
     """
-    import scipy.linalg
-
-    from floquet import PeriodicSystem
+    from floquet.reduction import reduce_modal
 
     sysm = mdl.system
-    M = np.asarray(sysm.M)
-    K0 = np.asarray(sysm.K_harmonic(0)).real
-    lam, Phi = scipy.linalg.eigh(K0, M)
-    f = np.sqrt(np.abs(lam)) / (2 * np.pi)
-    keep = f < cutoff_hz
-    if keep.all():
-        return mdl, None
-    Pk, Pd, ld = Phi[:, keep], Phi[:, ~keep], lam[~keep]
+    n = sysm.n
+    # the static correction covers the mesh coupling vectors (the time-varying part of K
+    # and C), the static load and the noise inputs
     vecs = [mdl.load[:, None]]
-    # time-varying part of K, C: its column space (mesh coupling vectors)
-    parts = [np.asarray(v) for j, v in sysm.K_harmonics.items() if j != 0]
-    parts += [np.asarray(v) for j, v in sysm.C_harmonics.items() if j != 0]
-    if parts:
-        u, sv, _ = np.linalg.svd(np.hstack([p.real for p in parts] + [p.imag for p in parts]),
-                                 full_matrices=False)
-        vecs.append(u[:, sv > 1e-10 * sv.max()])
     if noise_input is not None and mdl.inputs.get(noise_input) is not None:
-        vecs.append(mdl.inputs[noise_input])
-    F = np.hstack(vecs)
-    S = Pd @ ((Pd.T @ F) / ld[:, None])  # residual flexibility of the dropped modes
-    S = S - Pk @ (Pk.T @ M @ S)
-    # M-orthonormal basis of the correction vectors (drop dependent ones)
-    G = S.T @ M @ S
-    w, V = np.linalg.eigh(G)
-    good = w > 1e-12 * w.max()
-    Sc = S @ V[:, good] / np.sqrt(w[good])
-    T = np.hstack([Pk, Sc])
-
-    def pr(A):
-        return T.T @ np.asarray(A) @ T
-
-    red = PeriodicSystem.from_harmonics(pr(M), {j: pr(v) for j, v in sysm.C_harmonics.items()},
-                                        {j: pr(v) for j, v in sysm.K_harmonics.items()},
-                                        sysm.period)
-    n, r = M.shape[0], T.shape[1]
+        vecs.append(np.asarray(mdl.inputs[noise_input]).reshape(n, -1))
+    rs = reduce_modal(sysm, cutoff_hz, loads=np.hstack(vecs))
+    if not np.isfinite(rs.dropped_min_hz):
+        return mdl, None
+    T, red = rs.basis, rs.system
+    r = T.shape[1]
     TT = np.zeros((2 * n, 2 * r))
     TT[:n, :r] = T
     TT[n:, r:] = T
@@ -432,9 +406,9 @@ def _reduce(mdl: _Model, cutoff_hz: float, noise_input: str | None):
     inputs = {k: T.T @ v for k, v in mdl.inputs.items()}
     red_mdl = _Model(red, outs, T.T @ mdl.load, 2 * r, mdl.mesh_names, mdl.mesh_h,
                      mdl.mesh_frequencies_hz, mdl.f0, mdl.amm, inputs)
-    return red_mdl, {"cutoff_hz": float(cutoff_hz), "kept_modes": int(keep.sum()),
-                     "static_vectors": int(Sc.shape[1]),
-                     "lowest_dropped_hz": float(f[~keep].min()), "reduced_dof": int(r),
+    return red_mdl, {"cutoff_hz": float(cutoff_hz), "kept_modes": rs.n_modes,
+                     "static_vectors": rs.n_static,
+                     "lowest_dropped_hz": rs.dropped_min_hz, "reduced_dof": int(r),
                      "full_dof": int(n)}
 
 
