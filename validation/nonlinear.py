@@ -140,7 +140,8 @@ def _branch_dict(branch, names, to_rpm, index):
 def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
                    harmonics: int = 30, harmonic_tol: float = 2e-3, stability: bool = True,
                    f_max_hz: float | None = None, period_doubling: bool = True,
-                   check_reduction: bool = True) -> dict:
+                   check_reduction: bool = True, max_step: float = 0.05,
+                   monodromy_steps: int | None = None) -> dict:
     """Frequency-response curves of the DTE over speed (JSON layout of issue 13).
 
     Returns
@@ -164,7 +165,7 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
     names = list(am.mesh_names)
     br = continuation(red, a * to, b * to, harmonics=harmonics, harmonic_tol=harmonic_tol,
                       stability=stability, max_parameter_step=abs(b - a) * to / (n - 1),
-                      max_step=0.05)
+                      max_step=max_step, monodromy_steps=monodromy_steps)
     branches = [br]
     bif_list = [(0, x) for x in br.bifurcations]
     notes = [br.message]
@@ -174,7 +175,7 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
         # reached from the other end of the range
         bb = continuation(red, b * to, a * to, harmonics=harmonics, harmonic_tol=harmonic_tol,
                           stability=stability, max_parameter_step=abs(b - a) * to / (n - 1),
-                          max_step=0.05)
+                          max_step=max_step, monodromy_steps=monodromy_steps)
         branches.append(bb)
         bif_list += [(1, x) for x in bb.bifurcations]
         notes.append(f"branch 1 continued from the other end of the range: {bb.message}")

@@ -57,7 +57,9 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
     """``ratio`` = continuation wall time / estimated brute-force sweep wall time.
 
     ``quick``: 40 speeds, no stability, one brute-force sample (a rough figure for CI; the
-    target is stated for the full run: 200 speeds with stability, 5 samples).
+    target is stated for the full run: 200 speeds with stability, 5 samples).  The
+    continuation's DTE is compared with a converged one (H = 30, every 20th speed) to show
+    the 1 % accuracy (``continuation_max_rel_error``).
     """
     from models.testbed import testbed
 
@@ -67,10 +69,25 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
     a, b = 300.0, 3000.0
     n = n or (40 if quick else 200)
     tic = time.perf_counter()
-    d = nonlinear_data(gb, (a, b, n), harmonics=30, period_doubling=False,
-                       check_reduction=False, stability=not quick)
+    # the discretization for 1 % amplitude accuracy: H = 15 (three harmonics of the stage-1
+    # mesh; the truncation indicator is checked against 2e-3 at every point), steps as
+    # large as the speed resolution allows, 32 Magnus steps per period for the multipliers
+    d = nonlinear_data(gb, (a, b, n), harmonics=15, period_doubling=False,
+                       check_reduction=False, stability=not quick, max_step=1.0,
+                       monodromy_steps=32)
     t_cont = time.perf_counter() - tic
     br = d["branches"][0]
+    from floquet.nonlinear import harmonic_balance
+
+    from .nonlinear import gearbox_system
+
+    full, red, info = gearbox_system(gb, top_speed_rpm=b)
+    errs = []
+    for j in range(0, len(br["speed_rpm"]), 20):
+        s = br["speed_rpm"][j]
+        ref = harmonic_balance(red, s * info["rpm_to_omega"], 30, harmonic_tol=np.inf)
+        got = np.array([br["dte_rms"][m][j] for m in d["meshes"]])
+        errs.append(float(np.max(np.abs(got - ref.rms) / ref.rms)))
     sp = np.asarray(br["speed_rpm"])
     k = samples or (1 if quick else 5)
     test = np.linspace(a, b, k + 2)[1:-1]
@@ -83,4 +100,5 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
     return {"continuation_s": t_cont, "continuation_points": len(sp),
             "brute_force_s_estimated": brute, "brute_force_samples": per,
             "ratio": t_cont / brute, "success": bool(d["success"]), "n_speeds": n,
+            "continuation_max_rel_error": max(errs) if errs else float("nan"),
             "stability": not quick}
