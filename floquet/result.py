@@ -5,13 +5,15 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import OptimizeResult
 
+from .resultstyle import Quantity, ResultStyle, figure_axes
+
 __all__ = ["FloquetResult", "order_exponents", "stability_fields"]
 
 #: Default tolerance on ``|multiplier| - 1`` for :attr:`FloquetResult.stable`.
 STABLE_TOL = 1e-6
 
 
-class FloquetResult(OptimizeResult):
+class FloquetResult(ResultStyle, OptimizeResult):
     """Outcome of :func:`floquet.hill` or :func:`floquet.monodromy`; a dict with attributes.
 
     Common attributes
@@ -61,10 +63,68 @@ class FloquetResult(OptimizeResult):
     ``success`` is False), ``integration`` (details).
     """
 
-    def __repr__(self) -> str:
-        keys = ["method", "success", "message", "exponents", "frequencies_hz", "stable"]
-        parts = [f"{k}: {self[k]!r}" for k in keys if k in self]
-        return "FloquetResult(\n  " + ",\n  ".join(parts) + "\n)"
+    # ------------------------------------------------ result style (floquet.resultstyle)
+    def _summary(self) -> str:
+        f = np.asarray(self.get("frequencies_hz", []), float)
+        f = f[np.isfinite(f)]
+        span = f"{f.min():.4g}-{f.max():.4g} Hz" if f.size else "no frequencies"
+        stable = self.get("stable")
+        growth = self.get("max_growth_rate", np.nan)
+        if stable is None or self.get("stability_determined") is False:
+            verdict = "stability undetermined"
+        else:
+            verdict = "stable" if stable else "UNSTABLE"
+        return (f"{self.get('method', '?')}, {np.asarray(self.get('exponents', [])).size} "
+                f"exponents, {span}, {verdict} (max growth {growth:.3g} 1/s)")
+
+    def _quantities(self) -> dict:
+        q = {"exponents": Quantity(np.asarray(self["exponents"]), "rad/s",
+                                   "basis Floquet exponents"),
+             "multipliers": Quantity(np.asarray(self["multipliers"]), "-",
+                                     "exp(exponent x period)"),
+             "frequencies_hz": Quantity(np.asarray(self["frequencies_hz"], float), "Hz",
+                                        "|Im(exponent)| / 2 pi, unfolded")}
+        if "eigenvalues" in self:
+            q["eigenvalues"] = Quantity(np.asarray(self["eigenvalues"]), "rad/s",
+                                        "all Hill eigenvalues")
+            q["is_basis"] = Quantity(np.asarray(self["is_basis"]), "-", "basis marks")
+        return q
+
+    def _columns(self):
+        ex = np.asarray(self["exponents"])
+        return (("exponent", Quantity(np.arange(ex.size), "-", "index")),
+                {"frequency_hz": Quantity(np.asarray(self["frequencies_hz"], float), "Hz"),
+                 "growth_rate": Quantity(ex.real, "1/s", "Re(exponent)"),
+                 "multiplier_abs": Quantity(np.abs(np.asarray(self["multipliers"])), "-")})
+
+    def _metadata(self) -> dict:
+        keys = ("method", "success", "message", "period", "omega", "stable",
+                "stability_determined", "max_growth_rate", "rigid_body", "harmonics",
+                "hill_size")
+        out = {}
+        for k in keys:
+            if k in self:
+                v = self[k]
+                out[k] = v.item() if isinstance(v, np.generic) else v
+        return out
+
+    @classmethod
+    def _from_saved(cls, arrays: dict, meta: dict):
+        return cls(**arrays, **meta.get("metadata", {}))
+
+    def plot(self, ax=None):
+        """Basis exponents: growth rate (1/s) against frequency (Hz); returns the figure."""
+        fig, (a,) = figure_axes(ax)
+        ex = np.asarray(self["exponents"])
+        f = np.asarray(self["frequencies_hz"], float)
+        a.plot(f, ex.real, "o", ms=4, mfc="none", label="basis exponent")
+        a.axhline(0.0, color="k", lw=0.6)
+        a.set_xlabel("frequency (Hz)")
+        a.set_ylabel("growth rate Re(exponent) (1/s)")
+        a.set_title(f"Floquet exponents ({self.get('method', '')}): {self._summary()}",
+                    fontsize=8)
+        a.legend(fontsize=8)
+        return fig
 
     @property
     def positive_frequencies_hz(self) -> np.ndarray:
