@@ -14,6 +14,13 @@ stable orbit met walking the branch from its low-speed end; from above, from its
 end.  Exudyn's model is the independent implementation (its own assembly, generalized-alpha
 integration, its own mesh law); both share the description.
 
+Measured on the testbed at 50 N m (Exudyn modal, generalized-alpha, fixed step a quarter of
+the output period): 1000 and 2780 rpm at 50 kHz output (5 us step), DTE RMS within 0.04 %
+and 1.4 %; at 13000 rpm from below 0.3 % / 0.5 % (100 kHz); inside the hysteresis region
+at 14100 rpm (stage-1 mesh resonance, contact loss 43 % on the upper branch) from below and
+from above 1.1 % (stage 1) and 0.2 % (stage 2) at 200 kHz (1.25 us step), 4.3 % at 100 kHz:
+the step error converges at second order, so near a mesh resonance the step must be small.
+
 Not run by the tests (minutes per speed); ``python -m validation.nonlinear_exudyn``.
 """
 
