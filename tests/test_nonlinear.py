@@ -8,7 +8,6 @@ AFT), brute-force sweeps of V7 (scipy odeint on a separately written right-hand 
 from __future__ import annotations
 
 import json
-import math
 
 import numpy as np
 import pytest
@@ -57,7 +56,7 @@ def analytic_folds(gamma=GAMMA):
             if not np.all(np.isfinite(w[j:j + 3])):
                 continue
             sgn = 1 if d[j] < 0 else -1
-            r = minimize_scalar(lambda x: sgn * amplitude_equation_omegas(x, gamma)[root],
+            r = minimize_scalar(lambda x, s=sgn, k=root: s * amplitude_equation_omegas(x, gamma)[k],
                                 bounds=(a[j], a[j + 2]), method="bounded",
                                 options={"xatol": 1e-13})
             folds.append(float(amplitude_equation_omegas(r.x, gamma)[root]))

@@ -157,8 +157,9 @@ def cross_check(gb, speeds_rpm, hysteresis_rpm=None, load: float | None = None,
         return row
 
     for sp in speeds_rpm:
-        ex = exudyn_steady_dte(gb, sp, settle_s + periods / (info["rpm_to_omega"] * sp / (2 * np.pi)),
-                               periods, sample_rate_hz=sample_rate_hz)
+        f0 = info["rpm_to_omega"] * sp / (2 * np.pi)
+        ex = exudyn_steady_dte(gb, sp, settle_s + periods / f0, periods,
+                               sample_rate_hz=sample_rate_hz)
         rows.append(compare(sp, ex, "below"))
     if hysteresis_rpm:
         Tf = 2 * np.pi / (to * hysteresis_rpm)

@@ -20,7 +20,7 @@ point (the null vector of the ``2 m`` Jacobian in the new sub-harmonics).
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 
 import numpy as np
 
@@ -161,7 +161,8 @@ def _hermite_fold(p0, p1, dp0, dp1, h):
     c2 = (3 * (p1 - p0) / h - 2 * dp0 - dp1) / h
     c3 = (dp0 + dp1 - 2 * (p1 - p0) / h) / h**2
     roots = np.roots([3 * c3, 2 * c2, dp0]) if abs(c3) > 0 else np.array([-dp0 / (2 * c2)])
-    roots = [r.real for r in np.atleast_1d(roots) if abs(r.imag) < 1e-12 and -1e-9 <= r.real <= h * (1 + 1e-9)]
+    roots = [r.real for r in np.atleast_1d(roots)
+             if abs(r.imag) < 1e-12 and -1e-9 <= r.real <= h * (1 + 1e-9)]
     if not roots:
         s = h * dp0 / (dp0 - dp1)
     else:
@@ -296,7 +297,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
             yp = y + h * t
             yc = yp.copy()
             conv = False
-            for k in range(max_iter):
+            for k in range(max_iter):  # noqa: B007 (k counts the iterations after)
                 Rv = prob.R(yc)
                 res = np.concatenate([Rv, [t @ (yc - yp)]])
                 Jv = np.vstack([prob.J(yc), t])
@@ -310,9 +311,12 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
             if conv:
                 tn = _tangent(prob.J(yc), t)
                 if tn @ t < 0.9:
-                    conv, reason = False, f"tangent turned by {math.degrees(math.acos(max(-1, min(1, tn @ t)))):.0f} deg"
+                    ang = math.degrees(math.acos(max(-1.0, min(1.0, float(tn @ t)))))
+                    conv, reason = False, f"tangent turned by {ang:.0f} deg"
             else:
-                reason = f"corrector did not converge in {max_iter} iterations (|R|/L = {np.linalg.norm(prob.R(yc), np.inf):.1e})"
+                rn = np.linalg.norm(prob.R(yc), np.inf)
+                reason = (f"corrector did not converge in {max_iter} iterations "
+                          f"(|R|/L = {rn:.1e})")
             if conv:
                 accepted = True
             else:

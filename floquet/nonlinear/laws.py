@@ -80,7 +80,8 @@ class BacklashLaw:
         if not (np.isfinite(self.half_backlash) and self.half_backlash >= 0):
             raise ValueError(f"half_backlash = {self.half_backlash!r}: expected a number >= 0 (m)")
         if not (0.0 <= self.stiffness_ratio <= 1.0):
-            raise ValueError(f"stiffness_ratio = {self.stiffness_ratio!r}: expected 0 <= lambda <= 1")
+            raise ValueError(f"stiffness_ratio = {self.stiffness_ratio!r}: "
+                             "expected 0 <= lambda <= 1")
         if not (np.isfinite(self.damping) and self.damping >= 0):
             raise ValueError(f"damping = {self.damping!r}: expected a number >= 0 (N s/m)")
         if not (np.isfinite(self.smoothing) and self.smoothing >= 0):

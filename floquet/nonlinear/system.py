@@ -24,7 +24,8 @@ __all__ = ["NonlinearSystem"]
 def _matrix(a, name, n=None):
     a = np.asarray(a, float)
     if a.ndim != 2 or a.shape[0] != a.shape[1] or (n is not None and a.shape[0] != n):
-        raise ValueError(f"{name}: expected a square ({n or 'n'}, {n or 'n'}) array, got shape {a.shape}")
+        raise ValueError(f"{name}: expected a square ({n or 'n'}, {n or 'n'}) array, "
+                         f"got shape {a.shape}")
     if not np.all(np.isfinite(a)):
         raise ValueError(f"{name}: expected finite values")
     return a
@@ -70,7 +71,8 @@ class NonlinearSystem:
         object.__setattr__(self, "W", W)
         laws = tuple(self.laws) if isinstance(self.laws, Sequence) else (self.laws,)
         if len(laws) != W.shape[0]:
-            raise ValueError(f"laws: expected {W.shape[0]} laws (one per row of W), got {len(laws)}")
+            raise ValueError(f"laws: expected {W.shape[0]} laws (one per row of W), "
+                             f"got {len(laws)}")
         object.__setattr__(self, "laws", laws)
         if self.forcing is None:
             object.__setattr__(self, "forcing", np.zeros(n))
@@ -116,7 +118,8 @@ class NonlinearSystem:
         if callable(self.forcing):
             F = np.asarray(self.forcing(tau), float)
             if F.shape != (tau.size, self.n):
-                raise ValueError(f"forcing(tau): expected shape ({tau.size}, {self.n}), got {F.shape}")
+                raise ValueError(f"forcing(tau): expected shape ({tau.size}, {self.n}), "
+                                 f"got {F.shape}")
             return F
         return np.broadcast_to(self.forcing, (tau.size, self.n))
 
@@ -137,7 +140,8 @@ class NonlinearSystem:
         return g, a, b
 
     def with_laws(self, laws) -> NonlinearSystem:
-        return NonlinearSystem(self.M, self.C, self.K, self.W, tuple(laws), self.forcing, self.names)
+        return NonlinearSystem(self.M, self.C, self.K, self.W, tuple(laws), self.forcing,
+                               self.names)
 
     def reduced(self, f_max_hz: float, extra=None) -> tuple[NonlinearSystem, np.ndarray]:
         """Modal reduction for speed: the modes of ``(K_l, M)`` below ``f_max_hz`` plus the

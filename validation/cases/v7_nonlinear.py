@@ -146,7 +146,8 @@ def _stable_values(branch, w, system=None):
             if hb is None:
                 out.append(r[i] + f * (r[i + 1] - r[i]))
                 continue
-            U0 = (1 - f) * branch.solutions[i].coefficients + f * branch.solutions[i + 1].coefficients
+            U0 = ((1 - f) * branch.solutions[i].coefficients
+                  + f * branch.solutions[i + 1].coefficients)
             U, ok, _, _ = hb.newton(U0.reshape(-1), w, 1.0, 1e-10, 20)
             if ok:
                 out.append(float(np.sqrt(2 * np.sum(U.reshape(hb.S, -1)[1:] ** 2))))
@@ -294,7 +295,7 @@ def _figure(out: Path, br, up, down, pdata) -> str:
     from ..figures import plt, save
 
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
-    for b, lab in ((br, "primary resonance"),):
+    for b in (br,):
         r, st = b.rms[:, 0], b.stable
         ax[0].plot(b.parameter, r, "-", color="0.7", lw=0.6)
         ax[0].plot(b.parameter, np.where(st, r, np.nan), "k-", lw=1.5, label="HBM stable")
