@@ -311,7 +311,10 @@ def _sparse_eig(op: HillOperator, omega: float, shifts, k: int):
     lams, vecs, dists = [], [], []
     for i, sigma in enumerate(shifts):
         if lr is None:
-            lam, V = spla.eigs(A, k=k, sigma=complex(sigma), which="LM", tol=1e-12)
+            # off the mean eigenvalue by a relative 1e-9: the shift must not hit an exact
+            # eigenvalue of the Hill matrix (a sampled system's undeflated zero exponent)
+            off = complex(sigma) + 1e-9 * (abs(sigma) + omega) * (1 + 1j)
+            lam, V = spla.eigs(A, k=k, sigma=off, which="LM", tol=1e-12)
         else:
             lam, V = spla.eigs(A, k=k, sigma=complex(sigma), which="LM", tol=1e-12,
                                OPinv=lr.shift_invert(omega, complex(sigma)))

@@ -107,8 +107,14 @@ class LowRankParts:
 
 
 def lowrank_parts(blocks: dict, H: int, max_rank_fraction: float = 0.25,
-                  tol: float = 1e-13) -> LowRankParts | None:
+                  tol: float = 1e-10) -> LowRankParts | None:
     """Factor the Hill problem of ``blocks`` (``{d: A_d}``, scaled state) for shift-invert.
+
+    The rank of the variation counts singular values above ``tol`` times the largest: a
+    system sampled from an engine (FFT of linearized matrices) carries round-off of
+    ~1e-13 of the variation in every entry, which would otherwise make the variation full
+    rank; the part dropped moves the exponents by ~``tol |dA|``, far below the Hill
+    tolerances.
 
     Returns None when the variation's rank exceeds ``max_rank_fraction`` of the state size
     (no gain over a sparse LU) or the mean system's eigenvector matrix is ill-conditioned
@@ -120,11 +126,10 @@ def lowrank_parts(blocks: dict, H: int, max_rank_fraction: float = 0.25,
     if var:
         R = np.hstack(list(var.values()))
         Cm = np.vstack(list(var.values()))
-        scale = float(np.abs(R).max())
         u, sv, _ = np.linalg.svd(R, full_matrices=False)
-        U = u[:, sv > tol * max(sv[0], scale)]
+        U = u[:, sv > tol * sv[0]]
         _, sv2, wh = np.linalg.svd(Cm, full_matrices=False)
-        W = wh[sv2 > tol * max(sv2[0], scale)].conj().T
+        W = wh[sv2 > tol * sv2[0]].conj().T
     else:
         U = np.zeros((m, 0), complex)
         W = np.zeros((m, 0), complex)

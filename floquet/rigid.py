@@ -58,7 +58,8 @@ def _coefficient_stack(system: PeriodicSystem, which: str, H: int) -> list[np.nd
 
 
 def _structural_null(system: PeriodicSystem, V: np.ndarray, mats: list[np.ndarray],
-                     struct_tol: float) -> np.ndarray:
+                     refs: list[np.ndarray], struct_tol: float,
+                     noise_rtol: float = 1e-10) -> np.ndarray:
     """The part of ``span(V)`` annihilated by every matrix in ``mats`` row by row.
 
     Each row ``i`` of ``A V c`` is divided by ``(|A| w)_i``, ``w_j = ||V[j, :]||``: the size
@@ -69,8 +70,12 @@ def _structural_null(system: PeriodicSystem, V: np.ndarray, mats: list[np.ndarra
     """
     w = np.linalg.norm(V, axis=1)
     rows = []
-    for A in mats:
-        d = np.abs(A) @ w
+    # plus noise_rtol of the largest size of that row among the coefficients of the same
+    # kind (``ref``): a row, or a whole coefficient (the imaginary part of a sampled
+    # harmonic), that is only the noise of a sampled linearization (FFT, finite
+    # differences) must not veto an exact null vector
+    for A, ref in zip(mats, refs, strict=True):
+        d = np.abs(A) @ w + noise_rtol * ref * w.max()
         live = d > 0
         if live.any():
             rows.append((A[live] @ V) / d[live, None])
@@ -82,7 +87,7 @@ def _structural_null(system: PeriodicSystem, V: np.ndarray, mats: list[np.ndarra
 
 
 def split_rigid_body(system: PeriodicSystem, rtol: float = 1e-8,
-                     struct_tol: float = 1e-8) -> RigidBodySplit:
+                     struct_tol: float = 1e-4) -> RigidBodySplit:
     """Find the common null space of all K (and C) coefficients and project it out.
 
     Two steps, so that mixed units and magnitudes cannot turn a soft elastic mode into a
@@ -113,7 +118,14 @@ def split_rigid_body(system: PeriodicSystem, rtol: float = 1e-8,
     n = system.n
     Ks = _coefficient_stack(system, "K", -1)
     Cs = _coefficient_stack(system, "C", -1)
-    mats = [a for a in Ks + Cs if np.any(a)]
+    Ks_nz = [a for a in Ks if np.any(a)]
+    Cs_nz = [a for a in Cs if np.any(a)]
+    mats = Ks_nz + Cs_nz
+
+    def row_ref(group):
+        return np.max([np.abs(a).sum(axis=1) for a in group], axis=0) if group else None
+
+    refs = [row_ref(Ks_nz)] * len(Ks_nz) + [row_ref(Cs_nz)] * len(Cs_nz)
     scale = max((float(np.abs(a).max()) for a in mats), default=0.0)
     if scale == 0.0:
         R = np.eye(n)
@@ -126,7 +138,7 @@ def split_rigid_body(system: PeriodicSystem, rtol: float = 1e-8,
         Z = Vh[sv <= rtol * sv[0]].T  # mass-normalized coordinates z = L^T x
         R = Li.T @ Z
         if R.shape[1]:
-            R = _structural_null(system, R, mats, struct_tol)
+            R = _structural_null(system, R, mats, refs, struct_tol)
     r = R.shape[1]
     empty = np.zeros((n, 0))
     if r == 0:
