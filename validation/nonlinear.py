@@ -165,7 +165,8 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
     names = list(am.mesh_names)
     br = continuation(red, a * to, b * to, harmonics=harmonics, harmonic_tol=harmonic_tol,
                       stability=stability, max_parameter_step=abs(b - a) * to / (n - 1),
-                      max_step=max_step, monodromy_steps=monodromy_steps)
+                      max_step=max_step, monodromy_steps=monodromy_steps,
+                      step=min(0.1, max_step))
     branches = [br]
     bif_list = [(0, x) for x in br.bifurcations]
     notes = [br.message]
