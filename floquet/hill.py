@@ -17,13 +17,17 @@ For real K(t), C(t) the Hill matrix is centro-Hermitian (block reversal ``P``:
 ``P conj(Hill) P = Hill``) and is solved as the similar real matrix ``Q^H Hill Q``,
 ``Q = (I + i P) / sqrt 2`` (real LAPACK ``geev``, several times faster than complex).
 
-Cost: the dense solve is ``O(N^3)``; for the 24-DOF AMM testbed (46 elastic states) H = 25
-gives N = 2346.  The sparse shift-invert path factors the banded matrix once per shift and is
-the better choice for large H.  For the multipliers alone, :func:`floquet.analyze` (batched
-monodromy) is ~50x faster than the converged dense solve on the testbed, and
-:func:`floquet.converged_hill` predicts the H the basis needs from it (one Hill solve instead of
-the ``harmonics="auto"`` sequence).  On a shared machine a multi-threaded BLAS can be far slower
-than one thread (oversubscription); ``OPENBLAS_NUM_THREADS=1`` avoids that.
+Cost: the dense solve is ``O(N^3)`` and is used only for small matrices
+(:func:`auto_method`).  When the variation is of low rank (a gearbox: the mesh stiffness
+along the lines of action) ``method="sparse"`` works in the mean system's modal coordinates
+(:mod:`floquet.hill_shift`): the shift-inverted Hill matrix by the Woodbury identity (one
+``(2H + 1) r`` LU per shift) and one Rayleigh-quotient iteration per mean mode, continued to
+the family member centred on harmonic 0; where that misses a family it falls back to
+shift-invert ARPACK at every mean eigenvalue.  Measured side by side on the 64-DOF default
+model at H = 25 (N = 6426): 0.6 s against 91 s before; the 54-DOF ``modes`` basis 0.16 s
+against 37 s.  The full sparse matrix ``H0`` is assembled (vectorized) only when a route
+needs it.  On a shared machine a multi-threaded BLAS can be far slower than one thread
+(oversubscription); ``OPENBLAS_NUM_THREADS=1`` avoids that.
 """
 
 from __future__ import annotations
