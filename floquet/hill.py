@@ -382,6 +382,7 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
     ``parts`` (dense only): precomputed :class:`DenseParts` of ``op`` (sweeps).
     """
     N = op.size
+    chosen = method == "auto"
     if method == "auto":
         method = "dense" if parts is not None else auto_method(op, dense_max)
     if method not in ("dense", "sparse"):
@@ -408,6 +409,14 @@ def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options:
     modes = HillModes.from_eig(lam, V, op.H, omega)
     select = get_strategy(strategy)
     mask = select(modes, None if partial else n_basis, **options)
+    if chosen and method == "sparse" and not partial and mask.sum() != n_basis and (
+            N <= dense_max):
+        # the shift-invert routes missed a family (e.g. nearly real multipliers inside a
+        # tongue): all eigenvalues, densely
+        method = "dense"
+        lam, V = _dense_eig(op, omega)
+        modes = HillModes.from_eig(lam, V, op.H, omega)
+        mask = select(modes, n_basis, **options)
     idx = np.flatnonzero(mask)
     sel = modes.eigenvalues[idx]
     unfolded = sel + 1j * np.rint(modes.centroids[idx]) * omega
