@@ -29,6 +29,16 @@ KEYS = (
     "hill.modes8_s",
     "hill.assembly_share",
     "floquet.beam_model_s",
+    "exudyn.ancf_over_modal",
+    "floquet.long_period_s",
+    "floquet.long_period_error",
+    "dataset.cases_per_hour",
+    "dataset.parallel_efficiency",
+    "nonlinear.over_brute_force",
+    "identify.frequencies_s",
+    "compare.per_minute_of_signal_s",
+    "spectrum.steady_state_over_integration",
+    "spectrum.psd_over_montecarlo",
 )
 
 
