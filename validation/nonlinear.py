@@ -305,22 +305,20 @@ def _text(d: dict) -> str:
 
 
 def cmd_nonlinear(args) -> int:
-    import json
-
-    from models import load_gearbox, testbed
-
+    from .cli import _gearbox
     from .io import atomic_folder, write_json_atomic
+    from .jsonify import json_ready, json_text
 
     speeds = parse_speeds(args.speeds)
-    gb = testbed() if args.config is None else load_gearbox(args.config)
+    gb = _gearbox(args)  # --config and --set
     d = nonlinear_data(gb, speeds, load=args.load, harmonics=args.harmonics,
                        harmonic_tol=args.harmonic_tol, stability=not args.no_stability)
     if args.out:
         with atomic_folder(Path(args.out), ("nonlinear.json", "nonlinear.png")) as tmp:
-            write_json_atomic(Path(tmp) / "nonlinear.json", _finite(d))
+            write_json_atomic(Path(tmp) / "nonlinear.json", json_ready(d))
             plot_nonlinear(d, Path(tmp) / "nonlinear.png")
     if args.json:
-        print(json.dumps(_finite(d), indent=2))
+        print(json_text(d))
     else:
         print(_text(d))
         if args.out:
@@ -329,30 +327,16 @@ def cmd_nonlinear(args) -> int:
     return 0 if d["success"] else 1
 
 
-def _finite(o):
-    """NaN/inf as None (valid JSON)."""
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, list | tuple):
-        return [_finite(v) for v in o]
-    if isinstance(o, float | np.floating):
-        return float(o) if math.isfinite(o) else None
-    if isinstance(o, np.integer):
-        return int(o)
-    if isinstance(o, np.bool_):
-        return bool(o)
-    return o
-
-
 def register(subparsers) -> None:
     """Add ``nonlinear`` to the CLI's subparsers."""
-    from .cli import _positive_float, _positive_int
+    from .cli import _add_set_option, _positive_float, _positive_int
 
     sp = subparsers.add_parser(
         "nonlinear", help="backlash dynamics: DTE frequency-response curves over speed, "
         "stability, bifurcations")
     sp.add_argument("--config", metavar="CONFIG",
                     help="TOML gearbox description (default: the embedded testbed)")
+    _add_set_option(sp)
     sp.add_argument("--speeds", default="300:3000:200", metavar="START:STOP:N",
                     help="motor speed range (rpm) resolved at least at N speeds "
                     "(default 300:3000:200)")

@@ -10,8 +10,6 @@ cannot provide) exits 2 with one line before anything is computed or written.
 
 from __future__ import annotations
 
-import json
-import math
 from pathlib import Path
 
 __all__ = ["cmd_spectrum", "register"]
@@ -35,21 +33,12 @@ def _csv(result) -> str:
     return buf.getvalue()
 
 
-def _finite(o):
-    if isinstance(o, float) and not math.isfinite(o):
-        return None
-    if isinstance(o, dict):
-        return {k: _finite(v) for k, v in o.items()}
-    if isinstance(o, list):
-        return [_finite(v) for v in o]
-    return o
-
-
 def cmd_spectrum(args) -> int:
     from models.sensors import resolve
 
     from .cli import _gearbox
     from .io import atomic_folder, write_json_atomic, write_text_atomic
+    from .jsonify import json_ready, json_text
     from .spectrum import SpectrumInputError, predict_spectrum, simulated_spectra
 
     gb = _gearbox(args)
@@ -72,7 +61,7 @@ def cmd_spectrum(args) -> int:
         res = simulated_spectra(gb, res, args.simulate, modes_per_plane=args.modes_per_plane,
                                 basis=args.basis)
     if args.json:
-        print(json.dumps(_finite(res.to_dict()), indent=2))
+        print(json_text(res.to_dict()))
     else:
         print("\n\n".join(res.table(nm, args.lines) for nm in res.sensors))
         if not res.success:
@@ -80,7 +69,7 @@ def cmd_spectrum(args) -> int:
     if args.out:
         final = Path(args.out)
         with atomic_folder(final, replaceable=SPECTRUM_FILES) as tmp:
-            write_json_atomic(tmp / "spectrum.json", _finite(res.to_dict()))
+            write_json_atomic(tmp / "spectrum.json", json_ready(res.to_dict()))
             write_text_atomic(tmp / "lines.csv", _csv(res))
             res.plot(tmp / "spectrum.png")
             write_text_atomic(tmp / ".gearbox-floquet-spectrum",
