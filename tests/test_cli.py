@@ -93,3 +93,14 @@ def test_bad_arguments_exit_nonzero_and_write_nothing(tmp_path):
     out = tmp_path / "nothing"
     r = cli("simulate", "--config", str(tmp_path / "missing.toml"), "--out", str(out))
     assert r.returncode == 2 and "missing.toml" in r.stderr and not out.exists()
+
+
+def test_floquet_text_says_when_stability_is_not_determined():
+    # H = 8 leaves 1e-3 of the basis energy on the truncation harmonics: the Hill basis is
+    # not resolved, so its stability verdict must not read as "stable" nor "UNSTABLE"
+    r = cli("floquet", "--harmonics", "8", "--basis", "modes", "--method", "hill")
+    assert r.returncode == 0, r.stderr
+    assert "stability NOT DETERMINED" in r.stdout.splitlines()[0]
+    r = cli("floquet", "--harmonics", "8", "--basis", "modes", "--method", "hill", "--json")
+    d = json.loads(r.stdout)
+    assert d["stability_determined"] is False and d["success"] is False

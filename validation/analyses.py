@@ -187,6 +187,7 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
         "exponents": np.column_stack([ex.real, ex.imag]),
         "multipliers_abs": np.abs(np.asarray(res.multipliers)),
         "stable": bool(res.stable),
+        "stability_determined": bool(res.get("stability_determined", True)),
         "max_growth_rate": float(res.max_growth_rate),
         "rigid_body_modes": int(res.get("rigid_body", 0)),
         "success": success,

@@ -228,10 +228,13 @@ def cmd_floquet(args) -> int:
                      modes_per_plane=args.modes_per_plane, basis=args.basis,
                      elements_per_shaft=args.elements_per_shaft, cutoff_hz=args.cutoff_hz)
     f = np.asarray(d["frequencies_hz"])
+    if not d.get("stability_determined", True):
+        verdict = "stability NOT DETERMINED"
+    else:
+        verdict = "stable" if d["stable"] else "UNSTABLE"
     lines = [
         f"{args.model} / {args.method}: fundamental {d['fundamental_hz']:.4f} Hz, "
-        f"harmonics {d['harmonics']}, Hill size {d['hill_size']}, "
-        f"{'stable' if d['stable'] else 'UNSTABLE'}",
+        f"harmonics {d['harmonics']}, Hill size {d['hill_size']}, {verdict}",
     ]
     if d.get("message"):
         lines.append(f"  {d['message']}")
