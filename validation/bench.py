@@ -79,11 +79,24 @@ def _min_time(fn, repeat: int):
 
 
 def _testbed_system():
+    """The periodic system the default Floquet route solves: the default AMM testbed model
+    reduced at the default cutoff (:data:`validation.analyses.FLOQUET_CUTOFF_HZ`)."""
+    from floquet.reduction import reduce_modal
     from models import testbed
 
     from .amm import build_amm
+    from .analyses import FLOQUET_CUTOFF_HZ
 
-    return build_amm(testbed(), 3).to_periodic_system()
+    return reduce_modal(build_amm(testbed()).to_periodic_system(), FLOQUET_CUTOFF_HZ).system
+
+
+def _default_route(system):
+    """:func:`floquet.analyze` with the default route's tolerances (as ``floquet_data``)."""
+    from floquet import analyze
+
+    from .analyses import MONODROMY_CHECK_RTOL, MONODROMY_RTOL
+
+    return analyze(system, rtol=MONODROMY_RTOL, check_rtol=MONODROMY_CHECK_RTOL)
 
 
 # ---------------------------------------------------------------------- dense Hill child
@@ -91,10 +104,9 @@ _CHILD = r"""
 import json, resource, sys, time
 import numpy as np
 from floquet import hill
-from models import testbed
-from validation.amm import build_amm
+from validation.bench import _testbed_system
 H = int(sys.argv[1])
-system = build_amm(testbed(), 3).to_periodic_system()
+system = _testbed_system()
 base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
 t = time.perf_counter()
 res = hill(system, harmonics=H, method="dense")
@@ -131,21 +143,21 @@ def bench_floquet(quick: bool = False) -> dict:
         ``hill_harmonics``, ``hill_size``, ``peak_mb`` (dense process), ``base_mb``,
         ``default_error_estimate``, ``default_success``.
     """
-    from floquet import analyze, match_exponents
+    from floquet import match_exponents
 
     H = 10 if quick else 25
     system = _testbed_system()
-    analyze(system)  # warm-up (imports, caches)
+    _default_route(system)  # warm-up (imports, caches)
     t_def = []
     t_dense = []
     dense = None
     res = None
     for _ in range(1 if quick else 2):
-        t, res = _min_time(lambda: analyze(system), 1)
+        t, res = _min_time(lambda: _default_route(system), 1)
         t_def.append(t)
         dense = _dense_hill_child(H)
         t_dense.append(dense["seconds"])
-    t, res = _min_time(lambda: analyze(system), 2)
+    t, res = _min_time(lambda: _default_route(system), 2)
     t_def.append(t)
     ia, ib = match_exponents(res.multipliers, dense["mu"])
     err = float(np.abs(res.multipliers[ia] - dense["mu"][ib]).max())
