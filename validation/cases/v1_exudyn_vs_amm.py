@@ -198,7 +198,8 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     tables.append(ancf_table)
     if out is not None:
         out = Path(out)
-        figs.append(_frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements))
+        figs.append(_frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements, roundoff,
+                                      1.3 * shear))
         figs.append(_response_figure(out, sa.t[:n], pairs))
         checks = [Check(c.name, c.passed, c.criterion, c.values,
                         (figs[0],) if "frequencies" in c.name else (figs[1],)
@@ -208,7 +209,8 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
                       wall_time_s=time.perf_counter() - t0)
 
 
-def _frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements) -> str:
+def _frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements, roundoff=None,
+                      beam_limit=None) -> str:
     import matplotlib.pyplot as plt
 
     from ..figures import save
@@ -216,20 +218,25 @@ def _frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements) -> str:
     n = min(16, len(f_beam), len(f_amm))
     k = np.arange(1, n + 1)
     fig, (a1, a2) = plt.subplots(2, 1, figsize=(7, 5.5), sharex=True)
-    a1.plot(k, f_conv[:n], "ko", mfc="none", label="AMM, 20 functions/plane")
-    a1.plot(k, f_amm[:n], "C0s", mfc="none", label="AMM, 3 functions/plane")
+    a1.plot(k, f_conv[:n], "ko", mfc="none", label="AMM converged (enriched, 12 modes/plane)")
+    a1.plot(k, f_amm[:n], "C0s", mfc="none", label="AMM default (enriched, 3 modes/plane)")
     a1.plot(k, f_mod[:n], "C0+", label="Exudyn modal, same basis")
     a1.plot(k, f_beam[:n], "C3x", label=f"Exudyn beam, {elements} elements/shaft")
     a1.set_ylabel("natural frequency (Hz)")
     a1.legend(fontsize=8)
-    a2.semilogy(k, np.maximum(_match(f_mod, f_amm)[:n], 1e-16), "C0+-",
-                label="modal vs AMM (same basis)")
-    a2.semilogy(k, _match(f_beam, f_conv)[:n], "C3x-", label="beam vs AMM 20/plane")
-    a2.axhline(1e-3, color="C0", ls=":", lw=0.8)
-    a2.axhline(3e-2, color="C3", ls=":", lw=0.8)
+    a2.semilogy(k, np.maximum(_match(f_mod, f_amm)[:n], 1e-17), "C0+-",
+                label="modal vs AMM default (same basis)")
+    a2.semilogy(k, _match(f_beam, f_conv)[:n], "C3x-", label="beam vs AMM converged")
+    if roundoff is not None:
+        m = min(n, len(roundoff))
+        a2.semilogy(k[:m], roundoff[:m], color="C0", ls=":", lw=0.8,
+                    label="limit: eigensolver round-off")
+    if beam_limit is not None:
+        a2.axhline(beam_limit, color="C3", ls=":", lw=0.8, label="limit: 1.3 x shear correction")
     a2.set_ylabel("relative difference")
     a2.set_xlabel("mode number")
-    a2.legend(fontsize=8)
+    a2.set_ylim(1e-17, 1e4)  # room above the data for the legend
+    a2.legend(fontsize=7, ncol=2, loc="upper center")
     fig.suptitle("Natural frequencies at mean mesh stiffness: Exudyn vs AMM", fontsize=9)
     return save(fig, out / "v1_frequencies.png")
 
