@@ -145,7 +145,7 @@ def bench_floquet(quick: bool = False) -> dict:
     """
     from floquet import match_exponents
 
-    H = 10 if quick else 25
+    H = 10 if quick else 31  # the default model converges in H at 31 (hill "auto")
     system = _testbed_system()
     _default_route(system)  # warm-up (imports, caches)
     t_def = []
