@@ -238,10 +238,12 @@ def _alive(pid: int) -> bool:
 def test_kill_and_resume(tmp_path, workers, sig):
     n = 6
     speeds = [1000.0 + 100.0 * i for i in range(n)]
+    # the default Floquet route (~1-2 s a case): long enough that the sweep is still
+    # running when the signal arrives, also on an idle machine (H = 2 cases took ms and
+    # the whole sweep could end first)
     f = _write(tmp_path, f"""
     [sweep]
     analysis = "floquet"
-    harmonics = 2
     [grid]
     "operating.speed_rpm" = {speeds}
     """)
