@@ -251,8 +251,11 @@ def test_kill_and_resume(tmp_path, workers, sig):
     cases = out / "cases"
     cmd = [sys.executable, "-m", "validation.cli", "sweep", str(f), "--out", str(out),
            "--workers", str(workers)]
+    # a shell without job control starts background jobs with SIGINT ignored, and the child
+    # would inherit that: give it the default disposition, as an interactive Ctrl-C has
     proc = subprocess.Popen(cmd, cwd=ROOT, env=_env(), stdout=subprocess.DEVNULL,
-                            stderr=subprocess.DEVNULL)
+                            stderr=subprocess.DEVNULL,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 60
         while time.monotonic() < deadline:
