@@ -293,8 +293,11 @@ def _spectrogram_figure(out, res, tf, ff, Z, prof, speed, mesh_h, f0_per_rpm, ke
     a0.plot(res.t, res.motor_speed_rpm, "k-")
     a0.set_ylabel("motor speed (rpm)")
     sel = ff <= fmax
-    pc = a1.pcolormesh(tf, ff[sel], 20 * np.log10(np.maximum(Z[sel], 1e-12)), shading="auto",
-                       cmap="viridis")
+    db = 20 * np.log10(np.maximum(Z[sel], 1e-300))
+    top = float(np.nanmax(db))
+    # an 80 dB colour range below the strongest component: the lines, not the noise floor
+    pc = a1.pcolormesh(tf, ff[sel], db, shading="auto", cmap="viridis", vmin=top - 80.0,
+                       vmax=top)
     fig.colorbar(pc, ax=(a0, a1), label="amplitude (dB re 1 rad/s)", pad=0.01)
     for i, h in enumerate(mesh_h):
         a1.plot(tf, h * f0_per_rpm * speed, "w--", lw=1,
@@ -341,7 +344,7 @@ def _campbell_figure(out, rpms, low, ok, f0_per_rpm, orders, rpm_ref) -> str:
             ax.annotate(f"{h}x mesh {i + 1}", (rpms[-1], h * o * rpms[-1] / 60.0),
                         fontsize=6, va="bottom", ha="right")
     ax.axvline(rpm_ref, color="g", lw=0.8, label=f"operating speed {rpm_ref:g} rpm")
-    ax.set_xlim(0, rpms[-1])
+    ax.set_xlim(rpms[0], rpms[-1])  # the axis over the data
     ax.set_ylim(0, fmax)
     ax.set_xlabel("motor speed (rpm)")
     ax.set_ylabel("frequency (Hz)")
@@ -363,9 +366,16 @@ def _stability_figure(out, rpms, variations, smap, rpm_ref) -> str:
     norm = TwoSlopeNorm(vcenter=0.0, vmin=min(lo, -1e-9), vmax=max(hi, 1e-9))
     pc = ax.pcolormesh(rpms, variations, g, shading="nearest", cmap="RdBu_r", norm=norm)
     fig.colorbar(pc, ax=ax, label="max growth rate Re(lambda) (1/s)")
+    from matplotlib.lines import Line2D
+
+    handles = []
     if np.nanmax(g) > 0 > np.nanmin(g):
         ax.contour(rpms, variations, g, levels=[0.0], colors="k", linewidths=1)
+        handles.append(Line2D([], [], color="k", lw=1, label="stability boundary (growth 0)"))
     ax.axvline(rpm_ref, color="g", lw=0.8)
+    handles.append(Line2D([], [], color="g", lw=0.8, label=f"operating speed {rpm_ref:g} rpm"))
+    ax.legend(handles=handles, fontsize=8, loc="lower left")
+    ax.set_ylim(bottom=0.0)  # a variation is not negative (cells are centred on the grid)
     ax.set_xlabel("motor speed (rpm)")
     ax.set_ylabel("mesh stiffness variation (x testbed's 15 %)")
     ax.set_title("Stability map (monodromy): growth > 0 is parametric instability", fontsize=9)
