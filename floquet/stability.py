@@ -19,6 +19,7 @@ from scipy.optimize import OptimizeResult
 from .hill import DENSE_MAX, DenseParts, _solve, auto_method, hill_operator
 from .monodromy import monodromy
 from .result import STABLE_TOL, FloquetResult
+from .resultstyle import Quantity, ResultStyle, figure_axes
 from .rigid import split_rigid_body
 from .selection import get_strategy
 from .system import PeriodicSystem, Piece, _freeze_harmonics
@@ -33,8 +34,112 @@ __all__ = [
 ]
 
 
-class CampbellResult(OptimizeResult):
-    """Arrays over the sweep; see :func:`campbell` and :func:`stability_map`."""
+_CAMPBELL_UNITS = {
+    "fundamentals_hz": ("Hz", "fundamental of each sweep point"),
+    "exponents": ("rad/s", "basis Floquet exponents per point"),
+    "frequencies_hz": ("Hz", "|Im(exponent)| / 2 pi per point"),
+    "growth_rates": ("1/s", "Re(exponent) per point"),
+    "max_growth_rate": ("1/s", "largest growth rate per point"),
+    "stable": ("-", "stable per point"),
+    "success": ("-", "basis resolved per point"),
+    "variations": ("-", "stiffness variation scale factors"),
+    "max_abs_multiplier": ("-", "largest |multiplier| per point"),
+    "point_seconds": ("s", "solve time per point"),
+    "eigenvalues": ("rad/s", "all Hill eigenvalues per point"),
+    "is_basis": ("-", "basis marks per point"),
+}
+
+
+class CampbellResult(ResultStyle, OptimizeResult):
+    """Arrays over the sweep; see :func:`campbell` and :func:`stability_map`.
+
+    In the project's result style (:mod:`floquet.resultstyle`): one-line repr, HTML table,
+    ``to_dataframe`` (one row per fundamental; per (fundamental, variation) point for a
+    stability map), ``save``/``load`` (NPZ with units) and ``plot``.
+    """
+
+    def _is_map(self) -> bool:
+        return "variations" in self
+
+    def _status(self) -> str:
+        ok = np.asarray(self.get("success", True), bool)
+        return " ok" if ok.all() else f" {int((~ok).sum())} of {ok.size} points FAILED"
+
+    def _summary(self) -> str:
+        f = np.asarray(self["fundamentals_hz"], float)
+        span = f"{f.min():.4g}-{f.max():.4g} Hz" if f.size else "no points"
+        st = np.asarray(self.get("stable", []), bool)
+        if self._is_map():
+            return (f"stability map: {f.size} fundamentals ({span}) x "
+                    f"{len(self['variations'])} variations, {int((~st).sum())} of {st.size} "
+                    "points not stable")
+        p = np.asarray(self["exponents"]).shape[-1] if "exponents" in self else 0
+        return (f"Campbell: {f.size} fundamentals ({span}), {p} exponents each, "
+                f"{int(st.sum())} of {st.size} stable")
+
+    def _quantities(self) -> dict:
+        out = {}
+        for k, (unit, what) in _CAMPBELL_UNITS.items():
+            if k in self:
+                out[k] = Quantity(np.asarray(self[k]), unit, what)
+        return out
+
+    def _columns(self):
+        f = np.asarray(self["fundamentals_hz"], float)
+        if self._is_map():
+            v = np.asarray(self["variations"], float)
+            ff, vv = np.meshgrid(f, v)
+            g = np.asarray(self["max_growth_rate"], float)
+            return (("point", Quantity(np.arange(ff.size), "-")),
+                    {"fundamental_hz": Quantity(ff.ravel(), "Hz"),
+                     "variation": Quantity(vv.ravel(), "-"),
+                     "max_growth_rate": Quantity(g.ravel(), "1/s"),
+                     "stable": Quantity(np.asarray(self["stable"]).ravel(), "-")})
+        return (("fundamental_hz", Quantity(f, "Hz")),
+                {"max_growth_rate": Quantity(np.asarray(self["max_growth_rate"]), "1/s"),
+                 "stable": Quantity(np.asarray(self["stable"]), "-"),
+                 "success": Quantity(np.asarray(self["success"]), "-")})
+
+    def _metadata(self) -> dict:
+        out = {}
+        for k in ("harmonics", "hill_size", "rigid_body", "seconds"):
+            if k in self:
+                v = self[k]
+                out[k] = v.item() if isinstance(v, np.generic) else v
+        for k in ("messages", "routes"):
+            if k in self:
+                out[k] = [str(x) for x in self[k]]
+        return out
+
+    @classmethod
+    def _from_saved(cls, arrays: dict, meta: dict):
+        return cls(**arrays, **meta.get("metadata", {}))
+
+    def plot(self, ax=None):
+        """Campbell: basis frequencies (Hz) over the fundamental (Hz), unstable points in
+        red; stability map: max growth rate over fundamental and variation."""
+        fig, (a,) = figure_axes(ax)
+        f = np.asarray(self["fundamentals_hz"], float)
+        if self._is_map():
+            pc = a.pcolormesh(f, np.asarray(self["variations"], float),
+                              np.asarray(self["max_growth_rate"], float), shading="nearest",
+                              cmap="RdBu_r")
+            fig.colorbar(pc, ax=a, label="max growth rate (1/s)")
+            a.set_xlabel("fundamental (Hz)")
+            a.set_ylabel("stiffness variation factor (-)")
+            return fig
+        fr = np.asarray(self["frequencies_hz"], float)
+        st = np.asarray(self["stable"], bool)
+        a.plot(f, fr, "k.", ms=2)
+        if (~st).any():
+            a.plot(f[~st], fr[~st], "r.", ms=3)
+        a.plot([], [], "k.", label="basis frequency (stable point)")
+        a.plot([], [], "r.", label="basis frequency (unstable point)")
+        a.set_xlabel("fundamental (Hz)")
+        a.set_ylabel("basis frequency (Hz)")
+        a.set_xlim(f.min(), f.max())
+        a.legend(fontsize=8)
+        return fig
 
 
 def max_growth_rate(result_or_exponents) -> float:

@@ -44,3 +44,35 @@ def test_plot_has_units_on_both_axes(tmp_path):
     ax = fig.axes[0]
     assert "(Hz)" in ax.get_xlabel() and "(1/s)" in ax.get_ylabel()
     fig.savefig(tmp_path / "exponents.png")
+
+
+def test_campbell_and_stability_map_in_the_result_style(tmp_path):
+    from floquet import campbell
+    from floquet.stability import CampbellResult, stability_map
+
+    system = _mathieu(a=2.5)
+    c = campbell(system, [0.5, 0.6, 0.7], harmonics=8)
+    text = repr(c)
+    assert "\n" not in text and text.startswith("<CampbellResult") and "3 fundamentals" in text
+    back = CampbellResult.load(c.save(tmp_path / "c"))
+    np.testing.assert_array_equal(back.exponents, c.exponents)
+    assert list(back.stable) == list(c.stable)
+    m = stability_map(system, [0.5, 0.7], [0.5, 1.0, 4.0], method="monodromy")
+    assert "stability map: 2 fundamentals" in repr(m)
+    pd = pytest.importorskip("pandas")
+    df = m.to_dataframe()
+    assert isinstance(df, pd.DataFrame) and len(df) == 6
+    assert df.attrs["units"]["max_growth_rate"] == "1/s"
+
+
+def test_spectrum_result_round_trip(tmp_path):
+    from models import testbed
+    from validation.spectrum import SpectrumResult, predict_spectrum
+
+    r = predict_spectrum(testbed(), ["stage1.deflection"], excitation="load")
+    assert repr(r).startswith("<SpectrumResult ok: load at 1710 rpm")
+    back = SpectrumResult.load(r.save(tmp_path / "s"))
+    assert back.to_dict() == r.to_dict()  # every line, unit and origin comes back
+    pd = pytest.importorskip("pandas")
+    df = r.to_dataframe()
+    assert isinstance(df, pd.DataFrame) and set(df["unit"]) == {"m"}

@@ -43,6 +43,7 @@ from pathlib import Path
 
 import numpy as np
 
+from floquet.resultstyle import Quantity, ResultStyle
 from models.description import Gearbox, with_value
 
 __all__ = ["EXCITATIONS", "Line", "SensorSpectrum", "SpectrumInputError", "SpectrumResult",
@@ -107,9 +108,13 @@ class SensorSpectrum:
         return d
 
 
-@dataclass(frozen=True)
-class SpectrumResult:
+@dataclass(frozen=True, repr=False)
+class SpectrumResult(ResultStyle):
     """Predicted spectra of several sensors at one speed.
+
+    In the project's result style (:mod:`floquet.resultstyle`): one-line repr, HTML table,
+    ``to_dataframe`` (one row per line: sensor, frequency, amplitude, unit, kind, origin),
+    ``save``/``load`` (NPZ; the lines and PSDs, not the simulated overlay) and ``plot``.
 
     Attributes
     ----------
@@ -141,6 +146,84 @@ class SpectrumResult:
     message: str
     simulated: dict = field(default_factory=dict)
     details: dict = field(default_factory=dict)
+
+    # ------------------------------------------------ result style (floquet.resultstyle)
+    def _summary(self) -> str:
+        n = sum(len(s.lines) for s in self.sensors.values())
+        return (f"{self.excitation} at {self.speed_rpm:g} rpm ({self.model}), "
+                f"{len(self.sensors)} sensor(s), {n} lines up to {self.fmax_hz:g} Hz")
+
+    def _line_arrays(self) -> dict:
+        rows = [(nm, ln) for nm, s in self.sensors.items() for ln in s.lines]
+
+        def col(fn, dtype=float):
+            return np.array([fn(nm, ln) for nm, ln in rows], dtype=dtype)
+
+        return {
+            "sensor": col(lambda nm, ln: nm, str),
+            "frequency_hz": col(lambda nm, ln: ln.frequency_hz),
+            "amplitude": col(lambda nm, ln: ln.amplitude),
+            "unit": col(lambda nm, ln: ln.unit, str),
+            "origin": col(lambda nm, ln: ln.origin, str),
+            "kind": col(lambda nm, ln: ln.kind, str),
+            "mode": col(lambda nm, ln: np.nan if ln.mode is None else ln.mode),
+            "harmonic": col(lambda nm, ln: np.nan if ln.harmonic is None else ln.harmonic),
+            "decay_rate": col(lambda nm, ln: ln.decay_rate),
+        }
+
+    def _quantities(self) -> dict:
+        a = self._line_arrays()
+        units = {"frequency_hz": "Hz", "amplitude": "unit column", "decay_rate": "1/s"}
+        q = {f"line.{k}": Quantity(v, units.get(k, "-"), f"per line: {k}")
+             for k, v in a.items()}
+        q["basis_frequencies_hz"] = Quantity(np.asarray(self.basis_frequencies_hz, float),
+                                             "Hz", "positive basis Floquet frequencies")
+        for nm, s in self.sensors.items():
+            if s.psd is not None:
+                q[f"psd.{nm}.frequency_hz"] = Quantity(np.asarray(s.psd_frequency_hz), "Hz")
+                q[f"psd.{nm}.value"] = Quantity(np.asarray(s.psd), s.psd_unit)
+        return q
+
+    def _columns(self):
+        a = self._line_arrays()
+        units = {"frequency_hz": "Hz", "amplitude": "see unit", "decay_rate": "1/s"}
+        return (("line", Quantity(np.arange(a["frequency_hz"].size), "-")),
+                {k: Quantity(v, units.get(k, "-")) for k, v in a.items()})
+
+    def _metadata(self) -> dict:
+        return {"speed_rpm": float(self.speed_rpm), "fundamental_hz": float(self.fundamental_hz),
+                "excitation": self.excitation, "model": self.model,
+                "mesh_frequencies_hz": {k: float(v) for k, v in self.mesh_frequencies_hz.items()},
+                "fmax_hz": float(self.fmax_hz), "success": bool(self.success),
+                "message": self.message,
+                "sensors": {nm: {"unit": s.unit, "psd_unit": s.psd_unit}
+                            for nm, s in self.sensors.items()}}
+
+    @classmethod
+    def _from_saved(cls, arrays: dict, meta: dict):
+        md = meta["metadata"]
+
+        def opt_int(x):
+            return None if not np.isfinite(x) else int(x)
+
+        lines = {nm: [] for nm in md["sensors"]}
+        for i in range(arrays["line.frequency_hz"].size):
+            nm = str(arrays["line.sensor"][i])
+            lines[nm].append(Line(float(arrays["line.frequency_hz"][i]),
+                                  float(arrays["line.amplitude"][i]),
+                                  str(arrays["line.unit"][i]), str(arrays["line.origin"][i]),
+                                  str(arrays["line.kind"][i]),
+                                  opt_int(arrays["line.mode"][i]),
+                                  opt_int(arrays["line.harmonic"][i]),
+                                  float(arrays["line.decay_rate"][i])))
+        sensors = {}
+        for nm, info in md["sensors"].items():
+            fk, vk = f"psd.{nm}.frequency_hz", f"psd.{nm}.value"
+            sensors[nm] = SensorSpectrum(nm, info["unit"], tuple(lines[nm]),
+                                         arrays.get(fk), arrays.get(vk), info["psd_unit"])
+        return cls(md["speed_rpm"], md["fundamental_hz"], md["excitation"], md["model"],
+                   sensors, md["mesh_frequencies_hz"], arrays["basis_frequencies_hz"],
+                   md["fmax_hz"], md["success"], md["message"])
 
     def to_dict(self) -> dict:
         """The JSON layout of ``gearbox-floquet spectrum --json``."""
