@@ -75,3 +75,18 @@ def rigid_translation(amm, shaft: str, plane: str):
     x = np.zeros(amm.n)
     x[[amm.index(f"{shaft}.{plane}.{k}") for k in range(basis.n_functions)]] = a
     return x
+
+
+def two_dof_periodic_system(T=1 / 23.0, c_scale=1.0):
+    """2-DOF system with a strong, phase-shifted stiffness variation (harmonics 1, 2): the
+    small test case of the Floquet modal and forced-response tests."""
+    import numpy as np
+
+    from floquet import PeriodicSystem
+
+    M = np.diag([1.0, 2.0])
+    K0 = np.array([[3e4, -1e4], [-1e4, 2e4]])
+    C = c_scale * np.array([[4.0, -1.0], [-1.0, 3.0]])
+    K1 = np.array([[3e3, -1e3], [-1e3, 1e3]]) * (1 + 0.5j)
+    K2 = np.array([[1e3, 0.0], [0.0, 5e2]])
+    return PeriodicSystem.from_harmonics(M, C, {0: K0, 1: K1, 2: K2}, T)

@@ -4,6 +4,7 @@ Monte Carlo."""
 
 import numpy as np
 import pytest
+from gearbox_cases import two_dof_periodic_system
 from scipy.integrate import solve_ivp
 
 from floquet import PeriodicSystem
@@ -16,14 +17,7 @@ from validation.spectrum_check import (
     welch_relative_std,
 )
 
-
-def _system(T=1 / 23.0, c_scale=1.0):
-    M = np.diag([1.0, 2.0])
-    K0 = np.array([[3e4, -1e4], [-1e4, 2e4]])
-    C = c_scale * np.array([[4.0, -1.0], [-1.0, 3.0]])
-    K1 = np.array([[3e3, -1e3], [-1e3, 1e3]]) * (1 + 0.5j)
-    K2 = np.array([[1e3, 0.0], [0.0, 5e2]])
-    return PeriodicSystem.from_harmonics(M, C, {0: K0, 1: K1, 2: K2}, T)
+_system = two_dof_periodic_system
 
 
 FORCE = {0: np.array([1.0, -0.5]), 1: np.array([0.2j, 0.1]), 3: np.array([0.0, 0.05])}

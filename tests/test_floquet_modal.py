@@ -3,21 +3,15 @@ against direct integration and against the FFT of a simulated record."""
 
 import numpy as np
 import pytest
+from gearbox_cases import two_dof_periodic_system
 from scipy.integrate import solve_ivp
 
 from floquet import PeriodicSystem
 from floquet.forced import periodic_response
 from floquet.modal import Outputs, floquet_modes
+from validation.spectrum_check import _state_blocks
 
-
-def _system(T=1 / 23.0, c_scale=1.0):
-    """2-DOF system with a strong, phase-shifted stiffness variation (harmonics 1, 2)."""
-    M = np.diag([1.0, 2.0])
-    K0 = np.array([[3e4, -1e4], [-1e4, 2e4]])
-    C = c_scale * np.array([[4.0, -1.0], [-1.0, 3.0]])
-    K1 = np.array([[3e3, -1e3], [-1e3, 1e3]]) * (1 + 0.5j)
-    K2 = np.array([[1e3, 0.0], [0.0, 5e2]])
-    return PeriodicSystem.from_harmonics(M, C, {0: K0, 1: K1, 2: K2}, T)
+_system = two_dof_periodic_system
 
 
 def _outputs(sysm):
@@ -31,18 +25,7 @@ def _outputs(sysm):
 def _integrate(sysm, y0, t, force=None, rtol=1e-12):
     """DOP853 on y' = A(t) y + [0, M^-1 f] (A(t) from its harmonics, precomputed)."""
     n = sysm.n
-    Minv = np.linalg.inv(sysm.M)
-    js = sorted(set(sysm.K_harmonics) | set(sysm.C_harmonics))
-    blocks = []
-    for j in js:
-        A = np.zeros((2 * n, 2 * n), complex)
-        if j == 0:
-            A[:n, n:] = np.eye(n)
-        A[n:, :n] = -Minv @ sysm.K_harmonic(j)
-        A[n:, n:] = -Minv @ sysm.C_harmonic(j)
-        blocks.append(A)
-    blocks = np.array(blocks)
-    jj = np.array(js, float)
+    jj, blocks, Minv = _state_blocks(sysm)
     b = np.zeros(2 * n)
     if force is not None:
         b[n:] = Minv @ force
