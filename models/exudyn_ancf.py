@@ -293,7 +293,7 @@ def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
     coupled to their node's torsion coordinate by ``CoordinateSpringDamper``\\ s.
     """
     from .derived import gear_mass
-    from .exudyn_build import _add_rotor, _coord_spring, _hold
+    from .exudyn_build import _add_node_bearings_and_rotors
 
     elements = check_elements(elements)
     opts = ancf_options(options)
@@ -338,29 +338,8 @@ def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
         h.dofs[f"{g.name}.y"] = (node, 1, 1)
         h.dofs[f"{g.name}.z"] = (node, 2, 1)
         h.gear_translation_terms[g.name] = ([(node, 1, 1.0)], [(node, 2, 1.0)])
-    held = set()
-    for b in gb.bearings:
-        bs = shafts[b.shaft]
-        node = bs.node_at(b.position)
-        pos = bs.origin + np.array([b.position, 0.0, 0.0])
-        mg = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(pos)))
-        mn = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=node))
-        mbs.AddObject(eii.CartesianSpringDamper(
-            markerNumbers=[mg, mn], stiffness=[0.0, b.stiffness_y, b.stiffness_z],
-            damping=[0.0, b.damping_y, b.damping_z]))
-        if b.shaft not in held:
-            _hold(mbs, eii, h, node, 0)
-            held.add(b.shaft)
-        h.bearing_terms.append(([(node, 1, 1.0)], [(node, 2, 1.0)],
-                                (b.stiffness_y, b.stiffness_z), (b.damping_y, b.damping_z)))
-    for key, part in (("motor", gb.motor), ("load", gb.load)):
-        rn = _add_rotor(mbs, eii, part.inertia)
-        h.info["node_size"][rn] = 1
-        node = shafts[part.shaft].node_at(part.position)
-        _coord_spring(mbs, eii, rn, 0, node, THETA_X, part.coupling_stiffness,
-                      part.coupling_damping)
-        h.dofs[f"theta.{key}"] = (rn, 0, senses[part.shaft])
-        h.sensor_nodes.append(rn)
+    _add_node_bearings_and_rotors(mbs, eii, h, gb, shafts, ground, senses,
+                                  theta_coordinate=THETA_X)
 
     def side_terms(geo):
         la = geo.line_of_action

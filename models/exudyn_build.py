@@ -564,6 +564,38 @@ def _symbolic_variation(mesh, gb, law):
     return float(mesh.stiffness.variation)
 
 
+def _add_node_bearings_and_rotors(mbs, eii, h, gb, shafts, ground, senses,
+                                  theta_coordinate: int):
+    """Bearings (Cartesian spring-dampers from ground to the shaft node at each bearing,
+    the first bearing of each shaft also holding the axial motion) and the motor and load
+    rotors (one coordinate each, the physical rotation about +x, coupled to the shaft
+    node's rotation coordinate ``theta_coordinate``): shared by the beam and ANCF shafts,
+    whose ``shafts[name].node_at(x)`` and ``.origin`` give the nodes."""
+    held = set()
+    for b in gb.bearings:
+        bs = shafts[b.shaft]
+        node = bs.node_at(b.position)
+        pos = bs.origin + np.array([b.position, 0.0, 0.0])
+        mg = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(pos)))
+        mn = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=node))
+        mbs.AddObject(eii.CartesianSpringDamper(
+            markerNumbers=[mg, mn], stiffness=[0.0, b.stiffness_y, b.stiffness_z],
+            damping=[0.0, b.damping_y, b.damping_z]))
+        if b.shaft not in held:
+            _hold(mbs, eii, h, node, 0)
+            held.add(b.shaft)
+        h.bearing_terms.append(([(node, 1, 1.0)], [(node, 2, 1.0)],
+                                (b.stiffness_y, b.stiffness_z), (b.damping_y, b.damping_z)))
+    for key, part in (("motor", gb.motor), ("load", gb.load)):
+        rn = _add_rotor(mbs, eii, part.inertia)
+        h.info["node_size"][rn] = 1
+        node = shafts[part.shaft].node_at(part.position)
+        _coord_spring(mbs, eii, rn, 0, node, theta_coordinate, part.coupling_stiffness,
+                      part.coupling_damping)
+        h.dofs[f"theta.{key}"] = (rn, 0, senses[part.shaft])
+        h.sensor_nodes.append(rn)
+
+
 def _build_beam(mbs, eii, h, elements, senses, centres, shear_correction):
     gb = h.gearbox
     ground = mbs.AddObject(eii.ObjectGround())
@@ -612,29 +644,7 @@ def _build_beam(mbs, eii, h, elements, senses, centres, shear_correction):
         h.dofs[f"{g.name}.z"] = (node, 2, 1)
         h.gear_translation_terms[g.name] = ([(node, 1, 1.0)], [(node, 2, 1.0)])
     # bearings; axial restraint at each shaft's first bearing
-    held = set()
-    for b in gb.bearings:
-        node = beams[b.shaft].node_at(b.position)
-        bs = beams[b.shaft]
-        pos = bs.origin + np.array([b.position, 0.0, 0.0])
-        mg = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(pos)))
-        mn = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=node))
-        mbs.AddObject(eii.CartesianSpringDamper(
-            markerNumbers=[mg, mn], stiffness=[0.0, b.stiffness_y, b.stiffness_z],
-            damping=[0.0, b.damping_y, b.damping_z]))
-        if b.shaft not in held:
-            _hold(mbs, eii, h, node, 0)
-            held.add(b.shaft)
-        h.bearing_terms.append(([(node, 1, 1.0)], [(node, 2, 1.0)],
-                                (b.stiffness_y, b.stiffness_z), (b.damping_y, b.damping_z)))
-    # motor and load rotors (coordinate = physical rotation about +x)
-    for key, part in (("motor", gb.motor), ("load", gb.load)):
-        rn = _add_rotor(mbs, eii, part.inertia)
-        h.info["node_size"][rn] = 1
-        node = beams[part.shaft].node_at(part.position)
-        _coord_spring(mbs, eii, rn, 0, node, 3, part.coupling_stiffness, part.coupling_damping)
-        h.dofs[f"theta.{key}"] = (rn, 0, senses[part.shaft])
-        h.sensor_nodes.append(rn)
+    _add_node_bearings_and_rotors(mbs, eii, h, gb, beams, ground, senses, theta_coordinate=3)
 
     def side_terms(geo):
         la = geo.line_of_action
