@@ -42,7 +42,7 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
-from .hill_shift import LowRankParts, lowrank_parts, rayleigh_eigs
+from .hill_shift import LowRankParts, lowrank_parts, modal_apply, rayleigh_eigs
 from .result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
 from .rigid import split_rigid_body
 from .selection import HillModes, get_strategy
@@ -244,18 +244,8 @@ def _dense_eig(op: HillOperator, omega: float):
 
 def _modal_matvec(lr: LowRankParts, omega: float) -> spla.LinearOperator:
     """The Hill matrix in the mean system's modal coordinates (diagonal + low rank)."""
-    nb, m = 2 * lr.H + 1, lr.m
-    r1, _ = lr.rank
-    D0 = lr.lam0[None, :] - 1j * omega * np.arange(-lr.H, lr.H + 1)[:, None]
-    Qh = lr.Q.conj().T
-
-    def matvec(b):
-        b = np.asarray(b).reshape(nb, m)
-        t = (b @ Qh.T).reshape(-1)
-        c = (lr.T @ t).reshape(nb, r1) @ lr.P.T
-        return (D0 * b + c).reshape(-1)
-
-    return spla.LinearOperator((nb * m, nb * m), matvec=matvec, dtype=complex)
+    n = (2 * lr.H + 1) * lr.m
+    return spla.LinearOperator((n, n), matvec=modal_apply(lr, omega), dtype=complex)
 
 
 def _rayleigh_eig(op: HillOperator, omega: float):

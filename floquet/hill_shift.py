@@ -31,7 +31,7 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
-__all__ = ["LowRankParts", "lowrank_parts", "rayleigh_eigs"]
+__all__ = ["LowRankParts", "lowrank_parts", "modal_apply", "rayleigh_eigs"]
 
 #: Largest condition number of the mean system's eigenvector matrix ``X`` accepted.
 MAX_COND = 1e8
@@ -150,7 +150,7 @@ def lowrank_parts(blocks: dict, H: int, max_rank_fraction: float = 0.25,
                         T.reshape(nb * r1, nb * r2), (r1, r2))
 
 
-def _modal_apply(lr: LowRankParts, omega: float):
+def modal_apply(lr: LowRankParts, omega: float):
     """``b -> Hill b`` in modal coordinates (diagonal + low rank), b of shape (N,)."""
     nb, m = 2 * lr.H + 1, lr.m
     r1, _ = lr.rank
@@ -189,7 +189,7 @@ def rayleigh_eigs(lr: LowRankParts, omega: float, modes, tol: float = 1e-12,
     converged : bool ndarray, shape (q,)
     """
     nb, m = 2 * lr.H + 1, lr.m
-    apply = _modal_apply(lr, omega)
+    apply = modal_apply(lr, omega)
     modes = np.atleast_1d(np.asarray(modes if modes is not None else [], dtype=int))
     lam = np.empty(modes.size, complex)
     Y = np.empty((nb * m, modes.size), complex)
