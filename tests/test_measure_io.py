@@ -90,6 +90,34 @@ def test_uff58_and_tdms(tmp_path):
     assert rec.channels["t"].fs == pytest.approx(FS)
 
 
+@pytest.mark.parametrize("suffix, module, label", [(".uff", "pyuff", "UFF"),
+                                                    (".tdms", "nptdms", "TDMS")])
+def test_optional_formats_bad_file_and_missing_extra(tmp_path, monkeypatch, suffix, module,
+                                                     label):
+    (tmp_path / f"m{suffix}").write_bytes(b"not a " + label.encode() + b" file\n")
+    p = _toml(tmp_path, [dict(file=f"m{suffix}", column="acc", sensor=SENSOR,
+                              unit="m/s^2", sample_rate=FS)])
+    pytest.importorskip(module)
+    with pytest.raises(MeasurementError) as e:
+        read_measurement(load_measurement(p))
+    _one_line(e, "channels[0].file", f"a readable {label} file")
+    # without the extra: the install hint, one line
+    import builtins
+
+    real = builtins.__import__
+
+    def no_extra(name, *a, **k):
+        if name == module:
+            raise ImportError(name)
+        return real(name, *a, **k)
+
+    monkeypatch.setattr(builtins, "__import__", no_extra)
+    monkeypatch.delitem(__import__("sys").modules, module, raising=False)
+    with pytest.raises(MeasurementError) as e:
+        read_measurement(load_measurement(p))
+    _one_line(e, "channels[0].file", f"'measure' extra for {label} files")
+
+
 def test_clipped_channel_flagged(tmp_path):
     _csv(tmp_path, {"acc": np.clip(A, -0.8, 0.8), "acc2": A})
     p = _toml(tmp_path, [

@@ -174,23 +174,39 @@ def _read_wav(ch: Channel, cache):
     return np.asarray(x, float), None, float(rate), limits
 
 
-def _read_uff(ch: Channel, cache):
-    try:
-        import pyuff
-    except ImportError:
-        raise MeasurementError(f"{ch.where}.file", str(ch.file),
-                               "the 'measure' extra for UFF files "
-                               "(pip install gearbox-floquet[measure])") from None
-    key = ("uff", ch.file)
+def _open_optional(ch: Channel, cache, module: str, label: str, read, errors):
+    """``read(module, path)`` of an optional-extra format, once per file (cached); a missing
+    extra or an unreadable file is a one-line error on the channel's ``file``."""
+    import importlib
+
+    key = (module, ch.file)
     if key not in cache:
         try:
-            sets = pyuff.UFF(str(ch.file)).read_sets()
-        except Exception as exc:  # pyuff raises bare Exceptions on malformed files
+            mod = importlib.import_module(module)
+        except ImportError:
             raise MeasurementError(f"{ch.where}.file", str(ch.file),
-                                   f"a readable UFF file ({exc})") from None
-        sets = [sets] if isinstance(sets, dict) else list(sets)
-        cache[key] = [s for s in sets if s.get("type") == 58]
-    sets = cache[key]
+                                   f"the 'measure' extra for {label} files "
+                                   "(pip install gearbox-floquet[measure])") from None
+        try:
+            cache[key] = read(mod, str(ch.file))
+        except errors as exc:
+            raise MeasurementError(f"{ch.where}.file", str(ch.file),
+                                   f"a readable {label} file ({exc})") from None
+    return cache[key]
+
+
+def _uff58_sets(pyuff, path):
+    sets = pyuff.UFF(path).read_sets()
+    sets = [sets] if isinstance(sets, dict) else list(sets)
+    return [s for s in sets if s.get("type") == 58]
+
+
+def _read_uff(ch: Channel, cache):
+    # pyuff raises bare Exceptions on malformed files
+    sets = _open_optional(ch, cache, "pyuff", "UFF", _uff58_sets, Exception)
+    if not sets:
+        raise MeasurementError(f"{ch.where}.file", str(ch.file),
+                               "a readable UFF file with dataset-58 time records (found none)")
     names = [str(s.get("id1", "")).strip() for s in sets]
     if isinstance(ch.column, int):
         if not 0 <= ch.column < len(sets):
@@ -211,21 +227,12 @@ def _read_uff(ch: Channel, cache):
 
 
 def _read_tdms(ch: Channel, cache):
-    try:
-        import nptdms
-    except ImportError:
-        raise MeasurementError(f"{ch.where}.file", str(ch.file),
-                               "the 'measure' extra for TDMS files "
-                               "(pip install gearbox-floquet[measure])") from None
-    key = ("tdms", ch.file)
-    if key not in cache:
-        try:
-            cache[key] = nptdms.TdmsFile.read(ch.file)
-        except (OSError, ValueError, KeyError) as exc:
-            raise MeasurementError(f"{ch.where}.file", str(ch.file),
-                                   f"a readable TDMS file ({exc})") from None
-    f = cache[key]
+    f = _open_optional(ch, cache, "nptdms", "TDMS", lambda m, p: m.TdmsFile.read(p),
+                       (OSError, ValueError, KeyError))
     known = [f"{g.name}/{c.name}" for g in f.groups() for c in g.channels()]
+    if not known:
+        raise MeasurementError(f"{ch.where}.file", str(ch.file),
+                               "a readable TDMS file with channels (found none)")
     if not isinstance(ch.column, str) or ch.column not in known:
         raise MeasurementError(f"{ch.where}.column", ch.column,
                                f"a 'group/channel' of {ch.file.name} ({', '.join(known)})")
