@@ -81,7 +81,9 @@ def _structural_null(system: PeriodicSystem, V: np.ndarray, mats: list[np.ndarra
             rows.append((A[live] @ V) / d[live, None])
     if not rows:
         return V
-    _, sv, Vh = np.linalg.svd(np.vstack(rows), full_matrices=True)
+    B = np.vstack(rows)
+    # full V only when B is wide (the U factor of a tall B would be huge and unused)
+    _, sv, Vh = np.linalg.svd(B, full_matrices=B.shape[0] < B.shape[1])
     sv = np.concatenate([sv, np.zeros(V.shape[1] - sv.size)]) if sv.size < V.shape[1] else sv
     return V @ Vh[sv <= struct_tol].T
 
@@ -133,7 +135,7 @@ def split_rigid_body(system: PeriodicSystem, rtol: float = 1e-8,
         L = np.linalg.cholesky(system.M)
         Li = sla.solve_triangular(L, np.eye(n), lower=True)
         S = np.vstack([Li @ a @ Li.T for a in mats])
-        _, sv, Vh = np.linalg.svd(S)
+        _, sv, Vh = np.linalg.svd(S, full_matrices=S.shape[0] < n)  # U unused
         sv = np.concatenate([sv, np.zeros(n - sv.size)]) if sv.size < n else sv
         Z = Vh[sv <= rtol * sv[0]].T  # mass-normalized coordinates z = L^T x
         R = Li.T @ Z
