@@ -101,18 +101,10 @@ def test_optional_formats_bad_file_and_missing_extra(tmp_path, monkeypatch, suff
     with pytest.raises(MeasurementError) as e:
         read_measurement(load_measurement(p))
     _one_line(e, "channels[0].file", f"a readable {label} file")
-    # without the extra: the install hint, one line
-    import builtins
+    # without the extra (a None entry in sys.modules makes its import fail): the hint
+    import sys
 
-    real = builtins.__import__
-
-    def no_extra(name, *a, **k):
-        if name == module:
-            raise ImportError(name)
-        return real(name, *a, **k)
-
-    monkeypatch.setattr(builtins, "__import__", no_extra)
-    monkeypatch.delitem(__import__("sys").modules, module, raising=False)
+    monkeypatch.setitem(sys.modules, module, None)
     with pytest.raises(MeasurementError) as e:
         read_measurement(load_measurement(p))
     _one_line(e, "channels[0].file", f"'measure' extra for {label} files")
