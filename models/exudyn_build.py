@@ -22,7 +22,11 @@
              mode-shape rows, bearings their stiffness and damping.
 
 Coordinates are vibrations about the nominal rigid rotation (the shafts do not spin); the mesh
-phase is ``order * motor angle / 2 pi``.  Torsional vibration angles are reported in each
+phase is ``order * motor angle / 2 pi``.  Faults (``[[faults]]``) enter the Python mesh laws
+as in the AMM model: the faulted, revolution-periodic stiffness of
+:func:`models.faults.faulted_stiffness_model` and the unloaded transmission error of
+:mod:`models.transmission_error` (runout, pitch errors); the symbolic mesh route and the
+Floquet sampling (:func:`exudyn_periodic_system`) refuse faulted descriptions.  Torsional vibration angles are reported in each
 gear's own nominal rotation sense.  Units: m, kg, N, s, rad.
 """
 
@@ -63,6 +67,12 @@ from .geometry import (
     shaft_speed_ratios,
 )
 from .shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, make_shaft_basis
+from .transmission_error import (
+    describe_faults,
+    fault_fundamental_hz,
+    faults_note,
+    mesh_transmission_error,
+)
 
 __all__ = [
     "ExudynGearbox",
@@ -114,6 +124,8 @@ class ExudynGearbox:
         (node, coordinate) held by ``CoordinateConstraint``.
     mesh_frequencies_hz : dict
     fundamental_hz : float
+        Common fundamental (Hz) of the mesh frequencies and, with faults, of the fault
+        periods (:func:`models.transmission_error.fault_fundamental_hz`).
     """
 
     mbs: object
@@ -137,7 +149,7 @@ class ExudynGearbox:
 
     @property
     def period(self) -> float:
-        """Common period (s) of the mesh stiffness variation."""
+        """Common period (s) of the mesh stiffness variation and transmission errors."""
         return 1.0 / self.fundamental_hz
 
     def coordinate(self, node, coordinate: int = 0) -> int:
@@ -414,6 +426,10 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
         raise ValueError(f"mesh_function = {mesh_function!r}: expected one of "
                          f"{', '.join(MESH_FUNCTIONS)}")
     gb = gearbox
+    if mesh_function == "symbolic" and getattr(gb, "faults", ()):
+        raise NotImplementedError(
+            f"mesh_function='symbolic' does not model faults ({faults_note(gb)}): use "
+            "mesh_function='python'")
     drive = gb.motor.drive if drive is None else drive
     if drive not in ("speed", "torque"):
         raise ValueError(f"drive = {drive!r}: expected 'speed' or 'torque'")
@@ -423,7 +439,8 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                                    modes_per_plane=modes_per_plane, basis=basis,
                                    shear_correction=shear_correction, ancf=ancf)
     h.mesh_frequencies_hz = mesh_frequencies_hz(gb, speed)
-    h.fundamental_hz = fundamental_hz(gb, speed)
+    h.fundamental_hz = (fault_fundamental_hz(gb, speed) if getattr(gb, "faults", ())
+                        else fundamental_hz(gb, speed))
     senses = rotation_senses(gb)
     centres = shaft_centres(gb)
 
@@ -462,7 +479,9 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
                       damping=mesh_damping(gb, i), half_backlash=mesh.backlash / 2,
                       stiffness_ratio=mesh.stiffness_ratio,
                       linear=linear_mesh or mesh_function == "linear",
-                      constant=constant_mesh_stiffness or mesh_function == "linear")
+                      constant=constant_mesh_stiffness or mesh_function == "linear",
+                      transmission_error=(None if mesh_function == "linear"
+                                          else mesh_transmission_error(gb, i)))
         terms_a, terms_b = h.info["mesh_side_terms"](geo)
         terms = _merge_terms(terms_a + terms_b)
         h.mesh_terms.append(terms)
@@ -814,6 +833,11 @@ def exudyn_periodic_system(gearbox: Gearbox, model: str = "modal", n_samples: in
     """
     from floquet.exudyn import from_exudyn
 
+    if getattr(gearbox, "faults", ()):
+        raise NotImplementedError(
+            f"exudyn_periodic_system: the description has {faults_note(gearbox)}; sampling "
+            "the Exudyn linearization over the faults' long period (and their transmission-"
+            "error load) is not supported: use the AMM model (validation.faulted)")
     shafts = model.removeprefix("exudyn-")
     SC, mbs = _new_system()
     h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function="python",
@@ -962,7 +986,9 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     Returns
     -------
     dict
-        :meth:`ExudynGearbox.outputs` plus ``wall_time_s``, ``cpu_time_s`` (of this
+        :meth:`ExudynGearbox.outputs` plus ``faults`` (one line per fault applied, empty
+        when healthy), with runout or pitch errors ``mesh_transmission_error`` ({mesh:
+        (n_t,)} m), ``wall_time_s``, ``cpu_time_s`` (of this
         process, less sensitive to other load), ``realtime_factor`` (simulated seconds per
         wall second), ``model``, ``mesh_function``, ``n_ode2``, ``newton``
         (``iterations``, ``steps``, ``iterations_per_step``, ``jacobian_updates``,
@@ -972,6 +998,10 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     import exudyn as exu
 
     shafts = model.removeprefix("exudyn-")
+    if mesh_function == "linear" and getattr(gearbox, "faults", ()):
+        raise NotImplementedError(
+            f"simulate_exudyn: mesh_function='linear' (constant mean springs) cannot carry "
+            f"the description's {faults_note(gearbox)}: use mesh_function='python'")
     SC, mbs = _new_system()
     # the quantity sensors repeat what outputs() computes afterwards: only for the handle
     build_options.setdefault("quantity_sensors", bool(return_handle))
@@ -994,6 +1024,12 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
         n_alloc = alloc.count()
     out = h.outputs()
+    if any(law.transmission_error is not None for law in h.mesh_laws):
+        t = np.asarray(out["t"])
+        out["mesh_transmission_error"] = {
+            m.name: np.array([law.e(float(ti)) for ti in t])
+            for m, law in zip(gearbox.meshes, h.mesh_laws, strict=True)}
+    out["faults"] = describe_faults(gearbox)
     for key in ("gear_angular_velocity", "mesh_deflection"):
         for v in out[key].values():
             if not np.all(np.isfinite(v)):
@@ -1025,12 +1061,13 @@ def static_initial_state(handle: ExudynGearbox, time: float = 0.0,
                          max_iter: int = 50) -> np.ndarray:
     """Static deflection under the load torque, with backlash, at the mesh phase of ``time``.
 
-    Solves ``K0 x + W^T (k(t) f(W x)) = f`` (Eq. 10: ``f(u) = u - (1 - lambda) u_c`` in
+    Solves ``K0 x + W^T (k(t) f(W x + e(t))) = f`` (Eq. 10: ``f(u) = u - (1 - lambda) u_c`` in
     contact, ``lambda u`` inside the dead zone) by an active-set iteration on the backlash
     branches, each branch being linear.  ``K0`` (structure without meshes) and the load
     vector ``f`` come from a linear copy of the gearbox (built with the handle's options, the
     motor angle held: a torque-driven drive train's free rotation is fixed at 0); ``W`` are
-    the mesh deflection rows and ``k(t)`` the stiffness of each mesh law at ``time``.  The
+    the mesh deflection rows, ``k(t)`` the stiffness and ``e(t)`` the faults' transmission
+    error of each mesh law at ``time`` (the copy is healthy: only its structure is used).  The
     loaded mesh deflection is thus ``u_c + F / k`` (``lambda = 0``), not ``F / k``.
 
     Parameters
@@ -1056,7 +1093,10 @@ def static_initial_state(handle: ExudynGearbox, time: float = 0.0,
     """
     opts = dict(handle.info.get("build_options", {}))
     SC, mbs = _new_system()
-    h2 = build_exudyn_gearbox(mbs, handle.gearbox, shafts=handle.model, mesh_function="linear",
+    import dataclasses
+
+    healthy = dataclasses.replace(handle.gearbox, faults=())
+    h2 = build_exudyn_gearbox(mbs, healthy, shafts=handle.model, mesh_function="linear",
                               sensors=False, drive="speed", speed_rpm=handle.speed_rpm, **opts)
     mbs.Assemble()
     K = np.asarray(mbs.ComputeLinearizedSystem()[1])
@@ -1073,17 +1113,19 @@ def static_initial_state(handle: ExudynGearbox, time: float = 0.0,
     k = np.array([law.k(time) for law in handle.mesh_laws])
     uc = np.array([0.0 if law.linear else law.uc for law in handle.mesh_laws])
     lam = np.array([law.lam for law in handle.mesh_laws])
+    e = np.array([law.e(time) for law in handle.mesh_laws])
     x = np.zeros(n)
-    x[keep] = np.linalg.solve((K0 + W.T @ (k[:, None] * W))[np.ix_(keep, keep)], f[keep])
-    branch = np.sign(W @ x)
+    x[keep] = np.linalg.solve((K0 + W.T @ (k[:, None] * W))[np.ix_(keep, keep)],
+                              (f - W.T @ (k * e))[keep])
+    branch = np.sign(W @ x + e)
     for _ in range(max_iter):
         sl = np.where(branch == 0, lam, 1.0)
         off = np.where(branch > 0, -(1 - lam) * uc, np.where(branch < 0, (1 - lam) * uc, 0.0))
         Kb = K0 + W.T @ ((k * sl)[:, None] * W)
-        rhs = f - W.T @ (k * off)
+        rhs = f - W.T @ (k * (off + sl * e))
         x = np.zeros(n)
         x[keep] = np.linalg.lstsq(Kb[np.ix_(keep, keep)], rhs[keep], rcond=None)[0]
-        u = W @ x
+        u = W @ x + e
         new = np.where(u > uc, 1.0, np.where(u < -uc, -1.0, 0.0))
         if np.array_equal(new, branch):
             break

@@ -5,9 +5,12 @@ the mesh deflection uses.  With ``w`` the weight vector over those coordinates (
 :mod:`models.geometry`: ``u = rb_A theta_A - rb_B theta_B + l . (d_A - d_B)``) the generalized
 force is ``-w F`` with the mesh force (Eq. 12)
 
-    F = k(p(t)) f(u) + c f(u'),   f from Eqs. 10-11 (half backlash u_c, ratio lambda),
+    F = k(p(t)) f(u + e(p(t))) + c f'(u + e) u',   f from Eqs. 10-11 (half backlash u_c,
+                                                    ratio lambda),
 
-and the mesh phase ``p(t)`` in cycles (``order * motor angle / 2 pi``).
+the mesh phase ``p(t)`` in cycles (``order * motor angle / 2 pi``) and ``e`` the faults'
+unloaded transmission error (runout, pitch errors; 0 when healthy, see
+:mod:`models.transmission_error`).
 
 Two implementations, each with an analytic ``jacobianUserFunction``
 (``w w^T (fODE2 dF/du + fODE2_t dF/du')``, exact on each backlash branch):
@@ -23,7 +26,7 @@ Two implementations, each with an analytic ``jacobianUserFunction``
   ``MarkerObjectODE2Coordinates`` (:func:`add_symbolic_meshes`, used by the builder), or
   partial deflections ``u_j = w_j . q_j`` per node (:func:`add_symbolic_mesh`).  Supported
   there: constant and sinusoidal stiffness at constant speed (the phase is then
-  ``f_mesh t``), backlash, damping.
+  ``f_mesh t``), backlash, damping; no faults (the builder refuses them).
 """
 
 from __future__ import annotations
@@ -66,10 +69,14 @@ class MeshLaw:
         Ignore backlash (in-contact linear model).
     constant : bool
         Use the mean stiffness (no variation).
+    transmission_error : object with ``value(p)`` and ``scalar()``, optional
+        Unloaded transmission error (m) at the mesh phase
+        (:class:`models.transmission_error.MeshTransmissionError`); the force acts on
+        ``u + e``.  None: no transmission error.
     """
 
     def __init__(self, stiffness, phase, damping=0.0, half_backlash=0.0, stiffness_ratio=0.0,
-                 linear=False, constant=False):
+                 linear=False, constant=False, transmission_error=None):
         self.stiffness = stiffness
         self.phase = phase
         self.c = float(damping)
@@ -79,6 +86,15 @@ class MeshLaw:
         self.constant = bool(constant)
         self.k_mean = float(stiffness.mean)
         self._k_of_phase = scalar_function(stiffness)
+        self.transmission_error = transmission_error
+        self._e_of_phase = (None if transmission_error is None
+                            else transmission_error.scalar())
+
+    def e(self, t: float) -> float:
+        """Unloaded transmission error (m) at time t (0 without one)."""
+        if self._e_of_phase is None:
+            return 0.0
+        return self._e_of_phase(self.phase(t))
 
     def k(self, t: float) -> float:
         """Mesh stiffness (N/m) at time t."""
@@ -87,8 +103,10 @@ class MeshLaw:
         return self._k_of_phase(self.phase(t))
 
     def force(self, t: float, u: float, ud: float) -> float:
-        """Mesh force F (N), compression positive."""
+        """Mesh force F (N), compression positive; ``u`` is the bodies' deflection (m)."""
         k = self.k(t)
+        if self._e_of_phase is not None:
+            u = u + self._e_of_phase(self.phase(t))
         if self.linear:
             return k * u + self.c * ud
         uc, lam = self.uc, self.lam
@@ -105,6 +123,8 @@ class MeshLaw:
         branch boundary the branch that :meth:`force` uses is taken.
         """
         k = self.k(t)
+        if self._e_of_phase is not None and not self.linear:
+            u = u + self._e_of_phase(self.phase(t))
         if self.linear or u > self.uc or u < -self.uc:
             return k, self.c
         return self.lam * k, self.lam * self.c

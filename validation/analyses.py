@@ -225,6 +225,8 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
         for i, name in enumerate(r.mesh_names):
             sig[f"{name}.deflection"] = r.u_mesh[:, i]
             sig[f"{name}.force"] = r.f_mesh[:, i]
+            if r.te_mesh is not None:  # faults' unloaded transmission error
+                sig[f"{name}.transmission_error"] = r.te_mesh[:, i]
         for i, b in enumerate(gb.bearings):
             kr, cr = amm.bearing_force_rows(i)
             fb = r.x @ kr.T + r.v @ cr.T
@@ -242,6 +244,7 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     # the same signal names as the AMM branch
     names = {"gear_angular_velocity": ("angular_velocity",), "gear_translation": ("y", "z"),
              "mesh_deflection": ("deflection",), "mesh_force": ("force",),
+             "mesh_transmission_error": ("transmission_error",),
              "bearing_force": ("force_y", "force_z")}
     sig = {}
     nt = np.asarray(out["t"]).size
@@ -265,6 +268,8 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     from .spectra import amplitude_spectrum, find_peaks
 
     d = simulate_data(gb, model=model, duration=duration, **options)
+    from models.transmission_error import describe_faults, faults_note  # faults applied
+
     out = Path(out)
     t, sig = d["t"], d["signals"]
     names = list(sig)
@@ -304,14 +309,16 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
                            notes=[note] if note else [], fmax=fmax,
                            title=f"{gb.name}: {model}, {gb.operating.speed_rpm:g} rpm, "
                            f"spectra of the last {record_s:.3g} s (Hann, bins "
-                           f"{1 / record_s:.3g} Hz)")
+                           f"{1 / record_s:.3g} Hz)\n{faults_note(gb)}")
     summary = {"model": model, "duration_s": duration, "sample_rate_hz": fs,
                "wall_time_s": d["wall_time_s"], "realtime_factor": d["realtime_factor"],
                "signals": names, "peaks": peaks,
-               "spectrum_record_s": record_s, "warnings": [note] if note else []}
+               "spectrum_record_s": record_s, "warnings": [note] if note else [],
+               "faults": describe_faults(gb)}
     write_json_atomic(out / "summary.json", json_ready(summary))
     return (f"{model}: simulated {duration:g} s in {d['wall_time_s']:.2f} s "
-            f"({d['realtime_factor']:.3g} simulated s per wall s); wrote {out}/")
+            f"({d['realtime_factor']:.3g} simulated s per wall s), {faults_note(gb)}; "
+            f"wrote {out}/")
 
 
 def _csv(header, table) -> str:

@@ -4,7 +4,7 @@ Equations (vibration coordinates x relative to the nominal rigid rotation, see
 :mod:`validation.amm`)::
 
     M x'' + C_s x' + K0 x + W^T F(t) = f + f_a(t),
-    F_i = k_i(p_i(t)) f(u_i) + c_i f(u_i'),   u = W x           (Eqs. 10-12)
+    F_i = k_i(p_i(t)) f(u_i + e_i) + c_i f(u_i'),   u = W x     (Eqs. 10-12)
 
 ``C_s`` is the model's damping without the mesh damping (the mesh damping enters through
 the backlash velocity function f(u') of Eq. 11), ``f`` the static load vector (load torque;
@@ -13,6 +13,15 @@ the nominal motion when the speed changes: ``-M r alpha(t)`` with ``r`` the nomi
 rotation (speed ratio of each torsional DOF's shaft) and alpha the motor's angular
 acceleration; a torque-driven motor then also supplies ``alpha r^T M r`` so that the
 nominal motion is balanced.
+
+Faults (``[[faults]]`` of the description): the model's mesh stiffness models are already
+the faulted, revolution-periodic ones (:func:`models.faults.faulted_stiffness_model`);
+``e_i(p_i)`` is the unloaded transmission error of runout and pitch errors
+(:mod:`models.transmission_error`, 0 when healthy), the convention of
+:func:`validation.faulted.transmission_error_load`: it shifts the elastic part (and the
+backlash branch), the damping acts on the bodies' ``u'``.  ``f(u + e)`` with ``u = W x``:
+``u_mesh`` is the bodies' deflection, ``te_mesh`` the transmission error, ``f_mesh`` the
+force.  The result names the faults applied (``faults``).
 
 Mesh phase (cycles) follows the nominal gear angle: the driver's shaft turns by
 ``ratio * theta_m(t)`` with theta_m the motor angle (``omega t`` at constant speed, the exact
@@ -101,6 +110,7 @@ __all__ = [
     "SimulationResult",
     "simulate",
     "static_state",
+    "transmission_errors",
     "nominal_rotation",
     "compare_methods",
 ]
@@ -160,6 +170,7 @@ class SimulationError(RuntimeError):
 _SIM_ARRAYS = ("t", "x", "v", "u_mesh", "f_mesh", "phase", "motor_speed_rpm")
 _SIM_SCALARS = ("success", "message", "method", "nfev", "njev", "nlu", "n_steps",
                 "n_restarts", "wall_time")
+_SIM_OPTIONAL = ("te_mesh",)
 
 
 def _dof_unit(name: str, rate: bool = False) -> str:
@@ -197,6 +208,12 @@ class SimulationResult(ResultStyle):
         Restarts at stiffness level switches and speed-profile corners.
     wall_time : float
         Wall-clock time of the integration (s).
+    te_mesh : (n_t, n_mesh) array or None
+        Unloaded transmission error of the faults (m, :mod:`models.transmission_error`);
+        None without runout or pitch errors.
+    faults : tuple of str
+        The faults applied, one line each (:func:`models.transmission_error.
+        describe_faults`); empty when healthy.
     """
 
     t: np.ndarray
@@ -217,6 +234,8 @@ class SimulationResult(ResultStyle):
     n_steps: int
     n_restarts: int
     wall_time: float
+    te_mesh: np.ndarray | None = None
+    faults: tuple[str, ...] = ()
 
     def dof(self, name: str) -> np.ndarray:
         """Time series (n_t,) of one DOF by name."""
@@ -234,11 +253,18 @@ class SimulationResult(ResultStyle):
         rpm = self.motor_speed_rpm
         speed = (f"{rpm[0]:.5g} rpm" if np.ptp(rpm) == 0 else
                  f"{rpm.min():.5g}-{rpm.max():.5g} rpm")
+        faults = f", faults: {'; '.join(self.faults)}" if self.faults else ""
         return (f"{t[-1] - t[0]:.4g} s at {speed}, {t.size} samples (dt {dt:.3g} s), "
                 f"{len(self.dof_names)} DOF, meshes {', '.join(self.mesh_names)}, "
-                f"{self.method}, {self.n_steps} steps in {self.wall_time:.3g} s wall")
+                f"{self.method}, {self.n_steps} steps in {self.wall_time:.3g} s wall{faults}")
 
     def _quantities(self):
+        extra = {} if self.te_mesh is None else {
+            "te_mesh": Quantity(self.te_mesh, "m", "unloaded transmission error of the "
+                                "faults")}
+        return {**self._base_quantities(), **extra}
+
+    def _base_quantities(self):
         return {
             "t": Quantity(self.t, "s", "output times"),
             "x": Quantity(self.x, "rad or m", "vibration coordinates (theta.*: rad; Ritz "
@@ -256,7 +282,10 @@ class SimulationResult(ResultStyle):
             cols[f"x.{d}"] = Quantity(self.x[:, j], _dof_unit(d))
         for j, d in enumerate(self.dof_names):
             cols[f"v.{d}"] = Quantity(self.v[:, j], _dof_unit(d, rate=True))
-        for key, unit in (("u_mesh", "m"), ("f_mesh", "N"), ("phase", "cycles")):
+        keys = (("u_mesh", "m"), ("f_mesh", "N"), ("phase", "cycles"))
+        if self.te_mesh is not None:
+            keys += (("te_mesh", "m"),)
+        for key, unit in keys:
             for j, m in enumerate(self.mesh_names):
                 cols[f"{key}.{m}"] = Quantity(getattr(self, key)[:, j], unit)
         cols["motor_speed_rpm"] = Quantity(self.motor_speed_rpm, "rpm")
@@ -267,13 +296,16 @@ class SimulationResult(ResultStyle):
         md["dof_names"] = list(self.dof_names)
         md["mesh_names"] = list(self.mesh_names)
         md["dof_units"] = [_dof_unit(d) for d in self.dof_names]
+        md["faults"] = list(self.faults)
         return md
 
     @classmethod
     def _from_saved(cls, arrays, meta):
         md = meta["metadata"]
         return cls(**{k: arrays[k] for k in _SIM_ARRAYS},
+                   **{k: arrays[k] for k in _SIM_OPTIONAL if k in arrays},
                    dof_names=tuple(md["dof_names"]), mesh_names=tuple(md["mesh_names"]),
+                   faults=tuple(md.get("faults", ())),
                    **{k: md[k] for k in _SIM_SCALARS})
 
     def plot(self, ax=None, dofs=()):
@@ -306,8 +338,9 @@ class SimulationResult(ResultStyle):
             a.grid(True, alpha=0.3)
         axes[-1].set_xlabel("time (s)")
         axes[-1].set_xlim(self.t[0], self.t[-1])
-        axes[0].set_title(f"Simulation: {self._summary().split(', meshes')[0]}",
-                          fontsize="medium")
+        title = f"Simulation: {self._summary().split(', meshes')[0]}"
+        title += ("\nfaults: " + "; ".join(self.faults)) if self.faults else ", healthy"
+        axes[0].set_title(title, fontsize="medium")
         return fig
 
 
@@ -338,10 +371,18 @@ def _backlash_parts(u, uc, lam):
     return s, o
 
 
-def static_state(model, phases, load=None, max_iter=50) -> np.ndarray:
+def transmission_errors(model) -> list:
+    """Per mesh the :class:`models.transmission_error.MeshTransmissionError` of the model's
+    description's faults, or None (healthy mesh)."""
+    from models.transmission_error import mesh_transmission_error
+
+    return [mesh_transmission_error(model.gearbox, i) for i in range(len(model.mesh_models))]
+
+
+def static_state(model, phases, load=None, max_iter=50, transmission_error=None) -> np.ndarray:
     """Static deflection x (n,) with backlash (Eq. 10) at mesh phases ``phases`` (cycles).
 
-    Solves K0 x + W^T (k f(W x)) = load by an active-set iteration on the backlash
+    Solves K0 x + W^T (k f(W x + e)) = load by an active-set iteration on the backlash
     branches (each branch is linear).  The free drive train's rotation (torque-driven
     motor) is fixed by holding the motor angle at 0.
 
@@ -351,23 +392,33 @@ def static_state(model, phases, load=None, max_iter=50) -> np.ndarray:
     phases : (n_mesh,) array
     load : (n,) array, optional
         Static load (N, N m); default ``model.f``.
+    transmission_error : (n_mesh,) array, optional
+        Unloaded transmission errors e (m); default those of the description's faults at
+        ``phases`` (:func:`transmission_errors`).
     """
     f = model.f if load is None else np.asarray(load, float)
-    k = model.mesh_stiffness(np.asarray(phases, float))
+    phases = np.asarray(phases, float)
+    k = model.mesh_stiffness(phases)
+    if transmission_error is None:
+        e = np.array([0.0 if te is None else float(te.value(p))
+                      for te, p in zip(transmission_errors(model), phases, strict=True)])
+    else:
+        e = np.asarray(transmission_error, float).reshape(len(model.mesh_models))
     uc, lam = model.backlash_half, model.stiffness_ratio
     keep = np.arange(model.n)
     if not model.fix_motor:
         keep = keep[keep != model.index("theta.motor")]
     # first guess: in contact on the side the linear solution points to
     x = np.zeros(model.n)
-    x[keep] = np.linalg.solve(model.K_from_mesh(k)[np.ix_(keep, keep)], f[keep])
-    u = model.W @ x
+    x[keep] = np.linalg.solve(model.K_from_mesh(k)[np.ix_(keep, keep)],
+                              (f - model.W.T @ (k * e))[keep])
+    u = model.W @ x + e
     branch = np.sign(u)
     for _ in range(max_iter):
         s = np.where(branch == 0, lam, 1.0)
         o = np.where(branch > 0, -(1 - lam) * uc, np.where(branch < 0, (1 - lam) * uc, 0.0))
         K = model.K_from_mesh(k * s)
-        rhs = f - model.W.T @ (k * o)
+        rhs = f - model.W.T @ (k * (o + s * e))
         x = np.zeros(model.n)
         Kk = K[np.ix_(keep, keep)]
         sol, _, rank, sv = np.linalg.lstsq(Kk, rhs[keep], rcond=None)
@@ -388,7 +439,7 @@ def static_state(model, phases, load=None, max_iter=50) -> np.ndarray:
                           f"{where}: the static state is not unique, the minimum-norm one "
                           "is used", RuntimeWarning, stacklevel=2)
         x[keep] = sol
-        u = model.W @ x
+        u = model.W @ x + e
         new = np.where(u > uc, 1.0, np.where(u < -uc, -1.0, 0.0))
         if np.array_equal(new, branch):
             return x
@@ -572,6 +623,14 @@ def simulate(
         a_alpha = a_alpha + Minv[:, model.index("theta.motor")] * float(r @ Mr)
     uc, lam = np.asarray(model.backlash_half, float), np.asarray(model.stiffness_ratio, float)
     models_ = model.mesh_models
+    tes = transmission_errors(model)
+    efun = [None if te is None else te.scalar() for te in tes]
+
+    def te_at(ph):
+        """Transmission errors (n_mesh, ...) at phases ph (n_mesh, ...)."""
+        ph = np.asarray(ph, float)
+        return np.stack([np.zeros(ph.shape[1:]) if te is None else te.value(ph[i])
+                         for i, te in enumerate(tes)])
 
     def phases(t):
         return orders * float(drive.angle(t)) / (2 * math.pi) + phase0
@@ -610,7 +669,10 @@ def simulate(
         kk = np.empty(nm)
         kseg = seg["k"]
         for i in range(nm):
+            p = ord_l[i] * th + ph0_l[i]
             u = u_ref_l[i] + wy[i]
+            if efun[i] is not None:
+                u += efun[i](p)
             c, lm = uc_l[i], lam_l[i]
             if u > c:
                 fu, si = u - (1.0 - lm) * c, 1.0
@@ -620,7 +682,7 @@ def simulate(
                 fu, si = lm * u, lm
             k = kseg[i]
             if k != k:  # nan: not held
-                k = kfun[i](ord_l[i] * th + ph0_l[i])
+                k = kfun[i](p)
             F[i] = k * fu + cm_l[i] * si * wy[nm + i]
             s[i] = si
             kk[i] = k
@@ -672,8 +734,9 @@ def simulate(
 
     # static references of the divergence criteria (the state integrated from)
     k_static = np.array([float(m.value(p)) for m, p in zip(models_, phases(t0), strict=True)])
-    s_st, o_st = _backlash_parts(u_ref, uc, lam)
-    f_static = np.abs(k_static * (s_st * u_ref + o_st))
+    ue_ref = u_ref + te_at(phases(t0)[:, None])[:, 0]
+    s_st, o_st = _backlash_parts(ue_ref, uc, lam)
+    f_static = np.abs(k_static * (s_st * ue_ref + o_st))
     u_scale = np.abs(u_ref) + uc
     names = tuple(model.mesh_names)
 
@@ -698,8 +761,9 @@ def simulate(
             + phase0[:, None]
         kk = np.stack([np.asarray(m.value(ph[i]), float) * np.ones(ts.size)
                        for i, m in enumerate(models_)])
-        sl, of = _backlash_parts(u, uc[:, None], lam[:, None])
-        force = np.abs(kk * (sl * u + of) + cm[:, None] * sl * du)
+        ue = u + te_at(ph)
+        sl, of = _backlash_parts(ue, uc[:, None], lam[:, None])
+        force = np.abs(kk * (sl * ue + of) + cm[:, None] * sl * du)
         for i in range(nm):
             j = None
             if f_static[i] > 0 and np.any(force[i] > divergence_factor * f_static[i]):
@@ -770,10 +834,15 @@ def simulate(
     du = v @ W.T
     ph = orders[None, :] * np.asarray(drive.angle(t_out))[:, None] / (2 * math.pi) + phase0
     k = np.stack([m.value(ph[:, i]) for i, m in enumerate(models_)], axis=1)
-    s, o = _backlash_parts(u, uc, lam)
-    fm = k * (s * u + o) + cm * (s * du)
+    e = te_at(ph.T).T
+    s, o = _backlash_parts(u + e, uc, lam)
+    fm = k * (s * (u + e) + o) + cm * (s * du)
+    from models.transmission_error import describe_faults
+
     return SimulationResult(
         t=t_out, x=x, v=v, u_mesh=u, f_mesh=fm, phase=ph,
+        te_mesh=None if all(te is None for te in tes) else e,
+        faults=tuple(describe_faults(model.gearbox)),
         motor_speed_rpm=np.asarray(drive.speed(t_out)) * 60 / (2 * math.pi),
         dof_names=tuple(model.dof_names), mesh_names=tuple(model.mesh_names),
         success=True, message=f"{method}: integrated {duration:g} s", method=method,
