@@ -45,7 +45,7 @@ import tempfile
 import time
 import traceback
 import warnings
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from .io import write_json_atomic, write_text_atomic
@@ -75,6 +75,8 @@ __all__ = [
     "parallel_efficiency",
     "host_parallel_efficiency",
     "N_FREQUENCY_COLUMNS",
+    "MAX_CHUNK",
+    "cpu_efficiency",
 ]
 
 MAX_CASES = 10_000  # larger grids need max_cases= / --max-cases
@@ -82,6 +84,7 @@ MAX_POOL_RESTARTS = 10  # pool breaks tolerated before the rest is left not run
 DASK_TIMEOUT_S = 60.0  # a Dask cluster without workers this long aborts the sweep
 N_FREQUENCY_COLUMNS = 6  # f1..fN columns of the summary (lowest distinct frequencies)
 SUMMARY_INTERVAL_S = 1.0  # summary.csv is rewritten at most this often (and at the end)
+MAX_CHUNK = 4  # cases sharing a model (same share key) sent to one worker together, at most
 _THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
 
@@ -127,6 +130,16 @@ class SweepResult:
         Per case, in grid order.
     executor : str
         ``"in-process"``, ``"processes(N)"`` or ``"dask(ADDRESS)"``.
+    accounting : dict
+        Where the time went, in CPU seconds (robust to other load on the host; see
+        :func:`cpu_efficiency`): ``wall_s``; ``parent_cpu_s`` (this process, all its
+        threads) and ``parent_serial_cpu_s`` (its main thread: set-up, writing the files);
+        ``children_cpu_s`` (the pool's worker processes, start to exit, once they have
+        exited); ``case_cpu_s`` (sum over the computed cases, measured in the workers);
+        ``workers`` (per process: ``cases``, ``case_cpu_s``, ``startup_cpu_s`` = its CPU
+        time before its first case: interpreter start and imports); ``startup_cpu_s``
+        (mean over the workers); ``exit_cpu_s`` (mean per worker of the rest of its CPU:
+        idle polling and exit); ``tail_s`` (wall from the last case's end to the return).
     """
 
     n_cases: int
@@ -140,6 +153,7 @@ class SweepResult:
     name: str = "sweep"
     n_not_run: int = 0
     pool_restarts: int = 0
+    accounting: dict = field(default_factory=dict, compare=False, repr=False)
 
     @property
     def n_ok(self) -> int:
@@ -206,6 +220,57 @@ def run_case(task: dict) -> dict:
     if texts:
         out["warnings"] = texts[:20]
     return out
+
+
+def _pool_case(task: dict) -> dict:
+    """The worker function of the pool and Dask executors: :func:`run_case`, with the
+    result's JSON text (``result_json``, the case file's ``result`` member) encoded here
+    in the worker, not in the parent, the result itself reduced to what the summary needs,
+    and the worker's CPU accounting (``_worker``)."""
+    cpu0, t0 = time.process_time(), time.time()
+    out = run_case(task)
+    if out["status"] == "ok":
+        try:
+            text = json.dumps(out["result"], indent=2, allow_nan=False)
+        except (TypeError, ValueError) as exc:  # not storable: recorded as failed
+            out = dict(_lost(exc, "result not storable"), warnings=out.get("warnings"))
+        else:
+            out["result_json"] = text
+            out["result"] = _summary_part(out["result"])
+    out["_worker"] = {"pid": os.getpid(), "cpu_at_start_s": cpu0,
+                      "cpu_s": time.process_time() - cpu0, "start": t0, "end": time.time()}
+    return out
+
+
+def _run_chunk(fn, tasks: list) -> list:
+    """Several cases in one worker, one after the other (cases that share a model)."""
+    return [fn(task) for task in tasks]
+
+
+def _summary_part(result: dict) -> dict:
+    """The part of a result that :func:`_scalars` reads (top-level scalars and
+    ``frequencies_hz``): what the parent keeps of a case encoded in its worker."""
+    out = {k: v for k, v in result.items() if isinstance(v, bool | int | float | str)}
+    if "frequencies_hz" in result:
+        out["frequencies_hz"] = result["frequencies_hz"]
+    return out
+
+
+_RESULT_SLOT = "\x00result-json\x00"
+
+
+def _record_text(rec: dict, result_json: str | None = None) -> str:
+    """The case file's text: ``json.dumps(rec, indent=2)``, with the result's own text
+    (``json.dumps(result, indent=2)``, encoded in the worker) spliced in as ``result``;
+    the same bytes as encoding the whole record here."""
+    if result_json is None:
+        return json.dumps(rec, indent=2, allow_nan=False) + "\n"
+    text = json.dumps(dict(rec, result=_RESULT_SLOT), indent=2, allow_nan=False)
+    token = json.dumps(_RESULT_SLOT)
+    if text.count(token) != 1:  # the slot's text elsewhere in the record: encode it all
+        return json.dumps(dict(rec, result=json.loads(result_json)), indent=2,
+                          allow_nan=False) + "\n"
+    return text.replace(token, result_json.replace("\n", "\n  "), 1) + "\n"
 
 
 def _case_record(case: Case, outcome: dict) -> dict:
@@ -362,11 +427,39 @@ def _single_threaded_blas_env():
 # ----------------------------------------------------------------------------- executors
 def _iter_in_process(todo):
     for case, task in todo:
-        yield case, run_case(task)
+        yield case, _pool_case(task)
+
+
+def _grouped(todo, key):
+    """``todo`` with the items of equal ``key(task)`` next to each other (groups in the
+    order of their first item, items in their order)."""
+    if key is None:
+        return list(todo)
+    groups: dict = {}
+    for item in todo:
+        groups.setdefault(key(item[1]), []).append(item)
+    return [item for items in groups.values() for item in items]
+
+
+def _chunks(queue, key, max_chunk: int = MAX_CHUNK) -> list[list]:
+    """Consecutive items of equal ``key(task)`` in chunks of at most ``max_chunk`` (one
+    item each without a key): each chunk runs in one worker, so the cases of a chunk
+    share that worker's cached model."""
+    out: list[list] = []
+    last = object()
+    for item in queue:
+        k = None if key is None else key(item[1])
+        if key is not None and out and k == last and len(out[-1]) < max_chunk:
+            out[-1].append(item)
+        else:
+            out.append([item])
+        last = k
+    return out
 
 
 def _iter_pool(todo, workers, fn=None, max_restarts: int = MAX_POOL_RESTARTS,
-               stats: dict | None = None):
+               stats: dict | None = None, key=None, max_chunk: int = MAX_CHUNK,
+               warm: tuple = ()):
     """Yield ``(case, outcome)`` from a local process pool, surviving dead workers.
 
     A worker that dies breaks the pool: its unfinished cases never ran and are not
@@ -375,34 +468,50 @@ def _iter_pool(todo, workers, fn=None, max_restarts: int = MAX_POOL_RESTARTS,
     ahead) run alone next, so a case that kills its worker again is failed by itself.
     After ``max_restarts`` breaks the remaining cases are not yielded (not run).
     ``stats`` receives ``restarts`` and ``not_run``.
+
+    With ``key`` (a function of the task), cases of equal key are sent to one worker
+    together, in chunks of at most ``max_chunk`` (:func:`_chunks`), so that they share
+    its cached model; a break then makes every unfinished case of the first
+    ``workers + 1`` unfinished chunks a suspect.  ``warm``: modules every worker
+    imports when it starts (so that its start-up, not its first case, pays for them).
     """
-    fn = run_case if fn is None else fn
+    fn = _pool_case if fn is None else fn
     stats = {} if stats is None else stats
     stats.update(restarts=0, not_run=0)
-    queue = list(todo)
+    queue = _grouped(todo, key)
     suspects: set[str] = set()
     while queue:
         alone = [item for item in queue if item[0].hash in suspects]
         done: set[str] = set()
         if alone:  # each suspect in a pool of its own, side by side: a break is its own
-            yield from _alone_round(alone, fn, done)
+            yield from _alone_round(alone, fn, done, width=workers + 1, warm=warm)
             suspects.clear()
             queue = [item for item in queue if item[0].hash not in done]
             continue
-        broke = yield from _pool_round(queue, min(workers, len(queue)), fn, done)
-        unfinished = [item[0].hash for item in queue if item[0].hash not in done]
+        chunks = _chunks(queue, key, max_chunk)
+        broke = yield from _pool_round(chunks, min(workers, len(chunks)), fn, done, warm)
+        unfinished = [[item[0].hash for item in chunk if item[0].hash not in done]
+                      for chunk in chunks]
+        unfinished = [hashes for hashes in unfinished if hashes]
         queue = [item for item in queue if item[0].hash not in done]
         if broke:
             stats["restarts"] += 1
-            suspects.update(unfinished[: min(workers, len(unfinished)) + 1])
+            for hashes in unfinished[: min(workers, len(unfinished)) + 1]:
+                suspects.update(hashes)
             if stats["restarts"] > max_restarts:
                 stats["not_run"] = len(queue)
                 return
 
 
-def _alone_round(items, fn, done):
-    """Run each case in a one-worker pool of its own, all at once; a case whose pool
-    breaks has killed its worker by itself and is failed."""
+def _alone_round(items, fn, done, width: int | None = None, warm: tuple = ()):
+    """Run each case in a one-worker pool of its own, ``width`` at once (default all);
+    a case whose pool breaks has killed its worker by itself and is failed."""
+    width = len(items) if width is None else max(1, int(width))
+    for i in range(0, len(items), width):
+        yield from _alone_wave(items[i: i + width], fn, done, warm)
+
+
+def _alone_wave(items, fn, done, warm=()):
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
@@ -414,7 +523,7 @@ def _alone_round(items, fn, done):
             futures = {}
             for case, task in items:
                 ex = ProcessPoolExecutor(max_workers=1, mp_context=ctx,
-                                         initializer=_worker_init, initargs=(os.getpid(),))
+                                         initializer=_worker_init, initargs=(os.getpid(), warm))
                 pools.append(ex)
                 futures[ex.submit(fn, task)] = case
         for fut in as_completed(futures):
@@ -439,9 +548,10 @@ def _alone_round(items, fn, done):
         ex.shutdown(wait=True)
 
 
-def _pool_round(batch, workers, fn, done):
-    """One pool's life: yields the finished cases (adding their hashes to ``done``);
-    returns True when the pool broke (a worker died)."""
+def _pool_round(chunks, workers, fn, done, warm=()):
+    """One pool's life over ``chunks`` (lists of ``(case, task)``, each run in one
+    worker): yields the finished cases (adding their hashes to ``done``); returns True
+    when the pool broke (a worker died)."""
     import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
@@ -450,18 +560,26 @@ def _pool_round(batch, workers, fn, done):
     broke = False
     with _single_threaded_blas_env():
         ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
-                                 initializer=_worker_init, initargs=(os.getpid(),))
+                                 initializer=_worker_init, initargs=(os.getpid(), warm))
         try:
-            futures = {ex.submit(fn, task): case for case, task in batch}
+            futures = {}
+            for chunk in chunks:
+                if len(chunk) == 1:
+                    futures[ex.submit(fn, chunk[0][1])] = chunk
+                else:
+                    futures[ex.submit(_run_chunk, fn, [task for _, task in chunk])] = chunk
             for fut in as_completed(futures):
-                case = futures[fut]
+                chunk = futures[fut]
                 try:
-                    outcome = fut.result()
+                    outcomes = fut.result()
                 except BrokenProcessPool:  # never ran to the end: not a failure of its own
                     broke = True
                     continue
-                done.add(case.hash)
-                yield case, outcome
+                if len(chunk) == 1:
+                    outcomes = [outcomes]
+                for (case, _), outcome in zip(chunk, outcomes, strict=True):
+                    done.add(case.hash)
+                    yield case, outcome
         except BaseException:  # interrupted (or closed early): do not wait for the workers
             # (the running cases have no result file yet; a rerun computes them)
             processes = list((getattr(ex, "_processes", None) or {}).values())
@@ -480,13 +598,24 @@ def _watch_parent(parent_pid: int, interval_s: float = 0.5) -> None:
     os._exit(1)  # the sweep process is gone (killed): do not linger as an orphan
 
 
-def _worker_init(parent_pid: int) -> None:
+def _worker_init(parent_pid: int, warm: tuple = ()) -> None:
     """Pool worker start-up: exit when the parent sweep process dies (a SIGKILLed
-    parent cannot shut its pool down, and idle workers would wait forever)."""
+    parent cannot shut its pool down, and idle workers would wait forever); import the
+    ``warm`` modules (a failing import is left to the case that needs it)."""
+    import importlib
     import threading
 
     threading.Thread(target=_watch_parent, args=(parent_pid,), daemon=True,
                      name="gearbox-floquet-parent-watch").start()
+    for name in warm:
+        with contextlib.suppress(Exception):
+            importlib.import_module(name)
+
+
+#: Modules a worker imports at start-up, per analysis (besides :data:`_WARM_ALL`).
+_WARM = {"dataset": ("validation.dataset", "validation.faulted", "validation.indicators",
+                     "validation.amm", "floquet.longperiod")}
+_WARM_ALL = ("validation.analyses", "validation.limits")
 
 
 def _lost(exc, what):
@@ -523,7 +652,7 @@ def _iter_dask(todo, client, timeout_s: float = DASK_TIMEOUT_S, poll_s: float = 
     run = uuid.uuid4().hex[:8]  # fresh keys: a reused client may still know old ones
     futures = {}
     for case, task in todo:
-        fut = client.submit(run_case, task, key=f"gearbox-floquet-case-{case.hash}-{run}",
+        fut = client.submit(_pool_case, task, key=f"gearbox-floquet-case-{case.hash}-{run}",
                             pure=False, retries=0)
         futures[fut] = case
     pending = set(futures)
@@ -638,6 +767,9 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         raise SweepError(f"out = {str(out)!r}: expected a folder (a file of that name exists)")
     cases_dir = out / "cases"
     cases_dir.mkdir(parents=True, exist_ok=True)
+    usage0 = _usage()
+    serial_cpu0 = time.thread_time()
+    worker_rows: list[dict] = []
     with _lock(out):
         _remove_stale_temporaries(cases_dir)
         _remove_stale_temporaries(out)
@@ -651,6 +783,8 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         for case in cases:
             rec = _read_record(cases_dir / f"{case.hash}.json", case)
             if rec is not None and (rec["status"] == "ok" or not retry_failed):
+                if rec["status"] == "ok":  # the summary's part: results can be large
+                    rec = dict(rec, result=_summary_part(rec["result"]))
                 records[case.hash] = rec
             else:
                 todo.append((case, case.task(spec.base)))
@@ -675,10 +809,13 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
             stream = _iter_dask(todo, client, timeout_s=dask_timeout_s)
         elif workers == 1 and not pool:  # asked for: in-process (debugging)
             executor = "in-process"
-            stream = _iter_in_process(todo)
+            stream = _iter_in_process(_grouped(todo, _share_key(spec.analysis)))
         else:
             executor = f"processes({n_workers})"
-            stream = _iter_pool(todo, n_workers, stats=pool_stats)
+            stream = _iter_pool(todo, n_workers, stats=pool_stats,
+                                key=_share_key(spec.analysis),
+                                warm=_WARM_ALL + _WARM.get(spec.analysis, ()))
+        t_stream = time.time()
 
         from tqdm import tqdm
 
@@ -690,12 +827,17 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         try:
             write_summary()
             for case, outcome in stream:
+                if "_worker" in outcome:
+                    worker_rows.append(outcome.pop("_worker"))
                 rec = _case_record(case, outcome)
                 try:
-                    write_json_atomic(cases_dir / f"{case.hash}.json", rec)
+                    write_text_atomic(cases_dir / f"{case.hash}.json",
+                                      _record_text(rec, outcome.get("result_json")))
                 except (TypeError, ValueError) as exc:  # not storable: record the failure
                     rec = _case_record(case, _lost(exc, "result not storable"))
                     write_json_atomic(cases_dir / f"{case.hash}.json", rec)
+                if rec["status"] == "ok":
+                    rec["result"] = _summary_part(rec["result"])
                 records[case.hash] = rec
                 n_failed_now += rec["status"] == "failed"
                 bar.update(1)
@@ -731,7 +873,96 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         name=spec.name,
         n_not_run=pool_stats.get("not_run", 0),
         pool_restarts=pool_stats.get("restarts", 0),
+        accounting=_accounting(usage0, _usage(), time.thread_time() - serial_cpu0,
+                               worker_rows, t_stream, time.perf_counter() - t0,
+                               local=client is None and executor.startswith("processes"),
+                               in_process=executor == "in-process"),
     )
+
+
+def _usage() -> tuple[float, float]:
+    """CPU seconds (user + system) of this process and of its waited-for children."""
+    try:
+        import resource
+    except ImportError:  # not POSIX: this process only
+        return time.process_time(), float("nan")
+    me = resource.getrusage(resource.RUSAGE_SELF)
+    kids = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return me.ru_utime + me.ru_stime, kids.ru_utime + kids.ru_stime
+
+
+def _accounting(usage0, usage1, serial_cpu, rows, t_stream, wall, local,
+                in_process=False) -> dict:
+    """The :attr:`SweepResult.accounting` of a run (see there)."""
+    workers: dict[str, dict] = {}
+    for r in rows:
+        w = workers.setdefault(str(r["pid"]), {"cases": 0, "case_cpu_s": 0.0,
+                                               "startup_cpu_s": r["cpu_at_start_s"],
+                                               "first_start_s": r["start"] - t_stream,
+                                               "last_end": r["end"]})
+        w["cases"] += 1
+        w["case_cpu_s"] += r["cpu_s"]
+        w["startup_cpu_s"] = min(w["startup_cpu_s"], r["cpu_at_start_s"])
+        w["first_start_s"] = min(w["first_start_s"], r["start"] - t_stream)
+        w["last_end"] = max(w["last_end"], r["end"])
+    last_end = max((w.pop("last_end") for w in workers.values()), default=None)
+    case_cpu = sum(r["cpu_s"] for r in rows)
+    if in_process:  # the cases ran on the main thread: not the parent's serial part
+        serial_cpu = max(0.0, serial_cpu - case_cpu)
+    children = usage1[1] - usage0[1] if local else float("nan")
+    startup = (sum(w["startup_cpu_s"] for w in workers.values()) / len(workers)
+               if local and workers else 0.0)
+    exit_cpu = (max(0.0, children - case_cpu - startup * len(workers)) / len(workers)
+                if local and workers else 0.0)
+    return {"wall_s": wall, "parent_cpu_s": usage1[0] - usage0[0],
+            "parent_serial_cpu_s": serial_cpu, "children_cpu_s": children,
+            "case_cpu_s": case_cpu, "n_cases": len(rows), "workers": workers,
+            "startup_cpu_s": startup, "exit_cpu_s": exit_cpu,
+            "tail_s": (time.time() - last_end) if last_end is not None else 0.0}
+
+
+def cpu_efficiency(accounting: dict, workers: int) -> dict:
+    """Parallel efficiency on ``workers`` idle cores estimated from a run's CPU times
+    (:attr:`SweepResult.accounting`), by Amdahl's law: independent of other load on the
+    host, unlike the wall-clock ratio.
+
+    The serial part ``S`` is what does not shrink with more workers: one worker's start-up
+    and exit (every worker pays them, at the same time) and the parent's main-thread CPU
+    (set-up, encoding and writing the files; counted as serial although on a machine with
+    a core to spare it overlaps the workers).  The parallel part ``P`` is the cases' CPU.
+    ``t1 = S + P``; ``tN = S + max_i P_i`` with the run's own split of the cases over its
+    workers when it had ``workers`` of them (load imbalance included), else ``P / workers``.
+
+    Returns
+    -------
+    dict
+        ``serial_s``, ``parallel_s``, ``serial_fraction`` = S / (S + P), ``t1_est_s``,
+        ``tN_est_s``, ``imbalance`` = max_i P_i / (P / workers), ``efficiency`` =
+        t1 / (workers tN), ``efficiency_balanced`` (the same with P / workers).
+    """
+    a = accounting
+    serial = a["startup_cpu_s"] + a["exit_cpu_s"] + a["parent_serial_cpu_s"]
+    par = a["case_cpu_s"]
+    split = [w["case_cpu_s"] for w in a["workers"].values()]
+    biggest = max(split) if len(split) == workers else par / workers
+    t1, tn = serial + par, serial + biggest
+    balanced = serial + par / workers
+    return {"serial_s": serial, "parallel_s": par,
+            "serial_fraction": serial / t1 if t1 > 0 else float("nan"),
+            "t1_est_s": t1, "tN_est_s": tn,
+            "imbalance": biggest / (par / workers) if par > 0 else float("nan"),
+            "efficiency": t1 / (workers * tn) if tn > 0 else float("nan"),
+            "efficiency_balanced": t1 / (workers * balanced) if balanced > 0 else float("nan")}
+
+
+def _share_key(analysis: str):
+    """The function giving the cases of ``analysis`` that share a model the same key
+    (they go to one worker together), or None."""
+    if analysis == "dataset":
+        from .dataset import share_key
+
+        return share_key
+    return None
 
 
 def run_sweep_file(path, out, workers: int | None = None, scheduler=None,

@@ -19,6 +19,11 @@ workers and Dask as for every sweep).  :func:`export` then writes, from a sweep 
                              ``fs_hz``, ``shaft_hz``, ``teeth`` and the labels
 ``dataset/manifest.json``    files, their SHA-256, row count, columns and units, the sweep
 
+Cases that differ only by ``seed`` (and ``noise_rms``) share the steady state: a worker
+keeps the last few noise-free records (:func:`clean_signal`, keyed by the description and
+the record's options) and adds each case's seeded noise to it, bit for bit the record
+computed afresh; :func:`share_key` lets the sweep send such cases to one worker together.
+
 ``fault_size`` (SI) is the crack depth, the spall or chip width (lost face width, with
 ``length`` along the path of contact), the runout or pitch error amplitude; 0 gives the
 healthy gearbox (labelled with the requested type and size 0).  ``missing`` ignores it
@@ -34,7 +39,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["FAULT_TYPES", "LABEL_COLUMNS", "dataset_case", "export", "register"]
+__all__ = ["FAULT_TYPES", "LABEL_COLUMNS", "dataset_case", "clean_signal", "share_key",
+           "export", "register"]
 
 FAULT_TYPES = ("crack", "spall", "chipped", "missing", "runout", "pitch_error")
 LABEL_COLUMNS = ("fault_type", "fault_size", "speed_rpm", "load_torque", "seed", "rms",
@@ -42,6 +48,11 @@ LABEL_COLUMNS = ("fault_type", "fault_size", "speed_rpm", "load_torque", "seed",
 UNITS = {"fault_size": "m (crack depth, lost width, amplitude; 1 for missing)",
          "speed_rpm": "rpm (motor)", "load_torque": "N m (output)", "rms": "m/s^2",
          "sideband_level": "m/s^2", "fs_hz": "Hz"}
+#: Noise-free records kept per process (:func:`clean_signal`).
+CACHE_SIZE = 2
+_CACHE: dict = {}
+#: Options that change only the noise of a record, not its steady state.
+NOISE_OPTIONS = ("seed", "noise_rms")
 
 
 def _fault(fault_type, fault_size, gear, tooth, length):
@@ -70,7 +81,7 @@ def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: s
                  keep_signal: bool = True, model: str = "amm") -> dict:
     """One labelled case (see the module docstring); a JSON-ready dict.  Only the AMM model
     (``model = "amm"``, the ``modes`` basis, 3 per plane) computes the steady state."""
-    from .faulted import diagnosis_gearbox, housing_signal
+    from .faulted import diagnosis_gearbox, with_noise
     from .indicators import indicators
 
     if model != "amm":
@@ -78,9 +89,10 @@ def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: s
 
     gear = gear or gb.meshes[0].driver
     g = diagnosis_gearbox(gb, _fault(fault_type, fault_size, gear, tooth, length))
-    sig = housing_signal(g, gear, int(revolutions), int(samples_per_revolution),
-                         noise_rms=float(noise_rms), seed=int(seed),
-                         max_frequency_hz=float(max_frequency_hz), direction=int(direction))
+    sig = with_noise(clean_signal(g, gear, int(revolutions), int(samples_per_revolution),
+                                  max_frequency_hz=float(max_frequency_hz),
+                                  direction=int(direction)),
+                     float(noise_rms), int(seed))
     ind = indicators(sig.x, sig.fs, sig.shaft_hz, sig.teeth, sig.samples_per_revolution)
     out = {
         "fault_type": fault_type, "fault_size": float(fault_size), "gear": gear,
@@ -97,6 +109,40 @@ def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: s
     if keep_signal:
         out["signal"] = sig.x
     return out
+
+
+def clean_signal(g, gear: str, revolutions: int, samples_per_revolution: int,
+                 max_frequency_hz: float, direction: int):
+    """:func:`validation.faulted.housing_signal` of the diagnosis gearbox ``g`` without
+    noise, from this process's cache when the same description and options were asked
+    for last (the last :data:`CACHE_SIZE` are kept); :func:`validation.faulted.with_noise`
+    then gives the record of a seed, the same bits as ``housing_signal`` with that seed."""
+    from models.description import gearbox_to_dict
+
+    from .faulted import housing_signal
+    from .sweepfile import canonical_json
+
+    key = hashlib.sha256(canonical_json([gearbox_to_dict(g), gear, revolutions,
+                                         samples_per_revolution, max_frequency_hz,
+                                         direction]).encode()).hexdigest()
+    sig = _CACHE.pop(key, None)
+    if sig is None:
+        sig = housing_signal(g, gear, revolutions, samples_per_revolution, noise_rms=0.0,
+                             seed=0, max_frequency_hz=max_frequency_hz, direction=direction)
+    _CACHE[key] = sig  # most recent last
+    while len(_CACHE) > CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    return sig
+
+
+def share_key(task: dict) -> str:
+    """Cases of a sweep (:meth:`validation.sweepfile.Case.task`) with the same key share
+    a steady state (they differ only by :data:`NOISE_OPTIONS`)."""
+    from .sweepfile import canonical_json
+
+    opts = {k: v for k, v in task["options"].items() if k not in NOISE_OPTIONS}
+    return hashlib.sha256(canonical_json([task["base"], task["grid"], task["model"],
+                                          task["analysis"], opts]).encode()).hexdigest()
 
 
 def _sha256(path: Path) -> str:
