@@ -18,6 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
+from .speeds import split_range
+
 __all__ = ["register", "campbell_data", "parse_speeds", "campbell_figure"]
 
 TRUNCATION_TOL = 1e-3  # relative change of the basis frequencies with 4 more harmonics
@@ -35,8 +37,7 @@ def parse_speeds(text: str) -> np.ndarray:
                              "speeds > 0")
     try:
         if ":" in text:
-            a, b, n = text.split(":")
-            start, stop, count = float(a), float(b), int(n)
+            start, stop, count = split_range(text)
             if not (0 < start < stop < 1e6 and 2 <= count <= 2000):
                 raise bad
             return np.linspace(start, stop, count)

@@ -38,17 +38,16 @@ from floquet.nonlinear import (
     switch_period_doubling,
 )
 
+from .speeds import split_range
+
 __all__ = ["gearbox_system", "nonlinear_data", "parse_speeds", "register", "cmd_nonlinear",
            "plot_nonlinear"]
 
 
 def parse_speeds(text: str) -> tuple[float, float, int]:
     """``"START:STOP:N"`` (rpm) -> (start, stop, n); one clear error otherwise."""
-    parts = str(text).split(":")
     try:
-        if len(parts) != 3:
-            raise ValueError
-        a, b, n = float(parts[0]), float(parts[1]), int(parts[2])
+        a, b, n = split_range(text)
     except ValueError:
         raise ValueError(f"--speeds = {text!r}: expected START:STOP:N (rpm, rpm, count), "
                          "e.g. 300:3000:200") from None
