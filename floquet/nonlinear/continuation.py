@@ -31,6 +31,7 @@ from .system import NonlinearSystem
 __all__ = ["Bifurcation", "Branch", "continuation", "switch_period_doubling"]
 
 PARAMETERS = ("omega", "force_scale")
+TURN_DEG = 20.0  # step control: target turn of the tangent per step (rejected at 26 deg)
 
 
 @dataclass(frozen=True)
@@ -83,6 +84,7 @@ class Branch:
     period_multiple: int = 1
     harmonics: int = 0
     arclength: np.ndarray = field(default=None, repr=False)
+    stats: dict = field(default_factory=dict, repr=False)
 
     def __len__(self) -> int:
         return len(self.solutions)
@@ -134,6 +136,15 @@ class _Problem:
         return np.column_stack([JU * self.L[None, :] / self.L[:, None],
                                 Jp * self.p_ref / self.L])
 
+    def RJ(self, y):
+        """``(R(y), J(y))`` from one evaluation of the nonlinear force."""
+        U, p = self.split(y)
+        w, s = self.params(p)
+        R, JU, Jw = self.hb.evaluate(U, w, s)
+        Jp = Jw if self.name == "omega" else self.hb.d_scale(U, w)
+        return R / self.L, np.column_stack([JU * self.L[None, :] / self.L[:, None],
+                                            Jp * self.p_ref / self.L])
+
 
 def _scales(hb: HarmonicBalance, U0, L: float):
     """Unknown scales: ``L`` for the means, the RMS of the first orbit's fluctuation (at
@@ -184,7 +195,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
                  stability: bool = True, monodromy_steps: int | None = None,
                  initial: HBMSolution | None = None, max_iter: int = 8,
                  scales=None, bounds=None, max_parameter_step: float | None = None,
-                 callback=None) -> Branch:
+                 predictor: str = "quadratic", callback=None) -> Branch:
     """Continue periodic orbits from ``parameter = start`` to ``stop``.
 
     Parameters
@@ -213,6 +224,9 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     bounds : (float, float), optional
         The continuation stops when the parameter leaves them (default the range
         ``start..stop``); a branch that turns back may leave through the start side.
+    predictor : {"quadratic", "tangent"}
+        Predictor: along the tangent, or (default) along the tangent plus the curvature
+        estimated from the last turn of the tangent (fewer corrector iterations).
     scales : (S n_g,) array, optional
         Scales of the unknowns (default: the length scale for the means, the RMS of the
         first orbit's fluctuation for the harmonics).
@@ -221,6 +235,8 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     -------
     Branch
     """
+    if predictor not in ("quadratic", "tangent"):
+        raise ValueError(f"predictor = {predictor!r}: expected 'quadratic' or 'tangent'")
     if parameter not in PARAMETERS:
         raise ValueError(f"parameter = {parameter!r}: expected one of {', '.join(PARAMETERS)}")
     for nm, v in (("start", start), ("stop", stop)):
@@ -254,13 +270,15 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     min_step = 1e-6 if min_step is None else min_step
 
     sols, params, mults, stab, trunc_ok, arc = [], [], [], [], [], []
+    stats = {"corrector_iterations": 0, "rejected_angle": 0, "rejected_newton": 0}
     bifs: list[Bifurcation] = []
     messages = []
 
-    def record(y, s_arc):
+    def record(y, s_arc, r=None):
         U, p = prob.split(y)
         w, s = prob.params(p)
-        sol = hb.solution(U, w, s, True, 0, float(np.linalg.norm(prob.R(y), np.inf)))
+        r = float(np.linalg.norm(prob.R(y), np.inf)) if r is None else float(r)
+        sol = hb.solution(U, w, s, True, 0, r)
         sols.append(sol)
         params.append(p)
         arc.append(s_arc)
@@ -281,6 +299,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     t = _tangent(prob.J(y), np.concatenate([np.zeros(y.size - 1), [direction]]))
     record(y, 0.0)
     h, s_arc = step, 0.0
+    curv = None
     success, stop_msg = True, ""
     lo, hi = (min(start, stop), max(start, stop)) if bounds is None else \
         (min(bounds), max(bounds))
@@ -295,31 +314,37 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
             if max_parameter_step and t[-1] != 0:
                 h = min(h, max_parameter_step / (abs(t[-1]) * p_ref))
             yp = y + h * t
+            if curv is not None:  # second-order predictor along the last turn of the tangent
+                yp = yp + 0.5 * h * h * curv
             yc = yp.copy()
             conv = False
+            Rv, Jc = prob.RJ(yc)
             for k in range(max_iter):  # noqa: B007 (k counts the iterations after)
-                Rv = prob.R(yc)
                 res = np.concatenate([Rv, [t @ (yc - yp)]])
-                Jv = np.vstack([prob.J(yc), t])
-                dy = np.linalg.solve(Jv, -res)
+                dy = np.linalg.solve(np.vstack([Jc, t]), -res)
                 yc = yc + dy
-                if np.linalg.norm(dy, np.inf) < 1e2 * tol and \
-                        np.linalg.norm(prob.R(yc), np.inf) < tol:
+                small = np.linalg.norm(dy, np.inf) < 1e2 * tol
+                # the Jacobian at the new iterate is needed for the next step or, once
+                # converged, for the tangent (exact at the accepted point)
+                Rv, Jc = prob.RJ(yc)
+                if small and np.linalg.norm(Rv, np.inf) < tol:
                     conv = True
                     break
             reason = ""
             if conv:
-                tn = _tangent(prob.J(yc), t)
+                tn = _tangent(Jc, t)
                 if tn @ t < 0.9:
                     ang = math.degrees(math.acos(max(-1.0, min(1.0, float(tn @ t)))))
                     conv, reason = False, f"tangent turned by {ang:.0f} deg"
             else:
-                rn = np.linalg.norm(prob.R(yc), np.inf)
+                rn = np.linalg.norm(Rv, np.inf)
                 reason = (f"corrector did not converge in {max_iter} iterations "
                           f"(|R|/L = {rn:.1e})")
+            stats["corrector_iterations"] += k + 1
             if conv:
                 accepted = True
             else:
+                stats["rejected_" + ("angle" if reason.startswith("tangent") else "newton")] += 1
                 h *= 0.5
                 if h < min_step:
                     success = False
@@ -333,9 +358,11 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
             pf = _hermite_fold(y[-1], yc[-1], t[-1], tn[-1], h) * p_ref
             bifs.append(Bifurcation("fold", float(pf), len(sols) - 1, complex(1.0), "tangent",
                                     "max" if t[-1] > 0 else "min"))
+        cos_turn = float(np.clip(tn @ t, -1.0, 1.0))
+        curv = (tn - t) / h if predictor == "quadratic" else None
         y, t = yc, tn
         s_arc += h
-        record(y, s_arc)
+        record(y, s_arc, np.linalg.norm(Rv, np.inf))
         if stability and len(mults) >= 2:
             n0, n1 = _unstable_signature(mults[-2]), _unstable_signature(mults[-1])
             if n0 != n1:
@@ -352,10 +379,11 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
                     bifs.append(Bifurcation(kind, float(pb), len(sols) - 2, complex(crit),
                                             "multipliers"))
         k_used = k + 1
-        if k_used <= 3:
-            h = min(1.5 * h, max_step)
-        elif k_used >= 6:
-            h = max(0.7 * h, min_step)
+        f_iter = 1.5 if k_used <= 3 else (0.7 if k_used >= 6 else 1.0)
+        # the turn of the tangent over the step (rejected beyond 26 deg) aimed at TURN_DEG
+        turn = math.degrees(math.acos(cos_turn))
+        f_turn = min(2.0, max(0.5, TURN_DEG / turn)) if turn > 0 else 2.0
+        h = min(max(h * min(f_iter, f_turn), min_step), max_step)
         p_now = params[-1]
         if p_now > hi or p_now < lo:
             side = "upper" if p_now > hi else "lower"
@@ -380,7 +408,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     del inside
     return Branch(parameter, par, sols, np.array(stab) if stability else None,
                   mults if stability else None, bifs, success, "; ".join(messages), tok,
-                  period_multiple, harmonics, np.array(arc))
+                  period_multiple, harmonics, np.array(arc), stats)
 
 
 def _refine_crossing(hb, prob, system, sa, sb, ma, mb, steps, tol, iters=5):

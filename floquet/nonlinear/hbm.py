@@ -44,6 +44,45 @@ def _pos_fraction(x0, x1):
     return np.where(both, 1.0, frac)
 
 
+def _modal_form(system: NonlinearSystem):
+    """``(lam, WL, RW, Lt, Rt)`` of the first-order modal form of the linear part, or None.
+
+    With ``A = [[0, I], [-M^-1 K_l, -M^-1 C_l]] = V diag(lam) V^-1``, the dynamic
+    flexibility is ``(K_l - w^2 M + i w C_l)^-1 = Lt diag(1 / (i w - lam)) Rt`` with
+    ``Lt = V[:n]`` and ``Rt = V^-1[:, n:] M^-1``: receptances at any frequency (and their
+    frequency derivatives) without a solve.  Used only if the eigenvectors are well
+    conditioned and the form reproduces direct solves at two frequencies to 1e-10 (else
+    None: the solvers then solve ``D_k`` directly).  Cached on the system."""
+    if "modal" in system._cache:
+        return system._cache["modal"]
+    out = None
+    try:
+        n = system.n
+        Kl, Cl, M = system.K_lin, system.C_lin, system.M
+        Minv = np.linalg.inv(M)
+        A = np.zeros((2 * n, 2 * n))
+        A[:n, n:] = np.eye(n)
+        A[n:, :n] = -Minv @ Kl
+        A[n:, n:] = -Minv @ Cl
+        lam, V = np.linalg.eig(A)
+        if np.all(np.isfinite(lam)) and np.linalg.cond(V) < 1e8 and np.min(np.abs(lam)) > 0:
+            Vi = np.linalg.inv(V)
+            Lt, Rt = V[:n], Vi[:, n:] @ Minv
+            ok = True
+            for w in (0.0, 0.5 * float(np.max(np.abs(lam.imag)))):
+                D = Kl - w * w * M + 1j * w * Cl
+                ref = np.linalg.inv(D)
+                got = (Lt / (1j * w - lam)) @ Rt
+                ok &= np.abs(got - ref).max() <= 1e-10 * np.abs(ref).max()
+            if ok:
+                W = system.W
+                out = (lam, W @ Lt, Rt @ W.T, Lt, Rt)
+    except np.linalg.LinAlgError:
+        out = None
+    system._cache["modal"] = out
+    return out
+
+
 def _default_samples(H: int) -> int:
     return max(256, 2 ** math.ceil(math.log2(16 * (2 * H + 1))))
 
@@ -91,6 +130,19 @@ class HarmonicBalance:
         Fs = system.force_samples(self.tau)  # (N, n)
         self.force_hat = np.fft.rfft(Fs, axis=0) / N  # complex (N//2+1, n), harmonics of nu
         self._rec = {}
+        self._Kl, self._Cl = system.K_lin, system.C_lin
+        # symmetric structure: W D^-1 = (D^-1 W^T)^T, so d/domega of the receptances needs
+        # no further solves (else dR/domega by central differences)
+        self._symmetric = all(
+            np.abs(A - A.T).max() <= 1e-10 * max(np.abs(A).max(), 1e-300)
+            for A in (system.M, self._Cl, self._Kl))
+        self._modal = _modal_form(system)
+        if self._modal is not None:
+            nf = min(self.force_hat.shape[0], 2 * H + 1)
+            self._RF = self.force_hat[:nf] @ self._modal[4].T  # (nf, 2n) modal forces
+        # time-varying stiffness of each law on the fixed phases (evaluated once)
+        self._k_samples = [law.stiffness_at(self.tau) if hasattr(law, "stiffness_at")
+                           else None for law in system.laws]
 
     # ------------------------------------------------------------------ bases
     def basis(self, theta):
@@ -121,10 +173,30 @@ class HarmonicBalance:
         return U
 
     # ------------------------------------------------------------------ linear part
+    def _modal_q(self, omega: float, ks):
+        """``1 / (i k nu - lam)`` (len(ks), 2n)."""
+        lam = self._modal[0]
+        return 1.0 / (1j * (omega / self.m) * np.asarray(ks)[:, None] - lam[None, :])
+
+    def _modal_forces(self, ks):
+        """``Rt F_k`` (len(ks), 2n) (zero beyond the forcing's harmonics)."""
+        ks = np.asarray(ks)
+        out = np.zeros((ks.size, self._RF.shape[1]), complex)
+        inside = ks < self._RF.shape[0]
+        out[inside] = self._RF[ks[inside]]
+        return out
+
     def _dynamic_solves(self, omega: float, kmax: int):
+        if self._modal is not None:
+            _, _, RW, Lt, _ = self._modal
+            ks = np.arange(kmax + 1)
+            LQ = Lt[None] * self._modal_q(omega, ks)[:, None, :]  # (K, n, 2n)
+            Z = LQ @ RW
+            Y = (LQ @ self._modal_forces(ks)[:, :, None])[:, :, 0]
+            return Z, Y
         sysm = self.system
         nu = omega / self.m
-        Kl, Cl, M, W = sysm.K_lin, sysm.C_lin, sysm.M, sysm.W
+        Kl, Cl, M, W = self._Kl, self._Cl, sysm.M, sysm.W
         w = nu * np.arange(kmax + 1)
         D = Kl[None] - (w * w)[:, None, None] * M[None] + 1j * w[:, None, None] * Cl[None]
         nf = self.force_hat.shape[0]
@@ -148,6 +220,32 @@ class HarmonicBalance:
             Hk = np.einsum("gn,knh->kgh", W, Z)
             Pk = Y @ W.T
             self._rec[key] = (Hk, Pk, Z, Y)
+        return self._rec[key]
+
+    def receptance_derivative(self, omega: float):
+        """``(dHk/domega, dPk/domega)``, analytic: by the modal form, or (symmetric
+        structures) ``dH_k = -Z_k^T D_k' Z_k``, ``dP_k = -Z_k^T D_k' Y_k`` with
+        ``D_k' = (k / m) (-2 k nu M + i C_l)``."""
+        key = ("d", float(omega))
+        if key not in self._rec and self._modal is not None:
+            _, WL, RW, _, _ = self._modal
+            ks = np.arange(self.H + 1)
+            q = self._modal_q(omega, ks)
+            dq = -1j * (ks / self.m)[:, None] * q * q
+            dH = (WL[None] * dq[:, None, :]) @ RW
+            dP = np.einsum("gj,kj->kg", WL, dq * self._modal_forces(ks))
+            self._rec[key] = (dH, dP)
+        if key not in self._rec:
+            _, _, Z, Y = self.receptance(omega)
+            M, Cl = self.system.M, self._Cl
+            k = np.arange(self.H + 1)
+            nu = omega / self.m
+            fa = (k / self.m)[:, None, None]
+            ZY = np.concatenate([Z, Y[:, :, None]], axis=2)  # (H+1, n, n_g + 1)
+            DZY = fa * (-2 * nu * k[:, None, None] * (M @ ZY) + 1j * (Cl @ ZY))
+            out = -(Z.transpose(0, 2, 1) @ DZY)  # (H+1, n_g, n_g + 1)
+            dH, dP = out[:, :, :self.ng], out[:, :, self.ng]
+            self._rec[key] = (dH, dP)
         return self._rec[key]
 
     def _real_H(self, Hk):
@@ -182,8 +280,15 @@ class HarmonicBalance:
         sample, so that the sampled residual is continuous in U (point sampling would make
         it jump by ~ c u' / N each time a switch passes a sample).
         """
+        g, a, b, _, _ = self._force_terms(U, omega)
+        return g, a, b
+
+    def _force_terms(self, U, omega: float):
+        """``(g, a, b, b_eff, du)`` on the samples; ``b_eff = dg/du'`` of the sampled
+        (cell-averaged) remainder."""
         u, du = self.samples(U, omega)
-        g, a, b = self.system.nonlinear_force(self.tau, u, du)
+        g, a, b = self.system.nonlinear_force(self.tau, u, du, stiffness=self._k_samples)
+        beff = b
         for i, law in enumerate(self.system.laws):
             pts = tuple(getattr(law, "switch_points", ()))
             for p, sp in enumerate(pts):
@@ -191,10 +296,27 @@ class HarmonicBalance:
                 if dj == 0:
                     continue
                 d = u[:, i] - sp
-                dl, dr = 0.5 * (np.roll(d, 1) + d), 0.5 * (np.roll(d, -1) + d)
-                avg = 0.5 * (_pos_fraction(dl, d) + _pos_fraction(d, dr))
-                g[:, i] += dj * du[:, i] * (avg - (d > 0))
-        return g, a, b
+                pos = d > 0
+                # only the samples next to a sign change have a cell average != (d > 0)
+                ch = np.empty(self.N, bool)  # ch[j]: sign change between samples j-1, j
+                ch[0] = pos[0] != pos[-1]
+                np.not_equal(pos[1:], pos[:-1], out=ch[1:])
+                near = ch.copy()
+                near[:-1] |= ch[1:]
+                near[-1] |= ch[0]
+                j = np.flatnonzero(near)
+                if not j.size:
+                    continue
+                dj_ = d[j]
+                dl = 0.5 * (d[j - 1] + dj_)
+                dr = 0.5 * (d[(j + 1) % self.N] + dj_)
+                avg = 0.5 * (_pos_fraction(dl, dj_) + _pos_fraction(dj_, dr))
+                corr = dj * (avg - pos[j])
+                g[j, i] += corr * du[j, i]
+                if beff is b:
+                    beff = b.copy()
+                beff[j, i] += corr
+        return g, a, b, beff, du
 
     def residual(self, U, omega: float, scale: float = 1.0):
         """R (S n_g,) in the units of u."""
@@ -205,10 +327,36 @@ class HarmonicBalance:
         R = np.asarray(U).reshape(self.S, self.ng) - scale * P + self._apply_H(Hk, G)
         return R.reshape(-1)
 
+    def evaluate(self, U, omega: float, scale: float = 1.0, jacobian: bool = True):
+        """``(R, dR/dU, dR/domega)`` from one evaluation of the nonlinear force on the
+        samples (the Jacobian with the switch point terms; None for both without
+        ``jacobian``).  dR/domega is analytic for a symmetric structure (else central
+        differences, :meth:`d_omega`)."""
+        Hk, Pk, _, _ = self.receptance(omega)
+        g, a, b, beff, du = self._force_terms(U, omega)
+        G = self.F @ g
+        Ug = np.asarray(U).reshape(self.S, self.ng)
+        R = (Ug - scale * self.from_complex(Pk) + self._apply_H(Hk, G)).reshape(-1)
+        if not jacobian:
+            return R, None, None
+        Gam = self._gamma(U, omega, a, b, True)
+        JU = np.eye(self.S * self.ng) + self._real_H(Hk) @ Gam
+        if self._symmetric or self._modal is not None:
+            dH, dP = self.receptance_derivative(omega)
+            dG = self.F @ (beff * du) / omega
+            Jw = (-scale * self.from_complex(dP) + self._apply_H(dH, G)
+                  + self._apply_H(Hk, dG)).reshape(-1)
+        else:
+            Jw = self.d_omega(U, omega, scale)
+        return R, JU, Jw
+
     def force_jacobian(self, U, omega: float, switch_terms: bool = False):
         """dG/dU (S n_g, S n_g) real, optionally with the damping-jump point terms."""
         u, du = self.samples(U, omega)
-        _, a, b = self.system.nonlinear_force(self.tau, u, du)
+        _, a, b = self.system.nonlinear_force(self.tau, u, du, stiffness=self._k_samples)
+        return self._gamma(U, omega, a, b, switch_terms)
+
+    def _gamma(self, U, omega, a, b, switch_terms):
         nu = omega / self.m
         S, ng = self.S, self.ng
         Gam = np.zeros((S, ng, S, ng))
@@ -230,8 +378,8 @@ class HarmonicBalance:
         return np.eye(self.S * self.ng) + self._real_H(Hk) @ Gam
 
     def d_omega(self, U, omega: float, scale: float = 1.0, rel: float = 1e-6):
-        """dR/domega by a central difference (the receptances' analytic dependence is
-        cheap to re-evaluate; the nonlinear part enters only through the damping)."""
+        """dR/domega by a central difference (the check of, and the fallback for, the
+        analytic derivative of :meth:`evaluate`)."""
         h = rel * omega
         return (self.residual(U, omega + h, scale) - self.residual(U, omega - h, scale)) / (2 * h)
 
@@ -293,7 +441,12 @@ class HarmonicBalance:
         nf = self.force_hat.shape[0]
         ks = np.arange(self.H + 1, kmax + 1)
         tail = 0.0
-        if ks.size:
+        if ks.size and self._modal is not None:
+            _, WL, _, _, Rt = self._modal
+            rhs = scale * self._modal_forces(ks) - (ghat[ks] @ W) @ Rt.T
+            uk = (self._modal_q(omega, ks) * rhs) @ WL.T
+            tail = 2 * float(np.sum(np.abs(uk) ** 2))
+        elif ks.size:
             w = ks * nu
             D = Kl[None] - (w * w)[:, None, None] * M[None] + 1j * w[:, None, None] * Cl[None]
             Fk = np.zeros((ks.size, sysm.n), complex)
@@ -449,8 +602,12 @@ class HBMSolution:
         return nu * self._series(self.state_harmonics, nu * np.asarray(t, float), 1)
 
     def u_samples(self, n: int = 2048):
-        t = np.arange(n) * self.period / n
-        return self.u(t)
+        """u on ``n`` uniform samples of the period (n, n_g), by an inverse FFT."""
+        c = self._ccoef()
+        if n <= 2 * self.harmonics:
+            t = np.arange(n) * self.period / n
+            return self.u(t)
+        return np.fft.irfft(c * n, n, axis=0)
 
     @property
     def mean(self) -> np.ndarray:

@@ -132,11 +132,13 @@ class BacklashLaw:
         return np.abs(np.asarray(u, float)) <= self.half_backlash
 
     # ------------------------------------------------------------------ evaluation
-    def evaluate(self, tau, u, du, region=None):
-        """``(g, dg/du, dg/du')`` at samples; ``region`` pins the branch (array or int)."""
+    def evaluate(self, tau, u, du, region=None, stiffness=None):
+        """``(g, dg/du, dg/du')`` at samples; ``region`` pins the branch (array or int);
+        ``stiffness``: ``k(tau)`` at these samples if already known (a solver that evaluates
+        the law on the same phases many times passes them)."""
         u = np.asarray(u, float)
         du = np.asarray(du, float)
-        k = self._k(tau)
+        k = self._k(tau) if stiffness is None else stiffness
         uc, lam, c = self.half_backlash, self.stiffness_ratio, self.damping
         if self.smoothing > 0:
             e = self.smoothing

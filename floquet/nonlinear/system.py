@@ -92,6 +92,12 @@ class NonlinearSystem:
     def n_laws(self) -> int:
         return self.W.shape[0]
 
+    def _means(self):
+        """(k_mean, c_mean), computed once (the laws are frozen)."""
+        if "means" not in self._cache:
+            self._cache["means"] = (self.k_mean, self.c_mean)
+        return self._cache["means"]
+
     @property
     def k_mean(self) -> np.ndarray:
         return np.array([law.mean_stiffness for law in self.laws], float)
@@ -123,17 +129,25 @@ class NonlinearSystem:
             return F
         return np.broadcast_to(self.forcing, (tau.size, self.n))
 
-    def nonlinear_force(self, tau, u, du, region=None):
-        """Remainder ``g - k_mean u - c_mean u'`` and its derivatives, each (N, n_g)."""
+    def nonlinear_force(self, tau, u, du, region=None, stiffness=None):
+        """Remainder ``g - k_mean u - c_mean u'`` and its derivatives, each (N, n_g).
+
+        ``stiffness``: optional sequence (one entry per law, or None) of the laws'
+        ``k(tau)`` on these samples, passed on to laws that take it (saves re-evaluating
+        a time-varying stiffness on fixed phases)."""
         u = np.atleast_2d(u)
         du = np.atleast_2d(du)
         g = np.empty_like(u)
         a = np.empty_like(u)
         b = np.empty_like(u)
-        km, cm = self.k_mean, self.c_mean
+        km, cm = self._means()
         for i, law in enumerate(self.laws):
             r = None if region is None else region[i]
-            gi, ai, bi = law.evaluate(tau, u[:, i], du[:, i], region=r)
+            ks = None if stiffness is None else stiffness[i]
+            if ks is None:
+                gi, ai, bi = law.evaluate(tau, u[:, i], du[:, i], region=r)
+            else:
+                gi, ai, bi = law.evaluate(tau, u[:, i], du[:, i], region=r, stiffness=ks)
             g[:, i] = gi - km[i] * u[:, i] - cm[i] * du[:, i]
             a[:, i] = ai - km[i]
             b[:, i] = bi - cm[i]
