@@ -32,6 +32,7 @@ __all__ = [
     "periodic_system",
     "steady_state",
     "transmission_error_load",
+    "transmission_error_force",
     "housing_acceleration_rows",
     "nearest_bearing",
     "diagnosis_gearbox",
@@ -61,31 +62,103 @@ def long_fundamental_hz(model) -> float:
     return float(common_fundamental(f))
 
 
-def transmission_error_load(model, n_harmonics: int, fundamental_hz: float | None = None,
-                            per_cycle: int = 256) -> dict:
+def _series(coef, m_max: int) -> np.ndarray:
+    """Two-sided coefficients, index m + m_max for m = -m_max..m_max, of a real function
+    given its one-sided ones ``coef[m]`` (m >= 0)."""
+    out = np.zeros(2 * m_max + 1, complex)
+    c = np.asarray(coef, complex)[: m_max + 1]
+    out[m_max: m_max + c.size] = c
+    out[m_max - np.arange(1, c.size)] = np.conj(c[1:])
+    return out
+
+
+def _te_coefficients(gb, i: int, cycles: int, m_max: int) -> np.ndarray | None:
+    """Two-sided Fourier coefficients (2 m_max + 1,) of mesh ``i``'s unloaded transmission
+    error in harmonics of its fault period (``cycles`` mesh cycles), or None: the runout
+    terms ``a cos(2 pi (p - tooth) / z)`` exactly (harmonic ``cycles / z``), the pitch-error
+    part as the periodic linear interpolant of its samples at
+    :data:`models.faults.SAMPLES_PER_CYCLE` phases per cycle (exact coefficients of the
+    interpolant: the function the time integrators evaluate)."""
+    from models.faults import SAMPLES_PER_CYCLE, transmission_error
+
+    m = gb.meshes[i]
+    mine = [f for f in gb.faults if f.type in ("runout", "pitch_error")
+            and f.gear in (m.driver, m.driven)]
+    if not mine:
+        return None
+    e = np.zeros(2 * m_max + 1, complex)
+    for f in mine:
+        if f.type != "runout":
+            continue
+        z = gb.gear(f.gear).teeth
+        q = cycles // z
+        if q <= m_max:
+            c = 0.5 * f.amplitude * np.exp(-2j * np.pi * f.tooth / z)
+            e[m_max + q] += c
+            e[m_max - q] += np.conj(c)
+    pitch = tuple(f for f in mine if f.type == "pitch_error")
+    if pitch:
+        n = cycles * SAMPLES_PER_CYCLE
+        s = transmission_error(dataclasses.replace(gb, faults=pitch), i,
+                               np.arange(n) / SAMPLES_PER_CYCLE)
+        j = np.arange(m_max + 1)
+        e += _series(np.sinc(j / n) ** 2 * (np.fft.fft(s) / n)[j % n], m_max)
+    return e
+
+
+def _stiffness_revolution_coefficients(mm, cycles: int, m_max: int) -> np.ndarray:
+    """Two-sided coefficients (2 m_max + 1,) of a mesh stiffness model in harmonics of
+    ``cycles`` mesh cycles (its own period divides it)."""
+    own = int(getattr(mm, "cycles", 1))
+    step = cycles // own
+    coef = (mm.revolution_coefficients(m_max // step) if own > 1
+            else mm.coefficients(m_max // step))
+    one = np.zeros(m_max + 1, complex)
+    one[: step * len(coef): step] = coef
+    return _series(one, m_max)
+
+
+def transmission_error_force(model, i: int, n_harmonics: int,
+                             fundamental_hz: float | None = None) -> dict:
+    """Harmonics ``{k: complex}`` (k = 0..n_harmonics of the fundamental, N) of ``k_i(t)
+    e_i(t)``, the stiffness times the unloaded transmission error of mesh ``i`` (runout,
+    pitch errors); empty without such faults on the mesh.  The product's coefficients are
+    the convolution of the two exact series (truncated at twice the kept harmonics)."""
+    from models.faults import SAMPLES_PER_CYCLE
+
+    f0 = _fundamental(model, fundamental_hz)
+    cycles = _cycles(model, i)
+    h = int(round(float(model.mesh_frequencies_hz[i]) / cycles / f0))
+    m_keep = n_harmonics // h
+    # both factors may jump (pair changes: 1/m tails) and, as linear interpolants, have
+    # images at multiples of their sample count: keep four sample counts of each
+    mm = model.mesh_models[i]
+    n_samp = cycles * max(SAMPLES_PER_CYCLE, len(getattr(mm, "samples", ())) //
+                          int(getattr(mm, "cycles", 1)))
+    m_max = 2 * m_keep + 64 + 4 * n_samp
+    e = _te_coefficients(model.gearbox, i, cycles, m_max)
+    if e is None or not np.any(e):
+        return {}
+    k = _stiffness_revolution_coefficients(model.mesh_models[i], cycles, m_max)
+    import scipy.signal
+
+    g = scipy.signal.fftconvolve(k, e)  # index m + 2 m_max
+    return {int(m_ * h): complex(g[2 * m_max + m_]) for m_ in range(m_keep + 1)}
+
+
+def transmission_error_load(model, n_harmonics: int, fundamental_hz: float | None = None
+                            ) -> dict:
     """Forcing harmonics ``{k: (n,)}`` (k = 0..n) of the transmission errors (runout, pitch
     errors, :func:`models.faults.transmission_error`): with the mesh force ``k (u + e)`` the
-    load is ``-W^T (k e)``; ``k e`` sampled at ``per_cycle`` phases per mesh cycle over its
-    period (trigonometric interpolation).  Empty without such faults."""
-    from models.faults import transmission_error
-
+    load is ``-W^T (k e)`` (:func:`transmission_error_force`).  Empty without such
+    faults."""
     gb = model.gearbox
     if not any(f.type in ("runout", "pitch_error") for f in gb.faults):
         return {}
-    f0 = _fundamental(model, fundamental_hz)
     out: dict[int, np.ndarray] = {}
-    for i, mm in enumerate(model.mesh_models):
-        cycles = _cycles(model, i)
-        p = np.arange(cycles * per_cycle) / per_cycle
-        e = transmission_error(gb, i, p)
-        if not np.any(e):
-            continue
-        g = np.asarray(mm.value(p), float) * e
-        G = np.fft.rfft(g) / g.size
-        h = int(round(float(model.mesh_frequencies_hz[i]) / cycles / f0))
-        for m_ in range(min(G.size - 1, n_harmonics // h) + 1):
-            k = m_ * h
-            out[k] = out.get(k, 0) - G[m_] * model.W[i]  # e^{+i k w t} coefficient
+    for i in range(len(model.mesh_models)):
+        for k, g in transmission_error_force(model, i, n_harmonics, fundamental_hz).items():
+            out[k] = out.get(k, 0) - g * model.W[i]  # e^{+i k w t} coefficient
     return out
 
 

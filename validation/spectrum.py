@@ -503,7 +503,8 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
                      housing_mass_kg: float | None = None, modes_per_plane: int = 3,
                      basis: str | None = None, elements_per_shaft: int = 4,
                      psd_resolution_hz: float | None = None,
-                     cutoff_hz: float | None = -1.0) -> SpectrumResult:
+                     cutoff_hz: float | None = -1.0,
+                     fault_max_frequency_hz: float | None = None) -> SpectrumResult:
     """Predicted lines (and PSD) per sensor; see the module docstring.
 
     Parameters
@@ -543,6 +544,11 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         transient from the static deflection, 5 kHz band): cutoff 10 kHz (40 DOF) against
         20 kHz (54 DOF), the strongest 15 lines agree within 7e-4 (housing acceleration)
         and 2e-5 (mesh deflection); 16 s against 59 s on a loaded 2-core machine.
+    fault_max_frequency_hz : float, optional
+        With ``[[faults]]``: the harmonic-balance truncation (Hz) of the long-period route
+        (:mod:`validation.spectrum_faulted`; default ``max(4 fmax_hz, 20 kHz)``).  That
+        route answers the ``load`` excitation on the AMM model only (no modal reduction:
+        ``cutoff_hz`` does not apply); the others raise :class:`SpectrumInputError`.
 
     Returns
     -------
@@ -563,6 +569,15 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         raise SpectrumInputError(f"initial = {initial!r}: expected 'rest' or 'static'")
     hm = HOUSING_MASS_KG if housing_mass_kg is None else float(housing_mass_kg)
     gb_r = with_value(gb, "operating.speed_rpm", rpm) if gb.operating.profile is None else gb
+    if getattr(gb, "faults", ()):  # revolution-periodic: the long-period route
+        from .spectrum_faulted import faulted_spectrum, unsupported
+
+        why = unsupported(gb, model, excitation)
+        if why:
+            raise SpectrumInputError(why)
+        return faulted_spectrum(gb_r, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
+                                basis=basis, housing_mass_kg=hm, min_relative=min_relative,
+                                max_frequency_hz=fault_max_frequency_hz)
     if model == "amm":
         mdl, H = _amm_model(gb_r, sel, rpm, fmax_hz, n_harmonics, modes_per_plane, basis, hm)
     else:
