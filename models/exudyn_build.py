@@ -26,8 +26,8 @@ phase is ``order * motor angle / 2 pi``.  Faults (``[[faults]]``) enter the Pyth
 as in the AMM model: the faulted, revolution-periodic stiffness of
 :func:`models.faults.faulted_stiffness_model` and the unloaded transmission error of
 :mod:`models.transmission_error` (runout, pitch errors); the symbolic mesh route and the
-Floquet sampling (:func:`exudyn_periodic_system`) refuse faulted descriptions.  Torsional vibration angles are reported in each
-gear's own nominal rotation sense.  Units: m, kg, N, s, rad.
+Floquet sampling (:func:`exudyn_periodic_system`) refuse faulted descriptions.  Torsional
+vibration angles are reported in each gear's own nominal rotation sense.  Units: m, kg, N, s, rad.
 """
 
 from __future__ import annotations

@@ -300,3 +300,82 @@ def test_odeint_piecewise_and_divergence():
     unstable = dataclasses.replace(model, C=-20 * model.C)
     with pytest.raises(SimulationError, match="diverged|failed"):
         simulate(unstable, 0.5, n_out=101, method="odeint", max_deflection=1e-3)
+
+
+# ------------------------------------------------------------------ faults (issue 12)
+def _faulted(faults, **kw):
+    d = gearbox_to_dict(_gearbox(**kw))
+    d["faults"] = faults
+    return gearbox_from_dict(d)
+
+
+RUNOUT4 = {"gear": "gear4", "type": "runout", "tooth": 3, "amplitude": 8e-6}
+
+
+def test_transmission_error_static_state_takes_up_the_error_in_the_bodies():
+    # motor speed held, torque load: the drive train is statically determinate in torsion,
+    # so the mesh forces stay T_L / r_b (the lateral deflections with them) and the bodies'
+    # mesh deflection gives way by exactly e: u(e) = u(0) - e, F = k (u + e) unchanged
+    from models.transmission_error import mesh_transmission_error
+
+    gb = _faulted([RUNOUT4])
+    model = _model(gb)
+    healthy = _model(_gearbox())
+    ph = np.array([0.3, 7.6])
+    e = np.array([0.0 if te is None else float(te.value(p)) for te, p in
+                  zip((mesh_transmission_error(gb, i) for i in range(2)), ph, strict=True)])
+    assert e[0] == 0.0 and abs(e[1]) > 1e-6
+    assert math.isclose(e[1], 8e-6 * math.cos(2 * math.pi * (7.6 - 3) / 64), rel_tol=1e-14)
+    u_e = model.W @ static_state(model, ph)
+    u_0 = healthy.W @ static_state(healthy, ph)
+    np.testing.assert_allclose(u_e, u_0 - e, rtol=0, atol=1e-10 * np.max(np.abs(u_0)))
+    # negative control: the other sign of the convention would move u by +e
+    assert np.max(np.abs(u_e - (u_0 + e))) > 1e-6
+
+
+def test_simulation_names_the_faults_and_keeps_the_transmission_error(tmp_path):
+    gb = _faulted([RUNOUT4, {"gear": "gear1", "type": "crack", "tooth": 1, "depth": 1e-3}])
+    model = _model(gb)
+    r = simulate(model, 0.004, dt_out=1e-4)
+    assert r.faults == ("runout on gear4 tooth 3 (amplitude 8 um)",
+                        "crack on gear1 tooth 1 (depth 1 mm at 45 deg)")
+    assert "faults: runout on gear4" in repr(r)
+    expect = 8e-6 * np.cos(2 * np.pi * (r.phase[:, 1] - 3) / 64)
+    np.testing.assert_allclose(r.te_mesh[:, 1], expect, rtol=0, atol=1e-18)
+    assert not np.any(r.te_mesh[:, 0])
+    k = np.stack([m.value(r.phase[:, i]) for i, m in enumerate(model.mesh_models)], 1)
+    cm = model.mesh_damping
+    in_contact = (r.u_mesh + r.te_mesh) > model.backlash_half
+    assert np.all(in_contact)
+    F = k * (r.u_mesh + r.te_mesh - model.backlash_half) + cm * (r.v @ model.W.T)
+    np.testing.assert_allclose(r.f_mesh, F, rtol=1e-12)
+    back = type(r).load(r.save(tmp_path / "sim.npz"))
+    np.testing.assert_array_equal(back.te_mesh, r.te_mesh)
+    assert back.faults == r.faults
+    healthy = simulate(_model(_gearbox()), 0.004, dt_out=1e-4)
+    assert healthy.te_mesh is None and healthy.faults == ()
+    fig = r.plot()
+    assert "faults: runout on gear4 tooth 3" in fig.axes[0].get_title()
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+
+
+def test_simulate_outputs_state_the_faults(tmp_path, capsys):
+    from validation.cli import main
+
+    cfg = tmp_path / "faulted.toml"
+    from models import dumps_gearbox
+
+    cfg.write_text(dumps_gearbox(_faulted([RUNOUT4])))
+    out = tmp_path / "sim"
+    assert main(["simulate", "--config", str(cfg), "--duration", "0.02", "--out", str(out),
+                 "--modes-per-plane", "2", "--basis", "modes"]) == 0
+    line = capsys.readouterr().out
+    assert "faults: runout on gear4 tooth 3 (amplitude 8 um)" in line
+    import json
+
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["faults"] == ["runout on gear4 tooth 3 (amplitude 8 um)"]
+    header = (out / "timeseries.csv").read_text().splitlines()[0].split(",")
+    assert "stage2.transmission_error" in header
