@@ -207,3 +207,14 @@ def test_unsupported_exudyn_routes_refuse_faults():
         exudyn_periodic_system(gb, "modal")
     with pytest.raises(NotImplementedError, match="linear.*runout"):
         simulate_exudyn(gb, "modal", duration=1e-3, mesh_function="linear")
+
+
+def test_cli_refuses_exudyn_floquet_of_a_faulted_description(tmp_path, capsys):
+    from models import dumps_gearbox
+    from validation.cli import main
+
+    cfg = tmp_path / "faulted.toml"
+    cfg.write_text(dumps_gearbox(_stiff_pair(_runout())))
+    assert main(["floquet", "--config", str(cfg), "--model", "exudyn-modal"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "runout on g tooth 5" in err[0] and "Traceback" not in err[0]
