@@ -861,20 +861,21 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
             hash=case.hash, index=case.index, grid=case.grid, status=rec["status"],
             computed=case.hash not in skipped, wall_time_s=float(rec.get("wall_time_s", 0.0)),
             path=cases_dir / f"{case.hash}.json", error=_error_text(rec.get("error"))))
+    wall = time.perf_counter() - t0
     return SweepResult(
         n_cases=len(cases),
         n_done=sum(c.computed for c in outcomes),
         n_skipped=len(skipped),
         n_failed=sum(c.status == "failed" for c in outcomes),
         out=out,
-        wall_time_s=time.perf_counter() - t0,
+        wall_time_s=wall,
         cases=tuple(outcomes),
         executor=executor,
         name=spec.name,
         n_not_run=pool_stats.get("not_run", 0),
         pool_restarts=pool_stats.get("restarts", 0),
         accounting=_accounting(usage0, _usage(), time.thread_time() - serial_cpu0,
-                               worker_rows, t_stream, time.perf_counter() - t0,
+                               worker_rows, t_stream, wall,
                                local=client is None and executor.startswith("processes"),
                                in_process=executor == "in-process"),
     )
@@ -1025,12 +1026,17 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
         per-case time of the serial run), ``analysis`` and, with ``host_check``,
         ``host_efficiency`` (the same ratio for a pure-Python busy loop, mean of before
         and after: the ceiling the host allowed) and ``relative_efficiency`` =
-        efficiency / host_efficiency.
+        efficiency / host_efficiency.  From the CPU accounting of the fastest parallel
+        run (robust to other load): ``efficiency_cpu`` (:func:`cpu_efficiency`, the
+        estimate on ``workers`` idle cores), ``serial_fraction``, ``serial_s`` (one
+        worker's start-up and exit + the parent's main-thread CPU), ``parallel_s`` (the
+        cases' CPU) and ``accounting`` (that run's :attr:`SweepResult.accounting`).
     """
     spec = bench_spec(n_cases, analysis, harmonics, duration)
     host = [host_parallel_efficiency(workers)] if host_check else []
     times: dict[int, list[float]] = {1: [], workers: []}
     case_time = 0.0
+    acct: dict = {}
     for _ in range(max(1, repeats)):
         for w in (1, workers):
             with tempfile.TemporaryDirectory(prefix="gearbox-sweep-bench-") as tmp:
@@ -1038,6 +1044,8 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
                 # one worker process (not in-process) so both runs start processes alike
                 res = run_sweep(spec, Path(tmp), workers=w, progress=False, pool=True)
                 times[w].append(time.perf_counter() - t)
+            if w == workers and times[w][-1] == min(times[w]):
+                acct = res.accounting
             if res.n_failed:
                 bad = next(c for c in res.cases if c.status == "failed")
                 raise RuntimeError(f"benchmark sweep had {res.n_failed} failed case(s): "
@@ -1048,6 +1056,9 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
     out = {"analysis": analysis, "n_cases": n_cases, "workers": workers,
            "t1_s": t1, "tN_s": tn, f"t{workers}_s": tn, "speedup": t1 / tn,
            "efficiency": t1 / (workers * tn), "case_time_s": case_time}
+    est = cpu_efficiency(acct, workers)
+    out.update(efficiency_cpu=est["efficiency"], serial_fraction=est["serial_fraction"],
+               serial_s=est["serial_s"], parallel_s=est["parallel_s"], accounting=acct)
     if host_check:
         host.append(host_parallel_efficiency(workers))
         out["host_efficiency"] = sum(host) / len(host)

@@ -11,7 +11,8 @@
     The same ``dataset`` sweep (crack depths x seeds at 1710 rpm) on 2 worker processes and
     on 1 (process pool both times, fresh directories): cases per hour on 2 workers and
     t1 / (2 t2), with the host's ceiling (:func:`validation.batch.host_parallel_efficiency`)
-    beside it.
+    beside it.  ``dataset.parallel_efficiency_cpu``: the efficiency on 2 idle cores
+    estimated from the CPU accounting of the same run (robust to other load).
 """
 
 from __future__ import annotations
@@ -60,25 +61,37 @@ def bench_long_period(quick: bool = False, rtol: float = 1e-6) -> dict:
             "quick": bool(quick)}
 
 
-def _dataset_spec(n_cases: int):
+def _dataset_spec(n_cases: int, speeds=(1710.0,)):
     from .sweepfile import sweep_from_dict
 
     depths = [0.0, 0.25e-3, 0.5e-3, 1.0e-3]
-    seeds = list(range(max(1, (n_cases + len(depths) - 1) // len(depths))))
+    per_seed = len(depths) * len(speeds)
+    seeds = list(range(max(1, (n_cases + per_seed - 1) // per_seed)))
     return sweep_from_dict({
         "sweep": {"name": "bench-dataset", "analysis": "dataset", "model": "amm",
                   "fault_type": "crack", "gear": "gear1"},
         "grid": {"sweep.fault_size": depths, "sweep.seed": seeds,
-                 "operating.speed_rpm": [1710.0]},
+                 "operating.speed_rpm": [float(v) for v in speeds]},
     })
 
 
 def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
-    from .batch import host_parallel_efficiency, run_sweep
+    """The dataset sweep on 1 and on ``workers`` worker processes (see the module doc):
+    4 crack depths x 3 speeds (1140, 1710, 2280 rpm) x 3 seeds = 36 cases (``quick``: 4
+    depths x 2 seeds at 1710 rpm = 8).
 
-    spec = _dataset_spec(4 if quick else 8)
+    Besides the wall-clock ratio ``efficiency`` = t1 / (workers t2) (load-dependent, with
+    the host's ceiling measured before and after), ``efficiency_cpu`` is the efficiency on
+    ``workers`` idle cores estimated from the CPU times of the parallel run by Amdahl's
+    law (:func:`validation.batch.cpu_efficiency`: serial = one worker's start-up and exit
+    + the parent's main-thread CPU, parallel = the cases' CPU as the run split them over
+    its workers), robust to other load on the host; ``accounting`` holds both runs'
+    :attr:`validation.batch.SweepResult.accounting`."""
+    from .batch import cpu_efficiency, host_parallel_efficiency, run_sweep
+
+    spec = _dataset_spec(8) if quick else _dataset_spec(36, (1140.0, 1710.0, 2280.0))
     host = [host_parallel_efficiency(workers)]
-    times = {}
+    times, acct = {}, {}
     n = 0
     for w in (1, workers):
         with tempfile.TemporaryDirectory(prefix="gearbox-dataset-bench-") as tmp:
@@ -88,14 +101,30 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
             if res.n_failed:
                 raise RuntimeError(f"dataset benchmark: {res.n_failed} failed case(s)")
             n = res.n_cases
+            acct[w] = res.accounting
     host.append(host_parallel_efficiency(workers))
     eff = times[1] / (workers * times[workers])
+    est = cpu_efficiency(acct[workers], workers)
+    est1 = cpu_efficiency(acct[1], workers)  # the serial run's CPU, split evenly
     # the host's own ceiling (a pure-Python busy loop on the same worker count): on a
-    # shared machine the efficiency is bounded by it
+    # shared machine the wall-clock efficiency is bounded by it
     return {"n_cases": n, "t1_s": times[1], f"t{workers}_s": times[workers],
             "cases_per_hour": 3600.0 * n / times[workers], "efficiency": eff,
             "host_efficiency": sum(host) / 2, "relative_efficiency": eff / (sum(host) / 2),
-            "workers": workers}
+            "workers": workers,
+            "efficiency_cpu": est["efficiency"],
+            "efficiency_cpu_balanced": est["efficiency_balanced"],
+            "efficiency_cpu_from_serial_run": est1["efficiency"],
+            "serial_fraction": est["serial_fraction"], "serial_s": est["serial_s"],
+            "parallel_s": est["parallel_s"], "imbalance": est["imbalance"],
+            "startup_cpu_s": acct[workers]["startup_cpu_s"],
+            "exit_cpu_s": acct[workers]["exit_cpu_s"],
+            "parent_serial_cpu_s": acct[workers]["parent_serial_cpu_s"],
+            "case_cpu_s_1": acct[1]["case_cpu_s"], f"case_cpu_s_{workers}":
+                acct[workers]["case_cpu_s"],
+            "worker_busy": acct[workers]["case_cpu_s"] / (workers * times[workers]),
+            "cases_per_hour_cpu": 3600.0 * n / est["tN_est_s"],
+            "accounting": {"1": acct[1], str(workers): acct[workers]}}
 
 
 def bench_faults(quick: bool = False) -> dict:
