@@ -218,3 +218,25 @@ def test_cli_refuses_exudyn_floquet_of_a_faulted_description(tmp_path, capsys):
     assert main(["floquet", "--config", str(cfg), "--model", "exudyn-modal"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "runout on g tooth 5" in err[0] and "Traceback" not in err[0]
+
+
+@pytest.mark.slow
+def test_crack_sideband_lines_exudyn_modal_vs_amm_periodic_state():
+    # same equations: the Hann line coefficients of the last long period (175 ms, after
+    # 60 ms) meet the AMM's harmonic-balance state to the step error and the start
+    # transient's remainder (measured <= 3.6 % complex, 0.19 dB)
+    from validation.exudyn_fault_lines import compare_fault_lines
+
+    res = compare_fault_lines(model="modal")
+    assert res.success, res.message
+    assert np.max(res.relative_difference) < 0.06, res.table()
+    assert np.max(np.abs(res.db)) < 0.5
+    sb = np.abs(res.harmonic - 160) % 160 != 0  # sidebands: the crack's signature
+    assert np.min(np.abs(res.reference[sb])) > 0.005 * np.max(np.abs(res.reference))
+    # negative control: the reference with the crack on the next tooth, same record: the
+    # j-th sideband turns by j 2 pi / 32 and the check catches it
+    wrong = compare_fault_lines(model="modal", reference_faults=[
+        {"gear": "gear1", "type": "crack", "tooth": 1, "depth": 3e-3}],
+        simulation=res.simulation)
+    assert not wrong.success
+    assert np.max(wrong.relative_difference[sb]) > 0.5, wrong.table()  # measured 1.1
