@@ -28,6 +28,14 @@ check is the second-order convergence towards the AMM, not a fixed number.  Nega
 controls: the crack on the wrong tooth (3 instead of 2) differs from the AMM by more than
 3x the step error; the healthy Exudyn model differs from the faulted one by the fault's
 whole effect (a faulted description no longer runs healthy).
+
+Sideband lines (:mod:`validation.exudyn_fault_lines`): a 3 mm crack on gear 1, the stage-1
+mesh deflection's lines at the mesh harmonics and their gear-1 sidebands over one long
+period (175 ms) after 60 ms, against the AMM's harmonic-balance periodic state: the Exudyn
+modal model within 0.19 dB / 3.6 % complex (tested, slow); the reference with the crack on
+the next tooth fails (complex difference up to 1.1).  The beam model (independent; 30 s
+here, measured, not tested): 0.17 dB / 2.7 %, inside the 3 dB band off the resonances
+that V1's modal differences allow.
 """
 
 import math
