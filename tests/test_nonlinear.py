@@ -225,3 +225,54 @@ def test_load_continuation_scale_invariance_of_the_dead_zone():
                        harmonic_tol=1e-3, stability=False)
     ratio2 = br2.rms[:, 0] / br2.parameter
     assert np.ptp(ratio2) / ratio2.mean() > 1e-3
+
+
+def two_dof_mesh(load=0.05):
+    """Two inertias on a backlash mesh with time-varying stiffness, one grounded by a
+    spring, proportional structural damping: contact loss near the mesh resonance."""
+    law = BacklashLaw(lambda tau: 1 + 0.3 * np.cos(tau), damping=0.05, half_backlash=1.0,
+                      stiffness_ratio=0.1, mean=1.0)
+    M = np.diag([1.0, 2.0])
+    K = np.array([[0.5, 0.0], [0.0, 0.0]])
+    return NonlinearSystem(M, 0.01 * M + 0.02 * K, K, [[1.0, -1.0]], [law],
+                           forcing=np.array([0.0, -load]))
+
+
+def test_modal_receptances_and_analytic_omega_derivative():
+    # the receptances from the first-order modal form against direct solves of D_k (the
+    # same equations assembled two ways: round-off), and the analytic dR/domega against
+    # central differences of the residual (truncation error of the difference ~1e-8)
+    sysm = two_dof_mesh()
+    sol = harmonic_balance(sysm, 0.8, 16, harmonic_tol=np.inf)
+    assert sol.success and sol.contact_loss_fraction()[0] > 0.05
+    hb = HarmonicBalance(sysm, 16)
+    hd = HarmonicBalance(sysm, 16)
+    assert hb._modal is not None
+    hd._modal = None
+    U = sol.coefficients.reshape(-1) * 1.01  # off the orbit: R != 0
+    for w in (0.5, 0.8, 1.3):
+        (R1, J1, W1), (R2, J2, W2) = hb.evaluate(U, w), hd.evaluate(U, w)
+        assert np.max(np.abs(R1 - R2)) < 1e-11 * np.abs(U).max()
+        assert np.max(np.abs(J1 - J2)) < 1e-11 * np.abs(J2).max()
+        assert np.max(np.abs(W1 - W2)) < 1e-10 * np.abs(W2).max()
+        Wfd = hb.d_omega(U, w)
+        assert np.max(np.abs(W1 - Wfd)) < 1e-6 * np.abs(W1).max()
+        assert abs(hb.truncation_error(U, w) / hd.truncation_error(U, w) - 1) < 1e-9
+    # the check can fail: the term of the nonlinear force's rate dependence (the mesh
+    # damping through u' = nu dU/dtheta), omitted, would miss the differences by far more
+    g, a, b, beff, du = hb._force_terms(U, 0.8)
+    term = hb._apply_H(hb.receptance(0.8)[0], hb.F @ (beff * du) / 0.8).reshape(-1)
+    assert np.max(np.abs(term)) > 1e3 * 1e-6 * np.abs(hb.evaluate(U, 0.8)[2]).max()
+
+
+def test_period_doubling_switch_reports_failure_where_there_is_none():
+    # a "period doubling" claimed on the Duffing curve far below resonance (all multipliers
+    # well inside the unit circle): no 2T orbit branches off there, the switch says so
+    from floquet.nonlinear import Bifurcation, subharmonic_fraction, switch_period_doubling
+
+    br = continuation(duffing(), 0.5, 0.6, harmonics=5, max_step=0.3)
+    assert br.success and np.all(br.stable)
+    fake = Bifurcation("period_doubling", float(br.parameter[1]), 1, complex(-1.0), "test")
+    b2 = switch_period_doubling(duffing(), br, fake, 0.6, stability=False)
+    assert not b2.success and len(b2) == 0 and "failed" in b2.message
+    assert subharmonic_fraction(br.solutions[0]) == 0.0

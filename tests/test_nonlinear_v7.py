@@ -46,3 +46,42 @@ def test_v7_period_doubling():
 
 def test_v7_registered():
     assert get_case("V7") is v7
+
+
+@pytest.mark.slow
+def test_v7_branch_switch_robust_to_round_off():
+    """The period-doubling branch switch lands on the same genuine 2T orbit when the model
+    or the starting orbit is perturbed at round-off level (1e-12 relative): it once failed
+    under multithreaded BLAS round-off.  The 2T RMS at the test frequency agrees to the
+    interpolation between continuation points (<= 1e-3), and the odd sub-harmonics carry
+    most of it."""
+    import numpy as np
+
+    from floquet.nonlinear import continuation, switch_period_doubling
+
+    rng = np.random.default_rng(7)
+    rms, fracs = [], []
+    for trial in range(3):
+        gp = v7.PARAMETRIC
+        if trial < 2:
+            gp = dataclasses.replace(gp, **{k: getattr(gp, k) * (1 + 1e-12 * rng.standard_normal())
+                                            for k in ("c", "eps", "load")})
+        sysm = gp.system()
+        br = continuation(sysm, 1.7, 2.3, harmonics=12, max_step=0.1)
+        pd = max((b for b in br.bifurcations if b.type == "period_doubling"),
+                 key=lambda b: b.parameter)
+        if trial == 2:  # perturbed starting orbits instead
+            for j in (pd.index, pd.index + 1):
+                s = br.solutions[j]
+                br.solutions[j] = dataclasses.replace(
+                    s, coefficients=s.coefficients * (1 + 1e-12 * rng.standard_normal(
+                        s.coefficients.shape)))
+        b2 = switch_period_doubling(sysm, br, pd, 1.5, harmonics=24, max_step=0.2,
+                                    bounds=(1.5, 2.5))
+        assert b2.success, b2.message
+        vals = v7._stable_values(b2, 2.03)
+        assert len(vals) == 1, vals
+        rms.append(vals[0])
+        fracs.append(v7._subharmonic_at(b2, 2.03))
+    assert np.ptp(rms) / np.mean(rms) < 1e-3, rms
+    assert min(fracs) > 0.5, fracs

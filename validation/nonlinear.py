@@ -132,6 +132,8 @@ def _branch_dict(branch, names, to_rpm, index):
         "truncation_error": [float(s.truncation_error) for s in sols],
         "success": bool(branch.success),
         "message": branch.message,
+        "continuation_stats": {k: v for k, v in branch.stats.items()
+                               if isinstance(v, int | float)},
     }
     return d
 

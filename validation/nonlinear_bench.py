@@ -10,6 +10,20 @@ periods is within 1 % of the converged orbit's (its harmonic-balance value, so t
 credited with stopping at the earliest moment it is that accurate: a lower bound of its
 cost).  The brute force is timed on a uniform sub-sample of the speeds and scaled to ``n``
 (its cost per speed is the simulated time to settle, which varies smoothly with speed).
+
+Both sides at 1 % amplitude accuracy, neither over-resolved:
+
+* continuation: H = 10 (the least the gearbox command allows: two harmonics of the
+  stage-1 mesh), truncation indicator (RMS of the estimated neglected harmonics over the
+  RMS) <= 2e-2 at every point; the neglected harmonics are orthogonal to the kept ones, so
+  they change the RMS by ~ indicator^2 / 2 <= 2e-4, plus their back-coupling through the
+  nonlinearity, which the comparison with H = 30 measures (``continuation_max_rel_error``,
+  ~2e-4).
+* brute force: the settled windowed RMS agrees with harmonic balance (H = 30) to ~5e-4;
+  the number of odeint steps is set by the mesh-stiffness switches, not by the tolerance
+  (at 750 rpm over 400 periods 2.94e6 steps at rtol 1e-4 and at 1e-5, the same RMS), so
+  a looser tolerance would not make it cheaper; and its transient is credited with ending
+  at the first window within 1 % (the record length is the least that shows 1 %).
 """
 
 from __future__ import annotations
@@ -71,13 +85,13 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
     n = n or (40 if quick else 200)
     # the discretization for 1 % amplitude accuracy: H = 10 (two harmonics of the stage-1
     # mesh; the truncation indicator, the neglected harmonics' RMS over the RMS, is held
-    # below 1e-2 at every point: they change the RMS by ~1e-4), steps as large as the
+    # below 2e-2 at every point: they change the RMS by ~2e-4), steps as large as the
     # speed resolution allows; the error is measured against H = 30 below.  The key
     # compares like with like: amplitudes only (the brute force gives no stability); the
     # run with the Floquet multipliers at every point (32 Magnus steps per period) is
     # reported beside it.
     tic = time.perf_counter()
-    opts = dict(harmonics=10, harmonic_tol=1e-2, period_doubling=False,
+    opts = dict(harmonics=10, harmonic_tol=2e-2, period_doubling=False,
                 check_reduction=False, max_step=1.0)
     d = nonlinear_data(gb, (a, b, n), stability=False, **opts)
     t_cont = time.perf_counter() - tic
@@ -108,6 +122,7 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
         per.append({"speed_rpm": float(s), "seconds": sec, "periods": periods})
     brute = float(np.mean([p["seconds"] for p in per])) * n
     return {"continuation_s": t_cont, "continuation_points": len(sp),
+            "continuation_stats": br.get("continuation_stats", {}),
             "brute_force_s_estimated": brute, "brute_force_samples": per,
             "ratio": t_cont / brute, "success": bool(d["success"]), "n_speeds": n,
             "with_stability_s": t_stab, "with_stability_ratio": t_stab / brute,

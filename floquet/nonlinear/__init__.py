@@ -8,7 +8,13 @@ switches (:func:`shooting`), Floquet stability of the orbits (:func:`orbit_multi
 (:func:`switch_period_doubling`).  Imports nothing of the project but :mod:`floquet`.
 """
 
-from .continuation import Bifurcation, Branch, continuation, switch_period_doubling
+from .continuation import (
+    Bifurcation,
+    Branch,
+    continuation,
+    subharmonic_fraction,
+    switch_period_doubling,
+)
 from .hbm import HarmonicBalance, HBMSolution, harmonic_balance
 from .laws import BacklashLaw, CallableLaw, cubic_law
 from .shooting import ShootingResult, integrate_period, shooting
@@ -33,5 +39,6 @@ __all__ = [
     "orbit_monodromy",
     "orbit_multipliers",
     "shooting",
+    "subharmonic_fraction",
     "switch_period_doubling",
 ]

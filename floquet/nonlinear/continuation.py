@@ -28,9 +28,11 @@ from .hbm import HarmonicBalance, HBMSolution
 from .stability import classify, orbit_multipliers
 from .system import NonlinearSystem
 
-__all__ = ["Bifurcation", "Branch", "continuation", "switch_period_doubling"]
+__all__ = ["Bifurcation", "Branch", "continuation", "subharmonic_fraction",
+           "switch_period_doubling"]
 
 PARAMETERS = ("omega", "force_scale")
+CORNER_STEP = 1e-4  # a turn of the tangent that persists below this arclength step is a corner
 TURN_DEG = 20.0  # step control: target turn of the tangent per step (rejected at 26 deg)
 
 
@@ -195,7 +197,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
                  stability: bool = True, monodromy_steps: int | None = None,
                  initial: HBMSolution | None = None, max_iter: int = 8,
                  scales=None, bounds=None, max_parameter_step: float | None = None,
-                 predictor: str = "quadratic", callback=None) -> Branch:
+                 predictor: str = "quadratic", orientation=None, callback=None) -> Branch:
     """Continue periodic orbits from ``parameter = start`` to ``stop``.
 
     Parameters
@@ -227,6 +229,9 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     predictor : {"quadratic", "tangent"}
         Predictor: along the tangent, or (default) along the tangent plus the curvature
         estimated from the last turn of the tangent (fewer corrector iterations).
+    orientation : (S n_g,) array, optional
+        Orient the first tangent along this direction of the unknowns (default: towards
+        ``stop``); the branch then runs until it leaves ``bounds``.
     scales : (S n_g,) array, optional
         Scales of the unknowns (default: the length scale for the means, the RMS of the
         first orbit's fluctuation for the harmonics).
@@ -271,6 +276,7 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
 
     sols, params, mults, stab, trunc_ok, arc = [], [], [], [], [], []
     stats = {"corrector_iterations": 0, "rejected_angle": 0, "rejected_newton": 0}
+    corners = []
     bifs: list[Bifurcation] = []
     messages = []
 
@@ -297,6 +303,10 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
                       np.array([], bool), period_multiple, harmonics, np.array([]))
     y = np.concatenate([U0 / prob.L, [start / p_ref]])
     t = _tangent(prob.J(y), np.concatenate([np.zeros(y.size - 1), [direction]]))
+    if orientation is not None:
+        o = np.asarray(orientation, float).reshape(-1) / prob.L
+        if t[:-1] @ o < 0:
+            t = -t
     record(y, 0.0)
     h, s_arc = step, 0.0
     curv = None
@@ -335,7 +345,12 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
                 tn = _tangent(Jc, t)
                 if tn @ t < 0.9:
                     ang = math.degrees(math.acos(max(-1.0, min(1.0, float(tn @ t)))))
-                    conv, reason = False, f"tangent turned by {ang:.0f} deg"
+                    if h <= CORNER_STEP:
+                        # the turn persists down to a tiny step: a corner of the branch
+                        # (a non-smooth system: grazing contact), accepted and noted
+                        corners.append((float(yc[-1] * p_ref), ang))
+                    else:
+                        conv, reason = False, f"tangent turned by {ang:.0f} deg"
             else:
                 rn = np.linalg.norm(Rv, np.inf)
                 reason = (f"corrector did not converge in {max_iter} iterations "
@@ -401,6 +416,12 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
         messages.append(f"harmonic count H = {harmonics} too small for harmonic_tol = "
                         f"{harmonic_tol:g} at {int((~tok).sum())} point(s), "
                         f"{parameter} = {bad.min():.6g}..{bad.max():.6g}")
+    if corners:
+        stats["corners"] = corners
+        messages.append(f"{len(corners)} corner(s) of the branch (the tangent turned by "
+                        f"{max(a for _, a in corners):.0f} deg or less over an arclength "
+                        f"<= {CORNER_STEP:g}) at {parameter} = "
+                        + ", ".join(f"{p:.6g}" for p, _ in corners[:3]))
     if stop_msg:
         messages.insert(0, stop_msg)
     if not messages:
@@ -462,16 +483,70 @@ def _merge_folds(bifs):
     return sorted(out, key=lambda b: b.index)
 
 
-def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation: Bifurcation,
-                           stop: float, *, amplitude: float = 1e-2, **options) -> Branch:
-    """Continue the period-doubled branch born at ``bifurcation`` of ``branch`` to ``stop``.
+def subharmonic_fraction(sol: HBMSolution, base_multiple: int = 1) -> float:
+    """RMS of the harmonics of ``sol`` that a period ``base_multiple 2 pi / omega`` orbit
+    cannot have (the odd ones of a doubled orbit) over the RMS of its whole fluctuation
+    (all elements together): 0 for an orbit of the base period, > 0 for a genuine
+    ``sol.period_multiple`` orbit."""
+    r = sol.period_multiple // base_multiple
+    c = np.asarray(sol.coefficients)
+    k = np.concatenate([[0], np.repeat(np.arange(1, (c.shape[0] - 1) // 2 + 1), 2)])
+    new = (k % r) != 0
+    tot = float(np.sum(c[1:] ** 2))
+    return math.sqrt(float(np.sum(c[new] ** 2)) / tot) if tot > 0 else 0.0
 
-    The orbit at the point before the bifurcation is embedded in the harmonics of twice its
-    period; the singular vector of the doubled Jacobian at the bifurcation (interpolated
-    between the two bracketing points) with the smallest singular value, which lives in the
-    new odd sub-harmonics, gives the direction of the new branch; a first point at
-    ``amplitude`` (relative to the length scale) along it, with the parameter free, is
-    solved by Newton, and the branch is continued from there.
+
+def _truncated(br: Branch, n: int, note: str, success: bool) -> Branch:
+    """The first ``n`` points of a branch, with a note."""
+    return Branch(br.parameter_name, br.parameter[:n], br.solutions[:n],
+                  None if br.stable is None else br.stable[:n],
+                  None if br.multipliers is None else br.multipliers[:n],
+                  [b for b in br.bifurcations if b.index < n - 1], success,
+                  f"{note}; {br.message}" if note else br.message, br.truncation_ok[:n],
+                  br.period_multiple, br.harmonics,
+                  None if br.arclength is None else br.arclength[:n], dict(br.stats))
+
+
+def _switch_point(prob, y_b, phi, target, iters=30, tol=1e-9):
+    """Newton (least squares) on ``R = 0``, ``phi . (y - y_b) = target`` (parameter free)."""
+    y = y_b.copy()
+    y[:-1] += target * phi
+    for _ in range(iters):
+        Rv, Jm = prob.RJ(y)
+        res = np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
+        Jv = np.vstack([Jm, np.concatenate([phi, [0.0]])])
+        dy = np.linalg.lstsq(Jv, -res, rcond=None)[0]
+        y = y + dy
+        if not np.all(np.isfinite(y)):
+            return None
+        if np.linalg.norm(dy, np.inf) < tol and np.linalg.norm(prob.R(y), np.inf) < tol:
+            return y
+    return None
+
+
+def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation: Bifurcation,
+                           stop: float, *, amplitude: float = 2e-2, attempts=None,
+                           **options) -> Branch:
+    """Continue the period-doubled branch born at ``bifurcation`` of ``branch`` towards
+    ``stop``.
+
+    The orbit at the bifurcation (interpolated between the two bracketing points) is
+    embedded in the harmonics of twice its period; the singular vector of the doubled
+    Jacobian restricted to the new odd sub-harmonics with the smallest singular value is
+    the critical direction.  A first point at ``amplitude`` (relative to the length scale)
+    along it, the parameter free, is solved by Newton; it cannot be the old orbit (whose
+    odd sub-harmonics vanish).  The branch is continued from there away from the old
+    orbit (the first tangent oriented along the switch) with a first step of a fraction of
+    the amplitude, and it must stay genuinely period-doubled: a continuation whose
+    sub-harmonic content (:func:`subharmonic_fraction`) falls below a quarter of the first
+    point's within its first three points has slid back through the bifurcation and is
+    rejected; a later fall below 1e-6 means the branch has joined orbits of the old period
+    (at another period doubling) and it is cut there, with a note.  Rejected tries are
+    retried with the other sign and with the ``attempts`` (default amplitudes ``a, 3a,
+    a, a/3`` with first steps of ``0.25, 0.25, 0.05, 0.25`` of the amplitude); if none
+    works the returned branch is empty with ``success = False`` and a message listing the
+    tries.  ``bounds`` (default: ``p0..stop`` widened by 5 %) end the branch.
+    ``branch.stats["subharmonic_fraction"]`` of the result has the content per point.
     """
     if bifurcation.type != "period_doubling":
         raise ValueError(f"bifurcation.type = {bifurcation.type!r}: expected 'period_doubling'")
@@ -480,7 +555,8 @@ def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation:
     sa, sb = branch.solutions[i], branch.solutions[i + 1]
     pa, pb = branch.parameter[i], branch.parameter[i + 1]
     f = (bifurcation.parameter - pa) / (pb - pa) if pb != pa else 0.0
-    m2 = 2 * sa.period_multiple
+    m1 = sa.period_multiple
+    m2 = 2 * m1
     H2 = options.pop("harmonics", 2 * sa.harmonics)
     hb = HarmonicBalance(system, H2, m2, options.get("n_samples"))
     Ua = hb.embed(sa.coefficients, sa.harmonics, sa.period_multiple)
@@ -505,33 +581,52 @@ def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation:
     y_b = np.concatenate([U0 / prob.L, [p0 / p_ref]])
     phi = phi / prob.L
     phi /= np.linalg.norm(phi)
-    last = None
-    for sgn in (1.0, -1.0):
-        y = y_b.copy()
-        y[:-1] += sgn * amplitude * phi
-        target = sgn * amplitude
-        ok = False
-        for _ in range(30):
-            Rv = prob.R(y)
-            res = np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
-            Jv = np.vstack([prob.J(y), np.concatenate([phi, [0.0]])])
-            dy = np.linalg.lstsq(Jv, -res, rcond=None)[0]
-            y = y + dy
-            if np.linalg.norm(dy, np.inf) < 1e-9 and np.linalg.norm(prob.R(y), np.inf) < 1e-9:
-                ok = True
-                break
-        if ok:
-            last = y
-            break
-    if last is None:
-        return Branch(name, np.array([]), [], None, None, [], False,
-                      f"branch switching at {name} = {p0:.6g} failed: no period-{m2} orbit "
-                      f"converged at amplitude {amplitude:g} along the critical direction",
-                      np.array([], bool), m2, H2, np.array([]))
-    U1, p1 = prob.split(last)
-    w1, s1 = prob.params(p1)
-    sol1 = hb.solution(U1, w1, s1, True, 0, 0.0)
-    return continuation(system, p1, stop, parameter=name,
-                        omega=None if name == "omega" else fixed,
-                        force_scale=s1 if name == "omega" else 1.0,
-                        harmonics=H2, period_multiple=m2, initial=sol1, scales=sc, **options)
+    bounds = options.pop("bounds", None) or (min(p0, stop) - 0.05 * p_ref,
+                                             max(p0, stop) + 0.05 * p_ref)
+    user_step = options.pop("step", None)
+    attempts = attempts or ((amplitude, 0.25), (3 * amplitude, 0.25), (amplitude, 0.05),
+                            (amplitude / 3, 0.25))
+    log = []
+    for amp, step_frac in attempts:
+        for sgn in (1.0, -1.0):
+            tag = f"amplitude {sgn * amp:+g}, first step {step_frac:g} of it"
+            y1 = _switch_point(prob, y_b, phi, sgn * amp)
+            if y1 is None:
+                log.append(f"{tag}: no period-{m2} orbit converged")
+                continue
+            U1, p1 = prob.split(y1)
+            w1, s1 = prob.params(p1)
+            sol1 = hb.solution(U1, w1, s1, True, 0, 0.0)
+            f1 = subharmonic_fraction(sol1, m1)
+            b2 = continuation(system, p1, stop, parameter=name,
+                              omega=None if name == "omega" else fixed,
+                              force_scale=s1 if name == "omega" else 1.0,
+                              harmonics=H2, period_multiple=m2, initial=sol1, scales=sc,
+                              orientation=U1 - U0, bounds=bounds,
+                              step=user_step or step_frac * amp, **options)
+            fr = np.array([subharmonic_fraction(s, m1) for s in b2.solutions])
+            if len(fr) < 2:
+                log.append(f"{tag}: continuation failed ({b2.message})")
+                continue
+            head = fr[1:4]
+            if np.any(head < 0.25 * f1):
+                log.append(f"{tag}: slid back to the period-{m1} orbit (sub-harmonic content "
+                           f"{head.min():.1e} after {f1:.1e})")
+                continue
+            low = np.flatnonzero(fr[4:] < 1e-6)
+            if low.size:
+                n = int(low[0]) + 4
+                b2 = _truncated(b2, n, f"joined the period-{m1} orbits at {name} = "
+                                f"{b2.parameter[n]:.6g} (cut there)", b2.success)
+                fr = fr[:n]
+            note = f"switched at {name} = {p0:.6g} with {tag}"
+            if log:
+                note += f" (after {len(log)} rejected tries: {'; '.join(log)})"
+            out = _truncated(b2, len(b2), note, b2.success)
+            out.stats["subharmonic_fraction"] = fr
+            out.stats["switch_tries"] = len(log) + 1
+            return out
+    return Branch(name, np.array([]), [], None, None, [], False,
+                  f"branch switching at {name} = {p0:.6g} failed: " + "; ".join(log),
+                  np.array([], bool), m2, H2, np.array([]),
+                  {"switch_tries": len(log)})

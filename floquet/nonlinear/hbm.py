@@ -480,7 +480,10 @@ class HarmonicBalance:
                     break
                 step *= 0.5
             U, R, r = Un, Rn, rn
-            if r < tol and np.linalg.norm(step * dU, np.inf) / L < 1e3 * tol:
+            # converged: the residual below tol and the step small, or the residual at
+            # round-off (a near-singular Jacobian, e.g. close to a fold, leaves a step of
+            # round-off times its condition number)
+            if r < tol and (np.linalg.norm(step * dU, np.inf) / L < 1e3 * tol or r < 1e-5 * tol):
                 return U, True, it, r
         return U, False, max_iter, r
 

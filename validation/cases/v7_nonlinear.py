@@ -16,7 +16,11 @@ half backlash 1, natural frequency 1 at the mean stiffness)::
   period-doubling points (a multiplier through -1, located by the continuation); the
   period-2T branch switched onto at the upper one is stable inside the tongue, and time
   integration from the unstable T-orbit settles on it (RMS within 1 %, and period 2T: the
-  response one excitation period later differs by the size of the orbit).
+  response one excitation period later differs by the size of the orbit).  The switch is
+  checked to land on a genuine 2T orbit (odd sub-harmonics >= 10 % of the RMS, not the
+  T orbit again; :func:`floquet.nonlinear.switch_period_doubling` retries other
+  amplitudes, signs and first steps and says so), and it is insensitive to round-off
+  (tests/test_nonlinear_v7.py perturbs the model by 1e-12).
 """
 
 from __future__ import annotations
@@ -154,6 +158,17 @@ def _stable_values(branch, w, system=None):
     return out
 
 
+def _subharmonic_at(branch, w):
+    """Smallest sub-harmonic fraction of the stable points bracketing ``w`` (0 if none)."""
+    fr = branch.stats.get("subharmonic_fraction")
+    if fr is None or not len(branch):
+        return 0.0
+    p, st = branch.parameter, branch.stable
+    vals = [min(fr[i], fr[i + 1]) for i in range(len(p) - 1)
+            if st[i] and st[i + 1] and (p[i] - w) * (p[i + 1] - w) <= 0]
+    return float(max(vals)) if vals else 0.0
+
+
 def sweep_checks(branch, up: dict, down: dict, system=None, rms_tol: float = 0.01,
                  jump_tol: float = 0.015, fold_margin: float = 0.03,
                  settle: float = 0.08) -> list[Check]:
@@ -238,6 +253,15 @@ def parametric_checks(gp: GearPair = PARAMETRIC, w_test: float = 2.03, rms_tol: 
     b2 = switch_period_doubling(sysm, br, max(pds, key=lambda b: b.parameter), 1.5,
                                 harmonics=24, max_step=0.2, bounds=(1.5, 2.5))
     data["branch2"] = b2
+    frac = _subharmonic_at(b2, w_test)
+    checks.append(Check("period_2T_branch_switch",
+                        bool(b2.success and len(b2) and frac >= 0.1),
+                        "the branch switched onto at the upper period doubling converges and "
+                        "is genuinely 2T: its odd sub-harmonics carry >= 10 % of the RMS at "
+                        "the test frequency (not the T orbit again)",
+                        {"success": bool(b2.success), "points": len(b2),
+                         "subharmonic_fraction": frac, "message": b2.message,
+                         "tries": int(b2.stats.get("switch_tries", 0))}))
     vals = _stable_values(b2, w_test)
     # brute force from the T-orbit with a small perturbation
     T = 2 * math.pi / w_test
