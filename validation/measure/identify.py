@@ -13,7 +13,7 @@ Model frequencies
     is speed-driven, as in ``simulate`` and ``spectrum``) at mean mesh stiffness, a
     rigid-body mode left out.  ``"damped"``: the damped frequencies at mean stiffness (what
     a resonance peak shows); ``"floquet"``: the Floquet basis frequencies of the periodic system
-    (:func:`floquet.analyze`; slow on the 64-DOF default).  Both are written as the natural
+    at the measured speed (reduced Hill, :func:`frequency_shift`).  Both are written as the natural
     frequency plus a shift, ``f = f_n + delta``; ``delta`` is computed at the start and
     again after each converged fit (outer iteration) while the sensitivities are those of
     ``f_n`` (the shift is small, O(zeta^2 f) for damping, second order in the stiffness
@@ -82,6 +82,7 @@ __all__ = [
 
 
 QUANTITIES = ("natural", "damped", "floquet")
+FLOQUET_TOL = 1e-10  #: convergence of the Hill basis exponents in H (quantity "floquet")
 
 
 class IdentifyError(ValueError):
@@ -286,9 +287,12 @@ def frequency_shift(gb: Gearbox, f_nat: np.ndarray, quantity: str) -> tuple[np.n
     """Modelled minus natural frequency per mode (Hz) for ``quantity``, and a message.
 
     ``damped``: |Im s| / 2 pi of the damped eigenvalues s at mean mesh stiffness (viscous
-    bearing, coupling and mesh damping); ``floquet``: the Floquet basis frequencies of the
-    periodic system (:func:`floquet.analyze`; slow for large models).  Each is matched to
-    the nearest natural frequency (within 5 %, else no shift).
+    bearing, coupling and mesh damping); ``floquet``: the Floquet basis frequencies
+    ``|Im s| / 2 pi`` of the periodic system at the description's operating speed, reduced
+    like the default Floquet route (:func:`floquet.reduction.reduce_modal` at
+    ``validation.analyses.FLOQUET_CUTOFF_HZ``) and solved by :func:`floquet.hill` with H
+    raised until the basis exponents settle to :data:`FLOQUET_TOL` (3 s on the testbed).
+    Each is matched to the nearest natural frequency (within 5 %, else no shift).
     """
     if quantity == "natural":
         return np.zeros(f_nat.size), ""
@@ -300,9 +304,15 @@ def frequency_shift(gb: Gearbox, f_nat: np.ndarray, quantity: str) -> tuple[np.n
         ev = np.linalg.eigvals(A)
         fb = np.sort(ev.imag[ev.imag > 0]) / (2 * np.pi)
         return _match(f_nat, fb), ""
-    from floquet import analyze
+    from floquet import hill
+    from floquet.reduction import reduce_modal
 
-    res = analyze(amm.to_periodic_system())
+    from validation.analyses import FLOQUET_CUTOFF_HZ
+
+    # the default Floquet route's reduction (modes below 6 kHz plus the static correction
+    # of the others), then Hill raised in H until the basis exponents settle
+    red = reduce_modal(amm.to_periodic_system(), FLOQUET_CUTOFF_HZ)
+    res = hill(red.system, harmonics="auto", tol=FLOQUET_TOL)
     fb = np.unique(np.round(np.abs(np.asarray(res.frequencies_hz)), 9))
     fb = fb[fb > 1e-6 * fb.max()]
     msg = "" if res.success else f"Floquet analysis: {res.message}"
@@ -320,6 +330,7 @@ class Targets:
     sensors: tuple[str, ...] = ()
     source: str = ""
     magnitude: bool = False  # shapes are magnitudes (from PSD peaks), compared as |shape|
+    speed_rpm: float | None = None  # measured motor speed (the Floquet model runs at it)
 
     def __len__(self) -> int:
         return self.frequency_hz.size
@@ -544,7 +555,10 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
     messages = []
 
     f0, S0, phi0, amm0 = frequency_sensitivities(gb, params, start, h)
-    delta, msg = frequency_shift(gb, f0, quantity)
+    # the model runs at the measured speed (the Floquet frequencies depend on it)
+    gb_run = gb if targets.speed_rpm is None or targets.speed_rpm == gb.operating.speed_rpm \
+        else with_value(gb, "operating.speed_rpm", float(targets.speed_rpm))
+    delta, msg = frequency_shift(gb_run, f0, quantity)
     delta0 = delta
     if msg:
         messages.append(msg)
@@ -610,7 +624,8 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         nfev += sol.nfev
         x = sol.x
         f1, S1, phi1, amm1 = evaluate(x)
-        delta_new, msg = frequency_shift(apply(gb, params, start * np.exp(x)), f1, quantity)
+        delta_new, msg = frequency_shift(apply(gb_run, params, start * np.exp(x)), f1,
+                                         quantity)
         if msg:
             messages.append(msg)
         macm = mac_of(amm1, phi1, f1)  # re-pair at the fit: nearest modes, no move

@@ -136,7 +136,8 @@ def targets_from_measurement(path: str | Path, gb, *, fmax: float | None = None,
             k = int(np.argmin(np.abs(p.f - f)))
             shapes[i, j] = np.sqrt(np.max(p.psd[max(k - 1, 0):k + 2]))
     sensors = tuple(psds[nm][1].sensor for nm in names)
-    return Targets(np.array(freqs), tuple(labels), shapes, sensors, str(path), magnitude=True)
+    return Targets(np.array(freqs), tuple(labels), shapes, sensors, str(path), magnitude=True,
+                   speed_rpm=float(speed))
 
 
 def load_targets(path: str | Path, gb, **kw) -> Targets:
