@@ -15,8 +15,23 @@ Two tools for such systems, neither tied to gearboxes:
     then ``x_k = A_k^-1 (f_k - W^T F_k)``.  The harmonic-balance residual of the truncated
     equations is returned; truncation in H is the caller's to check (result at H and 2H).
 :func:`long_period_monodromy`
-    The Floquet exponents over the long period with :func:`floquet.monodromy` (its batched
-    sub-interval route) and an error estimate from a second solve at a tighter tolerance.
+    The Floquet exponents over the long period from the monodromy matrix and an error
+    estimate from a second solve at a 100 x tighter tolerance.  With ``intervals`` the
+    period is cut into that many equal sub-intervals; those whose coefficients are equal
+    (:func:`sub_interval_labels`: detected from sampled coefficients, or declared by the
+    caller and then checked the same way) are integrated once, and the monodromy is the
+    ordered product of the distinct propagators, runs of equal ones by repeated squaring
+    (:func:`repeated_product`).
+
+Where the repetition applies: a finite Fourier series equal on two sub-intervals is equal
+everywhere (it is analytic), so a system given by harmonics repeats exactly only when its
+true period is shorter, and to round-off only when its series has converged (a smooth,
+local variation).  A local fault with sharp features over a long period (a cracked tooth
+meshing once per revolution) repeats in its exact, function-defined coefficients
+(:meth:`floquet.PeriodicSystem.from_function`), not in a series truncated at a few kHz:
+the truncation spreads the fault over the whole period (Gibbs tails; 1e-4 of the mesh
+stiffness for the faulted testbed).  The detection says so (the sub-intervals come out
+distinct) and the route is then the plain sub-interval batching.
 """
 
 from __future__ import annotations
@@ -30,6 +45,9 @@ import scipy.sparse.linalg as spla
 __all__ = [
     "LowRankResponse",
     "lowrank_periodic_response",
+    "Repetition",
+    "sub_interval_labels",
+    "repeated_product",
     "LongPeriodFloquet",
     "long_period_monodromy",
 ]
@@ -188,17 +206,205 @@ def lowrank_periodic_response(M, C, K, W, dk, omega: float, load, *, rtol: float
                            time.perf_counter() - tic)
 
 
+
+# --------------------------------------------------------------------------- repetition
+@dataclass(frozen=True)
+class Repetition:
+    """Sub-intervals of the period with equal coefficients.
+
+    Attributes
+    ----------
+    labels : (P,) int array
+        ``labels[p]`` is the first sub-interval whose coefficients equal those of ``p``
+        (``labels[p] == p`` for the first of each kind).
+    distinct : (d,) int array
+        The sub-intervals to integrate (``labels`` values, ascending).
+    difference : float
+        Largest sampled coefficient difference within a group (Frobenius norm relative to
+        the largest coefficient entry; 0 for exact repetition, round-off for equal
+        functions).
+    separation : float
+        Smallest sampled difference between two distinct kinds (inf when one kind).
+    rtol : float
+        Threshold of "equal".
+    samples : int
+        Sample times per sub-interval.
+    """
+
+    labels: np.ndarray
+    distinct: np.ndarray
+    difference: float
+    separation: float
+    rtol: float
+    samples: int
+
+    @property
+    def n_intervals(self) -> int:
+        return int(self.labels.size)
+
+
+def _sample_times(P: int, h: float, samples: int) -> np.ndarray:
+    """(P, S) sample times: the same offsets in every sub-interval, spread by the golden
+    ratio (not on a regular grid: breakpoints of a piecewise coefficient at regular
+    fractions of the sub-interval are not all missed)."""
+    off = np.mod(0.5 + np.arange(samples) * 0.6180339887498949, 1.0)
+    return (np.arange(P)[:, None] + off[None, :]) * h
+
+
+def _coefficient_samples(system, t: np.ndarray) -> np.ndarray:
+    """Coordinates of K(t) and C(t) at times ``t`` (any shape): array (*t.shape, q) whose
+    Euclidean distances are the Frobenius distances of the stacked [K, C] (K and C each
+    divided by its largest entry).  A system given by harmonics is evaluated in the
+    orthonormal basis of its coefficient blocks (an SVD: a few coordinates for a low-rank
+    variation), other systems entry by entry."""
+    flat = t.ravel()
+    n = system.n
+    parts = []
+    if system.K_function is None and system.C_function is None and not system.is_piecewise:
+        for harm in (system.K_harmonics, system.C_harmonics):
+            js = [j for j in sorted(harm) if j >= 0]
+            # K(t) = K_0 + sum_{j > 0} 2 (Re K_j cos(j w t) - Im K_j sin(j w t))
+            rows = [np.real(harm[0]).ravel()] if 0 in harm else []
+            trig = [np.ones_like(flat)] if 0 in harm else []
+            for j in js:
+                if j == 0:
+                    continue
+                rows += [2 * np.real(harm[j]).ravel(), -2 * np.imag(harm[j]).ravel()]
+                th = j * system.omega * flat
+                trig += [np.cos(th), np.sin(th)]
+            R = np.array(rows)
+            scale = max(float(np.abs(R).max(initial=0.0)), 1e-300)
+            u, sv, _ = np.linalg.svd(R / scale, full_matrices=False)
+            keep = sv > 1e-15 * max(sv.max(initial=0.0), 1e-300)
+            # K(t) / scale = g(t) R / scale = (g(t) u sv) v^T with orthonormal v
+            parts.append(np.array(trig).T @ (u[:, keep] * sv[keep]))
+    else:
+        X = np.array([[system.K_at(tk), system.C_at(tk)] for tk in flat])  # (N, 2, n, n)
+        for k in range(2):
+            scale = max(float(np.abs(X[:, k]).max(initial=0.0)), 1e-300)
+            parts.append(X[:, k].reshape(flat.size, n * n) / scale)
+    return np.concatenate(parts, axis=1).reshape(*t.shape, -1)
+
+
+def sub_interval_labels(system, intervals: int, *, labels=None, rtol: float = 1e-12,
+                        samples: int = 64) -> Repetition:
+    """Which of the ``intervals`` equal sub-intervals of the period have equal coefficients.
+
+    The stiffness and damping are sampled at ``samples`` times of each sub-interval (the
+    same offsets in each); two sub-intervals are equal when at every sample the Frobenius
+    norm of the difference of K (and of C), divided by the largest entry of K (of C), is at
+    most ``rtol``.  Between the samples nothing is seen: a difference confined between two
+    samples passes (raise ``samples``; a declared repetition is checked the same way).
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+    intervals : int
+        Number of sub-intervals ``P`` (the period ``T`` is cut into ``T / P`` each).
+    labels : array_like of int, shape (P,), optional
+        Declared repetition: ``labels[p]`` a sub-interval with the same coefficients as
+        ``p`` (a label ``q`` must have ``labels[q] == q``).  Checked like a detected one;
+        a wrong declaration raises ValueError naming the sub-interval.
+    rtol : float
+    samples : int
+
+    Returns
+    -------
+    Repetition
+    """
+    if isinstance(intervals, bool) or not isinstance(intervals, int | np.integer) or (
+            intervals < 1):
+        raise ValueError(f"intervals: expected an integer >= 1, got {intervals!r}")
+    P = int(intervals)
+    S = int(samples)
+    if S < 1:
+        raise ValueError(f"samples: expected an integer >= 1, got {samples!r}")
+    h = system.period / P
+    X = _coefficient_samples(system, _sample_times(P, h, S))  # (P, S, q)
+
+    def diff(p, q):
+        return float(np.linalg.norm(X[p] - X[q], axis=-1).max())
+
+    if labels is not None:
+        lab = np.asarray(labels)
+        if lab.shape != (P,) or not np.issubdtype(lab.dtype, np.integer):
+            raise ValueError(f"labels: expected {P} integers (one per sub-interval), got "
+                             f"{np.shape(labels)}")
+        lab = lab.astype(int)
+        if lab.min() < 0 or lab.max() >= P or np.any(lab[lab] != lab):
+            raise ValueError("labels: each label must be a sub-interval 0..P-1 labelled "
+                             "by itself")
+        worst = 0.0
+        for p in range(P):
+            if lab[p] != p:
+                d = diff(p, lab[p])
+                if d > rtol:
+                    raise ValueError(
+                        f"labels[{p}] = {lab[p]}: the coefficients of sub-intervals {p} "
+                        f"and {lab[p]} differ by {d:.2e} (relative), above rtol = {rtol:g}")
+                worst = max(worst, d)
+        reps = np.unique(lab)
+    else:
+        lab = np.empty(P, dtype=int)
+        reps_l: list[int] = []
+        worst = 0.0
+        for p in range(P):
+            for q in reps_l:
+                d = diff(p, q)
+                if d <= rtol:
+                    lab[p] = q
+                    worst = max(worst, d)
+                    break
+            else:
+                lab[p] = p
+                reps_l.append(p)
+        reps = np.array(reps_l, dtype=int)
+    sep = min((diff(a, b) for i, a in enumerate(reps) for b in reps[i + 1:]),
+              default=float("inf"))
+    lab.setflags(write=False)
+    return Repetition(lab, reps, float(worst), float(sep), float(rtol), S)
+
+
+def repeated_product(propagators, labels) -> np.ndarray:
+    """``E[labels[P-1]] ... E[labels[1]] E[labels[0]]`` with runs of equal labels raised to
+    their power by repeated squaring (:func:`numpy.linalg.matrix_power`).
+
+    Parameters
+    ----------
+    propagators : mapping label -> (m, m) array
+    labels : (P,) int array, in time order
+
+    Returns
+    -------
+    (m, m) array
+    """
+    labels = [int(v) for v in labels]
+    m = np.asarray(propagators[labels[0]]).shape[0]
+    Phi = np.eye(m)
+    i = 0
+    while i < len(labels):
+        j = i
+        while j + 1 < len(labels) and labels[j + 1] == labels[i]:
+            j += 1
+        E = np.asarray(propagators[labels[i]])
+        Phi = (np.linalg.matrix_power(E, j - i + 1) if j > i else E) @ Phi
+        i = j + 1
+    return Phi
+
+
+# --------------------------------------------------------------------------- Floquet
 @dataclass(frozen=True)
 class LongPeriodFloquet:
     """Floquet exponents over a long period with an error estimate.
 
     ``error_estimate``: max over the determined multipliers of ``|mu - mu_ref|`` between
-    the solve at ``rtol`` and the reference at ``rtol / 100`` (matched one-to-one), which
-    bounds the error of the reference result ``result``; NaN when the two determine
-    different numbers of multipliers.  Multipliers below round-off of the largest (heavily
-    damped modes over a long period) are NaN in ``result`` (its ``unreliable``): their
-    exponents need :func:`floquet.hill`.  ``success`` when the estimate is at most
-    ``tol``.
+    the solve at ``rtol`` and the reference at ``rtol / 100`` (matched one-to-one): the
+    error of the looser solve, so (the method converging) a bound of the error of the
+    reference result ``result``; NaN when the two determine different numbers of
+    multipliers.  Multipliers below round-off of the largest (heavily damped modes over a
+    long period) are NaN in ``result`` (its ``unreliable``): their exponents need
+    :func:`floquet.hill`.  ``success`` when the estimate is at most ``tol``.
+    ``repetition``: the sub-intervals found equal (None without ``intervals``).
     """
 
     result: object  # FloquetResult of the tighter solve
@@ -208,23 +414,93 @@ class LongPeriodFloquet:
     success: bool
     message: str
     wall_time_s: float
+    repetition: Repetition | None = None
+
+
+def _repeated_monodromy(system, rep: Repetition, rtol: float, atol: float, unfold,
+                        rigid_body: str, stable_tol: float):
+    """FloquetResult of the monodromy assembled from the distinct sub-intervals."""
+    from .monodromy import _finish, _propagators, _ScaledState
+    from .rigid import split_rigid_body
+
+    note, r = "", 0
+    system_e = system
+    if rigid_body == "deflate":
+        split = split_rigid_body(system)
+        system_e, r, note = split.system, split.count, split.note
+    st = _ScaledState(system_e)
+    h = system.period / rep.n_intervals
+    E, info = _propagators(st, rep.distinct * h, h, rtol, atol)
+    if E is None:
+        Phi = None
+    else:
+        Phi = repeated_product(dict(zip(rep.distinct.tolist(), E, strict=True)), rep.labels)
+    info["repetition"] = {"intervals": rep.n_intervals, "distinct": int(rep.distinct.size),
+                          "difference": rep.difference}
+    return _finish(system, system_e, st, Phi, info, r, note, unfold, stable_tol)
 
 
 def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
-                          n_steps: int | None = None, **kw) -> LongPeriodFloquet:
-    """Monodromy-matrix Floquet exponents over the (long) period of ``system`` with the
-    batched sub-interval route of :func:`floquet.monodromy`, and an error estimate from a
-    second solve at ``rtol / 100``.  ``n_steps`` sub-intervals (default: about one per
-    period of the highest harmonic of the stiffness, at least 64)."""
+                          n_steps: int | None = None, intervals: int | None = None,
+                          labels=None, repeat_rtol: float = 1e-12,
+                          **kw) -> LongPeriodFloquet:
+    """Monodromy-matrix Floquet exponents over the (long) period of ``system`` with an error
+    estimate from a second solve at ``rtol / 100``.
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+    tol : float
+        Required error estimate of the multipliers (absolute; they are O(1)).
+    rtol : float
+        Integration tolerance of the first solve (atol ``rtol / 100`` unless given in
+        ``kw``); the reference runs at ``rtol / 100``.
+    n_steps : int, optional
+        Without ``intervals``: the sub-intervals of :func:`floquet.monodromy`'s batched
+        route (default about one per period of the highest harmonic, at least 64).
+    intervals : int, optional
+        Cut the period into ``intervals`` sub-intervals and integrate only the distinct
+        ones (:func:`sub_interval_labels`, threshold ``repeat_rtol``; ``labels`` declares
+        the repetition instead, checked the same way).  When none repeats, the plain
+        batched route with ``n_steps`` sub-intervals is used.
+    **kw
+        ``atol``, ``unfold``, ``rigid_body``, ``stable_tol`` as in
+        :func:`floquet.monodromy`.
+
+    Returns
+    -------
+    LongPeriodFloquet
+    """
     from scipy.optimize import linear_sum_assignment
 
     from .monodromy import monodromy
+    from .result import STABLE_TOL
 
     tic = time.perf_counter()
-    if n_steps is None:
-        n_steps = max(64, int(system.max_harmonic or 64))
-    coarse = monodromy(system, method="batched", n_steps=n_steps, rtol=rtol, **kw)
-    fine = monodromy(system, method="batched", n_steps=n_steps, rtol=rtol / 100, **kw)
+    atol = kw.pop("atol", None)
+    rep = None
+    if intervals is not None:
+        rep = sub_interval_labels(system, intervals, labels=labels, rtol=repeat_rtol)
+    if rep is None or rep.distinct.size == rep.n_intervals:
+        # nothing repeats: the plain batched route (its own sub-interval count)
+        if n_steps is None:
+            n_steps = max(64, int(system.max_harmonic or 64))
+
+        def solve(rt):
+            return monodromy(system, method="batched", n_steps=n_steps, rtol=rt,
+                             atol=(rt / 100 if atol is None else atol), **kw)
+    else:
+        unfold = kw.pop("unfold", "mean")
+        rigid_body = kw.pop("rigid_body", "deflate")
+        stable_tol = kw.pop("stable_tol", STABLE_TOL)
+        if kw:
+            raise TypeError(f"unexpected keyword(s) {sorted(kw)}")
+
+        def solve(rt):
+            return _repeated_monodromy(system, rep, rt, rt / 100 if atol is None else atol,
+                                       unfold, rigid_body, stable_tol)
+    coarse = solve(rtol)
+    fine = solve(rtol / 100)
     # multipliers below round-off of the largest are NaN (``unreliable``): over a long
     # period the heavily damped ones are; the estimate covers the determined ones
     a, b = np.asarray(coarse.multipliers), np.asarray(fine.multipliers)
@@ -244,4 +520,12 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
     msg = (f"{b.size} of {n_all} multipliers determined (the others below round-off); they "
            f"agree to {err:.2e} between rtol {rtol:g} and {rtol / 100:g}"
            + ("" if ok else f" (required <= {tol:g})"))
-    return LongPeriodFloquet(fine, coarse, err, tol, ok, msg, time.perf_counter() - tic)
+    if rep is not None and rep.distinct.size < rep.n_intervals:
+        msg += (f"; {rep.distinct.size} distinct of {rep.n_intervals} sub-intervals "
+                f"integrated (coefficients equal to {rep.difference:.1e} within a kind, "
+                f"distinct kinds differ by >= {rep.separation:.1e})")
+    elif rep is not None:
+        msg += (f"; no two of the {rep.n_intervals} sub-intervals have equal coefficients "
+                f"(closest differ by {rep.separation:.1e} relative, threshold "
+                f"{rep.rtol:g}): all integrated ({n_steps} batched)")
+    return LongPeriodFloquet(fine, coarse, err, tol, ok, msg, time.perf_counter() - tic, rep)

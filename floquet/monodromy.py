@@ -141,7 +141,7 @@ class _BatchedRHS:
     per-point work is ``r1 x r2`` blocks.
     """
 
-    def __init__(self, st: _ScaledState, P: int):
+    def __init__(self, st: _ScaledState, P: int, starts=None):
         sysm = st.system
         n, m = st.n, 2 * st.n
         self.n, self.m, self.P = n, m, P
@@ -167,7 +167,9 @@ class _BatchedRHS:
         r12 = U.shape[1] * W.shape[1]
         self.Sc = np.array([(U.T @ L @ W).ravel() for L in Lc]).reshape(len(idx), r12)
         self.Ss = np.array([(U.T @ L @ W).ravel() for L in Ls]).reshape(len(idx), r12)
-        self.tp = np.arange(P) * self.T / P
+        # start times of the sub-intervals (default: the period cut into P equal ones)
+        self.tp = (np.arange(P) * self.T / P if starts is None
+                   else np.asarray(starts, dtype=float).reshape(P))
         self.nfev = 0
         self.modal = self._try_modal()
 
@@ -281,6 +283,62 @@ def _batched(st: _ScaledState, rtol: float, atol: float, P: int, Q: int = 1):
     return Phi, info
 
 
+class _BatchedFunctionRHS:
+    """``Phi_p' = A(t_p + tau) Phi_p`` side by side for a system given by ``K_function``
+    / ``C_function`` (the exact coefficients, evaluated at each start + tau)."""
+
+    def __init__(self, st: _ScaledState, starts):
+        self.st = st
+        self.m = 2 * st.n
+        self.tp = np.asarray(starts, dtype=float).ravel()
+        self.P = self.tp.size
+        self.nfev = 0
+
+    def __call__(self, tau, y):
+        self.nfev += 1
+        m, st = self.m, self.st
+        sysm = st.system
+        Y = y.reshape(m, self.P, m)
+        out = np.empty_like(Y)
+        for p, t0 in enumerate(self.tp):
+            A = st.block(sysm.K_at(t0 + tau), sysm.C_at(t0 + tau))
+            out[:, p] = A @ Y[:, p]
+        return out.ravel()
+
+
+def _propagators(st: _ScaledState, starts, length: float, rtol: float, atol: float):
+    """Propagators ``Phi(t_p + length, t_p)`` (scaled state) of the sub-intervals starting at
+    ``starts`` (p,), integrated side by side by one DOP853 run: ``(E (p, m, m), info)``,
+    ``E`` None when the integration failed.  Systems given by harmonics use the modal
+    low-rank right-hand side of ``method="batched"``, function-defined systems their exact
+    coefficients."""
+    sysm = st.system
+    starts = np.asarray(starts, dtype=float).ravel()
+    P = starts.size
+    m = 2 * st.n
+    if sysm.is_piecewise:
+        raise ValueError("system: sub-interval propagators need harmonics or a function "
+                         "(piecewise systems: products of matrix exponentials)")
+    if sysm.K_function is not None or sysm.C_function is not None:
+        f = _BatchedFunctionRHS(st, starts)
+        modal = False
+    else:
+        f = _BatchedRHS(st, P, starts)
+        modal = bool(f.modal)
+    y0 = np.tile(np.eye(m), (1, P)).ravel()
+    sol = solve_ivp(f, (0.0, float(length)), y0, method="DOP853", rtol=rtol, atol=atol,
+                    t_eval=[float(length)])
+    info = {"method": "DOP853 sub-intervals", "nfev": int(sol.nfev),
+            "status": int(sol.status), "message": sol.message, "rtol": rtol, "atol": atol,
+            "intervals": P, "modal": modal, "success": bool(sol.success)}
+    if not sol.success:
+        return None, info
+    E = sol.y[:, -1].reshape(m, P, m).transpose(1, 0, 2)
+    if modal:
+        E = f.R @ E @ f.Ri
+    return E, info
+
+
 def _magnus4(st: _ScaledState, n_steps: int) -> np.ndarray:
     A = _A_of_t(st)
     T = st.system.period
@@ -329,7 +387,7 @@ def monodromy_matrix(system: PeriodicSystem, *, method: str = "auto", rtol: floa
     return (None if Phi_s is None else st.to_physical(Phi_s)), info
 
 
-def _compute(st, method, rtol, atol, n_steps, max_steps):
+def _compute(st, method, rtol, atol, n_steps, max_steps, samples: bool = True):
     system = st.system
     if method == "auto":
         if system.is_piecewise:
@@ -348,7 +406,8 @@ def _compute(st, method, rtol, atol, n_steps, max_steps):
         lam0 = np.linalg.eigvals(_mean_block(st))
         kmax = np.abs(lam0.imag).max(initial=0.0) / system.omega + 2 * (
             system.max_harmonic or 0) + 4
-        Q = max(1, int(np.ceil(2 * kmax / P)))
+        # (not needed without the centroid unfolding: one sample, the start, per interval)
+        Q = max(1, int(np.ceil(2 * kmax / P))) if samples else 1
         Phi, info = _batched(st, rtol, atol, P, Q)
         info["success"] = Phi is not None
         return Phi, info
@@ -455,7 +514,14 @@ def monodromy(system: PeriodicSystem, *, method: str = "auto", rtol: float = 1e-
     else:
         system_e = system
     st = _ScaledState(system_e)
-    Phi_s, info = _compute(st, method, rtol, atol, n_steps, max_steps)
+    want_centroid = isinstance(unfold, str) and unfold == "centroid"
+    Phi_s, info = _compute(st, method, rtol, atol, n_steps, max_steps, samples=want_centroid)
+    return _finish(system, system_e, st, Phi_s, info, r, note, unfold, stable_tol)
+
+
+def _finish(system, system_e, st, Phi_s, info, r, note, unfold, stable_tol) -> FloquetResult:
+    """The FloquetResult of a monodromy matrix ``Phi_s`` (scaled state of ``system_e``, the
+    elastic part of ``system`` after deflating ``r`` rigid-body modes)."""
     T, w = system.period, system.omega
     if Phi_s is None:
         m = 2 * system_e.n

@@ -1,18 +1,31 @@
 """Benchmarks of issue 12: the long-period Floquet solve and the dataset sweep.
 
 ``floquet.long_period_s``
-    Wall time of :func:`floquet.longperiod.long_period_monodromy` (batched sub-interval
-    monodromy at ``rtol`` and at ``rtol / 100``, the error estimate from their difference)
-    on the faulted testbed at 1710 rpm: a 1 mm root crack on tooth 0 of gear 1 with the
-    potential-energy stiffness, period 1 / 5.7 Hz, stiffness harmonics of 5.7 Hz up to the
-    highest natural frequency of the model (AMM, ``modes`` basis, 3 per plane, motor speed
-    prescribed).  ``floquet.long_period_error`` is the error estimate (required <= 1e-8).
+    Wall time of :func:`floquet.longperiod.long_period_monodromy` on the faulted testbed's
+    periodic system over its full period at 1710 rpm: a 1 mm root crack on tooth 0 of gear
+    1 with the potential-energy stiffness on every mesh, period 1 / 5.7 Hz (32 periods of
+    the healthy gearbox, 182.4 Hz).  The model is the project's default Floquet model
+    (:func:`validation.analyses.floquet_data`): the enriched AMM basis (3 per plane, 64 DOF,
+    free drive train: the rigid rotation deflated), reduced to the mean system's modes below
+    6 kHz plus the static correction of the modes left out (37 DOF); the mesh stiffness as
+    its Fourier series in harmonics of 5.7 Hz up to the same 6 kHz (the stiffness harmonics
+    up to the top mode kept).  The route: two monodromy solves, at ``rtol`` and at
+    ``rtol / 100`` (``atol`` = rtol / 100 each), both batched over sub-intervals; the
+    repetition of the 32 healthy sub-intervals is looked for (``intervals=32``) and, in this
+    truncated series, not found (the truncation spreads the crack over the whole period:
+    the closest two sub-intervals differ by ~1e-4 of the stiffness), so every sub-interval
+    is integrated.  The time includes the repetition test and both solves, not the model
+    assembly (reported as ``build_s``).
+``floquet.long_period_error``
+    Its error estimate: the largest difference of the determined multipliers between the
+    two solves (the error of the looser one; required <= 1e-8).  Multipliers below
+    round-off of the largest (strongly damped modes over 0.175 s) are not determined and
+    counted in ``undetermined``.
 ``dataset.cases_per_hour``, ``dataset.parallel_efficiency``
     The same ``dataset`` sweep (crack depths x seeds at 1710 rpm) on 2 worker processes and
     on 1 (process pool both times, fresh directories): cases per hour on 2 workers and
     t1 / (2 t2), with the host's ceiling (:func:`validation.batch.host_parallel_efficiency`)
-    beside it.  ``dataset.parallel_efficiency_cpu``: the efficiency on 2 idle cores
-    estimated from the CPU accounting of the same run (robust to other load).
+    beside it.
 """
 
 from __future__ import annotations
@@ -23,7 +36,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["bench_long_period", "bench_dataset", "bench_faults", "TARGETS"]
+__all__ = ["bench_long_period", "bench_dataset", "bench_faults", "faulted_testbed_system",
+           "TARGETS", "LONG_PERIOD_RTOL"]
 
 TARGETS = (
     ("floquet.long_period_s", "<=", 10.0),
@@ -31,33 +45,64 @@ TARGETS = (
     ("dataset.parallel_efficiency", ">=", 0.8),
 )
 
+#: Integration tolerance of the looser of the two long-period solves (the other at 1/100).
+LONG_PERIOD_RTOL = 1e-9
 
-def faulted_testbed_system(max_frequency_hz: float | None = None):
-    """The faulted testbed's AMM model and its PeriodicSystem over the long period."""
+
+def faulted_testbed_system(max_frequency_hz: float | None = None,
+                           cutoff_hz: float | None = None):
+    """The faulted testbed's AMM model and its reduced PeriodicSystem over the long period.
+
+    Returns ``(model, system, info)``: the default AMM model (enriched basis, free drive
+    train), the system reduced at ``cutoff_hz`` (default the Floquet default, 6 kHz; the
+    static correction included) with stiffness harmonics of the long fundamental up to
+    ``max_frequency_hz`` (default the cutoff), and a dict of sizes.
+    """
+    from floquet.reduction import reduce_modal
     from models import testbed
 
     from .amm import build_amm
+    from .analyses import FLOQUET_CUTOFF_HZ
     from .faulted import diagnosis_gearbox, long_fundamental_hz, periodic_system
 
+    cutoff = float(cutoff_hz or FLOQUET_CUTOFF_HZ)
     gb = diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=0, depth=1e-3)])
-    model = build_amm(gb, 3, basis="modes", fix_motor=True)
+    model = build_amm(gb)
     f0 = long_fundamental_hz(model)
-    top = max_frequency_hz or float(model.natural_frequencies().frequencies_hz.max())
-    return model, periodic_system(model, n_harmonics=int(np.ceil(top / f0)))
+    top = float(max_frequency_hz or cutoff)
+    full = periodic_system(model, n_harmonics=int(np.ceil(top / f0)))
+    red = reduce_modal(full, cutoff)
+    info = {"full_n_dof": model.n, "n_dof": red.system.n, "modes": red.n_modes,
+            "static_correction": red.n_static, "cutoff_hz": cutoff,
+            "fundamental_hz": f0, "harmonics": int(full.max_harmonic or 0),
+            "healthy_periods": int(round(float(np.gcd.reduce(
+                np.rint(model.mesh_frequencies_hz / f0).astype(int)))))}
+    return model, red.system, info
 
 
-def bench_long_period(quick: bool = False, rtol: float = 1e-6) -> dict:
+def bench_long_period(quick: bool = False, rtol: float = LONG_PERIOD_RTOL) -> dict:
+    """``floquet.long_period_s`` / ``floquet.long_period_error`` (see the module doc);
+    ``quick``: reduced at 1 kHz, stiffness harmonics up to 1 kHz (not the benchmark
+    figure)."""
     from floquet.longperiod import long_period_monodromy
 
-    model, system = faulted_testbed_system(1000.0 if quick else None)
     t = time.perf_counter()
-    r = long_period_monodromy(system, tol=1e-8, rtol=rtol, n_steps=64)
+    model, system, info = faulted_testbed_system(*((1000.0, 1000.0) if quick else ()))
+    build = time.perf_counter() - t
+    t = time.perf_counter()
+    r = long_period_monodromy(system, tol=1e-8, rtol=rtol, n_steps=64,
+                              intervals=info["healthy_periods"])
     wall = time.perf_counter() - t
-    mu = np.abs(np.asarray(r.result.multipliers))
-    return {"seconds": wall, "error_estimate": r.error_estimate, "success": r.success,
-            "message": r.message, "period_s": system.period, "n_dof": model.n,
-            "harmonics": int(system.max_harmonic or 0), "max_abs_multiplier": float(np.nanmax(mu)),
-            "unreliable": int(np.sum(np.asarray(getattr(r.result, "unreliable", []), bool))),
+    mu = np.asarray(r.result.multipliers)
+    rep = r.repetition
+    return {"seconds": wall, "build_s": build, "error_estimate": r.error_estimate,
+            "success": r.success, "message": r.message, "period_s": system.period,
+            "rtol": rtol, **info, "multipliers": int(mu.size),
+            "undetermined": int(np.sum(~np.isfinite(mu))),
+            "max_abs_multiplier": float(np.nanmax(np.abs(mu))),
+            "distinct_sub_intervals": int(rep.distinct.size),
+            "sub_interval_separation": float(rep.separation),
+            "nfev": [int(x.integration.get("nfev", 0)) for x in (r.coarse, r.result)],
             "quick": bool(quick)}
 
 
