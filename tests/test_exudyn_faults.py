@@ -248,3 +248,4 @@ def test_crack_sideband_lines_exudyn_modal_vs_amm_periodic_state():
         simulation=res.simulation)
     assert not wrong.success
     assert np.max(wrong.relative_difference[sb]) > 0.5, wrong.table()  # measured 1.1
+

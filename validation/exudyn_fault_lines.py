@@ -115,7 +115,8 @@ def compare_fault_lines(gb=None, gear: str = "gear1", tooth: int = 0, depth: flo
                         model: str = "beam", transient_s: float = 0.06,
                         sidebands: int = 6, elements_per_shaft: int = 8,
                         modes_per_plane: int = 3, band_db: float = 3.0,
-                        reference_faults=None, simulation=None) -> FaultLineComparison:
+                        reference_faults=None, simulation=None,
+                        faults=None) -> FaultLineComparison:
     """Compare the stage mesh deflection lines of the cracked gear (module docstring).
 
     Parameters
@@ -133,6 +134,9 @@ def compare_fault_lines(gb=None, gear: str = "gear1", tooth: int = 0, depth: flo
         tooth).
     simulation : dict, optional
         A :func:`models.exudyn_build.simulate_exudyn` result of this set-up to reuse.
+    faults : list of dict, optional
+        Other faults instead of the crack (``gear`` still names the mesh and the sideband
+        spacing), e.g. a runout.
     """
     from models.exudyn_build import simulate_exudyn
     from models.geometry import shaft_speeds_hz
@@ -143,7 +147,8 @@ def compare_fault_lines(gb=None, gear: str = "gear1", tooth: int = 0, depth: flo
     from .faulted import diagnosis_gearbox, steady_state
 
     base = testbed() if gb is None else gb
-    crack = [{"gear": gear, "type": "crack", "tooth": int(tooth), "depth": float(depth)}]
+    crack = (list(faults) if faults is not None else
+             [{"gear": gear, "type": "crack", "tooth": int(tooth), "depth": float(depth)}])
     g = diagnosis_gearbox(base, crack, stiffness_model=None)
     ref_gb = g if reference_faults is None else diagnosis_gearbox(base, reference_faults,
                                                                    stiffness_model=None)
@@ -173,6 +178,10 @@ def compare_fault_lines(gb=None, gear: str = "gear1", tooth: int = 0, depth: flo
     f_mesh = float(amm.mesh_frequencies_hz[mesh])
     f_gear = shaft_speeds_hz(g)[g.gear(gear).shaft]
     km, kg = int(round(f_mesh / f0)), int(round(f_gear / f0))
+    if kg < 3:
+        raise ValueError(f"sidebands {kg} harmonic(s) of f0 apart: the Hann coefficients "
+                         "(k - 1, k, k + 1) would mix them; expected >= 3 (a fault on a gear "
+                         "whose revolution is not the long period)")
     ks = sorted({n * km + j * kg for n in (1, 2) for j in range(-sidebands, sidebands + 1)})
     ref = np.array([0.5 * U[H + k] - 0.25 * (U[H + k - 1] + U[H + k + 1]) for k in ks])
     sim = np.array([0.5 * X[k] - 0.25 * (X[k - 1] + X[k + 1]) for k in ks])
