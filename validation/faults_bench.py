@@ -129,7 +129,7 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
     the host's ceiling measured before and after), ``efficiency_cpu`` is the efficiency on
     ``workers`` idle cores estimated from the CPU times of the parallel run by Amdahl's
     law (:func:`validation.batch.cpu_efficiency`: serial = one worker's start-up and exit
-    + the parent's main-thread CPU, parallel = the cases' CPU as the run split them over
+    + the parent's CPU, parallel = the cases' CPU as the run split them over
     its workers), robust to other load on the host; ``accounting`` holds both runs'
     :attr:`validation.batch.SweepResult.accounting`."""
     from .batch import cpu_efficiency, host_parallel_efficiency, run_sweep
@@ -164,7 +164,7 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
             "parallel_s": est["parallel_s"], "imbalance": est["imbalance"],
             "startup_cpu_s": acct[workers]["startup_cpu_s"],
             "exit_cpu_s": acct[workers]["exit_cpu_s"],
-            "parent_serial_cpu_s": acct[workers]["parent_serial_cpu_s"],
+            "parent_cpu_s": acct[workers]["parent_cpu_s"],
             "case_cpu_s_1": acct[1]["case_cpu_s"], f"case_cpu_s_{workers}":
                 acct[workers]["case_cpu_s"],
             "worker_busy": acct[workers]["case_cpu_s"] / (workers * times[workers]),
