@@ -461,8 +461,8 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
     intervals : int, optional
         Cut the period into ``intervals`` sub-intervals and integrate only the distinct
         ones (:func:`sub_interval_labels`, threshold ``repeat_rtol``; ``labels`` declares
-        the repetition instead, checked the same way).  When none repeats, the plain
-        batched route with ``n_steps`` sub-intervals is used.
+        the repetition instead, checked the same way).  When none repeats, a system given
+        by harmonics takes the plain batched route with ``n_steps`` sub-intervals.
     **kw
         ``atol``, ``unfold``, ``rigid_body``, ``stable_tol`` as in
         :func:`floquet.monodromy`.
@@ -481,7 +481,8 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
     rep = None
     if intervals is not None:
         rep = sub_interval_labels(system, intervals, labels=labels, rtol=repeat_rtol)
-    if rep is None or rep.distinct.size == rep.n_intervals:
+    by_harmonics = system.K_function is None and system.C_function is None
+    if rep is None or (rep.distinct.size == rep.n_intervals and by_harmonics):
         # nothing repeats: the plain batched route (its own sub-interval count)
         if n_steps is None:
             n_steps = max(64, int(system.max_harmonic or 64))
@@ -527,5 +528,6 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
     elif rep is not None:
         msg += (f"; no two of the {rep.n_intervals} sub-intervals have equal coefficients "
                 f"(closest differ by {rep.separation:.1e} relative, threshold "
-                f"{rep.rtol:g}): all integrated ({n_steps} batched)")
+                f"{rep.rtol:g}): all integrated"
+                + (f" ({n_steps} batched)" if by_harmonics else ""))
     return LongPeriodFloquet(fine, coarse, err, tol, ok, msg, time.perf_counter() - tic, rep)

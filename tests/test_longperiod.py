@@ -1,6 +1,8 @@
 """floquet.longperiod: low-rank harmonic balance vs the dense Hill harmonic balance (same
 equations, another assembly: 1e-9) and vs time integration (independent: DOP853 from the
-predicted state, error of the integrator); the long-period monodromy's error estimate."""
+predicted state, error of the integrator); the long-period monodromy's error estimate; the
+sub-interval repetition route vs the plain full-period DOP853 monodromy (same integrator,
+no decomposition) and vs Hill (independent), with its negative controls."""
 
 from __future__ import annotations
 
@@ -8,8 +10,15 @@ import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
 
-from floquet import PeriodicSystem
-from floquet.longperiod import long_period_monodromy, lowrank_periodic_response
+from scipy.optimize import linear_sum_assignment
+
+from floquet import PeriodicSystem, hill, monodromy
+from floquet.longperiod import (
+    long_period_monodromy,
+    lowrank_periodic_response,
+    repeated_product,
+    sub_interval_labels,
+)
 
 
 def _system():
@@ -123,3 +132,122 @@ def test_evaluation_on_a_uniform_grid_equals_the_direct_sum():
     E = np.exp(1j * np.outer(t, r.harmonics * omega))
     direct = np.real(E @ ((1j * r.harmonics * omega)[:, None] * r.X))
     assert np.allclose(fast, direct, atol=1e-12 * np.abs(direct).max())
+
+
+# ------------------------------------------------------------------ sub-interval repetition
+# A 2-DOF "gearbox" over a long period of P healthy periods Th: one mesh-like rank-one
+# stiffness, periodic in Th, plus a local "fault" (a narrow Gaussian dip, 1e-22 of its depth
+# at the sub-interval ends) once inside sub-interval 1 and once straddling sub-intervals 3|4.
+P, TH = 6, 0.01
+SIG = 0.05 * TH
+CENTRES = (1.5 * TH, 4.0 * TH)
+MASS = np.diag([1.0, 1.5])
+K0 = 4e4 * np.array([[2.0, -1.0], [-1.0, 1.5]])
+DAMP = 2e-4 * K0 + 1.0 * MASS
+WW = np.outer([1.0, -1.0], [1.0, -1.0])
+LABELS = [0, 1, 0, 3, 4, 0]
+
+
+def _mesh(t, depth=4e3):
+    T = P * TH
+    t = t % T
+    g = sum(np.exp(-0.5 * (((t - c + T / 2) % T - T / 2) / SIG) ** 2) for c in CENTRES)
+    return 1e4 * (1 + 0.3 * np.cos(2 * np.pi * t / TH) + 0.1 * np.sin(4 * np.pi * t / TH)) \
+        - depth * g
+
+
+def _faulted(depth=4e3):
+    return PeriodicSystem.from_function(MASS, DAMP, lambda t: K0 + _mesh(t, depth) * WW,
+                                        P * TH, n_samples=1024)
+
+
+def _matched(a, b):
+    a, b = np.asarray(a), np.asarray(b)
+    c = np.abs(a[:, None] - b[None, :])
+    r, k = linear_sum_assignment(c)
+    return float(c[r, k].max())
+
+
+@pytest.fixture(scope="module")
+def faulted():
+    s = _faulted()
+    return s, monodromy(s, method="DOP853", rtol=1e-12, atol=1e-14)
+
+
+def test_repetition_detected_and_equal_to_the_full_period_monodromy(faulted):
+    s, ref = faulted
+    rep = sub_interval_labels(s, P)
+    assert rep.labels.tolist() == LABELS
+    assert rep.difference < 1e-14 and rep.separation > 1e-3
+    r = long_period_monodromy(s, intervals=P, rtol=1e-9)
+    assert r.success, r.message
+    assert r.error_estimate <= 1e-8
+    assert "4 distinct of 6" in r.message
+    # the same equations integrated over the whole period in one DOP853 run at 1e-12:
+    # agreement to the integration tolerance of the repetition route's reference (1e-11)
+    assert _matched(r.result.multipliers, ref.multipliers) < 1e-9
+    # a declared (correct) repetition gives the same
+    d = long_period_monodromy(s, intervals=P, labels=LABELS, rtol=1e-9)
+    assert _matched(d.result.multipliers, r.result.multipliers) < 1e-12
+
+
+@pytest.mark.slow
+def test_repetition_route_against_hill(faulted):
+    # independent method: Hill on the Fourier series of the same stiffness (FFT of 1024
+    # samples; the Gaussian's harmonics are below 1e-12 of the mean beyond j = 140)
+    s, _ = faulted
+    sh = PeriodicSystem.from_harmonics(MASS, DAMP, {j: v for j, v in s.K_harmonics.items()
+                                                   if 0 <= j <= 140}, s.period)
+    h = hill(sh, harmonics=140, method="dense")
+    assert h.success, h.message
+    r = long_period_monodromy(s, intervals=P, rtol=1e-9)
+    assert _matched(r.result.multipliers, h.multipliers) < 1e-8
+
+
+def test_wrong_repetition_is_refused_or_changes_the_answer(faulted):
+    s, ref = faulted
+    # declared: the faulty sub-interval 1 "like" the healthy 0 -> refused, naming it
+    with pytest.raises(ValueError, match=r"labels\[1\] = 0"):
+        long_period_monodromy(s, intervals=P, labels=[0, 0, 0, 3, 4, 0])
+    with pytest.raises(ValueError, match="labels"):
+        sub_interval_labels(s, P, labels=[0, 1, 2])
+    # the product with that wrong repetition (bypassing the check) is not the monodromy
+    from floquet.monodromy import _propagators, _ScaledState
+
+    st = _ScaledState(s)
+    E, _ = _propagators(st, np.arange(P) * TH, TH, 1e-11, 1e-13)
+    good = st.to_physical(repeated_product(dict(enumerate(E)), LABELS))
+    bad = st.to_physical(repeated_product(dict(enumerate(E)), [0, 0, 0, 3, 4, 0]))
+    assert _matched(np.linalg.eigvals(good), ref.multipliers) < 1e-9
+    assert _matched(np.linalg.eigvals(bad), ref.multipliers) > 1e-4
+    # a wrong sub-interval count (5 for a period of 6 healthy ones): nothing repeats, so
+    # every sub-interval is integrated and the answer stays the monodromy's
+    assert sub_interval_labels(s, 5).distinct.size == 5
+    r = long_period_monodromy(s, intervals=5, rtol=1e-9)
+    assert "no two of the 5" in r.message
+    assert _matched(r.result.multipliers, ref.multipliers) < 1e-9
+
+
+def test_truncated_series_of_a_local_fault_does_not_repeat():
+    # a Fourier series is analytic: truncated at 20 harmonics of the long period the fault's
+    # Gibbs tails reach every sub-interval, and the detection sees it
+    s = _faulted()
+    sh = PeriodicSystem.from_harmonics(MASS, DAMP, {j: v for j, v in s.K_harmonics.items()
+                                                   if 0 <= j <= 20}, s.period)
+    rep = sub_interval_labels(sh, P)
+    assert rep.distinct.size == P and rep.separation > 1e-6
+    # without the fault the same truncation repeats in every sub-interval (period Th)
+    healthy = _faulted(depth=0.0)
+    hh = PeriodicSystem.from_harmonics(MASS, DAMP, {j: v for j, v in healthy.K_harmonics.items()
+                                                   if 0 <= j <= 20}, s.period)
+    assert sub_interval_labels(hh, P).distinct.tolist() == [0]
+
+
+def test_repeated_product_equals_the_ordered_product():
+    rng = np.random.default_rng(1)
+    E = {k: np.eye(4) + 0.3 * rng.standard_normal((4, 4)) for k in (0, 2, 5)}
+    labels = [0, 0, 0, 2, 5, 5, 0, 0, 0, 0, 0]
+    ref = np.eye(4)
+    for k in labels:
+        ref = E[k] @ ref
+    assert np.allclose(repeated_product(E, labels), ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
