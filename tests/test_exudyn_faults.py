@@ -12,9 +12,9 @@ s = 0.16 m) and their bearing pairs (2 k_b): k_s = 0.28 k here.  Dynamic correct
 ~ (f / f_1)^2 = 3.7e-4 (the frequency-domain solution of the model's matrices, an
 independent route to the same linear equations, agrees with the hand formula to 3.3e-4).
 The time integrations (AMM LSODA, Exudyn modal generalized-alpha at 4 steps per output
-sample) give the once-per-revolution force within 2.5e-5 / 7e-5 of the frequency-domain
-solution (tolerance 5e-4: the start transient of the undamped modes leaking into the
-one-bin Fourier coefficient over one revolution, and the step error).  Negative controls:
+sample) give the once-per-revolution force over the first revolution from the static start
+within 6e-6 / 2.2e-5 of the frequency-domain solution (tolerance 5e-4: the start transient
+of the undamped modes leaking into the one-bin Fourier coefficient, and the step error).  Negative controls:
 the runout on tooth 6 (phase off by 2 pi / 40: error 0.16) or on the other gear (order 2
 of the pinion, nothing at 25 Hz: error 1) fail the check.
 
@@ -91,9 +91,9 @@ def _series_stiffness(gb):
 
 
 def _once_per_rev(t, f, T):
-    """Complex amplitude of the e^{i w t} component over the last revolution(s)."""
-    sel = t >= T - 1e-12
-    t, f = t[sel][:-1], f[sel][:-1]
+    """Complex amplitude of the e^{i w t} component over the last revolution."""
+    n = int(round(T / (t[1] - t[0])))
+    t, f = t[-n - 1:-1], f[-n - 1:-1]
     return 2 * np.mean(f * np.exp(-2j * np.pi * t / T))
 
 
@@ -120,10 +120,10 @@ def test_runout_frequency_response_is_the_quasi_static_series_stiffness(runout_r
     assert abs(F / F_hand - 1) < bound, (abs(F / F_hand - 1), bound)
 
 
-@pytest.mark.slow  # ~6 s: LSODA resolves the stiff shafts' 94 kHz top mode
+@pytest.mark.slow  # ~5 s: LSODA resolves the stiff shafts' 94 kHz top mode
 def test_runout_mesh_force_amm_time_integration(runout_reference):
     gb, amm, T, F, _ = runout_reference
-    r = simulate(amm, 2 * T, dt_out=T / 400)
+    r = simulate(amm, T, dt_out=T / 400)
     assert r.faults == ("runout on g tooth 5 (amplitude 5 um)",)
     np.testing.assert_allclose(r.te_mesh[:, 0], E_RUNOUT * np.cos(
         2 * np.pi * (r.phase[:, 0] - 5) / TEETH_G), rtol=0, atol=1e-18)
@@ -132,7 +132,7 @@ def test_runout_mesh_force_amm_time_integration(runout_reference):
 
 
 def _exudyn_runout_error(faults, F, T):
-    out = simulate_exudyn(_stiff_pair(faults), "modal", duration=2 * T,
+    out = simulate_exudyn(_stiff_pair(faults), "modal", duration=T,
                           sample_rate_hz=400 / T, step=T / 1600, modes_per_plane=3)
     return abs(_once_per_rev(out["t"], out["mesh_force"]["m"], T) - F) / abs(F)
 
