@@ -14,9 +14,9 @@ independent route to the same linear equations, agrees with the hand formula to 
 The time integrations (AMM LSODA, Exudyn modal generalized-alpha at 4 steps per output
 sample) give the once-per-revolution force over the first revolution from the static start
 within 6e-6 / 2.2e-5 of the frequency-domain solution (tolerance 5e-4: the start transient
-of the undamped modes leaking into the one-bin Fourier coefficient, and the step error).  Negative controls:
-the runout on tooth 6 (phase off by 2 pi / 40: error 0.16) or on the other gear (order 2
-of the pinion, nothing at 25 Hz: error 1) fail the check.
+of the undamped modes leaking into the one-bin Fourier coefficient, and the step error).
+Negative controls: the runout on tooth 6 (phase off by 2 pi / 40: error 0.16) or on the
+other gear (order 2 of the pinion, nothing at 25 Hz: error 1) fail the check.
 
 Faulted testbed, Exudyn modal vs AMM: the same equations (same Ritz basis, same faulted
 stiffness and transmission-error functions), so the difference is the integrators' error.
