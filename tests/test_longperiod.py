@@ -9,7 +9,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 from scipy.integrate import solve_ivp
-
 from scipy.optimize import linear_sum_assignment
 
 from floquet import PeriodicSystem, hill, monodromy
@@ -251,3 +250,51 @@ def test_repeated_product_equals_the_ordered_product():
     for k in labels:
         ref = E[k] @ ref
     assert np.allclose(repeated_product(E, labels), ref, rtol=1e-12, atol=1e-12 * np.abs(ref).max())
+
+
+# ------------------------------------------------------------------ the faulted testbed
+F_LONG = 5.7  # Hz: the common period of a fault on gear 1 of the testbed at 1710 rpm
+
+
+def _testbed_system(faults, fundamental_hz, n_harmonics, cutoff_hz=1000.0):
+    """The testbed (potential-energy stiffness, default AMM model) as a periodic system in
+    ``n_harmonics`` harmonics of ``fundamental_hz``, reduced at ``cutoff_hz``."""
+    from floquet.reduction import reduce_modal
+    from models import testbed
+    from validation.amm import build_amm
+    from validation.faulted import diagnosis_gearbox, stiffness_series
+
+    model = build_amm(diagnosis_gearbox(testbed(), faults))
+    mean, c = stiffness_series(model, n_harmonics, fundamental_hz=fundamental_hz)
+    K = {0: (model.K0 + (model.W.T * mean) @ model.W).astype(complex)}
+    for i in range(len(mean)):
+        for j in np.flatnonzero(c[i]):
+            jj = int(j) - n_harmonics
+            K[jj] = K.get(jj, 0) + c[i, j] * np.outer(model.W[i], model.W[i])
+    s = PeriodicSystem.from_harmonics(model.M, model.C, K, 1.0 / fundamental_hz)
+    return reduce_modal(s, cutoff_hz).system, model
+
+
+def test_testbed_long_period_repetition():
+    # healthy gearbox over the 5.7 Hz period: its series has only harmonics of 182.4 Hz, so
+    # the 32 sub-intervals repeat and the long-period multipliers are the 32nd powers of
+    # those of the healthy period (a separate batched monodromy over 1 / 182.4 s)
+    healthy, model = _testbed_system([], F_LONG, 160)  # stiffness harmonics to 912 Hz
+    P = int(np.gcd.reduce(np.rint(model.mesh_frequencies_hz / F_LONG).astype(int)))
+    assert P == 32
+    rep = sub_interval_labels(healthy, P)
+    assert rep.distinct.tolist() == [0] and rep.difference < 1e-12
+    r = long_period_monodromy(healthy, intervals=P, rtol=1e-9)
+    assert r.success and r.error_estimate <= 1e-8, r.message
+    short, _ = _testbed_system([], P * F_LONG, 5)  # the same harmonics, short period
+    mu_s = np.asarray(monodromy(short, method="batched", rtol=1e-11, atol=1e-13).multipliers)
+    mu = np.asarray(r.result.multipliers)
+    ok = np.isfinite(mu)
+    big = np.argsort(-np.abs(mu_s))[:ok.sum()]  # the long period's determined ones
+    assert _matched(mu[ok], mu_s[big] ** P) < 1e-8
+    assert _matched(mu[ok], mu_s[big] ** (P - 1)) > 1e-3  # a period count off by one
+    # the faulted gearbox's truncated series does not repeat (the crack's Gibbs tails)
+    faulted, _ = _testbed_system([dict(gear="gear1", type="crack", tooth=0, depth=1e-3)],
+                                 F_LONG, 160)
+    rep = sub_interval_labels(faulted, P)
+    assert rep.distinct.size == P and rep.separation > 1e-6
