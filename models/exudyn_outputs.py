@@ -9,6 +9,21 @@ stored internally, so ``mbs.PlotSensor`` and ``exudyn.plot`` show them directly:
 ``bearing_force``    two components (Y, Z) per bearing, in description order, the force the
                      bearing transmits to the housing (N).
 
+:func:`add_gear_centre_sensors` (called by :func:`add_quantity_sensors`) adds native
+``SensorNode`` sensors for the gear-centre velocity and acceleration (the names
+``<gear>.velocity_y`` / ``_z`` and ``<gear>.acceleration_y`` / ``_z`` of
+:mod:`models.sensors`), read back by :func:`gear_centre_signals`:
+
+* beam shafts: the gear's ``NodeRigidBodyRxyz`` with ``OutputVariableType.Velocity`` and
+  ``Acceleration`` (global Y, Z components; Exudyn 1.13.6 provides both for this node);
+* modal shafts: the gear centre is the mode-shape row of its shaft's ``NodeGenericODE2``
+  (the same row as the displacement ``<gear>.y``), so that node's ``Coordinates_t`` and
+  ``Coordinates_tt`` are stored and the row applied to them.
+
+The accelerations are the solver's ODE2 accelerations, which satisfy the equations of
+motion at each step (generalized-alpha in Exudyn's form), not a differentiation of stored
+velocities.  Native sensors: no Python call per sample.
+
 Their sensor numbers are in ``handle.sensors`` under those names and the component labels
 (the names of :mod:`models.sensors`: ``<mesh>.deflection``, ``<mesh>.force``,
 ``<bearing>.force_y`` / ``_z``) in ``handle.info["sensor_labels"][name]``.  Each is one
@@ -25,7 +40,8 @@ from __future__ import annotations
 
 import numpy as np
 
-__all__ = ["QUANTITY_SENSORS", "add_quantity_sensors", "add_graphics", "plot_quantity"]
+__all__ = ["QUANTITY_SENSORS", "add_gear_centre_sensors", "add_quantity_sensors",
+           "add_graphics", "gear_centre_signals", "plot_quantity"]
 
 #: sensor name -> unit of its components
 QUANTITY_SENSORS = {"mesh_deflection": "m", "mesh_force": "N", "bearing_force": "N"}
@@ -102,7 +118,87 @@ def add_quantity_sensors(handle) -> dict:
             storeInternal=True, writeToFile=False))
     handle.sensors.update(out)
     handle.info["sensor_labels"] = labels
+    add_gear_centre_sensors(handle)
     return out
+
+
+def add_gear_centre_sensors(handle) -> dict:
+    """Native sensors of the gear-centre velocity and acceleration (module docstring).
+
+    Parameters
+    ----------
+    handle : ExudynGearbox
+        Built, not yet solved.
+
+    Returns
+    -------
+    dict
+        ``{"gear_velocity.<node>": sensor, "gear_acceleration.<node>": sensor}`` (also in
+        ``handle.sensors``); ``handle.info["gear_centre_sensors"]`` maps each gear to its
+        (node, kind) for :func:`gear_centre_signals`.
+    """
+    import exudyn as exu
+    import exudyn.itemInterface as eii  # noqa: N813
+
+    mbs = handle.mbs
+    out, where = {}, {}
+    if handle.model == "beam":
+        kinds = (("velocity", exu.OutputVariableType.Velocity),
+                 ("acceleration", exu.OutputVariableType.Acceleration))
+        for g in handle.gearbox.gears:
+            node = int(handle.gear_nodes[g.name])
+            where[g.name] = (node, "node")
+    else:
+        kinds = (("velocity", exu.OutputVariableType.Coordinates_t),
+                 ("acceleration", exu.OutputVariableType.Coordinates_tt))
+        for g in handle.gearbox.gears:
+            node = int(handle.info["shaft_modal_nodes"][g.shaft])
+            where[g.name] = (node, "modal")
+    for node in sorted({n for n, _ in where.values()}):
+        for kind, var in kinds:
+            key = f"gear_{kind}.{node}"
+            out[key] = mbs.AddSensor(eii.SensorNode(nodeNumber=node, outputVariableType=var,
+                                                    storeInternal=True, writeToFile=False))
+    handle.sensors.update(out)
+    handle.info["gear_centre_sensors"] = where
+    return out
+
+
+def gear_centre_signals(handle) -> dict:
+    """Gear-centre velocity and acceleration time series after ``SolveDynamic``.
+
+    Returns
+    -------
+    dict
+        ``t`` (n_t,) s and ``<gear>.velocity_y`` / ``_z`` (m/s), ``<gear>.acceleration_y`` /
+        ``_z`` (m/s^2), each (n_t,).
+
+    Raises
+    ------
+    KeyError
+        The handle was built without these sensors (:func:`add_gear_centre_sensors`).
+    """
+    where = handle.info.get("gear_centre_sensors")
+    if where is None:
+        raise KeyError("gear-centre sensors: not added (build with quantity sensors, e.g. "
+                       "simulate_exudyn(..., return_handle=True))")
+    mbs = handle.mbs
+    sig = {}
+    for gear, (node, how) in where.items():
+        for kind in ("velocity", "acceleration"):
+            d = np.asarray(mbs.GetSensorStoredData(handle.sensors[f"gear_{kind}.{node}"]))
+            sig.setdefault("t", d[:, 0])
+            if how == "node":
+                sig[f"{gear}.{kind}_y"], sig[f"{gear}.{kind}_z"] = d[:, 2], d[:, 3]
+            else:
+                i0 = handle.coordinate(node, 0)
+                ty, tz = handle.gear_translation_terms[gear]
+                for ax, terms in (("y", ty), ("z", tz)):
+                    row = np.zeros(d.shape[1] - 1)
+                    for nd, c, w in terms:
+                        row[handle.coordinate(nd, c) - i0] += w
+                    sig[f"{gear}.{kind}_{ax}"] = d[:, 1:] @ row
+    return sig
 
 
 def plot_quantity(handle, name: str, file_name: str = "", **kwargs):

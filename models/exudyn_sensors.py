@@ -8,7 +8,8 @@ out).  The mesh force row ``k(t) u + c u'`` takes the Fourier coefficients of th
 ``k(t)`` by FFT of ``4 n_harmonics`` samples over the common period (the law is evaluated,
 not its model's analytic series, so the row is the Exudyn model's own).
 :func:`exudyn_signals` maps a :func:`models.exudyn_build.simulate_exudyn` output dict to the
-same names (accelerations are not stored by the simulation: not provided).
+same names (the gear-centre velocities and accelerations from the native node sensors of
+:func:`models.exudyn_outputs.add_gear_centre_sensors`, with the handle).
 """
 
 from __future__ import annotations
@@ -174,14 +175,16 @@ def exudyn_signals(out: dict, names) -> dict:
         ``simulate_exudyn`` output (``gear_angular_velocity``, ``gear_translation``,
         ``mesh_deflection``, ``mesh_force``, ``bearing_force``).
     names : sequence of str
-        Sensor names; velocities and accelerations of gear centres are not stored by the
-        simulation (SensorError).
+        Sensor names; the gear-centre velocities and accelerations come from the native
+        sensors of :func:`models.exudyn_outputs.add_gear_centre_sensors`, in the result only
+        with ``return_handle=True`` (SensorError otherwise).
 
     Returns
     -------
     dict name -> ndarray (n_t,)
     """
     sig = {}
+    gc = None
     for nm in names:
         item, q = nm.split(".", 1)
         if q == "angular_velocity":
@@ -197,7 +200,17 @@ def exudyn_signals(out: dict, names) -> dict:
         elif q.startswith("housing_acceleration_"):
             sig[nm] = np.asarray(out["bearing_force"][item])[:, "yz".index(q[-1])] / \
                 HOUSING_MASS_KG
+        elif q.startswith(("velocity_", "acceleration_")):
+            h = out.get("handle")
+            if h is None or "gear_centre_sensors" not in h.info:
+                raise SensorError(f"sensor = {nm!r}: gear-centre velocities and "
+                                  "accelerations need the simulation's handle "
+                                  "(simulate_exudyn(..., return_handle=True))")
+            if gc is None:
+                from .exudyn_outputs import gear_centre_signals
+
+                gc = gear_centre_signals(h)
+            sig[nm] = np.asarray(gc[nm])
         else:
-            raise SensorError(f"sensor = {nm!r}: the Exudyn simulation does not store it "
-                              "(gear-centre velocities and accelerations)")
+            raise SensorError(f"sensor = {nm!r}: not a sensor of the Exudyn simulation")
     return sig

@@ -8,7 +8,11 @@
 * ``mbs.PlotSensor`` writes a figure with the Agg backend (no screen);
 * gear discs at the pitch radius, one bearing ring per bearing;
 * ``simulate_exudyn`` takes a ``SimulationSettings`` and returns the handle on request;
-* Exudyn's "large amount of memory allocations" check is raised only during its own solve.
+* Exudyn's "large amount of memory allocations" check is raised only during its own solve;
+* gear-centre velocity and acceleration (native node sensors): Exudyn modal vs the AMM's
+  same sensors to the generalized-alpha step error (second-order convergence, Richardson
+  bound), the trapezoidal relation between the stored x, v, a (beam and modal), zero in a
+  rigid rotation without load.
 """
 
 import numpy as np
@@ -177,3 +181,118 @@ def test_allocation_warning_raised_only_inside(gb, capsys):
         exs.solverCheckMemoryAllocationsThreshold = old
     # a constant count per Newton iteration (per user-function call), not a leak
     assert 0 < r["newton"]["allocations_per_iteration"] < 20
+
+
+# ------------------------------------------------------------------ gear-centre velocity
+# and acceleration (models.exudyn_outputs.add_gear_centre_sensors)
+_GEARS = ("gear1", "gear2", "gear3", "gear4")
+_KINEMATIC = [f"{g}.{q}_{d}" for g in _GEARS for q in ("velocity", "acceleration")
+              for d in "yz"]
+
+
+@pytest.fixture(scope="module")
+def centre_runs(gb):
+    """The AMM (DOP853, rtol 1e-9) and the Exudyn modal model (same equations, default
+    basis; generalized-alpha at 10 and 5 us, symbolic mesh) over 10 ms at 1710 rpm from the
+    static deflection; the AMM's centre acceleration from its equations of motion at the
+    stored states (M a = f - C_s v - K0 x - W^T F_mesh)."""
+    from models.exudyn_sensors import exudyn_signals
+    from validation.amm import build_amm
+    from validation.simulate import simulate
+
+    amm = build_amm(gb, fix_motor=True)
+    ra = simulate(amm, 0.01, dt_out=5e-5, method="DOP853", rtol=1e-9)
+    W = amm.W
+    Cs = amm.C - (W.T * np.asarray(amm.mesh_damping)) @ W
+    acc = np.linalg.solve(amm.M, amm.f[:, None] - Cs @ ra.v.T - amm.K0 @ ra.x.T
+                          - W.T @ ra.f_mesh.T).T
+    ref = {}
+    for g in _GEARS:
+        for d, row in zip("yz", amm.gear_translation_rows(g), strict=True):
+            ref[f"{g}.velocity_{d}"] = ra.v @ row
+            ref[f"{g}.acceleration_{d}"] = acc @ row
+            ref[f"{g}.{d}"] = ra.x @ row
+    exu = {}
+    for h in (1e-5, 5e-6):
+        r = simulate_exudyn(gb, "modal", duration=0.01, step=h, mesh_function="symbolic",
+                            return_handle=True)
+        np.testing.assert_allclose(r["t"], ra.t, atol=1e-12)
+        exu[h] = exudyn_signals(r, _KINEMATIC)
+    return ref, exu
+
+
+def test_gear_centre_velocity_acceleration_modal_vs_amm(centre_runs):
+    """Same equations, so the difference is the generalized-alpha step error: it falls
+    by >= 2 when the step is halved (second order; measured 2.0-4.0), and at 5 us it is
+    within twice its Richardson estimate |x_10 - x_5| / 3 (measured 1.0-1.5 x; at most
+    4.7 % of the RMS for gear 1's acceleration, 0.5 % for its velocity)."""
+    ref, exu = centre_runs
+    for nm in _KINEMATIC:
+        a = ref[nm]
+        rms = np.sqrt(np.mean((a - a.mean()) ** 2))
+        assert rms > 0, nm
+        e10 = np.max(np.abs(exu[1e-5][nm] - a)) / rms
+        e5 = np.max(np.abs(exu[5e-6][nm] - a)) / rms
+        rich = np.max(np.abs(exu[1e-5][nm] - exu[5e-6][nm])) / rms / 3
+        assert e10 / e5 >= 2.0, (nm, e10, e5)
+        assert e5 <= 2.0 * rich, (nm, e5, rich)
+        assert e5 < 0.1, (nm, e5)
+    # negative control: the other direction's sensor is not the same signal
+    a = ref["gear2.velocity_y"]
+    rms = np.sqrt(np.mean((a - a.mean()) ** 2))
+    assert np.max(np.abs(exu[5e-6]["gear2.velocity_z"] - a)) / rms > 1.0
+
+
+@pytest.mark.parametrize("model", ["beam", "modal"])
+def test_gear_centre_sensors_are_the_derivatives(gb, model):
+    """Sampled at every step, the stored displacement, velocity and acceleration of a gear
+    centre obey the trapezoidal relation ``x_{n+1} - x_n = h (v_n + v_{n+1}) / 2`` (and the
+    same for v, a) to its local error, which falls with the step: relative to the largest
+    step increment, the residual is O(h^2) (measured, modal: x-v 8e-6 -> 2.3e-6, v-a 2.2e-4
+    -> 5.8e-5 at 25 -> 12.5 us; beam x-v 2.8e-4 -> 1.5e-4).  The beam model's v-a residual
+    (1.6 % -> 1.1 %) holds step-scale content: generalized-alpha (spectral radius 0.9)
+    advances the velocity with its algorithmic acceleration, which differs from the stored
+    equation-of-motion acceleration by the numerically damped high modes of the beams."""
+    from models.exudyn_sensors import exudyn_signals
+
+    res = {}
+    for h in (2.5e-5, 1.25e-5):
+        r = simulate_exudyn(gb, model, duration=0.003, step=h, sample_rate_hz=1 / h,
+                            elements_per_shaft=4, return_handle=True,
+                            mesh_function="symbolic" if model == "modal" else "python")
+        s = exudyn_signals(r, ["gear2.z", "gear2.velocity_z", "gear2.acceleration_z"])
+        x, v, a = s["gear2.z"], s["gear2.velocity_z"], s["gear2.acceleration_z"]
+        res[h] = [np.abs(np.diff(p) - h * 0.5 * (d[:-1] + d[1:])).max()
+                  / np.abs(np.diff(p)).max() for p, d in ((x, v), (v, a))]
+    (xv1, va1), (xv2, va2) = res[2.5e-5], res[1.25e-5]
+    assert xv2 < 1e-3 and xv1 / xv2 >= 1.5, (xv1, xv2)
+    if model == "modal":
+        assert va2 < 1e-3 and va1 / va2 >= 2.5, (va1, va2)
+    else:
+        assert va2 < 0.02 and va2 < va1, (va1, va2)
+
+
+def test_gear_centre_velocity_zero_in_rigid_rotation(gb):
+    """Closed form: without load the gearbox turns rigidly at the prescribed speed (the
+    coordinates are vibrations about the nominal rotation), so the gear centres stay put:
+    velocity and acceleration 0 although the mesh stiffness varies; with the load the same
+    run moves them (the mesh force's variation), so the sensors are not zero by
+    construction."""
+    from models import with_value
+    from models.exudyn_sensors import exudyn_signals
+
+    for load, moves in ((0.0, False), (gb.load.torque, True)):
+        r = simulate_exudyn(with_value(gb, "load.torque", load), "beam", duration=0.001,
+                            elements_per_shaft=4, return_handle=True)
+        s = exudyn_signals(r, _KINEMATIC)
+        top = max(np.abs(s[nm]).max() for nm in _KINEMATIC if "acceleration" in nm)
+        assert (top > 1e-3) == moves, (load, top)
+
+
+def test_gear_centre_signals_need_the_handle(gb):
+    from models.exudyn_sensors import exudyn_signals
+    from models.sensors import SensorError
+
+    r = simulate_exudyn(gb, "modal", duration=0.0005)
+    with pytest.raises(SensorError, match="return_handle"):
+        exudyn_signals(r, ["gear1.velocity_y"])
