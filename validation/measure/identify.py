@@ -359,9 +359,11 @@ def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
 
 
 def nearest_pairs(f_meas, f_model, *, outlier: float = 0.03, rel_floor: float = 2e-3,
-                  mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0):
+                  mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0,
+                  min_mac: float = 0.0):
     """One-to-one assignment at fixed parameters (the cost of :func:`pair_global` at its
-    point); targets farther than ``outlier`` from their mode are -1."""
+    point); targets farther than ``outlier`` from their mode, or with a MAC below
+    ``min_mac``, are -1."""
     f_meas = np.asarray(f_meas, float)
     rel = (f_meas[:, None] - f_model[None, :]) / f_meas[:, None]
     cost = np.minimum(rel**2, outlier**2)
@@ -371,12 +373,15 @@ def nearest_pairs(f_meas, f_model, *, outlier: float = 0.03, rel_floor: float = 
     assign = np.full(f_meas.size, -1)
     assign[rows] = cols
     assign[np.abs(rel[np.arange(f_meas.size), assign]) > outlier] = -1
+    if mac_matrix is not None:
+        assign[mac_matrix[np.arange(f_meas.size), assign] < min_mac] = -1
     return assign
 
 
 def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float = 2e-3,
                 outlier: float = 0.03, max_iter: int = 20, seed: int = 0, init=None,
-                mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0):
+                mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0,
+                candidates: list | None = None, min_mac: float = 0.0):
     """Joint pairing and linearized fit from several starts (sensitivity-aware assignment).
 
     With the model linearized in the log-parameters, ``f(x) = f0 + S x``, alternate the
@@ -388,8 +393,11 @@ def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float =
     peak must not pull the pairing); the assignment with the smallest truncated-quadratic
     score ``sum min(r^2, outlier^2)`` wins.  With ``mac_matrix`` (m, n_modes) between the
     measured and the model shapes, ``mac_weight (1 - MAC) outlier^2`` is added to every
-    pair's cost and score (a MAC of 0 costs as much as an outlier).  Costs no model
-    evaluation.  Returns (assignment (m,), x (n,), score).
+    pair's cost and score (a MAC of 0 costs as much as an outlier), and a pair whose MAC is
+    below ``min_mac`` is left out like an outlier (a frequency match with the wrong shape
+    must not carry the fit).  Costs no model
+    evaluation.  Returns (assignment (m,), x (n,), score); with ``candidates`` (a list) every
+    start's (assignment, x, score) is appended to it.
     """
     macc = 0.0 if mac_matrix is None else mac_weight * (1 - mac_matrix) * outlier**2
     f_meas = np.asarray(f_meas, float)
@@ -424,6 +432,8 @@ def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float =
             assign[rows] = cols
             r_all = np.abs(rel[np.arange(f_meas.size), assign])
             assign[r_all > outlier] = -1
+            if mac_matrix is not None:
+                assign[mac_matrix[np.arange(f_meas.size), assign] < min_mac] = -1
             if prev is not None and np.array_equal(assign, prev):
                 break
             prev = assign
@@ -434,6 +444,8 @@ def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float =
             b = (f_meas[use] - f0[assign[use]]) / f_meas[use]
             x = scipy.optimize.lsq_linear(A, b, bounds=(lo, hi)).x
         score = _score(assign, x)
+        if candidates is not None:
+            candidates.append((assign, x, score))
         if score < best[2] - 1e-15:
             best = (assign, x, score)
     return best
@@ -512,7 +524,7 @@ def _nan(v):
 def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural",
              precision: float = 1e-3, max_relative_uncertainty: float = 0.3,
              max_outer: int = 4, h: float = 1e-4, n_starts: int = 256,
-             outlier: float = 0.03) -> IdentifyResult:
+             outlier: float = 0.03, min_mac: float = 0.8) -> IdentifyResult:
     """Fit ``params`` so that the model's frequencies match ``targets``.
 
     Parameters
@@ -531,6 +543,9 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         Largest relative standard uncertainty of an identifiable parameter.
     n_starts, outlier : int, float
         Starts and outlier limit (relative) of the frequency pairing (:func:`pair_global`).
+    min_mac : float
+        With mode shapes: smallest MAC of a pair (below it the target is left unpaired
+        and reported, as an outlier).
     max_outer : int
         Re-pairing / Floquet-shift updates.
 
@@ -576,6 +591,7 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
 
     macm = mac_of(amm0, phi0, f0)
     pairs, x_lin, _ = pair_global(fm, f0 + delta, S0, lo, hi, n_starts=n_starts,
+                                  min_mac=min_mac,
                                   outlier=outlier, mac_matrix=macm)
     x = np.clip(x_lin, lo, hi)
     nfev = 0
@@ -629,7 +645,8 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         if msg:
             messages.append(msg)
         macm = mac_of(amm1, phi1, f1)  # re-pair at the fit: nearest modes, no move
-        new_pairs = nearest_pairs(fm, f1 + delta_new, outlier=outlier, mac_matrix=macm)
+        new_pairs = nearest_pairs(fm, f1 + delta_new, outlier=outlier, mac_matrix=macm,
+                                  min_mac=min_mac)
         shift_changed = np.max(np.abs(delta_new - delta) / f1, initial=0.0) > 1e-7
         delta = delta_new
         if np.array_equal(new_pairs, pairs) and not shift_changed:
@@ -675,8 +692,9 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         messages.append(f"pairing did not settle in {max_outer} outer iterations")
     unpaired = [targets.labels[k] for k in range(fm.size) if pairs[k] < 0]
     if unpaired:
-        messages.append(f"unpaired targets (more than {100 * outlier:g} % from every "
-                        f"reachable mode): {', '.join(unpaired)}")
+        why = f"more than {100 * outlier:g} % from every reachable mode" + (
+            "" if shapes is None else f" or MAC below {min_mac:g}")
+        messages.append(f"unpaired targets ({why}): {', '.join(unpaired)}")
     if m == n:
         messages.append("as many pairs as parameters: no residual, uncertainty undetermined")
     ok = bool(sol is not None and sol.success and settled and not undetermined)
