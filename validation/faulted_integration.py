@@ -113,7 +113,6 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
     f0 = long_fundamental_hz(model) if fundamental_hz is None else float(fundamental_hz)
     T = 1.0 / f0
     n = model.n
-    m = len(model.mesh_models)
     Minv = np.linalg.inv(model.M)
     MW = Minv @ model.W.T  # (n, m)
     base = np.zeros((2 * n + 1, 2 * n + 1))
