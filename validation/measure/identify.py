@@ -306,7 +306,6 @@ def frequency_shift(gb: Gearbox, f_nat: np.ndarray, quantity: str) -> tuple[np.n
         return _match(f_nat, fb), ""
     from floquet import hill
     from floquet.reduction import reduce_modal
-
     from validation.analyses import FLOQUET_CUTOFF_HZ
 
     # the default Floquet route's reduction (modes below 6 kHz plus the static correction

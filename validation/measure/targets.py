@@ -83,8 +83,9 @@ def read_targets_csv(path: str | Path, gb) -> Targets:
 
 def targets_from_measurement(path: str | Path, gb, *, fmax: float | None = None,
                              min_prominence_db: float = 6.0, max_damping: float = 0.03,
-                             ) -> Targets:
-    """Resonance frequencies of a measurement (see the module docstring)."""
+                             fmin: float | None = None) -> Targets:
+    """Resonance frequencies of a measurement (see the module docstring) between ``fmin``
+    (default two bins) and ``fmax`` (default 0.4 x the sample rate), Hz."""
     from models.geometry import fundamental_hz
 
     from .description import load_measurement
@@ -103,7 +104,8 @@ def targets_from_measurement(path: str | Path, gb, *, fmax: float | None = None,
     for name, d in rec.vibration.items():
         p = welch_psd(d.x, d.fs, res)
         psds[name] = (p, d.channel)
-        pk = find_resonances(p, min_prominence_db=min_prominence_db, fmin=2 * res,
+        lo = 2 * res if fmin is None else max(fmin, 2 * res)
+        pk = find_resonances(p, min_prominence_db=min_prominence_db, fmin=lo,
                              fmax=fmax if fmax is not None else 0.4 * d.fs)
         for f, prom, w in zip(pk.frequency_hz, pk.snr_db, pk.width_hz, strict=True):
             k = round(f / f_fund)

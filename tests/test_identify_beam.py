@@ -1,0 +1,78 @@
+"""Identification from an independent synthetic truth (validation.measure.demo): the variant
+testbed (three bearing stiffnesses and a gear mass changed by 15-30 %) simulated with the
+Exudyn beam-element model under random hammer hits (0.6 s at 20 kHz, 2 % sensor noise),
+written as a measurement, identified with the AMM model from the unchanged testbed.
+
+The AMM and the beam model differ in their natural frequencies (0.1-1 % below 2 kHz): the
+identified parameters carry that model-form bias, measured here as the *bias floor*, the
+parameters identified from the unchanged testbed's beam-model natural frequencies.  The
+check: ``|ln(identified / true)| <= 3 sigma + |bias floor|`` per parameter, while the start
+lies outside the same interval.  Negative control: a wrong parameter set (the changed
+output-a bearing frozen, the unchanged output-load-side one free) leaves a residual several
+times that of the right set and is not reported a success.
+
+The beam simulation takes 30-90 s (cached in $TMPDIR/gearbox-floquet-cache; the demo
+``python -m validation.measure.demo`` fills the same cache).
+"""
+
+import numpy as np
+import pytest
+
+from models import testbed
+from validation.measure import load_measurement, read_measurement
+from validation.measure.compare import compare_record, fallback_lines
+from validation.measure.demo import (
+    FACTORS,
+    FMAX,
+    FMIN,
+    RESOLUTION_HZ,
+    SENSORS,
+    SPECS,
+    WRONG,
+    bias_floor_natural,
+    write_beam_measurement,
+)
+from validation.measure.identify import apply, identify, make_parameters
+from validation.measure.targets import targets_from_measurement
+
+
+@pytest.fixture(scope="module")
+def beam_case(tmp_path_factory):
+    gb = testbed()
+    ps = make_parameters(gb, SPECS)
+    true = np.array([p.start for p in ps]) * FACTORS
+    path, r = write_beam_measurement(apply(gb, ps, true), tmp_path_factory.mktemp("beam"))
+    return {"gb": gb, "ps": ps, "true": true, "path": path, "response": r}
+
+
+@pytest.mark.slow
+def test_identify_recovers_the_beam_model_truth(beam_case):
+    gb, ps, true = beam_case["gb"], beam_case["ps"], beam_case["true"]
+    assert beam_case["response"].min_contact_margin > 0.5  # in contact: linear
+    tg = targets_from_measurement(beam_case["path"], gb, fmax=FMAX, fmin=FMIN)
+    assert len(tg) >= 2 * len(ps)
+    res = identify(gb, ps, tg, quantity="damped")
+    assert res.success and all(res.identifiable), res.message
+    floor = bias_floor_natural(gb, ps)
+    bias = np.abs(np.log(floor.identified / np.array([p.start for p in ps])))
+    # the model-form bias is real (percent) but below the changes (15-30 %)
+    assert 1e-3 < bias.max() < 0.12, bias
+    rel_sigma = res.uncertainty / res.identified
+    err = np.abs(np.log(res.identified / true))
+    limit = 3 * rel_sigma + bias
+    assert np.all(err <= limit), (res.identified / true, rel_sigma, bias)
+    # the check can fail: the start lies outside the same intervals
+    start = np.array([p.start for p in ps])
+    assert np.all(np.abs(np.log(start / true)) > limit)
+    # negative control: wrong parameter set
+    wrong = identify(gb, make_parameters(gb, WRONG), tg, quantity="damped")
+    assert wrong.residual_rms_rel > 3 * res.residual_rms_rel, (wrong.residual_rms_rel,
+                                                               res.residual_rms_rel)
+    assert not wrong.success
+    # compare explains the measured peaks with the identified model
+    rec = read_measurement(load_measurement(beam_case["path"]))
+    cmp_ = compare_record(rec, fallback_lines(res.gearbox, SENSORS, FMAX, 1710.0),
+                          fmax=FMAX, resolution_hz=RESOLUTION_HZ)
+    peaks = [p for c in cmp_.channels.values() for p in c.peaks]
+    assert len(peaks) >= 10
+    assert np.mean([p["explained"] for p in peaks]) >= 0.9
