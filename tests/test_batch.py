@@ -421,3 +421,74 @@ def test_parallel_efficiency_reports_times():
     assert wall >= r["t1_s"] + r["t2_s"]
     assert r["t2_s"] >= r["case_time_s"] * 0.5
     assert 0 < r["speedup"] < 1.5 * r["workers"]
+
+
+# ------------------------------------------------- serial work of the parent (issue 12)
+def test_case_file_text_spliced_from_the_worker_equals_encoding_the_record():
+    from validation.batch import _RESULT_SLOT, _record_text
+
+    result = {"model": "amm", "x": [0.1, -2.5e-300, 3.0], "empty": [], "nested": {
+        "a": [[1, 2], []], "s": "Ä \" \\ \n"}, "flag": True, "none": None, "k": 7}
+    rec = {"hash": "abc", "options": {"seed": 3}, "grid": {"a.b": [1.0, 2.0]},
+           "status": "ok", "wall_time_s": 0.25, "result": result, "warnings": ["w"]}
+    reference = json.dumps(rec, indent=2, allow_nan=False) + "\n"  # the former writer
+    assert _record_text(rec, json.dumps(result, indent=2)) == reference
+    assert _record_text(rec) == reference
+    # the slot's own text elsewhere in the record (a user's string): encoded as a whole
+    odd = dict(rec, options={"label": _RESULT_SLOT})
+    assert _record_text(odd, json.dumps(result, indent=2)) == \
+        json.dumps(odd, indent=2, allow_nan=False) + "\n"
+
+
+def test_sweep_accounting_against_the_kernels_clocks(tmp_path):
+    from validation.batch import cpu_efficiency
+
+    r = run_sweep(MODES_2X2, tmp_path / "w2", workers=2, progress=False)
+    a = r.accounting
+    assert a["n_cases"] == 4 and len(a["workers"]) == 2
+    assert sum(w["cases"] for w in a["workers"].values()) == 4
+    # the workers' own process_time (start-up + cases) cannot exceed what the kernel
+    # charged the exited worker processes (getrusage of the children)
+    own = sum(w["startup_cpu_s"] + w["case_cpu_s"] for w in a["workers"].values())
+    assert 0 < a["case_cpu_s"] < own <= a["children_cpu_s"] * 1.001 + 0.01
+    assert 0 <= a["parent_serial_cpu_s"] <= a["parent_cpu_s"] + 0.01
+    assert a["wall_s"] == r.wall_time_s
+    # Amdahl on a made-up accounting: S = 1 + 0.5 + 0.5 = 2, P = 6 split 4 / 2
+    fake = {"startup_cpu_s": 1.0, "exit_cpu_s": 0.5, "parent_cpu_s": 0.5,
+            "case_cpu_s": 6.0, "workers": {"1": {"case_cpu_s": 4.0}, "2": {"case_cpu_s": 2.0}}}
+    e = cpu_efficiency(fake, 2)
+    assert e["serial_fraction"] == pytest.approx(0.25)
+    assert e["efficiency"] == pytest.approx(8.0 / (2 * 6.0))  # tN = 2 + 4
+    assert e["efficiency_balanced"] == pytest.approx(8.0 / (2 * 5.0))  # tN = 2 + 3
+    assert e["imbalance"] == pytest.approx(4.0 / 3.0)
+
+
+def test_cases_sharing_a_key_run_in_one_worker_and_a_killer_fails_alone():
+    from types import SimpleNamespace
+
+    from _chunk_worker import chunk_case
+
+    from validation.batch import _iter_pool
+
+    def todo(kinds):
+        return [(SimpleNamespace(hash=f"{g}{i}"), {"what": k, "name": f"{g}{i}", "group": g})
+                for g, ks in kinds.items() for i, k in enumerate(ks)]
+
+    # groups interleaved in the grid order: each group's cases still share a worker, in
+    # their order, in chunks of at most 2 (chunk a0 a1, then a2 alone)
+    items = todo({"a": ["ok", "ok", "ok"], "b": ["ok", "ok"]})
+    items = [items[0], items[3], items[1], items[4], items[2]]
+    got = dict((c.hash, out["result"]) for c, out in _iter_pool(
+        items, 2, fn=chunk_case, key=lambda t: t["group"], max_chunk=2))
+    assert set(got) == {"a0", "a1", "a2", "b0", "b1"}
+    assert got["a1"]["pid"] == got["a0"]["pid"] and got["a1"]["before"][-1] == "a0"
+    assert got["b1"]["pid"] == got["b0"]["pid"] and got["b1"]["before"][-1] == "b0"
+    # a case that kills its worker in a chunk: the chunk's other cases are not charged
+    stats = {}
+    got = dict((c.hash, out) for c, out in _iter_pool(
+        todo({"a": ["ok", "kill", "ok"], "b": ["ok", "ok"]}), 2, fn=chunk_case,
+        key=lambda t: t["group"], max_chunk=4, stats=stats))
+    assert set(got) == {"a0", "a1", "a2", "b0", "b1"}
+    assert got["a1"]["status"] == "failed" and "alone" in got["a1"]["error"]["message"]
+    assert all(got[h]["status"] == "ok" for h in ("a0", "a2", "b0", "b1"))
+    assert stats["restarts"] == 1 and stats["not_run"] == 0

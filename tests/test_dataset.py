@@ -84,3 +84,49 @@ def test_seeded_noise_and_bad_options(tmp_path):
     with pytest.raises(ValueError, match="expected finished"):
         export(tmp_path)  # no cases: nothing to export, nothing written
     assert not (tmp_path / "dataset").exists()
+
+
+SEEDS = SWEEP.replace('"sweep.seed" = [3]', '"sweep.seed" = [3, 4, 5]')
+
+
+def test_shared_steady_state_same_bits_on_1_and_2_workers_and_on_resume(tmp_path):
+    """Cases differing only by seed share one steady state (per-worker cache, sent to one
+    worker together): every record equals the one computed afresh by housing_signal with
+    that seed, on 1 worker (in-process) and 2 (pool), and when a case is recomputed alone
+    on resume."""
+    from validation.dataset import _CACHE, share_key
+    from validation.faulted import diagnosis_gearbox, housing_signal
+    from validation.sweepfile import loads_sweep
+
+    spec = loads_sweep(SEEDS)
+    tasks = [c.task(spec.base) for c in spec.cases()]
+    assert len({share_key(t) for t in tasks}) == 2  # 2 sizes x 3 seeds: 2 steady states
+    r1 = run_sweep(SEEDS, tmp_path / "w1", workers=1, progress=False)
+    _CACHE.clear()  # forked workers would start with this process's records
+    r2 = run_sweep(SEEDS, tmp_path / "w2", workers=2, progress=False)
+    assert (r1.n_done, r1.n_failed, r2.n_done, r2.n_failed) == (6, 0, 6, 0)
+    # the 3 seeds of a size ran in one worker (one chunk each; a worker may take both)
+    assert sorted(w["cases"] % 3 for w in r2.accounting["workers"].values()) in ([0], [0, 0])
+    assert sum(w["cases"] for w in r2.accounting["workers"].values()) == 6
+
+    def results(out):
+        return {p.stem: json.loads(p.read_text())["result"]
+                for p in (out / "cases").glob("*.json")}
+
+    res1, res2 = results(tmp_path / "w1"), results(tmp_path / "w2")
+    assert res1 == res2 and len(res1) == 6
+    # independent of the cache: the record of one case by housing_signal with its seed
+    g = diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=0,
+                                           depth=1.0e-3)], speed_rpm=1710.0, load_torque=40.0)
+    fresh = housing_signal(g, "gear1", 10, 1024, noise_rms=0.01, seed=5,
+                           max_frequency_hz=6000.0)
+    hit = [r for r in res2.values() if r["seed"] == 5 and r["fault_size"] == 1.0e-3]
+    assert len(hit) == 1 and np.array_equal(np.asarray(hit[0]["signal"]), fresh.x)
+    # resume: a case deleted from the middle of a group is recomputed alone (cold cache)
+    victim = next(c for c in r2.cases if c.grid["sweep.seed"] == 4)
+    text = victim.path.read_text()
+    victim.path.unlink()
+    _CACHE.clear()
+    r3 = run_sweep(SEEDS, tmp_path / "w2", workers=2, progress=False)
+    assert (r3.n_done, r3.n_skipped) == (1, 5)
+    assert json.loads(victim.path.read_text())["result"] == json.loads(text)["result"]

@@ -15,10 +15,14 @@ worker (:func:`jsonable`); a non-finite number is stored as ``null`` and its pla
 under ``non_finite`` in the case file, never written as if it were a valid value.
 
 Executors: ``workers=1`` runs in this process (easy debugging); more workers use a
-``concurrent.futures.ProcessPoolExecutor`` (spawned processes, single-threaded BLAS so
-that workers do not oversubscribe the cores); ``scheduler=ADDRESS`` submits the same task
-function to a Dask distributed cluster (the ``distributed`` extra; the workers need this
-package installed).
+``concurrent.futures.ProcessPoolExecutor`` (single-threaded BLAS so that workers do not
+oversubscribe the cores; forked from this process on Linux when it runs no other thread,
+so that they do not import the package again, else spawned: :data:`START_METHOD`);
+``scheduler=ADDRESS`` submits the same task function to a Dask distributed cluster (the
+``distributed`` extra; the workers need this package installed).  The serial part of a
+sweep is kept small: workers encode their results' JSON themselves (the parent writes the
+text), cases that share a model (:func:`_share_key`: a ``dataset`` case's seeds) go to one
+worker together, and :attr:`SweepResult.accounting` tells where the CPU time went.
 
 Faults: a case whose own run raises is recorded as failed, with its error.  A worker
 process that dies (killed, crashed, out of memory) breaks a local pool: the cases it had
@@ -85,6 +89,7 @@ DASK_TIMEOUT_S = 60.0  # a Dask cluster without workers this long aborts the swe
 N_FREQUENCY_COLUMNS = 6  # f1..fN columns of the summary (lowest distinct frequencies)
 SUMMARY_INTERVAL_S = 1.0  # summary.csv is rewritten at most this often (and at the end)
 MAX_CHUNK = 4  # cases sharing a model (same share key) sent to one worker together, at most
+START_METHOD = "auto"  # of the pool's worker processes: "auto" (see _mp_context), "spawn", "fork"
 _THREAD_ENV = ("OMP_NUM_THREADS", "OPENBLAS_NUM_THREADS", "MKL_NUM_THREADS",
                "VECLIB_MAXIMUM_THREADS", "NUMEXPR_NUM_THREADS")
 
@@ -133,7 +138,8 @@ class SweepResult:
     accounting : dict
         Where the time went, in CPU seconds (robust to other load on the host; see
         :func:`cpu_efficiency`): ``wall_s``; ``parent_cpu_s`` (this process, all its
-        threads) and ``parent_serial_cpu_s`` (its main thread: set-up, writing the files);
+        threads: set-up, receiving the results, writing the files; the cases excluded
+        when they ran in-process) and ``parent_serial_cpu_s`` (its main thread alone);
         ``children_cpu_s`` (the pool's worker processes, start to exit, once they have
         exited); ``case_cpu_s`` (sum over the computed cases, measured in the workers);
         ``workers`` (per process: ``cases``, ``case_cpu_s``, ``startup_cpu_s`` = its CPU
@@ -512,11 +518,10 @@ def _alone_round(items, fn, done, width: int | None = None, warm: tuple = ()):
 
 
 def _alone_wave(items, fn, done, warm=()):
-    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    ctx = multiprocessing.get_context("spawn")
+    ctx = _mp_context(warm)
     pools = []
     try:
         with _single_threaded_blas_env():
@@ -552,11 +557,10 @@ def _pool_round(chunks, workers, fn, done, warm=()):
     """One pool's life over ``chunks`` (lists of ``(case, task)``, each run in one
     worker): yields the finished cases (adding their hashes to ``done``); returns True
     when the pool broke (a worker died)."""
-    import multiprocessing
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    ctx = multiprocessing.get_context("spawn")
+    ctx = _mp_context(warm)
     broke = False
     with _single_threaded_blas_env():
         ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
@@ -590,6 +594,28 @@ def _pool_round(chunks, workers, fn, done, warm=()):
             raise
         ex.shutdown(wait=True)
     return broke
+
+
+def _mp_context(warm=()):
+    """The start method of the pool's workers: ``fork`` on Linux when this process runs
+    no other thread and single-threaded BLAS (:data:`START_METHOD` ``"auto"``): a worker
+    then starts with this process's imports (the ``warm`` modules imported here first)
+    instead of importing them again, and exits without tearing them down; else ``spawn``
+    (a fresh interpreter: macOS, Windows, a threaded parent, threaded BLAS)."""
+    import importlib
+    import multiprocessing
+    import threading
+
+    method = START_METHOD
+    if method == "auto":
+        blas_one = all(os.environ.get(k, "1") == "1" for k in _THREAD_ENV)
+        method = "fork" if (sys.platform.startswith("linux") and blas_one
+                            and threading.active_count() == 1) else "spawn"
+    if method == "fork":
+        for name in warm:
+            with contextlib.suppress(Exception):
+                importlib.import_module(name)
+    return multiprocessing.get_context(method)
 
 
 def _watch_parent(parent_pid: int, interval_s: float = 0.5) -> None:
@@ -819,8 +845,11 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
 
         from tqdm import tqdm
 
+        class _Bar(tqdm):
+            monitor_interval = 0  # no monitor thread: the pool may fork this process
+
         show = sys.stderr.isatty() if progress is None else bool(progress)
-        bar = tqdm(total=len(todo), disable=not show or not todo, file=sys.stderr,
+        bar = _Bar(total=len(todo), disable=not show or not todo, file=sys.stderr,
                    unit="case", desc=spec.name)
         last_summary = 0.0
         n_failed_now = 0
@@ -908,14 +937,16 @@ def _accounting(usage0, usage1, serial_cpu, rows, t_stream, wall, local,
         w["last_end"] = max(w["last_end"], r["end"])
     last_end = max((w.pop("last_end") for w in workers.values()), default=None)
     case_cpu = sum(r["cpu_s"] for r in rows)
-    if in_process:  # the cases ran on the main thread: not the parent's serial part
+    parent = usage1[0] - usage0[0]
+    if in_process:  # the cases ran on the main thread: not the parent's own part
         serial_cpu = max(0.0, serial_cpu - case_cpu)
+        parent = max(0.0, parent - case_cpu)
     children = usage1[1] - usage0[1] if local else float("nan")
     startup = (sum(w["startup_cpu_s"] for w in workers.values()) / len(workers)
                if local and workers else 0.0)
     exit_cpu = (max(0.0, children - case_cpu - startup * len(workers)) / len(workers)
                 if local and workers else 0.0)
-    return {"wall_s": wall, "parent_cpu_s": usage1[0] - usage0[0],
+    return {"wall_s": wall, "parent_cpu_s": parent,
             "parent_serial_cpu_s": serial_cpu, "children_cpu_s": children,
             "case_cpu_s": case_cpu, "n_cases": len(rows), "workers": workers,
             "startup_cpu_s": startup, "exit_cpu_s": exit_cpu,
@@ -928,9 +959,9 @@ def cpu_efficiency(accounting: dict, workers: int) -> dict:
     host, unlike the wall-clock ratio.
 
     The serial part ``S`` is what does not shrink with more workers: one worker's start-up
-    and exit (every worker pays them, at the same time) and the parent's main-thread CPU
-    (set-up, encoding and writing the files; counted as serial although on a machine with
-    a core to spare it overlaps the workers).  The parallel part ``P`` is the cases' CPU.
+    and exit (every worker pays them, at the same time) and the parent's CPU (set-up,
+    receiving the results, writing the files; counted as serial although on a machine
+    with a core to spare it overlaps the workers).  The parallel part ``P`` is the cases' CPU.
     ``t1 = S + P``; ``tN = S + max_i P_i`` with the run's own split of the cases over its
     workers when it had ``workers`` of them (load imbalance included), else ``P / workers``.
 
@@ -942,7 +973,7 @@ def cpu_efficiency(accounting: dict, workers: int) -> dict:
         t1 / (workers tN), ``efficiency_balanced`` (the same with P / workers).
     """
     a = accounting
-    serial = a["startup_cpu_s"] + a["exit_cpu_s"] + a["parent_serial_cpu_s"]
+    serial = a["startup_cpu_s"] + a["exit_cpu_s"] + a["parent_cpu_s"]
     par = a["case_cpu_s"]
     split = [w["case_cpu_s"] for w in a["workers"].values()]
     biggest = max(split) if len(split) == workers else par / workers
@@ -1029,7 +1060,7 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
         efficiency / host_efficiency.  From the CPU accounting of the fastest parallel
         run (robust to other load): ``efficiency_cpu`` (:func:`cpu_efficiency`, the
         estimate on ``workers`` idle cores), ``serial_fraction``, ``serial_s`` (one
-        worker's start-up and exit + the parent's main-thread CPU), ``parallel_s`` (the
+        worker's start-up and exit + the parent's CPU), ``parallel_s`` (the
         cases' CPU) and ``accounting`` (that run's :attr:`SweepResult.accounting`).
     """
     spec = bench_spec(n_cases, analysis, harmonics, duration)
