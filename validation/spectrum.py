@@ -248,8 +248,10 @@ class SpectrumResult(ResultStyle):
                         f"{ln.origin}")
         return "\n".join([head] + rows)
 
-    def plot(self, path=None, sensors=None, fmax_hz: float | None = None):
-        """Lines at their amplitudes (stems by kind) over the simulated spectrum if any.
+    def plot(self, path=None, sensors=None, fmax_hz: float | None = None,
+             fmin_hz: float = 0.0):
+        """Lines at their amplitudes (stems by kind) over the simulated spectrum if any,
+        between ``fmin_hz`` and ``fmax_hz`` (default the band).
 
         Returns the figure, or the file name when ``path`` is given (PNG, atomic).
         """
@@ -273,16 +275,17 @@ class SpectrumResult(ResultStyle):
                 sim = self.simulated.get(nm)
                 if sim is not None:
                     f, a = sim
-                    sel = f <= fmax
+                    sel = (f <= fmax) & (f >= fmin_hz)
                     ax.semilogy(f[sel], np.maximum(a[sel], 1e-300), "k-", lw=0.5,
-                                label="simulated (Hann)")
+                                label=self.details.get("simulated_label",
+                                                       "simulated (Hann)"))
                     top = float(a[sel].max(initial=0.0))
                 seen = set()
                 rec = self.details.get("simulated_record_s") if sim is not None else None
                 tt = np.linspace(0.0, rec, 4001) if rec else None
                 ww = np.hanning(tt.size) if rec else None
                 for ln in s.lines:
-                    if ln.frequency_hz > fmax:
+                    if ln.frequency_hz > fmax or ln.frequency_hz < fmin_hz:
                         continue
                     amp = ln.amplitude
                     if rec and ln.decay_rate > 0:  # expected Hann amplitude over the record
@@ -293,20 +296,26 @@ class SpectrumResult(ResultStyle):
                               lw=1.0, label=f"predicted {lab}" if lab else None)
                     ax.plot(ln.frequency_hz, amp, "o", ms=2.5, color=colors[ln.kind])
                     top = max(top, amp)
-                if rec:
+                if rec and any(ln.decay_rate > 0 for ln in s.lines):
                     ax.plot([], [], " ", label="(decaying lines: expected\nHann amplitude over "
                             f"the {rec:.2g} s record)")
+                note = self.details.get("simulated_note")
+                if sim is None and note:
+                    ax.plot([], [], " ", label=note)
                 ax.set_yscale("log")
                 ax.set_ylabel(f"amplitude ({s.unit})", fontsize=8)
             if top > 0:
                 ax.set_ylim(top * 1e-5, top * 3)
-            ax.set_xlim(0, fmax)
+            ax.set_xlim(fmin_hz, fmax)
             ax.set_title(nm, fontsize=9)
             ax.grid(alpha=0.3)
             ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0))
         axes[-1, 0].set_xlabel("frequency (Hz)")
+        faults = self.details.get("faults")
         fig.suptitle(f"{self.model}: {self.excitation} spectrum at {self.speed_rpm:g} rpm "
-                     f"(f0 = {self.fundamental_hz:.2f} Hz)", fontsize=9)
+                     f"(f0 = {self.fundamental_hz:.2f} Hz)"
+                     + (f"; {'; '.join(faults)}" if faults else ""), fontsize=9)
+        fig.tight_layout()
         if path is None:
             return fig
         from .figures import save
@@ -716,6 +725,10 @@ def simulated_spectra(gb: Gearbox, result: SpectrumResult, duration_s: float = 0
 
     if result.excitation == "noise":
         return result
+    if getattr(gb, "faults", ()):  # revolution-periodic: not this record length / window
+        return replace(result, details={
+            **result.details, "simulated_note": "no simulated overlay on a faulted gearbox\n"
+            "(validation.faulted_integration;\nV6 report)"})
     kw = {} if basis is None else {"basis": basis}
     gb_r = with_value(gb, "operating.speed_rpm", result.speed_rpm)
     amm = build_amm(gb_r, modes_per_plane, fix_motor=gb_r.motor.drive == "speed", **kw)

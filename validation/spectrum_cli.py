@@ -14,7 +14,23 @@ from pathlib import Path
 
 __all__ = ["cmd_spectrum", "register"]
 
-SPECTRUM_FILES = ("spectrum.json", "lines.csv", "spectrum.png", ".gearbox-floquet-spectrum")
+SPECTRUM_FILES = ("spectrum.json", "lines.csv", "spectrum.png", "spectrum_zoom.png",
+                  ".gearbox-floquet-spectrum")
+
+
+def _zoom(res):
+    """(fmin, fmax) around the strongest mesh line of a faulted result: +-12 orders of the
+    first faulty shaft; None for a healthy one."""
+    orders = res.details.get("shaft_orders")
+    if not orders:
+        return None
+    f_s = min(orders.values())
+    mesh = [ln for s in res.sensors.values() for ln in s.lines if ln.kind == "mesh"]
+    if not mesh:
+        return None
+    fc = max(mesh, key=lambda ln: ln.amplitude / max(
+        s.lines[0].amplitude for s in res.sensors.values() if s.unit == ln.unit)).frequency_hz
+    return max(0.0, fc - 12.5 * f_s), fc + 12.5 * f_s
 
 
 def _csv(result) -> str:
@@ -72,10 +88,14 @@ def cmd_spectrum(args) -> int:
             write_json_atomic(tmp / "spectrum.json", json_ready(res.to_dict()))
             write_text_atomic(tmp / "lines.csv", _csv(res))
             res.plot(tmp / "spectrum.png")
+            zoom = _zoom(res)
+            if zoom:
+                res.plot(tmp / "spectrum_zoom.png", fmin_hz=zoom[0], fmax_hz=zoom[1])
             write_text_atomic(tmp / ".gearbox-floquet-spectrum",
                               "written by gearbox-floquet spectrum\n")
         if not args.json:
-            print(f"wrote {final}/ (spectrum.json, lines.csv, spectrum.png)")
+            print(f"wrote {final}/ (spectrum.json, lines.csv, spectrum.png"
+                  + (", spectrum_zoom.png)" if _zoom(res) else ")"))
     return 0 if res.success else 1
 
 
