@@ -521,13 +521,12 @@ def _alone_wave(items, fn, done, warm=()):
     from concurrent.futures import ProcessPoolExecutor, as_completed
     from concurrent.futures.process import BrokenProcessPool
 
-    ctx = _mp_context(warm)
     pools = []
     try:
         with _single_threaded_blas_env():
             futures = {}
-            for case, task in items:
-                ex = ProcessPoolExecutor(max_workers=1, mp_context=ctx,
+            for case, task in items:  # the pools started before run threads: spawn then
+                ex = ProcessPoolExecutor(max_workers=1, mp_context=_mp_context(warm),
                                          initializer=_worker_init, initargs=(os.getpid(), warm))
                 pools.append(ex)
                 futures[ex.submit(fn, task)] = case
