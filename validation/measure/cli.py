@@ -66,8 +66,9 @@ def cmd_identify(args) -> int:
     if args.params:
         specs += read_param_file(args.params)
     params = make_parameters(gb, specs)
-    targets = load_targets(args.targets, gb, **({"fmax": args.fmax} if args.fmax and
-                                                str(args.targets).endswith(".toml") else {}))
+    peak_range = {k: v for k, v in (("fmax", args.fmax), ("fmin", args.fmin)) if v}
+    targets = load_targets(args.targets, gb, **(peak_range if str(args.targets).endswith(
+        ".toml") else {}))
     res = identify(gb, params, targets, quantity=args.quantity)
     data = json_ready(res.to_dict())
     header = ["identified by gearbox-floquet identify from " + str(args.targets)]
@@ -128,6 +129,8 @@ def register(subparsers) -> None:
                     "basis frequencies (slow)")
     sp.add_argument("--fmax", type=float, default=None, metavar="HZ",
                     help="highest resonance taken from a measurement")
+    sp.add_argument("--fmin", type=float, default=None, metavar="HZ",
+                    help="lowest resonance taken from a measurement (default two bins)")
     sp.add_argument("--out", default="out/identify", metavar="DIR",
                     help="report.md/.html, identify.json, updated.toml, identify.png "
                     "('' for none)")
