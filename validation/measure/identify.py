@@ -35,8 +35,10 @@ Pairing
     target goes to the mode the parameters can move onto it, not merely the nearest one.
     With mode shapes (a column per sensor in ``modes.csv``, or the magnitudes of the
     channels' PSDs at a measured resonance) the cost adds ``1 - MAC`` (of magnitudes for
-    the latter).  Targets more than ``outlier`` (3 %) from every reachable mode are left out
-    and reported.  After each fit the targets are re-paired with the nearest modes there
+    the latter); a pair with a MAC below ``min_mac`` (0.8) is not made (above 2 kHz the
+    testbed's near-degenerate Y/Z pairs let a frequency match with the wrong shape carry a
+    wrong fit).  Targets more than ``outlier`` (3 %) from every reachable mode, or without
+    a mode of a matching shape, are left out and reported.  After each fit the targets are re-paired with the nearest modes there
     (:func:`nearest_pairs`, same cost) and the fit is repeated while that changes (at most
     ``max_outer`` times).  Model modes keep their identity through crossings by
     mass-weighted cross-orthogonality with the start modes (:func:`track`).
