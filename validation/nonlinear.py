@@ -135,6 +135,9 @@ def _branch_dict(branch, names, to_rpm, index):
         "continuation_stats": {k: v for k, v in branch.stats.items()
                                if isinstance(v, int | float)},
     }
+    if "subharmonic_fraction" in branch.stats:
+        # RMS of the sub-harmonics (absent from a period-1 orbit) over the RMS, all meshes
+        d["subharmonic_fraction"] = [float(x) for x in branch.stats["subharmonic_fraction"]]
     return d
 
 
@@ -288,6 +291,12 @@ def _text(d: dict) -> str:
         n_un = sum(1 for s in (b["stable"] or []) if not s)
         lines.append(f"  branch {b['branch']} (period {b['period_multiple']}T): {len(sp)} "
                      f"points {min(sp):.1f}..{max(sp):.1f} rpm, {n_un} unstable")
+        if b.get("subharmonic_fraction"):
+            fr = b["subharmonic_fraction"]
+            lines.append(f"    sub-harmonics {min(fr):.3f}..{max(fr):.3f} of the DTE RMS "
+                         f"(genuinely period {b['period_multiple']}T)")
+        if b["period_multiple"] > 1 or not b["success"]:
+            lines.append(f"    {b['message']}")
         for m in d["meshes"]:
             r = np.asarray(b["dte_rms"][m])
             c = np.asarray(b["contact_loss_fraction"][m])

@@ -507,19 +507,36 @@ def _truncated(br: Branch, n: int, note: str, success: bool) -> Branch:
                   None if br.arclength is None else br.arclength[:n], dict(br.stats))
 
 
-def _switch_point(prob, y_b, phi, target, iters=30, tol=1e-9):
-    """Newton (least squares) on ``R = 0``, ``phi . (y - y_b) = target`` (parameter free)."""
+def _switch_point(prob, y_b, phi, target, iters=40, tol=1e-9):
+    """Damped Newton (least squares, backtracking on the residual norm) on ``R = 0``,
+    ``phi . (y - y_b) = target`` (parameter free)."""
     y = y_b.copy()
     y[:-1] += target * phi
+
+    def resid(y):
+        return np.concatenate([prob.R(y), [phi @ (y[:-1] - y_b[:-1]) - target]])
+
+    Rv, Jm = prob.RJ(y)
+    res = np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
+    r = np.linalg.norm(res)
     for _ in range(iters):
-        Rv, Jm = prob.RJ(y)
-        res = np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
         Jv = np.vstack([Jm, np.concatenate([phi, [0.0]])])
         dy = np.linalg.lstsq(Jv, -res, rcond=None)[0]
-        y = y + dy
-        if not np.all(np.isfinite(y)):
+        lam = 1.0
+        while True:
+            yn = y + lam * dy
+            rn_vec = resid(yn) if np.all(np.isfinite(yn)) else None
+            rn = np.inf if rn_vec is None else np.linalg.norm(rn_vec)
+            if rn < r or lam < 1.0 / 64:
+                break
+            lam *= 0.5
+        if not np.isfinite(rn):
             return None
-        if np.linalg.norm(dy, np.inf) < tol and np.linalg.norm(prob.R(y), np.inf) < tol:
+        y = yn
+        Rv, Jm = prob.RJ(y)
+        res = np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
+        r = np.linalg.norm(res)
+        if np.linalg.norm(lam * dy, np.inf) < tol and np.linalg.norm(Rv, np.inf) < tol:
             return y
     return None
 
