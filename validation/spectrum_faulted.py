@@ -33,7 +33,11 @@ the error of the ``H / 2`` solution, so it over-estimates that of the returned o
 1 mm crack on gear 1, 1710 rpm, 5 kHz band: estimate 3.3e-6 of the strongest line at the
 default 20 kHz, actual error against an 80 kHz solve 2.5e-7; 10 kHz: 3.3e-4 and 1.4e-6).
 ``success`` when the GMRES residual is met and that estimate is at most ``tol`` (1e-5)
-times the sensor's strongest line.
+times the sensor's strongest line.  Unless the truncation is given, ``H`` is doubled
+(the last solve becoming the coarse one) until the estimate meets ``tol`` or ``H f0``
+would pass 160 kHz: the potential-energy stiffness (jumps where pairs enter and leave
+contact) needs it (V6's description, 1.5 mm crack: estimate 1.4e-1 at 20 kHz,
+1.4e-2 at 32 kHz).
 
 Not on faulted systems (one-line :class:`validation.spectrum.SpectrumInputError`): the
 ``transient`` and ``noise`` excitations (they need the Floquet modes over the long period:
@@ -262,7 +266,8 @@ def _sensor_harmonics(amm, resp, sel, mean, c, f0, housing_mass_kg):
 def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int = 3,
                      basis: str | None = None, housing_mass_kg: float,
                      min_relative: float = 1e-6, max_frequency_hz: float | None = None,
-                     tol: float = 1e-5, rtol: float = 1e-11):
+                     tol: float = 1e-5, rtol: float = 1e-11,
+                     max_harmonics_hz: float = 160000.0):
     """The load-excitation spectrum of the faulted description ``gb`` at ``rpm``.
 
     Parameters
@@ -278,7 +283,8 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     min_relative : float
         Lines below this fraction of a sensor's strongest line are left out.
     max_frequency_hz : float, optional
-        Harmonic-balance truncation (Hz); default ``max(4 fmax_hz, 20000)``.
+        Harmonic-balance truncation (Hz), fixed; default ``max(4 fmax_hz, 20000)``, doubled
+        while the truncation estimate is above ``tol``, up to ``max_harmonics_hz``.
     tol : float
         Accepted truncation estimate relative to each sensor's strongest line.
     rtol : float
@@ -298,12 +304,20 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     f0 = long_fundamental_hz(amm)
     fmax_sb = max(4.0 * fmax_hz, 20000.0) if max_frequency_hz is None else max_frequency_hz
     H = max(int(math.ceil(fmax_sb / f0)), int(math.ceil(fmax_hz / f0)) + 1)
-    resp, mean, c = _solve(amm, f0, H, rtol)
-    coarse, mean2, c2 = _solve(amm, f0, H // 2, rtol)
     sel = tuple(sel)
-    Y = _sensor_harmonics(amm, resp, sel, mean, c, f0, housing_mass_kg)
-    Y2 = _sensor_harmonics(amm, coarse, sel, mean2, c2, f0, housing_mass_kg)
     kmax = int(math.floor(fmax_hz / f0 + 1e-9))
+    coarse, mean2, c2 = _solve(amm, f0, H // 2, rtol)
+    Y2 = _sensor_harmonics(amm, coarse, sel, mean2, c2, f0, housing_mass_kg)
+    H_cap = max(H, int(math.ceil(max_harmonics_hz / f0)))
+    while True:  # double H until the estimate meets tol (or the cap)
+        resp, mean, c = _solve(amm, f0, H, rtol)
+        Y = _sensor_harmonics(amm, resp, sel, mean, c, f0, housing_mass_kg)
+        top = 2 * np.abs(Y[1: kmax + 1]).max(axis=0)
+        worst = float(np.max(2 * np.abs(Y[1: kmax + 1] - Y2[1: kmax + 1]).max(axis=0)
+                             / np.where(top > 0, top, 1.0)))
+        if worst <= tol or 2 * H > H_cap or max_frequency_hz is not None:
+            break
+        coarse, Y2, H = resp, Y, 2 * H
     ks = np.arange(1, kmax + 1)
     mesh_h = [int(round(float(fm) / f0)) for fm in amm.mesh_frequencies_hz]
     gens = shaft_generators(gb, f0, rpm)
