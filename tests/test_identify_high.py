@@ -13,6 +13,7 @@ near-degenerate pairs (the Y and Z planes of one shaft, 0.01-0.1 % apart).
 """
 
 import numpy as np
+import pytest
 
 from models import testbed
 from validation.measure.identify import (
@@ -111,6 +112,7 @@ def test_identify_with_modes_up_to_3khz():
     assert res.residual_rms_rel < 2e-3
 
 
+@pytest.mark.slow
 def test_identify_from_the_band_above_2khz_alone():
     # only the 2-3.7 kHz modes, with their shapes at ten sensors (MAC pairing).  This band
     # is hard: near-degenerate Y/Z pairs, modes moving by 5 % under the 20-25 % changes
