@@ -120,3 +120,31 @@ def test_identify_floquet_targets():
     res_n = identify(gb, ps, tg, quantity="natural")
     assert res_n.residual_rms_rel > 1e-5
     assert np.max(np.abs(res_n.identified / true - 1)) > 1e-5
+
+
+def test_floquet_model_runs_at_the_measured_speed(monkeypatch):
+    # the wiring: the shift is evaluated at the targets' measured speed, the natural
+    # frequencies (speed-independent) are not, and the returned description keeps its own
+    import importlib
+
+    ident = importlib.import_module("validation.measure.identify")  # module, not function
+
+    seen = []
+
+    def spy(g, f_nat, quantity):
+        seen.append(g.operating.speed_rpm)
+        return np.zeros(f_nat.size), ""
+
+    monkeypatch.setattr(ident, "frequency_shift", spy)
+    gb = testbed()
+    ps = make_parameters(gb, [("bearings.output-a.stiffness_y", 5e7, 2e8)])
+    fm = model_frequencies(gb)[2:8]
+    res = identify(gb, ps, Targets(fm, tuple("abcdef"), speed_rpm=1500.0), quantity="floquet")
+    assert seen and set(seen) == {1500.0}
+    assert res.gearbox.operating.speed_rpm == gb.operating.speed_rpm
+    # and the Floquet frequencies do depend on the speed (negative control of the wiring)
+    monkeypatch.undo()
+    f = model_frequencies(gb)
+    d1 = frequency_shift(gb, f, "floquet")[0]
+    d2 = frequency_shift(with_value(gb, "operating.speed_rpm", 1500.0), f, "floquet")[0]
+    assert np.max(np.abs(d1 - d2)) > 1e-3
