@@ -102,30 +102,29 @@ def _check_against_integration(gb, pred, ip, amm):
 
 @pytest.mark.slow
 def test_crack_lines_match_a_long_integration_and_a_wrong_crack_fails():
-    """1 mm crack on gear 1, 1710 rpm: every line up to 3 kHz of the mesh deflection and
-    the housing acceleration against the DFT of the period after the transients of an
-    integration from the static deflection decayed below 1e-10 (23 periods, 4 s), within
-    the prediction's own truncation estimate plus the floor of the point-sampled
-    integration, 5e-6: the piecewise-linear stiffness has images at its sample rate (40960
-    f0, a multiple of the 8192 output samples) which the deflection follows quasi-statically
-    and which alias onto the lines (measured 2.3e-6 of the strongest line for the
-    deflection, 2.7e-7 for the housing, the same for H at 20 and 40 kHz and for 1 and 2
-    Magnus steps per stiffness sample).  The prediction for half the crack is off by far
-    more."""
-    gb = _crack(1e-3)
-    amm = build_amm(gb, 3, BASIS, fix_motor=True)
-    ip = integrate_to_steady_state(amm, samples=8192)
-    assert ip.transient < 1e-10
-    pred = predict_spectrum(gb, SENSORS, basis=BASIS, fmax_hz=3000.0)
-    assert pred.success, pred.message
-    est = pred.details["truncation_estimate"]
-    errs = _check_against_integration(gb, pred, ip, amm)
-    for nm in SENSORS:
-        assert errs[nm] <= est[nm] + 5e-6, (nm, errs[nm], est[nm])
-        assert est[nm] < 1e-5
-    wrong = predict_spectrum(_crack(0.5e-3), SENSORS, basis=BASIS, fmax_hz=3000.0)
-    bad = _check_against_integration(gb, wrong, ip, amm)
-    assert all(bad[nm] > 100 * est[nm] for nm in SENSORS), bad
+    """V6's spectrum_vs_integration: 1 mm crack on gear 1, 1710 rpm, every line up to 3 kHz
+    of the mesh deflection and the housing acceleration against the DFT of the period after
+    the transients of an integration from the static deflection decayed below 1e-10 (23
+    periods, 4 s), within the prediction's truncation estimate plus the floor of the
+    point-sampled integration, 5e-6: the piecewise-linear stiffness has images at its
+    sample rate (40960 f0, a multiple of the 8192 output samples) which the deflection
+    follows quasi-statically and which alias onto the lines (measured 2.3e-6 of the
+    strongest line for the deflection, 2.7e-7 for the housing, the same for H at 20 and
+    40 kHz and for 1 and 2 Magnus steps per stiffness sample).  The prediction for half
+    the crack is off by far more (the structural negative control of the V6 check)."""
+    from validation.cases import get_case
+
+    v6 = get_case("V6")
+    gb = testbed()
+    ok = v6.spectrum_vs_integration(gb, 1e-3, 1710.0)
+    assert ok["transient"] < 1e-10
+    assert ok["passed"], (ok["errors"], ok["limits"])
+    est = ok["prediction"].details["truncation_estimate"]
+    assert all(e < 1e-5 for e in est.values())
+    bad = v6.spectrum_vs_integration(gb, 1e-3, 1710.0, prediction_gearbox=_crack(0.5e-3),
+                                     integration=ok["integration"])
+    assert not bad["passed"]
+    assert all(bad["errors"][nm] > 100 * bad["limits"][nm] for nm in bad["errors"])
 
 
 def _runout(amplitude):

@@ -29,7 +29,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
-__all__ = ["IntegratedPeriod", "integrate_to_steady_state"]
+__all__ = ["IntegratedPeriod", "integrate_to_steady_state", "line_errors"]
 
 
 @dataclass(frozen=True)
@@ -179,3 +179,31 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
     t = N * T + np.arange(samples) * (T / samples)
     return IntegratedPeriod(t, Y[:, :n], Y[:, n:], int(N), float(mu ** N),
                             time.perf_counter() - tic, int(nstep))
+
+
+def line_errors(prediction, period: IntegratedPeriod, model) -> dict:
+    """Per sensor of a :class:`validation.spectrum.SpectrumResult` (AMM sensors except mesh
+    forces): ``max_k |2 |Y_k| - A_k|`` over its lines, relative to its strongest line, with
+    ``Y_k`` the integrated period's harmonics (:meth:`IntegratedPeriod.harmonics`); and the
+    integrated amplitude spectrum ``(f (K,), 2 |Y_k| (K,))`` up to the band."""
+    from models.sensors import amm_outputs
+
+    names = list(prediction.sensors)
+    out = amm_outputs(model, names, 1)
+    R = np.asarray(out.rows[0]).real
+    Y = period.harmonics(R[:, :model.n].T, R[:, model.n:].T)
+    Y = Y * (1j * 2 * np.pi * prediction.fundamental_hz * np.arange(Y.shape[0]))[
+        :, None] ** np.asarray(out.derivative)[None, :]
+    kmax = int(prediction.fmax_hz / prediction.fundamental_hz + 1e-9)
+    kmax = min(kmax, period.t.size // 2 - 1)
+    f = np.arange(kmax + 1) * prediction.fundamental_hz
+    res = {}
+    for i, nm in enumerate(names):
+        lines = {ln.harmonic: ln.amplitude for ln in prediction.sensors[nm].lines
+                 if ln.harmonic <= kmax}
+        top = max(lines.values())
+        a = 2 * np.abs(Y[: kmax + 1, i])
+        a[0] /= 2
+        err = max(abs(a[k] - v) for k, v in lines.items()) / top
+        res[nm] = {"error": float(err), "f": f, "amplitude": a}
+    return res

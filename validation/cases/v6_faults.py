@@ -27,6 +27,18 @@ Checks, at each speed:
   healthy response has lines only at multiples of the healthy fundamental; the shaft orders
   around the mesh harmonic are empty).
 
+At 1710 rpm ``spectrum_vs_integration`` (the ``gearbox-floquet spectrum`` lines on a
+faulted gearbox, :mod:`validation.spectrum_faulted`): the description as given (the
+testbed's stiffness model, meshes in contact) with a 1 mm crack on tooth 0 of gear 1, the
+AMM ``modes`` basis; every predicted line up to 3 kHz of the stage-1 mesh deflection and the
+default housing acceleration against the DFT of one long period (1 / 5.7 Hz) of a time
+integration from the static deflection after the transients decayed below 1e-10
+(:mod:`validation.faulted_integration`, a Magnus propagator stepping every sample of the
+faulted stiffness), within the prediction's truncation estimate plus ``ALIAS_FLOOR`` (the
+point samples alias the stiffness interpolant's images at its sample rate onto the lines:
+2.3e-6 of the strongest line measured).  Its negative control (tests): the prediction for
+half the crack fails.  The strongest lines with their origins are tabulated.
+
 And at 1710 rpm ``prediction_vs_simulation``: the scipy integrator
 (:func:`validation.simulate.simulate`, rtol 1e-8) started on the predicted periodic orbit
 stays on it: over the record (2 revolutions, 1 quick) the amplitudes of gear 1's mesh
@@ -88,6 +100,50 @@ def _sideband_sum(avg, z):
 
     A = order_amplitudes(avg)
     return float(A[z - N_SIDEBANDS: z].sum() + A[z + 1: z + N_SIDEBANDS + 1].sum())
+
+
+SPECTRUM_DEPTH = 1.0e-3
+ALIAS_FLOOR = 5e-6  # relative to a sensor's strongest line, see the module docstring
+SPECTRUM_FMAX = 3000.0
+
+
+def spectrum_vs_integration(gb, depth=SPECTRUM_DEPTH, rpm=1710.0, prediction_gearbox=None,
+                            integration=None, progress=None):
+    """The faulted spectrum's lines against a long integration; returns a dict with the
+    prediction (``prediction``: SpectrumResult with the integrated spectrum attached for
+    its figure), per-sensor ``errors`` and ``limits`` (relative to the strongest line),
+    ``passed``, and the ``integration`` (reusable for another prediction)."""
+    from dataclasses import replace
+
+    from ..amm import build_amm
+    from ..faulted import diagnosis_gearbox
+    from ..faulted_integration import integrate_to_steady_state, line_errors
+    from ..spectrum import default_sensors, predict_spectrum
+
+    step = progress or (lambda msg: None)
+    g = diagnosis_gearbox(gb, _crack(gb, depth), speed_rpm=rpm, stiffness_model=None)
+    model = build_amm(g, 3, basis="modes", fix_motor=True)
+    if integration is None:
+        step(f"V6: integrating the {depth * 1e3:g} mm crack at {rpm:g} rpm to its steady "
+             "state (Magnus)")
+        integration = integrate_to_steady_state(model, samples=8192)
+    pg = g if prediction_gearbox is None else diagnosis_gearbox(
+        prediction_gearbox, (), speed_rpm=rpm, stiffness_model=None)
+    pred = predict_spectrum(pg, default_sensors(g), basis="modes", fmax_hz=SPECTRUM_FMAX)
+    errs = line_errors(pred, integration, model)
+    est = pred.details["truncation_estimate"]
+    limits = {nm: est[nm] + ALIAS_FLOOR for nm in errs}
+    ok = bool(pred.success and all(errs[nm]["error"] <= limits[nm] for nm in errs))
+    ip = integration
+    pred = replace(pred, simulated={nm: (e["f"][1:], e["amplitude"][1:])  # no DC
+                                    for nm, e in errs.items()},
+                   details={**pred.details, "simulated_label":
+                            f"time integration (Magnus, {ip.periods} periods from the "
+                            "static deflection,\nDFT of the next period)"})
+    return {"prediction": pred, "errors": {nm: e["error"] for nm, e in errs.items()},
+            "limits": limits, "passed": ok, "integration": integration,
+            "periods": ip.periods, "transient": ip.transient,
+            "integration_wall_s": ip.wall_time_s}
 
 
 def _lines(y, n_rev, n, z):
@@ -227,6 +283,17 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
             f"TSA noise floor 2 sigma / sqrt(M n) = {floor_rms:.2e} m/s^2",
             {"max_sideband": float(side.max()), "noise_floor": floor_rms}))
     rpm = 1710.0 if 1710.0 in speeds else speeds[0]
+    sv = spectrum_vs_integration(gb, SPECTRUM_DEPTH, rpm, progress=step)
+    spec = sv["prediction"]
+    checks.append(Check(
+        f"spectrum_vs_integration[{SPECTRUM_DEPTH * 1e3:g} mm, {rpm:g} rpm]", sv["passed"],
+        f"every spectrum line to {SPECTRUM_FMAX:g} Hz within the truncation estimate + "
+        f"{ALIAS_FLOOR:g} of the sensor's strongest line of a long integration's",
+        {"max_line_error": sv["errors"], "limit": sv["limits"],
+         "periods_integrated": sv["periods"], "transient_left": sv["transient"],
+         "integration_wall_s": sv["integration_wall_s"], "spectrum_message": spec.message}))
+    spec_rows = [[nm, f"{ln.frequency_hz:.2f}", f"{ln.amplitude:.4g} {ln.unit}", ln.kind,
+                  ln.origin] for nm, ss in spec.sensors.items() for ln in ss.strongest(15)]
     deep = depths[-1]
     step("V6: prediction vs simulation")
     pv = prediction_vs_simulation(gb, deep, rpm, 1 if quick else 2,
@@ -239,13 +306,22 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         {k: v for k, v in pv.items() if k not in ("t", "y_sim", "y_pred", "simulation")}))
     figs = ()
     if out is not None:
-        figs = (_figure(Path(out), rows, pv, thr),)
+        zoom = 12.5 * float(spec.details["shaft_orders"][f"{_gear(gb)} shaft order"])
+        f_mesh = float(spec.mesh_frequencies_hz[gb.meshes[0].name])
+        figs = (_figure(Path(out), rows, pv, thr),
+                spec.plot(Path(out) / "v6_spectrum.png"),
+                spec.plot(Path(out) / "v6_spectrum_zoom.png", fmin_hz=f_mesh - zoom,
+                          fmax_hz=f_mesh + zoom))
         checks = [Check(c.name, c.passed, c.criterion, c.values, figs) for c in checks]
     return CaseResult(
         "V6", TITLE, tuple(checks), figs, notes=__doc__.split("\n", 1)[1].strip(),
         tables=(("Indicators vs crack depth (housing acceleration proxy, TSA of gear 1)",
                  ["speed (rpm)", "depth (mm)", "seed", "sideband sum, noisy (m/s^2)", "FM4",
-                  "residual kurtosis", "raw kurtosis"], table),),
+                  "residual kurtosis", "raw kurtosis"], table),
+                (f"Strongest predicted lines, {SPECTRUM_DEPTH * 1e3:g} mm crack on "
+                 f"{_gear(gb)} at {rpm:g} rpm (gearbox-floquet spectrum, load excitation, "
+                 "modes basis)", ["sensor", "f (Hz)", "amplitude", "kind", "origin"],
+                 spec_rows)),
         wall_time_s=time.perf_counter() - t0)
 
 
