@@ -38,7 +38,8 @@ Pairing
     the latter); a pair with a MAC below ``min_mac`` (0.8) is not made (above 2 kHz the
     testbed's near-degenerate Y/Z pairs let a frequency match with the wrong shape carry a
     wrong fit).  Targets more than ``outlier`` (3 %) from every reachable mode, or without
-    a mode of a matching shape, are left out and reported.  After each fit the targets are re-paired with the nearest modes there
+    a mode of a matching shape, are left out and reported.  After each fit the targets are
+    re-paired with the nearest modes there
     (:func:`nearest_pairs`, same cost) and the fit is repeated while that changes (at most
     ``max_outer`` times).  Model modes keep their identity through crossings by
     mass-weighted cross-orthogonality with the start modes (:func:`track`).
@@ -382,7 +383,7 @@ def nearest_pairs(f_meas, f_model, *, outlier: float = 0.03, rel_floor: float = 
 def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float = 2e-3,
                 outlier: float = 0.03, max_iter: int = 20, seed: int = 0, init=None,
                 mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0,
-                candidates: list | None = None, min_mac: float = 0.0):
+                min_mac: float = 0.0):
     """Joint pairing and linearized fit from several starts (sensitivity-aware assignment).
 
     With the model linearized in the log-parameters, ``f(x) = f0 + S x``, alternate the
@@ -397,8 +398,7 @@ def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float =
     pair's cost and score (a MAC of 0 costs as much as an outlier), and a pair whose MAC is
     below ``min_mac`` is left out like an outlier (a frequency match with the wrong shape
     must not carry the fit).  Costs no model
-    evaluation.  Returns (assignment (m,), x (n,), score); with ``candidates`` (a list) every
-    start's (assignment, x, score) is appended to it.
+    evaluation.  Returns (assignment (m,), x (n,), score).
     """
     macc = 0.0 if mac_matrix is None else mac_weight * (1 - mac_matrix) * outlier**2
     f_meas = np.asarray(f_meas, float)
@@ -445,8 +445,6 @@ def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float =
             b = (f_meas[use] - f0[assign[use]]) / f_meas[use]
             x = scipy.optimize.lsq_linear(A, b, bounds=(lo, hi)).x
         score = _score(assign, x)
-        if candidates is not None:
-            candidates.append((assign, x, score))
         if score < best[2] - 1e-15:
             best = (assign, x, score)
     return best

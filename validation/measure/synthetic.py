@@ -14,8 +14,8 @@ measured in the tests (:func:`compare_with_simulate`).
 
 This is the same AMM description as the identification model (an independent integrator, not
 an independent model): the identification test checks the chain measurement -> peaks ->
-pairing -> fit -> uncertainty, with the model error of the simulation excluded.  An independent truth
-(Exudyn beam-element model) is :mod:`validation.measure.beam_truth`.
+pairing -> fit -> uncertainty, with the model error of the simulation excluded.  An
+independent truth (Exudyn beam-element model) is :mod:`validation.measure.beam_truth`.
 """
 
 from __future__ import annotations
