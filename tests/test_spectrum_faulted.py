@@ -12,8 +12,9 @@ import numpy as np
 import pytest
 
 from models import testbed
-from models.description import gearbox_from_dict, gearbox_to_dict
+from models.description import gearbox_from_dict, gearbox_to_dict, with_value
 from models.geometry import shaft_speeds_hz
+from models.faults import transmission_error
 from models.sensors import amm_outputs
 from validation.amm import build_amm
 from validation.cli import main
@@ -161,20 +162,40 @@ def test_runout_lines_match_a_long_integration_and_a_wrong_runout_fails():
     wrong = predict_spectrum(_runout(0.5e-5), SENSORS, basis=BASIS, fmax_hz=3000.0)
     bad = _check_against_integration(gb, wrong, fine, amm)
     assert all(bad[nm] > 1e-3 for nm in SENSORS), bad
+    # the mesh force k(t) (u + e) + c u' of the faulty mesh, from the integrated states
+    force = predict_spectrum(gb, ["stage2.force"], basis=BASIS, fmax_hz=3000.0)
+    assert force.success, force.message
+
+    def mesh_force(ip):
+        p = ip.t * amm.mesh_frequencies_hz[1]
+        k = amm.mesh_models[1].value(p)
+        e = transmission_error(gb, 1, p)
+        F = k * (ip.x @ amm.W[1] + e) + amm.mesh_damping[1] * (ip.v @ amm.W[1])
+        return 2 * np.abs(np.fft.fft(F) / F.size)
+
+    Af, Ac = mesh_force(fine), mesh_force(coarse)
+    lines = {ln.harmonic: ln.amplitude for ln in force.sensors["stage2.force"].lines}
+    top = max(lines.values())
+    rich = max(abs(Af[k] - Ac[k]) for k in lines) / 15 / top
+    err = max(abs(Af[k] - a) for k, a in lines.items()) / top
+    assert err <= force.details["truncation_estimate"]["stage2.force"] + 2 * rich + 1e-12, \
+        (err, rich)
 
 
-def test_healthy_limit_reproduces_the_healthy_spectrum():
+@pytest.mark.parametrize("drive", ["speed", "torque"])
+def test_healthy_limit_reproduces_the_healthy_spectrum(drive):
     """A 1 fm runout on gear 1 (stiffness unchanged, f0 = 5.7 Hz instead of 182.4 Hz): the
     long-period route's lines at the healthy harmonics equal the healthy route's
     (periodic_response on the 182.4 Hz system) to 1e-8 of the strongest line, origins
     included, and every other line is below 1e-6 of it.  (A crack cannot be taken to depth
     0: the potential-energy crack model lowers the cracked pair's stiffness by 0.23 % at a
-    1 nm depth.)"""
+    1 nm depth.)  With a torque-driven motor the long-period route solves in the coordinates
+    M-orthogonal to the free rotation, the healthy route splits the rigid body off."""
+    base = with_value(testbed(), "motor.drive", drive)
     faulted = predict_spectrum(_faulted([dict(gear="gear1", type="runout", tooth=0,
-                                              amplitude=1e-15)]), SENSORS, basis=BASIS,
-                               fmax_hz=3000.0)
-    healthy = predict_spectrum(testbed(), SENSORS, basis=BASIS, fmax_hz=3000.0,
-                               cutoff_hz=None)
+                                              amplitude=1e-15)], gb=base), SENSORS,
+                               basis=BASIS, fmax_hz=3000.0)
+    healthy = predict_spectrum(base, SENSORS, basis=BASIS, fmax_hz=3000.0, cutoff_hz=None)
     assert faulted.success and healthy.success
     ratio = int(round(healthy.fundamental_hz / faulted.fundamental_hz))
     assert ratio == 32
