@@ -13,8 +13,8 @@ import pytest
 
 from models import testbed
 from models.description import gearbox_from_dict, gearbox_to_dict, with_value
-from models.geometry import shaft_speeds_hz
 from models.faults import transmission_error
+from models.geometry import shaft_speeds_hz
 from models.sensors import amm_outputs
 from validation.amm import build_amm
 from validation.cli import main
