@@ -1063,6 +1063,8 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
         cases' CPU) and ``accounting`` (that run's :attr:`SweepResult.accounting`).
     """
     spec = bench_spec(n_cases, analysis, harmonics, duration)
+    for name in _WARM_ALL + _WARM.get(analysis, ()):  # imported before either run
+        __import__(name)
     host = [host_parallel_efficiency(workers)] if host_check else []
     times: dict[int, list[float]] = {1: [], workers: []}
     case_time = 0.0
