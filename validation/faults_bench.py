@@ -132,8 +132,9 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
     + the parent's CPU, parallel = the cases' CPU as the run split them over
     its workers), robust to other load on the host; ``accounting`` holds both runs'
     :attr:`validation.batch.SweepResult.accounting`."""
-    from . import analyses, dataset, faulted, indicators  # noqa: F401 - imported before
-    from .batch import cpu_efficiency, host_parallel_efficiency, run_sweep  # either run
+    # the analysis imported before either timed run (a forked pool's parent imports it)
+    from . import analyses, dataset, faulted, indicators  # noqa: F401
+    from .batch import cpu_efficiency, host_parallel_efficiency, run_sweep
 
     spec = _dataset_spec(8) if quick else _dataset_spec(36, (1140.0, 1710.0, 2280.0))
     host = [host_parallel_efficiency(workers)]
