@@ -440,10 +440,18 @@ def test_case_file_text_spliced_from_the_worker_equals_encoding_the_record():
         json.dumps(odd, indent=2, allow_nan=False) + "\n"
 
 
-def test_sweep_accounting_against_the_kernels_clocks(tmp_path):
+def test_sweep_accounting_against_the_kernels_clocks(tmp_path, monkeypatch):
+    import validation.batch as batch
     from validation.batch import cpu_efficiency
 
     r = run_sweep(MODES_2X2, tmp_path / "w2", workers=2, progress=False)
+    # the same sweep on spawned workers (macOS, Windows, a threaded parent): the same
+    # results; spawned workers import the package again, forked ones start with it
+    monkeypatch.setattr(batch, "START_METHOD", "spawn")
+    rs = run_sweep(MODES_2X2, tmp_path / "spawn", workers=2, progress=False)
+    assert _results(tmp_path / "spawn") == _results(tmp_path / "w2")
+    if sys.platform.startswith("linux"):
+        assert r.accounting["startup_cpu_s"] < 0.1 < rs.accounting["startup_cpu_s"]
     a = r.accounting
     assert a["n_cases"] == 4 and len(a["workers"]) == 2
     assert sum(w["cases"] for w in a["workers"].values()) == 4
