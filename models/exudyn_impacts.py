@@ -79,6 +79,7 @@ def impact_simulation(gearbox: Gearbox, duration: float, *, model: str = "beam",
     import exudyn.itemInterface as eii  # noqa: N813
 
     from .exudyn_build import (
+        _AllocationCheck,
         _new_system,
         build_exudyn_gearbox,
         default_simulation_settings,
@@ -123,9 +124,11 @@ def impact_simulation(gearbox: Gearbox, duration: float, *, model: str = "beam",
     mbs.Assemble()
     h.set_initial_state(static_initial_state(h))
     sim = default_simulation_settings(duration, step, sample_rate_hz)
-    t0 = time.perf_counter()
-    mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-    wall = time.perf_counter() - t0
+    # the load and mesh user functions allocate per call by design (see _AllocationCheck)
+    with _AllocationCheck():
+        t0 = time.perf_counter()
+        mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        wall = time.perf_counter() - t0
     out = h.outputs()
     for v in out["mesh_deflection"].values():
         if not np.all(np.isfinite(v)):
