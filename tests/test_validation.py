@@ -78,14 +78,25 @@ def test_v3_passes_and_fails_with_stiffer_intermediate_bearings():
     assert any(n.startswith("peaks_explained") for n in failed), failed
 
 
-def test_v4_fails_with_a_wrong_speed_profile():
+def test_v4_passes_and_fails_with_a_wrong_speed_profile():
+    """Default model: the sideband tracks (mode 1 +- mesh harmonics, each in the signal
+    demodulated by its order) are checked frame by frame and pass; a prediction for a
+    ramp starting at 50 % instead of 60 % misses the mesh and the Floquet tracks."""
     from validation.cases.v4_speed_profile import ramp_profile
 
     gb = testbed()
+    good = get_case("V4").run(gb, quick=True, sweeps=False)
+    assert good.passed, [(c.name, c.values) for c in good.checks if not c.passed]
+    c = next(c for c in good.checks if c.name == "floquet_tracks[stage1.deflection]")
+    assert c.values["sidebands_checked"] >= 5
+    assert any(" -5 f0" in x or " +5 f0" in x for x in c.values["lines"])
     wrong = ramp_profile(gb.operating.speed_rpm, quick=True, start_fraction=0.5)
     r = get_case("V4").run(gb, quick=True, prediction_profile=wrong, sweeps=False)
     failed = {c.name for c in r.checks if not c.passed}
-    assert {"mesh_track[stage1]", "mesh_track[stage2]"} <= failed, failed
+    assert {"mesh_track[stage1]", "mesh_track[stage2]",
+            "floquet_tracks[stage1.deflection]"} <= failed, failed
+    sb = next(c for c in r.checks if c.name == "floquet_tracks[stage1.deflection]")
+    assert sb.values["sidebands_checked"] >= 5  # the sideband tracks themselves miss
 
 
 def test_v5_fails_with_too_few_harmonics():

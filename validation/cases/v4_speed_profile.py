@@ -1,29 +1,54 @@
 """V4: a motor speed ramp, frame by frame against the Floquet prediction at the frame's speed.
 
 The linear variant of V3 (no backlash, no mesh damping) runs from rest under a motor speed
-ramp from 60 % of the operating speed to the operating speed, then steady (AMM integration,
-23-DOF basis, the mesh phase following the integral of the speed).  The Floquet prediction
-(:func:`validation.spectrum.predict_spectrum`, transient from rest) is computed at a few
-speeds over the ramp and interpolated linearly in speed to each spectrogram frame's speed;
-the interpolation error is bounded by the change between neighbouring computed speeds
-(reported).  Checks, every frame:
+ramp from 60 % of the operating speed to the operating speed, then steady.  Model: the
+project default, the AMM on the enriched basis (``models.shaft_basis.DEFAULT_BASIS``)
+reduced to the modes of its mean system below ``validation.analyses.FLOQUET_CUTOFF_HZ``
+(6 kHz) plus the static correction of the modes left out; simulation
+(:func:`validation.ramp_sim.simulate_reduced`: trapezoidal rule, 8 steps per 50 us
+sample, the mesh phase following the integral of the speed, the ramp's inertial load
+included) and prediction (:func:`validation.spectrum.predict_spectrum`, transient from rest,
+the same reduction) use that same model, which is what this case compares: the Floquet
+lines at the frame's speed against the response under a changing speed.  The prediction is
+computed at a few speeds over the ramp and interpolated linearly in speed to each frame's
+speed; the interpolation error is bounded by the second difference over the computed speeds
+(tracks whose bound exceeds a quarter bin are not checked).  Checks, every frame:
 
 * mesh tracks: the spectrogram ridge of each mesh's deflection within +-8 % of the
   predicted mesh line (the Floquet forced line ``h_i f0`` at the frame's speed) lies on it
   within half the frame resolution plus the track's drift across the frame;
-* Floquet tracks: the three strongest predicted free lines of gear 1's angular velocity at
-  the frame (basis lines and sidebands ``|f_k + j f0|``, each weighted by its decay since
-  the start) that stand out of the leakage of all other lines (the predicted free and
-  forced ones and the measured content at 0 Hz, the quasi-static response to the ramp's
-  inertial load; Hann kernel at the distance less both lines' drift across the frame, at
-  least 3 x their summed leakage) are ridges of its spectrogram (frames holding a corner of
-  the speed profile are skipped: the step in the inertial load starts a new free response
-  there, not a quasi-stationary one) within half the frame resolution plus the
-  line's drift across the frame (``|j| df0/dt`` times half the window) plus the
-  interpolation bound;
+* Floquet tracks (basis lines and sidebands ``f_k + j f0``) of stage 1's mesh deflection,
+  where the sidebands ``mode 1 +- (mesh harmonic) f0`` carry half the mesh line's amplitude
+  (the housing acceleration beside stage 1's driven gear was tried: it sees the bending
+  modes 6-8, 714-893 Hz, which ring after the mesh lines sweep through them, and their
+  free response, absent from the quasi-stationary prediction, pulls the ridges of mode 1's
+  sidebands there by up to 11 Hz: not a fair check of the prediction).  A sideband
+  ``f_k + j f0`` moves with ``j df0/dt``; under the ramp it is smeared over more bins
+  than separate it from the mesh line ``h f0`` it rides on (``f_k`` = 40 Hz for mode 1).
+  So each line is checked in the signal demodulated by its own order, ``x(t) exp(-2 pi i j
+  phi0(t))`` with ``phi0`` the predicted f0-phase (the
+  integral of the predicted speed): there the line stands still at ``f_k``, the mesh
+  harmonic ``j`` at 0 Hz, every other component ``m`` moves at ``(m - j) df0/dt``.  A line is
+  checked in a frame when its predicted amplitude (weighted by its decay since the start)
+  is at least 3 x what leaks onto its side bins from every other predicted component (free
+  lines, forced lines, both signs, Hann sidelobe envelope at the distance less both drifts
+  across the frame) plus the frame's floor (median demodulated amplitude), i.e. a
+  contamination ratio ``eps <= 1/3``.  Tolerance: the interpolated estimator's error for
+  that ``eps`` (parabola through the log amplitudes of three Hann bins: 0.016 bin alone,
+  at most ``0.02 + 0.6 eps`` bin with a neighbour whose leakage on the side bins is ``eps``
+  of the line's, measured over offsets, distances and phases) plus the line's own drift
+  across the frame in the demodulated signal plus the interpolation bound plus the
+  trapezoidal period error.  Frames holding a corner of the speed profile are skipped (the
+  step in the inertial load starts a new free response there), and so are lines within 3
+  bins of a basis frequency that a forced line (>= 1 % of the strongest) has swept through
+  until that mode's ringing has decayed by a factor 100 (resonance passage: a free
+  response of unknown amplitude, not part of the quasi-stationary prediction; measured:
+  mode 6 at 714 Hz rings after stage 1's mesh line passes it and pulls the ridge of
+  mode 1 + 5 f0 in the housing acceleration by 11 Hz).  At least 5 sideband
+  checks per sensor are required (the check is about sidebands, not only basis lines);
 * the Campbell diagram (Hill, matrix reused over speeds) and the stability map
-  (maximum growth rate over speed and mesh-stiffness variation); the testbed's operating
-  point must be stable.
+  (maximum growth rate over speed and mesh-stiffness variation) of the same reduced model;
+  the testbed's operating point must be stable.
 
 A prediction made for another speed profile fails the mesh and Floquet track checks.
 """
@@ -42,14 +67,19 @@ from .base import CaseResult, Check, check_max
 
 TITLE = "V4 Speed ramp: every frame against the Floquet prediction at its speed"
 
-#: Ritz basis of the simulated and predicted AMM: the 23-DOF one (its highest mode 7.5 kHz
-#: against 45 kHz for the default enriched basis, whose stiff integration under a speed
-#: profile would dominate the suite's time); simulation and prediction use the same model,
-#: which is what this case compares.
-BASIS = "modes"
-
 #: (ramp, steady) durations (s), quick and full.
 DURATIONS = {True: (0.6, 0.3), False: (1.2, 0.4)}
+
+#: Frame length (s) of the Floquet-track check: 10 Hz bins separate mode 1's sidebands
+#: (40 Hz off the mesh line) by 4 bins.
+TRACK_WINDOW_S = 0.1
+
+#: Steps of the trapezoidal rule per output sample.
+SUBSTEPS = 8
+
+#: Largest contamination ratio of a checked line, and the estimator's error model (bins).
+EPS_MAX = 1.0 / 3.0
+EST_BIAS_BINS, EST_EPS_BINS = 0.02, 0.6
 
 
 def ramp_profile(rpm1: float, quick: bool, start_fraction: float = 0.6) -> SpeedProfile:
@@ -59,27 +89,63 @@ def ramp_profile(rpm1: float, quick: bool, start_fraction: float = 0.6) -> Speed
                         (start_fraction * rpm1, rpm1, rpm1))
 
 
-def _predictions(lin: Gearbox, rpms, fmax: float, sensor: str):
-    """Free lines of ``sensor`` at each speed: {(mode, harmonic): (f (ns,), a (ns,),
-    decay (ns,))} and the forced mesh harmonics per mesh."""
+def track_sensors(gb: Gearbox) -> list[str]:
+    """Stage 1's mesh deflection (the Floquet-track sensor, see the module docstring)."""
+    return [f"{gb.meshes[0].name}.deflection"]
+
+
+def _predictions(lin: Gearbox, rpms, fmax: float, sensors, cutoff):
+    """Lines of each sensor at each speed: ``{sensor: (free, forced)}`` with free =
+    {(mode, harmonic): (signed f_k + j f0 (ns,), amplitude (ns,), decay (ns,))} and forced =
+    {harmonic: amplitude (ns,)}."""
     from ..spectrum import predict_spectrum
 
-    tracks: dict = {}
-    forced: dict = {}
+    out = {nm: ({}, {}) for nm in sensors}
     res = None
+    ns = len(rpms)
     for i, r in enumerate(rpms):
-        res = predict_spectrum(with_value(lin, "operating.speed_rpm", float(r)), [sensor],
+        res = predict_spectrum(with_value(lin, "operating.speed_rpm", float(r)), sensors,
                                excitation="transient", initial="rest", fmax_hz=fmax,
-                               min_relative=0.0, basis=BASIS, cutoff_hz=None)
-        for ln in res.sensors[sensor].lines:
-            if ln.kind not in ("basis", "sideband"):
-                d = forced.setdefault(ln.harmonic, np.zeros(len(rpms)))
-                d[i] = ln.amplitude
-                continue
-            d = tracks.setdefault((ln.mode, ln.harmonic), np.full((3, len(rpms)), np.nan))
-            d[:, i] = (ln.frequency_hz, ln.amplitude, ln.decay_rate)
-    full = {k: v for k, v in tracks.items() if np.all(np.isfinite(v))}
-    return full, forced, res
+                               min_relative=0.0, cutoff_hz=cutoff)
+        fb = np.asarray(res.basis_frequencies_hz)
+        for nm in sensors:
+            free, forced = out[nm]
+            for ln in res.sensors[nm].lines:
+                if ln.kind not in ("basis", "sideband"):
+                    forced.setdefault(ln.harmonic, np.zeros(ns))[i] = ln.amplitude
+                    continue
+                d = free.setdefault((ln.mode, ln.harmonic), np.full((3, ns), np.nan))
+                d[:, i] = (fb[ln.mode - 1] + ln.harmonic * res.fundamental_hz,
+                           ln.amplitude, ln.decay_rate)
+    for nm in sensors:
+        free, forced = out[nm]
+        out[nm] = ({k: v for k, v in free.items() if np.all(np.isfinite(v))}, forced)
+    return out, res
+
+
+def _frames(x, fs, window, hop):
+    """Frame start indices and centre times of a record (no padding)."""
+    n = int(round(window * fs))
+    starts = np.arange(0, x.size - n + 1, int(round(hop * fs)))
+    return starts, (starts + 0.5 * n) / fs, n
+
+
+def _demodulated_spectra(x, fs, starts, n, phase):
+    """Two-sided amplitude spectra (2 |X| / sum w) of each frame of
+    ``detrend_linear(x) exp(-2 pi i phase)``: (f (n,), A (n, n_frames))."""
+    import scipy.signal
+
+    w = np.hanning(n)
+    segs = np.stack([scipy.signal.detrend(x[s:s + n], type="linear") for s in starts], 1)
+    ph = np.stack([phase[s:s + n] for s in starts], 1)
+    X = np.fft.fft(segs * np.exp(-2j * np.pi * ph) * w[:, None], axis=0)
+    return np.fft.fftfreq(n, 1 / fs), 2 * np.abs(X) / w.sum()
+
+
+def _side_leakage(d):
+    """Hann leakage onto the nearer side bin of a line ``d`` bins away, relative to that
+    side bin's own level (half the line's): ``2 x envelope(|d| - 1)``."""
+    return 2.0 * _hann_leakage(np.abs(d) - 1.0)
 
 
 def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
@@ -88,9 +154,11 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     """Run V4.  ``prediction_gearbox`` / ``prediction_profile`` (default: the simulated
     ones) give the predicted tracks: a wrong one makes the track checks fail;
     ``sweeps=False`` skips the Campbell diagram and the stability map."""
+    from models.shaft_basis import DEFAULT_BASIS
 
     from ..amm import build_amm
-    from ..simulate import simulate
+    from ..analyses import FLOQUET_CUTOFF_HZ
+    from ..ramp_sim import period_error_hz, reduced_basis, simulate_reduced
     from ..spectra import spectrogram
     from .v3_spectra import linear_variant
 
@@ -102,28 +170,36 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     rpm0 = prof.speeds_rpm[0]
     t_end = prof.times_s[-1]
     lin_p = replace(lin, operating=replace(lin.operating, profile=prof))
-    amm = build_amm(lin_p, 3, BASIS, fix_motor=lin.motor.drive == "speed")
+    fix = lin.motor.drive == "speed"
+    amm = build_amm(lin_p, 3, fix_motor=fix)
+    cutoff = FLOQUET_CUTOFF_HZ
+    T, dropped = reduced_basis(amm, cutoff)
     fs = 20000.0
-    step(f"V4: simulating the speed profile {rpm0:g} -> {rpm1:g} rpm ({t_end:g} s)")
-    res = simulate(amm, t_end, dt_out=1.0 / fs, profile=prof, initial="rest")
-    g1 = lin.meshes[0].driver
-    sensor = f"{g1}.angular_velocity"
-    sig = res.v[:, amm.index(f"theta.{g1}")]
+    step(f"V4: simulating the speed profile {rpm0:g} -> {rpm1:g} rpm ({t_end:g} s, "
+         f"{amm.n} DOF reduced to {T.shape[1]} at {cutoff:g} Hz)")
+    res = simulate_reduced(amm, T, prof, t_end, 1.0 / fs, substeps=SUBSTEPS,
+                           lowest_dropped_hz=dropped)
+    h_step = 1.0 / fs / SUBSTEPS
+    sensors = track_sensors(lin)
+    from models.sensors import amm_outputs
+
+    rows = np.asarray(amm_outputs(amm, sensors, 1).rows[0]).real
+    n = amm.n
+    sig = {nm: res.x @ rows[i, :n] + res.v @ rows[i, n:] for i, nm in enumerate(sensors)}
     window = 0.05 if quick else 0.1
-    tf, ff, Z = spectrogram(sig, fs, window)
-    tf = tf + res.t[0]
+    tf, ff, _ = spectrogram(res.u_mesh[:, 0], fs, window)
     df = ff[1] - ff[0]
     pgb = linear_variant(prediction_gearbox) if prediction_gearbox is not None else lin
     pprof = prediction_profile if prediction_profile is not None else prof
     speed = pprof.speed_rpm(tf)
-    pred_amm = build_amm(pgb, 3, BASIS, fix_motor=pgb.motor.drive == "speed")
+    pred_amm = build_amm(pgb, 3, fix_motor=pgb.motor.drive == "speed")
     f0_per_rpm = pred_amm.fundamental_hz / pred_amm.speed_rpm
     ns = 3 if quick else 5
     lo, hi = min(pprof.speeds_rpm), max(pprof.speeds_rpm)
     rpms = np.linspace(lo, hi, ns)
-    fmax = 1500.0
+    fmax = 2000.0
     step(f"V4: Floquet predictions at {ns} speeds {lo:g}..{hi:g} rpm")
-    tracks, forced, last = _predictions(pgb, rpms, fmax, sensor)
+    preds, _last = _predictions(pgb, rpms, fmax, sensors, cutoff)
     mesh_h = np.asarray(pred_amm.harmonics)
     dspeed = np.gradient(pprof.speed_rpm(tf), tf)  # rpm/s at the frames
     checks, figs = [], []
@@ -139,77 +215,166 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
                                 "Floquet mesh line at the frame's speed| / (half the frame "
                                 "resolution + drift within the frame), every frame",
                                 {"frames": int(tf.size), "resolution_hz": float(df)}))
-    # Floquet free tracks at the frame's speed
-    keys = list(tracks)
-    F = np.array([np.interp(speed, rpms, tracks[k][0]) for k in keys])  # (nl, nf)
-    A = np.array([np.interp(speed, rpms, tracks[k][1]) for k in keys])
-    S = np.array([np.interp(speed, rpms, tracks[k][2]) for k in keys])
-    # interpolation bound: largest second difference of the frequency over the speeds
-    interp = np.array([np.max(np.abs(np.diff(tracks[k][0], 2)), initial=0.0) for k in keys])
-    vis = A * np.exp(-S * tf[None, :])
-    fj = np.array(sorted(forced), dtype=float)
-    FF = fj[:, None] * f0_per_rpm * speed[None, :]  # forced lines at the frames
-    AF = np.array([np.interp(speed, rpms, forced[int(j)]) for j in fj]).reshape(fj.size, -1)
-    errs, used, worst = [], [], []
-    drift_free = np.array([abs(j) for _, j in keys], float)[:, None] * f0_per_rpm * \
-        np.abs(dspeed)[None, :] * window / 2
-    drift_forced = fj[:, None] * f0_per_rpm * np.abs(dspeed)[None, :] * window / 2
+    # Floquet tracks, each in the signal demodulated by its own order
+    tw = TRACK_WINDOW_S
+    t_grid = res.t
+    phi0 = f0_per_rpm * np.asarray(pprof.angle(t_grid)) * 60.0 / (2 * np.pi)  # f0 cycles
     corners = np.asarray(prof.times_s[1:-1] if len(prof.times_s) > 2 else [], float)
-    skipped = 0
-    for k in range(tf.size):
-        if np.any(np.abs(corners - tf[k]) < window / 2):
-            skipped += 1  # a corner of the profile inside the frame: a step response
-            continue
-        inside = (F[:, k] > 2 * df) & (F[:, k] < fmax - 2 * df)
-        # only lines standing out of the leakage of every other line: the predicted free
-        # and forced ones, and the measured content at 0 Hz (quasi-static response to the
-        # ramp's inertial load, not a line of the periodic model); distances less the
-        # drift of both lines across the frame
-        allf = np.concatenate([F[:, k], FF[:, k], [0.0]])
-        alla = np.concatenate([vis[:, k], AF[:, k], [Z[0, k]]])
-        alld = np.concatenate([drift_free[:, k], drift_forced[:, k], [0.0]])
-        for li in range(len(keys)):
-            d = np.maximum(np.abs(allf - F[li, k]) - alld - drift_free[li, k], 0.0) / df
-            leak = alla * _hann_leakage(d)
-            leak[li] = 0.0
-            inside[li] &= bool(vis[li, k] >= 3 * leak.sum())
-        order = np.argsort(-np.where(inside, vis[:, k], -1.0))[:3]
-        for li in order:
-            if not inside[li]:
-                continue
-            drift = drift_free[li, k]
-            f_pk = _ridge(ff, Z[:, k], np.abs(ff - F[li, k]) <= df + drift)
-            errs.append(abs(f_pk - F[li, k]) / (df / 2 + drift + interp[li]))
-            used.append(keys[li])
-            worst.append((errs[-1], float(tf[k]), keys[li], float(F[li, k]), f_pk))
-    checks.append(check_max("floquet_tracks", errs, 1.0,
-                            "|spectrogram ridge - predicted free line (Floquet at the frame's "
-                            "speed)| / (half the frame resolution + drift + interpolation "
-                            "bound), the 3 strongest basis/sideband lines of gear 1's angular "
-                            "velocity in every frame",
-                            {"checked": len(errs), "lines": sorted({f"mode {m} {j:+d} f0"
-                                                                   for m, j in used}),
-                             "speeds_computed": rpms.tolist(),
-                             "worst": [f"t={w[1]:.3f} s mode {w[2][0]} {w[2][1]:+d} f0: "
-                                       f"{w[3]:.1f} Hz predicted, ridge {w[4]:.1f} Hz"
-                                       for w in sorted(worst, reverse=True)[:3]],
-                             "sidebands_checked": int(sum(1 for _, j in used if j != 0)),
-                             "frames_at_profile_corners_skipped": skipped}))
+    track_info = {}
+    for nm in sensors:
+        free, forced = preds[nm]
+        c, info = _floquet_track_check(nm, sig[nm], fs, tw, phi0, pprof, f0_per_rpm, rpms,
+                                       free, forced, corners, fmax, h_step, period_error_hz)
+        checks.append(c)
+        track_info[nm] = info
     if out is not None:
-        figs.append(_spectrogram_figure(Path(out), res, tf, ff, Z, prof, speed, mesh_h,
-                                        f0_per_rpm, keys, F, vis, fmax))
+        figs.append(_spectrogram_figure(Path(out), res, sig, sensors, fs, tw, pprof,
+                                        mesh_h, f0_per_rpm, track_info, fmax))
     checks = [Check(c.name, c.passed, c.criterion, c.values, tuple(figs)) for c in checks]
     if sweeps:
-        system = amm.to_periodic_system()
+        from floquet.reduction import reduce_modal
+
+        system = reduce_modal(amm.to_periodic_system(), cutoff).system
         f_ref = amm.natural_frequencies().frequencies_hz[:12]
         orders = amm.mesh_orders
         sweep_checks, sweep_figs = _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, 12,
                                            quick, out, step)
         checks += sweep_checks
         figs += sweep_figs
-    return CaseResult("V4", TITLE, tuple(checks), tuple(figs),
-                      notes=__doc__.split("\n", 1)[1].strip(),
+    notes = __doc__.split("\n", 1)[1].strip() + (
+        f"\n\nModel: {amm.n} DOF ({DEFAULT_BASIS} basis) reduced to "
+        f"{T.shape[1]} at {cutoff:g} Hz (lowest mode left out {dropped:.0f} Hz); "
+        f"trapezoidal step {h_step * 1e6:.2f} us; Floquet-track frames {tw:g} s "
+        f"({1 / tw:g} Hz bins, 75 % overlap); predictions at {ns} speeds.")
+    return CaseResult("V4", TITLE, tuple(checks), tuple(figs), notes=notes,
                       wall_time_s=time.perf_counter() - t0)
+
+
+def _floquet_track_check(nm, x, fs, tw, phi0, pprof, f0_per_rpm, rpms, free, forced,
+                         corners, fmax, h_step, period_error_hz):
+    """The Floquet-track check of one sensor (see the module docstring)."""
+    starts, tc, n = _frames(x, fs, tw, tw / 4)
+    dfb = fs / n
+    speed = pprof.speed_rpm(tc)
+    f0 = f0_per_rpm * speed
+    df0dt = np.abs(f0_per_rpm * np.gradient(speed, tc)) if tc.size > 1 else np.zeros(1)
+    half = tw / 2
+    keys = list(free)
+    if not keys:
+        return Check(f"floquet_tracks[{nm}]", False, "no predicted free lines", {}), {}
+    SF = np.array([np.interp(speed, rpms, free[k][0]) for k in keys])  # signed, (nl, nf)
+    A = np.array([np.interp(speed, rpms, free[k][1]) for k in keys])
+    Sg = np.array([np.interp(speed, rpms, free[k][2]) for k in keys])
+    J = np.array([j for _, j in keys], float)
+    FK = SF - J[:, None] * f0  # f_k at the frame
+    # f_k's change across the frame (the line's drift in its own demodulated signal)
+    fk_lo = np.array([np.interp(pprof.speed_rpm(tc - half), rpms, free[k][0]) for k in keys])
+    fk_hi = np.array([np.interp(pprof.speed_rpm(tc + half), rpms, free[k][0]) for k in keys])
+    own_drift = np.abs((fk_hi - J[:, None] * f0_per_rpm * pprof.speed_rpm(tc + half))
+                       - (fk_lo - J[:, None] * f0_per_rpm * pprof.speed_rpm(tc - half))) / 2
+    interp = np.array([np.max(np.abs(np.diff(free[k][0], 2)), initial=0.0) for k in keys])
+    vis = A * np.exp(-Sg * tc[None, :])
+    hj = np.array(sorted(forced), float)
+    AF = np.array([np.interp(speed, rpms, forced[int(j)]) for j in hj]).reshape(hj.size, -1)
+    # resonance passages: a forced line (>= 1 % of the sensor's strongest) sweeping through
+    # a basis frequency leaves the mode ringing, a free response the quasi-stationary
+    # prediction does not contain (amplitude unknown); lines within 3 bins of a ringing
+    # mode (less both drifts) are not checked until it has decayed by 100
+    strong = [h for h in forced if forced[h].max() >= 0.01 * max(
+        (v.max() for v in forced.values()), default=0.0)]
+    tt = np.linspace(0.0, float(tc[-1] + half), 4001)
+    f0t = f0_per_rpm * pprof.speed_rpm(tt)
+    ringing = []  # (f_m at the frames (nf,), t_passage, decay)
+    for (_mode, j), v in free.items():
+        if j != 0:
+            continue
+        fm = np.interp(pprof.speed_rpm(tt), rpms, v[0])
+        for h in strong:
+            sgn = np.sign(h * f0t - fm)
+            idx = np.flatnonzero(sgn[1:] != sgn[:-1])
+            if idx.size:
+                ringing.append((np.interp(speed, rpms, v[0]), float(tt[idx[0]]),
+                                float(np.mean(v[2]))))
+    RF = np.array([r[0] for r in ringing]).reshape(len(ringing), tc.size)
+    RT = np.array([r[1] for r in ringing])
+    RS = np.array([r[2] for r in ringing])
+    floors = {}
+    errs, worst, used = [], [], []
+    skipped_ringing = 0
+    checked = np.zeros((len(keys), tc.size), bool)
+    at_corner = np.array([bool(np.any(np.abs(corners - t) < half)) for t in tc])
+    skipped_corner = int(at_corner.sum())
+    skipped_interp = int(np.sum(interp > 0.25 * dfb))
+    spectra = {}
+    for li, (mode, j) in enumerate(keys):
+        if interp[li] > 0.25 * dfb:
+            continue
+        if j not in spectra:
+            spectra[j] = _demodulated_spectra(x, fs, starts, n, j * phi0)
+            fgrid, Z = spectra[j]
+            floors[j] = np.median(Z[np.abs(fgrid) <= fmax], axis=0)
+        fgrid, Z = spectra[j]
+        for k in range(tc.size):
+            if at_corner[k]:
+                continue
+            if not (2 * dfb < abs(SF[li, k]) < fmax - 2 * dfb) or vis[li, k] <= 0:
+                continue
+            # every other component in this demodulated frame: frequency, amplitude, order
+            fr = np.concatenate([SF[:, k] - j * f0[k], -SF[:, k] - j * f0[k],
+                                 (hj - j) * f0[k], (-hj - j) * f0[k]])
+            am = np.concatenate([vis[:, k], vis[:, k], AF[:, k], AF[:, k]])
+            order = np.concatenate([J - j, -J - j, hj - j, -hj - j])
+            fr[li] = np.nan  # the line itself
+            drift = np.abs(order) * df0dt[k] * half
+            d = (np.abs(fr - FK[li, k]) - drift - own_drift[li, k]) / dfb
+            leak = np.nansum(np.where(np.isfinite(d), am * _side_leakage(np.maximum(d, 0.0)),
+                                      0.0))
+            floor = floors[j][k]
+            if vis[li, k] < 3 * floor:
+                continue
+            if RF.size:
+                active = (RT < tc[k] + half) & ((tc[k] - half - RT) * RS < np.log(100.0))
+                dr = (np.abs(RF[:, k] - j * f0[k] - FK[li, k]) - abs(j) * df0dt[k] * half
+                      - own_drift[li, k]) / dfb
+                if np.any(active & (dr < 3.0)):
+                    skipped_ringing += 1
+                    continue
+            eps = (leak + floor) / vis[li, k]
+            if eps > EPS_MAX:
+                continue
+            band = np.abs(fgrid - FK[li, k]) <= dfb + own_drift[li, k]
+            order_idx = np.argsort(fgrid)
+            fpk = _ridge(fgrid[order_idx], Z[order_idx, k], band[order_idx])
+            tol = ((EST_BIAS_BINS + EST_EPS_BINS * eps) * dfb + own_drift[li, k]
+                   + interp[li] + float(period_error_hz(abs(SF[li, k]), h_step)))
+            e = abs(fpk - FK[li, k]) / tol
+            errs.append(e)
+            checked[li, k] = True
+            used.append((mode, j))
+            worst.append((e, float(tc[k]), mode, j, float(SF[li, k]),
+                          float(fpk + j * f0[k])))
+    n_side = sum(1 for _, j in used if j != 0)
+    base = check_max(f"floquet_tracks[{nm}]", errs, 1.0,
+                     "|ridge - predicted free line| / tolerance in the signal demodulated by "
+                     "the line's order (tolerance: interpolated estimator's error for the "
+                     "line's contamination eps <= 1/3 + drift + interpolation bound + "
+                     "integrator period error), every frame where the line stands out",
+                     {"checked": len(errs), "sidebands_checked": n_side,
+                      "frames_with_a_check": int(checked.any(axis=0).sum()),
+                      "frames": int(tc.size),
+                      "lines": sorted({f"mode {m} {j:+d} f0" for m, j in used}),
+                      "resolution_hz": float(dfb),
+                      "speeds_computed": [float(r) for r in rpms],
+                      "worst": [f"t={w[1]:.3f} s mode {w[2]} {w[3]:+d} f0: {abs(w[4]):.1f} "
+                                f"Hz predicted, ridge {abs(w[5]):.1f} Hz ({w[0]:.2f} tol)"
+                                for w in sorted(worst, reverse=True)[:3]],
+                      "frames_at_profile_corners_skipped": skipped_corner,
+                      "tracks_not_checked_interpolation": skipped_interp,
+                      "skipped_near_resonance_ringing": skipped_ringing})
+    ok = base.passed and n_side >= 5
+    c = Check(base.name, ok, base.criterion + "; at least 5 sideband checks", base.values)
+    info = {"keys": keys, "tc": tc, "SF": SF, "vis": vis, "checked": checked}
+    return c, info
 
 
 def _hann_leakage(d):
@@ -258,7 +423,10 @@ def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
                             f"between {rpm0:g} and {rpm1:g} rpm vs the mean-stiffness "
                             "natural frequencies",
                             {"speeds_identified": int(ok.sum()), "speeds": int(n_speeds)}))
-    nv, nsp = (2, 4) if quick else (4, 20)
+    # the default model reduced at 6 kHz costs ~3x the old 23-DOF basis per monodromy (its
+    # static-correction vectors reach 15 kHz): a coarser map in the full run (the map is a
+    # figure; the operating point's stability is the check)
+    nv, nsp = (2, 4) if quick else (3, 12)
     # factors on the testbed's variation; 6 x 15 % = 90 % keeps k(t) > 0
     variations = np.linspace(1.0, 6.0, nv)
     map_rpm = np.linspace(600.0 if quick else 300.0, 3000.0, nsp)
@@ -281,42 +449,57 @@ def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
     return checks, figs
 
 
-def _spectrogram_figure(out, res, tf, ff, Z, prof, speed, mesh_h, f0_per_rpm, keys, F, vis,
-                        fmax) -> str:
-    """Spectrogram with the Floquet tracks at each frame's speed (marker size: level)."""
+def _spectrogram_figure(out, res, sig, sensors, fs, tw, pprof, mesh_h, f0_per_rpm,
+                        track_info, fmax) -> str:
+    """Spectrograms of the track sensors with the predicted Floquet tracks at each frame's
+    speed (marker size: predicted level) and the frame/line pairs that were checked."""
     import matplotlib.pyplot as plt
 
     from ..figures import save
+    from ..spectra import spectrogram
 
-    fig, (a0, a1) = plt.subplots(2, 1, figsize=(8, 7), sharex=True,
-                                 gridspec_kw={"height_ratios": [1, 3]})
+    units = {nm: ("m" if nm.endswith(".deflection") else "m/s^2") for nm in sensors}
+    fig, axes = plt.subplots(1 + len(sensors), 1, figsize=(8.5, 3 + 3.2 * len(sensors)),
+                             sharex=True,
+                             gridspec_kw={"height_ratios": [1] + [3] * len(sensors)})
+    a0 = axes[0]
     a0.plot(res.t, res.motor_speed_rpm, "k-")
     a0.set_ylabel("motor speed (rpm)")
-    sel = ff <= fmax
-    db = 20 * np.log10(np.maximum(Z[sel], 1e-300))
-    top = float(np.nanmax(db))
-    # an 80 dB colour range below the strongest component: the lines, not the noise floor
-    pc = a1.pcolormesh(tf, ff[sel], db, shading="auto", cmap="viridis", vmin=top - 80.0,
-                       vmax=top)
-    fig.colorbar(pc, ax=(a0, a1), label="amplitude (dB re 1 rad/s)", pad=0.01)
-    for i, h in enumerate(mesh_h):
-        a1.plot(tf, h * f0_per_rpm * speed, "w--", lw=1,
-                label="Floquet mesh lines" if i == 0 else None)
-    top = vis.max() if vis.size else 1.0
-    for li, (_m, j) in enumerate(keys):
-        lev = vis[li] / top
-        show = lev > 1e-3
-        if show.any():
-            a1.scatter(tf[show], F[li, show], s=2 + 20 * (1 + np.log10(lev[show]) / 3),
-                       color="C1" if j else "r", marker="o", linewidths=0,
-                       label=None)
-    a1.scatter([], [], s=8, color="r", label="Floquet basis lines (size: predicted level)")
-    a1.scatter([], [], s=8, color="C1", label="Floquet sidebands |f_k + j f0|")
-    a1.set_ylim(0, fmax)
-    a1.set_ylabel("frequency (Hz)")
-    a1.set_xlabel("time (s)")
-    a1.legend(fontsize=7, loc="upper right")
-    fig.suptitle("Gear 1 angular velocity under a speed ramp: spectrogram and the Floquet "
+    for ax, nm in zip(axes[1:], sensors, strict=True):
+        tf, ff, Z = spectrogram(sig[nm], fs, tw)
+        sel = ff <= fmax
+        db = 20 * np.log10(np.maximum(Z[sel], 1e-300))
+        top = float(np.nanmax(db))
+        pc = ax.pcolormesh(tf, ff[sel], db, shading="auto", cmap="viridis", vmin=top - 80.0,
+                           vmax=top)
+        fig.colorbar(pc, ax=list(axes) if len(sensors) == 1 else ax,
+                     label=f"amplitude (dB re 1 {units[nm]})", pad=0.01)
+        speed = pprof.speed_rpm(tf)
+        for i, h in enumerate(mesh_h):
+            ax.plot(tf, h * f0_per_rpm * speed, "w--", lw=0.8,
+                    label="Floquet mesh lines" if i == 0 else None)
+        info = track_info.get(nm) or {}
+        if info:
+            vis, SF, tc, chk = info["vis"], info["SF"], info["tc"], info["checked"]
+            vmax = vis.max() if vis.size else 1.0
+            for li, (_m, j) in enumerate(info["keys"]):
+                lev = vis[li] / vmax
+                show = (lev > 1e-3) & (np.abs(SF[li]) <= fmax)
+                if show.any():
+                    ax.scatter(tc[show], np.abs(SF[li, show]),
+                               s=2 + 14 * (1 + np.log10(lev[show]) / 3),
+                               color="C1" if j else "r", marker="o", linewidths=0)
+                if chk[li].any():
+                    ax.plot(tc[chk[li]], np.abs(SF[li, chk[li]]), "x", color="w", ms=4,
+                            mew=0.8)
+        ax.scatter([], [], s=8, color="r", label="Floquet basis lines (size: predicted level)")
+        ax.scatter([], [], s=8, color="C1", label="Floquet sidebands f_k + j f0")
+        ax.plot([], [], "x", color="w", ms=4, label="checked in this frame")
+        ax.set_ylim(0, fmax)
+        ax.set_ylabel(f"{nm}\nfrequency (Hz)", fontsize=8)
+        ax.legend(fontsize=6, loc="upper left", facecolor="0.55", framealpha=0.9)
+    axes[-1].set_xlabel("time (s)")
+    fig.suptitle("Speed ramp (default AMM, reduced at 6 kHz): spectrograms and the Floquet "
                  "prediction at each frame's speed", fontsize=9)
     return save(fig, out / "v4_spectrogram.png")
 
