@@ -79,6 +79,15 @@ def test_origins_name_the_testbed_lines_and_add_up():
     assert lab[96] == ("stage2 mesh x1", "mesh")
     assert lab[32] == ("stage2 mesh x2 - stage1 mesh x1", "forced")
     assert lab[1] == ("stage2 mesh x1 - 19 x gear1 shaft order", "sideband")
+    # three faulty shafts (f0 = 2.85 Hz): every label still adds up to its frequency
+    three = _faulted([dict(gear=g, type="crack", tooth=0, depth=1e-3)
+                      for g in ("gear1", "gear2", "gear4")])
+    gens = [("gear1 shaft order", 10), ("gear2 shaft order", 4), ("gear4 shaft order", 3)]
+    ks = np.arange(1, 701)
+    for k, (origin, kind) in zip(ks, line_origins(ks, ["stage1", "stage2"], [320, 192], gens,
+                                                  2.85), strict=True):
+        assert _value(origin, three, 1710.0) == pytest.approx(k * 2.85, abs=1e-9), origin
+        assert kind in ("mesh", "forced", "sideband")
     res = predict_spectrum(gb, SENSORS, basis=BASIS, fmax_hz=2000.0)
     assert res.success, res.message
     assert res.fundamental_hz == pytest.approx(5.7, rel=1e-12)

@@ -20,11 +20,12 @@ sensor's unit, ``mode`` None, ``decay_rate`` 0, and named by :func:`line_origins
 * ``"stage2 mesh x2 - stage1 mesh x1"`` (``"forced"``): another harmonic of the healthy
   fundamental (the meshes' intermodulation, fewest mesh orders);
 * ``"stage1 mesh x1 - 2 x gear1 shaft order"`` (``"sideband"``): a healthy line (carrier)
-  plus or minus orders of a faulty gear's shaft, the fewest shaft orders over the carriers;
+  plus or minus orders of the faulty gears' shafts;
 * ``"gear1 shaft order x3"`` (``"forced"``): shaft orders alone (carrier 0).
 
-Ties (as many shaft orders from two carriers) go to carrier 0, then to a mesh harmonic,
-then to the lower carrier.
+With several faulty shafts the decomposition is not unique; the one given is minimal:
+the carrier is 0 or a mesh harmonic where one of those works (an intermodulation carrier
+otherwise); among them the fewest shaft orders, then the lower carrier.
 
 Accuracy: the harmonic balance keeps ``H`` harmonics of f0 up to ``max_frequency_hz``
 (default ``max(4 fmax, 20 kHz)``) with the stiffness series to ``2 H``; the truncation error
@@ -112,6 +113,37 @@ def _mesh_combination(j: int, mesh_names, mesh_h, h_h: int, reach: int = 12):
     return text
 
 
+def _fewest_orders(k: int, h_h: int, gh, rank):
+    """``(rank, cost, j, orders)`` minimising ``rank(j)``, then ``sum |s_g|``, then j, over
+    ``k = j h_h + sum_g s_g gh_g`` with ``j >= 0``, or None; the orders of all generators
+    but the last within a box (vectorized), the last one solved for."""
+    if not gh:
+        return None
+    g = len(gh)
+    last = int(gh[-1])
+    if g == 1:
+        S = np.zeros((1, 0), int)
+    else:
+        per = int(max(2, min(2 * max(gh) + 2, 20000 ** (1 / (g - 1)))))
+        S = np.stack(np.meshgrid(*[np.arange(-per, per + 1)] * (g - 1), indexing="ij"),
+                     -1).reshape(-1, g - 1)
+    base = k - S @ np.asarray(gh[:-1], int)
+    c0 = np.abs(S).sum(axis=1)
+    best = None
+    for j in range(0, k // h_h + last + 2):
+        rr = base - j * h_h
+        ok = rr % last == 0
+        if not ok.any():
+            continue
+        sl = rr[ok] // last
+        cost = c0[ok] + np.abs(sl)
+        i = int(np.argmin(cost))
+        key = (rank(j), int(cost[i]), j)
+        if best is None or key < best[:3]:
+            best = (*key, tuple(int(v) for v in S[ok][i]) + (int(sl[i]),))
+    return best
+
+
 def line_origins(harmonics, mesh_names, mesh_h, generators, f0: float):
     """``(origin, kind)`` of each line ``k f0`` (see the module docstring).
 
@@ -149,33 +181,8 @@ def line_origins(harmonics, mesh_names, mesh_h, generators, f0: float):
         if k % h_h == 0:
             out.append(carrier(k // h_h))
             continue
-        best = None  # (cost, mesh-carrier rank, j, orders)
-        if len(gh) == 1:
-            g = gh[0]
-            top = k // h_h + g + 1
-            for j in range(0, top + 1):
-                r = k - j * h_h
-                if r % g:
-                    continue
-                s = r // g
-                key = (abs(s), 0 if j == 0 or carrier(j)[1] == "mesh" else 1, j)
-                if best is None or key < best[:3]:
-                    best = (*key, (s,))
-        elif len(gh) == 2:
-            g1, g2 = gh
-            reach = max(g1, g2) * 2 + k // min(g1, g2) + 2
-            s1 = np.arange(-reach, reach + 1)
-            for j in range(0, k // h_h + max(g1, g2) + 2):
-                r = k - j * h_h - s1 * g1
-                ok = r % g2 == 0
-                if not ok.any():
-                    continue
-                s2 = r[ok] // g2
-                cost = np.abs(s1[ok]) + np.abs(s2)
-                i = int(np.argmin(cost))
-                key = (int(cost[i]), 0 if j == 0 or carrier(j)[1] == "mesh" else 1, j)
-                if best is None or key < best[:3]:
-                    best = (*key, (int(s1[ok][i]), int(s2[i])))
+        best = _fewest_orders(k, h_h, gh, lambda j: 0 if j == 0 or carrier(j)[1] == "mesh"
+                              else 1)
         if best is None:
             out.append((f"{k} f0", "forced"))
             continue
