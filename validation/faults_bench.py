@@ -21,6 +21,18 @@
     two solves (the error of the looser one; required <= 1e-8).  Multipliers below
     round-off of the largest (strongly damped modes over 0.175 s) are not determined and
     counted in ``undetermined``.
+
+    Measured (2 cores shared with other jobs, load ~7): 330 s, estimate 3.1e-9 (46 of 72
+    multipliers determined; 4676 + 8288 right-hand sides of 64 sub-intervals).  The cost is
+    the DOP853 steps over 0.175 s: the top state of the reduced model (a static-correction
+    vector, 14.9 kHz) and the 6 kHz stiffness harmonics are resolved to 1e-9; a looser pair
+    (1e-6 / 1e-8, atol 1e-13) gives an estimate of 4.9e-7.
+``floquet.long_period_modes_basis_s``, ``floquet.long_period_modes_basis_error``
+    The same route on the smaller model this benchmark used before (``modes`` basis, 3 per
+    plane, motor speed prescribed, 23 DOF, unreduced, stiffness harmonics up to its top
+    mode at 6.1 kHz) at rtol 1e-6 / 1e-8 with atol 1e-13: 14 s and 4.8e-10 under the same
+    load (the previous implementation: 205 s, same multipliers).  No target: for
+    comparison with the earlier figure.
 ``dataset.cases_per_hour``, ``dataset.parallel_efficiency``
     The same ``dataset`` sweep (crack depths x seeds at 1710 rpm) on 2 worker processes and
     on 1 (process pool both times, fresh directories): cases per hour on 2 workers and
@@ -36,8 +48,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["bench_long_period", "bench_dataset", "bench_faults", "faulted_testbed_system",
-           "TARGETS", "LONG_PERIOD_RTOL"]
+__all__ = ["bench_long_period", "bench_long_period_modes_basis", "bench_dataset",
+           "bench_faults", "faulted_testbed_system", "TARGETS", "LONG_PERIOD_RTOL"]
 
 TARGETS = (
     ("floquet.long_period_s", "<=", 10.0),
@@ -104,6 +116,26 @@ def bench_long_period(quick: bool = False, rtol: float = LONG_PERIOD_RTOL) -> di
             "sub_interval_separation": float(rep.separation),
             "nfev": [int(x.integration.get("nfev", 0)) for x in (r.coarse, r.result)],
             "quick": bool(quick)}
+
+
+def bench_long_period_modes_basis(quick: bool = False) -> dict:
+    """The long-period route on the earlier benchmark model (see the module doc)."""
+    from floquet.longperiod import long_period_monodromy
+    from models import testbed
+
+    from .amm import build_amm
+    from .faulted import diagnosis_gearbox, long_fundamental_hz, periodic_system
+
+    gb = diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=0, depth=1e-3)])
+    model = build_amm(gb, 3, basis="modes", fix_motor=True)
+    f0 = long_fundamental_hz(model)
+    top = 1000.0 if quick else float(model.natural_frequencies().frequencies_hz.max())
+    system = periodic_system(model, n_harmonics=int(np.ceil(top / f0)))
+    t = time.perf_counter()
+    r = long_period_monodromy(system, tol=1e-8, rtol=1e-6, atol=1e-13, n_steps=64)
+    return {"seconds": time.perf_counter() - t, "error_estimate": r.error_estimate,
+            "success": r.success, "message": r.message, "n_dof": model.n,
+            "harmonics": int(system.max_harmonic or 0), "quick": bool(quick)}
 
 
 def _dataset_spec(n_cases: int, speeds=(1710.0,)):
@@ -177,10 +209,13 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
 def bench_faults(quick: bool = False) -> dict:
     """Both parts; ``figures`` holds the flat keys."""
     lp = bench_long_period(quick)
+    lpm = bench_long_period_modes_basis(quick)
     ds = bench_dataset(quick)
-    return {"long_period": lp, "dataset": ds, "figures": {
+    return {"long_period": lp, "long_period_modes_basis": lpm, "dataset": ds, "figures": {
         "floquet.long_period_s": float(lp["seconds"]),
         "floquet.long_period_error": float(lp["error_estimate"]),
+        "floquet.long_period_modes_basis_s": float(lpm["seconds"]),
+        "floquet.long_period_modes_basis_error": float(lpm["error_estimate"]),
         "dataset.cases_per_hour": float(ds["cases_per_hour"]),
         "dataset.parallel_efficiency": float(ds["efficiency"]),
     }}
