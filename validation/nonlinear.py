@@ -186,6 +186,13 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
         notes.append(f"branch 1 continued from the other end of the range: {bb.message}")
     if period_doubling and stability:
         for bf in [x for x in br.bifurcations if x.type == "period_doubling"]:
+            covered = [x for x in branches[1:] if x.period_multiple == 2 and len(x)
+                       and x.parameter.min() - 1e-9 * to <= bf.parameter
+                       <= x.parameter.max() + 1e-9 * to]
+            if covered:
+                notes.append(f"period doubling at {bf.parameter / to:.1f} rpm lies on the span "
+                             "of a period-2 branch already switched onto: not switched again")
+                continue
             b2 = switch_period_doubling(red, br, bf, b * to if bf.parameter < b * to else a * to,
                                         bounds=(min(a, b) * to, max(a, b) * to),
                                         harmonic_tol=harmonic_tol,

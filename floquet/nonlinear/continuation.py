@@ -382,10 +382,16 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
             n0, n1 = _unstable_signature(mults[-2]), _unstable_signature(mults[-1])
             if n0 != n1:
                 m0, m1 = mults[-2], mults[-1]
-                crit = m1[0] if n1 > n0 else m0[0]
-                kind = classify(crit)
-                pb, crit = _refine_crossing(hb, prob, system, sols[-2], sols[-1], m0, m1,
-                                            monodromy_steps, tol)
+                cross = _crossing_multiplier(m0, m1)
+                if cross is None or abs(abs(cross) - abs(m0[0])) < 1e-12 or \
+                        abs(abs(cross) - abs(m1[0])) < 1e-12:
+                    # the largest multiplier crossed: located by regula falsi
+                    pb, crit = _refine_crossing(hb, prob, system, sols[-2], sols[-1], m0, m1,
+                                                monodromy_steps, tol)
+                else:
+                    # another one crossed (the largest stays outside): classified by it,
+                    # located halfway
+                    pb, crit = 0.5 * (params[-2] + params[-1]), cross
                 kind = classify(crit)
                 if kind == "fold" and any(b.type == "fold" and b.index == len(sols) - 2
                                           for b in bifs):
@@ -430,6 +436,21 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     return Branch(parameter, par, sols, np.array(stab) if stability else None,
                   mults if stability else None, bifs, success, "; ".join(messages), tok,
                   period_multiple, harmonics, np.array(arc), stats)
+
+
+def _crossing_multiplier(m0, m1):
+    """The multiplier that crossed the unit circle between two points: each multiplier of
+    ``m1`` paired with the nearest of ``m0``; of the pairs on opposite sides of the circle
+    the one nearest to it (its value on the outer side), or None."""
+    m0, m1 = np.asarray(m0), np.asarray(m1)
+    best, out = np.inf, None
+    for b in m1:
+        a = m0[np.argmin(np.abs(m0 - b))]
+        if (abs(a) - 1) * (abs(b) - 1) < 0:
+            d = min(abs(abs(a) - 1), abs(abs(b) - 1))
+            if d < best:
+                best, out = d, (b if abs(b) > 1 else a)
+    return out
 
 
 def _refine_crossing(hb, prob, system, sa, sb, ma, mb, steps, tol, iters=5):
@@ -559,8 +580,9 @@ def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation:
     point's within its first three points has slid back through the bifurcation and is
     rejected; a later fall below 1e-6 means the branch has joined orbits of the old period
     (at another period doubling) and it is cut there, with a note.  Rejected tries are
-    retried with the other sign and with the ``attempts`` (default amplitudes ``a, 3a,
-    a, a/3`` with first steps of ``0.25, 0.25, 0.05, 0.25`` of the amplitude); if none
+    retried with the other sign and with the ``attempts`` (default amplitudes ``a, a/4,
+    a/20, 3a, a`` with first steps of ``0.25, 0.25, 0.25, 0.25, 0.05`` of the amplitude:
+    with contact loss Newton's basin around a supercritical 2T orbit can be small); if none
     works the returned branch is empty with ``success = False`` and a message listing the
     tries.  ``bounds`` (default: ``p0..stop`` widened by 5 %) end the branch.
     ``branch.stats["subharmonic_fraction"]`` of the result has the content per point.
@@ -601,8 +623,8 @@ def switch_period_doubling(system: NonlinearSystem, branch: Branch, bifurcation:
     bounds = options.pop("bounds", None) or (min(p0, stop) - 0.05 * p_ref,
                                              max(p0, stop) + 0.05 * p_ref)
     user_step = options.pop("step", None)
-    attempts = attempts or ((amplitude, 0.25), (3 * amplitude, 0.25), (amplitude, 0.05),
-                            (amplitude / 3, 0.25))
+    attempts = attempts or ((amplitude, 0.25), (amplitude / 4, 0.25), (amplitude / 20, 0.25),
+                            (3 * amplitude, 0.25), (amplitude, 0.05))
     log = []
     for amp, step_frac in attempts:
         for sgn in (1.0, -1.0):
