@@ -276,3 +276,18 @@ def test_period_doubling_switch_reports_failure_where_there_is_none():
     b2 = switch_period_doubling(duffing(), br, fake, 0.6, stability=False)
     assert not b2.success and len(b2) == 0 and "failed" in b2.message
     assert subharmonic_fraction(br.solutions[0]) == 0.0
+
+
+def test_crossing_multiplier_is_the_one_that_crossed():
+    # multipliers of two neighbouring orbits of the gearbox at 10 N m near 14000 rpm: a
+    # complex pair returns inside the unit circle while a real multiplier < -1 stays
+    # outside; the bifurcation between them is a Neimark-Sacker one, not a period doubling
+    from floquet.nonlinear import classify
+    from floquet.nonlinear.continuation import _crossing_multiplier
+
+    m0 = np.array([-1.6382, 0.0586 + 1.0275j, 0.0586 - 1.0275j, 0.2037 + 0.9762j])
+    m1 = np.array([-1.255, 0.1987 + 0.9773j, 0.1987 - 0.9773j, 0.9859 - 0.147j])
+    assert classify(_crossing_multiplier(m0, m1)) == "neimark_sacker"
+    assert classify(m0[0]) == "period_doubling"  # what the largest modulus would have said
+    assert _crossing_multiplier(np.array([-0.99, 0.5]), np.array([-1.01, 0.5])) == -1.01
+    assert _crossing_multiplier(np.array([0.9, 0.5]), np.array([0.95, 0.5])) is None
