@@ -286,7 +286,7 @@ def _coefficient_samples(system, t: np.ndarray) -> np.ndarray:
     return np.concatenate(parts, axis=1).reshape(*t.shape, -1)
 
 
-def sub_interval_labels(system, intervals: int, *, labels=None, rtol: float = 1e-12,
+def sub_interval_labels(system, intervals: int, *, labels=None, rtol: float = 1e-10,
                         samples: int = 64) -> Repetition:
     """Which of the ``intervals`` equal sub-intervals of the period have equal coefficients.
 
@@ -295,6 +295,11 @@ def sub_interval_labels(system, intervals: int, *, labels=None, rtol: float = 1e
     norm of the difference of K (and of C), divided by the largest entry of K (of C), is at
     most ``rtol``.  Between the samples nothing is seen: a difference confined between two
     samples passes (raise ``samples``; a declared repetition is checked the same way).
+    Measured on the faulted testbed's exact (interpolated) mesh stiffness: 64 samples per
+    sub-interval miss a fault that touches only the end of one, 256 find all 9 kinds;
+    round-off of the mesh phases at the stiffness steps differs by ~1e-12 between equal
+    sub-intervals, hence the default ``rtol`` 1e-10.  Where the repetition is known (the
+    faulty teeth), declare it.
 
     Parameters
     ----------
@@ -442,8 +447,8 @@ def _repeated_monodromy(system, rep: Repetition, rtol: float, atol: float, unfol
 
 def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
                           n_steps: int | None = None, intervals: int | None = None,
-                          labels=None, repeat_rtol: float = 1e-12,
-                          **kw) -> LongPeriodFloquet:
+                          labels=None, repeat_rtol: float = 1e-10,
+                          repeat_samples: int = 64, **kw) -> LongPeriodFloquet:
     """Monodromy-matrix Floquet exponents over the (long) period of ``system`` with an error
     estimate from a second solve at ``rtol / 100``.
 
@@ -460,8 +465,9 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
         route (default about one per period of the highest harmonic, at least 64).
     intervals : int, optional
         Cut the period into ``intervals`` sub-intervals and integrate only the distinct
-        ones (:func:`sub_interval_labels`, threshold ``repeat_rtol``; ``labels`` declares
-        the repetition instead, checked the same way).  When none repeats, a system given
+        ones (:func:`sub_interval_labels`, threshold ``repeat_rtol``, ``repeat_samples``
+        per sub-interval; ``labels`` declares the repetition instead, checked the same
+        way).  When none repeats, a system given
         by harmonics takes the plain batched route with ``n_steps`` sub-intervals.
     **kw
         ``atol``, ``unfold``, ``rigid_body``, ``stable_tol`` as in
@@ -480,7 +486,8 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
     atol = kw.pop("atol", None)
     rep = None
     if intervals is not None:
-        rep = sub_interval_labels(system, intervals, labels=labels, rtol=repeat_rtol)
+        rep = sub_interval_labels(system, intervals, labels=labels, rtol=repeat_rtol,
+                                  samples=repeat_samples)
     by_harmonics = system.K_function is None and system.C_function is None
     if rep is None or (rep.distinct.size == rep.n_intervals and by_harmonics):
         # nothing repeats: the plain batched route (its own sub-interval count)
