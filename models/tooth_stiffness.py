@@ -46,7 +46,10 @@ order: pair ``j`` is tooth ``j mod z`` of each gear.
 A root crack (Tian 2004; Wu, Zuo & Parey 2008) starts at the root of the loaded flank with
 depth ``q_c`` at angle ``nu`` to the centreline's normal; it leaves the section below the
 height where the profile's half thickness equals ``h_c = h_root - q_c sin nu`` with the
-area ``(h + h_c) L`` and the second moment ``(h + h_c)^3 L / 12``.
+area ``(h + h_c) L`` and the second moment ``(h + h_c)^3 L / 12``.  Where the profile is
+wider than at the root circle (the radial flank between the root and base circles), the
+section loses at most the crack's width ``q_c sin nu`` (thickness ``2 h - q_c sin nu``), so
+the stiffness is continuous as the depth goes to zero.
 """
 
 from __future__ import annotations
@@ -261,7 +264,12 @@ def tooth_compliance(tooth: ToothGeometry, r_c, L=None, crack_depth=0.0,
         wx = wn * tooth.dx_dr(rn)
         hc = None
         if h_c_val is not None:
-            hc = np.where(rn <= r_split + 1e-15, h_c_val, np.nan)
+            # below r_split the section keeps h + h_c (Tian); where the profile is wider
+            # than at the root (the radial flank below the base circle), the crack removes
+            # at most its own width q sin(nu) (h_c -> h - q sin nu): without this cap a crack
+            # of zero depth would already cut the part of those sections wider than h_root
+            cut = crack_depth * math.sin(crack_angle)
+            hc = np.where(rn <= r_split + 1e-15, np.maximum(h_c_val, hn - cut), np.nan)
         kb, ks, ka = beam_compliances(xn, wx, hn, x_F, h_F, alpha1, E, G, Lc, hc)
         out["bending"] = out["bending"] + kb
         out["shear"] = out["shear"] + ks

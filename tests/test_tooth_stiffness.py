@@ -147,6 +147,25 @@ def test_crack_reduces_the_pair_stiffness_monotonically():
         tooth_compliance(t, r, crack_depth=2.1 * h_root / math.sin(math.radians(45)))
 
 
+def test_crack_compliance_is_continuous_and_linear_as_the_depth_goes_to_zero():
+    """A crack of depth q removes a strip ~ q sin(nu) of the root sections: the compliance
+    change is first order in q (slope finite as q -> 0).  Without the cap on the radial
+    flank below the base circle (wider than at the root) a 1e-12 m crack raised the
+    compliance by 0.36 % (slope 3.6e9 per m)."""
+    pem = mesh_pem(testbed(), 0)
+    t = pem.driver
+    r = np.linspace(max(t.base_radius, t.root_radius) * 1.001, t.tip_radius, 5)
+    c0 = tooth_compliance(t, r)
+    slope = (tooth_compliance(t, r, crack_depth=1e-6) - c0) / c0 / 1e-6
+    assert np.all(slope > 0)
+    for q in (1e-9, 1e-7):
+        rel = (tooth_compliance(t, r, crack_depth=q) - c0) / c0
+        # second-order term: the slope changes by ~1e-2 relative per 1e-4 m of depth
+        assert np.allclose(rel / q, slope, rtol=0.05), (q, rel / q, slope)
+    # 1e-12 m: only the quadrature changes (the crack splits the segments: ~1e-8)
+    assert np.all(np.abs(tooth_compliance(t, r, crack_depth=1e-12) - c0) < 1e-7 * c0)
+
+
 def test_model_coefficients_and_comparison_with_iso6336():
     gb = testbed()
     for i in range(2):
