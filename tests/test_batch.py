@@ -450,7 +450,8 @@ def test_sweep_accounting_against_the_kernels_clocks(tmp_path, monkeypatch):
     monkeypatch.setattr(batch, "START_METHOD", "spawn")
     rs = run_sweep(MODES_2X2, tmp_path / "spawn", workers=2, progress=False)
     assert _results(tmp_path / "spawn") == _results(tmp_path / "w2")
-    if sys.platform.startswith("linux"):
+    assert rs.accounting["start_method"] == "spawn"
+    if r.accounting["start_method"] == "fork":  # Linux, no other thread in this process
         assert r.accounting["startup_cpu_s"] < 0.1 < rs.accounting["startup_cpu_s"]
     a = r.accounting
     assert a["n_cases"] == 4 and len(a["workers"]) == 2

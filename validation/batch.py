@@ -145,7 +145,8 @@ class SweepResult:
         ``workers`` (per process: ``cases``, ``case_cpu_s``, ``startup_cpu_s`` = its CPU
         time before its first case: interpreter start and imports); ``startup_cpu_s``
         (mean over the workers); ``exit_cpu_s`` (mean per worker of the rest of its CPU:
-        idle polling and exit); ``tail_s`` (wall from the last case's end to the return).
+        idle polling and exit); ``tail_s`` (wall from the last case's end to the return);
+        ``start_method`` of the first local pool (``fork``, ``spawn``; None without one).
     """
 
     n_cases: int
@@ -495,7 +496,8 @@ def _iter_pool(todo, workers, fn=None, max_restarts: int = MAX_POOL_RESTARTS,
             queue = [item for item in queue if item[0].hash not in done]
             continue
         chunks = _chunks(queue, key, max_chunk)
-        broke = yield from _pool_round(chunks, min(workers, len(chunks)), fn, done, warm)
+        broke = yield from _pool_round(chunks, min(workers, len(chunks)), fn, done, warm,
+                                       stats)
         unfinished = [[item[0].hash for item in chunk if item[0].hash not in done]
                       for chunk in chunks]
         unfinished = [hashes for hashes in unfinished if hashes]
@@ -552,7 +554,7 @@ def _alone_wave(items, fn, done, warm=()):
         ex.shutdown(wait=True)
 
 
-def _pool_round(chunks, workers, fn, done, warm=()):
+def _pool_round(chunks, workers, fn, done, warm=(), stats=None):
     """One pool's life over ``chunks`` (lists of ``(case, task)``, each run in one
     worker): yields the finished cases (adding their hashes to ``done``); returns True
     when the pool broke (a worker died)."""
@@ -560,6 +562,8 @@ def _pool_round(chunks, workers, fn, done, warm=()):
     from concurrent.futures.process import BrokenProcessPool
 
     ctx = _mp_context(warm)
+    if stats is not None:
+        stats.setdefault("start_method", ctx.get_start_method())
     broke = False
     with _single_threaded_blas_env():
         ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
@@ -905,7 +909,8 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         accounting=_accounting(usage0, _usage(), time.thread_time() - serial_cpu0,
                                worker_rows, t_stream, wall,
                                local=client is None and executor.startswith("processes"),
-                               in_process=executor == "in-process"),
+                               in_process=executor == "in-process",
+                               start_method=pool_stats.get("start_method")),
     )
 
 
@@ -921,7 +926,7 @@ def _usage() -> tuple[float, float]:
 
 
 def _accounting(usage0, usage1, serial_cpu, rows, t_stream, wall, local,
-                in_process=False) -> dict:
+                in_process=False, start_method=None) -> dict:
     """The :attr:`SweepResult.accounting` of a run (see there)."""
     workers: dict[str, dict] = {}
     for r in rows:
@@ -949,7 +954,8 @@ def _accounting(usage0, usage1, serial_cpu, rows, t_stream, wall, local,
             "parent_serial_cpu_s": serial_cpu, "children_cpu_s": children,
             "case_cpu_s": case_cpu, "n_cases": len(rows), "workers": workers,
             "startup_cpu_s": startup, "exit_cpu_s": exit_cpu,
-            "tail_s": (time.time() - last_end) if last_end is not None else 0.0}
+            "tail_s": (time.time() - last_end) if last_end is not None else 0.0,
+            "start_method": start_method}
 
 
 def cpu_efficiency(accounting: dict, workers: int) -> dict:
