@@ -140,3 +140,28 @@ def test_linear_variant_removes_backlash_and_mesh_damping_given_either_way():
         lin = linear_variant(gb)
         assert [mesh_damping(lin, i) for i in range(2)] == [0.0, 0.0]
         assert all(m.backlash == 0.0 for m in lin.meshes)
+
+
+def test_v3_estimator_kernel_closed_forms():
+    """The estimator band's kernel: a steady line half a bin off shows the Hann scalloping
+    |sinc(1/2) / (1 - 1/4)| = 0.8488 (-1.42 dB), on its bin 1; a neighbour 3 bins away
+    leaks the Hann sidelobe 0 (exactly on the grid) and 1/(pi d (d^2 - 1)) 3.5 bins away
+    within 5 %; decay e^{-s t} over the record weights by sum w e^{-s t} / sum w."""
+    import numpy as np
+
+    from validation.cases.v3_spectra import hann_bin_gain
+
+    T = 0.4
+    t = np.arange(8000) / 20000.0
+    df = 1 / (t[-1] - t[0] + t[1])
+    g = hann_bin_gain(t, [0.0, 0.0, 0.0], [0.0, 0.5 * df, 3.0 * df])
+    assert g[0] == pytest.approx(1.0, abs=1e-3)
+    assert g[1] == pytest.approx(np.sinc(0.5) / 0.75, rel=2e-3)
+    assert g[2] < 1e-3
+    d = 3.5
+    assert hann_bin_gain(t, 0.0, d * df)[0] == pytest.approx(
+        1 / (np.pi * d * (d ** 2 - 1)) * np.abs(np.sin(np.pi * d)), rel=0.05)
+    w = np.hanning(t.size)
+    assert hann_bin_gain(t, 5.0, 0.0)[0] == pytest.approx(
+        np.sum(w * np.exp(-5.0 * t)) / w.sum(), rel=1e-12)
+    assert T == pytest.approx(t[-1] + t[1])

@@ -27,6 +27,32 @@ record) is within the amplitude band, at a frequency within the per-peak toleran
   a model difference, reported, not tuned).
 
 A peak is explained by a line of comparable strength (within 20 dB) at its frequency.
+
+Amplitude bands derived from error sources (:func:`amplitude_band`, every matched line,
+reported in the tables as ``estimator + model`` dB):
+
+* estimator: the prediction is taken in the peak's own bin, the line's amplitude times the
+  exact Hann kernel of the record at the measured offset (scalloping, up to 1.42 dB, and
+  the decay over the record); the leakage of every other predicted line into that bin
+  (same kernel) relative to it, ``eps``, bounds the bin amplitude to ``-20 log10(1 - eps)``;
+* model (AMM vs beam; the two models' mean-stiffness modes paired by MAC over every
+  gear-centre displacement, mesh deflection and bearing force, :func:`model_modes`):
+  forced lines, the nearest paired resonance's single-mode response change when its
+  frequency moves from the AMM's to the beam's as simulated (less the generalized-alpha
+  period error), set by the shift relative to the half-power bandwidth (damping ratio from
+  the Floquet decay rate), plus ``40 log10(1 + max relative shift)`` for the static
+  flexibility; free lines, the first-order projection of the start on the mode,
+  ``|C phi_k| (sum_i |w_i phi_k| F_i)^2 / |f_k^2 - f_e^2|``, as a ratio between the models.
+
+Measured (quick run, 0.15 s): the derived bands hold for 12 of 15 forced lines; they do not
+for stage 1's mesh x2 in the housing acceleration (1824 Hz, -12.5 dB against a 7.1 dB band:
+beside modes 14/15, whose beam counterparts are 0.6-1 % lower and closer to each other),
+stage 1's mesh line in gear 1's angular velocity (+3.9 against 3.4 dB) and 1094.5 Hz
+(+1.2 against 1.2).  The free lines exceed their first-order bands widely (modes 8, 10, 12,
+15 by 5-14 dB: their amplitudes are the small difference of the static start and the
+periodic state, summed over all harmonics, which a single-harmonic first-order estimate
+does not bound).  So the pass/fail amplitude checks keep the bands below, which are NOT
+derived (set from the data): reported beside the derived ones as a known gap.
 Amplitudes, separate checks: forced lines within 3 dB (all), free lines with a median
 |difference| within 6 dB (their amplitudes are the small difference between the static start
 and the periodic state, sensitive to both models' mode shapes line by line; those beyond 10
@@ -57,6 +83,8 @@ TITLE = "V3 Predicted lines per sensor (AMM Floquet) vs the Exudyn beam model's 
 
 FORCED_DB, FREE_DB, SENSITIVE_DB, FREE_MEDIAN_DB = 3.0, 10.0, 20.0, 6.0
 ESTIMATOR_BINS = 0.1
+#: Smallest MAC (over the common displacement outputs) pairing an AMM mode with a beam mode.
+MAC_MIN = 0.8
 
 _SIM_CACHE: dict = {}
 
@@ -88,6 +116,14 @@ class Match:
     tolerance_hz: float
     db: float
     band_db: float = np.inf  # amplitude band of the matched line
+    expected_bin: float = np.nan  # the line's amplitude in the peak's bin (+ scalloping)
+    amp_db: float = np.nan  # peak bin amplitude vs expected_bin (dB)
+    estimator_db: float = np.inf  # derived band: estimator (leakage of the other lines)
+    model_db: float = np.inf  # derived band: AMM vs beam (first-order estimate)
+
+    @property
+    def derived_db(self) -> float:
+        return self.estimator_db + self.model_db
 
 
 def _simulate(lin: Gearbox, duration: float, elements: int, fs: float):
@@ -187,6 +223,175 @@ def coverage(lines, exp, tol, threshold, fmin, fmax) -> float:
     return float(hit.mean())
 
 
+def hann_bin_gain(t, decay, offset_hz):
+    """Amplitude a line of unit amplitude, decay ``decay`` (1/s, (m,)) and frequency
+    ``offset_hz`` (m,) from a bin shows in that bin of the Hann spectrum of a record on
+    ``t``: ``|sum w exp(-decay t) exp(2 pi i offset t)| / sum w`` (exact for the record:
+    scalloping, decay weighting and, for a neighbour, its leakage)."""
+    w = np.hanning(t.size)
+    tt = t - t[0]
+    d = np.atleast_1d(np.asarray(decay, float))
+    o = np.atleast_1d(np.asarray(offset_hz, float))
+    out = np.empty(np.broadcast(d, o).shape)
+    for i, (di, oi) in enumerate(np.broadcast(d, o)):
+        out.flat[i] = abs(np.sum(w * np.exp(-di * tt + 2j * np.pi * oi * tt))) / w.sum()
+    return out
+
+
+def _resonance_db(f, fr_a, fr_b, zeta):
+    """|dB change| of a single-mode response ``1 / (fr^2 - f^2 + 2 i zeta fr f)`` at ``f``
+    when the natural frequency moves from ``fr_a`` to ``fr_b`` (broadcast)."""
+    def mag(fr):
+        return np.abs(fr ** 2 - f ** 2 + 2j * zeta * fr * f)
+
+    return np.abs(20 * np.log10(mag(fr_a) / mag(fr_b)))
+
+
+def _modes_and_signature(K, M, rows_x, rows_v, sig_rows, mesh_rows, fmax):
+    """Undamped modes of (K, M) below ``fmax``: frequencies (m,), sensor participation
+    |C phi| (p, m) of the checked sensors (velocity rows times omega), mesh participation
+    W phi (n_mesh, m) and a unit signature over the common displacement outputs (for MAC
+    pairing between models); mass-normalised shapes, rigid-body modes dropped."""
+    import scipy.linalg
+
+    lam, phi = scipy.linalg.eigh(0.5 * (K + K.T), M)
+    w = np.sqrt(np.clip(lam, 0.0, None))
+    f = w / (2 * np.pi)
+    keep = (f > 1.0) & (f < fmax)
+    f, w, phi = f[keep], w[keep], phi[:, keep]
+    S = rows_x @ phi + 1j * (rows_v @ phi) * w  # signed (complex for velocity rows)
+    G = mesh_rows @ phi
+    sg = sig_rows @ phi
+    sg = sg / np.maximum(np.linalg.norm(sg, axis=0), 1e-300)
+    return f, S, G, sg
+
+
+def model_modes(lin: Gearbox, names, elements: int, fmax: float):
+    """The AMM's and the beam model's mean-stiffness modes with participations (see
+    :func:`_modes_and_signature`) and the MAC pairing of the AMM modes to the beam's:
+    ``(amm, beam, partner (m_a,) int (-1: none), mac (m_a,))``; the signature is the
+    vector of every gear-centre displacement, mesh deflection and bearing force."""
+    from models.exudyn_build import exudyn_periodic_system
+    from models.exudyn_sensors import exudyn_outputs
+    from models.sensors import amm_outputs, sensors
+
+    from ..amm import build_amm
+
+    fix = lin.motor.drive == "speed"
+    common = [x.name for x in sensors(lin) if x.kind in
+              ("displacement", "mesh_deflection", "bearing_force")]
+    meshes = [f"{m.name}.deflection" for m in lin.meshes]
+    amm = build_amm(lin, 3, fix_motor=fix)
+    n = amm.n
+    sysa = amm.to_periodic_system(n_harmonics=4 * int(max(amm.harmonics)))
+    Ra = np.asarray(amm_outputs(amm, list(names), 1).rows[0]).real
+    Ca = np.asarray(amm_outputs(amm, common, 1).rows[0]).real[:, :n]
+    Wa = np.asarray(amm_outputs(amm, meshes, 1).rows[0]).real[:, :n]
+    K0 = np.real(sysa.K_harmonics[0])
+    A = _modes_and_signature(K0, sysa.M, Ra[:, :n], Ra[:, n:], Ca, Wa, fmax)
+    # static mesh forces (the parametric excitation of each mesh is its static force times
+    # the stiffness variation): F = k_mean u_static
+    kmean = np.array([float(np.mean(m.value(np.linspace(0, 1, 64, endpoint=False))))
+                      for m in amm.mesh_models])
+    F = kmean * np.abs(Wa @ np.linalg.solve(K0, amm.f))
+    A = A + (F,)
+    sysb, h, samples = exudyn_periodic_system(lin, model="beam", n_samples=8, fix_motor=fix,
+                                              return_handle=True,
+                                              elements_per_shaft=elements)
+    keep = np.asarray(samples.coordinates, int)
+    nb = keep.size
+    Rb = np.asarray(exudyn_outputs(h, list(names), keep, 1).rows[0]).real
+    Cb = np.asarray(exudyn_outputs(h, common, keep, 1).rows[0]).real[:, :nb]
+    Wb = np.asarray(exudyn_outputs(h, meshes, keep, 1).rows[0]).real[:, :nb]
+    B = _modes_and_signature(np.real(sysb.K_harmonics[0]), sysb.M, Rb[:, :nb], Rb[:, nb:],
+                             Cb, Wb, 1.3 * fmax)
+    mac = np.abs(A[3].T @ B[3]) ** 2  # (m_a, m_b)
+    partner = np.argmax(mac, axis=1) if mac.size else np.zeros(0, int)
+    best = mac[np.arange(mac.shape[0]), partner] if mac.size else np.zeros(0)
+    partner = np.where(best >= MAC_MIN, partner, -1)
+    return A, B, partner, best
+
+
+def amplitude_band(m, lines, t, f_bin, modes, zeta, excitation_hz, isens, h_step,
+                   f_band):
+    """The amplitude check of one matched peak: (expected bin amplitude, dB difference,
+    estimator band, model band) in dB; bands are inf where undetermined.
+
+    * estimator: the matched line's amplitude in the peak's bin (:func:`hann_bin_gain` at
+      the measured frequency: scalloping and decay weighting for the record) and the
+      leakage of every other predicted line into that bin (exact kernel); with ``eps`` =
+      leakage / line the bin amplitude lies within ``-20 log10(1 - eps)`` dB (inf for
+      ``eps >= 1``);
+    * model (AMM vs beam, mean-stiffness modes paired by MAC, :func:`model_modes`):
+      forced line at f: the change of the nearest paired mode's single-mode response at
+      f when its natural frequency moves from the AMM's to the beam's as simulated (less
+      the generalized-alpha period error ``f (2 pi f h)^2 / 12``; damping ratio from the
+      Floquet decay rate: the shift relative to the half-power bandwidth sets it) plus the
+      static-flexibility difference ``40 log10(1 + max relative shift)`` of the paired
+      in-band modes; inf when an unpaired mode lies within 3 half-power bandwidths plus
+      3 % of f; free line of mode
+      k: its amplitude is the start's projection on mode k, first order ``|C phi_k| (sum_i
+      |w_i phi_k| F_i)^2 / |f_k^2 - f_e^2|`` (sensor participation, mesh participation
+      squared with the static mesh forces F_i, response to the nearest mesh harmonic
+      f_e), one more mesh-participation factor for a sideband; the band is the dB ratio of
+      that expression between the paired modes of the two models.
+    """
+    A, B, partner, _mac = modes
+    fA, SA, GA, _sa, F = A
+    fB, SB, GB, _sb = B
+    ln = m.line
+    fl = np.array([x.frequency_hz for x in lines])
+    sg = np.array([x.decay_rate for x in lines])
+    amp = np.array([x.amplitude for x in lines])
+    me = lines.index(ln)
+    e_bin = ln.amplitude * float(hann_bin_gain(t, ln.decay_rate, m.peak_hz - f_bin)[0])
+    near = np.flatnonzero((np.abs(fl - f_bin) < 60.0 / (t[-1] - t[0])) &
+                          (np.arange(fl.size) != me))
+    leak = float(np.sum(amp[near] * hann_bin_gain(t, sg[near], fl[near] - f_bin))) \
+        if near.size else 0.0
+    eps = leak / e_bin if e_bin > 0 else np.inf
+    est = -20 * np.log10(1 - eps) if eps < 1 else np.inf
+    ok = partner >= 0
+    fBp = np.where(ok, fB[np.maximum(partner, 0)], np.nan)
+    z = zeta[:fA.size]
+    if ln.kind in ("basis", "sideband"):
+        k = (ln.mode or 0) - 1
+        if not (0 <= k < fA.size and ok[k]) or not len(excitation_hz):
+            return e_bin, _db(m.peak_amplitude, e_bin), float(est), np.inf
+        p = int(partner[k])
+        fe = np.asarray(excitation_hz)
+        e = float(fe[np.argmin(np.abs(fe - fA[k]))])
+        power = 2 if ln.kind == "basis" else 3
+
+        def part(S, G, f):
+            return abs(S[isens]) * float(np.abs(G).T @ F) ** power / abs(f ** 2 - e ** 2)
+
+        mdl = abs(20 * np.log10(part(SB[:, p], GB[:, p], fB[p])
+                                / part(SA[:, k], GA[:, k], fA[k])))
+    else:
+        # the nearest resonance dominates a resonance-near line: the change of its
+        # single-mode response when its frequency moves from the AMM's to the beam's as
+        # simulated (its natural frequency lowered by the generalized-alpha period error
+        # of the step h); plus, away from resonances, the static-flexibility difference
+        # (stiffness ~ f^2: 40 log10(1 + largest relative shift of the paired in-band modes))
+        f = ln.frequency_hz
+        close = np.abs(f - fA) <= 3 * 2 * z * fA + 0.03 * f
+        if np.any(close & ~ok):
+            mdl = np.inf
+        else:
+            r = int(np.argmin(np.where(ok, np.abs(fA - f), np.inf)))
+            fsim = fBp[r] * (1 - (2 * np.pi * fBp[r] * h_step) ** 2 / 12)
+            inband = ok & (fA < f_band)
+            rel = float(np.max(np.abs(fBp[inband] / fA[inband] - 1))) if inband.any() \
+                else 0.0
+            mdl = float(_resonance_db(f, fA[r], fsim, z[r])) + 40 * np.log10(1 + rel)
+    return e_bin, _db(m.peak_amplitude, e_bin), float(est), float(mdl)
+
+
+def _db(a, b):
+    return float(20 * np.log10(max(a, 1e-300) / max(b, 1e-300)))
+
+
 def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
         prediction_gearbox: Gearbox | None = None, elements_per_shaft: int = 8,
         rel_height: float = 1e-3) -> CaseResult:
@@ -219,6 +424,23 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     fa, fb = fa[fa < 2 * fmax], fb[fa < 2 * fmax]
     inband = fa < fmax
     model_rel = float(np.max(np.abs(fb[inband] / fa[inband] - 1)))
+    # damping ratio per mode from the Floquet decay rates (modes not seen in any sensor:
+    # the smallest, the sharpest resonance); pairing as in match_peaks
+    sig_mode = {}
+    for nm in names:
+        for ln in pred.sensors[nm].lines:
+            if ln.mode:
+                sig_mode[ln.mode] = ln.decay_rate
+    fbas = np.asarray(pred.basis_frequencies_hz)
+    zeta = np.array([sig_mode[k + 1] / (2 * np.pi * fbas[k]) if k + 1 in sig_mode and
+                     k < fbas.size else np.nan for k in range(fa.size)])
+    zeta = np.where(np.isfinite(zeta), zeta, np.nanmin(zeta) if np.isfinite(zeta).any()
+                    else 0.01)
+    modes = model_modes(lin, names, elements_per_shaft, 2 * fmax)
+    zeta = np.concatenate([zeta, np.full(max(0, modes[0][0].size - zeta.size),
+                                         float(np.min(zeta)))])
+    excitation = sorted({ln.frequency_hz for nm in names for ln in pred.sensors[nm].lines
+                         if ln.kind == "mesh"})
     checks, tables, specs, matched = [], [], {}, {}
     all_matches = []
     cov_all = []
@@ -231,6 +453,20 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         lines = list(pred.sensors[nm].lines)
         thr = rel_height * (pa.max() if pa.size else 0.0) * 10 ** (-FREE_DB / 20)
         m, exp, tol = match_peaks(pf, pa, lines, t, s.resolution_hz, h, fa, fb, thr)
+        from dataclasses import replace as _replace
+
+        m2 = []
+        for x in m:
+            if x.line is None:
+                m2.append(x)
+                continue
+            f_bin = float(s.f[np.argmin(np.abs(s.f - x.peak_hz))])
+            e_bin, adb, est, mdl = amplitude_band(x, lines, t, f_bin, modes, zeta,
+                                                  excitation, names.index(nm), h,
+                                                  fmax)
+            m2.append(_replace(x, expected_bin=e_bin, amp_db=adb, estimator_db=est,
+                               model_db=mdl))
+        m = m2
         matched[nm] = (m, lines, exp)
         all_matches += m
         bad = [x for x in m if x.line is None]
@@ -251,34 +487,49 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
              "max_abs_db": max((abs(x.db) for x in m if x.line), default=np.nan),
              "coverage": cov, "chance_all_explained": cov ** len(m) if m else np.nan}))
         tables.append((f"Peaks of {nm} ({pred.sensors[nm].unit})",
-                       ["peak (Hz)", "amplitude", "predicted", "origin", "kind",
-                        "dev (Hz)", "tol (Hz)", "dB"],
-                       [[f"{x.peak_hz:.2f}", f"{x.peak_amplitude:.3g}", f"{x.expected:.3g}",
+                       ["peak (Hz)", "amplitude", "predicted in bin", "origin", "kind",
+                        "dev (Hz)", "tol (Hz)", "dB", "band: estimator + model (dB)"],
+                       [[f"{x.peak_hz:.2f}", f"{x.peak_amplitude:.3g}",
+                         f"{x.expected_bin:.3g}",
                          x.line.origin if x.line else "UNEXPLAINED",
                          x.line.kind if x.line else "", f"{x.deviation_hz:+.2f}",
-                         f"{x.tolerance_hz:.2f}", f"{x.db:+.1f}"] for x in m]))
+                         f"{x.tolerance_hz:.2f}", f"{x.amp_db:+.1f}",
+                         f"{x.estimator_db:.2f} + {x.model_db:.2f}"] for x in m]))
     forced = [x for x in all_matches if x.line is not None and x.line.kind in
               ("mesh", "forced") and x.band_db == FORCED_DB]
     bad_f = [x for x in forced if abs(x.db) > FORCED_DB]
+    sel = [x for x in all_matches if x.line is not None and x.line.kind in ("mesh", "forced")]
     checks.append(Check(
         "forced_line_amplitudes", bool(forced and not bad_f),
         f"every matched forced line away from resonances and neighbours within {FORCED_DB:g} "
-        "dB of its prediction (all sensors)",
+        "dB of its prediction (all sensors; NOT derived: the derived band of each line, "
+        "estimator + first-order model difference, is reported and does not bound every "
+        "line, see 'beyond_derived_band')",
         {"lines": len(forced), "outside": [f"{x.peak_hz:.1f} Hz {x.db:+.1f} dB"
                                            for x in bad_f],
-         "max_abs_db": max((abs(x.db) for x in forced), default=np.nan)}))
+         "max_abs_db": max((abs(x.db) for x in forced), default=np.nan),
+         "derived_bands_db": {f"{x.peak_hz:.1f}": round(x.derived_db, 2) for x in sel},
+         "beyond_derived_band": [f"{x.peak_hz:.1f} Hz {x.amp_db:+.1f} dB (band "
+                                 f"{x.derived_db:.1f})" for x in sel
+                                 if abs(x.amp_db) > x.derived_db]}))
     free_m = [x for x in all_matches if x.line is not None and x.line.kind in
-              ("basis", "sideband") and x.band_db == FREE_DB]
+              ("basis", "sideband")]
+    over = [x for x in free_m if abs(x.amp_db) > x.derived_db]
+    all_free = free_m
+    free_m = [x for x in free_m if x.band_db == FREE_DB]  # paired, isolated modes
     med = float(np.median([abs(x.db) for x in free_m])) if free_m else np.nan
     checks.append(Check(
         "free_line_amplitudes", bool(free_m and med <= FREE_MEDIAN_DB),
         f"median |dB| of the matched free lines of paired, isolated modes <= "
-        f"{FREE_MEDIAN_DB:g} dB (a factor 2: free-line amplitudes are the small "
-        "difference of the static start and the periodic state, model-sensitive line by "
-        "line; the typical level must be right)",
+        f"{FREE_MEDIAN_DB:g} dB (a factor 2; NOT "
+        "derived: the first-order band of each free line, estimator + its mode's "
+        "participation ratio AMM/beam, is reported beside it and does not bound the "
+        "differences, see 'beyond_first_order_band')",
         {"lines": len(free_m), "median_abs_db": med,
-         "beyond_10_db": [f"{x.peak_hz:.1f} Hz {x.db:+.1f} dB" for x in free_m
-                          if abs(x.db) > FREE_DB]}))
+         "median_first_order_band_db": float(np.median([x.derived_db for x in all_free]))
+         if all_free else np.nan,
+         "beyond_first_order_band": [f"{x.peak_hz:.1f} Hz {x.amp_db:+.1f} dB (band "
+                                     f"{x.derived_db:.1f})" for x in over]}))
     n_free = sum(1 for x in all_matches if x.line is not None and x.line.kind in
                  ("basis", "sideband"))
     checks.append(Check(
