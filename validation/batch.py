@@ -466,7 +466,7 @@ def _chunks(queue, key, max_chunk: int = MAX_CHUNK) -> list[list]:
 
 def _iter_pool(todo, workers, fn=None, max_restarts: int = MAX_POOL_RESTARTS,
                stats: dict | None = None, key=None, max_chunk: int = MAX_CHUNK,
-               warm: tuple = ()):
+               warm: tuple = (), info: dict | None = None):
     """Yield ``(case, outcome)`` from a local process pool, surviving dead workers.
 
     A worker that dies breaks the pool: its unfinished cases never ran and are not
@@ -481,6 +481,7 @@ def _iter_pool(todo, workers, fn=None, max_restarts: int = MAX_POOL_RESTARTS,
     its cached model; a break then makes every unfinished case of the first
     ``workers + 1`` unfinished chunks a suspect.  ``warm``: modules every worker
     imports when it starts (so that its start-up, not its first case, pays for them).
+    ``info`` receives the ``start_method`` of the first pool.
     """
     fn = _pool_case if fn is None else fn
     stats = {} if stats is None else stats
@@ -497,7 +498,7 @@ def _iter_pool(todo, workers, fn=None, max_restarts: int = MAX_POOL_RESTARTS,
             continue
         chunks = _chunks(queue, key, max_chunk)
         broke = yield from _pool_round(chunks, min(workers, len(chunks)), fn, done, warm,
-                                       stats)
+                                       info)
         unfinished = [[item[0].hash for item in chunk if item[0].hash not in done]
                       for chunk in chunks]
         unfinished = [hashes for hashes in unfinished if hashes]
@@ -554,7 +555,7 @@ def _alone_wave(items, fn, done, warm=()):
         ex.shutdown(wait=True)
 
 
-def _pool_round(chunks, workers, fn, done, warm=(), stats=None):
+def _pool_round(chunks, workers, fn, done, warm=(), info=None):
     """One pool's life over ``chunks`` (lists of ``(case, task)``, each run in one
     worker): yields the finished cases (adding their hashes to ``done``); returns True
     when the pool broke (a worker died)."""
@@ -562,8 +563,8 @@ def _pool_round(chunks, workers, fn, done, warm=(), stats=None):
     from concurrent.futures.process import BrokenProcessPool
 
     ctx = _mp_context(warm)
-    if stats is not None:
-        stats.setdefault("start_method", ctx.get_start_method())
+    if info is not None:
+        info.setdefault("start_method", ctx.get_start_method())
     broke = False
     with _single_threaded_blas_env():
         ex = ProcessPoolExecutor(max_workers=workers, mp_context=ctx,
@@ -830,6 +831,7 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
         n_workers = (os.cpu_count() or 1) if workers is None else workers
         n_workers = max(1, min(n_workers, len(todo)))
         pool_stats: dict = {}
+        pool_info: dict = {}
         if not todo:
             executor = "nothing to compute"
             stream = iter(())
@@ -841,7 +843,7 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
             stream = _iter_in_process(_grouped(todo, _share_key(spec.analysis)))
         else:
             executor = f"processes({n_workers})"
-            stream = _iter_pool(todo, n_workers, stats=pool_stats,
+            stream = _iter_pool(todo, n_workers, stats=pool_stats, info=pool_info,
                                 key=_share_key(spec.analysis),
                                 warm=_WARM_ALL + _WARM.get(spec.analysis, ()))
         t_stream = time.time()
@@ -910,7 +912,7 @@ def _run(spec, cases, out, workers, client, address, retry_failed, progress, poo
                                worker_rows, t_stream, wall,
                                local=client is None and executor.startswith("processes"),
                                in_process=executor == "in-process",
-                               start_method=pool_stats.get("start_method")),
+                               start_method=pool_info.get("start_method")),
     )
 
 
