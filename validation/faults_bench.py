@@ -22,8 +22,9 @@
     round-off of the largest (strongly damped modes over 0.175 s) are not determined and
     counted in ``undetermined``.
 
-    Measured (2 cores shared with other jobs, load ~7): 330 s, estimate 3.1e-9 (46 of 72
-    multipliers determined; 4676 + 8288 right-hand sides of 64 sub-intervals).  The cost is
+    Measured (2 cores shared with other jobs): 115 s at load ~4.5, 330 s at load ~7,
+    estimate 3.1e-9 (46 of 72 multipliers determined; 4676 + 8288 right-hand sides of 64
+    sub-intervals): the 10 s target is not met.  The cost is
     the DOP853 steps over 0.175 s: the top state of the reduced model (a static-correction
     vector, 14.9 kHz) and the 6 kHz stiffness harmonics are resolved to 1e-9; a looser pair
     (1e-6 / 1e-8, atol 1e-13) gives an estimate of 4.9e-7.
