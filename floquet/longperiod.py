@@ -31,7 +31,11 @@ meshing once per revolution) repeats in its exact, function-defined coefficients
 (:meth:`floquet.PeriodicSystem.from_function`), not in a series truncated at a few kHz:
 the truncation spreads the fault over the whole period (Gibbs tails; 1e-4 of the mesh
 stiffness for the faulted testbed).  The detection says so (the sub-intervals come out
-distinct) and the route is then the plain sub-interval batching.
+distinct) and the route is then the plain sub-interval batching.  The exact coefficients
+do not pay for the testbed either: its mesh stiffness is interpolated linearly between 256
+samples per mesh cycle, and DOP853 through those kinks converges at first order (measured
+on the reduced default model, 7 distinct of 32 sub-intervals: multipliers agree only to
+9.5e-6 between rtol 1e-8 and 1e-10, in 189 s under load).
 """
 
 from __future__ import annotations
