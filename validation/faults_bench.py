@@ -160,11 +160,13 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
 
     Besides the wall-clock ratio ``efficiency`` = t1 / (workers t2) (load-dependent, with
     the host's ceiling measured before and after), ``efficiency_cpu`` is the efficiency on
-    ``workers`` idle cores estimated from the CPU times of the parallel run by Amdahl's
-    law (:func:`validation.batch.cpu_efficiency`: serial = one worker's start-up and exit
-    + the parent's CPU, parallel = the cases' CPU as the run split them over
-    its workers), robust to other load on the host; ``accounting`` holds both runs'
-    :attr:`validation.batch.SweepResult.accounting`."""
+    ``workers`` idle cores estimated from CPU times by Amdahl's law
+    (:func:`validation.batch.cpu_efficiency`: serial = one worker's start-up and exit + the
+    parent's CPU, parallel = the cases' CPU), robust to other load on the host: t1 from the
+    serial run, tN from the parallel run as it split the cases over its workers (so the
+    cases' higher CPU time when two run at once counts as a loss);
+    ``efficiency_cpu_single_run`` takes both from the parallel run.  ``accounting`` holds
+    both runs' :attr:`validation.batch.SweepResult.accounting`."""
     # the analysis imported before either timed run (a forked pool's parent imports it)
     from . import analyses, dataset, faulted, indicators  # noqa: F401
     from .batch import cpu_efficiency, host_parallel_efficiency, run_sweep
@@ -192,7 +194,8 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
             "cases_per_hour": 3600.0 * n / times[workers], "efficiency": eff,
             "host_efficiency": sum(host) / 2, "relative_efficiency": eff / (sum(host) / 2),
             "workers": workers,
-            "efficiency_cpu": est["efficiency"],
+            "efficiency_cpu": est1["t1_est_s"] / (workers * est["tN_est_s"]),
+            "efficiency_cpu_single_run": est["efficiency"],
             "efficiency_cpu_balanced": est["efficiency_balanced"],
             "efficiency_cpu_from_serial_run": est1["efficiency"],
             "serial_fraction": est["serial_fraction"], "serial_s": est["serial_s"],
