@@ -1044,11 +1044,13 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
     n_cases : int
         Cases in the sweep (:func:`bench_spec`: motor speeds 1200-2400 rpm).
     analysis : str
-        ``floquet`` (default: Hill at ``harmonics``, about 1.2 s a case at H = 10),
-        ``simulate`` (``duration`` s of the AMM time response, about 1.4 s a case at
-        0.2 s) or ``modes`` (too short: process start-up dominates).  Measured on an
-        otherwise idle 2-core host: floquet H = 10 t1 = 10.0 s, t2 = 5.6 s (efficiency
-        0.90); simulate 0.2 s t1 = 11.6 s, t2 = 7.0 s (0.83).
+        ``floquet`` (default: Hill at ``harmonics``), ``simulate`` (``duration`` s of the
+        AMM time response) or ``modes``.  Measured earlier on an otherwise idle 2-core
+        host with spawned workers, when a floquet case at H = 10 took about 1.2 s:
+        t1 = 10.0 s, t2 = 5.6 s (efficiency 0.90); simulate 0.2 s t1 = 11.6 s, t2 = 7.0 s
+        (0.83).  Now a floquet case at H = 10 takes about 0.1-0.16 s and forked workers
+        start in milliseconds (spawned ones spend about 0.5 s CPU importing the package,
+        which dominated a sweep this short).
     workers : int
         Worker processes of the parallel run.
     repeats : int
