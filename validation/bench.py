@@ -427,6 +427,8 @@ def run_bench(quick: bool = False) -> dict:
         "campbell.per_speed_s": float(cb["per_speed_s"]),
         "campbell.over_single": float(cb["over_single"]),
         "batch.parallel_efficiency": float(details["batch"]["efficiency"]),
+        "batch.parallel_efficiency_cpu": float(details["batch"].get("efficiency_cpu", np.nan)),
+        "batch.host_ceiling": float(details["batch"].get("host_efficiency", np.nan)),
         "memory.peak_mb": float(fl["peak_mb"]),
         **details["faults"]["figures"],  # floquet.long_period_*, dataset.*
         "nonlinear.over_brute_force": float(details["nonlinear"]["ratio"]),

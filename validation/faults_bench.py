@@ -222,6 +222,8 @@ def bench_faults(quick: bool = False) -> dict:
         "floquet.long_period_modes_basis_error": float(lpm["error_estimate"]),
         "dataset.cases_per_hour": float(ds["cases_per_hour"]),
         "dataset.parallel_efficiency": float(ds["efficiency"]),
+        "dataset.parallel_efficiency_cpu": float(ds["efficiency_cpu"]),
+        "dataset.host_ceiling": float(ds["host_efficiency"]),
     }}
 
 
