@@ -285,7 +285,8 @@ def test_crossing_multiplier_is_the_one_that_crossed():
     from floquet.nonlinear import classify
     from floquet.nonlinear.continuation import _crossing_multiplier
 
-    m0 = np.array([-1.6382, 0.0586 + 1.0275j, 0.0586 - 1.0275j, 0.2037 + 0.9762j])
+    m0 = np.array([-1.6382, 0.0586 + 1.0275j, 0.0586 - 1.0275j, 0.2037 + 0.9762j,
+                   0.2037 - 0.9762j])
     m1 = np.array([-1.255, 0.1987 + 0.9773j, 0.1987 - 0.9773j, 0.9859 - 0.147j])
     assert classify(_crossing_multiplier(m0, m1)) == "neimark_sacker"
     assert classify(m0[0]) == "period_doubling"  # what the largest modulus would have said

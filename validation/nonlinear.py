@@ -186,9 +186,12 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
         notes.append(f"branch 1 continued from the other end of the range: {bb.message}")
     if period_doubling and stability:
         for bf in [x for x in br.bifurcations if x.type == "period_doubling"]:
+            # a 2T branch that ends at another period doubling (joins the T orbits) ends
+            # there to the resolution of the bifurcation location: a tenth of the speed step
+            tol_p = 0.1 * abs(b - a) * to / (n - 1)
             covered = [x for x in branches[1:] if x.period_multiple == 2 and len(x)
-                       and x.parameter.min() - 1e-9 * to <= bf.parameter
-                       <= x.parameter.max() + 1e-9 * to]
+                       and x.parameter.min() - tol_p <= bf.parameter
+                       <= x.parameter.max() + tol_p]
             if covered:
                 notes.append(f"period doubling at {bf.parameter / to:.1f} rpm lies on the span "
                              "of a period-2 branch already switched onto: not switched again")

@@ -439,13 +439,15 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
 
 
 def _crossing_multiplier(m0, m1):
-    """The multiplier that crossed the unit circle between two points: each multiplier of
-    ``m1`` paired with the nearest of ``m0``; of the pairs on opposite sides of the circle
-    the one nearest to it (its value on the outer side), or None."""
+    """The multiplier that crossed the unit circle between two points: each multiplier
+    paired with the nearest of the other point (both ways, so that two merging into one
+    real pair are seen); of the pairs on opposite sides of the circle the one nearest to
+    it (its value on the outer side), or None."""
     m0, m1 = np.asarray(m0), np.asarray(m1)
     best, out = np.inf, None
-    for b in m1:
-        a = m0[np.argmin(np.abs(m0 - b))]
+    pairs = [(m0[np.argmin(np.abs(m0 - b))], b) for b in m1]
+    pairs += [(a, m1[np.argmin(np.abs(m1 - a))]) for a in m0]  # both ways: merging ones
+    for a, b in pairs:
         if (abs(a) - 1) * (abs(b) - 1) < 0:
             d = min(abs(abs(a) - 1), abs(abs(b) - 1))
             if d < best:
