@@ -439,19 +439,20 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
 
 
 def _crossing_multiplier(m0, m1):
-    """The multiplier that crossed the unit circle between two points: each multiplier
-    paired with the nearest of the other point (both ways, so that two merging into one
-    real pair are seen); of the pairs on opposite sides of the circle the one nearest to
-    it (its value on the outer side), or None."""
+    """The multiplier that crossed the unit circle between two points: the multipliers of
+    the two points matched one to one (least total distance, so that one multiplier
+    cannot be claimed by two); of the matched pairs on opposite sides of the circle the
+    one that moved least (its value on the outer side), or None."""
+    from scipy.optimize import linear_sum_assignment
+
     m0, m1 = np.asarray(m0), np.asarray(m1)
+    D = np.abs(m0[:, None] - m1[None, :])
+    rows, cols = linear_sum_assignment(D)
     best, out = np.inf, None
-    pairs = [(m0[np.argmin(np.abs(m0 - b))], b) for b in m1]
-    pairs += [(a, m1[np.argmin(np.abs(m1 - a))]) for a in m0]  # both ways: merging ones
-    for a, b in pairs:
-        if (abs(a) - 1) * (abs(b) - 1) < 0:
-            d = min(abs(abs(a) - 1), abs(abs(b) - 1))
-            if d < best:
-                best, out = d, (b if abs(b) > 1 else a)
+    for i, j in zip(rows, cols, strict=True):
+        a, b = m0[i], m1[j]
+        if (abs(a) - 1) * (abs(b) - 1) < 0 and D[i, j] < best:
+            best, out = D[i, j], (b if abs(b) > 1 else a)
     return out
 
 
