@@ -85,6 +85,15 @@ def test_exact_recovery_from_noise_free_frequencies(gb):
     assert all(res.identifiable)
     # negative control: the start model misses the targets by percent
     assert np.nanmax(np.abs(res.model_before_hz / fm - 1)) > 0.02
+    # a model-form uncertainty adds in quadrature to the residual's (same fit)
+    me = 5e-3
+    res2 = identify(gb, ps, Targets(fm, tuple(f"m{k}" for k in range(fm.size))),
+                    model_error=me)
+    np.testing.assert_allclose(res2.identified, res.identified, rtol=1e-12)
+    m, n = fm.size, len(ps)
+    s_res = res2.residual_rms_rel * np.sqrt(m / (m - n))
+    np.testing.assert_allclose(res2.uncertainty / res2.extra["uncertainty_statistical"],
+                               np.hypot(s_res, me) / s_res, rtol=1e-9)
 
 
 def test_identifiability_names_undetermined_parameter(gb):
@@ -142,6 +151,7 @@ def test_cli_identify_modes_csv(gb, tmp_path, capsys):
     (["--param", "bearings.input-far.stiffness_y=5e7:2e8", "--param",
       "bearings.input-far.stiffness_z=5e7:2e8", "--param", "gears.gear2.mass=1:5",
       "--param", "gears.gear1.mass=0.1:5"], "3 target frequencies for 4 parameters"),
+    (["--param", "gears.gear2.mass=1:5", "--model-error", "-0.01"], "--model-error"),
 ])
 def test_cli_identify_bad_input(tmp_path, capsys, args, text):
     _csv(tmp_path / "modes.csv", [400.0, 600.0, 900.0])

@@ -6,8 +6,10 @@ written as a measurement, identified with the AMM model from the unchanged testb
 The AMM and the beam model differ in their natural frequencies (0.1-1 % below 2 kHz): the
 identified parameters carry that model-form bias, measured here as the *bias floor*, the
 parameters identified from the unchanged testbed's beam-model natural frequencies.  The
-check: ``|ln(identified / true)| <= 3 sigma + |bias floor|`` per parameter, while the start
-lies outside the same interval.  Negative control: a wrong parameter set (the changed
+check: ``|ln(identified / true)| <= 3 sigma + |bias floor|`` per parameter, and within
+3 sigma of the reported uncertainty when it includes the model form (``model_error``: the
+RMS relative difference of the two models' natural frequencies in the band), while the start
+lies outside the same intervals.  Negative control: a wrong parameter set (the changed
 output-a bearing frozen, the unchanged output-load-side one free) leaves a residual several
 times that of the right set and is not reported a success.
 
@@ -30,6 +32,7 @@ from validation.measure.demo import (
     SPECS,
     WRONG,
     bias_floor_natural,
+    model_form_error,
     write_beam_measurement,
 )
 from validation.measure.identify import apply, identify, make_parameters
@@ -64,6 +67,15 @@ def test_identify_recovers_the_beam_model_truth(beam_case):
     # the check can fail: the start lies outside the same intervals
     start = np.array([p.start for p in ps])
     assert np.all(np.abs(np.log(start / true)) > limit)
+    # within the reported uncertainty once it includes the model form: model_error is the
+    # RMS difference of the two models' natural frequencies in the band (measured, ~0.5 %)
+    me = model_form_error(gb)
+    assert 1e-3 < me < 2e-2, me
+    full = identify(gb, ps, tg, quantity="damped", model_error=me)
+    rel_total = full.uncertainty / full.identified
+    assert np.allclose(full.identified, res.identified, rtol=1e-12)
+    assert np.all(err <= 3 * rel_total), (err / rel_total)
+    assert np.all(np.abs(np.log(start / true)) > 3 * rel_total)  # the check can fail
     # negative control: wrong parameter set
     wrong = identify(gb, make_parameters(gb, WRONG), tg, quantity="damped")
     assert wrong.residual_rms_rel > 3 * res.residual_rms_rel, (wrong.residual_rms_rel,

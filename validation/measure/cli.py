@@ -69,7 +69,8 @@ def cmd_identify(args) -> int:
     peak_range = {k: v for k, v in (("fmax", args.fmax), ("fmin", args.fmin)) if v}
     targets = load_targets(args.targets, gb, **(peak_range if str(args.targets).endswith(
         ".toml") else {}))
-    res = identify(gb, params, targets, quantity=args.quantity)
+    res = identify(gb, params, targets, quantity=args.quantity,
+                   model_error=args.model_error)
     data = json_ready(res.to_dict())
     header = ["identified by gearbox-floquet identify from " + str(args.targets)]
     for p, v, u in zip(res.parameters, res.identified, res.uncertainty, strict=True):
@@ -127,6 +128,10 @@ def register(subparsers) -> None:
     sp.add_argument("--quantity", choices=QUANTITIES, default="natural",
                     help="model frequencies: undamped natural (default), damped, or Floquet "
                     "basis frequencies (slow)")
+    sp.add_argument("--model-error", type=float, default=0.0, metavar="REL",
+                    help="relative model-form uncertainty of the model frequencies, added in "
+                    "quadrature to the residual's (e.g. 0.005: the RMS difference of the "
+                    "natural frequencies from a finer model; default 0)")
     sp.add_argument("--fmax", type=float, default=None, metavar="HZ",
                     help="highest resonance taken from a measurement")
     sp.add_argument("--fmin", type=float, default=None, metavar="HZ",

@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["SPECS", "FACTORS", "WRONG", "SENSORS", "FMIN", "FMAX", "DURATION", "RESOLUTION_HZ",
-           "write_beam_measurement", "bias_floor_natural", "run", "main"]
+           "write_beam_measurement", "bias_floor_natural", "model_form_error", "run", "main"]
 
 SPECS = [("bearings.intermediate-a.stiffness_z", 5e7, 2e8),
          ("bearings.output-a.stiffness_y", 5e7, 2e8),
@@ -75,6 +75,26 @@ def bias_floor_natural(gb, params, fmax: float = FMAX, elements_per_shaft: int =
     return identify(gb, params, Targets(fb, tuple(f"beam{k + 1}" for k in range(fb.size))))
 
 
+def model_form_error(gb, fmin: float = FMIN, fmax: float = FMAX,
+                     elements_per_shaft: int = 8) -> float:
+    """Relative model-form uncertainty of the AMM frequencies for ``identify``'s
+    ``model_error``: the RMS relative difference between the beam-element model's and the
+    AMM model's natural frequencies of ``gb`` in ``(fmin, fmax)`` (each beam frequency
+    paired with the nearest AMM one).  A property of the two discretizations of the same
+    description, measured before any identification."""
+    from models.exudyn_build import exudyn_natural_frequencies
+
+    from .identify import model_frequencies
+
+    fb = np.asarray(exudyn_natural_frequencies(
+        gb, model="beam", fix_motor=gb.motor.drive == "speed",
+        elements_per_shaft=elements_per_shaft)["frequencies_hz"])
+    fb = fb[(fb > fmin) & (fb < fmax)]
+    fa = np.asarray(model_frequencies(gb))
+    near = fa[np.abs(fa[None, :] - fb[:, None]).argmin(axis=1)]
+    return float(np.sqrt(np.mean(((near - fb) / fb) ** 2)))
+
+
 def run(out: Path | None = None, duration: float = DURATION) -> dict:
     """The whole demonstration; returns the numbers (see the module docstring)."""
     from models import testbed
@@ -101,6 +121,8 @@ def run(out: Path | None = None, duration: float = DURATION) -> dict:
                      quantity="damped")
     nat = bias_floor_natural(gb, params)
     fit = res["variant"]["fit"]
+    me = model_form_error(gb)
+    full = identify(gb, params, res["variant"]["targets"], quantity="damped", model_error=me)
     bias = np.log(res["unchanged"]["fit"].identified / start)
     rec = read_measurement(load_measurement(res["variant"]["path"]))
     cmp_ = compare_record(rec, fallback_lines(fit.gearbox, SENSORS, FMAX,
@@ -110,6 +132,7 @@ def run(out: Path | None = None, duration: float = DURATION) -> dict:
     data = {
         "parameters": [p.path for p in params], "start": start, "true": true,
         "identified": fit.identified, "uncertainty": fit.uncertainty,
+        "model_error": me, "uncertainty_total": full.uncertainty,
         "bias_floor_record": bias, "bias_floor_natural": np.log(nat.identified / start),
         "residual_rms_rel": fit.residual_rms_rel,
         "floor_residual_rms_rel": res["unchanged"]["fit"].residual_rms_rel,
@@ -129,18 +152,25 @@ def run(out: Path | None = None, duration: float = DURATION) -> dict:
 
 def markdown(d: dict) -> str:
     rows = ["| parameter | truth | start | identified | uncertainty (1 sigma) | error | "
-            "bias floor (record) | bias floor (natural freq.) |", "|---" * 8 + "|"]
+            "with model form (1 sigma) | error / sigma | "
+            "bias floor (record) | bias floor (natural freq.) |", "|---" * 10 + "|"]
+    rel_total = np.asarray(d["uncertainty_total"]) / np.asarray(d["identified"])
     for k, path in enumerate(d["parameters"]):
         rows.append(
             f"| {path} | {d['true'][k]:.4g} | {d['start'][k]:.4g} | {d['identified'][k]:.4g} "
             f"| {d['uncertainty'][k]:.3g} ({d['uncertainty'][k] / d['identified'][k]:.1%}) "
             f"| {d['identified'][k] / d['true'][k] - 1:+.1%} "
+            f"| {d['uncertainty_total'][k] / d['identified'][k]:.1%} "
+            f"| {np.log(d['identified'][k] / d['true'][k]) / rel_total[k]:+.2f} "
             f"| {np.expm1(d['bias_floor_record'][k]):+.1%} "
             f"| {np.expm1(d['bias_floor_natural'][k]):+.1%} |")
     lines = [
         "# Identification from a beam-model synthetic measurement", "",
         (__doc__ or "").split("\n\n", 1)[1].split("\n\nPrints")[0], "",
         *rows, "",
+        f"Model form: the beam and AMM natural frequencies of the unchanged testbed differ "
+        f"by {d['model_error']:.2%} RMS between {FMIN:g} and {FMAX:g} Hz; as identify's "
+        "`model_error` it is added in quadrature to the residual's uncertainty.", "",
         f"Relative frequency residual (RMS): variant {d['residual_rms_rel']:.2%}, unchanged "
         f"record (floor) {d['floor_residual_rms_rel']:.2%}, beam natural frequencies "
         f"{d['natural_floor_residual_rms_rel']:.2%}; wrong parameter set "

@@ -490,9 +490,13 @@ class IdentifyResult:
         return {
             "parameters": [
                 {"path": p.path, "lower": p.lower, "upper": p.upper, "start": p.start,
-                 "identified": float(v), "uncertainty": _nan(u), "identifiable": bool(ok)}
-                for p, v, u, ok in zip(self.parameters, self.identified, self.uncertainty,
-                                       self.identifiable, strict=True)],
+                 "identified": float(v), "uncertainty": _nan(u),
+                 "uncertainty_statistical": _nan(us), "identifiable": bool(ok)}
+                for p, v, u, us, ok in zip(
+                    self.parameters, self.identified, self.uncertainty,
+                    self.extra.get("uncertainty_statistical", self.uncertainty),
+                    self.identifiable, strict=True)],
+            "model_error": float(self.extra.get("model_error", 0.0)),
             "targets": [
                 {"measured_hz": float(t.frequency_hz[k]), "mode": t.labels[k],
                  "model_mode": int(self.pairs[k]) + 1 if self.pairs[k] >= 0 else None,
@@ -523,7 +527,8 @@ def _nan(v):
 def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural",
              precision: float = 1e-3, max_relative_uncertainty: float = 0.3,
              max_outer: int = 4, h: float = 1e-4, n_starts: int = 256,
-             outlier: float = 0.03, min_mac: float = 0.8) -> IdentifyResult:
+             outlier: float = 0.03, min_mac: float = 0.8,
+             model_error: float = 0.0) -> IdentifyResult:
     """Fit ``params`` so that the model's frequencies match ``targets``.
 
     Parameters
@@ -547,6 +552,13 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         and reported, as an outlier).
     max_outer : int
         Re-pairing / Floquet-shift updates.
+    model_error : float
+        Relative standard uncertainty of the model's frequencies from its form (e.g. the
+        RMS relative difference of the natural frequencies between this model and a finer
+        one of the same gearbox), added in quadrature to the residual's: the reported
+        ``uncertainty`` is then ``p sqrt((s_res^2 + model_error^2) cov_jj)``; the
+        statistical part alone is ``extra["uncertainty_statistical"]``.  0 (default): the
+        residual only.
 
     Raises
     ------
@@ -554,6 +566,9 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         Fewer targets than parameters, or fewer pairs than parameters.
     """
     t0 = time.perf_counter()
+    if not (math.isfinite(model_error) and 0.0 <= model_error < 0.5):
+        raise IdentifyError(f"--model-error = {model_error!r}: expected a relative frequency "
+                            "uncertainty >= 0 and < 0.5 (e.g. 0.005 for 0.5 %)")
     if quantity not in QUANTITIES:
         raise IdentifyError(f"--quantity = {quantity!r}: expected one of "
                             f"{', '.join(QUANTITIES)}")
@@ -670,9 +685,11 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
     with np.errstate(invalid="ignore", divide="ignore"):
         corr = JtJinv / np.outer(d, d)
     s_res = math.sqrt(float(r @ r) / (m - n)) if m > n else math.nan
-    s_floor = max(precision, s_res) if math.isfinite(s_res) else precision
+    s_floor = max(precision, math.hypot(s_res, model_error) if math.isfinite(s_res)
+                  else model_error)
     rel_unc_floor = s_floor * d
-    rel_unc = s_res * d if math.isfinite(s_res) else np.full(n, np.nan)
+    rel_unc_stat = s_res * d if math.isfinite(s_res) else np.full(n, np.nan)
+    rel_unc = math.hypot(s_res, model_error) * d if math.isfinite(s_res) else rel_unc_stat
     weak = sv < s_floor / max_relative_uncertainty
     carried = (Vt[weak] ** 2).sum(0) > 0.5 if weak.any() else np.zeros(n, bool)
     corr_bad = np.array([any(abs(corr[j, k]) > 0.99 for k in range(n) if k != j)
@@ -708,5 +725,6 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         singular_vectors=Vt.T, correlation=corr, undetermined=undetermined,
         gearbox=apply(gb, params, values), quantity=quantity, success=ok, message=msg,
         nfev=int(nfev), outer_iterations=outer, seconds=time.perf_counter() - t0,
-        extra={"relative_uncertainty": rel_unc, "distance": dist, "at_bound": at_bound},
+        extra={"relative_uncertainty": rel_unc, "distance": dist, "at_bound": at_bound,
+               "uncertainty_statistical": values * rel_unc_stat, "model_error": model_error},
     )
