@@ -256,7 +256,8 @@ def plot_nonlinear(d: dict, path: Path) -> str:
         st = np.asarray(b["stable"] if b["stable"] is not None else [True] * sp.size)
         for i, m in enumerate(names):
             y = np.asarray(b["dte_rms"][m]) * 1e6
-            c = colors[i % len(colors)]
+            # period-2 branches in their own colours (they lie on top of the period-1 one)
+            c = colors[(i + (len(names) if b["period_multiple"] > 1 else 0)) % len(colors)]
             lab = f"{m}, period {b['period_multiple']}T"
             ys, yu = np.where(st, y, np.nan), np.where(~st, y, np.nan)
             ax[0].plot(sp, ys, "-", color=c, lw=1.4 if b["period_multiple"] == 1 else 2.2,
@@ -268,11 +269,14 @@ def plot_nonlinear(d: dict, path: Path) -> str:
     marks = {"fold": ("o", "fold"), "period_doubling": ("s", "period doubling"),
              "neimark_sacker": ("^", "Neimark-Sacker")}
     shown = set()
+    ax[0].set_ylim(bottom=0.0)
     for bf in d["bifurcations"]:
         mk, lab = marks[bf["type"]]
         ax[0].axvline(bf["speed_rpm"], color="0.6", lw=0.6, ls=":")
-        ax[0].plot([bf["speed_rpm"]], [ax[0].get_ylim()[0]], mk, color="k", ms=6,
-                   clip_on=False, label=None if lab in shown else lab)
+        # on the speed axis (x in data, y in axes units), whatever the DTE range
+        ax[0].plot([bf["speed_rpm"]], [0.0], mk, color="k", ms=6, clip_on=False,
+                   transform=ax[0].get_xaxis_transform(),
+                   label=None if lab in shown else lab)
         shown.add(lab)
     ax[0].set_ylabel("DTE RMS (um)")
     ax[0].set_title(f"Dynamic transmission error, load {d['load_nm']:g} N m "
