@@ -24,6 +24,13 @@ Both sides at 1 % amplitude accuracy, neither over-resolved:
   (at 750 rpm over 400 periods 2.94e6 steps at rtol 1e-4 and at 1e-5, the same RMS), so
   a looser tolerance would not make it cheaper; and its transient is credited with ending
   at the first window within 1 % (the record length is the least that shows 1 %).
+
+Measured side by side in one run (2 cores, load ~1.5; the issue-13 code and this one,
+each run twice, interleaved): continuation 8.2 / 8.1 s before, 1.6 / 1.7 / 1.6 s now
+(420 points, 1234 corrector iterations); brute force 271 s estimated (10 periods at every
+sampled speed); ratio 0.030 before, 0.0063 now.  With the Floquet multipliers at every
+point 18.2 / 19.0 s before, 12.1-12.9 s now (ratio 0.047: the Magnus monodromy, ~25 ms a
+point, is now most of it).
 """
 
 from __future__ import annotations
