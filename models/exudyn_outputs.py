@@ -142,7 +142,7 @@ def add_gear_centre_sensors(handle) -> dict:
 
     mbs = handle.mbs
     out, where = {}, {}
-    if handle.model == "beam":
+    if handle.model in ("beam", "ancf"):  # the gear is a shaft node (3D position first)
         kinds = (("velocity", exu.OutputVariableType.Velocity),
                  ("acceleration", exu.OutputVariableType.Acceleration))
         for g in handle.gearbox.gears:

@@ -243,7 +243,7 @@ def test_gear_centre_velocity_acceleration_modal_vs_amm(centre_runs):
     assert np.max(np.abs(exu[5e-6]["gear2.velocity_z"] - a)) / rms > 1.0
 
 
-@pytest.mark.parametrize("model", ["beam", "modal"])
+@pytest.mark.parametrize("model", ["beam", "ancf", "modal"])
 def test_gear_centre_sensors_are_the_derivatives(gb, model):
     """Sampled at every step, the stored displacement, velocity and acceleration of a gear
     centre obey the trapezoidal relation ``x_{n+1} - x_n = h (v_n + v_{n+1}) / 2`` (and the
