@@ -321,20 +321,23 @@ def _figure(out: Path, br, up, down, pdata) -> str:
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for b in (br,):
         r, st = b.rms[:, 0], b.stable
-        ax[0].plot(b.parameter, r, "-", color="0.7", lw=0.6)
+        ax[0].plot(b.parameter, r, "-", color="0.7", lw=0.6,
+                   label="continued branch (change of stability between points)")
         ax[0].plot(b.parameter, np.where(st, r, np.nan), "k-", lw=1.5, label="HBM stable")
         ax[0].plot(b.parameter, np.where(~st, r, np.nan), "k--", lw=1.0, label="HBM unstable")
     ax[0].plot(up["omega"], up["rms"], "-", color="C0", lw=0.8, label="time integration, sweep up")
     ax[0].plot(down["omega"], down["rms"], "-", color="C3", lw=0.8,
                label="time integration, sweep down")
-    for f in br.folds:
-        ax[0].axvline(f.parameter, color="0.6", ls=":", lw=0.8)
+    for i, f in enumerate(br.folds):
+        ax[0].axvline(f.parameter, color="0.6", ls=":", lw=0.8,
+                      label="fold (located)" if i == 0 else None)
     ax[0].set_xlabel("excitation frequency w / w_n (-)")
     ax[0].set_ylabel("RMS of u - mean (u / u_c)")
     ax[0].set_title("Gear pair with backlash: primary resonance")
     ax[0].legend(fontsize=7)
     b = pdata["branch"]
-    ax[1].plot(b.parameter, b.rms[:, 0], "-", color="0.7", lw=0.6)
+    ax[1].plot(b.parameter, b.rms[:, 0], "-", color="0.7", lw=0.6,
+               label="continued T branch (change of stability between points)")
     ax[1].plot(b.parameter, np.where(b.stable, b.rms[:, 0], np.nan), "k-", label="T orbit stable")
     ax[1].plot(b.parameter, np.where(~b.stable, b.rms[:, 0], np.nan), "r--",
                label="T orbit unstable")
@@ -347,8 +350,9 @@ def _figure(out: Path, br, up, down, pdata) -> str:
     if "rms_time" in pdata:
         ax[1].plot([pdata["omega"]], [pdata["rms_time"]], "go", ms=7,
                    label="time integration (settled)")
-    for p in pdata["pd"]:
-        ax[1].axvline(p.parameter, color="0.6", ls=":", lw=0.8)
+    for i, p in enumerate(pdata["pd"]):
+        ax[1].axvline(p.parameter, color="0.6", ls=":", lw=0.8,
+                      label="period doubling (located)" if i == 0 else None)
     ax[1].set_xlim(1.7, 2.3)
     ax[1].set_xlabel("excitation frequency w / w_n (-)")
     ax[1].set_ylabel("RMS of u - mean (u / u_c)")
