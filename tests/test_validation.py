@@ -3,6 +3,7 @@ on a deliberately wrong input (so a pass means something)."""
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import subprocess
 import sys
@@ -121,6 +122,28 @@ def test_suite_records_a_failing_case_and_goes_on(tmp_path, monkeypatch):
     s = json.loads((tmp_path / "summary.json").read_text())
     bad = [c for c in s["checks"] if not c["passed"]]
     assert bad and "deliberate failure" in bad[0]["values"]["error"]
+
+
+def test_suite_validates_the_healthy_model_of_a_faulted_description(tmp_path, monkeypatch):
+    """[[faults]] are removed with a warning (V1-V4 raised on them: the symbolic Exudyn
+    route and the mesh-period Floquet system refuse faults)."""
+    from models.faults import parse_faults
+    from validation import suite
+
+    seen = []
+
+    def record(case_id, gb, quick, out, say):
+        seen.append(gb)
+        return get_case("V5").run(quick=True)
+
+    monkeypatch.setattr(suite, "_runner", record)
+    gb = testbed()
+    faulted = dataclasses.replace(gb, faults=parse_faults(
+        [dict(gear="gear1", type="crack", tooth=0, depth=1e-3)], gb))
+    assert faulted.faults
+    with pytest.warns(UserWarning, match="crack on gear1.*not used"):
+        suite.run_suite(faulted, quick=True, out=tmp_path, cases=["V1"], progress=False)
+    assert seen and seen[0].faults == () and seen[0] == gb
 
 
 def test_unknown_case_is_refused():

@@ -5,7 +5,8 @@ from __future__ import annotations
 import sys
 import time
 import traceback
-from dataclasses import dataclass
+import warnings
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 from models.description import Gearbox
@@ -72,8 +73,19 @@ def run_suite(gb: Gearbox, quick: bool = False, out: Path | str = "out/validate"
               cases=None, progress: bool = True) -> SuiteResult:
     """Run the validation cases (default all, V1..V5) and write ``out/report.md``,
     ``out/summary.json`` and the PNG figures.  A case that raises is recorded as failed
-    (with the error) and the others still run."""
+    (with the error) and the others still run.
+
+    The suite validates the healthy model of the description: its ``[[faults]]`` are
+    removed, with a warning (V6 applies its own faults; a faulted gearbox has no mesh-period
+    Floquet system and the symbolic Exudyn route refuses faults)."""
     from .report import write_report
+
+    if gb.faults:
+        names = ", ".join(f"{f.type} on {f.gear}" for f in gb.faults)
+        warnings.warn(f"validate: the description's [[faults]] ({names}) are not used: the "
+                      "suite validates the healthy model, V6 applies its own faults",
+                      UserWarning, stacklevel=2)
+        gb = replace(gb, faults=())
 
     ids = list(CASES) if cases is None else list(cases)
     for c in ids:
