@@ -121,6 +121,7 @@ class Match:
     amp_db: float = np.nan  # peak bin amplitude vs expected_bin (dB)
     estimator_db: float = np.inf  # derived band: estimator (leakage of the other lines)
     model_db: float = np.inf  # derived band: AMM vs beam (first-order estimate)
+    damping_db: float = np.nan  # free lines: beam-over-AMM effect of the modal damping
 
     @property
     def derived_db(self) -> float:
@@ -311,7 +312,39 @@ def model_modes(lin: Gearbox, names, elements: int, fmax: float):
     partner = np.argmax(mac, axis=1) if mac.size else np.zeros(0, int)
     best = mac[np.arange(mac.shape[0]), partner] if mac.size else np.zeros(0)
     partner = np.where(best >= MAC_MIN, partner, -1)
-    return A, B, partner, best
+    decay = (modal_decay_rates(sysa.M, np.real(sysa.C_harmonics.get(0, 0 * sysa.M)), K0,
+                               fmax),
+             modal_decay_rates(sysb.M, np.real(sysb.C_harmonics.get(0, 0 * sysb.M)),
+                               np.real(sysb.K_harmonics[0]), 1.3 * fmax))
+    return A, B, partner, best, decay
+
+
+def modal_decay_rates(M, C, K, fmax):
+    """Modal decay rates (1/s) of the undamped modes of ``(K, M)`` kept by
+    :func:`_modes_and_signature` (same order): ``sigma_r = phi_r^T C phi_r / 2`` for
+    mass-normalised ``phi_r``, the first-order (light damping) real part of the damped
+    eigenvalue ``-sigma_r + i omega_d``."""
+    import scipy.linalg
+
+    lam, phi = scipy.linalg.eigh(0.5 * (K + K.T), M)
+    f = np.sqrt(np.clip(lam, 0.0, None)) / (2 * np.pi)
+    keep = (f > 1.0) & (f < fmax)
+    phi = phi[:, keep]
+    return 0.5 * np.einsum("ir,ij,jr->r", phi, 0.5 * (C + C.T), phi)
+
+
+def damping_db(t, sigma_amm, sigma_amm_mode, sigma_beam_mode, offset_hz):
+    """The record's effect of the two models' different damping on a free line (dB, beam
+    over AMM): the line's bin amplitude (:func:`hann_bin_gain`, exact Hann kernel and decay
+    over the record) with the beam's decay rate ``sigma_amm + (sigma_beam_mode -
+    sigma_amm_mode)`` (the Floquet line's own rate shifted by the modal-damping difference of
+    the paired mean-stiffness modes) against that with the AMM's ``sigma_amm``.  A line
+    decaying over the record (``sigma T >> 1``) scales as ``(sigma T)^-3`` under Hann: a
+    factor 2 in damping is 18 dB."""
+    sb = max(float(sigma_amm + sigma_beam_mode - sigma_amm_mode), 0.0)
+    ga = float(hann_bin_gain(t, sigma_amm, offset_hz)[0])
+    gb = float(hann_bin_gain(t, sb, offset_hz)[0])
+    return float(20 * np.log10(max(gb, 1e-300) / max(ga, 1e-300)))
 
 
 def amplitude_band(m, lines, t, f_bin, modes, zeta, excitation_hz, isens, h_step,
@@ -339,7 +372,7 @@ def amplitude_band(m, lines, t, f_bin, modes, zeta, excitation_hz, isens, h_step
       f_e), one more mesh-participation factor for a sideband; the band is the dB ratio of
       that expression between the paired modes of the two models.
     """
-    A, B, partner, _mac = modes
+    A, B, partner, _mac = modes[:4]
     fA, SA, GA, _sa, F, EPS = A
     fB, SB, GB, _sb = B
     ln = m.line
@@ -480,8 +513,15 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
             e_bin, adb, est, mdl = amplitude_band(x, lines, t, f_bin, modes, zeta,
                                                   excitation, names.index(nm), h,
                                                   fmax)
+            ddb = np.nan
+            k = (x.line.mode or 0) - 1
+            if x.line.kind in ("basis", "sideband") and 0 <= k < modes[2].size \
+                    and modes[2][k] >= 0:
+                sA, sB = modes[4]
+                ddb = damping_db(t, x.line.decay_rate, sA[k], sB[modes[2][k]],
+                                 x.peak_hz - f_bin)
             m2.append(_replace(x, expected_bin=e_bin, amp_db=adb, estimator_db=est,
-                               model_db=mdl))
+                               model_db=mdl, damping_db=ddb))
         m = m2
         matched[nm] = (m, lines, exp)
         all_matches += m
@@ -542,12 +582,19 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         f"{FREE_MEDIAN_DB:g} dB (a factor 2; NOT "
         "derived: the first-order band of each free line, estimator + its mode's "
         "participation ratio AMM/beam, is reported beside it and does not bound the "
-        "differences, see 'beyond_first_order_band')",
+        "differences, see 'beyond_first_order_band'; 'damping_db' gives each line's "
+        "record effect of the two models' different modal damping, see the notes)",
         {"lines": len(free_m), "median_abs_db": med,
          "median_first_order_band_db": float(np.median([x.derived_db for x in all_free]))
          if all_free else np.nan,
          "beyond_first_order_band": [f"{x.peak_hz:.1f} Hz {x.amp_db:+.1f} dB (band "
-                                     f"{x.derived_db:.1f})" for x in over]}))
+                                     f"{x.derived_db:.1f})" for x in over],
+         "damping_db": {f"{x.peak_hz:.1f} Hz mode {x.line.mode}": round(x.damping_db, 2)
+                        for x in all_free if np.isfinite(x.damping_db)},
+         "beyond_band_after_damping": [
+             f"{x.peak_hz:.1f} Hz {x.amp_db - x.damping_db:+.1f} dB (band "
+             f"{x.derived_db:.1f})" for x in all_free if np.isfinite(x.damping_db)
+             and abs(x.amp_db - x.damping_db) > x.derived_db]}))
     n_free = sum(1 for x in all_matches if x.line is not None and x.line.kind in
                  ("basis", "sideband"))
     checks.append(Check(
