@@ -188,3 +188,57 @@ def test_v3_estimator_kernel_closed_forms():
     assert hann_bin_gain(t, 5.0, 0.0)[0] == pytest.approx(
         np.sum(w * np.exp(-5.0 * t)) / w.sum(), rel=1e-12)
     assert T == pytest.approx(t[-1] + t[1])
+
+
+def test_v3_decaying_line_kernel_and_modal_decay_closed_forms():
+    """The free-line damping term: (1) the Hann bin gain of a line decaying over the record
+    (e^{-sigma T} negligible) against the continuous closed form (1/T) (2 pi/T)^2 /
+    (sigma (sigma^2 + (2 pi/T)^2)) -> (sigma T)^-3: a factor 2 in damping is ~18 dB;
+    (2) modal decay rates of proportional damping C = a M + b K: (a + b omega_r^2) / 2."""
+    import numpy as np
+
+    from validation.cases.v3_spectra import damping_db, hann_bin_gain, modal_decay_rates
+
+    fs, T = 20000.0, 0.4
+    t = np.arange(int(T * fs)) / fs
+    Om = 2 * np.pi / T
+    for s in (100.0, 200.0):
+        closed = Om ** 2 / (T * s * (s ** 2 + Om ** 2))
+        assert hann_bin_gain(t, s, 0.0)[0] == pytest.approx(closed, rel=2e-3)
+    ratio = (100.0 * (100.0 ** 2 + Om ** 2)) / (200.0 * (200.0 ** 2 + Om ** 2))
+    assert damping_db(t, 100.0, 30.0, 130.0, 0.0) == pytest.approx(
+        20 * np.log10(ratio), abs=0.02)
+    assert damping_db(t, 50.0, 7.0, 7.0, 0.3) == pytest.approx(0.0, abs=1e-12)
+    M = np.diag([2.0, 1.0])
+    K = np.array([[3e6, -1e6], [-1e6, 1e6]])
+    a, b = 4.0, 2e-5
+    w2 = np.sort(np.linalg.eigvals(np.linalg.solve(M, K)).real)
+    got = modal_decay_rates(M, a * M + b * K, K, 1e4)
+    assert got == pytest.approx((a + b * w2) / 2, rel=1e-10)
+
+
+@pytest.mark.xfail(strict=True, reason="models/exudyn_shafts: ObjectBeamGeometricallyExact "
+                   "drops the section dampingMatrix (GetObjectParameter returns zeros, the "
+                   "linearized damping has no shaft term, a twisted element does not decay), "
+                   "so Shaft.torsional_damping is lost in the beam model; fix there, then "
+                   "remove this mark")
+def test_beam_model_keeps_shaft_torsional_damping():
+    """V3's free-line cause, measured: with bearing and coupling damping removed, the AMM's
+    most torsion-damped mode decays at sigma_A > 0 from the shafts' torsional damping; the
+    beam model's MAC-paired mode must decay too (at least a quarter of it: the beam
+    distributes the damping over the shaft, the AMM lumps it per segment, so they differ by
+    segment length / shaft length, not by 100 %)."""
+    import numpy as np
+
+    from validation.cases.v3_spectra import linear_variant, model_modes, v3_sensors
+
+    gb = linear_variant(testbed())
+    for i in range(len(gb.bearings)):
+        gb = with_value(gb, f"bearings[{i}].damping_y", 0.0)
+        gb = with_value(gb, f"bearings[{i}].damping_z", 0.0)
+    gb = with_value(gb, "motor.coupling_damping", 0.0)
+    gb = with_value(gb, "load.coupling_damping", 0.0)
+    _a, _b, partner, _mac, (sA, sB) = model_modes(gb, v3_sensors(gb), 8, 3000.0)
+    k = int(np.argmax(np.where(partner >= 0, sA, -np.inf)))
+    assert sA[k] > 1.0  # the AMM's torsional damping acts
+    assert sB[partner[k]] >= 0.25 * sA[k], (k + 1, sA[k], sB[partner[k]])
