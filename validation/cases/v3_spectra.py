@@ -50,10 +50,27 @@ first mesh harmonics: 547 Hz +0.4..0.6 dB against ~1.0 dB, 912 Hz +0.0 against 0
 the mesh deflection and +3.9 against 6.6 dB in gear 1's angular velocity, where modes 8
 and 9 sit 19 and 12 Hz away); the other forced lines (2 f0, 8 f0, mesh x2, x3: second order
 in the stiffness variation) get no band and are listed.  The free lines exceed their
-first-order bands widely (modes 8, 10, 12, 15 by 5-14 dB: their amplitudes are the small
-difference of the static start and the periodic state summed over all harmonics, which a
-single-harmonic first-order estimate does not bound), so the free-line check keeps the
+first-order bands widely (modes 8, 10, 12, 15 by 5-14 dB), so the free-line check keeps the
 band below, which is NOT derived (set from the data), with the derived ones reported.
+
+Cause of the free-line differences, measured (each model's own Floquet prediction, its
+damped eigenvalues and a least-squares fit of the beam record with the beam's predicted
+lines; generalized-alpha's numerical damping at rho_inf = 0.9 and h = 12.5 us is below
+0.02 1/s up to 3 kHz, a step h/2 or a Newton tolerance 1e-7 change no fitted line by more
+than 0.8 dB): (1) damping: the beam model loses the shafts' torsional damping (Exudyn's
+``ObjectBeamGeometricallyExact`` drops the section damping matrix; see the strict-xfail
+test), so mode 8 (893 Hz), damped mostly by it in the AMM, decays at 9.4 1/s instead of
+20.7; a line decaying over the record scales as ``(sigma T)^-3`` under Hann, which gives
++6.3 dB (quick) / +12.4 dB (full) of its +7.6 / +13.7 dB (+15.0 in gear 1's angular
+velocity); the beam's own prediction matches its simulation there within 0.2 dB.  Each free
+line's damping term (:func:`damping_db`) is reported (``damping_db``), with the lines still
+beyond the first-order band after it.  (2) the initial state: the beam simulation's static
+start equals the linearized beam model's static deflection to 1e-9 (relative), and the
+record fit gives the same differences as the FFT (so (3), the record treatment, is not the
+cause either); yet the lines of modes 4 (-2.6 dB) and 10-15 (+5 to +16 dB) in the beam
+simulation differ from the beam model's own Floquet prediction from that start (from rest
+they agree within 1.5 dB except mode 15, +4.6, and mode 11, +10): unexplained, so the
+median rule stays.
 Amplitudes, separate checks: forced lines within 3 dB (all), free lines with a median
 |difference| within 6 dB (their amplitudes are the small difference between the static start
 and the periodic state, sensitive to both models' mode shapes line by line; those beyond 10
