@@ -629,18 +629,19 @@ def _build_beam(mbs, eii, h, elements, senses, centres, shear_correction):
         if gb.load.shaft == s.name:
             pts.append(gb.load.position)
         yz = centres[s.name]
-        tors_damp = s.torsional_damping * s.length
         b = add_beam_shaft(mbs, s, pts, elements, origin=(0.0, yz[0], yz[1]),
                            shear_correction=shear_correction)
-        if tors_damp > 0.0:
-            # torsional damping (N m^2 s / rad) of the section, about the lumped value per
-            # shaft length; bending/axial undamped (bearings damp)
-            sec = b.info["section"]
-            D = np.zeros((6, 6))
-            D[3, 3] = tors_damp
-            sec.dampingMatrix = D
-            for e in b.elements:
-                mbs.SetObjectParameter(e, "sectionData", sec)
+        if s.torsional_damping > 0.0:
+            # Shaft.torsional_damping as the AMM has it (models.derived.torsion_springs): one
+            # torsional dashpot per segment between consecutive stations (gears, motor and
+            # load couplings), parallel to the beam.  ObjectBeamGeometricallyExact ignores
+            # its section dampingMatrix in Exudyn 1.13.6 (docs/exudyn_notes.md), so the
+            # section damping set here before was lost.
+            stations = sorted({g.position for g in gb.gears if g.shaft == s.name}
+                              | {p.position for p in (gb.motor, gb.load) if p.shaft == s.name})
+            for xa, xb in zip(stations[:-1], stations[1:], strict=True):
+                _coord_spring(mbs, eii, b.node_at(xa), 3, b.node_at(xb), 3, 0.0,
+                              s.torsional_damping)
         beams[s.name] = b
         h.shaft_nodes[s.name] = list(b.nodes)
         for n, xn in zip(b.nodes, b.x, strict=True):

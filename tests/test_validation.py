@@ -217,17 +217,14 @@ def test_v3_decaying_line_kernel_and_modal_decay_closed_forms():
     assert got == pytest.approx((a + b * w2) / 2, rel=1e-10)
 
 
-@pytest.mark.xfail(strict=True, reason="models/exudyn_shafts: ObjectBeamGeometricallyExact "
-                   "drops the section dampingMatrix (GetObjectParameter returns zeros, the "
-                   "linearized damping has no shaft term, a twisted element does not decay), "
-                   "so Shaft.torsional_damping is lost in the beam model; fix there, then "
-                   "remove this mark")
 def test_beam_model_keeps_shaft_torsional_damping():
     """V3's free-line cause, measured: with bearing and coupling damping removed, the AMM's
     most torsion-damped mode decays at sigma_A > 0 from the shafts' torsional damping; the
-    beam model's MAC-paired mode must decay too (at least a quarter of it: the beam
-    distributes the damping over the shaft, the AMM lumps it per segment, so they differ by
-    segment length / shaft length, not by 100 %)."""
+    beam model's MAC-paired mode must decay at the same rate: both put one dashpot per
+    segment between the stations, so the rates differ by the mode shapes only (MAC 0.999:
+    shape differences ~ sqrt(1 - MAC) = 3 %, first order in the rate; limit 10 %; measured
+    12.33 vs 12.05 /s).  Exudyn's beam drops its section dampingMatrix, which lost this
+    damping before (beam 0.0 /s)."""
     import numpy as np
 
     from validation.cases.v3_spectra import linear_variant, model_modes, v3_sensors
@@ -241,4 +238,4 @@ def test_beam_model_keeps_shaft_torsional_damping():
     _a, _b, partner, _mac, (sA, sB) = model_modes(gb, v3_sensors(gb), 8, 3000.0)
     k = int(np.argmax(np.where(partner >= 0, sA, -np.inf)))
     assert sA[k] > 1.0  # the AMM's torsional damping acts
-    assert sB[partner[k]] >= 0.25 * sA[k], (k + 1, sA[k], sB[partner[k]])
+    assert sB[partner[k]] == pytest.approx(sA[k], rel=0.1), (k + 1, sA[k], sB[partner[k]])

@@ -57,12 +57,13 @@ Cause of the free-line differences, measured (each model's own Floquet predictio
 damped eigenvalues and a least-squares fit of the beam record with the beam's predicted
 lines; generalized-alpha's numerical damping at rho_inf = 0.9 and h = 12.5 us is below
 0.02 1/s up to 3 kHz, a step h/2 or a Newton tolerance 1e-7 change no fitted line by more
-than 0.8 dB): (1) damping: the beam model loses the shafts' torsional damping (Exudyn's
-``ObjectBeamGeometricallyExact`` drops the section damping matrix; see the strict-xfail
-test), so mode 8 (893 Hz), damped mostly by it in the AMM, decays at 9.4 1/s instead of
-20.7; a line decaying over the record scales as ``(sigma T)^-3`` under Hann, which gives
-+6.3 dB (quick) / +12.4 dB (full) of its +7.6 / +13.7 dB (+15.0 in gear 1's angular
-velocity); the beam's own prediction matches its simulation there within 0.2 dB.  Each free
+than 0.8 dB): (1) damping: the beam model lost the shafts' torsional damping (Exudyn's
+``ObjectBeamGeometricallyExact`` drops the section damping matrix), so mode 8 (893 Hz),
+damped mostly by it in the AMM, decayed at 9.4 1/s instead of 20.7; a line decaying over
+the record scales as ``(sigma T)^-3`` under Hann, which gave +6.3 dB (quick) / +12.4 dB
+(full) of its +7.6 / +13.7 dB.  Mended in ``models.exudyn_build`` (one torsional dashpot
+per segment between stations, as the AMM has it; test
+``test_beam_model_keeps_shaft_torsional_damping``): mode 8 is now +1.2 / +2.5 dB.  Each free
 line's damping term (:func:`damping_db`) is reported (``damping_db``), with the lines still
 beyond the first-order band after it.  (2) the initial state: the beam simulation's static
 start equals the linearized beam model's static deflection to 1e-9 (relative), and the
