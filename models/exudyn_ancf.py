@@ -36,9 +36,10 @@ What Exudyn 1.13.6's element does and what this module changes (the evidence is 
   ``shear_correction = 300`` with ``f_yz = 1e3``) the linearized system breaks down
   (gearbox frequencies off by up to 99 %); :data:`ANCF_MAX_PENALTY_PRODUCT` refuses it.
 * **Damping.**  The element ignores ``BeamSection.dampingMatrix``; the shaft's torsional
-  damping (``Shaft.torsional_damping`` per shaft length, as meant for the beam shafts,
-  whose element ignores it as well) is added as a damping matrix on the twist rate
-  between neighbouring nodes.
+  damping is added as a damping matrix on the twist rate between neighbouring nodes,
+  ``Shaft.torsional_damping`` once per segment between stations as the AMM lumps it
+  (section value ``c L_segment``; it was ``c L_shaft`` before, up to L / L_segment times
+  the AMM's).
 
 The torsion angle of a node is taken as ``theta_x = r_y . e_z`` (coordinate 5, the
 rotation of the cross-section's y axis about x); tilts are ``theta_y = r_z . e_x``
@@ -193,9 +194,27 @@ def ancf_mass_correction(section, length: float) -> np.ndarray:
     return out
 
 
+def _segment_damping(gb, s):
+    """Section torsional damping (N m^2 s / rad) along shaft ``s`` matching the AMM, which
+    lumps ``s.torsional_damping`` (N m s / rad) once per segment between consecutive
+    stations (gears, motor and load couplings; :func:`models.derived.torsion_springs`):
+    ``c L_segment`` inside a segment (so its elements in series give ``c``), 0 outside the
+    outer stations."""
+    c = float(s.torsional_damping)
+    st = sorted({g.position for g in gb.gears if g.shaft == s.name}
+                | {p.position for p in (gb.motor, gb.load) if p.shaft == s.name})
+
+    def value(x):
+        for xa, xb in zip(st[:-1], st[1:], strict=True):
+            if xa <= x <= xb:
+                return c * (xb - xa)
+        return 0.0
+    return value
+
+
 def add_ancf_shaft(mbs, shaft, attachments=(), elements: int = 16, origin=(0.0, 0.0, 0.0),
                    shear_correction: float | None = None, options=None,
-                   torsional_damping: float = 0.0) -> BeamShaft:
+                   torsional_damping=0.0) -> BeamShaft:
     """Add a shaft along +x as ``ObjectANCFBeam`` elements on ``NodePointSlope23`` nodes.
 
     Parameters
@@ -212,9 +231,10 @@ def add_ancf_shaft(mbs, shaft, attachments=(), elements: int = 16, origin=(0.0, 
         Shear correction factor (default Cowper's), :func:`models.exudyn_shafts.beam_section`.
     options : dict, optional
         :func:`ancf_options`.
-    torsional_damping : float
+    torsional_damping : float or callable
         Section torsional damping (N m^2 s / rad): damping moment = value * twist rate per
-        length, added as a damping matrix on each element's twist.
+        length, added as a damping matrix on each element's twist; a callable gives it at
+        an element's mid-point x (m).
 
     Returns
     -------
@@ -254,13 +274,15 @@ def add_ancf_shaft(mbs, shaft, attachments=(), elements: int = 16, origin=(0.0, 
         extra = {}
         if opts["mass"] == "corrected":
             extra["massMatrix"] = ancf_mass_correction(sec, le)
-        if torsional_damping > 0.0:
+        d_sec = float(torsional_damping(0.5 * (xs[i] + xs[i + 1]))
+                      if callable(torsional_damping) else torsional_damping)
+        if d_sec > 0.0:
             # twist rate of the cross section (theta_x = (r_y.e_z - r_z.e_y) / 2), so that
             # the cross-section shear r_y.e_z + r_z.e_y is not damped
             w = np.zeros(2 * NODE_SIZE)
             w[[THETA_X, 7]] = -0.5, 0.5
             w[[NODE_SIZE + THETA_X, NODE_SIZE + 7]] = 0.5, -0.5
-            extra["dampingMatrix"] = float(torsional_damping) / le * np.outer(w, w)
+            extra["dampingMatrix"] = d_sec / le * np.outer(w, w)
         if extra:
             extra.setdefault("massMatrix", np.zeros((2 * NODE_SIZE, 2 * NODE_SIZE)))
             corr.append(mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[nodes[i], nodes[i + 1]],
@@ -318,7 +340,7 @@ def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
         yz = centres[s.name]
         b = add_ancf_shaft(mbs, s, pts, elements, origin=(0.0, yz[0], yz[1]),
                            shear_correction=shear_correction, options=opts,
-                           torsional_damping=s.torsional_damping * s.length)
+                           torsional_damping=_segment_damping(gb, s))
         shafts[s.name] = b
         h.shaft_nodes[s.name] = list(b.nodes)
         for n, xn in zip(b.nodes, b.x, strict=True):

@@ -213,3 +213,36 @@ def test_time_response_from_nonlinear_static_state():
             x, y = v[half], b[key][name][half]
             rel = np.sqrt(np.mean((x - y) ** 2)) / np.sqrt(np.mean((y - y.mean(0)) ** 2))
             assert rel < tol, (key, name, rel)
+
+
+def test_ancf_torsional_damping_per_segment_matches_the_amm():
+    """Shaft torsional damping once per segment between stations, as the AMM lumps it: with
+    bearing and coupling damping removed, the AMM's most torsion-damped mode (893 Hz) and
+    the ANCF model's nearest mode decay at the same rate within 10 % (mode shapes differ by
+    a few %; measured 12.33 vs 12.11 /s; with ``c L_shaft`` per element, as before, 36.3 /s:
+    the check fails)."""
+    import scipy.linalg as sla
+
+    from models import with_value
+    from models.exudyn_build import exudyn_periodic_system
+    from validation.cases.v3_spectra import linear_variant, model_modes, v3_sensors
+
+    gb = linear_variant(testbed())
+    for i in range(len(gb.bearings)):
+        gb = with_value(gb, f"bearings[{i}].damping_y", 0.0)
+        gb = with_value(gb, f"bearings[{i}].damping_z", 0.0)
+    gb = with_value(gb, "motor.coupling_damping", 0.0)
+    gb = with_value(gb, "load.coupling_damping", 0.0)
+    A, _b, _p, _m, (sA, _sB) = model_modes(gb, v3_sensors(gb), 8, 3000.0)
+    k = int(np.argmax(sA))
+    f_a = float(A[0][k])  # the AMM mode's frequency (Hz)
+    sysc = exudyn_periodic_system(gb, model="ancf", n_samples=8, elements_per_shaft=16,
+                                  fix_motor=gb.motor.drive == "speed")
+    K = np.real(sysc.K_harmonics[0])
+    C = np.real(sysc.C_harmonics.get(0, 0 * sysc.M))
+    w2, phi = sla.eigh(K, sysc.M)
+    f = np.sqrt(np.abs(w2)) / (2 * np.pi)
+    sig = np.einsum("ij,ik,kj->j", phi, C, phi) / 2
+    j = int(np.argmin(np.abs(f - f_a)))
+    assert sA[k] > 1.0
+    assert sig[j] == pytest.approx(sA[k], rel=0.1), (f[j], sig[j], sA[k])
