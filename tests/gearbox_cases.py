@@ -90,3 +90,25 @@ def two_dof_periodic_system(T=1 / 23.0, c_scale=1.0):
     K1 = np.array([[3e3, -1e3], [-1e3, 1e3]]) * (1 + 0.5j)
     K2 = np.array([[1e3, 0.0], [0.0, 5e2]])
     return PeriodicSystem.from_harmonics(M, C, {0: K0, 1: K1, 2: K2}, T)
+
+
+def without_damping(gb, *, bearings=True, couplings=True, shafts=False, meshes=False):
+    """``gb`` with the chosen damping sources set to zero (bearings: ``damping_y/z``;
+    couplings: motor and load ``coupling_damping``; shafts: ``torsional_damping``; meshes:
+    ``damping_ratio``).  Default: only the shafts' torsional and the mesh damping left."""
+    from models import with_value
+
+    if bearings:
+        for i in range(len(gb.bearings)):
+            gb = with_value(gb, f"bearings[{i}].damping_y", 0.0)
+            gb = with_value(gb, f"bearings[{i}].damping_z", 0.0)
+    if couplings:
+        gb = with_value(gb, "motor.coupling_damping", 0.0)
+        gb = with_value(gb, "load.coupling_damping", 0.0)
+    if shafts:
+        for i in range(len(gb.shafts)):
+            gb = with_value(gb, f"shafts[{i}].torsional_damping", 0.0)
+    if meshes:
+        for i in range(len(gb.meshes)):
+            gb = with_value(gb, f"meshes[{i}].damping_ratio", 0.0)
+    return gb

@@ -18,6 +18,7 @@ References:
 
 import numpy as np
 import pytest
+from gearbox_cases import without_damping
 
 exu = pytest.importorskip("exudyn")
 
@@ -223,16 +224,11 @@ def test_ancf_torsional_damping_per_segment_matches_the_amm():
     the check fails)."""
     import scipy.linalg as sla
 
-    from models import with_value
     from models.exudyn_build import exudyn_periodic_system
     from validation.cases.v3_spectra import linear_variant, model_modes, v3_sensors
 
     gb = linear_variant(testbed())
-    for i in range(len(gb.bearings)):
-        gb = with_value(gb, f"bearings[{i}].damping_y", 0.0)
-        gb = with_value(gb, f"bearings[{i}].damping_z", 0.0)
-    gb = with_value(gb, "motor.coupling_damping", 0.0)
-    gb = with_value(gb, "load.coupling_damping", 0.0)
+    gb = without_damping(gb)  # bearings and couplings: shaft torsion damps
     A, _b, _p, _m, (sA, _sB) = model_modes(gb, v3_sensors(gb), 8, 3000.0)
     k = int(np.argmax(sA))
     f_a = float(A[0][k])  # the AMM mode's frequency (Hz)

@@ -15,6 +15,7 @@
 
 import numpy as np
 import pytest
+from gearbox_cases import without_damping
 
 from models import testbed
 from models.description import with_value
@@ -30,16 +31,7 @@ from validation.measure.identify import (
 
 
 def _undamped(g):
-    for i in range(len(g.bearings)):
-        g = with_value(g, f"bearings[{i}].damping_y", 0.0)
-        g = with_value(g, f"bearings[{i}].damping_z", 0.0)
-    for i in range(len(g.shafts)):
-        g = with_value(g, f"shafts[{i}].torsional_damping", 0.0)
-    g = with_value(g, "motor.coupling_damping", 0.0)
-    g = with_value(g, "load.coupling_damping", 0.0)
-    for i in range(len(g.meshes)):
-        g = with_value(g, f"meshes[{i}].damping_ratio", 0.0)
-    return g
+    return without_damping(g, shafts=True, meshes=True)
 
 
 def _variation(g, v):

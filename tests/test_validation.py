@@ -9,6 +9,7 @@ import subprocess
 import sys
 
 import pytest
+from gearbox_cases import without_damping
 
 from models import testbed, with_value
 from validation.cases import get_case
@@ -230,11 +231,7 @@ def test_beam_model_keeps_shaft_torsional_damping():
     from validation.cases.v3_spectra import linear_variant, model_modes, v3_sensors
 
     gb = linear_variant(testbed())
-    for i in range(len(gb.bearings)):
-        gb = with_value(gb, f"bearings[{i}].damping_y", 0.0)
-        gb = with_value(gb, f"bearings[{i}].damping_z", 0.0)
-    gb = with_value(gb, "motor.coupling_damping", 0.0)
-    gb = with_value(gb, "load.coupling_damping", 0.0)
+    gb = without_damping(gb)  # bearings and couplings: shaft torsion damps
     _a, _b, partner, _mac, (sA, sB) = model_modes(gb, v3_sensors(gb), 8, 3000.0)
     k = int(np.argmax(np.where(partner >= 0, sA, -np.inf)))
     assert sA[k] > 1.0  # the AMM's torsional damping acts
