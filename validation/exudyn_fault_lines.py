@@ -65,7 +65,8 @@ class FaultLineComparison:
         Within the modal difference plus 1 % of a mode (not judged).
     success : bool
         Every line not near a resonance within ``band_db`` in amplitude and within
-        ``10^(band_db / 20) - 1`` in complex coefficient (so a wrong phase fails too).
+        ``10^(band_db / 20) - 1`` in complex coefficient (so a wrong phase fails too);
+        False when every line is near a resonance (nothing judged).
     simulation : dict
         The Exudyn result analysed (to reuse, e.g. against another reference).
     """
@@ -194,7 +195,8 @@ def compare_fault_lines(gb=None, gear: str = "gear1", tooth: int = 0, depth: flo
     rel = np.abs(sim - ref) / np.abs(ref)
     judged = ~near
     rel_band = 10 ** (band_db / 20) - 1  # the same band on the complex coefficient (phase)
-    ok = bool(np.all(np.abs(db[judged]) <= band_db) and np.all(rel[judged] <= rel_band))
+    ok = bool(np.any(judged) and np.all(np.abs(db[judged]) <= band_db)  # none judged: fail
+              and np.all(rel[judged] <= rel_band))
     worst = float(np.max(np.abs(db[judged]))) if np.any(judged) else float("nan")
     worst_rel = float(np.max(rel[judged])) if np.any(judged) else float("nan")
     msg = (f"{'within' if ok else 'OUTSIDE'} {band_db:g} dB (complex {rel_band:.2f}) on "
