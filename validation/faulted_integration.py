@@ -65,7 +65,7 @@ class IntegratedPeriod:
         return np.fft.fft(y, axis=0) / self.t.size
 
 
-def _grid(model, T: float, f0: float, samples: int) -> tuple[np.ndarray, np.ndarray]:
+def _grid(model, T: float, samples: int) -> tuple[np.ndarray, np.ndarray]:
     """Step boundaries over [0, T]: the kinks of every tabulated stiffness and the output
     times; returns (edges, index of each output time in edges)."""
     pts = [np.arange(samples) * (T / samples)]
@@ -136,7 +136,7 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
                 A[:, n:2 * n, 2 * n] -= (k * e)[:, None] * MW[:, i][None]
         return A
 
-    edges, out_idx = _grid(model, T, f0, samples)
+    edges, out_idx = _grid(model, T, samples)
     if substeps > 1:
         fr = np.arange(substeps) / substeps
         edges = np.concatenate([(edges[:-1, None] + np.diff(edges)[:, None] * fr).ravel(),
