@@ -104,9 +104,12 @@ class MeshLaw:
 
     def force(self, t: float, u: float, ud: float) -> float:
         """Mesh force F (N), compression positive; ``u`` is the bodies' deflection (m)."""
-        k = self.k(t)
-        if self._e_of_phase is not None:
-            u = u + self._e_of_phase(self.phase(t))
+        if self._e_of_phase is None:
+            k = self.k(t)
+        else:  # one phase evaluation for k and e (called every step by the user functions)
+            p = self.phase(t)
+            k = self.k_mean if self.constant else self._k_of_phase(p)
+            u = u + self._e_of_phase(p)
         if self.linear:
             return k * u + self.c * ud
         uc, lam = self.uc, self.lam
@@ -122,9 +125,12 @@ class MeshLaw:
         Exact on each backlash branch (the law is piecewise linear in u and u'); at a
         branch boundary the branch that :meth:`force` uses is taken.
         """
-        k = self.k(t)
-        if self._e_of_phase is not None and not self.linear:
-            u = u + self._e_of_phase(self.phase(t))
+        if self._e_of_phase is None or self.linear:
+            k = self.k(t)
+        else:  # one phase evaluation for k and e, as in force()
+            p = self.phase(t)
+            k = self.k_mean if self.constant else self._k_of_phase(p)
+            u = u + self._e_of_phase(p)
         if self.linear or u > self.uc or u < -self.uc:
             return k, self.c
         return self.lam * k, self.lam * self.c
