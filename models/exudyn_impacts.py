@@ -15,6 +15,7 @@ deflection beyond the backlash over the record, relative to its median, is retur
 
 from __future__ import annotations
 
+import bisect
 import math
 import time
 
@@ -101,23 +102,24 @@ def impact_simulation(gearbox: Gearbox, duration: float, *, model: str = "beam",
     amps = impulse * rng.standard_normal((times.size, len(points)))
     peak = amps * math.pi / (2 * pulse_s)  # half-sine of this area
 
-    def make_load(j):
+    # called by every load at every step: plain floats, bisect on a list (= searchsorted
+    # side="right"), the point's weight applied in the same function
+    t_hits = times.tolist()
+
+    def make_load(j, w):
+        col = peak[:, j].tolist()
+
         def load(mbs_, t, value):
-            k = int(np.searchsorted(times, t, side="right")) - 1
-            if k < 0 or t - times[k] >= pulse_s:
+            k = bisect.bisect_right(t_hits, t) - 1
+            if k < 0 or t - t_hits[k] >= pulse_s:
                 return 0.0
-            return float(peak[k, j] * math.sin(math.pi * (t - times[k]) / pulse_s))
+            return w * (col[k] * math.sin(math.pi * (t - t_hits[k]) / pulse_s))
         return load
 
     user = []
     for j, (node, c, w) in enumerate(points):
         m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))
-        fn = make_load(j)
-        if w != 1.0:
-            base = fn
-
-            def fn(mbs_, t, value, base=base, w=w):
-                return w * base(mbs_, t, value)
+        fn = make_load(j, float(w))
         user.append(fn)
         mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=0.0, loadUserFunction=fn))
     h.info["system_container"] = SC
