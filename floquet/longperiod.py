@@ -481,8 +481,7 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
     -------
     LongPeriodFloquet
     """
-    from scipy.optimize import linear_sum_assignment
-
+    from .hill import match_exponents
     from .monodromy import monodromy
     from .result import STABLE_TOL
 
@@ -518,9 +517,8 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
     a, b = np.asarray(coarse.multipliers), np.asarray(fine.multipliers)
     a, b = a[np.isfinite(a)], b[np.isfinite(b)]
     if a.size and a.size == b.size:
-        cost = np.abs(a[:, None] - b[None, :])
-        r, c = linear_sum_assignment(cost)
-        err = float(cost[r, c].max())
+        ia, ib = match_exponents(a, b)
+        err = float(np.abs(a[ia] - b[ib]).max())
     else:
         err = float("nan")
     # integration succeeded (the results' own ``success`` is False whenever multipliers are
