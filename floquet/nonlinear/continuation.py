@@ -537,11 +537,11 @@ def _switch_point(prob, y_b, phi, target, iters=40, tol=1e-9):
     y = y_b.copy()
     y[:-1] += target * phi
 
-    def resid(y):
-        return np.concatenate([prob.R(y), [phi @ (y[:-1] - y_b[:-1]) - target]])
+    def bordered(Rv, y):
+        return np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
 
     Rv, Jm = prob.RJ(y)
-    res = np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
+    res = bordered(Rv, y)
     r = np.linalg.norm(res)
     for _ in range(iters):
         Jv = np.vstack([Jm, np.concatenate([phi, [0.0]])])
@@ -549,7 +549,7 @@ def _switch_point(prob, y_b, phi, target, iters=40, tol=1e-9):
         lam = 1.0
         while True:
             yn = y + lam * dy
-            rn_vec = resid(yn) if np.all(np.isfinite(yn)) else None
+            rn_vec = bordered(prob.R(yn), yn) if np.all(np.isfinite(yn)) else None
             rn = np.inf if rn_vec is None else np.linalg.norm(rn_vec)
             if rn < r or lam < 1.0 / 64:
                 break
@@ -558,7 +558,7 @@ def _switch_point(prob, y_b, phi, target, iters=40, tol=1e-9):
             return None
         y = yn
         Rv, Jm = prob.RJ(y)
-        res = np.concatenate([Rv, [phi @ (y[:-1] - y_b[:-1]) - target]])
+        res = bordered(Rv, y)
         r = np.linalg.norm(res)
         if np.linalg.norm(lam * dy, np.inf) < tol and np.linalg.norm(Rv, np.inf) < tol:
             return y
