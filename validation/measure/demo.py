@@ -62,16 +62,22 @@ def write_beam_measurement(gb, folder: Path, *, duration: float = DURATION, seed
     return path, r
 
 
+def _beam_frequencies(gb, fmin: float, fmax: float, elements_per_shaft: int) -> np.ndarray:
+    """The beam-element model's natural frequencies (Hz) of ``gb`` in ``(fmin, fmax)``."""
+    from models.exudyn_build import exudyn_natural_frequencies
+
+    fb = np.asarray(exudyn_natural_frequencies(
+        gb, model="beam", fix_motor=gb.motor.drive == "speed",
+        elements_per_shaft=elements_per_shaft)["frequencies_hz"])
+    return fb[(fb > fmin) & (fb < fmax)]
+
+
 def bias_floor_natural(gb, params, fmax: float = FMAX, elements_per_shaft: int = 8):
     """Identification on the unchanged description's beam-model natural frequencies (no
     signal processing): the model-form part of the bias floor.  Returns IdentifyResult."""
-    from models.exudyn_build import exudyn_natural_frequencies
-
     from .identify import Targets, identify
 
-    fb = exudyn_natural_frequencies(gb, model="beam", fix_motor=gb.motor.drive == "speed",
-                                    elements_per_shaft=elements_per_shaft)["frequencies_hz"]
-    fb = np.asarray(fb)[(fb > FMIN) & (fb < fmax)]
+    fb = _beam_frequencies(gb, FMIN, fmax, elements_per_shaft)
     return identify(gb, params, Targets(fb, tuple(f"beam{k + 1}" for k in range(fb.size))))
 
 
@@ -82,14 +88,9 @@ def model_form_error(gb, fmin: float = FMIN, fmax: float = FMAX,
     AMM model's natural frequencies of ``gb`` in ``(fmin, fmax)`` (each beam frequency
     paired with the nearest AMM one).  A property of the two discretizations of the same
     description, measured before any identification."""
-    from models.exudyn_build import exudyn_natural_frequencies
-
     from .identify import model_frequencies
 
-    fb = np.asarray(exudyn_natural_frequencies(
-        gb, model="beam", fix_motor=gb.motor.drive == "speed",
-        elements_per_shaft=elements_per_shaft)["frequencies_hz"])
-    fb = fb[(fb > fmin) & (fb < fmax)]
+    fb = _beam_frequencies(gb, fmin, fmax, elements_per_shaft)
     fa = np.asarray(model_frequencies(gb))
     near = fa[np.abs(fa[None, :] - fb[:, None]).argmin(axis=1)]
     return float(np.sqrt(np.mean(((near - fb) / fb) ** 2)))
