@@ -101,7 +101,6 @@ def _predictions(lin: Gearbox, rpms, fmax: float, sensors, cutoff):
     from ..spectrum import predict_spectrum
 
     out = {nm: ({}, {}) for nm in sensors}
-    res = None
     ns = len(rpms)
     for i, r in enumerate(rpms):
         res = predict_spectrum(with_value(lin, "operating.speed_rpm", float(r)), sensors,
@@ -120,7 +119,7 @@ def _predictions(lin: Gearbox, rpms, fmax: float, sensors, cutoff):
     for nm in sensors:
         free, forced = out[nm]
         out[nm] = ({k: v for k, v in free.items() if np.all(np.isfinite(v))}, forced)
-    return out, res
+    return out
 
 
 def _frames(x, fs, window, hop):
@@ -199,7 +198,7 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     rpms = np.linspace(lo, hi, ns)
     fmax = 2000.0
     step(f"V4: Floquet predictions at {ns} speeds {lo:g}..{hi:g} rpm")
-    preds, _last = _predictions(pgb, rpms, fmax, sensors, cutoff)
+    preds = _predictions(pgb, rpms, fmax, sensors, cutoff)
     mesh_h = np.asarray(pred_amm.harmonics)
     dspeed = np.gradient(pprof.speed_rpm(tf), tf)  # rpm/s at the frames
     checks, figs = [], []
