@@ -413,7 +413,6 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
             break
     bifs = _merge_folds(bifs)
     par = np.array(params)
-    inside = (par >= lo - 1e-12 * p_ref) & (par <= hi + 1e-12 * p_ref)
     # keep the first point past the end too (it closes the curve), but say so
     tok = np.array(trunc_ok, bool)
     if not np.all(tok):
@@ -432,7 +431,6 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
         messages.insert(0, stop_msg)
     if not messages:
         messages.append(end_msg or f"{len(sols)} points")
-    del inside
     return Branch(parameter, par, sols, np.array(stab) if stability else None,
                   mults if stability else None, bifs, success, "; ".join(messages), tok,
                   period_multiple, harmonics, np.array(arc), stats)
