@@ -130,14 +130,11 @@ def fault_fundamental_hz(gb, speed_rpm: float | None = None) -> float:
     ``gcd(f_mesh_i / cycles_i)`` with cycles_i of :func:`models.faults.mesh_period_cycles`
     (the healthy fundamental without faults)."""
     from .faults import mesh_period_cycles
-    from .geometry import _motor_hz, mesh_orders
+    from .geometry import _fraction_gcd, _motor_hz, mesh_orders
 
     orders = mesh_orders(gb)
-    g = Fraction(0)
-    for i, m in enumerate(gb.meshes):
-        v = Fraction(orders[m.name]) / mesh_period_cycles(gb, i)
-        g = Fraction(math.gcd(g.numerator * v.denominator, v.numerator * g.denominator),
-                     g.denominator * v.denominator)
+    g = _fraction_gcd(Fraction(orders[m.name]) / mesh_period_cycles(gb, i)
+                      for i, m in enumerate(gb.meshes))
     return float(g) * _motor_hz(gb, speed_rpm)
 
 
