@@ -613,8 +613,7 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
              f"{x.peak_hz:.1f} Hz {x.amp_db - x.damping_db:+.1f} dB (band "
              f"{x.derived_db:.1f})" for x in all_free if np.isfinite(x.damping_db)
              and abs(x.amp_db - x.damping_db) > x.derived_db]}))
-    n_free = sum(1 for x in all_matches if x.line is not None and x.line.kind in
-                 ("basis", "sideband"))
+    n_free = len(all_free)  # peaks explained by free lines
     checks.append(Check(
         "free_lines_seen", n_free >= 3,
         "at least 3 peaks explained by free Floquet lines (basis or sideband): the check "
