@@ -55,7 +55,13 @@ import warnings
 
 import numpy as np
 
-from .exudyn_shafts import BeamShaft, beam_node_positions, beam_section, cowper_shear_factor
+from .exudyn_shafts import (
+    BeamShaft,
+    beam_node_positions,
+    beam_section,
+    cowper_shear_factor,
+    torsion_stations,
+)
 
 __all__ = [
     "ANCF_MIN_ELEMENTS",
@@ -201,8 +207,7 @@ def _segment_damping(gb, s):
     ``c L_segment`` inside a segment (so its elements in series give ``c``), 0 outside the
     outer stations."""
     c = float(s.torsional_damping)
-    st = sorted({g.position for g in gb.gears if g.shaft == s.name}
-                | {p.position for p in (gb.motor, gb.load) if p.shaft == s.name})
+    st = torsion_stations(gb, s.name)
 
     def value(x):
         for xa, xb in zip(st[:-1], st[1:], strict=True):

@@ -56,7 +56,7 @@ from .exudyn_mesh import (
     python_meshes_function,
     python_meshes_jacobian,
 )
-from .exudyn_shafts import add_beam_shaft
+from .exudyn_shafts import add_beam_shaft, torsion_stations
 from .geometry import (
     fundamental_hz,
     mesh_frequencies_hz,
@@ -637,8 +637,7 @@ def _build_beam(mbs, eii, h, elements, senses, centres, shear_correction):
             # load couplings), parallel to the beam.  ObjectBeamGeometricallyExact ignores
             # its section dampingMatrix in Exudyn 1.13.6 (docs/exudyn_notes.md), so the
             # section damping set here before was lost.
-            stations = sorted({g.position for g in gb.gears if g.shaft == s.name}
-                              | {p.position for p in (gb.motor, gb.load) if p.shaft == s.name})
+            stations = torsion_stations(gb, s.name)
             for xa, xb in zip(stations[:-1], stations[1:], strict=True):
                 _coord_spring(mbs, eii, b.node_at(xa), 3, b.node_at(xb), 3, 0.0,
                               s.torsional_damping)

@@ -27,6 +27,7 @@ __all__ = [
     "beam_node_positions",
     "add_beam_shaft",
     "cowper_shear_factor",
+    "torsion_stations",
 ]
 
 
@@ -141,6 +142,14 @@ class BeamShaft:
 
     def node_index_at(self, position: float) -> int:
         return self.nodes.index(self.node_at(position))
+
+
+def torsion_stations(gb, shaft_name: str) -> list[float]:
+    """Sorted distinct positions (m) of the gears and the motor and load couplings on a
+    shaft: the ends of the torsion segments the AMM lumps the shaft's torsional damping
+    over (:func:`models.derived.torsion_springs`)."""
+    return sorted({g.position for g in gb.gears if g.shaft == shaft_name}
+                  | {p.position for p in (gb.motor, gb.load) if p.shaft == shaft_name})
 
 
 def add_beam_shaft(mbs, shaft, attachments=(), elements: int = 16, origin=(0.0, 0.0, 0.0),
