@@ -66,7 +66,8 @@ class FaultLineComparison:
     success : bool
         Every line not near a resonance within ``band_db`` in amplitude and within
         ``10^(band_db / 20) - 1`` in complex coefficient (so a wrong phase fails too);
-        False when every line is near a resonance (nothing judged).
+        False when every line is near a resonance (nothing judged) or the AMM reference
+        did not converge.
     simulation : dict
         The Exudyn result analysed (to reuse, e.g. against another reference).
     """
@@ -195,14 +196,16 @@ def compare_fault_lines(gb=None, gear: str = "gear1", tooth: int = 0, depth: flo
     rel = np.abs(sim - ref) / np.abs(ref)
     judged = ~near
     rel_band = 10 ** (band_db / 20) - 1  # the same band on the complex coefficient (phase)
-    ok = bool(np.any(judged) and np.all(np.abs(db[judged]) <= band_db)  # none judged: fail
+    ok = bool(resp.success and np.any(judged)  # an unconverged reference or none judged: fail
+              and np.all(np.abs(db[judged]) <= band_db)
               and np.all(rel[judged] <= rel_band))
     worst = float(np.max(np.abs(db[judged]))) if np.any(judged) else float("nan")
     worst_rel = float(np.max(rel[judged])) if np.any(judged) else float("nan")
     msg = (f"{'within' if ok else 'OUTSIDE'} {band_db:g} dB (complex {rel_band:.2f}) on "
            f"{int(judged.sum())} lines not near a resonance (largest {worst:.2f} dB, complex "
            f"{worst_rel:.2e}; all lines: {np.max(np.abs(db)):.2f} dB, complex "
-           f"{np.max(rel):.2e}); {int(near.sum())} near a resonance listed")
+           f"{np.max(rel):.2e}); {int(near.sum())} near a resonance listed"
+           + ("" if resp.success else f"; AMM reference not converged: {resp.message}"))
     return FaultLineComparison(f"exudyn-{model}", f"{name}.deflection", f0, np.array(ks), f,
                                ref, sim, db, rel, near, float(band_db), ok, msg, simulation)
 
