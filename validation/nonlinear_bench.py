@@ -118,7 +118,9 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
         s = br["speed_rpm"][j]
         ref = harmonic_balance(red, s * info["rpm_to_omega"], 30, harmonic_tol=np.inf)
         got = np.array([br["dte_rms"][m][j] for m in d["meshes"]])
-        errs.append(float(np.max(np.abs(got - ref.rms) / ref.rms)))
+        # an unconverged reference leaves the error undetermined (NaN), not a number
+        errs.append(float(np.max(np.abs(got - ref.rms) / ref.rms)) if ref.success
+                    else float("nan"))
     sp = np.asarray(br["speed_rpm"])
     k = samples or (1 if quick else 5)
     test = np.linspace(a, b, k + 2)[1:-1]
@@ -133,5 +135,5 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
             "brute_force_s_estimated": brute, "brute_force_samples": per,
             "ratio": t_cont / brute, "success": bool(d["success"]), "n_speeds": n,
             "with_stability_s": t_stab, "with_stability_ratio": t_stab / brute,
-            "continuation_max_rel_error": max(errs) if errs else float("nan"),
+            "continuation_max_rel_error": float(np.max(errs)) if errs else float("nan"),
             }
