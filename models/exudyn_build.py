@@ -75,11 +75,13 @@ from .transmission_error import (
 )
 
 __all__ = [
+    "AllocationCheck",
     "ExudynGearbox",
     "build_exudyn_gearbox",
     "default_simulation_settings",
     "exudyn_natural_frequencies",
     "exudyn_periodic_system",
+    "new_system",
     "simulate_exudyn",
     "static_initial_state",
 ]
@@ -773,7 +775,8 @@ def _build_modal(mbs, eii, h, modes_per_plane, basis):
 
 
 # --------------------------------------------------------------------------- analyses
-def _new_system():
+def new_system():
+    """A new Exudyn ``SystemContainer`` and its one ``MainSystem``: ``(SC, mbs)``."""
     import exudyn as exu
 
     SC = exu.SystemContainer()
@@ -803,7 +806,7 @@ def exudyn_natural_frequencies(gearbox: Gearbox, model: str = "modal", fix_motor
         ``model``, ``frequencies_hz`` (ascending, ndarray), ``rigid_body_modes``, ``n_dof``.
     """
     shafts = model.removeprefix("exudyn-")
-    SC, mbs = _new_system()
+    SC, mbs = new_system()
     h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function="linear",
                              drive="speed" if fix_motor else "torque", sensors=False,
                              **build_options)
@@ -839,7 +842,7 @@ def exudyn_periodic_system(gearbox: Gearbox, model: str = "modal", n_samples: in
             "the Exudyn linearization over the faults' long period (and their transmission-"
             "error load) is not supported: use the AMM model (validation.faulted)")
     shafts = model.removeprefix("exudyn-")
-    SC, mbs = _new_system()
+    SC, mbs = new_system()
     h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function="python",
                              linear_mesh=True, drive="speed" if fix_motor else "torque",
                              sensors=False, **build_options)
@@ -884,7 +887,7 @@ def _set_time_grid(sim, duration, step, sample_rate_hz):
     sim.solution.sensors.writePeriod = 1.0 / sample_rate_hz
 
 
-class _AllocationCheck:
+class AllocationCheck:
     """Exudyn's "large amount of memory allocations" check, raised for one solve.
 
     After each ``SolveDynamic`` Exudyn (``exudyn.solver.CheckSolverInfoStatistics``) counts
@@ -1002,7 +1005,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         raise NotImplementedError(
             f"simulate_exudyn: mesh_function='linear' (constant mean springs) cannot carry "
             f"the description's {faults_note(gearbox)}: use mesh_function='python'")
-    SC, mbs = _new_system()
+    SC, mbs = new_system()
     # the quantity sensors repeat what outputs() computes afterwards: only for the handle
     build_options.setdefault("quantity_sensors", bool(return_handle))
     h = build_exudyn_gearbox(mbs, gearbox, shafts=shafts, mesh_function=mesh_function,
@@ -1018,7 +1021,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     else:
         sim = simulation_settings
         _set_time_grid(sim, duration, step, sample_rate_hz)
-    with _AllocationCheck() as alloc:
+    with AllocationCheck() as alloc:
         t0, c0 = time.perf_counter(), time.process_time()
         mbs.SolveDynamic(sim, solverType=getattr(exu.DynamicSolverType, solver))
         wall, cpu = time.perf_counter() - t0, time.process_time() - c0
@@ -1092,7 +1095,7 @@ def static_initial_state(handle: ExudynGearbox, time: float = 0.0,
         The backlash branches did not settle.
     """
     opts = dict(handle.info.get("build_options", {}))
-    SC, mbs = _new_system()
+    SC, mbs = new_system()
     import dataclasses
 
     healthy = dataclasses.replace(handle.gearbox, faults=())

@@ -80,15 +80,15 @@ def impact_simulation(gearbox: Gearbox, duration: float, *, model: str = "beam",
     import exudyn.itemInterface as eii  # noqa: N813
 
     from .exudyn_build import (
-        _AllocationCheck,
-        _new_system,
+        AllocationCheck,
         build_exudyn_gearbox,
         default_simulation_settings,
+        new_system,
         static_initial_state,
     )
 
     rng = np.random.default_rng(seed)
-    SC, mbs = _new_system()
+    SC, mbs = new_system()
     h = build_exudyn_gearbox(mbs, gearbox, shafts=model, mesh_function=mesh_function,
                              sensor_rate_hz=sample_rate_hz, quantity_sensors=False,
                              **build_options)
@@ -126,8 +126,8 @@ def impact_simulation(gearbox: Gearbox, duration: float, *, model: str = "beam",
     mbs.Assemble()
     h.set_initial_state(static_initial_state(h))
     sim = default_simulation_settings(duration, step, sample_rate_hz)
-    # the load and mesh user functions allocate per call by design (see _AllocationCheck)
-    with _AllocationCheck():
+    # the load and mesh user functions allocate per call by design (see AllocationCheck)
+    with AllocationCheck():
         t0 = time.perf_counter()
         mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
         wall = time.perf_counter() - t0
