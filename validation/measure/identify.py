@@ -632,6 +632,7 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
 
     sol = None
     outer = 0
+    settled = False
     for outer in range(1, max_outer + 1):  # noqa: B007 (outer is reported)
         use = pairs >= 0
         if use.sum() < n:
@@ -664,9 +665,9 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         shift_changed = np.max(np.abs(delta_new - delta) / f1, initial=0.0) > 1e-7
         delta = delta_new
         if np.array_equal(new_pairs, pairs) and not shift_changed:
+            settled = True
             break
         pairs = new_pairs
-    settled = outer < max_outer or sol is None
 
     f1, S1, phi1, amm1 = evaluate(x)
     macm = mac_of(amm1, phi1, f1)
