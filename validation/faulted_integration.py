@@ -3,10 +3,12 @@
 The linear in-contact AMM model with faults, ``M x'' + C x' + (K0 + sum_i k_i(p_i(t)) w_i
 w_i^T) x = f - sum_i w_i k_i(p_i(t)) e_i(p_i(t))`` (stiffness from the mesh models' own
 ``value``: the faulted stiffness is a periodic linear interpolant of its samples; ``e_i``
-the faults' unloaded transmission error, :func:`models.faults.transmission_error`, runout
-in closed form), is integrated in the state ``y = [x, x', 1]`` (the forcing in the last
-column) by the fourth-order Magnus method on a grid that contains every sample point of the
-tabulated stiffnesses (the kinks of the interpolants) and the output times: per step
+the faults' unloaded transmission error as the time integrators and the harmonic balance
+evaluate it, :func:`models.transmission_error.mesh_transmission_error`: runout in closed
+form, the pitch-error part the periodic linear interpolant of its samples), is integrated
+in the state ``y = [x, x', 1]`` (the forcing in the last column) by the fourth-order Magnus
+method on a grid that contains every sample point of the tabulated stiffnesses and
+pitch-error parts (the kinks of the interpolants) and the output times: per step
 ``Omega = h/2 (A_1 + A_2) + sqrt(3)/12 h^2 [A_2, A_1]`` at the two Gauss points,
 ``y <- expm(Omega) y``.  No Fourier series and no harmonic truncation are involved: it is
 independent of the harmonic balance of :mod:`validation.spectrum_faulted` except for the
@@ -65,15 +67,18 @@ class IntegratedPeriod:
         return np.fft.fft(y, axis=0) / self.t.size
 
 
-def _grid(model, T: float, samples: int) -> tuple[np.ndarray, np.ndarray]:
-    """Step boundaries over [0, T]: the kinks of every tabulated stiffness and the output
-    times; returns (edges, index of each output time in edges)."""
+def _grid(model, T: float, samples: int, tes=()) -> tuple[np.ndarray, np.ndarray]:
+    """Step boundaries over [0, T]: the kinks of every tabulated stiffness and pitch-error
+    part (``tes``: per mesh a MeshTransmissionError or None) and the output times; returns
+    (edges, index of each output time in edges)."""
     pts = [np.arange(samples) * (T / samples)]
-    for i, mm in enumerate(model.mesh_models):
-        s = getattr(mm, "samples", None)
+    tabulated = [(i, getattr(mm, "samples", None), int(getattr(mm, "cycles", 1)))
+                 for i, mm in enumerate(model.mesh_models)]
+    tabulated += [(i, te.pitch_samples, int(te.cycles)) for i, te in enumerate(tes)
+                  if te is not None and te.pitch_samples]
+    for i, s, cyc in tabulated:
         if s is None:
             continue
-        cyc = int(getattr(mm, "cycles", 1))
         per_cycle = len(s) // cyc
         fm = float(model.mesh_frequencies_hz[i])
         nk = int(round(fm * T * per_cycle))
@@ -102,7 +107,7 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
     substeps : int
         Magnus steps per grid interval.
     """
-    from models.faults import transmission_error
+    from models.transmission_error import mesh_transmission_error
 
     from .faulted import long_fundamental_hz
 
@@ -121,8 +126,7 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
     base[n:2 * n, n:2 * n] = -Minv @ model.C
     base[n:2 * n, 2 * n] = Minv @ model.f
     gb = model.gearbox
-    te = [bool(any(f.type in ("runout", "pitch_error") and f.gear in (ms.driver, ms.driven)
-                   for f in gb.faults)) for ms in gb.meshes]
+    te = [mesh_transmission_error(gb, i) for i in range(len(model.mesh_models))]
 
     def A_at(t):  # (len(t), 2n+1, 2n+1)
         t = np.asarray(t, float)
@@ -131,12 +135,12 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
             p = t * float(model.mesh_frequencies_hz[i])
             k = np.asarray(mm.value(p), float)
             A[:, n:2 * n, :n] -= k[:, None, None] * np.outer(MW[:, i], model.W[i])[None]
-            if te[i]:
-                e = transmission_error(gb, i, p)
+            if te[i] is not None:
+                e = te[i].value(p)
                 A[:, n:2 * n, 2 * n] -= (k * e)[:, None] * MW[:, i][None]
         return A
 
-    edges, out_idx = _grid(model, T, samples)
+    edges, out_idx = _grid(model, T, samples, te)
     if substeps > 1:
         fr = np.arange(substeps) / substeps
         edges = np.concatenate([(edges[:-1, None] + np.diff(edges)[:, None] * fr).ravel(),
