@@ -274,7 +274,7 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
                      basis: str | None = None, housing_mass_kg: float,
                      min_relative: float = 1e-6, max_frequency_hz: float | None = None,
                      tol: float = 1e-5, rtol: float = 1e-11,
-                     max_harmonics_hz: float = 160000.0):
+                     max_harmonics_hz: float = 160000.0, return_response: bool = False):
     """The load-excitation spectrum of the faulted description ``gb`` at ``rpm``.
 
     Parameters
@@ -296,6 +296,9 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
         Accepted truncation estimate relative to each sensor's strongest line.
     rtol : float
         GMRES tolerance.
+    return_response : bool
+        Also return the steady state (:class:`floquet.longperiod.LowRankResponse`, full
+        coordinates) and the AMM model: ``(result, response, model)``.
 
     Returns
     -------
@@ -354,7 +357,8 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
                "faults": [_describe(f) for f in gb.faults],
                "shaft_orders": {nm: h * f0 for nm, h in gens}, "reduction": None,
                "steady_state_error": worst}
-    return SpectrumResult(rpm, f0, "load", "amm", sensors,
-                          dict(zip(amm.mesh_names, amm.mesh_frequencies_hz.tolist(),
-                                   strict=True)),
-                          np.zeros(0), float(fmax_hz), ok, msg, details=details)
+    res = SpectrumResult(rpm, f0, "load", "amm", sensors,
+                         dict(zip(amm.mesh_names, amm.mesh_frequencies_hz.tolist(),
+                                  strict=True)),
+                         np.zeros(0), float(fmax_hz), ok, msg, details=details)
+    return (res, resp, amm) if return_response else res
