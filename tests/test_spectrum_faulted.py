@@ -282,7 +282,6 @@ def test_cli_json_on_a_faulted_description(tmp_path, capsys):
 
 
 @pytest.mark.parametrize("argv, text", [
-    (["--excitation", "transient"], "not supported on a faulted gearbox"),
     (["--excitation", "noise", "--noise-psd", "1"], "not supported on a faulted gearbox"),
     (["--model", "exudyn-modal"], "not supported on a faulted gearbox"),
 ])

@@ -557,7 +557,10 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         With ``[[faults]]``: the harmonic-balance truncation (Hz) of the long-period route
         (:mod:`validation.spectrum_faulted`; default ``max(4 fmax_hz, 20 kHz)``).  That
         route answers the ``load`` excitation on the AMM model only (no modal reduction:
-        ``cutoff_hz`` does not apply); the others raise :class:`SpectrumInputError`.
+        ``cutoff_hz`` does not apply) and the ``transient`` one (its free part on the
+        model reduced at ``cutoff_hz``,
+        :mod:`validation.spectrum_faulted_transient`); ``noise`` raises
+        :class:`SpectrumInputError`.
 
     Returns
     -------
@@ -584,6 +587,14 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         why = unsupported(gb, model, excitation)
         if why:
             raise SpectrumInputError(why)
+        if excitation == "transient":  # + the free lines over the long period
+            from .spectrum_faulted_transient import faulted_transient_spectrum
+
+            return faulted_transient_spectrum(
+                gb_r, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane, basis=basis,
+                housing_mass_kg=hm, min_relative=min_relative,
+                max_frequency_hz=fault_max_frequency_hz, initial=initial,
+                cutoff_hz=cutoff_hz)
         return faulted_spectrum(gb_r, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
                                 basis=basis, housing_mass_kg=hm, min_relative=min_relative,
                                 max_frequency_hz=fault_max_frequency_hz)

@@ -40,9 +40,11 @@ would pass 160 kHz: the potential-energy stiffness (jumps where pairs enter and 
 contact) needs it (V6's description, 1.5 mm crack: estimate 1.4e-1 at 20 kHz,
 1.4e-2 at 32 kHz).
 
-Not on faulted systems (one-line :class:`validation.spectrum.SpectrumInputError`): the
-``transient`` and ``noise`` excitations (they need the Floquet modes over the long period:
-thousands of harmonics of f0 per mode), and the Exudyn models.
+The ``transient`` excitation adds the free lines over the long period
+(:mod:`validation.spectrum_faulted_transient`).  Not on faulted systems (one-line
+:class:`validation.spectrum.SpectrumInputError`): the ``noise`` excitation (the harmonic
+transfer functions over the long period: thousands of harmonics of f0 per mode), and the
+Exudyn models.
 """
 
 from __future__ import annotations
@@ -59,10 +61,10 @@ def unsupported(gb, model: str, excitation: str) -> str | None:
     description ``gb``, or None."""
     if not getattr(gb, "faults", ()):
         return None
-    if excitation != "load":
+    if excitation not in ("load", "transient"):
         return (f"excitation = {excitation!r}: not supported on a faulted gearbox "
-                f"({len(gb.faults)} [[faults]]): its free lines need the Floquet modes over "
-                "the long fault period; use the load excitation")
+                f"({len(gb.faults)} [[faults]]): its PSD needs the harmonic transfer "
+                "functions over the long fault period; use the load or transient excitation")
     if model != "amm":
         return (f"model = {model!r}: not supported on a faulted gearbox ([[faults]]): the "
                 "long-period steady state is computed on the AMM model; use --model amm")
