@@ -136,6 +136,15 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
 
     if method not in ("auto", "hill", "monodromy"):
         raise ValueError(f"method = {method!r}: expected 'auto', 'hill' or 'monodromy'")
+    from .faulted_floquet import faulted_floquet_data, has_stiffness_faults
+
+    if model == "amm" and has_stiffness_faults(gb):
+        # over the long period of the faulty gear's revolution, the stiffness kept exact
+        if method == "hill" or harmonics is not None:
+            raise ValueError(f"method = {method!r}: Hill over the long period of a gearbox "
+                             "with stiffness faults is not available; use --method auto or "
+                             "monodromy (the local-fault monodromy)")
+        return faulted_floquet_data(gb, modes_per_plane, basis, cutoff_hz, tol)
     full = periodic_system(gb, model, modes_per_plane, basis, elements_per_shaft)
     system, reduction = full, None
     if cutoff_hz:

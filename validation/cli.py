@@ -221,9 +221,12 @@ def cmd_modes(args) -> int:
 
 def cmd_floquet(args) -> int:
     from .analyses import floquet_data
+    from .faulted_floquet import has_stiffness_faults
 
     gb = _gearbox(args)
     _check_request(gb, "floquet", args, harmonics=args.harmonics)
+    if args.method is None:
+        args.method = "auto" if has_stiffness_faults(gb) else "hill"
     d = floquet_data(gb, model=args.model, method=args.method, harmonics=args.harmonics,
                      modes_per_plane=args.modes_per_plane, basis=args.basis,
                      elements_per_shaft=args.elements_per_shaft, cutoff_hz=args.cutoff_hz)
@@ -238,8 +241,11 @@ def cmd_floquet(args) -> int:
     ]
     if d.get("message"):
         lines.append(f"  {d['message']}")
-    shown = sorted(set(np.round(f, 6)))
+    shown = sorted(set(np.round(f[np.isfinite(f)], 6)))
     lines += [f"  {v:12.3f} Hz" for v in shown]
+    if not np.isfinite(f).all():
+        lines.append(f"  ({int(np.sum(~np.isfinite(f)))} exponents not determined: "
+                     "multipliers below round-off over the period)")
     _emit(d, args.json, "\n".join(lines))
     return 0
 
@@ -364,10 +370,11 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("floquet", help="Floquet exponents (Hill or monodromy)")
     common(sp, model=True)
-    sp.add_argument("--method", choices=("hill", "monodromy", "auto"), default="hill",
+    sp.add_argument("--method", choices=("hill", "monodromy", "auto"), default=None,
                     help="hill (default: truncation predicted from the monodromy, one Hill "
                     "solve checked against it), monodromy, or auto (monodromy with "
-                    "eigenvector-centred unfolding, the fastest)")
+                    "eigenvector-centred unfolding, the fastest); with stiffness faults "
+                    "the default is auto (the local-fault monodromy over the long period)")
     sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=None,
                     metavar="H", help="Hill truncation (default: raised until converged)")
     sp.add_argument("--cutoff-hz", type=float, default=FLOQUET_CUTOFF_HZ, metavar="F",

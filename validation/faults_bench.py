@@ -1,33 +1,32 @@
 """Benchmarks of issue 12: the long-period Floquet solve and the dataset sweep.
 
 ``floquet.long_period_s``
-    Wall time of :func:`floquet.longperiod.long_period_monodromy` on the faulted testbed's
-    periodic system over its full period at 1710 rpm: a 1 mm root crack on tooth 0 of gear
-    1 with the potential-energy stiffness on every mesh, period 1 / 5.7 Hz (32 periods of
-    the healthy gearbox, 182.4 Hz).  The model is the project's default Floquet model
-    (:func:`validation.analyses.floquet_data`): the enriched AMM basis (3 per plane, 64 DOF,
-    free drive train: the rigid rotation deflated), reduced to the mean system's modes below
-    6 kHz plus the static correction of the modes left out (37 DOF); the mesh stiffness as
-    its Fourier series in harmonics of 5.7 Hz up to the same 6 kHz (the stiffness harmonics
-    up to the top mode kept).  The route: two monodromy solves, at ``rtol`` and at
-    ``rtol / 100`` (``atol`` = rtol / 100 each), both batched over sub-intervals; the
-    repetition of the 32 healthy sub-intervals is looked for (``intervals=32``) and, in this
-    truncated series, not found (the truncation spreads the crack over the whole period:
-    the closest two sub-intervals differ by ~1e-4 of the stiffness), so every sub-interval
-    is integrated.  The time includes the repetition test and both solves, not the model
-    assembly (reported as ``build_s``).
+    Wall time of :func:`floquet.localfault.local_fault_monodromy` on the faulted testbed at
+    1710 rpm over its full period: a 1 mm root crack on tooth 0 of gear 1 with the
+    potential-energy stiffness on every mesh, period 1 / 5.7 Hz (32 periods of the healthy
+    gearbox, 182.4 Hz).  The model (:func:`validation.faulted_floquet.local_fault_system`)
+    is the project's default Floquet model -- the enriched AMM basis (3 per plane, 64 DOF),
+    the free drive train's rigid rotation deflated, reduced to the mean system's modes below
+    6 kHz plus the static correction (36 DOF) -- with each mesh's stiffness as defined by
+    the description: the tabulated potential-energy stiffness of the cracked mesh over the
+    gear's revolution and of the healthy mesh over its cycle, piecewise linear between its
+    256 samples per mesh cycle, kept exact (no Fourier series) on the knot grid common to
+    both meshes (122880 knot intervals over the period).  Equal knot intervals (the same
+    phase of the healthy period, the same stiffness) are integrated once (exponential Gauss
+    collocation, 3 nodes, order 6); the monodromy is their ordered product.  The time is two
+    solves (3 and 5 nodes), not the model assembly (``build_s``).
 ``floquet.long_period_error``
     Its error estimate: the largest difference of the determined multipliers between the
-    two solves (the error of the looser one; required <= 1e-8).  Multipliers below
-    round-off of the largest (strongly damped modes over 0.175 s) are not determined and
-    counted in ``undetermined``.
-
-    Measured (2 cores shared with other jobs): 115 s at load ~4.5, 330 s at load ~7,
-    estimate 3.1e-9 (46 of 72 multipliers determined; 4676 + 8288 right-hand sides of 64
-    sub-intervals): the 10 s target is not met.  The cost is
-    the DOP853 steps over 0.175 s: the top state of the reduced model (a static-correction
-    vector, 14.9 kHz) and the 6 kHz stiffness harmonics are resolved to 1e-9; a looser pair
-    (1e-6 / 1e-8, atol 1e-13) gives an estimate of 4.9e-7.
+    two solves (required <= 1e-8).  Multipliers below round-off of the largest (strongly
+    damped modes over 0.175 s) are not determined and counted in ``undetermined``.
+``floquet.long_period_series_s``, ``floquet.long_period_series_error``
+    The route this benchmark measured before, for comparison: the same gearbox with each
+    mesh stiffness as its Fourier series in harmonics of 5.7 Hz truncated at 6 kHz (the
+    truncation spreads the crack over the whole period, so no stretch repeats), the
+    monodromy by DOP853 over 64 sub-intervals of the full period at rtol 1e-9 and 1e-11
+    (:func:`floquet.longperiod.long_period_monodromy`).  Not the same model (the series is
+    truncated): ``series_vs_exact_hz`` is the largest difference of the determined
+    frequencies between the two models.  Measured idle before: 58.9 s, estimate 3.1e-9.
 ``floquet.long_period_modes_basis_s``, ``floquet.long_period_modes_basis_error``
     The same route on the smaller model this benchmark used before (``modes`` basis, 3 per
     plane, motor speed prescribed, 23 DOF, unreduced, stiffness harmonics up to its top
@@ -49,7 +48,8 @@ from pathlib import Path
 
 import numpy as np
 
-__all__ = ["bench_long_period", "bench_long_period_modes_basis", "bench_dataset",
+__all__ = ["bench_long_period", "bench_long_period_series", "bench_long_period_modes_basis",
+           "bench_dataset",
            "bench_faults", "faulted_testbed_system", "TARGETS", "LONG_PERIOD_RTOL"]
 
 TARGETS = (
@@ -93,10 +93,33 @@ def faulted_testbed_system(max_frequency_hz: float | None = None,
     return model, red.system, info
 
 
-def bench_long_period(quick: bool = False, rtol: float = LONG_PERIOD_RTOL) -> dict:
+def bench_long_period(quick: bool = False) -> dict:
     """``floquet.long_period_s`` / ``floquet.long_period_error`` (see the module doc);
-    ``quick``: reduced at 1 kHz, stiffness harmonics up to 1 kHz (not the benchmark
-    figure)."""
+    ``quick``: reduced at 1 kHz (not the benchmark figure)."""
+    from floquet.localfault import local_fault_monodromy
+    from models import testbed
+
+    from .faulted import diagnosis_gearbox
+    from .faulted_floquet import local_fault_system
+
+    t = time.perf_counter()
+    gb = diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=0, depth=1e-3)])
+    system, info = local_fault_system(gb, cutoff_hz=1000.0 if quick else None)
+    build = time.perf_counter() - t
+    r = local_fault_monodromy(system, tol=1e-8)
+    mu = np.asarray(r.result.multipliers)
+    integ = r.result.integration
+    return {"seconds": r.wall_time_s, "build_s": build, "error_estimate": r.error_estimate,
+            "success": r.success, "message": r.message, "period_s": system.period, **info,
+            "multipliers": int(mu.size), "undetermined": int(np.sum(~np.isfinite(mu))),
+            "max_abs_multiplier": float(np.nanmax(np.abs(mu))),
+            "distinct_intervals": int(integ["intervals"]),
+            "base_period_kinds": int(integ["base_period_kinds"]),
+            "frequencies_hz": np.asarray(r.result.frequencies_hz), "quick": bool(quick)}
+
+
+def bench_long_period_series(quick: bool = False, rtol: float = LONG_PERIOD_RTOL) -> dict:
+    """``floquet.long_period_series_*``: the truncated-series route (see the module doc)."""
     from floquet.longperiod import long_period_monodromy
 
     t = time.perf_counter()
@@ -107,16 +130,17 @@ def bench_long_period(quick: bool = False, rtol: float = LONG_PERIOD_RTOL) -> di
                               intervals=info["healthy_periods"])
     wall = time.perf_counter() - t
     mu = np.asarray(r.result.multipliers)
-    rep = r.repetition
     return {"seconds": wall, "build_s": build, "error_estimate": r.error_estimate,
-            "success": r.success, "message": r.message, "period_s": system.period,
-            "rtol": rtol, **info, "multipliers": int(mu.size),
-            "undetermined": int(np.sum(~np.isfinite(mu))),
-            "max_abs_multiplier": float(np.nanmax(np.abs(mu))),
-            "distinct_sub_intervals": int(rep.distinct.size),
-            "sub_interval_separation": float(rep.separation),
-            "nfev": [int(x.integration.get("nfev", 0)) for x in (r.coarse, r.result)],
-            "quick": bool(quick)}
+            "success": r.success, "message": r.message, "rtol": rtol, **info,
+            "multipliers": int(mu.size), "undetermined": int(np.sum(~np.isfinite(mu))),
+            "frequencies_hz": np.asarray(r.result.frequencies_hz), "quick": bool(quick)}
+
+
+def _largest_frequency_difference(a, b) -> float:
+    """Largest difference (Hz) of two sets of determined frequencies, paired in order."""
+    a = np.sort(np.asarray(a)[np.isfinite(a)])
+    b = np.sort(np.asarray(b)[np.isfinite(b)])
+    return float(np.abs(a - b).max()) if a.size == b.size and a.size else float("nan")
 
 
 def bench_long_period_modes_basis(quick: bool = False) -> dict:
@@ -213,11 +237,17 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
 def bench_faults(quick: bool = False) -> dict:
     """Both parts; ``figures`` holds the flat keys."""
     lp = bench_long_period(quick)
+    lps = bench_long_period_series(quick)
+    lps["series_vs_exact_hz"] = _largest_frequency_difference(lp.pop("frequencies_hz"),
+                                                              lps.pop("frequencies_hz"))
     lpm = bench_long_period_modes_basis(quick)
     ds = bench_dataset(quick)
-    return {"long_period": lp, "long_period_modes_basis": lpm, "dataset": ds, "figures": {
+    return {"long_period": lp, "long_period_series": lps, "long_period_modes_basis": lpm,
+            "dataset": ds, "figures": {
         "floquet.long_period_s": float(lp["seconds"]),
         "floquet.long_period_error": float(lp["error_estimate"]),
+        "floquet.long_period_series_s": float(lps["seconds"]),
+        "floquet.long_period_series_error": float(lps["error_estimate"]),
         "floquet.long_period_modes_basis_s": float(lpm["seconds"]),
         "floquet.long_period_modes_basis_error": float(lpm["error_estimate"]),
         "dataset.cases_per_hour": float(ds["cases_per_hour"]),

@@ -1,0 +1,396 @@
+"""Long periods from a periodic system and a local, piecewise-linear stiffness change.
+
+A tooth fault changes the mesh stiffness only while the faulty tooth is in contact: a
+short window once per revolution of its gear.  As a Fourier series over the long common
+period that local change is spread over the whole period (Gibbs tails of a truncated
+series), so no two stretches of the period have equal coefficients and the monodromy must
+be integrated over all of it (:func:`floquet.longperiod.long_period_monodromy`).  Kept as
+what it is, it leaves most of the period healthy:
+
+    M x'' + C x' + (K_b(t) + sum_i delta_i(t) w_i w_i^T) x = 0,
+
+with ``K_b`` periodic in a short base period ``T_b`` (the healthy gearbox, given by its
+harmonics) and each ``delta_i`` piecewise linear on a uniform grid of knots over the long
+period ``T = N_rep T_b`` (a tabulated stiffness change, zero away from its windows).
+
+:func:`local_fault_monodromy` cuts the long period at the knots.  On every knot interval the
+coefficients are smooth (a Fourier series plus a linear function); a general-purpose
+integrator through the kinks of the interpolated ``delta`` converges at first order only.
+The intervals whose coefficients are equal -- the same base phase and the same ``delta``
+end values, i.e. every healthy interval at a given phase of the base period -- are
+integrated once: a healthy base period costs one set of ``N_b`` intervals, each faulty
+interval one more.  Each interval's propagator comes from exponential Gauss collocation
+(:class:`_Collocation`): the mean system exactly (its matrix exponential), the low-rank
+time-varying part ``U S(t) V^T`` (one rank per mesh) by collocation of the variation-of-
+constants integral at ``Q`` Gauss nodes, order ``2 Q``; the weights depend only on the
+interval length, so an interval costs a ``Q r x Q r`` solve and one low-rank update.  The
+monodromy is the ordered product; whole base periods of the same kind share one product
+and runs of equal ones are powers (:func:`floquet.longperiod.repeated_product`).  The
+error estimate is the difference of the multipliers between ``Q`` and ``Q + 2`` nodes (the
+error of the ``Q``-node solve: measured equal to it, the ``Q + 2`` result being far more
+accurate).
+
+Limits: the mean system's state matrix must be diagonalisable (deflate rigid-body motions
+first) and ``|lambda| h`` of its fastest exponent at most 20 on a knot interval ``h``;
+memory holds one ``2n x 2n`` propagator per distinct interval.
+
+Nothing here is tied to gearboxes; :mod:`validation.faulted` builds such systems from a
+faulted gearbox description.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from .errors import ShapeError
+from .system import PeriodicSystem
+
+__all__ = ["LocallyPerturbedSystem", "local_fault_monodromy"]
+
+#: Relative resolution (of the largest ``|delta|``) at which knot values count as equal.
+KEY_RTOL = 1e-13
+
+#: Knot intervals whose propagators are computed together (memory: a few
+#: ``CHUNK x 2n x 2n`` arrays).
+CHUNK = 512
+
+
+@dataclass(frozen=True)
+class LocallyPerturbedSystem:
+    """``M x'' + C x' + (K_b(t) + sum_i delta_i(t) w_i w_i^T) x = 0`` over ``repeats``
+    base periods.
+
+    Attributes
+    ----------
+    base : PeriodicSystem
+        Given by harmonics, period ``T_b`` (s).
+    repeats : int
+        ``N_rep``: the long period is ``T = N_rep T_b``.
+    vectors : ndarray, shape (r, n)
+        ``w_i`` (units such that ``delta_i w_i w_i^T`` is a stiffness).
+    values : ndarray, shape (r, N)
+        ``delta_i`` at the knots ``t_k = k T / N`` (periodic, linear in between); ``N`` a
+        multiple of ``repeats`` (``N_b = N / N_rep`` knots per base period).
+    """
+
+    base: PeriodicSystem
+    repeats: int
+    vectors: np.ndarray = field(repr=False)
+    values: np.ndarray = field(repr=False)
+
+    def __post_init__(self):
+        b = self.base
+        if b.is_piecewise or b.K_function is not None or b.C_function is not None:
+            raise ValueError("base: expected a PeriodicSystem given by its harmonics")
+        if isinstance(self.repeats, bool) or not isinstance(self.repeats, int | np.integer) \
+                or self.repeats < 1:
+            raise ValueError(f"repeats: expected an integer >= 1, got {self.repeats!r}")
+        w = np.atleast_2d(np.asarray(self.vectors, dtype=float))
+        d = np.atleast_2d(np.asarray(self.values, dtype=float))
+        if w.shape[1] != b.n:
+            raise ShapeError("vectors", f"expected shape (r, {b.n}), got {w.shape}")
+        if d.shape[0] != w.shape[0]:
+            raise ShapeError("values", f"expected {w.shape[0]} rows (one per vector), got "
+                             f"{d.shape}")
+        if d.shape[1] % int(self.repeats):
+            raise ShapeError("values", f"{d.shape[1]} knots is not a multiple of repeats = "
+                             f"{self.repeats}")
+        if not (np.isfinite(w).all() and np.isfinite(d).all()):
+            raise ValueError("vectors/values: expected finite numbers")
+        for a in (w, d):
+            a.setflags(write=False)
+        object.__setattr__(self, "vectors", w)
+        object.__setattr__(self, "values", d)
+        object.__setattr__(self, "repeats", int(self.repeats))
+
+    @property
+    def period(self) -> float:
+        """Long period ``T = N_rep T_b`` (s)."""
+        return self.repeats * self.base.period
+
+    @property
+    def n(self) -> int:
+        return self.base.n
+
+    @property
+    def knots(self) -> int:
+        """``N``: knot intervals over the long period."""
+        return self.values.shape[1]
+
+    def mean_system(self) -> PeriodicSystem:
+        """The base with the mean of each ``delta_i w_i w_i^T`` added to its mean stiffness
+        (same period ``T_b``): the reference of the unfolding."""
+        K = dict(self.base.K_harmonics)
+        dK = np.einsum("i,ij,ik->jk", self.values.mean(axis=1), self.vectors, self.vectors)
+        K[0] = np.asarray(K.get(0, 0)) + dK
+        return PeriodicSystem.from_harmonics(self.base.M, dict(self.base.C_harmonics), K,
+                                             self.base.period)
+
+    def project(self, E) -> LocallyPerturbedSystem:
+        """Galerkin projection ``x = E z`` of the base and of the vectors (``E^T w_i``)."""
+        E = np.asarray(E, dtype=float)
+        return LocallyPerturbedSystem(self.base.project(E), self.repeats,
+                                      self.vectors @ E, self.values)
+
+    def stiffness_at(self, t) -> np.ndarray:
+        """Total stiffness at time ``t`` (s), shape (n, n): for checks."""
+        tb = float(t) % self.base.period
+        K = np.asarray(self.base.K_at(tb), dtype=float)
+        N = self.knots
+        x = (float(t) % self.period) / self.period * N
+        d = np.array([np.interp(x, np.arange(N + 1), np.append(v, v[0]))
+                      for v in self.values])
+        return K + np.einsum("i,ij,ik->jk", d, self.vectors, self.vectors)
+
+
+def _intervals(sysm: LocallyPerturbedSystem, rtol_zero: float):
+    """Distinct knot intervals: ``labels`` (N,) into ``keys`` (q, 1 + 2r): base-phase index,
+    the ``delta`` at the start and at the end.  The values are first rounded to multiples of
+    :data:`KEY_RTOL` times the largest ``|delta|`` (samples of the same stiffness computed
+    at different times differ by round-off; the rounded values are the ones integrated), and
+    values below ``rtol_zero`` times the largest are set to zero."""
+    d = sysm.values.copy()
+    scale = float(np.abs(d).max(initial=0.0))
+    if scale > 0:
+        q = KEY_RTOL * scale
+        d = np.round(d / q) * q
+    d[np.abs(d) <= rtol_zero * scale] = 0.0
+    N = sysm.knots
+    Nb = N // sysm.repeats
+    k = np.arange(N)
+    key = np.column_stack([k % Nb, d.T, np.roll(d, -1, axis=1).T])  # (N, 1 + 2 r)
+    uniq, labels = np.unique(key, axis=0, return_inverse=True)
+    return uniq, labels.ravel()
+
+
+def _time_varying(st, vectors):
+    """``A(t) - A_0 = U S(t) V^T`` in the scaled state: ``U`` (m, r1 + r), ``V`` (m, r2 + r)
+    and the base's harmonics of ``S`` (its first ``r1 x r2`` block; the last ``r x r`` block
+    is ``diag(delta_i)``)."""
+    from .monodromy import _BatchedRHS
+
+    f = _BatchedRHS(st, 1)
+    n, m = st.n, 2 * st.n
+    z = (st.Li @ np.asarray(vectors, float).T) / np.sqrt(st.s)  # (n, r)
+    r = z.shape[1]
+    r1, r2 = f.rank
+    U = np.zeros((m, r1 + r))
+    V = np.zeros((m, r2 + r))
+    U[n:, :r1] = f.U
+    U[n:, r1:] = -z
+    V[:, :r2] = f.W
+    V[:n, r2:] = z
+    return U, V, f
+
+
+class _Collocation:
+    """Propagators of knot intervals of length ``h`` by exponential Gauss collocation.
+
+    On an interval ``x' = (A_0 + U S(tau) V^T) x``; with ``Z(tau) = V^T Phi(tau)`` and
+    ``S Z`` interpolated through the ``Q`` Gauss nodes ``tau_q``, the variation of
+    constants gives ``Phi(tau) = e^{A_0 tau} + sum_q W_q(tau) U S_q Z_q``, ``W_q(tau) =
+    int_0^tau e^{A_0 (tau - s)} l_q(s) ds`` (``l_q`` the Lagrange polynomials).  Collocation
+    at the nodes is a ``Q (r2 + r)`` linear system per interval; the weights depend on
+    ``h`` and ``A_0`` only and are computed once (eigen-decomposition of ``A_0``, Gauss
+    quadrature of the scalar integrals).  Order ``2 Q`` in ``h`` (Gauss collocation).
+    """
+
+    def __init__(self, A0, U, V, h, Q, quad: int = 40):
+        lam, X = np.linalg.eig(A0)
+        cond = np.linalg.cond(X)
+        if not np.isfinite(cond) or cond > 1e10:
+            raise ValueError(f"system: the mean system's state matrix is not safely "
+                             f"diagonalisable (eigenvector condition {cond:.1e}); deflate "
+                             f"rigid-body motions first (floquet.split_rigid_body)")
+        if np.abs(lam).max() * h > 20:
+            raise ValueError(f"knots: |lambda| h = {np.abs(lam).max() * h:.1f} > 20 for the "
+                             f"fastest mean-system exponent; use more knots")
+        Xi = np.linalg.inv(X)
+        c, _ = np.polynomial.legendre.leggauss(Q)
+        c = (c + 1) / 2  # nodes on [0, 1]
+        xg, wg = np.polynomial.legendre.leggauss(quad)
+        xg, wg = (xg + 1) / 2, wg / 2
+
+        def lagrange(q, x):
+            out = np.ones_like(x)
+            for k in range(Q):
+                if k != q:
+                    out = out * (x - c[k]) / (c[q] - c[k])
+            return out
+
+        def weights(p):  # W_q(p h), q = 0..Q-1, each (m, m) real
+            s = p * xg  # quadrature nodes on [0, p] (units of h)
+            ex = np.exp(np.outer(lam, (p - s) * h))  # (m, quad)
+            out = []
+            for q in range(Q):
+                phi = ex @ (wg * p * h * lagrange(q, s))  # (m,)
+                out.append(((X * phi) @ Xi).real)
+            return out
+
+        def expA(t):
+            return ((X * np.exp(lam * t)) @ Xi).real
+
+        self.Q, self.h, self.nodes = Q, float(h), c * h
+        ro = V.shape[1]
+        # collocation blocks K[p, q] = V^T W_q(tau_p) U, right-hand side B_p = V^T e^{A0 tau_p}
+        self.K = np.array([[V.T @ Wq @ U for Wq in weights(cp)] for cp in c])  # (Q,Q,ro,ri)
+        self.B = np.concatenate([V.T @ expA(cp * h) for cp in c])  # (Q ro, m)
+        self.G = np.concatenate([Wq @ U for Wq in weights(1.0)], axis=1)  # (m, Q ri)
+        self.E0 = expA(h)
+        self.ro, self.ri = ro, U.shape[1]
+
+    def propagators(self, S):
+        """``S`` (P, Q, ri, ro): the interval's ``S(tau_q)``; returns (P, m, m)."""
+        P, Q, ri, ro = S.shape
+        KS = np.einsum("pqab,nqbc->npqac", self.K, S)  # (P, Q, Q, ro, ro)
+        Mb = -KS.transpose(0, 1, 3, 2, 4).reshape(P, Q * ro, Q * ro)
+        Mb[:, np.arange(Q * ro), np.arange(Q * ro)] += 1.0
+        Z = np.linalg.solve(Mb, np.broadcast_to(self.B, (P, *self.B.shape)))  # (P, Q ro, m)
+        SZ = np.einsum("nqab,nqbm->nqam", S, Z.reshape(P, Q, ro, -1)).reshape(P, Q * ri, -1)
+        return self.E0 + self.G @ SZ
+
+
+def _knot_propagators(st, sysm, keys, Q, chunk):
+    """Propagators (q, m, m) (scaled state) of the distinct knot intervals ``keys``."""
+    N = sysm.knots
+    h = sysm.period / N
+    r = sysm.vectors.shape[0]
+    U, V, f = _time_varying(st, sysm.vectors)
+    A0 = f.A0
+    col = _Collocation(A0, U, V, h, Q)
+    r1, r2 = f.rank
+    m = 2 * st.n
+    out = np.empty((len(keys), m, m))
+    for a in range(0, len(keys), chunk):
+        kk = keys[a:a + chunk]
+        P = len(kk)
+        t = kk[:, 0:1] * h + col.nodes[None, :]  # (P, Q) base-phase times of the nodes
+        S = np.zeros((P, Q, r1 + r, r2 + r))
+        if f.jj.size:
+            th = t[..., None] * f.jj * f.w  # (P, Q, nh)
+            S[:, :, :r1, :r2] = (np.cos(th) @ f.Sc + np.sin(th) @ f.Ss).reshape(P, Q, r1, r2)
+        d0, d1 = kk[:, 1:1 + r], kk[:, 1 + r:1 + 2 * r]
+        dq = d0[:, None, :] + (d1 - d0)[:, None, :] * (col.nodes / h)[None, :, None]
+        idx = np.arange(r)
+        S[:, :, r1 + idx, r2 + idx] = dq
+        out[a:a + P] = col.propagators(S)
+    return out, {"method": f"exponential Gauss collocation, {Q} nodes per knot interval",
+                 "success": True, "intervals": int(len(keys)), "knots": int(N),
+                 "rank": (int(U.shape[1]), int(V.shape[1]))}
+
+
+def _monodromy_product(E, labels, Nb, repeats):
+    """Ordered product over the ``N`` knot intervals; whole base periods made of the same
+    labels share one product, runs of equal base periods by repeated squaring."""
+    from .longperiod import repeated_product
+
+    periods = labels.reshape(repeats, Nb)
+    kinds, which = np.unique(periods, axis=0, return_inverse=True)
+    prods = {}
+    for q, seq in enumerate(kinds):
+        Phi = np.eye(E.shape[1])
+        for lab in seq:
+            Phi = E[lab] @ Phi
+        prods[q] = Phi
+    return repeated_product(prods, which.ravel()), int(len(kinds))
+
+
+def _solve(sysm, Q, unfold, stable_tol, chunk, rtol_zero):
+    from .monodromy import _finish, _ScaledState
+    from .rigid import split_rigid_body
+
+    mean = sysm.mean_system()
+    split = split_rigid_body(mean)
+    r, note = split.count, split.note
+    sys_e = sysm
+    if r:
+        # rigid-body motions must not strain the local change either
+        leak = np.abs(sysm.vectors @ split.R).max() / max(np.abs(sysm.vectors).max(), 1e-300)
+        if leak > 1e-8:
+            raise ValueError(f"vectors: not orthogonal to the rigid-body motions of the base "
+                             f"(relative {leak:.1e}); cannot deflate them")
+        sys_e = sysm.project(split.E)
+    mean_e = sys_e.mean_system()
+    st = _ScaledState(mean_e)
+    # the delta term is applied relative to its mean (the mean is in st's A_0)
+    centred = LocallyPerturbedSystem(mean_e, sys_e.repeats, sys_e.vectors,
+                                     sys_e.values - sys_e.values.mean(axis=1, keepdims=True))
+    keys, labels = _intervals(centred, rtol_zero)
+    E, info = _knot_propagators(st, centred, keys, Q, chunk)
+    Phi = None
+    if info["success"]:
+        Nb = sysm.knots // sysm.repeats
+        Phi, kinds = _monodromy_product(E, labels, Nb, sysm.repeats)
+        info["base_period_kinds"] = kinds
+    long = PeriodicSystem.from_harmonics(mean.M, mean.C_harmonic(0).real,
+                                         {0: mean.K_harmonic(0).real}, sysm.period)
+    long_e = PeriodicSystem.from_harmonics(mean_e.M, mean_e.C_harmonic(0).real,
+                                           {0: mean_e.K_harmonic(0).real}, sysm.period)
+    return _finish(long, long_e, st, Phi, info, r, note, unfold, stable_tol)
+
+
+def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
+                          nodes: int = 3, unfold="mean", stable_tol: float | None = None,
+                          chunk: int = CHUNK, rtol_zero: float = 0.0):
+    """Floquet exponents over the long period of a :class:`LocallyPerturbedSystem`, with an
+    error estimate from a second solve with two more collocation nodes.
+
+    Parameters
+    ----------
+    system : LocallyPerturbedSystem
+        Without rigid-body motions (deflate them first: the mean state matrix must be
+        diagonalisable).
+    tol : float
+        Required error estimate of the determined multipliers (absolute; they are O(1)).
+    nodes : int
+        Gauss collocation nodes per knot interval of the first solve (order ``2 nodes``);
+        the reference solve uses ``nodes + 2``.
+    unfold : {"mean"} or exponents
+        Reference of the unfolding (default: the eigenvalues of the mean system, the base
+        with the mean of the local change).
+    chunk : int
+        Knot intervals processed together (memory).
+    rtol_zero : float
+        ``delta`` values below this fraction of the largest count as zero (default exact
+        zeros only).
+
+    Returns
+    -------
+    LongPeriodFloquet
+        ``result`` (the reference solve; exponents over the long period, multipliers below
+        round-off of the largest NaN and named), ``coarse``, ``error_estimate`` (the largest
+        difference of the determined multipliers between the two solves), ``success`` when
+        it is at most ``tol``.
+    """
+    from .hill import match_exponents
+    from .longperiod import LongPeriodFloquet
+    from .result import STABLE_TOL
+
+    if not isinstance(system, LocallyPerturbedSystem):
+        raise TypeError(f"system: expected a LocallyPerturbedSystem, got "
+                        f"{type(system).__name__}")
+    if isinstance(nodes, bool) or not isinstance(nodes, int | np.integer) or nodes < 1:
+        raise ValueError(f"nodes: expected an integer >= 1, got {nodes!r}")
+    stable_tol = STABLE_TOL if stable_tol is None else stable_tol
+    tic = time.perf_counter()
+    coarse = _solve(system, int(nodes), unfold, stable_tol, int(chunk), rtol_zero)
+    fine = _solve(system, int(nodes) + 2, unfold, stable_tol, int(chunk), rtol_zero)
+    a, b = np.asarray(coarse.multipliers), np.asarray(fine.multipliers)
+    a, b = a[np.isfinite(a)], b[np.isfinite(b)]
+    if a.size and a.size == b.size:
+        ia, ib = match_exponents(a, b)
+        err = float(np.abs(a[ia] - b[ib]).max())
+    else:
+        err = float("nan")
+    ok = bool(np.isfinite(err) and err <= tol)
+    n_all = np.asarray(fine.multipliers).size
+    info = fine.integration
+    msg = (f"{b.size} of {n_all} multipliers determined (the others below round-off); they "
+           f"agree to {err:.2e} between {nodes} and {nodes + 2} collocation nodes"
+           + ("" if ok else f" (required <= {tol:g})")
+           + f"; {info.get('intervals')} distinct of {info.get('knots')} knot intervals, "
+             f"{info.get('base_period_kinds')} kinds of base period")
+    return LongPeriodFloquet(fine, coarse, err, tol, ok, msg, time.perf_counter() - tic)

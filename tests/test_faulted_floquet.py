@@ -1,0 +1,118 @@
+"""Floquet exponents of a faulted gearbox over the long period (validation.faulted_floquet).
+
+Independent reference: the truncated-Fourier-series model of the same gearbox integrated by
+:func:`floquet.longperiod.long_period_monodromy` (DOP853 on the harmonics over the whole
+period, no repetition, no collocation).  The series converges to the tabulated stiffness as
+its harmonics grow, so its exponents must approach the local-fault route's.
+"""
+
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from floquet.hill import match_exponents
+from floquet.localfault import local_fault_monodromy
+from floquet.longperiod import long_period_monodromy
+from models import testbed
+from validation.faulted import diagnosis_gearbox
+from validation.faulted_floquet import local_fault_system
+
+CUTOFF = 1000.0
+
+
+def _crack(depth=1e-3, tooth=0):
+    return diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=tooth,
+                                              depth=depth)])
+
+
+def _exponents(res):
+    e = np.asarray(res.exponents)
+    return e[np.isfinite(e)]
+
+
+def _series_exponents(depth, top_hz):
+    """The truncated-series model (harmonics of 5.7 Hz up to ``top_hz``), reduced at CUTOFF,
+    by DOP853 over the whole period."""
+    from floquet.reduction import reduce_modal
+    from validation.amm import build_amm
+    from validation.faulted import long_fundamental_hz, periodic_system
+
+    model = build_amm(_crack(depth))
+    f0 = long_fundamental_hz(model)
+    red = reduce_modal(periodic_system(model, n_harmonics=int(np.ceil(top_hz / f0))), CUTOFF)
+    r = long_period_monodromy(red.system, tol=1e-8, rtol=1e-8, n_steps=64)
+    assert r.success, r.message
+    return _exponents(r.result)
+
+
+def _exact_exponents(depth):
+    r = local_fault_monodromy(local_fault_system(_crack(depth), cutoff_hz=CUTOFF)[0])
+    assert r.success, r.message
+    return _exponents(r.result)
+
+
+def _on(ref, x):
+    """``x`` reordered to pair with ``ref`` one-to-one."""
+    ia, ib = match_exponents(ref, x)
+    out = np.empty_like(ref)
+    out[ia] = x[ib]
+    return out
+
+
+@pytest.mark.slow
+def test_crack_effect_matches_the_converging_series_model():
+    """The crack's effect on the exponents (1 mm minus a vanishing 1e-7 m crack; the crack
+    compliance is continuous in the depth) by the local-fault route against the series
+    model's: the difference falls as the series grows (measured 7.0e-4 at 2 kHz, 5.8e-5 at
+    8 kHz, of an effect of 0.025 1/s); half the crack is 0.015 away."""
+    e1 = _exact_exponents(1e-3)
+    e0 = _on(e1, _exact_exponents(1e-7))
+    effect = e1 - e0
+    diff = {}
+    for top in (2000.0, 8000.0):
+        s_effect = _on(e1, _series_exponents(1e-3, top)) - _on(e1, _series_exponents(1e-7, top))
+        diff[top] = float(np.abs(effect - s_effect).max())
+    assert np.abs(effect).max() > 0.01  # the crack does move the exponents
+    assert diff[8000.0] < diff[2000.0] / 5, diff
+    assert diff[8000.0] < 0.01 * np.abs(effect).max(), diff
+    # negative control: the effect of half the crack is far from the series' 1 mm effect
+    half = _on(e1, _exact_exponents(0.5e-3)) - e0
+    assert np.abs(half - effect).max() > 50 * diff[8000.0]
+
+
+def _cli(*args):
+    return subprocess.run([sys.executable, "-m", "validation.cli", *args],
+                          capture_output=True, text=True, timeout=300)
+
+
+@pytest.fixture(scope="module")
+def faulted_toml(tmp_path_factory):
+    from models.description import dumps_gearbox
+
+    path = tmp_path_factory.mktemp("faulted") / "g.toml"
+    path.write_text(dumps_gearbox(testbed()) + '\n[[faults]]\ngear = "gear1"\n'
+                    'type = "crack"\ntooth = 0\ndepth = 1.0e-3\n')
+    return path
+
+
+def test_cli_floquet_on_a_faulted_description(faulted_toml):
+    r = _cli("floquet", "--config", str(faulted_toml), "--cutoff-hz", "1500", "--json")
+    assert r.returncode == 0, r.stderr
+    d = json.loads(r.stdout)
+    assert d["route"] == "local-fault monodromy"
+    assert d["success"], d["message"]
+    assert d["fundamental_hz"] == pytest.approx(5.7, rel=1e-12)
+    assert d["error_estimate"] <= 1e-8
+    f = np.array(d["frequencies_hz"], dtype=float)
+    assert np.sum(~np.isfinite(f)) == d["undetermined"]
+    assert d["long_period"]["repeats"] == 32
+
+
+def test_cli_hill_on_a_faulted_description_is_refused(faulted_toml):
+    r = _cli("floquet", "--config", str(faulted_toml), "--method", "hill")
+    assert r.returncode == 2
+    assert len(r.stderr.strip().splitlines()) == 1
+    assert "--method auto" in r.stderr

@@ -1,0 +1,197 @@
+"""Floquet exponents of a gearbox with tooth faults, over the long common period.
+
+A stiffness fault (crack, spall, chipped or missing tooth) changes the mesh stiffness only
+while the faulty tooth is in contact.  The model here keeps that structure
+(:class:`floquet.localfault.LocallyPerturbedSystem`):
+
+* the healthy gearbox as the default Floquet model -- the AMM with the description's basis,
+  its mesh stiffness series (:meth:`validation.amm.AMMModel.to_periodic_system`, period of
+  the healthy meshes), the rigid drive-train rotation deflated, reduced to the mean
+  system's modes below ``cutoff_hz`` plus the static correction;
+* plus, on each faulted mesh, the exact change of its tabulated stiffness,
+  ``delta(t) = k_faulted(p) - k_healthy(p)`` at the stiffness samples (piecewise linear in
+  between; zero where no faulty tooth is in contact), on the knot grid common to the
+  faulted meshes over the long period.
+
+Transmission-error faults (runout, pitch errors) force the gearbox but leave its
+stiffness, hence its exponents, healthy; they do not enter here.
+
+:func:`faulted_floquet_data` returns the keys of :func:`validation.analyses.floquet_data`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import numpy as np
+
+__all__ = ["has_stiffness_faults", "local_fault_system", "faulted_floquet_data"]
+
+
+def has_stiffness_faults(gb) -> bool:
+    """Whether a fault of the description changes a mesh stiffness."""
+    from models.faults import _STIFFNESS_TYPES
+
+    return any(f.type in _STIFFNESS_TYPES for f in getattr(gb, "faults", ()))
+
+
+def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None = None,
+                       cutoff_hz: float | None = None):
+    """The faulted gearbox as a reduced :class:`~floquet.localfault.LocallyPerturbedSystem`.
+
+    Parameters
+    ----------
+    gb : Gearbox
+        With at least one stiffness fault.
+    modes_per_plane, basis : optional
+        AMM options (default the project's).
+    cutoff_hz : float, optional
+        Modal cutoff of the reduction (default the Floquet default; 0 or None keeps all).
+
+    Returns
+    -------
+    system : LocallyPerturbedSystem
+    info : dict
+        Sizes: ``full_n_dof``, ``n_dof``, ``modes``, ``static_correction``, ``cutoff_hz``,
+        ``fundamental_hz`` (long), ``base_fundamental_hz``, ``repeats``, ``knots``,
+        ``knot_meshes``, ``series_meshes``, ``rigid_body_modes``, ``base_harmonics``,
+        ``stiffness_truncation_error`` (of the series meshes).
+    """
+    from floquet import PeriodicSystem
+    from floquet.localfault import LocallyPerturbedSystem
+    from floquet.reduction import reduce_modal
+    from floquet.rigid import split_rigid_body
+    from models.mesh_stiffness import TabulatedStiffness
+
+    from .amm import STIFFNESS_TOL, build_amm
+    from .analyses import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, FLOQUET_CUTOFF_HZ
+    from .faulted import long_fundamental_hz
+
+    if not has_stiffness_faults(gb):
+        raise ValueError("faults: the description has no stiffness fault (crack, spall, "
+                         "chipped, missing); its exponents are the healthy gearbox's")
+    mpp = DEFAULT_MODES_PER_PLANE if modes_per_plane is None else modes_per_plane
+    basis = basis or DEFAULT_BASIS
+    cutoff = FLOQUET_CUTOFF_HZ if cutoff_hz is None else cutoff_hz
+    faulted = build_amm(gb, mpp, basis)
+    healthy = build_amm(dataclasses.replace(gb, faults=()), mpp, basis)
+    f0 = long_fundamental_hz(faulted)
+    Tb = float(healthy.period)
+    repeats = int(round(1.0 / (Tb * f0)))
+    if abs(repeats * Tb * f0 - 1.0) > 1e-9:
+        raise ValueError(f"faults: the long period 1/{f0:g} s is not a multiple of the "
+                         f"healthy period {Tb:g} s")
+    # knot meshes: the faulted ones and the healthy tabulated ones, exactly (their
+    # piecewise-linear definition); the others as series in the base (exact for constant
+    # and sinusoidal stiffness)
+    n_h = healthy.harmonics_for(STIFFNESS_TOL)
+    K = {0: healthy.K0.astype(complex)}
+    knot_meshes, grids, series_meshes = [], [], []
+    for i, (mf, mh, h) in enumerate(zip(faulted.mesh_models, healthy.mesh_models,
+                                        healthy.harmonics, strict=True)):
+        ww = np.outer(healthy.W[i], healthy.W[i])
+        if getattr(mf, "cycles", 1) > 1 or isinstance(mh, TabulatedStiffness):
+            per = mf.per_cycle if getattr(mf, "cycles", 1) > 1 else len(mh.samples)
+            knot_meshes.append(i)
+            grids.append(int(round(float(faulted.mesh_frequencies_hz[i]) / f0)) * per)
+            K[0] = K[0] + float(mf.mean) * ww
+            continue
+        series_meshes.append(i)
+        for m_, c in enumerate(mh.coefficients(n_h // int(h))):
+            if c == 0:
+                continue
+            j = int(m_ * int(h))
+            for jj, cj in ([(j, c)] if m_ == 0 else [(j, c), (-j, np.conj(c))]):
+                K[jj] = K.get(jj, 0) + cj * ww
+    base = PeriodicSystem.from_harmonics(healthy.M, healthy.C, K, Tb)
+    trunc = healthy.stiffness_truncation(n_h)
+    trunc = float(max((trunc[i] for i in series_meshes), default=0.0))
+    N = math.lcm(*grids)
+    vecs, vals = [], []
+    for i, Ni in zip(knot_meshes, grids, strict=True):
+        mf = faulted.mesh_models[i]
+        one = np.asarray(mf.samples, float)  # one period of the mesh's stiffness samples
+        d_i = np.tile(one, Ni // one.size) - float(mf.mean)
+        # on the common grid: the same piecewise-linear function (integer arithmetic, so
+        # that equal stretches stay bit-identical)
+        q = N // Ni
+        k = np.arange(N)
+        idx, frac = k // q, (k % q) / q
+        vals.append(d_i[idx] * (1.0 - frac) + d_i[(idx + 1) % Ni] * frac)
+        vecs.append(np.asarray(faulted.W[i], float))
+    full = LocallyPerturbedSystem(base, repeats, np.array(vecs), np.array(vals))
+    split = split_rigid_body(full.mean_system())
+    E = split.E if split.count else np.eye(base.n)
+    elastic = full.project(E) if split.count else full
+    info = {"full_n_dof": base.n, "rigid_body_modes": int(split.count),
+            "fundamental_hz": f0, "base_fundamental_hz": 1.0 / Tb, "repeats": repeats,
+            "knots": int(N), "knot_meshes": [gb.meshes[i].name for i in knot_meshes],
+            "series_meshes": [gb.meshes[i].name for i in series_meshes],
+            "stiffness_truncation_error": trunc,
+            "base_harmonics": int(base.max_harmonic or 0), "cutoff_hz": cutoff}
+    if cutoff:
+        # static correction on the faulted meshes' directions too (the base carries only
+        # the series meshes' variation)
+        red = reduce_modal(elastic.base, cutoff, loads=elastic.vectors.T)
+        system = elastic.project(red.basis)
+        info.update(modes=red.n_modes, static_correction=red.n_static)
+    else:
+        system = elastic
+        info.update(modes=elastic.n, static_correction=0)
+    info["n_dof"] = system.n
+    return system, info
+
+
+def faulted_floquet_data(gb, modes_per_plane: int | None = None, basis: str | None = None,
+                         cutoff_hz: float | None = None, tol: float = 1e-8) -> dict:
+    """Floquet exponents of a gearbox with stiffness faults over the long period (keys of
+    :func:`validation.analyses.floquet_data`; ``route`` ``local-fault monodromy``).
+
+    Multipliers below round-off of the largest over the long period (strongly damped modes)
+    are not determined: NaN, counted in ``message`` and ``undetermined``.
+    """
+    from floquet.localfault import local_fault_monodromy
+
+    from .amm import STIFFNESS_TOL
+
+    system, info = local_fault_system(gb, modes_per_plane, basis, cutoff_hz)
+    r = local_fault_monodromy(system, tol=tol)
+    res = r.result
+    ex = np.asarray(res.exponents)
+    mu = np.asarray(res.multipliers)
+    success, message = bool(r.success), r.message
+    trunc = info["stiffness_truncation_error"]
+    if trunc > STIFFNESS_TOL:
+        success = False
+        message += (f"; healthy mesh stiffness series truncated: relative RMS error "
+                    f"{trunc:.1e} > {STIFFNESS_TOL:.0e}")
+    reduction = None
+    if info["cutoff_hz"]:
+        reduction = {"cutoff_hz": float(info["cutoff_hz"]), "modes": info["modes"],
+                     "static_correction": info["static_correction"],
+                     "full_n_dof": info["full_n_dof"]}
+    return {
+        "model": "amm",
+        "method": "monodromy",
+        "fundamental_hz": float(info["fundamental_hz"]),
+        "harmonics": 0,
+        "hill_size": 0,
+        "frequencies_hz": np.asarray(res.frequencies_hz),
+        "exponents": np.column_stack([ex.real, ex.imag]),
+        "multipliers_abs": np.abs(mu),
+        "stable": bool(res.stable),
+        "stability_determined": bool(res.get("stability_determined", True)),
+        "max_growth_rate": float(res.max_growth_rate),
+        "rigid_body_modes": int(info["rigid_body_modes"]),
+        "success": success,
+        "message": message,
+        "stiffness_truncation_error": trunc,
+        "reduction": reduction,
+        "n_dof": int(info["n_dof"]),
+        "route": "local-fault monodromy",
+        "error_estimate": float(r.error_estimate),
+        "undetermined": int(np.sum(~np.isfinite(mu))),
+        "long_period": {k: v for k, v in info.items()
+                        if k not in ("cutoff_hz", "stiffness_truncation_error")},
+    }
