@@ -56,7 +56,7 @@ from .exudyn_mesh import (
     python_meshes_function,
     python_meshes_jacobian,
 )
-from .exudyn_shafts import add_beam_shaft, torsion_stations
+from .exudyn_shafts import add_beam_shaft, finite_rotation_parameters, torsion_stations
 from .geometry import (
     fundamental_hz,
     mesh_frequencies_hz,
@@ -84,6 +84,7 @@ __all__ = [
     "new_system",
     "simulate_exudyn",
     "static_initial_state",
+    "solve_static_state",
 ]
 
 SHAFT_MODELS = ("beam", "modal", "ancf")
@@ -933,7 +934,8 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
                     mesh_function: str = "python", solver: str = "GeneralizedAlpha",
                     static_start: bool = True, newton_absolute_tolerance: float = 1e-4,
                     newton_relative_tolerance: float = 1e-8, simulation_settings=None,
-                    return_handle: bool = False, **build_options) -> dict:
+                    return_handle: bool = False, static_solve: bool = False,
+                    **build_options) -> dict:
     """Time response of an Exudyn gearbox model on a uniform time grid.
 
     Parameters
@@ -978,6 +980,12 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         Newton tolerances above are ignored).  Its ``timeIntegration.endTime``,
         ``numberOfSteps`` and ``solution.sensors.writePeriod`` are set from ``duration``,
         ``step`` and ``sample_rate_hz``; everything else is the caller's.
+    static_solve : bool
+        With ``static_start``: refine the static start by Exudyn's nonlinear static solver
+        at t = 0 (:func:`solve_static_state`), the model's own equilibrium.  For beam shafts
+        the linear static state (finite rotations included) is off it by second-order terms
+        (2.6e-8 rad of tilt on the testbed, after :func:`static_initial_state`), which start
+        free vibrations of that size: enough to move a weak free line by ~1 dB (V3).
     return_handle : bool
         Put the :class:`ExudynGearbox` handle (its ``mbs`` with the stored sensors, e.g. for
         ``mbs.PlotSensor(h.sensors["mesh_force"])``; the system container is kept in
@@ -1014,6 +1022,8 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     mbs.Assemble()
     if static_start:
         h.set_initial_state(static_initial_state(h))
+        if static_solve:
+            h.set_initial_state(solve_static_state(h))
     if simulation_settings is None:
         sim = default_simulation_settings(duration, step, sample_rate_hz,
                                           newton_absolute_tolerance,
@@ -1046,6 +1056,57 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     return out
 
 
+def solve_static_state(handle: ExudynGearbox, time: float = 0.0,
+                       absolute_tolerance: float = 1e-6) -> np.ndarray:
+    """The nonlinear static equilibrium at the mesh phase of ``time`` by Exudyn's static
+    solver (Newton, one load step of negligible duration so the mesh laws stay at
+    ``time``), started from the system's initial coordinates (e.g. those of
+    :func:`static_initial_state`, which is its linear part).
+
+    Parameters
+    ----------
+    handle : ExudynGearbox
+        Built and assembled; its initial coordinates are the starting guess.
+    time : float
+        Time (s) of the mesh stiffness phase.
+    absolute_tolerance : float
+        Newton's residual bound per coordinate (N, N m); the loaded testbed's round-off
+        floor is ~1e-7 (see :func:`simulate_exudyn` on tolerances).
+
+    Returns
+    -------
+    ndarray, shape (n_ode2,)
+        ODE2 coordinates of the equilibrium (for :meth:`ExudynGearbox.set_initial_state`).
+
+    Raises
+    ------
+    RuntimeError
+        The static solver did not converge.
+    """
+    import exudyn as exu
+
+    sim = exu.SimulationSettings()
+    st = sim.staticSolver
+    st.numberOfLoadSteps = 1
+    st.loadStepStart = float(time)
+    st.loadStepDuration = 1e-9
+    st.newton.relativeTolerance = 1e-10
+    st.newton.absoluteTolerance = float(absolute_tolerance)
+    st.newton.maxIterations = 25
+    st.verboseMode = 0
+    st.stabilizerODE2term = 0.0
+    sim.solution.file.write = False
+    try:
+        ok = handle.mbs.SolveStatic(sim, updateInitialValues=True)
+    except exu.SolverError as err:
+        raise RuntimeError(f"solve_static_state: Exudyn's static solver failed ({err})") \
+            from err
+    if not ok:
+        raise RuntimeError("solve_static_state: Exudyn's static solver did not converge")
+    initial = exu.ConfigurationType.Initial
+    return np.array(handle.mbs.systemData.GetODE2Coordinates(configuration=initial))
+
+
 def _newton_statistics(mbs, n_alloc: float) -> dict:
     """Newton counters of the last implicit solve (empty for explicit solvers)."""
     s = mbs.sys.get("dynamicSolver")
@@ -1071,7 +1132,12 @@ def static_initial_state(handle: ExudynGearbox, time: float = 0.0,
     motor angle held: a torque-driven drive train's free rotation is fixed at 0); ``W`` are
     the mesh deflection rows, ``k(t)`` the stiffness and ``e(t)`` the faults' transmission
     error of each mesh law at ``time`` (the copy is healthy: only its structure is used).  The
-    loaded mesh deflection is thus ``u_c + F / k`` (``lambda = 0``), not ``F / k``.
+    loaded mesh deflection is thus ``u_c + F / k`` (``lambda = 0``), not ``F / k``.  The
+    small rotations of the linear solution become finite ones where the shafts' coordinates
+    are not rotation vectors: ANCF slopes (:func:`models.exudyn_ancf.finite_rotation_slopes`),
+    beam nodes' Tait-Bryan angles (:func:`models.exudyn_shafts.finite_rotation_parameters`;
+    without it the testbed's beam model starts 2.6e-6 rad off its equilibrium tilts, 1 % of
+    them, which V3 saw as free lines off by up to 28 dB).
 
     Parameters
     ----------
@@ -1146,4 +1212,6 @@ def static_initial_state(handle: ExudynGearbox, time: float = 0.0,
         from .exudyn_ancf import finite_rotation_slopes
 
         q = finite_rotation_slopes(handle, q)  # slopes of exact rotations (wind-up)
+    elif handle.model == "beam":
+        q = finite_rotation_parameters(handle, q)  # tilts about the global axes (wind-up)
     return handle.consistent_coordinates(q)

@@ -28,6 +28,7 @@ __all__ = [
     "add_beam_shaft",
     "cowper_shear_factor",
     "torsion_stations",
+    "finite_rotation_parameters",
 ]
 
 
@@ -150,6 +151,45 @@ def torsion_stations(gb, shaft_name: str) -> list[float]:
     over (:func:`models.derived.torsion_springs`)."""
     return sorted({g.position for g in gb.gears if g.shaft == shaft_name}
                   | {p.position for p in (gb.motor, gb.load) if p.shaft == shaft_name})
+
+
+def finite_rotation_parameters(handle, q) -> np.ndarray:
+    """Make the rotation parameters of a linear (small-rotation) state on beam nodes those
+    of the rotation it describes.
+
+    A linear static solution gives each ``NodeRigidBodyRxyz`` node the small rotation
+    vector ``(theta_x, theta_y, theta_z)``: the wind-up ``theta_x`` about the shaft axis and
+    the bending tilts ``theta_y, theta_z`` about the global axes.  The node's parameters are
+    Tait-Bryan angles, ``R = Rx(psi_0) Ry(psi_1) Rz(psi_2)``, whose last two tilt a frame
+    already turned by ``psi_0``: taken as ``psi = theta`` they describe tilts turned by the
+    wind-up angle (0.01 rad on the testbed's input shaft, 0.04 rad at the load), a bending
+    state off the equilibrium by ``theta_x`` times the tilt, which starts a time integration
+    with a free vibration of that size (docs/exudyn_notes.md).  The tilts are turned into
+    the wound-up frame, ``(psi_1, psi_2) = Rx(-theta_x) (theta_y, theta_z)``, ``psi_0 =
+    theta_x``: the rotation ``exp([0, theta_y, theta_z]^) Rx(theta_x)`` (tilt about the
+    global axes after the wind-up) up to second order in the tilts, with the torsion
+    coordinate (and so every mesh deflection) unchanged; translations and every other
+    coordinate are unchanged.
+
+    Parameters
+    ----------
+    handle : models.exudyn_build.ExudynGearbox
+        Assembled, beam shafts.
+    q : array_like, shape (n_ode2,)
+        Coordinates (vibration part, without reference values).
+
+    Returns
+    -------
+    ndarray, shape (n_ode2,)
+    """
+    q = np.array(q, float)
+    for nodes in handle.shaft_nodes.values():
+        for n in nodes:
+            i = handle.coordinate(n, 3)
+            tx, ty, tz = q[i:i + 3]
+            c, s = math.cos(tx), math.sin(tx)
+            q[i + 1:i + 3] = (c * ty + s * tz, -s * ty + c * tz)
+    return q
 
 
 def add_beam_shaft(mbs, shaft, attachments=(), elements: int = 16, origin=(0.0, 0.0, 0.0),
