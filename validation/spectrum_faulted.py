@@ -320,16 +320,19 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     kmax = int(math.floor(fmax_hz / f0 + 1e-9))
     coarse, mean2, c2 = _solve(amm, f0, H // 2, rtol)
     Y2 = _sensor_harmonics(amm, coarse, sel, mean2, c2, f0, housing_mass_kg)
-    H_cap = max(H, int(math.ceil(max_harmonics_hz / f0)))
+    # the nominal truncation frequency is doubled with H (20, 40, 80, 160 kHz): comparing
+    # the rounded-up H f0 with the cap stopped one doubling short (2 H f0 = 160.01 kHz)
+    f_trunc = fmax_sb
     while True:  # double H until the estimate meets tol (or the cap)
         resp, mean, c = _solve(amm, f0, H, rtol)
         Y = _sensor_harmonics(amm, resp, sel, mean, c, f0, housing_mass_kg)
         top = 2 * np.abs(Y[1: kmax + 1]).max(axis=0)
         worst = float(np.max(2 * np.abs(Y[1: kmax + 1] - Y2[1: kmax + 1]).max(axis=0)
                              / np.where(top > 0, top, 1.0)))
-        if worst <= tol or 2 * H > H_cap or max_frequency_hz is not None:
+        if (worst <= tol or 2 * f_trunc > max_harmonics_hz * (1 + 1e-12)
+                or max_frequency_hz is not None):
             break
-        coarse, Y2, H = resp, Y, 2 * H
+        coarse, Y2, H, f_trunc = resp, Y, 2 * H, 2 * f_trunc
     ks = np.arange(1, kmax + 1)
     mesh_h = [int(round(float(fm) / f0)) for fm in amm.mesh_frequencies_hz]
     gens = shaft_generators(gb, f0, rpm)
@@ -350,11 +353,12 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     worst = max(est.values(), default=0.0)
     msg = (f"faulted steady state (low-rank harmonic balance, H = {H} harmonics of "
            f"{f0:g} Hz to {H * f0:.0f} Hz): {resp.message}; truncation estimate "
-           f"(H vs H/2) {worst:.1e} of the strongest line"
+           f"(H vs H/2) of the lines to {kmax * f0:.0f} Hz {worst:.1e} of the strongest line"
            + ("" if worst <= tol else f", above tol {tol:g}"))
     details = {"route": "faulted low-rank harmonic balance", "response_harmonics": H,
                "fault_fundamental_hz": f0, "healthy_fundamental_hz": float(
                    amm.fundamental_hz), "truncation_estimate": est,
+               "truncation_band_hz": float(kmax * f0), "truncation_tol": float(tol),
                "residual": resp.residual, "n_dof": amm.n,
                "faults": [_describe(f) for f in gb.faults],
                "shaft_orders": {nm: h * f0 for nm, h in gens}, "reduction": None,
