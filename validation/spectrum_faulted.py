@@ -33,12 +33,17 @@ of each sensor's lines is estimated by a second solve at ``H / 2``: the differen
 the error of the ``H / 2`` solution, so it over-estimates that of the returned one (testbed,
 1 mm crack on gear 1, 1710 rpm, 5 kHz band: estimate 3.3e-6 of the strongest line at the
 default 20 kHz, actual error against an 80 kHz solve 2.5e-7; 10 kHz: 3.3e-4 and 1.4e-6).
-``success`` when the GMRES residual is met and that estimate is at most ``tol`` (1e-5)
-times the sensor's strongest line.  Unless the truncation is given, ``H`` is doubled
-(the last solve becoming the coarse one) until the estimate meets ``tol`` or ``H f0``
-would pass 160 kHz: the potential-energy stiffness (jumps where pairs enter and leave
-contact) needs it (V6's description, 1.5 mm crack: estimate 1.4e-1 at 20 kHz,
-1.4e-2 at 32 kHz).
+``success`` when the GMRES residual is met and that estimate, over the lines of the band
+(to ``fmax``: ``details["truncation_band_hz"]``, named in the message), is at most ``tol``
+(1e-5) times the sensor's strongest line.  Unless the truncation is given, ``H`` is doubled
+(the last solve becoming the coarse one; nominal 20, 40, 80, 160 kHz) until the estimate
+meets ``tol`` or the next truncation would pass 160 kHz: the potential-energy stiffness
+(jumps where pairs enter and leave contact) needs it.  V6's description (PEM, 1.5 mm crack
+on gear 1, 1710 rpm, default sensors and basis, 5 kHz band): estimate 3.0e-2, 9.4e-4,
+1.4e-4, 9.8e-6 at 20, 40, 80, 160 kHz (a success); the returned solution's error against
+a 320 kHz solve 1.1e-3, 1.5e-4, 9.9e-6, 1.5e-7: the lines converge 7-60x per doubling
+(irregularly, so no sharper estimate is claimed), and the estimate over-states the returned
+solution's error as much.  At 2280 rpm: 2.2e-5 at 160 kHz, not a success.
 
 The ``transient`` excitation adds the free lines over the long period
 (:mod:`validation.spectrum_faulted_transient`).  Not on faulted systems (one-line
