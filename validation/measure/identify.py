@@ -47,7 +47,10 @@ Uncertainty and identifiability
     ``J = S / f_meas`` (relative frequency per log-parameter).  With ``m > n`` targets the
     residual variance ``s^2 = sum r^2 / (m - n)`` gives ``cov(x) = s^2 (J^T J)^-1`` and the
     standard uncertainty of ``p_j`` is ``p_j sqrt(cov_jj)`` (linearized); with ``m = n``
-    there is no residual: uncertainties are NaN.  The identifiability report uses the
+    there is no residual (no degrees of freedom to estimate the scatter from, however well
+    the fit meets the targets): uncertainties are NaN and the result is not a success (a
+    stated ``model_error`` does not stand in for the measurement scatter).  The
+    identifiability report uses the
     singular values of ``J`` and the correlations of ``(J^T J)^-1``; a parameter is
     *identifiable* when its relative uncertainty, with the residual floored at the
     frequency ``precision`` (default 1e-3 relative), is below ``max_relative_uncertainty``
@@ -457,7 +460,8 @@ class IdentifyResult:
 
     ``uncertainty`` is the standard uncertainty (1 sigma, linearized, from the residual);
     NaN where it cannot be determined.  ``success`` is True when the optimizer converged,
-    every parameter is identifiable and the pairing settled.
+    every parameter is identifiable, the pairing settled and the uncertainty is determined
+    (more pairs than parameters: a residual degree of freedom).
     """
 
     parameters: tuple[Parameter, ...]
@@ -713,8 +717,9 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
             "" if shapes is None else f" or MAC below {min_mac:g}")
         messages.append(f"unpaired targets ({why}): {', '.join(unpaired)}")
     if m == n:
-        messages.append("as many pairs as parameters: no residual, uncertainty undetermined")
-    ok = bool(sol is not None and sol.success and settled and not undetermined)
+        messages.append(f"as many pairs as parameters ({m}): no residual degrees of freedom, "
+                        "uncertainty undetermined (NaN); add targets")
+    ok = bool(sol is not None and sol.success and settled and not undetermined and m > n)
     msg = (f"{'converged' if sol is not None and sol.success else 'NOT converged'}: "
            f"{sol.message if sol is not None else ''}"
            + ("; " + "; ".join(messages) if messages else ""))
