@@ -129,6 +129,13 @@ class LocallyPerturbedSystem:
         return PeriodicSystem.from_harmonics(self.base.M, dict(self.base.C_harmonics), K,
                                              self.base.period)
 
+    def base_average(self) -> LocallyPerturbedSystem:
+        """The system over one base period (``repeats`` 1) with each ``delta_i`` averaged
+        over the base periods at each phase."""
+        Nb = self.knots // self.repeats
+        avg = self.values.reshape(self.values.shape[0], self.repeats, Nb).mean(axis=1)
+        return LocallyPerturbedSystem(self.base, 1, self.vectors, avg)
+
     def project(self, E) -> LocallyPerturbedSystem:
         """Galerkin projection ``x = E z`` of the base and of the vectors (``E^T w_i``)."""
         E = np.asarray(E, dtype=float)
@@ -282,20 +289,50 @@ def _knot_propagators(st, sysm, keys, Q, chunk):
                  "rank": (int(U.shape[1]), int(V.shape[1]))}
 
 
-def _monodromy_product(E, labels, Nb, repeats):
-    """Ordered product over the ``N`` knot intervals; whole base periods made of the same
-    labels share one product, runs of equal base periods by repeated squaring."""
-    from .longperiod import repeated_product
-
+def _monodromy_product(E, labels, Nb, repeats, per_period: int = 0):
+    """Ordered product over the ``N`` knot intervals: whole base periods made of the same
+    labels share one product.  With ``per_period`` (a divisor of ``Nb``): also ``Phi(t_k)``
+    at ``per_period`` equally spaced times of every base period, shape
+    (repeats * per_period, m, m), ``Phi(0) = I`` first."""
+    m = E.shape[1]
     periods = labels.reshape(repeats, Nb)
     kinds, which = np.unique(periods, axis=0, return_inverse=True)
-    prods = {}
+    which = which.ravel()
+    step = Nb // per_period if per_period else 0
+    prods, partial = {}, {}
     for q, seq in enumerate(kinds):
-        Phi = np.eye(E.shape[1])
-        for lab in seq:
+        Phi = np.eye(m)
+        part = []
+        for j, lab in enumerate(seq):
+            if step and j % step == 0:
+                part.append(Phi)
             Phi = E[lab] @ Phi
         prods[q] = Phi
-    return repeated_product(prods, which.ravel()), int(len(kinds))
+        partial[q] = part
+    Phi = np.eye(m)
+    samples = np.empty((repeats * per_period, m, m)) if per_period else None
+    for p, q in enumerate(which):
+        if per_period:
+            samples[p * per_period:(p + 1) * per_period] = np.asarray(partial[q]) @ Phi
+        Phi = prods[q] @ Phi
+    return Phi, int(len(kinds)), samples
+
+
+def _per_period_samples(st, Nb: int, repeats: int, period: float) -> int:
+    """Samples of ``Phi(t)`` per base period for the centroid unfolding: a divisor of ``Nb``
+    giving at least ``4 k + 64`` over the period, ``k`` the largest carrier harmonic (mean
+    system's ``|Im lambda| / omega``) of the modes whose multipliers can be determined
+    (``Re(lambda) T > -30``); 0 when ``Nb`` has no divisor that large."""
+    from .monodromy import _mean_block
+
+    lam = np.linalg.eigvals(_mean_block(st))
+    lam = lam[lam.real * period > -30]
+    k = float(np.abs(lam.imag).max(initial=0.0)) * period / (2 * np.pi)
+    want = -(-int(4 * k + 64) // repeats)
+    for S in range(max(want, 1), Nb + 1):
+        if Nb % S == 0:
+            return S
+    return 0
 
 
 def _solve(sysm, Q, unfold, stable_tol, chunk, rtol_zero):
@@ -323,8 +360,12 @@ def _solve(sysm, Q, unfold, stable_tol, chunk, rtol_zero):
     Phi = None
     if info["success"]:
         Nb = sysm.knots // sysm.repeats
-        Phi, kinds = _monodromy_product(E, labels, Nb, sysm.repeats)
+        S = (_per_period_samples(st, Nb, sysm.repeats, sysm.period)
+             if isinstance(unfold, str) and unfold == "centroid" else 0)
+        Phi, kinds, samples = _monodromy_product(E, labels, Nb, sysm.repeats, S)
         info["base_period_kinds"] = kinds
+        if samples is not None:
+            info["samples"] = samples
     long = PeriodicSystem.from_harmonics(mean.M, mean.C_harmonic(0).real,
                                          {0: mean.K_harmonic(0).real}, sysm.period)
     long_e = PeriodicSystem.from_harmonics(mean_e.M, mean_e.C_harmonic(0).real,
@@ -333,7 +374,7 @@ def _solve(sysm, Q, unfold, stable_tol, chunk, rtol_zero):
 
 
 def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
-                          nodes: int = 3, unfold="mean", stable_tol: float | None = None,
+                          nodes: int = 3, unfold="base", stable_tol: float | None = None,
                           chunk: int = CHUNK, rtol_zero: float = 0.0):
     """Floquet exponents over the long period of a :class:`LocallyPerturbedSystem`, with an
     error estimate from a second solve with two more collocation nodes.
@@ -348,9 +389,20 @@ def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
     nodes : int
         Gauss collocation nodes per knot interval of the first solve (order ``2 nodes``);
         the reference solve uses ``nodes + 2``.
-    unfold : {"mean"} or exponents
-        Reference of the unfolding (default: the eigenvalues of the mean system, the base
-        with the mean of the local change).
+    unfold : {"base", "centroid", "mean"} or exponents
+        How the imaginary parts (known modulo ``2 pi / T``) are chosen.  ``"base"``
+        (default): the member nearest an exponent of the *base-period average* system
+        (each ``delta_i`` averaged over the ``repeats`` base periods at each phase: for a
+        faulted gearbox, the fault spread evenly over the revolutions), itself unfolded by
+        ``"centroid"`` over the base period; with ``repeats`` 1 this is ``"centroid"``.
+        Over a long period the families are dense (spacing ``1 / T``), so the centroid rule
+        applied there would shift a mode by whole multiples of ``1 / T`` wherever its
+        base-period modulation moves the rounded centroid; a local change moves the
+        exponents far less than ``1 / (2 T)`` from the averaged system's.  ``"centroid"``:
+        Hill's eigenvector-centred member of each family, from ``Phi(t)`` sampled at
+        ``4 k + 64`` times or more over the period, ``k`` the largest carrier harmonic of
+        the determinable modes (the default route's rule; ``"mean"`` when the knots allow
+        no such sampling); ``"mean"``: the member nearest an eigenvalue of the mean system.
     chunk : int
         Knot intervals processed together (memory).
     rtol_zero : float
@@ -376,6 +428,18 @@ def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
         raise ValueError(f"nodes: expected an integer >= 1, got {nodes!r}")
     stable_tol = STABLE_TOL if stable_tol is None else stable_tol
     tic = time.perf_counter()
+    reference = None
+    if isinstance(unfold, str) and unfold == "base":
+        if system.repeats == 1:
+            unfold = "centroid"
+        else:
+            reference = _solve(system.base_average(), int(nodes) + 2, "centroid",
+                               stable_tol, int(chunk), rtol_zero)
+            ex = np.asarray(reference.exponents)
+            if not np.isfinite(ex).all():
+                unfold = "mean"  # the averaged system lost multipliers itself
+            else:
+                unfold = ex
     coarse = _solve(system, int(nodes), unfold, stable_tol, int(chunk), rtol_zero)
     fine = _solve(system, int(nodes) + 2, unfold, stable_tol, int(chunk), rtol_zero)
     a, b = np.asarray(coarse.multipliers), np.asarray(fine.multipliers)

@@ -83,6 +83,49 @@ def test_crack_effect_matches_the_converging_series_model():
     assert np.abs(half - effect).max() > 50 * diff[8000.0]
 
 
+def _healthy_pem():
+    return diagnosis_gearbox(testbed(), [])
+
+
+def test_vanishing_crack_gives_the_healthy_exponents_unfolded_alike():
+    """Over the long period the exponents are known modulo 5.7 Hz; the default unfolding
+    (the base-period average system's exponents, themselves by Hill's centroid rule over
+    the healthy period) puts a vanishing crack's exactly on the healthy gearbox's (the
+    same exact-stiffness route over its own 1/182.4 Hz period)."""
+    r = local_fault_monodromy(local_fault_system(_crack(1e-7), cutoff_hz=CUTOFF)[0])
+    h_sys, info = local_fault_system(_healthy_pem(), cutoff_hz=CUTOFF)
+    assert info["repeats"] == 1
+    h = local_fault_monodromy(h_sys)
+    assert r.success and h.success, (r.message, h.message)
+    e, eh = _exponents(r.result), _exponents(h.result)
+    # first order in the depth: 1e-7 / 1e-3 of the 1 mm crack's 0.025 1/s, plus round-off
+    assert np.abs(e - _on(e, eh)).max() < 1e-4
+
+
+def test_healthy_tabulated_stiffness_converging_series():
+    """Healthy potential-energy gearbox: the exact-stiffness route against the default
+    route's truncated series (DOP853 over the healthy period), converging with its
+    harmonics (2 kHz and 8 kHz of the 182.4 Hz fundamental)."""
+    from floquet import monodromy
+    from floquet.reduction import reduce_modal
+    from validation.amm import build_amm
+
+    e = _exponents(local_fault_monodromy(local_fault_system(_healthy_pem(),
+                                                            cutoff_hz=CUTOFF)[0]).result)
+    # the kept modes (the static-correction states above the cutoff, heavily damped and
+    # strongly modulated, are a device of the reduction: their family member differs)
+    kept = np.abs(e.imag) < 2 * np.pi * CUTOFF
+    model = build_amm(_healthy_pem())
+    diff = {}
+    for top in (2000.0, 8000.0):
+        n = int(np.ceil(top * model.period))
+        red = reduce_modal(model.to_periodic_system(n_harmonics=n), CUTOFF)
+        s = _exponents(monodromy(red.system, rtol=1e-11, unfold="centroid"))
+        diff[top] = float(np.abs(e - _on(e, s))[kept].max())
+    # measured 0.157 / 0.052 / 0.0092 / 0.00099 1/s at 2 / 4 / 8 / 16 kHz
+    assert diff[8000.0] < diff[2000.0] / 5, diff
+
+
 def _cli(*args):
     return subprocess.run([sys.executable, "-m", "validation.cli", *args],
                           capture_output=True, text=True, timeout=300)

@@ -136,8 +136,17 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
 
     if method not in ("auto", "hill", "monodromy"):
         raise ValueError(f"method = {method!r}: expected 'auto', 'hill' or 'monodromy'")
-    from .faulted_floquet import faulted_floquet_data, has_stiffness_faults
+    from .faulted_floquet import (
+        faulted_floquet_data,
+        has_stiffness_faults,
+        has_tabulated_stiffness,
+    )
 
+    if model == "amm" and not has_stiffness_faults(gb) and harmonics is None and \
+            method in ("auto", "monodromy") and has_tabulated_stiffness(gb):
+        # tabulated (potential-energy) stiffness: piecewise linear, its series converges
+        # slowly; kept exact on its knots instead
+        return faulted_floquet_data(gb, modes_per_plane, basis, cutoff_hz, tol)
     if model == "amm" and has_stiffness_faults(gb):
         # over the long period of the faulty gear's revolution, the stiffness kept exact
         if method == "hill" or harmonics is not None:

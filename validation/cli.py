@@ -221,12 +221,14 @@ def cmd_modes(args) -> int:
 
 def cmd_floquet(args) -> int:
     from .analyses import floquet_data
-    from .faulted_floquet import has_stiffness_faults
+    from .faulted_floquet import has_stiffness_faults, has_tabulated_stiffness
 
     gb = _gearbox(args)
     _check_request(gb, "floquet", args, harmonics=args.harmonics)
     if args.method is None:
-        args.method = "auto" if has_stiffness_faults(gb) else "hill"
+        exact = args.model == "amm" and args.harmonics is None and (
+            has_stiffness_faults(gb) or has_tabulated_stiffness(gb))
+        args.method = "auto" if exact else "hill"
     d = floquet_data(gb, model=args.model, method=args.method, harmonics=args.harmonics,
                      modes_per_plane=args.modes_per_plane, basis=args.basis,
                      elements_per_shaft=args.elements_per_shaft, cutoff_hz=args.cutoff_hz)
@@ -373,8 +375,9 @@ def build_parser() -> argparse.ArgumentParser:
     sp.add_argument("--method", choices=("hill", "monodromy", "auto"), default=None,
                     help="hill (default: truncation predicted from the monodromy, one Hill "
                     "solve checked against it), monodromy, or auto (monodromy with "
-                    "eigenvector-centred unfolding, the fastest); with stiffness faults "
-                    "the default is auto (the local-fault monodromy over the long period)")
+                    "eigenvector-centred unfolding, the fastest); with stiffness faults or a "
+                    "tabulated (potential-energy) stiffness the default is auto: the "
+                    "monodromy with the stiffness kept exact on its samples")
     sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=None,
                     metavar="H", help="Hill truncation (default: raised until converged)")
     sp.add_argument("--cutoff-hz", type=float, default=FLOQUET_CUTOFF_HZ, metavar="F",

@@ -26,7 +26,8 @@ import math
 
 import numpy as np
 
-__all__ = ["has_stiffness_faults", "local_fault_system", "faulted_floquet_data"]
+__all__ = ["has_stiffness_faults", "has_tabulated_stiffness", "local_fault_system",
+           "faulted_floquet_data"]
 
 
 def has_stiffness_faults(gb) -> bool:
@@ -36,6 +37,18 @@ def has_stiffness_faults(gb) -> bool:
     return any(f.type in _STIFFNESS_TYPES for f in getattr(gb, "faults", ()))
 
 
+def has_tabulated_stiffness(gb) -> bool:
+    """Whether a healthy mesh stiffness of the description is tabulated (the
+    potential-energy model or samples): piecewise linear, its Fourier series converges
+    slowly, so the exact route of this module applies to it too."""
+    from models.derived import mesh_stiffness_model
+    from models.mesh_stiffness import TabulatedStiffness
+
+    healthy = dataclasses.replace(gb, faults=())
+    return any(isinstance(mesh_stiffness_model(healthy, i), TabulatedStiffness)
+               for i in range(len(gb.meshes)))
+
+
 def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None = None,
                        cutoff_hz: float | None = None):
     """The faulted gearbox as a reduced :class:`~floquet.localfault.LocallyPerturbedSystem`.
@@ -43,7 +56,8 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
     Parameters
     ----------
     gb : Gearbox
-        With at least one stiffness fault.
+        With at least one stiffness fault or tabulated mesh stiffness (a healthy
+        gearbox then has ``repeats`` 1: its own period).
     modes_per_plane, basis : optional
         AMM options (default the project's).
     cutoff_hz : float, optional
@@ -68,15 +82,17 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
     from .analyses import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, FLOQUET_CUTOFF_HZ
     from .faulted import long_fundamental_hz
 
-    if not has_stiffness_faults(gb):
+    if not (has_stiffness_faults(gb) or has_tabulated_stiffness(gb)):
         raise ValueError("faults: the description has no stiffness fault (crack, spall, "
-                         "chipped, missing); its exponents are the healthy gearbox's")
+                         "chipped, missing) and no tabulated mesh stiffness; use the "
+                         "default Floquet route")
     mpp = DEFAULT_MODES_PER_PLANE if modes_per_plane is None else modes_per_plane
     basis = basis or DEFAULT_BASIS
     cutoff = FLOQUET_CUTOFF_HZ if cutoff_hz is None else cutoff_hz
     faulted = build_amm(gb, mpp, basis)
-    healthy = build_amm(dataclasses.replace(gb, faults=()), mpp, basis)
-    f0 = long_fundamental_hz(faulted)
+    healthy = (build_amm(dataclasses.replace(gb, faults=()), mpp, basis)
+               if has_stiffness_faults(gb) else faulted)
+    f0 = long_fundamental_hz(faulted) if has_stiffness_faults(gb) else 1.0 / healthy.period
     Tb = float(healthy.period)
     repeats = int(round(1.0 / (Tb * f0)))
     if abs(repeats * Tb * f0 - 1.0) > 1e-9:
@@ -145,8 +161,10 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
 
 def faulted_floquet_data(gb, modes_per_plane: int | None = None, basis: str | None = None,
                          cutoff_hz: float | None = None, tol: float = 1e-8) -> dict:
-    """Floquet exponents of a gearbox with stiffness faults over the long period (keys of
-    :func:`validation.analyses.floquet_data`; ``route`` ``local-fault monodromy``).
+    """Floquet exponents of a gearbox with stiffness faults over the long period, or of a
+    healthy one with tabulated stiffness over its period (keys of
+    :func:`validation.analyses.floquet_data`; ``route`` ``local-fault monodromy`` or
+    ``exact-stiffness monodromy``).
 
     Multipliers below round-off of the largest over the long period (strongly damped modes)
     are not determined: NaN, counted in ``message`` and ``undetermined``.
@@ -189,7 +207,8 @@ def faulted_floquet_data(gb, modes_per_plane: int | None = None, basis: str | No
         "stiffness_truncation_error": trunc,
         "reduction": reduction,
         "n_dof": int(info["n_dof"]),
-        "route": "local-fault monodromy",
+        "route": ("local-fault monodromy" if has_stiffness_faults(gb)
+                  else "exact-stiffness monodromy"),
         "error_estimate": float(r.error_estimate),
         "undetermined": int(np.sum(~np.isfinite(mu))),
         "long_period": {k: v for k, v in info.items()
