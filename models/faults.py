@@ -50,6 +50,7 @@ from .description import DescriptionError
 __all__ = [
     "FAULT_TYPES",
     "SAMPLES_PER_CYCLE",
+    "STIFFNESS_TYPES",
     "Fault",
     "parse_faults",
     "RevolutionStiffness",
@@ -71,7 +72,10 @@ FAULT_TYPES = {
     "pitch_error": (("amplitude",), {}),
 }
 _SIZES = ("depth", "angle_deg", "length", "width", "amplitude")
-_STIFFNESS_TYPES = ("crack", "spall", "chipped", "missing")
+#: Fault types that change a mesh stiffness (the others force the mesh through its
+#: unloaded transmission error).
+STIFFNESS_TYPES = ("crack", "spall", "chipped", "missing")
+_STIFFNESS_TYPES = STIFFNESS_TYPES
 _TE_TYPES = ("runout", "pitch_error")
 
 

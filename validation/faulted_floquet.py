@@ -32,9 +32,9 @@ __all__ = ["has_stiffness_faults", "has_tabulated_stiffness", "local_fault_syste
 
 def has_stiffness_faults(gb) -> bool:
     """Whether a fault of the description changes a mesh stiffness."""
-    from models.faults import _STIFFNESS_TYPES
+    from models.faults import STIFFNESS_TYPES
 
-    return any(f.type in _STIFFNESS_TYPES for f in getattr(gb, "faults", ()))
+    return any(f.type in STIFFNESS_TYPES for f in getattr(gb, "faults", ()))
 
 
 def has_tabulated_stiffness(gb) -> bool:
