@@ -12,14 +12,16 @@ exact Fourier coefficients of that interpolant).
    the spectrum command's lines up to 3 kHz (low-rank harmonic balance) against the DFT of
    the steady period of a long fourth-order Magnus integration
    (:mod:`validation.faulted_integration`, every kink of the interpolants on its grid).
-   Tolerance: the prediction's truncation estimate (H vs H/2) + twice the integrator's
-   Richardson estimate (|A(h) - A(h/2)| / 15) + the aliasing of the point-sampled period
-   (8192 samples; estimated by the same period decimated to 4096, which over-estimates it).
-   Measured: 4.8e-7 / 1.7e-7 of the strongest line (deflection / housing; aliasing estimate
-   2.2e-6 / 2.4e-6, Richardson < 1e-7, truncation 2e-9); with the exact
+   Tolerance: the prediction's truncation estimate (H vs H/2) + the integration's error
+   estimated by a coarser run, as H vs H/2: 4096 instead of 8192 samples per period (the
+   point samples alias the interpolant's images onto the lines) on 12288 instead of 16384
+   Magnus steps; the difference bounds the coarser run's error, so it over-estimates the
+   finer one's (measured: the step error alone, by halving every step, is < 1e-7).
+   Measured: 4.8e-7 / 1.7e-7 of the strongest line (deflection / housing; integration
+   estimate ~2.2e-6, truncation 2e-9); with the exact
    profile instead of the interpolant in the integration (as it was) 2.6e-3 for the housing,
-   first order in the step.  Negative controls: the prediction for tooth 6, for the opposite
-   sign and for half the error fail (5e-3 to 1.0).
+   first order in the step.  Negative controls: the prediction for tooth 6 and for the
+   opposite sign fail (1.0e-2 to 0.15).
 2. Closed form (a stiff single pair, constant mesh stiffness k, 300 rpm): the load rotor
    (1e7 kg m^2) stands still at the fault's lines and the pinion speed is held, so
    quasi-statically the mesh force is ``F = k_s e`` with the series stiffness ``k_s`` of
@@ -60,7 +62,7 @@ from models.faults import transmission_error
 from models.sensors import amm_outputs
 from models.transmission_error import mesh_transmission_error
 from validation.amm import build_amm
-from validation.faulted_integration import IntegratedPeriod, integrate_to_steady_state
+from validation.faulted_integration import integrate_to_steady_state
 from validation.spectrum import predict_spectrum
 
 A_PITCH = 1e-5  # m
@@ -70,47 +72,43 @@ def _pitch(tooth=5, amplitude=A_PITCH, gear="gear3"):
     return _faulted([dict(gear=gear, type="pitch_error", tooth=tooth, amplitude=amplitude)])
 
 
-def _decimated(ip: IntegratedPeriod, q: int) -> IntegratedPeriod:
-    return IntegratedPeriod(ip.t[::q], ip.x[::q], ip.v[::q], ip.periods, ip.transient,
-                            ip.wall_time_s, ip.steps_per_period)
-
-
 def _line_amplitudes(ip, amm, kmax):
     out = amm_outputs(amm, SENSORS, 1)
     R = np.asarray(out.rows[0]).real
     return 2 * np.abs(ip.harmonics(R[:, :amm.n].T, R[:, amm.n:].T)[1:kmax + 1])
 
 
-@pytest.mark.slow  # ~12 s: two Magnus integrations of 16384 / 32768 steps per period
+@pytest.mark.slow  # ~8 s: Magnus integrations of 12288 and 16384 steps per period
 def test_pitch_error_lines_match_a_long_integration_and_wrong_tooth_or_sign_fail():
     gb = _pitch()
     amm = build_amm(gb, 3, BASIS, fix_motor=True)
     pred = predict_spectrum(gb, SENSORS, basis=BASIS, fmax_hz=3000.0)
     assert pred.success, pred.message
     assert pred.fundamental_hz == pytest.approx(11.4, rel=1e-12)
-    coarse = integrate_to_steady_state(amm, samples=8192)
-    fine = integrate_to_steady_state(amm, samples=8192, substeps=2)
-    assert fine.transient < 1e-10
+    # 4096 samples: 12288 steps (the 256 kinks per stage-2 mesh cycle); 8192: 16384
+    coarse = integrate_to_steady_state(amm, samples=4096)
+    fine = integrate_to_steady_state(amm, samples=8192)
+    assert fine.transient < 1e-10 and coarse.steps_per_period < fine.steps_per_period
     kmax = max(ln.harmonic for s in pred.sensors.values() for ln in s.lines)
     Af, Ac = (_line_amplitudes(ip, amm, kmax) for ip in (fine, coarse))
-    Ad = _line_amplitudes(_decimated(fine, 2), amm, kmax)
     errs = _check_against_integration(gb, pred, fine, amm)
     est = pred.details["truncation_estimate"]
     limits = {}
     for i, nm in enumerate(SENSORS):
         top = max(ln.amplitude for ln in pred.sensors[nm].lines)
-        rich = float(np.max(np.abs(Af[:, i] - Ac[:, i]))) / 15 / top
-        alias = float(np.max(np.abs(Af[:, i] - Ad[:, i]))) / top
-        assert rich < 1e-6 and alias < 1e-4, (nm, rich, alias)
-        limits[nm] = est[nm] + 2 * rich + alias
-        assert errs[nm] <= limits[nm], (nm, errs[nm], est[nm], rich, alias)
+        # the coarser run's aliasing + step error, over-estimating the finer run's
+        integ = float(np.max(np.abs(Af[:, i] - Ac[:, i]))) / top
+        assert integ < 1e-4, (nm, integ)
+        limits[nm] = est[nm] + integ
+        assert errs[nm] <= limits[nm], (nm, errs[nm], est[nm], integ)
     # the pulse is seen: sidebands of the gear-3 shaft order within a few % of the strongest
     # housing line (a stiffness-only model would put nothing there)
     side = [ln for ln in pred.sensors[SENSORS[1]].lines if ln.kind == "sideband"]
     assert side and side[0].amplitude > 0.1 * pred.sensors[SENSORS[1]].lines[0].amplitude
     # negative controls: the wrong tooth (each sideband turned by j 2 pi / 48 against the
-    # healthy lines it adds to), the wrong sign, half the error (measured 5e-3..1.0)
-    for wrong in (_pitch(tooth=6), _pitch(amplitude=-A_PITCH), _pitch(amplitude=A_PITCH / 2)):
+    # healthy lines it adds to), the wrong sign (measured 1.0e-2..0.15; half the error:
+    # 5e-3..1.0, checked in the closed form below)
+    for wrong in (_pitch(tooth=6), _pitch(amplitude=-A_PITCH)):
         bad = _check_against_integration(gb, predict_spectrum(wrong, SENSORS, basis=BASIS,
                                                               fmax_hz=3000.0), fine, amm)
         assert all(bad[nm] > 10 * limits[nm] for nm in SENSORS), (bad, limits)

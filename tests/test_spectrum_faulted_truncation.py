@@ -1,8 +1,10 @@
 """The faulted spectrum's truncation criterion on the potential-energy stiffness.
 
 V6's description (:func:`validation.faulted.diagnosis_gearbox`: the PEM stiffness, its steps
-where pairs enter and leave contact, on every mesh; a 1.5 mm crack on gear 1), 23-DOF AMM
-(``modes`` basis), default sensors and 5 kHz band.  ``success`` claims that the lines of the
+where pairs enter and leave contact, on every mesh), a 1.5 mm crack on gear 3 (f0 = 11.4 Hz
+at 1710 rpm: half the harmonics of V6's gear-1 crack for the same truncation frequency; the
+estimate is set by the healthy teeth's steps, 8.7e-6 at 160 kHz for either gear), 23-DOF
+AMM (``modes`` basis), default sensors and 5 kHz band.  ``success`` claims that the lines of the
 band (stated in the message and ``details["truncation_band_hz"]``) are within ``tol`` =
 1e-5 of each sensor's strongest line by the H vs H/2 estimate.  Checked against the lines of
 a solve at twice the returned truncation (320 kHz); and two cases that must not be a
@@ -20,14 +22,14 @@ from validation.faulted import diagnosis_gearbox
 from validation.spectrum import predict_spectrum
 
 BASIS = "modes"
-CRACK = [dict(gear="gear1", type="crack", tooth=0, depth=1.5e-3)]
+CRACK = [dict(gear="gear3", type="crack", tooth=0, depth=1.5e-3)]
 
 
 def _v6(rpm):
     return diagnosis_gearbox(testbed(), CRACK, speed_rpm=rpm)
 
 
-@pytest.mark.slow  # ~12 s: solves at 10 .. 320 kHz
+@pytest.mark.slow  # ~7 s: solves at 10 .. 320 kHz
 def test_reported_lines_meet_the_stated_tolerance_at_twice_the_truncation():
     gb = _v6(1710.0)
     res = predict_spectrum(gb, None, basis=BASIS)
