@@ -18,10 +18,9 @@ exact Fourier coefficients of that interpolant).
    Magnus steps; the difference bounds the coarser run's error, so it over-estimates the
    finer one's (measured: the step error alone, by halving every step, is < 1e-7).
    Measured: 4.8e-7 / 1.7e-7 of the strongest line (deflection / housing; integration
-   estimate ~2.2e-6, truncation 2e-9); with the exact
-   profile instead of the interpolant in the integration (as it was) 2.6e-3 for the housing,
-   first order in the step.  Negative controls: the prediction for tooth 6 and for the
-   opposite sign fail (1.0e-2 to 0.15).
+   estimate ~2.2e-6, truncation 2e-9); with the exact profile instead of the interpolant in
+   the integration (as it was) 2.6e-3 for the housing, first order in the step.  Negative
+   controls: the prediction for tooth 6 and for the opposite sign fail (1.0e-2 to 0.15).
 2. Closed form (a stiff single pair, constant mesh stiffness k, 300 rpm): the load rotor
    (1e7 kg m^2) stands still at the fault's lines and the pinion speed is held, so
    quasi-statically the mesh force is ``F = k_s e`` with the series stiffness ``k_s`` of
@@ -101,8 +100,8 @@ def test_pitch_error_lines_match_a_long_integration_and_wrong_tooth_or_sign_fail
         assert integ < 1e-4, (nm, integ)
         limits[nm] = est[nm] + integ
         assert errs[nm] <= limits[nm], (nm, errs[nm], est[nm], integ)
-    # the pulse is seen: sidebands of the gear-3 shaft order within a few % of the strongest
-    # housing line (a stiffness-only model would put nothing there)
+    # the pulse is seen: a gear-3 shaft-order sideband at >= 10 % of the strongest housing
+    # line (measured: it is the strongest, 3x the stage-1 mesh line)
     side = [ln for ln in pred.sensors[SENSORS[1]].lines if ln.kind == "sideband"]
     assert side and side[0].amplitude > 0.1 * pred.sensors[SENSORS[1]].lines[0].amplitude
     # negative controls: the wrong tooth (each sideband turned by j 2 pi / 48 against the
