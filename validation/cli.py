@@ -237,10 +237,16 @@ def cmd_floquet(args) -> int:
         verdict = "stability NOT DETERMINED"
     else:
         verdict = "stable" if d["stable"] else "UNSTABLE"
-    lines = [
-        f"{args.model} / {args.method}: fundamental {d['fundamental_hz']:.4f} Hz, "
-        f"harmonics {d['harmonics']}, Hill size {d['hill_size']}, {verdict}",
-    ]
+    lp = d.get("long_period")
+    if lp:  # the exact-stiffness (knot) route: no harmonics, no Hill matrix
+        lines = [f"{args.model} / {d['route']}: fundamental {d['fundamental_hz']:.4f} Hz "
+                 f"({lp['repeats']} x the healthy period), {lp['knots']} knot intervals, "
+                 f"{d['n_dof']} DOF, {verdict}"]
+    else:
+        lines = [
+            f"{args.model} / {args.method}: fundamental {d['fundamental_hz']:.4f} Hz, "
+            f"harmonics {d['harmonics']}, Hill size {d['hill_size']}, {verdict}",
+        ]
     if d.get("message"):
         lines.append(f"  {d['message']}")
     shown = sorted(set(np.round(f[np.isfinite(f)], 6)))
