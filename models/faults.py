@@ -328,7 +328,9 @@ def faulted_stiffness_model(gb, i: int, per_cycle: int | None = None):
     k_h = pem.mesh_stiffness(p[:per_cycle])
     k_f = pem.mesh_stiffness(p, damage=tooth_damage(gb, i))
     ratio = k_f / np.tile(k_h, cycles)
-    k = np.asarray(base.value(p), float) * ratio
+    # the healthy model over one cycle, tiled: bit-identical cycles where no faulty tooth
+    # is in contact (repetition detection relies on it)
+    k = np.tile(np.asarray(base.value(p[:per_cycle]), float), cycles) * ratio
     return RevolutionStiffness(tuple(float(v) for v in k), cycles)
 
 
