@@ -291,7 +291,7 @@ def _run(md: _Modal, T: float, P: int, Q: int, Cz: np.ndarray, rtol: float, atol
     return Phi, O, starts, info
 
 
-def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs):
+def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs, p0: int = 0):
     """Exponents matched to the mean eigenvalues and the two-sided line amplitudes.
 
     Returns ``(lam (N,), mu (N,), status (N,), amp (p, N, Ps), harmonics (Ps,))`` in the
@@ -316,7 +316,9 @@ def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs):
     free = [s for s in range(N) if s not in set(slot[slot >= 0].tolist())]
     for k in np.flatnonzero(slot < 0):  # undetermined: the unmatched mean eigenvalues
         slot[k] = free.pop(0)
-    cvec = np.linalg.solve(V, z0)
+    # the state given at t0 = p0 h: back through the period's own propagator
+    Phi0 = Phi if p0 == starts.shape[0] else starts[p0]
+    cvec = np.linalg.solve(V, np.linalg.solve(Phi0, z0) if p0 else z0)
     t = np.arange(Ps) * (T / Ps)
     # sampled outputs of the Floquet solutions, (Ps, p, N)
     SV = np.einsum("pqin,pnk->pqik", O, starts @ V).reshape(Ps, p, N)
@@ -347,7 +349,8 @@ def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs):
 def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
                           rtol: float = 1e-8, refine: float = 100.0, tol: float = 1e-6,
                           intervals: int = 64, samples: int | None = None,
-                          fmax_hz: float | None = None, scale=None) -> LongPeriodTransient:
+                          fmax_hz: float | None = None, scale=None,
+                          t0: float = 0.0) -> LongPeriodTransient:
     """Lines of the free response from ``y0`` over the period of ``system`` (see the
     module docstring).
 
@@ -357,7 +360,8 @@ def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
         Given by harmonics; M constant.  A rigid-body null space (free drive train) is
         split off (:func:`floquet.split_rigid_body`): its motion is a drift, no line.
     y0 : array_like, shape (2n,)
-        Initial state ``[x0, v0]`` at ``t = 0``.
+        State ``[x, v]`` of the free response at ``t0`` (the lines are those of the
+        free response through it, amplitudes referred to ``t = 0``).
     outputs : floquet.modal.Outputs
         Rows on the state ``[x, x']`` (harmonics of this period) and derivatives.
     rtol : float
@@ -376,6 +380,10 @@ def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
         :func:`floquet.monodromy`'s batched route samples for its centroids).
     fmax_hz : float, optional
         Only lines with ``|f| <= fmax_hz`` enter the error estimate and ``scale``.
+    t0 : float
+        Time of ``y0``, a multiple of ``period / intervals`` in ``[0, period]`` (default
+        0).  A state known where the coefficients are smooth (away from a stiffness step)
+        is given there: ``c = V^-1 Phi(t0)^-1 y0``.
     scale : array_like, shape (p,), optional
         ``tol`` is relative, per output, to the larger of this amplitude (e.g. the
         strongest forced line) and the strongest determined free line of the band.
@@ -414,6 +422,10 @@ def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
     if samples is None:
         kmax = np.abs(md.lam.imag).max(initial=0.0) / w + 2 * J + L_out + 4
         samples = int(np.ceil(4 * kmax))
+    p0 = int(round(float(t0) / (T / P)))
+    if not (0 <= p0 <= P and abs(float(t0) - p0 * T / P) <= 1e-9 * T):
+        raise ValueError(f"t0 = {t0!r}: expected a multiple of period / intervals = "
+                         f"{T / P:.6g} s in [0, {T:.6g}]")
     Q = max(2, int(np.ceil(int(samples) / P)))
     Ps = P * Q
     Cz = _output_samples(outputs, md.to_state, Ps)
@@ -426,7 +438,7 @@ def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
         if Phi is None:
             runs.append(None)
             continue
-        runs.append(_lines(md, T, Phi, O, starts, z0, outputs))
+        runs.append(_lines(md, T, Phi, O, starts, z0, outputs, p0))
         del O, starts
     N = md.lam.size
     p = outputs.p

@@ -42,7 +42,7 @@ import math
 
 import numpy as np
 
-__all__ = ["faulted_transient_spectrum", "faulted_transient_model"]
+__all__ = ["faulted_transient_spectrum", "faulted_transient_model", "initial_offset"]
 
 
 def _outputs(amm, sel, f0: float, n_harmonics: int, housing_mass_kg: float):
@@ -80,12 +80,14 @@ def _outputs(amm, sel, f0: float, n_harmonics: int, housing_mass_kg: float):
 
 
 def faulted_transient_model(amm, sel, fmax_hz: float, housing_mass_kg: float,
-                            cutoff_hz: float | None = -1.0):
+                            cutoff_hz: float | None = -1.0,
+                            stiffness_span_hz: float | None = None):
     """The periodic system over the long period, reduced, with its outputs.
 
     Returns ``(system, outputs, basis, info)``: ``x = basis @ q`` (identity when not
     reduced), the outputs on the reduced state, and a dict (stiffness harmonics, the
-    reduction's sizes or None)."""
+    reduction's sizes or None).  ``stiffness_span_hz``: the stiffness series up to this
+    frequency instead of the healthy route's span."""
     from floquet.modal import Outputs
     from floquet.reduction import reduce_modal
 
@@ -96,7 +98,7 @@ def faulted_transient_model(amm, sel, fmax_hz: float, housing_mass_kg: float,
     hmax = int(max(amm.harmonics))
     # the healthy route's stiffness span: n_harmonics of the healthy fundamental
     H_h = min(400, max(4 * hmax, int(math.ceil(2 * fmax_hz / f0_h))))
-    Hs = int(round(H_h * f0_h / f0))
+    Hs = int(round((H_h * f0_h if stiffness_span_hz is None else stiffness_span_hz) / f0))
     system = periodic_system(amm, n_harmonics=Hs)
     outputs = _outputs(amm, sel, f0, Hs, housing_mass_kg)
     n = amm.n
@@ -122,8 +124,17 @@ def faulted_transient_model(amm, sel, fmax_hz: float, housing_mass_kg: float,
                                     "stiffness_span_hz": Hs * f0, "reduction": red}
 
 
-def _initial_state(amm, resp, basis, initial: str) -> np.ndarray:
-    """``y0 - y_p(0)`` on the reduced state ``[q, q']`` (q = basis^+ x, M-weighted)."""
+def initial_offset(amm, resp, basis, initial: str) -> np.ndarray:
+    """``y0 - y_p(0)`` on the reduced state ``[q, q']`` (``q = basis^+ x``, M-weighted).
+
+    ``y_p(0)`` is the steady state's Fourier sum at ``t = 0``.  Next to a stiffness step
+    (a cracked tooth entering contact near ``t = 0``) that sum converges slowly in the
+    velocity (the testbed's 1 mm crack: the mesh velocity at ``t = 0`` moves by 9 %
+    between 20 and 80 kHz), but that error is a kink of the mesh deflection: it projects
+    on the mesh-dominated modes far above the band, which are damped below round-off over
+    the long period and left out anyway (measured: the free lines of the small test model
+    the same to 1e-13 with ``y_p`` from the 20 kHz sum at ``t = 0`` and from an exact
+    integration to a smooth point of the period)."""
     n = amm.n
     y0 = np.zeros(2 * n)
     if initial == "static":
@@ -222,7 +233,7 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
     f0 = load.fundamental_hz
     system, outputs, B, info = faulted_transient_model(amm, sel, fmax_hz, housing_mass_kg,
                                                        cutoff_hz)
-    dy = _initial_state(amm, resp, B, initial)
+    dy = initial_offset(amm, resp, B, initial)
     forced_top = [max((ln.amplitude for ln in load.sensors[s.name].lines), default=0.0)
                   for s in sel]
     tr = long_period_transient(system, dy, outputs, rtol=rtol, refine=refine, tol=tol,
