@@ -74,6 +74,8 @@ def test_v3_passes_and_fails_with_stiffer_intermediate_bearings():
     gb = testbed()
     good = get_case("V3").run(gb, quick=True)
     assert good.passed, [(c.name, c.values) for c in good.checks if not c.passed]
+    free = next(c for c in good.checks if c.name == "free_line_amplitudes")
+    assert free.values["judged"] >= 3  # per-line derived bands, not a median
     wrong = _intermediate_bearings_stiffer(gb, 1.10)
     r = get_case("V3").run(gb, quick=True, prediction_gearbox=wrong)
     failed = {c.name for c in r.checks if not c.passed}

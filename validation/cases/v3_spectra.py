@@ -43,44 +43,48 @@ reported in the tables as ``estimator + model`` dB):
   times the stiffness harmonic), whose change relative to the line bounds the line's
   change, plus ``40 log10(1 + max relative shift)`` for the static flexibility of the
   others; free lines, the first-order projection of the start on the mode,
-  ``|C phi_k| (sum_i |w_i phi_k| F_i)^2 / |f_k^2 - f_e^2|``, as a ratio between the models.
+  ``|C phi_k| (sum_i |w_i phi_k| F_i)^2 / |f_k^2 - f_e^2|``, as a ratio between the models,
+  plus the record effect of the two models' modal damping (:func:`damping_db`: the line's
+  bin amplitude with each model's decay rate, exact Hann kernel);
+* free lines also carry the frequency estimator's accuracy in the estimator band
+  (:func:`offset_db`): their frequency comes from the record (the models' differ), and the
+  bin amplitude's change over +-0.1 bin of the measured offset (0.05-0.5 dB, by offset and
+  decay) bounds what the kernel at the measured offset may be off by.
 
-Measured (quick run, 0.15 s): every forced line with a derived band lies within it (the
-first mesh harmonics: 547 Hz +0.4..0.6 dB against ~1.0 dB, 912 Hz +0.0 against 0.3 dB in
-the mesh deflection and +3.9 against 6.6 dB in gear 1's angular velocity, where modes 8
-and 9 sit 19 and 12 Hz away); the other forced lines (2 f0, 8 f0, mesh x2, x3: second order
-in the stiffness variation) get no band and are listed.  The free lines exceed their
-first-order bands widely (modes 8, 10, 12, 15 by 5-14 dB), so the free-line check keeps the
-band below, which is NOT derived (set from the data), with the derived ones reported.
+Amplitude checks (each on derived bands; lines without one are listed, not judged):
+forced lines with a first-order excitation (the first harmonic of each mesh) and free
+lines of paired, isolated modes (a MAC partner in the beam model, no neighbour closer than
+the two models' difference of its frequency: close modes mix their shapes and cannot be
+paired one to one, here modes 10/11, 2.9 Hz apart; no comparable line within 4 bins).
 
-Cause of the free-line differences, measured (each model's own Floquet prediction, its
-damped eigenvalues and a least-squares fit of the beam record with the beam's predicted
-lines; generalized-alpha's numerical damping at rho_inf = 0.9 and h = 12.5 us is below
-0.02 1/s up to 3 kHz, a step h/2 or a Newton tolerance 1e-7 change no fitted line by more
-than 0.8 dB): (1) damping: the beam model lost the shafts' torsional damping (Exudyn's
-``ObjectBeamGeometricallyExact`` drops the section damping matrix), so mode 8 (893 Hz),
-damped mostly by it in the AMM, decayed at 9.4 1/s instead of 20.7; a line decaying over
-the record scales as ``(sigma T)^-3`` under Hann, which gave +6.3 dB (quick) / +12.4 dB
-(full) of its +7.6 / +13.7 dB.  Mended in ``models.exudyn_build`` (one torsional dashpot
-per segment between stations, as the AMM has it; test
-``test_beam_model_keeps_shaft_torsional_damping``): mode 8 is now +1.2 / +2.5 dB.  Each free
-line's damping term (:func:`damping_db`) is reported (``damping_db``), with the lines still
-beyond the first-order band after it.  (2) the initial state: the beam simulation's static
-start equals the linearized beam model's static deflection to 1e-9 (relative), and the
-record fit gives the same differences as the FFT (so (3), the record treatment, is not the
-cause either); yet the lines of modes 4 (-2.6 dB) and 10-15 (+5 to +16 dB) in the beam
-simulation differ from the beam model's own Floquet prediction from that start (from rest
-they agree within 1.5 dB except mode 15, +4.6, and mode 11, +10): unexplained, so the
-median rule stays.
-Amplitudes, separate checks: forced lines within 3 dB (all), free lines with a median
-|difference| within 6 dB (their amplitudes are the small difference between the static start
-and the periodic state, sensitive to both models' mode shapes line by line; those beyond 10
-dB are listed); neither applies where the amplitude is known to be model-sensitive: forced
-lines near a resonance (within the model difference plus 1 % of a natural frequency of
-either model: the line's amplitude follows the resonance's position), lines with such a
-neighbour within 4 bins (leakage), and the lines of a mode whose nearest neighbour lies
-closer than the two models' difference of its frequency (such a mode cannot be paired one to
-one between the models: close modes mix their shapes).  The tables give every peak's dB
+Measured: quick (0.15 s), every judged line inside its band, forced |dB| / band at most
+0.58, free at most 0.54 (11 free lines: modes 1-5, 7; mode 7 -1.6 dB against 2.9, of which
+damping 1.7); full (0.4 s), see the report (forced 0.58, free 0.5-0.8: mode 8 +1.9 dB in
+gear 1's angular velocity against 3.2).  Negative control of the free-line bands: the
+beam simulation from the static start used before (below) fails them (mode 4 -2.8 / -3.0
+dB against 1.5 / 1.2, mode 12 +13 against 2.7; tests/test_v3_free_lines.py).
+
+Cause of the free-line differences, measured (issue 10): (1) damping: the beam model lost
+the shafts' torsional damping (Exudyn's ``ObjectBeamGeometricallyExact`` drops the section
+damping matrix); mended in ``models.exudyn_build`` (one torsional dashpot per segment
+between stations, as the AMM has it).  (2) the start: the beam simulation started from the
+linear static deflection with its small rotations taken as the nodes' Tait-Bryan angles
+(``NodeRigidBodyRxyz``); with the shafts' static wind-up (0.01-0.04 rad) those describe
+tilts turned by the wind-up angle, 2.6e-6 rad (1 %) off the beam's equilibrium.  The
+static load is linear, so the free lines (the small difference between the static start
+and the periodic state) took a free vibration of that size: modes 4 -2.6 dB, 11 +9, 12
++10, 14 +12, 15 +15, 21/22 +26/+28 against the beam model's own Floquet prediction, all
+shrinking with the load torque (a tenth of it: within 2.3 dB), and gone when the
+simulation starts from the beam's equilibrium (Exudyn's static solver): then the Exudyn
+run and a trapezoidal integration of the beam's linearization (same start, same step) give
+the same fitted lines within 0.1 dB.  Mended in ``models.exudyn_shafts``
+(:func:`~models.exudyn_shafts.finite_rotation_parameters`, 99 % of the offset) and, for
+V3, ``simulate_exudyn(static_solve=True)`` (the rest).  The shafts do not spin in the
+beam model (vibration coordinates about the nominal rotation), so there are no gyroscopic
+terms to miss.  Excluded before: generalized-alpha's numerical damping (below 0.02 1/s up to
+3 kHz at rho_inf = 0.9, h = 12.5 us), the record treatment (a least-squares fit gives the
+same differences as the FFT).
+The tables give every peak's dB
 difference.  The report gives each peak's match, the coverage of the band by the tolerance
 windows of the significant lines and the chance that every peak of a random set would be
 explained (coverage to the power of the number of peaks).
@@ -100,7 +104,7 @@ from .base import CaseResult, Check
 
 TITLE = "V3 Predicted lines per sensor (AMM Floquet) vs the Exudyn beam model's spectra"
 
-FORCED_DB, FREE_DB, SENSITIVE_DB, FREE_MEDIAN_DB = 3.0, 10.0, 20.0, 6.0
+FORCED_DB, FREE_DB, SENSITIVE_DB = 3.0, 10.0, 20.0
 ESTIMATOR_BINS = 0.1
 #: Smallest MAC (over the common displacement outputs) pairing an AMM mode with a beam mode.
 MAC_MIN = 0.8
@@ -140,6 +144,7 @@ class Match:
     estimator_db: float = np.inf  # derived band: estimator (leakage of the other lines)
     model_db: float = np.inf  # derived band: AMM vs beam (first-order estimate)
     damping_db: float = np.nan  # free lines: beam-over-AMM effect of the modal damping
+    first_order_db: float = np.inf  # free lines: the participation ratio part of model_db
 
     @property
     def derived_db(self) -> float:
@@ -160,10 +165,21 @@ def _simulate(lin: Gearbox, duration: float, elements: int, fs: float):
                  for i in range(len(lin.meshes)))
     out = simulate_exudyn(lin, model="beam", duration=duration, sample_rate_hz=fs,
                           mesh_function="symbolic" if smooth else "python",
-                          elements_per_shaft=elements, static_start=True)
+                          elements_per_shaft=elements, static_start=True, static_solve=True)
     _SIM_CACHE.clear()
     _SIM_CACHE[key] = out
     return out
+
+
+def offset_db(t, decay, offset_hz, accuracy_hz) -> float:
+    """Bin-amplitude error (dB) of a line whose frequency is known only to the peak
+    estimator's accuracy: the expected bin amplitude uses the kernel at the measured offset
+    (:func:`hann_bin_gain`), the true line lies within ``accuracy_hz`` of it;
+    ``max |20 log10(G(offset +- accuracy) / G(offset))|`` (free lines: their frequency
+    comes from the record, the models' frequencies differ)."""
+    g0 = float(hann_bin_gain(t, decay, offset_hz)[0])
+    g = hann_bin_gain(t, decay, np.array([offset_hz - accuracy_hz, offset_hz + accuracy_hz]))
+    return float(np.max(np.abs(20 * np.log10(np.maximum(g, 1e-300) / max(g0, 1e-300)))))
 
 
 def model_frequencies(lin: Gearbox, elements: int):
@@ -540,6 +556,15 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
                                  x.peak_hz - f_bin)
             m2.append(_replace(x, expected_bin=e_bin, amp_db=adb, estimator_db=est,
                                model_db=mdl, damping_db=ddb))
+            if x.line.kind in ("basis", "sideband"):
+                # free lines: their frequency comes from the record (the estimator's
+                # accuracy enters the bin amplitude), and the models' modal damping
+                # differs (the record effect, damping_db, adds to the participation ratio)
+                m2[-1] = _replace(
+                    m2[-1], first_order_db=mdl,
+                    model_db=mdl + (abs(ddb) if np.isfinite(ddb) else np.inf),
+                    estimator_db=est + offset_db(t, x.line.decay_rate, x.peak_hz - f_bin,
+                                                 ESTIMATOR_BINS * s.resolution_hz))
         m = m2
         matched[nm] = (m, lines, exp)
         all_matches += m
@@ -588,31 +613,36 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
          "derived_bands_db": {f"{x.peak_hz:.1f}": round(x.derived_db, 2) for x in judged},
          "max_abs_db_over_band": max((abs(x.amp_db) / x.derived_db for x in judged
                                       if x.derived_db > 0), default=np.nan)}))
-    free_m = [x for x in all_matches if x.line is not None and x.line.kind in
-              ("basis", "sideband")]
-    over = [x for x in free_m if abs(x.amp_db) > x.derived_db]
-    all_free = free_m
-    free_m = [x for x in free_m if x.band_db == FREE_DB]  # paired, isolated modes
-    med = float(np.median([abs(x.db) for x in free_m])) if free_m else np.nan
+    all_free = [x for x in all_matches if x.line is not None and x.line.kind in
+                ("basis", "sideband")]
+    # judged: lines of paired, isolated modes (band_db == FREE_DB: a one-to-one partner in
+    # the beam model, no neighbour closer than the models' frequency difference, no
+    # comparable line within 4 bins) with a derived band
+    free_j = [x for x in all_free if x.band_db == FREE_DB and np.isfinite(x.derived_db)]
+    bad_free = [x for x in free_j if abs(x.amp_db) > x.derived_db]
     checks.append(Check(
-        "free_line_amplitudes", bool(free_m and med <= FREE_MEDIAN_DB),
-        f"median |dB| of the matched free lines of paired, isolated modes <= "
-        f"{FREE_MEDIAN_DB:g} dB (a factor 2; NOT "
-        "derived: the first-order band of each free line, estimator + its mode's "
-        "participation ratio AMM/beam, is reported beside it and does not bound the "
-        "differences, see 'beyond_first_order_band'; 'damping_db' gives each line's "
-        "record effect of the two models' different modal damping, see the notes)",
-        {"lines": len(free_m), "median_abs_db": med,
-         "median_first_order_band_db": float(np.median([x.derived_db for x in all_free]))
-         if all_free else np.nan,
-         "beyond_first_order_band": [f"{x.peak_hz:.1f} Hz {x.amp_db:+.1f} dB (band "
-                                     f"{x.derived_db:.1f})" for x in over],
+        "free_line_amplitudes", bool(free_j and not bad_free),
+        "every matched free line of a paired, isolated mode within its derived band "
+        "(peak-bin amplitude against the prediction in that bin): estimator band (leakage "
+        "of every other predicted line into the bin, exact Hann kernel of the record, plus "
+        f"the bin amplitude's change over the frequency estimator's +-{ESTIMATOR_BINS:g} "
+        "bin) + model band (first-order participation ratio AMM/beam of the mode's start "
+        "projection, MAC-paired mean-stiffness modes, plus the record effect of the two "
+        "models' modal damping, damping_db); lines of close or unpaired modes, crowded "
+        "lines and lines without a band are listed, not judged",
+        {"lines": len(all_free), "judged": len(free_j),
+         "outside": [f"{x.peak_hz:.1f} Hz mode {x.line.mode} {x.amp_db:+.2f} dB (band "
+                     f"{x.derived_db:.2f})" for x in bad_free],
+         "db_estimator_participation_damping": {
+             f"{x.peak_hz:.1f} Hz mode {x.line.mode}":
+             [round(x.amp_db, 2), round(x.estimator_db, 2), round(x.first_order_db, 2),
+              round(x.model_db - x.first_order_db, 2)] for x in free_j},
+         "not_judged": [f"{x.peak_hz:.1f} Hz mode {x.line.mode} {x.amp_db:+.1f} dB"
+                        for x in all_free if x not in free_j],
+         "max_abs_db_over_band": max((abs(x.amp_db) / x.derived_db for x in free_j
+                                      if x.derived_db > 0), default=np.nan),
          "damping_db": {f"{x.peak_hz:.1f} Hz mode {x.line.mode}": round(x.damping_db, 2)
-                        for x in all_free if np.isfinite(x.damping_db)},
-         "beyond_band_after_damping": [
-             f"{x.peak_hz:.1f} Hz {x.amp_db - x.damping_db:+.1f} dB (band "
-             f"{x.derived_db:.1f})" for x in all_free if np.isfinite(x.damping_db)
-             and abs(x.amp_db - x.damping_db) > x.derived_db]}))
+                        for x in all_free if np.isfinite(x.damping_db)}}))
     n_free = len(all_free)  # peaks explained by free lines
     checks.append(Check(
         "free_lines_seen", n_free >= 3,
