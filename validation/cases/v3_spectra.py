@@ -74,7 +74,7 @@ tilts turned by the wind-up angle, 2.6e-6 rad (1 %) off the beam's equilibrium. 
 static load is linear, so the free lines (the small difference between the static start
 and the periodic state) took a free vibration of that size: modes 4 -2.6 dB, 11 +9, 12
 +10, 14 +12, 15 +15, 21/22 +26/+28 against the beam model's own Floquet prediction, all
-shrinking with the load torque (a tenth of it: within 2.3 dB), and gone when the
+shrinking with the load torque (a tenth of it: modes 4-15 within 2.6 dB), and gone when the
 simulation starts from the beam's equilibrium (Exudyn's static solver): then the Exudyn
 run and a trapezoidal integration of the beam's linearization (same start, same step) give
 the same fitted lines within 0.1 dB.  Mended in ``models.exudyn_shafts``
