@@ -130,8 +130,11 @@ class LongPeriodTransient:
 class _Modal:
     """The elastic system in mean-system modal coordinates ``z`` (see the module doc)."""
 
-    lam: np.ndarray  # (N,) mean-system eigenvalues
-    Psi: np.ndarray  # (N, N) y_s = Psi z
+    lam: np.ndarray  # (N,) mean-system eigenvalues (complex)
+    diag: np.ndarray  # (N,) real modal form: z_r' = diag_r z_r + off_r z_partner(r)
+    off: np.ndarray  # (N,)
+    partner: np.ndarray  # (N,) int
+    Psi: np.ndarray  # (N, N) real: y_s = Psi z
     Psi_inv: np.ndarray
     B: np.ndarray  # (N, a)
     Cr: np.ndarray  # (b, N)
@@ -160,8 +163,32 @@ def _modal_setup(system: PeriodicSystem, split) -> _Modal:
     A0[:n, n:] = s * np.eye(n)
     A0[n:, :n] = -K0 / s
     A0[n:, n:] = -C0
-    lam, Psi = np.linalg.eig(A0)
-    Psi = Psi / np.linalg.norm(Psi, axis=0)[None, :]
+    lam, Pc = np.linalg.eig(A0)
+    # real modal form: a complex pair sigma +- i omega with eigenvector a + i b gives the
+    # columns [a, b] and the block [[sigma, omega], [-omega, sigma]]; a real eigenvalue
+    # its (real) eigenvector
+    N = lam.size
+    cols, diag, off, partner = [], [], [], []
+    used = np.zeros(N, bool)
+    for k in np.argsort(-lam.imag, kind="stable"):
+        if used[k]:
+            continue
+        used[k] = True
+        v = Pc[:, k] / np.linalg.norm(Pc[:, k])
+        if lam[k].imag > 0:
+            j = int(np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[k])))))
+            used[j] = True
+            r = len(cols)
+            cols += [v.real, v.imag]
+            diag += [lam[k].real, lam[k].real]
+            off += [lam[k].imag, -lam[k].imag]
+            partner += [r + 1, r]
+        else:
+            cols.append(np.real(v) / np.linalg.norm(np.real(v)))
+            diag.append(lam[k].real)
+            off.append(0.0)
+            partner.append(len(cols) - 1)
+    Psi = np.array(cols).T
     Psi_inv = np.linalg.inv(Psi)
     # the variation dA_j = [[0, 0], [-K_j / s, -C_j]] (scaled): its column range (lower
     # block) and row space, from the Gram sums over the harmonics (real bases: dA(t) real)
@@ -212,8 +239,8 @@ def _modal_setup(system: PeriodicSystem, split) -> _Modal:
     Ep = np.linalg.solve(E.T @ Mf @ E, E.T @ Mf)  # elastic coordinates of x
     EEp = sla.block_diag(Ep, Ep)
     Si = sla.block_diag(L.T, L.T / s)
-    return _Modal(lam, Psi, Psi_inv, B, Cr, jj, F, EE @ S @ Psi, Psi_inv @ Si @ EEp,
-                  (a, b))
+    return _Modal(lam, np.array(diag), np.array(off), np.array(partner, int), Psi, Psi_inv,
+                  B, Cr, jj, F, EE @ S @ Psi, Psi_inv @ Si @ EEp, (a, b))
 
 
 def _output_samples(outputs: Outputs, to_state: np.ndarray, Ps: int) -> np.ndarray:
@@ -226,7 +253,7 @@ def _output_samples(outputs: Outputs, to_state: np.ndarray, Ps: int) -> np.ndarr
     grid = np.zeros((Ps, outputs.p, to_state.shape[1]), complex)
     for lv in ls:
         grid[int(lv) % Ps] += np.asarray(outputs.rows[int(lv)]) @ to_state
-    return np.fft.ifft(grid, axis=0) * Ps
+    return np.real(np.fft.ifft(grid, axis=0) * Ps)  # real outputs: C_-l = conj(C_l)
 
 
 # ---------------------------------------------------------------------------- integration
@@ -242,14 +269,14 @@ def _run(md: _Modal, T: float, P: int, Q: int, Cz: np.ndarray, rtol: float, atol
     Fj = md.F.reshape(md.jj.size, a * b)
     G = np.exp(1j * w * np.outer(tp, md.jj))[:, :, None] * Fj[None]  # (P, J, ab)
     G = np.ascontiguousarray(G.transpose(0, 2, 1))  # (P, ab, J)
-    lam = md.lam[None, :, None]
+    dg, of, pt = md.diag[None, :, None], md.off[None, :, None], md.partner
     B, Cr = md.B, md.Cr
     nfev = [0]
 
     def rhs(tau, y):
         nfev[0] += 1
         Z = y.reshape(P, N, N)
-        out = lam * Z
+        out = dg * Z + of * Z[:, pt]
         if md.jj.size:
             e = np.exp(1j * w * md.jj * tau)
             Ft = 2 * np.real(G @ e).reshape(P, a, b)
@@ -257,11 +284,11 @@ def _run(md: _Modal, T: float, P: int, Q: int, Cz: np.ndarray, rtol: float, atol
         return out.ravel()
 
     p = Cz.shape[1]
-    O = np.empty((P, Q, p, N), complex)
+    O = np.empty((P, Q, p, N))
     Czs = Cz.reshape(P, Q, p, N)
     taus = np.arange(Q) * (h / Q)
     O[:, 0] = Czs[:, 0]  # E_p(0) = I
-    y0 = np.broadcast_to(np.eye(N, dtype=complex), (P, N, N)).ravel().copy()
+    y0 = np.broadcast_to(np.eye(N), (P, N, N)).ravel().copy()
     solver = DOP853(rhs, 0.0, y0, h, rtol=rtol, atol=atol)
     q = 1
     steps = 0
@@ -283,8 +310,8 @@ def _run(md: _Modal, T: float, P: int, Q: int, Cz: np.ndarray, rtol: float, atol
     if solver.status != "finished":
         return None, None, None, info
     E = solver.y.reshape(P, N, N)
-    starts = np.empty((P, N, N), complex)
-    Phi = np.eye(N, dtype=complex)
+    starts = np.empty((P, N, N))
+    Phi = np.eye(N)
     for k in range(P):
         starts[k] = Phi
         Phi = E[k] @ Phi
