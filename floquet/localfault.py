@@ -31,7 +31,8 @@ error of the ``Q``-node solve: measured equal to it, the ``Q + 2`` result being 
 accurate).
 
 Limits: the mean system's state matrix must be diagonalisable (deflate rigid-body motions
-first) and ``|lambda| h`` of its fastest exponent at most 20 on a knot interval ``h``;
+first); knot intervals ``h`` longer than :data:`MAX_LAMBDA_H` over the fastest mean-system
+exponent ``|lambda|`` are cut into equal parts (the distinct intervals grow in proportion);
 memory holds one ``2n x 2n`` propagator per distinct interval.
 
 Nothing here is tied to gearboxes; :mod:`validation.faulted` builds such systems from a
@@ -56,6 +57,13 @@ KEY_RTOL = 1e-13
 #: Knot intervals whose propagators are computed together (memory: a few
 #: ``CHUNK x 2n x 2n`` arrays).
 CHUNK = 512
+
+#: Largest ``|lambda| h`` (fastest mean-system exponent times the integration interval) of
+#: the collocation: knot intervals longer than that are cut into equal parts
+#: (:meth:`LocallyPerturbedSystem.subdivided`).  Measured on the unreduced faulted testbed
+#: (5 modes per plane, no reduction, sinusoidal stiffness): the 3-node solve's error
+#: estimate 5.0e-8 at 2.4, 8.7e-10 at 1.2 (cut in two).
+MAX_LAMBDA_H = 1.5
 
 
 @dataclass(frozen=True)
@@ -135,6 +143,22 @@ class LocallyPerturbedSystem:
         Nb = self.knots // self.repeats
         avg = self.values.reshape(self.values.shape[0], self.repeats, Nb).mean(axis=1)
         return LocallyPerturbedSystem(self.base, 1, self.vectors, avg)
+
+    def subdivided(self, s: int) -> LocallyPerturbedSystem:
+        """The same system on ``s`` times as many knots (each interval cut into ``s``
+        equal ones; ``delta`` linear in between, so the function is unchanged).  Equal
+        stretches of knot values stay bit-identical (the same arithmetic on equal inputs)."""
+        s = int(s)
+        if s < 1:
+            raise ValueError(f"s: expected an integer >= 1, got {s!r}")
+        if s == 1:
+            return self
+        N = self.knots
+        k = np.arange(N * s)
+        idx, frac = k // s, (k % s) / s
+        d = self.values
+        vals = d[:, idx] * (1.0 - frac) + d[:, (idx + 1) % N] * frac
+        return LocallyPerturbedSystem(self.base, self.repeats, self.vectors, vals)
 
     def project(self, E) -> LocallyPerturbedSystem:
         """Galerkin projection ``x = E z`` of the base and of the vectors (``E^T w_i``)."""
@@ -336,7 +360,7 @@ def _per_period_samples(st, Nb: int, repeats: int, period: float) -> int:
 
 
 def _solve(sysm, Q, unfold, stable_tol, chunk, rtol_zero):
-    from .monodromy import _finish, _ScaledState
+    from .monodromy import _finish, _mean_block, _ScaledState
     from .rigid import split_rigid_body
 
     mean = sysm.mean_system()
@@ -355,11 +379,18 @@ def _solve(sysm, Q, unfold, stable_tol, chunk, rtol_zero):
     # the delta term is applied relative to its mean (the mean is in st's A_0)
     centred = LocallyPerturbedSystem(mean_e, sys_e.repeats, sys_e.vectors,
                                      sys_e.values - sys_e.values.mean(axis=1, keepdims=True))
+    # knot intervals cut so that |lambda| h of the fastest mean-system exponent stays below
+    # MAX_LAMBDA_H (the collocation's accuracy is set by it)
+    lam_h = float(np.abs(np.linalg.eigvals(_mean_block(st))).max(initial=0.0)) \
+        * sysm.period / sysm.knots
+    sub = max(1, int(np.ceil(lam_h / MAX_LAMBDA_H)))
+    centred = centred.subdivided(sub)
     keys, labels = _intervals(centred, rtol_zero)
     E, info = _knot_propagators(st, centred, keys, Q, chunk)
+    info["subdivision"] = sub
     Phi = None
     if info["success"]:
-        Nb = sysm.knots // sysm.repeats
+        Nb = centred.knots // centred.repeats
         S = (_per_period_samples(st, Nb, sysm.repeats, sysm.period)
              if isinstance(unfold, str) and unfold == "centroid" else 0)
         Phi, kinds, samples = _monodromy_product(E, labels, Nb, sysm.repeats, S)
@@ -455,6 +486,8 @@ def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
     msg = (f"{b.size} of {n_all} multipliers determined (the others below round-off); they "
            f"agree to {err:.2e} between {nodes} and {nodes + 2} collocation nodes"
            + ("" if ok else f" (required <= {tol:g})")
-           + f"; {info.get('intervals')} distinct of {info.get('knots')} knot intervals, "
-             f"{info.get('base_period_kinds')} kinds of base period")
+           + f"; {info.get('intervals')} distinct of {info.get('knots')} knot intervals"
+           + (f" (each of the system's cut into {info['subdivision']})"
+              if info.get("subdivision", 1) > 1 else "")
+           + f", {info.get('base_period_kinds')} kinds of base period")
     return LongPeriodFloquet(fine, coarse, err, tol, ok, msg, time.perf_counter() - tic)

@@ -8,13 +8,16 @@ while the faulty tooth is in contact.  The model here keeps that structure
   its mesh stiffness series (:meth:`validation.amm.AMMModel.to_periodic_system`, period of
   the healthy meshes), the rigid drive-train rotation deflated, reduced to the mean
   system's modes below ``cutoff_hz`` plus the static correction;
-* plus, on each faulted mesh, the exact change of its tabulated stiffness,
-  ``delta(t) = k_faulted(p) - k_healthy(p)`` at the stiffness samples (piecewise linear in
-  between; zero where no faulty tooth is in contact), on the knot grid common to the
-  faulted meshes over the long period.
+* plus, on each faulted mesh (and each healthy mesh with tabulated stiffness), the
+  variation of its tabulated stiffness about its mean, ``delta(t) = k(p) - mean(k)`` at the
+  stiffness samples (piecewise linear in between; the mean is in the base), on the knot
+  grid common to these meshes over the long period.  Away from the faulty teeth it repeats
+  every healthy period, so those knot intervals are integrated once.
 
-Transmission-error faults (runout, pitch errors) force the gearbox but leave its
-stiffness, hence its exponents, healthy; they do not enter here.
+The long period is that of the stiffness: the revolutions of the gears with stiffness
+faults.  Transmission-error faults (runout, pitch errors) force the gearbox but leave its
+stiffness, hence its exponents, healthy; they do not enter here, nor lengthen the period
+(the forced response's longer period is :func:`validation.faulted.long_fundamental_hz`).
 
 :func:`faulted_floquet_data` returns the keys of :func:`validation.analyses.floquet_data`.
 """
@@ -49,8 +52,21 @@ def has_tabulated_stiffness(gb) -> bool:
                for i in range(len(gb.meshes)))
 
 
+def _stiffness_cycles(gb, i: int) -> int:
+    """Period (mesh cycles) of mesh ``i``'s stiffness: the lcm of the teeth of its gears
+    with stiffness faults (1 without)."""
+    from models.faults import STIFFNESS_TYPES
+
+    m = gb.meshes[i]
+    p = 1
+    for f in getattr(gb, "faults", ()):
+        if f.type in STIFFNESS_TYPES and f.gear in (m.driver, m.driven):
+            p = math.lcm(p, gb.gear(f.gear).teeth)
+    return p
+
+
 def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None = None,
-                       cutoff_hz: float | None = None):
+                       cutoff_hz: float | None = None, fix_motor: bool = False):
     """The faulted gearbox as a reduced :class:`~floquet.localfault.LocallyPerturbedSystem`.
 
     Parameters
@@ -62,6 +78,9 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
         AMM options (default the project's).
     cutoff_hz : float, optional
         Modal cutoff of the reduction (default the Floquet default; 0 or None keeps all).
+    fix_motor : bool
+        Motor angle removed (prescribed speed, :func:`validation.amm.build_amm`): no
+        rigid-body mode to deflate.
 
     Returns
     -------
@@ -80,7 +99,7 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
 
     from .amm import STIFFNESS_TOL, build_amm
     from .analyses import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, FLOQUET_CUTOFF_HZ
-    from .faulted import long_fundamental_hz
+    from floquet.period import common_fundamental
 
     if not (has_stiffness_faults(gb) or has_tabulated_stiffness(gb)):
         raise ValueError("faults: the description has no stiffness fault (crack, spall, "
@@ -89,10 +108,15 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
     mpp = DEFAULT_MODES_PER_PLANE if modes_per_plane is None else modes_per_plane
     basis = basis or DEFAULT_BASIS
     cutoff = FLOQUET_CUTOFF_HZ if cutoff_hz is None else cutoff_hz
-    faulted = build_amm(gb, mpp, basis)
-    healthy = (build_amm(dataclasses.replace(gb, faults=()), mpp, basis)
+    faulted = build_amm(gb, mpp, basis, fix_motor=fix_motor)
+    healthy = (build_amm(dataclasses.replace(gb, faults=()), mpp, basis, fix_motor=fix_motor)
                if has_stiffness_faults(gb) else faulted)
-    f0 = long_fundamental_hz(faulted) if has_stiffness_faults(gb) else 1.0 / healthy.period
+    # the stiffness's period: transmission-error faults (in the faulted model's cycles
+    # too) do not change it
+    cycles = [_stiffness_cycles(gb, i) for i in range(len(gb.meshes))]
+    f0 = (float(common_fundamental([float(fm) / c for fm, c in
+                                    zip(faulted.mesh_frequencies_hz, cycles, strict=True)]))
+          if has_stiffness_faults(gb) else 1.0 / healthy.period)
     Tb = float(healthy.period)
     repeats = int(round(1.0 / (Tb * f0)))
     if abs(repeats * Tb * f0 - 1.0) > 1e-9:
@@ -109,9 +133,12 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
         ww = np.outer(healthy.W[i], healthy.W[i])
         if getattr(mf, "cycles", 1) > 1 or isinstance(mh, TabulatedStiffness):
             per = mf.per_cycle if getattr(mf, "cycles", 1) > 1 else len(mh.samples)
-            knot_meshes.append(i)
+            # one period of the stiffness samples (the faulted model's cycles also count
+            # the transmission-error faults' gears: its samples repeat after cycles[i])
+            one = np.asarray(mf.samples, float)[:cycles[i] * per]
+            knot_meshes.append((i, one))
             grids.append(int(round(float(faulted.mesh_frequencies_hz[i]) / f0)) * per)
-            K[0] = K[0] + float(mf.mean) * ww
+            K[0] = K[0] + float(np.mean(one)) * ww
             continue
         series_meshes.append(i)
         for m_, c in enumerate(mh.coefficients(n_h // int(h))):
@@ -125,10 +152,8 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
     trunc = float(max((trunc[i] for i in series_meshes), default=0.0))
     N = math.lcm(*grids)
     vecs, vals = [], []
-    for i, Ni in zip(knot_meshes, grids, strict=True):
-        mf = faulted.mesh_models[i]
-        one = np.asarray(mf.samples, float)  # one period of the mesh's stiffness samples
-        d_i = np.tile(one, Ni // one.size) - float(mf.mean)
+    for (i, one), Ni in zip(knot_meshes, grids, strict=True):
+        d_i = np.tile(one, Ni // one.size) - float(np.mean(one))
         # on the common grid: the same piecewise-linear function (integer arithmetic, so
         # that equal stretches stay bit-identical)
         q = N // Ni
@@ -142,7 +167,7 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
     elastic = full.project(E) if split.count else full
     info = {"full_n_dof": base.n, "rigid_body_modes": int(split.count),
             "fundamental_hz": f0, "base_fundamental_hz": 1.0 / Tb, "repeats": repeats,
-            "knots": int(N), "knot_meshes": [gb.meshes[i].name for i in knot_meshes],
+            "knots": int(N), "knot_meshes": [gb.meshes[i].name for i, _ in knot_meshes],
             "series_meshes": [gb.meshes[i].name for i in series_meshes],
             "stiffness_truncation_error": trunc,
             "base_harmonics": int(base.max_harmonic or 0), "cutoff_hz": cutoff}
