@@ -14,11 +14,13 @@ the bracket at ``Ps`` equally spaced times and takes its FFT.  It is built for p
 that hold thousands of cycles of the highest mode (a tooth fault periodic in a gear's
 revolution), where storing ``Phi(t)`` at every sample would not fit in memory:
 
-* The state is taken to the modal coordinates ``z`` of the time-averaged system
-  (``A_0 = Psi diag(Lambda) Psi^-1``, in the mass-normalised scaled state), where
+* The state is taken to the modal coordinates ``z`` of the time-averaged system in real
+  form (``A_0 = Psi Lambda Psi^-1`` with a 2 x 2 block ``[[sigma, omega], [-omega,
+  sigma]]`` per complex pair, in the mass-normalised scaled state), where
   ``z' = Lambda z + B F(t) Cr z`` with the time-varying part factored exactly at its rank
   (``dA(t) = Lf F(t) Rf^T``; a gearbox: one term per mesh).  The right-hand side costs a
-  diagonal scaling and two thin products instead of a dense product.
+  block-diagonal scaling and two thin products instead of a dense product, in real
+  arithmetic.
 * The period is cut into ``intervals`` sub-intervals whose propagators ``E_p(tau)`` from the
   identity are integrated side by side by one DOP853 run (vectorized over the
   sub-intervals); at each sample time inside a sub-interval only the output rows

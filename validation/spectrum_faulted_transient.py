@@ -29,11 +29,27 @@ mean system, the left-out ones included (so the numbers do not shift when a mode
 out).  Exponents are unfolded on the mean system's eigenvalues (the ``"mean"`` convention).
 
 Left out and named in the message: the modes whose multiplier over the long period falls
-below round-off of the largest (damped by more than about 31 f0 1/s: 180 1/s at 5.7 Hz),
-and those whose lines change by more than ``tol`` times the sensor's strongest line
-between the two integration tolerances.  ``success`` when the steady state meets its
-tolerance, both integrations succeeded and the sampling does not alias; the left-out
-modes do not make it fail (their lines are not reported, not reported wrong).
+below round-off of the largest (damped by about 31 f0 1/s more than the least damped
+mode: ~180 1/s at 5.7 Hz), and those whose lines change by more than ``tol`` times the
+sensor's strongest line between the two integration tolerances.  ``success`` when the
+steady state meets its tolerance, both integrations succeeded and the sampling does not
+alias; the left-out modes do not make it fail (their lines are not reported, not
+reported wrong).  On the testbed (1 mm crack on gear 1, 1710 rpm, 5 kHz band) 12 of the
+40 mode pairs of the reduced model are left out, 8 of them in the band (2709-3405 Hz,
+207-333 1/s); they would need the exponents without the product over the long period
+(a periodic Schur decomposition of the sub-interval propagators, or Hill in low-rank
+form), not available here.
+
+Accuracy (tests/test_spectrum_faulted_transient.py, 17-DOF model, 1 mm crack, 2 kHz band):
+against a least-squares fit of a from-rest record (Magnus on the exact interpolated
+stiffness, :mod:`validation.faulted_record`) the strongest free lines and fault sidebands
+agree within 1e-6 of the strongest line for the slowly decaying modes and 2e-4..5e-4 for
+the 907 and 934 Hz modes, all within the fit's standard errors; the fit's residual and
+those differences are the stiffness content above the prediction's span (4 kHz there:
+the fault sidebands move by 0.2 %, 1e-6 of the strongest line, from a 4 to an 8 kHz span;
+``stiffness_span_hz`` of :func:`faulted_transient_model`).  The integration estimate
+(``details["free_error_estimate"]``) is far below that (1e-10).  ``y_p(0)`` is the steady
+state's Fourier sum at ``t = 0`` (see :func:`initial_offset`).
 """
 
 from __future__ import annotations
@@ -181,7 +197,7 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
                                modes_per_plane: int = 3, basis: str | None = None,
                                housing_mass_kg: float, min_relative: float = 1e-6,
                                max_frequency_hz: float | None = None, initial: str = "rest",
-                               cutoff_hz: float | None = -1.0, rtol: float = 1e-7,
+                               cutoff_hz: float | None = -1.0, rtol: float = 1e-6,
                                refine: float = 100.0, tol: float = 1e-5,
                                intervals: int = 64):
     """The transient spectrum of the faulted description ``gb`` at ``rpm``.
