@@ -148,6 +148,40 @@ def test_toy_strongly_damped_mode_left_out_and_named():
     assert np.all(err < 1e-6), err
 
 
+def test_toy_free_chain_rigid_motion_is_a_drift_not_a_line():
+    """A free-free 3-mass chain (a rigid translation: the free drive train's case) with
+    the variation on the first spring: the rigid motion is split off (drift returned, no
+    line) and the relative displacement rebuilds the integration within 1e-6."""
+    M = np.diag([1.0, 2.0, 1.5])
+    k1, k2 = 3e4, 1e4
+    K0 = np.array([[k1, -k1, 0.0], [-k1, k1 + k2, -k2], [0.0, -k2, k2]])
+    C = 1e-3 * K0
+    w = np.array([1.0, -1.0, 0.0])
+    Kh = {0: K0.astype(complex)}
+    for j, c in [(1, 3000.0), (4, 1000j)]:
+        Kh[j] = c * np.outer(w, w)
+        Kh[-j] = np.conj(Kh[j])
+    sysm = PeriodicSystem.from_harmonics(M, C, Kh, T_TOY)
+    rows = np.zeros((2, 6))
+    rows[0, :3] = [1.0, -1.0, 0.0]  # relative displacements: blind to the drift
+    rows[1, :3] = [0.0, 1.0, -1.0]
+    out = Outputs.from_rows(["u1", "u2"], rows)
+    y0 = np.array([1e-3, 0.0, 0.0, 0.2, 0.0, 0.05])
+    r = long_period_transient(sysm, y0, out, rtol=1e-9)
+    assert r.success, r.message
+    assert r.info["rigid_body"] == 1 and r.lines.rigid_drift.shape == (2, 1)
+    mom = float(np.sum(np.diag(M) * y0[3:]))  # momentum of the initial state
+    assert abs(r.lines.rigid_drift[1, 0]) == pytest.approx(abs(mom) / np.sqrt(4.5))
+    t = np.linspace(0.0, 2 * T_TOY, 2001)
+    Mi = np.linalg.inv(M)
+    sol = solve_ivp(lambda tt, y: np.concatenate([y[3:], -Mi @ (sysm.K_at(tt).real @ y[:3]
+                                                               + C @ y[3:])]),
+                    (0.0, t[-1]), y0, t_eval=t, rtol=1e-12, atol=1e-15, method="DOP853")
+    ref = sol.y[:3].T @ rows[:, :3].T
+    err = np.abs(_signal(r.lines, t) - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert np.all(err < 1e-6), err
+
+
 # ----------------------------------------------------------------------------- gearbox
 SENSORS = ["stage1.deflection", "intermediate-a.housing_acceleration_z"]
 MODES = 2  # modes basis, 2 per plane, motor speed prescribed: 17 DOF
