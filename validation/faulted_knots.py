@@ -1,0 +1,300 @@
+"""The faulted load spectrum with the mesh stiffness kept exact: the knot-interval route.
+
+The same linear in-contact AMM model and load as :mod:`validation.spectrum_faulted`
+(``M x'' + C x' + (K0 + sum_i k_i(t) w_i w_i^T) x = f``; the faulted model of
+:func:`validation.amm.build_amm` at the operating speed, the motor fixed for a
+speed-driven motor, the free rotation projected out otherwise), but the stiffness is not
+expanded in a Fourier series: each tabulated mesh stiffness (potential energy, faulted
+revolution tables) is the periodic linear interpolant of its samples, exactly, on the
+knot grid common to the meshes over the long period, and the periodic steady state comes
+from :func:`floquet.localforced.local_periodic_response` (affine knot-interval maps by
+exponential Gauss collocation, the periodic boundary value by one solve, the outputs
+sampled at the knots and Fourier-transformed).  The healthy base (period of the healthy
+meshes) carries the non-tabulated meshes as series (exact for constant and sinusoidal
+stiffness); the tabulated ones are the piecewise-linear ``delta`` of
+:class:`floquet.localfault.LocallyPerturbedSystem`, their means in the base.
+
+Only the static load: transmission-error faults (runout, pitch errors) force the
+gearbox with ``-w_i k_i(t) e_i(t)``, a product that is not piecewise linear on the knots;
+they are refused here (``ValueError``) and stay on the harmonic balance.
+
+Accuracy (per sensor, relative to its strongest line in the band, like the harmonic
+balance's truncation estimate): the change between ``Q`` and ``Q + 2`` collocation nodes
+plus the change between the ``N``-point transform and that of every other knot (the
+aliasing of the point samples).  ``success`` when the sum is at most ``tol`` (1e-5) and
+the stiffness series of the series meshes (if any) meets the AMM tolerance.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+
+import numpy as np
+
+__all__ = ["compare_routes", "knot_load_system", "knot_spectrum"]
+
+TE_TYPES = ("runout", "pitch_error")
+
+
+def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None = None,
+                     cutoff_hz: float | None = None):
+    """The loaded faulted gearbox as a :class:`floquet.localfault.LocallyPerturbedSystem`.
+
+    Parameters
+    ----------
+    gb : Gearbox
+        With a stiffness fault or a tabulated stiffness; no transmission-error fault.
+    rpm : float
+        Motor speed (the description's operating speed already set to it).
+    modes_per_plane, basis : AMM options (default build_amm's).
+    cutoff_hz : float, optional
+        Reduce to the mean system's modes below it plus the static correction on the mesh
+        directions and the load (default None: the full model).
+
+    Returns
+    -------
+    system : LocallyPerturbedSystem
+    load : ndarray (n_red,)
+    basis : ndarray (n, n_red)
+        ``x = basis @ z`` back to the AMM coordinates.
+    model : validation.amm.AMMModel
+        The faulted model (its sensors, mesh models and frequencies).
+    info : dict
+    """
+    import scipy.linalg
+
+    from floquet import PeriodicSystem
+    from floquet.localfault import LocallyPerturbedSystem
+    from floquet.reduction import reduce_modal
+    from models.mesh_stiffness import TabulatedStiffness
+
+    from .amm import STIFFNESS_TOL, build_amm
+    from .faulted import long_fundamental_hz
+
+    te = [f for f in getattr(gb, "faults", ()) if f.type in TE_TYPES]
+    if te:
+        raise ValueError(f"faults: {te[0].type} on {te[0].gear} forces the gearbox through "
+                         "k(t) e(t), not piecewise linear on the knots; the knot route "
+                         "supports stiffness faults and the static load only")
+    kw = {} if basis is None else {"basis": basis}
+    fix = gb.motor.drive == "speed"
+    faulted = build_amm(gb, modes_per_plane, fix_motor=fix, speed_rpm=rpm, **kw)
+    healthy = (build_amm(dataclasses.replace(gb, faults=()), modes_per_plane, fix_motor=fix,
+                         speed_rpm=rpm, **kw) if getattr(gb, "faults", ()) else faulted)
+    f0 = long_fundamental_hz(faulted)
+    Tb = float(healthy.period)
+    repeats = int(round(1.0 / (Tb * f0)))
+    if abs(repeats * Tb * f0 - 1.0) > 1e-9:
+        raise ValueError(f"faults: the long period 1/{f0:g} s is not a multiple of the "
+                         f"healthy period {Tb:g} s")
+    n_h = healthy.harmonics_for(STIFFNESS_TOL)
+    K = {0: faulted.K0.astype(complex)}
+    knot, grids, series = [], [], []
+    for i, (mf, mh, hh) in enumerate(zip(faulted.mesh_models, healthy.mesh_models,
+                                         healthy.harmonics, strict=True)):
+        ww = np.outer(faulted.W[i], faulted.W[i])
+        if getattr(mf, "cycles", 1) > 1 or isinstance(mf, TabulatedStiffness):
+            per = len(mf.samples) // int(getattr(mf, "cycles", 1))
+            cyc = int(round(float(faulted.mesh_frequencies_hz[i]) / f0))
+            knot.append(i)
+            grids.append(cyc * per)
+            K[0] = K[0] + float(mf.mean) * ww
+            continue
+        series.append(i)
+        for m_, c in enumerate(mh.coefficients(n_h // int(hh))):
+            if c == 0:
+                continue
+            j = int(m_ * int(hh))
+            for jj, cj in ([(j, c)] if m_ == 0 else [(j, c), (-j, np.conj(c))]):
+                K[jj] = K.get(jj, 0) + cj * ww
+    if not knot:
+        raise ValueError("meshes: no tabulated or faulted mesh stiffness; the knot route "
+                         "has nothing to keep exact (use the harmonic balance)")
+    trunc = healthy.stiffness_truncation(n_h)
+    trunc = float(max((trunc[i] for i in series), default=0.0))
+    base = PeriodicSystem.from_harmonics(faulted.M, faulted.C, K, Tb)
+    N = math.lcm(*grids)
+    vals = []
+    for i, Ni in zip(knot, grids, strict=True):
+        mf = faulted.mesh_models[i]
+        one = np.asarray(mf.samples, float)
+        d_i = np.tile(one, Ni // one.size) - float(mf.mean)
+        q = N // Ni
+        k = np.arange(N)
+        idx, frac = k // q, (k % q) / q
+        vals.append(d_i[idx] * (1.0 - frac) + d_i[(idx + 1) % Ni] * frac)
+    system = LocallyPerturbedSystem(base, repeats, faulted.W[knot], np.array(vals))
+    load = np.asarray(faulted.f, float)
+    B = np.eye(faulted.n)
+    if not fix:  # x = E q + a r, E^T M r = 0: the loads leave a = 0 (as the HB)
+        r = faulted.rigid_rotation()
+        B = scipy.linalg.null_space((faulted.M @ r)[None, :])
+        system, load = system.project(B), B.T @ load
+    red_info = {"modes": system.n, "static_correction": 0}
+    if cutoff_hz:
+        red = reduce_modal(system.base, float(cutoff_hz),
+                           loads=np.column_stack([system.vectors.T, load]))
+        system, load = system.project(red.basis), red.basis.T @ load
+        B = B @ red.basis
+        red_info = {"modes": red.n_modes, "static_correction": red.n_static}
+    info = {"fundamental_hz": f0, "base_fundamental_hz": 1.0 / Tb, "repeats": repeats,
+            "knots": int(N), "knot_meshes": [gb.meshes[i].name for i in knot],
+            "series_meshes": [gb.meshes[i].name for i in series],
+            "stiffness_truncation_error": trunc, "full_n_dof": faulted.n,
+            "n_dof": system.n, "cutoff_hz": cutoff_hz, **red_info}
+    return system, load, B, faulted, info
+
+
+def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int = 3,
+                  basis: str | None = None, housing_mass_kg: float,
+                  min_relative: float = 1e-6, tol: float = 1e-5, nodes: int = 3,
+                  cutoff_hz: float | None = None):
+    """The load-excitation spectrum of the faulted description ``gb`` at ``rpm`` by the
+    knot-interval route (arguments and result as
+    :func:`validation.spectrum_faulted.faulted_spectrum`; ``details["route"]`` is
+    ``"faulted knot-interval steady state"``, ``details["truncation_estimate"]`` the
+    per-sensor collocation + aliasing estimate, also split in ``collocation_estimate`` and
+    ``aliasing_estimate``)."""
+    from floquet.localforced import local_periodic_response
+    from models.sensors import amm_outputs
+
+    from .amm import STIFFNESS_TOL
+    from .spectrum import Line, SensorSpectrum, SpectrumResult
+    from .spectrum_faulted import _describe, line_origins, shaft_generators
+
+    tic = time.perf_counter()
+    system, load, B, amm, info = knot_load_system(gb, rpm, modes_per_plane, basis,
+                                                  cutoff_hz)
+    f0 = float(info["fundamental_hz"])
+    n = amm.n
+    sel = tuple(sel)
+    other = [s for s in sel if s.kind != "mesh_force"]
+    forces = [s for s in sel if s.kind == "mesh_force"]
+    rows, deriv = [], []
+    if other:
+        out = amm_outputs(amm, [s.name for s in other], 1, housing_mass_kg)
+        R = np.asarray(out.rows[0])
+        if np.abs(R.imag).max(initial=0.0) > 0:
+            raise ValueError("sensors: complex output rows are not supported on the knot "
+                             "route")
+        R = R.real
+        rows += list(np.hstack([R[:, :n] @ B, R[:, n:] @ B]))
+        deriv += list(np.asarray(out.derivative, int))
+    for s in forces:  # mesh deflection u and its rate, the force k(t) u + c u' below
+        wB = amm.W[s.index] @ B
+        rows += [np.concatenate([wB, 0 * wB]), np.concatenate([0 * wB, wB])]
+    N = system.knots
+    kmax = int(math.floor(fmax_hz / f0 + 1e-9))
+    resp = local_periodic_response(system, load, rows=np.array(rows), nodes=nodes,
+                                   tol=np.inf, max_harmonic=kmax)
+    t = resp.t
+
+    def sensor_series(y):
+        cols = [y[:, i] for i in range(len(other))]
+        for j, s in enumerate(forces):
+            u, du = y[:, len(other) + 2 * j], y[:, len(other) + 2 * j + 1]
+            mm = amm.mesh_models[s.index]
+            k = np.asarray(mm.value(t * float(amm.mesh_frequencies_hz[s.index])), float)
+            cols.append(k * u + amm.mesh_damping[s.index] * du)
+        return np.column_stack(cols)
+
+    w = 2j * np.pi * f0 * np.arange(kmax + 1)
+    dv = np.array(deriv + [0] * len(forces))
+
+    def lines_of(y, stride=1):
+        z = sensor_series(y)[::stride]
+        Y = np.fft.rfft(z, axis=0)[: kmax + 1] / z.shape[0]
+        return Y * w[:, None] ** dv[None, :]
+
+    order = [*other, *forces]  # columns of sensor_series
+    Y = lines_of(resp.y)
+    Yc = lines_of(resp.coarse)
+    Yh = lines_of(resp.y, 2)
+    amps = 2 * np.abs(Y[1:])
+    top = amps.max(axis=0)
+    scale = np.where(top > 0, top, 1.0)
+    col = 2 * np.abs(Y[1:] - Yc[1:]).max(axis=0) / scale
+    ali = 2 * np.abs(Y[1:] - Yh[1:]).max(axis=0) / scale
+    ks = np.arange(1, kmax + 1)
+    mesh_h = [int(round(float(fm) / f0)) for fm in amm.mesh_frequencies_hz]
+    gens = shaft_generators(gb, f0, rpm)
+    sensors, est, est_c, est_a = {}, {}, {}, {}
+    ok = info["stiffness_truncation_error"] <= STIFFNESS_TOL
+    for s in sel:
+        i = order.index(s)
+        keep = ks[amps[:, i] >= min_relative * top[i]] if top[i] > 0 else ks[:0]
+        labels = line_origins(keep, amm.mesh_names, mesh_h, gens, f0)
+        lines = [Line(float(k * f0), float(amps[k - 1, i]), s.unit, o, kd, None, int(k))
+                 for k, (o, kd) in zip(keep, labels, strict=True)]
+        lines.sort(key=lambda ln: -ln.amplitude)
+        sensors[s.name] = SensorSpectrum(s.name, s.unit, tuple(lines))
+        est_c[s.name], est_a[s.name] = float(col[i]), float(ali[i])
+        est[s.name] = float(col[i] + ali[i])
+        ok &= est[s.name] <= tol
+    worst = max(est.values(), default=0.0)
+    msg = (f"faulted steady state (knot intervals: {N} knots over 1/{f0:g} s, "
+           f"{resp.info['intervals']} distinct, Gauss collocation {nodes} vs {nodes + 2} "
+           f"nodes): estimate (collocation + aliasing) of the lines to {kmax * f0:.0f} Hz "
+           f"{worst:.1e} of the strongest line" + ("" if worst <= tol else
+                                                   f", above tol {tol:g}"))
+    if info["stiffness_truncation_error"] > STIFFNESS_TOL:
+        msg += (f"; series-mesh stiffness truncated: {info['stiffness_truncation_error']:.1e}"
+                f" > {STIFFNESS_TOL:.0e}")
+    details = {"route": "faulted knot-interval steady state", "knots": int(N),
+               "distinct_intervals": resp.info["intervals"],
+               "base_period_kinds": resp.info["base_period_kinds"],
+               "fault_fundamental_hz": f0,
+               "healthy_fundamental_hz": float(amm.fundamental_hz),
+               "truncation_estimate": est, "collocation_estimate": est_c,
+               "aliasing_estimate": est_a, "truncation_band_hz": float(kmax * f0),
+               "truncation_tol": float(tol), "n_dof": int(system.n),
+               "faults": [_describe(f) for f in gb.faults],
+               "shaft_orders": {nm: h * f0 for nm, h in gens},
+               "reduction": ({"cutoff_hz": float(cutoff_hz), "modes": info["modes"],
+                              "static_correction": info["static_correction"],
+                              "full_n_dof": n} if cutoff_hz else None),
+               "steady_state_error": worst, "wall_time_s": time.perf_counter() - tic}
+    return SpectrumResult(rpm, f0, "load", "amm", sensors,
+                          dict(zip(amm.mesh_names, amm.mesh_frequencies_hz.tolist(),
+                                   strict=True)),
+                          np.zeros(0), float(fmax_hz), bool(ok), msg, details=details)
+
+
+def compare_routes(gb, speeds_rpm, sensors=None, fmax_hz: float = 5000.0, **kw) -> list:
+    """Side by side, per speed: the knot route and the harmonic balance
+    (:func:`validation.spectrum.predict_spectrum`) on the same description, sensors and
+    band; each row ``{"speed_rpm", "knots_s", "hb_s", "knots_success", "hb_success",
+    "knots_estimate", "hb_estimate", "difference"}`` (estimates and the largest line
+    difference relative to each sensor's strongest line, worst sensor; lines left out
+    count as 0).  ``kw`` goes to :func:`knot_spectrum`."""
+    from models.description import with_value
+    from models.sensors import HOUSING_MASS_KG, resolve
+
+    from .spectrum import default_sensors, predict_spectrum
+
+    rows = []
+    for rpm in speeds_rpm:
+        g = with_value(gb, "operating.speed_rpm", float(rpm))
+        sel = resolve(g, sensors or default_sensors(g))
+        tic = time.perf_counter()
+        kn = knot_spectrum(g, sel, float(rpm), fmax_hz, housing_mass_kg=HOUSING_MASS_KG,
+                           **kw)
+        t_kn = time.perf_counter() - tic
+        tic = time.perf_counter()
+        hb = predict_spectrum(g, [s.name for s in sel], fmax_hz=fmax_hz)
+        t_hb = time.perf_counter() - tic
+        diff = 0.0
+        for nm, s in hb.sensors.items():
+            a = {ln.harmonic: ln.amplitude for ln in s.lines}
+            b = {ln.harmonic: ln.amplitude for ln in kn.sensors[nm].lines}
+            top = max(a.values())
+            diff = max(diff, max(abs(a.get(k, 0.0) - b.get(k, 0.0))
+                                 for k in set(a) | set(b)) / top)
+        rows.append({"speed_rpm": float(rpm), "knots_s": t_kn, "hb_s": t_hb,
+                     "knots_success": kn.success, "hb_success": hb.success,
+                     "knots_estimate": max(kn.details["truncation_estimate"].values()),
+                     "hb_estimate": max(hb.details["truncation_estimate"].values()),
+                     "difference": diff})
+    return rows
