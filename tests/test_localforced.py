@@ -150,3 +150,112 @@ def test_bad_input_is_one_clear_error():
     with pytest.raises(ValueError, match="rigid-body"):
         local_periodic_response(LocallyPerturbedSystem(free, 1, w[None], np.zeros((1, 4))),
                                 np.array([1.0, -1.0]))
+
+
+# --- the faulted testbed: the knot route (validation.faulted_knots) vs the harmonic balance
+
+BASIS = "modes"  # 23 DOF, as the other faulted-spectrum tests
+SENSORS = ["stage1.deflection", "intermediate-a.housing_acceleration_z"]
+
+
+def _crack(depth, gear="gear1", drive="speed", pem=False, rpm=1710.0):
+    from models import testbed
+    from models.description import gearbox_from_dict, gearbox_to_dict, with_value
+    from validation.faulted import diagnosis_gearbox
+
+    base = with_value(testbed(), "motor.drive", drive)
+    fault = [dict(gear=gear, type="crack", tooth=0, depth=depth)]
+    if pem:  # V6's description: the potential-energy stiffness on every mesh
+        return diagnosis_gearbox(base, fault, speed_rpm=rpm)
+    d = gearbox_to_dict(with_value(base, "operating.speed_rpm", rpm))
+    d["faults"] = fault
+    return gearbox_from_dict(d)
+
+
+def _knots(gb, rpm, fmax):
+    from models.sensors import HOUSING_MASS_KG, resolve
+    from validation.faulted_knots import knot_spectrum
+
+    return knot_spectrum(gb, resolve(gb, SENSORS), rpm, fmax, basis=BASIS,
+                         housing_mass_kg=HOUSING_MASS_KG)
+
+
+def _line_difference(a_res, b_res):
+    """Largest line difference per sensor relative to ``a_res``'s strongest line (lines
+    left out below min_relative count as 0)."""
+    out = {}
+    for nm, s in a_res.sensors.items():
+        a = {ln.harmonic: ln.amplitude for ln in s.lines}
+        b = {ln.harmonic: ln.amplitude for ln in b_res.sensors[nm].lines}
+        out[nm] = max(abs(a.get(k, 0.0) - b.get(k, 0.0)) for k in set(a) | set(b)) / max(
+            a.values())
+    return out
+
+
+@pytest.mark.slow  # ~6 s
+@pytest.mark.parametrize("drive", ["speed", "torque"])
+def test_faulted_testbed_lines_match_the_harmonic_balance_and_half_the_crack_fails(drive):
+    """1 mm crack on gear 1, 1710 rpm, lines to 3 kHz: the knot route (the faulted
+    revolution table exact on its samples, the healthy stage 2 as its series) against the
+    harmonic balance (the table's Fourier series to 20 kHz): within the sum of the two
+    estimates (measured 2.1e-7 / 7.5e-8 against 1.5e-7 + 1.0e-6 for the speed drive).  A
+    torque-driven motor: both solve M-orthogonal to the free rotation.  Half the crack is
+    off by far more (measured 1.8e-2 / 6.6e-3).  (A crack on another tooth of the same gear
+    is no control: the line amplitudes are invariant under that time shift.)"""
+    from validation.spectrum import predict_spectrum
+
+    gb = _crack(1e-3, drive=drive)
+    kn = _knots(gb, 1710.0, 3000.0)
+    hb = predict_spectrum(gb, SENSORS, basis=BASIS, fmax_hz=3000.0)
+    assert kn.success and hb.success, (kn.message, hb.message)
+    assert kn.details["route"] == "faulted knot-interval steady state"
+    assert kn.fundamental_hz == pytest.approx(hb.fundamental_hz, rel=1e-12)
+    est = {nm: kn.details["truncation_estimate"][nm] + hb.details["truncation_estimate"][nm]
+           for nm in SENSORS}
+    diff = _line_difference(hb, kn)
+    for nm in SENSORS:
+        assert diff[nm] <= est[nm], (nm, diff[nm], est[nm])
+        assert {ln.harmonic: ln.origin for ln in kn.sensors[nm].lines[:20]} == \
+            {ln.harmonic: ln.origin for ln in hb.sensors[nm].lines[:20]}
+    if drive == "speed":
+        bad = _line_difference(hb, _knots(_crack(0.5e-3), 1710.0, 3000.0))
+        assert all(bad[nm] > 100 * est[nm] for nm in SENSORS), (bad, est)
+
+
+@pytest.mark.slow  # ~4 s
+def test_potential_energy_stiffness_at_2280_rpm_meets_the_tolerance():
+    """V6's description (potential-energy stiffness with its steps on both meshes), 1.5 mm
+    crack on gear 3, 2280 rpm, 5 kHz band: the harmonic balance stops at its 160 kHz cap
+    with an estimate of 2.2e-5 (not a success); the knot route keeps the stiffness exact
+    and meets 1e-5 (estimate 6.6e-7, from the aliasing of the knot samples; collocation
+    1e-12), its lines within the harmonic balance's estimate of it (measured 5.6e-7 /
+    6.2e-8).  Half the crack is off by far more."""
+    from validation.spectrum import predict_spectrum
+
+    gb = _crack(1.5e-3, gear="gear3", pem=True, rpm=2280.0)
+    kn = _knots(gb, 2280.0, 5000.0)
+    hb = predict_spectrum(gb, SENSORS, basis=BASIS)
+    assert kn.success, kn.message
+    assert not hb.success and "above tol" in hb.message
+    est = kn.details["truncation_estimate"]
+    assert max(est.values()) <= 1e-5
+    assert max(kn.details["collocation_estimate"].values()) < 1e-9
+    diff = _line_difference(hb, kn)
+    for nm in SENSORS:
+        assert diff[nm] <= hb.details["truncation_estimate"][nm] + est[nm], (nm, diff[nm])
+    bad = _line_difference(hb, _knots(_crack(0.75e-3, gear="gear3", pem=True, rpm=2280.0),
+                                      2280.0, 5000.0))
+    assert all(bad[nm] > 1e-3 for nm in SENSORS), bad
+
+
+def test_knot_route_refuses_what_it_does_not_model():
+    from models import testbed
+    from models.description import gearbox_from_dict, gearbox_to_dict
+    from validation.faulted_knots import knot_load_system
+
+    d = gearbox_to_dict(testbed())
+    d["faults"] = [dict(gear="gear1", type="runout", tooth=0, amplitude=1e-6)]
+    with pytest.raises(ValueError, match="runout on gear1 .* static load only"):
+        knot_load_system(gearbox_from_dict(d), 1710.0, basis=BASIS)
+    with pytest.raises(ValueError, match="no tabulated or faulted mesh stiffness"):
+        knot_load_system(testbed(), 1710.0, basis=BASIS)
