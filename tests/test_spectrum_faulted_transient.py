@@ -292,6 +292,9 @@ def test_crack_free_lines_match_a_from_rest_record_and_half_the_crack_fails(crac
         f, h, pred, fit, se = _fit(tr.lines, i, rec.t, free[:, i], t1)
         top = pred[f <= FMAX].max()
         healthy, fault = _strongest(f, h, pred)
+        # the fault sidebands are above the 1e-4 threshold of the vanishing-crack test
+        # (which therefore fails on this crack)
+        assert pred[fault].max() > 5e-4 * top
         for idx in (healthy, fault):
             err = np.abs(fit[idx] - pred[idx])
             assert np.all(err <= 5 * se[idx] + 1e-5 * top), (SENSORS[i], f[idx], err / se[idx])
