@@ -174,10 +174,10 @@ def _crack(depth, gear="gear1", drive="speed", pem=False, rpm=1710.0):
 
 def _knots(gb, rpm, fmax):
     from models.sensors import HOUSING_MASS_KG, resolve
-    from validation.faulted_knots import knot_spectrum
+    from validation.spectrum_faulted import faulted_spectrum
 
-    return knot_spectrum(gb, resolve(gb, SENSORS), rpm, fmax, basis=BASIS,
-                         housing_mass_kg=HOUSING_MASS_KG)
+    return faulted_spectrum(gb, resolve(gb, SENSORS), rpm, fmax, basis=BASIS,
+                            housing_mass_kg=HOUSING_MASS_KG, route="knots")
 
 
 def _line_difference(a_res, b_res):
@@ -259,3 +259,10 @@ def test_knot_route_refuses_what_it_does_not_model():
         knot_load_system(gearbox_from_dict(d), 1710.0, basis=BASIS)
     with pytest.raises(ValueError, match="no tabulated or faulted mesh stiffness"):
         knot_load_system(testbed(), 1710.0, basis=BASIS)
+
+
+def test_unknown_route_is_one_line():
+    from validation.spectrum_faulted import faulted_spectrum
+
+    with pytest.raises(ValueError, match="route = 'time': expected 'harmonic-balance' or"):
+        faulted_spectrum(None, (), 1710.0, 3000.0, housing_mass_kg=10.0, route="time")

@@ -281,7 +281,8 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
                      basis: str | None = None, housing_mass_kg: float,
                      min_relative: float = 1e-6, max_frequency_hz: float | None = None,
                      tol: float = 1e-5, rtol: float = 1e-11,
-                     max_harmonics_hz: float = 160000.0, return_response: bool = False):
+                     max_harmonics_hz: float = 160000.0, return_response: bool = False,
+                     route: str = "harmonic-balance"):
     """The load-excitation spectrum of the faulted description ``gb`` at ``rpm``.
 
     Parameters
@@ -306,11 +307,25 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     return_response : bool
         Also return the steady state (:class:`floquet.longperiod.LowRankResponse`, full
         coordinates) and the AMM model: ``(result, response, model)``.
+    route : {"harmonic-balance", "knots"}
+        ``"knots"``: the stiffness kept exact in time
+        (:func:`validation.faulted_knots.knot_spectrum`; stiffness faults and the static
+        load only; ``max_frequency_hz``, ``max_harmonics_hz``, ``rtol`` do not apply).
 
     Returns
     -------
     validation.spectrum.SpectrumResult
     """
+    if route == "knots":
+        if return_response:
+            raise ValueError("return_response: not available on route 'knots'")
+        from .faulted_knots import knot_spectrum
+
+        return knot_spectrum(gb, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
+                             basis=basis, housing_mass_kg=housing_mass_kg,
+                             min_relative=min_relative, tol=tol)
+    if route != "harmonic-balance":
+        raise ValueError(f"route = {route!r}: expected 'harmonic-balance' or 'knots'")
     from .amm import build_amm
     from .faulted import long_fundamental_hz
     from .spectrum import Line, SensorSpectrum, SpectrumResult
