@@ -321,7 +321,8 @@ def test_cli_transient_on_a_vanishing_crack_gives_the_healthy_lines(tmp_path, ca
     lines are the healthy route's (182.4 Hz period, its own monodromy, modal shapes and
     steady state): every healthy line above 1e-4 of the sensor's strongest at the same
     frequency (1 mHz; the crack shifts the exponents by ~1e-7 relative), no faulted line
-    above 1e-4 without a healthy one, amplitudes within 3e-5 of the strongest line
+    above 1e-4 without a healthy one, amplitudes within 3e-5 of the strongest line, the
+    free lines under the same mode number and harmonic (32 of 5.7 Hz per 182.4 Hz)
     (measured 7e-6 and 1.3e-5: the faulted stiffness is the sampled interpolant of the
     healthy sinusoid, 256 per cycle, and the two routes truncate differently).  The
     1 mm crack's fault sidebands (previous test) are 6e-4 (housing) to 2e-3 (deflection)
@@ -361,6 +362,8 @@ def test_cli_transient_on_a_vanishing_crack_gives_the_healthy_lines(tmp_path, ca
             i = int(np.argmin(np.abs(ff - ln.frequency_hz)))
             assert abs(ff[i] - ln.frequency_hz) < 1e-3, (nm, ln)
             assert abs(fa[i] - ln.amplitude) < 3e-5 * top, (nm, ln, fa[i])
+            if ln.kind in ("basis", "sideband"):  # the same labels: mode, j x 32 f0
+                assert (fl[i]["mode"], fl[i]["harmonic"]) == (ln.mode, 32 * ln.harmonic)
         for f_, a_ in zip(ff, fa, strict=True):
             if a_ >= 1e-4 * top:
                 assert np.min(np.abs(hf - f_)) < 1e-3, (nm, f_, a_)
