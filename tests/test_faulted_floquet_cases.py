@@ -253,23 +253,33 @@ def test_transmission_error_faults_leave_the_crack_exponents(te):
 
 
 # ------------------------------------------------------- fixed motor, bases, no reduction
-def test_fixed_motor_has_no_rigid_mode_and_matches_the_series():
-    """Prescribed motor speed (no rigid-body mode to deflate), sinusoidal testbed + crack:
-    against the series model of the same fixed-motor AMM at 2 kHz (measured 1.8e-5, its
-    truncation; the free-motor model's is the same).  Negative control: the free-motor
-    exponents are far off."""
+@pytest.mark.slow
+def test_sinusoidal_testbed_crack_free_and_fixed_motor_match_the_series():
+    """Sinusoidal testbed + crack on gear 1: stage 1 on knots, stage 2 a series in the
+    base.  Free motor (rigid rotation deflated): against the series model, converging with
+    its harmonics (measured 1.8e-5 / 6.8e-6 / 1.35e-6 at 2 / 4 / 8 kHz, of a crack effect
+    of 0.016 1/s).  Prescribed motor speed (no rigid-body mode to deflate): against the
+    series model of the same fixed-motor AMM at 2 kHz (measured 1.8e-5, the same
+    truncation).  Negative control: the two motors' exponents are far apart."""
+    from validation.amm import build_amm
+
     gb = _gb([CRACK], None)
+    r, info, _ = _local(gb)
+    assert r.success, r.message
+    assert info["knot_meshes"] == ["stage1"] and info["series_meshes"] == ["stage2"]
+    free = _exponents(r.result)
+    diff = {top: float(np.abs(free - _on(free, _series_exponents(gb, top))).max())
+            for top in (2000.0, 8000.0)}
+    assert diff[8000.0] < diff[2000.0] / 5, diff
+    assert diff[8000.0] < 1e-5, diff
     r, info, _ = _local(gb, fix_motor=True)
     assert r.success, r.message
     assert info["rigid_body_modes"] == 0
-    from validation.amm import build_amm
-
     assert info["full_n_dof"] == build_amm(gb, fix_motor=True).M.shape[0]
     e = _exponents(r.result)
-    diff = float(np.abs(e - _on(e, _series_exponents(gb, 2000.0, fix_motor=True))).max())
-    assert diff < 1e-4, diff
-    free = _exponents(_local(gb)[0].result)
-    assert np.abs(e - _on(e, free)).max() > 1e3 * diff
+    fixed = float(np.abs(e - _on(e, _series_exponents(gb, 2000.0, fix_motor=True))).max())
+    assert fixed < 2 * diff[2000.0], (fixed, diff)
+    assert np.abs(e - _on(e, free)).max() > 1e3 * fixed
 
 
 def test_cut_knot_intervals_against_knot_by_knot_integration():
