@@ -283,7 +283,7 @@ def test_crack_free_lines_match_a_from_rest_record_and_half_the_crack_fails(crac
     (measured 30 standard errors; the sidebands scale with the crack)."""
     tr, rec, free = crack_case["tr"], crack_case["rec"], crack_case["free"]
     assert tr.success, tr.message
-    assert tr.status.count("underflow") > 0  # the mesh-dominated modes above 6 kHz
+    assert tr.status.count("underflow") > 0  # 2885 Hz and up, >= 331 1/s
     half, *_ = _free_prediction(_crack(0.5e-3))
     t1 = 0.06
     slowest = min(d for _, d in tr.left_out()["underflow"])
