@@ -413,10 +413,14 @@ def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
     Parameters
     ----------
     system : LocallyPerturbedSystem
-        Without rigid-body motions (deflate them first: the mean state matrix must be
-        diagonalisable).
+        Rigid-body motions of its mean system are deflated here (the vectors ``w_i`` must
+        not strain them); the remaining mean state matrix must be diagonalisable.
     tol : float
-        Required error estimate of the determined multipliers (absolute; they are O(1)).
+        Required error estimate of the determined multipliers (absolute, over the long
+        period).  An exponent's error is about that over ``|mu| T``: the most damped
+        determined modes (``|mu|`` down to ``1e2 eps`` of the largest) are the least
+        accurate; the largest exponent difference between the two solves (1/s) is in the
+        message and in ``result.integration["exponent_error_estimate"]``.
     nodes : int
         Gauss collocation nodes per knot interval of the first solve (order ``2 nodes``);
         the reference solve uses ``nodes + 2``.
@@ -478,14 +482,17 @@ def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
     if a.size and a.size == b.size:
         ia, ib = match_exponents(a, b)
         err = float(np.abs(a[ia] - b[ib]).max())
+        err_ex = float(np.abs(np.log(a[ia] / b[ib])).max()) / system.period
     else:
-        err = float("nan")
+        err = err_ex = float("nan")
     ok = bool(np.isfinite(err) and err <= tol)
     n_all = np.asarray(fine.multipliers).size
     info = fine.integration
+    info["exponent_error_estimate"] = err_ex
     msg = (f"{b.size} of {n_all} multipliers determined (the others below round-off); they "
            f"agree to {err:.2e} between {nodes} and {nodes + 2} collocation nodes"
            + ("" if ok else f" (required <= {tol:g})")
+           + f" (exponents to {err_ex:.1e} 1/s)"
            + f"; {info.get('intervals')} distinct of {info.get('knots')} knot intervals"
            + (f" (each of the system's cut into {info['subdivision']})"
               if info.get("subdivision", 1) > 1 else "")

@@ -284,8 +284,8 @@ def test_sinusoidal_testbed_crack_free_and_fixed_motor_match_the_series():
 
 def test_cut_knot_intervals_against_knot_by_knot_integration():
     """Coarse knots (6 per base period of the 3-DOF chain: |lambda| h = 1.9 > 1.5): the
-    intervals are cut in two; the estimate stays the coarse solve's error against DOP853
-    knot by knot, and the result is far more accurate than uncut (measured 5.5e-11 against
+    intervals are cut in two; the estimate (multipliers, and exponents in 1/s) stays the
+    coarse solve's error against DOP853 knot by knot, and the result is far more accurate than uncut (measured 5.5e-11 against
     4.7e-8; estimates 1.2e-6 against 5.0e-5)."""
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
     from test_localfault import _chain, _max_multiplier_difference, _reference_monodromy
@@ -299,6 +299,13 @@ def test_cut_knot_intervals_against_knot_by_knot_integration():
     err_coarse = _max_multiplier_difference(r.coarse.multipliers, ref)
     assert err_coarse <= 1.01 * r.error_estimate + 1e-11, (err_coarse, r.error_estimate)
     assert err <= 1e-9, err
+    # the exponent-level estimate (1/s) bounds the coarse solve's exponent error the same way
+    mu_ref = np.linalg.eigvals(ref)
+    mu_c = np.asarray(r.coarse.multipliers)
+    ia, ib = match_exponents(mu_c, mu_ref)
+    ex_err = float(np.abs(np.log(mu_c[ia] / mu_ref[ib])).max()) / s.period
+    est = r.result.integration["exponent_error_estimate"]
+    assert ex_err <= 1.01 * est + 1e-10, (ex_err, est)
     # negative control: not cut (the limit raised), the same knots are 100x less accurate
     lim = localfault.MAX_LAMBDA_H
     try:

@@ -235,6 +235,8 @@ def faulted_floquet_data(gb, modes_per_plane: int | None = None, basis: str | No
         "route": ("local-fault monodromy" if has_stiffness_faults(gb)
                   else "exact-stiffness monodromy"),
         "error_estimate": float(r.error_estimate),
+        "exponent_error_estimate": float(res.integration.get("exponent_error_estimate",
+                                                             np.nan)),
         "undetermined": int(np.sum(~np.isfinite(mu))),
         "long_period": {k: v for k, v in info.items()
                         if k not in ("cutoff_hz", "stiffness_truncation_error")},
