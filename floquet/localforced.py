@@ -26,16 +26,25 @@ products ``P``, ``S`` of the most frequent kind.  The state is then swept over t
 (all base periods side by side) and the outputs ``rows @ [x, x']`` sampled at the ``N``
 knots; their discrete Fourier transform gives the harmonics of ``1 / T``.
 
-Error estimates: ``error_estimate``, the largest change of a harmonic between ``Q`` and
-``Q + 2`` nodes relative to the output's strongest harmonic (the error of the ``Q``-node
-solve, an over-estimate of the returned ``Q + 2`` one); ``aliasing_estimate``, the same
-between the ``N``-point transform and that of every other knot (``N / 2`` points; the
-aliasing of the returned transform is smaller).  ``success`` when both are at most ``tol``.
+Error estimates: ``error_estimate``, the largest change of a harmonic between ``Q + 2``
+(returned) and ``Q`` nodes relative to the output's strongest harmonic: the error of the
+``Q``-node solve, an over-estimate of the returned one.  The change is not taken as the
+difference of two solves (that difference is round-off where the outputs carry a large
+mean: 1e-10 of the lines of a statically loaded gearbox, against 1e-12 for the
+collocation) but propagated directly, to first order in the map differences (their size,
+1e-10 and less, makes the second order negligible): ``d_{k+1} = E_k d_k + (E^Q_k - E_k)
+y_k``, periodic, by the same maps and solve.  Round-off is not in it.
+``aliasing_estimate``: the same change between the ``N``-point transform and that of
+every other knot (``N / 2`` points; the aliasing of the returned transform is smaller).
+``success`` when both are at most ``tol``.
 
 Limits: as :mod:`floquet.localfault` (diagonalisable mean state matrix, ``|lambda| h <=
-20``) and no rigid-body motions (a load would accelerate them): deflate first.  Cost: about
-``2 N_b`` + (fault-window knots) products of ``(2n+1)`` matrices per solve, two solves;
-memory ``O(q Q r n)`` for the ``q`` distinct intervals plus the sampled outputs.
+20``) and no rigid-body motions (a load would accelerate them): deflate first.  Cost:
+about ``2 N_b`` + (fault-window knots) products of ``(2n+1)`` matrices, two sweeps of
+the ``N`` knots with ``2 N_rep`` columns, the collocation of the ``q`` distinct intervals
+at ``Q`` and ``Q + 2`` nodes; memory ``8 q (2 Q + 2) (r + 1 + n_f) (2n + 1)`` bytes for
+their factors (285 MB on the 63-DOF testbed with a cracked gear, ``q`` = 11670) plus the
+sampled outputs.
 """
 
 from __future__ import annotations
@@ -44,6 +53,7 @@ import time
 from dataclasses import dataclass, field
 
 import numpy as np
+import scipy.linalg
 
 from .errors import ShapeError
 from .localfault import KEY_RTOL, LocallyPerturbedSystem, _Collocation, _time_varying
@@ -68,7 +78,7 @@ class LocalPeriodicResponse:
     y : ndarray, shape (N, p)
         Outputs ``rows @ [x, x']`` at the knots (``Q + 2`` collocation nodes).
     coarse : ndarray, shape (N, p)
-        The same with ``Q`` nodes.
+        The same with ``Q`` nodes (to first order in the change of the maps).
     fundamental_hz : float
         ``1 / T``.
     error_estimate, aliasing_estimate : float
@@ -148,41 +158,50 @@ def _rounded(a):
 
 
 class _Maps:
-    """The affine knot-interval maps of one solve, formed on demand:
-    ``E_k = E0 + G SZ_k`` on the augmented scaled state ``[y_s, 1]``."""
+    """The affine knot-interval maps, ``E_k = E0 + G SZ_k`` on the augmented scaled state
+    ``[y_s, 1]``: the distinct intervals (``labels`` (N,) into them) once, the factors per
+    number of nodes (:meth:`build`)."""
 
-    def __init__(self, st, sysm, beta_rows, B, Q):
+    def __init__(self, st, sysm, beta_rows, B):
         n, m = st.n, 2 * st.n
         N = sysm.knots
         Nb = N // sysm.repeats
-        self.h = h = sysm.period / N
-        r = sysm.vectors.shape[0]
+        self.h = sysm.period / N
+        self.r = sysm.vectors.shape[0]
         U, V, f = _time_varying(st, sysm.vectors)
-        r1, r2 = f.rank
-        nf = B.shape[1]
-        ri, ro = U.shape[1] + nf, V.shape[1] + 1
+        self.f = f
+        self.nf = B.shape[1]
+        self.ru = U.shape[1]
+        ri, ro = U.shape[1] + self.nf, V.shape[1] + 1
         m1 = m + 1
-        A0 = np.zeros((m1, m1))
-        A0[:m, :m] = f.A0
-        Ua = np.zeros((m1, ri))
-        Ua[:m, :U.shape[1]] = U
-        Ua[:m, U.shape[1]:] = B
-        Va = np.zeros((m1, ro))
-        Va[:m, :V.shape[1]] = V
-        Va[m, -1] = 1.0
-        col = _Collocation(A0, Ua, Va, h, Q)
+        self.A0 = np.zeros((m1, m1))
+        self.A0[:m, :m] = f.A0
+        self.U = np.zeros((m1, ri))
+        self.U[:m, :U.shape[1]] = U
+        self.U[:m, U.shape[1]:] = B
+        self.V = np.zeros((m1, ro))
+        self.V[:m, :V.shape[1]] = V
+        self.V[m, -1] = 1.0
         # distinct intervals: base phase, delta and beta at both ends
         d = _rounded(sysm.values)
         bt = _rounded(beta_rows)
         k = np.arange(N)
         key = np.column_stack([k % Nb, d.T, np.roll(d, -1, axis=1).T, bt.T,
                                np.roll(bt, -1, axis=1).T])
-        keys, labels = np.unique(key, axis=0, return_inverse=True)
+        self.keys, labels = np.unique(key, axis=0, return_inverse=True)
         self.labels = labels.ravel()
-        q = len(keys)
-        SZ = np.empty((q, Q * ri, m1))
+        self.distinct = len(self.keys)
+
+    def build(self, Q):
+        """``E0`` (m1, m1), ``G`` (m1, Q ri), ``SZ`` (q, Q ri, m1) for ``Q`` nodes."""
+        f, h, r, nf, ru = self.f, self.h, self.r, self.nf, self.ru
+        r1, r2 = f.rank
+        ri, ro = self.U.shape[1], self.V.shape[1]
+        col = _Collocation(self.A0, self.U, self.V, h, Q)
+        q = self.distinct
+        SZ = np.empty((q, Q * ri, self.A0.shape[0]))
         for a in range(0, q, CHUNK):
-            kk = keys[a:a + CHUNK]
+            kk = self.keys[a:a + CHUNK]
             P = len(kk)
             t = kk[:, 0:1] * h + col.nodes[None, :]
             S = np.zeros((P, Q, ri, ro))
@@ -196,10 +215,9 @@ class _Maps:
                 d0[:, None, :] + (d1 - d0)[:, None, :] * frac
             b0 = kk[:, 1 + 2 * r:1 + 2 * r + nf]
             b1 = kk[:, 1 + 2 * r + nf:]
-            S[:, :, U.shape[1]:, -1] = b0[:, None, :] + (b1 - b0)[:, None, :] * frac
+            S[:, :, ru:, -1] = b0[:, None, :] + (b1 - b0)[:, None, :] * frac
             SZ[a:a + P] = self._factors(col, S)
-        self.SZ, self.G, self.E0 = SZ, col.G, col.E0
-        self.distinct = q
+        return col.E0, col.G, SZ
 
     @staticmethod
     def _factors(col, S):
@@ -212,24 +230,18 @@ class _Maps:
         Z = np.linalg.solve(Mb, np.broadcast_to(col.B, (P, *col.B.shape)))
         return np.einsum("nqab,nqbm->nqam", S, Z.reshape(P, Q, ro, -1)).reshape(P, Q * ri, -1)
 
-    def E(self, lab):
-        return self.E0 + self.G @ self.SZ[lab]
 
-
-def _period_maps(maps, labels, Nb, repeats, Ra):
-    """Affine base-period maps (augmented, (m1, m1)) of each kind of base period.
-
-    Returns ``F`` (kind -> map), ``which`` (kind of every base period), ``kinds`` (labels
-    per kind), ``ref`` (the most frequent kind), ``spans`` (kind -> the stretch ``[a, b)``
-    of knots where it differs from ``ref``), ``prefix`` (``a`` -> the reference kind's
-    product over ``[0, a)``) and ``RP`` (Nb, p, m1): the outputs at every phase ``j`` of a
-    reference-kind base period as a function of its start state, ``Ra P_j``."""
+def _period_maps(E, labels, Nb, repeats, m1):
+    """Affine base-period maps (augmented, (m1, m1)) of each kind of base period; ``E(lab)``
+    forms a knot-interval map.  Returns ``F`` (kind -> map) and ``which`` (the kind of
+    every base period).  A kind differing from the most frequent one (``ref``) only on
+    ``[a, b)`` costs that stretch: ``F = S_b W P_a`` with ``ref``'s prefix and suffix
+    products."""
     periods = labels.reshape(repeats, Nb)
     kinds, which, counts = np.unique(periods, axis=0, return_inverse=True,
                                      return_counts=True)
     which = which.ravel()
     ref = int(np.argmax(counts))
-    m1 = maps.E0.shape[0]
     spans = {}
     for q in range(len(kinds)):
         if q != ref:
@@ -238,31 +250,59 @@ def _period_maps(maps, labels, Nb, repeats, Ra):
     starts = {a for a, _ in spans.values()}
     ends = {b for _, b in spans.values()}
     prefix, suffix = {}, {}
-    RP = np.empty((Nb, Ra.shape[0], m1))
     Phi = np.eye(m1)
     for j, lab in enumerate(kinds[ref]):
         if j in starts:
             prefix[j] = Phi
-        RP[j] = Ra @ Phi
-        Phi = maps.E(lab) @ Phi
+        Phi = E(lab) @ Phi
     F = {ref: Phi}
     if spans:
         S = np.eye(m1)
         if Nb in ends:
             suffix[Nb] = S
         for j in range(Nb - 1, -1, -1):
-            S = S @ maps.E(kinds[ref][j])
+            S = S @ E(kinds[ref][j])
             if j in ends:
                 suffix[j] = S
         for q, (a, b) in spans.items():
             W = prefix[a]
             for lab in kinds[q][a:b]:
-                W = maps.E(lab) @ W
+                W = E(lab) @ W
             F[q] = suffix[b] @ W
-    return F, which, kinds, ref, spans, prefix, RP
+    return F, which, len(kinds)
 
 
-def _solve_once(sysm, f0, F, beta, R, Q):
+def _sweep(fine, coarse, labs, Y, D, Ra=None):
+    """All base periods side by side over their ``Nb`` knots: the states ``Y`` (m1, reps)
+    by the fine maps, and ``D`` (m1, reps), the first-order change of the state from the
+    fine to the coarse maps, ``D <- E D + (E_c - E) Y``.  Returns the end values and, with
+    ``Ra``, the outputs (reps, Nb, p) of ``Y`` and of ``D`` at every knot."""
+    E0, G, SZ = fine
+    _, Gc, SZc = coarse
+    reps, Nb = labs.shape
+    outs = (np.empty((reps, Nb, Ra.shape[0])), np.empty((reps, Nb, Ra.shape[0]))) \
+        if Ra is not None else None
+    for j in range(Nb):
+        if outs is not None:
+            outs[0][:, j] = (Ra @ Y).T
+            outs[1][:, j] = (Ra @ D).T
+        col = labs[:, j]
+        common = np.bincount(col).argmax()
+        YD = np.hstack([Y, D])
+        SYD = SZ[common] @ YD
+        SYc = SZc[common] @ Y
+        for p in np.flatnonzero(col != common):
+            SYD[:, [p, reps + p]] = SZ[col[p]] @ YD[:, [p, reps + p]]
+            SYc[:, p] = SZc[col[p]] @ Y[:, p]
+        YD = E0 @ YD + G @ SYD
+        Y = YD[:, :reps]
+        D = YD[:, reps:] + Gc @ SYc - G @ SYD[:, :reps]
+    return Y, D, outs
+
+
+def _solve(sysm, f0, F, beta, R, Q):
+    """Outputs at the knots (N, p) with ``Q + 2`` nodes and their first-order change to
+    ``Q`` nodes, and info."""
     from .monodromy import _ScaledState
     from .rigid import split_rigid_body
 
@@ -275,45 +315,48 @@ def _solve_once(sysm, f0, F, beta, R, Q):
     centred = LocallyPerturbedSystem(mean, sysm.repeats, sysm.vectors,
                                      sysm.values - sysm.values.mean(axis=1, keepdims=True))
     n, m = st.n, 2 * st.n
+    m1 = m + 1
     # forcing in the scaled state: [0; L^-1 f / s]; column 0 the constant load
     pats = np.vstack([f0[None, :], F])  # (1 + nf, n)
     B = np.zeros((m, pats.shape[0]))
     B[n:] = st.Li @ pats.T / st.s
-    beta_rows = np.vstack([np.ones((1, sysm.knots)), beta])
-    maps = _Maps(st, centred, beta_rows, B, Q)
+    maps = _Maps(st, centred, np.vstack([np.ones((1, sysm.knots)), beta]), B)
+    fine, coarse = maps.build(Q + 2), maps.build(Q)
+    E0, G, SZ = fine
     N, reps = sysm.knots, sysm.repeats
     Nb = N // reps
-    m1 = m + 1
-    # outputs on [x, x'] = [L^-T y1, s L^-T y2]
-    Ra = np.zeros((R.shape[0], m1))
-    Ra[:, :n] = R[:, :n] @ st.Li.T
-    Ra[:, n:m] = st.s * (R[:, n:] @ st.Li.T)
-    Fk, which, kinds, ref, spans, prefix, RP = _period_maps(maps, maps.labels, Nb, reps, Ra)
+    Fk, which, nkinds = _period_maps(lambda lab: E0 + G @ SZ[lab], maps.labels, Nb, reps,
+                                     m1)
     Phi = np.eye(m1)
     for q in which:
         Phi = Fk[q] @ Phi
-    y0 = np.append(np.linalg.solve(np.eye(m) - Phi[:m, :m], Phi[:m, m]), 1.0)
+    lu = scipy.linalg.lu_factor(np.eye(m) - Phi[:m, :m])
+    y0 = np.append(scipy.linalg.lu_solve(lu, Phi[:m, m]), 1.0)
     Y = np.empty((m1, reps))  # state at the start of every base period
     y = y0
     for p, q in enumerate(which):
         Y[:, p] = y
         y = Fk[q] @ y
     closure = float(np.abs(y - y0).max() / max(np.abs(y0[:m]).max(), 1e-300))
-    # outputs: reference-kind stretches from Ra P_j, the rest swept state by state
-    out = np.einsum("jpm,mr->rjp", RP, Y)  # (reps, Nb, p)
-    E0, G, SZ = maps.E0, maps.G, maps.SZ
+    labs = maps.labels.reshape(reps, Nb)
+    # the change to Q nodes: per base period from zero, then the periodic starts
+    _, d, _ = _sweep(fine, coarse, labs, Y, np.zeros((m1, reps)))
+    delta = np.zeros(m1)
     for p, q in enumerate(which):
-        if q == ref:
-            continue
-        a = spans[q][0]
-        y = prefix[a] @ Y[:, p]
-        for j in range(a, Nb):
-            out[p, j] = Ra @ y
-            lab = kinds[q][j]
-            y = E0 @ y + G @ (SZ[lab] @ y)
-    info = {"intervals": int(maps.distinct), "base_period_kinds": int(len(kinds)),
+        delta = Fk[q] @ delta + d[:, p]
+    D = np.empty((m1, reps))
+    delta = np.append(scipy.linalg.lu_solve(lu, delta[:m]), 0.0)
+    for p, q in enumerate(which):
+        D[:, p] = delta
+        delta = Fk[q] @ delta + d[:, p]
+    # outputs on [x, x'] = [L^-T y1, s L^-T y2]
+    Ra = np.zeros((R.shape[0], m1))
+    Ra[:, :n] = R[:, :n] @ st.Li.T
+    Ra[:, n:m] = st.s * (R[:, n:] @ st.Li.T)
+    _, _, (out, dout) = _sweep(fine, coarse, labs, Y, D, Ra)
+    info = {"intervals": int(maps.distinct), "base_period_kinds": int(nkinds),
             "closure": closure}
-    return out.reshape(N, R.shape[0]), info
+    return out.reshape(N, -1), dout.reshape(N, -1), info
 
 
 def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vectors=None,
@@ -354,8 +397,8 @@ def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vec
     tic = time.perf_counter()
     N = system.knots
     kmax = N // 4 if max_harmonic is None else int(min(max_harmonic, N // 4))
-    yc, _ = _solve_once(system, f0, F, beta, R, int(nodes))
-    y, info = _solve_once(system, f0, F, beta, R, int(nodes) + 2)
+    y, dy, info = _solve(system, f0, F, beta, R, int(nodes))
+    yc = y + dy
     Yf = np.fft.rfft(y, axis=0) / N
     Yc = np.fft.rfft(yc, axis=0) / N
     Yh = np.fft.rfft(y[::2], axis=0) / (N // 2) if N % 2 == 0 else None
