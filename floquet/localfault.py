@@ -464,6 +464,7 @@ def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
     stable_tol = STABLE_TOL if stable_tol is None else stable_tol
     tic = time.perf_counter()
     reference = None
+    unfold_note = ""
     if isinstance(unfold, str) and unfold == "base":
         if system.repeats == 1:
             unfold = "centroid"
@@ -473,6 +474,9 @@ def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
             ex = np.asarray(reference.exponents)
             if not np.isfinite(ex).all():
                 unfold = "mean"  # the averaged system lost multipliers itself
+                unfold_note = (f"; unfolded on the mean system (the base-period average "
+                               f"system lost {int(np.sum(~np.isfinite(ex)))} multipliers "
+                               f"below round-off)")
             else:
                 unfold = ex
     coarse = _solve(system, int(nodes), unfold, stable_tol, int(chunk), rtol_zero)
@@ -496,5 +500,5 @@ def local_fault_monodromy(system: LocallyPerturbedSystem, *, tol: float = 1e-8,
            + f"; {info.get('intervals')} distinct of {info.get('knots')} knot intervals"
            + (f" (each of the system's cut into {info['subdivision']})"
               if info.get("subdivision", 1) > 1 else "")
-           + f", {info.get('base_period_kinds')} kinds of base period")
+           + f", {info.get('base_period_kinds')} kinds of base period" + unfold_note)
     return LongPeriodFloquet(fine, coarse, err, tol, ok, msg, time.perf_counter() - tic)
