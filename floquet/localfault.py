@@ -313,11 +313,13 @@ def _knot_propagators(st, sysm, keys, Q, chunk):
                  "rank": (int(U.shape[1]), int(V.shape[1]))}
 
 
-def _monodromy_product(E, labels, Nb, repeats, per_period: int = 0):
+def _monodromy_product(E, labels, Nb, repeats, per_period: int = 0, rows=None):
     """Ordered product over the ``N`` knot intervals: whole base periods made of the same
     labels share one product.  With ``per_period`` (a divisor of ``Nb``): also ``Phi(t_k)``
     at ``per_period`` equally spaced times of every base period, shape
-    (repeats * per_period, m, m), ``Phi(0) = I`` first."""
+    (repeats * per_period, m, m), ``Phi(0) = I`` first; with ``rows`` (a callable of the
+    sample index array giving the rows ``C_k`` (len, p, m) at those times) only
+    ``C_k Phi(t_k)``, shape (repeats * per_period, p, m)."""
     m = E.shape[1]
     periods = labels.reshape(repeats, Nb)
     kinds, which = np.unique(periods, axis=0, return_inverse=True)
@@ -334,10 +336,17 @@ def _monodromy_product(E, labels, Nb, repeats, per_period: int = 0):
         prods[q] = Phi
         partial[q] = part
     Phi = np.eye(m)
-    samples = np.empty((repeats * per_period, m, m)) if per_period else None
+    samples = None
     for p, q in enumerate(which):
         if per_period:
-            samples[p * per_period:(p + 1) * per_period] = np.asarray(partial[q]) @ Phi
+            sl = slice(p * per_period, (p + 1) * per_period)
+            if rows is None:
+                part = np.asarray(partial[q]) @ Phi
+            else:
+                part = (rows(np.arange(sl.start, sl.stop)) @ np.asarray(partial[q])) @ Phi
+            if samples is None:
+                samples = np.empty((repeats * per_period, part.shape[1], m))
+            samples[sl] = part
         Phi = prods[q] @ Phi
     return Phi, int(len(kinds)), samples
 
