@@ -222,29 +222,35 @@ def test_faulted_testbed_lines_match_the_harmonic_balance_and_half_the_crack_fai
         assert all(bad[nm] > 100 * est[nm] for nm in SENSORS), (bad, est)
 
 
-@pytest.mark.slow  # ~4 s
+@pytest.mark.slow  # ~6 s
 def test_potential_energy_stiffness_at_2280_rpm_meets_the_tolerance():
     """V6's description (potential-energy stiffness with its steps on both meshes), 1.5 mm
     crack on gear 3, 2280 rpm, 5 kHz band: the harmonic balance stops at its 160 kHz cap
     with an estimate of 2.2e-5 (not a success); the knot route keeps the stiffness exact
     and meets 1e-5 (estimate 6.6e-7, from the aliasing of the knot samples; collocation
-    1e-12), its lines within the harmonic balance's estimate of it (measured 5.6e-7 /
-    6.2e-8).  Half the crack is off by far more."""
+    1e-12).  Reference: the harmonic balance at 320 kHz (estimate 5.7e-7): the knot lines
+    within the knot estimate of it (measured 7.3e-9 / 8.7e-10; 1.2e-9 against 640 kHz);
+    the capped 160 kHz lines within their own estimate of the knot ones (5.6e-7).  Half
+    the crack is off by far more."""
     from validation.spectrum import predict_spectrum
 
     gb = _crack(1.5e-3, gear="gear3", pem=True, rpm=2280.0)
     kn = _knots(gb, 2280.0, 5000.0)
-    hb = predict_spectrum(gb, SENSORS, basis=BASIS)
+    capped = predict_spectrum(gb, SENSORS, basis=BASIS)
+    ref = predict_spectrum(gb, SENSORS, basis=BASIS, fault_max_frequency_hz=320e3)
     assert kn.success, kn.message
-    assert not hb.success and "above tol" in hb.message
+    assert not capped.success and "above tol" in capped.message
     est = kn.details["truncation_estimate"]
     assert max(est.values()) <= 1e-5
     assert max(kn.details["collocation_estimate"].values()) < 1e-9
-    diff = _line_difference(hb, kn)
+    diff = _line_difference(ref, kn)
+    off = _line_difference(capped, kn)
     for nm in SENSORS:
-        assert diff[nm] <= hb.details["truncation_estimate"][nm] + est[nm], (nm, diff[nm])
-    bad = _line_difference(hb, _knots(_crack(0.75e-3, gear="gear3", pem=True, rpm=2280.0),
-                                      2280.0, 5000.0))
+        assert diff[nm] <= est[nm], (nm, diff[nm], est[nm])
+        assert diff[nm] <= ref.details["truncation_estimate"][nm]
+        assert off[nm] <= capped.details["truncation_estimate"][nm]
+    bad = _line_difference(ref, _knots(_crack(0.75e-3, gear="gear3", pem=True, rpm=2280.0),
+                                       2280.0, 5000.0))
     assert all(bad[nm] > 1e-3 for nm in SENSORS), bad
 
 

@@ -22,7 +22,27 @@ Accuracy (per sensor, relative to its strongest line in the band, like the harmo
 balance's truncation estimate): the change between ``Q`` and ``Q + 2`` collocation nodes
 plus the change between the ``N``-point transform and that of every other knot (the
 aliasing of the point samples).  ``success`` when the sum is at most ``tol`` (1e-5) and
-the stiffness series of the series meshes (if any) meets the AMM tolerance.
+the stiffness series of the series meshes (if any) meets the AMM tolerance.  The
+aliasing part dominates and is pessimistic: V6's description (potential-energy stiffness,
+1.5 mm crack on gear 3, 2280 rpm, 23-DOF ``modes`` basis) 6.6e-7, the lines' actual
+difference from a 640 kHz harmonic balance 1.2e-9 (collocation 1e-12).
+
+Measured side by side in one run (:func:`compare_routes`; V6 description, 1.5 mm crack on
+gear 1, default 63-DOF basis, default sensors, 5 kHz band, 2-core machine under load):
+
+=========  ==========  =========  ===========================  ======================
+speed      knot route  harmonic   estimate knots / HB          largest line
+(rpm)      (s)         balance    (of the strongest line)      difference
+=========  ==========  =========  ===========================  ======================
+1140       4.8         24.3       3.9e-6 / 1.7e-6              1.4e-8
+1710       4.3         8.8        2.2e-6 / 9.8e-6              1.5e-7
+2280       4.2         8.7        9.1e-7 / 2.2e-5 (not met)    5.8e-7
+=========  ==========  =========  ===========================  ======================
+
+(the knot route's cost does not depend on the speed: 122880 knots, 11670 distinct
+intervals at every speed).  On the testbed's own (non-tabulated) stiffness, where the
+harmonic balance converges at 20 kHz, it is the faster one (1 mm crack, 1710 rpm: 1.5 s
+against 2.1 s; the lines agree to 2.3e-7).
 """
 
 from __future__ import annotations
