@@ -59,7 +59,8 @@ from .result import order_exponents
 from .rigid import split_rigid_body
 from .system import PeriodicSystem
 
-__all__ = ["LongPeriodTransient", "long_period_transient"]
+__all__ = ["LongPeriodTransient", "long_period_transient", "output_samples",
+           "sampled_lines", "transient_result"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -245,7 +246,7 @@ def _modal_setup(system: PeriodicSystem, split) -> _Modal:
                   B, Cr, jj, F, EE @ S @ Psi, Psi_inv @ Si @ EEp, (a, b))
 
 
-def _output_samples(outputs: Outputs, to_state: np.ndarray, Ps: int) -> np.ndarray:
+def output_samples(outputs: Outputs, to_state: np.ndarray, Ps: int) -> np.ndarray:
     """``C(t_s) to_state`` at ``t_s = s T / Ps``: complex (Ps, p, N) (inverse FFT of the
     rows' harmonics, which must lie within the sampled band)."""
     ls = np.array(sorted(outputs.rows))
@@ -320,14 +321,42 @@ def _run(md: _Modal, T: float, P: int, Q: int, Cz: np.ndarray, rtol: float, atol
     return Phi, O, starts, info
 
 
-def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs, p0: int = 0):
-    """Exponents matched to the mean eigenvalues and the two-sided line amplitudes.
+def sampled_lines(Phi, samples, reference, period: float, y0, derivative):
+    """Exponents and two-sided line amplitudes of the Floquet solutions from their sampled
+    outputs (shared by the long-period routes).
 
-    Returns ``(lam (N,), mu (N,), status (N,), amp (p, N, Ps), harmonics (Ps,))`` in the
-    order of ``md.lam`` (slot r = the mode matched to mean eigenvalue r)."""
-    N = md.lam.size
-    P, Q, p, _ = O.shape
-    Ps = P * Q
+    Parameters
+    ----------
+    Phi : ndarray, shape (N, N)
+        Monodromy matrix over ``period`` in some coordinates ``z``.
+    samples : ndarray, shape (Ps, p, N)
+        ``C(t_s) Phi(t_s)`` at ``t_s = s T / Ps`` (outputs of the propagator, same ``z``).
+    reference : complex ndarray, shape (N,)
+        Eigenvalues the exponents are unfolded on and matched to, one-to-one (the
+        time-averaged system's, rad/s).
+    period : float
+        ``T`` (s).
+    y0 : ndarray, shape (N,)
+        Initial state at ``t = 0`` in ``z``.
+    derivative : int ndarray, shape (p,)
+        Time derivatives of the sampled outputs (0 or more).
+
+    Returns
+    -------
+    lam, mu : complex ndarray, shape (N,)
+        In the order of ``reference`` (slot r: the mode matched to ``reference[r]``); NaN
+        where the multiplier is below round-off of the largest (``1e2 eps ||Phi||``).
+    status : object ndarray, shape (N,)
+        ``"ok"`` or ``"underflow"``.
+    amp : complex ndarray, shape (p, N, Ps)
+        Two-sided amplitudes (coefficient of ``exp((lambda + i h w) t)``) at harmonics
+        ``hs``.
+    hs : int ndarray, shape (Ps,)
+        Ascending.
+    """
+    N = Phi.shape[0]
+    T = float(period)
+    Ps, p, _ = samples.shape
     w = 2 * np.pi / T
     mu, V = np.linalg.eig(Phi)
     bad = np.abs(mu) < 1e2 * np.finfo(float).eps * np.linalg.norm(Phi, 2)
@@ -337,25 +366,22 @@ def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs, p0: int =
     lam_all = np.full(N, np.nan + 1j * np.nan)
     slot = np.full(N, -1)
     if good.any():
-        un = unfold_exponents(folded[good], md.lam, w)
-        r, c = linear_sum_assignment(np.abs(un[:, None] - md.lam[None, :]))
+        un = unfold_exponents(folded[good], reference, w)
+        r, c = linear_sum_assignment(np.abs(un[:, None] - reference[None, :]))
         gi = np.flatnonzero(good)
         lam_all[gi[r]] = un[r]
         slot[gi[r]] = c
     free = [s for s in range(N) if s not in set(slot[slot >= 0].tolist())]
     for k in np.flatnonzero(slot < 0):  # undetermined: the unmatched mean eigenvalues
         slot[k] = free.pop(0)
-    # the state given at t0 = p0 h: back through the period's own propagator
-    Phi0 = Phi if p0 == starts.shape[0] else starts[p0]
-    cvec = np.linalg.solve(V, np.linalg.solve(Phi0, z0) if p0 else z0)
+    cvec = np.linalg.solve(V, y0)
     t = np.arange(Ps) * (T / Ps)
-    # sampled outputs of the Floquet solutions, (Ps, p, N)
-    SV = np.einsum("pqin,pnk->pqik", O, starts @ V).reshape(Ps, p, N)
+    SV = samples @ V  # sampled outputs of the Floquet solutions, (Ps, p, N)
     lam_d = np.where(good, lam_all, 0.0)
     per = SV * np.exp(-np.outer(t, lam_d))[:, None, :] * np.where(good, cvec, 0.0)[None, None]
     coef = np.fft.fft(per, axis=0) / Ps  # (Ps, p, N)
     hs = np.rint(np.fft.fftfreq(Ps) * Ps).astype(int)
-    d = outputs.derivative
+    d = np.asarray(derivative, int)
     if np.any(d):
         fac = (lam_d[None, None, :] + 1j * w * hs[:, None, None]) ** d[None, :, None]
         coef = coef * fac
@@ -373,6 +399,126 @@ def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs, p0: int =
             mu_s[s] = mu[k]
             status[s] = "ok"
     return lam_s, mu_s, status, amp, hs
+
+
+def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs, p0: int = 0):
+    """:func:`sampled_lines` from the sub-interval runs: the state given at ``t0 = p0 h``
+    goes back through the period's own propagator."""
+    P, Q, p, N = O.shape
+    Phi0 = Phi if p0 == starts.shape[0] else starts[p0]
+    y = np.linalg.solve(Phi0, z0) if p0 else z0
+    samples = np.einsum("pqin,pnm->pqim", O, starts).reshape(P * Q, p, N)
+    return sampled_lines(Phi, samples, md.lam, T, y, outputs.derivative)
+
+
+def transient_result(fine, comparisons, reference, outputs: Outputs, period: float, *,
+                     tol: float, fmax_hz, scale, system: PeriodicSystem, split, y0,
+                     between: str, integrated: bool = True, notes=(), info=None,
+                     tic: float | None = None) -> LongPeriodTransient:
+    """The :class:`LongPeriodTransient` of a reported run and the runs it is checked
+    against (shared by the long-period routes).
+
+    Parameters
+    ----------
+    fine : tuple
+        :func:`sampled_lines` of the reported run.
+    comparisons : sequence of tuple or None
+        :func:`sampled_lines` of the runs whose line amplitudes (of the same lines,
+        refolds allowed, harmonics they do not hold skipped) give ``error_estimate``.
+    reference : complex ndarray, shape (N,)
+    outputs : floquet.modal.Outputs
+        Names and units.
+    period : float
+    tol, fmax_hz, scale
+        As :func:`long_period_transient`.
+    system : PeriodicSystem
+        The full system (mass matrix for the rigid drift).
+    split : floquet.rigid.RigidSplit
+    y0 : ndarray, shape (2n,)
+        The full initial state.
+    between : str
+        What the estimate compares, for the message.
+    integrated : bool
+        Whether every run succeeded.
+    notes : sequence of str
+        More message parts.
+    info : dict, optional
+    tic : float, optional
+        ``time.perf_counter()`` at the start.
+    """
+    lam, mu, status, amp, hs = fine
+    status = np.array(status, dtype=object)
+    N = reference.size
+    p = outputs.p
+    w = 2 * np.pi / float(period)
+    T = float(period)
+    Ps = hs.size
+    f = (lam.imag[:, None] + w * hs[None, :]) / (2 * np.pi)
+    band = np.ones_like(f, dtype=bool) if fmax_hz is None else (np.abs(f) <= fmax_hz)
+    err = np.full((p, N), np.nan)
+    for run in comparisons:
+        if run is None:
+            continue
+        lam_c, _, st_c, amp_c, hs_c = run
+        for k in range(N):
+            if status[k] != "ok" or st_c[k] != "ok":
+                continue
+            m = int(np.rint((lam[k] - lam_c[k]).imag / w))
+            # the same lines after a refold: harmonic h here is h + m there
+            idx = np.searchsorted(hs_c, hs + m)
+            ok = (idx < hs_c.size) & band[k]
+            ok[ok] &= hs_c[idx[ok]] == (hs + m)[ok]
+            d = 2 * np.abs(amp[:, k, ok] - amp_c[:, k, idx[ok]]).max(axis=1, initial=0.0)
+            err[:, k] = np.fmax(err[:, k], d)
+    ok_modes = status == "ok"
+    peak = np.where(band[None] & ok_modes[None, :, None], 2 * np.abs(np.nan_to_num(amp)), 0.0)
+    sc = peak.max(axis=(1, 2))
+    if scale is not None:
+        sc = np.maximum(sc, np.broadcast_to(np.asarray(scale, float), (p,)))
+    for k in range(N):
+        if status[k] == "ok" and not np.all(err[:, k] <= tol * sc):
+            status[k] = "inaccurate"
+    keep = status == "ok"
+    amp = np.where(keep[None, :, None], amp, np.nan)
+    lam = np.where(keep, lam, np.nan)
+    f = np.where(keep[:, None], f, np.nan)
+    # aliasing indicator: energy of the reported lines on the upper half of the band
+    hi = np.abs(hs) > Ps // 4
+    e = np.abs(np.nan_to_num(amp)) ** 2
+    tot = e.sum(axis=(1, 2))
+    tail = float(np.sqrt((e[:, :, hi].sum(axis=(1, 2)) / np.maximum(tot, 1e-300)).max(
+        initial=0.0)))
+    o = order_exponents(reference)
+    lam, mu, amp, f, err = lam[o], mu[o], amp[:, o], f[o], err[:, o]
+    ref = reference[o]
+    status = tuple(str(s) for s in status[o])
+    n_full = system.n
+    drift = np.zeros((2, split.R.shape[1] if split.count else 0))
+    if split.count:
+        Mf = np.asarray(system.M, float)
+        drift = np.stack([split.R.T @ Mf @ y0[:n_full], split.R.T @ Mf @ y0[n_full:]])
+    tl = TransientLines(outputs.names, outputs.units, lam, hs, amp, f, -lam.real, w, drift)
+    n_under = status.count("underflow")
+    n_inacc = status.count("inaccurate")
+    success = bool(integrated and tail <= 1e-4)
+    det = N - n_under - n_inacc
+    msgs = [f"{det} of {N} Floquet modes over the {T:.4g} s period determined "
+            f"(error estimate <= {tol:g} of the strongest line between {between})"]
+    if n_under:
+        msgs.append(f"{n_under} multiplier(s) below round-off of the largest (strongly "
+                    "damped modes): their lines left out")
+    if n_inacc:
+        msgs.append(f"{n_inacc} mode(s) whose lines differ by more than {tol:g} between "
+                    "the runs: left out")
+    msgs += list(notes)
+    if tail > 1e-6:
+        msgs.append(f"lines carry {tail:.1e} of their norm near the sampling limit "
+                    f"({Ps} samples per period): aliasing")
+    if split.note:
+        msgs.append(split.note)
+    wall = time.perf_counter() - tic if tic is not None else 0.0
+    return LongPeriodTransient(tl, ref, status, err, sc, mu, Ps, tail, float(tol), success,
+                               "; ".join(msgs), wall, dict(info or {}))
 
 
 def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
@@ -457,7 +603,7 @@ def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
                          f"{T / P:.6g} s in [0, {T:.6g}]")
     Q = max(2, int(np.ceil(int(samples) / P)))
     Ps = P * Q
-    Cz = _output_samples(outputs, md.to_state, Ps)
+    Cz = output_samples(outputs, md.to_state, Ps)
     z0 = md.from_state @ y0
     runs = []
     infos = []
@@ -471,7 +617,6 @@ def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
         del O, starts
     N = md.lam.size
     p = outputs.p
-    msgs = []
     hs = np.arange(-(Ps // 2), Ps - Ps // 2)
     if runs[1] is None:
         nan = np.full(N, np.nan + 1j * np.nan)
@@ -482,70 +627,14 @@ def long_period_transient(system: PeriodicSystem, y0, outputs: Outputs, *,
                                    np.full(p, np.nan), nan, Ps, np.nan, tol, False,
                                    f"integration failed: {infos[1].get('message', '')}",
                                    time.perf_counter() - tic, {"runs": infos})
-    lam, mu, status, amp, hs = runs[1]
-    f = (lam.imag[:, None] + w * hs[None, :]) / (2 * np.pi)
-    band = np.ones_like(f, dtype=bool) if fmax_hz is None else (np.abs(f) <= fmax_hz)
-    err = np.full((p, N), np.nan)
-    if runs[0] is not None:
-        lam_c, _, st_c, amp_c, _ = runs[0]
-        for k in range(N):
-            if status[k] != "ok" or st_c[k] != "ok":
-                continue
-            m = int(np.rint((lam[k] - lam_c[k]).imag / w))
-            a_c = np.roll(amp_c[:, k, :], -m, axis=1)  # the same lines after a refold
-            sel = band[k]
-            err[:, k] = 2 * np.abs(amp[:, k, sel] - a_c[:, sel]).max(axis=1, initial=0.0)
-    ok_modes = status == "ok"
-    peak = np.where(band[None] & ok_modes[None, :, None], 2 * np.abs(np.nan_to_num(amp)), 0.0)
-    sc = peak.max(axis=(1, 2))
-    if scale is not None:
-        sc = np.maximum(sc, np.broadcast_to(np.asarray(scale, float), (p,)))
-    for k in range(N):
-        if status[k] == "ok" and not np.all(err[:, k] <= tol * sc):
-            status[k] = "inaccurate"
-    keep = status == "ok"
-    amp = np.where(keep[None, :, None], amp, np.nan)
-    lam = np.where(keep, lam, np.nan)
-    f = np.where(keep[:, None], f, np.nan)
-    # aliasing indicator: energy of the reported lines on the upper half of the band
-    hi = np.abs(hs) > Ps // 4
-    e = np.abs(np.nan_to_num(amp)) ** 2
-    tot = e.sum(axis=(1, 2))
-    tail = float(np.sqrt((e[:, :, hi].sum(axis=(1, 2)) / np.maximum(tot, 1e-300)).max(
-        initial=0.0)))
-    o = order_exponents(md.lam)
-    lam, mu, amp, f, err = lam[o], mu[o], amp[:, o], f[o], err[:, o]
-    ref = md.lam[o]
-    status = tuple(str(s) for s in status[o])
-    n_full = system.n
-    drift = np.zeros((2, split.R.shape[1] if split.count else 0))
-    if split.count:
-        Mf = np.asarray(system.M, float)
-        drift = np.stack([split.R.T @ Mf @ y0[:n_full], split.R.T @ Mf @ y0[n_full:]])
-    tl = TransientLines(outputs.names, outputs.units, lam, hs, amp, f, -lam.real, w, drift)
-    n_under = status.count("underflow")
-    n_inacc = status.count("inaccurate")
+    notes = []
     integrated = all(i.get("success", False) for i in infos)
-    success = bool(integrated and tail <= 1e-4)
-    det = N - n_under - n_inacc
-    msgs.append(f"{det} of {N} Floquet modes over the {T:.4g} s period determined "
-                f"(error estimate <= {tol:g} of the strongest line between rtol {rtol:g} "
-                f"and {rtol / refine:g})")
-    if n_under:
-        msgs.append(f"{n_under} multiplier(s) below round-off of the largest (strongly "
-                    "damped modes): their lines left out")
-    if n_inacc:
-        msgs.append(f"{n_inacc} mode(s) whose lines differ by more than {tol:g} between "
-                    "the runs: left out")
     if not integrated:
-        msgs.append("the integration of a run failed: "
-                    + "; ".join(str(i.get("message", "")) for i in infos))
-    if tail > 1e-6:
-        msgs.append(f"lines carry {tail:.1e} of their norm near the sampling limit "
-                    f"({Ps} samples per period): aliasing")
-    if split.note:
-        msgs.append(split.note)
+        notes.append("the integration of a run failed: "
+                     + "; ".join(str(i.get("message", "")) for i in infos))
     info = {"runs": infos, "rank": md.rank, "variation_harmonics": int(J),
             "state_size": int(N), "rigid_body": int(split.count)}
-    return LongPeriodTransient(tl, ref, status, err, sc, mu, Ps, tail, float(tol), success,
-                               "; ".join(msgs), time.perf_counter() - tic, info)
+    return transient_result(runs[1], [runs[0]], md.lam, outputs, T, tol=tol,
+                            fmax_hz=fmax_hz, scale=scale, system=system, split=split, y0=y0,
+                            between=f"rtol {rtol:g} and {rtol / refine:g}",
+                            integrated=integrated, notes=notes, info=info, tic=tic)
