@@ -7,16 +7,17 @@ The forced counterpart of :mod:`floquet.localfault`:
 with the :class:`~floquet.localfault.LocallyPerturbedSystem` ``K_b`` (harmonics, period
 ``T_b``) and ``delta_i`` (piecewise linear on the uniform knot grid over ``T = N_rep T_b``),
 a constant load ``f_0`` and, optionally, forcing patterns ``F_j`` whose amplitudes
-``beta_j`` are piecewise linear on the same knots.  Nothing is expanded in a Fourier series.
+``beta_j`` are piecewise linear on the same knots, or products of two such functions
+(``forcing_factors``).  Nothing is expanded in a Fourier series.
 
 Per knot interval the solution is an affine map ``y(t_{k+1}) = E_k y(t_k) + g_k`` of the
 state.  Both come from the exponential Gauss collocation of :class:`floquet.localfault.
 _Collocation` applied to the state augmented by a constant, ``[y, 1]``: the forcing is one
 more column of the low-rank time-varying part (``U``: the patterns, ``V``: the constant),
 its amplitude at the ``Q`` Gauss nodes in the collocation system.  A piecewise-linear
-``beta`` is interpolated exactly by ``Q >= 2`` nodes, so the order stays ``2 Q``; the
-intervals with equal coefficients (base phase, ``delta`` and ``beta`` at both ends) share
-one map, as in the Floquet route.
+``beta`` is interpolated exactly by ``Q >= 2`` nodes (a product of two by ``Q >= 3``),
+so the order stays ``2 Q``; the intervals with equal coefficients (base phase, ``delta``
+and the forcing at both ends) share one map, as in the Floquet route.
 
 The periodic boundary value ``y(0) = Phi(T) y(0) + g`` is one linear solve; ``Phi`` and
 ``g`` are the ordered product of the maps.  Base periods of the same kind share their
@@ -115,7 +116,7 @@ class LocalPeriodicResponse:
         return np.fft.rfft(y, axis=0) / y.shape[0]
 
 
-def _check(system, load, forcing_vectors, forcing_values, rows):
+def _check(system, load, forcing_vectors, forcing_values, rows, forcing_factors=None):
     if not isinstance(system, LocallyPerturbedSystem):
         raise TypeError(f"system: expected a LocallyPerturbedSystem, got "
                         f"{type(system).__name__}")
@@ -136,13 +137,22 @@ def _check(system, load, forcing_vectors, forcing_values, rows):
         if b.shape != (F.shape[0], N):
             raise ShapeError("forcing_values", f"expected shape ({F.shape[0]}, {N}) (one "
                              f"row per pattern, one value per knot), got {b.shape}")
+    c = np.ones_like(b)
+    if forcing_factors is not None:
+        if forcing_vectors is None:
+            raise ValueError("forcing_factors: given without forcing_vectors/forcing_values")
+        c = np.atleast_2d(np.asarray(forcing_factors, dtype=float))
+        if c.shape != b.shape:
+            raise ShapeError("forcing_factors", f"expected the shape of forcing_values "
+                             f"{b.shape}, got {c.shape}")
     R = np.eye(2 * n) if rows is None else np.atleast_2d(np.asarray(rows, dtype=float))
     if R.shape[1] != 2 * n:
         raise ShapeError("rows", f"expected shape (p, {2 * n}) on [x, x'], got {R.shape}")
-    for nm, a in (("load", f0), ("forcing_vectors", F), ("forcing_values", b), ("rows", R)):
+    for nm, a in (("load", f0), ("forcing_vectors", F), ("forcing_values", b),
+                  ("forcing_factors", c), ("rows", R)):
         if not np.isfinite(a).all():
             raise ValueError(f"{nm}: expected finite numbers")
-    return f0, F, b, R
+    return f0, F, b, c, R
 
 
 def _rounded(a):
@@ -162,7 +172,7 @@ class _Maps:
     ``[y_s, 1]``: the distinct intervals (``labels`` (N,) into them) once, the factors per
     number of nodes (:meth:`build`)."""
 
-    def __init__(self, st, sysm, beta_rows, B):
+    def __init__(self, st, sysm, beta_rows, factor_rows, B):
         n, m = st.n, 2 * st.n
         N = sysm.knots
         Nb = N // sysm.repeats
@@ -185,9 +195,10 @@ class _Maps:
         # distinct intervals: base phase, delta and beta at both ends
         d = _rounded(sysm.values)
         bt = _rounded(beta_rows)
+        ct = _rounded(factor_rows)
         k = np.arange(N)
         key = np.column_stack([k % Nb, d.T, np.roll(d, -1, axis=1).T, bt.T,
-                               np.roll(bt, -1, axis=1).T])
+                               np.roll(bt, -1, axis=1).T, ct.T, np.roll(ct, -1, axis=1).T])
         self.keys, labels = np.unique(key, axis=0, return_inverse=True)
         self.labels = labels.ravel()
         self.distinct = len(self.keys)
@@ -213,9 +224,10 @@ class _Maps:
             d0, d1 = kk[:, 1:1 + r], kk[:, 1 + r:1 + 2 * r]
             S[:, :, r1 + np.arange(r), r2 + np.arange(r)] = \
                 d0[:, None, :] + (d1 - d0)[:, None, :] * frac
-            b0 = kk[:, 1 + 2 * r:1 + 2 * r + nf]
-            b1 = kk[:, 1 + 2 * r + nf:]
-            S[:, :, ru:, -1] = b0[:, None, :] + (b1 - b0)[:, None, :] * frac
+            b0, b1, c0, c1 = (kk[:, 1 + 2 * r + i * nf:1 + 2 * r + (i + 1) * nf]
+                              for i in range(4))
+            S[:, :, ru:, -1] = ((b0[:, None, :] + (b1 - b0)[:, None, :] * frac)
+                                * (c0[:, None, :] + (c1 - c0)[:, None, :] * frac))
             SZ[a:a + P] = self._factors(col, S)
         return col.E0, col.G, SZ
 
@@ -300,7 +312,7 @@ def _sweep(fine, coarse, labs, Y, D, Ra=None):
     return Y, D, outs
 
 
-def _solve(sysm, f0, F, beta, R, Q):
+def _solve(sysm, f0, F, beta, factors, R, Q):
     """Outputs at the knots (N, p) with ``Q + 2`` nodes and their first-order change to
     ``Q`` nodes, and info."""
     from .monodromy import _ScaledState
@@ -320,7 +332,8 @@ def _solve(sysm, f0, F, beta, R, Q):
     pats = np.vstack([f0[None, :], F])  # (1 + nf, n)
     B = np.zeros((m, pats.shape[0]))
     B[n:] = st.Li @ pats.T / st.s
-    maps = _Maps(st, centred, np.vstack([np.ones((1, sysm.knots)), beta]), B)
+    one = np.ones((1, sysm.knots))
+    maps = _Maps(st, centred, np.vstack([one, beta]), np.vstack([one, factors]), B)
     fine, coarse = maps.build(Q + 2), maps.build(Q)
     E0, G, SZ = fine
     N, reps = sysm.knots, sysm.repeats
@@ -360,7 +373,8 @@ def _solve(sysm, f0, F, beta, R, Q):
 
 
 def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vectors=None,
-                            forcing_values=None, rows=None, nodes: int = 3,
+                            forcing_values=None, forcing_factors=None, rows=None,
+                            nodes: int = 3,
                             tol: float = 1e-6, max_harmonic: int | None = None
                             ) -> LocalPeriodicResponse:
     """Periodic steady state of ``M x'' + C x' + K(t) x = f_0 + sum_j F_j beta_j(t)``
@@ -376,6 +390,10 @@ def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vec
         Patterns ``F_j``.
     forcing_values : array_like, shape (q, N), optional
         ``beta_j`` at the knots ``k T / N`` (periodic, linear in between).
+    forcing_factors : array_like, shape (q, N), optional
+        A second piecewise-linear factor ``c_j`` on the knots: the amplitude is then
+        ``beta_j(t) c_j(t)``, quadratic on each interval (a stiffness times a
+        transmission error), interpolated exactly by ``Q >= 3`` nodes.
     rows : array_like, shape (p, 2n), optional
         Outputs ``rows @ [x, x']`` (default all of ``x`` then ``x'``).
     nodes : int
@@ -393,11 +411,15 @@ def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vec
     """
     if isinstance(nodes, bool) or not isinstance(nodes, int | np.integer) or nodes < 2:
         raise ValueError(f"nodes: expected an integer >= 2, got {nodes!r}")
-    f0, F, beta, R = _check(system, load, forcing_vectors, forcing_values, rows)
+    f0, F, beta, factors, R = _check(system, load, forcing_vectors, forcing_values, rows,
+                                     forcing_factors)
+    if forcing_factors is not None and nodes < 3:
+        raise ValueError(f"nodes: expected >= 3 with forcing_factors (a product of two "
+                         f"linear functions per interval), got {nodes!r}")
     tic = time.perf_counter()
     N = system.knots
     kmax = N // 4 if max_harmonic is None else int(min(max_harmonic, N // 4))
-    y, dy, info = _solve(system, f0, F, beta, R, int(nodes))
+    y, dy, info = _solve(system, f0, F, beta, factors, R, int(nodes))
     yc = y + dy
     Yf = np.fft.rfft(y, axis=0) / N
     Yc = np.fft.rfft(yc, axis=0) / N

@@ -44,8 +44,9 @@ def _chain(shift=0):
     return sysm, load, F, beta
 
 
-def _shooting(sysm, load, F, beta):
-    """x(t_k), x'(t_k) (N, 2n) of the periodic solution by DOP853 shooting."""
+def _shooting(sysm, load, F, beta, factors=None):
+    """x(t_k), x'(t_k) (N, 2n) of the periodic solution by DOP853 shooting (the forcing
+    amplitude ``beta``, times ``factors`` if given, each linear between the knots)."""
     n, N = sysm.n, sysm.knots
     M = np.asarray(sysm.base.M)
     C = np.asarray(sysm.base.C_harmonic(0).real)
@@ -57,6 +58,8 @@ def _shooting(sysm, load, F, beta):
             K = sysm.stiffness_at(t)
             s = (t - k * h) / h
             b = beta[:, k] * (1 - s) + beta[:, (k + 1) % N] * s
+            if factors is not None:
+                b = b * (factors[:, k] * (1 - s) + factors[:, (k + 1) % N] * s)
             A = np.zeros((2 * n + 1, 2 * n + 1))
             A[:n, n:2 * n] = np.eye(n)
             A[n:2 * n, :n] = -Mi @ K
@@ -272,3 +275,21 @@ def test_unknown_route_is_one_line():
 
     with pytest.raises(ValueError, match="route = 'time': expected 'harmonic-balance' or"):
         faulted_spectrum(None, (), 1710.0, 3000.0, housing_mass_kg=10.0, route="time")
+
+
+def test_product_forcing_matches_dop853_and_needs_three_nodes():
+    """A forcing amplitude ``beta(t) c(t)`` (two piecewise-linear factors: quadratic per
+    interval) against the same DOP853 shooting with the product evaluated directly."""
+    sysm, load, F, beta = _chain()
+    c = 1.0 + 0.5 * np.cos(2 * np.pi * np.arange(sysm.knots) / 7.0)
+    ref = _shooting(sysm, load, F, beta, factors=c[None, :])
+    r = local_periodic_response(sysm, load, forcing_vectors=F, forcing_values=beta,
+                                forcing_factors=c[None, :], nodes=5)
+    assert np.abs(r.y - ref).max() <= 1e-9 * np.abs(ref).max()
+    # the product taken as linear (no factors, beta * c at the knots) is another forcing
+    lin = local_periodic_response(sysm, load, forcing_vectors=F, forcing_values=beta * c,
+                                  nodes=5)
+    assert np.abs(lin.y - ref).max() > 1e-4 * np.abs(ref).max()
+    with pytest.raises(ValueError, match="nodes: expected >= 3 with forcing_factors"):
+        local_periodic_response(sysm, load, forcing_vectors=F, forcing_values=beta,
+                                forcing_factors=c[None, :], nodes=2)
