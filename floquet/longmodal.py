@@ -414,7 +414,8 @@ def _lines(md: _Modal, T: float, Phi, O, starts, z0, outputs: Outputs, p0: int =
 def transient_result(fine, comparisons, reference, outputs: Outputs, period: float, *,
                      tol: float, fmax_hz, scale, system: PeriodicSystem, split, y0,
                      between: str, integrated: bool = True, notes=(), info=None,
-                     tic: float | None = None) -> LongPeriodTransient:
+                     tic: float | None = None, tail_max: float = 1e-4
+                     ) -> LongPeriodTransient:
     """The :class:`LongPeriodTransient` of a reported run and the runs it is checked
     against (shared by the long-period routes).
 
@@ -445,6 +446,9 @@ def transient_result(fine, comparisons, reference, outputs: Outputs, period: flo
     info : dict, optional
     tic : float, optional
         ``time.perf_counter()`` at the start.
+    tail_max : float
+        ``success`` needs ``tail`` at most this (inf: the aliasing is estimated otherwise,
+        by a comparison run).
     """
     lam, mu, status, amp, hs = fine
     status = np.array(status, dtype=object)
@@ -500,7 +504,7 @@ def transient_result(fine, comparisons, reference, outputs: Outputs, period: flo
     tl = TransientLines(outputs.names, outputs.units, lam, hs, amp, f, -lam.real, w, drift)
     n_under = status.count("underflow")
     n_inacc = status.count("inaccurate")
-    success = bool(integrated and tail <= 1e-4)
+    success = bool(integrated and tail <= tail_max)
     det = N - n_under - n_inacc
     msgs = [f"{det} of {N} Floquet modes over the {T:.4g} s period determined "
             f"(error estimate <= {tol:g} of the strongest line between {between})"]
