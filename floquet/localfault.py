@@ -32,8 +32,9 @@ accurate).
 
 Limits: the mean system's state matrix must be diagonalisable (deflate rigid-body motions
 first); knot intervals ``h`` longer than :data:`MAX_LAMBDA_H` over the fastest mean-system
-exponent ``|lambda|`` are cut into equal parts (the distinct intervals grow in proportion);
-memory holds one ``2n x 2n`` propagator per distinct interval.
+exponent ``|lambda|`` are cut into equal parts (the distinct intervals grow in proportion).
+The propagators are computed and multiplied a few base phases at a time: memory holds one
+``2n x 2n`` product per kind of base period plus :data:`CHUNK` propagators.
 
 Nothing here is tied to gearboxes; :mod:`validation.faulted` builds such systems from a
 faulted gearbox description.
@@ -284,8 +285,9 @@ class _Collocation:
         return self.E0 + self.G @ SZ
 
 
-def _knot_propagators(st, sysm, keys, Q, chunk):
-    """Propagators (q, m, m) (scaled state) of the distinct knot intervals ``keys``."""
+def _knot_block(st, sysm, keys, Q):
+    """``(block, info)``: ``block(kk)`` the propagators (P, m, m) (scaled state) of the
+    knot intervals ``kk`` (rows of ``keys``)."""
     N = sysm.knots
     h = sysm.period / N
     r = sysm.vectors.shape[0]
@@ -293,10 +295,8 @@ def _knot_propagators(st, sysm, keys, Q, chunk):
     A0 = f.A0
     col = _Collocation(A0, U, V, h, Q)
     r1, r2 = f.rank
-    m = 2 * st.n
-    out = np.empty((len(keys), m, m))
-    for a in range(0, len(keys), chunk):
-        kk = keys[a:a + chunk]
+
+    def block(kk):
         P = len(kk)
         t = kk[:, 0:1] * h + col.nodes[None, :]  # (P, Q) base-phase times of the nodes
         S = np.zeros((P, Q, r1 + r, r2 + r))
@@ -307,10 +307,56 @@ def _knot_propagators(st, sysm, keys, Q, chunk):
         dq = d0[:, None, :] + (d1 - d0)[:, None, :] * (col.nodes / h)[None, :, None]
         idx = np.arange(r)
         S[:, :, r1 + idx, r2 + idx] = dq
-        out[a:a + P] = col.propagators(S)
-    return out, {"method": f"exponential Gauss collocation, {Q} nodes per knot interval",
-                 "success": True, "intervals": int(len(keys)), "knots": int(N),
-                 "rank": (int(U.shape[1]), int(V.shape[1]))}
+        return col.propagators(S)
+
+    return block, {"method": f"exponential Gauss collocation, {Q} nodes per knot interval",
+                   "success": True, "intervals": int(len(keys)), "knots": int(N),
+                   "rank": (int(U.shape[1]), int(V.shape[1]))}
+
+
+def _knot_propagators(st, sysm, keys, Q, chunk):
+    """Propagators (q, m, m) (scaled state) of the distinct knot intervals ``keys``."""
+    block, info = _knot_block(st, sysm, keys, Q)
+    m = 2 * st.n
+    out = np.empty((len(keys), m, m))
+    for a in range(0, len(keys), chunk):
+        out[a:a + chunk] = block(keys[a:a + chunk])
+    return out, info
+
+
+def _streamed_monodromy(block, keys, labels, Nb, repeats, m, per_period: int = 0,
+                        chunk: int = CHUNK):
+    """:func:`_monodromy_product` of the propagators ``block(keys[...])`` computed a few
+    consecutive base phases at a time (``keys`` are sorted by phase first, so a phase's
+    distinct intervals are consecutive labels): memory ``(kinds + chunk) m^2`` instead of
+    one ``m x m`` per distinct interval; the same products in the same order."""
+    periods = labels.reshape(repeats, Nb)
+    kinds, which = np.unique(periods, axis=0, return_inverse=True)
+    which = which.ravel()
+    step = Nb // per_period if per_period else 0
+    start = np.searchsorted(keys[:, 0], np.arange(Nb + 1))  # phase j: labels start[j]:start[j+1]
+    prods = [np.eye(m) for _ in range(len(kinds))]
+    partial = [[] for _ in range(len(kinds))]
+    j0 = 0
+    while j0 < Nb:
+        j1 = j0 + 1
+        while j1 < Nb and start[j1 + 1] - start[j0] <= chunk:
+            j1 += 1
+        lo = int(start[j0])
+        E = block(keys[lo:start[j1]])
+        for j in range(j0, j1):
+            for q in range(len(kinds)):
+                if step and j % step == 0:
+                    partial[q].append(prods[q])
+                prods[q] = E[kinds[q, j] - lo] @ prods[q]
+        j0 = j1
+    Phi = np.eye(m)
+    samples = np.empty((repeats * per_period, m, m)) if per_period else None
+    for p, q in enumerate(which):
+        if per_period:
+            samples[p * per_period:(p + 1) * per_period] = np.asarray(partial[q]) @ Phi
+        Phi = prods[q] @ Phi
+    return Phi, int(len(kinds)), samples
 
 
 def _monodromy_product(E, labels, Nb, repeats, per_period: int = 0, rows=None):
@@ -395,14 +441,15 @@ def _solve(sysm, Q, unfold, stable_tol, chunk, rtol_zero):
     sub = max(1, int(np.ceil(lam_h / MAX_LAMBDA_H)))
     centred = centred.subdivided(sub)
     keys, labels = _intervals(centred, rtol_zero)
-    E, info = _knot_propagators(st, centred, keys, Q, chunk)
+    block, info = _knot_block(st, centred, keys, Q)
     info["subdivision"] = sub
     Phi = None
     if info["success"]:
         Nb = centred.knots // centred.repeats
         S = (_per_period_samples(st, Nb, sysm.repeats, sysm.period)
              if isinstance(unfold, str) and unfold == "centroid" else 0)
-        Phi, kinds, samples = _monodromy_product(E, labels, Nb, sysm.repeats, S)
+        Phi, kinds, samples = _streamed_monodromy(block, keys, labels, Nb, sysm.repeats,
+                                                  2 * st.n, S, chunk)
         info["base_period_kinds"] = kinds
         if samples is not None:
             info["samples"] = samples
