@@ -353,3 +353,40 @@ def test_cli_modes_basis_unreduced(faulted_toml):
     bad = _cli("floquet", "--config", str(faulted_toml), "--cutoff-hz", "-5")
     assert bad.returncode == 2
     assert len(bad.stderr.strip().splitlines()) == 1 and "cutoff_hz" in bad.stderr
+
+
+def test_streamed_product_is_the_stored_product():
+    """The monodromy multiplied a few base phases at a time (chunks of one distinct
+    interval: a group per phase, the faulty phases' two intervals more than a chunk) equals the product of
+    all propagators held at once (the same equations assembled twice: to round-off), and
+    with samples of Phi(t) for the centroid rule too."""
+    sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
+    from test_localfault import _chain
+
+    from floquet.localfault import (
+        _intervals,
+        _knot_block,
+        _knot_propagators,
+        _monodromy_product,
+        _streamed_monodromy,
+    )
+    from floquet.monodromy import _ScaledState
+
+    s = _chain()
+    st = _ScaledState(s.mean_system())
+    keys, labels = _intervals(s, 0.0)
+    Nb = s.knots // s.repeats
+    E, _ = _knot_propagators(st, s, keys, 3, 512)
+    block, _ = _knot_block(st, s, keys, 3)
+    for per_period in (0, 8):
+        Phi, kinds, samples = _monodromy_product(E, labels, Nb, s.repeats, per_period)
+        Phi2, kinds2, samples2 = _streamed_monodromy(block, keys, labels, Nb, s.repeats,
+                                                     2 * s.n, per_period, chunk=1)
+        assert kinds2 == kinds == 2
+        assert np.abs(Phi2 - Phi).max() <= 1e-13 * np.abs(Phi).max()
+        if per_period:
+            assert np.abs(samples2 - samples).max() <= 1e-13 * np.abs(samples).max()
+    # and through the public route: chunk 1 against the default
+    a = local_fault_monodromy(s, chunk=1).result.multipliers
+    b = local_fault_monodromy(s).result.multipliers
+    assert np.abs(np.asarray(a) - np.asarray(b)).max() <= 1e-13
