@@ -262,9 +262,11 @@ def test_knot_route_refuses_what_it_does_not_model():
     from models.description import gearbox_from_dict, gearbox_to_dict
     from validation.faulted_knots import knot_load_system
 
-    d = gearbox_to_dict(testbed())
-    d["faults"] = [dict(gear="gear1", type="runout", tooth=0, amplitude=1e-6)]
-    with pytest.raises(ValueError, match="runout on gear1 .* static load only"):
+    d = gearbox_to_dict(testbed())  # stage 1 faulted (a table), stage 2 a series
+    d["faults"] = [dict(gear="gear1", type="crack", tooth=0, depth=1e-3),
+                   dict(gear="gear3", type="runout", tooth=0, amplitude=1e-6)]
+    with pytest.raises(ValueError, match="transmission error on mesh 'stage2', whose "
+                       "stiffness is a series"):
         knot_load_system(gearbox_from_dict(d), 1710.0, basis=BASIS)
     with pytest.raises(ValueError, match="no tabulated or faulted mesh stiffness"):
         knot_load_system(testbed(), 1710.0, basis=BASIS)

@@ -14,14 +14,19 @@ meshes) carries the non-tabulated meshes as series (exact for constant and sinus
 stiffness); the tabulated ones are the piecewise-linear ``delta`` of
 :class:`floquet.localfault.LocallyPerturbedSystem`, their means in the base.
 
-Only the static load: transmission-error faults (runout, pitch errors) force the
-gearbox with ``-w_i k_i(t) e_i(t)``, a product that is not piecewise linear on the knots;
-they are refused here (``ValueError``) and stay on the harmonic balance.
+The static load and the transmission-error faults (runout, pitch errors) on tabulated
+meshes: their force ``-w_i k_i(t) e_i(t)`` is the product of two functions linear between
+the knots (``forcing_factors``), the pitch-error part exactly (its kinks, at
+:data:`models.faults.SAMPLES_PER_CYCLE` per mesh cycle, are knots), the runout's cosine
+interpolated at the knots (relative error at most ``(2 pi dp / z)^2 / 8``, ``dp`` the knot
+spacing in mesh cycles: 1e-8 and less; added to the estimate).  A transmission error on
+a mesh whose stiffness is a series is refused (``ValueError``; the harmonic balance
+handles it).
 
 Accuracy (per sensor, relative to its strongest line in the band, like the harmonic
 balance's truncation estimate): the change between ``Q`` and ``Q + 2`` collocation nodes
 plus the change between the ``N``-point transform and that of every other knot (the
-aliasing of the point samples).  ``success`` when the sum is at most ``tol`` (1e-5) and
+aliasing of the point samples), plus the runout interpolation bound.  ``success`` when the sum is at most ``tol`` (1e-5) and
 the stiffness series of the series meshes (if any) meets the AMM tolerance.  The
 aliasing part dominates and is pessimistic: V6's description (potential-energy stiffness,
 1.5 mm crack on gear 3, 2280 rpm, 23-DOF ``modes`` basis) 6.6e-7, the lines' actual
@@ -65,7 +70,8 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
     Parameters
     ----------
     gb : Gearbox
-        With a stiffness fault or a tabulated stiffness; no transmission-error fault.
+        With a stiffness fault or a tabulated stiffness; transmission-error faults only
+        on tabulated meshes.
     rpm : float
         Motor speed (the description's operating speed already set to it).
     modes_per_plane, basis : AMM options (default build_amm's).
@@ -82,6 +88,9 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
     model : validation.amm.AMMModel
         The faulted model (its sensors, mesh models and frequencies).
     info : dict
+        Sizes; ``transmission_error``: None or the forcing (``vectors`` (q, n_red),
+        ``values`` k_i and ``factors`` e_i at the knots, ``e`` mesh -> e at the knots,
+        ``interpolation``: the runout's relative interpolation bound).
     """
     import scipy.linalg
 
@@ -93,11 +102,9 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
     from .amm import STIFFNESS_TOL, build_amm
     from .faulted import long_fundamental_hz
 
-    te = [f for f in getattr(gb, "faults", ()) if f.type in TE_TYPES]
-    if te:
-        raise ValueError(f"faults: {te[0].type} on {te[0].gear} forces the gearbox through "
-                         "k(t) e(t), not piecewise linear on the knots; the knot route "
-                         "supports stiffness faults and the static load only")
+    from models.faults import SAMPLES_PER_CYCLE
+    from models.transmission_error import mesh_transmission_error
+
     kw = {} if basis is None else {"basis": basis}
     fix = gb.motor.drive == "speed"
     faulted = build_amm(gb, modes_per_plane, fix_motor=fix, speed_rpm=rpm, **kw)
@@ -112,16 +119,24 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
     n_h = healthy.harmonics_for(STIFFNESS_TOL)
     K = {0: faulted.K0.astype(complex)}
     knot, grids, series = [], [], []
+    tes = [mesh_transmission_error(gb, i) for i in range(len(gb.meshes))]
+    te_grids = []
     for i, (mf, mh, hh) in enumerate(zip(faulted.mesh_models, healthy.mesh_models,
                                          healthy.harmonics, strict=True)):
         ww = np.outer(faulted.W[i], faulted.W[i])
+        cyc = int(round(float(faulted.mesh_frequencies_hz[i]) / f0))
         if getattr(mf, "cycles", 1) > 1 or isinstance(mf, TabulatedStiffness):
             per = len(mf.samples) // int(getattr(mf, "cycles", 1))
-            cyc = int(round(float(faulted.mesh_frequencies_hz[i]) / f0))
             knot.append(i)
             grids.append(cyc * per)
             K[0] = K[0] + float(mf.mean) * ww
+            if tes[i] is not None and tes[i].pitch_samples:  # its kinks on the knots
+                te_grids.append(cyc * SAMPLES_PER_CYCLE)
             continue
+        if tes[i] is not None:
+            raise ValueError(f"faults: transmission error on mesh {gb.meshes[i].name!r}, "
+                             "whose stiffness is a series (not tabulated): k(t) e(t) is "
+                             "not piecewise polynomial on knots; use the harmonic balance")
         series.append(i)
         for m_, c in enumerate(mh.coefficients(n_h // int(hh))):
             if c == 0:
@@ -135,7 +150,7 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
     trunc = healthy.stiffness_truncation(n_h)
     trunc = float(max((trunc[i] for i in series), default=0.0))
     base = PeriodicSystem.from_harmonics(faulted.M, faulted.C, K, Tb)
-    N = math.lcm(*grids)
+    N = math.lcm(*grids, *te_grids)
     vals = []
     for i, Ni in zip(knot, grids, strict=True):
         mf = faulted.mesh_models[i]
@@ -147,7 +162,27 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
         vals.append(d_i[idx] * (1.0 - frac) + d_i[(idx + 1) % Ni] * frac)
     system = LocallyPerturbedSystem(base, repeats, faulted.W[knot], np.array(vals))
     load = np.asarray(faulted.f, float)
+    # transmission errors: the force -w_i k_i(t) e_i(t), both factors linear between knots
+    # (the pitch-error part exactly; runout cos(2 pi (p - tooth) / z) interpolated: error
+    # at most (2 pi dp / z)^2 / 8 of its amplitude, dp the knot spacing in mesh cycles)
+    te_vec, te_k, te_e, e_at, interp = [], [], [], {}, 0.0
+    for i, te in enumerate(tes):
+        if te is None:
+            continue
+        p = np.arange(N) * (float(faulted.mesh_frequencies_hz[i]) / f0 / N)
+        e = np.asarray(te.value(p), float)
+        j = knot.index(i)
+        te_vec.append(-faulted.W[i])
+        te_k.append(system.values[j] + float(faulted.mesh_models[i].mean))
+        te_e.append(e)
+        e_at[i] = e
+        dp = float(faulted.mesh_frequencies_hz[i]) / f0 / N
+        scale = float(np.abs(e).max(initial=0.0))
+        for a, _, z in te.runout:
+            if scale > 0:
+                interp = max(interp, abs(a) * (2 * np.pi * dp / z) ** 2 / 8 / scale)
     B = np.eye(faulted.n)
+    te_vec = np.array(te_vec).reshape(-1, faulted.n)
     if not fix:  # x = E q + a r, E^T M r = 0: the loads leave a = 0 (as the HB)
         r = faulted.rigid_rotation()
         B = scipy.linalg.null_space((faulted.M @ r)[None, :])
@@ -163,7 +198,12 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
             "knots": int(N), "knot_meshes": [gb.meshes[i].name for i in knot],
             "series_meshes": [gb.meshes[i].name for i in series],
             "stiffness_truncation_error": trunc, "full_n_dof": faulted.n,
-            "n_dof": system.n, "cutoff_hz": cutoff_hz, **red_info}
+            "n_dof": system.n, "cutoff_hz": cutoff_hz, **red_info,
+            "transmission_error": None}
+    if e_at:
+        info["transmission_error"] = {
+            "vectors": te_vec @ B, "values": np.array(te_k), "factors": np.array(te_e),
+            "e": e_at, "interpolation": interp}
     return system, load, B, faulted, info
 
 
@@ -207,8 +247,13 @@ def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int =
         rows += [np.concatenate([wB, 0 * wB]), np.concatenate([0 * wB, wB])]
     N = system.knots
     kmax = int(math.floor(fmax_hz / f0 + 1e-9))
+    te = info["transmission_error"]
+    forcing = ({} if te is None else
+               {"forcing_vectors": te["vectors"], "forcing_values": te["values"],
+                "forcing_factors": te["factors"]})
     resp = local_periodic_response(system, load, rows=np.array(rows), nodes=nodes,
-                                   tol=np.inf, max_harmonic=kmax)
+                                   tol=np.inf, max_harmonic=kmax, **forcing)
+    interp = 0.0 if te is None else float(te["interpolation"])
     t = resp.t
 
     def sensor_series(y):
@@ -217,7 +262,8 @@ def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int =
             u, du = y[:, len(other) + 2 * j], y[:, len(other) + 2 * j + 1]
             mm = amm.mesh_models[s.index]
             k = np.asarray(mm.value(t * float(amm.mesh_frequencies_hz[s.index])), float)
-            cols.append(k * u + amm.mesh_damping[s.index] * du)
+            e = 0.0 if te is None else te["e"].get(s.index, 0.0)
+            cols.append(k * (u + e) + amm.mesh_damping[s.index] * du)
         return np.column_stack(cols)
 
     w = 2j * np.pi * f0 * np.arange(kmax + 1)
@@ -251,7 +297,7 @@ def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int =
         lines.sort(key=lambda ln: -ln.amplitude)
         sensors[s.name] = SensorSpectrum(s.name, s.unit, tuple(lines))
         est_c[s.name], est_a[s.name] = float(col[i]), float(ali[i])
-        est[s.name] = float(col[i] + ali[i])
+        est[s.name] = float(col[i] + ali[i] + interp)
         ok &= est[s.name] <= tol
     worst = max(est.values(), default=0.0)
     msg = (f"faulted steady state (knot intervals: {N} knots over 1/{f0:g} s, "
