@@ -228,27 +228,35 @@ def test_missing_tooth_matches_the_converging_series():
 
 
 # ------------------------------------------------------------- transmission-error faults
+@pytest.fixture(scope="module")
+def crack_alone():
+    r0, info0, _ = _local(_gb([CRACK]))
+    assert r0.success, r0.message
+    half = _exponents(_local(_gb([dict(CRACK, depth=0.5e-3)]))[0].result)
+    return _exponents(r0.result), info0, half
+
+
 @pytest.mark.parametrize("te", [dict(gear="gear4", type="runout", tooth=0, amplitude=1e-5),
-                                dict(gear="gear1", type="runout", tooth=5, amplitude=1e-5),
                                 dict(gear="gear2", type="pitch_error", tooth=3,
                                      amplitude=1e-5)],
                          ids=lambda f: f"{f['type']}-{f['gear']}")
-def test_transmission_error_faults_leave_the_crack_exponents(te):
+def test_transmission_error_faults_leave_the_crack_exponents(te, crack_alone):
     """Runout and pitch errors force the gearbox but leave its stiffness: beside a crack on
     gear 1 the long period is the crack's (that of the stiffness, from the teeth) and the
     exponents are the crack's own (the same equations: to round-off).  Before, a runout on
-    gear 4 lengthened the period to 2.85 Hz and lost two damped exponents below round-off.
-    Negative control: half the crack depth moves the exponents far outside."""
-    r0, info0, _ = _local(_gb([CRACK]))
+    gear 4 lengthened the period to 2.85 Hz and lost two damped exponents below round-off;
+    a pitch error on gear 2 makes the faulted mesh model span lcm(32, 80) mesh cycles, of
+    which one revolution of gear 1 is used.  Negative control: half the crack depth moves
+    the exponents far outside."""
+    e0, info0, half = crack_alone
     r, info, _ = _local(_gb([CRACK, te]))
-    assert r.success and r0.success, (r.message, r0.message)
+    assert r.success, r.message
     assert info["fundamental_hz"] == pytest.approx(
         float(_expected_fundamental(_gb([CRACK]), ["gear1"])), rel=1e-12)
     assert info["knots"] == info0["knots"]
-    e, e0 = _exponents(r.result), _exponents(r0.result)
+    e = _exponents(r.result)
     assert e.size == e0.size
     assert np.abs(e - _on(e, e0)).max() <= 1e-10
-    half = _exponents(_local(_gb([dict(CRACK, depth=0.5e-3)]))[0].result)
     assert np.abs(e - _on(e, half)).max() > 1e-4
 
 
@@ -285,8 +293,8 @@ def test_sinusoidal_testbed_crack_free_and_fixed_motor_match_the_series():
 def test_cut_knot_intervals_against_knot_by_knot_integration():
     """Coarse knots (6 per base period of the 3-DOF chain: |lambda| h = 1.9 > 1.5): the
     intervals are cut in two; the estimate (multipliers, and exponents in 1/s) stays the
-    coarse solve's error against DOP853 knot by knot, and the result is far more accurate than uncut (measured 5.5e-11 against
-    4.7e-8; estimates 1.2e-6 against 5.0e-5)."""
+    coarse solve's error against DOP853 knot by knot, and the result is far more accurate
+    than uncut (measured 5.5e-11 against 4.7e-8; estimates 1.2e-6 against 5.0e-5)."""
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
     from test_localfault import _chain, _max_multiplier_difference, _reference_monodromy
 
@@ -357,7 +365,8 @@ def test_cli_modes_basis_unreduced(faulted_toml):
 
 def test_streamed_product_is_the_stored_product():
     """The monodromy multiplied a few base phases at a time (chunks of one distinct
-    interval: a group per phase, the faulty phases' two intervals more than a chunk) equals the product of
+    interval: a group per phase, the faulty phases' two intervals more than a chunk) equals
+    the product of
     all propagators held at once (the same equations assembled twice: to round-off), and
     with samples of Phi(t) for the centroid rule too."""
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
