@@ -93,13 +93,13 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
     """
     from floquet import PeriodicSystem
     from floquet.localfault import LocallyPerturbedSystem
+    from floquet.period import common_fundamental
     from floquet.reduction import reduce_modal
     from floquet.rigid import split_rigid_body
     from models.mesh_stiffness import TabulatedStiffness
 
     from .amm import STIFFNESS_TOL, build_amm
     from .analyses import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, FLOQUET_CUTOFF_HZ
-    from floquet.period import common_fundamental
 
     if not (has_stiffness_faults(gb) or has_tabulated_stiffness(gb)):
         raise ValueError("faults: the description has no stiffness fault (crack, spall, "
