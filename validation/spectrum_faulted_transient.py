@@ -8,10 +8,25 @@ gearbox the period is the long one (``1 / f0``, f0 the fault fundamental of
 :func:`validation.faulted.long_fundamental_hz`, 5.7 Hz for a crack on gear 1 of the testbed
 at 1710 rpm), so
 
-* the steady state and its lines are the faulted ``load`` route's
+* route ``"knots"`` (the default unless a transmission-error fault is present): the
+  stiffness kept exact (the periodic linear interpolant of the tabulated, faulted mesh
+  stiffness on the knot grid of :mod:`validation.faulted_knots`): the steady state and its
+  lines from :func:`validation.faulted_knots.knot_spectrum` (full model), the free lines
+  from :func:`floquet.localmodal.local_fault_transient` on the model reduced to
+  ``cutoff_hz`` (default ``2 fmax``, plus the static correction on the mesh directions and
+  the load), started from ``y0 - y_p(0)`` with ``y_p(0)`` that reduced system's own
+  periodic steady state at the first knot (:func:`floquet.localforced.
+  local_periodic_response`, no Fourier sum); a mesh force's row ``k(t) u + c u'`` with
+  the mesh model's own ``k`` at the samples (:func:`_knot_free`).  Measured on the testbed
+  default model (1 mm crack on gear 1, 1710 rpm, 5 kHz, default sensors), side by side in
+  one run: 8.9 s against 119 s for the series route (13x), the same modes left out, every
+  line the same within 1.6e-6 of the sensor's strongest (the free lines' estimates
+  1.6e-7 and 1.5e-9; tests/test_localmodal.py checks it against the from-rest record and
+  against the series route);
+* route ``"series"``: the steady state and its lines are the faulted ``load`` route's
   (:func:`validation.spectrum_faulted.faulted_spectrum`: low-rank harmonic balance on the
   full AMM model, origins and kinds as there);
-* the free lines come from the Floquet modes over the long period
+  the free lines come from the Floquet modes over the long period
   (:func:`floquet.longmodal.long_period_transient`: the monodromy of the AMM model's
   periodic system over ``1 / f0``, integrated in sub-intervals in mean-system modal
   coordinates, the sensor rows of the Floquet solutions sampled and FFT'd), on the model
@@ -31,7 +46,8 @@ out).  Exponents are unfolded on the mean system's eigenvalues (the ``"mean"`` c
 Left out and named in the message: the modes whose multiplier over the long period falls
 below round-off of the largest (damped by about 31 f0 1/s more than the least damped
 mode: ~180 1/s at 5.7 Hz), and those whose lines change by more than ``tol`` times the
-sensor's strongest line between the two integration tolerances.  ``success`` when the
+sensor's strongest line between the two runs (series: integration tolerances; knots:
+collocation nodes and every other sample).  ``success`` when the
 steady state meets its tolerance, both integrations succeeded and the sampling does not
 alias; the left-out modes do not make it fail (their lines are not reported, not
 reported wrong).  On the testbed (1 mm crack on gear 1, 1710 rpm, 5 kHz band) 12 of the
@@ -165,6 +181,90 @@ def initial_offset(amm, resp, basis, initial: str) -> np.ndarray:
     return np.concatenate([proj @ dx, proj @ dv])
 
 
+def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
+               housing_mass_kg: float, cutoff_hz, initial: str, tol: float, nodes: int,
+               forced_top):
+    """The free lines on the knot route: the loaded faulted system of
+    :func:`validation.faulted_knots.knot_load_system` (reduced to ``cutoff_hz``, default
+    ``2 fmax_hz``), its own periodic steady state at ``t = 0``
+    (:func:`floquet.localforced.local_periodic_response`, the stiffness exact), and
+    :func:`floquet.localmodal.local_fault_transient` from ``y0 - y_p(0)``; a mesh force's
+    row ``k(t) u + c u'`` with ``k`` the mesh model's own value at the sample times.
+    Returns ``(transient, info)``."""
+    from floquet.localforced import local_periodic_response
+    from floquet.localmodal import local_fault_transient
+    from floquet.modal import Outputs
+    from models.sensors import amm_outputs
+
+    from .faulted_knots import knot_load_system
+
+    cut = None if cutoff_hz is None else (2.0 * fmax_hz if cutoff_hz == -1.0
+                                          else float(cutoff_hz))
+    system, load, B, amm, info = knot_load_system(gb, rpm, modes_per_plane, basis, cut)
+    n, r = amm.n, B.shape[1]
+    p = len(sel)
+    R = np.zeros((p, 2 * r))
+    deriv = np.zeros(p, int)
+    other = [s for s in sel if s.kind != "mesh_force"]
+    if other:
+        out = amm_outputs(amm, [s.name for s in other], 1, housing_mass_kg)
+        Ro = np.asarray(out.rows[0])
+        if np.abs(Ro.imag).max(initial=0.0) > 0:
+            raise ValueError("sensors: complex output rows are not supported on the knot "
+                             "route")
+        for i, s in enumerate(other):
+            j = sel.index(s)
+            R[j, :r] = Ro[i, :n].real @ B
+            R[j, r:] = Ro[i, n:].real @ B
+            deriv[j] = int(out.derivative[i])
+    forces = [(sel.index(s), s.index, amm.W[s.index] @ B) for s in sel
+              if s.kind == "mesh_force"]
+    for j, m, wB in forces:
+        R[j, r:] = amm.mesh_damping[m] * wB
+    outputs = Outputs.from_rows([s.name for s in sel], R, deriv, [s.unit for s in sel])
+
+    def time_rows(t):
+        out = np.zeros((t.size, p, 2 * r))
+        for j, m, wB in forces:
+            k = np.asarray(amm.mesh_models[m].value(t * float(amm.mesh_frequencies_hz[m])),
+                           float)
+            out[:, j, :r] = k[:, None] * wB[None, :]
+        return out
+
+    # the reduced system's own steady state at t = 0 (exact: the state at the first knot)
+    ss = local_periodic_response(system, load, rows=np.eye(2 * r), nodes=nodes, tol=np.inf,
+                                 max_harmonic=1)
+    y0 = np.zeros(2 * r)
+    if initial == "static":
+        from .simulate import static_state
+
+        G = B.T @ amm.M @ B
+        y0[:r] = np.linalg.solve(G, B.T @ amm.M @ static_state(amm, amm.phases(0.0)))
+    tr = local_fault_transient(system, y0 - ss.y[0], outputs,
+                               time_rows=time_rows if forces else None, nodes=nodes,
+                               tol=tol, fmax_hz=fmax_hz, scale=forced_top)
+    red = None
+    if cut:
+        red = {"cutoff_hz": float(cut), "kept_modes": info["modes"],
+               "static_vectors": info["static_correction"], "reduced_dof": int(r),
+               "full_dof": int(info["full_n_dof"])}
+    return tr, {"reduction": red, "n_dof": int(r), "full_n_dof": int(amm.n),
+                "knots": info["knots"], "steady_state_at_0_s": ss.wall_time_s}
+
+
+def _route(gb, route):
+    """The route of the free lines: ``"knots"`` (default) unless a transmission-error
+    fault asks for the series."""
+    from .faulted_knots import TE_TYPES
+
+    if route is None:
+        te = any(f.type in TE_TYPES for f in getattr(gb, "faults", ()))
+        return "series" if te else "knots"
+    if route not in ("knots", "series"):
+        raise ValueError(f"route = {route!r}: expected 'knots' or 'series'")
+    return route
+
+
 def _numbers(tr):
     """1-based number of each mode with Im >= 0, ascending frequency over all modes (the
     determined exponent's, else its mean-system eigenvalue's)."""
@@ -180,7 +280,7 @@ def _left_out_text(tr, numbers, key) -> str:
     why = {"underflow": "multiplier below round-off of the largest over the "
                         f"{2 * np.pi / tr.lines.omega:.4g} s period (strongly damped)",
            "inaccurate": f"lines changed by more than {tr.tol:g} of the strongest line "
-                         "between the two integration tolerances"}
+                         "between the check and the reported run"}
     for kind in ("underflow", "inaccurate"):
         ks = sorted((k for k, s in enumerate(tr.status) if s == kind and k in numbers),
                     key=lambda k: numbers[k])
@@ -199,7 +299,8 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
                                max_frequency_hz: float | None = None, initial: str = "rest",
                                cutoff_hz: float | None = -1.0, rtol: float = 1e-6,
                                refine: float = 100.0, tol: float = 1e-5,
-                               intervals: int = 64):
+                               intervals: int = 64, route: str | None = None,
+                               nodes: int = 3):
     """The transient spectrum of the faulted description ``gb`` at ``rpm``.
 
     Parameters
@@ -226,7 +327,15 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
         Accepted change of a mode's lines between the two runs, relative to the sensor's
         strongest line.
     intervals : int
-        Sub-intervals integrated side by side.
+        Sub-intervals integrated side by side (series route).
+    route : {"knots", "series"}, optional
+        ``"knots"`` (default without transmission-error faults): the steady state and the
+        free lines with the stiffness exact on the knot intervals
+        (:func:`validation.faulted_knots.knot_spectrum`, :func:`_knot_free`);
+        ``"series"``: the harmonic balance and the DOP853 monodromy of the truncated
+        stiffness series (``rtol``, ``refine``, ``intervals``, ``max_frequency_hz``).
+    nodes : int
+        Collocation nodes of the knot route's check solve (the reported one ``+ 2``).
 
     Returns
     -------
@@ -241,19 +350,42 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
 
     tic = time.perf_counter()
     sel = tuple(sel)
-    load, resp, amm = faulted_spectrum(gb, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
-                                       basis=basis, housing_mass_kg=housing_mass_kg,
-                                       min_relative=0.0, max_frequency_hz=max_frequency_hz,
-                                       return_response=True)
-    t_load = time.perf_counter() - tic
-    f0 = load.fundamental_hz
-    system, outputs, B, info = faulted_transient_model(amm, sel, fmax_hz, housing_mass_kg,
-                                                       cutoff_hz)
-    dy = initial_offset(amm, resp, B, initial)
-    forced_top = [max((ln.amplitude for ln in load.sensors[s.name].lines), default=0.0)
-                  for s in sel]
-    tr = long_period_transient(system, dy, outputs, rtol=rtol, refine=refine, tol=tol,
-                               intervals=intervals, fmax_hz=fmax_hz, scale=forced_top)
+    route = _route(gb, route)
+    if route == "knots":
+        from .faulted_knots import knot_spectrum
+
+        load = knot_spectrum(gb, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
+                             basis=basis, housing_mass_kg=housing_mass_kg, min_relative=0.0,
+                             tol=tol)
+        t_load = time.perf_counter() - tic
+        forced_top = [max((ln.amplitude for ln in load.sensors[s.name].lines), default=0.0)
+                      for s in sel]
+        tr, kinfo = _knot_free(gb, sel, rpm, fmax_hz, modes_per_plane, basis,
+                               housing_mass_kg, cutoff_hz, initial, tol, nodes, forced_top)
+        f0 = load.fundamental_hz
+        extra = {"route": "faulted knot-interval steady state + knot-interval Floquet modes",
+                 "reduction": kinfo["reduction"], "n_dof": kinfo["n_dof"],
+                 "full_n_dof": kinfo["full_n_dof"], "knots": kinfo["knots"]}
+    else:
+        load, resp, amm = faulted_spectrum(gb, sel, rpm, fmax_hz,
+                                           modes_per_plane=modes_per_plane, basis=basis,
+                                           housing_mass_kg=housing_mass_kg, min_relative=0.0,
+                                           max_frequency_hz=max_frequency_hz,
+                                           return_response=True)
+        t_load = time.perf_counter() - tic
+        f0 = load.fundamental_hz
+        system, outputs, B, info = faulted_transient_model(amm, sel, fmax_hz,
+                                                           housing_mass_kg, cutoff_hz)
+        dy = initial_offset(amm, resp, B, initial)
+        forced_top = [max((ln.amplitude for ln in load.sensors[s.name].lines),
+                          default=0.0) for s in sel]
+        tr = long_period_transient(system, dy, outputs, rtol=rtol, refine=refine, tol=tol,
+                                   intervals=intervals, fmax_hz=fmax_hz, scale=forced_top)
+        extra = {"route": "faulted low-rank harmonic balance + long-period Floquet modes",
+                 "stiffness_harmonics": info["stiffness_harmonics"],
+                 "stiffness_span_hz": info["stiffness_span_hz"],
+                 "reduction": info["reduction"], "n_dof": int(system.n),
+                 "full_n_dof": int(amm.n)}
     numbers, key = _numbers(tr)
     sensors = {}
     for i, s in enumerate(sel):
@@ -270,11 +402,9 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
     ok = bool(load.success and tr.success)
     msg = f"steady state: {load.message}; modes: {tr.message}" + (f"; {left}" if left else "")
     details = dict(load.details)
+    details.update(extra)
     details.update({
-        "route": "faulted low-rank harmonic balance + long-period Floquet modes",
-        "stiffness_harmonics": info["stiffness_harmonics"],
-        "stiffness_span_hz": info["stiffness_span_hz"], "reduction": info["reduction"],
-        "n_dof": int(system.n), "full_n_dof": int(amm.n), "initial": initial,
+        "initial": initial, "free_route": route,
         "modes_tail": tr.tail, "free_error_estimate": {
             s.name: float(np.nanmax(tr.error_estimate[i], initial=0.0) / tr.scale[i])
             if tr.scale[i] > 0 else 0.0 for i, s in enumerate(sel)},

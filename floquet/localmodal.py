@@ -1,0 +1,244 @@
+"""Transient (free-response) lines of a locally perturbed system over its long period.
+
+The free response of a :class:`~floquet.localfault.LocallyPerturbedSystem` (a periodic base
+plus piecewise-linear rank-one stiffness changes on a knot grid over ``T = N_rep T_b``)
+from ``y(0) = y0`` is, as in :mod:`floquet.longmodal`,
+
+    s(t) = sum_k c_k exp(lambda_k t) [C(t) Phi(t) v_k exp(-lambda_k t)],
+
+the bracket ``T``-periodic.  Here ``Phi`` comes from the knot-interval propagators of
+:mod:`floquet.localfault` (exponential Gauss collocation, the stiffness exact on every knot
+interval, no Fourier series): the monodromy is their ordered product and ``C(t_s)
+Phi(t_s)`` at ``Ps`` equally spaced times (a divisor of the knots per base period in each
+base period) is formed from the per-base-period partial products with the output rows
+applied first, so only ``Ps x p x 2n`` numbers are stored.  The eigenvectors ``v_k`` of the
+monodromy, the initial-state projection ``c = V^-1 y0``, the FFT of the bracket into
+harmonics of ``1 / T``, the unfolding on the time-averaged system's eigenvalues (one-to-one,
+each mode labelled by the one it is matched to) and the left-out modes are those of
+:func:`floquet.longmodal.sampled_lines` and :func:`floquet.longmodal.transient_result`.
+
+Error estimate per mode and output: the largest change of a line amplitude between ``Q``
+and ``Q + 2`` collocation nodes (the ``Q``-node solve's error; the ``Q + 2`` one is
+reported) and between the ``Ps``-point transform and that of every other sample (the
+aliasing of the sampled bracket: the kinks of the stiffness spread its spectrum).  A mode
+whose lines change by more than ``tol`` of the output's ``scale`` is left out
+(``"inaccurate"``); multipliers below round-off of the largest (``|mu| < 1e2 eps
+||Phi(T)||``, modes damped by more than ~31 / T) are left out too (``"underflow"``).
+
+Output rows may vary in time: as Fourier rows of the long period (``floquet.modal.
+Outputs``, summed exactly at the samples) and/or as a function of time (``time_rows``, e.g.
+a mesh force ``k(t) u`` with the piecewise-linear stiffness evaluated exactly).
+
+Cost (the faulted testbed, 1 mm crack on gear 1): two sets of distinct knot-interval
+propagators (one at a time in memory, ``8 q (2n)^2`` bytes, ``q`` distinct intervals), the
+two ordered products, ``Ps`` products of ``p x 2n`` rows.
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from .errors import ShapeError
+from .localfault import (
+    CHUNK,
+    MAX_LAMBDA_H,
+    LocallyPerturbedSystem,
+    _intervals,
+    _knot_propagators,
+    _monodromy_product,
+)
+from .longmodal import LongPeriodTransient, output_samples, sampled_lines, transient_result
+from .modal import Outputs
+
+__all__ = ["local_fault_transient"]
+
+
+def _samples_per_period(Nb: int, want: int) -> int:
+    """The smallest divisor of ``Nb`` that is at least ``want`` (0 if none)."""
+    for S in range(max(int(want), 1), Nb + 1):
+        if Nb % S == 0:
+            return S
+    return 0
+
+
+def _real_modal_basis(A: np.ndarray) -> np.ndarray:
+    """Real eigenvector basis of ``A``: ``[Re v, Im v]`` per complex pair, ``v`` of unit
+    norm with the phase that makes its two parts orthogonal (``v^T v`` real)."""
+    lam, X = np.linalg.eig(A)
+    cols = []
+    used = np.zeros(lam.size, bool)
+    for k in np.argsort(-lam.imag, kind="stable"):
+        if used[k]:
+            continue
+        used[k] = True
+        v = X[:, k] / np.linalg.norm(X[:, k])
+        if lam[k].imag > 0:
+            j = int(np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[k])))))
+            used[j] = True
+            v = v * np.exp(-0.5j * np.angle(v @ v))
+            cols += [v.real, v.imag]
+        else:
+            cols.append(v.real / np.linalg.norm(v.real))
+    return np.array(cols).T
+
+
+def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, *,
+                          time_rows=None, nodes: int = 3, tol: float = 1e-6,
+                          samples: int | None = None, fmax_hz: float | None = None,
+                          scale=None, chunk: int = CHUNK) -> LongPeriodTransient:
+    """Lines of the free response from ``y0`` over the long period of ``system``.
+
+    Parameters
+    ----------
+    system : LocallyPerturbedSystem
+        Rigid-body motions of its mean system are split off (their motion is a drift, no
+        line; the vectors ``w_i`` must not strain them); the remaining mean state matrix
+        must be diagonalisable.
+    y0 : array_like, shape (2n,)
+        State ``[x, x']`` at ``t = 0``.
+    outputs : floquet.modal.Outputs
+        Rows on ``[x, x']`` (harmonics of the long period), derivatives, names, units.
+    time_rows : callable, optional
+        ``time_rows(t)`` with ``t`` (S,) in s returns rows (S, p, 2n) added to those of
+        ``outputs`` at the sample times.
+    nodes : int
+        Gauss collocation nodes ``Q`` per knot interval of the check solve; the reported
+        one uses ``Q + 2``.
+    tol : float
+        A mode is reported when its line amplitudes change by at most ``tol`` times
+        ``scale`` (per output) between the two solves and with every other sample.
+    samples : int, optional
+        Samples per long period, at least (rounded up to ``N_rep`` times a divisor of the
+        knots per base period; the knots are cut further if they are too few); default
+        four times the highest harmonic of ``1 / T`` expected in a line: the fastest
+        mean-system frequency, plus twice the base's and the rows' harmonics, plus 4.
+    fmax_hz : float, optional
+        Only lines with ``|f| <= fmax_hz`` enter the estimate and ``scale``.
+    scale : array_like, shape (p,), optional
+        ``tol`` is relative to the larger of this amplitude and the strongest determined
+        free line of the band, per output.
+    chunk : int
+        Knot intervals whose propagators are computed together.
+
+    Returns
+    -------
+    floquet.longmodal.LongPeriodTransient
+        ``success`` does not use ``tail`` (the kinks of the stiffness give the lines a
+        slowly decaying spectrum; the every-other-sample comparison estimates the
+        aliasing instead); modes over ``tol`` are left out, not failed.  ``info``:
+        ``knots``, ``distinct_intervals``, ``subdivision``, ``base_period_kinds``,
+        ``nodes``, ``state_size``, ``rigid_body``, ``samples_per_base_period``,
+        ``collocation_s``, ``product_s``.
+    """
+    from .monodromy import _mean_block, _ScaledState
+    from .rigid import split_rigid_body
+
+    tic = time.perf_counter()
+    if not isinstance(system, LocallyPerturbedSystem):
+        raise TypeError(f"system: expected a LocallyPerturbedSystem, got "
+                        f"{type(system).__name__}")
+    if not isinstance(outputs, Outputs):
+        raise TypeError("outputs: expected a floquet.modal.Outputs")
+    if isinstance(nodes, bool) or not isinstance(nodes, int | np.integer) or nodes < 1:
+        raise ValueError(f"nodes: expected an integer >= 1, got {nodes!r}")
+    n = system.n
+    if outputs.state_size != 2 * n:
+        raise ShapeError("outputs", f"rows act on a state of size {outputs.state_size}, the "
+                         f"system's is {2 * n}")
+    y0 = np.asarray(y0, float)
+    if y0.shape != (2 * n,) or not np.all(np.isfinite(y0)):
+        raise ShapeError("y0", f"expected a finite vector of shape ({2 * n},), got "
+                         f"{y0.shape}")
+    T = system.period
+    w = 2 * np.pi / T
+    reps = system.repeats
+    # rigid-body motions split off (as floquet.localfault)
+    mean = system.mean_system()
+    split = split_rigid_body(mean)
+    sys_e = system
+    E = np.eye(n)
+    if split.count:
+        leak = np.abs(system.vectors @ split.R).max() / max(np.abs(system.vectors).max(),
+                                                             1e-300)
+        if leak > 1e-8:
+            raise ValueError(f"vectors: not orthogonal to the rigid-body motions of the base "
+                             f"(relative {leak:.1e}); cannot deflate them")
+        E = split.E
+        sys_e = system.project(E)
+    mean_e = sys_e.mean_system()
+    st = _ScaledState(mean_e)
+    ne, m = st.n, 2 * st.n
+    reference = np.linalg.eigvals(_mean_block(st))
+    centred = LocallyPerturbedSystem(mean_e, reps, sys_e.vectors,
+                                     sys_e.values - sys_e.values.mean(axis=1, keepdims=True))
+    # samples: enough for the fastest mean frequency and the base's and rows' harmonics
+    Jb = int(system.base.max_harmonic or 0) * reps
+    L_out = int(max((abs(int(v)) for v in outputs.rows), default=0))
+    if samples is None:
+        kmax = np.abs(reference.imag).max(initial=0.0) / w + 2 * Jb + L_out + 4
+        samples = int(np.ceil(4 * kmax))
+    want = -(-int(samples) // reps)
+    lam_h = float(np.abs(reference).max(initial=0.0)) * T / system.knots
+    sub = max(1, int(np.ceil(lam_h / MAX_LAMBDA_H)))
+    Nb0 = system.knots // reps
+    while _samples_per_period(Nb0 * sub, want) == 0:
+        sub += 1
+    centred = centred.subdivided(sub)
+    Nb = centred.knots // reps
+    S = _samples_per_period(Nb, want)
+    Ps = reps * S
+    # rows on the scaled elastic state: [x, x'] = blockdiag(E, E) [L^-T y1, s L^-T y2]
+    to_state = np.zeros((2 * n, m))
+    to_state[:n, :ne] = E @ st.Li.T
+    to_state[n:, ne:] = st.s * (E @ st.Li.T)
+    Cz = output_samples(outputs, to_state, Ps)
+    ts = np.arange(Ps) * (T / Ps)
+    if time_rows is not None:
+        extra = np.asarray(time_rows(ts), float)
+        if extra.shape != (Ps, outputs.p, 2 * n):
+            raise ShapeError("time_rows", f"expected rows of shape ({Ps}, {outputs.p}, "
+                             f"{2 * n}) at {Ps} times, got {extra.shape}")
+        Cz = Cz + extra @ to_state
+    Cz = np.ascontiguousarray(Cz)
+
+    def rows(idx):
+        return Cz[idx]
+
+    # the initial state in the scaled elastic state (M-orthogonal projection of x, x')
+    Mf = np.asarray(system.base.M, float)
+    Ep = np.linalg.solve(E.T @ Mf @ E, E.T @ Mf)
+    z0 = np.concatenate([st.L.T @ (Ep @ y0[:n]), st.L.T @ (Ep @ y0[n:]) / st.s])
+    Psi = _real_modal_basis(_mean_block(st))
+    zm = np.linalg.solve(Psi, z0)
+    keys, labels = _intervals(centred, 0.0)
+    runs, t_col, t_prod, kinds = {}, 0.0, 0.0, 0
+    half = None
+    for Q in (int(nodes), int(nodes) + 2):
+        t1 = time.perf_counter()
+        Ek, kinfo = _knot_propagators(st, centred, keys, Q, int(chunk))
+        t2 = time.perf_counter()
+        Phi, kinds, CPhi = _monodromy_product(Ek, labels, Nb, reps, S, rows)
+        del Ek
+        t_col += t2 - t1
+        t_prod += time.perf_counter() - t2
+        # eigen-decomposition in the mean system's modal coordinates (near-normal: the
+        # round-off threshold of the multipliers is relative to ||Phi|| there)
+        Phi = np.linalg.solve(Psi, Phi @ Psi)
+        CPhi = CPhi @ Psi
+        runs[Q] = sampled_lines(Phi, CPhi, reference, T, zm, outputs.derivative)
+        if Q == int(nodes) + 2 and Ps % 2 == 0:
+            half = sampled_lines(Phi, CPhi[::2], reference, T, zm, outputs.derivative)
+        del CPhi
+    info = {"knots": int(centred.knots), "distinct_intervals": int(len(keys)),
+            "subdivision": int(sub), "base_period_kinds": int(kinds),
+            "nodes": (int(nodes), int(nodes) + 2), "state_size": int(m),
+            "rigid_body": int(split.count), "samples_per_base_period": int(S),
+            "collocation_s": t_col, "product_s": t_prod}
+    between = (f"{nodes} and {nodes + 2} collocation nodes per knot interval and with every "
+               f"other of the {Ps} samples")
+    return transient_result(runs[int(nodes) + 2], [runs[int(nodes)], half], reference,
+                            outputs, T, tol=float(tol), fmax_hz=fmax_hz, scale=scale,
+                            system=system.base, split=split, y0=y0, between=between,
+                            info=info, tic=tic, tail_max=np.inf)

@@ -1,0 +1,228 @@
+"""Free (transient) lines over the long period from the knot-interval propagators
+(floquet.localmodal, validation.spectrum_faulted_transient route "knots"): a toy locally
+perturbed system against DOP853 integrated knot interval by knot interval (no Fourier
+series, no Floquet mode), the faulted gearbox against the independent from-rest record
+(Magnus on the exact interpolated stiffness, validation.faulted_record) and against the
+series route where both are accurate; wrong systems as negative controls."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import solve_ivp
+from test_spectrum_faulted_transient import (
+    FMAX,
+    MODES,
+    RPM,
+    SENSORS,
+    _crack,
+    _fit,
+    _free_prediction,
+    _strongest,
+)
+
+from floquet import PeriodicSystem
+from floquet.localfault import LocallyPerturbedSystem
+from floquet.localmodal import local_fault_transient
+from floquet.modal import Outputs
+from validation.faulted_record import from_rest_record
+
+TB, REPS, NB = 0.05, 5, 40
+
+
+def _toy(sign=1.0):
+    """3 DOF, a base stiffness varying with two harmonics of T_b = 0.05 s, and a local
+    piecewise-linear softening of the spring between DOFs 1 and 2 in the second of 5 base
+    periods (T = 0.25 s, 200 knots)."""
+    M = np.diag([1.0, 2.0, 1.5])
+    K0 = np.array([[3e4, -1e4, 0.0], [-1e4, 2e4, -5e3], [0.0, -5e3, 1e4]])
+    C = 1e-3 * K0 + 0.5 * M
+    w = np.array([1.0, -1.0, 0.3])
+    Kh = {0: K0.astype(complex)}
+    for j, c in [(1, 800.0), (2, 500j)]:
+        Kh[j] = c * np.outer(w, w)
+        Kh[-j] = np.conj(Kh[j])
+    base = PeriodicSystem.from_harmonics(M, C, Kh, TB)
+    d = np.zeros(REPS * NB)
+    d[57:66] = -1500.0 * sign * np.array([1, 3, 4, 4, 4, 4, 3, 2, 1])
+    return LocallyPerturbedSystem(base, REPS, np.array([[0.0, 1.0, -1.0]]), d[None])
+
+
+def _outputs():
+    rows = np.zeros((2, 6))
+    rows[0, 0] = 1.0  # displacement of DOF 0
+    rows[1, 5] = 1.0  # velocity of DOF 2
+    return Outputs.from_rows(["x0", "v2"], rows, [0, 0], ["m", "m/s"])
+
+
+def _integrate(sysm, y0, t_end, t_eval):
+    """DOP853 (rtol 1e-12) knot interval by knot interval (the stiffness smooth on each)."""
+    n = sysm.n
+    M, C = np.asarray(sysm.base.M), np.real(sysm.base.C_harmonic(0))
+    Mi = np.linalg.inv(M)
+
+    Kh = {j: np.asarray(v) for j, v in sysm.base.K_harmonics.items()}
+    wb = 2 * np.pi / sysm.base.period
+    N = sysm.knots
+    h = sysm.period / N
+    grid = np.arange(N + 1) * h
+    vals = np.append(sysm.values[0], sysm.values[0, 0])
+    ww = np.outer(sysm.vectors[0], sysm.vectors[0])
+
+    def stiffness(tt):  # the same as sysm.stiffness_at, faster
+        K = sum(v * np.exp(1j * j * wb * tt) for j, v in Kh.items()).real
+        return K + np.interp(tt % sysm.period, grid, vals) * ww
+
+    assert np.allclose(stiffness(0.0123), sysm.stiffness_at(0.0123), rtol=1e-14)
+
+    def rhs(tt, y):
+        return np.concatenate([y[n:], -Mi @ (stiffness(tt) @ y[:n] + C @ y[n:])])
+
+    y = y0
+    out = []
+    for k in range(int(round(t_end / h))):
+        a, b = k * h, (k + 1) * h
+        sol = solve_ivp(rhs, (a, b), y, rtol=1e-12, atol=1e-16, method="DOP853",
+                        dense_output=True)
+        for tt in t_eval[(t_eval >= a) & (t_eval < b)]:
+            yy = sol.sol(tt)
+            out.append([yy[0], yy[5]])
+        y = sol.y[:, -1]
+    return np.array(out)
+
+
+def _signal(tl, t):
+    s = tl.exponents[:, None] + 1j * tl.omega * tl.harmonics[None, :]
+    good = np.isfinite(s)
+    amp = np.where(good[None], tl.amplitude, 0.0)
+    E = np.exp(np.where(good, s, 0.0)[None] * t[:, None, None])
+    return np.einsum("pqh,tqh->tp", amp, E).real
+
+
+def test_toy_lines_rebuild_a_knot_by_knot_integration_and_a_flipped_fault_fails():
+    """The lines (all harmonics of the 3200-sample transform; 200 distinct of 3200 knot
+    intervals after the cut for the sampling) rebuild the integration over two long periods,
+    off the sample times, within 1e-9 (displacement) and 1e-6 (velocity) of each output's
+    peak: measured 5e-12 and 2.6e-7, the velocity's being the truncation of its Fourier
+    series (its derivative has kinks: 1.1e-5, 3.3e-6, 2.6e-7 at 800, 1600, 3200 samples);
+    the estimate (3 vs 5 nodes and every other sample, 100 Hz band) meets tol 1e-6.  The
+    lines of the local stiffening instead of the softening miss the same record by more
+    than 1e-3."""
+    sysm = _toy()
+    y0 = np.array([1e-3, 0.0, 2e-3, 0.0, 0.1, 0.0])
+    r = local_fault_transient(sysm, y0, _outputs(), samples=3200, fmax_hz=100.0)
+    assert r.success and r.determined.all(), r.message
+    assert r.info["distinct_intervals"] < r.info["knots"] / 3
+    t = (np.arange(601) + 0.37) * (2 * sysm.period / 601)
+    ref = _integrate(sysm, y0, 2 * sysm.period, t)
+    err = np.abs(_signal(r.lines, t) - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert np.all(err < [1e-9, 1e-6]), err
+    bad = local_fault_transient(_toy(sign=-1.0), y0, _outputs(), samples=3200,
+                                fmax_hz=100.0)
+    err_bad = np.abs(_signal(bad.lines, t) - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert np.all(err_bad > 1e-3), err_bad
+
+
+def test_toy_too_few_samples_are_flagged_not_reported():
+    """With the default 200 samples (4 per knot... every knot) the every-other-sample
+    comparison of the acceleration exceeds tol 1e-6 over the whole spectrum: those modes are
+    left out as inaccurate, not reported wrong."""
+    r = local_fault_transient(_toy(), np.array([1e-3, 0.0, 2e-3, 0.0, 0.1, 0.0]),
+                              _outputs())
+    assert r.status.count("inaccurate") > 0 and "differ by more than" in r.message
+    assert np.all(np.isnan(r.lines.exponents[np.array(r.status) == "inaccurate"]))
+
+
+# ----------------------------------------------------------------------------- gearbox
+def _knot_prediction(gb):
+    from models.sensors import resolve
+    from validation.faulted_knots import knot_spectrum
+    from validation.spectrum_faulted_transient import _knot_free
+
+    sel = resolve(gb, SENSORS)
+    load = knot_spectrum(gb, sel, RPM, FMAX, modes_per_plane=MODES, basis="modes",
+                         housing_mass_kg=10.0, min_relative=0.0)
+    top = [max(ln.amplitude for ln in load.sensors[s].lines) for s in SENSORS]
+    tr, _ = _knot_free(gb, sel, RPM, FMAX, MODES, "modes", 10.0, -1.0, "rest", 1e-5, 3, top)
+    return tr, load.fundamental_hz
+
+
+@pytest.fixture(scope="module")
+def knot_case():
+    """The 1 mm crack's knot-route prediction, a from-rest record of three long periods
+    (Magnus, exact interpolated stiffness) and the record minus the knot route's steady
+    state (the same model, its outputs at the knots)."""
+    from floquet.localforced import local_periodic_response
+    from models.sensors import amm_outputs
+    from validation.faulted_knots import knot_load_system
+
+    gb = _crack(1e-3)
+    tr, f0 = _knot_prediction(gb)
+    system, load, B, amm, _ = knot_load_system(gb, RPM, MODES, "modes")
+    out = amm_outputs(amm, SENSORS, 1, 10.0)
+    R = np.asarray(out.rows[0]).real
+    P = 8192
+    rec = from_rest_record(amm, R, out.derivative, periods=3, samples=P, fundamental_hz=f0)
+    n = amm.n
+    ss = local_periodic_response(system, load, rows=np.hstack([R[:, :n] @ B, R[:, n:] @ B]),
+                                 tol=np.inf)
+    Y = np.fft.fft(ss.y, axis=0) / ss.y.shape[0]
+    k = np.rint(np.fft.fftfreq(ss.y.shape[0]) * ss.y.shape[0])
+    Y = Y * (2j * np.pi * f0 * k[:, None]) ** np.asarray(out.derivative)[None, :]
+    grid = np.zeros((P, len(SENSORS)), complex)
+    keep = np.abs(k) < P // 2
+    np.add.at(grid, k[keep].astype(int) % P, Y[keep])
+    steady = np.real(np.fft.ifft(grid, axis=0) * P)
+    return {"tr": tr, "rec": rec, "free": rec.y - np.tile(steady, (3, 1)), "gb": gb}
+
+
+@pytest.mark.slow
+def test_knot_route_free_lines_match_a_from_rest_record_and_half_the_crack_fails(knot_case):
+    """As the series route's test (tests/test_spectrum_faulted_transient.py): 17-DOF model,
+    1 mm crack on gear 1 at 1710 rpm; the record from rest minus the knot route's steady
+    state, fitted from t1 = 0.06 s by the predicted lines (amplitudes free): the strongest
+    six free lines at healthy harmonics and the six strongest fault sidebands of each sensor
+    agree within 5 standard errors of the fit plus 1e-5 of the sensor's strongest line (the
+    prediction's tolerance).  The knot route's lines for half the crack miss the fault
+    sidebands of the same record by more than 10 standard errors and 30 % of the line."""
+    tr, rec, free = knot_case["tr"], knot_case["rec"], knot_case["free"]
+    assert tr.success, tr.message
+    assert tr.status.count("underflow") > 0
+    half, _ = _knot_prediction(_crack(0.5e-3))
+    t1 = 0.06
+    for i in range(len(SENSORS)):
+        f, h, pred, fit, se = _fit(tr.lines, i, rec.t, free[:, i], t1)
+        top = pred[f <= FMAX].max()
+        healthy, fault = _strongest(f, h, pred)
+        assert pred[fault].max() > 5e-4 * top
+        for idx in (healthy, fault):
+            err = np.abs(fit[idx] - pred[idx])
+            assert np.all(err <= 5 * se[idx] + 1e-5 * top), (SENSORS[i], f[idx], err / se[idx])
+        fb, hb, pb, fitb, seb = _fit(half.lines, i, rec.t, free[:, i], t1)
+        _, fault_b = _strongest(fb, hb, pb)
+        miss = np.abs(fitb[fault_b] - pb[fault_b])
+        assert np.all((miss > 10 * seb[fault_b]) & (miss > 0.3 * pb[fault_b]))
+
+
+@pytest.mark.slow
+def test_knot_route_agrees_with_the_series_route(knot_case):
+    """The same modes determined and labelled (mean-system eigenvalue) on both routes, and
+    every in-band line of a determined mode the same within 2e-5 of the sensor's strongest
+    line (the two routes' tolerances, 1e-5 each; the series' stiffness span, 4 kHz, moves
+    the fault sidebands by ~1e-6): measured 1.5e-6 (deflection), 6.5e-6 (housing)."""
+    tr = knot_case["tr"]
+    ser, *_ = _free_prediction(knot_case["gb"])
+    assert ser.success, ser.message
+    assert tr.status == ser.status
+    assert np.allclose(tr.reference, ser.reference, rtol=1e-6)
+    a, b = tr.lines, ser.lines
+    ok = np.isfinite(a.exponents)
+    assert np.all(np.abs(a.exponents[ok] - b.exponents[ok]) < 1e-3)  # same unfolding, 1/s
+    jb = np.searchsorted(b.harmonics, a.harmonics)  # the same harmonic on both
+    assert np.array_equal(b.harmonics[jb], a.harmonics)
+    for i in range(len(SENSORS)):
+        inband = np.abs(a.frequency_hz[ok]) <= FMAX
+        A, Bm = a.amplitude[i][ok], b.amplitude[i][ok][:, jb]
+        top = 2 * np.abs(Bm[inband]).max()
+        diff = 2 * np.abs(A - Bm)[inband].max()
+        assert diff <= 2e-5 * top, (SENSORS[i], diff / top)
