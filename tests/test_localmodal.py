@@ -17,7 +17,6 @@ from test_spectrum_faulted_transient import (
     SENSORS,
     _crack,
     _fit,
-    _free_prediction,
     _strongest,
 )
 
@@ -56,7 +55,8 @@ def _outputs():
 
 
 def _integrate(sysm, y0, t_end, t_eval):
-    """DOP853 (rtol 1e-12) knot interval by knot interval (the stiffness smooth on each)."""
+    """DOP853 (rtol 1e-12) knot interval by knot interval (the stiffness smooth on each):
+    the states (len(t_eval), 2n)."""
     n = sysm.n
     M, C = np.asarray(sysm.base.M), np.real(sysm.base.C_harmonic(0))
     Mi = np.linalg.inv(M)
@@ -85,8 +85,7 @@ def _integrate(sysm, y0, t_end, t_eval):
         sol = solve_ivp(rhs, (a, b), y, rtol=1e-12, atol=1e-16, method="DOP853",
                         dense_output=True)
         for tt in t_eval[(t_eval >= a) & (t_eval < b)]:
-            yy = sol.sol(tt)
-            out.append([yy[0], yy[5]])
+            out.append(sol.sol(tt))
         y = sol.y[:, -1]
     return np.array(out)
 
@@ -114,7 +113,7 @@ def test_toy_lines_rebuild_a_knot_by_knot_integration_and_a_flipped_fault_fails(
     assert r.success and r.determined.all(), r.message
     assert r.info["distinct_intervals"] < r.info["knots"] / 3
     t = (np.arange(601) + 0.37) * (2 * sysm.period / 601)
-    ref = _integrate(sysm, y0, 2 * sysm.period, t)
+    ref = _integrate(sysm, y0, 2 * sysm.period, t)[:, [0, 5]]
     err = np.abs(_signal(r.lines, t) - ref).max(axis=0) / np.abs(ref).max(axis=0)
     assert np.all(err < [1e-9, 1e-6]), err
     bad = local_fault_transient(_toy(sign=-1.0), y0, _outputs(), samples=3200,
@@ -123,10 +122,40 @@ def test_toy_lines_rebuild_a_knot_by_knot_integration_and_a_flipped_fault_fails(
     assert np.all(err_bad > 1e-3), err_bad
 
 
+def test_toy_free_chain_rigid_motion_is_split_off():
+    """A free-free 3-mass chain (a rigid translation: the free drive train's case) with the
+    local change on the first spring: the rigid motion is split off (its drift returned, no
+    line) and the relative displacements rebuild the knot-by-knot integration within 1e-9
+    of their peak (measured 2.0e-10; 2.7e-8, 1.0e-9 at 800, 1600 samples: the truncation
+    of their Fourier series, the third derivative has kinks)."""
+    M = np.diag([1.0, 2.0, 1.5])
+    k1, k2 = 3e4, 1e4
+    K0 = np.array([[k1, -k1, 0.0], [-k1, k1 + k2, -k2], [0.0, -k2, k2]])
+    w2 = np.array([0.0, 1.0, -1.0])
+    Kh = {0: K0.astype(complex), 1: 2000j * np.outer(w2, w2), -1: -2000j * np.outer(w2, w2)}
+    base = PeriodicSystem.from_harmonics(M, 1e-3 * K0, Kh, TB)
+    d = np.zeros(REPS * NB)
+    d[100:106] = -4000.0 * np.array([1, 2, 2, 2, 2, 1])
+    sysm = LocallyPerturbedSystem(base, REPS, np.array([[1.0, -1.0, 0.0]]), d[None])
+    rows = np.zeros((2, 6))
+    rows[0, :3] = [1.0, -1.0, 0.0]
+    rows[1, :3] = [0.0, 1.0, -1.0]
+    out = Outputs.from_rows(["u1", "u2"], rows)
+    y0 = np.array([1e-3, 0.0, 0.0, 0.2, 0.0, 0.05])
+    r = local_fault_transient(sysm, y0, out, samples=3200, fmax_hz=100.0)
+    assert r.success, r.message
+    assert r.info["rigid_body"] == 1 and r.lines.rigid_drift.shape == (2, 1)
+    assert r.determined.sum() == 4
+    t = (np.arange(401) + 0.37) * (2 * sysm.period / 401)
+    ref = _integrate(sysm, y0, 2 * sysm.period, t)[:, :3] @ rows[:, :3].T
+    err = np.abs(_signal(r.lines, t) - ref).max(axis=0) / np.abs(ref).max(axis=0)
+    assert np.all(err < 1e-9), err
+
+
 def test_toy_too_few_samples_are_flagged_not_reported():
-    """With the default 200 samples (4 per knot... every knot) the every-other-sample
-    comparison of the acceleration exceeds tol 1e-6 over the whole spectrum: those modes are
-    left out as inaccurate, not reported wrong."""
+    """With the default sampling (200 samples, one per knot) and no band limit, the
+    every-other-sample comparison of the velocity's lines exceeds tol 1e-6: those modes are
+    left out as inaccurate and named in the message, not reported."""
     r = local_fault_transient(_toy(), np.array([1e-3, 0.0, 2e-3, 0.0, 0.1, 0.0]),
                               _outputs())
     assert r.status.count("inaccurate") > 0 and "differ by more than" in r.message
@@ -205,24 +234,39 @@ def test_knot_route_free_lines_match_a_from_rest_record_and_half_the_crack_fails
 
 
 @pytest.mark.slow
-def test_knot_route_agrees_with_the_series_route(knot_case):
-    """The same modes determined and labelled (mean-system eigenvalue) on both routes, and
-    every in-band line of a determined mode the same within 2e-5 of the sensor's strongest
-    line (the two routes' tolerances, 1e-5 each; the series' stiffness span, 4 kHz, moves
-    the fault sidebands by ~1e-6): measured 1.5e-6 (deflection), 6.5e-6 (housing)."""
-    tr = knot_case["tr"]
-    ser, *_ = _free_prediction(knot_case["gb"])
-    assert ser.success, ser.message
-    assert tr.status == ser.status
-    assert np.allclose(tr.reference, ser.reference, rtol=1e-6)
-    a, b = tr.lines, ser.lines
-    ok = np.isfinite(a.exponents)
-    assert np.all(np.abs(a.exponents[ok] - b.exponents[ok]) < 1e-3)  # same unfolding, 1/s
-    jb = np.searchsorted(b.harmonics, a.harmonics)  # the same harmonic on both
-    assert np.array_equal(b.harmonics[jb], a.harmonics)
-    for i in range(len(SENSORS)):
-        inband = np.abs(a.frequency_hz[ok]) <= FMAX
-        A, Bm = a.amplitude[i][ok], b.amplitude[i][ok][:, jb]
-        top = 2 * np.abs(Bm[inband]).max()
-        diff = 2 * np.abs(A - Bm)[inband].max()
-        assert diff <= 2e-5 * top, (SENSORS[i], diff / top)
+def test_knot_route_agrees_with_the_series_route():
+    """faulted_transient_spectrum on both routes (17-DOF model, 1 mm crack, 2 kHz; the
+    series route's integration at rtol 1e-7): the same modes left out, and every line above
+    1e-5 of the sensor's strongest found on the other route under the same origin (mode
+    number and harmonic), at the same frequency within 1e-4 Hz and the same amplitude within
+    2e-5 of the strongest (the two routes' tolerances, 1e-5 each; the series' 4 kHz
+    stiffness span moves the fault sidebands by ~1e-6): measured 1.5e-6 (deflection),
+    6.5e-6 (housing), frequencies within 7e-6 Hz.  The steady state's lines (knot route vs
+    harmonic balance) within the sum of the two estimates (measured 4.5e-8, estimates
+    1.4e-7 + 8.9e-7)."""
+    from models.sensors import resolve
+    from validation.spectrum_faulted_transient import faulted_transient_spectrum
+
+    gb = _crack(1e-3)
+    sel = resolve(gb, SENSORS)
+    kw = dict(modes_per_plane=MODES, basis="modes", housing_mass_kg=10.0)
+    kn = faulted_transient_spectrum(gb, sel, RPM, FMAX, **kw)
+    se = faulted_transient_spectrum(gb, sel, RPM, FMAX, route="series", rtol=1e-7, **kw)
+    assert kn.success and se.success, (kn.message, se.message)
+    assert kn.details["free_route"] == "knots" and se.details["free_route"] == "series"
+    assert kn.details["left_out_modes"] == se.details["left_out_modes"]
+    for nm in SENSORS:
+        a = {ln.origin: ln for ln in kn.sensors[nm].lines}
+        b = {ln.origin: ln for ln in se.sensors[nm].lines}
+        top = max(ln.amplitude for ln in b.values())
+        for x, y in ((a, b), (b, a)):
+            for o, ln in x.items():
+                if ln.amplitude < 1e-5 * top:
+                    continue
+                assert o in y, (nm, o, ln.amplitude / top)
+                assert abs(ln.frequency_hz - y[o].frequency_hz) < 1e-4, (nm, o)
+                lim = (kn.details["truncation_estimate"][nm]
+                       + se.details["truncation_estimate"][nm]
+                       if ln.kind in ("mesh", "forced") else 2e-5)
+                assert abs(ln.amplitude - y[o].amplitude) <= lim * top, (
+                    nm, o, abs(ln.amplitude - y[o].amplitude) / top)
