@@ -256,25 +256,28 @@ def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int =
     interp = 0.0 if te is None else float(te["interpolation"])
     t = resp.t
 
-    def sensor_series(y):
-        cols = [y[:, i] for i in range(len(other))]
-        for j, s in enumerate(forces):
-            u, du = y[:, len(other) + 2 * j], y[:, len(other) + 2 * j + 1]
-            mm = amm.mesh_models[s.index]
-            k = np.asarray(mm.value(t * float(amm.mesh_frequencies_hz[s.index])), float)
-            e = 0.0 if te is None else te["e"].get(s.index, 0.0)
-            cols.append(k * (u + e) + amm.mesh_damping[s.index] * du)
-        return np.column_stack(cols)
-
     w = 2j * np.pi * f0 * np.arange(kmax + 1)
-    dv = np.array(deriv + [0] * len(forces))
+    dv = np.array(deriv, int)
+    knot_meshes = [amm.mesh_names.index(nm) for nm in info["knot_meshes"]]
+    force_k = {}  # per force sensor: the stiffness at the knots and whether it is a table
+    for s in forces:
+        mm = amm.mesh_models[s.index]
+        force_k[s.name] = np.asarray(mm.value(t * float(amm.mesh_frequencies_hz[s.index])),
+                                     float)
 
     def lines_of(y, stride=1):
-        z = sensor_series(y)[::stride]
-        Y = np.fft.rfft(z, axis=0)[: kmax + 1] / z.shape[0]
-        return Y * w[:, None] ** dv[None, :]
+        z = y[::stride]
+        Z = np.fft.fft(z, axis=0) / z.shape[0]
+        Y = Z[: kmax + 1, :len(other)] * w[:, None] ** dv[None, :]
+        cols = [Y]
+        for j, s in enumerate(forces):
+            u, du = Z[:, len(other) + 2 * j], Z[:, len(other) + 2 * j + 1]
+            e = None if te is None else te["e"].get(s.index)
+            cols.append(_force_lines(u, du, force_k[s.name], e, s.index in knot_meshes,
+                                     float(amm.mesh_damping[s.index]), kmax)[:, None])
+        return np.hstack(cols)
 
-    order = [*other, *forces]  # columns of sensor_series
+    order = [*other, *forces]  # columns of lines_of
     Y = lines_of(resp.y)
     Yc = lines_of(resp.coarse)
     Yh = lines_of(resp.y, 2)
@@ -364,3 +367,55 @@ def compare_routes(gb, speeds_rpm, sensors=None, fmax_hz: float = 5000.0, **kw) 
                      "hb_estimate": max(hb.details["truncation_estimate"].values()),
                      "difference": diff})
     return rows
+
+
+def _pl_coefficients(samples, idx):
+    """Exact Fourier coefficients at harmonics ``idx`` of the periodic linear interpolant
+    through ``N`` uniform samples: ``sinc^2(m / N)`` times the samples' DFT / N."""
+    N = samples.size
+    return np.sinc(idx / N) ** 2 * (np.fft.fft(samples) / N)[idx % N]
+
+
+def _pl_product_coefficients(a, b, kmax: int):
+    """Exact Fourier coefficients, harmonics 0..kmax, of the product of the periodic linear
+    interpolants through the uniform samples ``a`` and ``b`` (N,): quadratic on each
+    interval, ``c_j = sum_q I_q(j) DFT(P_q)_j / N`` with ``P_q`` its coefficients in the
+    local coordinate ``s`` (0..1) and ``I_q(j)`` the integral of ``s^q e^{-2 pi i j s / N}``
+    over [0, 1] (8-point Gauss: the phase per interval is ``2 pi kmax / N``, small)."""
+    N = a.size
+    da, db = np.roll(a, -1) - a, np.roll(b, -1) - b
+    P = (a * b, a * db + b * da, da * db)
+    x, w = np.polynomial.legendre.leggauss(8)
+    x, w = (x + 1) / 2, w / 2
+    j = np.arange(kmax + 1)
+    ph = np.exp(-2j * np.pi * np.outer(j, x) / N)  # (kmax+1, 8)
+    out = np.zeros(kmax + 1, complex)
+    for q, Pq in enumerate(P):
+        Iq = ph @ (w * x ** q)
+        out += Iq * np.fft.fft(Pq)[j % N] / N
+    return out
+
+
+def _force_lines(U, dU, k, e, tabulated: bool, c: float, kmax: int):
+    """Harmonics 0..kmax of the mesh force ``k(t) (u + e) + c u'`` from the DFTs ``U``,
+    ``dU`` (Nu,) of ``u``, ``u'`` at every ``N / Nu``-th knot (smooth: their DFT is
+    accurate), the stiffness ``k`` (N,) and the transmission error ``e`` (N,) or None at
+    the knots.  A tabulated stiffness (linear between knots: kinks, slowly decaying
+    harmonics that the samples of ``k u`` would alias) enters ``k u`` by its exact
+    coefficients convolved with those of ``u``; ``k e``, the product of two knot-linear
+    functions, by its exact coefficients (:func:`_pl_product_coefficients`).  A series
+    stiffness (smooth) by the samples of the product."""
+    import scipy.signal
+
+    N, Nu = k.size, U.size  # Nu < N: u from every other knot (the aliasing estimate)
+    if not tabulated:
+        u = np.real(np.fft.ifft(U * Nu))
+        kk = k[:: N // Nu] * (u if e is None else u + e[:: N // Nu])
+        return (np.fft.fft(kk) / Nu)[: kmax + 1] + c * dU[: kmax + 1]
+    M = (Nu - 1) // 2
+    K = _pl_coefficients(k, np.arange(-M, kmax + M + 1))
+    conv = scipy.signal.fftconvolve(K, U[np.arange(-M, M + 1) % Nu])  # k - m = j
+    F = conv[2 * M + np.arange(kmax + 1)] + c * dU[: kmax + 1]
+    if e is not None:
+        F = F + _pl_product_coefficients(k, e, kmax)
+    return F
