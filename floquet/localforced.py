@@ -25,7 +25,8 @@ product, and a kind that differs from the most frequent one only on a stretch of
 (a fault window) costs that stretch: ``F = S_{j1} W P_{j0}`` with the prefix and suffix
 products ``P``, ``S`` of the most frequent kind.  The state is then swept over the knots
 (all base periods side by side) and the outputs ``rows @ [x, x']`` sampled at the ``N``
-knots; their discrete Fourier transform gives the harmonics of ``1 / T``.
+knots and the ``N`` interval midpoints; their discrete Fourier transform gives the
+harmonics of ``1 / T``.
 
 Error estimates: ``error_estimate``, the largest change of a harmonic between ``Q + 2``
 (returned) and ``Q`` nodes relative to the output's strongest harmonic: the error of the
@@ -35,21 +36,23 @@ mean: 1e-10 of the lines of a statically loaded gearbox, against 1e-12 for the
 collocation) but propagated directly, to first order in the map differences (their size,
 1e-10 and less, makes the second order negligible): ``d_{k+1} = E_k d_k + (E^Q_k - E_k)
 y_k``, periodic, by the same maps and solve.  Round-off is not in it.
-``aliasing_estimate``: the same change between the ``N``-point transform and that of
-every other knot (``N / 2`` points; the aliasing of the returned transform is smaller).
+``aliasing_estimate``: the same change between the returned transform of the ``2 N``
+samples (knots and interval midpoints, the midpoints by the maps over half an interval)
+and that of the ``N`` knots alone (the aliasing of the returned transform is smaller).
 ``success`` when both are at most ``tol``.
 
 Limits: as :mod:`floquet.localfault` (diagonalisable mean state matrix, ``|lambda| h <=
 20``) and no rigid-body motions (a load would accelerate them): deflate first.  Cost:
 about ``2 N_b`` + (fault-window knots) products of ``(2n+1)`` matrices, two sweeps of
 the ``N`` knots with ``2 N_rep`` columns, the collocation of the ``q`` distinct intervals
-at ``Q`` and ``Q + 2`` nodes; memory ``8 q (2 Q + 2) (r + 1 + n_f) (2n + 1)`` bytes for
-their factors (285 MB on the 63-DOF testbed with a cracked gear, ``q`` = 11670) plus the
-sampled outputs.
+at ``Q`` and ``Q + 2`` nodes (and ``Q + 2`` over half intervals, to the midpoints);
+memory ``8 q (3 Q + 4) (r + 1 + n_f) (2n + 1)`` bytes for their factors (460 MB on the
+63-DOF testbed with a cracked gear, ``q`` = 11670) plus the sampled outputs.
 """
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass, field
 
@@ -80,6 +83,8 @@ class LocalPeriodicResponse:
         Outputs ``rows @ [x, x']`` at the knots (``Q + 2`` collocation nodes).
     coarse : ndarray, shape (N, p)
         The same with ``Q`` nodes (to first order in the change of the maps).
+    mid : ndarray, shape (N, p)
+        Outputs at the interval midpoints ``(k + 1/2) T / N`` (``Q + 2`` nodes).
     fundamental_hz : float
         ``1 / T``.
     error_estimate, aliasing_estimate : float
@@ -100,6 +105,7 @@ class LocalPeriodicResponse:
     t: np.ndarray = field(repr=False)
     y: np.ndarray = field(repr=False)
     coarse: np.ndarray = field(repr=False)
+    mid: np.ndarray = field(repr=False)
     fundamental_hz: float
     error_estimate: float
     aliasing_estimate: float
@@ -109,11 +115,25 @@ class LocalPeriodicResponse:
     wall_time_s: float
     info: dict = field(repr=False)
 
+    def samples(self) -> np.ndarray:
+        """Outputs at the knots and the midpoints in time order, shape (2N, p), at
+        ``k T / (2N)``."""
+        out = np.empty((2 * self.y.shape[0], self.y.shape[1]))
+        out[0::2], out[1::2] = self.y, self.mid
+        return out
+
     def harmonics(self, coarse: bool = False) -> np.ndarray:
         """Fourier coefficients ``Y_k`` (coefficient of ``exp(+i k 2 pi t / T)``) of the
-        outputs, k = 0..N/2, shape (N//2 + 1, p); a line's amplitude is ``2 |Y_k|``."""
-        y = self.coarse if coarse else self.y
-        return np.fft.rfft(y, axis=0) / y.shape[0]
+        outputs from the 2N samples, k = 0..N, shape (N + 1, p); a line's amplitude is
+        ``2 |Y_k|``.  ``coarse``: k = 0..N/2 with ``Q`` nodes (the change of the knot
+        samples' transform added)."""
+        y = self.samples()
+        Y = np.fft.rfft(y, axis=0) / y.shape[0]
+        if not coarse:
+            return Y
+        N = self.y.shape[0]
+        d = (np.fft.rfft(self.coarse, axis=0) - np.fft.rfft(self.y, axis=0)) / N
+        return Y[:d.shape[0]] + d
 
 
 def _check(system, load, forcing_vectors, forcing_values, rows, forcing_factors=None):
@@ -203,12 +223,13 @@ class _Maps:
         self.labels = labels.ravel()
         self.distinct = len(self.keys)
 
-    def build(self, Q):
-        """``E0`` (m1, m1), ``G`` (m1, Q ri), ``SZ`` (q, Q ri, m1) for ``Q`` nodes."""
+    def build(self, Q, length: float = 1.0):
+        """``E0`` (m1, m1), ``G`` (m1, Q ri), ``SZ`` (q, Q ri, m1) for ``Q`` nodes; with
+        ``length`` < 1 the maps over the first ``length`` of each interval."""
         f, h, r, nf, ru = self.f, self.h, self.r, self.nf, self.ru
         r1, r2 = f.rank
         ri, ro = self.U.shape[1], self.V.shape[1]
-        col = _Collocation(self.A0, self.U, self.V, h, Q)
+        col = _Collocation(self.A0, self.U, self.V, h * length, Q)
         q = self.distinct
         SZ = np.empty((q, Q * ri, self.A0.shape[0]))
         for a in range(0, q, CHUNK):
@@ -284,22 +305,28 @@ def _period_maps(E, labels, Nb, repeats, m1):
     return F, which, len(kinds)
 
 
-def _sweep(fine, coarse, labs, Y, D, Ra=None):
+def _sweep(fine, coarse, labs, Y, D, Ra=None, half=None):
     """All base periods side by side over their ``Nb`` knots: the states ``Y`` (m1, reps)
     by the fine maps, and ``D`` (m1, reps), the first-order change of the state from the
     fine to the coarse maps, ``D <- E D + (E_c - E) Y``.  Returns the end values and, with
-    ``Ra``, the outputs (reps, Nb, p) of ``Y`` and of ``D`` at every knot."""
+    ``Ra`` and the ``half`` maps (to the interval midpoints), the outputs (reps, Nb, p) of
+    ``Y`` and of ``D`` at every knot and of ``Y`` at every midpoint."""
     E0, G, SZ = fine
     _, Gc, SZc = coarse
     reps, Nb = labs.shape
-    outs = (np.empty((reps, Nb, Ra.shape[0])), np.empty((reps, Nb, Ra.shape[0]))) \
+    outs = tuple(np.empty((reps, Nb, Ra.shape[0])) for _ in range(3)) \
         if Ra is not None else None
     for j in range(Nb):
+        col = labs[:, j]
+        common = np.bincount(col).argmax()
         if outs is not None:
             outs[0][:, j] = (Ra @ Y).T
             outs[1][:, j] = (Ra @ D).T
-        col = labs[:, j]
-        common = np.bincount(col).argmax()
+            E0h, Gh, SZh = half
+            SYh = SZh[common] @ Y
+            for p in np.flatnonzero(col != common):
+                SYh[:, p] = SZh[col[p]] @ Y[:, p]
+            outs[2][:, j] = (Ra @ (E0h @ Y + Gh @ SYh)).T
         YD = np.hstack([Y, D])
         SYD = SZ[common] @ YD
         SYc = SZc[common] @ Y
@@ -366,10 +393,11 @@ def _solve(sysm, f0, F, beta, factors, R, Q):
     Ra = np.zeros((R.shape[0], m1))
     Ra[:, :n] = R[:, :n] @ st.Li.T
     Ra[:, n:m] = st.s * (R[:, n:] @ st.Li.T)
-    _, _, (out, dout) = _sweep(fine, coarse, labs, Y, D, Ra)
+    half = maps.build(Q + 2, 0.5)
+    _, _, (out, dout, mid) = _sweep(fine, coarse, labs, Y, D, Ra, half)
     info = {"intervals": int(maps.distinct), "base_period_kinds": int(nkinds),
             "closure": closure}
-    return out.reshape(N, -1), dout.reshape(N, -1), info
+    return out.reshape(N, -1), dout.reshape(N, -1), mid.reshape(N, -1), info
 
 
 def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vectors=None,
@@ -402,8 +430,8 @@ def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vec
     tol : float
         Required ``error_estimate`` and ``aliasing_estimate``.
     max_harmonic : int, optional
-        Harmonics ``k <= max_harmonic`` of ``1 / T`` judged by the estimates (default all
-        the transform resolves, ``N // 4`` for the aliasing one).
+        Harmonics ``k <= max_harmonic`` of ``1 / T`` judged by the estimates (default and
+        at most ``N // 4``).
 
     Returns
     -------
@@ -419,26 +447,27 @@ def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vec
     tic = time.perf_counter()
     N = system.knots
     kmax = N // 4 if max_harmonic is None else int(min(max_harmonic, N // 4))
-    y, dy, info = _solve(system, f0, F, beta, factors, R, int(nodes))
+    y, dy, mid, info = _solve(system, f0, F, beta, factors, R, int(nodes))
     yc = y + dy
-    Yf = np.fft.rfft(y, axis=0) / N
-    Yc = np.fft.rfft(yc, axis=0) / N
-    Yh = np.fft.rfft(y[::2], axis=0) / (N // 2) if N % 2 == 0 else None
+    t = np.arange(N) * (system.period / N)
+    res = LocalPeriodicResponse(t, y, yc, mid, 1.0 / system.period, 0.0, 0.0, float(tol),
+                                False, "", 0.0, info)
+    Yf = res.harmonics()  # 2N points
+    Yc = res.harmonics(coarse=True)
+    Yh = np.fft.rfft(y, axis=0) / N  # the knots alone
     # relative to the strongest harmonic k >= 1, not below FLOOR of the mean (a constant
     # output's harmonics are round-off)
     top = np.maximum(np.abs(Yf[1:kmax + 1]).max(axis=0), FLOOR * np.abs(Yf[0]))
     scale = np.where(top > 0, top, 1.0)
     err = float((np.abs(Yf[1:kmax + 1] - Yc[1:kmax + 1]).max(axis=0) / scale).max())
-    alias = (float((np.abs(Yf[1:kmax + 1] - Yh[1:kmax + 1]).max(axis=0) / scale).max())
-             if Yh is not None else float("nan"))
+    alias = float((np.abs(Yf[1:kmax + 1] - Yh[1:kmax + 1]).max(axis=0) / scale).max())
     ok = bool(err <= tol and alias <= tol)
     info.update(knots=int(N), nodes=(int(nodes), int(nodes) + 2), max_harmonic=int(kmax),
                 state_size=2 * system.n + 1)
     msg = (f"periodic steady state at {N} knots over {system.period:.6g} s "
            f"({info['intervals']} distinct intervals, {info['base_period_kinds']} kinds of "
            f"base period): harmonics 1..{kmax} change by {err:.1e} of the strongest between "
-           f"{nodes} and {nodes + 2} collocation nodes, by {alias:.1e} with every other knot "
-           f"(aliasing)" + ("" if ok else f"; required <= {tol:g}"))
-    t = np.arange(N) * (system.period / N)
-    return LocalPeriodicResponse(t, y, yc, 1.0 / system.period, err, alias, float(tol), ok,
-                                 msg, time.perf_counter() - tic, info)
+           f"{nodes} and {nodes + 2} collocation nodes, by {alias:.1e} without the interval "
+           f"midpoints (aliasing)" + ("" if ok else f"; required <= {tol:g}"))
+    return dataclasses.replace(res, error_estimate=err, aliasing_estimate=alias, success=ok,
+                               message=msg, wall_time_s=time.perf_counter() - tic)

@@ -201,7 +201,8 @@ def test_faulted_testbed_lines_match_the_harmonic_balance_and_half_the_crack_fai
     """1 mm crack on gear 1, 1710 rpm, lines to 3 kHz: the knot route (the faulted
     revolution table exact on its samples, the healthy stage 2 as its series) against the
     harmonic balance (the table's Fourier series to 20 kHz): within the sum of the two
-    estimates (measured 2.1e-7 / 7.5e-8 against 1.5e-7 + 1.0e-6 for the speed drive).  A
+    estimates (measured 2.1e-7 / 7.5e-8 against 3.2e-8 + 1.0e-6 for the speed drive: the
+    harmonic balance's own error at 20 kHz, 2.5e-7 by its docstring).  A
     torque-driven motor: both solve M-orthogonal to the free rotation.  Half the crack is
     off by far more (measured 1.8e-2 / 6.6e-3).  (A crack on another tooth of the same gear
     is no control: the line amplitudes are invariant under that time shift.)"""
@@ -230,9 +231,9 @@ def test_potential_energy_stiffness_at_2280_rpm_meets_the_tolerance():
     """V6's description (potential-energy stiffness with its steps on both meshes), 1.5 mm
     crack on gear 3, 2280 rpm, 5 kHz band: the harmonic balance stops at its 160 kHz cap
     with an estimate of 2.2e-5 (not a success); the knot route keeps the stiffness exact
-    and meets 1e-5 (estimate 6.6e-7, from the aliasing of the knot samples; collocation
-    1e-12).  Reference: the harmonic balance at 320 kHz (estimate 5.7e-7): the knot lines
-    within the knot estimate of it (measured 7.3e-9 / 8.7e-10; 1.2e-9 against 640 kHz);
+    and meets 1e-5 (estimate 1.6e-9 / 1.6e-10, from the aliasing of the samples;
+    collocation 1e-12).  Reference: the harmonic balance at 320 kHz (estimate 5.7e-7 /
+    6.3e-8): the knot lines within the sum of the estimates (measured 8.8e-9 / 9.9e-10);
     the capped 160 kHz lines within their own estimate of the knot ones (5.6e-7).  Half
     the crack is off by far more."""
     from validation.spectrum import predict_spectrum
@@ -249,8 +250,7 @@ def test_potential_energy_stiffness_at_2280_rpm_meets_the_tolerance():
     diff = _line_difference(ref, kn)
     off = _line_difference(capped, kn)
     for nm in SENSORS:
-        assert diff[nm] <= est[nm], (nm, diff[nm], est[nm])
-        assert diff[nm] <= ref.details["truncation_estimate"][nm]
+        assert diff[nm] <= est[nm] + ref.details["truncation_estimate"][nm], (nm, diff[nm])
         assert off[nm] <= capped.details["truncation_estimate"][nm]
     bad = _line_difference(ref, _knots(_crack(0.75e-3, gear="gear3", pem=True, rpm=2280.0),
                                        2280.0, 5000.0))
@@ -295,3 +295,40 @@ def test_product_forcing_matches_dop853_and_needs_three_nodes():
     with pytest.raises(ValueError, match="nodes: expected >= 3 with forcing_factors"):
         local_periodic_response(sysm, load, forcing_vectors=F, forcing_values=beta,
                                 forcing_factors=c[None, :], nodes=2)
+
+
+@pytest.mark.slow  # ~5 s
+def test_pitch_error_lines_and_mesh_force_match_the_harmonic_balance():
+    """1 mm crack and a 10 um pitch error on gear 1 (stage 1 a revolution table, its
+    transmission-error force -w k(t) e(t) a product of two knot-linear factors), 1710 rpm,
+    lines to 3 kHz of the deflection, the housing and the stage 1 mesh force ``k (u + e) +
+    c u'`` (exact coefficients of the interpolants): within the sum of the two routes'
+    estimates of the harmonic balance (measured 4.0e-9 / 2.1e-8 / 1.3e-7).  Half the pitch
+    error is off by far more (5e-1)."""
+    from models import testbed
+    from models.description import gearbox_from_dict, gearbox_to_dict
+    from models.sensors import HOUSING_MASS_KG, resolve
+    from validation.faulted_knots import knot_spectrum
+    from validation.spectrum import predict_spectrum
+
+    def gb(amplitude):
+        d = gearbox_to_dict(testbed())
+        d["faults"] = [dict(gear="gear1", type="crack", tooth=0, depth=1e-3),
+                       dict(gear="gear1", type="pitch_error", tooth=3, amplitude=amplitude)]
+        return gearbox_from_dict(d)
+
+    names = [*SENSORS, "stage1.force"]
+
+    def knots(g):
+        return knot_spectrum(g, resolve(g, names), 1710.0, 3000.0, basis=BASIS,
+                             housing_mass_kg=HOUSING_MASS_KG)
+
+    kn = knots(gb(10e-6))
+    hb = predict_spectrum(gb(10e-6), names, basis=BASIS, fmax_hz=3000.0)
+    assert kn.success and hb.success, (kn.message, hb.message)
+    diff = _line_difference(hb, kn)
+    bad = _line_difference(hb, knots(gb(5e-6)))
+    for nm in names:
+        est = kn.details["truncation_estimate"][nm] + hb.details["truncation_estimate"][nm]
+        assert diff[nm] <= est, (nm, diff[nm], est)
+        assert bad[nm] > 100 * est, (nm, bad[nm])

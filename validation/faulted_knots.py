@@ -25,12 +25,16 @@ handles it).
 
 Accuracy (per sensor, relative to its strongest line in the band, like the harmonic
 balance's truncation estimate): the change between ``Q`` and ``Q + 2`` collocation nodes
-plus the change between the ``N``-point transform and that of every other knot (the
-aliasing of the point samples), plus the runout interpolation bound.  ``success`` when the sum is at most ``tol`` (1e-5) and
-the stiffness series of the series meshes (if any) meets the AMM tolerance.  The
-aliasing part dominates and is pessimistic: V6's description (potential-energy stiffness,
-1.5 mm crack on gear 3, 2280 rpm, 23-DOF ``modes`` basis) 6.6e-7, the lines' actual
-difference from a 640 kHz harmonic balance 1.2e-9 (collocation 1e-12).
+plus the change between the returned transform (knots and interval midpoints, ``2 N``
+points) and that of the ``N`` knots alone (the aliasing of the point samples), plus the
+runout interpolation bound.  ``success`` when the sum is at most ``tol`` (1e-5) and the
+stiffness series of the series meshes (if any) meets the AMM tolerance.  Mesh forces
+``k (u + e) + c u'``: the tabulated stiffness and the transmission error by the exact
+coefficients of their interpolants (:func:`_force_lines`).  Measured on V6's
+description (potential-energy stiffness, 1.5 mm crack on gear 3, 2280 rpm, 23-DOF
+``modes`` basis, 5 kHz band): estimate 1.6e-9 (deflection; collocation 1e-12), the lines
+8.8e-9 off a 320 kHz harmonic balance whose own estimate is 5.7e-7 (1.2e-9 off a 640 kHz
+one with the knots alone).
 
 Measured side by side in one run (:func:`compare_routes`; V6 description, 1.5 mm crack on
 gear 1, default 63-DOF basis, default sensors, 5 kHz band, 2-core machine under load):
@@ -265,27 +269,42 @@ def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int =
         force_k[s.name] = np.asarray(mm.value(t * float(amm.mesh_frequencies_hz[s.index])),
                                      float)
 
-    def lines_of(y, stride=1):
-        z = y[::stride]
+    mid_k = {nm: 0.5 * (k + np.roll(k, -1)) for nm, k in force_k.items()}
+    mid_e = ({} if te is None else
+             {i: 0.5 * (e + np.roll(e, -1)) for i, e in te["e"].items()})
+
+    def interleave(a, b):
+        out = np.empty((2 * a.shape[0],) + a.shape[1:])
+        out[0::2], out[1::2] = a, b
+        return out
+
+    def lines_of(y, mid=None):
+        """Lines 0..kmax from the knot samples ``y`` (N, p), with ``mid`` the midpoint
+        samples too (2N points); stiffness and transmission error on the same points."""
+        z = y if mid is None else interleave(y, mid)
         Z = np.fft.fft(z, axis=0) / z.shape[0]
         Y = Z[: kmax + 1, :len(other)] * w[:, None] ** dv[None, :]
         cols = [Y]
         for j, s in enumerate(forces):
             u, du = Z[:, len(other) + 2 * j], Z[:, len(other) + 2 * j + 1]
+            k = force_k[s.name] if mid is None else interleave(force_k[s.name],
+                                                               mid_k[s.name])
             e = None if te is None else te["e"].get(s.index)
-            cols.append(_force_lines(u, du, force_k[s.name], e, s.index in knot_meshes,
+            if e is not None and mid is not None:
+                e = interleave(e, mid_e[s.index])
+            cols.append(_force_lines(u, du, k, e, s.index in knot_meshes,
                                      float(amm.mesh_damping[s.index]), kmax)[:, None])
         return np.hstack(cols)
 
     order = [*other, *forces]  # columns of lines_of
-    Y = lines_of(resp.y)
-    Yc = lines_of(resp.coarse)
-    Yh = lines_of(resp.y, 2)
+    Y = lines_of(resp.y, resp.mid)  # knots and midpoints: the returned lines
+    Yn = lines_of(resp.y)  # the knots alone: the aliasing estimate
+    Yc = Y + lines_of(resp.coarse) - Yn  # Q nodes
     amps = 2 * np.abs(Y[1:])
     top = amps.max(axis=0)
     scale = np.where(top > 0, top, 1.0)
     col = 2 * np.abs(Y[1:] - Yc[1:]).max(axis=0) / scale
-    ali = 2 * np.abs(Y[1:] - Yh[1:]).max(axis=0) / scale
+    ali = 2 * np.abs(Y[1:] - Yn[1:]).max(axis=0) / scale
     ks = np.arange(1, kmax + 1)
     mesh_h = [int(round(float(fm) / f0)) for fm in amm.mesh_frequencies_hz]
     gens = shaft_generators(gb, f0, rpm)
@@ -407,7 +426,7 @@ def _force_lines(U, dU, k, e, tabulated: bool, c: float, kmax: int):
     stiffness (smooth) by the samples of the product."""
     import scipy.signal
 
-    N, Nu = k.size, U.size  # Nu < N: u from every other knot (the aliasing estimate)
+    N, Nu = k.size, U.size
     if not tabulated:
         u = np.real(np.fft.ifft(U * Nu))
         kk = k[:: N // Nu] * (u if e is None else u + e[:: N // Nu])
