@@ -37,21 +37,23 @@ description (potential-energy stiffness, 1.5 mm crack on gear 3, 2280 rpm, 23-DO
 one with the knots alone).
 
 Measured side by side in one run (:func:`compare_routes`; V6 description, 1.5 mm crack on
-gear 1, default 63-DOF basis, default sensors, 5 kHz band, 2-core machine under load):
+gear 1, default 63-DOF basis, default sensors, 5 kHz band, 2-core machine under load,
+load average 1.2-1.4):
 
 =========  ==========  =========  ===========================  ======================
 speed      knot route  harmonic   estimate knots / HB          largest line
 (rpm)      (s)         balance    (of the strongest line)      difference
 =========  ==========  =========  ===========================  ======================
-1140       4.8         24.3       3.9e-6 / 1.7e-6              1.4e-8
-1710       4.3         8.8        2.2e-6 / 9.8e-6              1.5e-7
-2280       4.2         8.7        9.1e-7 / 2.2e-5 (not met)    5.8e-7
+1140       5.6         18.4       2.1e-8 / 1.7e-6              2.1e-8
+1710       4.4         11.9       7.7e-9 / 9.8e-6              1.5e-7
+2280       4.5         8.1        1.5e-9 / 2.2e-5 (not met)    5.8e-7
 =========  ==========  =========  ===========================  ======================
 
-(the knot route's cost does not depend on the speed: 122880 knots, 11670 distinct
-intervals at every speed).  On the testbed's own (non-tabulated) stiffness, where the
-harmonic balance converges at 20 kHz, it is the faster one (1 mm crack, 1710 rpm: 1.5 s
-against 2.1 s; the lines agree to 2.3e-7).
+(the differences are the harmonic balance's error: 1.5e-7 against a 320 kHz solve at 1710
+rpm by :mod:`validation.spectrum_faulted`; the knot route's cost does not depend on the
+speed: 122880 knots, 11670 distinct intervals).  On the testbed's own (non-tabulated)
+stiffness, where the harmonic balance converges at 20 kHz, that one is the faster (1 mm
+crack, 1710 rpm: 0.9 s against 1.8 s; the lines agree to 2.3e-7, its error at 20 kHz).
 """
 
 from __future__ import annotations
