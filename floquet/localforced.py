@@ -193,7 +193,7 @@ class _Maps:
     number of nodes (:meth:`build`)."""
 
     def __init__(self, st, sysm, beta_rows, factor_rows, B):
-        n, m = st.n, 2 * st.n
+        m = 2 * st.n
         N = sysm.knots
         Nb = N // sysm.repeats
         self.h = sysm.period / N

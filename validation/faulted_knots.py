@@ -66,8 +66,6 @@ import numpy as np
 
 __all__ = ["compare_routes", "knot_load_system", "knot_spectrum"]
 
-TE_TYPES = ("runout", "pitch_error")
-
 
 def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None = None,
                      cutoff_hz: float | None = None):
@@ -103,13 +101,12 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
     from floquet import PeriodicSystem
     from floquet.localfault import LocallyPerturbedSystem
     from floquet.reduction import reduce_modal
+    from models.faults import SAMPLES_PER_CYCLE
     from models.mesh_stiffness import TabulatedStiffness
+    from models.transmission_error import mesh_transmission_error
 
     from .amm import STIFFNESS_TOL, build_amm
     from .faulted import long_fundamental_hz
-
-    from models.faults import SAMPLES_PER_CYCLE
-    from models.transmission_error import mesh_transmission_error
 
     kw = {} if basis is None else {"basis": basis}
     fix = gb.motor.drive == "speed"
