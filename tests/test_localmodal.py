@@ -273,3 +273,28 @@ def test_knot_route_agrees_with_the_series_route():
                        if ln.kind in ("mesh", "forced") else 2e-5)
                 assert abs(ln.amplitude - y[o].amplitude) <= lim * top, (
                     nm, o, abs(ln.amplitude - y[o].amplitude) / top)
+
+
+def test_route_choice():
+    """Knots by default with stiffness faults, and with a transmission-error fault on the
+    cracked (tabulated) mesh; a runout on a mesh whose stiffness is a series keeps the
+    series route (the knot route refuses it, one clear line); an unknown route is one
+    clear ValueError."""
+    from models import testbed
+    from models.description import gearbox_from_dict, gearbox_to_dict
+    from models.sensors import resolve
+    from validation.spectrum_faulted_transient import _route, faulted_transient_spectrum
+
+    crack = dict(gear="gear1", type="crack", tooth=0, depth=1e-3)
+    assert _route(_crack(1e-3), None) == "knots"
+    d = gearbox_to_dict(testbed())
+    d["faults"] = [crack, dict(gear="gear1", type="runout", tooth=0, amplitude=1e-6)]
+    assert _route(gearbox_from_dict(d), None) == "knots"
+    d["faults"] = [crack, dict(gear="gear3", type="runout", tooth=0, amplitude=1e-6)]
+    gb = gearbox_from_dict(d)
+    assert _route(gb, None) == "series"
+    with pytest.raises(ValueError, match="stage2.*series"):
+        faulted_transient_spectrum(gb, resolve(gb, SENSORS), RPM, FMAX, housing_mass_kg=10.0,
+                                   modes_per_plane=MODES, basis="modes", route="knots")
+    with pytest.raises(ValueError, match="route = 'hill'"):
+        _route(_crack(1e-3), "hill")

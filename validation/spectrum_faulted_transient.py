@@ -8,7 +8,8 @@ gearbox the period is the long one (``1 / f0``, f0 the fault fundamental of
 :func:`validation.faulted.long_fundamental_hz`, 5.7 Hz for a crack on gear 1 of the testbed
 at 1710 rpm), so
 
-* route ``"knots"`` (the default unless a transmission-error fault is present): the
+* route ``"knots"`` (the default unless a transmission-error fault sits on a mesh whose
+  stiffness is a series, which the knot route refuses): the
   stiffness kept exact (the periodic linear interpolant of the tabulated, faulted mesh
   stiffness on the knot grid of :mod:`validation.faulted_knots`): the steady state and its
   lines from :func:`validation.faulted_knots.knot_spectrum` (full model), the free lines
@@ -231,9 +232,14 @@ def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
             out[:, j, :r] = k[:, None] * wB[None, :]
         return out
 
-    # the reduced system's own steady state at t = 0 (exact: the state at the first knot)
+    # the reduced system's own steady state at t = 0 (exact: the state at the first knot),
+    # transmission-error forcing included
+    te = info.get("transmission_error")
+    forcing = ({} if te is None else
+               {"forcing_vectors": te["vectors"], "forcing_values": te["values"],
+                "forcing_factors": te["factors"]})
     ss = local_periodic_response(system, load, rows=np.eye(2 * r), nodes=nodes, tol=np.inf,
-                                 max_harmonic=1)
+                                 max_harmonic=1, **forcing)
     y0 = np.zeros(2 * r)
     if initial == "static":
         from .simulate import static_state
@@ -254,12 +260,19 @@ def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
 
 def _route(gb, route):
     """The route of the free lines: ``"knots"`` (default) unless a transmission-error
-    fault asks for the series."""
-    from .faulted_knots import TE_TYPES
-
+    fault sits on a mesh whose stiffness is a series (the knot route refuses it)."""
     if route is None:
-        te = any(f.type in TE_TYPES for f in getattr(gb, "faults", ()))
-        return "series" if te else "knots"
+        from models.derived import mesh_stiffness_model
+        from models.mesh_stiffness import TabulatedStiffness
+        from models.transmission_error import mesh_transmission_error
+
+        for i in range(len(gb.meshes)):
+            if mesh_transmission_error(gb, i) is None:
+                continue
+            mf = mesh_stiffness_model(gb, i)
+            if not (getattr(mf, "cycles", 1) > 1 or isinstance(mf, TabulatedStiffness)):
+                return "series"
+        return "knots"
     if route not in ("knots", "series"):
         raise ValueError(f"route = {route!r}: expected 'knots' or 'series'")
     return route
@@ -329,7 +342,8 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
     intervals : int
         Sub-intervals integrated side by side (series route).
     route : {"knots", "series"}, optional
-        ``"knots"`` (default without transmission-error faults): the steady state and the
+        ``"knots"`` (default unless a transmission-error fault sits on a series-stiffness
+        mesh): the steady state and the
         free lines with the stiffness exact on the knot intervals
         (:func:`validation.faulted_knots.knot_spectrum`, :func:`_knot_free`);
         ``"series"``: the harmonic balance and the DOP853 monodromy of the truncated
