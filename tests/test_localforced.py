@@ -44,9 +44,10 @@ def _chain(shift=0):
     return sysm, load, F, beta
 
 
-def _shooting(sysm, load, F, beta, factors=None):
+def _shooting(sysm, load, F, beta, factors=None, mid=False):
     """x(t_k), x'(t_k) (N, 2n) of the periodic solution by DOP853 shooting (the forcing
-    amplitude ``beta``, times ``factors`` if given, each linear between the knots)."""
+    amplitude ``beta``, times ``factors`` if given, each linear between the knots); with
+    ``mid`` at the interval midpoints instead."""
     n, N = sysm.n, sysm.knots
     M = np.asarray(sysm.base.M)
     C = np.asarray(sysm.base.C_harmonic(0).real)
@@ -69,14 +70,17 @@ def _shooting(sysm, load, F, beta, factors=None):
         return rhs
 
     P = np.eye(2 * n + 1)
-    parts = []
+    parts, mids = [], []
     for k in range(N):
         parts.append(P)
         sol = solve_ivp(rhs_on(k), (k * h, (k + 1) * h), P.ravel(), method="DOP853",
-                        rtol=1e-13, atol=1e-15)
+                        t_eval=[(k + 0.5) * h, (k + 1) * h], rtol=1e-13, atol=1e-15)
+        mids.append(sol.y[:, 0].reshape(2 * n + 1, 2 * n + 1))
         P = sol.y[:, -1].reshape(2 * n + 1, 2 * n + 1)
     m = 2 * n
     y0 = np.append(np.linalg.solve(np.eye(m) - P[:m, :m], P[:m, m]), 1.0)
+    if mid:
+        return np.array([Pk @ y0 for Pk in mids])[:, :m]
     return np.array([Pk @ y0 for Pk in parts])[:, :m]
 
 
@@ -97,6 +101,8 @@ def test_matches_dop853_shooting_and_the_estimate_bounds_the_coarse_error(refere
                                 max_harmonic=NB)
     # Q + 2 = 5 nodes, order 10, h |lambda| ~ 1: measured 5e-10 of the largest value
     assert np.abs(r.y - reference).max() <= 1e-8 * np.abs(reference).max()
+    mid = _shooting(sysm, load, F, beta, mid=True)  # the half-interval maps
+    assert np.abs(r.mid - mid).max() <= 1e-8 * np.abs(mid).max()
     assert r.info["closure"] < 1e-12  # one long period of the maps returns to y(0)
     assert r.info["base_period_kinds"] == 3 and r.info["intervals"] < sysm.knots
     # the Q vs Q + 2 estimate is the size of the Q-node error (measured 6e-6 and 1.1e-5)
