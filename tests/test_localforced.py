@@ -338,3 +338,50 @@ def test_pitch_error_lines_and_mesh_force_match_the_harmonic_balance():
         est = kn.details["truncation_estimate"][nm] + hb.details["truncation_estimate"][nm]
         assert diff[nm] <= est, (nm, diff[nm], est)
         assert bad[nm] > 100 * est, (nm, bad[nm])
+
+
+def _faulted_config(tmp_path, extra=""):
+    from validation.cli import main
+
+    path = tmp_path / "faulted.toml"
+    assert main(["config", "--out", str(path)]) == 0
+    with open(path, "a") as fh:
+        fh.write('\n[[faults]]\ngear = "gear1"\ntype = "crack"\ntooth = 0\ndepth = 1.0e-3\n'
+                 + extra)
+    return path
+
+
+def test_cli_fault_route_knots_gives_the_harmonic_balance_lines(tmp_path, capsys):
+    import json
+
+    from validation.cli import main
+
+    cfg = _faulted_config(tmp_path)
+    out = {}
+    for route in ("knots", "harmonic-balance"):
+        capsys.readouterr()
+        rc = main(["spectrum", "--config", str(cfg), "--basis", BASIS, "--fmax", "1000",
+                   "--sensor", SENSORS[1], "--json", "--fault-route", route])
+        assert rc == 0
+        out[route] = json.loads(capsys.readouterr().out)
+    assert "knot intervals" in out["knots"]["message"]
+    a = {ln["harmonic"]: ln["amplitude"] for ln in out["knots"]["sensors"][SENSORS[1]]["lines"]}
+    b = {ln["harmonic"]: ln["amplitude"]
+         for ln in out["harmonic-balance"]["sensors"][SENSORS[1]]["lines"]}
+    top = max(b.values())
+    assert max(abs(a.get(k, 0.0) - b.get(k, 0.0)) for k in set(a) | set(b)) <= 1e-5 * top
+
+
+def test_cli_fault_route_knots_refuses_a_series_mesh_error_in_one_line(tmp_path, capsys):
+    from validation.cli import main
+
+    cfg = _faulted_config(tmp_path, '\n[[faults]]\ngear = "gear3"\ntype = "runout"\n'
+                                    'tooth = 0\namplitude = 1.0e-6\n')
+    capsys.readouterr()
+    out = tmp_path / "spec"
+    rc = main(["spectrum", "--config", str(cfg), "--basis", BASIS, "--fault-route", "knots",
+               "--out", str(out)])
+    err = capsys.readouterr().err.strip()
+    assert rc == 2 and len(err.splitlines()) == 1
+    assert "whose stiffness is a series" in err
+    assert not out.exists()

@@ -72,7 +72,8 @@ def cmd_spectrum(args) -> int:
                            speed_rpm=args.speed_rpm, excitation=args.excitation,
                            noise_psd=args.noise_psd, noise_input=args.noise_input,
                            fmax_hz=args.fmax, modes_per_plane=args.modes_per_plane,
-                           basis=args.basis, elements_per_shaft=args.elements_per_shaft)
+                           basis=args.basis, elements_per_shaft=args.elements_per_shaft,
+                           fault_route=args.fault_route)
     if args.out and args.simulate > 0 and res.excitation != "noise":
         res = simulated_spectra(gb, res, args.simulate, modes_per_plane=args.modes_per_plane,
                                 basis=args.basis)
@@ -134,6 +135,12 @@ def register(subparsers) -> None:
                     help="lines per sensor in the table (JSON has all)")
     sp.add_argument("--simulate", type=float, default=0.5, metavar="S",
                     help="seconds of AMM simulation under the figure (with --out; 0: none)")
+    sp.add_argument("--fault-route", choices=("harmonic-balance", "knots"),
+                    default="harmonic-balance",
+                    help="faulted descriptions, load excitation: the long-period steady "
+                    "state by the harmonic balance, or with the mesh stiffness kept exact "
+                    "in time (knots; faster and more accurate on the potential-energy "
+                    "stiffness)")
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--out", default=None, metavar="DIR",
                     help="write spectrum.json, lines.csv and spectrum.png there")
