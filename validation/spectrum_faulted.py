@@ -309,8 +309,9 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
         coordinates) and the AMM model: ``(result, response, model)``.
     route : {"harmonic-balance", "knots"}
         ``"knots"``: the stiffness kept exact in time
-        (:func:`validation.faulted_knots.knot_spectrum`; stiffness faults and the static
-        load only; ``max_frequency_hz``, ``max_harmonics_hz``, ``rtol`` do not apply).
+        (:func:`validation.faulted_knots.knot_spectrum`; transmission errors only on
+        tabulated meshes; ``max_frequency_hz``, ``max_harmonics_hz``, ``rtol`` do not
+        apply).
 
     Returns
     -------
