@@ -39,6 +39,7 @@ from __future__ import annotations
 import time
 
 import numpy as np
+from scipy.signal import fftconvolve
 
 from .errors import ShapeError
 from .localfault import (
@@ -85,7 +86,8 @@ def _real_modal_basis(A: np.ndarray) -> np.ndarray:
 
 
 def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, *,
-                          time_rows=None, nodes: int = 3, tol: float = 1e-6,
+                          time_rows=None, modulated_rows=None, modulation=None,
+                          nodes: int = 3, tol: float = 1e-6,
                           samples: int | None = None, fmax_hz: float | None = None,
                           scale=None, chunk: int = CHUNK) -> LongPeriodTransient:
     """Lines of the free response from ``y0`` over the long period of ``system``.
@@ -103,6 +105,15 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
     time_rows : callable, optional
         ``time_rows(t)`` with ``t`` (S,) in s returns rows (S, p, 2n) added to those of
         ``outputs`` at the sample times.
+    modulated_rows : array_like, shape (p, 2n), optional
+        Rows ``D_i`` whose output is multiplied by a periodic factor ``g_i(t)``: output
+        ``i`` is ``C_i(t) y + g_i(t) D_i y`` (e.g. a mesh force ``k(t) u`` with a kinked
+        ``k``, whose samples would alias).  Its lines are the convolution of ``g_i``'s
+        Fourier coefficients with the lines of ``D_i y`` (smooth), exact for the factor;
+        derivative 0 for those outputs.
+    modulation : callable, optional
+        ``modulation(l)`` with integer harmonics ``l`` (L,) of ``1 / T`` returns the
+        complex coefficients (p, L) of ``g_i(t) = sum_l g_il exp(i l w t)``.
     nodes : int
         Gauss collocation nodes ``Q`` per knot interval of the check solve; the reported
         one uses ``Q + 2``.
@@ -201,7 +212,44 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
             raise ShapeError("time_rows", f"expected rows of shape ({Ps}, {outputs.p}, "
                              f"{2 * n}) at {Ps} times, got {extra.shape}")
         Cz = Cz + extra @ to_state
+    p = outputs.p
+    if (modulated_rows is None) != (modulation is None):
+        raise ValueError("modulated_rows/modulation: give both or neither")
+    if modulated_rows is not None:
+        D = np.asarray(modulated_rows, float)
+        if D.shape != (p, 2 * n):
+            raise ShapeError("modulated_rows", f"expected shape ({p}, {2 * n}), got "
+                             f"{D.shape}")
+        mod = np.flatnonzero(np.abs(D).max(axis=1) > 0)
+        if np.any(np.asarray(outputs.derivative)[mod]):
+            raise ValueError("modulated_rows: only on outputs without a time derivative")
+        ll = np.arange(-(Ps - 1), Ps)
+        G = np.asarray(modulation(ll), complex)
+        if G.shape != (p, ll.size):
+            raise ShapeError("modulation", f"expected coefficients of shape ({p}, "
+                             f"{ll.size}), got {G.shape}")
+        Cz = np.concatenate([Cz, np.broadcast_to(D[mod] @ to_state, (Ps, mod.size, m))],
+                            axis=1)
+        deriv = np.concatenate([np.asarray(outputs.derivative, int), np.zeros(mod.size, int)])
+    else:
+        mod = np.zeros(0, int)
+        deriv = np.asarray(outputs.derivative, int)
     Cz = np.ascontiguousarray(Cz)
+
+    def modulate(run):
+        """Fold the hidden outputs' lines into theirs: conv(g_i, lines of D_i y)."""
+        if run is None or not mod.size:
+            return run
+        lam_r, mu_r, st_r, amp, hs = run
+        out = amp[:p].copy()
+        A = np.nan_to_num(amp[p:])  # (len(mod), N, L)
+        L = hs.size
+        for a, i in enumerate(mod):
+            # sum_{h'} g_{h - h'} A_{h'} for h, h' in hs: g at l = h - h' in [-(L-1), L-1]
+            g = G[i, Ps - 1 - (L - 1):Ps - 1 + L]
+            c = fftconvolve(A[a], g[None, :], axes=1)[:, L - 1:2 * L - 1]
+            out[i] = out[i] + np.where(np.isfinite(amp[p + a]), c, np.nan)
+        return lam_r, mu_r, st_r, out, hs
 
     def rows(idx):
         return Cz[idx]
@@ -227,9 +275,9 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
         # round-off threshold of the multipliers is relative to ||Phi|| there)
         Phi = np.linalg.solve(Psi, Phi @ Psi)
         CPhi = CPhi @ Psi
-        runs[Q] = sampled_lines(Phi, CPhi, reference, T, zm, outputs.derivative)
+        runs[Q] = modulate(sampled_lines(Phi, CPhi, reference, T, zm, deriv))
         if Q == int(nodes) + 2 and Ps % 2 == 0:
-            half = sampled_lines(Phi, CPhi[::2], reference, T, zm, outputs.derivative)
+            half = modulate(sampled_lines(Phi, CPhi[::2], reference, T, zm, deriv))
         del CPhi
     info = {"knots": int(centred.knots), "distinct_intervals": int(len(keys)),
             "subdivision": int(sub), "base_period_kinds": int(kinds),

@@ -238,27 +238,30 @@ def test_knot_route_free_lines_match_a_from_rest_record_and_half_the_crack_fails
 
 @pytest.mark.slow
 def test_knot_route_agrees_with_the_series_route():
-    """faulted_transient_spectrum on both routes (17-DOF model, 1 mm crack, 2 kHz; the
-    series route's integration at rtol 1e-7): the same modes left out, and every line above
+    """faulted_transient_spectrum on both routes (17-DOF model, 1 mm crack, 2 kHz, the two
+    sensors and the stage 1 mesh force, whose knot-route lines convolve the interpolated
+    stiffness's exact coefficients with the deflection's; the series route's integration
+    at rtol 1e-7): the same modes left out, and every line above
     1e-5 of the sensor's strongest found on the other route under the same origin (mode
     number and harmonic), at the same frequency within 1e-4 Hz and the same amplitude within
     2e-5 of the strongest (the two routes' tolerances, 1e-5 each; the series' 4 kHz
     stiffness span moves the fault sidebands by ~1e-6): measured 1.5e-6 (deflection),
-    6.5e-6 (housing), frequencies within 7e-6 Hz.  The steady state's lines (knot route vs
-    harmonic balance) within the sum of the two estimates (measured 4.5e-8, estimates
-    1.4e-7 + 8.9e-7)."""
+    6.5e-6 (housing), 8.2e-7 (mesh force), frequencies within 7e-6 Hz.  The steady
+    state's lines (knot route vs harmonic balance) within the sum of the two estimates
+    (measured 4.5e-8, estimates 1.4e-7 + 8.9e-7)."""
     from models.sensors import resolve
     from validation.spectrum_faulted_transient import faulted_transient_spectrum
 
     gb = _crack(1e-3)
-    sel = resolve(gb, SENSORS)
+    names = [*SENSORS, "stage1.force"]
+    sel = resolve(gb, names)
     kw = dict(modes_per_plane=MODES, basis="modes", housing_mass_kg=10.0)
     kn = faulted_transient_spectrum(gb, sel, RPM, FMAX, **kw)
     se = faulted_transient_spectrum(gb, sel, RPM, FMAX, route="series", rtol=1e-7, **kw)
     assert kn.success and se.success, (kn.message, se.message)
     assert kn.details["free_route"] == "knots" and se.details["free_route"] == "series"
     assert kn.details["left_out_modes"] == se.details["left_out_modes"]
-    for nm in SENSORS:
+    for nm in names:
         a = {ln.origin: ln for ln in kn.sensors[nm].lines}
         b = {ln.origin: ln for ln in se.sensors[nm].lines}
         top = max(ln.amplitude for ln in b.values())

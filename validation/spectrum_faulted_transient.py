@@ -17,8 +17,9 @@ at 1710 rpm), so
   ``cutoff_hz`` (default ``2 fmax``, plus the static correction on the mesh directions and
   the load), started from ``y0 - y_p(0)`` with ``y_p(0)`` that reduced system's own
   periodic steady state at the first knot (:func:`floquet.localforced.
-  local_periodic_response`, no Fourier sum); a mesh force's row ``k(t) u + c u'`` with
-  the mesh model's own ``k`` at the samples (:func:`_knot_free`).  Measured on the testbed
+  local_periodic_response`, no Fourier sum); a mesh force's lines ``k(t) u + c u'``
+  with ``k u`` the convolution of ``k``'s exact coefficients and ``u``'s lines
+  (:func:`_knot_free`).  Measured on the testbed
   default model (1 mm crack on gear 1, 1710 rpm, 5 kHz, default sensors), side by side in
   one run: 8.9 s against 119 s for the series route (13x), the same modes left out, every
   line the same within 1.6e-6 of the sensor's strongest (the free lines' estimates
@@ -189,8 +190,9 @@ def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
     :func:`validation.faulted_knots.knot_load_system` (reduced to ``cutoff_hz``, default
     ``2 fmax_hz``), its own periodic steady state at ``t = 0``
     (:func:`floquet.localforced.local_periodic_response`, the stiffness exact), and
-    :func:`floquet.localmodal.local_fault_transient` from ``y0 - y_p(0)``; a mesh force's
-    row ``k(t) u + c u'`` with ``k`` the mesh model's own value at the sample times.
+    :func:`floquet.localmodal.local_fault_transient` from ``y0 - y_p(0)``; a mesh force
+    ``k(t) u + c u'`` with the lines of ``k u`` the convolution of ``k``'s exact Fourier
+    coefficients (the knot interpolant's) with those of ``u``.
     Returns ``(transient, info)``."""
     from floquet.localforced import local_periodic_response
     from floquet.localmodal import local_fault_transient
@@ -220,16 +222,30 @@ def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
             deriv[j] = int(out.derivative[i])
     forces = [(sel.index(s), s.index, amm.W[s.index] @ B) for s in sel
               if s.kind == "mesh_force"]
+    D = np.zeros((p, 2 * r))
     for j, m, wB in forces:
         R[j, r:] = amm.mesh_damping[m] * wB
+        D[j, :r] = wB
     outputs = Outputs.from_rows([s.name for s in sel], R, deriv, [s.unit for s in sel])
+    T = system.period
+    N = system.knots
 
-    def time_rows(t):
-        out = np.zeros((t.size, p, 2 * r))
-        for j, m, wB in forces:
-            k = np.asarray(amm.mesh_models[m].value(t * float(amm.mesh_frequencies_hz[m])),
-                           float)
-            out[:, j, :r] = k[:, None] * wB[None, :]
+    def modulation(ll):
+        """Fourier coefficients over the long period of each mesh force's stiffness: a
+        knot mesh's interpolant exactly (sinc^2 times the knot values' DFT), a series
+        mesh's from its values (band-limited)."""
+        out = np.zeros((p, ll.size), complex)
+        for j, m, _ in forces:
+            name = gb.meshes[m].name
+            mm = amm.mesh_models[m]
+            if name in info["knot_meshes"]:
+                vals = system.values[info["knot_meshes"].index(name)] + float(mm.mean)
+                out[j] = np.sinc(ll / N) ** 2 * (np.fft.fft(vals) / N)[ll % N]
+            else:
+                Nf = 4 * ll.size
+                t = np.arange(Nf) * (T / Nf)
+                k = np.asarray(mm.value(t * float(amm.mesh_frequencies_hz[m])), float)
+                out[j] = (np.fft.fft(k) / Nf)[ll % Nf]
         return out
 
     # the reduced system's own steady state at t = 0 (exact: the state at the first knot),
@@ -246,9 +262,9 @@ def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
 
         G = B.T @ amm.M @ B
         y0[:r] = np.linalg.solve(G, B.T @ amm.M @ static_state(amm, amm.phases(0.0)))
-    tr = local_fault_transient(system, y0 - ss.y[0], outputs,
-                               time_rows=time_rows if forces else None, nodes=nodes,
-                               tol=tol, fmax_hz=fmax_hz, scale=forced_top)
+    mods = dict(modulated_rows=D, modulation=modulation) if forces else {}
+    tr = local_fault_transient(system, y0 - ss.y[0], outputs, nodes=nodes, tol=tol,
+                               fmax_hz=fmax_hz, scale=forced_top, **mods)
     red = None
     if cut:
         red = {"cutoff_hz": float(cut), "kept_modes": info["modes"],
