@@ -26,8 +26,10 @@ whose lines change by more than ``tol`` of the output's ``scale`` is left out
 ||Phi(T)||``, modes damped by more than ~31 / T) are left out too (``"underflow"``).
 
 Output rows may vary in time: as Fourier rows of the long period (``floquet.modal.
-Outputs``, summed exactly at the samples) and/or as a function of time (``time_rows``, e.g.
-a mesh force ``k(t) u`` with the piecewise-linear stiffness evaluated exactly).
+Outputs``, summed exactly at the samples) and as rows times a periodic factor given by its
+Fourier coefficients (``modulated_rows``, ``modulation``: a mesh force ``k(t) u`` with the
+kinked, piecewise-linear stiffness, whose samples would alias; its lines are the
+convolution of the factor's coefficients with those of the smooth ``u``).
 
 Cost (the faulted testbed, 1 mm crack on gear 1): two sets of distinct knot-interval
 propagators (one at a time in memory, ``8 q (2n)^2`` bytes, ``q`` distinct intervals), the
@@ -86,7 +88,7 @@ def _real_modal_basis(A: np.ndarray) -> np.ndarray:
 
 
 def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, *,
-                          time_rows=None, modulated_rows=None, modulation=None,
+                          modulated_rows=None, modulation=None,
                           nodes: int = 3, tol: float = 1e-6,
                           samples: int | None = None, fmax_hz: float | None = None,
                           scale=None, chunk: int = CHUNK) -> LongPeriodTransient:
@@ -102,9 +104,6 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
         State ``[x, x']`` at ``t = 0``.
     outputs : floquet.modal.Outputs
         Rows on ``[x, x']`` (harmonics of the long period), derivatives, names, units.
-    time_rows : callable, optional
-        ``time_rows(t)`` with ``t`` (S,) in s returns rows (S, p, 2n) added to those of
-        ``outputs`` at the sample times.
     modulated_rows : array_like, shape (p, 2n), optional
         Rows ``D_i`` whose output is multiplied by a periodic factor ``g_i(t)``: output
         ``i`` is ``C_i(t) y + g_i(t) D_i y`` (e.g. a mesh force ``k(t) u`` with a kinked
@@ -205,13 +204,6 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
     to_state[:n, :ne] = E @ st.Li.T
     to_state[n:, ne:] = st.s * (E @ st.Li.T)
     Cz = output_samples(outputs, to_state, Ps)
-    ts = np.arange(Ps) * (T / Ps)
-    if time_rows is not None:
-        extra = np.asarray(time_rows(ts), float)
-        if extra.shape != (Ps, outputs.p, 2 * n):
-            raise ShapeError("time_rows", f"expected rows of shape ({Ps}, {outputs.p}, "
-                             f"{2 * n}) at {Ps} times, got {extra.shape}")
-        Cz = Cz + extra @ to_state
     p = outputs.p
     if (modulated_rows is None) != (modulation is None):
         raise ValueError("modulated_rows/modulation: give both or neither")

@@ -120,6 +120,26 @@ def test_toy_lines_rebuild_a_knot_by_knot_integration_and_a_flipped_fault_fails(
                                 fmax_hz=100.0)
     err_bad = np.abs(_signal(bad.lines, t) - ref).max(axis=0) / np.abs(ref).max(axis=0)
     assert np.all(err_bad > 1e-3), err_bad
+    # a modulated output g(t) x0 + v2 with g = 1 + 0.3 cos(3 w t) - 0.2 sin(5 w t) over T
+    # (lines by the convolution of g's coefficients): the same rebuild, 1e-6
+    w = 2 * np.pi / sysm.period
+    g = 1 + 0.3 * np.cos(3 * w * t) - 0.2 * np.sin(5 * w * t)
+
+    def coef(ll):
+        c = np.where(ll == 0, 1.0, 0.0) + 0.15 * (np.abs(ll) == 3) \
+            + 0.1j * ((ll == 5).astype(float) - (ll == -5))
+        return np.stack([c, 0 * c])
+
+    D = np.zeros((2, 6))
+    D[0, 0] = 1.0
+    rows = np.zeros((2, 6))
+    rows[0, 5] = rows[1, 5] = 1.0
+    out = Outputs.from_rows(["gx0+v2", "v2"], rows)
+    r = local_fault_transient(sysm, y0, out, samples=3200, fmax_hz=100.0, modulated_rows=D,
+                              modulation=coef)
+    want = np.column_stack([g * ref[:, 0] + ref[:, 1], ref[:, 1]])
+    err = np.abs(_signal(r.lines, t) - want).max(axis=0) / np.abs(want).max(axis=0)
+    assert np.all(err < 1e-6), err
 
 
 def test_toy_free_chain_rigid_motion_is_split_off():
