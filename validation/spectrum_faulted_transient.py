@@ -21,10 +21,11 @@ at 1710 rpm), so
   with ``k u`` the convolution of ``k``'s exact coefficients and ``u``'s lines
   (:func:`_knot_free`).  Measured on the testbed
   default model (1 mm crack on gear 1, 1710 rpm, 5 kHz, default sensors), side by side in
-  one run: 8.9 s against 119 s for the series route (13x), the same modes left out, every
-  line the same within 1.6e-6 of the sensor's strongest (the free lines' estimates
-  1.6e-7 and 1.5e-9; tests/test_localmodal.py checks it against the from-rest record and
-  against the series route);
+  one run, three runs at load ~2: 8.9-9.2 s against 66-119 s for the series route (7-13x;
+  free lines 3.2 s against 62 s), the same modes left out, every line the same within
+  1.6e-6 of the sensor's strongest (the free lines' estimates 1.6e-7 and 1.5e-9;
+  tests/test_localmodal.py checks it against the from-rest record and against the series
+  route);
 * route ``"series"``: the steady state and its lines are the faulted ``load`` route's
   (:func:`validation.spectrum_faulted.faulted_spectrum`: low-rank harmonic balance on the
   full AMM model, origins and kinds as there);
