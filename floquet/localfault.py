@@ -325,11 +325,12 @@ def _knot_propagators(st, sysm, keys, Q, chunk):
 
 
 def _streamed_monodromy(block, keys, labels, Nb, repeats, m, per_period: int = 0,
-                        chunk: int = CHUNK):
+                        chunk: int = CHUNK, rows=None):
     """:func:`_monodromy_product` of the propagators ``block(keys[...])`` computed a few
     consecutive base phases at a time (``keys`` are sorted by phase first, so a phase's
     distinct intervals are consecutive labels): memory ``(kinds + chunk) m^2`` instead of
-    one ``m x m`` per distinct interval; the same products in the same order."""
+    one ``m x m`` per distinct interval; the same products in the same order.  ``rows``
+    as there (only ``C_k Phi(t_k)`` sampled)."""
     periods = labels.reshape(repeats, Nb)
     kinds, which = np.unique(periods, axis=0, return_inverse=True)
     which = which.ravel()
@@ -351,10 +352,17 @@ def _streamed_monodromy(block, keys, labels, Nb, repeats, m, per_period: int = 0
                 prods[q] = E[kinds[q, j] - lo] @ prods[q]
         j0 = j1
     Phi = np.eye(m)
-    samples = np.empty((repeats * per_period, m, m)) if per_period else None
+    samples = None
     for p, q in enumerate(which):
         if per_period:
-            samples[p * per_period:(p + 1) * per_period] = np.asarray(partial[q]) @ Phi
+            sl = slice(p * per_period, (p + 1) * per_period)
+            part = np.asarray(partial[q])
+            if rows is not None:
+                part = rows(np.arange(sl.start, sl.stop)) @ part
+            part = part @ Phi
+            if samples is None:
+                samples = np.empty((repeats * per_period, part.shape[1], m))
+            samples[sl] = part
         Phi = prods[q] @ Phi
     return Phi, int(len(kinds)), samples
 
