@@ -31,9 +31,11 @@ Fourier coefficients (``modulated_rows``, ``modulation``: a mesh force ``k(t) u`
 kinked, piecewise-linear stiffness, whose samples would alias; its lines are the
 convolution of the factor's coefficients with those of the smooth ``u``).
 
-Cost (the faulted testbed, 1 mm crack on gear 1): two sets of distinct knot-interval
-propagators (one at a time in memory, ``8 q (2n)^2`` bytes, ``q`` distinct intervals), the
-two ordered products, ``Ps`` products of ``p x 2n`` rows.
+Cost: the distinct knot-interval propagators at ``Q`` and ``Q + 2`` nodes, computed and
+multiplied a few base phases at a time (:func:`floquet.localfault._streamed_monodromy`),
+the two ordered products, ``Ps`` products of ``p x 2n`` rows; memory the partial products
+(``8 kinds S (2n)^2`` bytes, ``S`` samples per base period) and the ``Ps x p x 2n``
+sampled rows.
 """
 
 from __future__ import annotations
@@ -49,8 +51,8 @@ from .localfault import (
     MAX_LAMBDA_H,
     LocallyPerturbedSystem,
     _intervals,
-    _knot_propagators,
-    _monodromy_product,
+    _knot_block,
+    _streamed_monodromy,
 )
 from .longmodal import LongPeriodTransient, output_samples, sampled_lines, transient_result
 from .modal import Outputs
@@ -140,7 +142,7 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
         aliasing instead); modes over ``tol`` are left out, not failed.  ``info``:
         ``knots``, ``distinct_intervals``, ``subdivision``, ``base_period_kinds``,
         ``nodes``, ``state_size``, ``rigid_body``, ``samples_per_base_period``,
-        ``collocation_s``, ``product_s``.
+        ``propagators_s`` (collocation and products, both solves).
     """
     from .monodromy import _mean_block, _ScaledState
     from .rigid import split_rigid_body
@@ -253,16 +255,14 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
     Psi = _real_modal_basis(_mean_block(st))
     zm = np.linalg.solve(Psi, z0)
     keys, labels = _intervals(centred, 0.0)
-    runs, t_col, t_prod, kinds = {}, 0.0, 0.0, 0
+    runs, t_prod, kinds = {}, 0.0, 0
     half = None
     for Q in (int(nodes), int(nodes) + 2):
         t1 = time.perf_counter()
-        Ek, kinfo = _knot_propagators(st, centred, keys, Q, int(chunk))
-        t2 = time.perf_counter()
-        Phi, kinds, CPhi = _monodromy_product(Ek, labels, Nb, reps, S, rows)
-        del Ek
-        t_col += t2 - t1
-        t_prod += time.perf_counter() - t2
+        block, _ = _knot_block(st, centred, keys, Q)
+        Phi, kinds, CPhi = _streamed_monodromy(block, keys, labels, Nb, reps, m, S,
+                                               int(chunk), rows)
+        t_prod += time.perf_counter() - t1
         # eigen-decomposition in the mean system's modal coordinates (near-normal: the
         # round-off threshold of the multipliers is relative to ||Phi|| there)
         Phi = np.linalg.solve(Psi, Phi @ Psi)
@@ -275,7 +275,7 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
             "subdivision": int(sub), "base_period_kinds": int(kinds),
             "nodes": (int(nodes), int(nodes) + 2), "state_size": int(m),
             "rigid_body": int(split.count), "samples_per_base_period": int(S),
-            "collocation_s": t_col, "product_s": t_prod}
+            "propagators_s": t_prod}
     between = (f"{nodes} and {nodes + 2} collocation nodes per knot interval and with every "
                f"other of the {Ps} samples")
     return transient_result(runs[int(nodes) + 2], [runs[int(nodes)], half], reference,
