@@ -375,7 +375,8 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     msg = (f"faulted steady state (low-rank harmonic balance, H = {H} harmonics of "
            f"{f0:g} Hz to {H * f0:.0f} Hz): {resp.message}; truncation estimate "
            f"(H vs H/2) of the lines to {kmax * f0:.0f} Hz {worst:.1e} of the strongest line"
-           + ("" if worst <= tol else f", above tol {tol:g}"))
+           + ("" if worst <= tol else f", above tol {tol:g} (the knot route keeps the "
+                                          "stiffness exact in time: --fault-route knots)"))
     details = {"route": "faulted low-rank harmonic balance", "response_harmonics": H,
                "fault_fundamental_hz": f0, "healthy_fundamental_hz": float(
                    amm.fundamental_hz), "truncation_estimate": est,
