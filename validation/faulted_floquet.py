@@ -29,7 +29,8 @@ import math
 
 import numpy as np
 
-__all__ = ["has_stiffness_faults", "has_tabulated_stiffness", "local_fault_system",
+__all__ = ["has_stiffness_faults", "has_tabulated_stiffness", "knot_stiffness",
+           "local_fault_system",
            "faulted_floquet_data"]
 
 
@@ -65,6 +66,89 @@ def _stiffness_cycles(gb, i: int) -> int:
     return p
 
 
+def knot_stiffness(gb, faulted, healthy, f0: float, stiffness_cycles, *,
+                   transmission_errors=None, extra_grids=()):
+    """The mesh stiffnesses of an AMM model as a periodic base plus exact knot changes.
+
+    Meshes whose stiffness is tabulated (faulted over a revolution, or potential-energy /
+    samples over a cycle) are kept exact: their mean in the base, their variation
+    ``k_i(t) - mean_i`` piecewise linear on the knot grid common to them (and to
+    ``extra_grids``) over the period ``1 / f0``.  The others (closed-form healthy meshes)
+    go into the base as their Fourier series with :data:`validation.amm.STIFFNESS_TOL`.
+
+    Parameters
+    ----------
+    gb : Gearbox
+    faulted, healthy : validation.amm.AMMModel
+        The model with and without the faults (the same object when healthy).
+    f0 : float
+        Fundamental of the period (Hz).
+    stiffness_cycles : sequence of int
+        Per mesh, the mesh cycles after which its stiffness samples repeat.
+    transmission_errors : sequence, optional
+        Per mesh a transmission-error object or None: one on a series mesh is refused (the
+        force ``k(t) e(t)`` is not piecewise polynomial on knots).
+    extra_grids : sequence of int
+        Further knot counts over the period the grid must refine.
+
+    Returns
+    -------
+    base : floquet.PeriodicSystem
+        Period of the healthy meshes; the series meshes' harmonics and every mean.
+    knots : dict
+        ``meshes`` (indices of the knot meshes), ``series`` (of the series meshes),
+        ``grids`` (their own knot counts), ``N`` (common knots), ``values`` (r, N) the
+        variations at the knots, ``truncation`` (largest series truncation error).
+    """
+    from floquet import PeriodicSystem
+    from models.mesh_stiffness import TabulatedStiffness
+
+    from .amm import STIFFNESS_TOL
+
+    n_h = healthy.harmonics_for(STIFFNESS_TOL)
+    K = {0: healthy.K0.astype(complex)}
+    knot_meshes, grids, series = [], [], []
+    for i, (mf, mh, h) in enumerate(zip(faulted.mesh_models, healthy.mesh_models,
+                                        healthy.harmonics, strict=True)):
+        ww = np.outer(healthy.W[i], healthy.W[i])
+        if getattr(mf, "cycles", 1) > 1 or isinstance(mh, TabulatedStiffness):
+            per = mf.per_cycle if getattr(mf, "cycles", 1) > 1 else len(mh.samples)
+            # one period of the stiffness samples (the faulted model's cycles also count
+            # the transmission-error faults' gears: its samples repeat after cycles[i])
+            one = np.asarray(mf.samples, float)[:stiffness_cycles[i] * per]
+            knot_meshes.append((i, one))
+            grids.append(int(round(float(faulted.mesh_frequencies_hz[i]) / f0)) * per)
+            K[0] = K[0] + float(np.mean(one)) * ww
+            continue
+        if transmission_errors is not None and transmission_errors[i] is not None:
+            raise ValueError(f"faults: transmission error on mesh {gb.meshes[i].name!r}, "
+                             "whose stiffness is a series (not tabulated): k(t) e(t) is "
+                             "not piecewise polynomial on knots; use the harmonic balance")
+        series.append(i)
+        for m_, c in enumerate(mh.coefficients(n_h // int(h))):
+            if c == 0:
+                continue
+            j = int(m_ * int(h))
+            for jj, cj in ([(j, c)] if m_ == 0 else [(j, c), (-j, np.conj(c))]):
+                K[jj] = K.get(jj, 0) + cj * ww
+    base = PeriodicSystem.from_harmonics(healthy.M, healthy.C, K, float(healthy.period))
+    trunc = healthy.stiffness_truncation(n_h)
+    trunc = float(max((trunc[i] for i in series), default=0.0))
+    N = math.lcm(*grids, *extra_grids) if grids else 0
+    vals = []
+    for (_i, one), Ni in zip(knot_meshes, grids, strict=True):
+        d_i = np.tile(one, Ni // one.size) - float(np.mean(one))
+        # on the common grid: the same piecewise-linear function (integer arithmetic, so
+        # that equal stretches stay bit-identical)
+        q = N // Ni
+        k = np.arange(N)
+        idx, frac = k // q, (k % q) / q
+        vals.append(d_i[idx] * (1.0 - frac) + d_i[(idx + 1) % Ni] * frac)
+    return base, {"meshes": [i for i, _ in knot_meshes], "series": series, "grids": grids,
+                  "N": int(N), "values": np.array(vals).reshape(len(grids), N),
+                  "truncation": trunc}
+
+
 def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None = None,
                        cutoff_hz: float | None = None, fix_motor: bool = False):
     """The faulted gearbox as a reduced :class:`~floquet.localfault.LocallyPerturbedSystem`.
@@ -91,14 +175,12 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
         ``knot_meshes``, ``series_meshes``, ``rigid_body_modes``, ``base_harmonics``,
         ``stiffness_truncation_error`` (of the series meshes).
     """
-    from floquet import PeriodicSystem
     from floquet.localfault import LocallyPerturbedSystem
     from floquet.period import common_fundamental
     from floquet.reduction import reduce_modal
     from floquet.rigid import split_rigid_body
-    from models.mesh_stiffness import TabulatedStiffness
 
-    from .amm import STIFFNESS_TOL, build_amm
+    from .amm import build_amm
     from .analyses import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, FLOQUET_CUTOFF_HZ
 
     if not (has_stiffness_faults(gb) or has_tabulated_stiffness(gb)):
@@ -122,52 +204,17 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
     if abs(repeats * Tb * f0 - 1.0) > 1e-9:
         raise ValueError(f"faults: the long period 1/{f0:g} s is not a multiple of the "
                          f"healthy period {Tb:g} s")
-    # knot meshes: the faulted ones and the healthy tabulated ones, exactly (their
-    # piecewise-linear definition); the others as series in the base (exact for constant
-    # and sinusoidal stiffness)
-    n_h = healthy.harmonics_for(STIFFNESS_TOL)
-    K = {0: healthy.K0.astype(complex)}
-    knot_meshes, grids, series_meshes = [], [], []
-    for i, (mf, mh, h) in enumerate(zip(faulted.mesh_models, healthy.mesh_models,
-                                        healthy.harmonics, strict=True)):
-        ww = np.outer(healthy.W[i], healthy.W[i])
-        if getattr(mf, "cycles", 1) > 1 or isinstance(mh, TabulatedStiffness):
-            per = mf.per_cycle if getattr(mf, "cycles", 1) > 1 else len(mh.samples)
-            # one period of the stiffness samples (the faulted model's cycles also count
-            # the transmission-error faults' gears: its samples repeat after cycles[i])
-            one = np.asarray(mf.samples, float)[:cycles[i] * per]
-            knot_meshes.append((i, one))
-            grids.append(int(round(float(faulted.mesh_frequencies_hz[i]) / f0)) * per)
-            K[0] = K[0] + float(np.mean(one)) * ww
-            continue
-        series_meshes.append(i)
-        for m_, c in enumerate(mh.coefficients(n_h // int(h))):
-            if c == 0:
-                continue
-            j = int(m_ * int(h))
-            for jj, cj in ([(j, c)] if m_ == 0 else [(j, c), (-j, np.conj(c))]):
-                K[jj] = K.get(jj, 0) + cj * ww
-    base = PeriodicSystem.from_harmonics(healthy.M, healthy.C, K, Tb)
-    trunc = healthy.stiffness_truncation(n_h)
-    trunc = float(max((trunc[i] for i in series_meshes), default=0.0))
-    N = math.lcm(*grids)
-    vecs, vals = [], []
-    for (i, one), Ni in zip(knot_meshes, grids, strict=True):
-        d_i = np.tile(one, Ni // one.size) - float(np.mean(one))
-        # on the common grid: the same piecewise-linear function (integer arithmetic, so
-        # that equal stretches stay bit-identical)
-        q = N // Ni
-        k = np.arange(N)
-        idx, frac = k // q, (k % q) / q
-        vals.append(d_i[idx] * (1.0 - frac) + d_i[(idx + 1) % Ni] * frac)
-        vecs.append(np.asarray(faulted.W[i], float))
+    base, kn = knot_stiffness(gb, faulted, healthy, f0, cycles)
+    N, trunc = kn["N"], kn["truncation"]
+    knot_meshes, series_meshes = kn["meshes"], kn["series"]
+    vecs, vals = faulted.W[knot_meshes], kn["values"]
     full = LocallyPerturbedSystem(base, repeats, np.array(vecs), np.array(vals))
     split = split_rigid_body(full.mean_system())
     E = split.E if split.count else np.eye(base.n)
     elastic = full.project(E) if split.count else full
     info = {"full_n_dof": base.n, "rigid_body_modes": int(split.count),
             "fundamental_hz": f0, "base_fundamental_hz": 1.0 / Tb, "repeats": repeats,
-            "knots": int(N), "knot_meshes": [gb.meshes[i].name for i, _ in knot_meshes],
+            "knots": int(N), "knot_meshes": [gb.meshes[i].name for i in knot_meshes],
             "series_meshes": [gb.meshes[i].name for i in series_meshes],
             "stiffness_truncation_error": trunc,
             "base_harmonics": int(base.max_harmonic or 0), "cutoff_hz": cutoff}

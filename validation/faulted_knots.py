@@ -98,15 +98,14 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
     """
     import scipy.linalg
 
-    from floquet import PeriodicSystem
     from floquet.localfault import LocallyPerturbedSystem
     from floquet.reduction import reduce_modal
     from models.faults import SAMPLES_PER_CYCLE
-    from models.mesh_stiffness import TabulatedStiffness
     from models.transmission_error import mesh_transmission_error
 
-    from .amm import STIFFNESS_TOL, build_amm
+    from .amm import build_amm
     from .faulted import long_fundamental_hz
+    from .faulted_floquet import knot_stiffness
 
     kw = {} if basis is None else {"basis": basis}
     fix = gb.motor.drive == "speed"
@@ -119,51 +118,19 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
     if abs(repeats * Tb * f0 - 1.0) > 1e-9:
         raise ValueError(f"faults: the long period 1/{f0:g} s is not a multiple of the "
                          f"healthy period {Tb:g} s")
-    n_h = healthy.harmonics_for(STIFFNESS_TOL)
-    K = {0: faulted.K0.astype(complex)}
-    knot, grids, series = [], [], []
     tes = [mesh_transmission_error(gb, i) for i in range(len(gb.meshes))]
-    te_grids = []
-    for i, (mf, mh, hh) in enumerate(zip(faulted.mesh_models, healthy.mesh_models,
-                                         healthy.harmonics, strict=True)):
-        ww = np.outer(faulted.W[i], faulted.W[i])
-        cyc = int(round(float(faulted.mesh_frequencies_hz[i]) / f0))
-        if getattr(mf, "cycles", 1) > 1 or isinstance(mf, TabulatedStiffness):
-            per = len(mf.samples) // int(getattr(mf, "cycles", 1))
-            knot.append(i)
-            grids.append(cyc * per)
-            K[0] = K[0] + float(mf.mean) * ww
-            if tes[i] is not None and tes[i].pitch_samples:  # its kinks on the knots
-                te_grids.append(cyc * SAMPLES_PER_CYCLE)
-            continue
-        if tes[i] is not None:
-            raise ValueError(f"faults: transmission error on mesh {gb.meshes[i].name!r}, "
-                             "whose stiffness is a series (not tabulated): k(t) e(t) is "
-                             "not piecewise polynomial on knots; use the harmonic balance")
-        series.append(i)
-        for m_, c in enumerate(mh.coefficients(n_h // int(hh))):
-            if c == 0:
-                continue
-            j = int(m_ * int(hh))
-            for jj, cj in ([(j, c)] if m_ == 0 else [(j, c), (-j, np.conj(c))]):
-                K[jj] = K.get(jj, 0) + cj * ww
-    if not knot:
+    # the pitch-error parts' kinks on the knots too
+    te_grids = [int(round(float(faulted.mesh_frequencies_hz[i]) / f0)) * SAMPLES_PER_CYCLE
+                for i, te in enumerate(tes) if te is not None and te.pitch_samples]
+    base, kn = knot_stiffness(gb, faulted, healthy, f0,
+                              [int(getattr(mm, "cycles", 1)) for mm in faulted.mesh_models],
+                              transmission_errors=tes, extra_grids=te_grids)
+    if not kn["meshes"]:
         raise ValueError("meshes: no tabulated or faulted mesh stiffness; the knot route "
                          "has nothing to keep exact (use the harmonic balance)")
-    trunc = healthy.stiffness_truncation(n_h)
-    trunc = float(max((trunc[i] for i in series), default=0.0))
-    base = PeriodicSystem.from_harmonics(faulted.M, faulted.C, K, Tb)
-    N = math.lcm(*grids, *te_grids)
-    vals = []
-    for i, Ni in zip(knot, grids, strict=True):
-        mf = faulted.mesh_models[i]
-        one = np.asarray(mf.samples, float)
-        d_i = np.tile(one, Ni // one.size) - float(mf.mean)
-        q = N // Ni
-        k = np.arange(N)
-        idx, frac = k // q, (k % q) / q
-        vals.append(d_i[idx] * (1.0 - frac) + d_i[(idx + 1) % Ni] * frac)
-    system = LocallyPerturbedSystem(base, repeats, faulted.W[knot], np.array(vals))
+    knot, series, N, trunc = kn["meshes"], kn["series"], kn["N"], kn["truncation"]
+    vals = kn["values"]
+    system = LocallyPerturbedSystem(base, repeats, faulted.W[knot], vals)
     load = np.asarray(faulted.f, float)
     # transmission errors: the force -w_i k_i(t) e_i(t), both factors linear between knots
     # (the pitch-error part exactly; runout cos(2 pi (p - tooth) / z) interpolated: error
