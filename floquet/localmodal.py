@@ -59,6 +59,10 @@ from .modal import Outputs
 
 __all__ = ["local_fault_transient"]
 
+#: The tail-indicator limit of ``success`` when the aliasing cannot be estimated by every
+#: other sample (an odd number of samples): :func:`floquet.longmodal.transient_result`'s.
+TAIL_MAX = 1e-4
+
 
 def _samples_per_period(Nb: int, want: int) -> int:
     """The smallest divisor of ``Nb`` that is at least ``want`` (0 if none)."""
@@ -139,7 +143,9 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
     floquet.longmodal.LongPeriodTransient
         ``success`` does not use ``tail`` (the kinks of the stiffness give the lines a
         slowly decaying spectrum; the every-other-sample comparison estimates the
-        aliasing instead); modes over ``tol`` are left out, not failed.  ``info``:
+        aliasing instead), except with an odd number of samples (no every-other subset:
+        ``tail <= 1e-4`` is then required, and the message says so); modes over ``tol``
+        are left out, not failed.  ``info``:
         ``knots``, ``distinct_intervals``, ``subdivision``, ``base_period_kinds``,
         ``nodes``, ``state_size``, ``rigid_body``, ``samples_per_base_period``,
         ``propagators_s`` (collocation and products, both solves).
@@ -276,9 +282,17 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
             "nodes": (int(nodes), int(nodes) + 2), "state_size": int(m),
             "rigid_body": int(split.count), "samples_per_base_period": int(S),
             "propagators_s": t_prod}
-    between = (f"{nodes} and {nodes + 2} collocation nodes per knot interval and with every "
-               f"other of the {Ps} samples")
+    between = f"{nodes} and {nodes + 2} collocation nodes per knot interval"
+    notes, tail_max = [], np.inf
+    if half is None:
+        # an odd number of samples has no every-other subset: the aliasing is judged by
+        # the tail indicator instead (floquet.longmodal's limit)
+        tail_max = TAIL_MAX
+        notes.append(f"aliasing not estimated by every other sample ({Ps} samples, odd): "
+                     f"success needs the tail indicator <= {TAIL_MAX:g}")
+    else:
+        between += f" and with every other of the {Ps} samples"
     return transient_result(runs[int(nodes) + 2], [runs[int(nodes)], half], reference,
                             outputs, T, tol=float(tol), fmax_hz=fmax_hz, scale=scale,
                             system=system.base, split=split, y0=y0, between=between,
-                            info=info, tic=tic, tail_max=np.inf)
+                            notes=notes, info=info, tic=tic, tail_max=tail_max)

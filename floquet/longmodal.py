@@ -90,7 +90,10 @@ class LongPeriodTransient:
         the sampled band: an aliasing indicator.
     tol : float
     success : bool
-        The integrations succeeded, the reported modes meet ``tol`` and ``tail <= 1e-4``.
+        The integrations succeeded, the reported modes meet ``tol`` and ``tail`` is at
+        most :func:`transient_result`'s ``tail_max`` (1e-4 here; not used by
+        :func:`floquet.localmodal.local_fault_transient`, which compares every other
+        sample instead).
     message : str
     wall_time_s : float
     info : dict

@@ -182,6 +182,17 @@ def test_toy_too_few_samples_are_flagged_not_reported():
     assert np.all(np.isnan(r.lines.exponents[np.array(r.status) == "inaccurate"]))
 
 
+def test_toy_odd_sample_count_is_not_a_success_on_an_unestimated_aliasing():
+    """25 samples (5 per base period, odd): no every-other subset to estimate the aliasing,
+    so the tail indicator stands in for it (here 0.2 of the lines' norm near the sampling
+    limit: not a success, and the message says the comparison was not made)."""
+    r = local_fault_transient(_toy(), np.array([1e-3, 0.0, 2e-3, 0.0, 0.1, 0.0]),
+                              _outputs(), samples=25)
+    assert r.samples == 25 and r.tail > 1e-2
+    assert not r.success and "aliasing not estimated" in r.message
+    assert "every other of the" not in r.message
+
+
 # ----------------------------------------------------------------------------- gearbox
 def _knot_prediction(gb):
     from models.sensors import resolve
