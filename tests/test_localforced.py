@@ -216,7 +216,8 @@ def test_faulted_testbed_lines_match_the_harmonic_balance_and_half_the_crack_fai
 
     gb = _crack(1e-3, drive=drive)
     kn = _knots(gb, 1710.0, 3000.0)
-    hb = predict_spectrum(gb, SENSORS, basis=BASIS, fmax_hz=3000.0)
+    hb = predict_spectrum(gb, SENSORS, basis=BASIS, fmax_hz=3000.0,
+                          fault_route="harmonic-balance")
     assert kn.success and hb.success, (kn.message, hb.message)
     assert kn.details["route"] == "faulted knot-interval steady state"
     assert kn.fundamental_hz == pytest.approx(hb.fundamental_hz, rel=1e-12)
@@ -246,8 +247,9 @@ def test_potential_energy_stiffness_at_2280_rpm_meets_the_tolerance():
 
     gb = _crack(1.5e-3, gear="gear3", pem=True, rpm=2280.0)
     kn = _knots(gb, 2280.0, 5000.0)
-    capped = predict_spectrum(gb, SENSORS, basis=BASIS)
-    ref = predict_spectrum(gb, SENSORS, basis=BASIS, fault_max_frequency_hz=320e3)
+    capped = predict_spectrum(gb, SENSORS, basis=BASIS, fault_route="harmonic-balance")
+    ref = predict_spectrum(gb, SENSORS, basis=BASIS, fault_max_frequency_hz=320e3,
+                           fault_route="harmonic-balance")
     assert kn.success, kn.message
     assert not capped.success and "above tol" in capped.message
     est = kn.details["truncation_estimate"]
@@ -281,7 +283,7 @@ def test_knot_route_refuses_what_it_does_not_model():
 def test_unknown_route_is_one_line():
     from validation.spectrum_faulted import faulted_spectrum
 
-    with pytest.raises(ValueError, match="route = 'time': expected 'harmonic-balance' or"):
+    with pytest.raises(ValueError, match="route = 'time': expected 'auto', 'harmonic-balance'"):
         faulted_spectrum(None, (), 1710.0, 3000.0, housing_mass_kg=10.0, route="time")
 
 
@@ -330,7 +332,8 @@ def test_pitch_error_lines_and_mesh_force_match_the_harmonic_balance():
                              housing_mass_kg=HOUSING_MASS_KG)
 
     kn = knots(gb(10e-6))
-    hb = predict_spectrum(gb(10e-6), names, basis=BASIS, fmax_hz=3000.0)
+    hb = predict_spectrum(gb(10e-6), names, basis=BASIS, fmax_hz=3000.0,
+                          fault_route="harmonic-balance")
     assert kn.success and hb.success, (kn.message, hb.message)
     diff = _line_difference(hb, kn)
     bad = _line_difference(hb, knots(gb(5e-6)))

@@ -23,6 +23,9 @@ from validation.spectrum import predict_spectrum
 
 BASIS = "modes"
 CRACK = [dict(gear="gear3", type="crack", tooth=0, depth=1.5e-3)]
+#: These tests are about the harmonic balance's truncation (the default route of
+#: potential-energy descriptions is the knot route).
+HB = "harmonic-balance"
 
 
 def _v6(rpm):
@@ -32,7 +35,7 @@ def _v6(rpm):
 @pytest.mark.slow  # ~7 s: solves at 10 .. 320 kHz
 def test_reported_lines_meet_the_stated_tolerance_at_twice_the_truncation():
     gb = _v6(1710.0)
-    res = predict_spectrum(gb, None, basis=BASIS)
+    res = predict_spectrum(gb, None, basis=BASIS, fault_route=HB)
     assert res.success, res.message
     d = res.details
     f0 = res.fundamental_hz
@@ -41,7 +44,7 @@ def test_reported_lines_meet_the_stated_tolerance_at_twice_the_truncation():
     assert band == pytest.approx(np.floor(5000.0 / f0) * f0) and f"to {band:.0f} Hz" in \
         res.message
     tol = d["truncation_tol"]
-    ref = predict_spectrum(gb, None, basis=BASIS,
+    ref = predict_spectrum(gb, None, basis=BASIS, fault_route=HB,
                            fault_max_frequency_hz=2 * d["response_harmonics"] * f0)
     for nm, s in res.sensors.items():
         est = d["truncation_estimate"][nm]
@@ -56,11 +59,12 @@ def test_reported_lines_meet_the_stated_tolerance_at_twice_the_truncation():
 
 
 def test_truncation_not_met_is_not_a_success():
-    low = predict_spectrum(_v6(1710.0), None, basis=BASIS, fault_max_frequency_hz=20e3)
+    low = predict_spectrum(_v6(1710.0), None, basis=BASIS, fault_max_frequency_hz=20e3,
+                         fault_route=HB)
     assert not low.success
     assert max(low.details["truncation_estimate"].values()) > 1e-3  # measured 3.0e-2
     assert "above tol 1e-05" in low.message
-    fast = predict_spectrum(_v6(2280.0), None, basis=BASIS)  # doubled to the cap
+    fast = predict_spectrum(_v6(2280.0), None, basis=BASIS, fault_route=HB)  # to the cap
     assert fast.details["response_harmonics"] * fast.fundamental_hz == pytest.approx(
         160e3, rel=1e-3)
     assert not fast.success, fast.message

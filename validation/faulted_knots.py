@@ -64,7 +64,24 @@ import time
 
 import numpy as np
 
-__all__ = ["compare_routes", "knot_load_system", "knot_spectrum"]
+__all__ = ["compare_routes", "knot_load_system", "knot_spectrum", "knots_applicable"]
+
+
+def knots_applicable(gb) -> bool:
+    """Whether the knot route takes ``gb``: some mesh stiffness is tabulated or faulted,
+    and no transmission-error fault sits on a mesh whose stiffness is a series."""
+    from models.derived import mesh_stiffness_model
+    from models.mesh_stiffness import TabulatedStiffness
+    from models.transmission_error import mesh_transmission_error
+
+    any_knot = False
+    for i in range(len(gb.meshes)):
+        mf = mesh_stiffness_model(gb, i)
+        tabulated = getattr(mf, "cycles", 1) > 1 or isinstance(mf, TabulatedStiffness)
+        any_knot |= tabulated
+        if not tabulated and mesh_transmission_error(gb, i) is not None:
+            return False
+    return any_knot
 
 
 def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None = None,

@@ -514,7 +514,7 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
                      psd_resolution_hz: float | None = None,
                      cutoff_hz: float | None = -1.0,
                      fault_max_frequency_hz: float | None = None,
-                     fault_route: str = "harmonic-balance") -> SpectrumResult:
+                     fault_route: str = "auto") -> SpectrumResult:
     """Predicted lines (and PSD) per sensor; see the module docstring.
 
     Parameters
@@ -562,9 +562,11 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         model reduced at ``cutoff_hz``,
         :mod:`validation.spectrum_faulted_transient`); ``noise`` raises
         :class:`SpectrumInputError`.
-    fault_route : {"harmonic-balance", "knots"}
+    fault_route : {"auto", "harmonic-balance", "knots"}
         With ``[[faults]]`` and the ``load`` excitation: the long-period steady state by
-        the harmonic balance (default) or with the stiffness kept exact in time
+        the harmonic balance or with the stiffness kept exact in time; ``"auto"``
+        (default) takes the knots for tabulated (potential-energy) stiffness
+        (:func:`validation.spectrum_faulted.faulted_spectrum`)
         (:mod:`validation.faulted_knots`: faster and more accurate on tabulated,
         potential-energy stiffness; transmission errors only on tabulated meshes).
 
@@ -601,8 +603,8 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
                 housing_mass_kg=hm, min_relative=min_relative,
                 max_frequency_hz=fault_max_frequency_hz, initial=initial,
                 cutoff_hz=cutoff_hz)
-        if fault_route not in ("harmonic-balance", "knots"):
-            raise SpectrumInputError(f"fault_route = {fault_route!r}: expected "
+        if fault_route not in ("auto", "harmonic-balance", "knots"):
+            raise SpectrumInputError(f"fault_route = {fault_route!r}: expected 'auto', "
                                      "'harmonic-balance' or 'knots'")
         return faulted_spectrum(gb_r, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
                                 basis=basis, housing_mass_kg=hm, min_relative=min_relative,

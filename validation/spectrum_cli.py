@@ -135,12 +135,12 @@ def register(subparsers) -> None:
                     help="lines per sensor in the table (JSON has all)")
     sp.add_argument("--simulate", type=float, default=0.5, metavar="S",
                     help="seconds of AMM simulation under the figure (with --out; 0: none)")
-    sp.add_argument("--fault-route", choices=("harmonic-balance", "knots"),
-                    default="harmonic-balance",
+    sp.add_argument("--fault-route", choices=("auto", "harmonic-balance", "knots"),
+                    default="auto",
                     help="faulted descriptions, load excitation: the long-period steady "
                     "state by the harmonic balance, or with the mesh stiffness kept exact "
                     "in time (knots; faster and more accurate on the potential-energy "
-                    "stiffness)")
+                    "stiffness); auto (default): knots for tabulated stiffness")
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--out", default=None, metavar="DIR",
                     help="write spectrum.json, lines.csv and spectrum.png there")

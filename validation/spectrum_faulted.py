@@ -282,7 +282,7 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
                      min_relative: float = 1e-6, max_frequency_hz: float | None = None,
                      tol: float = 1e-5, rtol: float = 1e-11,
                      max_harmonics_hz: float = 160000.0, return_response: bool = False,
-                     route: str = "harmonic-balance"):
+                     route: str = "auto"):
     """The load-excitation spectrum of the faulted description ``gb`` at ``rpm``.
 
     Parameters
@@ -307,8 +307,13 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     return_response : bool
         Also return the steady state (:class:`floquet.longperiod.LowRankResponse`, full
         coordinates) and the AMM model: ``(result, response, model)``.
-    route : {"harmonic-balance", "knots"}
-        ``"knots"``: the stiffness kept exact in time
+    route : {"auto", "harmonic-balance", "knots"}
+        ``"auto"`` (default): ``"knots"`` when a healthy mesh stiffness is tabulated (the
+        potential-energy model: its steps make the harmonic balance slow to converge; the
+        knot route measured 2-4x faster and within its tolerance where the harmonic
+        balance at its 160 kHz cap is not) and the knot route takes the description, else
+        the harmonic balance (faster on closed-form stiffness); ``return_response`` needs
+        the harmonic balance.  ``"knots"``: the stiffness kept exact in time
         (:func:`validation.faulted_knots.knot_spectrum`; transmission errors only on
         tabulated meshes; ``max_frequency_hz``, ``max_harmonics_hz``, ``rtol`` do not
         apply).
@@ -317,6 +322,12 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     -------
     validation.spectrum.SpectrumResult
     """
+    if route == "auto":
+        from .faulted_floquet import has_tabulated_stiffness
+        from .faulted_knots import knots_applicable
+
+        route = ("knots" if not return_response and has_tabulated_stiffness(gb)
+                 and knots_applicable(gb) else "harmonic-balance")
     if route == "knots":
         if return_response:
             raise ValueError("return_response: not available on route 'knots'")
@@ -326,7 +337,8 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
                              basis=basis, housing_mass_kg=housing_mass_kg,
                              min_relative=min_relative, tol=tol)
     if route != "harmonic-balance":
-        raise ValueError(f"route = {route!r}: expected 'harmonic-balance' or 'knots'")
+        raise ValueError(f"route = {route!r}: expected 'auto', 'harmonic-balance' or "
+                         "'knots'")
     from .amm import build_amm
     from .faulted import long_fundamental_hz
     from .spectrum import Line, SensorSpectrum, SpectrumResult

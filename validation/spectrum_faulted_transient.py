@@ -276,20 +276,13 @@ def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
 
 
 def _route(gb, route):
-    """The route of the free lines: ``"knots"`` (default) unless a transmission-error
-    fault sits on a mesh whose stiffness is a series (the knot route refuses it)."""
+    """The route of the free lines: ``"knots"`` (default) unless the knot route does not
+    take ``gb`` (:func:`validation.faulted_knots.knots_applicable`: a transmission-error
+    fault on a mesh whose stiffness is a series)."""
     if route is None:
-        from models.derived import mesh_stiffness_model
-        from models.mesh_stiffness import TabulatedStiffness
-        from models.transmission_error import mesh_transmission_error
+        from .faulted_knots import knots_applicable
 
-        for i in range(len(gb.meshes)):
-            if mesh_transmission_error(gb, i) is None:
-                continue
-            mf = mesh_stiffness_model(gb, i)
-            if not (getattr(mf, "cycles", 1) > 1 or isinstance(mf, TabulatedStiffness)):
-                return "series"
-        return "knots"
+        return "knots" if knots_applicable(gb) else "series"
     if route not in ("knots", "series"):
         raise ValueError(f"route = {route!r}: expected 'knots' or 'series'")
     return route
