@@ -36,8 +36,9 @@ exponent ``|lambda|`` are cut into equal parts (the distinct intervals grow in p
 The propagators are computed and multiplied a few base phases at a time: memory holds one
 ``2n x 2n`` product per kind of base period plus :data:`CHUNK` propagators.
 
-Nothing here is tied to gearboxes; :mod:`validation.faulted` builds such systems from a
-faulted gearbox description.
+Nothing here is tied to gearboxes; :func:`validation.faulted_floquet.local_fault_system`
+and :func:`validation.faulted_knots.knot_load_system` build such systems from a faulted
+gearbox description.
 """
 
 from __future__ import annotations
