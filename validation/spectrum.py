@@ -569,6 +569,9 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         (:func:`validation.spectrum_faulted.faulted_spectrum`)
         (:mod:`validation.faulted_knots`: faster and more accurate on tabulated,
         potential-energy stiffness; transmission errors only on tabulated meshes).
+        With the ``transient`` excitation: ``"knots"`` or ``"harmonic-balance"`` (the
+        series route) of :func:`validation.spectrum_faulted_transient.
+        faulted_transient_spectrum`; ``"auto"`` its default.
 
     Returns
     -------
@@ -595,6 +598,9 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
         why = unsupported(gb, model, excitation)
         if why:
             raise SpectrumInputError(why)
+        if fault_route not in ("auto", "harmonic-balance", "knots"):
+            raise SpectrumInputError(f"fault_route = {fault_route!r}: expected 'auto', "
+                                     "'harmonic-balance' or 'knots'")
         if excitation == "transient":  # + the free lines over the long period
             from .spectrum_faulted_transient import faulted_transient_spectrum
 
@@ -602,10 +608,9 @@ def predict_spectrum(gb: Gearbox, sensors=None, *, model: str = "amm",
                 gb_r, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane, basis=basis,
                 housing_mass_kg=hm, min_relative=min_relative,
                 max_frequency_hz=fault_max_frequency_hz, initial=initial,
-                cutoff_hz=cutoff_hz)
-        if fault_route not in ("auto", "harmonic-balance", "knots"):
-            raise SpectrumInputError(f"fault_route = {fault_route!r}: expected 'auto', "
-                                     "'harmonic-balance' or 'knots'")
+                cutoff_hz=cutoff_hz,
+                route={"auto": None, "harmonic-balance": "series"}.get(fault_route,
+                                                                       fault_route))
         return faulted_spectrum(gb_r, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
                                 basis=basis, housing_mass_kg=hm, min_relative=min_relative,
                                 max_frequency_hz=fault_max_frequency_hz, route=fault_route)

@@ -140,7 +140,9 @@ def register(subparsers) -> None:
                     help="faulted descriptions, load excitation: the long-period steady "
                     "state by the harmonic balance, or with the mesh stiffness kept exact "
                     "in time (knots; faster and more accurate on the potential-energy "
-                    "stiffness); auto (default): knots for tabulated stiffness")
+                    "stiffness); auto (default): knots for tabulated stiffness; with "
+                    "--excitation transient the route of the steady state and the free "
+                    "lines (harmonic-balance: the truncated-series route)")
     sp.add_argument("--json", action="store_true")
     sp.add_argument("--out", default=None, metavar="DIR",
                     help="write spectrum.json, lines.csv and spectrum.png there")
