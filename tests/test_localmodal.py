@@ -292,6 +292,9 @@ def test_knot_route_agrees_with_the_series_route():
     assert kn.success and se.success, (kn.message, se.message)
     assert kn.details["free_route"] == "knots" and se.details["free_route"] == "series"
     assert kn.details["left_out_modes"] == se.details["left_out_modes"]
+    for r in (kn, se):  # the estimate of the reported modes meets tol (a success)
+        assert all(v <= 1e-5 for v in r.details["free_error_estimate"].values()), (
+            r.details["free_error_estimate"])
     for nm in names:
         a = {ln.origin: ln for ln in kn.sensors[nm].lines}
         b = {ln.origin: ln for ln in se.sensors[nm].lines}

@@ -427,11 +427,15 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
     msg = f"steady state: {load.message}; modes: {tr.message}" + (f"; {left}" if left else "")
     details = dict(load.details)
     details.update(extra)
+    # the estimate of the reported modes' lines (the left-out ones carry theirs too); NaN
+    # where no mode is reported
+    reported = np.array(tr.status) == "ok"
     details.update({
         "initial": initial, "free_route": route,
         "modes_tail": tr.tail, "free_error_estimate": {
-            s.name: float(np.nanmax(tr.error_estimate[i], initial=0.0) / tr.scale[i])
-            if tr.scale[i] > 0 else 0.0 for i, s in enumerate(sel)},
+            s.name: (float(np.max(tr.error_estimate[i, reported]) / tr.scale[i])
+                     if tr.scale[i] > 0 else 0.0) if reported.any() else float("nan")
+            for i, s in enumerate(sel)},
         "left_out_modes": {kind: [numbers[k] for k, st in enumerate(tr.status)
                                   if st == kind and k in numbers]
                            for kind in ("underflow", "inaccurate")},
