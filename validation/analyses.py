@@ -150,9 +150,11 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
     if model == "amm" and has_stiffness_faults(gb):
         # over the long period of the faulty gear's revolution, the stiffness kept exact
         if method == "hill" or harmonics is not None:
-            raise ValueError(f"method = {method!r}: Hill over the long period of a gearbox "
-                             "with stiffness faults is not available; use --method auto or "
-                             "monodromy (the local-fault monodromy)")
+            field = f"method = {method!r}" if harmonics is None else \
+                f"harmonics = {harmonics!r}"
+            raise ValueError(f"{field}: Hill over the long period of a gearbox with "
+                             "stiffness faults is not available; use --method auto or "
+                             "monodromy without --harmonics (the local-fault monodromy)")
         return faulted_floquet_data(gb, modes_per_plane, basis, cutoff_hz, tol)
     full = periodic_system(gb, model, modes_per_plane, basis, elements_per_shaft)
     system, reduction = full, None
