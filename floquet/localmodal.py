@@ -20,8 +20,9 @@ each mode labelled by the one it is matched to) and the left-out modes are those
 Error estimate per mode and output: the largest change of a line amplitude between ``Q``
 and ``Q + 2`` collocation nodes (the ``Q``-node solve's error; the ``Q + 2`` one is
 reported) and between the ``Ps``-point transform and that of every other sample (the
-aliasing of the sampled bracket: the kinks of the stiffness spread its spectrum).  A mode
-whose lines change by more than ``tol`` of the output's ``scale`` is left out
+aliasing of the sampled bracket: the kinks of the stiffness spread its spectrum; an odd
+``Ps`` has no every-other subset, and ``success`` then needs the tail indicator instead).
+A mode whose lines change by more than ``tol`` of the output's ``scale`` is left out
 (``"inaccurate"``); multipliers below round-off of the largest (``|mu| < 1e2 eps
 ||Phi(T)||``, modes damped by more than ~31 / T) are left out too (``"underflow"``).
 
