@@ -161,7 +161,8 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
     modes_per_plane, basis : optional
         AMM options (default the project's).
     cutoff_hz : float, optional
-        Modal cutoff of the reduction (default the Floquet default; 0 or None keeps all).
+        Modal cutoff of the reduction (Hz; None: the Floquet default,
+        :data:`validation.analyses.FLOQUET_CUTOFF_HZ`; 0 keeps all).
     fix_motor : bool
         Motor angle removed (prescribed speed, :func:`validation.amm.build_amm`): no
         rigid-body mode to deflate.
