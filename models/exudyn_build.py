@@ -981,8 +981,9 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
         ``numberOfSteps`` and ``solution.sensors.writePeriod`` are set from ``duration``,
         ``step`` and ``sample_rate_hz``; everything else is the caller's.
     static_solve : bool
-        With ``static_start``: refine the static start by Exudyn's nonlinear static solver
-        at t = 0 (:func:`solve_static_state`), the model's own equilibrium.  For beam shafts
+        With ``static_start`` (ValueError without it): refine the static start by Exudyn's
+        nonlinear static solver at t = 0 (:func:`solve_static_state`), the model's own
+        equilibrium.  For beam shafts
         the linear static state (finite rotations included) is off it by second-order terms
         (2.6e-8 rad of tilt on the testbed, after :func:`static_initial_state`), which start
         free vibrations of that size: enough to move a weak free line by ~1 dB (V3).
@@ -1008,6 +1009,9 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
     """
     import exudyn as exu
 
+    if static_solve and not static_start:
+        raise ValueError("static_solve = True: needs static_start = True (the static "
+                         "solver starts from the linear static state)")
     shafts = model.removeprefix("exudyn-")
     if mesh_function == "linear" and getattr(gearbox, "faults", ()):
         raise NotImplementedError(
