@@ -90,7 +90,9 @@ class LongPeriodTransient:
         the sampled band: an aliasing indicator.
     tol : float
     success : bool
-        The integrations succeeded, the reported modes meet ``tol`` and ``tail`` is at
+        The integrations succeeded, at least one mode is determined, no mode was left out
+        as inaccurate (modes below round-off are left out and named, not a failure), the
+        reported modes meet ``tol`` and ``tail`` is at
         most :func:`transient_result`'s ``tail_max`` (1e-4 here; not used by
         :func:`floquet.localmodal.local_fault_transient`, which compares every other
         sample instead).
@@ -507,8 +509,10 @@ def transient_result(fine, comparisons, reference, outputs: Outputs, period: flo
     tl = TransientLines(outputs.names, outputs.units, lam, hs, amp, f, -lam.real, w, drift)
     n_under = status.count("underflow")
     n_inacc = status.count("inaccurate")
-    success = bool(integrated and tail <= tail_max)
     det = N - n_under - n_inacc
+    # modes left out as inaccurate missed the tolerance: not a success (those below
+    # round-off are named and left out by design); nothing determined is no success
+    success = bool(integrated and tail <= tail_max and n_inacc == 0 and det > 0)
     msgs = [f"{det} of {N} Floquet modes over the {T:.4g} s period determined "
             f"(error estimate <= {tol:g} of the strongest line between {between})"]
     if n_under:

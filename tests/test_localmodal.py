@@ -180,6 +180,7 @@ def test_toy_too_few_samples_are_flagged_not_reported():
                               _outputs())
     assert r.status.count("inaccurate") > 0 and "differ by more than" in r.message
     assert np.all(np.isnan(r.lines.exponents[np.array(r.status) == "inaccurate"]))
+    assert not r.success  # the tolerance was not met for those modes
 
 
 def test_toy_odd_sample_count_is_not_a_success_on_an_unestimated_aliasing():
