@@ -67,6 +67,10 @@ __all__ = ["LocalPeriodicResponse", "local_periodic_response"]
 #: The estimates' scale is not below this fraction of an output's mean.
 FLOOR = 1e-8
 
+#: Largest accepted closure of the periodic boundary value (``|y(T) - y(0)| / |y(0)|``):
+#: far above round-off, far below any estimate the result is judged by.
+CLOSURE_TOL = 1e-8
+
 #: Knot intervals whose collocation systems are solved together.
 CHUNK = 256
 
@@ -98,6 +102,8 @@ class LocalPeriodicResponse:
     message : str
     wall_time_s : float
     info : dict
+        ``closure``: the periodic boundary value's closure (relative; ``success`` needs it
+        at most :data:`CLOSURE_TOL`), distinct intervals, kinds of base period, sizes.
         ``knots``, ``intervals`` (distinct), ``base_period_kinds``, ``nodes``,
         ``max_harmonic``, ``state_size``.
     """
@@ -461,13 +467,17 @@ def local_periodic_response(system: LocallyPerturbedSystem, load, *, forcing_vec
     scale = np.where(top > 0, top, 1.0)
     err = float((np.abs(Yf[1:kmax + 1] - Yc[1:kmax + 1]).max(axis=0) / scale).max())
     alias = float((np.abs(Yf[1:kmax + 1] - Yh[1:kmax + 1]).max(axis=0) / scale).max())
-    ok = bool(err <= tol and alias <= tol)
+    # the periodic boundary value solved: its closure (the state after one period minus
+    # the start, relative to the start) is round-off times the conditioning of I - Phi
+    closure = float(info["closure"])
+    ok = bool(err <= tol and alias <= tol and closure <= CLOSURE_TOL)
     info.update(knots=int(N), nodes=(int(nodes), int(nodes) + 2), max_harmonic=int(kmax),
                 state_size=2 * system.n + 1)
     msg = (f"periodic steady state at {N} knots over {system.period:.6g} s "
            f"({info['intervals']} distinct intervals, {info['base_period_kinds']} kinds of "
            f"base period): harmonics 1..{kmax} change by {err:.1e} of the strongest between "
            f"{nodes} and {nodes + 2} collocation nodes, by {alias:.1e} without the interval "
-           f"midpoints (aliasing)" + ("" if ok else f"; required <= {tol:g}"))
+           f"midpoints (aliasing); periodicity closure {closure:.1e}"
+           + ("" if ok else f"; required <= {tol:g} (closure <= {CLOSURE_TOL:g})"))
     return dataclasses.replace(res, error_estimate=err, aliasing_estimate=alias, success=ok,
                                message=msg, wall_time_s=time.perf_counter() - tic)
