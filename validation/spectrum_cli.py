@@ -81,8 +81,9 @@ def cmd_spectrum(args) -> int:
         print(json_text(res.to_dict()))
     else:
         print("\n\n".join(res.table(nm, args.lines) for nm in res.sensors))
-        if not res.success:
-            print(f"note: {res.message}")
+        # how it was computed and what was left out (e.g. modes below round-off over a
+        # long fault period), also when it is a success
+        print(f"\n{'method' if res.success else 'note'}: {res.message}")
     if args.out:
         final = Path(args.out)
         with atomic_folder(final, replaceable=SPECTRUM_FILES) as tmp:
