@@ -55,7 +55,13 @@ from .localfault import (
     _knot_block,
     _streamed_monodromy,
 )
-from .longmodal import LongPeriodTransient, output_samples, sampled_lines, transient_result
+from .longmodal import (
+    LongPeriodTransient,
+    output_samples,
+    real_modal_form,
+    sampled_lines,
+    transient_result,
+)
 from .modal import Outputs
 
 __all__ = ["local_fault_transient"]
@@ -71,27 +77,6 @@ def _samples_per_period(Nb: int, want: int) -> int:
         if Nb % S == 0:
             return S
     return 0
-
-
-def _real_modal_basis(A: np.ndarray) -> np.ndarray:
-    """Real eigenvector basis of ``A``: ``[Re v, Im v]`` per complex pair, ``v`` of unit
-    norm with the phase that makes its two parts orthogonal (``v^T v`` real)."""
-    lam, X = np.linalg.eig(A)
-    cols = []
-    used = np.zeros(lam.size, bool)
-    for k in np.argsort(-lam.imag, kind="stable"):
-        if used[k]:
-            continue
-        used[k] = True
-        v = X[:, k] / np.linalg.norm(X[:, k])
-        if lam[k].imag > 0:
-            j = int(np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[k])))))
-            used[j] = True
-            v = v * np.exp(-0.5j * np.angle(v @ v))
-            cols += [v.real, v.imag]
-        else:
-            cols.append(v.real / np.linalg.norm(v.real))
-    return np.array(cols).T
 
 
 def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, *,
@@ -259,7 +244,7 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
     Mf = np.asarray(system.base.M, float)
     Ep = np.linalg.solve(E.T @ Mf @ E, E.T @ Mf)
     z0 = np.concatenate([st.L.T @ (Ep @ y0[:n]), st.L.T @ (Ep @ y0[n:]) / st.s])
-    Psi = _real_modal_basis(_mean_block(st))
+    Psi = real_modal_form(_mean_block(st))[0]
     zm = np.linalg.solve(Psi, z0)
     keys, labels = _intervals(centred, 0.0)
     runs, t_prod, kinds = {}, 0.0, 0

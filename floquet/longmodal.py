@@ -60,7 +60,7 @@ from .rigid import split_rigid_body
 from .system import PeriodicSystem
 
 __all__ = ["LongPeriodTransient", "long_period_transient", "output_samples",
-           "sampled_lines", "transient_result"]
+           "real_modal_form", "sampled_lines", "transient_result"]
 
 
 @dataclass(frozen=True, eq=False)
@@ -158,6 +158,49 @@ def _harmonic_blocks(system: PeriodicSystem, which: str) -> dict:
     return {int(j): np.asarray(v) for j, v in h.items() if int(j) > 0 and np.any(v)}
 
 
+def real_modal_form(A: np.ndarray):
+    """Real modal form of ``A`` (m, m): ``A Psi = Psi B`` with ``B`` block diagonal.
+
+    A complex pair ``sigma +- i omega`` with eigenvector ``v = a + i b`` gives the columns
+    ``[a, b]`` and the block ``[[sigma, omega], [-omega, sigma]]`` (any phase of ``v``
+    does; the one making ``v^T v`` real makes ``a`` and ``b`` orthogonal, the best
+    conditioned), a real eigenvalue its normalised eigenvector.
+
+    Returns
+    -------
+    Psi : (m, m) array
+    diag, off : lists of float
+        ``B[i, i]`` and ``B[i, partner[i]]``.
+    partner : list of int
+        The other column of each pair (itself for a real eigenvalue).
+    lam : (m,) complex array
+        The eigenvalues of ``A`` (:func:`numpy.linalg.eig` order).
+    """
+    lam, X = np.linalg.eig(A)
+    cols, diag, off, partner = [], [], [], []
+    used = np.zeros(lam.size, bool)
+    for k in np.argsort(-lam.imag, kind="stable"):
+        if used[k]:
+            continue
+        used[k] = True
+        v = X[:, k] / np.linalg.norm(X[:, k])
+        if lam[k].imag > 0:
+            j = int(np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[k])))))
+            used[j] = True
+            v = v * np.exp(-0.5j * np.angle(v @ v))
+            r = len(cols)
+            cols += [v.real, v.imag]
+            diag += [lam[k].real, lam[k].real]
+            off += [lam[k].imag, -lam[k].imag]
+            partner += [r + 1, r]
+        else:
+            cols.append(np.real(v) / np.linalg.norm(np.real(v)))
+            diag.append(lam[k].real)
+            off.append(0.0)
+            partner.append(len(cols) - 1)
+    return np.array(cols).T, diag, off, partner, lam
+
+
 def _modal_setup(system: PeriodicSystem, split) -> _Modal:
     se = split.system
     n = se.n
@@ -171,32 +214,7 @@ def _modal_setup(system: PeriodicSystem, split) -> _Modal:
     A0[:n, n:] = s * np.eye(n)
     A0[n:, :n] = -K0 / s
     A0[n:, n:] = -C0
-    lam, Pc = np.linalg.eig(A0)
-    # real modal form: a complex pair sigma +- i omega with eigenvector a + i b gives the
-    # columns [a, b] and the block [[sigma, omega], [-omega, sigma]]; a real eigenvalue
-    # its (real) eigenvector
-    N = lam.size
-    cols, diag, off, partner = [], [], [], []
-    used = np.zeros(N, bool)
-    for k in np.argsort(-lam.imag, kind="stable"):
-        if used[k]:
-            continue
-        used[k] = True
-        v = Pc[:, k] / np.linalg.norm(Pc[:, k])
-        if lam[k].imag > 0:
-            j = int(np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[k])))))
-            used[j] = True
-            r = len(cols)
-            cols += [v.real, v.imag]
-            diag += [lam[k].real, lam[k].real]
-            off += [lam[k].imag, -lam[k].imag]
-            partner += [r + 1, r]
-        else:
-            cols.append(np.real(v) / np.linalg.norm(np.real(v)))
-            diag.append(lam[k].real)
-            off.append(0.0)
-            partner.append(len(cols) - 1)
-    Psi = np.array(cols).T
+    Psi, diag, off, partner, lam = real_modal_form(A0)
     Psi_inv = np.linalg.inv(Psi)
     # the variation dA_j = [[0, 0], [-K_j / s, -C_j]] (scaled): its column range (lower
     # block) and row space, from the Gram sums over the harmonics (real bases: dA(t) real)
