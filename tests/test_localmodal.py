@@ -16,8 +16,7 @@ from test_spectrum_faulted_transient import (
     RPM,
     SENSORS,
     _crack,
-    _fit,
-    _strongest,
+    check_free_lines_against_record,
 )
 
 from floquet import PeriodicSystem
@@ -253,19 +252,7 @@ def test_knot_route_free_lines_match_a_from_rest_record_and_half_the_crack_fails
     assert tr.success, tr.message
     assert tr.status.count("underflow") > 0
     half, _ = _knot_prediction(_crack(0.5e-3))
-    t1 = 0.06
-    for i in range(len(SENSORS)):
-        f, h, pred, fit, se = _fit(tr.lines, i, rec.t, free[:, i], t1)
-        top = pred[f <= FMAX].max()
-        healthy, fault = _strongest(f, h, pred)
-        assert pred[fault].max() > 5e-4 * top
-        for idx in (healthy, fault):
-            err = np.abs(fit[idx] - pred[idx])
-            assert np.all(err <= 5 * se[idx] + 1e-5 * top), (SENSORS[i], f[idx], err / se[idx])
-        fb, hb, pb, fitb, seb = _fit(half.lines, i, rec.t, free[:, i], t1)
-        _, fault_b = _strongest(fb, hb, pb)
-        miss = np.abs(fitb[fault_b] - pb[fault_b])
-        assert np.all((miss > 10 * seb[fault_b]) & (miss > 0.3 * pb[fault_b]))
+    check_free_lines_against_record(tr, half, rec, free, 0.06)
 
 
 @pytest.mark.slow

@@ -268,6 +268,26 @@ def _strongest(f, h, pred, per=32, count=6):
 
 
 @pytest.mark.slow
+def check_free_lines_against_record(tr, half, rec, free, t1):
+    """Per sensor: the strongest healthy-harmonic lines and fault sidebands of ``tr``
+    within 5 standard errors of the record's least-squares fit (+ 1e-5 of the strongest
+    line), the sidebands above 5e-4 of it (above the vanishing-crack test's 1e-4
+    threshold, which therefore fails on this crack), and the prediction ``half`` (half the
+    crack) missing its sidebands by > 10 standard errors and > 30 %."""
+    for i in range(len(SENSORS)):
+        f, h, pred, fit, se = _fit(tr.lines, i, rec.t, free[:, i], t1)
+        top = pred[f <= FMAX].max()
+        healthy, fault = _strongest(f, h, pred)
+        assert pred[fault].max() > 5e-4 * top
+        for idx in (healthy, fault):
+            err = np.abs(fit[idx] - pred[idx])
+            assert np.all(err <= 5 * se[idx] + 1e-5 * top), (SENSORS[i], f[idx], err / se[idx])
+        fb, hb, pb, fitb, seb = _fit(half.lines, i, rec.t, free[:, i], t1)
+        _, fault_b = _strongest(fb, hb, pb)
+        miss = np.abs(fitb[fault_b] - pb[fault_b])
+        assert np.all((miss > 10 * seb[fault_b]) & (miss > 0.3 * pb[fault_b]))
+
+
 def test_crack_free_lines_match_a_from_rest_record_and_half_the_crack_fails(crack_case):
     """1 mm crack on gear 1 at 1710 rpm (f0 = 5.7 Hz), 17-DOF model: the record from rest
     (Magnus on the exact interpolated stiffness, 3 periods) minus the predicted steady
@@ -288,20 +308,7 @@ def test_crack_free_lines_match_a_from_rest_record_and_half_the_crack_fails(crac
     t1 = 0.06
     slowest = min(d for _, d in tr.left_out()["underflow"])
     assert np.exp(-slowest * t1) < 1e-8
-    for i in range(len(SENSORS)):
-        f, h, pred, fit, se = _fit(tr.lines, i, rec.t, free[:, i], t1)
-        top = pred[f <= FMAX].max()
-        healthy, fault = _strongest(f, h, pred)
-        # the fault sidebands are above the 1e-4 threshold of the vanishing-crack test
-        # (which therefore fails on this crack)
-        assert pred[fault].max() > 5e-4 * top
-        for idx in (healthy, fault):
-            err = np.abs(fit[idx] - pred[idx])
-            assert np.all(err <= 5 * se[idx] + 1e-5 * top), (SENSORS[i], f[idx], err / se[idx])
-        fb, hb, pb, fitb, seb = _fit(half.lines, i, rec.t, free[:, i], t1)
-        _, fault_b = _strongest(fb, hb, pb)
-        miss = np.abs(fitb[fault_b] - pb[fault_b])
-        assert np.all((miss > 10 * seb[fault_b]) & (miss > 0.3 * pb[fault_b]))
+    check_free_lines_against_record(tr, half, rec, free, t1)
 
 
 def _config(tmp_path, depth):
