@@ -8,5 +8,19 @@ variables are set before numpy loads its BLAS.
 
 import os
 
+import pytest
+
 for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
     os.environ.setdefault(_var, "1")
+
+
+@pytest.fixture(scope="module")
+def faulted_toml(tmp_path_factory):
+    """The testbed description with a 1 mm root crack on tooth 0 of gear 1, as a file."""
+    from models import testbed
+    from models.description import dumps_gearbox
+
+    path = tmp_path_factory.mktemp("faulted") / "g.toml"
+    path.write_text(dumps_gearbox(testbed()) + '\n[[faults]]\ngear = "gear1"\n'
+                    'type = "crack"\ntooth = 0\ndepth = 1.0e-3\n')
+    return path

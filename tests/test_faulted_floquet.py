@@ -33,14 +33,14 @@ def _exponents(res):
     return e[np.isfinite(e)]
 
 
-def _series_exponents(depth, top_hz):
-    """The truncated-series model (harmonics of 5.7 Hz up to ``top_hz``), reduced at CUTOFF,
-    by DOP853 over the whole period."""
+def _series_exponents(gb, top_hz, fix_motor=False):
+    """The truncated-series model of ``gb`` (harmonics of the long fundamental up to
+    ``top_hz``), reduced at CUTOFF, by DOP853 over the whole period."""
     from floquet.reduction import reduce_modal
     from validation.amm import build_amm
     from validation.faulted import long_fundamental_hz, periodic_system
 
-    model = build_amm(_crack(depth))
+    model = build_amm(gb, fix_motor=fix_motor)
     f0 = long_fundamental_hz(model)
     red = reduce_modal(periodic_system(model, n_harmonics=int(np.ceil(top_hz / f0))), CUTOFF)
     r = long_period_monodromy(red.system, tol=1e-8, rtol=1e-8, n_steps=64)
@@ -73,7 +73,8 @@ def test_crack_effect_matches_the_converging_series_model():
     effect = e1 - e0
     diff = {}
     for top in (2000.0, 8000.0):
-        s_effect = _on(e1, _series_exponents(1e-3, top)) - _on(e1, _series_exponents(1e-7, top))
+        s_effect = (_on(e1, _series_exponents(_crack(1e-3), top))
+                    - _on(e1, _series_exponents(_crack(1e-7), top)))
         diff[top] = float(np.abs(effect - s_effect).max())
     assert np.abs(effect).max() > 0.01  # the crack does move the exponents
     assert diff[8000.0] < diff[2000.0] / 5, diff
@@ -129,16 +130,6 @@ def test_healthy_tabulated_stiffness_converging_series():
 def _cli(*args):
     return subprocess.run([sys.executable, "-m", "validation.cli", *args],
                           capture_output=True, text=True, timeout=300)
-
-
-@pytest.fixture(scope="module")
-def faulted_toml(tmp_path_factory):
-    from models.description import dumps_gearbox
-
-    path = tmp_path_factory.mktemp("faulted") / "g.toml"
-    path.write_text(dumps_gearbox(testbed()) + '\n[[faults]]\ngear = "gear1"\n'
-                    'type = "crack"\ntooth = 0\ndepth = 1.0e-3\n')
-    return path
 
 
 def test_cli_floquet_on_a_faulted_description(faulted_toml):

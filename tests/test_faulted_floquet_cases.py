@@ -20,22 +20,26 @@ Independent references:
 
 import json
 import math
-import subprocess
 import sys
 from fractions import Fraction
 
 import numpy as np
 import pytest
+from test_faulted_floquet import (
+    CUTOFF,
+    _cli,
+    _exponents,
+    _on,
+    _series_exponents,
+)
 
 import floquet.localfault as localfault
 from floquet.hill import match_exponents
 from floquet.localfault import local_fault_monodromy
-from floquet.longperiod import long_period_monodromy
 from models import testbed
 from validation.faulted import diagnosis_gearbox
 from validation.faulted_floquet import local_fault_system
 
-CUTOFF = 1000.0
 CRACK = dict(gear="gear1", type="crack", tooth=0, depth=1e-3)
 SPALL3 = dict(gear="gear3", type="spall", tooth=5, length=2e-3, width=4e-3)
 
@@ -44,39 +48,11 @@ def _gb(faults, stiffness="potential_energy"):
     return diagnosis_gearbox(testbed(), faults, stiffness_model=stiffness)
 
 
-def _exponents(res):
-    e = np.asarray(res.exponents)
-    return e[np.isfinite(e)]
-
-
 def _local(gb, **kw):
     kw.setdefault("cutoff_hz", CUTOFF)
     system, info = local_fault_system(gb, **kw)
     r = local_fault_monodromy(system)
     return r, info, system
-
-
-def _on(ref, x):
-    """``x`` reordered to pair with ``ref`` one-to-one."""
-    ia, ib = match_exponents(ref, x)
-    out = np.empty_like(ref)
-    out[ia] = x[ib]
-    return out
-
-
-def _series_exponents(gb, top_hz, fix_motor=False):
-    """The truncated-series model (harmonics of the long fundamental up to ``top_hz``),
-    reduced at CUTOFF, by DOP853 over the whole period."""
-    from floquet.reduction import reduce_modal
-    from validation.amm import build_amm
-    from validation.faulted import long_fundamental_hz, periodic_system
-
-    model = build_amm(gb, fix_motor=fix_motor)
-    f0 = long_fundamental_hz(model)
-    red = reduce_modal(periodic_system(model, n_harmonics=int(np.ceil(top_hz / f0))), CUTOFF)
-    r = long_period_monodromy(red.system, tol=1e-8, rtol=1e-8, n_steps=64)
-    assert r.success, r.message
-    return _exponents(r.result)
 
 
 def _rational_gcd(values):
@@ -324,21 +300,6 @@ def test_cut_knot_intervals_against_knot_by_knot_integration():
     assert r2.result.integration["subdivision"] == 1
     assert _max_multiplier_difference(r2.result.multipliers, ref) > 100 * err
     assert r2.error_estimate > 10 * r.error_estimate
-
-
-def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "validation.cli", *args],
-                          capture_output=True, text=True, timeout=300)
-
-
-@pytest.fixture(scope="module")
-def faulted_toml(tmp_path_factory):
-    from models.description import dumps_gearbox
-
-    path = tmp_path_factory.mktemp("faulted_cases") / "g.toml"
-    path.write_text(dumps_gearbox(testbed()) + '\n[[faults]]\ngear = "gear1"\n'
-                    'type = "crack"\ntooth = 0\ndepth = 1.0e-3\n')
-    return path
 
 
 def test_cli_modes_basis_unreduced(faulted_toml):
