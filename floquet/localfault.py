@@ -315,23 +315,18 @@ def _knot_block(st, sysm, keys, Q):
                    "rank": (int(U.shape[1]), int(V.shape[1]))}
 
 
-def _knot_propagators(st, sysm, keys, Q, chunk):
-    """Propagators (q, m, m) (scaled state) of the distinct knot intervals ``keys``."""
-    block, info = _knot_block(st, sysm, keys, Q)
-    m = 2 * st.n
-    out = np.empty((len(keys), m, m))
-    for a in range(0, len(keys), chunk):
-        out[a:a + chunk] = block(keys[a:a + chunk])
-    return out, info
-
-
 def _streamed_monodromy(block, keys, labels, Nb, repeats, m, per_period: int = 0,
                         chunk: int = CHUNK, rows=None):
-    """:func:`_monodromy_product` of the propagators ``block(keys[...])`` computed a few
-    consecutive base phases at a time (``keys`` are sorted by phase first, so a phase's
-    distinct intervals are consecutive labels): memory ``(kinds + chunk) m^2`` instead of
-    one ``m x m`` per distinct interval; the same products in the same order.  ``rows``
-    as there (only ``C_k Phi(t_k)`` sampled)."""
+    """Ordered product over the ``N`` knot intervals of the propagators
+    ``block(keys[...])``, computed a few consecutive base phases at a time (``keys`` are
+    sorted by phase first, so a phase's distinct intervals are consecutive labels): memory
+    ``(kinds + chunk) m^2``, not one ``m x m`` per distinct interval.  Whole base periods
+    made of the same labels (kinds) share one product.  With ``per_period`` (a divisor of
+    ``Nb``): also ``Phi(t_k)`` at ``per_period`` equally spaced times of every base period,
+    shape (repeats * per_period, m, m), ``Phi(0) = I`` first; with ``rows`` (a callable of
+    the sample index array giving the rows ``C_k`` (len, p, m) at those times) only
+    ``C_k Phi(t_k)``, shape (repeats * per_period, p, m).  Returns ``(Phi, kinds,
+    samples)``."""
     periods = labels.reshape(repeats, Nb)
     kinds, which = np.unique(periods, axis=0, return_inverse=True)
     which = which.ravel()
@@ -361,44 +356,6 @@ def _streamed_monodromy(block, keys, labels, Nb, repeats, m, per_period: int = 0
             if rows is not None:
                 part = rows(np.arange(sl.start, sl.stop)) @ part
             part = part @ Phi
-            if samples is None:
-                samples = np.empty((repeats * per_period, part.shape[1], m))
-            samples[sl] = part
-        Phi = prods[q] @ Phi
-    return Phi, int(len(kinds)), samples
-
-
-def _monodromy_product(E, labels, Nb, repeats, per_period: int = 0, rows=None):
-    """Ordered product over the ``N`` knot intervals: whole base periods made of the same
-    labels share one product.  With ``per_period`` (a divisor of ``Nb``): also ``Phi(t_k)``
-    at ``per_period`` equally spaced times of every base period, shape
-    (repeats * per_period, m, m), ``Phi(0) = I`` first; with ``rows`` (a callable of the
-    sample index array giving the rows ``C_k`` (len, p, m) at those times) only
-    ``C_k Phi(t_k)``, shape (repeats * per_period, p, m)."""
-    m = E.shape[1]
-    periods = labels.reshape(repeats, Nb)
-    kinds, which = np.unique(periods, axis=0, return_inverse=True)
-    which = which.ravel()
-    step = Nb // per_period if per_period else 0
-    prods, partial = {}, {}
-    for q, seq in enumerate(kinds):
-        Phi = np.eye(m)
-        part = []
-        for j, lab in enumerate(seq):
-            if step and j % step == 0:
-                part.append(Phi)
-            Phi = E[lab] @ Phi
-        prods[q] = Phi
-        partial[q] = part
-    Phi = np.eye(m)
-    samples = None
-    for p, q in enumerate(which):
-        if per_period:
-            sl = slice(p * per_period, (p + 1) * per_period)
-            if rows is None:
-                part = np.asarray(partial[q]) @ Phi
-            else:
-                part = (rows(np.arange(sl.start, sl.stop)) @ np.asarray(partial[q])) @ Phi
             if samples is None:
                 samples = np.empty((repeats * per_period, part.shape[1], m))
             samples[sl] = part

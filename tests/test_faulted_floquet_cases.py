@@ -324,38 +324,39 @@ def test_cli_modes_basis_unreduced(faulted_toml):
     assert len(bad.stderr.strip().splitlines()) == 1 and "cutoff_hz" in bad.stderr
 
 
-def test_streamed_product_is_the_stored_product():
-    """The monodromy multiplied a few base phases at a time (chunks of one distinct
-    interval: a group per phase, the faulty phases' two intervals more than a chunk) equals
-    the product of
-    all propagators held at once (the same equations assembled twice: to round-off), and
-    with samples of Phi(t) for the centroid rule too."""
+def test_streamed_product_is_the_plain_time_ordered_product():
+    """The monodromy multiplied a few base phases at a time, base periods of one kind
+    sharing a product (chunks of one distinct interval: a group per phase), against the
+    plain product of every knot interval's propagator in time order, with Phi(t) sampled
+    along it for the centroid rule (no kinds, no streaming; the same propagators: an
+    assembly check, to round-off); the physics is checked against DOP853 in
+    tests/test_localfault.py."""
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
     from test_localfault import _chain
 
-    from floquet.localfault import (
-        _intervals,
-        _knot_block,
-        _knot_propagators,
-        _monodromy_product,
-        _streamed_monodromy,
-    )
+    from floquet.localfault import _intervals, _knot_block, _streamed_monodromy
     from floquet.monodromy import _ScaledState
 
     s = _chain()
     st = _ScaledState(s.mean_system())
     keys, labels = _intervals(s, 0.0)
     Nb = s.knots // s.repeats
-    E, _ = _knot_propagators(st, s, keys, 3, 512)
     block, _ = _knot_block(st, s, keys, 3)
-    for per_period in (0, 8):
-        Phi, kinds, samples = _monodromy_product(E, labels, Nb, s.repeats, per_period)
-        Phi2, kinds2, samples2 = _streamed_monodromy(block, keys, labels, Nb, s.repeats,
-                                                     2 * s.n, per_period, chunk=1)
-        assert kinds2 == kinds == 2
+    E = block(keys)
+    per_period = 8
+    Phi, seq = np.eye(2 * s.n), []
+    for k, lab in enumerate(labels):  # time order
+        if k % (Nb // per_period) == 0:
+            seq.append(Phi)
+        Phi = E[lab] @ Phi
+    for pp in (0, per_period):
+        Phi2, kinds, samples = _streamed_monodromy(block, keys, labels, Nb, s.repeats,
+                                                   2 * s.n, pp, chunk=1)
+        assert kinds == 2
         assert np.abs(Phi2 - Phi).max() <= 1e-13 * np.abs(Phi).max()
-        if per_period:
-            assert np.abs(samples2 - samples).max() <= 1e-13 * np.abs(samples).max()
+        if pp:
+            ref = np.asarray(seq)
+            assert np.abs(samples - ref).max() <= 1e-13 * np.abs(ref).max()
     # and through the public route: chunk 1 against the default
     a = local_fault_monodromy(s, chunk=1).result.multipliers
     b = local_fault_monodromy(s).result.multipliers
