@@ -373,8 +373,13 @@ def _per_period_samples(st, Nb: int, repeats: int, period: float) -> int:
     lam = np.linalg.eigvals(_mean_block(st))
     lam = lam[lam.real * period > -30]
     k = float(np.abs(lam.imag).max(initial=0.0)) * period / (2 * np.pi)
-    want = -(-int(4 * k + 64) // repeats)
-    for S in range(max(want, 1), Nb + 1):
+    return smallest_divisor_at_least(Nb, -(-int(4 * k + 64) // repeats))
+
+
+def smallest_divisor_at_least(Nb: int, want: int) -> int:
+    """The smallest divisor of ``Nb`` that is at least ``want`` (0 if none): a sample count
+    per base period that lands on knots."""
+    for S in range(max(int(want), 1), Nb + 1):
         if Nb % S == 0:
             return S
     return 0

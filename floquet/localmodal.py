@@ -54,6 +54,7 @@ from .localfault import (
     _intervals,
     _knot_block,
     _streamed_monodromy,
+    smallest_divisor_at_least,
 )
 from .longmodal import (
     LongPeriodTransient,
@@ -69,14 +70,6 @@ __all__ = ["local_fault_transient"]
 #: The tail-indicator limit of ``success`` when the aliasing cannot be estimated by every
 #: other sample (an odd number of samples): :func:`floquet.longmodal.transient_result`'s.
 TAIL_MAX = 1e-4
-
-
-def _samples_per_period(Nb: int, want: int) -> int:
-    """The smallest divisor of ``Nb`` that is at least ``want`` (0 if none)."""
-    for S in range(max(int(want), 1), Nb + 1):
-        if Nb % S == 0:
-            return S
-    return 0
 
 
 def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, *,
@@ -187,11 +180,11 @@ def local_fault_transient(system: LocallyPerturbedSystem, y0, outputs: Outputs, 
     lam_h = float(np.abs(reference).max(initial=0.0)) * T / system.knots
     sub = max(1, int(np.ceil(lam_h / MAX_LAMBDA_H)))
     Nb0 = system.knots // reps
-    while _samples_per_period(Nb0 * sub, want) == 0:
+    while smallest_divisor_at_least(Nb0 * sub, want) == 0:
         sub += 1
     centred = centred.subdivided(sub)
     Nb = centred.knots // reps
-    S = _samples_per_period(Nb, want)
+    S = smallest_divisor_at_least(Nb, want)
     Ps = reps * S
     # rows on the scaled elastic state: [x, x'] = blockdiag(E, E) [L^-T y1, s L^-T y2]
     to_state = np.zeros((2 * n, m))
