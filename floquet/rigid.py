@@ -59,7 +59,7 @@ def _coefficient_stack(system: PeriodicSystem, which: str, H: int) -> list[np.nd
 
 def _structural_null(system: PeriodicSystem, V: np.ndarray, mats: list[np.ndarray],
                      refs: list[np.ndarray], struct_tol: float,
-                     noise_rtol: float = 1e-10) -> np.ndarray:
+                     noise_rtol: float = 1e-10, size_floor: float = 1e-8) -> np.ndarray:
     """The part of ``span(V)`` annihilated by every matrix in ``mats`` row by row.
 
     Each row ``i`` of ``A V c`` is divided by ``(|A| w)_i``, ``w_j = ||V[j, :]||``: the size
@@ -67,8 +67,20 @@ def _structural_null(system: PeriodicSystem, V: np.ndarray, mats: list[np.ndarra
     (``~ n eps``) in every row, whatever the units and magnitudes of the rows (a 1e-3 N m/rad
     coupling next to 1e14 N/m bearings); a soft elastic mode leaves O(1) in the rows of its
     soft springs.  Returns the combinations ``V c`` with scaled residual below ``struct_tol``.
+
+    ``w`` is floored at ``size_floor`` times its largest entry.  The candidates ``V`` come
+    from a singular-value decomposition whose null vectors are accurate only to about
+    ``eps ||S|| / gap`` (1e-13 of the largest entry on the sampled beam model, where the
+    gap to the softest elastic mode is 3e-7): a DOF that the rigid motion leaves at rest
+    carries that round-off, and a row that touches only such DOFs (a bearing's damping
+    between two translations) would be divided by its own round-off, a ratio set by the
+    BLAS kernel (measured 3e-5 to 8e-5 per row, enough to flip the verdict).  With the floor
+    such a row's ratio is at most (round-off / floor), ~1e-5, whatever the kernel; a soft
+    elastic mode still leaves O(1) in its soft springs' rows, whose DOFs move by far more
+    than the floor.
     """
     w = np.linalg.norm(V, axis=1)
+    w = np.maximum(w, size_floor * w.max(initial=0.0))
     rows = []
     # plus noise_rtol of the largest size of that row among the coefficients of the same
     # kind (``ref``): a row, or a whole coefficient (the imaginary part of a sampled
