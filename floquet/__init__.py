@@ -10,17 +10,17 @@ linearization (Exudyn is imported inside that function only).
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .auto import analyze, converged_hill
-from .errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
-from .exudyn import from_exudyn
-from .hill import HillOperator, hill, hill_operator, match_exponents
-from .monodromy import fold_exponents, monodromy, monodromy_matrix, unfold_exponents
-from .period import common_fundamental, gear_train_frequencies, harmonic_numbers
-from .response import ResponseResult, floquet_response
-from .result import FloquetResult
-from .rigid import RigidBodySplit, split_rigid_body
-from .selection import STRATEGIES, HillModes, register_strategy
-from .stability import (
+from floquet.auto import analyze, converged_hill
+from floquet.errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
+from floquet.exudyn import from_exudyn
+from floquet.hill import HillOperator, hill, hill_operator, match_exponents
+from floquet.monodromy import fold_exponents, monodromy, monodromy_matrix, unfold_exponents
+from floquet.period import common_fundamental, gear_train_frequencies, harmonic_numbers
+from floquet.response import ResponseResult, floquet_response
+from floquet.result import FloquetResult
+from floquet.rigid import RigidBodySplit, split_rigid_body
+from floquet.selection import STRATEGIES, HillModes, register_strategy
+from floquet.stability import (
     CampbellResult,
     campbell,
     is_stable,
@@ -28,7 +28,7 @@ from .stability import (
     scale_variation,
     stability_map,
 )
-from .system import PeriodicSystem, Piece
+from floquet.system import PeriodicSystem, Piece
 
 try:  # the distribution's version (pyproject.toml) is the single source
     __version__ = version("gearbox-floquet")

@@ -23,7 +23,7 @@ and checks its multipliers against the monodromy's: one Hill solve instead of th
 ``hill(harmonics="auto")``.
 
 For the 24-DOF AMM testbed this is ~50-100x faster than the converged dense Hill solve
-(H = 25, N = 2346) and its multipliers agree with it to ~1e-11 (``validation.bench``).
+(H = 25, N = 2346) and its multipliers agree with it to ~1e-11 (``validation.bench.run``).
 """
 
 from __future__ import annotations
@@ -32,10 +32,10 @@ import time
 
 import numpy as np
 
-from .hill import hill, match_exponents
-from .monodromy import monodromy
-from .result import STABLE_TOL, FloquetResult
-from .system import PeriodicSystem
+from floquet.hill import hill, match_exponents
+from floquet.monodromy import monodromy
+from floquet.result import STABLE_TOL, FloquetResult
+from floquet.system import PeriodicSystem
 
 __all__ = ["analyze", "converged_hill", "predict_harmonics"]
 

@@ -48,11 +48,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.integrate import solve_ivp
 
-from .errors import ShapeError
-from .modal import FloquetModes, Outputs
-from .monodromy import _A_of_t, _compute, _mean_block, _ScaledState
-from .rigid import split_rigid_body
-from .system import PeriodicSystem
+from floquet.errors import ShapeError
+from floquet.modal import FloquetModes, Outputs
+from floquet.monodromy import _A_of_t, _compute, _mean_block, _ScaledState
+from floquet.rigid import split_rigid_body
+from floquet.system import PeriodicSystem
 
 __all__ = ["PSDResult", "PeriodicResponse", "harmonic_transfer", "output_psd",
            "periodic_response"]

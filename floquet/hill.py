@@ -42,11 +42,11 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.optimize import linear_sum_assignment
 
-from .hill_shift import LowRankParts, lowrank_parts, modal_apply, rayleigh_eigs
-from .result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
-from .rigid import split_rigid_body
-from .selection import HillModes, get_strategy
-from .system import PeriodicSystem
+from floquet.hill_shift import LowRankParts, lowrank_parts, modal_apply, rayleigh_eigs
+from floquet.result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
+from floquet.rigid import split_rigid_body
+from floquet.selection import HillModes, get_strategy
+from floquet.system import PeriodicSystem
 
 __all__ = ["HillOperator", "hill", "hill_operator", "match_exponents"]
 

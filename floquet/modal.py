@@ -46,12 +46,12 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
-from .errors import ShapeError
-from .hill import hill, hill_operator
-from .monodromy import _compute, _ScaledState
-from .result import order_exponents
-from .rigid import split_rigid_body
-from .system import PeriodicSystem
+from floquet.errors import ShapeError
+from floquet.hill import hill, hill_operator
+from floquet.monodromy import _compute, _ScaledState
+from floquet.result import order_exponents
+from floquet.rigid import split_rigid_body
+from floquet.system import PeriodicSystem
 
 __all__ = ["FloquetModes", "Outputs", "TransientLines", "floquet_modes"]
 

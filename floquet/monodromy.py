@@ -28,9 +28,9 @@ import scipy.linalg as sla
 from scipy.integrate import solve_ivp
 from scipy.optimize import linear_sum_assignment
 
-from .result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
-from .rigid import split_rigid_body
-from .system import PeriodicSystem
+from floquet.result import STABLE_TOL, FloquetResult, order_exponents, stability_fields
+from floquet.rigid import split_rigid_body
+from floquet.system import PeriodicSystem
 
 __all__ = ["fold_exponents", "monodromy", "monodromy_matrix", "periodic_centroids",
            "unfold_exponents"]

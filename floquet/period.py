@@ -13,7 +13,7 @@ from fractions import Fraction
 
 import numpy as np
 
-from .errors import IncommensurateError, PeriodError
+from floquet.errors import IncommensurateError, PeriodError
 
 __all__ = ["common_fundamental", "gear_train_frequencies", "harmonic_numbers"]
 

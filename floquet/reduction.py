@@ -28,9 +28,9 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
-from .errors import ShapeError
-from .rigid import split_rigid_body
-from .system import PeriodicSystem
+from floquet.errors import ShapeError
+from floquet.rigid import split_rigid_body
+from floquet.system import PeriodicSystem
 
 __all__ = ["ReducedSystem", "reduce_modal"]
 

@@ -21,8 +21,8 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import OptimizeResult
 
-from .errors import ShapeError
-from .system import PeriodicSystem, _check_forcing
+from floquet.errors import ShapeError
+from floquet.system import PeriodicSystem, _check_forcing
 
 __all__ = ["ResponseResult", "floquet_response"]
 

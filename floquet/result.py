@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .resultstyle import Quantity, ResultStyle, figure_axes
+from floquet.resultstyle import Quantity, ResultStyle, figure_axes
 
 __all__ = ["FloquetResult", "order_exponents", "stability_fields"]
 

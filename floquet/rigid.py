@@ -15,7 +15,7 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg as sla
 
-from .system import PeriodicSystem
+from floquet.system import PeriodicSystem
 
 __all__ = ["RigidBodySplit", "split_rigid_body"]
 

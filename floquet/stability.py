@@ -16,13 +16,13 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from .hill import DENSE_MAX, DenseParts, _solve, auto_method, hill_operator
-from .monodromy import monodromy
-from .result import STABLE_TOL, FloquetResult
-from .resultstyle import Quantity, ResultStyle, figure_axes
-from .rigid import split_rigid_body
-from .selection import get_strategy
-from .system import PeriodicSystem, Piece, _freeze_harmonics
+from floquet.hill import DENSE_MAX, DenseParts, _solve, auto_method, hill_operator
+from floquet.monodromy import monodromy
+from floquet.result import STABLE_TOL, FloquetResult
+from floquet.resultstyle import Quantity, ResultStyle, figure_axes
+from floquet.rigid import split_rigid_body
+from floquet.selection import get_strategy
+from floquet.system import PeriodicSystem, Piece, _freeze_harmonics
 
 __all__ = [
     "CampbellResult",

@@ -19,7 +19,7 @@ from types import MappingProxyType
 
 import numpy as np
 
-from .errors import PeriodError, ShapeError
+from floquet.errors import PeriodError, ShapeError
 
 __all__ = ["PeriodicSystem", "Piece"]
 

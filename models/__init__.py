@@ -2,7 +2,7 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .description import (
+from models.description.gearbox import (
     DescriptionError,
     Gearbox,
     dumps_gearbox,
@@ -12,7 +12,7 @@ from .description import (
     loads_gearbox,
     with_value,
 )
-from .testbed import testbed
+from models.testbed import testbed
 
 try:  # the distribution's version (pyproject.toml) is the single source
     __version__ = version("gearbox-floquet")

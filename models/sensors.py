@@ -25,8 +25,8 @@ not a measured one), without feedback on the shafts: valid above the casing's mo
 resonance and below its own first modes.
 
 Bearings without a name are called ``bearing<i>`` (index in the description).
-:func:`amm_outputs` gives the rows for :class:`validation.amm.AMMModel` (duck-typed: this
-module does not import :mod:`validation`); :mod:`models.exudyn_sensors` the same names on an
+:func:`amm_outputs` gives the rows for :class:`validation.amm.model.AMMModel` (duck-typed: this
+module does not import :mod:`validation`); :mod:`models.exudyn.sensors` the same names on an
 Exudyn model.
 """
 
@@ -36,7 +36,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .description import Gearbox
+from models.description.gearbox import Gearbox
 
 __all__ = ["HOUSING_MASS_KG", "Sensor", "SensorError", "amm_outputs", "mesh_stiffness_harmonics",
            "resolve",
@@ -129,7 +129,7 @@ def mesh_stiffness_harmonics(model, harmonic: int, n_harmonics: int) -> dict[int
 
     Parameters
     ----------
-    model : mesh stiffness model (:mod:`models.mesh_stiffness`)
+    model : mesh stiffness model (:mod:`models.gears.mesh_stiffness`)
     harmonic : int
         The mesh frequency as a multiple of the fundamental.
     n_harmonics : int
@@ -151,7 +151,7 @@ def amm_outputs(amm, names, n_harmonics: int, housing_mass_kg: float = HOUSING_M
 
     Parameters
     ----------
-    amm : validation.amm.AMMModel
+    amm : validation.amm.model.AMMModel
     names : sequence of str
         Sensor names (:func:`sensor_names`).
     n_harmonics : int

@@ -5,7 +5,7 @@ from __future__ import annotations
 from functools import cache
 from importlib.resources import files
 
-from .description import Gearbox, loads_gearbox
+from models.description.gearbox import Gearbox, loads_gearbox
 
 __all__ = ["testbed", "testbed_toml", "paper_testbed", "paper_testbed_toml"]
 

@@ -18,7 +18,7 @@ for _var in ("OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"):
 def faulted_toml(tmp_path_factory):
     """The testbed description with a 1 mm root crack on tooth 0 of gear 1, as a file."""
     from models import testbed
-    from models.description import dumps_gearbox
+    from models.description.gearbox import dumps_gearbox
 
     path = tmp_path_factory.mktemp("faulted") / "g.toml"
     path.write_text(dumps_gearbox(testbed()) + '\n[[faults]]\ngear = "gear1"\n'

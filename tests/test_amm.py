@@ -11,7 +11,7 @@ from gearbox_cases import rigid_translation, single_pair, single_pair_dict
 
 from models import gearbox_from_dict, testbed, with_value
 from models.shaft_basis import free_free_roots, make_shaft_basis
-from validation.amm import build_amm
+from validation.amm.model import build_amm
 
 EB_FREE_FREE = [4.7300407448627, 7.8532046240958, 10.9956078380017, 14.1371654912575]
 
@@ -107,7 +107,7 @@ def test_gear_pair_torsional_frequency():
                      mesh_k=3e8)
     amm = build_amm(gb, 3)
     p, g = gb.gear("p"), gb.gear("g")
-    from models.derived import torsional_inertias
+    from models.gears.derived import torsional_inertias
 
     inertia = torsional_inertias(gb)
     i1, i2 = inertia["p"], inertia["g"]
@@ -122,7 +122,7 @@ def test_mesh_deflection_follows_rotation_and_translation(basis):
     # u = rb1 theta1 - rb2 theta2 + l.(d1 - d2)
     gb = testbed()
     amm = build_amm(gb, 3, basis)
-    from models.geometry import shaft_speed_ratios
+    from models.gears.geometry import shaft_speed_ratios
 
     # a pure rigid rotation of the train: no deflection, no elastic force
     x = np.zeros(amm.n)

@@ -14,8 +14,8 @@ from scipy.optimize import linear_sum_assignment
 
 from floquet import monodromy
 from models import testbed, with_value
-from models.mesh_stiffness import RectangularStiffness, TabulatedStiffness
-from validation.amm import MAX_STIFFNESS_HARMONICS, StiffnessTruncationWarning, build_amm
+from models.gears.mesh_stiffness import RectangularStiffness, TabulatedStiffness
+from validation.amm.model import MAX_STIFFNESS_HARMONICS, StiffnessTruncationWarning, build_amm
 
 
 def _rectangular_testbed(**kw):
@@ -57,7 +57,7 @@ def test_rectangular_truncation_error_matches_parseval_closed_form():
 def test_tabulated_truncation_error_against_the_interpolant_sampled_densely():
     rng = np.random.default_rng(3)
     model = TabulatedStiffness(tuple(3e8 * (1 + 0.2 * rng.standard_normal(16))))
-    from validation.amm import _series_tail
+    from validation.amm.model import _series_tail
 
     p = (np.arange(1 << 16) + 0.5) / (1 << 16)
     for m in (3, 10, 30):
@@ -153,7 +153,7 @@ def test_singular_statics_are_reported_not_solved_silently():
     With a load the active-set iteration closes the gaps (u = u_c + F / k): no warning."""
     import warnings as _w
 
-    from validation.simulate import static_state
+    from validation.amm.simulate import static_state
 
     amm = build_amm(testbed(), 3, "modes")
     with pytest.warns(RuntimeWarning, match="not unique"):

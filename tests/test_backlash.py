@@ -6,7 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from models.backlash import backlash_displacement, backlash_velocity, mesh_force
+from models.gears.backlash import backlash_displacement, backlash_velocity, mesh_force
 
 UC = 50e-6  # half backlash (m)
 

@@ -15,9 +15,9 @@ from pathlib import Path
 
 import pytest
 
-from validation.batch import jsonable, run_sweep
-from validation.cli import main
-from validation.sweepfile import SweepError, load_sweep, loads_sweep
+from validation.cli.main import main
+from validation.sweep.batch import jsonable, run_sweep
+from validation.sweep.file import SweepError, load_sweep, loads_sweep
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -93,7 +93,7 @@ def test_grid_expansion_order_and_hashes_stable():
     assert not {c.hash for c in changed.cases()} & {c.hash for c in cases}
 
     # stable across interpreter runs (different string-hash seeds)
-    code = ("from validation.sweepfile import loads_sweep; import sys; "
+    code = ("from validation.sweep.file import loads_sweep; import sys; "
             "print(' '.join(c.hash for c in loads_sweep(sys.stdin.read()).cases()))")
     env = _env()
     env["PYTHONHASHSEED"] = "12345"
@@ -397,7 +397,7 @@ def test_example_sweep_file_is_valid():
 
 
 def test_second_sweep_into_same_folder_refused(tmp_path):
-    from validation.batch import _lock
+    from validation.sweep.batch import _lock
 
     out = tmp_path / "out"
     out.mkdir()
@@ -407,7 +407,7 @@ def test_second_sweep_into_same_folder_refused(tmp_path):
 
 
 def test_parallel_efficiency_reports_times():
-    from validation.batch import parallel_efficiency
+    from validation.sweep.batch import parallel_efficiency
 
     t0 = time.perf_counter()
     r = parallel_efficiency(n_cases=2, analysis="modes", host_check=False)
@@ -425,7 +425,7 @@ def test_parallel_efficiency_reports_times():
 
 # ------------------------------------------------- serial work of the parent (issue 12)
 def test_case_file_text_spliced_from_the_worker_equals_encoding_the_record():
-    from validation.batch import _RESULT_SLOT, _record_text
+    from validation.sweep.batch import _RESULT_SLOT, _record_text
 
     result = {"model": "amm", "x": [0.1, -2.5e-300, 3.0], "empty": [], "nested": {
         "a": [[1, 2], []], "s": "Ä \" \\ \n"}, "flag": True, "none": None, "k": 7}
@@ -441,8 +441,8 @@ def test_case_file_text_spliced_from_the_worker_equals_encoding_the_record():
 
 
 def test_sweep_accounting_against_the_kernels_clocks(tmp_path, monkeypatch):
-    import validation.batch as batch
-    from validation.batch import cpu_efficiency
+    import validation.sweep.batch as batch
+    from validation.sweep.batch import cpu_efficiency
 
     r = run_sweep(MODES_2X2, tmp_path / "w2", workers=2, progress=False)
     # the same sweep on spawned workers (macOS, Windows, a threaded parent): the same
@@ -477,7 +477,7 @@ def test_cases_sharing_a_key_run_in_one_worker_and_a_killer_fails_alone():
 
     from _chunk_worker import chunk_case
 
-    from validation.batch import _iter_pool
+    from validation.sweep.batch import _iter_pool
 
     def todo(kinds):
         return [(SimpleNamespace(hash=f"{g}{i}"), {"what": k, "name": f"{g}{i}", "group": g})

@@ -1,6 +1,6 @@
 """`gearbox-floquet bench --quick --json`: every figure of issue 6 present and finite.
 
-The targets themselves are not tested (timings depend on the machine); see validation.bench.
+The targets themselves are not tested (timings depend on the machine); see validation.bench.run.
 """
 
 import json
@@ -49,7 +49,7 @@ def test_bench_quick_json_has_every_key_finite():
     env = dict(os.environ)
     env["PYTHONPATH"] = str(root) + os.pathsep + env.get("PYTHONPATH", "")
     out = subprocess.run(
-        [sys.executable, "-c", "from validation.cli import main; raise SystemExit(main())",
+        [sys.executable, "-c", "from validation.cli.main import main; raise SystemExit(main())",
          "bench", "--quick", "--json"],
         capture_output=True, text=True, env=env, cwd=root, timeout=600, check=False,
     )

@@ -5,8 +5,8 @@ import json
 import numpy as np
 import pytest
 
-from validation.campbell_cli import parse_speeds
-from validation.cli import main
+from validation.cli.campbell import parse_speeds
+from validation.cli.main import main
 
 
 def test_campbell_matches_monodromy_at_a_speed(tmp_path, capsys):

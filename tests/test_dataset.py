@@ -15,8 +15,8 @@ import numpy as np
 import pytest
 
 from models import testbed
-from validation.batch import run_sweep
-from validation.dataset import LABEL_COLUMNS, dataset_case, export
+from validation.sweep.batch import run_sweep
+from validation.sweep.dataset import LABEL_COLUMNS, dataset_case, export
 
 SWEEP = """
 [sweep]
@@ -94,9 +94,9 @@ def test_shared_steady_state_same_bits_on_1_and_2_workers_and_on_resume(tmp_path
     worker together): every record equals the one computed afresh by housing_signal with
     that seed, on 1 worker (in-process) and 2 (pool), and when a case is recomputed alone
     on resume."""
-    from validation.dataset import _CACHE, share_key
-    from validation.faulted import diagnosis_gearbox, housing_signal
-    from validation.sweepfile import loads_sweep
+    from validation.faults.steady import diagnosis_gearbox, housing_signal
+    from validation.sweep.dataset import _CACHE, share_key
+    from validation.sweep.file import loads_sweep
 
     spec = loads_sweep(SEEDS)
     tasks = [c.task(spec.base) for c in spec.cases()]

@@ -18,7 +18,7 @@ from models import (
     loads_gearbox,
     with_value,
 )
-from models.description import SpeedProfile
+from models.description.gearbox import SpeedProfile
 from models.testbed import testbed as tb
 from models.testbed import testbed_toml as tb_toml
 

@@ -2,7 +2,7 @@
 
 References:
 
-* the converged standalone AMM model (``validation.amm``, enriched basis, 10 functions per
+* the converged standalone AMM model (``validation.amm.model``, enriched basis, 10 functions per
   plane: converged to 1e-8): Euler-Bernoulli shafts, so it is compared with ANCF shafts made
   shear-rigid (shear correction 30) and extrapolated in the element size (h^2, 16 and 32
   elements).  What remains is the AMM's lumping of the shafts' torsional inertia at the
@@ -23,12 +23,8 @@ from gearbox_cases import without_damping
 exu = pytest.importorskip("exudyn")
 
 from models import testbed, with_value  # noqa: E402
-from models.exudyn_build import (  # noqa: E402
-    build_exudyn_gearbox,
-    exudyn_natural_frequencies,
-    simulate_exudyn,
-)
-from validation.amm import build_amm  # noqa: E402
+from models.exudyn.build import build_exudyn_gearbox, exudyn_natural_frequencies, simulate_exudyn  # noqa: E402
+from validation.amm.model import build_amm  # noqa: E402
 
 N_MODES = 14  # all modes below ~1.8 kHz
 SHEAR_RIGID = {"shear_correction": 30.0, "ancf": {"shear_penalty": 1e3}}
@@ -97,7 +93,7 @@ def test_handle_dofs_and_bad_input():
 
 
 def test_cli_model_and_bad_elements(capsys):
-    from validation.cli import main
+    from validation.cli.main import main
 
     assert main(["modes", "--model", "exudyn-ancf", "--elements-per-shaft", "8",
                  "--json"]) == 0
@@ -129,7 +125,7 @@ def test_floquet_exponents_vs_beam_model():
     growth rates below 3 kHz agree (same mesh, same discretization order)."""
     from floquet import hill
     from floquet.reduction import reduce_modal
-    from models.exudyn_build import exudyn_periodic_system
+    from models.exudyn.build import exudyn_periodic_system
 
     gb = _without_torsional_damping(testbed())
     ex = {}
@@ -172,7 +168,7 @@ def test_time_response_vs_beam_model():
 def _run_from_nonlinear_static_state(gb, model, duration=0.006, step=1.25e-5):
     """As simulate_exudyn, but the linear static estimate refined by Exudyn's (nonlinear)
     static solver before the time integration."""
-    from models.exudyn_build import static_initial_state
+    from models.exudyn.build import static_initial_state
 
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
@@ -224,8 +220,8 @@ def test_ancf_torsional_damping_per_segment_matches_the_amm():
     the check fails)."""
     import scipy.linalg as sla
 
-    from models.exudyn_build import exudyn_periodic_system
-    from validation.cases.v3_spectra import linear_variant, model_modes, v3_sensors
+    from models.exudyn.build import exudyn_periodic_system
+    from validation.suite.cases.v3_spectra import linear_variant, model_modes, v3_sensors
 
     gb = linear_variant(testbed())
     gb = without_damping(gb)  # bearings and couplings: shaft torsion damps

@@ -1,4 +1,4 @@
-"""One Exudyn ``ObjectANCFBeam`` shaft (:mod:`models.exudyn_ancf`) against beam closed forms.
+"""One Exudyn ``ObjectANCFBeam`` shaft (:mod:`models.exudyn.ancf`) against beam closed forms.
 
 References (independent of Exudyn): Timoshenko (shear with Cowper's factor, rotary inertia)
 free-free and simply supported bending frequencies and the Euler-Bernoulli roots, from
@@ -24,15 +24,15 @@ from test_exudyn_beam_shaft import (  # noqa: E402
     timoshenko_ss,
 )
 
-from models.description import Shaft  # noqa: E402
-from models.exudyn_ancf import (  # noqa: E402
+from models.description.gearbox import Shaft  # noqa: E402
+from models.exudyn.ancf import (  # noqa: E402
     NODE_SIZE,
     THETA_X,
     add_ancf_shaft,
     ancf_mass_correction,
     ancf_options,
 )
-from models.exudyn_shafts import euler_bernoulli_free_free_roots  # noqa: E402
+from models.exudyn.shafts import euler_bernoulli_free_free_roots  # noqa: E402
 
 SHAFT = Shaft(name="s", length=1.0, diameter=0.04)
 E, G, RHO = SHAFT.youngs_modulus, SHAFT.shear_modulus_value, SHAFT.density
@@ -217,7 +217,7 @@ def test_element_convergence_rate(case):
 
 
 def test_too_few_elements_and_stiff_penalty_refused():
-    from models.exudyn_ancf import check_elements
+    from models.exudyn.ancf import check_elements
 
     with pytest.raises(ValueError, match="elements_per_shaft = 1: expected an integer >= 2"):
         check_elements(1)

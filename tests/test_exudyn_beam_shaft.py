@@ -18,8 +18,8 @@ exu = pytest.importorskip("exudyn")
 
 import exudyn.itemInterface as eii  # noqa: E402, N813
 
-from models.description import Shaft  # noqa: E402
-from models.exudyn_shafts import (  # noqa: E402
+from models.description.gearbox import Shaft  # noqa: E402
+from models.exudyn.shafts import (  # noqa: E402
     add_beam_shaft,
     beam_node_positions,
     cowper_shear_factor,

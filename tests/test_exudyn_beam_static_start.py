@@ -12,13 +12,13 @@ import pytest
 
 pytest.importorskip("exudyn")
 
-from models.exudyn_build import (  # noqa: E402
+from models.exudyn.build import (
     build_exudyn_gearbox,
     new_system,
     solve_static_state,
     static_initial_state,
 )
-from models.exudyn_shafts import finite_rotation_parameters  # noqa: E402
+from models.exudyn.shafts import finite_rotation_parameters  # noqa: E402
 from models.testbed import testbed  # noqa: E402
 
 
@@ -54,7 +54,7 @@ def test_beam_static_start_is_the_equilibrium():
     coupling of the bending planes); the mesh deflections are unchanged (the linear start's
     values, checked against the AMM elsewhere) and the wind-up rotation was what mattered
     (negative control: without the mapping the tilts are off by ~ wind-up x tilt)."""
-    import models.exudyn_build as eb
+    import models.exudyn.build as eb
 
     gb = testbed()
     SC, mbs = new_system()

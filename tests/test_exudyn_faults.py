@@ -1,4 +1,4 @@
-"""Faults in the time integrators: the AMM (``validation.simulate``) and Exudyn models.
+"""Faults in the time integrators: the AMM (``validation.amm.simulate``) and Exudyn models.
 
 Transmission-error path, closed form.  A single stiff pair (shafts d = 60 mm, bearings
 1e9 N/m, couplings 1e8 N m/rad, motor speed held, a 1e7 kg m^2 load rotor far above its
@@ -29,7 +29,7 @@ controls: the crack on the wrong tooth (3 instead of 2) differs from the AMM by 
 3x the step error; the healthy Exudyn model differs from the faulted one by the fault's
 whole effect (a faulted description no longer runs healthy).
 
-Sideband lines (:mod:`validation.exudyn_fault_lines`): a 3 mm crack on gear 1, the stage-1
+Sideband lines (:mod:`validation.faults.exudyn_lines`): a 3 mm crack on gear 1, the stage-1
 mesh deflection's lines at the mesh harmonics and their gear-1 sidebands over one long
 period (175 ms) after 60 ms, against the AMM's harmonic-balance periodic state: the Exudyn
 modal model within 0.19 dB / 3.6 % complex (tested, slow); the reference with the crack on
@@ -48,15 +48,11 @@ pytest.importorskip("exudyn")
 from gearbox_cases import single_pair_dict  # noqa: E402
 
 from models import gearbox_from_dict, gearbox_to_dict  # noqa: E402
-from models.exudyn_build import (  # noqa: E402
-    build_exudyn_gearbox,
-    exudyn_periodic_system,
-    simulate_exudyn,
-)
-from models.geometry import mesh_geometry  # noqa: E402
+from models.exudyn.build import build_exudyn_gearbox, exudyn_periodic_system, simulate_exudyn
+from models.gears.geometry import mesh_geometry  # noqa: E402
 from models.testbed import testbed  # noqa: E402
-from validation.amm import build_amm  # noqa: E402
-from validation.simulate import simulate  # noqa: E402
+from validation.amm.model import build_amm  # noqa: E402
+from validation.amm.simulate import simulate  # noqa: E402
 
 E_RUNOUT = 5e-6  # m
 RPM = 3000.0
@@ -219,7 +215,7 @@ def test_unsupported_exudyn_routes_refuse_faults():
 
 def test_cli_refuses_exudyn_floquet_of_a_faulted_description(tmp_path, capsys):
     from models import dumps_gearbox
-    from validation.cli import main
+    from validation.cli.main import main
 
     cfg = tmp_path / "faulted.toml"
     cfg.write_text(dumps_gearbox(_stiff_pair(_runout())))
@@ -233,7 +229,7 @@ def test_crack_sideband_lines_exudyn_modal_vs_amm_periodic_state():
     # same equations: the Hann line coefficients of the last long period (175 ms, after
     # 60 ms) meet the AMM's harmonic-balance state to the step error and the start
     # transient's remainder (measured <= 3.6 % complex, 0.19 dB)
-    from validation.exudyn_fault_lines import compare_fault_lines
+    from validation.faults.exudyn_lines import compare_fault_lines
 
     res = compare_fault_lines(model="modal")
     assert res.success, res.message

@@ -1,4 +1,4 @@
-"""Exudyn gearbox models (models.exudyn_build) against the standalone AMM model.
+"""Exudyn gearbox models (models.exudyn.build) against the standalone AMM model.
 
 * modal shafts with the AMM Ritz basis: natural frequencies at mean mesh stiffness equal AMM's
   (< 0.1 %, in practice ~1e-12) for the lowest 10 modes;
@@ -13,14 +13,14 @@ import pytest
 
 pytest.importorskip("exudyn")
 
-from models.exudyn_build import (  # noqa: E402
+from models.exudyn.build import (
     build_exudyn_gearbox,
     exudyn_natural_frequencies,
     exudyn_periodic_system,
     simulate_exudyn,
 )
 from models.testbed import testbed  # noqa: E402
-from validation.amm import build_amm  # noqa: E402
+from validation.amm.model import build_amm  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -121,8 +121,8 @@ def test_static_start_includes_backlash(gb, model, mesh_function):
     # standalone AMM static state (the static mesh forces follow from the load torque alone)
     import exudyn as exu
 
-    from models.exudyn_build import static_initial_state
-    from validation.simulate import static_state
+    from models.exudyn.build import static_initial_state
+    from validation.amm.simulate import static_state
 
     amm = build_amm(gb, 3, fix_motor=True)
     u_amm = amm.W @ static_state(amm, np.zeros(len(gb.meshes)))

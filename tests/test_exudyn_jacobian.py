@@ -1,4 +1,4 @@
-"""Analytic Jacobians of the Exudyn mesh elements (models.exudyn_mesh).
+"""Analytic Jacobians of the Exudyn mesh elements (models.exudyn.mesh).
 
 These are same-equation checks: the analytic derivative against finite differences of the
 same force law.  The mesh force is piecewise linear in (u, u'), so a central difference inside
@@ -13,12 +13,8 @@ import pytest
 
 pytest.importorskip("exudyn")
 
-from models.exudyn_build import build_exudyn_gearbox, simulate_exudyn, static_initial_state  # noqa: E402
-from models.exudyn_mesh import (  # noqa: E402
-    deflection_jacobian,
-    python_meshes_function,
-    python_meshes_jacobian,
-)
+from models.exudyn.build import build_exudyn_gearbox, simulate_exudyn, static_initial_state  # noqa: E402
+from models.exudyn.mesh import deflection_jacobian, python_meshes_function, python_meshes_jacobian
 from models.testbed import testbed  # noqa: E402
 
 FD_BOUND = 1e-7  # relative error bound of Exudyn's forward differences (relativeEpsilon)

@@ -1,4 +1,4 @@
-"""Exudyn-native outputs (models.exudyn_outputs) and the simulate_exudyn hook.
+"""Exudyn-native outputs (models.exudyn.outputs) and the simulate_exudyn hook.
 
 * the ``bearing_force`` sensor equals Exudyn's own force output of each bearing's
   ``CartesianSpringDamper`` (beam shafts; independent of the project's output rows), to
@@ -20,10 +20,7 @@ import pytest
 
 pytest.importorskip("exudyn")
 
-from models.exudyn_build import (  # noqa: E402
-    default_simulation_settings,
-    simulate_exudyn,
-)
+from models.exudyn.build import default_simulation_settings, simulate_exudyn
 from models.testbed import testbed  # noqa: E402
 
 
@@ -47,7 +44,7 @@ def beam_run(gb):
     assert len(springs) == len(gb.bearings)
     SC = exu.SystemContainer()
     mbs2 = SC.AddSystem()
-    from models.exudyn_build import build_exudyn_gearbox, static_initial_state
+    from models.exudyn.build import build_exudyn_gearbox, static_initial_state
 
     h2 = build_exudyn_gearbox(mbs2, gb, shafts="beam", elements_per_shaft=4)
     native = [mbs2.AddSensor(eii.SensorObject(objectNumber=i, storeInternal=True,
@@ -102,7 +99,7 @@ def test_plot_sensor_writes_figure_without_screen(beam_run, tmp_path):
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from models.exudyn_outputs import plot_quantity
+    from models.exudyn.outputs import plot_quantity
 
     _, h, _, _ = beam_run
     out = tmp_path / "mesh_force.png"
@@ -130,7 +127,7 @@ def test_graphics_discs_at_pitch_radius(gb, beam_run):
     np.testing.assert_allclose(sorted(radii), expected, rtol=2e-7)
     # bearing rings on the ground (Exudyn merges them into one triangle list): each bearing
     # has points at its axial position on a ring 1.8 shaft radii around its shaft centre
-    from models.geometry import shaft_centres
+    from models.gears.geometry import shaft_centres
 
     ground = h.info["graphics_ground"]
     p = np.vstack([np.asarray(g["points"]).reshape(-1, 3)
@@ -184,7 +181,7 @@ def test_allocation_warning_raised_only_inside(gb, capsys):
 
 
 # ------------------------------------------------------------------ gear-centre velocity
-# and acceleration (models.exudyn_outputs.add_gear_centre_sensors)
+# and acceleration (models.exudyn.outputs.add_gear_centre_sensors)
 _GEARS = ("gear1", "gear2", "gear3", "gear4")
 _KINEMATIC = [f"{g}.{q}_{d}" for g in _GEARS for q in ("velocity", "acceleration")
               for d in "yz"]
@@ -196,9 +193,9 @@ def centre_runs(gb):
     basis; generalized-alpha at 10 and 5 us, symbolic mesh) over 10 ms at 1710 rpm from the
     static deflection; the AMM's centre acceleration from its equations of motion at the
     stored states (M a = f - C_s v - K0 x - W^T F_mesh)."""
-    from models.exudyn_sensors import exudyn_signals
-    from validation.amm import build_amm
-    from validation.simulate import simulate
+    from models.exudyn.sensors import exudyn_signals
+    from validation.amm.model import build_amm
+    from validation.amm.simulate import simulate
 
     amm = build_amm(gb, fix_motor=True)
     ra = simulate(amm, 0.01, dt_out=5e-5, method="DOP853", rtol=1e-9)
@@ -253,7 +250,7 @@ def test_gear_centre_sensors_are_the_derivatives(gb, model):
     (1.6 % -> 1.1 %) holds step-scale content: generalized-alpha (spectral radius 0.9)
     advances the velocity with its algorithmic acceleration, which differs from the stored
     equation-of-motion acceleration by the numerically damped high modes of the beams."""
-    from models.exudyn_sensors import exudyn_signals
+    from models.exudyn.sensors import exudyn_signals
 
     res = {}
     for h in (2.5e-5, 1.25e-5):
@@ -279,7 +276,7 @@ def test_gear_centre_velocity_zero_in_rigid_rotation(gb):
     run moves them (the mesh force's variation), so the sensors are not zero by
     construction."""
     from models import with_value
-    from models.exudyn_sensors import exudyn_signals
+    from models.exudyn.sensors import exudyn_signals
 
     for load, moves in ((0.0, False), (gb.load.torque, True)):
         r = simulate_exudyn(with_value(gb, "load.torque", load), "beam", duration=0.001,
@@ -290,7 +287,7 @@ def test_gear_centre_velocity_zero_in_rigid_rotation(gb):
 
 
 def test_gear_centre_signals_need_the_handle(gb):
-    from models.exudyn_sensors import exudyn_signals
+    from models.exudyn.sensors import exudyn_signals
     from models.sensors import SensorError
 
     r = simulate_exudyn(gb, "modal", duration=0.0005)

@@ -6,7 +6,7 @@ import pytest
 
 pytest.importorskip("exudyn")
 
-from models.exudyn_build import simulate_exudyn  # noqa: E402
+from models.exudyn.build import simulate_exudyn  # noqa: E402
 from models.testbed import testbed  # noqa: E402
 
 

@@ -10,7 +10,7 @@
   compared as computed; whether the truncation has converged is floquet's concern.
 * A 20 ms response at 1710 rpm (backlash, sinusoidal stiffness, static start with backlash):
   the Exudyn modal model (generalized-alpha, fixed step 10 us, symbolic mesh) against
-  ``validation.simulate.simulate`` (DOP853) on the same 20 kHz output grid.  Measured with
+  ``validation.amm.simulate.simulate`` (DOP853) on the same 20 kHz output grid.  Measured with
   10 us: max error 3.4 % of the RMS variation (gear 1 angular velocity) and 0.4 % (mesh
   deflection); 5 us: 0.9 % and 0.09 % (the generalized-alpha step error, O(h^2)).
 """
@@ -24,10 +24,10 @@ from gearbox_cases import single_pair_dict  # noqa: E402
 
 from floquet import hill  # noqa: E402
 from models import gearbox_from_dict  # noqa: E402
-from models.exudyn_build import exudyn_periodic_system, simulate_exudyn  # noqa: E402
+from models.exudyn.build import exudyn_periodic_system, simulate_exudyn  # noqa: E402
 from models.testbed import testbed  # noqa: E402
-from validation.amm import build_amm  # noqa: E402
-from validation.simulate import simulate  # noqa: E402
+from validation.amm.model import build_amm  # noqa: E402
+from validation.amm.simulate import simulate  # noqa: E402
 
 
 def _pair():

@@ -1,7 +1,7 @@
-"""Floquet exponents of a faulted gearbox over the long period (validation.faulted_floquet).
+"""Floquet exponents of a faulted gearbox over the long period (validation.faults.floquet).
 
 Independent reference: the truncated-Fourier-series model of the same gearbox integrated by
-:func:`floquet.longperiod.long_period_monodromy` (DOP853 on the harmonics over the whole
+:func:`floquet.longperiod.harmonic.long_period_monodromy` (DOP853 on the harmonics over the whole
 period, no repetition, no collocation).  The series converges to the tabulated stiffness as
 its harmonics grow, so its exponents must approach the local-fault route's.
 """
@@ -14,11 +14,11 @@ import numpy as np
 import pytest
 
 from floquet.hill import match_exponents
-from floquet.localfault import local_fault_monodromy
-from floquet.longperiod import long_period_monodromy
+from floquet.longperiod.harmonic import long_period_monodromy
+from floquet.longperiod.localfault import local_fault_monodromy
 from models import testbed
-from validation.faulted import diagnosis_gearbox
-from validation.faulted_floquet import local_fault_system
+from validation.faults.floquet import local_fault_system
+from validation.faults.steady import diagnosis_gearbox
 
 CUTOFF = 1000.0
 
@@ -37,8 +37,8 @@ def _series_exponents(gb, top_hz, fix_motor=False):
     """The truncated-series model of ``gb`` (harmonics of the long fundamental up to
     ``top_hz``), reduced at CUTOFF, by DOP853 over the whole period."""
     from floquet.reduction import reduce_modal
-    from validation.amm import build_amm
-    from validation.faulted import long_fundamental_hz, periodic_system
+    from validation.amm.model import build_amm
+    from validation.faults.steady import long_fundamental_hz, periodic_system
 
     model = build_amm(gb, fix_motor=fix_motor)
     f0 = long_fundamental_hz(model)
@@ -109,7 +109,7 @@ def test_healthy_tabulated_stiffness_converging_series():
     harmonics (2 kHz and 8 kHz of the 182.4 Hz fundamental)."""
     from floquet import monodromy
     from floquet.reduction import reduce_modal
-    from validation.amm import build_amm
+    from validation.amm.model import build_amm
 
     e = _exponents(local_fault_monodromy(local_fault_system(_healthy_pem(),
                                                             cutoff_hz=CUTOFF)[0]).result)

@@ -1,13 +1,13 @@
-"""The local-fault Floquet route on the cases the first tests left out (validation.faulted_floquet,
-floquet.localfault): faults on both meshes, every stiffness fault type, the driven gear,
+"""The local-fault Floquet route on the cases the first tests left out (validation.faults.floquet,
+floquet.longperiod.localfault): faults on both meshes, every stiffness fault type, the driven gear,
 transmission-error faults beside a crack, a fixed motor, other bases and no reduction, and
 the knot intervals cut when the fastest mode asks for it.
 
 Independent references:
 
 * the truncated-Fourier-series model of the same gearbox over the long period
-  (:func:`validation.faulted.periodic_system`) integrated by DOP853
-  (:func:`floquet.longperiod.long_period_monodromy`: no knots, no collocation, no
+  (:func:`validation.faults.steady.periodic_system`) integrated by DOP853
+  (:func:`floquet.longperiod.harmonic.long_period_monodromy`: no knots, no collocation, no
   repetition), converging in its harmonics.  On the sinusoidal testbed the healthy
   stiffness is exact in both models, so the exponents themselves are compared; the series
   of the faulted mesh (its kinks and steps at the faulty tooth's contact changes) converges
@@ -33,12 +33,12 @@ from test_faulted_floquet import (
     _series_exponents,
 )
 
-import floquet.localfault as localfault
+import floquet.longperiod.localfault as localfault
 from floquet.hill import match_exponents
-from floquet.localfault import local_fault_monodromy
+from floquet.longperiod.localfault import local_fault_monodromy
 from models import testbed
-from validation.faulted import diagnosis_gearbox
-from validation.faulted_floquet import local_fault_system
+from validation.faults.floquet import local_fault_system
+from validation.faults.steady import diagnosis_gearbox
 
 CRACK = dict(gear="gear1", type="crack", tooth=0, depth=1e-3)
 SPALL3 = dict(gear="gear3", type="spall", tooth=5, length=2e-3, width=4e-3)
@@ -96,7 +96,7 @@ def test_two_faulted_meshes_knot_grid_and_interval_counts():
     are one gear-3 revolution (16 healthy periods) apart, at the same healthy phase and with
     mesh 1 healthy at both, so they are the same intervals (measured: 430 added for a
     window of 423)."""
-    from models.tooth_stiffness import mesh_pem
+    from models.gears.tooth_stiffness import mesh_pem
 
     gb = _gb([CRACK, SPALL3])
     r, info, _ = _local(gb)
@@ -245,7 +245,7 @@ def test_sinusoidal_testbed_crack_free_and_fixed_motor_match_the_series():
     of 0.016 1/s).  Prescribed motor speed (no rigid-body mode to deflate): against the
     series model of the same fixed-motor AMM at 2 kHz (measured 1.8e-5, the same
     truncation).  Negative control: the two motors' exponents are far apart."""
-    from validation.amm import build_amm
+    from validation.amm.model import build_amm
 
     gb = _gb([CRACK], None)
     r, info, _ = _local(gb)
@@ -306,8 +306,8 @@ def test_cli_modes_basis_unreduced(faulted_toml):
     """``--basis modes --cutoff-hz 0``: every elastic DOF kept (the model's DOF less the
     rigid rotation), no reduction reported, a success; a negative cutoff is one line, exit
     2."""
-    from models.description import load_gearbox
-    from validation.amm import build_amm
+    from models.description.gearbox import load_gearbox
+    from validation.amm.model import build_amm
 
     r = _cli("floquet", "--config", str(faulted_toml), "--basis", "modes", "--cutoff-hz",
              "0", "--json")
@@ -334,7 +334,7 @@ def test_streamed_product_is_the_plain_time_ordered_product():
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
     from test_localfault import _chain
 
-    from floquet.localfault import _intervals, _knot_block, _streamed_monodromy
+    from floquet.longperiod.localfault import _intervals, _knot_block, _streamed_monodromy
     from floquet.monodromy import _ScaledState
 
     s = _chain()

@@ -7,7 +7,7 @@ from __future__ import annotations
 import pytest
 
 from models import testbed
-from models.description import gearbox_from_dict, gearbox_to_dict
+from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
 from validation.analyses import floquet_data
 
 

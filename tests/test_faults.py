@@ -1,4 +1,4 @@
-"""Tooth faults (models.faults): checks, per-tooth stiffness over the revolution, errors.
+"""Tooth faults (models.gears.faults): checks, per-tooth stiffness over the revolution, errors.
 
 Independent references: the face-width proportionality of every PEM term (a spall of width
 w scales its pair by (L - w) / L), "a missing tooth removes exactly its pair's stiffness",
@@ -17,10 +17,10 @@ import numpy as np
 import pytest
 
 from models import gearbox_from_dict, gearbox_to_dict, testbed, with_value
-from models.derived import mesh_stiffness_model
-from models.description import DescriptionError
-from models.faults import RevolutionStiffness, transmission_error
-from models.tooth_stiffness import mesh_pem
+from models.description.gearbox import DescriptionError
+from models.gears.derived import mesh_stiffness_model
+from models.gears.faults import RevolutionStiffness, transmission_error
+from models.gears.tooth_stiffness import mesh_pem
 
 
 def _with_faults(faults, gb=None, pem=True):
@@ -77,7 +77,8 @@ def test_bad_fault_at_the_cli_is_one_line_exit_2(tmp_path):
         "tooth = 80\ndepth = 0.001\n"
     cfg = tmp_path / "bad.toml"
     cfg.write_text(text)
-    out = subprocess.run([sys.executable, "-m", "validation.cli", "info", "--config", str(cfg)],
+    out = subprocess.run([sys.executable, "-m", "validation.cli", "info", "--config",
+    str(cfg)],
                          capture_output=True, text=True, timeout=120)
     assert out.returncode == 2
     lines = [ln for ln in out.stderr.strip().splitlines() if ln]
@@ -190,8 +191,8 @@ def test_transmission_errors():
 
 
 def test_long_period_harmonics_reassemble_K():
-    from validation.amm import build_amm
-    from validation.faulted import long_fundamental_hz, periodic_system
+    from validation.amm.model import build_amm
+    from validation.faults.steady import long_fundamental_hz, periodic_system
 
     gb = _with_faults([dict(gear="gear1", type="crack", tooth=1, depth=1e-3)])
     model = build_amm(gb, 2, basis="modes", fix_motor=True)
@@ -215,8 +216,8 @@ def test_long_period_harmonics_reassemble_K():
 def test_runout_forcing_against_the_lti_solution():
     """Constant mesh stiffness: the steady state is LTI, x_1 = A(w)^-1 (-w k e_1) with the
     runout's complex amplitude e_1 = a/2 exp(-2 pi i tooth / z) at gear 1's shaft order."""
-    from validation.amm import build_amm
-    from validation.faulted import diagnosis_gearbox, long_fundamental_hz, steady_state
+    from validation.amm.model import build_amm
+    from validation.faults.steady import diagnosis_gearbox, long_fundamental_hz, steady_state
 
     a, tooth = 1.0e-5, 3
     base = with_value(testbed(), "meshes[1].stiffness.model", "constant")

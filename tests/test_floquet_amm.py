@@ -11,7 +11,7 @@ from scipy.optimize import linear_sum_assignment
 
 from floquet import common_fundamental, hill, monodromy
 from models import testbed
-from validation.amm import build_amm
+from validation.amm.model import build_amm
 
 
 @pytest.fixture(scope="module")

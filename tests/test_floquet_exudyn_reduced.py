@@ -18,7 +18,7 @@ from floquet import hill, match_exponents
 from floquet.reduction import reduce_modal
 from floquet.rigid import split_rigid_body
 from models import testbed
-from models.exudyn_build import exudyn_periodic_system
+from models.exudyn.build import exudyn_periodic_system
 
 F_MAX = 3000.0
 

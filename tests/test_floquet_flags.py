@@ -21,7 +21,7 @@ from floquet.hill import _state_blocks
 from floquet.rigid import split_rigid_body
 from models import load_gearbox
 from models.testbed import testbed_toml
-from validation.amm import build_amm
+from validation.amm.model import build_amm
 
 
 def _gearbox(tmp_path, subs):

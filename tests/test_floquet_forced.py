@@ -10,7 +10,7 @@ from scipy.integrate import solve_ivp
 from floquet import PeriodicSystem
 from floquet.forced import harmonic_transfer, output_psd, periodic_response
 from floquet.modal import Outputs, floquet_modes
-from validation.spectrum_check import (
+from validation.spectrum.check import (
     interpolated_white_psd,
     montecarlo_psd,
     steady_state_by_integration,

@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from floquet import PeriodicSystem
 from floquet.forced import periodic_response
 from floquet.modal import Outputs, floquet_modes
-from validation.spectrum_check import _state_blocks
+from validation.spectrum.check import _state_blocks
 
 _system = two_dof_periodic_system
 

@@ -5,13 +5,7 @@ import pytest
 from scipy.linalg import expm
 from scipy.optimize import linear_sum_assignment
 
-from floquet import (
-    STRATEGIES,
-    PeriodicSystem,
-    hill,
-    monodromy,
-    register_strategy,
-)
+from floquet import STRATEGIES, PeriodicSystem, hill, monodromy, register_strategy
 
 
 def matched_error(a, b):

@@ -10,7 +10,7 @@ from floquet import PeriodicSystem, monodromy
 from floquet.errors import ShapeError
 from floquet.reduction import reduce_modal
 from models import testbed
-from validation.amm import build_amm
+from validation.amm.model import build_amm
 
 
 @pytest.fixture(scope="module")

@@ -67,7 +67,7 @@ def test_campbell_and_stability_map_in_the_result_style(tmp_path):
 
 def test_spectrum_result_round_trip(tmp_path):
     from models import testbed
-    from validation.spectrum import SpectrumResult, predict_spectrum
+    from validation.spectrum.healthy import SpectrumResult, predict_spectrum
 
     r = predict_spectrum(testbed(), ["stage1.deflection"], excitation="load")
     assert repr(r).startswith("<SpectrumResult ok: load at 1710 rpm")

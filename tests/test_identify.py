@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 from models import testbed
-from validation.cli import main
+from validation.cli.main import main
 from validation.measure.identify import (
     IdentifyError,
     Targets,

@@ -14,7 +14,7 @@ import pytest
 from test_identify import SPECS, _csv
 
 from models import testbed
-from validation.cli import main
+from validation.cli.main import main
 from validation.measure.identify import Targets, apply, identify, make_parameters, model_frequencies
 
 FAC = (0.8, 1.25)

@@ -18,7 +18,7 @@ import pytest
 from gearbox_cases import without_damping
 
 from models import testbed
-from models.description import with_value
+from models.description.gearbox import with_value
 from validation.measure.identify import (
     Targets,
     apply,

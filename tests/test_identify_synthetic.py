@@ -1,6 +1,6 @@
 """Synthetic truth: a variant testbed (three bearing stiffnesses and a gear mass changed by
 15-30 %) runs at 1710 rpm under random bearing forces; its sensor signals (exponential
-integrator of the linear periodic AMM equations, validated against validation.simulate) with
+integrator of the linear periodic AMM equations, validated against validation.amm.simulate) with
 2 % seeded noise are written as a measurement.  ``identify`` from the default testbed must
 recover the changed parameters within two reported standard uncertainties, and ``compare``
 must report a line injected where no model line is as unexplained.
@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 
 from models import testbed
-from validation.cli import main
+from validation.cli.main import main
 from validation.measure import load_measurement, read_measurement
 from validation.measure.compare import PredictedLine, compare_record, fallback_lines
 from validation.measure.identify import apply, identify, make_parameters

@@ -1,4 +1,4 @@
-"""Condition indicators (validation.indicators) on synthetic signals with known values.
+"""Condition indicators (validation.faults.indicators) on synthetic signals with known values.
 
 Closed forms: kurtosis of a sinusoid 3/2 (E cos^4 / (E cos^2)^2 = (3/8)/(1/4)), of Gaussian
 noise 3; sixth moment ratio of a sinusoid 5/2 ((5/16)/(1/8)), of Gaussian noise 15;
@@ -14,7 +14,7 @@ import math
 import numpy as np
 import pytest
 
-from validation.indicators import (
+from validation.faults.indicators import (
     difference_signal,
     fm0,
     fm4,
@@ -46,7 +46,7 @@ def test_moments_of_sinusoid_and_gaussian():
     g = np.random.default_rng(1).standard_normal(200_000)
     # standard errors of the sample kurtosis and sixth moment: sqrt(24/n), sqrt(720/n)-ish
     assert kurtosis(g) == pytest.approx(3.0, abs=4 * math.sqrt(24 / g.size))
-    from validation.indicators import _moment_ratio
+    from validation.faults.indicators import _moment_ratio
 
     assert _moment_ratio(s, 6) == pytest.approx(2.5, rel=1e-12)
     assert _moment_ratio(g, 6) == pytest.approx(15.0, abs=0.6)

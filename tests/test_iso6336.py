@@ -7,9 +7,9 @@ import math
 import pytest
 
 from models import gearbox_from_dict, gearbox_to_dict
-from models.derived import mesh_mean_stiffness
-from models.geometry import contact_ratio
-from models.iso6336 import mesh_stiffness_iso, single_pair_stiffness
+from models.gears.derived import mesh_mean_stiffness
+from models.gears.geometry import contact_ratio
+from models.gears.iso6336 import mesh_stiffness_iso, single_pair_stiffness
 from models.testbed import testbed as tb
 
 

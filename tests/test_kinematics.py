@@ -11,8 +11,8 @@ import math
 import pytest
 
 from models import gearbox_from_dict, gearbox_to_dict
-from models.derived import gear_mass, mesh_damping, torsion_springs, torsional_inertias
-from models.geometry import (
+from models.gears.derived import gear_mass, mesh_damping, torsion_springs, torsional_inertias
+from models.gears.geometry import (
     contact_ratio,
     fundamental_hz,
     mesh_frequencies_hz,
@@ -137,7 +137,7 @@ def _mesh_coefficients(gb):
     """
     from gearbox_cases import rigid_translation
 
-    from validation.amm import build_amm
+    from validation.amm.model import build_amm
 
     amm = build_amm(gb, modes_per_plane=3, basis="modes")
     out = {}
@@ -312,7 +312,7 @@ def test_torsional_inertias_lump_shaft():
 
 def test_mesh_damping_from_ratio_by_hand():
     gb = tb()
-    from models.derived import mesh_mean_stiffness
+    from models.gears.derived import mesh_mean_stiffness
 
     a = math.radians(15.5)
     ia, ib = gear_mass(gb, "gear1").polar_inertia, gear_mass(gb, "gear2").polar_inertia
@@ -327,7 +327,7 @@ def test_gear_smaller_than_its_shaft_has_no_disc_mass():
     pitch diameter would have a negative mass; refused with the field named, unless the
     gear's mass and inertias are given."""
     from models import with_value
-    from models.description import DescriptionError
+    from models.description.gearbox import DescriptionError
 
     gb = _pair(20, 40, 0.001, 20.0)
     with pytest.raises(DescriptionError, match=r"gears\[0\]\.teeth.*larger than its shaft"):

@@ -1,4 +1,5 @@
-"""The local-fault long-period monodromy (floquet.localfault) against independent references.
+"""The local-fault long-period monodromy (floquet.longperiod.localfault) against independent
+references.
 
 References: the monodromy integrated knot interval by knot interval in time order with
 scipy's DOP853 on the exact coefficients (``LocallyPerturbedSystem.stiffness_at``): another
@@ -14,7 +15,7 @@ from scipy.integrate import solve_ivp
 from floquet import PeriodicSystem, monodromy
 from floquet.errors import ShapeError
 from floquet.hill import match_exponents
-from floquet.localfault import LocallyPerturbedSystem, local_fault_monodromy
+from floquet.longperiod.localfault import LocallyPerturbedSystem, local_fault_monodromy
 
 REPEATS = 4
 

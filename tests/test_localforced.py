@@ -1,4 +1,4 @@
-"""The periodic steady state of a locally perturbed system (floquet.localforced) against
+"""The periodic steady state of a locally perturbed system (floquet.longperiod.localforced) against
 independent references.
 
 References: (a) the periodic boundary value solved by DOP853 shooting -- the augmented
@@ -6,7 +6,7 @@ propagator ``[Phi, g]`` integrated knot interval by knot interval in time order 
 exact coefficients (``LocallyPerturbedSystem.stiffness_at``, the forcing interpolated
 independently): another integrator, no repetition, no collocation, no shared products;
 (b) constant coefficients: the static solution ``K^-1 f`` (closed form); (c) the faulted
-testbed against the low-rank harmonic balance of validation.spectrum_faulted (frequency
+testbed against the low-rank harmonic balance of validation.spectrum.faulted (frequency
 domain, the stiffness as its Fourier series: independent of the knot maps except for the
 model matrices).  Negative controls: a forcing one knot late, half the crack.
 """
@@ -17,8 +17,8 @@ from scipy.integrate import solve_ivp
 
 from floquet import PeriodicSystem
 from floquet.errors import ShapeError
-from floquet.localfault import LocallyPerturbedSystem
-from floquet.localforced import local_periodic_response
+from floquet.longperiod.localfault import LocallyPerturbedSystem
+from floquet.longperiod.localforced import local_periodic_response
 
 REPEATS, NB = 3, 12
 
@@ -161,7 +161,8 @@ def test_bad_input_is_one_clear_error():
                                 np.array([1.0, -1.0]))
 
 
-# --- the faulted testbed: the knot route (validation.faulted_knots) vs the harmonic balance
+# --- the faulted testbed: the knot route (validation.spectrum.faulted_knots) vs the harmonic
+# balance
 
 BASIS = "modes"  # 23 DOF, as the other faulted-spectrum tests
 SENSORS = ["stage1.deflection", "intermediate-a.housing_acceleration_z"]
@@ -169,8 +170,8 @@ SENSORS = ["stage1.deflection", "intermediate-a.housing_acceleration_z"]
 
 def _crack(depth, gear="gear1", drive="speed", pem=False, rpm=1710.0):
     from models import testbed
-    from models.description import gearbox_from_dict, gearbox_to_dict, with_value
-    from validation.faulted import diagnosis_gearbox
+    from models.description.gearbox import gearbox_from_dict, gearbox_to_dict, with_value
+    from validation.faults.steady import diagnosis_gearbox
 
     base = with_value(testbed(), "motor.drive", drive)
     fault = [dict(gear=gear, type="crack", tooth=0, depth=depth)]
@@ -183,7 +184,7 @@ def _crack(depth, gear="gear1", drive="speed", pem=False, rpm=1710.0):
 
 def _knots(gb, rpm, fmax):
     from models.sensors import HOUSING_MASS_KG, resolve
-    from validation.spectrum_faulted import faulted_spectrum
+    from validation.spectrum.faulted import faulted_spectrum
 
     return faulted_spectrum(gb, resolve(gb, SENSORS), rpm, fmax, basis=BASIS,
                             housing_mass_kg=HOUSING_MASS_KG, route="knots")
@@ -212,7 +213,7 @@ def test_faulted_testbed_lines_match_the_harmonic_balance_and_half_the_crack_fai
     torque-driven motor: both solve M-orthogonal to the free rotation.  Half the crack is
     off by far more (measured 1.8e-2 / 6.6e-3).  (A crack on another tooth of the same gear
     is no control: the line amplitudes are invariant under that time shift.)"""
-    from validation.spectrum import predict_spectrum
+    from validation.spectrum.healthy import predict_spectrum
 
     gb = _crack(1e-3, drive=drive)
     kn = _knots(gb, 1710.0, 3000.0)
@@ -243,7 +244,7 @@ def test_potential_energy_stiffness_at_2280_rpm_meets_the_tolerance():
     6.3e-8): the knot lines within the sum of the estimates (measured 8.8e-9 / 9.9e-10);
     the capped 160 kHz lines within their own estimate of the knot ones (5.6e-7).  Half
     the crack is off by far more."""
-    from validation.spectrum import predict_spectrum
+    from validation.spectrum.healthy import predict_spectrum
 
     gb = _crack(1.5e-3, gear="gear3", pem=True, rpm=2280.0)
     kn = _knots(gb, 2280.0, 5000.0)
@@ -267,8 +268,8 @@ def test_potential_energy_stiffness_at_2280_rpm_meets_the_tolerance():
 
 def test_knot_route_refuses_what_it_does_not_model():
     from models import testbed
-    from models.description import gearbox_from_dict, gearbox_to_dict
-    from validation.faulted_knots import knot_load_system
+    from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
+    from validation.spectrum.faulted_knots import knot_load_system
 
     d = gearbox_to_dict(testbed())  # stage 1 faulted (a table), stage 2 a series
     d["faults"] = [dict(gear="gear1", type="crack", tooth=0, depth=1e-3),
@@ -281,7 +282,7 @@ def test_knot_route_refuses_what_it_does_not_model():
 
 
 def test_unknown_route_is_one_line():
-    from validation.spectrum_faulted import faulted_spectrum
+    from validation.spectrum.faulted import faulted_spectrum
 
     with pytest.raises(ValueError, match="route = 'time': expected 'auto', 'harmonic-balance'"):
         faulted_spectrum(None, (), 1710.0, 3000.0, housing_mass_kg=10.0, route="time")
@@ -314,10 +315,10 @@ def test_pitch_error_lines_and_mesh_force_match_the_harmonic_balance():
     estimates of the harmonic balance (measured 4.0e-9 / 2.1e-8 / 1.3e-7).  Half the pitch
     error is off by far more (5e-1)."""
     from models import testbed
-    from models.description import gearbox_from_dict, gearbox_to_dict
+    from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
     from models.sensors import HOUSING_MASS_KG, resolve
-    from validation.faulted_knots import knot_spectrum
-    from validation.spectrum import predict_spectrum
+    from validation.spectrum.faulted_knots import knot_spectrum
+    from validation.spectrum.healthy import predict_spectrum
 
     def gb(amplitude):
         d = gearbox_to_dict(testbed())
@@ -344,7 +345,7 @@ def test_pitch_error_lines_and_mesh_force_match_the_harmonic_balance():
 
 
 def _faulted_config(tmp_path, extra=""):
-    from validation.cli import main
+    from validation.cli.main import main
 
     path = tmp_path / "faulted.toml"
     assert main(["config", "--out", str(path)]) == 0
@@ -357,7 +358,7 @@ def _faulted_config(tmp_path, extra=""):
 def test_cli_fault_route_knots_gives_the_harmonic_balance_lines(tmp_path, capsys):
     import json
 
-    from validation.cli import main
+    from validation.cli.main import main
 
     cfg = _faulted_config(tmp_path)
     out = {}
@@ -376,7 +377,7 @@ def test_cli_fault_route_knots_gives_the_harmonic_balance_lines(tmp_path, capsys
 
 
 def test_cli_fault_route_knots_refuses_a_series_mesh_error_in_one_line(tmp_path, capsys):
-    from validation.cli import main
+    from validation.cli.main import main
 
     cfg = _faulted_config(tmp_path, '\n[[faults]]\ngear = "gear3"\ntype = "runout"\n'
                                     'tooth = 0\namplitude = 1.0e-6\n')

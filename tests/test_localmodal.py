@@ -1,8 +1,8 @@
 """Free (transient) lines over the long period from the knot-interval propagators
-(floquet.localmodal, validation.spectrum_faulted_transient route "knots"): a toy locally
+(floquet.longperiod.localmodal, validation.spectrum.faulted_transient route "knots"): a toy locally
 perturbed system against DOP853 integrated knot interval by knot interval (no Fourier
 series, no Floquet mode), the faulted gearbox against the independent from-rest record
-(Magnus on the exact interpolated stiffness, validation.faulted_record) and against the
+(Magnus on the exact interpolated stiffness, validation.faults.record) and against the
 series route where both are accurate; wrong systems as negative controls."""
 
 from __future__ import annotations
@@ -20,10 +20,10 @@ from test_spectrum_faulted_transient import (
 )
 
 from floquet import PeriodicSystem
-from floquet.localfault import LocallyPerturbedSystem
-from floquet.localmodal import local_fault_transient
+from floquet.longperiod.localfault import LocallyPerturbedSystem
+from floquet.longperiod.localmodal import local_fault_transient
 from floquet.modal import Outputs
-from validation.faulted_record import from_rest_record
+from validation.faults.record import from_rest_record
 
 TB, REPS, NB = 0.05, 5, 40
 
@@ -196,8 +196,8 @@ def test_toy_odd_sample_count_is_not_a_success_on_an_unestimated_aliasing():
 # ----------------------------------------------------------------------------- gearbox
 def _knot_prediction(gb):
     from models.sensors import resolve
-    from validation.faulted_knots import knot_spectrum
-    from validation.spectrum_faulted_transient import _knot_free
+    from validation.spectrum.faulted_knots import knot_spectrum
+    from validation.spectrum.faulted_transient import _knot_free
 
     sel = resolve(gb, SENSORS)
     load = knot_spectrum(gb, sel, RPM, FMAX, modes_per_plane=MODES, basis="modes",
@@ -212,9 +212,9 @@ def knot_case():
     """The 1 mm crack's knot-route prediction, a from-rest record of three long periods
     (Magnus, exact interpolated stiffness) and the record minus the knot route's steady
     state (the same model, its outputs at the knots)."""
-    from floquet.localforced import local_periodic_response
+    from floquet.longperiod.localforced import local_periodic_response
     from models.sensors import amm_outputs
-    from validation.faulted_knots import knot_load_system
+    from validation.spectrum.faulted_knots import knot_load_system
 
     gb = _crack(1e-3)
     tr, f0 = _knot_prediction(gb)
@@ -269,7 +269,7 @@ def test_knot_route_agrees_with_the_series_route():
     state's lines (knot route vs harmonic balance) within the sum of the two estimates
     (measured 4.5e-8, estimates 1.4e-7 + 8.9e-7)."""
     from models.sensors import resolve
-    from validation.spectrum_faulted_transient import faulted_transient_spectrum
+    from validation.spectrum.faulted_transient import faulted_transient_spectrum
 
     gb = _crack(1e-3)
     names = [*SENSORS, "stage1.force"]
@@ -306,9 +306,9 @@ def test_route_choice():
     series route (the knot route refuses it, one clear line); an unknown route is one
     clear ValueError."""
     from models import testbed
-    from models.description import gearbox_from_dict, gearbox_to_dict
+    from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
     from models.sensors import resolve
-    from validation.spectrum_faulted_transient import _route, faulted_transient_spectrum
+    from validation.spectrum.faulted_transient import _route, faulted_transient_spectrum
 
     crack = dict(gear="gear1", type="crack", tooth=0, depth=1e-3)
     assert _route(_crack(1e-3), None) == "knots"

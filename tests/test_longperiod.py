@@ -1,4 +1,4 @@
-"""floquet.longperiod: low-rank harmonic balance vs the dense Hill harmonic balance (same
+"""floquet.longperiod.harmonic: low-rank harmonic balance vs the dense Hill harmonic balance (same
 equations, another assembly: 1e-9) and vs time integration (independent: DOP853 from the
 predicted state, error of the integrator); the long-period monodromy's error estimate; the
 sub-interval repetition route vs the plain full-period DOP853 monodromy (same integrator,
@@ -12,7 +12,7 @@ from scipy.integrate import solve_ivp
 from scipy.optimize import linear_sum_assignment
 
 from floquet import PeriodicSystem, hill, monodromy
-from floquet.longperiod import (
+from floquet.longperiod.harmonic import (
     long_period_monodromy,
     lowrank_periodic_response,
     repeated_product,
@@ -261,8 +261,8 @@ def _testbed_system(faults, fundamental_hz, n_harmonics, cutoff_hz=1000.0):
     ``n_harmonics`` harmonics of ``fundamental_hz``, reduced at ``cutoff_hz``."""
     from floquet.reduction import reduce_modal
     from models import testbed
-    from validation.amm import build_amm
-    from validation.faulted import diagnosis_gearbox, stiffness_series
+    from validation.amm.model import build_amm
+    from validation.faults.steady import diagnosis_gearbox, stiffness_series
 
     model = build_amm(diagnosis_gearbox(testbed(), faults))
     mean, c = stiffness_series(model, n_harmonics, fundamental_hz=fundamental_hz)

@@ -67,7 +67,7 @@ def test_speed_from_tachometer(tmp_path):
 def test_tsa_per_shaft_from_the_input_tachometer(tmp_path):
     # tach on the input shaft; TSA of the intermediate shaft (speed ratio 32/80) recovers a
     # waveform periodic in the intermediate shaft's angle, amplitude 1 (noise sd 1 averaged)
-    from models.geometry import shaft_speed_ratios
+    from models.gears.geometry import shaft_speed_ratios
     from validation.measure.compare import shaft_angle_of
     from validation.measure.signal import time_synchronous_average
 

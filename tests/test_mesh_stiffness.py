@@ -1,6 +1,6 @@
 """Mesh stiffness models vs numerical quadrature and their defining properties.
 
-Fourier convention (models.mesh_stiffness): k(p) = sum_j c_j exp(2 pi i j p), p in mesh
+Fourier convention (models.gears.mesh_stiffness): k(p) = sum_j c_j exp(2 pi i j p), p in mesh
 cycles, so c_j = int_0^1 k(p) exp(-2 pi i j p) dp.  The reference coefficients here come
 from scipy.integrate.quad with break points at every discontinuity / kink.
 """
@@ -14,9 +14,9 @@ import pytest
 from scipy.integrate import quad
 
 from models import gearbox_from_dict, gearbox_to_dict
-from models.derived import mesh_mean_stiffness, mesh_stiffness_model
-from models.description import MeshStiffness
-from models.mesh_stiffness import (
+from models.description.gearbox import MeshStiffness
+from models.gears.derived import mesh_mean_stiffness, mesh_stiffness_model
+from models.gears.mesh_stiffness import (
     ConstantStiffness,
     RectangularStiffness,
     SinusoidalStiffness,
@@ -179,7 +179,7 @@ def test_testbed_stiffness_model_and_variants():
 
 
 def test_scalar_function_equals_the_vector_value():
-    from models.mesh_stiffness import (
+    from models.gears.mesh_stiffness import (
         ConstantStiffness,
         RectangularStiffness,
         SinusoidalStiffness,

@@ -174,7 +174,7 @@ def test_bad_ranges():
 
 
 def test_cli_bad_speeds(capsys):
-    from validation.cli import main
+    from validation.cli.main import main
 
     assert main(["nonlinear", "--speeds=-300:3000:10"]) == 2
     err = capsys.readouterr().err.strip().splitlines()
@@ -186,7 +186,7 @@ def test_cli_bad_speeds(capsys):
 
 @pytest.mark.slow
 def test_cli_nonlinear_json_and_figure(tmp_path, capsys):
-    from validation.cli import main
+    from validation.cli.main import main
 
     out = tmp_path / "nl"
     code = main(["nonlinear", "--speeds", "1760:1840:6", "--harmonics", "20", "--json",

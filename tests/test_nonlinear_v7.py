@@ -7,8 +7,8 @@ import dataclasses
 
 import pytest
 
-from validation.cases import get_case
-from validation.cases import v7_nonlinear as v7
+from validation.suite.cases import get_case
+from validation.suite.cases import v7_nonlinear as v7
 
 
 @pytest.fixture(scope="module")

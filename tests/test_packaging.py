@@ -28,7 +28,7 @@ def test_version_single_source(pyproject):
 
 def test_cli_version_output(capsys):
     import validation
-    from validation.cli import main
+    from validation.cli.main import main
 
     with pytest.raises(SystemExit):
         main(["--version"])
@@ -36,7 +36,7 @@ def test_cli_version_output(capsys):
 
 
 def test_case_hash_contains_code_version(monkeypatch):
-    import validation.sweepfile as sf
+    import validation.sweep.file as sf
 
     args = ("modes", "amm", {}, {"operating.speed_rpm": 1000.0}, {"a": 1})
     h0 = sf.case_hash(*args)

@@ -2,16 +2,16 @@
 
 A pitch error ``a`` on one tooth puts the unloaded gap ``a`` into that tooth's pairs while
 they are in contact; the mesh's transmission error is the stiffness-weighted mean over the
-pairs (:func:`models.faults.transmission_error`), a pulse of ~1.6 mesh cycles once per
+pairs (:func:`models.gears.faults.transmission_error`), a pulse of ~1.6 mesh cycles once per
 revolution of the faulty gear, with jumps where the faulty pair enters and leaves contact.
 Every model evaluates it as the periodic linear interpolant of 256 samples per mesh cycle
-(:class:`models.transmission_error.MeshTransmissionError`; the harmonic balance by the
+(:class:`models.gears.transmission_error.MeshTransmissionError`; the harmonic balance by the
 exact Fourier coefficients of that interpolant).
 
 1. Frequency domain vs time domain (testbed, 23 DOF, 10 um on gear 3 tooth 5, f0 = 11.4 Hz):
    the spectrum command's lines up to 3 kHz (low-rank harmonic balance) against the DFT of
    the steady period of a long fourth-order Magnus integration
-   (:mod:`validation.faulted_integration`, every kink of the interpolants on its grid).
+   (:mod:`validation.faults.integration`, every kink of the interpolants on its grid).
    Tolerance: the prediction's truncation estimate (H vs H/2) + the integration's error
    estimated by a coarser run, as H vs H/2: 4096 instead of 8192 samples per period (the
    point samples alias the interpolant's images onto the lines) on 12288 instead of 16384
@@ -56,13 +56,13 @@ import pytest
 from test_exudyn_faults import TEETH_G, _series_stiffness, _stiff_pair
 from test_spectrum_faulted import BASIS, SENSORS, _check_against_integration, _faulted
 
-from models.description import gearbox_from_dict, gearbox_to_dict
-from models.faults import transmission_error
+from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
+from models.gears.faults import transmission_error
+from models.gears.transmission_error import mesh_transmission_error
 from models.sensors import amm_outputs
-from models.transmission_error import mesh_transmission_error
-from validation.amm import build_amm
-from validation.faulted_integration import integrate_to_steady_state
-from validation.spectrum import predict_spectrum
+from validation.amm.model import build_amm
+from validation.faults.integration import integrate_to_steady_state
+from validation.spectrum.healthy import predict_spectrum
 
 A_PITCH = 1e-5  # m
 
@@ -128,7 +128,7 @@ def _pair(tooth=5, amplitude=CF_AMPLITUDE):
 
 def _profile_coefficients(gb, lines):
     """Fourier coefficients of the mesh's transmission error as the model evaluates it
-    (:class:`models.transmission_error.MeshTransmissionError`) at harmonics ``lines`` of the
+    (:class:`models.gears.transmission_error.MeshTransmissionError`) at harmonics ``lines`` of the
     gear's revolution (TEETH_G mesh cycles), integrated directly by the trapezoidal rule on
     a grid holding the interpolant's nodes (8 points per sample interval)."""
     per = 256 * 8
@@ -138,7 +138,7 @@ def _profile_coefficients(gb, lines):
 
 
 def _exact_profile(gb, lines, window, per=256 * 32):
-    """The exact profile (:func:`models.faults.transmission_error`, jumps included) and the
+    """The exact profile (:func:`models.gears.faults.transmission_error`, jumps included) and the
     interpolant by the midpoint rule on ``per`` points per mesh cycle over ``window`` (mesh
     cycles; both are zero outside it): their coefficients at ``lines`` and ``mean |e_exact
     - e_interp|`` over the revolution."""
@@ -153,7 +153,7 @@ def _exact_profile(gb, lines, window, per=256 * 32):
 
 @pytest.fixture(scope="module")
 def pitch_pair():
-    from validation.faulted import long_fundamental_hz, steady_state, transmission_error_force
+    from validation.faults.steady import long_fundamental_hz, steady_state, transmission_error_force
 
     gb = _pair()
     amm = build_amm(gb, 3, fix_motor=True)
@@ -210,8 +210,8 @@ def test_pitch_error_exudyn_modal_converges_to_amm_and_wrong_tooth_fails():
     pytest.importorskip("exudyn")
     from test_exudyn_faults import DURATION, STEP, _testbed
 
-    from models.exudyn_build import simulate_exudyn
-    from validation.simulate import simulate
+    from models.exudyn.build import simulate_exudyn
+    from validation.amm.simulate import simulate
 
     ra = simulate(build_amm(_testbed(EX_FAULTS), 3, fix_motor=True), DURATION, dt_out=5e-5,
                   rtol=1e-7)

@@ -1,6 +1,6 @@
-"""validation.ramp_sim: the reduced linear AMM under a speed profile (V4's simulation).
+"""validation.amm.ramp: the reduced linear AMM under a speed profile (V4's simulation).
 
-Reference: validation.simulate.simulate (DOP853, rtol 1e-10) on the unreduced 23-DOF model
+Reference: validation.amm.simulate.simulate (DOP853, rtol 1e-10) on the unreduced 23-DOF model
 (T = I) over a ramp with a corner (inertial load switched off there).  The trapezoidal
 rule's error is second order: halving the step divides it by >= 2.5 (measured 2.7-3.6,
 the high modes' phase error not yet asymptotic), 4e-5 of the peak-to-peak mesh
@@ -10,7 +10,7 @@ deflection at the default 8 steps per 50 us sample.
 import numpy as np
 import pytest
 
-from models.description import SpeedProfile
+from models.description.gearbox import SpeedProfile
 from models.testbed import testbed
 
 
@@ -18,9 +18,9 @@ from models.testbed import testbed
 def ramp_case():
     from dataclasses import replace
 
-    from validation.amm import build_amm
-    from validation.cases.v3_spectra import linear_variant
-    from validation.simulate import simulate
+    from validation.amm.model import build_amm
+    from validation.amm.simulate import simulate
+    from validation.suite.cases.v3_spectra import linear_variant
 
     lin = linear_variant(testbed())
     prof = SpeedProfile((0.0, 0.03, 0.06), (1026.0, 1300.0, 1300.0))
@@ -32,7 +32,7 @@ def ramp_case():
 
 
 def test_trapezoidal_ramp_converges_to_the_reference(ramp_case):
-    from validation.ramp_sim import reduced_basis, simulate_reduced
+    from validation.amm.ramp import reduced_basis, simulate_reduced
 
     amm, prof, ref = ramp_case
     T, dropped = reduced_basis(amm, None)
@@ -54,9 +54,9 @@ def test_trapezoidal_ramp_converges_to_the_reference(ramp_case):
 def test_reduced_basis_is_the_spectrum_reduction():
     """The default model reduced at 6 kHz: modes below the cutoff plus the static
     correction (three vectors: two mesh couplings and the load), as predict_spectrum's."""
-    from validation.amm import build_amm
-    from validation.ramp_sim import reduced_basis
-    from validation.spectrum import predict_spectrum
+    from validation.amm.model import build_amm
+    from validation.amm.ramp import reduced_basis
+    from validation.spectrum.healthy import predict_spectrum
 
     gb = testbed()
     amm = build_amm(gb, fix_motor=True)

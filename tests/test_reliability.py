@@ -4,7 +4,7 @@ estimate before anything is allocated, and the CLI's output is valid and never m
 
 Every test here reproduces a defect found by trying bad inputs as a user would; each was
 failing (traceback, silent garbage, exit 0) before the fix.  In-process through
-``validation.cli.main`` (fast); only the closed-pipe test needs a subprocess.
+``validation.cli.main.main`` (fast); only the closed-pipe test needs a subprocess.
 """
 
 from __future__ import annotations
@@ -22,8 +22,8 @@ import warnings
 import pytest
 
 from models import gearbox_from_dict, gearbox_to_dict, testbed
-from models.description import DescriptionError, DescriptionWarning
-from validation.cli import main
+from models.description.gearbox import DescriptionError, DescriptionWarning
+from validation.cli.main import main
 
 
 def _base() -> dict:
@@ -38,7 +38,7 @@ def _toml(tmp_path, d, name="g.toml"):
 
 def _dump(d: dict) -> str:
     """TOML text of a plain description dict, any values (also invalid ones)."""
-    from models.description import _fmt
+    from models.description.gearbox import _fmt
 
     def is_tables(v):
         return isinstance(v, list) and v and all(isinstance(x, dict) for x in v)
@@ -271,7 +271,7 @@ def test_config_out_empty_or_existing_refused_force_overwrites(tmp_path, capsys)
 
 
 def test_write_errors_name_the_target_not_a_temporary_file(tmp_path, capsys, monkeypatch):
-    import validation.io as vio
+    import validation.common.io as vio
 
     def refuse(src, dst):  # as a read-only target folder or a full disk would
         raise PermissionError(13, "Permission denied", src)
@@ -287,8 +287,8 @@ def test_write_errors_name_the_target_not_a_temporary_file(tmp_path, capsys, mon
 def test_enospc_names_the_file():
     import errno
 
-    from validation.cli import _error_line
-    from validation.io import _target_error
+    from validation.cli.main import _error_line
+    from validation.common.io import _target_error
 
     exc = _target_error(OSError(errno.ENOSPC, "No space left on device"), "out/x.csv")
     assert _error_line(exc) == ("out/x.csv: no space left on the device (nothing "
@@ -324,7 +324,7 @@ def test_floquet_at_standstill_refused(tmp_path, capsys, speed, expected):
 
 def test_simulation_error_is_one_line(tmp_path, capsys, monkeypatch):
     from validation import analyses
-    from validation.simulate import SimulationError
+    from validation.amm.simulate import SimulationError
 
     def diverge(*a, **k):
         raise SimulationError("simulate: diverged at t = 0.01 s: mesh 'stage1' force ...")
@@ -363,7 +363,7 @@ def test_lapack_failure_is_explained(capsys, monkeypatch):
 
 
 def test_unexpected_exception_is_one_line_marked_as_a_bug(capsys, monkeypatch):
-    import validation.cli as cli
+    import validation.cli.main as cli
 
     def boom(args):
         raise KeyError("x")
@@ -406,7 +406,7 @@ def test_simulate_folder_is_replaced_whole_or_not_at_all(tmp_path, capsys, monke
     import numpy as np
 
     import validation.analyses as analyses
-    from validation.simulate import SimulationError
+    from validation.amm.simulate import SimulationError
 
     calls = {"n": 0}
 
@@ -460,7 +460,7 @@ def _umask() -> int:
 # ------------------------------------------------------- issue 9 item 7: permissions
 @pytest.mark.parametrize("mask, mode", [(0o022, 0o644), (0o027, 0o640), (0o077, 0o600)])
 def test_written_files_get_the_umask_permissions(tmp_path, mask, mode):
-    from validation.io import write_text_atomic
+    from validation.common.io import write_text_atomic
 
     old = os.umask(mask)
     try:

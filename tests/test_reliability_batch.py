@@ -13,9 +13,9 @@ from types import SimpleNamespace
 
 import pytest
 
-from validation.batch import SweepAbortError, _iter_pool, run_sweep
-from validation.cli import main
-from validation.sweepfile import SweepError, loads_sweep
+from validation.cli.main import main
+from validation.sweep.batch import SweepAbortError, _iter_pool, run_sweep
+from validation.sweep.file import SweepError, loads_sweep
 
 MODES_2X2 = """
 [sweep]

@@ -17,10 +17,10 @@ from gearbox_cases import single_pair_dict
 
 from floquet import monodromy
 from models import gearbox_from_dict
-from models.description import dumps_gearbox, with_value
-from validation.amm import build_amm
-from validation.cli import main
-from validation.simulate import SimulationError, simulate
+from models.description.gearbox import dumps_gearbox, with_value
+from validation.amm.model import build_amm
+from validation.amm.simulate import SimulationError, simulate
+from validation.cli.main import main
 
 
 def _pair():

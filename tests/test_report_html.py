@@ -8,10 +8,10 @@ import numpy as np
 import pytest
 
 from models import testbed
-from validation.cases.base import CaseResult, Check
-from validation.jsonify import json_ready
-from validation.report import write_report
-from validation.suite import SuiteResult
+from validation.common.jsonify import json_ready
+from validation.suite.cases.base import CaseResult, Check
+from validation.suite.report import write_report
+from validation.suite.run import SuiteResult
 
 
 def _png(path):
@@ -70,9 +70,9 @@ def test_simulate_spectra_groups_marks_and_resolution_warning(tmp_path):
     """A 20 ms run: 10 ms analysed, 100 Hz bins cannot separate shaft orders (slowest
     shaft 8.55 Hz needs 2 / 8.55 = 0.234 s): the warning is raised and stored; every
     signal is in a group with a unit; mesh harmonics are teeth x shaft speed."""
-    from models.geometry import shaft_speeds_hz
+    from models.gears.geometry import shaft_speeds_hz
     from validation.analyses import simulate_to_dir
-    from validation.spectrum_marks import (
+    from validation.spectrum.marks import (
         SpectrumResolutionWarning,
         group_signals,
         predicted_lines,

@@ -8,10 +8,10 @@ import pytest
 
 from floquet import PeriodicSystem
 from models import testbed
-from models.description import with_value
-from validation.amm import ModalResult, build_amm
-from validation.modal import damped_modes, mode_labels, torsional_fraction
-from validation.simulate import SimulationResult
+from models.description.gearbox import with_value
+from validation.amm.modal import damped_modes, mode_labels, torsional_fraction
+from validation.amm.model import ModalResult, build_amm
+from validation.amm.simulate import SimulationResult
 
 
 # ------------------------------------------------------------------ modal damping

@@ -25,7 +25,7 @@ import json
 from floquet import hill
 from floquet.rigid import split_rigid_body
 from models import testbed
-from models.exudyn_build import exudyn_periodic_system
+from models.exudyn.build import exudyn_periodic_system
 s = exudyn_periodic_system(testbed(), model="exudyn-beam", elements_per_shaft=2,
                            fix_motor=False)
 full = hill(s, harmonics="auto", tol=1e-10)

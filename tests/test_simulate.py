@@ -1,4 +1,4 @@
-"""validation.simulate: the nonlinear AMM integrator vs exact solutions.
+"""validation.amm.simulate: the nonlinear AMM integrator vs exact solutions.
 
 References: matrix exponentials of the state matrix (linear constant-stiffness and
 piecewise-constant systems, switch times computed here from the mesh frequencies), the
@@ -16,10 +16,10 @@ import pytest
 import scipy.linalg
 
 from models import gearbox_from_dict, gearbox_to_dict
-from models.description import SpeedProfile
+from models.description.gearbox import SpeedProfile
 from models.testbed import testbed as tb
-from validation.amm import build_amm
-from validation.simulate import SimulationError, simulate, static_state
+from validation.amm.model import build_amm
+from validation.amm.simulate import SimulationError, simulate, static_state
 
 RPM = 1710.0
 
@@ -253,7 +253,7 @@ def test_acceleration_loads_the_meshes_quasi_statically():
     gb = _gearbox(stiffness={"model": "constant", "mean": 4e8}, backlash=0.0, profile=prof)
     model = _model(gb)
     res = simulate(model, 0.01, n_out=5, profile=True, t0=0.5, rtol=1e-10, atol=1e-16)
-    from models.derived import torsional_inertias
+    from models.gears.derived import torsional_inertias
 
     inert = torsional_inertias(gb)
     alpha_out = 600.0 * math.pi / 30 * (32 / 80) * (48 / 64)  # rad/s^2 at the output
@@ -316,7 +316,7 @@ def test_transmission_error_static_state_takes_up_the_error_in_the_bodies():
     # motor speed held, torque load: the drive train is statically determinate in torsion,
     # so the mesh forces stay T_L / r_b (the lateral deflections with them) and the bodies'
     # mesh deflection gives way by exactly e: u(e) = u(0) - e, F = k (u + e) unchanged
-    from models.transmission_error import mesh_transmission_error
+    from models.gears.transmission_error import mesh_transmission_error
 
     gb = _faulted([RUNOUT4])
     model = _model(gb)
@@ -362,7 +362,7 @@ def test_simulation_names_the_faults_and_keeps_the_transmission_error(tmp_path):
 
 
 def test_simulate_outputs_state_the_faults(tmp_path, capsys):
-    from validation.cli import main
+    from validation.cli.main import main
 
     cfg = tmp_path / "faulted.toml"
     from models import dumps_gearbox

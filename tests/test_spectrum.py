@@ -1,4 +1,4 @@
-"""validation.spectrum and ``gearbox-floquet spectrum``: testbed lines against the AMM
+"""validation.spectrum.healthy and ``gearbox-floquet spectrum``: testbed lines against the AMM
 time integration, the two steady-state routes on the testbed, JSON layout, bad input."""
 
 import json
@@ -9,9 +9,9 @@ import pytest
 from floquet.forced import periodic_response
 from models import testbed
 from models.sensors import amm_outputs
-from validation.amm import build_amm
-from validation.cli import main
-from validation.spectrum import predict_spectrum
+from validation.amm.model import build_amm
+from validation.cli.main import main
+from validation.spectrum.healthy import predict_spectrum
 
 BASIS = "modes"  # the 23-DOF basis keeps these tests fast; the physics is the same
 
@@ -41,8 +41,8 @@ def test_testbed_steady_state_routes_agree(gb):
 def test_testbed_from_rest_lines_match_the_amm_simulation(gb):
     """Strongest well-separated, narrow (decay time > record) lines of the from-rest
     prediction (forced + free, decay weighted by the Hann window) against the Hann
-    spectrum of the AMM integration (validation.simulate, LSODA), within 3 %."""
-    from validation.simulate import simulate
+    spectrum of the AMM integration (validation.amm.simulate, LSODA), within 3 %."""
+    from validation.amm.simulate import simulate
 
     res = predict_spectrum(gb, ["stage1.deflection", "gear1.angular_velocity"],
                            excitation="transient", basis=BASIS, fmax_hz=3000.0)

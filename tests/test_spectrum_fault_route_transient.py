@@ -8,11 +8,11 @@ from __future__ import annotations
 
 import pytest
 
-import validation.spectrum_faulted_transient as sft
+import validation.spectrum.faulted_transient as sft
 from models import testbed
-from models.description import gearbox_from_dict, gearbox_to_dict
-from validation.cli import main
-from validation.spectrum import SpectrumInputError, predict_spectrum
+from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
+from validation.cli.main import main
+from validation.spectrum.healthy import SpectrumInputError, predict_spectrum
 
 
 def _cracked():

@@ -1,5 +1,5 @@
-"""The spectrum of faulted gearboxes (validation.spectrum_faulted): line amplitudes against
-a long time integration (Magnus propagator, validation.faulted_integration), the healthy
+"""The spectrum of faulted gearboxes (validation.spectrum.faulted): line amplitudes against
+a long time integration (Magnus propagator, validation.faults.integration), the healthy
 limit against the healthy route, sidebands vs crack depth, the other gear's fault as a
 negative control, origins checked by their arithmetic, and the CLI."""
 
@@ -12,15 +12,15 @@ import numpy as np
 import pytest
 
 from models import testbed
-from models.description import gearbox_from_dict, gearbox_to_dict, with_value
-from models.faults import transmission_error
-from models.geometry import shaft_speeds_hz
+from models.description.gearbox import gearbox_from_dict, gearbox_to_dict, with_value
+from models.gears.faults import transmission_error
+from models.gears.geometry import shaft_speeds_hz
 from models.sensors import amm_outputs
-from validation.amm import build_amm
-from validation.cli import main
-from validation.faulted_integration import integrate_to_steady_state
-from validation.spectrum import predict_spectrum
-from validation.spectrum_faulted import line_origins
+from validation.amm.model import build_amm
+from validation.cli.main import main
+from validation.faults.integration import integrate_to_steady_state
+from validation.spectrum.faulted import line_origins
+from validation.spectrum.healthy import predict_spectrum
 
 BASIS = "modes"  # 23 DOF: the integrations stay affordable; the physics is the same
 HOUSING = "intermediate-a.housing_acceleration_z"
@@ -122,7 +122,7 @@ def test_crack_lines_match_a_long_integration_and_a_wrong_crack_fails():
     strongest line for the deflection, 2.7e-7 for the housing, the same for H at 20 and
     40 kHz and for 1 and 2 Magnus steps per stiffness sample).  The prediction for half
     the crack is off by far more (the structural negative control of the V6 check)."""
-    from validation.cases import get_case
+    from validation.suite.cases import get_case
 
     v6 = get_case("V6")
     gb = testbed()

@@ -1,7 +1,7 @@
-"""Transient (from-rest) spectra over a long period: floquet.longmodal on small systems
+"""Transient (from-rest) spectra over a long period: floquet.longperiod.modal on small systems
 against direct integration, and the faulted gearbox's transient lines
-(validation.spectrum_faulted_transient) against an independent from-rest record (Magnus
-propagator on the exact interpolated stiffness, validation.faulted_record), the vanishing
+(validation.spectrum.faulted_transient) against an independent from-rest record (Magnus
+propagator on the exact interpolated stiffness, validation.faults.record), the vanishing
 fault against the healthy route, a wrong crack as the negative control, and the CLI."""
 
 from __future__ import annotations
@@ -13,16 +13,16 @@ import pytest
 from scipy.integrate import solve_ivp
 
 from floquet import PeriodicSystem
-from floquet.longmodal import long_period_transient
+from floquet.longperiod.modal import long_period_transient
 from floquet.modal import Outputs
 from models import testbed
-from models.description import gearbox_from_dict, gearbox_to_dict, with_value
+from models.description.gearbox import gearbox_from_dict, gearbox_to_dict, with_value
 from models.sensors import amm_outputs, resolve
-from validation.cli import main
-from validation.faulted_record import from_rest_record
-from validation.spectrum import predict_spectrum
-from validation.spectrum_faulted import faulted_spectrum
-from validation.spectrum_faulted_transient import faulted_transient_model, initial_offset
+from validation.cli.main import main
+from validation.faults.record import from_rest_record
+from validation.spectrum.faulted import faulted_spectrum
+from validation.spectrum.faulted_transient import faulted_transient_model, initial_offset
+from validation.spectrum.healthy import predict_spectrum
 
 # ----------------------------------------------------------------------------- generic
 T_TOY = 0.5

@@ -1,6 +1,6 @@
 """The faulted spectrum's truncation criterion on the potential-energy stiffness.
 
-V6's description (:func:`validation.faulted.diagnosis_gearbox`: the PEM stiffness, its steps
+V6's description (:func:`validation.faults.steady.diagnosis_gearbox`: the PEM stiffness, its steps
 where pairs enter and leave contact, on every mesh), a 1.5 mm crack on gear 3 (f0 = 11.4 Hz
 at 1710 rpm: half the harmonics of V6's gear-1 crack for the same truncation frequency; the
 estimate is set by the healthy teeth's steps, 8.7e-6 at 160 kHz for either gear), 23-DOF
@@ -18,8 +18,8 @@ import numpy as np
 import pytest
 
 from models import testbed
-from validation.faulted import diagnosis_gearbox
-from validation.spectrum import predict_spectrum
+from validation.faults.steady import diagnosis_gearbox
+from validation.spectrum.healthy import predict_spectrum
 
 BASIS = "modes"
 CRACK = [dict(gear="gear3", type="crack", tooth=0, depth=1.5e-3)]

@@ -1,4 +1,4 @@
-"""Potential-energy mesh stiffness (models.tooth_stiffness) vs closed forms and identities.
+"""Potential-energy mesh stiffness (models.gears.tooth_stiffness) vs closed forms and identities.
 
 References independent of the PEM assembly: the Timoshenko cantilever (bending + shear with
 shear coefficient 5/6) and the polynomial integrals of a constant-section beam; the Hertz
@@ -15,10 +15,9 @@ import math
 import numpy as np
 import pytest
 
-from models.derived import mesh_mean_stiffness
-from models.iso6336 import mesh_stiffness_iso
-from models.testbed import testbed
-from models.tooth_stiffness import (
+from models.gears.derived import mesh_mean_stiffness
+from models.gears.iso6336 import mesh_stiffness_iso
+from models.gears.tooth_stiffness import (
     _gl,
     beam_compliances,
     hertz_compliance,
@@ -26,6 +25,7 @@ from models.tooth_stiffness import (
     potential_energy_model,
     tooth_compliance,
 )
+from models.testbed import testbed
 
 E, NU = 2.1e11, 0.3
 G = E / (2 * (1 + NU))
@@ -192,8 +192,8 @@ def test_model_coefficients_and_comparison_with_iso6336():
 
 def test_selectable_in_the_description():
     from models import with_value
-    from models.derived import mesh_stiffness_model
-    from models.mesh_stiffness import PotentialEnergyStiffness
+    from models.gears.derived import mesh_stiffness_model
+    from models.gears.mesh_stiffness import PotentialEnergyStiffness
 
     gb = with_value(testbed(), "meshes[0].stiffness.model", "potential_energy")
     model = mesh_stiffness_model(gb, 0)

@@ -6,14 +6,14 @@ import tomllib
 import pytest
 
 from models import dumps_gearbox, loads_gearbox, testbed
-from models.description import (
+from models.description.gearbox import (
     DescriptionError,
     field_units,
     gearbox_from_dict,
     gearbox_to_dict,
     with_value,
 )
-from validation.cli import main
+from validation.cli.main import main
 
 _KEY = re.compile(r"^(\w+) = (.*?)(?:\s+# \[(.+)\])?$")
 

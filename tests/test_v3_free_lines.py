@@ -14,7 +14,7 @@ import pytest
 pytest.importorskip("exudyn")
 
 from models.testbed import testbed  # noqa: E402
-from validation.cases import get_case  # noqa: E402
+from validation.suite.cases import get_case  # noqa: E402
 
 
 def _free(r):
@@ -25,7 +25,7 @@ def test_v3_offset_db_closed_form():
     """The frequency-estimator term: for a non-decaying line on the bin (offset 0) the
     Hann kernel at +-a bins is |sinc(a) / (1 - a^2)| (closed form of the Hann window's
     transform), so the term is -20 log10 of it; zero accuracy gives zero."""
-    from validation.cases.v3_spectra import offset_db
+    from validation.suite.cases.v3_spectra import offset_db
 
     n, fs = 4000, 20000.0
     t = np.arange(n) / fs
@@ -41,8 +41,8 @@ def test_v3_free_lines_fail_from_the_old_static_start(monkeypatch):
     """The derived bands see the start error: from the old start modes 4 and 12 lie far
     outside them (measured -2.8 / -3.0 dB against bands 1.5 / 1.2, +13 against 2.7); from
     the equilibrium every judged free line is inside (the V3 pass test)."""
-    import models.exudyn_build as eb
-    from validation.cases import v3_spectra as v3
+    import models.exudyn.build as eb
+    from validation.suite.cases import v3_spectra as v3
 
     monkeypatch.setattr(v3, "_SIM_CACHE", {})
     monkeypatch.setattr(eb, "finite_rotation_parameters", lambda h, q: np.array(q, float))

@@ -11,9 +11,9 @@ import numpy as np
 import pytest
 
 from models import testbed
-from validation.cases import get_case
-from validation.faulted import diagnosis_gearbox, with_noise
-from validation.indicators import fm4, order_amplitudes, tsa
+from validation.faults.indicators import fm4, order_amplitudes, tsa
+from validation.faults.steady import diagnosis_gearbox, with_noise
+from validation.suite.cases import get_case
 
 v6 = get_case("V6")
 

@@ -12,7 +12,7 @@ import pytest
 from gearbox_cases import without_damping
 
 from models import testbed, with_value
-from validation.cases import get_case
+from validation.suite.cases import get_case
 
 pytestmark = pytest.mark.slow
 
@@ -56,7 +56,7 @@ def test_v1_fails_against_a_reference_with_stiffer_intermediate_bearings():
 
 
 def test_v2_fails_against_a_different_reference():
-    from models.derived import mesh_stiffness_model
+    from models.gears.derived import mesh_stiffness_model
 
     gb = testbed()
     mean = mesh_stiffness_model(gb, 0).mean  # ISO 6336 method B, computed
@@ -86,7 +86,7 @@ def test_v4_passes_and_fails_with_a_wrong_speed_profile():
     """Default model: the sideband tracks (mode 1 +- mesh harmonics, each in the signal
     demodulated by its order) are checked frame by frame and pass; a prediction for a
     ramp starting at 50 % instead of 60 % misses the mesh and the Floquet tracks."""
-    from validation.cases.v4_speed_profile import ramp_profile
+    from validation.suite.cases.v4_speed_profile import ramp_profile
 
     gb = testbed()
     good = get_case("V4").run(gb, quick=True, sweeps=False)
@@ -109,7 +109,7 @@ def test_v5_fails_with_too_few_harmonics():
 
 
 def test_suite_records_a_failing_case_and_goes_on(tmp_path, monkeypatch):
-    from validation import suite
+    from validation.suite import run as suite
 
     def boom(case_id, gb, quick, out, say):
         if case_id == "V2":
@@ -130,8 +130,8 @@ def test_suite_records_a_failing_case_and_goes_on(tmp_path, monkeypatch):
 def test_suite_validates_the_healthy_model_of_a_faulted_description(tmp_path, monkeypatch):
     """[[faults]] are removed with a warning (V1-V4 raised on them: the symbolic Exudyn
     route and the mesh-period Floquet system refuse faults)."""
-    from models.faults import parse_faults
-    from validation import suite
+    from models.gears.faults import parse_faults
+    from validation.suite import run as suite
 
     seen = []
 
@@ -156,8 +156,8 @@ def test_unknown_case_is_refused():
 
 def test_linear_variant_removes_backlash_and_mesh_damping_given_either_way():
     from models import gearbox_from_dict, gearbox_to_dict
-    from models.derived import mesh_damping
-    from validation.cases.v3_spectra import linear_variant
+    from models.gears.derived import mesh_damping
+    from validation.suite.cases.v3_spectra import linear_variant
 
     d = gearbox_to_dict(testbed())
     del d["meshes"][0]["damping_ratio"]
@@ -175,7 +175,7 @@ def test_v3_estimator_kernel_closed_forms():
     within 5 %; decay e^{-s t} over the record weights by sum w e^{-s t} / sum w."""
     import numpy as np
 
-    from validation.cases.v3_spectra import hann_bin_gain
+    from validation.suite.cases.v3_spectra import hann_bin_gain
 
     T = 0.4
     t = np.arange(8000) / 20000.0
@@ -200,7 +200,7 @@ def test_v3_decaying_line_kernel_and_modal_decay_closed_forms():
     (2) modal decay rates of proportional damping C = a M + b K: (a + b omega_r^2) / 2."""
     import numpy as np
 
-    from validation.cases.v3_spectra import damping_db, hann_bin_gain, modal_decay_rates
+    from validation.suite.cases.v3_spectra import damping_db, hann_bin_gain, modal_decay_rates
 
     fs, T = 20000.0, 0.4
     t = np.arange(int(T * fs)) / fs
@@ -230,7 +230,7 @@ def test_beam_model_keeps_shaft_torsional_damping():
     damping before (beam 0.0 /s)."""
     import numpy as np
 
-    from validation.cases.v3_spectra import linear_variant, model_modes, v3_sensors
+    from validation.suite.cases.v3_spectra import linear_variant, model_modes, v3_sensors
 
     gb = linear_variant(testbed())
     gb = without_damping(gb)  # bearings and couplings: shaft torsion damps

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import numpy as np
 
-from models.description import Gearbox
+from models.description.gearbox import Gearbox
 from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
 
 __all__ = [
@@ -45,10 +45,10 @@ def periodic_system(gb: Gearbox, model: str = "amm",
     """
     _check_model(model)
     if model == "amm":
-        from .amm import build_amm
+        from validation.amm.model import build_amm
 
         return build_amm(gb, modes_per_plane, basis, fix_motor=fix_motor).to_periodic_system()
-    from models.exudyn_build import exudyn_periodic_system
+    from models.exudyn.build import exudyn_periodic_system
 
     opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
         else {"elements_per_shaft": elements_per_shaft}
@@ -61,7 +61,7 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
     """Natural frequencies at mean mesh stiffness (JSON keys of DESIGN ``modes``)."""
     _check_model(model)
     if model == "amm":
-        from .amm import build_amm
+        from validation.amm.model import build_amm
 
         amm = build_amm(gb, modes_per_plane, basis)
         r = amm.natural_frequencies()
@@ -77,7 +77,7 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
             "torsional_fraction": r.torsional_fraction,
             "labels": list(r.labels),
         }
-    from models.exudyn_build import exudyn_natural_frequencies
+    from models.exudyn.build import exudyn_natural_frequencies
 
     if model == "exudyn-modal":
         r = exudyn_natural_frequencies(gb, model="modal", modes_per_plane=modes_per_plane,
@@ -136,7 +136,7 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
 
     if method not in ("auto", "hill", "monodromy"):
         raise ValueError(f"method = {method!r}: expected 'auto', 'hill' or 'monodromy'")
-    from .faulted_floquet import (
+    from validation.faults.floquet import (
         faulted_floquet_data,
         has_stiffness_faults,
         has_tabulated_stiffness,
@@ -189,7 +189,7 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
     # as many harmonics as STIFFNESS_TOL asks, capped): its truncation error is reported
     trunc = 0.0
     if model == "amm" and not full.is_piecewise:
-        from .amm import STIFFNESS_TOL, build_amm
+        from validation.amm.model import STIFFNESS_TOL, build_amm
 
         amm = build_amm(gb, modes_per_plane, basis)
         trunc = float(amm.stiffness_truncation(max(full.K_harmonics)).max())
@@ -230,8 +230,8 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     translations (m), mesh deflections (m) and bearing forces (N) on a uniform grid."""
     _check_model(model)
     if model == "amm":
-        from .amm import build_amm
-        from .simulate import simulate
+        from validation.amm.model import build_amm
+        from validation.amm.simulate import simulate
 
         amm = build_amm(gb, modes_per_plane, basis, fix_motor=gb.motor.drive == "speed")
         r = simulate(amm, duration, dt_out=1.0 / sample_rate_hz,
@@ -255,7 +255,7 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
             sig[f"{label}.force_z"] = fb[:, 1]
         return {"model": model, "t": r.t, "signals": sig, "wall_time_s": r.wall_time,
                 "realtime_factor": r.simulated_per_wall, "method": r.method}
-    from models.exudyn_build import simulate_exudyn
+    from models.exudyn.build import simulate_exudyn
 
     opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
         else {"elements_per_shaft": elements_per_shaft}
@@ -283,12 +283,12 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     """Run :func:`simulate_data` and write ``timeseries.csv``, ``spectra.csv``,
     ``summary.json`` and ``spectra.png`` into ``out`` (each file written atomically).
     Returns a one-line summary."""
-    from .io import write_json_atomic, write_text_atomic
-    from .jsonify import json_ready
-    from .spectra import amplitude_spectrum, find_peaks
+    from validation.common.io import write_json_atomic, write_text_atomic
+    from validation.common.jsonify import json_ready
+    from validation.spectrum.sampled import amplitude_spectrum, find_peaks
 
     d = simulate_data(gb, model=model, duration=duration, **options)
-    from models.transmission_error import describe_faults, faults_note  # faults applied
+    from models.gears.transmission_error import describe_faults, faults_note  # faults applied
 
     out = Path(out)
     t, sig = d["t"], d["signals"]
@@ -308,10 +308,9 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
         peaks[k] = {"frequencies_hz": fp[:30], "amplitudes": ap[:30]}
     import warnings
 
-    from models.geometry import mesh_frequencies_hz
-
-    from .figures import grouped_spectra_figure
-    from .spectrum_marks import (
+    from models.gears.geometry import mesh_frequencies_hz
+    from validation.figures import grouped_spectra_figure
+    from validation.spectrum.marks import (
         SpectrumResolutionWarning,
         group_signals,
         predicted_lines,
@@ -361,7 +360,7 @@ def run_analysis(gb: Gearbox, analysis: str, options: dict | None = None) -> dic
     if analysis == "floquet":
         return floquet_data(gb, **options)
     if analysis == "simulate":
-        from .spectra import amplitude_spectrum
+        from validation.spectrum.sampled import amplitude_spectrum
 
         d = simulate_data(gb, **options)
         t = d["t"]
@@ -374,8 +373,8 @@ def run_analysis(gb: Gearbox, analysis: str, options: dict | None = None) -> dic
             out[f"{k}.rms"] = float(np.sqrt(np.mean((v[half] - v[half].mean()) ** 2)))
             out[f"{k}.peak_hz"] = float(s.f[np.argmax(s.amplitude)])
         return out
-    if analysis == "dataset":  # labelled diagnosis data (validation.dataset)
-        from .dataset import dataset_case
+    if analysis == "dataset":  # labelled diagnosis data (validation.sweep.dataset)
+        from validation.sweep.dataset import dataset_case
 
         return dataset_case(gb, **options)
     raise ValueError(f"analysis = {analysis!r}: expected one of {', '.join(ANALYSES)}")

@@ -17,7 +17,7 @@ def save(fig, path: Path) -> str:
     """Save a figure atomically as PNG (150 dpi) and close it; returns the file name."""
     import io
 
-    from .io import write_bytes_atomic
+    from validation.common.io import write_bytes_atomic
 
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=150, bbox_inches="tight")
@@ -58,9 +58,9 @@ def grouped_spectra_figure(specs: dict, path: Path, groups, left_out=(), marks=N
                            notes=(), title: str = "", fmax: float | None = None) -> str:
     """Amplitude spectra, one panel per signal group (all its signals overlaid).
 
-    ``groups``: ``[(title, unit, names)]`` (:func:`validation.spectrum_marks.group_signals`);
+    ``groups``: ``[(title, unit, names)]`` (:func:`validation.spectrum.marks.group_signals`);
     ``left_out``: signal names not drawn (listed under the figure); ``marks``: as returned
-    by :func:`validation.spectrum_marks.predicted_lines`; ``notes``: warnings printed in
+    by :func:`validation.spectrum.marks.predicted_lines`; ``notes``: warnings printed in
     red under the title.
     """
     import textwrap

@@ -8,18 +8,23 @@ switches (:func:`shooting`), Floquet stability of the orbits (:func:`orbit_multi
 (:func:`switch_period_doubling`).  Imports nothing of the project but :mod:`floquet`.
 """
 
-from .continuation import (
+from floquet.nonlinear.continuation import (
     Bifurcation,
     Branch,
     continuation,
     subharmonic_fraction,
     switch_period_doubling,
 )
-from .hbm import HarmonicBalance, HBMSolution, harmonic_balance
-from .laws import BacklashLaw, CallableLaw, cubic_law
-from .shooting import ShootingResult, integrate_period, shooting
-from .stability import classify, hill_multipliers, orbit_monodromy, orbit_multipliers
-from .system import NonlinearSystem
+from floquet.nonlinear.hbm import HarmonicBalance, HBMSolution, harmonic_balance
+from floquet.nonlinear.laws import BacklashLaw, CallableLaw, cubic_law
+from floquet.nonlinear.shooting import ShootingResult, integrate_period, shooting
+from floquet.nonlinear.stability import (
+    classify,
+    hill_multipliers,
+    orbit_monodromy,
+    orbit_multipliers,
+)
+from floquet.nonlinear.system import NonlinearSystem
 
 __all__ = [
     "BacklashLaw",

@@ -24,9 +24,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .hbm import HarmonicBalance, HBMSolution
-from .stability import classify, orbit_multipliers
-from .system import NonlinearSystem
+from floquet.nonlinear.hbm import HarmonicBalance, HBMSolution
+from floquet.nonlinear.stability import classify, orbit_multipliers
+from floquet.nonlinear.system import NonlinearSystem
 
 __all__ = ["Bifurcation", "Branch", "continuation", "subharmonic_fraction",
            "switch_period_doubling"]

@@ -30,7 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .system import NonlinearSystem
+from floquet.nonlinear.system import NonlinearSystem
 
 __all__ = ["HarmonicBalance", "HBMSolution", "harmonic_balance"]
 

@@ -26,8 +26,8 @@ import math
 import numpy as np
 import scipy.linalg as sla
 
-from .hbm import HBMSolution
-from .system import NonlinearSystem
+from floquet.nonlinear.hbm import HBMSolution
+from floquet.nonlinear.system import NonlinearSystem
 
 __all__ = ["orbit_monodromy", "orbit_multipliers", "hill_multipliers", "classify",
            "critical_multiplier"]
@@ -41,7 +41,7 @@ def _orbit_u(sol: HBMSolution, t):
 
 def _switch_times(system: NonlinearSystem, sol: HBMSolution):
     """[(t, i, db)] of the orbit's contact switches with a damping jump, sorted."""
-    from .hbm import HarmonicBalance
+    from floquet.nonlinear.hbm import HarmonicBalance
 
     hb = HarmonicBalance(system, sol.harmonics, sol.period_multiple, sol.n_samples)
     nu = sol.omega / sol.period_multiple
@@ -60,7 +60,7 @@ def _switch_times(system: NonlinearSystem, sol: HBMSolution):
 
 def _region_times(system, sol):
     """All switch times (also those without a damping jump): segment boundaries."""
-    from .hbm import HarmonicBalance
+    from floquet.nonlinear.hbm import HarmonicBalance
 
     hb = HarmonicBalance(system, sol.harmonics, sol.period_multiple, sol.n_samples)
     nu = sol.omega / sol.period_multiple

@@ -14,7 +14,7 @@ import exudyn.itemInterface as eii  # noqa: N813
 import numpy as np
 
 from models import gearbox_from_dict
-from models.exudyn_build import build_exudyn_gearbox, static_initial_state
+from models.exudyn.build import build_exudyn_gearbox, static_initial_state
 
 STEEL = {"density": 7850.0, "youngs_modulus": 2.1e11, "poissons_ratio": 0.3}
 DESCRIPTION = {

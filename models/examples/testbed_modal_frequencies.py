@@ -2,7 +2,7 @@
 
 import exudyn as exu
 
-from models.exudyn_build import build_exudyn_gearbox
+from models.exudyn.build import build_exudyn_gearbox
 from models.testbed import testbed
 
 

@@ -17,7 +17,7 @@ import exudyn.itemInterface as eii  # noqa: N813
 import numpy as np
 
 from models import testbed, with_value
-from models.exudyn_build import (
+from models.exudyn.build import (
     build_exudyn_gearbox,
     exudyn_natural_frequencies,
     static_initial_state,

@@ -1,12 +1,12 @@
 """Measurements: description, readers, signal processing, compare and identify."""
 
-from .compare import compare_record, predict_lines
-from .description import Channel, Measurement, MeasurementError, load_measurement
-from .identify import IdentifyError, identify, make_parameters
-from .readers import Record, read_measurement
-from .sensors import check_sensors, sensor_catalogue
-from .signal import find_peaks, find_resonances, welch_psd
-from .targets import load_targets
+from validation.measure.compare import compare_record, predict_lines
+from validation.measure.description import Channel, Measurement, MeasurementError, load_measurement
+from validation.measure.identify import IdentifyError, identify, make_parameters
+from validation.measure.readers import Record, read_measurement
+from validation.measure.sensors import check_sensors, sensor_catalogue
+from validation.measure.signal import find_peaks, find_resonances, welch_psd
+from validation.measure.targets import load_targets
 
 __all__ = [
     "Channel",

@@ -1,5 +1,5 @@
 """Synthetic measurements from an independent model: the Exudyn beam-element gearbox under
-random hammer hits while running (:func:`models.exudyn_impacts.impact_simulation`).
+random hammer hits while running (:func:`models.exudyn.impacts.impact_simulation`).
 
 Unlike :mod:`validation.measure.synthetic` (the AMM equations integrated by an exponential
 integrator), this record comes from another discretization of the description (beam
@@ -25,9 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
-from models.description import Gearbox, dumps_gearbox
-
-from .synthetic import ImpactResponse
+from models.description.gearbox import Gearbox, dumps_gearbox
+from validation.measure.synthetic import ImpactResponse
 
 __all__ = ["beam_impact_response", "cache_dir"]
 
@@ -51,13 +50,13 @@ def beam_impact_response(gb: Gearbox, duration: float, sensors, *, elements_per_
     duration : float
         Record length (s).
     sensors : sequence of str
-        Sensor names the Exudyn simulation stores (:func:`models.exudyn_sensors.
+        Sensor names the Exudyn simulation stores (:func:`models.exudyn.sensors.
         exudyn_signals`: angular velocities, gear displacements, mesh deflections and
         forces, bearing forces, housing accelerations).
     elements_per_shaft : int
     sample_rate_hz : float
     impact_interval, impulse, seed
-        Hits of :func:`models.exudyn_impacts.impact_simulation` (s, N s).
+        Hits of :func:`models.exudyn.impacts.impact_simulation` (s, N s).
     cache : bool
 
     Returns
@@ -81,8 +80,8 @@ def beam_impact_response(gb: Gearbox, duration: float, sensors, *, elements_per_
             return ImpactResponse(np.array(d["t"]), sig, float(d["fs"]),
                                   np.array(d["impact_times"]),
                                   float(d["min_contact_margin"]), None, gb)
-    from models.exudyn_impacts import impact_simulation
-    from models.exudyn_sensors import exudyn_signals
+    from models.exudyn.impacts import impact_simulation
+    from models.exudyn.sensors import exudyn_signals
 
     out = impact_simulation(gb, duration, sample_rate_hz=sample_rate_hz,
                             impact_interval=impact_interval, impulse=impulse, seed=seed,

@@ -1,11 +1,11 @@
 """Compare a measurement with the predicted spectral lines: peaks explained or unexplained,
 strong predicted lines missed.
 
-Interface of a predicted line (duck-typed; :class:`validation.spectrum.Line` has it):
+Interface of a predicted line (duck-typed; :class:`validation.spectrum.healthy.Line` has it):
 ``frequency_hz`` (Hz), ``amplitude`` (peak amplitude of the line in ``unit``, NaN when not
 predicted), ``unit`` (SI), ``origin`` (label), ``kind`` (``"mesh"``, ``"forced"``,
 ``"basis"``, ``"sideband"``).  :func:`predict_lines` gets them from
-:func:`validation.spectrum.predict_spectrum`; without that module it falls back to
+:func:`validation.spectrum.healthy.predict_spectrum`; without that module it falls back to
 :func:`fallback_lines` (frequencies only, amplitudes NaN, said in the message).
 
 Per channel (Welch PSD at the measurement's ``resolution_hz``, default 1 Hz):
@@ -54,10 +54,9 @@ def fallback_lines(gb, sensors, fmax: float, speed_rpm: float, n_sidebands: int 
     """Line frequencies without amplitudes: mesh-fundamental multiples (mesh harmonics
     labelled), damped natural frequencies at mean stiffness (the basis frequencies to within
     the periodic shift) and their sidebands ``+- j f0``."""
-    from models.description import with_value
-    from models.geometry import fundamental_hz, mesh_frequencies_hz
-
-    from .identify import frequency_shift, model_frequencies
+    from models.description.gearbox import with_value
+    from models.gears.geometry import fundamental_hz, mesh_frequencies_hz
+    from validation.measure.identify import frequency_shift, model_frequencies
 
     gb = with_value(gb, "operating.speed_rpm", float(speed_rpm))
     f0 = fundamental_hz(gb)
@@ -100,10 +99,10 @@ def predict_lines(gb, sensors, *, model: str = "amm", excitation: str = "load",
     """
     rpm = gb.operating.speed_rpm if speed_rpm is None else speed_rpm
     try:
-        from validation.spectrum import predict_spectrum
+        from validation.spectrum.healthy import predict_spectrum
     except ImportError:
         return (fallback_lines(gb, sensors, fmax, rpm),
-                "fallback prediction (validation.spectrum not available): mesh-fundamental "
+                "fallback prediction (validation.spectrum.healthy not available): mesh-fundamental "
                 "multiples, damped natural frequencies and their sidebands; amplitudes not "
                 "predicted")
     res = predict_spectrum(gb, list(sensors), model=model, speed_rpm=rpm,
@@ -157,7 +156,7 @@ class CompareResult:
 
     def plot(self, name: str, path):
         """Measured amplitude spectrum of one channel with the predicted lines overlaid."""
-        from .report import compare_figure
+        from validation.measure.report import compare_figure
 
         return compare_figure(self.channels[name], path, self.prediction)
 
@@ -169,7 +168,7 @@ def _tolerance(kind: str, f: float, res: float, rel_tol: float) -> float:
 
 
 def _measured_peaks(psd, fmax):
-    from .signal import find_peaks, find_resonances
+    from validation.measure.signal import find_peaks, find_resonances
 
     lines = find_peaks(psd, min_snr_db=10.0, fmin=2 * psd.resolution_hz, fmax=fmax)
     res = find_resonances(psd, fmin=2 * psd.resolution_hz, fmax=fmax)
@@ -193,7 +192,7 @@ def compare_record(record, lines_by_sensor: dict, *, fmax: float | None = None,
                    rel_tol: float = 0.01, strong: float = 0.1, resolution_hz: float = 1.0,
                    prediction: str = "", speed_rpm: float = math.nan) -> CompareResult:
     """Compare every vibration channel of a record with the lines of its sensor."""
-    from .signal import welch_psd
+    from validation.measure.signal import welch_psd
 
     t0 = time.perf_counter()
     out = {}
@@ -259,9 +258,8 @@ def _speed(record, gb):
     meas = record.measurement
     if meas.speed_rpm is not None:
         return meas.speed_rpm, ""
-    from models.geometry import shaft_speed_ratios
-
-    from .signal import tach_pulses
+    from models.gears.geometry import shaft_speed_ratios
+    from validation.measure.signal import tach_pulses
 
     tach = record.tachometer
     tp = tach_pulses(tach.x, tach.fs)
@@ -288,9 +286,8 @@ def shaft_angle_of(record, gb, shaft: str):
 
     Returns (angle(t) in rad, t_first, t_last) as :func:`validation.measure.signal.shaft_angle`.
     """
-    from models.geometry import shaft_speed_ratios
-
-    from .signal import constant_speed_angle, shaft_angle, tach_pulses
+    from models.gears.geometry import shaft_speed_ratios
+    from validation.measure.signal import constant_speed_angle, shaft_angle, tach_pulses
 
     ratio = shaft_speed_ratios(gb)
     if shaft not in ratio:
@@ -305,17 +302,16 @@ def shaft_angle_of(record, gb, shaft: str):
 
 
 def run_compare(args) -> int:
-    """The ``compare`` command (see :mod:`validation.measure.cli`)."""
+    """The ``compare`` command (see :mod:`validation.cli.measure`)."""
     from pathlib import Path
 
-    from validation.cli import _gearbox
-    from validation.io import atomic_folder, write_json_atomic, write_text_atomic
-    from validation.jsonify import json_ready, json_text
-
-    from .description import load_measurement
-    from .readers import read_measurement
-    from .report import compare_figure, compare_markdown, to_html
-    from .sensors import check_sensors
+    from validation.cli.main import _gearbox
+    from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
+    from validation.common.jsonify import json_ready, json_text
+    from validation.measure.description import load_measurement
+    from validation.measure.readers import read_measurement
+    from validation.measure.report import compare_figure, compare_markdown, to_html
+    from validation.measure.sensors import check_sensors
 
     gb = _gearbox(args)  # --config and --set
     meas = load_measurement(args.measurement)

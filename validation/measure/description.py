@@ -1,7 +1,7 @@
 """Measurement description: which files hold which channels, their sensors, units, rates.
 
 A TOML file, checked when it is loaded like the gearbox description
-(:mod:`models.description`): every error is one line naming the field path, the value and
+(:mod:`models.description.gearbox`): every error is one line naming the field path, the value and
 what was expected (``channels[1].sample_rate = -5.0: expected a number > 0 (Hz)``), and
 unknown keys are refused by name.  File paths are relative to the measurement file::
 

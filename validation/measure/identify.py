@@ -1,6 +1,6 @@
 """Identify gearbox parameters from measured natural (or Floquet) frequencies.
 
-Parameters are dotted description paths (as :func:`models.description.with_value` takes
+Parameters are dotted description paths (as :func:`models.description.gearbox.with_value` takes
 them, list items by name: ``bearings.intermediate-a.stiffness_y``) with bounds; the
 variant for a parameter vector is made by ``with_value`` (so every variant is checked like
 a loaded description).  The fit is :func:`scipy.optimize.least_squares` (trust-region
@@ -9,7 +9,7 @@ residuals ``r_k = (f_model(k) - f_meas(k)) / f_meas(k)``.
 
 Model frequencies
     ``quantity="natural"``: undamped natural frequencies of the AMM model
-    (:func:`validation.amm.build_amm` with its defaults, the motor angle held when the motor
+    (:func:`validation.amm.model.build_amm` with its defaults, the motor angle held when the motor
     is speed-driven, as in ``simulate`` and ``spectrum``) at mean mesh stiffness, a
     rigid-body mode left out.  ``"damped"``: the damped frequencies at mean stiffness (what
     a resonance peak shows); ``"floquet"``: the Floquet basis frequencies of the periodic system
@@ -68,7 +68,7 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
-from models.description import DescriptionError, Gearbox, gearbox_to_dict, with_value
+from models.description.gearbox import DescriptionError, Gearbox, gearbox_to_dict, with_value
 
 __all__ = [
     "IdentifyError",
@@ -157,7 +157,7 @@ def parameter_value(gb: Gearbox, path: str) -> float:
     if isinstance(v, int | float) and not isinstance(v, bool):
         return float(v)
     parts = path.split(".")
-    from models import derived
+    from models.gears import derived
 
     if v is None and len(parts) == 4 and parts[0] == "meshes" and parts[2:] == ["stiffness",
                                                                                   "mean"]:
@@ -211,7 +211,7 @@ def apply(gb: Gearbox, params, values) -> Gearbox:
 
 # --------------------------------------------------------------------------- model
 def _build(gb: Gearbox):
-    from validation.amm import build_amm
+    from validation.amm.model import build_amm
 
     # the motor as it is driven: a prescribed speed holds the motor angle (as in simulate
     # and the spectrum command); a torque-driven train keeps its rigid-body mode (left out)
@@ -345,7 +345,7 @@ def model_shapes(amm, phi: np.ndarray, f: np.ndarray, sensors) -> np.ndarray:
     """Mode shapes at the sensors (n_modes, n_sensors) for harmonic motion ``phi e^{iwt}``:
     ``(c_x + i w c_v) (i w)^d phi``, taken real as ``Re`` of the undamped part times the
     sign of ``i^d`` (its magnitude, ``|...|``, is what a PSD peak sees)."""
-    from .sensors import sensor_row
+    from validation.measure.sensors import sensor_row
 
     out = np.zeros((phi.shape[1], len(sensors)))
     w = 2 * np.pi * f

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .description import Channel, Measurement, MeasurementError
+from validation.measure.description import Channel, Measurement, MeasurementError
 
 __all__ = ["ChannelData", "Record", "read_measurement"]
 

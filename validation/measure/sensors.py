@@ -13,7 +13,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from .description import UNITS, Measurement, MeasurementError
+from validation.measure.description import UNITS, Measurement, MeasurementError
 
 __all__ = ["Sensor", "QUANTITY", "sensor_catalogue", "sensor_row", "check_sensors"]
 

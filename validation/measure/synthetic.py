@@ -9,7 +9,7 @@ exponential (Magnus, order 2) integrator: the sample rate is a whole multiple ``
 common mesh fundamental, so the one-sample transition matrices of the augmented affine
 state ``[x, v, 1]`` repeat every period and are computed once, each as a product of
 ``substeps`` midpoint matrix exponentials; the record is then a sequence of matrix-vector
-products.  Its error against :func:`validation.simulate.simulate` (LSODA, same equations) is
+products.  Its error against :func:`validation.amm.simulate.simulate` (LSODA, same equations) is
 measured in the tests (:func:`compare_with_simulate`).
 
 This is the same AMM description as the identification model (an independent integrator, not
@@ -26,7 +26,7 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
-from models.description import Gearbox
+from models.description.gearbox import Gearbox
 
 __all__ = ["ImpactResponse", "impact_response", "write_measurement", "compare_with_simulate"]
 
@@ -108,9 +108,8 @@ def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period
         resonances).
     seed : int
     """
-    from validation.amm import build_amm
-
-    from .sensors import sensor_row
+    from validation.amm.model import build_amm
+    from validation.measure.sensors import sensor_row
 
     amm = build_amm(gb, fix_motor=True)
     n = amm.n
@@ -186,10 +185,10 @@ def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period
 
 def compare_with_simulate(gb: Gearbox, duration: float = 0.01, seed: int = 0) -> float:
     """Largest difference of the mesh deflections between :func:`impact_response` (no impacts
-    after t = 0, started from a kicked static state) and :func:`validation.simulate.simulate`
+    after t = 0, started from a kicked static state) and :func:`validation.amm.simulate.simulate`
     (LSODA at rtol 1e-10), relative to their dynamic range."""
-    from validation.amm import build_amm
-    from validation.simulate import simulate
+    from validation.amm.model import build_amm
+    from validation.amm.simulate import simulate
 
     amm = build_amm(gb, fix_motor=True)
     n = amm.n
@@ -219,9 +218,8 @@ def write_measurement(folder: Path, response: ImpactResponse, speed_rpm: float, 
     """Write ``meas.csv`` (a column per sensor, seeded Gaussian noise of ``noise`` times each
     channel's RMS) and ``meas.toml``; returns the TOML path.  ``extra`` maps more column
     names to ``(sensor, samples)`` (e.g. an injected line)."""
-    from validation.io import write_text_atomic
-
-    from .sensors import sensor_catalogue
+    from validation.common.io import write_text_atomic
+    from validation.measure.sensors import sensor_catalogue
 
     folder = Path(folder)
     rng = np.random.default_rng(seed)

@@ -1,0 +1,245 @@
+"""Kinematics and mesh geometry derived from a gearbox description.
+
+Conventions (used by every model in the project):
+
+* The housing frame has x along the shafts and Y, Z across.  The motor shaft's centre is
+  at (Y, Z) = (0, 0); a mesh's driven shaft sits at the centre distance (sum of pitch
+  radii) from the driver's shaft in the direction ``center_angle_deg`` (from +Y towards +Z).
+* Rotation senses: the motor shaft turns about +x in the sense ``motor.rotation``
+  (positive by default, right-hand rule); every external mesh reverses the sense.  A
+  gear's torsional vibration angle ``theta`` is measured in its own nominal rotation
+  sense, so its physical rotation about +x is ``sense * theta``.
+* Line of action: with ``e`` the unit vector from driver to driven centre and
+  ``t = sense_driver * (x_hat cross e) = sense_driver * (-e_z, e_y)`` the driver's pitch
+  point velocity direction, the force on the driven gear acts along
+  ``l = cos(alpha) t + sin(alpha) e`` (tangential drive plus separating component), the
+  force on the driver along ``-l``.
+* Mesh deflection (compression positive, Eqs. 6-9 re-derived):
+  ``u = rb_A theta_A - rb_B theta_B + l . (d_A - d_B)`` with ``d`` the gear-centre
+  translation (y, z).  The mesh force ``F`` loads the driver with torque ``-F rb_A`` and
+  force ``-F l``, the driven gear with torque ``+F rb_B`` and force ``+F l``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from fractions import Fraction
+
+import numpy as np
+
+from models.description.gearbox import DescriptionError, Gearbox
+
+__all__ = [
+    "MeshGeometry",
+    "drive_order",
+    "shaft_speed_ratios",
+    "shaft_speeds_hz",
+    "mesh_frequencies_hz",
+    "fundamental_hz",
+    "mesh_orders",
+    "shaft_centres",
+    "rotation_senses",
+    "mesh_geometry",
+    "contact_ratio",
+]
+
+
+def drive_order(gb: Gearbox) -> list[str]:
+    """Shaft names in power-flow order from the motor shaft; checks the gear train.
+
+    Every shaft must be reached from the motor shaft through driver -> driven meshes and
+    the load must sit on a reached shaft.
+    """
+    gear_shaft = {g.name: g.shaft for g in gb.gears}
+    order = [gb.motor.shaft]
+    pending = list(enumerate(gb.meshes))
+    progress = True
+    while pending and progress:
+        progress = False
+        for item in list(pending):
+            i, m = item
+            a, b = gear_shaft[m.driver], gear_shaft[m.driven]
+            if a in order:
+                if b in order:
+                    raise DescriptionError(f"meshes[{i}].driven", m.driven,
+                                           "a gear on a shaft not already driven "
+                                           "(the gear train must be a chain without loops)")
+                order.append(b)
+                pending.remove(item)
+                progress = True
+    if pending:
+        i, m = pending[0]
+        raise DescriptionError(f"meshes[{i}].driver", m.driver,
+                               "a gear on a shaft driven from the motor shaft "
+                               f"{gb.motor.shaft!r}")
+    for s in gb.shafts:
+        if s.name not in order:
+            raise DescriptionError("shafts", s.name, "a shaft connected to the motor by meshes")
+    return order
+
+
+def shaft_speed_ratios(gb: Gearbox) -> dict[str, Fraction]:
+    """Exact speed of each shaft relative to the motor, from the teeth counts."""
+    gear = {g.name: g for g in gb.gears}
+    ratio = {gb.motor.shaft: Fraction(1)}
+    for _ in gb.meshes:
+        for m in gb.meshes:
+            a, b = gear[m.driver], gear[m.driven]
+            if a.shaft in ratio and b.shaft not in ratio:
+                ratio[b.shaft] = ratio[a.shaft] * Fraction(a.teeth, b.teeth)
+    return {s.name: ratio[s.name] for s in gb.shafts}
+
+
+def _motor_hz(gb: Gearbox, speed_rpm: float | None) -> float:
+    return (gb.operating.speed_rpm if speed_rpm is None else speed_rpm) / 60.0
+
+
+def shaft_speeds_hz(gb: Gearbox, speed_rpm: float | None = None) -> dict[str, float]:
+    """Shaft rotation frequencies (Hz) at the operating (or given) motor speed."""
+    f = _motor_hz(gb, speed_rpm)
+    return {k: float(v) * f for k, v in shaft_speed_ratios(gb).items()}
+
+
+def mesh_orders(gb: Gearbox) -> dict[str, Fraction]:
+    """Mesh frequency of each mesh as an exact multiple of the motor rotation frequency."""
+    ratio = shaft_speed_ratios(gb)
+    gear = {g.name: g for g in gb.gears}
+    return {m.name: ratio[gear[m.driver].shaft] * gear[m.driver].teeth for m in gb.meshes}
+
+
+def mesh_frequencies_hz(gb: Gearbox, speed_rpm: float | None = None) -> dict[str, float]:
+    f = _motor_hz(gb, speed_rpm)
+    return {k: float(v) * f for k, v in mesh_orders(gb).items()}
+
+
+def _fraction_gcd(values) -> Fraction:
+    g = Fraction(0)
+    for v in values:
+        a, b = g, Fraction(v)
+        num = math.gcd(a.numerator * b.denominator, b.numerator * a.denominator)
+        g = Fraction(num, a.denominator * b.denominator)
+    return g
+
+
+def fundamental_order(gb: Gearbox) -> Fraction:
+    """The common fundamental of the mesh frequencies, as a multiple of the motor speed."""
+    return _fraction_gcd(mesh_orders(gb).values())
+
+
+def fundamental_hz(gb: Gearbox, speed_rpm: float | None = None) -> float:
+    """Exact common fundamental (Hz) of all mesh frequencies: their greatest common divisor."""
+    return float(fundamental_order(gb)) * _motor_hz(gb, speed_rpm)
+
+
+def mesh_harmonic_numbers(gb: Gearbox) -> dict[str, int]:
+    """Each mesh frequency as an integer multiple of the common fundamental."""
+    f0 = fundamental_order(gb)
+    out = {}
+    for k, v in mesh_orders(gb).items():
+        q = v / f0
+        assert q.denominator == 1
+        out[k] = int(q)
+    return out
+
+
+def rotation_senses(gb: Gearbox) -> dict[str, int]:
+    """+1 or -1 per shaft: nominal rotation sense about +x (the motor's ``rotation``)."""
+    gear = {g.name: g for g in gb.gears}
+    sense = {gb.motor.shaft: 1 if gb.motor.rotation == "positive" else -1}
+    for _ in gb.meshes:
+        for m in gb.meshes:
+            a, b = gear[m.driver], gear[m.driven]
+            if a.shaft in sense and b.shaft not in sense:
+                sense[b.shaft] = -sense[a.shaft]
+    return sense
+
+
+def centre_distance(gb: Gearbox, mesh_index: int) -> float:
+    m = gb.meshes[mesh_index]
+    return gb.gear(m.driver).pitch_radius + gb.gear(m.driven).pitch_radius
+
+
+def shaft_centres(gb: Gearbox) -> dict[str, np.ndarray]:
+    """(Y, Z) position (m) of each shaft axis in the housing frame."""
+    gear = {g.name: g for g in gb.gears}
+    c = {gb.motor.shaft: np.zeros(2)}
+    for _ in gb.meshes:
+        for i, m in enumerate(gb.meshes):
+            a, b = gear[m.driver], gear[m.driven]
+            if a.shaft in c and b.shaft not in c:
+                ang = math.radians(m.center_angle_deg)
+                c[b.shaft] = c[a.shaft] + centre_distance(gb, i) * np.array(
+                    [math.cos(ang), math.sin(ang)]
+                )
+    return c
+
+
+def contact_ratio(gb: Gearbox, mesh_index: int) -> float:
+    """Transverse contact ratio of a standard spur mesh (ISO 21771).
+
+    eps = (sqrt(ra1^2 - rb1^2) + sqrt(ra2^2 - rb2^2) - a sin(alpha)) / (pi m cos(alpha)),
+    at the reference centre distance (profile shifts change the tip radii only).
+    The description's ``stiffness.contact_ratio`` overrides it.
+    """
+    m = gb.meshes[mesh_index]
+    if m.stiffness.contact_ratio is not None:
+        return m.stiffness.contact_ratio
+    a, b = gb.gear(m.driver), gb.gear(m.driven)
+    alpha = a.pressure_angle
+    cd = a.pitch_radius + b.pitch_radius
+    ra, rb = a.tip_radius, b.tip_radius
+    ba, bb = a.base_radius_value, b.base_radius_value
+    path = math.sqrt(ra**2 - ba**2) + math.sqrt(rb**2 - bb**2) - cd * math.sin(alpha)
+    return path / (math.pi * a.module_value * math.cos(alpha))
+
+
+@dataclass(frozen=True)
+class MeshGeometry:
+    """Geometry of one mesh (see module docstring for the conventions)."""
+
+    name: str
+    driver: str  # gear names
+    driven: str
+    driver_shaft: str
+    driven_shaft: str
+    base_radius_driver: float  # m
+    base_radius_driven: float  # m
+    sense_driver: int  # +1/-1 about +x
+    sense_driven: int
+    line_of_action: np.ndarray  # (2,) unit vector (Y, Z), force on the driven gear
+    centre_direction: np.ndarray  # (2,) unit vector driver -> driven
+    contact_ratio: float
+    harmonic: int  # mesh frequency / common fundamental
+
+
+def mesh_geometry(gb: Gearbox) -> list[MeshGeometry]:
+    senses = rotation_senses(gb)
+    harm = mesh_harmonic_numbers(gb)
+    out = []
+    for i, m in enumerate(gb.meshes):
+        a, b = gb.gear(m.driver), gb.gear(m.driven)
+        ang = math.radians(m.center_angle_deg)
+        e = np.array([math.cos(ang), math.sin(ang)])
+        sa = senses[a.shaft]
+        t = sa * np.array([-e[1], e[0]])
+        alpha = a.pressure_angle
+        line = math.cos(alpha) * t + math.sin(alpha) * e
+        out.append(
+            MeshGeometry(
+                name=m.name,
+                driver=a.name,
+                driven=b.name,
+                driver_shaft=a.shaft,
+                driven_shaft=b.shaft,
+                base_radius_driver=a.base_radius_value,
+                base_radius_driven=b.base_radius_value,
+                sense_driver=sa,
+                sense_driven=senses[b.shaft],
+                line_of_action=line,
+                centre_direction=e,
+                contact_ratio=contact_ratio(gb, i),
+                harmonic=harm[m.name],
+            )
+        )
+    return out

@@ -1,0 +1,618 @@
+"""Standalone assumed-mode (AMM) model of a multi-stage gearbox (Eqs. 1-12), numpy/scipy only.
+
+Independent of the Exudyn builders: it reads the description from :mod:`models` and
+assembles
+
+    M x'' + C x' + K(t) x = f,    K(t) = K0 + sum_i k_i(p_i(t)) w_i w_i^T,
+
+with x = [torsional angles (motor, gears, load; Eq. 1), then per shaft and bending plane
+(Y, Z) the Ritz coordinates (Eq. 2)].  ``w_i`` (the mesh coupling vector of mesh i) gives
+the deflection along the line of action u_i = w_i . x (Eqs. 6-9, derived from the gear
+geometry in :mod:`models.gears.geometry`), ``p_i`` is the mesh phase in cycles.  Mesh damping
+enters as ``c_i w_i w_i^T`` (Eq. 12), backlash (Eqs. 10-11) is left to the nonlinear
+integrator (:mod:`validation.amm.simulate`); this object is the linear, in-contact model.
+
+Shaft bending (Eq. 5) per plane: rho A int phi^T phi + rho I int phi'^T phi' (shaft
+rotary inertia) + gear masses m phi^T phi and diametral inertias J_d phi'^T phi' at the
+gears; EI int phi''^T phi'' + bearing springs k phi^T phi; bearing dampers c phi^T phi.
+Torsion is lumped (see :func:`models.gears.derived.torsion_springs`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from dataclasses import dataclass, field
+
+import numpy as np
+import scipy.linalg
+
+from floquet.resultstyle import Quantity, ResultStyle, figure_axes
+from models.description.gearbox import Gearbox
+from models.gears.derived import (
+    gear_mass,
+    mesh_damping,
+    mesh_stiffness_model,
+    torsion_springs,
+    torsional_dofs,
+    torsional_inertias,
+)
+from models.gears.geometry import fundamental_hz, mesh_geometry, mesh_orders, shaft_speed_ratios
+from models.gears.mesh_stiffness import ConstantStiffness, RectangularStiffness, SinusoidalStiffness
+from models.shaft_basis import (
+    BASIS_KINDS,
+    DEFAULT_BASIS,
+    DEFAULT_MODES_PER_PLANE,
+    ShaftBasis,
+    make_shaft_basis,
+)
+
+__all__ = [
+    "AMMModel",
+    "build_amm",
+    "ModalResult",
+    "STIFFNESS_TOL",
+    "MAX_STIFFNESS_HARMONICS",
+    "StiffnessTruncationWarning",
+]
+
+#: Default accuracy (relative RMS) of the mesh stiffness Fourier series.
+STIFFNESS_TOL = 1e-10
+#: Cap on the harmonics of the fundamental a stiffness series may keep (memory: one dense
+#: (n, n) block per kept harmonic).
+MAX_STIFFNESS_HARMONICS = 512
+#: Coefficients summed explicitly for the tail of a series (beyond: a 1/j^2 bound).
+_TAIL_TERMS = 1 << 15
+
+
+class StiffnessTruncationWarning(RuntimeWarning):
+    """A mesh stiffness series was truncated above the requested accuracy."""
+
+
+def _finite_length(model) -> int | None:
+    """Number of mesh harmonics of a finite series (None: infinite)."""
+    if isinstance(model, ConstantStiffness):
+        return 0
+    if isinstance(model, SinusoidalStiffness):
+        return 1
+    return None
+
+
+def _tail_squares(model, m: int) -> float:
+    """sum_{j > m} |c_j|^2 of a mesh stiffness series: explicit to _TAIL_TERMS, then the
+    bound A / J with A = max j^2 |c_j|^2 over the last half of the explicit terms (exact
+    for the 1/j decay of a rectangular wave, conservative for faster decay)."""
+    J = max(_TAIL_TERMS, 2 * m)
+    c = np.abs(model.coefficients(J)) ** 2
+    j = np.arange(J + 1)
+    rest = float(np.max(j[J // 2:] ** 2 * c[J // 2:])) / J
+    return float(np.sum(c[m + 1:])) + rest
+
+
+def _series_tail(model, m: int) -> float:
+    fin = _finite_length(model)
+    if fin is not None:
+        return 0.0 if m >= fin else float(np.sqrt(2 * np.sum(
+            np.abs(model.coefficients(fin)[m + 1:]) ** 2)) / abs(model.mean))
+    return float(np.sqrt(2 * _tail_squares(model, m)) / abs(model.mean))
+
+
+def _series_length(model, tol: float, cap: int) -> int:
+    """Fewest mesh harmonics (<= cap) whose series tail is within ``tol``."""
+    fin = _finite_length(model)
+    if fin is not None:
+        return fin
+    J = max(_TAIL_TERMS, 2 * cap)
+    c = np.abs(model.coefficients(J)) ** 2
+    j = np.arange(J + 1)
+    rest = float(np.max(j[J // 2:] ** 2 * c[J // 2:])) / J
+    tails = np.cumsum(c[::-1])[::-1]  # tails[m] = sum_{j >= m} |c_j|^2
+    err = np.sqrt(2 * (np.append(tails[1:], 0.0) + rest)) / abs(model.mean)
+    ok = np.nonzero(err[: cap + 1] <= tol)[0]
+    return int(ok[0]) if ok.size else cap
+
+
+@dataclass(frozen=True, repr=False, eq=False)
+class ModalResult(ResultStyle):
+    """Natural frequencies at mean mesh stiffness, with damping ratios and mode labels.
+
+    Attributes
+    ----------
+    frequencies_hz : (m,) array
+        Undamped natural frequencies (Hz), ascending; rigid-body modes left out.
+    mode_shapes : (n, m) array
+        Mass-normalised undamped mode shapes, rows in ``dof_names`` order.
+    rigid_body_modes : int
+        Rigid-body modes left out (the free drive train's rotation).
+    damping_ratio : (m,) array
+        Damping ratio of each mode from the damped eigenproblem (state-space eigenvalues of
+        ``M``, ``C``, ``K_mean``, paired with the undamped shapes by MAC); NaN if overdamped.
+    damped_frequencies_hz : (m,) array
+        Damped natural frequencies ``Im(s) / 2 pi`` (Hz).
+    torsional_fraction : (m,) array
+        Share of each mode's kinetic energy in the torsional (``theta.*``) DOFs.
+    labels : tuple of str
+        ``"torsional"`` (share > 0.9), ``"bending"`` (< 0.1) or ``"coupled"``.
+    dof_names : tuple of str
+    """
+
+    frequencies_hz: np.ndarray  # (m,) ascending, rigid-body modes left out
+    mode_shapes: np.ndarray  # (n, m) mass-normalised
+    rigid_body_modes: int
+    damping_ratio: np.ndarray | None = None
+    damped_frequencies_hz: np.ndarray | None = None
+    torsional_fraction: np.ndarray | None = None
+    labels: tuple[str, ...] = ()
+    dof_names: tuple[str, ...] = ()
+
+    def _summary(self) -> str:
+        f = self.frequencies_hz
+        counts = ", ".join(f"{self.labels.count(k)} {k}" for k in
+                           ("torsional", "coupled", "bending") if k in self.labels)
+        span = f"{f[0]:.4g}-{f[-1]:.4g} Hz" if f.size else "none"
+        z = self.damping_ratio
+        zs = (f", damping {np.nanmin(z) * 100:.2g}-{np.nanmax(z) * 100:.2g} %"
+              if z is not None and np.isfinite(z).any() else "")
+        return (f"{f.size} modes ({counts or 'unlabelled'}), {span}{zs}, "
+                f"{self.rigid_body_modes} rigid-body left out")
+
+    def _quantities(self):
+        m = self.frequencies_hz.size
+        nan = np.full(m, np.nan)
+        return {
+            "frequencies_hz": Quantity(self.frequencies_hz, "Hz", "undamped natural frequency"),
+            "damping_ratio": Quantity(nan if self.damping_ratio is None else
+                                      self.damping_ratio, "-", "modal damping ratio"),
+            "damped_frequencies_hz": Quantity(nan if self.damped_frequencies_hz is None else
+                                              self.damped_frequencies_hz, "Hz",
+                                              "damped natural frequency"),
+            "torsional_fraction": Quantity(nan if self.torsional_fraction is None else
+                                           self.torsional_fraction, "-",
+                                           "kinetic-energy share in torsional DOFs"),
+            "mode_shapes": Quantity(self.mode_shapes, "m or rad per sqrt(kg)",
+                                    "mass-normalised shapes (n_dof x n_modes)"),
+        }
+
+    def _columns(self):
+        qs = self._quantities()
+        cols = {k: q for k, q in qs.items() if k != "mode_shapes"}
+        cols["label"] = Quantity(np.array(self.labels or [""] * self.frequencies_hz.size),
+                                 "-", "torsional / bending / coupled")
+        return ("mode", Quantity(np.arange(1, self.frequencies_hz.size + 1), "-")), cols
+
+    def _metadata(self):
+        return {"rigid_body_modes": self.rigid_body_modes, "labels": list(self.labels),
+                "dof_names": list(self.dof_names)}
+
+    @classmethod
+    def _from_saved(cls, arrays, meta):
+        md = meta["metadata"]
+        return cls(arrays["frequencies_hz"], arrays["mode_shapes"], md["rigid_body_modes"],
+                   arrays["damping_ratio"], arrays["damped_frequencies_hz"],
+                   arrays["torsional_fraction"], tuple(md["labels"]), tuple(md["dof_names"]))
+
+    def plot(self, ax=None):
+        """Natural frequency (Hz) and damping ratio (%) per mode, marked by label.
+
+        ``ax``: two axes to draw on (default: a new figure).  Returns the figure.
+        """
+        fig, (a0, a1) = figure_axes(ax, nrows=2)
+        n = np.arange(1, self.frequencies_hz.size + 1)
+        labels = np.array(self.labels or ["unlabelled"] * n.size)
+        z = (np.full(n.size, np.nan) if self.damping_ratio is None else self.damping_ratio)
+        for kind, mk in (("torsional", "o"), ("coupled", "D"), ("bending", "s"),
+                         ("unlabelled", "x")):
+            sel = labels == kind
+            if sel.any():
+                a0.plot(n[sel], self.frequencies_hz[sel], mk, ls="none", label=kind)
+                a1.plot(n[sel], 100 * z[sel], mk, ls="none", label=kind)
+        a0.set_ylabel("natural frequency (Hz)")
+        a0.set_yscale("log")
+        a0.legend(title="mode (kinetic energy)", fontsize="small")
+        a0.grid(True, which="both", alpha=0.3)
+        a1.set_ylabel("damping ratio (%)")
+        a1.set_xlabel("mode number (-)")
+        a1.grid(True, alpha=0.3)
+        a0.set_title(f"Modes at mean mesh stiffness: {self.frequencies_hz.size} modes, "
+                     f"{self.rigid_body_modes} rigid-body left out", fontsize="medium")
+        return fig
+
+
+@dataclass(frozen=True)
+class AMMModel:
+    """Linear time-periodic AMM gearbox model (see the module docstring).
+
+    Attributes
+    ----------
+    M, C, K0 : (n, n) arrays
+        Mass (kg, kg m^2), damping including mesh damping (N s/m), and stiffness without the
+        meshes (N/m).
+    W : (n_mesh, n) array
+        Mesh coupling vectors: u = W @ x (m) along each line of action.
+    f : (n,) array
+        Static load vector: motor torque (balancing, unless the motor is fixed) and load
+        torque (N m).
+    harmonics : (n_mesh,) int array
+        Each mesh frequency as a multiple of the common fundamental ``fundamental_hz``.
+    """
+
+    gearbox: Gearbox
+    dof_names: tuple[str, ...]
+    M: np.ndarray
+    C: np.ndarray
+    K0: np.ndarray
+    W: np.ndarray
+    f: np.ndarray
+    mesh_names: tuple[str, ...]
+    mesh_models: tuple
+    mesh_damping: np.ndarray
+    harmonics: np.ndarray
+    mesh_orders: np.ndarray  # mesh frequency / motor rotation frequency
+    backlash_half: np.ndarray  # u_c per mesh (m)
+    stiffness_ratio: np.ndarray  # lambda per mesh
+    fix_motor: bool
+    bases: dict = field(repr=False, compare=False)
+    speed_rpm: float = 1710.0
+
+    # ----------------------------------------------------------------- sizes and names
+    @property
+    def n(self) -> int:
+        return len(self.dof_names)
+
+    @property
+    def fundamental_hz(self) -> float:
+        """Common fundamental of the mesh frequencies (Hz) at ``speed_rpm``."""
+        return fundamental_hz(self.gearbox, self.speed_rpm)
+
+    @property
+    def period(self) -> float:
+        return 1.0 / self.fundamental_hz
+
+    @property
+    def mesh_frequencies_hz(self) -> np.ndarray:
+        return self.harmonics * self.fundamental_hz
+
+    def index(self, name: str) -> int:
+        return self.dof_names.index(name)
+
+    # ----------------------------------------------------------------- stiffness
+    def mesh_stiffness(self, phases) -> np.ndarray:
+        """Mesh stiffnesses (N/m) at mesh phases (cycles): shape (..., n_mesh)."""
+        phases = np.asarray(phases, float)
+        return np.stack(
+            [m.value(phases[..., i]) for i, m in enumerate(self.mesh_models)], axis=-1
+        )
+
+    def K_from_mesh(self, k) -> np.ndarray:
+        """K0 + sum_i k_i w_i w_i^T for mesh stiffnesses k (n_mesh,)."""
+        return self.K0 + (self.W.T * np.asarray(k, float)) @ self.W
+
+    def phases(self, t) -> np.ndarray:
+        """Mesh phases (cycles) at times t (s) at constant speed: (..., n_mesh)."""
+        t = np.asarray(t, float)
+        return t[..., None] * self.mesh_frequencies_hz
+
+    def K(self, t) -> np.ndarray:
+        """K(t) (n, n) at constant speed ``speed_rpm``; mesh phases are 0 at t = 0."""
+        return self.K_from_mesh(self.mesh_stiffness(self.phases(t)))
+
+    @property
+    def K_mean(self) -> np.ndarray:
+        return self.K_from_mesh([m.mean for m in self.mesh_models])
+
+    def stiffness_truncation(self, n_harmonics: int) -> np.ndarray:
+        """Relative RMS error (n_mesh,) of each mesh stiffness series kept by
+        :meth:`K_harmonics` at ``n_harmonics`` harmonics of the fundamental:
+        ``sqrt(2 sum_{m > M_i} |c_m|^2) / c_0`` with ``M_i = n_harmonics // h_i``
+        (Parseval; 0 for the finite constant and sinusoidal series)."""
+        return np.array([_series_tail(model, int(n_harmonics) // int(h))
+                         for model, h in zip(self.mesh_models, self.harmonics, strict=True)])
+
+    def harmonics_for(self, tol: float = STIFFNESS_TOL,
+                      max_harmonics: int = MAX_STIFFNESS_HARMONICS) -> int:
+        """The fewest harmonics of the fundamental whose stiffness series are within ``tol``
+        (relative RMS, :meth:`stiffness_truncation`) for every mesh, at most
+        ``max_harmonics``; check :meth:`stiffness_truncation` when the cap is reached."""
+        n = 0
+        for model, h in zip(self.mesh_models, self.harmonics, strict=True):
+            h = int(h)
+            m = _series_length(model, tol, max(1, max_harmonics // h))
+            n = max(n, m * h)
+        return min(max(n, int(self.harmonics.max())), max_harmonics)
+
+    @property
+    def is_piecewise_constant(self) -> bool:
+        """True when every mesh stiffness is piecewise constant in its phase (constant or
+        rectangular): K(t) is then exactly a sequence of constant pieces."""
+        return all(isinstance(m, ConstantStiffness | RectangularStiffness)
+                   for m in self.mesh_models)
+
+    def K_pieces(self) -> tuple[list[np.ndarray], np.ndarray]:
+        """Exact piecewise-constant form of K(t) over one common period: the stiffness
+        matrices and the durations (s) between consecutive level switches of all meshes
+        (only for :attr:`is_piecewise_constant` models)."""
+        if not self.is_piecewise_constant:
+            raise ValueError("K_pieces: a mesh stiffness is not piecewise constant "
+                             f"({', '.join(type(m).__name__ for m in self.mesh_models)})")
+        T = self.period
+        cuts = {0.0, T}
+        for model, h in zip(self.mesh_models, self.harmonics, strict=True):
+            if isinstance(model, RectangularStiffness) and 0.0 < model.duty < 1.0:
+                for p in model.switch_phases():
+                    for k in range(int(h)):
+                        cuts.add((k + p) / int(h) * T)
+        t = np.array(sorted(cuts))
+        t = t[np.concatenate([[True], np.diff(t) > 1e-15 * T])]
+        mid = 0.5 * (t[:-1] + t[1:])
+        return [self.K(tm) for tm in mid], np.diff(t)
+
+    def K_harmonics(self, n_harmonics: int | None = None,
+                    tol: float = STIFFNESS_TOL) -> dict[int, np.ndarray]:
+        """Fourier blocks of K(t) in the common fundamental: K(t) = sum_j K_j e^(i j w t).
+
+        Mesh i contributes at multiples of its harmonic number h_i; harmonics up to
+        ``n_harmonics`` of the fundamental are returned for j = -n..n (only nonzero blocks).
+        By default ``n_harmonics`` follows from the requested accuracy ``tol`` of every mesh
+        stiffness series (:meth:`harmonics_for`; the error left is
+        :meth:`stiffness_truncation`).
+        """
+        if n_harmonics is None:
+            n_harmonics = self.harmonics_for(tol)
+        out: dict[int, np.ndarray] = {0: self.K0.astype(complex)}
+        for i, (model, h) in enumerate(zip(self.mesh_models, self.harmonics, strict=True)):
+            ww = np.outer(self.W[i], self.W[i])
+            coef = model.coefficients(n_harmonics // h)
+            for m, c in enumerate(coef):
+                if c == 0:
+                    continue
+                j = int(m * h)
+                pairs = [(j, c)] if m == 0 else [(j, c), (-j, np.conj(c))]
+                for j, cj in pairs:
+                    out[j] = out.get(j, 0) + cj * ww
+        return {j: out[j] for j in sorted(out)}
+
+    def to_periodic_system(self, n_harmonics: int | None = None,
+                           tol: float = STIFFNESS_TOL):
+        """A :class:`floquet.PeriodicSystem` in the common fundamental.
+
+        Exact by default: piecewise-constant stiffness (rectangular, constant) gives the
+        exact pieces (:meth:`K_pieces`; the monodromy is then a product of matrix
+        exponentials and Hill takes the pieces' analytic coefficients), otherwise the
+        Fourier series with as many harmonics as ``tol`` asks (:meth:`harmonics_for`;
+        exact for sinusoidal stiffness).  ``n_harmonics`` forces a truncated series.
+        A :class:`StiffnessTruncationWarning` says when the series cannot meet ``tol``
+        within :data:`MAX_STIFFNESS_HARMONICS`.
+        """
+        from floquet import PeriodicSystem
+
+        if n_harmonics is None and self.is_piecewise_constant:
+            Ks, durations = self.K_pieces()
+            return PeriodicSystem.piecewise(self.M, self.C, Ks, durations)
+        if n_harmonics is None:
+            n_harmonics = self.harmonics_for(tol)
+            err = self.stiffness_truncation(n_harmonics).max()
+            if err > tol:
+                warnings.warn(
+                    f"mesh stiffness series: relative RMS truncation error {err:.2e} at "
+                    f"{n_harmonics} harmonics of the fundamental, above tol = {tol:.0e}",
+                    StiffnessTruncationWarning, stacklevel=2)
+        return PeriodicSystem.from_harmonics(self.M, self.C, self.K_harmonics(n_harmonics),
+                                             self.period)
+
+    # ----------------------------------------------------------------- analyses
+    def rigid_rotation(self) -> np.ndarray:
+        """(n,) the free drive train's rigid rotation (motor angle 1 rad, every gear and the
+        load at its speed ratio; no bending): ``K(t) r = 0``, ``W r = 0``.  Only a model
+        with a free motor (``fix_motor=False``) has this freedom."""
+        if self.fix_motor:
+            raise ValueError("rigid_rotation: the motor angle is fixed (fix_motor=True): the "
+                             "drive train has no rigid rotation")
+        ratio = shaft_speed_ratios(self.gearbox)
+        r = np.zeros(self.n)
+        r[self.index("theta.motor")] = 1.0
+        for g in self.gearbox.gears:
+            r[self.index(f"theta.{g.name}")] = float(ratio[g.shaft])
+        r[self.index("theta.load")] = float(ratio[self.gearbox.load.shaft])
+        return r
+
+    def natural_frequencies(self) -> ModalResult:
+        """Undamped natural frequencies (Hz) at mean mesh stiffness.
+
+        The rigid-body modes are the freedoms the description has, not whatever comes out
+        near zero: the free drive train's rotation (:meth:`rigid_rotation`, a free motor)
+        is counted in ``rigid_body_modes`` and left out; every other mode is reported, even a
+        near-zero one (a nearly unsupported shaft shows as a very low frequency, not as a
+        "rigid-body mode")."""
+        if self.fix_motor:
+            lam, vec = scipy.linalg.eigh(self.K_mean, self.M)
+            rigid = 0
+        else:
+            r = self.rigid_rotation()
+            E = scipy.linalg.null_space((self.M @ r)[None, :])  # M-orthogonal complement
+            lam, phi = scipy.linalg.eigh(E.T @ self.K_mean @ E, E.T @ self.M @ E)
+            vec = E @ phi
+            rigid = 1
+        f = np.sqrt(np.abs(lam)) * np.sign(lam) / (2 * np.pi)
+        from validation.amm.modal import damped_modes, mode_labels, torsional_fraction
+
+        zeta, fd = damped_modes(self.M, self.C, self.K_mean, vec)
+        share = torsional_fraction(self.M, vec, [d.startswith("theta.")
+                                                 for d in self.dof_names])
+        return ModalResult(f, vec, rigid, zeta, fd, share, mode_labels(share),
+                           tuple(self.dof_names))
+
+    def static_deflection(self, phase=None) -> np.ndarray:
+        """Static deflection x (n,) under the load vector at mesh phases ``phase``
+        (default: mean stiffness).  The free drive train's rotation is fixed by holding
+        the motor angle at zero (it carries no elastic energy)."""
+        k = (
+            [m.mean for m in self.mesh_models]
+            if phase is None
+            else self.mesh_stiffness(np.asarray(phase, float))
+        )
+        K = self.K_from_mesh(k)
+        keep = np.arange(self.n)
+        if not self.fix_motor:
+            keep = keep[keep != self.index("theta.motor")]
+        x = np.zeros(self.n)
+        x[keep] = np.linalg.solve(K[np.ix_(keep, keep)], self.f[keep])
+        return x
+
+    # ----------------------------------------------------------------- output rows
+    def gear_translation_rows(self, gear: str) -> np.ndarray:
+        """(2, n): rows giving the (y, z) translation (m) of a gear centre."""
+        g = self.gearbox.gear(gear)
+        return self._point_rows(g.shaft, g.position)
+
+    def _point_rows(self, shaft: str, x: float, d: int = 0) -> np.ndarray:
+        rows = np.zeros((2, self.n))
+        basis: ShaftBasis = self.bases[shaft]
+        phi = basis.evaluate(np.array([x]), d)[0]
+        for p, plane in enumerate("yz"):
+            idx = [self.index(f"{shaft}.{plane}.{k}") for k in range(basis.n_functions)]
+            rows[p, idx] = phi
+        return rows
+
+    def bearing_force_rows(self, i: int) -> tuple[np.ndarray, np.ndarray]:
+        """Rows (2, n) for displacement and velocity giving the (y, z) force (N) that
+        bearing ``i`` transmits to the housing: F = K_b rows @ x + C_b rows @ v."""
+        b = self.gearbox.bearings[i]
+        r = self._point_rows(b.shaft, b.position)
+        return (
+            np.diag([b.stiffness_y, b.stiffness_z]) @ r,
+            np.diag([b.damping_y, b.damping_z]) @ r,
+        )
+
+
+def build_amm(
+    gb: Gearbox,
+    modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
+    basis: str = DEFAULT_BASIS,
+    fix_motor: bool = False,
+    speed_rpm: float | None = None,
+    lump_shaft_inertia: bool = True,
+) -> AMMModel:
+    """Assemble the AMM model of a gearbox description.
+
+    Parameters
+    ----------
+    gb : Gearbox
+    modes_per_plane : int
+        Ritz functions per shaft and bending plane before enrichment (``modes``: two
+        rigid-body + elastic free-free modes; ``elastic``: elastic modes only).
+    basis : {"modes", "elastic", "enriched"}
+        See :mod:`models.shaft_basis`.
+    fix_motor : bool
+        Remove the motor angle (prescribed motor speed) instead of keeping the free drive
+        train with its zero (rigid-body) frequency.
+    speed_rpm : float, optional
+        Motor speed for the fundamental; default the description's operating speed.
+    """
+    if basis not in BASIS_KINDS:
+        raise ValueError(f"basis = {basis!r}: expected one of {', '.join(BASIS_KINDS)}")
+    tors = torsional_dofs(gb)
+    names = [f"theta.{t}" for t in tors]
+    bases = {}
+    for s in gb.shafts:
+        pts = [g.position for g in gb.gears if g.shaft == s.name]
+        pts += [b.position for b in gb.bearings if b.shaft == s.name]
+        bases[s.name] = make_shaft_basis(s.length, modes_per_plane, basis, pts)
+        for plane in "yz":
+            names += [f"{s.name}.{plane}.{k}" for k in range(bases[s.name].n_functions)]
+    n = len(names)
+    idx = {nm: i for i, nm in enumerate(names)}
+    M = np.zeros((n, n))
+    C = np.zeros((n, n))
+    K = np.zeros((n, n))
+
+    # torsion (Eq. 1)
+    inertia = torsional_inertias(gb, lump_shaft_inertia)
+    for t in tors:
+        M[idx[f"theta.{t}"], idx[f"theta.{t}"]] = inertia[t]
+    for sp in torsion_springs(gb):
+        a, b = idx[f"theta.{sp.a}"], idx[f"theta.{sp.b}"]
+        for mat, val in ((K, sp.stiffness), (C, sp.damping)):
+            mat[a, a] += val
+            mat[b, b] += val
+            mat[a, b] -= val
+            mat[b, a] -= val
+
+    # bending (Eqs. 4-5)
+    for s in gb.shafts:
+        B = bases[s.name]
+        x, w = B.quadrature()
+        phi, dphi, ddphi = (B.evaluate(x, d) for d in range(3))
+        rho_a = s.density * s.area
+        rho_i = s.density * s.second_moment
+        ei = s.youngs_modulus * s.second_moment
+        Ms = rho_a * phi.T @ (w[:, None] * phi) + rho_i * dphi.T @ (w[:, None] * dphi)
+        Ks = ei * ddphi.T @ (w[:, None] * ddphi)
+        for g in gb.gears:
+            if g.shaft != s.name:
+                continue
+            gm = gear_mass(gb, g.name)
+            p0 = B.evaluate(np.array([g.position]), 0)[0]
+            p1 = B.evaluate(np.array([g.position]), 1)[0]
+            Ms = Ms + gm.mass * np.outer(p0, p0) + gm.diametral_inertia * np.outer(p1, p1)
+        for plane in "yz":
+            Kp, Cp = Ks.copy(), np.zeros_like(Ks)
+            for b in gb.bearings:
+                if b.shaft != s.name:
+                    continue
+                p0 = B.evaluate(np.array([b.position]), 0)[0]
+                kb = b.stiffness_y if plane == "y" else b.stiffness_z
+                cb = b.damping_y if plane == "y" else b.damping_z
+                Kp += kb * np.outer(p0, p0)
+                Cp += cb * np.outer(p0, p0)
+            sl = [idx[f"{s.name}.{plane}.{k}"] for k in range(B.n_functions)]
+            M[np.ix_(sl, sl)] += Ms
+            K[np.ix_(sl, sl)] += Kp
+            C[np.ix_(sl, sl)] += Cp
+
+    # meshes (Eqs. 6-9, 12)
+    geos = mesh_geometry(gb)
+    W = np.zeros((len(geos), n))
+    for i, geo in enumerate(geos):
+        W[i, idx[f"theta.{geo.driver}"]] += geo.base_radius_driver
+        W[i, idx[f"theta.{geo.driven}"]] -= geo.base_radius_driven
+        for gear, shaft, sign in ((geo.driver, geo.driver_shaft, 1.0),
+                                  (geo.driven, geo.driven_shaft, -1.0)):
+            B = bases[shaft]
+            p0 = B.evaluate(np.array([gb.gear(gear).position]), 0)[0]
+            for plane, lc in zip("yz", geo.line_of_action, strict=True):
+                sl = [idx[f"{shaft}.{plane}.{k}"] for k in range(B.n_functions)]
+                W[i, sl] += sign * lc * p0
+    cm = np.array([mesh_damping(gb, i) for i in range(len(geos))])
+    C = C + (W.T * cm) @ W
+
+    # loads: load torque resists the rotation; the motor torque balances it (power)
+    f = np.zeros(n)
+    ratio = shaft_speed_ratios(gb)
+    f[idx["theta.load"]] = -gb.load.torque
+    f[idx["theta.motor"]] = gb.load.torque * float(ratio[gb.load.shaft])
+
+    if fix_motor:
+        keep = [i for i in range(n) if names[i] != "theta.motor"]
+        M, C, K = (A[np.ix_(keep, keep)] for A in (M, C, K))
+        W, f = W[:, keep], f[keep]
+        names = [names[i] for i in keep]
+
+    orders = mesh_orders(gb)
+    return AMMModel(
+        gearbox=gb,
+        dof_names=tuple(names),
+        M=M,
+        C=C,
+        K0=K,
+        W=W,
+        f=f,
+        mesh_names=tuple(g.name for g in geos),
+        mesh_models=tuple(mesh_stiffness_model(gb, i) for i in range(len(geos))),
+        mesh_damping=cm,
+        harmonics=np.array([g.harmonic for g in geos]),
+        mesh_orders=np.array([float(orders[g.name]) for g in geos]),
+        backlash_half=np.array([m.backlash / 2 for m in gb.meshes]),
+        stiffness_ratio=np.array([m.stiffness_ratio for m in gb.meshes]),
+        fix_motor=fix_motor,
+        bases=bases,
+        speed_rpm=gb.operating.speed_rpm if speed_rpm is None else speed_rpm,
+    )

@@ -1,0 +1,136 @@
+"""Benchmark ``nonlinear.over_brute_force``: continuation vs a time-integration sweep.
+
+The testbed's DTE frequency-response curve over ``n`` speeds (300-3000 rpm, 50 N m): wall
+time of :func:`validation.nonlinear.gearbox.nonlinear_data` (continuation at least every
+``(3000 - 300) / (n - 1)`` rpm, amplitudes only like the brute force; the run with the
+Floquet multipliers at every point is timed beside it) over the wall time of a brute-force
+sweep, :func:`validation.amm.simulate.simulate` (odeint, the project's fastest integrator) at
+each speed from the static deflection until the DTE RMS over the last 10 fundamental
+periods is within 1 % of the converged orbit's (its harmonic-balance value, so the sweep is
+credited with stopping at the earliest moment it is that accurate: a lower bound of its
+cost).  The brute force is timed on a uniform sub-sample of the speeds and scaled to ``n``
+(its cost per speed is the simulated time to settle, which varies smoothly with speed).
+
+Both sides at 1 % amplitude accuracy, neither over-resolved:
+
+* continuation: H = 10 (the least the gearbox command allows: two harmonics of the
+  stage-1 mesh), truncation indicator (RMS of the estimated neglected harmonics over the
+  RMS) <= 2e-2 at every point; the neglected harmonics are orthogonal to the kept ones, so
+  they change the RMS by ~ indicator^2 / 2 <= 2e-4, plus their back-coupling through the
+  nonlinearity, which the comparison with H = 30 measures (``continuation_max_rel_error``,
+  ~2e-4).
+* brute force: the settled windowed RMS agrees with harmonic balance (H = 30) to ~5e-4;
+  the number of odeint steps is set by the mesh-stiffness switches, not by the tolerance
+  (at 750 rpm over 400 periods 2.94e6 steps at rtol 1e-4 and at 1e-5, the same RMS), so
+  a looser tolerance would not make it cheaper; and its transient is credited with ending
+  at the first window within 1 % (the record length is the least that shows 1 %).
+
+Measured side by side in one run (2 cores, load ~1.5; the issue-13 code and this one,
+each run twice, interleaved): continuation 8.2 / 8.1 s before, 1.6 / 1.7 / 1.6 s now
+(420 points, 1234 corrector iterations); brute force 271 s estimated (10 periods at every
+sampled speed); ratio 0.030 before, 0.0063 now.  With the Floquet multipliers at every
+point 18.2 / 19.0 s before, 12.1-12.9 s now (ratio 0.047: the Magnus monodromy, ~25 ms a
+point, is now most of it).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+
+import numpy as np
+
+__all__ = ["bench_nonlinear"]
+
+
+def _settle_cost(gb, speed_rpm, ref_rms, max_periods=4000, chunk_periods=200):
+    """Wall time of simulate() to the first 10-period window within 1 % of ``ref_rms`` on
+    every mesh; returns (seconds, periods needed)."""
+    from models.gears.geometry import fundamental_hz
+    from validation.amm.model import build_amm
+    from validation.amm.simulate import simulate
+
+    am = build_amm(gb, fix_motor=True)
+    T = 1.0 / fundamental_hz(gb, speed_rpm)
+    x0 = v0 = None
+    wall = 0.0
+    done = 0
+    n_per = 64
+    while done < max_periods:
+        tic = time.perf_counter()
+        r = simulate(am, chunk_periods * T, speed_rpm=speed_rpm, t0=done * T,
+                     n_out=chunk_periods * n_per + 1, x0=x0, v0=v0)
+        dt = time.perf_counter() - tic
+        u = r.u_mesh
+        for j in range(10, chunk_periods + 1):
+            w = u[(j - 10) * n_per:j * n_per + 1]
+            rms = np.std(w, axis=0)
+            if np.all(np.abs(rms - ref_rms) <= 0.01 * ref_rms):
+                return wall + dt * j / chunk_periods, done + j
+        wall += dt
+        done += chunk_periods
+        x0, v0 = r.x[-1], r.v[-1]
+    return math.inf, done
+
+
+def bench_nonlinear(quick: bool = False, n: int | None = None,
+                    samples: int | None = None) -> dict:
+    """``ratio`` = continuation wall time / estimated brute-force sweep wall time.
+
+    ``quick``: 40 speeds, one brute-force sample (a rough figure for CI); full: 200 speeds,
+    5 samples, and the continuation with stability timed too (``with_stability_ratio``).  The
+    continuation's DTE is compared with a converged one (H = 30, every 20th speed) to show
+    the 1 % accuracy (``continuation_max_rel_error``).
+    """
+    from models.testbed import testbed
+    from validation.nonlinear.gearbox import nonlinear_data
+
+    gb = testbed()
+    a, b = 300.0, 3000.0
+    n = n or (40 if quick else 200)
+    # the discretization for 1 % amplitude accuracy: H = 10 (two harmonics of the stage-1
+    # mesh; the truncation indicator, the neglected harmonics' RMS over the RMS, is held
+    # below 2e-2 at every point: they change the RMS by ~2e-4), steps as large as the
+    # speed resolution allows; the error is measured against H = 30 below.  The key
+    # compares like with like: amplitudes only (the brute force gives no stability); the
+    # run with the Floquet multipliers at every point (32 Magnus steps per period) is
+    # reported beside it.
+    tic = time.perf_counter()
+    opts = dict(harmonics=10, harmonic_tol=2e-2, period_doubling=False,
+                check_reduction=False, max_step=1.0)
+    d = nonlinear_data(gb, (a, b, n), stability=False, **opts)
+    t_cont = time.perf_counter() - tic
+    t_stab = float("nan")
+    if not quick:
+        tic = time.perf_counter()
+        nonlinear_data(gb, (a, b, n), stability=True, monodromy_steps=32, **opts)
+        t_stab = time.perf_counter() - tic
+    br = d["branches"][0]
+    from floquet.nonlinear import harmonic_balance
+    from validation.nonlinear.gearbox import gearbox_system
+
+    full, red, info = gearbox_system(gb, top_speed_rpm=b)
+    errs = []
+    for j in range(0, len(br["speed_rpm"]), 20):
+        s = br["speed_rpm"][j]
+        ref = harmonic_balance(red, s * info["rpm_to_omega"], 30, harmonic_tol=np.inf)
+        got = np.array([br["dte_rms"][m][j] for m in d["meshes"]])
+        # an unconverged reference leaves the error undetermined (NaN), not a number
+        errs.append(float(np.max(np.abs(got - ref.rms) / ref.rms)) if ref.success
+                    else float("nan"))
+    sp = np.asarray(br["speed_rpm"])
+    k = samples or (1 if quick else 5)
+    test = np.linspace(a, b, k + 2)[1:-1]
+    per = []
+    for s in test:
+        ref = np.array([np.interp(s, sp, br["dte_rms"][m]) for m in d["meshes"]])
+        sec, periods = _settle_cost(gb, s, ref)
+        per.append({"speed_rpm": float(s), "seconds": sec, "periods": periods})
+    brute = float(np.mean([p["seconds"] for p in per])) * n
+    return {"continuation_s": t_cont, "continuation_points": len(sp),
+            "continuation_stats": br.get("continuation_stats", {}),
+            "brute_force_s_estimated": brute, "brute_force_samples": per,
+            "ratio": t_cont / brute, "success": bool(d["success"]), "n_speeds": n,
+            "with_stability_s": t_stab, "with_stability_ratio": t_stab / brute,
+            "continuation_max_rel_error": float(np.max(errs)) if errs else float("nan"),
+            }

@@ -1,0 +1,268 @@
+"""``gearbox-floquet campbell``: Floquet basis frequencies over motor speeds given in rpm.
+
+The linear time-periodic model (AMM by default, reduced like ``floquet``) is solved by
+:func:`floquet.stability.campbell` at each speed (its coefficients are in mesh phase, so
+only the period changes with speed).  The Hill truncation is fixed over the sweep and
+checked at the lowest speed (where the fundamental is lowest and the truncation matters
+most) against a solve with 4 more harmonics; ``success`` is False when they differ by more
+than ``TRUNCATION_TOL`` or a speed's basis was not identified.
+
+Writes JSON (``--json``) and, with ``--out DIR``, ``campbell.json`` and ``campbell.png``: the
+basis frequencies against speed (axis over the speeds asked for; unstable points red) with
+the mesh orders (1x, 2x, 3x mesh frequency) and the shaft orders marked.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from validation.cli.speeds import split_range
+
+__all__ = ["register", "campbell_data", "parse_speeds", "campbell_figure"]
+
+TRUNCATION_TOL = 1e-3  # relative change of the basis frequencies with 4 more harmonics
+CAMPBELL_FILES = ("campbell.json", "campbell.png", ".gearbox-floquet-campbell")
+
+
+class CampbellInputError(ValueError):
+    """A bad ``campbell`` argument; the message names it."""
+
+
+def parse_speeds(text: str) -> np.ndarray:
+    """``START:STOP:N`` (rpm, N >= 2 evenly spaced) or ``R1,R2,...`` -> speeds (rpm)."""
+    bad = CampbellInputError(f"--speeds = {text!r}: expected START:STOP:N in rpm (0 < START "
+                             "< STOP, N >= 2, e.g. 500:3000:26) or a list R1,R2,... of "
+                             "speeds > 0")
+    try:
+        if ":" in text:
+            start, stop, count = split_range(text)
+            if not (0 < start < stop < 1e6 and 2 <= count <= 2000):
+                raise bad
+            return np.linspace(start, stop, count)
+        speeds = np.array([float(v) for v in text.split(",")])
+    except ValueError:
+        raise bad from None
+    if speeds.size < 1 or not np.all(np.isfinite(speeds) & (speeds > 0) & (speeds < 1e6)):
+        raise bad
+    return np.sort(speeds)
+
+
+def campbell_data(gb, speeds_rpm, *, model="amm", harmonics=12, cutoff_hz=None,
+                  modes_per_plane=None, basis=None, elements_per_shaft=16) -> dict:
+    """Basis frequencies (Hz) and growth rates (1/s) at each motor speed (rpm).
+
+    Returns a JSON-ready dict: ``speeds_rpm`` (ns,), ``frequencies_hz`` (ns, p) (positive
+    basis frequencies, ascending; NaN where not identified), ``growth_rates`` (ns, p)
+    (one per conjugate pair, largest first),
+    ``max_growth_rate`` (ns,), ``stable`` (ns,), ``mesh_orders`` and ``shaft_orders``
+    (frequency per motor rotation frequency), ``crossings`` (speeds where a mesh harmonic
+    1x-3x meets a basis frequency), ``truncation_change``, ``success``, ``message``.
+    """
+    from floquet.reduction import reduce_modal
+    from floquet.stability import campbell
+    from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+    from validation.analyses import FLOQUET_CUTOFF_HZ, periodic_system
+    from validation.cli.main import info_data
+
+    cutoff = FLOQUET_CUTOFF_HZ if cutoff_hz is None else cutoff_hz
+    full = periodic_system(gb, model, modes_per_plane or DEFAULT_MODES_PER_PLANE,
+                           basis or DEFAULT_BASIS, elements_per_shaft)
+    system = reduce_modal(full, cutoff).system if cutoff else full
+    rpm_op = gb.operating.speed_rpm
+    if not rpm_op > 0:
+        raise CampbellInputError(f"operating.speed_rpm = {rpm_op!r}: expected a speed > 0 "
+                                 "(it sets the mesh phase per motor revolution)")
+    f0_per_rpm = (1.0 / system.period) / rpm_op
+    speeds = np.asarray(speeds_rpm, float)
+    res = campbell(system, speeds * f0_per_rpm, harmonics=harmonics)
+    check = campbell(system, speeds[:1] * f0_per_rpm, harmonics=harmonics + 4)
+
+    def positive(fr):
+        fr = np.asarray(fr, float)
+        out = np.full((fr.shape[0], fr.shape[1] // 2), np.nan)
+        for i, row in enumerate(fr):  # conjugate pairs: one frequency each
+            pos = np.sort(np.abs(row[np.isfinite(row)]))[::2][: out.shape[1]]
+            out[i, : pos.size] = pos
+        return out
+
+    freqs = positive(res.frequencies_hz)
+    ref = positive(check.frequencies_hz)[0]
+    change = float(np.nanmax(np.abs(freqs[0] - ref) / np.abs(ref))) if np.isfinite(
+        ref).any() else float("nan")
+    grow = np.sort(np.asarray(res.growth_rates, float), axis=1)[:, ::-2]
+    ok = np.asarray(res.success, bool)
+    msgs = []
+    if not ok.all():
+        msgs.append(f"basis not identified at {int((~ok).sum())} of {ok.size} speeds "
+                    f"({', '.join(f'{s:g}' for s in speeds[~ok][:5])} rpm)")
+    if not change <= TRUNCATION_TOL:
+        msgs.append(f"Hill truncation H={harmonics}: basis frequencies change by {change:.1e} "
+                    f"with H={harmonics + 4} at {speeds[0]:g} rpm (> {TRUNCATION_TOL:g}); "
+                    "raise --harmonics")
+    info = info_data(gb)
+    shaft_orders = np.asarray(info["shaft_speeds_hz"]) / (rpm_op / 60.0)
+    mesh_orders = np.asarray(info["mesh_frequencies_hz"]) / (rpm_op / 60.0)
+    success = not msgs
+    crossings = _crossings(speeds, freqs, list(info["meshes"]), mesh_orders)
+    return {
+        "model": model,
+        "speeds_rpm": speeds,
+        "fundamentals_hz": speeds * f0_per_rpm,
+        "frequencies_hz": freqs,
+        "growth_rates": grow[:, : freqs.shape[1]],
+        "max_growth_rate": np.asarray(res.max_growth_rate, float),
+        "stable": np.asarray(res.stable, bool),
+        "harmonics": int(harmonics),
+        "n_dof": int(system.n),
+        "cutoff_hz": float(cutoff) if cutoff else None,
+        "truncation_change": change,
+        "mesh_names": list(info["meshes"]),
+        "mesh_orders": mesh_orders,
+        "shaft_names": list(info["shafts"]),
+        "shaft_orders": shaft_orders,
+        "crossings": crossings,
+        "seconds": float(res.seconds),
+        "success": success,
+        "message": "; ".join(msgs) if msgs else (
+            f"basis identified at all {ok.size} speeds; truncation change "
+            f"{change:.1e} <= {TRUNCATION_TOL:g}"),
+    }
+
+
+def _crossings(speeds, freqs, mesh_names, mesh_orders, harmonics=(1, 2, 3)) -> list[dict]:
+    """Speeds where a mesh harmonic ``h x order x rpm / 60`` meets a basis frequency
+    (linear interpolation between the sweep's speeds): candidate resonance speeds."""
+    out = []
+    for name, order in zip(mesh_names, mesh_orders, strict=True):
+        for h in harmonics:
+            line = h * order * speeds / 60.0
+            for k in range(freqs.shape[1]):
+                d = freqs[:, k] - line
+                for i in np.flatnonzero(np.isfinite(d[:-1]) & np.isfinite(d[1:])
+                                        & (np.sign(d[:-1]) * np.sign(d[1:]) < 0)):
+                    w = d[i] / (d[i] - d[i + 1])
+                    rpm = speeds[i] + w * (speeds[i + 1] - speeds[i])
+                    out.append({"mesh": name, "harmonic": h, "mode": k + 1,
+                                "speed_rpm": float(rpm),
+                                "frequency_hz": float(h * order * rpm / 60.0)})
+    return sorted(out, key=lambda c: c["speed_rpm"])
+
+
+def campbell_figure(data: dict, path, fmax_hz=None) -> Path:
+    """Campbell diagram PNG of :func:`campbell_data` (speed axis over the data)."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    rpm = np.asarray(data["speeds_rpm"])
+    F = np.asarray(data["frequencies_hz"], float)
+    stable = np.asarray(data["stable"], bool)
+    mesh_top = float(np.max(data["mesh_orders"])) * rpm.max() / 60.0
+    fmax = fmax_hz or min(np.nanmax(F) if np.isfinite(F).any() else mesh_top,
+                          max(1.25 * mesh_top, 1.0))
+    fig, ax = plt.subplots(figsize=(10, 5.5), layout="constrained")
+    for j in range(F.shape[1]):
+        col = F[:, j]
+        if np.nanmin(col) > fmax:
+            continue
+        ax.plot(rpm, col, "-", color="0.35", lw=0.8, label="Floquet basis frequencies"
+                if j == 0 else None)
+    if (~stable).any():
+        ax.plot(np.repeat(rpm[~stable], F.shape[1]), F[~stable].ravel(), "rx", ms=5,
+                label="unstable speed (growth rate > 0)")
+    xs = np.array([rpm.min(), rpm.max()])
+    for i, (name, order) in enumerate(zip(data["mesh_names"], data["mesh_orders"],
+                                          strict=True)):
+        for h, ls in ((1, "-"), (2, "--"), (3, ":")):
+            ax.plot(xs, h * order * xs / 60.0, ls, color=f"C{i}", lw=1.2,
+                    label=f"{name} mesh {h}x (order {h * order:.4g})")
+    for k, (name, order) in enumerate(zip(data["shaft_names"], data["shaft_orders"],
+                                          strict=True)):
+        ax.plot(xs, order * xs / 60.0, ls=(0, (1, 1 + k)), color="0.55", lw=0.8,
+                label=f"shaft {name} 1x (order {order:.3g})")
+    cross = [c for c in data.get("crossings", []) if c["frequency_hz"] <= fmax]
+    if cross:
+        ax.plot([c["speed_rpm"] for c in cross], [c["frequency_hz"] for c in cross], "o",
+                mfc="none", mec="k", ms=5, label="mesh harmonic = basis frequency")
+    ax.set_xlim(rpm.min(), rpm.max())
+    ax.set_ylim(0, fmax)
+    ax.set_xlabel("motor speed (rpm)")
+    ax.set_ylabel("frequency (Hz)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize="x-small", loc="upper left", bbox_to_anchor=(1.01, 1.0))
+    ax.set_title(f"Campbell diagram ({data['model']}, {data['n_dof']} DOF, Hill H="
+                 f"{data['harmonics']}; {'ok' if data['success'] else data['message']})",
+                 fontsize="medium")
+    p = Path(path)
+    fig.savefig(p, dpi=110)
+    plt.close(fig)
+    return p
+
+
+def cmd_campbell(args) -> int:
+    from validation.cli.main import _check_request, _gearbox, _json_text
+    from validation.common.io import atomic_folder, write_text_atomic
+
+    speeds = parse_speeds(args.speeds)
+    gb = _gearbox(args)
+    _check_request(gb, "floquet", args)
+    data = campbell_data(gb, speeds, model=args.model, harmonics=args.harmonics,
+                         cutoff_hz=args.cutoff_hz, modes_per_plane=args.modes_per_plane,
+                         basis=args.basis, elements_per_shaft=args.elements_per_shaft)
+    text = _json_text(data)
+    if args.json:
+        print(text)
+    else:
+        F = np.asarray(data["frequencies_hz"])
+        for s, row, st in zip(data["speeds_rpm"], F, data["stable"], strict=True):
+            low = ", ".join(f"{f:.1f}" for f in row[:6] if np.isfinite(f))
+            print(f"{s:8.1f} rpm  {'stable  ' if st else 'UNSTABLE'}  {low} ... Hz")
+        print(("ok: " if data["success"] else "note: ") + data["message"])
+    if args.out:
+        final = Path(args.out)
+        with atomic_folder(final, replaceable=CAMPBELL_FILES) as tmp:
+            write_text_atomic(tmp / "campbell.json", text)
+            campbell_figure(data, tmp / "campbell.png", args.fmax)
+            write_text_atomic(tmp / ".gearbox-floquet-campbell",
+                              "written by gearbox-floquet campbell\n")
+        if not args.json:
+            print(f"wrote {final}/ (campbell.json, campbell.png)")
+    return 0 if data["success"] else 1
+
+
+def register(subparsers) -> None:
+    """Add ``campbell`` to the CLI's subparsers."""
+    from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+    from validation.analyses import FLOQUET_CUTOFF_HZ, MODELS
+    from validation.cli.main import _add_set_option, _positive_float, _positive_int
+
+    sp = subparsers.add_parser("campbell", help="Floquet basis frequencies over motor "
+                               "speeds in rpm (Campbell diagram)")
+    sp.add_argument("--config", metavar="CONFIG",
+                    help="TOML gearbox description (default: the embedded testbed)")
+    _add_set_option(sp)
+    sp.add_argument("--speeds", default="500:3000:26", metavar="START:STOP:N",
+                    help="motor speeds in rpm: START:STOP:N evenly spaced, or R1,R2,... "
+                    "(default 500:3000:26)")
+    sp.add_argument("--model", choices=MODELS, default="amm")
+    sp.add_argument("--modes-per-plane", type=_positive_int("--modes-per-plane"),
+                    default=DEFAULT_MODES_PER_PLANE, metavar="N")
+    sp.add_argument("--basis", choices=BASIS_KINDS, default=DEFAULT_BASIS)
+    sp.add_argument("--elements-per-shaft", type=_positive_int("--elements-per-shaft"),
+                    default=16, metavar="N")
+    sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=12,
+                    metavar="H", help="Hill truncation over the sweep (default 12; checked "
+                    "against H+4 at the lowest speed)")
+    sp.add_argument("--cutoff-hz", type=float, default=FLOQUET_CUTOFF_HZ, metavar="F",
+                    help=f"modal reduction cutoff (default {FLOQUET_CUTOFF_HZ:g}; 0 keeps all)")
+    sp.add_argument("--fmax", type=_positive_float("--fmax"), default=None, metavar="HZ",
+                    help="top of the figure's frequency axis (default: 1.25 x the highest "
+                    "mesh frequency)")
+    sp.add_argument("--json", action="store_true")
+    sp.add_argument("--out", default=None, metavar="DIR",
+                    help="write campbell.json and campbell.png to DIR")
+    sp.set_defaults(func=cmd_campbell)
+

@@ -1,0 +1,161 @@
+"""``gearbox-floquet identify`` and ``gearbox-floquet compare`` (registered by
+:func:`register` from :mod:`validation.cli.main`).
+
+Bad input (an unknown parameter path, reversed bounds or bounds that exclude the current
+value, fewer targets than parameters, a channel naming an unknown sensor or a unit that does
+not fit it, ...) raises a ``ValueError`` whose one line the main command prints; it exits 2
+and nothing is written: every input is checked before the output folder is created, and the
+folder is written as a whole (:func:`validation.common.io.atomic_folder`).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from pathlib import Path
+
+__all__ = ["register", "cmd_identify", "cmd_compare", "read_param_file"]
+
+IDENTIFY_FILES = ("report.md", "report.html", "identify.json", "updated.toml", "identify.png")
+
+
+def _gearbox(args):
+    """The description of ``--config`` (default the testbed) with the ``--set`` changes."""
+    from validation.cli.main import _gearbox as gearbox
+
+    return gearbox(args)
+
+
+def read_param_file(path: str) -> list[tuple[str, float, float]]:
+    """``[[param]]`` tables with ``path``, ``lower``, ``upper`` -> specs."""
+    from validation.measure.identify import IdentifyError
+
+    try:
+        d = tomllib.loads(Path(path).read_text())
+    except OSError as exc:
+        raise IdentifyError(f"--params = {path!r}: expected a readable file "
+                            f"({exc.strerror})") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise IdentifyError(f"--params = {path!r}: expected valid TOML ({exc})") from None
+    items = d.get("param")
+    if not isinstance(items, list) or not items or set(d) - {"param"}:
+        raise IdentifyError(f"--params {path}: expected only [[param]] tables")
+    out = []
+    for i, it in enumerate(items):
+        if not isinstance(it, dict) or set(it) != {"path", "lower", "upper"}:
+            raise IdentifyError(f"--params {path}: param[{i}] = {it!r}: expected exactly the "
+                                "keys path, lower, upper")
+        lo, hi = it["lower"], it["upper"]
+        if not all(isinstance(v, int | float) and not isinstance(v, bool) for v in (lo, hi)):
+            raise IdentifyError(f"--params {path}: param[{i}].lower/upper = {lo!r}/{hi!r}: "
+                                "expected numbers")
+        out.append((str(it["path"]), float(lo), float(hi)))
+    return out
+
+
+def cmd_identify(args) -> int:
+    from models.description.gearbox import dumps_gearbox
+    from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
+    from validation.common.jsonify import json_ready, json_text
+    from validation.measure.identify import identify, make_parameters, parse_param
+    from validation.measure.report import identify_figure, identify_markdown, to_html
+    from validation.measure.targets import load_targets
+
+    gb = _gearbox(args)
+    specs = [parse_param(p) for p in (args.param or [])]
+    if args.params:
+        specs += read_param_file(args.params)
+    params = make_parameters(gb, specs)
+    peak_range = {k: v for k, v in (("fmax", args.fmax), ("fmin", args.fmin)) if v}
+    targets = load_targets(args.targets, gb, **(peak_range if str(args.targets).endswith(
+        ".toml") else {}))
+    res = identify(gb, params, targets, quantity=args.quantity,
+                   model_error=args.model_error)
+    data = json_ready(res.to_dict())
+    header = ["identified by gearbox-floquet identify from " + str(args.targets)]
+    for p, v, u in zip(res.parameters, res.identified, res.uncertainty, strict=True):
+        header.append(f"{p.path} = {v:.6g} +- {u:.3g} (start {p.start:.6g})")
+    header.append(res.message)
+    if args.out:
+        out = Path(args.out)
+        with atomic_folder(out, IDENTIFY_FILES) as tmp:
+            fig = identify_figure(res, tmp / "identify.png")
+            md = identify_markdown(res, fig)
+            write_text_atomic(tmp / "report.md", md)
+            write_text_atomic(tmp / "report.html", to_html(md, "identification"))
+            write_json_atomic(tmp / "identify.json", data)
+            write_text_atomic(tmp / "updated.toml", dumps_gearbox(res.gearbox,
+                                                                  "\n".join(header)))
+    if args.json:
+        print(json_text(data))
+    else:
+        lines = [res.message, f"residual RMS {res.residual_rms_hz:.4g} Hz"]
+        for p, v, u, ok in zip(res.parameters, res.identified, res.uncertainty,
+                               res.identifiable, strict=True):
+            lines.append(f"  {p.path:<42s} start {p.start:11.5g}  identified {v:11.5g} "
+                         f"+- {u:9.3g}  {'' if ok else '(not determined)'}")
+        if args.out:
+            lines.append(f"wrote {args.out}/")
+        print("\n".join(lines))
+    return 0 if res.success else 1
+
+
+def cmd_compare(args) -> int:
+    from validation.measure.compare import run_compare
+
+    return run_compare(args)
+
+
+def register(subparsers) -> None:
+    """Add ``identify`` and ``compare`` to the main parser's subcommands."""
+    from validation.cli.main import _add_set_option
+    from validation.measure.identify import QUANTITIES
+
+    sp = subparsers.add_parser(
+        "identify", help="fit description parameters to measured natural frequencies")
+    sp.add_argument("--config", metavar="CONFIG",
+                    help="TOML gearbox description to start from (default: the testbed)")
+    _add_set_option(sp)
+    sp.add_argument("--param", action="append", metavar="PATH=LOWER:UPPER",
+                    help="a description path with bounds, e.g. "
+                    "bearings.intermediate-a.stiffness_y=2e7:5e8 (repeatable)")
+    sp.add_argument("--params", metavar="FILE.toml",
+                    help="[[param]] tables with path, lower, upper")
+    sp.add_argument("--targets", required=True, metavar="modes.csv|MEAS.toml",
+                    help="a CSV with a frequency_hz column (optional mode labels and "
+                    "mode-shape columns per sensor) or a measurement description (peaks)")
+    sp.add_argument("--quantity", choices=QUANTITIES, default="natural",
+                    help="model frequencies: undamped natural (default), damped, or Floquet "
+                    "basis frequencies (slow)")
+    sp.add_argument("--model-error", type=float, default=0.0, metavar="REL",
+                    help="relative model-form uncertainty of the model frequencies, added in "
+                    "quadrature to the residual's (e.g. 0.005: the RMS difference of the "
+                    "natural frequencies from a finer model; default 0)")
+    sp.add_argument("--fmax", type=float, default=None, metavar="HZ",
+                    help="highest resonance taken from a measurement")
+    sp.add_argument("--fmin", type=float, default=None, metavar="HZ",
+                    help="lowest resonance taken from a measurement (default two bins)")
+    sp.add_argument("--out", default="out/identify", metavar="DIR",
+                    help="report.md/.html, identify.json, updated.toml, identify.png "
+                    "('' for none)")
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_identify)
+
+    sp = subparsers.add_parser(
+        "compare", help="measured spectra against the predicted lines, peaks explained")
+    sp.add_argument("measurement", metavar="MEAS.toml")
+    sp.add_argument("--config", metavar="CONFIG",
+                    help="TOML gearbox description (default: the testbed)")
+    _add_set_option(sp)
+    sp.add_argument("--model", default="amm", help="model of the prediction (default amm)")
+    sp.add_argument("--excitation", default="load",
+                    help="excitation of the predicted spectrum (spectrum command): load "
+                    "(default: its mesh and forced lines, plus basis and sideband "
+                    "frequencies of the damped modes) or transient (slow: its free lines "
+                    "of every basis mode with their sidebands)")
+    sp.add_argument("--fmax", type=float, default=None, metavar="HZ",
+                    help="upper end of the compared band (default 0.4 x sample rate, "
+                    "at most 5 kHz)")
+    sp.add_argument("--out", default="out/compare", metavar="DIR",
+                    help="report.md/.html, compare.json, one PNG per channel ('' for none)")
+    sp.add_argument("--json", action="store_true")
+    sp.set_defaults(func=cmd_compare)

@@ -1,0 +1,149 @@
+"""``gearbox-floquet spectrum``: the predicted lines (and PSD) per sensor.
+
+Registered in :mod:`validation.cli.main` by :func:`register`.  Output: a table of the strongest
+lines per sensor (frequency, amplitude with unit, origin), ``--json`` the layout of
+:meth:`validation.spectrum.healthy.SpectrumResult.to_dict`, ``--out DIR`` ``spectrum.json``,
+``lines.csv`` and ``spectrum.png`` (the lines at their amplitudes over a simulated AMM
+spectrum).  Bad input (unknown sensor, noise without a PSD, speed 0, a sensor the model
+cannot provide) exits 2 with one line before anything is computed or written.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+__all__ = ["cmd_spectrum", "register"]
+
+SPECTRUM_FILES = ("spectrum.json", "lines.csv", "spectrum.png", "spectrum_zoom.png",
+                  ".gearbox-floquet-spectrum")
+
+
+def _zoom(res):
+    """(fmin, fmax) around the strongest mesh line of a faulted result: +-12 orders of the
+    first faulty shaft; None for a healthy one."""
+    orders = res.details.get("shaft_orders")
+    if not orders:
+        return None
+    f_s = min(orders.values())
+    mesh = [ln for s in res.sensors.values() for ln in s.lines if ln.kind == "mesh"]
+    if not mesh:
+        return None
+    fc = max(mesh, key=lambda ln: ln.amplitude / max(
+        s.lines[0].amplitude for s in res.sensors.values() if s.unit == ln.unit)).frequency_hz
+    return max(0.0, fc - 12.5 * f_s), fc + 12.5 * f_s
+
+
+def _csv(result) -> str:
+    import csv
+    import io
+
+    buf = io.StringIO()
+    w = csv.writer(buf)
+    w.writerow(["sensor", "frequency_hz", "amplitude", "unit", "origin", "kind", "mode",
+                "harmonic", "decay_rate"])
+    for nm, s in result.sensors.items():
+        for ln in s.lines:
+            w.writerow([nm, f"{ln.frequency_hz:.6f}", f"{ln.amplitude:.6g}", ln.unit,
+                        ln.origin, ln.kind, "" if ln.mode is None else ln.mode,
+                        "" if ln.harmonic is None else ln.harmonic, f"{ln.decay_rate:.6g}"])
+    return buf.getvalue()
+
+
+def cmd_spectrum(args) -> int:
+    from models.sensors import resolve
+    from validation.cli.main import _gearbox
+    from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
+    from validation.common.jsonify import json_ready, json_text
+    from validation.spectrum.healthy import SpectrumInputError, predict_spectrum, simulated_spectra
+
+    gb = _gearbox(args)
+    if args.sensor:
+        resolve(gb, args.sensor)  # unknown names: one line listing the valid ones
+    if args.excitation == "noise" and args.noise_psd is None:
+        raise SpectrumInputError("--noise-psd: the noise excitation needs the one-sided "
+                                 "force PSD in N^2/Hz")
+    if args.speed_rpm is not None and not args.speed_rpm > 0:
+        raise SpectrumInputError(f"--speed-rpm = {args.speed_rpm:g}: expected a speed > 0 "
+                                 f"(the {args.excitation} excitation needs a rotating gearbox)")
+    if args.model != "amm" and args.simulate > 0 and args.out:
+        args.simulate = 0.0  # the overlay is an AMM simulation: not for the Exudyn models
+    res = predict_spectrum(gb, args.sensor or None, model=args.model,
+                           speed_rpm=args.speed_rpm, excitation=args.excitation,
+                           noise_psd=args.noise_psd, noise_input=args.noise_input,
+                           fmax_hz=args.fmax, modes_per_plane=args.modes_per_plane,
+                           basis=args.basis, elements_per_shaft=args.elements_per_shaft,
+                           fault_route=args.fault_route)
+    if args.out and args.simulate > 0 and res.excitation != "noise":
+        res = simulated_spectra(gb, res, args.simulate, modes_per_plane=args.modes_per_plane,
+                                basis=args.basis)
+    if args.json:
+        print(json_text(res.to_dict()))
+    else:
+        print("\n\n".join(res.table(nm, args.lines) for nm in res.sensors))
+        # how it was computed and what was left out (e.g. modes below round-off over a
+        # long fault period), also when it is a success
+        print(f"\n{'method' if res.success else 'note'}: {res.message}")
+    if args.out:
+        final = Path(args.out)
+        with atomic_folder(final, replaceable=SPECTRUM_FILES) as tmp:
+            write_json_atomic(tmp / "spectrum.json", json_ready(res.to_dict()))
+            write_text_atomic(tmp / "lines.csv", _csv(res))
+            res.plot(tmp / "spectrum.png")
+            zoom = _zoom(res)
+            if zoom:
+                res.plot(tmp / "spectrum_zoom.png", fmin_hz=zoom[0], fmax_hz=zoom[1])
+            write_text_atomic(tmp / ".gearbox-floquet-spectrum",
+                              "written by gearbox-floquet spectrum\n")
+        if not args.json:
+            print(f"wrote {final}/ (spectrum.json, lines.csv, spectrum.png"
+                  + (", spectrum_zoom.png)" if _zoom(res) else ")"))
+    return 0 if res.success else 1
+
+
+def register(subparsers) -> None:
+    """Add ``spectrum`` to the CLI's subparsers."""
+    from validation.analyses import MODELS
+    from validation.cli.main import _positive_float, _positive_int
+    from validation.spectrum.healthy import EXCITATIONS, NOISE_INPUTS
+
+    sp = subparsers.add_parser("spectrum", help="predicted spectral lines per sensor "
+                               "(amplitudes, origins), PSD under noise")
+    sp.add_argument("--config", metavar="CONFIG",
+                    help="TOML gearbox description (default: the embedded testbed)")
+    sp.add_argument("--model", choices=MODELS, default="amm")
+    sp.add_argument("--modes-per-plane", type=_positive_int("--modes-per-plane"), default=3,
+                    metavar="N")
+    sp.add_argument("--basis", default=None,
+                    help="AMM / Exudyn modal Ritz basis (default: build_amm's)")
+    sp.add_argument("--elements-per-shaft", type=_positive_int("--elements-per-shaft"),
+                    default=4, metavar="N", help="beam elements per shaft (exudyn-beam)")
+    sp.add_argument("--sensor", action="append", default=[], metavar="NAME",
+                    help="sensor name, repeatable (default: stage 1 mesh deflection and a "
+                    "housing acceleration); an unknown name lists the valid ones")
+    sp.add_argument("--speed-rpm", type=float, default=None, metavar="R",
+                    help="motor speed (default: the description's)")
+    sp.add_argument("--excitation", choices=EXCITATIONS, default="load",
+                    help="load: periodic steady state under the load torque (static "
+                    "transmission error); transient: from rest with the load applied; "
+                    "noise: broadband force (needs --noise-psd)")
+    sp.add_argument("--noise-psd", type=_positive_float("--noise-psd"), default=None,
+                    metavar="S", help="one-sided force PSD of each noise input (N^2/Hz)")
+    sp.add_argument("--noise-input", choices=NOISE_INPUTS, default="mesh",
+                    help="noise along each mesh's line of action, or at each bearing (Y, Z)")
+    sp.add_argument("--fmax", type=_positive_float("--fmax"), default=5000.0, metavar="HZ")
+    sp.add_argument("--lines", type=_positive_int("--lines"), default=15, metavar="N",
+                    help="lines per sensor in the table (JSON has all)")
+    sp.add_argument("--simulate", type=float, default=0.5, metavar="S",
+                    help="seconds of AMM simulation under the figure (with --out; 0: none)")
+    sp.add_argument("--fault-route", choices=("auto", "harmonic-balance", "knots"),
+                    default="auto",
+                    help="faulted descriptions, load excitation: the long-period steady "
+                    "state by the harmonic balance, or with the mesh stiffness kept exact "
+                    "in time (knots; faster and more accurate on the potential-energy "
+                    "stiffness); auto (default): knots for tabulated stiffness; with "
+                    "--excitation transient the route of the steady state and the free "
+                    "lines (harmonic-balance: the truncated-series route)")
+    sp.add_argument("--json", action="store_true")
+    sp.add_argument("--out", default=None, metavar="DIR",
+                    help="write spectrum.json, lines.csv and spectrum.png there")
+    sp.set_defaults(func=cmd_spectrum)

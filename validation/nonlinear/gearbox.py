@@ -1,0 +1,376 @@
+"""Nonlinear backlash dynamics of the gearbox: ``gearbox-floquet nonlinear``.
+
+The AMM model (:mod:`validation.amm.model`, motor speed prescribed) with the backlash mesh law
+of Eqs. 10-12 becomes a :class:`floquet.nonlinear.NonlinearSystem`:
+
+    M x'' + C_s x' + K0 x + W^T g(tau, W x, W x') = f,
+    g_i = k_i(h_i tau / 2 pi) f(u_i) + c_i f(u_i'),
+
+``tau`` the phase of the common fundamental (rad), ``h_i`` the mesh's harmonic number,
+``C_s`` the damping without the mesh damping (it is in the law), ``f`` the static load.  For
+speed it is reduced to the modes of the in-contact mean-stiffness model below ``f_max_hz``
+(default the larger of 10 kHz and 3 times the highest mesh frequency at the top speed) plus
+the static shapes of the mesh forces and of the load, which keep the static deflection and
+the static mesh flexibility exact; the reduction's error on the DTE is measured at the end
+speeds against the full model (``reduction_check``).
+
+Periodic orbits of the fundamental period are continued over the speed by
+:func:`floquet.nonlinear.continuation` (harmonic balance, H harmonics of the fundamental),
+each with its Floquet multipliers; period-doubling points start period-2 branches.
+DTE = the mesh deflection along the line of action, ``u = w . x`` (m): ``dte_rms`` is the RMS
+of its fluctuation ``u - mean(u)``, ``dte_peak_to_peak`` its range, and
+``contact_loss_fraction`` the fraction of the orbit period with ``|u| <= u_c``.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+
+from floquet.nonlinear import (
+    BacklashLaw,
+    NonlinearSystem,
+    continuation,
+    harmonic_balance,
+    switch_period_doubling,
+)
+from validation.cli.speeds import split_range
+
+__all__ = ["gearbox_system", "nonlinear_data", "parse_speeds", "register", "cmd_nonlinear",
+           "plot_nonlinear"]
+
+
+def parse_speeds(text: str) -> tuple[float, float, int]:
+    """``"START:STOP:N"`` (rpm) -> (start, stop, n); one clear error otherwise."""
+    try:
+        a, b, n = split_range(text)
+    except ValueError:
+        raise ValueError(f"--speeds = {text!r}: expected START:STOP:N (rpm, rpm, count), "
+                         "e.g. 300:3000:200") from None
+    if not (math.isfinite(a) and math.isfinite(b)) or a <= 0 or b <= 0:
+        raise ValueError(f"--speeds = {text!r}: expected speeds > 0 rpm (a range through or "
+                         "at zero has no periodic orbit: the mesh period is infinite there)")
+    if a == b:
+        raise ValueError(f"--speeds = {text!r}: expected START != STOP")
+    if n < 2:
+        raise ValueError(f"--speeds = {text!r}: expected N >= 2 speeds")
+    return a, b, n
+
+
+def with_load(gb, load: float | None):
+    if load is None:
+        return gb
+    if not math.isfinite(load) or load == 0:
+        raise ValueError(f"--load = {load!r}: expected a torque != 0 N m (at zero load the "
+                         "gears float in the backlash: no unique periodic orbit)")
+    return dataclasses.replace(gb, load=dataclasses.replace(gb.load, torque=float(load)))
+
+
+def gearbox_system(gb, f_max_hz: float | None = None, top_speed_rpm: float | None = None,
+                   modes_per_plane: int | None = None, basis: str | None = None):
+    """``(full, reduced, info)``: the gearbox as NonlinearSystem, its reduction and a dict
+    (``amm`` model, ``T`` basis, ``f_max_hz``, ``rpm_to_omega``, mesh data)."""
+    from models.gears.geometry import fundamental_hz
+    from validation.amm.model import build_amm
+
+    opts = {}
+    if modes_per_plane is not None:
+        opts["modes_per_plane"] = modes_per_plane
+    if basis is not None:
+        opts["basis"] = basis
+    am = build_amm(gb, fix_motor=True, **opts)
+    laws = []
+    for mm, h, c, uc, lam in zip(am.mesh_models, am.harmonics, am.mesh_damping,
+                                 am.backlash_half, am.stiffness_ratio, strict=True):
+        def k(tau, mm=mm, h=int(h)):
+            return mm.value(h * np.asarray(tau, float) / (2 * np.pi))
+
+        laws.append(BacklashLaw(k, damping=float(c), half_backlash=float(uc),
+                                stiffness_ratio=float(lam), mean=float(mm.mean)))
+    Cs = am.C - (am.W.T * am.mesh_damping) @ am.W
+    full = NonlinearSystem(am.M, Cs, am.K0, am.W, laws, am.f, am.mesh_names)
+    per_rpm = fundamental_hz(gb, 1.0)  # Hz per rpm
+    top = gb.operating.speed_rpm if top_speed_rpm is None else top_speed_rpm
+    if f_max_hz is None:
+        f_max_hz = max(10000.0, 3.0 * float(np.max(am.harmonics)) * per_rpm * top)
+    red, T = full.reduced(f_max_hz)
+    info = {"amm": am, "T": T, "f_max_hz": float(f_max_hz), "rpm_to_omega": 2 * np.pi * per_rpm,
+            "n_full": am.n, "n_reduced": red.n}
+    return full, red, info
+
+
+def _jump_speeds(branch, to_rpm):
+    """Folds: a local maximum of the speed along the branch is a jump on the way up, a
+    local minimum one on the way down."""
+    up = sorted(b.parameter / to_rpm for b in branch.folds if b.turn == "max")
+    down = sorted(b.parameter / to_rpm for b in branch.folds if b.turn == "min")
+    return up, down
+
+
+def _branch_dict(branch, names, to_rpm, index):
+    sols = branch.solutions
+    rms = np.array([s.rms for s in sols]) if sols else np.zeros((0, len(names)))
+    p2p = np.array([s.peak_to_peak() for s in sols]) if sols else rms
+    clf = np.array([s.contact_loss_fraction() for s in sols]) if sols else rms
+    d = {
+        "branch": index,
+        "speed_rpm": (branch.parameter / to_rpm).tolist(),
+        "period_multiple": int(branch.period_multiple),
+        "harmonics": int(branch.harmonics),
+        "dte_rms": {m: rms[:, i].tolist() for i, m in enumerate(names)},
+        "dte_peak_to_peak": {m: p2p[:, i].tolist() for i, m in enumerate(names)},
+        "dte_mean": {m: [float(s.mean[i]) for s in sols] for i, m in enumerate(names)},
+        "contact_loss_fraction": {m: clf[:, i].tolist() for i, m in enumerate(names)},
+        "stable": [bool(x) for x in branch.stable] if branch.stable is not None else None,
+        "max_abs_multiplier": [float(np.abs(m[0])) for m in branch.multipliers]
+        if branch.multipliers else None,
+        "truncation_error": [float(s.truncation_error) for s in sols],
+        "success": bool(branch.success),
+        "message": branch.message,
+        "continuation_stats": {k: v for k, v in branch.stats.items()
+                               if isinstance(v, int | float)},
+    }
+    if "subharmonic_fraction" in branch.stats:
+        # RMS of the sub-harmonics (absent from a period-1 orbit) over the RMS, all meshes
+        d["subharmonic_fraction"] = [float(x) for x in branch.stats["subharmonic_fraction"]]
+    return d
+
+
+def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
+                   harmonics: int = 30, harmonic_tol: float = 2e-3, stability: bool = True,
+                   f_max_hz: float | None = None, period_doubling: bool = True,
+                   check_reduction: bool = True, max_step: float = 0.05,
+                   monodromy_steps: int | None = None) -> dict:
+    """Frequency-response curves of the DTE over speed (JSON layout of issue 13).
+
+    Returns
+    -------
+    dict
+        ``branches`` (list: ``speed_rpm``, ``period_multiple``, ``dte_rms`` {mesh: m},
+        ``dte_peak_to_peak``, ``contact_loss_fraction``, ``stable``, ...), ``bifurcations``
+        (``type``, ``speed_rpm``, ``branch``), ``jump_speeds_rpm`` (``up``, ``down``),
+        ``success``, ``message``, model details.
+    """
+    a, b, n = speeds
+    gb = with_load(gb, load)
+    hmax = None
+    full, red, info = gearbox_system(gb, f_max_hz, max(a, b))
+    am = info["amm"]
+    hmax = int(np.max(am.harmonics))
+    if harmonics < 2 * hmax:
+        raise ValueError(f"--harmonics = {harmonics}: expected >= {2 * hmax} (twice the "
+                         f"highest mesh harmonic {hmax} of the fundamental)")
+    to = info["rpm_to_omega"]
+    names = list(am.mesh_names)
+    br = continuation(red, a * to, b * to, harmonics=harmonics, harmonic_tol=harmonic_tol,
+                      stability=stability, max_parameter_step=abs(b - a) * to / (n - 1),
+                      max_step=max_step, monodromy_steps=monodromy_steps,
+                      step=min(0.1, max_step))
+    branches = [br]
+    bif_list = [(0, x) for x in br.bifurcations]
+    notes = [br.message]
+    if br.solutions and "lower end" in br.message and b > a or \
+            br.solutions and "upper end" in br.message and b < a:
+        # the branch turned back and left through the start: the rest of the curve is
+        # reached from the other end of the range
+        bb = continuation(red, b * to, a * to, harmonics=harmonics, harmonic_tol=harmonic_tol,
+                          stability=stability, max_parameter_step=abs(b - a) * to / (n - 1),
+                          max_step=max_step, monodromy_steps=monodromy_steps)
+        branches.append(bb)
+        bif_list += [(1, x) for x in bb.bifurcations]
+        notes.append(f"branch 1 continued from the other end of the range: {bb.message}")
+    if period_doubling and stability:
+        for bf in [x for x in br.bifurcations if x.type == "period_doubling"]:
+            # a 2T branch that ends at another period doubling (joins the T orbits) ends
+            # there to the resolution of the bifurcation location: a tenth of the speed step
+            tol_p = 0.1 * abs(b - a) * to / (n - 1)
+            covered = [x for x in branches[1:] if x.period_multiple == 2 and len(x)
+                       and x.parameter.min() - tol_p <= bf.parameter
+                       <= x.parameter.max() + tol_p]
+            if covered:
+                notes.append(f"period doubling at {bf.parameter / to:.1f} rpm lies on the span "
+                             "of a period-2 branch already switched onto: not switched again")
+                continue
+            b2 = switch_period_doubling(red, br, bf, b * to if bf.parameter < b * to else a * to,
+                                        bounds=(min(a, b) * to, max(a, b) * to),
+                                        harmonic_tol=harmonic_tol,
+                                        max_parameter_step=abs(b - a) * to / (n - 1),
+                                        max_step=0.05)
+            branches.append(b2)
+            bif_list += [(len(branches) - 1, x) for x in b2.bifurcations]
+            notes.append(f"period-2 branch from {bf.parameter / to:.1f} rpm: {b2.message}")
+    up, down = [], []
+    for x in branches:
+        if x.period_multiple == 1:
+            u1, d1 = _jump_speeds(x, to)
+            up += u1
+            down += d1
+    up, down = sorted(set(round(v, 6) for v in up)), sorted(set(round(v, 6) for v in down))
+    out = {
+        "load_nm": float(gb.load.torque),
+        "speeds_rpm": [a, b, n],
+        "harmonics": harmonics,
+        "harmonic_tol": harmonic_tol,
+        "meshes": names,
+        "half_backlash_m": am.backlash_half.tolist(),
+        "stiffness_ratio": am.stiffness_ratio.tolist(),
+        "model": {"dof_full": info["n_full"], "dof_reduced": info["n_reduced"],
+                  "f_max_hz": info["f_max_hz"], "motor": "speed prescribed"},
+        "branches": [_branch_dict(x, names, to, i) for i, x in enumerate(branches)],
+        "bifurcations": [{"type": x.type, "speed_rpm": x.parameter / to, "branch": i,
+                          "multiplier": [x.multiplier.real, x.multiplier.imag]}
+                         for i, x in bif_list],
+        "jump_speeds_rpm": {"up": up, "down": down},
+    }
+    if check_reduction and br.solutions:
+        chk = []
+        for sol in (br.solutions[0], br.solutions[-1]):
+            ref = harmonic_balance(full, sol.omega, harmonics, initial=sol,
+                                   harmonic_tol=np.inf)
+            err = float(np.max(np.abs(ref.rms - sol.rms) / np.maximum(ref.rms, 1e-300)))
+            chk.append({"speed_rpm": sol.omega / to, "dte_rms_rel_error": err})
+        out["reduction_check"] = chk
+    ok = all(x.success for x in branches)
+    out["success"] = bool(ok)
+    out["message"] = "; ".join(notes)
+    return out
+
+
+def plot_nonlinear(d: dict, path: Path) -> str:
+    """DTE RMS (um) and contact-loss fraction against speed; stable solid, unstable dashed."""
+    from validation.figures import plt, save
+
+    names = d["meshes"]
+    fig, ax = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True,
+                           gridspec_kw={"height_ratios": [2, 1]})
+    colors = plt.rcParams["axes.prop_cycle"].by_key()["color"]
+    for b in d["branches"]:
+        sp = np.asarray(b["speed_rpm"])
+        if not sp.size:
+            continue
+        st = np.asarray(b["stable"] if b["stable"] is not None else [True] * sp.size)
+        for i, m in enumerate(names):
+            y = np.asarray(b["dte_rms"][m]) * 1e6
+            # period-2 branches in their own colours (they lie on top of the period-1 one)
+            c = colors[(i + (len(names) if b["period_multiple"] > 1 else 0)) % len(colors)]
+            lab = f"{m}, period {b['period_multiple']}T"
+            ys, yu = np.where(st, y, np.nan), np.where(~st, y, np.nan)
+            ax[0].plot(sp, ys, "-", color=c, lw=1.4 if b["period_multiple"] == 1 else 2.2,
+                       label=lab + " stable")
+            if np.any(~st):
+                ax[0].plot(sp, yu, "--", color=c, lw=1.0, label=lab + " unstable")
+            ax[1].plot(sp, np.asarray(b["contact_loss_fraction"][m]), "-", color=c,
+                       lw=1.0, label=lab)
+    marks = {"fold": ("o", "fold"), "period_doubling": ("s", "period doubling"),
+             "neimark_sacker": ("^", "Neimark-Sacker")}
+    shown = set()
+    ax[0].set_ylim(bottom=0.0)
+    for bf in d["bifurcations"]:
+        mk, lab = marks[bf["type"]]
+        ax[0].axvline(bf["speed_rpm"], color="0.6", lw=0.6, ls=":")
+        # on the speed axis (x in data, y in axes units), whatever the DTE range
+        ax[0].plot([bf["speed_rpm"]], [0.0], mk, color="k", ms=6, clip_on=False,
+                   transform=ax[0].get_xaxis_transform(),
+                   label=None if lab in shown else lab)
+        shown.add(lab)
+    ax[0].set_ylabel("DTE RMS (um)")
+    ax[0].set_title(f"Dynamic transmission error, load {d['load_nm']:g} N m "
+                    f"(H = {d['harmonics']}, {d['model']['dof_reduced']} DOF reduced model)")
+    ax[0].legend(fontsize=7, ncol=2)
+    ax[0].grid(alpha=0.3)
+    ax[1].set_ylabel("contact-loss fraction (-)")
+    ax[1].set_xlabel("motor speed (rpm)")
+    ax[1].set_ylim(-0.02, max(0.1, 1.1 * max(
+        [max(v) if v else 0 for b in d["branches"] for v in b["contact_loss_fraction"].values()]
+        + [0])))
+    ax[1].grid(alpha=0.3)
+    return save(fig, path)
+
+
+def _text(d: dict) -> str:
+    lines = [f"nonlinear: load {d['load_nm']:g} N m, speeds {d['speeds_rpm'][0]:g}.."
+             f"{d['speeds_rpm'][1]:g} rpm, H = {d['harmonics']}, reduced model "
+             f"{d['model']['dof_reduced']} of {d['model']['dof_full']} DOF: "
+             f"{'success' if d['success'] else 'NOT CONVERGED'}", f"  {d['message']}"]
+    for b in d["branches"]:
+        sp = b["speed_rpm"]
+        if not sp:
+            lines.append(f"  branch {b['branch']} (period {b['period_multiple']}T): empty")
+            continue
+        n_un = sum(1 for s in (b["stable"] or []) if not s)
+        lines.append(f"  branch {b['branch']} (period {b['period_multiple']}T): {len(sp)} "
+                     f"points {min(sp):.1f}..{max(sp):.1f} rpm, {n_un} unstable")
+        if b.get("subharmonic_fraction"):
+            fr = b["subharmonic_fraction"]
+            lines.append(f"    sub-harmonics {min(fr):.3f}..{max(fr):.3f} of the DTE RMS "
+                         f"(genuinely period {b['period_multiple']}T)")
+        if b["period_multiple"] > 1 or not b["success"]:
+            lines.append(f"    {b['message']}")
+        for m in d["meshes"]:
+            r = np.asarray(b["dte_rms"][m])
+            c = np.asarray(b["contact_loss_fraction"][m])
+            lines.append(f"    {m}: DTE RMS {r.min() * 1e6:.4g}..{r.max() * 1e6:.4g} um, "
+                         f"max contact loss {c.max():.3f} of the period")
+    for bf in d["bifurcations"]:
+        lines.append(f"  {bf['type']} at {bf['speed_rpm']:.2f} rpm (branch {bf['branch']})")
+    j = d["jump_speeds_rpm"]
+    lines.append("  jump speeds: up " + (", ".join(f"{x:.1f}" for x in j["up"]) or "none")
+                 + " rpm; down " + (", ".join(f"{x:.1f}" for x in j["down"]) or "none")
+                 + " rpm")
+    for c in d.get("reduction_check", []):
+        lines.append(f"  reduction check at {c['speed_rpm']:.1f} rpm: DTE RMS within "
+                     f"{c['dte_rms_rel_error']:.1e} of the full model")
+    return "\n".join(lines)
+
+
+def cmd_nonlinear(args) -> int:
+    from validation.cli.main import _gearbox
+    from validation.common.io import atomic_folder, write_json_atomic
+    from validation.common.jsonify import json_ready, json_text
+
+    speeds = parse_speeds(args.speeds)
+    gb = _gearbox(args)  # --config and --set
+    d = nonlinear_data(gb, speeds, load=args.load, harmonics=args.harmonics,
+                       harmonic_tol=args.harmonic_tol, stability=not args.no_stability)
+    if args.out:
+        with atomic_folder(Path(args.out), ("nonlinear.json", "nonlinear.png")) as tmp:
+            write_json_atomic(Path(tmp) / "nonlinear.json", json_ready(d))
+            plot_nonlinear(d, Path(tmp) / "nonlinear.png")
+    if args.json:
+        print(json_text(d))
+    else:
+        print(_text(d))
+        if args.out:
+            print(f"  written: {Path(args.out) / 'nonlinear.json'}, "
+                  f"{Path(args.out) / 'nonlinear.png'}")
+    return 0 if d["success"] else 1
+
+
+def register(subparsers) -> None:
+    """Add ``nonlinear`` to the CLI's subparsers."""
+    from validation.cli.main import _add_set_option, _positive_float, _positive_int
+
+    sp = subparsers.add_parser(
+        "nonlinear", help="backlash dynamics: DTE frequency-response curves over speed, "
+        "stability, bifurcations")
+    sp.add_argument("--config", metavar="CONFIG",
+                    help="TOML gearbox description (default: the embedded testbed)")
+    _add_set_option(sp)
+    sp.add_argument("--speeds", default="300:3000:200", metavar="START:STOP:N",
+                    help="motor speed range (rpm) resolved at least at N speeds "
+                    "(default 300:3000:200)")
+    sp.add_argument("--load", type=float, default=None, metavar="T",
+                    help="load torque (N m; default the description's)")
+    sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=30, metavar="H",
+                    help="harmonics of the common fundamental (default 30)")
+    sp.add_argument("--harmonic-tol", type=_positive_float("--harmonic-tol"), default=2e-3,
+                    metavar="TOL", help="truncation indicator limit (default 2e-3)")
+    sp.add_argument("--no-stability", action="store_true",
+                    help="skip the Floquet multipliers (faster; no bifurcations but folds)")
+    sp.add_argument("--json", action="store_true")
+    sp.add_argument("--out", default=None, metavar="DIR",
+                    help="write nonlinear.json and nonlinear.png there")
+    sp.set_defaults(func=cmd_nonlinear)

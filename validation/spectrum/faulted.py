@@ -1,0 +1,402 @@
+"""The predicted spectrum of a faulted gearbox: lines at harmonics of the long fundamental.
+
+With ``[[faults]]`` (:mod:`models.gears.faults`) the mesh stiffness and the unloaded transmission
+error of a mesh with a faulty gear are periodic in that gear's revolution, and the common
+fundamental drops to ``f0 = gcd(f_mesh_i / cycles_i)``
+(:func:`validation.faults.steady.long_fundamental_hz`; 5.7 Hz for a fault on gear 1 of the
+testbed at 1710 rpm, against 182.4 Hz healthy).  :func:`faulted_spectrum` gives the
+``load`` excitation on such systems: the periodic steady state of the linear in-contact AMM
+model under the load torque acting through the faulted time-varying stiffness plus the
+faults' unloaded transmission errors (runout, pitch errors: the force ``-w_i k_i(t) e_i(t)``,
+:func:`validation.faults.steady.transmission_error_load`), by the low-rank harmonic balance of
+:func:`floquet.longperiod.harmonic.lowrank_periodic_response` (unknowns: the mesh deflections only;
+no Hill matrix, no modal reduction).  A free drive train (torque-driven motor) is solved
+in the coordinates M-orthogonal to its rigid rotation, which the loads do not excite.
+
+Lines are at ``k f0`` (``harmonic`` = k, of the long f0), amplitude ``2 |Y_k|`` in the
+sensor's unit, ``mode`` None, ``decay_rate`` 0, and named by :func:`line_origins`:
+
+* ``"stage1 mesh x2"`` (``kind="mesh"``): a mesh harmonic (``" = "`` joins coinciding ones);
+* ``"stage2 mesh x2 - stage1 mesh x1"`` (``"forced"``): another harmonic of the healthy
+  fundamental (the meshes' intermodulation, fewest mesh orders);
+* ``"stage1 mesh x1 - 2 x gear1 shaft order"`` (``"sideband"``): a healthy line (carrier)
+  plus or minus orders of the faulty gears' shafts;
+* ``"gear1 shaft order x3"`` (``"forced"``): shaft orders alone (carrier 0).
+
+With several faulty shafts the decomposition is not unique; the one given is minimal:
+the carrier is 0 or a mesh harmonic where one of those works (an intermodulation carrier
+otherwise); among them the fewest shaft orders, then the lower carrier.
+
+Accuracy: the harmonic balance keeps ``H`` harmonics of f0 up to ``max_frequency_hz``
+(default ``max(4 fmax, 20 kHz)``) with the stiffness series to ``2 H``; the truncation error
+of each sensor's lines is estimated by a second solve at ``H / 2``: the difference bounds
+the error of the ``H / 2`` solution, so it over-estimates that of the returned one (testbed,
+1 mm crack on gear 1, 1710 rpm, 5 kHz band: estimate 3.3e-6 of the strongest line at the
+default 20 kHz, actual error against an 80 kHz solve 2.5e-7; 10 kHz: 3.3e-4 and 1.4e-6).
+``success`` when the GMRES residual is met and that estimate, over the lines of the band
+(to ``fmax``: ``details["truncation_band_hz"]``, named in the message), is at most ``tol``
+(1e-5) times the sensor's strongest line.  Unless the truncation is given, ``H`` is doubled
+(the last solve becoming the coarse one; nominal 20, 40, 80, 160 kHz) until the estimate
+meets ``tol`` or the next truncation would pass 160 kHz: the potential-energy stiffness
+(jumps where pairs enter and leave contact) needs it.  V6's description (PEM, 1.5 mm crack
+on gear 1, 1710 rpm, default sensors and basis, 5 kHz band): estimate 3.0e-2, 9.4e-4,
+1.4e-4, 9.8e-6 at 20, 40, 80, 160 kHz (a success); the returned solution's error against
+a 320 kHz solve 1.1e-3, 1.5e-4, 9.9e-6, 1.5e-7: the lines converge 7-60x per doubling
+(irregularly, so no sharper estimate is claimed), and the estimate over-states the returned
+solution's error as much.  At 2280 rpm: 2.2e-5 at 160 kHz, not a success.
+
+The ``transient`` excitation adds the free lines over the long period
+(:mod:`validation.spectrum.faulted_transient`).  Not on faulted systems (one-line
+:class:`validation.spectrum.healthy.SpectrumInputError`): the ``noise`` excitation (the harmonic
+transfer functions over the long period: thousands of harmonics of f0 per mode), and the
+Exudyn models.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+__all__ = ["faulted_spectrum", "line_origins", "shaft_generators", "unsupported"]
+
+
+def unsupported(gb, model: str, excitation: str) -> str | None:
+    """The one-line reason why (model, excitation) is not available on the faulted
+    description ``gb``, or None."""
+    if not getattr(gb, "faults", ()):
+        return None
+    if excitation not in ("load", "transient"):
+        return (f"excitation = {excitation!r}: not supported on a faulted gearbox "
+                f"({len(gb.faults)} [[faults]]): its PSD needs the harmonic transfer "
+                "functions over the long fault period; use the load or transient excitation")
+    if model != "amm":
+        return (f"model = {model!r}: not supported on a faulted gearbox ([[faults]]): the "
+                "long-period steady state is computed on the AMM model; use --model amm")
+    return None
+
+
+def shaft_generators(gb, f0: float, speed_rpm: float) -> list[tuple[str, int]]:
+    """``(name, harmonic)`` of each shaft carrying a faulty gear: ``"gear1 shaft order"``
+    and its rotation frequency as a multiple of ``f0`` (gears on one shaft joined by /)."""
+    from models.gears.geometry import shaft_speeds_hz
+
+    speeds = shaft_speeds_hz(gb, speed_rpm)
+    per_shaft: dict[str, list[str]] = {}
+    for f in gb.faults:
+        s = gb.gear(f.gear).shaft
+        names = per_shaft.setdefault(s, [])
+        if f.gear not in names:
+            names.append(f.gear)
+    out = []
+    for s, names in per_shaft.items():
+        h = float(speeds[s]) / f0
+        if abs(h - round(h)) > 1e-6 * h:
+            raise ValueError(f"shaft {s!r}: {float(speeds[s]):g} Hz is not a harmonic of "
+                             f"f0 = {f0:g} Hz")
+        out.append((f"{'/'.join(names)} shaft order", int(round(h))))
+    return out
+
+
+def _mesh_combination(j: int, mesh_names, mesh_h, h_h: int, reach: int = 12):
+    """Fewest mesh orders ``sum a_i h_i = j h_h`` (|a_i| <= reach), as a label, or None."""
+    hs = [int(h) for h in mesh_h]
+    best = None
+    grids = np.stack(np.meshgrid(*[np.arange(-reach, reach + 1)] * len(hs),
+                                 indexing="ij"), -1).reshape(-1, len(hs)) \
+        if len(hs) <= 3 else np.zeros((0, len(hs)), int)
+    if grids.size:
+        hit = grids[grids @ np.array(hs) == j * h_h]
+        if hit.size:
+            cost = np.abs(hit).sum(axis=1)
+            best = hit[np.lexsort((-hit.max(axis=1), cost))[0]]
+    if best is None:
+        return None
+    pos = [(a, nm) for a, nm in zip(best, mesh_names, strict=True) if a > 0]
+    neg = [(-a, nm) for a, nm in zip(best, mesh_names, strict=True) if a < 0]
+    text = " + ".join(f"{nm} mesh x{a}" for a, nm in pos)
+    if neg:
+        text += "".join(f" - {nm} mesh x{a}" for a, nm in neg)
+    return text
+
+
+def _fewest_orders(k: int, h_h: int, gh, rank):
+    """``(rank, cost, j, orders)`` minimising ``rank(j)``, then ``sum |s_g|``, then j, over
+    ``k = j h_h + sum_g s_g gh_g`` with ``j >= 0``, or None; the orders of all generators
+    but the last within a box (vectorized), the last one solved for."""
+    if not gh:
+        return None
+    g = len(gh)
+    last = int(gh[-1])
+    if g == 1:
+        S = np.zeros((1, 0), int)
+    else:
+        per = int(max(2, min(2 * max(gh) + 2, 20000 ** (1 / (g - 1)))))
+        S = np.stack(np.meshgrid(*[np.arange(-per, per + 1)] * (g - 1), indexing="ij"),
+                     -1).reshape(-1, g - 1)
+    base = k - S @ np.asarray(gh[:-1], int)
+    c0 = np.abs(S).sum(axis=1)
+    best = None
+    for j in range(0, k // h_h + last + 2):
+        rr = base - j * h_h
+        ok = rr % last == 0
+        if not ok.any():
+            continue
+        sl = rr[ok] // last
+        cost = c0[ok] + np.abs(sl)
+        i = int(np.argmin(cost))
+        key = (rank(j), int(cost[i]), j)
+        if best is None or key < best[:3]:
+            best = (*key, tuple(int(v) for v in S[ok][i]) + (int(sl[i]),))
+    return best
+
+
+def line_origins(harmonics, mesh_names, mesh_h, generators, f0: float):
+    """``(origin, kind)`` of each line ``k f0`` (see the module docstring).
+
+    Parameters
+    ----------
+    harmonics : sequence of int (>= 1)
+    mesh_names : sequence of str
+    mesh_h : sequence of int
+        Each mesh frequency as a multiple of ``f0``.
+    generators : list of (name, harmonic)
+        Shaft orders of the faulty gears (:func:`shaft_generators`).
+    f0 : float
+        The long fundamental (Hz), for the fallback label.
+    """
+    mesh_h = [int(h) for h in mesh_h]
+    h_h = math.gcd(*mesh_h)
+    carriers: dict[int, tuple[str, str]] = {}
+
+    def carrier(j):
+        if j not in carriers:
+            k = j * h_h
+            parts = [f"{nm} mesh x{k // h}" for nm, h in zip(mesh_names, mesh_h, strict=True)
+                     if k % h == 0]
+            if parts:
+                carriers[j] = (" = ".join(parts), "mesh")
+            else:
+                lab = _mesh_combination(j, mesh_names, mesh_h, h_h)
+                carriers[j] = (lab or f"{j} x {h_h * f0:.6g} Hz", "forced")
+        return carriers[j]
+
+    gh = [int(h) for _, h in generators]
+    out = []
+    for k in harmonics:
+        k = int(k)
+        if k % h_h == 0:
+            out.append(carrier(k // h_h))
+            continue
+        best = _fewest_orders(k, h_h, gh, lambda j: 0 if j == 0 or carrier(j)[1] == "mesh"
+                              else 1)
+        if best is None:
+            out.append((f"{k} f0", "forced"))
+            continue
+        _, _, j, orders = best
+        terms = [(s, nm) for s, (nm, _) in zip(orders, generators, strict=True) if s]
+        if j == 0 and len(terms) == 1 and terms[0][0] > 0:
+            s, nm = terms[0]
+            out.append((f"{nm} x{s}", "forced"))
+            continue
+        text = carrier(j)[0] if j else ""
+        for s, nm in terms:
+            sign = "+" if s > 0 else "-"
+            text = (f"{text} {sign} {abs(s)} x {nm}" if text
+                    else f"{'' if s > 0 else '-'}{abs(s)} x {nm}")
+        out.append((text, "sideband" if j else "forced"))
+    return out
+
+
+def _describe(f) -> str:
+    sizes = ", ".join(f"{k} {getattr(f, k):g}" for k in ("depth", "angle_deg", "length",
+                                                           "width", "amplitude")
+                      if getattr(f, k) is not None)
+    return f"{f.type} on {f.gear} tooth {f.tooth}" + (f" ({sizes}, SI)" if sizes else "")
+
+
+def _solve(amm, f0: float, H: int, rtol: float):
+    """Low-rank harmonic balance at H harmonics; the free rotation projected out."""
+    import dataclasses
+
+    import scipy.linalg
+
+    from floquet.longperiod.harmonic import lowrank_periodic_response
+    from validation.faults.steady import stiffness_series, transmission_error_load
+
+    mean, c = stiffness_series(amm, 2 * H, f0)
+    K = amm.K0 + (amm.W.T * mean) @ amm.W
+    load = transmission_error_load(amm, H, f0)
+    load[0] = load.get(0, 0) + amm.f
+    M, C, W = amm.M, amm.C, amm.W
+    E = None
+    if not amm.fix_motor:  # x = E q + a r with E^T M r = 0: the loads leave a = 0
+        r = amm.rigid_rotation()
+        E = scipy.linalg.null_space((M @ r)[None, :])
+        M, C, K, W = E.T @ M @ E, E.T @ C @ E, E.T @ K @ E, W @ E
+        load = {k: E.T @ v for k, v in load.items()}
+    resp = lowrank_periodic_response(M, C, K, W, c, 2 * np.pi * f0, load, rtol=rtol)
+    if E is not None:
+        resp = dataclasses.replace(resp, X=resp.X @ E.T)
+    return resp, mean, c
+
+
+def _sensor_harmonics(amm, resp, sel, mean, c, f0, housing_mass_kg):
+    """Fourier coefficients Y (H+1, p) for k = 0..H of each sensor."""
+    from models.sensors import amm_outputs
+    from validation.faults.steady import transmission_error_force
+
+    H = (resp.harmonics.size - 1) // 2
+    kk = np.arange(H + 1)
+    w = 1j * kk * resp.omega
+    X = resp.X[H:]  # (H+1, n)
+    n = amm.n
+    Y = np.zeros((H + 1, len(sel)), complex)
+    other = [s for s in sel if s.kind != "mesh_force"]
+    if other:
+        out = amm_outputs(amm, [s.name for s in other], 1, housing_mass_kg)
+        R = np.asarray(out.rows[0])
+        Yo = X @ R[:, :n].T + (w[:, None] * X) @ R[:, n:].T
+        Yo = Yo * w[:, None] ** np.asarray(out.derivative)[None, :]
+        for col, s in zip(Yo.T, other, strict=True):
+            Y[:, sel.index(s)] = col
+    Hc = (c.shape[1] - 1) // 2
+    for i, s in enumerate(sel):
+        if s.kind != "mesh_force":
+            continue
+        m = s.index
+        U = resp.U[:, m]  # k = -H..H
+        full = np.convolve(c[m], U)  # index j + Hc + H
+        F = mean[m] * U[H:] + full[Hc + H + np.arange(H + 1)]
+        F = F + amm.mesh_damping[m] * w * U[H:]
+        for k, g in transmission_error_force(amm, m, H, f0).items():
+            F[k] += g
+        Y[:, i] = F
+    return Y
+
+
+def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int = 3,
+                     basis: str | None = None, housing_mass_kg: float,
+                     min_relative: float = 1e-6, max_frequency_hz: float | None = None,
+                     tol: float = 1e-5, rtol: float = 1e-11,
+                     max_harmonics_hz: float = 160000.0, return_response: bool = False,
+                     route: str = "auto"):
+    """The load-excitation spectrum of the faulted description ``gb`` at ``rpm``.
+
+    Parameters
+    ----------
+    gb : Gearbox
+        With ``[[faults]]``; its operating speed already ``rpm``.
+    sel : tuple of models.sensors.Sensor
+    rpm, fmax_hz : float
+        Motor speed (rpm) and the band's upper end (Hz).
+    modes_per_plane, basis : the AMM basis (default build_amm's)
+    housing_mass_kg : float
+        Effective housing mass of the housing-acceleration sensors.
+    min_relative : float
+        Lines below this fraction of a sensor's strongest line are left out.
+    max_frequency_hz : float, optional
+        Harmonic-balance truncation (Hz), fixed; default ``max(4 fmax_hz, 20000)``, doubled
+        while the truncation estimate is above ``tol``, up to ``max_harmonics_hz``.
+    tol : float
+        Accepted truncation estimate relative to each sensor's strongest line.
+    rtol : float
+        GMRES tolerance.
+    return_response : bool
+        Also return the steady state (:class:`floquet.longperiod.harmonic.LowRankResponse`, full
+        coordinates) and the AMM model: ``(result, response, model)``.
+    route : {"auto", "harmonic-balance", "knots"}
+        ``"auto"`` (default): ``"knots"`` when a healthy mesh stiffness is tabulated (the
+        potential-energy model: its steps make the harmonic balance slow to converge; the
+        knot route measured 2-4x faster and within its tolerance where the harmonic
+        balance at its 160 kHz cap is not) and the knot route takes the description, else
+        the harmonic balance (faster on closed-form stiffness); ``return_response`` needs
+        the harmonic balance.  ``"knots"``: the stiffness kept exact in time
+        (:func:`validation.spectrum.faulted_knots.knot_spectrum`; transmission errors only on
+        tabulated meshes; ``max_frequency_hz``, ``max_harmonics_hz``, ``rtol`` do not
+        apply).
+
+    Returns
+    -------
+    validation.spectrum.healthy.SpectrumResult
+    """
+    if route == "auto":
+        from validation.faults.floquet import has_tabulated_stiffness
+        from validation.spectrum.faulted_knots import knots_applicable
+
+        route = ("knots" if not return_response and has_tabulated_stiffness(gb)
+                 and knots_applicable(gb) else "harmonic-balance")
+    if route == "knots":
+        if return_response:
+            raise ValueError("return_response: not available on route 'knots'")
+        from validation.spectrum.faulted_knots import knot_spectrum
+
+        return knot_spectrum(gb, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
+                             basis=basis, housing_mass_kg=housing_mass_kg,
+                             min_relative=min_relative, tol=tol)
+    if route != "harmonic-balance":
+        raise ValueError(f"route = {route!r}: expected 'auto', 'harmonic-balance' or "
+                         "'knots'")
+    from validation.amm.model import build_amm
+    from validation.faults.steady import long_fundamental_hz
+    from validation.spectrum.healthy import Line, SensorSpectrum, SpectrumResult
+
+    kw = {} if basis is None else {"basis": basis}
+    amm = build_amm(gb, modes_per_plane, fix_motor=gb.motor.drive == "speed",
+                    speed_rpm=rpm, **kw)
+    f0 = long_fundamental_hz(amm)
+    fmax_sb = max(4.0 * fmax_hz, 20000.0) if max_frequency_hz is None else max_frequency_hz
+    H = max(int(math.ceil(fmax_sb / f0)), int(math.ceil(fmax_hz / f0)) + 1)
+    sel = tuple(sel)
+    kmax = int(math.floor(fmax_hz / f0 + 1e-9))
+    coarse, mean2, c2 = _solve(amm, f0, H // 2, rtol)
+    Y2 = _sensor_harmonics(amm, coarse, sel, mean2, c2, f0, housing_mass_kg)
+    # the nominal truncation frequency is doubled with H (20, 40, 80, 160 kHz): comparing
+    # the rounded-up H f0 with the cap stopped one doubling short (2 H f0 = 160.01 kHz)
+    f_trunc = fmax_sb
+    while True:  # double H until the estimate meets tol (or the cap)
+        resp, mean, c = _solve(amm, f0, H, rtol)
+        Y = _sensor_harmonics(amm, resp, sel, mean, c, f0, housing_mass_kg)
+        top = 2 * np.abs(Y[1: kmax + 1]).max(axis=0)
+        worst = float(np.max(2 * np.abs(Y[1: kmax + 1] - Y2[1: kmax + 1]).max(axis=0)
+                             / np.where(top > 0, top, 1.0)))
+        if (worst <= tol or 2 * f_trunc > max_harmonics_hz * (1 + 1e-12)
+                or max_frequency_hz is not None):
+            break
+        coarse, Y2, H, f_trunc = resp, Y, 2 * H, 2 * f_trunc
+    ks = np.arange(1, kmax + 1)
+    mesh_h = [int(round(float(fm) / f0)) for fm in amm.mesh_frequencies_hz]
+    gens = shaft_generators(gb, f0, rpm)
+    amps = 2 * np.abs(Y[1: kmax + 1])  # (kmax, p)
+    trunc = 2 * np.abs(Y[1: kmax + 1] - Y2[1: kmax + 1])
+    ok = bool(resp.success and coarse.success)
+    sensors, est = {}, {}
+    for i, s in enumerate(sel):
+        top = float(amps[:, i].max(initial=0.0))
+        keep = ks[amps[:, i] >= min_relative * top] if top > 0 else ks[:0]
+        labels = line_origins(keep, amm.mesh_names, mesh_h, gens, f0)
+        lines = [Line(float(k * f0), float(amps[k - 1, i]), s.unit, o, kd, None, int(k))
+                 for k, (o, kd) in zip(keep, labels, strict=True)]
+        lines.sort(key=lambda ln: -ln.amplitude)
+        sensors[s.name] = SensorSpectrum(s.name, s.unit, tuple(lines))
+        est[s.name] = float(trunc[:, i].max(initial=0.0) / top) if top > 0 else 0.0
+        ok &= est[s.name] <= tol
+    worst = max(est.values(), default=0.0)
+    msg = (f"faulted steady state (low-rank harmonic balance, H = {H} harmonics of "
+           f"{f0:g} Hz to {H * f0:.0f} Hz): {resp.message}; truncation estimate "
+           f"(H vs H/2) of the lines to {kmax * f0:.0f} Hz {worst:.1e} of the strongest line"
+           + ("" if worst <= tol else f", above tol {tol:g} (the knot route keeps the "
+                                          "stiffness exact in time: --fault-route knots)"))
+    details = {"route": "faulted low-rank harmonic balance", "response_harmonics": H,
+               "fault_fundamental_hz": f0, "healthy_fundamental_hz": float(
+                   amm.fundamental_hz), "truncation_estimate": est,
+               "truncation_band_hz": float(kmax * f0), "truncation_tol": float(tol),
+               "residual": resp.residual, "n_dof": amm.n,
+               "faults": [_describe(f) for f in gb.faults],
+               "shaft_orders": {nm: h * f0 for nm, h in gens}, "reduction": None,
+               "steady_state_error": worst}
+    res = SpectrumResult(rpm, f0, "load", "amm", sensors,
+                         dict(zip(amm.mesh_names, amm.mesh_frequencies_hz.tolist(),
+                                  strict=True)),
+                         np.zeros(0), float(fmax_hz), ok, msg, details=details)
+    return (res, resp, amm) if return_response else res

@@ -1,0 +1,11 @@
+"""The cross-validation suite V1-V7: cases, their report and figures."""
+
+from validation.suite.run import (
+    SuiteResult,
+    run_suite,
+)
+
+__all__ = [
+    "SuiteResult",
+    "run_suite",
+]

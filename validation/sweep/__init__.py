@@ -1,0 +1,3 @@
+"""Batch sweeps: sweep files, the process pool or Dask cluster, labelled datasets."""
+
+__all__: list[str] = []
