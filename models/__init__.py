@@ -2,7 +2,7 @@
 
 from importlib.metadata import PackageNotFoundError, version
 
-from models.description.gearbox import (
+from models.description import (
     DescriptionError,
     Gearbox,
     dumps_gearbox,

@@ -5,7 +5,8 @@ from __future__ import annotations
 from functools import cache
 from importlib.resources import files
 
-from models.description.gearbox import Gearbox, loads_gearbox
+from models.description.loading import loads_gearbox
+from models.description.schema import Gearbox
 
 __all__ = ["testbed", "testbed_toml", "paper_testbed", "paper_testbed_toml"]
 

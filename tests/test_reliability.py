@@ -38,7 +38,7 @@ def _toml(tmp_path, d, name="g.toml"):
 
 def _dump(d: dict) -> str:
     """TOML text of a plain description dict, any values (also invalid ones)."""
-    from models.description.gearbox import _fmt
+    from models.description.writing import toml_value as _fmt
 
     def is_tables(v):
         return isinstance(v, list) and v and all(isinstance(x, dict) for x in v)

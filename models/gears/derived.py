@@ -6,10 +6,11 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from models.description.gearbox import DescriptionError, Gearbox
-from models.gears.geometry import contact_ratio, mesh_geometry
-from models.gears.iso6336 import mesh_stiffness_iso
-from models.gears.mesh_stiffness import make_stiffness
+from models.description.errors import DescriptionError
+from models.description.schema import Gearbox
+from models.gears.faults import faulted_stiffness_model
+from models.gears.geometry import mesh_geometry
+from models.gears.healthy_mesh import healthy_stiffness_model, mesh_mean_stiffness
 
 __all__ = [
     "GearMass",
@@ -54,39 +55,13 @@ def gear_mass(gb: Gearbox, name: str) -> GearMass:
     )
 
 
-def mesh_mean_stiffness(gb: Gearbox, i: int) -> float:
-    """Mean mesh stiffness (N/m): the description's, else ISO 6336-1 method B."""
-    m = gb.meshes[i]
-    if m.stiffness.low is not None and m.stiffness.model == "rectangular":
-        return make_stiffness(m.stiffness, 0.0, contact_ratio(gb, i)).mean
-    if m.stiffness.mean is not None:
-        return m.stiffness.mean
-    if m.stiffness.model == "potential_energy":
-        from models.gears.tooth_stiffness import potential_energy_model
-
-        return potential_energy_model(gb, i).mean
-    if m.stiffness.model == "tabulated":
-        return float(sum(m.stiffness.samples) / len(m.stiffness.samples))
-    a, b = gb.gear(m.driver), gb.gear(m.driven)
-    return mesh_stiffness_iso(
-        a.teeth, b.teeth, min(a.face_width, b.face_width), contact_ratio(gb, i),
-        a.profile_shift, b.profile_shift, a.pressure_angle_deg,
-    )
-
-
 def mesh_stiffness_model(gb: Gearbox, i: int):
-    """The stiffness model (``value(phase)``, ``coefficients(n)``) of mesh ``i``."""
+    """The stiffness model (``value(phase)``, ``coefficients(n)``) of mesh ``i``: the
+    healthy model (:func:`models.gears.healthy_mesh.healthy_stiffness_model`), or the
+    revolution-periodic one with the description's tooth faults."""
     if getattr(gb, "faults", ()):
-        from models.gears.faults import (
-            faulted_stiffness_model,  # revolution-periodic with tooth faults
-        )
-
         return faulted_stiffness_model(gb, i)
-    if gb.meshes[i].stiffness.model == "potential_energy":
-        from models.gears.tooth_stiffness import potential_energy_model
-
-        return potential_energy_model(gb, i, mean=gb.meshes[i].stiffness.mean)
-    return make_stiffness(gb.meshes[i].stiffness, mesh_mean_stiffness(gb, i), contact_ratio(gb, i))
+    return healthy_stiffness_model(gb, i)
 
 
 def mesh_damping(gb: Gearbox, i: int) -> float:

@@ -30,7 +30,7 @@ faulted / healthy of :mod:`models.gears.tooth_stiffness`, sampled at ``SAMPLES_P
 phases per mesh cycle with periodic linear interpolation (:class:`RevolutionStiffness`).
 For ``potential_energy`` meshes this is the faulted PEM stiffness itself.
 
-Checks (one-line :class:`models.description.gearbox.DescriptionError`, field path named): unknown
+Checks (one-line :class:`models.description.errors.DescriptionError`, field path named): unknown
 gear, a tooth index outside 0..z-1, sizes that do not belong to the type or are missing, a
 crack that goes through the tooth, a spall or chip wider than the face or longer than the
 path of contact, a runout or pitch error larger than half the backlash of a mesh of the gear
@@ -45,7 +45,10 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from models.description.gearbox import DescriptionError
+from models.description.errors import DescriptionError
+from models.gears.healthy_mesh import healthy_stiffness_model
+from models.gears.mesh_stiffness import TabulatedStiffness
+from models.gears.tooth_stiffness import ToothDamage, mesh_pem
 
 __all__ = [
     "FAULT_TYPES",
@@ -115,10 +118,8 @@ def _mesh_of(gb, gear_name):
 def parse_faults(items, gb) -> tuple[Fault, ...]:
     """Check the ``[[faults]]`` list (plain dicts) against the gearbox ``gb``.
 
-    Raises :class:`models.description.gearbox.DescriptionError` naming ``faults[i].<field>``.
+    Raises :class:`models.description.errors.DescriptionError` naming ``faults[i].<field>``.
     """
-    from models.gears.tooth_stiffness import mesh_pem
-
     if items is None:
         return ()
     if not isinstance(items, list | tuple):
@@ -265,8 +266,6 @@ def mesh_period_cycles(gb, i: int) -> int:
 def tooth_damage(gb, i: int):
     """Callable ``j -> (ToothDamage | None, ToothDamage | None)``: the damage of the driver's
     and the driven tooth of pair ``j`` of mesh ``i`` (stiffness faults only)."""
-    from models.gears.tooth_stiffness import ToothDamage, mesh_pem
-
     m = gb.meshes[i]
     pem = mesh_pem(gb, i)
     rho_end = pem.rho_start + pem.contact_ratio * pem.base_pitch
@@ -309,12 +308,8 @@ def faulted_stiffness_model(gb, i: int, per_cycle: int | None = None):
     models, so that the healthy teeth's stiffness is unchanged, else
     :data:`SAMPLES_PER_CYCLE`).
     """
-    from models.gears.derived import mesh_stiffness_model
-    from models.gears.mesh_stiffness import TabulatedStiffness
-    from models.gears.tooth_stiffness import mesh_pem
-
     healthy_gb = dataclasses.replace(gb, faults=())
-    base = mesh_stiffness_model(healthy_gb, i)
+    base = healthy_stiffness_model(healthy_gb, i)
     m = gb.meshes[i]
     if not any(f.type in _STIFFNESS_TYPES and f.gear in (m.driver, m.driven)
                for f in gb.faults):
@@ -338,8 +333,6 @@ def transmission_error(gb, i: int, p):
     """Unloaded transmission error (m, along the line of action, positive = the pair's
     flanks ahead) of mesh ``i`` at mesh phases ``p`` (cycles) from runout and pitch errors:
     runout terms plus the stiffness-weighted mean of the pairs' pitch errors."""
-    from models.gears.tooth_stiffness import mesh_pem
-
     m = gb.meshes[i]
     p = np.asarray(p, float)
     e = np.zeros(p.shape)

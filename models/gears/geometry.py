@@ -28,7 +28,8 @@ from fractions import Fraction
 
 import numpy as np
 
-from models.description.gearbox import DescriptionError, Gearbox
+from models.description.errors import DescriptionError
+from models.description.schema import Gearbox
 
 __all__ = [
     "MeshGeometry",
@@ -42,6 +43,8 @@ __all__ = [
     "rotation_senses",
     "mesh_geometry",
     "contact_ratio",
+    "motor_hz",
+    "fraction_gcd",
 ]
 
 
@@ -91,13 +94,27 @@ def shaft_speed_ratios(gb: Gearbox) -> dict[str, Fraction]:
     return {s.name: ratio[s.name] for s in gb.shafts}
 
 
-def _motor_hz(gb: Gearbox, speed_rpm: float | None) -> float:
+def motor_hz(gb: Gearbox, speed_rpm: float | None) -> float:
+    """Motor rotation frequency (Hz): ``speed_rpm`` / 60, the operating speed when None.
+
+    Parameters
+    ----------
+    gb : Gearbox
+        Its ``operating.speed_rpm`` (rpm) is the default.
+    speed_rpm : float or None
+        Motor speed (rpm).
+
+    Returns
+    -------
+    float
+        Hz.
+    """
     return (gb.operating.speed_rpm if speed_rpm is None else speed_rpm) / 60.0
 
 
 def shaft_speeds_hz(gb: Gearbox, speed_rpm: float | None = None) -> dict[str, float]:
     """Shaft rotation frequencies (Hz) at the operating (or given) motor speed."""
-    f = _motor_hz(gb, speed_rpm)
+    f = motor_hz(gb, speed_rpm)
     return {k: float(v) * f for k, v in shaft_speed_ratios(gb).items()}
 
 
@@ -109,11 +126,24 @@ def mesh_orders(gb: Gearbox) -> dict[str, Fraction]:
 
 
 def mesh_frequencies_hz(gb: Gearbox, speed_rpm: float | None = None) -> dict[str, float]:
-    f = _motor_hz(gb, speed_rpm)
+    f = motor_hz(gb, speed_rpm)
     return {k: float(v) * f for k, v in mesh_orders(gb).items()}
 
 
-def _fraction_gcd(values) -> Fraction:
+def fraction_gcd(values) -> Fraction:
+    """Greatest common divisor of rational numbers: the largest ``g`` with every
+    ``v / g`` an integer (0 for no values).
+
+    Parameters
+    ----------
+    values : iterable of Fraction or int
+        Exact rationals (e.g. mesh orders, multiples of the motor speed).
+
+    Returns
+    -------
+    Fraction
+        ``gcd(numerators) / lcm(denominators)`` of the reduced values.
+    """
     g = Fraction(0)
     for v in values:
         a, b = g, Fraction(v)
@@ -124,12 +154,12 @@ def _fraction_gcd(values) -> Fraction:
 
 def fundamental_order(gb: Gearbox) -> Fraction:
     """The common fundamental of the mesh frequencies, as a multiple of the motor speed."""
-    return _fraction_gcd(mesh_orders(gb).values())
+    return fraction_gcd(mesh_orders(gb).values())
 
 
 def fundamental_hz(gb: Gearbox, speed_rpm: float | None = None) -> float:
     """Exact common fundamental (Hz) of all mesh frequencies: their greatest common divisor."""
-    return float(fundamental_order(gb)) * _motor_hz(gb, speed_rpm)
+    return float(fundamental_order(gb)) * motor_hz(gb, speed_rpm)
 
 
 def mesh_harmonic_numbers(gb: Gearbox) -> dict[str, int]:

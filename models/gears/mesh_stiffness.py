@@ -184,7 +184,7 @@ MODELS = {
 
 
 def make_stiffness(spec, mean: float, contact_ratio: float):
-    """The stiffness model of a :class:`models.description.gearbox.MeshStiffness`.
+    """The stiffness model of a :class:`models.description.schema.MeshStiffness`.
 
     ``mean`` is the resolved mean stiffness (the description's or ISO 6336's), N/m;
     ``contact_ratio`` the mesh's transverse contact ratio.

@@ -59,6 +59,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from models.gears.geometry import contact_ratio
+from models.gears.mesh_stiffness import PotentialEnergyStiffness
+
 __all__ = [
     "ToothGeometry",
     "ToothDamage",
@@ -143,7 +146,7 @@ class ToothDamage:
 
 
 def tooth_geometry(gear, shaft) -> ToothGeometry:
-    """The :class:`ToothGeometry` of a :class:`models.description.gearbox.Gear` on its shaft."""
+    """The :class:`ToothGeometry` of a :class:`models.description.schema.Gear` on its shaft."""
     m, z, x = gear.module_value, gear.teeth, gear.profile_shift
     alpha = gear.pressure_angle
     rp = gear.pitch_radius
@@ -396,9 +399,7 @@ class MeshPEM:
 
 
 def mesh_pem(gb, i: int) -> MeshPEM:
-    """The :class:`MeshPEM` of mesh ``i`` of a :class:`models.description.gearbox.Gearbox`."""
-    from models.gears.geometry import contact_ratio
-
+    """The :class:`MeshPEM` of mesh ``i`` of a :class:`models.description.schema.Gearbox`."""
     m = gb.meshes[i]
     a, b = gb.gear(m.driver), gb.gear(m.driven)
     ta, tb = tooth_geometry(a, gb.shaft(a.shaft)), tooth_geometry(b, gb.shaft(b.shaft))
@@ -416,8 +417,6 @@ def potential_energy_model(gb, i: int, n_samples: int = 256, mean: float | None 
     ``n_samples`` phases per mesh cycle (a
     :class:`models.gears.mesh_stiffness.PotentialEnergyStiffness`).  ``mean`` (N/m), when given,
     scales the samples to that mean (the shape is kept)."""
-    from models.gears.mesh_stiffness import PotentialEnergyStiffness
-
     pem = mesh_pem(gb, i)
     k = pem.mesh_stiffness(np.arange(n_samples) / n_samples)
     if mean is not None:

@@ -34,6 +34,9 @@ from fractions import Fraction
 
 import numpy as np
 
+from models.gears.faults import SAMPLES_PER_CYCLE, mesh_period_cycles, transmission_error
+from models.gears.geometry import fraction_gcd, mesh_orders, motor_hz
+
 __all__ = [
     "TE_TYPES",
     "MeshTransmissionError",
@@ -105,8 +108,6 @@ def mesh_transmission_error(gb, i: int, per_cycle: int | None = None):
     """The :class:`MeshTransmissionError` of mesh ``i``, or None without runout and pitch
     errors on its gears.  ``per_cycle`` samples per mesh cycle of the pitch-error part
     (default :data:`models.gears.faults.SAMPLES_PER_CYCLE`)."""
-    from models.gears.faults import SAMPLES_PER_CYCLE, mesh_period_cycles, transmission_error
-
     m = gb.meshes[i]
     mine = [f for f in getattr(gb, "faults", ())
             if f.type in TE_TYPES and f.gear in (m.driver, m.driven)]
@@ -129,13 +130,10 @@ def fault_fundamental_hz(gb, speed_rpm: float | None = None) -> float:
     """Common fundamental (Hz) of the mesh frequencies and the fault periods:
     ``gcd(f_mesh_i / cycles_i)`` with cycles_i of :func:`models.gears.faults.mesh_period_cycles`
     (the healthy fundamental without faults)."""
-    from models.gears.faults import mesh_period_cycles
-    from models.gears.geometry import _fraction_gcd, _motor_hz, mesh_orders
-
     orders = mesh_orders(gb)
-    g = _fraction_gcd(Fraction(orders[m.name]) / mesh_period_cycles(gb, i)
+    g = fraction_gcd(Fraction(orders[m.name]) / mesh_period_cycles(gb, i)
                       for i, m in enumerate(gb.meshes))
-    return float(g) * _motor_hz(gb, speed_rpm)
+    return float(g) * motor_hz(gb, speed_rpm)
 
 
 def _size_text(f) -> str:
