@@ -55,6 +55,11 @@ import warnings
 
 import numpy as np
 
+from models.exudyn.connectors import (
+    add_node_bearings_and_rotors,
+    node_mesh_side_terms,
+    shaft_attachment_points,
+)
 from models.exudyn.shafts import (
     BeamShaft,
     beam_node_positions,
@@ -62,6 +67,7 @@ from models.exudyn.shafts import (
     cowper_shear_factor,
     torsion_stations,
 )
+from models.gears.derived import gear_mass
 
 __all__ = [
     "ANCF_MIN_ELEMENTS",
@@ -310,7 +316,7 @@ def gear_mass_matrix(mass: float, polar_inertia: float, diametral_inertia: float
 
 def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
                       options=None) -> None:
-    """Fill an :class:`models.exudyn.build.ExudynGearbox` handle with ANCF shafts, gears,
+    """Fill an :class:`models.exudyn.handle.ExudynGearbox` handle with ANCF shafts, gears,
     bearings, motor and load (the ``shafts="ancf"`` branch of ``build_exudyn_gearbox``).
 
     Mirrors the beam-shaft builder: nodes at gears, bearings, motor and load; gears add
@@ -319,9 +325,6 @@ def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
     shaft's first bearing node is held axially; motor and load are 1-coordinate rotors
     coupled to their node's torsion coordinate by ``CoordinateSpringDamper``\\ s.
     """
-    from models.exudyn.build import _add_node_bearings_and_rotors
-    from models.gears.derived import gear_mass
-
     elements = check_elements(elements)
     opts = ancf_options(options)
     if opts["mass"] != "corrected":
@@ -336,12 +339,7 @@ def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
     h.info["node_reference"] = {}
     shafts = {}
     for s in gb.shafts:
-        pts = [g.position for g in gb.gears if g.shaft == s.name]
-        pts += [b.position for b in gb.bearings if b.shaft == s.name]
-        if gb.motor.shaft == s.name:
-            pts.append(gb.motor.position)
-        if gb.load.shaft == s.name:
-            pts.append(gb.load.position)
+        pts = shaft_attachment_points(gb, s.name)
         yz = centres[s.name]
         b = add_ancf_shaft(mbs, s, pts, elements, origin=(0.0, yz[0], yz[1]),
                            shear_correction=shear_correction, options=opts,
@@ -365,19 +363,9 @@ def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
         h.dofs[f"{g.name}.y"] = (node, 1, 1)
         h.dofs[f"{g.name}.z"] = (node, 2, 1)
         h.gear_translation_terms[g.name] = ([(node, 1, 1.0)], [(node, 2, 1.0)])
-    _add_node_bearings_and_rotors(mbs, eii, h, gb, shafts, ground, senses,
-                                  theta_coordinate=THETA_X)
-
-    def side_terms(geo):
-        la = geo.line_of_action
-        na, nb = h.gear_nodes[geo.driver], h.gear_nodes[geo.driven]
-        ta = [(na, THETA_X, geo.sense_driver * geo.base_radius_driver), (na, 1, la[0]),
-              (na, 2, la[1])]
-        tb = [(nb, THETA_X, -geo.sense_driven * geo.base_radius_driven), (nb, 1, -la[0]),
-              (nb, 2, -la[1])]
-        return ta, tb
-
-    h.info["mesh_side_terms"] = side_terms
+    add_node_bearings_and_rotors(mbs, eii, h, gb, shafts, ground, senses,
+                                 theta_coordinate=THETA_X)
+    h.info["mesh_side_terms"] = node_mesh_side_terms(h, theta_coordinate=THETA_X)
 
 
 def _rotation(theta) -> np.ndarray:

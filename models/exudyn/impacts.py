@@ -22,6 +22,9 @@ import time
 import numpy as np
 
 from models.description.gearbox import Gearbox
+from models.exudyn.builder import build_exudyn_gearbox, new_system
+from models.exudyn.simulate import AllocationCheck, default_simulation_settings
+from models.exudyn.static import static_initial_state
 
 __all__ = ["impact_simulation"]
 
@@ -78,14 +81,6 @@ def impact_simulation(gearbox: Gearbox, duration: float, *, model: str = "beam",
     """
     import exudyn as exu
     import exudyn.itemInterface as eii  # noqa: N813
-
-    from models.exudyn.build import (
-        AllocationCheck,
-        build_exudyn_gearbox,
-        default_simulation_settings,
-        new_system,
-        static_initial_state,
-    )
 
     rng = np.random.default_rng(seed)
     SC, mbs = new_system()

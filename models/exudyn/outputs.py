@@ -40,6 +40,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from models.gears.geometry import shaft_centres
+
 __all__ = ["QUANTITY_SENSORS", "add_gear_centre_sensors", "add_quantity_sensors",
            "add_graphics", "gear_centre_signals", "plot_quantity"]
 
@@ -250,8 +252,6 @@ def add_graphics(handle) -> None:
     """
     import exudyn.graphics as graphics
     import exudyn.itemInterface as eii  # noqa: N813
-
-    from models.gears.geometry import shaft_centres
 
     mbs = handle.mbs
     gb = handle.gearbox

@@ -14,9 +14,16 @@ same names (the gear-centre velocities and accelerations from the native node se
 
 from __future__ import annotations
 
+import inspect
+import math
+
 import numpy as np
 
+from floquet.modal import Outputs
 from models.description.gearbox import Gearbox
+from models.exudyn.analyses import exudyn_periodic_system
+from models.exudyn.outputs import gear_centre_signals
+from models.gears.geometry import fundamental_hz, mesh_frequencies_hz, mesh_harmonic_numbers
 from models.sensors import HOUSING_MASS_KG, SensorError, resolve
 
 __all__ = ["exudyn_outputs", "exudyn_signals", "exudyn_spectrum_model"]
@@ -56,8 +63,6 @@ def exudyn_outputs(handle, names, coordinates=None, n_harmonics: int = 60,
     -------
     floquet.modal.Outputs
     """
-    from floquet.modal import Outputs
-
     gb = handle.gearbox
     sel = resolve(gb, names)
     n_all = int(handle.mbs.systemData.ODE2Size())
@@ -128,11 +133,6 @@ def exudyn_spectrum_model(gb: Gearbox, sensors, model: str, rpm: float, fmax_hz:
         ``mesh_names``, ``mesh_h``, ``mesh_frequencies_hz``, ``f0``, ``inputs``) and the
         harmonics kept.
     """
-    import math
-
-    from models.exudyn.build import exudyn_periodic_system
-    from models.gears.geometry import fundamental_hz, mesh_frequencies_hz, mesh_harmonic_numbers
-
     f0 = fundamental_hz(gb, rpm)
     harm = mesh_harmonic_numbers(gb)
     hmax = max(int(harm[m.name]) for m in gb.meshes)
@@ -161,8 +161,6 @@ def exudyn_spectrum_model(gb: Gearbox, sensors, model: str, rpm: float, fmax_hz:
 
 
 def _takes_rpm(fun) -> bool:
-    import inspect
-
     return len(inspect.signature(fun).parameters) > 1
 
 
@@ -207,8 +205,6 @@ def exudyn_signals(out: dict, names) -> dict:
                                   "accelerations need the simulation's handle "
                                   "(simulate_exudyn(..., return_handle=True))")
             if gc is None:
-                from models.exudyn.outputs import gear_centre_signals
-
                 gc = gear_centre_signals(h)
             sig[nm] = np.asarray(gc[nm])
         else:
