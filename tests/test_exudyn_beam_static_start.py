@@ -54,7 +54,7 @@ def test_beam_static_start_is_the_equilibrium():
     coupling of the bending planes); the mesh deflections are unchanged (the linear start's
     values, checked against the AMM elsewhere) and the wind-up rotation was what mattered
     (negative control: without the mapping the tilts are off by ~ wind-up x tilt)."""
-    import models.exudyn.build as eb
+    import models.exudyn.static as eb
 
     gb = testbed()
     SC, mbs = new_system()

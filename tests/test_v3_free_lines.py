@@ -41,12 +41,13 @@ def test_v3_free_lines_fail_from_the_old_static_start(monkeypatch):
     """The derived bands see the start error: from the old start modes 4 and 12 lie far
     outside them (measured -2.8 / -3.0 dB against bands 1.5 / 1.2, +13 against 2.7); from
     the equilibrium every judged free line is inside (the V3 pass test)."""
-    import models.exudyn.build as eb
+    import models.exudyn.simulate as es
+    import models.exudyn.static as eb
     from validation.suite.cases import v3_spectra as v3
 
     monkeypatch.setattr(v3, "_SIM_CACHE", {})
     monkeypatch.setattr(eb, "finite_rotation_parameters", lambda h, q: np.array(q, float))
-    monkeypatch.setattr(eb, "solve_static_state",
+    monkeypatch.setattr(es, "solve_static_state",
                         lambda h, time=0.0, absolute_tolerance=1e-6: eb.static_initial_state(h))
     r = get_case("V3").run(testbed(), quick=True)
     c = _free(r)
