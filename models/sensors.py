@@ -36,6 +36,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floquet.modal import Outputs
+from models.core.points import bearing_label
 from models.description.gearbox import Gearbox
 
 __all__ = ["HOUSING_MASS_KG", "Sensor", "SensorError", "amm_outputs", "mesh_stiffness_harmonics",
@@ -77,10 +79,6 @@ class Sensor:
     unit: str
 
 
-def _bearing_name(gb: Gearbox, i: int) -> str:
-    return gb.bearings[i].name or f"bearing{i}"
-
-
 def sensors(gb: Gearbox) -> tuple[Sensor, ...]:
     """Every sensor of a description, in a stable order (gears, meshes, bearings)."""
     out = []
@@ -98,7 +96,7 @@ def sensors(gb: Gearbox) -> tuple[Sensor, ...]:
         out.append(Sensor(f"{m.name}.deflection", "mesh_deflection", m.name, i, "", "m"))
         out.append(Sensor(f"{m.name}.force", "mesh_force", m.name, i, "", "N"))
     for i in range(len(gb.bearings)):
-        b = _bearing_name(gb, i)
+        b = bearing_label(gb, i)
         for d in "yz":
             out.append(Sensor(f"{b}.force_{d}", "bearing_force", b, i, d, "N"))
         for d in "yz":
@@ -164,8 +162,6 @@ def amm_outputs(amm, names, n_harmonics: int, housing_mass_kg: float = HOUSING_M
     -------
     floquet.modal.Outputs
     """
-    from floquet.modal import Outputs
-
     if not (housing_mass_kg > 0 and np.isfinite(housing_mass_kg)):
         raise SensorError(f"housing_mass_kg = {housing_mass_kg!r}: expected a positive mass")
     gb = amm.gearbox

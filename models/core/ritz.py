@@ -85,15 +85,29 @@ class RitzLayout:
         Shaft name -> ShaftBasis.
     senses : dict
         Shaft name -> nominal rotation sense (+1 / -1 about +x).
+    index : dict
+        DOF name -> index.
+    values : dict
+        Basis values at stations already evaluated (:meth:`shape_values`).
     """
 
     dof_names: tuple[str, ...]
     bases: dict = field(repr=False, compare=False)
     senses: dict = field(repr=False, compare=False)
     index: dict = field(init=False, repr=False, compare=False)
+    values: dict = field(init=False, repr=False, compare=False)
 
     def __post_init__(self):
         object.__setattr__(self, "index", {nm: i for i, nm in enumerate(self.dof_names)})
+        object.__setattr__(self, "values", {})
+
+    def shape_values(self, shaft: str, station: float, d: int = 0) -> np.ndarray:
+        """(n_f,) the ``d``-th x-derivative of the shaft's basis functions at ``station``
+        (m), evaluated once per (shaft, station, d) and kept in :attr:`values`."""
+        key = (shaft, float(station), int(d))
+        if key not in self.values:
+            self.values[key] = self.bases[shaft].evaluate(np.array([station]), d)[0]
+        return self.values[key]
 
     @property
     def n(self) -> int:
@@ -109,8 +123,7 @@ class RitzLayout:
         """(n,) row of the ``d``-th x-derivative of a shaft's deflection in ``plane`` at
         ``station`` (m): ``d = 0`` the translation (m), ``d = 1`` the slope (rad)."""
         r = np.zeros(self.n)
-        r[self.plane_indices(shaft, plane)] = self.bases[shaft].evaluate(
-            np.array([station]), d)[0]
+        r[self.plane_indices(shaft, plane)] = self.shape_values(shaft, station, d)
         return r
 
     def row(self, point: Point, coordinate: str) -> np.ndarray | None:

@@ -16,6 +16,12 @@ Shaft bending (Eq. 5) per plane: rho A int phi^T phi + rho I int phi'^T phi' (sh
 rotary inertia) + gear masses m phi^T phi and diametral inertias J_d phi'^T phi' at the
 gears; EI int phi''^T phi'' + bearing springs k phi^T phi; bearing dampers c phi^T phi.
 Torsion is lumped (see :func:`models.gears.derived.torsion_springs`).
+
+The assembly runs on the model core (:mod:`models.core`): the description's elements
+(gear bodies, the torsion chain, bearings, meshes, torques) over point coordinates, mapped to
+these DOFs by :class:`models.core.ritz.RitzLayout` (``rx = s theta``, ``y = phi q_y``,
+``rz = phi' q_y``, ``ry = -phi' q_z``); a new mesh, bearing or gear kind registered there
+enters here without an edit.
 """
 
 from __future__ import annotations
@@ -27,28 +33,34 @@ import numpy as np
 import scipy.linalg
 
 from floquet.resultstyle import Quantity, ResultStyle, figure_axes
+from floquet.system import PeriodicSystem
+from models.core import (
+    ElementOptions,
+    GearboxElements,
+    RitzLayout,
+    add_bodies,
+    add_loads,
+    add_springs,
+    add_supports,
+    coupling_rows,
+    gearbox_elements,
+    ritz_layout,
+    shaft_bases,
+    shaft_bending_matrices,
+)
 from models.description.gearbox import Gearbox
-from models.gears.derived import (
-    gear_mass,
-    mesh_damping,
-    mesh_stiffness_model,
-    torsion_springs,
-    torsional_dofs,
-    torsional_inertias,
-)
-from models.gears.geometry import fundamental_hz, mesh_geometry, mesh_orders, shaft_speed_ratios
+from models.gears.geometry import fundamental_hz, shaft_speed_ratios
 from models.gears.mesh_stiffness import ConstantStiffness, RectangularStiffness, SinusoidalStiffness
-from models.shaft_basis import (
-    BASIS_KINDS,
-    DEFAULT_BASIS,
-    DEFAULT_MODES_PER_PLANE,
-    ShaftBasis,
-    make_shaft_basis,
-)
+from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+from validation.amm.modal import damped_modes, mode_labels, torsional_fraction
 
 __all__ = [
     "AMMModel",
     "build_amm",
+    "amm_loads",
+    "amm_mass",
+    "amm_mesh_rows",
+    "amm_stiffness_damping",
     "ModalResult",
     "STIFFNESS_TOL",
     "MAX_STIFFNESS_HARMONICS",
@@ -233,6 +245,11 @@ class AMMModel:
         torque (N m).
     harmonics : (n_mesh,) int array
         Each mesh frequency as a multiple of the common fundamental ``fundamental_hz``.
+    layout : RitzLayout
+        The DOF layout and point map it was assembled on (:mod:`models.core.ritz`; it keeps
+        ``theta.motor`` when the model holds the motor angle).
+    elements : GearboxElements
+        The elements it was assembled from (:func:`models.core.gearbox_elements`).
     """
 
     gearbox: Gearbox
@@ -252,6 +269,8 @@ class AMMModel:
     fix_motor: bool
     bases: dict = field(repr=False, compare=False)
     speed_rpm: float = 1710.0
+    layout: RitzLayout | None = field(default=None, repr=False, compare=False)
+    elements: GearboxElements | None = field(default=None, repr=False, compare=False)
 
     # ----------------------------------------------------------------- sizes and names
     @property
@@ -382,8 +401,6 @@ class AMMModel:
         A :class:`StiffnessTruncationWarning` says when the series cannot meet ``tol``
         within :data:`MAX_STIFFNESS_HARMONICS`.
         """
-        from floquet import PeriodicSystem
-
         if n_harmonics is None and self.is_piecewise_constant:
             Ks, durations = self.K_pieces()
             return PeriodicSystem.piecewise(self.M, self.C, Ks, durations)
@@ -432,8 +449,6 @@ class AMMModel:
             vec = E @ phi
             rigid = 1
         f = np.sqrt(np.abs(lam)) * np.sign(lam) / (2 * np.pi)
-        from validation.amm.modal import damped_modes, mode_labels, torsional_fraction
-
         zeta, fd = damped_modes(self.M, self.C, self.K_mean, vec)
         share = torsional_fraction(self.M, vec, [d.startswith("theta.")
                                                  for d in self.dof_names])
@@ -461,26 +476,21 @@ class AMMModel:
     def gear_translation_rows(self, gear: str) -> np.ndarray:
         """(2, n): rows giving the (y, z) translation (m) of a gear centre."""
         g = self.gearbox.gear(gear)
-        return self._point_rows(g.shaft, g.position)
+        return self.station_rows(g.shaft, g.position)
 
-    def _point_rows(self, shaft: str, x: float, d: int = 0) -> np.ndarray:
-        rows = np.zeros((2, self.n))
-        basis: ShaftBasis = self.bases[shaft]
-        phi = basis.evaluate(np.array([x]), d)[0]
-        for p, plane in enumerate("yz"):
-            idx = [self.index(f"{shaft}.{plane}.{k}") for k in range(basis.n_functions)]
-            rows[p, idx] = phi
-        return rows
+    def station_rows(self, shaft: str, x: float) -> np.ndarray:
+        """(2, n): rows giving the (y, z) translation (m) of the shaft's axis at station
+        ``x`` (m along the shaft)."""
+        cols = [self.layout.index[nm] for nm in self.dof_names]
+        return np.stack([self.layout.station_row(shaft, x, plane)[cols] for plane in "yz"])
 
     def bearing_force_rows(self, i: int) -> tuple[np.ndarray, np.ndarray]:
         """Rows (2, n) for displacement and velocity giving the (y, z) force (N) that
         bearing ``i`` transmits to the housing: F = K_b rows @ x + C_b rows @ v."""
         b = self.gearbox.bearings[i]
-        r = self._point_rows(b.shaft, b.position)
-        return (
-            np.diag([b.stiffness_y, b.stiffness_z]) @ r,
-            np.diag([b.damping_y, b.damping_z]) @ r,
-        )
+        s = self.elements.support(i)
+        r = self.station_rows(b.shaft, b.position)
+        return np.array(s.stiffness) @ r, np.array(s.damping) @ r
 
 
 def build_amm(
@@ -491,7 +501,13 @@ def build_amm(
     speed_rpm: float | None = None,
     lump_shaft_inertia: bool = True,
 ) -> AMMModel:
-    """Assemble the AMM model of a gearbox description.
+    """Assemble the AMM model of a gearbox description on the model core.
+
+    Steps: the elements (:func:`models.core.gearbox_elements`) and the DOF layout
+    (:func:`models.core.ritz_layout`), the mass matrix (:func:`amm_mass`), stiffness and
+    damping (:func:`amm_stiffness_damping`), the mesh rows and mesh damping
+    (:func:`amm_mesh_rows`), the load vector (:func:`amm_loads`), then the motor angle held
+    if asked.
 
     Parameters
     ----------
@@ -506,97 +522,37 @@ def build_amm(
         train with its zero (rigid-body) frequency.
     speed_rpm : float, optional
         Motor speed for the fundamental; default the description's operating speed.
+    lump_shaft_inertia : bool
+        Lump the shafts' polar inertia onto their gears
+        (:func:`models.gears.derived.torsional_inertias`).
     """
     if basis not in BASIS_KINDS:
         raise ValueError(f"basis = {basis!r}: expected one of {', '.join(BASIS_KINDS)}")
-    tors = torsional_dofs(gb)
-    names = [f"theta.{t}" for t in tors]
-    bases = {}
-    for s in gb.shafts:
-        pts = [g.position for g in gb.gears if g.shaft == s.name]
-        pts += [b.position for b in gb.bearings if b.shaft == s.name]
-        bases[s.name] = make_shaft_basis(s.length, modes_per_plane, basis, pts)
-        for plane in "yz":
-            names += [f"{s.name}.{plane}.{k}" for k in range(bases[s.name].n_functions)]
-    n = len(names)
-    idx = {nm: i for i, nm in enumerate(names)}
-    M = np.zeros((n, n))
-    C = np.zeros((n, n))
-    K = np.zeros((n, n))
-
-    # torsion (Eq. 1)
-    inertia = torsional_inertias(gb, lump_shaft_inertia)
-    for t in tors:
-        M[idx[f"theta.{t}"], idx[f"theta.{t}"]] = inertia[t]
-    for sp in torsion_springs(gb):
-        a, b = idx[f"theta.{sp.a}"], idx[f"theta.{sp.b}"]
-        for mat, val in ((K, sp.stiffness), (C, sp.damping)):
-            mat[a, a] += val
-            mat[b, b] += val
-            mat[a, b] -= val
-            mat[b, a] -= val
-
-    # bending (Eqs. 4-5)
-    for s in gb.shafts:
-        B = bases[s.name]
-        x, w = B.quadrature()
-        phi, dphi, ddphi = (B.evaluate(x, d) for d in range(3))
-        rho_a = s.density * s.area
-        rho_i = s.density * s.second_moment
-        ei = s.youngs_modulus * s.second_moment
-        Ms = rho_a * phi.T @ (w[:, None] * phi) + rho_i * dphi.T @ (w[:, None] * dphi)
-        Ks = ei * ddphi.T @ (w[:, None] * ddphi)
-        for g in gb.gears:
-            if g.shaft != s.name:
-                continue
-            gm = gear_mass(gb, g.name)
-            p0 = B.evaluate(np.array([g.position]), 0)[0]
-            p1 = B.evaluate(np.array([g.position]), 1)[0]
-            Ms = Ms + gm.mass * np.outer(p0, p0) + gm.diametral_inertia * np.outer(p1, p1)
-        for plane in "yz":
-            Kp, Cp = Ks.copy(), np.zeros_like(Ks)
-            for b in gb.bearings:
-                if b.shaft != s.name:
-                    continue
-                p0 = B.evaluate(np.array([b.position]), 0)[0]
-                kb = b.stiffness_y if plane == "y" else b.stiffness_z
-                cb = b.damping_y if plane == "y" else b.damping_z
-                Kp += kb * np.outer(p0, p0)
-                Cp += cb * np.outer(p0, p0)
-            sl = [idx[f"{s.name}.{plane}.{k}"] for k in range(B.n_functions)]
-            M[np.ix_(sl, sl)] += Ms
-            K[np.ix_(sl, sl)] += Kp
-            C[np.ix_(sl, sl)] += Cp
-
-    # meshes (Eqs. 6-9, 12)
-    geos = mesh_geometry(gb)
-    W = np.zeros((len(geos), n))
-    for i, geo in enumerate(geos):
-        W[i, idx[f"theta.{geo.driver}"]] += geo.base_radius_driver
-        W[i, idx[f"theta.{geo.driven}"]] -= geo.base_radius_driven
-        for gear, shaft, sign in ((geo.driver, geo.driver_shaft, 1.0),
-                                  (geo.driven, geo.driven_shaft, -1.0)):
-            B = bases[shaft]
-            p0 = B.evaluate(np.array([gb.gear(gear).position]), 0)[0]
-            for plane, lc in zip("yz", geo.line_of_action, strict=True):
-                sl = [idx[f"{shaft}.{plane}.{k}"] for k in range(B.n_functions)]
-                W[i, sl] += sign * lc * p0
-    cm = np.array([mesh_damping(gb, i) for i in range(len(geos))])
+    elements = gearbox_elements(gb, ElementOptions(lump_shaft_inertia=lump_shaft_inertia))
+    layout = ritz_layout(gb, shaft_bases(gb, modes_per_plane, basis))
+    bending = {s.name: shaft_bending_matrices(s, layout.bases[s.name]) for s in gb.shafts}
+    M = amm_mass(layout, elements, bending)
+    K, C = amm_stiffness_damping(layout, elements, bending)
+    W = amm_mesh_rows(layout, elements)
+    cm = np.array([m.damping for m in elements.meshes])
     C = C + (W.T * cm) @ W
+    f = amm_loads(layout, elements)
+    speed = gb.operating.speed_rpm if speed_rpm is None else speed_rpm
+    return _model(gb, layout, elements, (M, C, K, W, f), cm, fix_motor, speed)
 
-    # loads: load torque resists the rotation; the motor torque balances it (power)
-    f = np.zeros(n)
-    ratio = shaft_speed_ratios(gb)
-    f[idx["theta.load"]] = -gb.load.torque
-    f[idx["theta.motor"]] = gb.load.torque * float(ratio[gb.load.shaft])
 
+def _model(gb: Gearbox, layout: RitzLayout, elements: GearboxElements, matrices, cm,
+           fix_motor: bool, speed_rpm: float) -> AMMModel:
+    """The :class:`AMMModel` of assembled ``(M, C, K0, W, f)``, the motor angle removed
+    when ``fix_motor``; the mesh data from the mesh elements."""
+    M, C, K, W, f = matrices
+    names = list(layout.dof_names)
     if fix_motor:
-        keep = [i for i in range(n) if names[i] != "theta.motor"]
+        keep = [i for i in range(layout.n) if names[i] != "theta.motor"]
         M, C, K = (A[np.ix_(keep, keep)] for A in (M, C, K))
         W, f = W[:, keep], f[keep]
         names = [names[i] for i in keep]
-
-    orders = mesh_orders(gb)
+    meshes = elements.meshes
     return AMMModel(
         gearbox=gb,
         dof_names=tuple(names),
@@ -605,14 +561,71 @@ def build_amm(
         K0=K,
         W=W,
         f=f,
-        mesh_names=tuple(g.name for g in geos),
-        mesh_models=tuple(mesh_stiffness_model(gb, i) for i in range(len(geos))),
+        mesh_names=tuple(m.name for m in meshes),
+        mesh_models=tuple(m.stiffness for m in meshes),
         mesh_damping=cm,
-        harmonics=np.array([g.harmonic for g in geos]),
-        mesh_orders=np.array([float(orders[g.name]) for g in geos]),
-        backlash_half=np.array([m.backlash / 2 for m in gb.meshes]),
-        stiffness_ratio=np.array([m.stiffness_ratio for m in gb.meshes]),
+        harmonics=np.array([m.harmonic for m in meshes]),
+        mesh_orders=np.array([float(m.order) for m in meshes]),
+        backlash_half=np.array([m.half_backlash for m in meshes]),
+        stiffness_ratio=np.array([m.stiffness_ratio for m in meshes]),
         fix_motor=fix_motor,
-        bases=bases,
-        speed_rpm=gb.operating.speed_rpm if speed_rpm is None else speed_rpm,
+        bases=layout.bases,
+        speed_rpm=speed_rpm,
+        layout=layout,
+        elements=elements,
     )
+
+
+def amm_mass(layout: RitzLayout, elements: GearboxElements, bending: dict) -> np.ndarray:
+    """Mass matrix (n, n) on the layout (kg, kg m^2): each shaft's bending mass in both
+    planes, then the lumped bodies (rotors and gears: masses, polar and diametral inertias)
+    through the point map.
+
+    Parameters
+    ----------
+    layout : RitzLayout
+    elements : GearboxElements
+    bending : dict
+        Shaft name -> (mass, stiffness), each (n_f, n_f), of its bending in one plane
+        (Eq. 5, :func:`models.core.shaft_bending_matrices`).
+    """
+    M = np.zeros((layout.n, layout.n))
+    for name, (Ms, _) in bending.items():
+        for plane in "yz":
+            sl = layout.plane_indices(name, plane)
+            M[np.ix_(sl, sl)] += Ms
+    add_bodies(M, layout, elements.points, elements.bodies)
+    return M
+
+
+def amm_stiffness_damping(layout: RitzLayout, elements: GearboxElements,
+                          bending: dict) -> tuple[np.ndarray, np.ndarray]:
+    """Stiffness and damping (n, n) without the meshes: the lumped torsion chain (Eq. 1),
+    each shaft's bending stiffness in both planes, then the supports (bearings).
+
+    ``bending``: as in :func:`amm_mass`.  Returns ``(K, C)`` in N/m (N m/rad) and N s/m
+    (N m s/rad).
+    """
+    K = np.zeros((layout.n, layout.n))
+    C = np.zeros((layout.n, layout.n))
+    add_springs(K, C, layout, elements.points, elements.springs)
+    for name, (_, Ks) in bending.items():
+        for plane in "yz":
+            sl = layout.plane_indices(name, plane)
+            K[np.ix_(sl, sl)] += Ks
+    add_supports(K, C, layout, elements.points, elements.supports)
+    return K, C
+
+
+def amm_mesh_rows(layout: RitzLayout, elements: GearboxElements) -> np.ndarray:
+    """(n_mesh, n): the mesh coupling vectors ``w_i`` (Eqs. 6-9): each mesh's coupling over
+    point coordinates mapped to the DOFs, ``u_i = w_i . x`` (m)."""
+    return coupling_rows(layout, elements.points, [m.coupling for m in elements.meshes])
+
+
+def amm_loads(layout: RitzLayout, elements: GearboxElements) -> np.ndarray:
+    """(n,) static load vector: the load torque resists the rotation, the motor torque
+    balances it in power (N m, in the nominal senses of the torsional DOFs)."""
+    f = np.zeros(layout.n)
+    add_loads(f, layout, elements.points, elements.loads)
+    return f

@@ -123,7 +123,7 @@ def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period
     B = []
     for i in range(len(gb.bearings)):
         b = gb.bearings[i]
-        B.extend(amm._point_rows(b.shaft, b.position))
+        B.extend(amm.station_rows(b.shaft, b.position))
     for g in gb.gears:
         e = np.zeros(n)
         e[amm.index(f"theta.{g.name}")] = 0.05  # 50 mm lever

@@ -40,7 +40,7 @@ from pathlib import Path
 import numpy as np
 
 __all__ = ["FAULT_TYPES", "LABEL_COLUMNS", "dataset_case", "clean_signal", "share_key",
-           "export", "register"]
+           "export"]
 
 FAULT_TYPES = ("crack", "spall", "chipped", "missing", "runout", "pitch_error")
 LABEL_COLUMNS = ("fault_type", "fault_size", "speed_rpm", "load_torque", "seed", "rms",
@@ -222,24 +222,3 @@ def export(sweep_dir, out=None) -> dict:
     }
     atomic("manifest.json", lambda tmp: Path(tmp).write_text(json.dumps(manifest, indent=2)))
     return manifest
-
-
-def register(subparsers) -> None:
-    """The CLI subcommand ``dataset-export SWEEP_DIR [--out DIR] [--json]``."""
-    sp = subparsers.add_parser(
-        "dataset-export", help="labels.parquet, signals.h5 and manifest.json of a dataset sweep")
-    sp.add_argument("sweep_dir", help="output directory of a sweep with analysis = 'dataset'")
-    sp.add_argument("--out", default=None, help="target directory (default SWEEP_DIR/dataset)")
-    sp.add_argument("--json", action="store_true", help="print the manifest as JSON")
-    sp.set_defaults(func=_cmd_export)
-
-
-def _cmd_export(args) -> int:
-    man = export(args.sweep_dir, args.out)
-    if args.json:
-        print(json.dumps({k: v for k, v in man.items() if k != "sweep"}, indent=2))
-    else:
-        target = Path(args.out) if args.out else Path(args.sweep_dir) / "dataset"
-        print(f"dataset: {man['rows']} cases -> {target}/labels.parquet, signals.h5, "
-              "manifest.json")
-    return 0
