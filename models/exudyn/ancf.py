@@ -56,10 +56,12 @@ import warnings
 import numpy as np
 
 from models.exudyn.connectors import (
-    add_node_bearings_and_rotors,
-    node_mesh_side_terms,
+    add_node_supports_and_rotors,
+    record_gear_node,
     shaft_attachment_points,
 )
+from models.exudyn.kinds import body_realisation, register_body
+from models.exudyn.point_maps import NodePointMap
 from models.exudyn.shafts import (
     BeamShaft,
     beam_node_positions,
@@ -67,7 +69,6 @@ from models.exudyn.shafts import (
     cowper_shear_factor,
     torsion_stations,
 )
-from models.gears.derived import gear_mass
 
 __all__ = [
     "ANCF_MIN_ELEMENTS",
@@ -84,6 +85,8 @@ __all__ = [
     "THETA_Y",
     "THETA_Z",
     "NODE_SIZE",
+    "POINT_COORDINATES",
+    "add_ancf_gear",
 ]
 
 #: coordinates per ``NodePointSlope23`` node
@@ -91,6 +94,9 @@ NODE_SIZE = 9
 #: node coordinate of the torsion angle (``r_y`` z-component), tilt about y (``r_z`` x) and
 #: minus the tilt about z (``r_y`` x): theta_z = -q[THETA_Z]
 THETA_X, THETA_Y, THETA_Z = 5, 6, 3
+#: point coordinate of the model core -> (node coordinate, weight), small rotations
+POINT_COORDINATES = {"x": (0, 1.0), "y": (1, 1.0), "z": (2, 1.0), "rx": (THETA_X, 1.0),
+                     "ry": (THETA_Y, 1.0), "rz": (THETA_Z, -1.0)}
 #: a 2-node element with one-point bending integration has no bending mode of its own: a free
 #: shaft needs at least two elements for one
 ANCF_MIN_ELEMENTS = 2
@@ -352,20 +358,25 @@ def build_ancf_shafts(mbs, eii, h, elements, senses, centres, shear_correction,
         h.sensor_nodes.extend(b.nodes)
     h.info["beams"] = shafts
     h.info["ancf_options"] = opts
-    for g in gb.gears:
-        node = shafts[g.shaft].node_at(g.position)
-        gm = gear_mass(gb, g.name)
-        mbs.AddObject(eii.ObjectGenericODE2(
-            nodeNumbers=[node],
-            massMatrix=gear_mass_matrix(gm.mass, gm.polar_inertia, gm.diametral_inertia)))
-        h.gear_nodes[g.name] = node
-        h.dofs[f"theta.{g.name}"] = (node, THETA_X, senses[g.shaft])
-        h.dofs[f"{g.name}.y"] = (node, 1, 1)
-        h.dofs[f"{g.name}.z"] = (node, 2, 1)
-        h.gear_translation_terms[g.name] = ([(node, 1, 1.0)], [(node, 2, 1.0)])
-    add_node_bearings_and_rotors(mbs, eii, h, gb, shafts, ground, senses,
-                                 theta_coordinate=THETA_X)
-    h.info["mesh_side_terms"] = node_mesh_side_terms(h, theta_coordinate=THETA_X)
+    pmap = h.info["point_map"] = NodePointMap(shafts, POINT_COORDINATES)
+    for body in h.info["elements"].bodies:
+        if body.kind != "rotor":
+            body_realisation(body.kind, "ancf")(mbs, eii, h, pmap, body)
+    add_node_supports_and_rotors(mbs, eii, h, pmap, ground, senses, theta_coordinate=THETA_X)
+
+
+def add_ancf_gear(mbs, eii, h, pmap, body) -> None:
+    """The ``"lumped"`` gear body on an ANCF node: an ``ObjectGenericODE2`` with
+    :func:`gear_mass_matrix` (mass, polar and diametral inertia of the core's body)."""
+    point = h.info["elements"].points[body.point]
+    node = pmap.node(point)
+    mbs.AddObject(eii.ObjectGenericODE2(
+        nodeNumbers=[node],
+        massMatrix=gear_mass_matrix(body.mass, body.inertia[0], body.inertia[1])))
+    record_gear_node(h, body.name, node, THETA_X, h.info["senses"][point.shaft])
+
+
+register_body("lumped", "ancf", add_ancf_gear)
 
 
 def _rotation(theta) -> np.ndarray:

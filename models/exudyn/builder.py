@@ -1,22 +1,26 @@
 """Build a gearbox description into an Exudyn ``MainSystem``: :func:`build_exudyn_gearbox`.
 
-The build is a sequence of steps, each in its own module: the structure of the shaft model
-(:mod:`models.exudyn.structure`: shafts, gear bodies, bearings, motor and load rotors), the
-drive and load (:func:`models.exudyn.connectors.add_drive_and_load`), the meshes
-(:mod:`models.exudyn.mesh_elements`), the node sensors and, optionally, the quantity sensors and
-graphics (:mod:`models.exudyn.outputs`).  The shaft models are described in
+The build is a sequence of steps, each in its own module: the model core's elements of the
+description (:func:`models.core.gearbox_elements`: gear bodies, supports, meshes, torsion
+springs, loads over physical points), the structure of the shaft model
+(:mod:`models.exudyn.structure`: shafts, gear bodies, bearings, motor and load rotors, the
+point map), the drive and load (:func:`models.exudyn.connectors.add_drive_and_load`), the
+meshes (:mod:`models.exudyn.mesh_elements`), the node sensors and, optionally, the quantity
+sensors and graphics (:mod:`models.exudyn.outputs`).  Element kinds are realised by the
+functions registered in :mod:`models.exudyn.kinds`.  The shaft models are described in
 :mod:`models.exudyn.build`.  Units: m, kg, N, s, rad.
 """
 
 from __future__ import annotations
 
+from models.core import ElementOptions, gearbox_elements
 from models.description.gearbox import Gearbox
 from models.exudyn.connectors import add_drive_and_load
 from models.exudyn.handle import ExudynGearbox
 from models.exudyn.mesh_elements import add_meshes
 from models.exudyn.outputs import add_graphics, add_quantity_sensors
 from models.exudyn.structure import STRUCTURE_BUILDERS, add_structure
-from models.gears.geometry import fundamental_hz, mesh_frequencies_hz
+from models.gears.geometry import fundamental_hz, mesh_frequencies_hz, rotation_senses
 from models.gears.transmission_error import fault_fundamental_hz, faults_note
 from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
 
@@ -152,10 +156,16 @@ def _checked_drive(gb: Gearbox, shafts: str, mesh_function: str, drive: str | No
 
 def _new_handle(mbs, gb: Gearbox, shafts: str, speed_rpm: float | None,
                 options: dict) -> ExudynGearbox:
-    """The empty handle with speed, build options, mesh frequencies and fundamental."""
+    """The empty handle with speed, build options, mesh frequencies and fundamental, the
+    rotation senses and the model core's elements (``info["elements"]``; the shafts' polar
+    inertia lumped onto the gears for the modal model, a beam or ANCF shaft carries its
+    own)."""
     speed = gb.operating.speed_rpm if speed_rpm is None else float(speed_rpm)
     h = ExudynGearbox(mbs=mbs, gearbox=gb, model=shafts, speed_rpm=speed)
     h.info["build_options"] = options
+    h.info["senses"] = rotation_senses(gb)
+    h.info["elements"] = gearbox_elements(
+        gb, ElementOptions(lump_shaft_inertia=shafts == "modal"))
     h.mesh_frequencies_hz = mesh_frequencies_hz(gb, speed)
     h.fundamental_hz = (fault_fundamental_hz(gb, speed) if getattr(gb, "faults", ())
                         else fundamental_hz(gb, speed))

@@ -1,24 +1,29 @@
-"""Exudyn items shared by the shaft models: rotors, coordinate springs, holds, bearings, drive.
+"""Exudyn items shared by the shaft models: rotors, coordinate springs, holds, node
+supports, the drive and the loads.
 
 Every function takes the ``exudyn.itemInterface`` module as ``eii`` (imported by the caller,
 so this module imports no Exudyn at import time) and the :class:`~models.exudyn.handle.
 ExudynGearbox` handle ``h`` it records its items in (``dofs``, ``constrained``,
-``bearing_terms``, ``sensor_nodes``, ``info["node_size"]``).  Units: m, kg, N, s, rad.
+``bearing_terms``, ``sensor_nodes``, ``info["node_size"]``).  The elements come from the
+model core (``h.info["elements"]``, :func:`models.core.gearbox_elements`) and are placed
+through the model's point map (``h.info["point_map"]``, :mod:`models.exudyn.point_maps`).
+Units: m, kg, N, s, rad.
 """
 
 from __future__ import annotations
 
 import numpy as np
 
-from models.gears.geometry import shaft_speed_ratios
+from models.exudyn.kinds import register_support, support_realisation
 
 __all__ = [
     "add_coordinate_spring",
     "add_drive_and_load",
-    "add_node_bearings_and_rotors",
+    "add_node_spring_damper",
+    "add_node_supports_and_rotors",
     "add_rotor",
     "hold_coordinate",
-    "node_mesh_side_terms",
+    "record_gear_node",
     "shaft_attachment_points",
 ]
 
@@ -64,14 +69,47 @@ def shaft_attachment_points(gb, shaft_name: str) -> list[float]:
     return pts
 
 
-def add_node_bearings_and_rotors(mbs, eii, h, gb, shafts, ground, senses,
-                                 theta_coordinate: int) -> None:
-    """Bearings and the motor and load rotors on discretized (node-based) shafts.
+def record_gear_node(h, name: str, node, theta_coordinate: int, sense: float) -> None:
+    """Record a gear sitting on a shaft node (beam, ANCF): ``gear_nodes``, the DOFs
+    ``theta.<gear>`` (rotation coordinate, nominal ``sense``), ``<gear>.y`` / ``.z`` and the
+    gear-centre translation terms."""
+    h.gear_nodes[name] = node
+    h.dofs[f"theta.{name}"] = (node, theta_coordinate, sense)
+    h.dofs[f"{name}.y"] = (node, 1, 1)
+    h.dofs[f"{name}.z"] = (node, 2, 1)
+    h.gear_translation_terms[name] = ([(node, 1, 1.0)], [(node, 2, 1.0)])
 
-    Bearings are Cartesian spring-dampers from ground to the shaft node at each bearing, the
-    first bearing of each shaft also holding the axial motion; the motor and load rotors
-    have one coordinate each, the physical rotation about +x, coupled to the shaft node's
-    rotation coordinate ``theta_coordinate``.  Shared by the beam and ANCF shafts.
+
+def add_node_spring_damper(mbs, eii, h, pmap, support, ground) -> None:
+    """The ``"spring_damper"`` support on a shaft node: a ``CartesianSpringDamper`` from a
+    ground marker at the bearing station to the node (stiffness and damping in Y and Z,
+    the diagonal of the support's matrices; the axial direction free)."""
+    point = h.info["elements"].points[support.point]
+    node = pmap.node(point)
+    K, C = support.stiffness, support.damping
+    pos = pmap.shafts[point.shaft].origin + np.array([point.station, 0.0, 0.0])
+    mg = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(pos)))
+    mn = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=node))
+    mbs.AddObject(eii.CartesianSpringDamper(
+        markerNumbers=[mg, mn], stiffness=[0.0, K[0][0], K[1][1]],
+        damping=[0.0, C[0][0], C[1][1]]))
+    h.bearing_terms.append((pmap.terms(point, "y"), pmap.terms(point, "z"),
+                            (K[0][0], K[1][1]), (C[0][0], C[1][1])))
+
+
+register_support("spring_damper", "beam", add_node_spring_damper)
+register_support("spring_damper", "ancf", add_node_spring_damper)
+
+
+def add_node_supports_and_rotors(mbs, eii, h, pmap, ground, senses,
+                                 theta_coordinate: int) -> None:
+    """Supports and the motor and load rotors on discretized (node-based) shafts.
+
+    Each support of the core (bearings) through its kind's realisation
+    (:func:`models.exudyn.kinds.support_realisation`); the node of each shaft's first
+    support also holds the axial motion.  The motor and load rotors have one coordinate
+    each, the physical rotation about +x, coupled to the shaft node's rotation coordinate
+    ``theta_coordinate``.  Shared by the beam and ANCF shafts.
 
     Parameters
     ----------
@@ -79,12 +117,10 @@ def add_node_bearings_and_rotors(mbs, eii, h, gb, shafts, ground, senses,
     eii : module
         ``exudyn.itemInterface``.
     h : ExudynGearbox
-        Handle being built (``bearing_terms``, ``dofs``, ``sensor_nodes``, ``constrained``
-        and ``info["node_size"]`` are filled).
-    gb : Gearbox
-    shafts : dict
-        Shaft name -> shaft with ``node_at(x)`` and ``origin`` (m, (3,)), e.g.
-        :class:`models.exudyn.shafts.BeamShaft`.
+        Handle being built (``info["elements"]`` set; ``bearing_terms``, ``dofs``,
+        ``sensor_nodes``, ``constrained`` and ``info["node_size"]`` are filled).
+    pmap : models.exudyn.point_maps.NodePointMap
+        The shafts' point map; the rotors are entered in ``pmap.rotors``.
     ground : int
         Ground object number.
     senses : dict
@@ -92,81 +128,43 @@ def add_node_bearings_and_rotors(mbs, eii, h, gb, shafts, ground, senses,
     theta_coordinate : int
         Node coordinate of the shaft's rotation about x.
     """
+    el = h.info["elements"]
     held = set()
-    for b in gb.bearings:
-        bs = shafts[b.shaft]
-        node = bs.node_at(b.position)
-        pos = bs.origin + np.array([b.position, 0.0, 0.0])
-        mg = mbs.AddMarker(eii.MarkerBodyPosition(bodyNumber=ground, localPosition=list(pos)))
-        mn = mbs.AddMarker(eii.MarkerNodePosition(nodeNumber=node))
-        mbs.AddObject(eii.CartesianSpringDamper(
-            markerNumbers=[mg, mn], stiffness=[0.0, b.stiffness_y, b.stiffness_z],
-            damping=[0.0, b.damping_y, b.damping_z]))
-        if b.shaft not in held:
-            hold_coordinate(mbs, eii, h, node, 0)
-            held.add(b.shaft)
-        h.bearing_terms.append(([(node, 1, 1.0)], [(node, 2, 1.0)],
-                                (b.stiffness_y, b.stiffness_z), (b.damping_y, b.damping_z)))
+    for s in el.supports:
+        support_realisation(s.kind, h.model)(mbs, eii, h, pmap, s, ground)
+        point = el.points[s.point]
+        if point.shaft not in held:
+            hold_coordinate(mbs, eii, h, pmap.node(point), 0)
+            held.add(point.shaft)
+    rotors = {b.point: b for b in el.bodies if b.kind == "rotor"}
+    gb = h.gearbox
     for key, part in (("motor", gb.motor), ("load", gb.load)):
-        rn = add_rotor(mbs, eii, part.inertia)
+        rn = add_rotor(mbs, eii, rotors[key].inertia[0])
         h.info["node_size"][rn] = 1
-        node = shafts[part.shaft].node_at(part.position)
+        node = pmap.node(el.points[key])
         add_coordinate_spring(mbs, eii, rn, 0, node, theta_coordinate,
                               part.coupling_stiffness, part.coupling_damping)
+        pmap.rotors[key] = rn
         h.dofs[f"theta.{key}"] = (rn, 0, senses[part.shaft])
         h.sensor_nodes.append(rn)
 
 
 def add_drive_and_load(mbs, eii, h, drive: str) -> None:
-    """The load torque on the load rotor and the drive on the motor rotor.
+    """The core's point loads (load torque, balancing motor torque) and the drive.
 
-    ``drive="speed"``: the motor's vibration angle is held at 0 (prescribed speed);
-    ``"torque"``: the motor carries the torque balancing the load through the speed ratio.
-    The load torque (N m) acts against the load's nominal rotation sense.
+    ``drive="speed"``: the motor's vibration angle is held at 0 (prescribed speed) and the
+    motor torque left out; ``"torque"``: the motor carries the torque balancing the load
+    through the speed ratio.  Each nonzero load is a ``LoadCoordinate`` per term of its point
+    coordinate in the model's point map (physical torques, :mod:`models.core.drive`).
     """
-    gb = h.gearbox
-    mnode, mc = h.dofs["theta.motor"][:2]
-    lnode, lc, lsense = h.dofs["theta.load"]
-    ratio = float(shaft_speed_ratios(gb)[gb.load.shaft])
-    if gb.load.torque != 0.0:
-        m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=lnode, coordinate=lc))
-        mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=-lsense * gb.load.torque))
+    el = h.info["elements"]
+    pmap = h.info["point_map"]
+    for ld in el.loads:
+        if ld.value == 0.0 or (ld.name == "motor.torque" and drive == "speed"):
+            continue
+        for node, c, w in pmap.terms(el.points[ld.point], ld.coordinate):
+            m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=node, coordinate=c))
+            mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=w * ld.value))
     if drive == "speed":
+        mnode, mc = h.dofs["theta.motor"][:2]
         hold_coordinate(mbs, eii, h, mnode, mc)
-    elif gb.load.torque != 0.0:
-        m = mbs.AddMarker(eii.MarkerNodeCoordinate(nodeNumber=mnode, coordinate=mc))
-        msense = h.dofs["theta.motor"][2]
-        mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=msense * gb.load.torque * ratio))
-
-
-def node_mesh_side_terms(h, theta_coordinate: int):
-    """The ``info["mesh_side_terms"]`` function of node-based shafts (beam, ANCF).
-
-    Each gear's part of the mesh deflection: its node's rotation coordinate
-    ``theta_coordinate`` times the sense and base radius, and its y, z translations along the
-    line of action (the driven gear's with the opposite sign).
-
-    Parameters
-    ----------
-    h : ExudynGearbox
-        Handle whose ``gear_nodes`` are set.
-    theta_coordinate : int
-        Node coordinate of the rotation about x.
-
-    Returns
-    -------
-    callable
-        ``side_terms(geo) -> (driver terms, driven terms)``, lists of (node, coordinate,
-        weight) for a :func:`models.gears.geometry.mesh_geometry` entry.
-    """
-
-    def side_terms(geo):
-        la = geo.line_of_action
-        na, nb = h.gear_nodes[geo.driver], h.gear_nodes[geo.driven]
-        ta = [(na, theta_coordinate, geo.sense_driver * geo.base_radius_driver),
-              (na, 1, la[0]), (na, 2, la[1])]
-        tb = [(nb, theta_coordinate, -geo.sense_driven * geo.base_radius_driven),
-              (nb, 1, -la[0]), (nb, 2, -la[1])]
-        return ta, tb
-
-    return side_terms

@@ -1,9 +1,12 @@
 """The gear meshes of an Exudyn gearbox: mesh laws and their force elements.
 
-:func:`add_meshes` builds one :class:`~models.exudyn.mesh.MeshLaw` per mesh of the
-description (stiffness model, phase, damping, backlash, transmission error) and its
-deflection ``u = w . q`` from the structure's ``info["mesh_side_terms"]``, then adds the
-force elements of the chosen route (``mesh_function``):
+:func:`add_meshes` builds one :class:`~models.exudyn.mesh.MeshLaw` per mesh element of the
+model core (``info["elements"].meshes``: stiffness law, order, damping, backlash,
+transmission error) and its deflection ``u = w . q``: the terms of the mesh kind's
+registered realisation (:func:`models.exudyn.kinds.mesh_realisation`; the ``"spur"`` kind's
+is its coupling over point coordinates through the model's point map,
+:func:`models.exudyn.point_maps.coupling_terms`), then adds the force elements of the
+chosen route (``mesh_function``), the same for every kind:
 
 ``"linear"``    per mesh an ``ObjectGenericODE2`` with the mean stiffness and damping
                 matrices ``k w w^T``, ``c w w^T`` (no user function);
@@ -25,7 +28,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from models.core import MeshElement as CoreMesh
 from models.description.gearbox import Gearbox
+from models.exudyn.kinds import mesh_realisation, register_mesh
 from models.exudyn.mesh import (
     MeshLaw,
     add_symbolic_mesh,
@@ -35,14 +40,13 @@ from models.exudyn.mesh import (
     python_meshes_function,
     python_meshes_jacobian,
 )
-from models.gears.derived import mesh_damping, mesh_stiffness_model
-from models.gears.geometry import mesh_geometry, mesh_orders
-from models.gears.transmission_error import mesh_transmission_error
+from models.exudyn.point_maps import coupling_terms
 
 __all__ = [
-    "MeshElement",
+    "MeshWeights",
     "SINGLE_MESH_ELEMENTS",
     "add_meshes",
+    "coupling_mesh_terms",
     "mesh_law",
     "merge_terms",
     "phase_function",
@@ -99,24 +103,41 @@ def symbolic_variation(mesh, gb: Gearbox, law: MeshLaw) -> float:
     return float(mesh.stiffness.variation)
 
 
-def mesh_law(gb: Gearbox, i: int, speed_rpm: float, mesh_function: str, linear_mesh: bool,
-             constant_mesh_stiffness: bool) -> MeshLaw:
-    """The force law of mesh ``i`` (the ``"linear"`` route: linear, mean stiffness, no
-    transmission error)."""
-    mesh = gb.meshes[i]
-    order = float(mesh_orders(gb)[mesh.name])
+def mesh_law(gb: Gearbox, mesh: CoreMesh, speed_rpm: float, mesh_function: str,
+             linear_mesh: bool, constant_mesh_stiffness: bool) -> MeshLaw:
+    """The force law of a core mesh element (the ``"linear"`` route: linear, mean stiffness,
+    no transmission error).
+
+    Parameters
+    ----------
+    gb : Gearbox
+    mesh : models.core.MeshElement
+    speed_rpm : float
+        Motor speed (rpm) of the phase without a speed profile.
+    mesh_function : {"python", "symbolic", "linear"}
+    linear_mesh, constant_mesh_stiffness : bool
+        Ignore backlash; use the mean stiffness.
+    """
     linear_route = mesh_function == "linear"
-    return MeshLaw(mesh_stiffness_model(gb, i), phase_function(gb, order, speed_rpm),
-                   damping=mesh_damping(gb, i), half_backlash=mesh.backlash / 2,
+    return MeshLaw(mesh.stiffness, phase_function(gb, float(mesh.order), speed_rpm),
+                   damping=mesh.damping, half_backlash=mesh.half_backlash,
                    stiffness_ratio=mesh.stiffness_ratio,
                    linear=linear_mesh or linear_route,
                    constant=constant_mesh_stiffness or linear_route,
-                   transmission_error=(None if linear_route
-                                       else mesh_transmission_error(gb, i)))
+                   transmission_error=None if linear_route else mesh.transmission_error)
+
+
+def coupling_mesh_terms(pmap, points: dict, mesh: CoreMesh) -> list:
+    """The deflection terms of a mesh whose deflection is its coupling over point
+    coordinates (the ``"spur"`` kind): :func:`models.exudyn.point_maps.coupling_terms`."""
+    return coupling_terms(pmap, points, mesh.coupling)
+
+
+register_mesh("spur", coupling_mesh_terms)
 
 
 @dataclass(frozen=True)
-class MeshElement:
+class MeshWeights:
     """A mesh deflection ``u = w . q`` over the coordinates of a few nodes.
 
     Attributes
@@ -136,7 +157,7 @@ class MeshElement:
     weights: np.ndarray
 
     @classmethod
-    def from_terms(cls, terms, node_size: dict) -> MeshElement:
+    def from_terms(cls, terms, node_size: dict) -> MeshWeights:
         """From (node, coordinate, weight) terms and the nodes' sizes."""
         nodes = sorted({n for n, _, _ in terms}, key=int)
         sizes = {n: node_size[n] for n in nodes}
@@ -194,7 +215,8 @@ def add_meshes(mbs, eii, h, mesh_function: str, linear_mesh: bool = False,
     eii : module
         ``exudyn.itemInterface``.
     h : ExudynGearbox
-        Handle with the structure built (``info["mesh_side_terms"]``, ``info["node_size"]``);
+        Handle with the structure built (``info["elements"]``, ``info["point_map"]``,
+        ``info["node_size"]``);
         ``mesh_terms``, ``mesh_laws`` and ``mesh_objects`` are filled.
     mesh_function : {"python", "symbolic", "linear"}
     linear_mesh, constant_mesh_stiffness, combine_python_meshes, analytic_jacobian : bool
@@ -204,21 +226,22 @@ def add_meshes(mbs, eii, h, mesh_function: str, linear_mesh: bool = False,
     combine_python = mesh_function == "python" and combine_python_meshes
     combine_symbolic = mesh_function == "symbolic" and 1 <= len(gb.meshes) <= 7
     symbolic_meshes = []
-    for i, (mesh, geo) in enumerate(zip(gb.meshes, mesh_geometry(gb), strict=True)):
-        law = mesh_law(gb, i, h.speed_rpm, mesh_function, linear_mesh, constant_mesh_stiffness)
-        terms_a, terms_b = h.info["mesh_side_terms"](geo)
-        terms = merge_terms(terms_a + terms_b)
+    elements = h.info["elements"]
+    for m in elements.meshes:
+        mesh = gb.meshes[m.index]
+        law = mesh_law(gb, m, h.speed_rpm, mesh_function, linear_mesh, constant_mesh_stiffness)
+        terms = merge_terms(mesh_realisation(m.kind)(h.info["point_map"], elements.points, m))
         h.mesh_terms.append(terms)
         h.mesh_laws.append(law)
-        el = MeshElement.from_terms(terms, h.info["node_size"])
+        mw = MeshWeights.from_terms(terms, h.info["node_size"])
         obj = None  # combined routes: one element for all meshes, added after the loop
         if combine_symbolic:
-            ref = np.concatenate([h.info["node_reference"].get(n, np.zeros(el.sizes[n]))
-                                  for n in el.nodes])
-            symbolic_meshes.append((el.nodes, el.weights, ref, symbolic_variation(mesh, gb, law),
+            ref = np.concatenate([h.info["node_reference"].get(n, np.zeros(mw.sizes[n]))
+                                  for n in mw.nodes])
+            symbolic_meshes.append((mw.nodes, mw.weights, ref, symbolic_variation(mesh, gb, law),
                                     h.mesh_frequencies_hz[mesh.name]))
         elif not combine_python:
-            obj = SINGLE_MESH_ELEMENTS[mesh_function](mbs, eii, h, mesh, law, el,
+            obj = SINGLE_MESH_ELEMENTS[mesh_function](mbs, eii, h, mesh, law, mw,
                                                       analytic_jacobian)
         h.mesh_objects.append(obj)
     if combine_python and gb.meshes:

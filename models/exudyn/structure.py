@@ -5,9 +5,11 @@ One builder per shaft model (:data:`STRUCTURE_BUILDERS`): ``"beam"``
 (:func:`models.exudyn.ancf.build_ancf_shafts`).  Each fills the handle's ``dofs``,
 ``gear_nodes``, ``shaft_nodes``, ``gear_translation_terms``, ``bearing_terms``,
 ``sensor_nodes``, ``info["node_size"]`` / ``info["node_reference"]`` and
-``info["mesh_side_terms"]``: a function of a :class:`models.gears.geometry.MeshGeometry`
-giving the two gears' parts of the mesh deflection as (node, coordinate, weight) terms.
-See :mod:`models.exudyn.build` for the three models.  Units: m, kg, N, s, rad.
+``info["point_map"]`` (:mod:`models.exudyn.point_maps`).  Gear bodies and supports are the
+model core's elements (``info["elements"]``), each added by the Exudyn realisation of its
+kind (:mod:`models.exudyn.kinds`; this module registers the beam and modal realisations of
+the ``"lumped"`` gear and the modal one of the ``"spring_damper"`` bearing).  See
+:mod:`models.exudyn.build` for the three models.  Units: m, kg, N, s, rad.
 """
 
 from __future__ import annotations
@@ -17,18 +19,28 @@ import numpy as np
 from models.exudyn.ancf import build_ancf_shafts
 from models.exudyn.connectors import (
     add_coordinate_spring,
-    add_node_bearings_and_rotors,
+    add_node_supports_and_rotors,
     add_rotor,
-    node_mesh_side_terms,
+    record_gear_node,
     shaft_attachment_points,
 )
+from models.exudyn.kinds import (
+    body_realisation,
+    register_body,
+    register_support,
+    support_realisation,
+)
+from models.exudyn.point_maps import BEAM_COORDINATES, ModalPointMap, NodePointMap
 from models.exudyn.shafts import add_beam_shaft, torsion_stations
-from models.gears.derived import gear_mass, torsion_springs, torsional_dofs, torsional_inertias
+from models.gears.derived import torsional_dofs
 from models.gears.geometry import rotation_senses, shaft_centres
 from models.shaft_basis import make_shaft_basis
 
 __all__ = [
     "STRUCTURE_BUILDERS",
+    "add_modal_gear",
+    "add_modal_spring_damper",
+    "add_rigid_gear",
     "add_structure",
     "build_beam_structure",
     "build_modal_structure",
@@ -100,11 +112,12 @@ def build_beam_structure(mbs, eii, h, elements: int, senses: dict, centres: dict
     beams = {s.name: _add_beam(mbs, eii, h, s, elements, centres[s.name], shear_correction)
              for s in h.gearbox.shafts}
     h.info["beams"] = beams
-    _add_rigid_gears(mbs, eii, h, beams, senses)
+    pmap = h.info["point_map"] = NodePointMap(beams, BEAM_COORDINATES)
+    for body in h.info["elements"].bodies:
+        if body.kind != "rotor":
+            body_realisation(body.kind, "beam")(mbs, eii, h, pmap, body)
     # bearings; axial restraint at each shaft's first bearing
-    add_node_bearings_and_rotors(mbs, eii, h, h.gearbox, beams, ground, senses,
-                                 theta_coordinate=3)
-    h.info["mesh_side_terms"] = node_mesh_side_terms(h, theta_coordinate=3)
+    add_node_supports_and_rotors(mbs, eii, h, pmap, ground, senses, theta_coordinate=3)
 
 
 def _add_beam(mbs, eii, h, s, elements, yz, shear_correction):
@@ -130,20 +143,17 @@ def _add_beam(mbs, eii, h, s, elements, yz, shear_correction):
     return b
 
 
-def _add_rigid_gears(mbs, eii, h, beams, senses):
-    """Gears: rigid bodies sharing the beam node."""
-    gb = h.gearbox
-    for g in gb.gears:
-        node = beams[g.shaft].node_at(g.position)
-        gm = gear_mass(gb, g.name)
-        mbs.AddObject(eii.ObjectRigidBody(nodeNumber=node, mass=gm.mass,
-                                          inertia=[gm.polar_inertia, gm.diametral_inertia,
-                                                   gm.diametral_inertia, 0.0, 0.0, 0.0]))
-        h.gear_nodes[g.name] = node
-        h.dofs[f"theta.{g.name}"] = (node, 3, senses[g.shaft])
-        h.dofs[f"{g.name}.y"] = (node, 1, 1)
-        h.dofs[f"{g.name}.z"] = (node, 2, 1)
-        h.gear_translation_terms[g.name] = ([(node, 1, 1.0)], [(node, 2, 1.0)])
+def add_rigid_gear(mbs, eii, h, pmap, body) -> None:
+    """The ``"lumped"`` gear body on a beam node: an ``ObjectRigidBody`` sharing the node
+    (mass, principal inertias of the core's body)."""
+    point = h.info["elements"].points[body.point]
+    node = pmap.node(point)
+    mbs.AddObject(eii.ObjectRigidBody(nodeNumber=node, mass=body.mass,
+                                      inertia=[*body.inertia, 0.0, 0.0, 0.0]))
+    record_gear_node(h, body.name, node, 3, h.info["senses"][point.shaft])
+
+
+register_body("lumped", "beam", add_rigid_gear)
 
 
 def build_modal_structure(mbs, eii, h, modes_per_plane: int, basis: str) -> None:
@@ -168,40 +178,36 @@ def build_modal_structure(mbs, eii, h, modes_per_plane: int, basis: str) -> None
     """
     h.info["node_size"] = {}
     h.info["node_reference"] = {}
+    el = h.info["elements"]
     tnode = _add_torsion_chain(mbs, eii, h)
     bases, snode = {}, {}
     for s in h.gearbox.shafts:
         bases[s.name], snode[s.name] = _add_modal_shaft(mbs, eii, h, s, modes_per_plane, basis)
     h.info["bases"] = bases
     h.info["shaft_modal_nodes"] = snode
-
-    def rows(shaft, x, d=0):
-        B = bases[shaft]
-        p = B.evaluate(np.array([x]), d)[0]
-        nf = B.n_functions
-        n = snode[shaft]
-        return ([(n, k, float(p[k])) for k in range(nf)],
-                [(n, nf + k, float(p[k])) for k in range(nf)])
-
-    _add_modal_gears(mbs, eii, h, bases, snode, tnode, rows)
-    _add_modal_bearings(mbs, eii, h, bases, snode, rows)
-    h.info["mesh_side_terms"] = _modal_side_terms(h, tnode, rows)
+    pmap = h.info["point_map"] = ModalPointMap(bases, snode, tnode, h.info["senses"])
+    for body in el.bodies:
+        if body.kind != "rotor":
+            body_realisation(body.kind, "modal")(mbs, eii, h, pmap, body)
+    for s in el.supports:
+        support_realisation(s.kind, "modal")(mbs, eii, h, pmap, s, None)
 
 
 def _add_torsion_chain(mbs, eii, h):
-    """Torsion: one node per torsional DOF, coordinate = angle in the nominal sense."""
-    gb = h.gearbox
-    inertia = torsional_inertias(gb)
+    """Torsion: one node per torsional DOF (coordinate = angle in the nominal sense) with the
+    polar inertia of the core's body at that point, and the core's lumped torsion springs."""
+    el = h.info["elements"]
+    inertia = {b.point: b.inertia[0] for b in el.bodies}
     tnode = {}
-    for name in torsional_dofs(gb):
+    for name in torsional_dofs(h.gearbox):
         n = add_rotor(mbs, eii, inertia[name])
         tnode[name] = n
         h.info["node_size"][n] = 1
         h.dofs[f"theta.{name}"] = (n, 0, 1)
         h.sensor_nodes.append(n)
-    for sp in torsion_springs(gb):
-        add_coordinate_spring(mbs, eii, tnode[sp.a], 0, tnode[sp.b], 0, sp.stiffness,
-                              sp.damping)
+    for sp in el.springs:
+        a, b = (t.point for t in sp.coupling)
+        add_coordinate_spring(mbs, eii, tnode[a], 0, tnode[b], 0, sp.stiffness, sp.damping)
     return tnode
 
 
@@ -231,54 +237,58 @@ def _add_modal_shaft(mbs, eii, h, s, modes_per_plane, basis):
     return B, n
 
 
-def _add_modal_gears(mbs, eii, h, bases, snode, tnode, rows):
-    gb = h.gearbox
-    for g in gb.gears:
-        B = bases[g.shaft]
-        nf = B.n_functions
-        p0 = B.evaluate(np.array([g.position]), 0)[0]
-        p1 = B.evaluate(np.array([g.position]), 1)[0]
-        gm = gear_mass(gb, g.name)
-        Mg = gm.mass * np.outer(p0, p0) + gm.diametral_inertia * np.outer(p1, p1)
-        Z = np.zeros((nf, nf))
-        # the gear's rigid body (mass, tilt inertia) seen through the mode-shape rows
-        mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[snode[g.shaft]],
-                                            massMatrix=np.block([[Mg, Z], [Z, Mg]])))
-        h.gear_nodes[g.name] = tnode[g.name]
-        h.gear_translation_terms[g.name] = rows(g.shaft, g.position)
+def _node_rows(terms_by_coordinate: dict, size: int) -> dict:
+    """Point coordinate -> dense row (size,) over one node's coordinates."""
+    rows = {}
+    for c, terms in terms_by_coordinate.items():
+        r = np.zeros(size)
+        for _, k, w in terms:
+            r[k] += w
+        rows[c] = r
+    return rows
 
 
-def _add_modal_bearings(mbs, eii, h, bases, snode, rows):
-    for b in h.gearbox.bearings:
-        B = bases[b.shaft]
-        nf = B.n_functions
-        p0 = B.evaluate(np.array([b.position]), 0)[0]
-        P = np.outer(p0, p0)
-        Z = np.zeros((nf, nf))
-        mbs.AddObject(eii.ObjectGenericODE2(
-            nodeNumbers=[snode[b.shaft]], massMatrix=np.zeros((2 * nf, 2 * nf)),
-            stiffnessMatrix=np.block([[b.stiffness_y * P, Z], [Z, b.stiffness_z * P]]),
-            dampingMatrix=np.block([[b.damping_y * P, Z], [Z, b.damping_z * P]])))
-        ty, tz = rows(b.shaft, b.position)
-        h.bearing_terms.append((ty, tz, (b.stiffness_y, b.stiffness_z),
-                                (b.damping_y, b.damping_z)))
+def add_modal_gear(mbs, eii, h, pmap, body) -> None:
+    """The ``"lumped"`` gear body on modal shafts: its mass and diametral inertias on the
+    shaft's Ritz node through the point map's rows (``M = sum_c m_c r_c r_c^T`` over y, z,
+    ry, rz; the polar inertia is on the torsion node, :func:`build_modal_structure`)."""
+    point = h.info["elements"].points[body.point]
+    node = pmap.shaft_nodes[point.shaft]
+    size = h.info["node_size"][node]
+    values = body.diagonal()
+    terms = {c: pmap.terms(point, c) for c in ("y", "z", "ry", "rz") if c in values}
+    rows = _node_rows(terms, size)
+    M = np.zeros((size, size))
+    for c, r in rows.items():
+        M += values[c] * np.outer(r, r)
+    # the gear's rigid body (mass, tilt inertia) seen through the mode-shape rows
+    mbs.AddObject(eii.ObjectGenericODE2(nodeNumbers=[node], massMatrix=M))
+    h.gear_nodes[body.name] = pmap.torsion_nodes[point.torsion]
+    h.gear_translation_terms[body.name] = (pmap.terms(point, "y"), pmap.terms(point, "z"))
 
 
-def _modal_side_terms(h, tnode, rows):
-    gb = h.gearbox
+def add_modal_spring_damper(mbs, eii, h, pmap, support, ground) -> None:
+    """A support on modal shafts: ``K = sum_ij K_ij r_i r_j^T`` (``C`` alike) on the shaft's
+    Ritz node over the rows of the support's coordinates (``ground`` unused)."""
+    point = h.info["elements"].points[support.point]
+    node = pmap.shaft_nodes[point.shaft]
+    size = h.info["node_size"][node]
+    terms = {c: pmap.terms(point, c) for c in support.coordinates}
+    rows = [r for r in _node_rows(terms, size).values()]
+    mats = []
+    for values in (support.stiffness, support.damping):
+        A = np.zeros((size, size))
+        for i, ri in enumerate(rows):
+            for j, rj in enumerate(rows):
+                if values[i][j] != 0.0:
+                    A += values[i][j] * np.outer(ri, rj)
+        mats.append(A)
+    mbs.AddObject(eii.ObjectGenericODE2(
+        nodeNumbers=[node], massMatrix=np.zeros((size, size)),
+        stiffnessMatrix=mats[0], dampingMatrix=mats[1]))
+    K, C = support.stiffness, support.damping
+    h.bearing_terms.append((terms["y"], terms["z"], (K[0][0], K[1][1]), (C[0][0], C[1][1])))
 
-    def side_terms(geo):
-        la = geo.line_of_action
-        out = []
-        for gear, shaft, sign, rb in ((geo.driver, geo.driver_shaft, 1.0,
-                                       geo.base_radius_driver),
-                                      (geo.driven, geo.driven_shaft, -1.0,
-                                       geo.base_radius_driven)):
-            ty, tz = rows(shaft, gb.gear(gear).position)
-            t = [(tnode[gear], 0, sign * rb)]
-            t += [(n, c, sign * la[0] * w) for n, c, w in ty]
-            t += [(n, c, sign * la[1] * w) for n, c, w in tz]
-            out.append(t)
-        return out[0], out[1]
 
-    return side_terms
+register_body("lumped", "modal", add_modal_gear)
+register_support("spring_damper", "modal", add_modal_spring_damper)
