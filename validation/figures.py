@@ -1,24 +1,46 @@
-"""Figures (matplotlib, Agg backend): computation lives elsewhere, these only draw."""
+"""Figures (matplotlib, Agg backend): computation lives elsewhere, these only draw.
+
+matplotlib is imported when the first figure is drawn (:func:`pyplot`), not with this
+module: the command line's start-up does not pay for it.
+"""
 
 from __future__ import annotations
 
+import io
+import sys
+import textwrap
 from pathlib import Path
 
-import matplotlib
+import numpy as np
 
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-import numpy as np  # noqa: E402
+from validation.common.io import write_bytes_atomic
 
-__all__ = ["save", "spectra_figure", "grouped_spectra_figure"]
+__all__ = ["pyplot", "save", "spectra_figure", "grouped_spectra_figure"]
+
+
+def pyplot():
+    """``matplotlib.pyplot`` with the non-interactive Agg backend (imported on first use).
+
+    The backend is chosen only before pyplot's first import: a backend already in use is
+    kept (switching would close its open figures).
+
+    Returns
+    -------
+    module
+        ``matplotlib.pyplot``.
+    """
+    import matplotlib
+
+    if "matplotlib.pyplot" not in sys.modules:
+        matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    return plt
 
 
 def save(fig, path: Path) -> str:
     """Save a figure atomically as PNG (150 dpi) and close it; returns the file name."""
-    import io
-
-    from validation.common.io import write_bytes_atomic
-
+    plt = pyplot()
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=150, bbox_inches="tight")
     plt.close(fig)
@@ -32,6 +54,7 @@ def spectra_figure(specs: dict, path: Path, title: str = "", max_panels: int = 6
 
     ``marks``: optional dict label -> frequencies (Hz) drawn as vertical lines.
     """
+    plt = pyplot()
     keys = list(specs)[:max_panels]
     fig, axes = plt.subplots(len(keys), 1, figsize=(8, 1.9 * len(keys) + 0.6), sharex=True,
                              squeeze=False)
@@ -63,8 +86,7 @@ def grouped_spectra_figure(specs: dict, path: Path, groups, left_out=(), marks=N
     by :func:`validation.spectrum.marks.predicted_lines`; ``notes``: warnings printed in
     red under the title.
     """
-    import textwrap
-
+    plt = pyplot()
     import matplotlib.lines as mlines
 
     marks = marks or {}

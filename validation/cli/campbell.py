@@ -18,7 +18,21 @@ from pathlib import Path
 
 import numpy as np
 
+from floquet.reduction import reduce_modal
+from floquet.stability import campbell
+from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+from validation.analyses import FLOQUET_CUTOFF_HZ, MODELS, periodic_system
+from validation.cli.info import info_data
+from validation.cli.options import (
+    add_set_option,
+    check_request,
+    gearbox_from_args,
+    json_text,
+    positive_float,
+    positive_int,
+)
 from validation.cli.speeds import split_range
+from validation.common.io import atomic_folder, write_text_atomic
 
 __all__ = ["register", "campbell_data", "parse_speeds", "campbell_figure"]
 
@@ -60,12 +74,6 @@ def campbell_data(gb, speeds_rpm, *, model="amm", harmonics=12, cutoff_hz=None,
     (frequency per motor rotation frequency), ``crossings`` (speeds where a mesh harmonic
     1x-3x meets a basis frequency), ``truncation_change``, ``success``, ``message``.
     """
-    from floquet.reduction import reduce_modal
-    from floquet.stability import campbell
-    from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
-    from validation.analyses import FLOQUET_CUTOFF_HZ, periodic_system
-    from validation.cli.main import info_data
-
     cutoff = FLOQUET_CUTOFF_HZ if cutoff_hz is None else cutoff_hz
     full = periodic_system(gb, model, modes_per_plane or DEFAULT_MODES_PER_PLANE,
                            basis or DEFAULT_BASIS, elements_per_shaft)
@@ -203,16 +211,14 @@ def campbell_figure(data: dict, path, fmax_hz=None) -> Path:
 
 
 def cmd_campbell(args) -> int:
-    from validation.cli.main import _check_request, _gearbox, _json_text
-    from validation.common.io import atomic_folder, write_text_atomic
-
+    """Run ``gearbox-floquet campbell``; exit status 0 on success (see :func:`campbell_data`)."""
     speeds = parse_speeds(args.speeds)
-    gb = _gearbox(args)
-    _check_request(gb, "floquet", args)
+    gb = gearbox_from_args(args)
+    check_request(gb, "floquet", args)
     data = campbell_data(gb, speeds, model=args.model, harmonics=args.harmonics,
                          cutoff_hz=args.cutoff_hz, modes_per_plane=args.modes_per_plane,
                          basis=args.basis, elements_per_shaft=args.elements_per_shaft)
-    text = _json_text(data)
+    text = json_text(data)
     if args.json:
         print(text)
     else:
@@ -235,30 +241,27 @@ def cmd_campbell(args) -> int:
 
 def register(subparsers) -> None:
     """Add ``campbell`` to the CLI's subparsers."""
-    from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
-    from validation.analyses import FLOQUET_CUTOFF_HZ, MODELS
-    from validation.cli.main import _add_set_option, _positive_float, _positive_int
 
     sp = subparsers.add_parser("campbell", help="Floquet basis frequencies over motor "
                                "speeds in rpm (Campbell diagram)")
     sp.add_argument("--config", metavar="CONFIG",
                     help="TOML gearbox description (default: the embedded testbed)")
-    _add_set_option(sp)
+    add_set_option(sp)
     sp.add_argument("--speeds", default="500:3000:26", metavar="START:STOP:N",
                     help="motor speeds in rpm: START:STOP:N evenly spaced, or R1,R2,... "
                     "(default 500:3000:26)")
     sp.add_argument("--model", choices=MODELS, default="amm")
-    sp.add_argument("--modes-per-plane", type=_positive_int("--modes-per-plane"),
+    sp.add_argument("--modes-per-plane", type=positive_int("--modes-per-plane"),
                     default=DEFAULT_MODES_PER_PLANE, metavar="N")
     sp.add_argument("--basis", choices=BASIS_KINDS, default=DEFAULT_BASIS)
-    sp.add_argument("--elements-per-shaft", type=_positive_int("--elements-per-shaft"),
+    sp.add_argument("--elements-per-shaft", type=positive_int("--elements-per-shaft"),
                     default=16, metavar="N")
-    sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=12,
+    sp.add_argument("--harmonics", type=positive_int("--harmonics"), default=12,
                     metavar="H", help="Hill truncation over the sweep (default 12; checked "
                     "against H+4 at the lowest speed)")
     sp.add_argument("--cutoff-hz", type=float, default=FLOQUET_CUTOFF_HZ, metavar="F",
                     help=f"modal reduction cutoff (default {FLOQUET_CUTOFF_HZ:g}; 0 keeps all)")
-    sp.add_argument("--fmax", type=_positive_float("--fmax"), default=None, metavar="HZ",
+    sp.add_argument("--fmax", type=positive_float("--fmax"), default=None, metavar="HZ",
                     help="top of the figure's frequency axis (default: 1.25 x the highest "
                     "mesh frequency)")
     sp.add_argument("--json", action="store_true")

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import argparse
 import errno
-import math
 import os
 import sys
 import warnings
@@ -22,115 +21,33 @@ from pathlib import Path
 
 import numpy as np
 
+from models import dumps_gearbox
+from models.description import DescriptionWarning
 from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
-from validation import __version__
+from models.testbed import testbed_toml
+from validation import __version__, analyses
 from validation.analyses import FLOQUET_CUTOFF_HZ, MODELS
+from validation.cli import batch, campbell, dataset, measure, nonlinear, spectrum
+from validation.cli.info import info_data
+from validation.cli.options import (
+    CLIError,
+    add_config_option,
+    add_set_option,
+    check_request,
+    emit,
+    gearbox_from_args,
+    positive_float,
+    positive_int,
+)
+from validation.common.io import atomic_folder, write_text_atomic
+from validation.faults.floquet import has_stiffness_faults, has_tabulated_stiffness
 
-__all__ = ["main", "build_parser"]
-
-
-
-class CLIError(ValueError):
-    """A bad command-line argument; the message names it."""
-
-
-def _positive_int(name):
-    def parse(text):
-        try:
-            v = int(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: expected an integer") from None
-        if v < 1:
-            raise argparse.ArgumentTypeError(f"{name} = {v}: expected an integer >= 1")
-        return v
-
-    return parse
-
-
-def _positive_float(name):
-    def parse(text):
-        try:
-            v = float(text)
-        except ValueError:
-            raise argparse.ArgumentTypeError(f"{name} = {text!r}: expected a number") from None
-        if not (v > 0 and math.isfinite(v)):
-            raise argparse.ArgumentTypeError(f"{name} = {v}: expected a number > 0")
-        return v
-
-    return parse
-
-
-def _gearbox(args):
-    from models import load_gearbox, testbed
-
-    gb = testbed() if getattr(args, "config", None) is None else load_gearbox(args.config)
-    return apply_sets(gb, getattr(args, "set", None) or ())
-
-
-def _set_value(text: str):
-    """``VALUE`` of ``--set PATH=VALUE`` as a TOML value; a bare word is a string."""
-    import tomllib
-
-    try:
-        return tomllib.loads(f"v = {text}")["v"]
-    except tomllib.TOMLDecodeError:
-        if text.strip() and all(c.isalnum() or c in "_-." for c in text.strip()):
-            return text.strip()  # motor.drive=torque: a string without the quotes
-        raise CLIError(f"--set VALUE {text!r}: expected a TOML value (a number, true/false, "
-                       "\"text\" or a [list])") from None
-
-
-def apply_sets(gb, sets):
-    """``gb`` with each ``PATH=VALUE`` of ``--set`` applied in order (checked like a file)."""
-    from models.description.gearbox import with_value
-
-    for item in sets:
-        path, sep, text = item.partition("=")
-        if not sep or not path.strip():
-            raise CLIError(f"--set {item!r}: expected PATH=VALUE, e.g. "
-                           "operating.speed_rpm=2000 or meshes[0].stiffness.variation=0.1")
-        gb = with_value(gb, path.strip(), _set_value(text.strip()))
-    return gb
-
-
-def _add_set_option(sp) -> None:
-    sp.add_argument("--set", action="append", default=[], metavar="PATH=VALUE",
-                    help="change one description value (repeatable), paths as written by "
-                    "`gearbox-floquet config`: operating.speed_rpm=2000, "
-                    "meshes[0].stiffness.variation=0.1, shafts.input.diameter=0.03")
-
-
-def _json_text(data: dict) -> str:
-    """Valid JSON: NaN and infinities become null, their places listed under
-    ``non_finite`` with the reason (a NaN is a value that was not determined)."""
-    from validation.common.jsonify import json_text
-
-    return json_text(data)
-
-
-def _emit(data: dict, as_json: bool, text: str) -> None:
-    if as_json:
-        print(_json_text(data))
-    else:
-        print(text)
-
-
-def _check_request(gb, analysis: str, args, **options) -> None:
-    """Refuse a request too large for this machine before anything is allocated."""
-    from validation.common.limits import check_request
-
-    opts = {"model": getattr(args, "model", "amm"),
-            "modes_per_plane": getattr(args, "modes_per_plane", None),
-            "basis": getattr(args, "basis", None),
-            "elements_per_shaft": getattr(args, "elements_per_shaft", None), **options}
-    check_request(gb, analysis, {k: v for k, v in opts.items() if v is not None})
+__all__ = ["main", "build_parser", "info_data", "CLIError"]
 
 
 # ----------------------------------------------------------------------------- commands
 def cmd_config(args) -> int:
-    from models import dumps_gearbox
-    from models.testbed import testbed_toml
-
+    """Write the description as TOML (the testbed with its documentation header)."""
     if args.out is not None:
         out = Path(args.out)
         if not args.out.strip():
@@ -142,49 +59,21 @@ def cmd_config(args) -> int:
             raise CLIError(f"--out = {args.out!r}: expected a new file (it exists; --force "
                            "overwrites it)")
     if args.config is not None:
-        text = dumps_gearbox(_gearbox(args))
+        text = dumps_gearbox(gearbox_from_args(args))
     else:  # the testbed with its documentation header and a unit on every key
         header = "\n".join(line[2:] if line.startswith("# ") else line.lstrip("#")
                            for line in testbed_toml().splitlines() if line.startswith("#"))
-        text = dumps_gearbox(_gearbox(args), header=header)
+        text = dumps_gearbox(gearbox_from_args(args), header=header)
     if args.out is not None:
-        from validation.common.io import write_text_atomic
-
         write_text_atomic(Path(args.out), text)
     else:
         sys.stdout.write(text)
     return 0
 
 
-def info_data(gb) -> dict:
-    from models.gears.derived import mesh_mean_stiffness
-    from models.gears.geometry import (
-        contact_ratio,
-        fundamental_hz,
-        mesh_frequencies_hz,
-        mesh_harmonic_numbers,
-        shaft_speeds_hz,
-    )
-
-    speeds = shaft_speeds_hz(gb)
-    meshf = mesh_frequencies_hz(gb)
-    harm = mesh_harmonic_numbers(gb)
-    return {
-        "name": gb.name,
-        "speed_rpm": gb.operating.speed_rpm,
-        "shafts": [s.name for s in gb.shafts],
-        "shaft_speeds_hz": [speeds[s.name] for s in gb.shafts],
-        "meshes": [m.name for m in gb.meshes],
-        "mesh_frequencies_hz": [meshf[m.name] for m in gb.meshes],
-        "mesh_harmonics": [harm[m.name] for m in gb.meshes],
-        "fundamental_hz": fundamental_hz(gb),
-        "contact_ratios": [contact_ratio(gb, i) for i in range(len(gb.meshes))],
-        "mean_mesh_stiffness_n_per_m": [mesh_mean_stiffness(gb, i) for i in range(len(gb.meshes))],
-    }
-
-
 def cmd_info(args) -> int:
-    d = info_data(_gearbox(args))
+    """Speeds, mesh frequencies, fundamental, contact ratios, mean stiffnesses."""
+    d = info_data(gearbox_from_args(args))
     lines = [f"{d['name']} at {d['speed_rpm']:g} rpm"]
     for s, f in zip(d["shafts"], d["shaft_speeds_hz"], strict=True):
         lines.append(f"  shaft {s:<14s} {f:10.4f} Hz")
@@ -196,16 +85,16 @@ def cmd_info(args) -> int:
             f"{d['mean_mesh_stiffness_n_per_m'][i]:.4g} N/m"
         )
     lines.append(f"  common fundamental {d['fundamental_hz']:.4f} Hz")
-    _emit(d, args.json, "\n".join(lines))
+    emit(d, args.json, "\n".join(lines))
     return 0
 
 
 def cmd_modes(args) -> int:
-    from validation.analyses import modes_data
-
-    gb = _gearbox(args)
-    _check_request(gb, "modes", args)
-    d = modes_data(gb, args.model, args.modes_per_plane, args.basis, args.elements_per_shaft)
+    """Natural frequencies at mean mesh stiffness."""
+    gb = gearbox_from_args(args)
+    check_request(gb, "modes", args)
+    d = analyses.modes_data(gb, args.model, args.modes_per_plane, args.basis,
+                            args.elements_per_shaft)
     f = np.asarray(d["frequencies_hz"])
     show = f[: args.count] if args.count else f
     lines = [f"{args.model}: {len(f)} natural frequencies at mean mesh stiffness "
@@ -214,21 +103,19 @@ def cmd_modes(args) -> int:
     lines += [f"  {i + 1:3d}  {v:12.3f} Hz" + (f"  zeta {z[i] * 100:6.3f} %  {lab[i]}"
                                                if z is not None and lab else "")
               for i, v in enumerate(show)]
-    _emit(d, args.json, "\n".join(lines))
+    emit(d, args.json, "\n".join(lines))
     return 0
 
 
 def cmd_floquet(args) -> int:
-    from validation.analyses import floquet_data
-    from validation.faults.floquet import has_stiffness_faults, has_tabulated_stiffness
-
-    gb = _gearbox(args)
-    _check_request(gb, "floquet", args, harmonics=args.harmonics)
+    """Floquet exponents by Hill or the monodromy."""
+    gb = gearbox_from_args(args)
+    check_request(gb, "floquet", args, harmonics=args.harmonics)
     if args.method is None:
         exact = args.model == "amm" and args.harmonics is None and (
             has_stiffness_faults(gb) or has_tabulated_stiffness(gb))
         args.method = "auto" if exact else "hill"
-    d = floquet_data(gb, model=args.model, method=args.method, harmonics=args.harmonics,
+    d = analyses.floquet_data(gb, model=args.model, method=args.method, harmonics=args.harmonics,
                      modes_per_plane=args.modes_per_plane, basis=args.basis,
                      elements_per_shaft=args.elements_per_shaft, cutoff_hz=args.cutoff_hz)
     f = np.asarray(d["frequencies_hz"])
@@ -253,16 +140,14 @@ def cmd_floquet(args) -> int:
     if not np.isfinite(f).all():
         lines.append(f"  ({int(np.sum(~np.isfinite(f)))} exponents not determined: "
                      "multipliers below round-off over the period)")
-    _emit(d, args.json, "\n".join(lines))
+    emit(d, args.json, "\n".join(lines))
     return 0
 
 
 def cmd_simulate(args) -> int:
-    from validation.analyses import simulate_to_dir
-    from validation.common.io import atomic_folder, write_text_atomic
-
-    gb = _gearbox(args)
-    _check_request(gb, "simulate", args, duration=args.duration)
+    """Time response at the operating point, written to ``--out``."""
+    gb = gearbox_from_args(args)
+    check_request(gb, "simulate", args, duration=args.duration)
     final = Path(args.out)
     # only a folder holding nothing but what simulate wrote (listed in its marker) is
     # replaced: a file of the user's there makes it refuse
@@ -272,9 +157,10 @@ def cmd_simulate(args) -> int:
     except (OSError, UnicodeDecodeError):
         pass
     with atomic_folder(final, replaceable=SIMULATE_FILES + written) as tmp:  # old or new
-        line = simulate_to_dir(gb, model=args.model, duration=args.duration, out=tmp,
-                               modes_per_plane=args.modes_per_plane, basis=args.basis,
-                               elements_per_shaft=args.elements_per_shaft)
+        line = analyses.simulate_to_dir(gb, model=args.model, duration=args.duration, out=tmp,
+                                        modes_per_plane=args.modes_per_plane,
+                                        basis=args.basis,
+                                        elements_per_shaft=args.elements_per_shaft)
         names = sorted(p.name for p in tmp.iterdir())
         write_text_atomic(tmp / SIMULATE_MARKER, "\n".join(
             ["written by gearbox-floquet simulate; these files are replaced by the next run:",
@@ -288,41 +174,13 @@ SIMULATE_FILES = ("timeseries.csv", "spectra.csv", "summary.json", "spectra.png"
                   SIMULATE_MARKER)
 
 
-def cmd_validate(args) -> int:
-    from validation.suite.run import run_suite
-
-    gb = _gearbox(args)
-    res = run_suite(gb, quick=args.quick, out=Path(args.out))
-    print(res.summary_text())
-    return 0 if res.passed else 1
-
-
-def cmd_sweep(args) -> int:
-    from validation.sweep.batch import SweepAbortError, run_sweep_file
-
-    try:
-        res = run_sweep_file(args.sweep, out=Path(args.out), workers=args.workers,
-                             scheduler=args.scheduler, retry_failed=args.retry_failed,
-                             quiet=args.quiet, max_cases=args.max_cases)
-    except SweepAbortError as exc:  # finished cases are kept; a rerun computes the rest
-        print(f"gearbox-floquet: error: {exc}", file=sys.stderr)
-        return 1
-    print(res.summary_text())
-    return 0 if res.n_failed == 0 and res.n_not_run == 0 else 1
-
-
-def cmd_bench(args) -> int:
-    from validation.bench.run import run_bench
-
-    d = run_bench(quick=args.quick)
-    if args.json:
-        print(_json_text(d["figures"]))
-    else:
-        print(d["table"])
-    return 0
-
-
 # ----------------------------------------------------------------------------- parser
+#: The command groups after the commands above, in the order of ``--help``: each module's
+#: ``register(subparsers)`` adds its commands.  Their heavy runners (the suite, sweeps,
+#: benchmarks) are imported by name when the command runs (:data:`batch.RUNNERS`).
+COMMAND_MODULES = (batch, nonlinear, spectrum, measure, dataset, campbell)
+
+
 class _Parser(argparse.ArgumentParser):
     """Argument errors as one line (``--help`` still shows the usage)."""
 
@@ -340,12 +198,11 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
 
     def common(sp, model=False):
-        sp.add_argument("--config", metavar="CONFIG",
-                        help="TOML gearbox description (default: the embedded testbed)")
-        _add_set_option(sp)
+        add_config_option(sp)
+        add_set_option(sp)
         if model:
             sp.add_argument("--model", choices=MODELS, default="amm")
-            sp.add_argument("--modes-per-plane", type=_positive_int("--modes-per-plane"),
+            sp.add_argument("--modes-per-plane", type=positive_int("--modes-per-plane"),
                             default=DEFAULT_MODES_PER_PLANE, metavar="N",
                             help="assumed/modal functions per shaft and plane before "
                             f"enrichment (default {DEFAULT_MODES_PER_PLANE})")
@@ -354,7 +211,7 @@ def build_parser() -> argparse.ArgumentParser:
                             "gears and bearings (default, 0.1 %% below 3 kHz), rigid+elastic "
                             "free-free modes, or the paper's elastic-only modes (with "
                             "--modes-per-plane 3 these two are the paper's 24-DOF size)")
-            sp.add_argument("--elements-per-shaft", type=_positive_int("--elements-per-shaft"),
+            sp.add_argument("--elements-per-shaft", type=positive_int("--elements-per-shaft"),
                             default=16, metavar="N", help="beam elements per shaft (exudyn-beam)")
 
     sp = sub.add_parser("config", help="write the default description as TOML")
@@ -371,7 +228,7 @@ def build_parser() -> argparse.ArgumentParser:
     sp = sub.add_parser("modes", help="natural frequencies at mean mesh stiffness")
     common(sp, model=True)
     sp.add_argument("--json", action="store_true")
-    sp.add_argument("--count", type=_positive_int("--count"), default=None,
+    sp.add_argument("--count", type=positive_int("--count"), default=None,
                     help="print only the lowest N (JSON has all)")
     sp.set_defaults(func=cmd_modes)
 
@@ -383,7 +240,7 @@ def build_parser() -> argparse.ArgumentParser:
                     "eigenvector-centred unfolding, the fastest); with stiffness faults or a "
                     "tabulated (potential-energy) stiffness the default is auto: the "
                     "monodromy with the stiffness kept exact on its samples")
-    sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=None,
+    sp.add_argument("--harmonics", type=positive_int("--harmonics"), default=None,
                     metavar="H", help="Hill truncation (default: raised until converged)")
     sp.add_argument("--cutoff-hz", type=float, default=FLOQUET_CUTOFF_HZ, metavar="F",
                     help="reduce to the mean system's modes below F Hz plus the static "
@@ -393,43 +250,13 @@ def build_parser() -> argparse.ArgumentParser:
 
     sp = sub.add_parser("simulate", help="time response at the operating point")
     common(sp, model=True)
-    sp.add_argument("--duration", type=_positive_float("--duration"), default=0.5,
+    sp.add_argument("--duration", type=positive_float("--duration"), default=0.5,
                     metavar="S", help="simulated time (s)")
     sp.add_argument("--out", default="out/simulate", metavar="DIR")
     sp.set_defaults(func=cmd_simulate)
 
-    sp = sub.add_parser("validate", help="the cross-validation suite and its report")
-    common(sp)
-    sp.add_argument("--quick", action="store_true", help="short runs (CI); every check runs")
-    sp.add_argument("--out", default="out/validate", metavar="DIR")
-    sp.set_defaults(func=cmd_validate)
-
-    sp = sub.add_parser("sweep", help="batch of cases from a sweep file")
-    sp.add_argument("sweep", metavar="SWEEP.toml",
-                    help="[sweep] analysis, model, options; [grid] description paths = lists")
-    sp.add_argument("--out", default="out/sweep", metavar="DIR",
-                    help="output folder: cases/<hash>.json, summary.csv, sweep.json")
-    sp.add_argument("--workers", type=_positive_int("--workers"), default=None, metavar="N",
-                    help="local worker processes (default: the core count; 1: in-process)")
-    sp.add_argument("--scheduler", default=None, metavar="ADDRESS",
-                    help="Dask distributed scheduler address (e.g. tcp://host:8786)")
-    sp.add_argument("--retry-failed", action="store_true",
-                    help="recompute the cases recorded as failed")
-    sp.add_argument("--quiet", action="store_true", help="no progress bar")
-    sp.add_argument("--max-cases", type=_positive_int("--max-cases"), default=None,
-                    metavar="N", help="run grids of more than 10000 cases (default limit)")
-    sp.set_defaults(func=cmd_sweep)
-
-    sp = sub.add_parser("bench", help="performance figures measured side by side")
-    sp.add_argument("--quick", action="store_true")
-    sp.add_argument("--json", action="store_true")
-    sp.set_defaults(func=cmd_bench)
-    __import__("validation.nonlinear.gearbox", fromlist=["register"]).register(sub)  # issue 13
-    __import__("validation.cli.spectrum", fromlist=["register"]).register(sub)  # issue 10
-    __import__("validation.cli.measure", fromlist=["register"]).register(sub)  # issue 11
-    __import__("validation.sweep.dataset", fromlist=["register"]).register(sub)  # issue 12
-    __import__("validation.cli.campbell", fromlist=["register"]).register(sub)  # issue 14
-    _add_set_option(sub.choices["spectrum"])  # issue 14: it loads through _gearbox
+    for module in COMMAND_MODULES:
+        module.register(sub)
     return p
 
 
@@ -445,10 +272,8 @@ def _error_line(exc: BaseException) -> str:
     if isinstance(exc, MemoryError):
         return (f"out of memory ({str(exc).splitlines()[0] if str(exc) else 'MemoryError'}): "
                 "ask for fewer harmonics, modes, samples or a shorter duration")
-    import numpy.linalg
-
     text = str(exc).splitlines()[0] if str(exc) else ""
-    if isinstance(exc, numpy.linalg.LinAlgError):
+    if isinstance(exc, np.linalg.LinAlgError):
         return (f"linear algebra failed ({text}): the model is singular or badly "
                 "conditioned; check stiffnesses, masses and supports")
     if isinstance(exc, ArithmeticError | NotImplementedError):
@@ -457,8 +282,6 @@ def _error_line(exc: BaseException) -> str:
 
 
 def _show_warning(message, category, filename, lineno, file=None, line=None):
-    from models.description.gearbox import DescriptionWarning
-
     text = str(message).splitlines()[0] if str(message) else category.__name__
     label = "warning" if issubclass(category, DescriptionWarning) else \
         f"warning ({category.__name__})"

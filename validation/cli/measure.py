@@ -13,22 +13,28 @@ from __future__ import annotations
 import tomllib
 from pathlib import Path
 
+from models.description import dumps_gearbox
+from validation.cli.options import add_set_option, gearbox_from_args
+from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
+from validation.common.jsonify import json_ready, json_text
+from validation.measure.compare import run_compare
+from validation.measure.identify import (
+    QUANTITIES,
+    IdentifyError,
+    identify,
+    make_parameters,
+    parse_param,
+)
+from validation.measure.report import identify_figure, identify_markdown, to_html
+from validation.measure.targets import load_targets
+
 __all__ = ["register", "cmd_identify", "cmd_compare", "read_param_file"]
 
 IDENTIFY_FILES = ("report.md", "report.html", "identify.json", "updated.toml", "identify.png")
 
 
-def _gearbox(args):
-    """The description of ``--config`` (default the testbed) with the ``--set`` changes."""
-    from validation.cli.main import _gearbox as gearbox
-
-    return gearbox(args)
-
-
 def read_param_file(path: str) -> list[tuple[str, float, float]]:
     """``[[param]]`` tables with ``path``, ``lower``, ``upper`` -> specs."""
-    from validation.measure.identify import IdentifyError
-
     try:
         d = tomllib.loads(Path(path).read_text())
     except OSError as exc:
@@ -53,14 +59,8 @@ def read_param_file(path: str) -> list[tuple[str, float, float]]:
 
 
 def cmd_identify(args) -> int:
-    from models.description.gearbox import dumps_gearbox
-    from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
-    from validation.common.jsonify import json_ready, json_text
-    from validation.measure.identify import identify, make_parameters, parse_param
-    from validation.measure.report import identify_figure, identify_markdown, to_html
-    from validation.measure.targets import load_targets
-
-    gb = _gearbox(args)
+    """Run ``gearbox-floquet identify``; exit status 0 when the fit succeeded."""
+    gb = gearbox_from_args(args)
     specs = [parse_param(p) for p in (args.param or [])]
     if args.params:
         specs += read_param_file(args.params)
@@ -100,21 +100,17 @@ def cmd_identify(args) -> int:
 
 
 def cmd_compare(args) -> int:
-    from validation.measure.compare import run_compare
-
+    """Run ``gearbox-floquet compare`` (:func:`validation.measure.compare.run_compare`)."""
     return run_compare(args)
 
 
 def register(subparsers) -> None:
     """Add ``identify`` and ``compare`` to the main parser's subcommands."""
-    from validation.cli.main import _add_set_option
-    from validation.measure.identify import QUANTITIES
-
     sp = subparsers.add_parser(
         "identify", help="fit description parameters to measured natural frequencies")
     sp.add_argument("--config", metavar="CONFIG",
                     help="TOML gearbox description to start from (default: the testbed)")
-    _add_set_option(sp)
+    add_set_option(sp)
     sp.add_argument("--param", action="append", metavar="PATH=LOWER:UPPER",
                     help="a description path with bounds, e.g. "
                     "bearings.intermediate-a.stiffness_y=2e7:5e8 (repeatable)")
@@ -145,7 +141,7 @@ def register(subparsers) -> None:
     sp.add_argument("measurement", metavar="MEAS.toml")
     sp.add_argument("--config", metavar="CONFIG",
                     help="TOML gearbox description (default: the testbed)")
-    _add_set_option(sp)
+    add_set_option(sp)
     sp.add_argument("--model", default="amm", help="model of the prediction (default amm)")
     sp.add_argument("--excitation", default="load",
                     help="excitation of the predicted spectrum (spectrum command): load "

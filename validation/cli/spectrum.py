@@ -10,7 +10,27 @@ cannot provide) exits 2 with one line before anything is computed or written.
 
 from __future__ import annotations
 
+import csv
+import io
 from pathlib import Path
+
+from models.sensors import resolve
+from validation.analyses import MODELS
+from validation.cli.options import (
+    add_set_option,
+    gearbox_from_args,
+    positive_float,
+    positive_int,
+)
+from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
+from validation.common.jsonify import json_ready, json_text
+from validation.spectrum.healthy import (
+    EXCITATIONS,
+    NOISE_INPUTS,
+    SpectrumInputError,
+    predict_spectrum,
+    simulated_spectra,
+)
 
 __all__ = ["cmd_spectrum", "register"]
 
@@ -34,9 +54,6 @@ def _zoom(res):
 
 
 def _csv(result) -> str:
-    import csv
-    import io
-
     buf = io.StringIO()
     w = csv.writer(buf)
     w.writerow(["sensor", "frequency_hz", "amplitude", "unit", "origin", "kind", "mode",
@@ -50,13 +67,8 @@ def _csv(result) -> str:
 
 
 def cmd_spectrum(args) -> int:
-    from models.sensors import resolve
-    from validation.cli.main import _gearbox
-    from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
-    from validation.common.jsonify import json_ready, json_text
-    from validation.spectrum.healthy import SpectrumInputError, predict_spectrum, simulated_spectra
-
-    gb = _gearbox(args)
+    """Run ``gearbox-floquet spectrum``; exit status 0 on success."""
+    gb = gearbox_from_args(args)
     if args.sensor:
         resolve(gb, args.sensor)  # unknown names: one line listing the valid ones
     if args.excitation == "noise" and args.noise_psd is None:
@@ -101,21 +113,18 @@ def cmd_spectrum(args) -> int:
 
 
 def register(subparsers) -> None:
-    """Add ``spectrum`` to the CLI's subparsers."""
-    from validation.analyses import MODELS
-    from validation.cli.main import _positive_float, _positive_int
-    from validation.spectrum.healthy import EXCITATIONS, NOISE_INPUTS
+    """Add ``spectrum`` to the CLI's subparsers (``--set`` last, after ``--out``)."""
 
     sp = subparsers.add_parser("spectrum", help="predicted spectral lines per sensor "
                                "(amplitudes, origins), PSD under noise")
     sp.add_argument("--config", metavar="CONFIG",
                     help="TOML gearbox description (default: the embedded testbed)")
     sp.add_argument("--model", choices=MODELS, default="amm")
-    sp.add_argument("--modes-per-plane", type=_positive_int("--modes-per-plane"), default=3,
+    sp.add_argument("--modes-per-plane", type=positive_int("--modes-per-plane"), default=3,
                     metavar="N")
     sp.add_argument("--basis", default=None,
                     help="AMM / Exudyn modal Ritz basis (default: build_amm's)")
-    sp.add_argument("--elements-per-shaft", type=_positive_int("--elements-per-shaft"),
+    sp.add_argument("--elements-per-shaft", type=positive_int("--elements-per-shaft"),
                     default=4, metavar="N", help="beam elements per shaft (exudyn-beam)")
     sp.add_argument("--sensor", action="append", default=[], metavar="NAME",
                     help="sensor name, repeatable (default: stage 1 mesh deflection and a "
@@ -126,12 +135,12 @@ def register(subparsers) -> None:
                     help="load: periodic steady state under the load torque (static "
                     "transmission error); transient: from rest with the load applied; "
                     "noise: broadband force (needs --noise-psd)")
-    sp.add_argument("--noise-psd", type=_positive_float("--noise-psd"), default=None,
+    sp.add_argument("--noise-psd", type=positive_float("--noise-psd"), default=None,
                     metavar="S", help="one-sided force PSD of each noise input (N^2/Hz)")
     sp.add_argument("--noise-input", choices=NOISE_INPUTS, default="mesh",
                     help="noise along each mesh's line of action, or at each bearing (Y, Z)")
-    sp.add_argument("--fmax", type=_positive_float("--fmax"), default=5000.0, metavar="HZ")
-    sp.add_argument("--lines", type=_positive_int("--lines"), default=15, metavar="N",
+    sp.add_argument("--fmax", type=positive_float("--fmax"), default=5000.0, metavar="HZ")
+    sp.add_argument("--lines", type=positive_int("--lines"), default=15, metavar="N",
                     help="lines per sensor in the table (JSON has all)")
     sp.add_argument("--simulate", type=float, default=0.5, metavar="S",
                     help="seconds of AMM simulation under the figure (with --out; 0: none)")
@@ -147,3 +156,4 @@ def register(subparsers) -> None:
     sp.add_argument("--out", default=None, metavar="DIR",
                     help="write spectrum.json, lines.csv and spectrum.png there")
     sp.set_defaults(func=cmd_spectrum)
+    add_set_option(sp)  # it loads through gearbox_from_args

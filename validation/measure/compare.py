@@ -305,7 +305,7 @@ def run_compare(args) -> int:
     """The ``compare`` command (see :mod:`validation.cli.measure`)."""
     from pathlib import Path
 
-    from validation.cli.main import _gearbox
+    from validation.cli.options import gearbox_from_args as _gearbox
     from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
     from validation.common.jsonify import json_ready, json_text
     from validation.measure.description import load_measurement

@@ -1,19 +1,16 @@
-"""Nonlinear backlash dynamics of the gearbox and its Exudyn cross-check."""
+"""Nonlinear backlash dynamics of the gearbox and its Exudyn cross-check (the command line
+``gearbox-floquet nonlinear`` is :mod:`validation.cli.nonlinear`)."""
 
 from validation.nonlinear.gearbox import (
-    cmd_nonlinear,
     gearbox_system,
     nonlinear_data,
-    parse_speeds,
     plot_nonlinear,
-    register,
+    with_load,
 )
 
 __all__ = [
     "gearbox_system",
     "nonlinear_data",
-    "parse_speeds",
-    "register",
-    "cmd_nonlinear",
     "plot_nonlinear",
+    "with_load",
 ]

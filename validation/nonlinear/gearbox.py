@@ -1,4 +1,5 @@
-"""Nonlinear backlash dynamics of the gearbox: ``gearbox-floquet nonlinear``.
+"""Nonlinear backlash dynamics of the gearbox (the computation of ``gearbox-floquet
+nonlinear``; its command line is :mod:`validation.cli.nonlinear`).
 
 The AMM model (:mod:`validation.amm.model`, motor speed prescribed) with the backlash mesh law
 of Eqs. 10-12 becomes a :class:`floquet.nonlinear.NonlinearSystem`:
@@ -37,30 +38,21 @@ from floquet.nonlinear import (
     harmonic_balance,
     switch_period_doubling,
 )
-from validation.cli.speeds import split_range
+from models.gears.geometry import fundamental_hz
+from validation.amm.model import build_amm
+from validation.figures import pyplot, save
 
-__all__ = ["gearbox_system", "nonlinear_data", "parse_speeds", "register", "cmd_nonlinear",
-           "plot_nonlinear"]
-
-
-def parse_speeds(text: str) -> tuple[float, float, int]:
-    """``"START:STOP:N"`` (rpm) -> (start, stop, n); one clear error otherwise."""
-    try:
-        a, b, n = split_range(text)
-    except ValueError:
-        raise ValueError(f"--speeds = {text!r}: expected START:STOP:N (rpm, rpm, count), "
-                         "e.g. 300:3000:200") from None
-    if not (math.isfinite(a) and math.isfinite(b)) or a <= 0 or b <= 0:
-        raise ValueError(f"--speeds = {text!r}: expected speeds > 0 rpm (a range through or "
-                         "at zero has no periodic orbit: the mesh period is infinite there)")
-    if a == b:
-        raise ValueError(f"--speeds = {text!r}: expected START != STOP")
-    if n < 2:
-        raise ValueError(f"--speeds = {text!r}: expected N >= 2 speeds")
-    return a, b, n
+__all__ = ["gearbox_system", "nonlinear_data", "plot_nonlinear", "with_load"]
 
 
 def with_load(gb, load: float | None):
+    """``gb`` with the load torque ``load`` (N m; None keeps the description's).
+
+    Raises
+    ------
+    ValueError
+        ``load`` is 0 or not finite (no unique periodic orbit), naming ``--load``.
+    """
     if load is None:
         return gb
     if not math.isfinite(load) or load == 0:
@@ -73,9 +65,6 @@ def gearbox_system(gb, f_max_hz: float | None = None, top_speed_rpm: float | Non
                    modes_per_plane: int | None = None, basis: str | None = None):
     """``(full, reduced, info)``: the gearbox as NonlinearSystem, its reduction and a dict
     (``amm`` model, ``T`` basis, ``f_max_hz``, ``rpm_to_omega``, mesh data)."""
-    from models.gears.geometry import fundamental_hz
-    from validation.amm.model import build_amm
-
     opts = {}
     if modes_per_plane is not None:
         opts["modes_per_plane"] = modes_per_plane
@@ -241,8 +230,7 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
 
 def plot_nonlinear(d: dict, path: Path) -> str:
     """DTE RMS (um) and contact-loss fraction against speed; stable solid, unstable dashed."""
-    from validation.figures import plt, save
-
+    plt = pyplot()
     names = d["meshes"]
     fig, ax = plt.subplots(2, 1, figsize=(8, 6.5), sharex=True,
                            gridspec_kw={"height_ratios": [2, 1]})
@@ -288,89 +276,3 @@ def plot_nonlinear(d: dict, path: Path) -> str:
         + [0])))
     ax[1].grid(alpha=0.3)
     return save(fig, path)
-
-
-def _text(d: dict) -> str:
-    lines = [f"nonlinear: load {d['load_nm']:g} N m, speeds {d['speeds_rpm'][0]:g}.."
-             f"{d['speeds_rpm'][1]:g} rpm, H = {d['harmonics']}, reduced model "
-             f"{d['model']['dof_reduced']} of {d['model']['dof_full']} DOF: "
-             f"{'success' if d['success'] else 'NOT CONVERGED'}", f"  {d['message']}"]
-    for b in d["branches"]:
-        sp = b["speed_rpm"]
-        if not sp:
-            lines.append(f"  branch {b['branch']} (period {b['period_multiple']}T): empty")
-            continue
-        n_un = sum(1 for s in (b["stable"] or []) if not s)
-        lines.append(f"  branch {b['branch']} (period {b['period_multiple']}T): {len(sp)} "
-                     f"points {min(sp):.1f}..{max(sp):.1f} rpm, {n_un} unstable")
-        if b.get("subharmonic_fraction"):
-            fr = b["subharmonic_fraction"]
-            lines.append(f"    sub-harmonics {min(fr):.3f}..{max(fr):.3f} of the DTE RMS "
-                         f"(genuinely period {b['period_multiple']}T)")
-        if b["period_multiple"] > 1 or not b["success"]:
-            lines.append(f"    {b['message']}")
-        for m in d["meshes"]:
-            r = np.asarray(b["dte_rms"][m])
-            c = np.asarray(b["contact_loss_fraction"][m])
-            lines.append(f"    {m}: DTE RMS {r.min() * 1e6:.4g}..{r.max() * 1e6:.4g} um, "
-                         f"max contact loss {c.max():.3f} of the period")
-    for bf in d["bifurcations"]:
-        lines.append(f"  {bf['type']} at {bf['speed_rpm']:.2f} rpm (branch {bf['branch']})")
-    j = d["jump_speeds_rpm"]
-    lines.append("  jump speeds: up " + (", ".join(f"{x:.1f}" for x in j["up"]) or "none")
-                 + " rpm; down " + (", ".join(f"{x:.1f}" for x in j["down"]) or "none")
-                 + " rpm")
-    for c in d.get("reduction_check", []):
-        lines.append(f"  reduction check at {c['speed_rpm']:.1f} rpm: DTE RMS within "
-                     f"{c['dte_rms_rel_error']:.1e} of the full model")
-    return "\n".join(lines)
-
-
-def cmd_nonlinear(args) -> int:
-    from validation.cli.main import _gearbox
-    from validation.common.io import atomic_folder, write_json_atomic
-    from validation.common.jsonify import json_ready, json_text
-
-    speeds = parse_speeds(args.speeds)
-    gb = _gearbox(args)  # --config and --set
-    d = nonlinear_data(gb, speeds, load=args.load, harmonics=args.harmonics,
-                       harmonic_tol=args.harmonic_tol, stability=not args.no_stability)
-    if args.out:
-        with atomic_folder(Path(args.out), ("nonlinear.json", "nonlinear.png")) as tmp:
-            write_json_atomic(Path(tmp) / "nonlinear.json", json_ready(d))
-            plot_nonlinear(d, Path(tmp) / "nonlinear.png")
-    if args.json:
-        print(json_text(d))
-    else:
-        print(_text(d))
-        if args.out:
-            print(f"  written: {Path(args.out) / 'nonlinear.json'}, "
-                  f"{Path(args.out) / 'nonlinear.png'}")
-    return 0 if d["success"] else 1
-
-
-def register(subparsers) -> None:
-    """Add ``nonlinear`` to the CLI's subparsers."""
-    from validation.cli.main import _add_set_option, _positive_float, _positive_int
-
-    sp = subparsers.add_parser(
-        "nonlinear", help="backlash dynamics: DTE frequency-response curves over speed, "
-        "stability, bifurcations")
-    sp.add_argument("--config", metavar="CONFIG",
-                    help="TOML gearbox description (default: the embedded testbed)")
-    _add_set_option(sp)
-    sp.add_argument("--speeds", default="300:3000:200", metavar="START:STOP:N",
-                    help="motor speed range (rpm) resolved at least at N speeds "
-                    "(default 300:3000:200)")
-    sp.add_argument("--load", type=float, default=None, metavar="T",
-                    help="load torque (N m; default the description's)")
-    sp.add_argument("--harmonics", type=_positive_int("--harmonics"), default=30, metavar="H",
-                    help="harmonics of the common fundamental (default 30)")
-    sp.add_argument("--harmonic-tol", type=_positive_float("--harmonic-tol"), default=2e-3,
-                    metavar="TOL", help="truncation indicator limit (default 2e-3)")
-    sp.add_argument("--no-stability", action="store_true",
-                    help="skip the Floquet multipliers (faster; no bifurcations but folds)")
-    sp.add_argument("--json", action="store_true")
-    sp.add_argument("--out", default=None, metavar="DIR",
-                    help="write nonlinear.json and nonlinear.png there")
-    sp.set_defaults(func=cmd_nonlinear)

@@ -8,6 +8,8 @@ import time
 
 import numpy as np
 
+from validation.analyses import modes_data
+from validation.cli.info import info_data
 from validation.common.io import write_json_atomic, write_text_atomic
 from validation.common.jsonify import json_ready
 
@@ -74,9 +76,6 @@ def markdown_to_html(text: str, folder, title: str = "report") -> str:
 def write_report(res, gb) -> None:
     """Write ``report.md``, ``report.html`` (the same, figures embedded) and
     ``summary.json`` of a :class:`validation.suite.run.SuiteResult`."""
-    from validation.analyses import modes_data
-    from validation.cli.main import info_data
-
     info = info_data(gb)
     lines = [
         f"# gearbox-floquet validation report: {gb.name}",

@@ -1,0 +1,44 @@
+"""The figures of ``gearbox-floquet info``: speeds, mesh frequencies, fundamental, contact
+ratios and mean mesh stiffnesses of a description (also used by ``campbell`` and the
+validation report)."""
+
+from __future__ import annotations
+
+from models.gears.derived import mesh_mean_stiffness
+from models.gears.geometry import (
+    contact_ratio,
+    fundamental_hz,
+    mesh_frequencies_hz,
+    mesh_harmonic_numbers,
+    shaft_speeds_hz,
+)
+
+__all__ = ["info_data"]
+
+
+def info_data(gb) -> dict:
+    """The ``info`` figures of the gearbox ``gb`` as a JSON-ready dict.
+
+    Returns
+    -------
+    dict
+        ``name``, ``speed_rpm`` (motor, rpm), ``shafts`` and ``shaft_speeds_hz`` (Hz, one
+        per shaft), ``meshes``, ``mesh_frequencies_hz`` (Hz) and ``mesh_harmonics`` (of the
+        common fundamental), ``fundamental_hz`` (Hz), ``contact_ratios`` (-) and
+        ``mean_mesh_stiffness_n_per_m`` (N/m), one per mesh.
+    """
+    speeds = shaft_speeds_hz(gb)
+    meshf = mesh_frequencies_hz(gb)
+    harm = mesh_harmonic_numbers(gb)
+    return {
+        "name": gb.name,
+        "speed_rpm": gb.operating.speed_rpm,
+        "shafts": [s.name for s in gb.shafts],
+        "shaft_speeds_hz": [speeds[s.name] for s in gb.shafts],
+        "meshes": [m.name for m in gb.meshes],
+        "mesh_frequencies_hz": [meshf[m.name] for m in gb.meshes],
+        "mesh_harmonics": [harm[m.name] for m in gb.meshes],
+        "fundamental_hz": fundamental_hz(gb),
+        "contact_ratios": [contact_ratio(gb, i) for i in range(len(gb.meshes))],
+        "mean_mesh_stiffness_n_per_m": [mesh_mean_stiffness(gb, i) for i in range(len(gb.meshes))],
+    }
