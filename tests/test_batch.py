@@ -397,7 +397,7 @@ def test_example_sweep_file_is_valid():
 
 
 def test_second_sweep_into_same_folder_refused(tmp_path):
-    from validation.sweep.batch import _lock
+    from validation.sweep.records import sweep_lock as _lock
 
     out = tmp_path / "out"
     out.mkdir()
@@ -425,7 +425,8 @@ def test_parallel_efficiency_reports_times():
 
 # ------------------------------------------------- serial work of the parent (issue 12)
 def test_case_file_text_spliced_from_the_worker_equals_encoding_the_record():
-    from validation.sweep.batch import _RESULT_SLOT, _record_text
+    from validation.sweep.records import RESULT_SLOT as _RESULT_SLOT
+    from validation.sweep.records import record_text as _record_text
 
     result = {"model": "amm", "x": [0.1, -2.5e-300, 3.0], "empty": [], "nested": {
         "a": [[1, 2], []], "s": "Ä \" \\ \n"}, "flag": True, "none": None, "k": 7}
@@ -441,13 +442,13 @@ def test_case_file_text_spliced_from_the_worker_equals_encoding_the_record():
 
 
 def test_sweep_accounting_against_the_kernels_clocks(tmp_path, monkeypatch):
-    import validation.sweep.batch as batch
+    import validation.sweep.pool as pool
     from validation.sweep.batch import cpu_efficiency
 
     r = run_sweep(MODES_2X2, tmp_path / "w2", workers=2, progress=False)
     # the same sweep on spawned workers (macOS, Windows, a threaded parent): the same
     # results; spawned workers import the package again, forked ones start with it
-    monkeypatch.setattr(batch, "START_METHOD", "spawn")
+    monkeypatch.setattr(pool, "START_METHOD", "spawn")
     rs = run_sweep(MODES_2X2, tmp_path / "spawn", workers=2, progress=False)
     assert _results(tmp_path / "spawn") == _results(tmp_path / "w2")
     assert rs.accounting["start_method"] == "spawn"
@@ -477,7 +478,7 @@ def test_cases_sharing_a_key_run_in_one_worker_and_a_killer_fails_alone():
 
     from _chunk_worker import chunk_case
 
-    from validation.sweep.batch import _iter_pool
+    from validation.sweep.pool import iter_pool as _iter_pool
 
     def todo(kinds):
         return [(SimpleNamespace(hash=f"{g}{i}"), {"what": k, "name": f"{g}{i}", "group": g})

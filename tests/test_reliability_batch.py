@@ -14,8 +14,9 @@ from types import SimpleNamespace
 import pytest
 
 from validation.cli.main import main
-from validation.sweep.batch import SweepAbortError, _iter_pool, run_sweep
+from validation.sweep.batch import SweepAbortError, run_sweep
 from validation.sweep.file import SweepError, loads_sweep
+from validation.sweep.pool import iter_pool as _iter_pool
 
 MODES_2X2 = """
 [sweep]

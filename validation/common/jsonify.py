@@ -5,6 +5,7 @@
 and JSON has no NaN: non-finite numbers become ``null`` and their places are listed (or
 refused).  :func:`json_ready` and :func:`json_text` add the list and its reason to the
 top-level dict, as the CLI's JSON, ``summary.json`` files and sweep results all do.
+:func:`canonical_json` is the order-independent text that hashes and cache keys are taken of.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ import json
 import math
 from pathlib import Path
 
-__all__ = ["jsonable", "json_ready", "json_text", "NON_FINITE_NOTE"]
+__all__ = ["jsonable", "json_ready", "json_text", "canonical_json", "NON_FINITE_NOTE"]
 
 NON_FINITE_NOTE = ("null: a value that was not determined (NaN) or is infinite; JSON has "
                    "no NaN")
@@ -82,3 +83,20 @@ def json_ready(data: dict) -> dict:
 def json_text(data: dict) -> str:
     """Valid JSON text of :func:`json_ready` (indented)."""
     return json.dumps(json_ready(data), indent=2, allow_nan=False)
+
+
+def canonical_json(obj) -> str:
+    """JSON text independent of dict order (sorted keys, no whitespace, ASCII).
+
+    Parameters
+    ----------
+    obj : JSON-ready object
+        Plain dicts, lists, numbers, strings (:func:`jsonable` output); NaN is refused.
+
+    Returns
+    -------
+    str
+        The same text for equal objects, whatever the order of their dicts' keys.
+    """
+    return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
+                      allow_nan=False)

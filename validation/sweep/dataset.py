@@ -35,9 +35,16 @@ from __future__ import annotations
 import hashlib
 import json
 import math
+import os
+import tempfile
 from pathlib import Path
 
 import numpy as np
+
+from models.description.gearbox import gearbox_to_dict
+from validation.common.jsonify import canonical_json
+from validation.faults.indicators import indicators
+from validation.faults.steady import diagnosis_gearbox, housing_signal, with_noise
 
 __all__ = ["FAULT_TYPES", "LABEL_COLUMNS", "dataset_case", "clean_signal", "share_key",
            "export"]
@@ -81,9 +88,6 @@ def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: s
                  keep_signal: bool = True, model: str = "amm") -> dict:
     """One labelled case (see the module docstring); a JSON-ready dict.  Only the AMM model
     (``model = "amm"``, the ``modes`` basis, 3 per plane) computes the steady state."""
-    from validation.faults.indicators import indicators
-    from validation.faults.steady import diagnosis_gearbox, with_noise
-
     if model != "amm":
         raise ValueError(f"model = {model!r}: the dataset analysis supports 'amm' only")
 
@@ -117,10 +121,6 @@ def clean_signal(g, gear: str, revolutions: int, samples_per_revolution: int,
     noise, from this process's cache when the same description and options were asked
     for last (the last :data:`CACHE_SIZE` are kept); :func:`validation.faults.steady.with_noise`
     then gives the record of a seed, the same bits as ``housing_signal`` with that seed."""
-    from models.description.gearbox import gearbox_to_dict
-    from validation.faults.steady import housing_signal
-    from validation.sweep.file import canonical_json
-
     key = hashlib.sha256(canonical_json([gearbox_to_dict(g), gear, revolutions,
                                          samples_per_revolution, max_frequency_hz,
                                          direction]).encode()).hexdigest()
@@ -137,8 +137,6 @@ def clean_signal(g, gear: str, revolutions: int, samples_per_revolution: int,
 def share_key(task: dict) -> str:
     """Cases of a sweep (:meth:`validation.sweep.file.Case.task`) with the same key share
     a steady state (they differ only by :data:`NOISE_OPTIONS`)."""
-    from validation.sweep.file import canonical_json
-
     opts = {k: v for k, v in task["options"].items() if k not in NOISE_OPTIONS}
     return hashlib.sha256(canonical_json([task["base"], task["grid"], task["model"],
                                           task["analysis"], opts]).encode()).hexdigest()
@@ -156,9 +154,6 @@ def export(sweep_dir, out=None) -> dict:
     """Write ``labels.parquet``, ``signals.h5`` and ``manifest.json`` from the finished
     ``dataset`` cases of a sweep directory into ``out`` (default ``<sweep_dir>/dataset``),
     each file written to a temporary name and renamed.  Returns the manifest."""
-    import os
-    import tempfile
-
     import h5py
     import pyarrow as pa
     import pyarrow.parquet as pq

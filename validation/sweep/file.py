@@ -28,9 +28,7 @@ description refuses becomes a failed case.
 from __future__ import annotations
 
 import hashlib
-import inspect
 import itertools
-import json
 import math
 import tomllib
 from dataclasses import dataclass, field
@@ -41,9 +39,14 @@ from models.description.gearbox import (
     DescriptionError,
     gearbox_from_dict,
     gearbox_to_dict,
+    load_gearbox,
     with_value,
 )
+from models.testbed import testbed
 from validation import __version__
+from validation.analyses import MODELS
+from validation.common.jsonify import canonical_json
+from validation.sweep.registry import ANALYSES, analysis_options
 
 __all__ = [
     "SweepError",
@@ -60,8 +63,6 @@ __all__ = [
     "HASH_LENGTH",
 ]
 
-ANALYSES = ("modes", "floquet", "simulate", "dataset")  # as validation.analyses.ANALYSES
-MODELS = ("amm", "exudyn-beam", "exudyn-modal", "exudyn-ancf")  # as validation.analyses.MODELS
 HASH_LENGTH = 16  # hex digits of sha256 kept in case file names (64 bits)
 OPTION_PREFIX = "sweep."
 SWEEP_KEYS = ("analysis", "model", "config", "name")
@@ -76,24 +77,6 @@ class SweepAbortError(SweepError):
 
 
 # ----------------------------------------------------------------------------- options
-def _analysis_function(analysis: str):
-    from validation import analyses
-
-    if analysis == "dataset":  # labelled diagnosis data (validation.sweep.dataset)
-        from validation.sweep.dataset import dataset_case
-
-        return dataset_case
-    return {"modes": analyses.modes_data, "floquet": analyses.floquet_data,
-            "simulate": analyses.simulate_data}[analysis]
-
-
-def analysis_options(analysis: str) -> dict[str, Any]:
-    """The options an analysis accepts, with their defaults (from its signature)."""
-    sig = inspect.signature(_analysis_function(analysis))
-    return {name: p.default for name, p in sig.parameters.items()
-            if name not in ("gb", "model")}
-
-
 def _int_ge1(name, v):
     if isinstance(v, bool) or not isinstance(v, int) or v < 1:
         raise SweepError(f"{name} = {v!r}: expected an integer >= 1")
@@ -151,12 +134,6 @@ def check_model(value, where: str = "sweep.model"):
 
 
 # ----------------------------------------------------------------------------- hashing
-def canonical_json(obj) -> str:
-    """JSON text independent of dict order (sorted keys, no whitespace, ASCII)."""
-    return json.dumps(obj, sort_keys=True, separators=(",", ":"), ensure_ascii=True,
-                      allow_nan=False)
-
-
 def case_hash(analysis: str, model: str, options: dict, grid_values: dict, base: dict,
               _base_json: str | None = None) -> str:
     """Stable identifier of a case: sha256 of the canonical JSON of its definition and
@@ -335,8 +312,6 @@ def sweep_from_dict(d: dict, base_dir: str | Path | None = None,
 
     # base description
     if config is None:
-        from models.testbed import testbed
-
         base_gb = testbed()
         config_path = None
     else:
@@ -346,8 +321,6 @@ def sweep_from_dict(d: dict, base_dir: str | Path | None = None,
         if not p.is_absolute():
             p = Path(base_dir or ".") / p
         config_path = str(p)
-        from models.description.gearbox import load_gearbox
-
         try:
             base_gb = load_gearbox(p)
         except DescriptionError as exc:
