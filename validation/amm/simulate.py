@@ -91,16 +91,18 @@ from __future__ import annotations
 import math
 import time
 import warnings
-from dataclasses import dataclass
 
 import numpy as np
 import scipy.integrate
 from scipy.optimize import brentq
 
-from floquet.resultstyle import Quantity, ResultStyle, figure_axes
 from models.description.gearbox import SpeedProfile
 from models.gears.geometry import shaft_speed_ratios
 from models.gears.mesh_stiffness import RectangularStiffness, scalar_function
+from models.gears.transmission_error import describe_faults, mesh_transmission_error
+from models.testbed import testbed
+from validation.amm.model import build_amm
+from validation.amm.simulation_result import SimulationError, SimulationResult
 
 __all__ = [
     "SimulationError",
@@ -160,185 +162,6 @@ def _odeint_segment(rhs, jac, a, b, y, t_out, Y, filled, rtol, atol, max_step, s
     return y
 
 
-class SimulationError(RuntimeError):
-    """The integration failed or diverged; the message says where and why."""
-
-
-_SIM_ARRAYS = ("t", "x", "v", "u_mesh", "f_mesh", "phase", "motor_speed_rpm")
-_SIM_SCALARS = ("success", "message", "method", "nfev", "njev", "nlu", "n_steps",
-                "n_restarts", "wall_time")
-_SIM_OPTIONAL = ("te_mesh",)
-
-
-def _dof_unit(name: str, rate: bool = False) -> str:
-    base = "rad" if name.startswith("theta.") else "m"
-    return f"{base}/s" if rate else base
-
-
-@dataclass(frozen=True, repr=False, eq=False)
-class SimulationResult(ResultStyle):
-    """Time series on a uniform output grid.
-
-    Attributes
-    ----------
-    t : (n_t,) array
-        Output times (s).
-    x, v : (n_t, n) arrays
-        Vibration coordinates (rad or Ritz coordinates in m) and their rates, order
-        ``dof_names``.
-    u_mesh : (n_t, n_mesh) array
-        Mesh deflections along the lines of action (m), compression positive.
-    f_mesh : (n_t, n_mesh) array
-        Mesh forces F = k f(u) + c f(u') (N), Eq. 12.
-    phase : (n_t, n_mesh) array
-        Mesh phases (cycles).
-    motor_speed_rpm : (n_t,) array
-        Nominal motor speed.
-    dof_names, mesh_names : tuple of str
-    success : bool
-        Always True for a returned result (failures raise :class:`SimulationError`).
-    message : str
-    method : str
-    nfev, njev, nlu, n_steps : int
-        Solver statistics: right-hand sides, Jacobians, LU decompositions, accepted steps.
-    n_restarts : int
-        Restarts at stiffness level switches and speed-profile corners.
-    wall_time : float
-        Wall-clock time of the integration (s).
-    te_mesh : (n_t, n_mesh) array or None
-        Unloaded transmission error of the faults (m, :mod:`models.gears.transmission_error`);
-        None without runout or pitch errors.
-    faults : tuple of str
-        The faults applied, one line each (:func:`models.gears.transmission_error.
-        describe_faults`); empty when healthy.
-    """
-
-    t: np.ndarray
-    x: np.ndarray
-    v: np.ndarray
-    u_mesh: np.ndarray
-    f_mesh: np.ndarray
-    phase: np.ndarray
-    motor_speed_rpm: np.ndarray
-    dof_names: tuple[str, ...]
-    mesh_names: tuple[str, ...]
-    success: bool
-    message: str
-    method: str
-    nfev: int
-    njev: int
-    nlu: int
-    n_steps: int
-    n_restarts: int
-    wall_time: float
-    te_mesh: np.ndarray | None = None
-    faults: tuple[str, ...] = ()
-
-    def dof(self, name: str) -> np.ndarray:
-        """Time series (n_t,) of one DOF by name."""
-        return self.x[:, self.dof_names.index(name)]
-
-    @property
-    def simulated_per_wall(self) -> float:
-        """Simulated seconds per wall-clock second."""
-        return float(self.t[-1] - self.t[0]) / max(self.wall_time, 1e-12)
-
-    # ------------------------------------------------------------- result style
-    def _summary(self) -> str:
-        t = self.t
-        dt = float(t[1] - t[0]) if t.size > 1 else float("nan")
-        rpm = self.motor_speed_rpm
-        speed = (f"{rpm[0]:.5g} rpm" if np.ptp(rpm) == 0 else
-                 f"{rpm.min():.5g}-{rpm.max():.5g} rpm")
-        faults = f", faults: {'; '.join(self.faults)}" if self.faults else ""
-        return (f"{t[-1] - t[0]:.4g} s at {speed}, {t.size} samples (dt {dt:.3g} s), "
-                f"{len(self.dof_names)} DOF, meshes {', '.join(self.mesh_names)}, "
-                f"{self.method}, {self.n_steps} steps in {self.wall_time:.3g} s wall{faults}")
-
-    def _quantities(self):
-        extra = {} if self.te_mesh is None else {
-            "te_mesh": Quantity(self.te_mesh, "m", "unloaded transmission error of the "
-                                "faults")}
-        return {**self._base_quantities(), **extra}
-
-    def _base_quantities(self):
-        return {
-            "t": Quantity(self.t, "s", "output times"),
-            "x": Quantity(self.x, "rad or m", "vibration coordinates (theta.*: rad; Ritz "
-                          "coordinates: m)"),
-            "v": Quantity(self.v, "rad/s or m/s", "rates of x"),
-            "u_mesh": Quantity(self.u_mesh, "m", "mesh deflection along the line of action"),
-            "f_mesh": Quantity(self.f_mesh, "N", "mesh force"),
-            "phase": Quantity(self.phase, "cycles", "mesh phase"),
-            "motor_speed_rpm": Quantity(self.motor_speed_rpm, "rpm", "nominal motor speed"),
-        }
-
-    def _columns(self):
-        cols = {}
-        for j, d in enumerate(self.dof_names):
-            cols[f"x.{d}"] = Quantity(self.x[:, j], _dof_unit(d))
-        for j, d in enumerate(self.dof_names):
-            cols[f"v.{d}"] = Quantity(self.v[:, j], _dof_unit(d, rate=True))
-        keys = (("u_mesh", "m"), ("f_mesh", "N"), ("phase", "cycles"))
-        if self.te_mesh is not None:
-            keys += (("te_mesh", "m"),)
-        for key, unit in keys:
-            for j, m in enumerate(self.mesh_names):
-                cols[f"{key}.{m}"] = Quantity(getattr(self, key)[:, j], unit)
-        cols["motor_speed_rpm"] = Quantity(self.motor_speed_rpm, "rpm")
-        return ("t", Quantity(self.t, "s")), cols
-
-    def _metadata(self):
-        md = {k: getattr(self, k) for k in _SIM_SCALARS}
-        md["dof_names"] = list(self.dof_names)
-        md["mesh_names"] = list(self.mesh_names)
-        md["dof_units"] = [_dof_unit(d) for d in self.dof_names]
-        md["faults"] = list(self.faults)
-        return md
-
-    @classmethod
-    def _from_saved(cls, arrays, meta):
-        md = meta["metadata"]
-        return cls(**{k: arrays[k] for k in _SIM_ARRAYS},
-                   **{k: arrays[k] for k in _SIM_OPTIONAL if k in arrays},
-                   dof_names=tuple(md["dof_names"]), mesh_names=tuple(md["mesh_names"]),
-                   faults=tuple(md.get("faults", ())),
-                   **{k: md[k] for k in _SIM_SCALARS})
-
-    def plot(self, ax=None, dofs=()):
-        """Mesh deflection (µm), mesh force (N) and motor speed (rpm) against time (s).
-
-        ``dofs``: DOF names to add in a panel of their own (rad or m, by name).  ``ax``:
-        as many axes as panels (default: a new figure).  Returns the figure.
-        """
-        panels = 3 + bool(dofs)
-        fig, axes = figure_axes(ax, nrows=panels)
-        for j, m in enumerate(self.mesh_names):
-            axes[0].plot(self.t, self.u_mesh[:, j] * 1e6, lw=0.8, label=m)
-            axes[1].plot(self.t, self.f_mesh[:, j], lw=0.8, label=m)
-        axes[0].set_ylabel("mesh deflection (µm)")
-        axes[1].set_ylabel("mesh force (N)")
-        for a in axes[:2]:
-            a.legend(title="mesh", fontsize="small", loc="upper right")
-        axes[2].plot(self.t, self.motor_speed_rpm, "k", lw=1)
-        axes[2].set_ylabel("motor speed (rpm)")
-        lo, hi = float(self.motor_speed_rpm.min()), float(self.motor_speed_rpm.max())
-        pad = max(0.05 * (hi - lo), 0.01 * max(abs(hi), 1.0))
-        axes[2].set_ylim(lo - pad, hi + pad)
-        if dofs:
-            units = {_dof_unit(d) for d in dofs}
-            for d in dofs:
-                axes[3].plot(self.t, self.dof(d), lw=0.8, label=d)
-            axes[3].set_ylabel(f"coordinate ({' or '.join(sorted(units))})")
-            axes[3].legend(fontsize="small", loc="upper right")
-        for a in axes:
-            a.grid(True, alpha=0.3)
-        axes[-1].set_xlabel("time (s)")
-        axes[-1].set_xlim(self.t[0], self.t[-1])
-        title = f"Simulation: {self._summary().split(', meshes')[0]}"
-        title += ("\nfaults: " + "; ".join(self.faults)) if self.faults else ", healthy"
-        axes[0].set_title(title, fontsize="medium")
-        return fig
 
 
 # ----------------------------------------------------------------------- helpers
@@ -371,8 +194,6 @@ def _backlash_parts(u, uc, lam):
 def transmission_errors(model) -> list:
     """Per mesh the :class:`models.gears.transmission_error.MeshTransmissionError` of the model's
     description's faults, or None (healthy mesh)."""
-    from models.gears.transmission_error import mesh_transmission_error
-
     return [mesh_transmission_error(model.gearbox, i) for i in range(len(model.mesh_models))]
 
 
@@ -577,6 +398,38 @@ def simulate(
     ValueError
         Bad arguments.
     """
+    profile = _checked_arguments(model, duration, method, divergence_factor, initial, profile)
+    speed = model.speed_rpm if speed_rpm is None else float(speed_rpm)
+    eq = _Equations(model, _Drive(speed, profile), phase0)
+    x_ref, y_start = _initial_state(eq, t0, initial, x0, v0)
+    # per-segment constants (set in the segment loop): the level of each rectangular
+    # stiffness (nan: evaluate k(p)) and the nominal acceleration, held over the segment
+    # so that a stage evaluated exactly at a switch does not see the next level
+    seg = {"k": np.full(eq.nm, np.nan), "alpha": 0.0}
+    rhs, jac = _rhs_and_jacobian(eq, x_ref, seg, alpha_on=profile is not None)
+    t1 = t0 + float(duration)
+    t_out = _output_grid(t0, t1, duration, dt_out, n_out, profile, speed, eq.orders)
+    # segments between restarts
+    cuts = eq.drive.corners(t0, t1)
+    if restart_at_switches:
+        cuts += _switch_times(model, eq.drive, eq.phase0, t0, t1)
+    edges = [t0] + sorted(set(c for c in cuts if t0 < c < t1)) + [t1]
+    omega_ref = 2 * math.pi * max(float(np.max(eq.orders)) * max(speed, 1.0) / 60.0, 1.0)
+    atol_vec = np.concatenate([np.full(eq.n, atol), np.full(eq.n, atol * omega_ref)])
+    run = _Run(eq, t_out, method, rtol, atol_vec, max_step, restart_at_switches, seg,
+               _divergence_check(eq, x_ref, t0, max_deflection, divergence_factor))
+    tic = time.perf_counter()
+    with np.errstate(over="ignore", invalid="ignore"):  # divergence is checked and raised
+        run.segments(edges, y_start, rhs, jac)
+    wall = time.perf_counter() - tic
+    if not np.all(run.filled) or not np.all(np.isfinite(run.Y)):
+        raise SimulationError("simulate: output grid not filled with finite values")
+    return _result(eq, run, x_ref, duration, n_restarts=len(edges) - 2, wall=wall)
+
+
+def _checked_arguments(model, duration, method, divergence_factor, initial, profile):
+    """Check :func:`simulate`'s arguments (ValueError naming the bad one); returns the
+    speed profile (None: constant speed; ``True`` resolved to the description's)."""
     if method not in _METHODS:
         raise ValueError(f"method = {method!r}: expected one of {', '.join(_METHODS)}")
     if divergence_factor is not None and not (isinstance(divergence_factor, int | float)
@@ -596,66 +449,82 @@ def simulate(
     for name in ("M", "C", "K0", "W", "f"):
         if not np.all(np.isfinite(getattr(model, name))):
             raise ValueError(f"model.{name}: expected finite values")
-    n, nm = model.n, len(model.mesh_models)
-    speed = model.speed_rpm if speed_rpm is None else float(speed_rpm)
-    drive = _Drive(speed, profile)
-    phase0 = np.zeros(nm) if phase0 is None else np.asarray(phase0, float).reshape(nm)
-    orders = np.asarray(model.mesh_orders, float)
+    return profile
 
-    # ---- constant matrices: everything premultiplied by M^-1
-    W = model.W
-    cm = np.asarray(model.mesh_damping, float)
-    Cs = model.C - (W.T * cm) @ W
-    Minv = np.linalg.inv(model.M)
-    A_K0 = Minv @ model.K0
-    A_Cs = Minv @ Cs
-    B = Minv @ W.T  # (n, n_mesh)
-    r = nominal_rotation(model)
-    Mr = model.M @ r
-    a_f = Minv @ model.f
-    # inertial load of the nominal motion: M^-1 (-M r alpha) = -r alpha; a torque-driven
-    # motor supplies alpha r^T M r in addition
-    a_alpha = -r.copy()
-    if not model.fix_motor:
-        a_alpha = a_alpha + Minv[:, model.index("theta.motor")] * float(r @ Mr)
-    uc, lam = np.asarray(model.backlash_half, float), np.asarray(model.stiffness_ratio, float)
-    models_ = model.mesh_models
-    tes = transmission_errors(model)
-    efun = [None if te is None else te.scalar() for te in tes]
 
-    def te_at(ph):
+class _Equations:
+    """The constant parts of the equations of motion, premultiplied by M^-1, and the mesh
+    phases and transmission errors along the nominal motion of ``drive``."""
+
+    def __init__(self, model, drive: _Drive, phase0):
+        self.model, self.drive = model, drive
+        self.n, self.nm = model.n, len(model.mesh_models)
+        self.phase0 = (np.zeros(self.nm) if phase0 is None
+                       else np.asarray(phase0, float).reshape(self.nm))
+        self.orders = np.asarray(model.mesh_orders, float)
+        self.W = W = model.W
+        self.cm = cm = np.asarray(model.mesh_damping, float)
+        Cs = model.C - (W.T * cm) @ W
+        Minv = np.linalg.inv(model.M)
+        self.A_K0 = Minv @ model.K0
+        self.A_Cs = Minv @ Cs
+        self.B = Minv @ W.T  # (n, n_mesh)
+        r = nominal_rotation(model)
+        Mr = model.M @ r
+        self.a_f = Minv @ model.f
+        # inertial load of the nominal motion: M^-1 (-M r alpha) = -r alpha; a torque-driven
+        # motor supplies alpha r^T M r in addition
+        self.a_alpha = -r.copy()
+        if not model.fix_motor:
+            self.a_alpha = self.a_alpha + Minv[:, model.index("theta.motor")] * float(r @ Mr)
+        self.uc = np.asarray(model.backlash_half, float)
+        self.lam = np.asarray(model.stiffness_ratio, float)
+        self.mesh_models = model.mesh_models
+        self.tes = transmission_errors(model)
+        self.efun = [None if te is None else te.scalar() for te in self.tes]
+
+    def te_at(self, ph):
         """Transmission errors (n_mesh, ...) at phases ph (n_mesh, ...)."""
         ph = np.asarray(ph, float)
         return np.stack([np.zeros(ph.shape[1:]) if te is None else te.value(ph[i])
-                         for i, te in enumerate(tes)])
+                         for i, te in enumerate(self.tes)])
 
-    def phases(t):
-        return orders * float(drive.angle(t)) / (2 * math.pi) + phase0
+    def phases(self, t):
+        """Mesh phases (cycles, (n_mesh,)) at time ``t`` (s)."""
+        return self.orders * float(self.drive.angle(t)) / (2 * math.pi) + self.phase0
 
-    # ---- initial state and reference
-    alpha0 = drive.accel(t0)
-    load0 = model.f + alpha0 * (model.M @ a_alpha)
-    x_ref = static_state(model, phases(t0), load=load0)
+
+def _initial_state(eq: _Equations, t0, initial, x0, v0):
+    """``(x_ref, y_start)``: the static deflection at the initial phases under the load
+    (with the nominal motion's inertial load), and the integrated start state
+    ``[x0 - x_ref, v0]``."""
+    model, n = eq.model, eq.n
+    alpha0 = eq.drive.accel(t0)
+    load0 = model.f + alpha0 * (model.M @ eq.a_alpha)
+    x_ref = static_state(model, eq.phases(t0), load=load0)
     if x0 is None:
         x0 = x_ref.copy() if initial == "static" else np.zeros(n)
     if v0 is None:
         v0 = np.zeros(n)
     x0, v0 = np.asarray(x0, float).reshape(n), np.asarray(v0, float).reshape(n)
-    u_ref = W @ x_ref
-    a_ref = a_f - A_K0 @ x_ref
+    return x_ref, np.concatenate([x0 - x_ref, v0])
 
-    # per-segment constants (set in the segment loop): the level of each rectangular
-    # stiffness (nan: evaluate k(p)) and the nominal acceleration, held over the segment
-    # so that a stage evaluated exactly at a switch does not see the next level
-    seg = {"k": np.full(nm, np.nan), "alpha": 0.0}
-    kfun = [scalar_function(m) for m in models_]
-    G = np.block([[np.zeros((n, n)), np.eye(n)], [-A_K0, -A_Cs]])
-    g0 = np.concatenate([np.zeros(n), a_ref])
+
+def _rhs_and_jacobian(eq: _Equations, x_ref, seg: dict, alpha_on: bool):
+    """The right-hand side ``rhs(t, y)`` and its Jacobian ``jac(t, y)`` of the first-order
+    system in ``y = [x - x_ref, v]``; ``seg`` holds the segment's stiffness levels and
+    nominal acceleration.  Plain floats and lists in the per-mesh loop: it runs at every
+    right-hand side."""
+    n, nm, W, cm, B, drive, a_alpha = eq.n, eq.nm, eq.W, eq.cm, eq.B, eq.drive, eq.a_alpha
+    efun = eq.efun
+    kfun = [scalar_function(m) for m in eq.mesh_models]
+    G = np.block([[np.zeros((n, n)), np.eye(n)], [-eq.A_K0, -eq.A_Cs]])
+    g0 = np.concatenate([np.zeros(n), eq.a_f - eq.A_K0 @ x_ref])
     Wy = np.block([[W, np.zeros((nm, n))], [np.zeros((nm, n)), W]])
-    u_ref_l = [float(x) for x in u_ref]
-    uc_l, lam_l, cm_l = ([float(x) for x in arr] for arr in (uc, lam, cm))
-    ord_l = [float(x) / (2 * math.pi) for x in orders]
-    ph0_l = [float(x) for x in phase0]
+    u_ref_l = [float(x) for x in W @ x_ref]
+    uc_l, lam_l, cm_l = ([float(x) for x in arr] for arr in (eq.uc, eq.lam, cm))
+    ord_l = [float(x) / (2 * math.pi) for x in eq.orders]
+    ph0_l = [float(x) for x in eq.phase0]
 
     def mesh_terms(t, y):
         """Mesh forces F, backlash slopes s and stiffnesses k, each (n_mesh,)."""
@@ -700,42 +569,38 @@ def simulate(
         J[n:, n:] -= (B * (cm * sl)) @ W
         return J
 
-    alpha_on = profile is not None
+    return rhs, jac
 
-    # ---- output grid
-    t1 = t0 + float(duration)
+
+def _output_grid(t0, t1, duration, dt_out, n_out, profile, speed, orders) -> np.ndarray:
+    """The output times (s): ``n_out`` points, or spacing ``dt_out`` (default 20 points
+    per period of the highest mesh frequency at the highest speed)."""
     if n_out is not None:
         if int(n_out) < 2:
             raise ValueError(f"n_out = {n_out!r}: expected an integer >= 2")
-        t_out = np.linspace(t0, t1, int(n_out))
-    else:
-        if dt_out is None:
-            top = max(profile.speeds_rpm) if profile is not None else speed
-            dt_out = 1.0 / (20 * float(np.max(orders)) * max(top, 1e-9) / 60.0)
-        if not dt_out > 0:
-            raise ValueError(f"dt_out = {dt_out!r}: expected a number > 0 (s)")
-        t_out = t0 + dt_out * np.arange(int(math.floor(duration / dt_out + 1e-9)) + 1)
-        t_out = np.minimum(t_out, t1)  # round-off may put the last point past t1
-    Y = np.empty((t_out.size, 2 * n))
+        return np.linspace(t0, t1, int(n_out))
+    if dt_out is None:
+        top = max(profile.speeds_rpm) if profile is not None else speed
+        dt_out = 1.0 / (20 * float(np.max(orders)) * max(top, 1e-9) / 60.0)
+    if not dt_out > 0:
+        raise ValueError(f"dt_out = {dt_out!r}: expected a number > 0 (s)")
+    t_out = t0 + dt_out * np.arange(int(math.floor(duration / dt_out + 1e-9)) + 1)
+    return np.minimum(t_out, t1)  # round-off may put the last point past t1
 
-    # ---- segments between restarts
-    cuts = drive.corners(t0, t1)
-    if restart_at_switches:
-        cuts += _switch_times(model, drive, phase0, t0, t1)
-    edges = [t0] + sorted(set(c for c in cuts if t0 < c < t1)) + [t1]
-    omega_ref = 2 * math.pi * max(float(np.max(orders)) * max(speed, 1.0) / 60.0, 1.0)
-    atol_vec = np.concatenate([np.full(n, atol), np.full(n, atol * omega_ref)])
-    y_start = np.concatenate([x0 - x_ref, v0])
-    stats = dict(nfev=0, njev=0, nlu=0, n_steps=0)
-    solver_cls = _METHODS.get(method)
 
+def _divergence_check(eq: _Equations, x_ref, t0, max_deflection, divergence_factor):
+    """``check(ts, yt)``: raise :class:`SimulationError` for a non-finite state, a mesh
+    deflection beyond ``max_deflection`` or (unless ``divergence_factor`` is None) a mesh
+    force or deflection that many times its static value at ``t0`` (module docstring)."""
+    n, W, uc, lam = eq.n, eq.W, eq.uc, eq.lam
+    u_ref = W @ x_ref
     # static references of the divergence criteria (the state integrated from)
-    k_static = np.array([float(m.value(p)) for m, p in zip(models_, phases(t0), strict=True)])
-    ue_ref = u_ref + te_at(phases(t0)[:, None])[:, 0]
+    k_static = np.array([float(m.value(p))
+                         for m, p in zip(eq.mesh_models, eq.phases(t0), strict=True)])
+    ue_ref = u_ref + eq.te_at(eq.phases(t0)[:, None])[:, 0]
     s_st, o_st = _backlash_parts(ue_ref, uc, lam)
     f_static = np.abs(k_static * (s_st * ue_ref + o_st))
     u_scale = np.abs(u_ref) + uc
-    names = tuple(model.mesh_names)
 
     def check(ts, yt):
         ts = np.atleast_1d(np.asarray(ts, float))
@@ -751,99 +616,125 @@ def simulate(
                 f"simulate: diverged by t = {ts[-1]:.6g} s: mesh deflection "
                 f"{umax:.3g} m exceeds max_deflection = {max_deflection:g} m"
             )
-        if divergence_factor is None:
-            return
-        du = W @ yt[n:]
-        ph = orders[:, None] * np.asarray(drive.angle(ts))[None, :] / (2 * math.pi) \
-            + phase0[:, None]
-        kk = np.stack([np.asarray(m.value(ph[i]), float) * np.ones(ts.size)
-                       for i, m in enumerate(models_)])
-        ue = u + te_at(ph)
-        sl, of = _backlash_parts(ue, uc[:, None], lam[:, None])
-        force = np.abs(kk * (sl * ue + of) + cm[:, None] * sl * du)
-        for i in range(nm):
-            j = None
-            if f_static[i] > 0 and np.any(force[i] > divergence_factor * f_static[i]):
-                j = int(np.argmax(force[i] > divergence_factor * f_static[i]))
-                what = (f"mesh {names[i]!r} force {force[i, j]:.3g} N is "
-                        f"{force[i, j] / f_static[i]:.0f}x its static {f_static[i]:.3g} N")
-            elif u_scale[i] > 0 and np.any(np.abs(u[i]) > divergence_factor * u_scale[i]):
-                j = int(np.argmax(np.abs(u[i]) > divergence_factor * u_scale[i]))
-                what = (f"mesh {names[i]!r} deflection {u[i, j]:.3g} m is "
-                        f"{abs(u[i, j]) / u_scale[i]:.0f}x (static deflection + half the "
-                        f"backlash) = {u_scale[i]:.3g} m")
-            if j is not None:
-                raise SimulationError(
-                    f"simulate: diverged at t = {ts[min(j, ts.size - 1)]:.6g} s: {what} "
-                    f"(limit {divergence_factor:g}x: the operating point is probably "
-                    "unstable, see `floquet`)")
+        if divergence_factor is not None:
+            _check_relative(eq, ts, yt, u, f_static, u_scale, divergence_factor)
 
-    kw = {"jac": jac} if method in _IMPLICIT else {}
-    filled = np.zeros(t_out.size, bool)
-    def _run_segments(edges):
-        y = y_start
+    return check
+
+
+def _check_relative(eq: _Equations, ts, yt, u, f_static, u_scale, factor) -> None:
+    """The relative divergence criteria of :func:`_divergence_check` on states ``yt``
+    (2n, n_t) at times ``ts`` with mesh deflections ``u`` (n_mesh, n_t)."""
+    du = eq.W @ yt[eq.n:]
+    ph = eq.orders[:, None] * np.asarray(eq.drive.angle(ts))[None, :] / (2 * math.pi) \
+        + eq.phase0[:, None]
+    kk = np.stack([np.asarray(m.value(ph[i]), float) * np.ones(ts.size)
+                   for i, m in enumerate(eq.mesh_models)])
+    ue = u + eq.te_at(ph)
+    sl, of = _backlash_parts(ue, eq.uc[:, None], eq.lam[:, None])
+    force = np.abs(kk * (sl * ue + of) + eq.cm[:, None] * sl * du)
+    names = tuple(eq.model.mesh_names)
+    for i in range(eq.nm):
+        j = None
+        if f_static[i] > 0 and np.any(force[i] > factor * f_static[i]):
+            j = int(np.argmax(force[i] > factor * f_static[i]))
+            what = (f"mesh {names[i]!r} force {force[i, j]:.3g} N is "
+                    f"{force[i, j] / f_static[i]:.0f}x its static {f_static[i]:.3g} N")
+        elif u_scale[i] > 0 and np.any(np.abs(u[i]) > factor * u_scale[i]):
+            j = int(np.argmax(np.abs(u[i]) > factor * u_scale[i]))
+            what = (f"mesh {names[i]!r} deflection {u[i, j]:.3g} m is "
+                    f"{abs(u[i, j]) / u_scale[i]:.0f}x (static deflection + half the "
+                    f"backlash) = {u_scale[i]:.3g} m")
+        if j is not None:
+            raise SimulationError(
+                f"simulate: diverged at t = {ts[min(j, ts.size - 1)]:.6g} s: {what} "
+                f"(limit {factor:g}x: the operating point is probably "
+                "unstable, see `floquet`)")
+
+
+class _Run:
+    """The integration over the segments between restarts: fills the output rows ``Y``
+    (n_t, 2n) of ``t_out`` (``filled`` marks them) and counts the solver's work."""
+
+    def __init__(self, eq, t_out, method, rtol, atol_vec, max_step, restart_at_switches, seg,
+                 check):
+        self.eq, self.t_out, self.method, self.rtol = eq, t_out, method, rtol
+        self.atol_vec, self.max_step, self.restart = atol_vec, max_step, restart_at_switches
+        self.seg, self.check = seg, check
+        self.Y = np.empty((t_out.size, 2 * eq.n))
+        self.filled = np.zeros(t_out.size, bool)
+        self.stats = dict(nfev=0, njev=0, nlu=0, n_steps=0)
+
+    def segments(self, edges, y, rhs, jac) -> None:
+        """Integrate from ``y`` over each ``[a, b]`` of consecutive ``edges``, the
+        segment's constants (:func:`simulate`'s ``seg``) set at its midpoint."""
+        eq, seg = self.eq, self.seg
         for a, b in zip(edges[:-1], edges[1:], strict=True):
             mid = 0.5 * (a + b)
-            seg["alpha"] = drive.accel(mid)
-            if restart_at_switches:
-                pm = phases(mid)
+            seg["alpha"] = eq.drive.accel(mid)
+            if self.restart:
+                pm = eq.phases(mid)
                 seg["k"] = np.array([float(m.value(pm[i])) if isinstance(m, RectangularStiffness)
-                                     else np.nan for i, m in enumerate(models_)])
-            if method == "odeint":
-                y = _odeint_segment(rhs, jac, a, b, y, t_out, Y, filled, rtol, atol_vec,
-                                    max_step, stats, check)
+                                     else np.nan for i, m in enumerate(eq.mesh_models)])
+            if self.method == "odeint":
+                y = _odeint_segment(rhs, jac, a, b, y, self.t_out, self.Y, self.filled,
+                                    self.rtol, self.atol_vec, self.max_step, self.stats,
+                                    self.check)
             else:
-                solver = solver_cls(rhs, a, y, b, rtol=rtol, atol=atol_vec, max_step=max_step,
-                                    vectorized=False, **kw)
-                t_prev = a
-                while solver.status == "running":
-                    msg = solver.step()
-                    if solver.status == "failed":
-                        raise SimulationError(
-                            f"simulate: {method} failed at t = {solver.t:.6g} s: {msg}")
-                    stats["n_steps"] += 1
-                    yt = solver.y
-                    check(solver.t, yt)  # one time, one state
-                    sel = (t_out >= t_prev) & (t_out <= solver.t) & ~filled
-                    if np.any(sel):
-                        if solver.t == t_prev:
-                            Y[sel] = yt
-                        else:
-                            Y[sel] = solver.dense_output()(t_out[sel]).T
-                        filled[sel] = True
-                    t_prev = solver.t
-                stats["nfev"] += solver.nfev
-                stats["njev"] += getattr(solver, "njev", 0)
-                stats["nlu"] += getattr(solver, "nlu", 0)
-                y = solver.y
+                y = self.ivp_segment(rhs, jac, a, b, y)
 
-    tic = time.perf_counter()
-    with np.errstate(over="ignore", invalid="ignore"):  # divergence is checked and raised
-        _run_segments(edges)
-    wall = time.perf_counter() - tic
-    if not np.all(filled) or not np.all(np.isfinite(Y)):
-        raise SimulationError("simulate: output grid not filled with finite values")
+    def ivp_segment(self, rhs, jac, a, b, y):
+        """One segment with a ``scipy.integrate`` stepper, the output rows from its dense
+        output; returns the state at ``b``."""
+        kw = {"jac": jac} if self.method in _IMPLICIT else {}
+        solver = _METHODS[self.method](rhs, a, y, b, rtol=self.rtol, atol=self.atol_vec,
+                                       max_step=self.max_step, vectorized=False, **kw)
+        t_out, Y, filled, stats = self.t_out, self.Y, self.filled, self.stats
+        t_prev = a
+        while solver.status == "running":
+            msg = solver.step()
+            if solver.status == "failed":
+                raise SimulationError(
+                    f"simulate: {self.method} failed at t = {solver.t:.6g} s: {msg}")
+            stats["n_steps"] += 1
+            yt = solver.y
+            self.check(solver.t, yt)  # one time, one state
+            sel = (t_out >= t_prev) & (t_out <= solver.t) & ~filled
+            if np.any(sel):
+                if solver.t == t_prev:
+                    Y[sel] = yt
+                else:
+                    Y[sel] = solver.dense_output()(t_out[sel]).T
+                filled[sel] = True
+            t_prev = solver.t
+        stats["nfev"] += solver.nfev
+        stats["njev"] += getattr(solver, "njev", 0)
+        stats["nlu"] += getattr(solver, "nlu", 0)
+        return solver.y
 
-    # ---- outputs
-    x = Y[:, :n] + x_ref
-    v = Y[:, n:]
+
+def _result(eq: _Equations, run: _Run, x_ref, duration, n_restarts, wall) -> SimulationResult:
+    """The :class:`SimulationResult` of a finished run: coordinates, mesh deflections,
+    phases, transmission errors and forces on the output grid."""
+    model, n, W, t_out = eq.model, eq.n, eq.W, run.t_out
+    x = run.Y[:, :n] + x_ref
+    v = run.Y[:, n:]
     u = x @ W.T
     du = v @ W.T
-    ph = orders[None, :] * np.asarray(drive.angle(t_out))[:, None] / (2 * math.pi) + phase0
-    k = np.stack([m.value(ph[:, i]) for i, m in enumerate(models_)], axis=1)
-    e = te_at(ph.T).T
-    s, o = _backlash_parts(u + e, uc, lam)
-    fm = k * (s * (u + e) + o) + cm * (s * du)
-    from models.gears.transmission_error import describe_faults
-
+    ph = eq.orders[None, :] * np.asarray(eq.drive.angle(t_out))[:, None] / (2 * math.pi) \
+        + eq.phase0
+    k = np.stack([m.value(ph[:, i]) for i, m in enumerate(eq.mesh_models)], axis=1)
+    e = eq.te_at(ph.T).T
+    s, o = _backlash_parts(u + e, eq.uc, eq.lam)
+    fm = k * (s * (u + e) + o) + eq.cm * (s * du)
     return SimulationResult(
         t=t_out, x=x, v=v, u_mesh=u, f_mesh=fm, phase=ph,
-        te_mesh=None if all(te is None for te in tes) else e,
+        te_mesh=None if all(te is None for te in eq.tes) else e,
         faults=tuple(describe_faults(model.gearbox)),
-        motor_speed_rpm=np.asarray(drive.speed(t_out)) * 60 / (2 * math.pi),
+        motor_speed_rpm=np.asarray(eq.drive.speed(t_out)) * 60 / (2 * math.pi),
         dof_names=tuple(model.dof_names), mesh_names=tuple(model.mesh_names),
-        success=True, message=f"{method}: integrated {duration:g} s", method=method,
-        n_restarts=len(edges) - 2, wall_time=wall, **stats,
+        success=True, message=f"{run.method}: integrated {duration:g} s", method=run.method,
+        n_restarts=n_restarts, wall_time=wall, **run.stats,
     )
 
 
@@ -855,9 +746,6 @@ def compare_methods(model=None, duration=0.2, cases=None, reference=("DOP853", 1
     peak-to-peak mesh deflection of the reference run.
     """
     if model is None:
-        from models.testbed import testbed
-        from validation.amm.model import build_amm
-
         model = build_amm(testbed(), fix_motor=True)
     if cases is None:
         cases = [("odeint", 1e-6), ("odeint", 1e-8), ("DOP853", 1e-6), ("DOP853", 1e-8),
