@@ -30,7 +30,8 @@ from models.core import (
 )
 from models.core.registry import build_item
 from models.core.spur import spur_coupling, spur_mesh
-from models.description.gearbox import DescriptionError, Mesh
+from models.description.errors import DescriptionError
+from models.description.schema import Mesh
 from models.gears.derived import gear_mass, torsional_inertias
 from models.gears.geometry import mesh_geometry
 from models.testbed import testbed

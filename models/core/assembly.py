@@ -31,7 +31,7 @@ from models.core.elements import (
 )
 from models.core.points import Point, Term, gearbox_points
 from models.core.registry import build_item
-from models.description.gearbox import Gearbox
+from models.description.schema import Gearbox
 
 __all__ = [
     "PointMap",

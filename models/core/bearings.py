@@ -10,7 +10,7 @@ from __future__ import annotations
 from models.core.elements import ElementOptions, Support
 from models.core.points import bearing_label, bearing_point
 from models.core.registry import register_support
-from models.description.gearbox import Gearbox
+from models.description.schema import Gearbox
 
 __all__ = ["spring_damper_bearing"]
 

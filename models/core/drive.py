@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from models.core.elements import LumpedBody, PointLoad, Spring
 from models.core.points import Term
-from models.description.gearbox import Gearbox
+from models.description.schema import Gearbox
 from models.gears.derived import torsion_springs
 from models.gears.geometry import rotation_senses, shaft_speed_ratios
 

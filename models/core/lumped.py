@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from models.core.elements import ElementOptions, LumpedBody
 from models.core.registry import register_body
-from models.description.gearbox import Gearbox
+from models.description.schema import Gearbox
 from models.gears.derived import gear_mass, torsional_inertias
 
 __all__ = ["lumped_gear"]

@@ -25,7 +25,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-from models.description.gearbox import Gearbox
+from models.description.schema import Gearbox
 
 __all__ = [
     "COORDINATES",

@@ -14,7 +14,8 @@ from __future__ import annotations
 
 from collections.abc import Callable
 
-from models.description.gearbox import DescriptionError, Gearbox
+from models.description.errors import DescriptionError
+from models.description.schema import Gearbox
 
 __all__ = [
     "DEFAULT_KINDS",

@@ -22,7 +22,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.core.points import Point
-from models.description.gearbox import Gearbox, Shaft
+from models.description.schema import Gearbox, Shaft
 from models.gears.derived import torsional_dofs
 from models.gears.geometry import rotation_senses
 from models.shaft_basis import ShaftBasis, make_shaft_basis

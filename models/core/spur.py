@@ -19,7 +19,7 @@ from __future__ import annotations
 from models.core.elements import ElementOptions, MeshElement
 from models.core.points import Term
 from models.core.registry import register_mesh
-from models.description.gearbox import Gearbox
+from models.description.schema import Gearbox
 from models.gears.derived import mesh_damping, mesh_stiffness_model
 from models.gears.geometry import MeshGeometry, mesh_geometry, mesh_orders
 from models.gears.transmission_error import mesh_transmission_error

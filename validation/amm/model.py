@@ -48,7 +48,7 @@ from models.core import (
     shaft_bases,
     shaft_bending_matrices,
 )
-from models.description.gearbox import Gearbox
+from models.description.schema import Gearbox
 from models.gears.geometry import fundamental_hz, shaft_speed_ratios
 from models.gears.mesh_stiffness import ConstantStiffness, RectangularStiffness, SinusoidalStiffness
 from models.shaft_basis import BASIS_KINDS, DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
@@ -489,6 +489,9 @@ class AMMModel:
         bearing ``i`` transmits to the housing: F = K_b rows @ x + C_b rows @ v."""
         b = self.gearbox.bearings[i]
         s = self.elements.support(i)
+        if s.coordinates != ("y", "z"):
+            raise ValueError(f"bearing_force_rows: bearings[{i}] ({s.kind!r}) acts on "
+                             f"{s.coordinates}, not on (y, z)")
         r = self.station_rows(b.shaft, b.position)
         return np.array(s.stiffness) @ r, np.array(s.damping) @ r
 
