@@ -1,9 +1,8 @@
-"""Benchmarks: every performance figure, each a ratio measured side by side in one run."""
+"""Benchmarks: every performance figure, each a ratio measured side by side in one run.
 
-from validation.bench.run import (
-    run_bench,
-)
+:func:`validation.bench.run.run_bench` runs them through one registry
+(:data:`validation.bench.run.BENCHMARKS`).  Nothing is imported here, so that the dense Hill
+process (:mod:`validation.bench.dense_hill`) loads only what it measures.
+"""
 
-__all__ = [
-    "run_bench",
-]
+__all__: list[str] = []

@@ -41,7 +41,9 @@ import time
 
 import numpy as np
 
-from models.exudyn.build import default_simulation_settings, simulate_exudyn
+from models.exudyn.build import build_exudyn_gearbox, default_simulation_settings, simulate_exudyn
+from models.exudyn.mesh import python_meshes_function
+from models.testbed import testbed
 
 __all__ = ["exudyn_timings", "ROUTES", "PROFILE_ROUTES"]
 
@@ -97,9 +99,6 @@ def _run(gearbox, model, mesh, opts, duration, step, elements_per_shaft, modes_p
 def _callback_us(gearbox, modes_per_plane, n_calls: int = 2000) -> float:
     """Microseconds per call of the Python mesh force body (testbed element, no Exudyn)."""
     import exudyn as exu
-
-    from models.exudyn.build import build_exudyn_gearbox
-    from models.exudyn.mesh import python_meshes_function
 
     SC = exu.SystemContainer()
     mbs = SC.AddSystem()
@@ -158,8 +157,6 @@ def exudyn_timings(gearbox=None, duration: float = 0.05, step: float = 1e-5,
         ``callback_us`` (with ``profile``).
     """
     if gearbox is None:
-        from models.testbed import testbed
-
         gearbox = testbed()
     table = dict(ROUTES, **PROFILE_ROUTES)
     names = list(routes) + ([r for r in PROFILE_ROUTES if r not in routes] if profile else [])

@@ -49,6 +49,17 @@ from pathlib import Path
 
 import numpy as np
 
+from floquet.longperiod.harmonic import long_period_monodromy
+from floquet.longperiod.localfault import local_fault_monodromy
+from floquet.reduction import reduce_modal
+from models import testbed
+from validation.amm.model import build_amm
+from validation.analyses import FLOQUET_CUTOFF_HZ
+from validation.faults.floquet import local_fault_system
+from validation.faults.steady import diagnosis_gearbox, long_fundamental_hz, periodic_system
+from validation.sweep.batch import cpu_efficiency, host_parallel_efficiency, run_sweep
+from validation.sweep.file import sweep_from_dict
+
 __all__ = ["bench_long_period", "bench_long_period_series", "bench_long_period_modes_basis",
            "bench_dataset",
            "bench_faults", "faulted_testbed_system", "TARGETS", "LONG_PERIOD_RTOL"]
@@ -72,11 +83,6 @@ def faulted_testbed_system(max_frequency_hz: float | None = None,
     static correction included) with stiffness harmonics of the long fundamental up to
     ``max_frequency_hz`` (default the cutoff), and a dict of sizes.
     """
-    from floquet.reduction import reduce_modal
-    from models import testbed
-    from validation.amm.model import build_amm
-    from validation.analyses import FLOQUET_CUTOFF_HZ
-    from validation.faults.steady import diagnosis_gearbox, long_fundamental_hz, periodic_system
 
     cutoff = float(cutoff_hz or FLOQUET_CUTOFF_HZ)
     gb = diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=0, depth=1e-3)])
@@ -96,10 +102,6 @@ def faulted_testbed_system(max_frequency_hz: float | None = None,
 def bench_long_period(quick: bool = False) -> dict:
     """``floquet.long_period_s`` / ``floquet.long_period_error`` (see the module doc);
     ``quick``: reduced at 1 kHz (not the benchmark figure)."""
-    from floquet.longperiod.localfault import local_fault_monodromy
-    from models import testbed
-    from validation.faults.floquet import local_fault_system
-    from validation.faults.steady import diagnosis_gearbox
 
     t = time.perf_counter()
     gb = diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=0, depth=1e-3)])
@@ -119,7 +121,6 @@ def bench_long_period(quick: bool = False) -> dict:
 
 def bench_long_period_series(quick: bool = False, rtol: float = LONG_PERIOD_RTOL) -> dict:
     """``floquet.long_period_series_*``: the truncated-series route (see the module doc)."""
-    from floquet.longperiod.harmonic import long_period_monodromy
 
     t = time.perf_counter()
     model, system, info = faulted_testbed_system(*((1000.0, 1000.0) if quick else ()))
@@ -144,10 +145,6 @@ def _largest_frequency_difference(a, b) -> float:
 
 def bench_long_period_modes_basis(quick: bool = False) -> dict:
     """The long-period route on the earlier benchmark model (see the module doc)."""
-    from floquet.longperiod.harmonic import long_period_monodromy
-    from models import testbed
-    from validation.amm.model import build_amm
-    from validation.faults.steady import diagnosis_gearbox, long_fundamental_hz, periodic_system
 
     gb = diagnosis_gearbox(testbed(), [dict(gear="gear1", type="crack", tooth=0, depth=1e-3)])
     model = build_amm(gb, 3, basis="modes", fix_motor=True)
@@ -162,7 +159,6 @@ def bench_long_period_modes_basis(quick: bool = False) -> dict:
 
 
 def _dataset_spec(n_cases: int, speeds=(1710.0,)):
-    from validation.sweep.file import sweep_from_dict
 
     depths = [0.0, 0.25e-3, 0.5e-3, 1.0e-3]
     per_seed = len(depths) * len(speeds)
@@ -189,10 +185,8 @@ def bench_dataset(quick: bool = False, workers: int = 2) -> dict:
     cases' higher CPU time when two run at once counts as a loss);
     ``efficiency_cpu_single_run`` takes both from the parallel run.  ``accounting`` holds
     both runs' :attr:`validation.sweep.batch.SweepResult.accounting`."""
-    # the analysis imported before either timed run (a forked pool's parent imports it)
-    from validation.faults import steady as faulted  # noqa: F401
-    from validation.sweep.batch import cpu_efficiency, host_parallel_efficiency, run_sweep
-
+    # the analysis (validation.faults.steady) is imported at module level, before either
+    # timed run: a forked pool's parent imports it
     spec = _dataset_spec(8) if quick else _dataset_spec(36, (1140.0, 1710.0, 2280.0))
     host = [host_parallel_efficiency(workers)]
     times, acct = {}, {}

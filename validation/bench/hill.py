@@ -20,6 +20,12 @@ from __future__ import annotations
 
 import time
 
+from floquet import hill, hill_operator
+from floquet.rigid import split_rigid_body
+from models import testbed
+from validation.amm.model import build_amm
+from validation.analyses import floquet_data
+
 __all__ = ["bench_hill"]
 
 
@@ -31,11 +37,6 @@ def _timed(fn):
 
 def bench_hill(quick: bool = False) -> dict:
     """Measure the keys above; returns ``{"figures": {...}, "details": {...}}``."""
-    from floquet import hill, hill_operator
-    from floquet.rigid import split_rigid_body
-    from models import testbed
-    from validation.amm.model import build_amm
-    from validation.analyses import floquet_data
 
     gb = testbed()
     H = 10 if quick else None

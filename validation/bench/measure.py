@@ -20,20 +20,15 @@ from pathlib import Path
 
 import numpy as np
 
+from models import testbed
+from validation.measure import load_measurement, read_measurement
+from validation.measure.compare import compare_record, fallback_lines
+from validation.measure.identify import Targets, apply, identify, make_parameters, model_frequencies
+
 __all__ = ["bench_measure"]
 
 
 def bench_measure(quick: bool = False) -> dict:
-    from models import testbed
-    from validation.measure import load_measurement, read_measurement
-    from validation.measure.compare import compare_record, fallback_lines
-    from validation.measure.identify import (
-        Targets,
-        apply,
-        identify,
-        make_parameters,
-        model_frequencies,
-    )
 
     gb = testbed()
     specs = [("bearings.input-far.stiffness_y", 5e7, 2e8),

@@ -40,15 +40,19 @@ import time
 
 import numpy as np
 
+from floquet.nonlinear import harmonic_balance
+from models.gears.geometry import fundamental_hz
+from models.testbed import testbed
+from validation.amm.model import build_amm
+from validation.amm.simulate import simulate
+from validation.nonlinear.gearbox import gearbox_system, nonlinear_data
+
 __all__ = ["bench_nonlinear"]
 
 
 def _settle_cost(gb, speed_rpm, ref_rms, max_periods=4000, chunk_periods=200):
     """Wall time of simulate() to the first 10-period window within 1 % of ``ref_rms`` on
     every mesh; returns (seconds, periods needed)."""
-    from models.gears.geometry import fundamental_hz
-    from validation.amm.model import build_amm
-    from validation.amm.simulate import simulate
 
     am = build_amm(gb, fix_motor=True)
     T = 1.0 / fundamental_hz(gb, speed_rpm)
@@ -82,8 +86,6 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
     continuation's DTE is compared with a converged one (H = 30, every 20th speed) to show
     the 1 % accuracy (``continuation_max_rel_error``).
     """
-    from models.testbed import testbed
-    from validation.nonlinear.gearbox import nonlinear_data
 
     gb = testbed()
     a, b = 300.0, 3000.0
@@ -106,8 +108,6 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
         nonlinear_data(gb, (a, b, n), stability=True, monodromy_steps=32, **opts)
         t_stab = time.perf_counter() - tic
     br = d["branches"][0]
-    from floquet.nonlinear import harmonic_balance
-    from validation.nonlinear.gearbox import gearbox_system
 
     full, red, info = gearbox_system(gb, top_speed_rpm=b)
     errs = []

@@ -44,7 +44,21 @@ import time
 
 import numpy as np
 
-__all__ = ["run_bench"]
+from floquet import campbell, hill, match_exponents
+from models import testbed
+from models.exudyn.build import simulate_exudyn
+from validation.amm.model import build_amm
+from validation.amm.simulate import simulate
+from validation.bench.exudyn import exudyn_timings
+from validation.bench.faults import bench_faults
+from validation.bench.hill import bench_hill
+from validation.bench.measure import bench_measure
+from validation.bench.nonlinear import bench_nonlinear
+from validation.bench.spectrum import bench_spectrum
+from validation.bench.systems import default_route, min_time, testbed_system
+from validation.sweep.batch import parallel_efficiency
+
+__all__ = ["BENCHMARKS", "TARGETS", "run_bench"]
 
 #: Target of each figure, ``(key, relation, bound)``.
 TARGETS = (
@@ -68,62 +82,14 @@ TARGETS = (
 )
 
 
-def _min_time(fn, repeat: int):
-    """Minimum wall time of ``repeat`` calls and the last return value."""
-    best, out = math.inf, None
-    for _ in range(max(1, repeat)):
-        t = time.perf_counter()
-        out = fn()
-        best = min(best, time.perf_counter() - t)
-    return best, out
-
-
-def _testbed_system():
-    """The periodic system the default Floquet route solves: the default AMM testbed model
-    reduced at the default cutoff (:data:`validation.analyses.FLOQUET_CUTOFF_HZ`)."""
-    from floquet.reduction import reduce_modal
-    from models import testbed
-    from validation.amm.model import build_amm
-    from validation.analyses import FLOQUET_CUTOFF_HZ
-
-    return reduce_modal(build_amm(testbed()).to_periodic_system(), FLOQUET_CUTOFF_HZ).system
-
-
-def _default_route(system):
-    """:func:`floquet.analyze` with the default route's tolerances (as ``floquet_data``)."""
-    from floquet import analyze
-    from validation.analyses import MONODROMY_CHECK_RTOL, MONODROMY_RTOL
-
-    return analyze(system, rtol=MONODROMY_RTOL, check_rtol=MONODROMY_CHECK_RTOL)
-
-
-# ---------------------------------------------------------------------- dense Hill child
-_CHILD = r"""
-import json, resource, sys, time
-import numpy as np
-from floquet import hill
-from validation.bench.run import _testbed_system
-H = int(sys.argv[1])
-system = _testbed_system()
-base = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-t = time.perf_counter()
-res = hill(system, harmonics=H, method="dense")
-dt = time.perf_counter() - t
-peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024.0
-mu = np.asarray(res.multipliers)
-mu = [[float(z.real), float(z.imag)] for z in mu]
-print(json.dumps({"seconds": dt, "peak_mb": peak, "base_mb": base, "hill_size": res.hill_size,
-                  "success": bool(res.success), "mu": mu}))
-"""
-
-
 def _dense_hill_child(H: int) -> dict:
-    """Dense Hill solve at ``H`` in a fresh process: time, peak RSS, multipliers."""
-    root = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+    """Dense Hill solve at ``H`` in a fresh process (:mod:`validation.bench.dense_hill`):
+    time, peak RSS, multipliers."""
+    root = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
     env = dict(os.environ)
     env["PYTHONPATH"] = root + os.pathsep + env.get("PYTHONPATH", "")
-    out = subprocess.run([sys.executable, "-c", _CHILD, str(H)], capture_output=True,
-                         text=True, env=env, check=False, timeout=3600)
+    out = subprocess.run([sys.executable, "-m", "validation.bench.dense_hill", str(H)],
+                         capture_output=True, text=True, env=env, check=False, timeout=3600)
     if out.returncode != 0:
         raise RuntimeError(f"dense Hill benchmark process failed: {out.stderr.strip()[-400:]}")
     d = json.loads(out.stdout.strip().splitlines()[-1])
@@ -141,21 +107,19 @@ def bench_floquet(quick: bool = False) -> dict:
         ``hill_harmonics``, ``hill_size``, ``peak_mb`` (dense process), ``base_mb``,
         ``default_error_estimate``, ``default_success``.
     """
-    from floquet import match_exponents
-
     H = 10 if quick else 31  # the default model converges in H at 31 (hill "auto")
-    system = _testbed_system()
-    _default_route(system)  # warm-up (imports, caches)
+    system = testbed_system()
+    default_route(system)  # warm-up (imports, caches)
     t_def = []
     t_dense = []
     dense = None
     res = None
     for _ in range(1 if quick else 2):
-        t, res = _min_time(lambda: _default_route(system), 1)
+        t, res = min_time(lambda: default_route(system), 1)
         t_def.append(t)
         dense = _dense_hill_child(H)
         t_dense.append(dense["seconds"])
-    t, res = _min_time(lambda: _default_route(system), 2)
+    t, res = min_time(lambda: default_route(system), 2)
     t_def.append(t)
     ia, ib = match_exponents(res.multipliers, dense["mu"])
     err = float(np.abs(res.multipliers[ia] - dense["mu"][ib]).max())
@@ -188,9 +152,7 @@ def bench_campbell(quick: bool = False) -> dict:
         (the sweep's Hill-point work over the isolated Hill solve at the same speeds:
         what reusing ``H0 + w D`` alone saves).
     """
-    from floquet import campbell, hill
-
-    system = _testbed_system()
+    system = testbed_system()
     f0 = system.fundamental_hz  # at the testbed's 1710 rpm
     rpm0 = 1710.0
     ns = 6 if quick else 300
@@ -232,9 +194,6 @@ def _rel_rms(a: np.ndarray, ref: np.ndarray) -> float:
 
 def _exudyn_own(duration: float, repeat: int) -> dict:
     """Exudyn modal (linear / python / symbolic mesh) and beam wall times, interleaved."""
-    from models import testbed
-    from models.exudyn.build import simulate_exudyn
-
     gb = testbed()
     walls = {"linear": [], "python": [], "symbolic": [], "beam": []}
     for _ in range(repeat):
@@ -260,10 +219,6 @@ def bench_exudyn(quick: bool = False) -> dict:
     step = 0.25 / 20000.0
     repeat = 1 if quick else 2
     try:
-        from validation.bench.exudyn import exudyn_timings
-    except ImportError:
-        return _exudyn_own(duration, repeat)
-    try:
         d = dict(exudyn_timings(duration=duration, step=step, repeat=repeat))
     except (TypeError, ValueError, RuntimeError) as exc:
         d = _exudyn_own(duration, repeat)
@@ -288,11 +243,6 @@ def bench_vs_standalone(quick: bool = False) -> dict:
         ``ratio`` (Exudyn wall / standalone wall), ``exudyn_s``, ``standalone_s``,
         ``exudyn_error``, ``standalone_error``, ``standalone_rtol``, ``duration_s``.
     """
-    from models import testbed
-    from models.exudyn.build import simulate_exudyn
-    from validation.amm.model import build_amm
-    from validation.amm.simulate import simulate
-
     gb = testbed()
     duration = 0.01 if quick else 0.05
     fs = 20000.0
@@ -332,14 +282,108 @@ def bench_vs_standalone(quick: bool = False) -> dict:
 
 def bench_batch(quick: bool = False) -> dict:
     """:func:`validation.sweep.batch.parallel_efficiency` (2 workers vs 1)."""
-    from validation.sweep.batch import parallel_efficiency
-
     if quick:
         return parallel_efficiency(n_cases=4, harmonics=4, workers=2)
     return parallel_efficiency(n_cases=8, harmonics=10, workers=2)
 
 
 # ---------------------------------------------------------------------- all
+#: Every benchmark by name, run in this order by :func:`run_bench` (``bench --only NAME``).
+BENCHMARKS = {
+    "floquet": bench_floquet,
+    "campbell": bench_campbell,
+    "exudyn": bench_exudyn,
+    "vs_standalone": bench_vs_standalone,
+    "batch": bench_batch,
+    "faults": bench_faults,  # issue 12
+    "nonlinear": bench_nonlinear,  # issue 13
+    "measure": bench_measure,  # issue 11
+    "spectrum": bench_spectrum,  # issue 10
+    "hill": bench_hill,  # issue 9
+}
+
+
+def _exudyn_figures(ex: dict) -> dict:
+    return {
+        "exudyn.python_over_floor": float(ex["python_over_floor"]),
+        "exudyn.symbolic_over_floor": float(ex["symbolic_over_floor"]),
+        "exudyn.beam_over_modal": float(ex["beam_over_modal"]),
+        "exudyn.ancf_over_modal": float(ex.get("ancf_over_modal", math.nan)),  # issue 16
+        "exudyn.ancf_realtime_factor": float(ex.get("realtime_factor", {}).get(
+            "ancf_python", math.nan)),  # simulated s per wall s, ANCF shafts (issue 16)
+    }
+
+
+def _floquet_figures(fl: dict) -> dict:
+    return {
+        "floquet.dense_hill_s": float(fl["dense_hill_s"]),
+        "floquet.default_s": float(fl["default_s"]),
+        "floquet.speedup": float(fl["speedup"]),
+        "floquet.max_multiplier_error": float(fl["max_multiplier_error"]),
+    }
+
+
+def _campbell_figures(cb: dict) -> dict:
+    return {"campbell.per_speed_s": float(cb["per_speed_s"]),
+            "campbell.over_single": float(cb["over_single"])}
+
+
+def _batch_figures(b: dict) -> dict:
+    return {"batch.parallel_efficiency": float(b["efficiency"]),
+            "batch.parallel_efficiency_cpu": float(b.get("efficiency_cpu", np.nan)),
+            "batch.host_ceiling": float(b.get("host_efficiency", np.nan))}
+
+
+def _measure_figures(m: dict) -> dict:
+    return {"identify.frequencies_s": float(m["identify_s"]),
+            "compare.per_minute_of_signal_s": float(m["compare_s"])}
+
+
+def _spectrum_figures(sp: dict) -> dict:
+    return {"spectrum.steady_state_over_integration":
+            float(sp["steady_state_over_integration"]),
+            "spectrum.psd_over_montecarlo": float(sp["psd_over_montecarlo"])}
+
+
+#: ``(benchmark, figures of its details)`` in the order of the flat figure dict.
+FIGURES = (
+    ("exudyn", _exudyn_figures),
+    ("vs_standalone", lambda vs: {"exudyn.vs_standalone": float(vs["ratio"])}),
+    ("floquet", _floquet_figures),
+    ("campbell", _campbell_figures),
+    ("batch", _batch_figures),
+    ("floquet", lambda fl: {"memory.peak_mb": float(fl["peak_mb"])}),
+    ("faults", lambda f: dict(f["figures"])),  # floquet.long_period_*, dataset.*
+    ("nonlinear", lambda n: {"nonlinear.over_brute_force": float(n["ratio"])}),
+    ("measure", _measure_figures),
+    ("spectrum", _spectrum_figures),
+    ("hill", lambda h: dict(h["figures"])),  # hill.*, floquet.beam_model_s (issue 9)
+)
+
+
+def _notes(details: dict) -> list[str]:
+    """The lines under the table, for the benchmarks that ran."""
+    lines = [""]
+    fl, cb, vs = details.get("floquet"), details.get("campbell"), details.get("vs_standalone")
+    if fl:
+        lines.append(f"floquet: dense Hill H={fl['hill_harmonics']} (N={fl['hill_size']}) vs "
+                     f"analyze() (batched monodromy, error estimate "
+                     f"{fl['default_error_estimate']:.1e})")
+    if cb:
+        lines.append(f"campbell: {cb['n_speeds']} speeds 10-3000 rpm, Hill H={cb['harmonics']} "
+                     f"(N={cb['hill_size']}) or monodromy ({100 * cb['monodromy_share']:.0f}% "
+                     f"of speeds), basis identified at {100 * cb['identified']:.0f}% of speeds")
+    if vs:
+        lines.append(f"vs_standalone: {vs['duration_s']:g} s simulated, 20 kHz output; Exudyn "
+                     f"step {vs['exudyn_step_s']:.3g} s error {vs['exudyn_error']:.1e}, "
+                     f"standalone rtol {vs['standalone_rtol']:g} error "
+                     f"{vs['standalone_error']:.1e}")
+    source = f"exudyn source: {details['exudyn'].get('source', '?')}; " if "exudyn" in \
+        details else ""
+    lines.append(f"{source}BLAS threads: {os.environ.get('OPENBLAS_NUM_THREADS', 'default')}")
+    return lines
+
+
 def _table(fig: dict, details: dict) -> str:
     rows = [("figure", "value", "target")]
     tgt = {k: f"{rel} {b:g}" for k, rel, b in TARGETS}
@@ -349,33 +393,19 @@ def _table(fig: dict, details: dict) -> str:
     w1 = max(len(r[1]) for r in rows)
     lines = [f"{a:<{w0}}  {b:>{w1}}  {c}" for a, b, c in rows]
     lines.insert(1, "-" * len(lines[0]))
-    fl = details["floquet"]
-    cb = details["campbell"]
-    vs = details["vs_standalone"]
-    lines += [
-        "",
-        f"floquet: dense Hill H={fl['hill_harmonics']} (N={fl['hill_size']}) vs analyze() "
-        f"(batched monodromy, error estimate {fl['default_error_estimate']:.1e})",
-        f"campbell: {cb['n_speeds']} speeds 10-3000 rpm, Hill H={cb['harmonics']} "
-        f"(N={cb['hill_size']}) or monodromy ({100 * cb['monodromy_share']:.0f}% of speeds), "
-        f"basis identified at {100 * cb['identified']:.0f}% of speeds",
-        f"vs_standalone: {vs['duration_s']:g} s simulated, 20 kHz output; Exudyn step "
-        f"{vs['exudyn_step_s']:.3g} s error {vs['exudyn_error']:.1e}, standalone rtol "
-        f"{vs['standalone_rtol']:g} error {vs['standalone_error']:.1e}",
-        f"exudyn source: {details['exudyn'].get('source', '?')}; "
-        f"BLAS threads: {os.environ.get('OPENBLAS_NUM_THREADS', 'default')}",
-    ]
-    return "\n".join(lines)
+    return "\n".join(lines + _notes(details))
 
 
-def run_bench(quick: bool = False) -> dict:
-    """Measure every figure of issue 6.
+def run_bench(quick: bool = False, only=None) -> dict:
+    """Measure every figure of issue 6 (or those of the benchmarks named in ``only``).
 
     Parameters
     ----------
     quick : bool
         Short runs (under two minutes in all); every key is still filled, but the Floquet
         reference is not converged (H = 10) and the sweeps are short.
+    only : sequence of str, optional
+        Names of :data:`BENCHMARKS` to run (default all), run in the registry's order.
 
     Returns
     -------
@@ -384,60 +414,27 @@ def run_bench(quick: bool = False) -> dict:
         ``exudyn.symbolic_over_floor``, ``exudyn.beam_over_modal``, ``exudyn.vs_standalone``,
         ``floquet.dense_hill_s``, ``floquet.default_s``, ``floquet.speedup``,
         ``floquet.max_multiplier_error``, ``campbell.per_speed_s``, ``campbell.over_single``,
-        ``batch.parallel_efficiency``, ``memory.peak_mb``); ``details``: the dict of each
-        part; ``targets``: ``{key: bool}``; ``table``: printable text; ``quick``;
-        ``seconds``.
+        ``batch.parallel_efficiency``, ``memory.peak_mb``, ...; only those of the benchmarks
+        run); ``details``: the dict of each benchmark by name; ``targets``: ``{key: bool}``
+        of the figures present; ``table``: printable text; ``quick``; ``seconds``.
+
+    Raises
+    ------
+    ValueError
+        A name in ``only`` that is not in :data:`BENCHMARKS` (the message lists them).
     """
+    names = list(BENCHMARKS) if not only else list(only)
+    bad = [n for n in names if n not in BENCHMARKS]
+    if bad:
+        raise ValueError(f"--only = {bad[0]!r}: expected one of {', '.join(BENCHMARKS)}")
     t0 = time.perf_counter()
-    details = {}
-    details["floquet"] = bench_floquet(quick)
-    details["campbell"] = bench_campbell(quick)
-    details["exudyn"] = bench_exudyn(quick)
-    details["vs_standalone"] = bench_vs_standalone(quick)
-    details["batch"] = bench_batch(quick)
-    from validation.bench.faults import bench_faults  # issue 12
-
-    details["faults"] = bench_faults(quick)
-    from validation.bench.nonlinear import bench_nonlinear  # issue 13
-
-    details["nonlinear"] = bench_nonlinear(quick)
-    details["measure"] = __import__("validation.bench.measure",
-                                    fromlist=["bench_measure"]).bench_measure(quick)  # issue 11
-    details["spectrum"] = __import__("validation.bench.spectrum",
-                                     fromlist=["bench_spectrum"]).bench_spectrum(quick)  # issue 10
-    from validation.bench.hill import bench_hill  # issue 9
-
-    details["hill"] = bench_hill(quick)
-    ex, fl, cb = details["exudyn"], details["floquet"], details["campbell"]
-    fig = {
-        "exudyn.python_over_floor": float(ex["python_over_floor"]),
-        "exudyn.symbolic_over_floor": float(ex["symbolic_over_floor"]),
-        "exudyn.beam_over_modal": float(ex["beam_over_modal"]),
-        "exudyn.ancf_over_modal": float(ex.get("ancf_over_modal", math.nan)),  # issue 16
-        "exudyn.ancf_realtime_factor": float(ex.get("realtime_factor", {}).get(
-            "ancf_python", math.nan)),  # simulated s per wall s, ANCF shafts (issue 16)
-        "exudyn.vs_standalone": float(details["vs_standalone"]["ratio"]),
-        "floquet.dense_hill_s": float(fl["dense_hill_s"]),
-        "floquet.default_s": float(fl["default_s"]),
-        "floquet.speedup": float(fl["speedup"]),
-        "floquet.max_multiplier_error": float(fl["max_multiplier_error"]),
-        "campbell.per_speed_s": float(cb["per_speed_s"]),
-        "campbell.over_single": float(cb["over_single"]),
-        "batch.parallel_efficiency": float(details["batch"]["efficiency"]),
-        "batch.parallel_efficiency_cpu": float(details["batch"].get("efficiency_cpu", np.nan)),
-        "batch.host_ceiling": float(details["batch"].get("host_efficiency", np.nan)),
-        "memory.peak_mb": float(fl["peak_mb"]),
-        **details["faults"]["figures"],  # floquet.long_period_*, dataset.*
-        "nonlinear.over_brute_force": float(details["nonlinear"]["ratio"]),
-        "identify.frequencies_s": float(details["measure"]["identify_s"]),
-        "compare.per_minute_of_signal_s": float(details["measure"]["compare_s"]),
-        "spectrum.steady_state_over_integration":
-            float(details["spectrum"]["steady_state_over_integration"]),
-        "spectrum.psd_over_montecarlo": float(details["spectrum"]["psd_over_montecarlo"]),
-        **details["hill"]["figures"],  # hill.*, floquet.beam_model_s (issue 9)
-    }
+    details = {name: fn(quick) for name, fn in BENCHMARKS.items() if name in names}
+    fig = {}
+    for name, figures in FIGURES:
+        if name in details:
+            fig.update(figures(details[name]))
     ops = {"<=": lambda a, b: a <= b, ">=": lambda a, b: a >= b}
-    targets = {k: bool(ops[rel](fig[k], b)) for k, rel, b in TARGETS}
+    targets = {k: bool(ops[rel](fig[k], b)) for k, rel, b in TARGETS if k in fig}
     return {"figures": fig, "details": details, "targets": targets,
             "table": _table(fig, details), "quick": bool(quick),
             "seconds": time.perf_counter() - t0}

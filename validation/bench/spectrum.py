@@ -21,11 +21,22 @@ import time
 
 import numpy as np
 
+from floquet import PeriodicSystem, analyze
+from floquet.forced import output_psd, periodic_response
+from floquet.modal import Outputs, floquet_modes
+from models import testbed
+from validation.amm.model import build_amm
+from validation.spectrum.check import (
+    interpolated_white_psd,
+    montecarlo_psd,
+    _state_blocks,
+    welch_relative_std,
+)
+
 __all__ = ["bench_spectrum"]
 
 
 def _small_system():
-    from floquet import PeriodicSystem
 
     M = np.diag([1.0, 2.0])
     K0 = np.array([[3e4, -1e4], [-1e4, 2e4]])
@@ -36,11 +47,6 @@ def _small_system():
 
 
 def bench_steady_state(quick: bool = False) -> dict:
-    from floquet import analyze
-    from floquet.forced import periodic_response
-    from models import testbed
-    from validation.amm.model import build_amm
-    from validation.spectrum.check import _state_blocks
 
     gb = testbed()
     amm = build_amm(gb, 3, *(("modes",) if quick else ()),
@@ -75,9 +81,6 @@ def bench_steady_state(quick: bool = False) -> dict:
 
 
 def bench_psd(quick: bool = False) -> dict:
-    from floquet.forced import output_psd
-    from floquet.modal import Outputs, floquet_modes
-    from validation.spectrum.check import interpolated_white_psd, montecarlo_psd, welch_relative_std
 
     sysm = _small_system()
     rows = np.array([[1.0, 0, 0, 0], [1.0, -1.0, 0, 0]])

@@ -1,0 +1,36 @@
+"""What several benchmarks share: the default testbed's periodic system, the default
+Floquet route on it, and the minimum-of-repeats timer."""
+
+from __future__ import annotations
+
+import math
+import time
+
+from floquet import analyze
+from floquet.reduction import reduce_modal
+from models import testbed
+from validation.amm.model import build_amm
+from validation.analyses import FLOQUET_CUTOFF_HZ, MONODROMY_CHECK_RTOL, MONODROMY_RTOL
+
+__all__ = ["min_time", "testbed_system", "default_route"]
+
+
+def min_time(fn, repeat: int):
+    """Minimum wall time (s) of ``repeat`` calls of ``fn()`` and the last return value."""
+    best, out = math.inf, None
+    for _ in range(max(1, repeat)):
+        t = time.perf_counter()
+        out = fn()
+        best = min(best, time.perf_counter() - t)
+    return best, out
+
+
+def testbed_system():
+    """The periodic system the default Floquet route solves: the default AMM testbed model
+    reduced at the default cutoff (:data:`validation.analyses.FLOQUET_CUTOFF_HZ`)."""
+    return reduce_modal(build_amm(testbed()).to_periodic_system(), FLOQUET_CUTOFF_HZ).system
+
+
+def default_route(system):
+    """:func:`floquet.analyze` with the default route's tolerances (as ``floquet_data``)."""
+    return analyze(system, rtol=MONODROMY_RTOL, check_rtol=MONODROMY_CHECK_RTOL)
