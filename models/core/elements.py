@@ -8,8 +8,10 @@ and user functions on the nodes at the points).  Units: m, kg, N, s, rad.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from collections.abc import Callable
+from dataclasses import dataclass, field
 from fractions import Fraction
+from functools import cached_property
 
 from models.core.points import COORDINATES, Point, Term
 
@@ -164,9 +166,10 @@ class MeshElement:
         ``u_c`` (m).
     stiffness_ratio : float
         ``lambda`` of the dead zone (-).
-    transmission_error : object or None
-        Unloaded transmission error ``e(p)`` (m;
-        :class:`models.gears.transmission_error.MeshTransmissionError`), None when healthy.
+    excitation : callable or None
+        Zero-argument function giving the unloaded transmission error ``e(p)``
+        (:attr:`transmission_error`); evaluated on first use only (sampling pitch errors
+        takes seconds, and a linear, healthy analysis never needs it).  None: no excitation.
     """
 
     name: str
@@ -181,7 +184,15 @@ class MeshElement:
     damping: float
     half_backlash: float
     stiffness_ratio: float
-    transmission_error: object | None = None
+    excitation: Callable[[], object | None] | None = field(default=None, repr=False,
+                                                           compare=False)
+
+    @cached_property
+    def transmission_error(self):
+        """Unloaded transmission error ``e(p)`` (m;
+        :class:`models.gears.transmission_error.MeshTransmissionError`), None when healthy:
+        ``excitation()``, computed once."""
+        return None if self.excitation is None else self.excitation()
 
 
 @dataclass(frozen=True)

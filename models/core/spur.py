@@ -16,6 +16,8 @@ damping :func:`models.gears.derived.mesh_damping`, the transmission error
 
 from __future__ import annotations
 
+from functools import partial
+
 from models.core.elements import ElementOptions, MeshElement
 from models.core.points import Term
 from models.core.registry import register_mesh
@@ -68,7 +70,7 @@ def spur_mesh(gb: Gearbox, index: int, options: ElementOptions) -> MeshElement:
         order=mesh_orders(gb)[mesh.name], harmonic=int(geo.harmonic),
         damping=mesh_damping(gb, index), half_backlash=mesh.backlash / 2,
         stiffness_ratio=mesh.stiffness_ratio,
-        transmission_error=mesh_transmission_error(gb, index))
+        excitation=partial(mesh_transmission_error, gb, index))
 
 
 register_mesh("spur", spur_mesh)
