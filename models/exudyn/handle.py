@@ -28,7 +28,7 @@ class ExudynGearbox:
     ----------
     mbs : exudyn.MainSystem
     gearbox : Gearbox
-    model : {"beam", "modal"}
+    model : {"beam", "modal", "ancf"}
     dofs : dict
         Named scalar DOFs -> (node, coordinate): ``theta.<motor|gear|load>`` (vibration angle
         in the nominal sense, rad) and, for the beam model, ``<gear>.y`` / ``<gear>.z`` (m).
@@ -173,7 +173,7 @@ class ExudynGearbox:
         Parameters
         ----------
         q : array_like, shape (n_ode2,)
-            Coordinates (m, rad), e.g. :func:`static_initial_state`.
+            Coordinates (m, rad), e.g. :func:`models.exudyn.static.static_initial_state`.
         q_t : array_like, shape (n_ode2,), optional
             Velocities (m/s, rad/s); default unchanged (zero unless set).
         """

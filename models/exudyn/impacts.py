@@ -87,16 +87,46 @@ def impact_simulation(gearbox: Gearbox, duration: float, *, model: str = "beam",
     h = build_exudyn_gearbox(mbs, gearbox, shafts=model, mesh_function=mesh_function,
                              sensor_rate_hz=sample_rate_hz, quantity_sensors=False,
                              **build_options)
-    points = []  # (node, coordinate, weight)
-    for ty, tz, _, _ in h.bearing_terms:
-        points += [ty[0], tz[0]]
-    for g in gearbox.gears:
-        node, c, sense = h.dofs[f"theta.{g.name}"]
-        points.append((node, c, sense * LEVER_M))
+    points = _hit_points(h)
     times = _hits(duration, impact_interval, rng)
     amps = impulse * rng.standard_normal((times.size, len(points)))
     peak = amps * math.pi / (2 * pulse_s)  # half-sine of this area
+    user = _add_hit_loads(mbs, eii, points, times, peak, pulse_s)
+    h.info["system_container"] = SC
+    mbs.Assemble()
+    h.set_initial_state(static_initial_state(h))
+    sim = default_simulation_settings(duration, step, sample_rate_hz)
+    # the load and mesh user functions allocate per call by design (see AllocationCheck)
+    with AllocationCheck():
+        t0 = time.perf_counter()
+        mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
+        wall = time.perf_counter() - t0
+    del user  # the load user functions, kept alive for the solve
+    out = h.outputs()
+    for v in out["mesh_deflection"].values():
+        if not np.all(np.isfinite(v)):
+            raise FloatingPointError("Exudyn simulation diverged (non-finite output)")
+    out.update(impact_times=times, impulses=amps, min_contact_margin=_contact_margin(h, out),
+               wall_time_s=wall, n_ode2=int(mbs.systemData.ODE2Size()),
+               model=f"exudyn-{model}")
+    return out
 
+
+def _hit_points(h) -> list:
+    """(node, coordinate, weight) of the hit points: Y and Z at every bearing's node, then
+    the torsion of every gear (weight: sense times the lever)."""
+    points = []
+    for ty, tz, _, _ in h.bearing_terms:
+        points += [ty[0], tz[0]]
+    for g in h.gearbox.gears:
+        node, c, sense = h.dofs[f"theta.{g.name}"]
+        points.append((node, c, sense * LEVER_M))
+    return points
+
+
+def _add_hit_loads(mbs, eii, points, times, peak, pulse_s) -> list:
+    """One ``LoadCoordinate`` with a load user function per hit point; returns the user
+    functions (kept alive by the caller for the solve)."""
     # called by every load at every step: plain floats, bisect on a list (= searchsorted
     # side="right"), the point's weight applied in the same function
     t_hits = times.tolist()
@@ -117,25 +147,14 @@ def impact_simulation(gearbox: Gearbox, duration: float, *, model: str = "beam",
         fn = make_load(j, float(w))
         user.append(fn)
         mbs.AddLoad(eii.LoadCoordinate(markerNumber=m, load=0.0, loadUserFunction=fn))
-    h.info["system_container"] = SC
-    mbs.Assemble()
-    h.set_initial_state(static_initial_state(h))
-    sim = default_simulation_settings(duration, step, sample_rate_hz)
-    # the load and mesh user functions allocate per call by design (see AllocationCheck)
-    with AllocationCheck():
-        t0 = time.perf_counter()
-        mbs.SolveDynamic(sim, solverType=exu.DynamicSolverType.GeneralizedAlpha)
-        wall = time.perf_counter() - t0
-    out = h.outputs()
-    for v in out["mesh_deflection"].values():
-        if not np.all(np.isfinite(v)):
-            raise FloatingPointError("Exudyn simulation diverged (non-finite output)")
+    return user
+
+
+def _contact_margin(h, out) -> float:
+    """Smallest ``(u - u_c) / (u_median - u_c)`` over the meshes and samples."""
     margins = []
     for law, u in zip(h.mesh_laws, out["mesh_deflection"].values(), strict=True):
         uc = 0.0 if law.linear else law.uc
         u0 = float(np.median(u))
         margins.append(float(np.min((u - uc) / (u0 - uc))))
-    out.update(impact_times=times, impulses=amps, min_contact_margin=min(margins),
-               wall_time_s=wall, n_ode2=int(mbs.systemData.ODE2Size()),
-               model=f"exudyn-{model}")
-    return out
+    return min(margins)
