@@ -5,11 +5,20 @@ Hill's hyper-eigenproblem with basis selection (:func:`hill`), the monodromy mat
 stability over parameter grids (:func:`campbell`, :func:`stability_map`), the response of
 piecewise-constant systems (:func:`floquet_response`) and the common period of commensurate
 excitations (:func:`common_fundamental`); :func:`from_exudyn` samples an Exudyn system's
-linearization (Exudyn is imported inside that function only).
+linearization (Exudyn is imported inside that function only).  :func:`magnus4_step`,
+:func:`expm_product` and :func:`ordered_product` are the propagation steps every product of
+matrix exponentials in the project uses (:mod:`floquet._propagate`).
 """
 
 from importlib.metadata import PackageNotFoundError, version
 
+from floquet._propagate import (
+    MAGNUS4_NODES,
+    expm_product,
+    magnus4_exponent,
+    magnus4_step,
+    ordered_product,
+)
 from floquet.auto import analyze, converged_hill
 from floquet.errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
 from floquet.exudyn import from_exudyn
@@ -37,6 +46,7 @@ except PackageNotFoundError:  # a source tree that was never installed
 del PackageNotFoundError, version
 
 __all__ = [
+    "MAGNUS4_NODES",
     "STRATEGIES",
     "CampbellResult",
     "FloquetInputError",
@@ -54,6 +64,7 @@ __all__ = [
     "campbell",
     "common_fundamental",
     "converged_hill",
+    "expm_product",
     "floquet_response",
     "from_exudyn",
     "fold_exponents",
@@ -62,10 +73,13 @@ __all__ = [
     "hill",
     "hill_operator",
     "is_stable",
+    "magnus4_exponent",
+    "magnus4_step",
     "match_exponents",
     "max_growth_rate",
     "monodromy",
     "monodromy_matrix",
+    "ordered_product",
     "register_strategy",
     "scale_variation",
     "split_rigid_body",

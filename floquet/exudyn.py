@@ -22,6 +22,8 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from floquet.system import PeriodicSystem
+
 __all__ = ["from_exudyn", "sample_exudyn", "constrained_coordinates", "ExudynSamples"]
 
 
@@ -257,8 +259,6 @@ def from_exudyn(
     -------
     PeriodicSystem or (PeriodicSystem, ExudynSamples)
     """
-    from floquet.system import PeriodicSystem
-
     s = sample_exudyn(mbs, period, n_samples=n_samples, coordinates=coordinates,
                       exclude=exclude, drop_constrained=drop_constrained,
                       simulation_settings=simulation_settings, start_time=start_time)

@@ -48,9 +48,9 @@ import scipy.sparse as sp
 import scipy.sparse.linalg as spla
 from scipy.integrate import solve_ivp
 
+from floquet._propagate import ScaledState, scaled_monodromy, state_matrix_function
 from floquet.errors import ShapeError
 from floquet.modal import FloquetModes, Outputs
-from floquet.monodromy import _A_of_t, _compute, _mean_block, _ScaledState
 from floquet.rigid import split_rigid_body
 from floquet.system import PeriodicSystem
 
@@ -284,13 +284,13 @@ def periodic_response(system: PeriodicSystem, forcing, method: str = "monodromy"
 
 
 def _bvp(se: PeriodicSystem, Fe: dict, rtol: float, max_harmonics: int):
-    st = _ScaledState(se)
+    st = ScaledState(se)
     n, m = se.n, 2 * se.n
     T, w = se.period, se.omega
-    Phi, info = _compute(st, "batched", rtol, rtol * 1e-2, None, 65536)
+    Phi, info = scaled_monodromy(st, "batched", rtol, rtol * 1e-2, None, 65536)
     if Phi is None:
         raise RuntimeError(f"periodic_response: monodromy integration failed: {info}")
-    A = _A_of_t(st)
+    A = state_matrix_function(st)
     js = np.array(sorted(Fe), dtype=float)
     Bs = np.array([np.concatenate([np.zeros(n), st.Li @ Fe[int(j)] / st.s]) for j in js])
 
@@ -303,7 +303,7 @@ def _bvp(se: PeriodicSystem, Fe: dict, rtol: float, max_harmonics: int):
     if not g.success:
         raise RuntimeError(f"periodic_response: integration failed: {g.message}")
     y0 = np.linalg.solve(np.eye(m) - Phi, g.y[:, -1])
-    lam0 = np.linalg.eigvals(_mean_block(st))
+    lam0 = np.linalg.eigvals(st.mean_block())
     kmax = np.abs(lam0.imag).max(initial=0.0) / w + 2 * (se.max_harmonic or 0) + \
         int(np.abs(js).max(initial=0)) + 4
     N = int(2 ** np.ceil(np.log2(max(64.0, 4 * kmax))))

@@ -364,12 +364,31 @@ def match_exponents(a, b) -> tuple[np.ndarray, np.ndarray]:
     return linear_sum_assignment(cost)
 
 
-def _solve(op: HillOperator, omega: float, n_basis: int, strategy: str, options: dict,
-           method: str, around_hz, k: int | None, dense_max: int,
-           parts: DenseParts | None = None):
-    """Eigen-solve and select at fundamental ``omega``; returns a dict of result fields.
+def solve_and_select(op: HillOperator, omega: float, n_basis: int, strategy: str,
+                     options: dict, method: str, around_hz, k: int | None, dense_max: int,
+                     parts: DenseParts | None = None):
+    """Eigen-solve the Hill problem ``op`` at fundamental ``omega`` and select the basis.
 
-    ``parts`` (dense only): precomputed :class:`DenseParts` of ``op`` (sweeps).
+    Parameters
+    ----------
+    op : HillOperator
+    omega : float
+        Fundamental (rad/s).
+    n_basis : int
+        Basis exponents to select (``2n`` of the elastic system).
+    strategy : str
+        Selection strategy (:data:`floquet.selection.STRATEGIES`), with its ``options``.
+    options : dict
+    method : {"auto", "dense", "sparse"}
+    around_hz, k, dense_max
+        As in :func:`hill`.
+    parts : DenseParts, optional
+        Precomputed dense parts of ``op`` (sweeps; dense only).
+
+    Returns
+    -------
+    dict
+        The result fields (exponents, eigenvalues, basis marks, solver details).
     """
     N = op.size
     chosen = method == "auto"
@@ -612,7 +631,7 @@ def hill(system: PeriodicSystem, harmonics=8, *, strategy: str = "eigenvector",
     def run(H):
         t0 = time.perf_counter()
         op = hill_operator(sys_e, H)
-        f = _solve(op, w, n_basis, strategy, options, method, around_hz, k, dense_max)
+        f = solve_and_select(op, w, n_basis, strategy, options, method, around_hz, k, dense_max)
         f["harmonics"] = H
         f["strategy"] = strategy
         return f, time.perf_counter() - t0

@@ -46,9 +46,9 @@ import numpy as np
 import scipy.linalg as sla
 from scipy.optimize import linear_sum_assignment
 
+from floquet._propagate import ScaledState, scaled_monodromy
 from floquet.errors import ShapeError
 from floquet.hill import hill, hill_operator
-from floquet.monodromy import _compute, _ScaledState
 from floquet.result import order_exponents
 from floquet.rigid import split_rigid_body
 from floquet.system import PeriodicSystem
@@ -467,8 +467,8 @@ def floquet_modes(system: PeriodicSystem, method: str = "monodromy", *, harmonic
 
 
 def _monodromy_shapes(se: PeriodicSystem, rtol: float, tail_tol: float, intervals: int):
-    st = _ScaledState(se)
-    Phi_s, info = _compute(st, "batched", rtol, rtol * 1e-2, int(intervals), 65536)
+    st = ScaledState(se)
+    Phi_s, info = scaled_monodromy(st, "batched", rtol, rtol * 1e-2, int(intervals), 65536)
     msgs = []
     m = 2 * se.n
     if Phi_s is None:

@@ -22,7 +22,7 @@ import scipy.linalg as sla
 from scipy.optimize import OptimizeResult
 
 from floquet.errors import ShapeError
-from floquet.system import PeriodicSystem, _check_forcing
+from floquet.system import PeriodicSystem, check_forcing
 
 __all__ = ["ResponseResult", "floquet_response"]
 
@@ -78,7 +78,7 @@ def floquet_response(system: PeriodicSystem, x0, v0, t, forcing=None) -> Respons
         raise ShapeError("t", f"expected a finite 1-D array of times, got shape {t.shape}")
     if t.size > 1 and np.any(np.diff(t) <= 0):
         raise ShapeError("t", "times must be strictly increasing")
-    f = system.forcing if forcing is None else _check_forcing(forcing, n, m)
+    f = system.forcing if forcing is None else check_forcing(forcing, n, m)
     T = system.period
     tb = system.breakpoints
     Minv = np.linalg.inv(system.M)

@@ -16,13 +16,13 @@ from dataclasses import replace
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-from floquet.hill import DENSE_MAX, DenseParts, _solve, auto_method, hill_operator
+from floquet.hill import DENSE_MAX, DenseParts, auto_method, hill_operator, solve_and_select
 from floquet.monodromy import monodromy
 from floquet.result import STABLE_TOL, FloquetResult
 from floquet.resultstyle import Quantity, ResultStyle, figure_axes
 from floquet.rigid import split_rigid_body
 from floquet.selection import get_strategy
-from floquet.system import PeriodicSystem, Piece, _freeze_harmonics
+from floquet.system import PeriodicSystem, Piece, freeze_harmonics
 
 __all__ = [
     "CampbellResult",
@@ -185,7 +185,7 @@ def scale_variation(system: PeriodicSystem, factor: float) -> PeriodicSystem:
     if system.K_function is not None:
         raise ValueError("system: scale_variation needs a harmonic or piecewise system")
     Kh = {j: (v if j == 0 else v * f) for j, v in system.K_harmonics.items()}
-    return replace(system, K_harmonics=_freeze_harmonics(Kh))
+    return replace(system, K_harmonics=freeze_harmonics(Kh))
 
 
 def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
@@ -299,7 +299,7 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
                 point_seconds[i] = time.perf_counter() - tp
                 continue
         t1 = time.perf_counter()
-        fields = _solve(op, w, p, strategy, opts, method, around_hz, k, dense_max, parts)
+        fields = solve_and_select(op, w, p, strategy, opts, method, around_hz, k, dense_max, parts)
         if cost["hill"] is None:
             cost["hill"] = time.perf_counter() - t1
         u = fields["unfolded_exponents"]

@@ -66,7 +66,8 @@ def _mass(M) -> np.ndarray:
     return M
 
 
-def _freeze_harmonics(h: Mapping[int, np.ndarray]) -> Mapping[int, np.ndarray]:
+def freeze_harmonics(h: Mapping[int, np.ndarray]) -> Mapping[int, np.ndarray]:
+    """A read-only mapping ``{j: (n, n) array}`` of harmonics sorted by their index ``j``."""
     return MappingProxyType(dict(sorted(h.items())))
 
 
@@ -214,9 +215,9 @@ class PeriodicSystem:
         return cls(
             M=M,
             period=T,
-            K_harmonics=_freeze_harmonics(Kh),
-            C_harmonics=_freeze_harmonics(Ch),
-            forcing=_check_forcing(forcing, n, None),
+            K_harmonics=freeze_harmonics(Kh),
+            C_harmonics=freeze_harmonics(Ch),
+            forcing=check_forcing(forcing, n, None),
             source="harmonics",
         )
 
@@ -251,9 +252,9 @@ class PeriodicSystem:
         return cls(
             M=M,
             period=T,
-            K_harmonics=_freeze_harmonics(_fft_harmonics(Ks)),
-            C_harmonics=_freeze_harmonics(Ch),
-            forcing=_check_forcing(forcing, n, None),
+            K_harmonics=freeze_harmonics(_fft_harmonics(Ks)),
+            C_harmonics=freeze_harmonics(Ch),
+            forcing=check_forcing(forcing, n, None),
             source="samples",
         )
 
@@ -295,11 +296,11 @@ class PeriodicSystem:
         return cls(
             M=M,
             period=T,
-            K_harmonics=_freeze_harmonics(_fft_harmonics(Ks)),
-            C_harmonics=_freeze_harmonics(Ch),
+            K_harmonics=freeze_harmonics(_fft_harmonics(Ks)),
+            C_harmonics=freeze_harmonics(Ch),
             K_function=K_of_t,
             C_function=C_fun,
-            forcing=_check_forcing(forcing, n, None),
+            forcing=check_forcing(forcing, n, None),
             source="function",
         )
 
@@ -362,10 +363,10 @@ class PeriodicSystem:
         return cls(
             M=M,
             period=T,
-            K_harmonics=_freeze_harmonics({0: K0}),
-            C_harmonics=_freeze_harmonics({0: C0}),
+            K_harmonics=freeze_harmonics({0: K0}),
+            C_harmonics=freeze_harmonics({0: C0}),
             pieces=pieces,
-            forcing=_check_forcing(forcing, n, m),
+            forcing=check_forcing(forcing, n, m),
             source="piecewise",
         )
 
@@ -531,8 +532,8 @@ class PeriodicSystem:
             return out
 
         kw: dict = {"M": pr(self.M)}
-        kw["K_harmonics"] = _freeze_harmonics({j: pr(v) for j, v in self.K_harmonics.items()})
-        kw["C_harmonics"] = _freeze_harmonics({j: pr(v) for j, v in self.C_harmonics.items()})
+        kw["K_harmonics"] = freeze_harmonics({j: pr(v) for j, v in self.K_harmonics.items()})
+        kw["C_harmonics"] = freeze_harmonics({j: pr(v) for j, v in self.C_harmonics.items()})
         if self.pieces is not None:
             kw["pieces"] = tuple(Piece(pr(p.K), pr(p.C), p.duration) for p in self.pieces)
         if self.K_function is not None:
@@ -562,7 +563,10 @@ def _samples(S, name: str, n: int) -> np.ndarray:
     return arr
 
 
-def _check_forcing(forcing, n: int, m: int | None):
+def check_forcing(forcing, n: int, m: int | None):
+    """``forcing`` checked: None, a callable ``f(t)``, or a read-only array of shape (n,) (or
+    (m, n): one per piece of a piecewise system with ``m`` pieces); raises
+    :class:`~floquet.errors.ShapeError` otherwise."""
     if forcing is None or callable(forcing):
         return forcing
     f = np.array(forcing, dtype=float)

@@ -6,7 +6,7 @@ the knot intervals cut when the fastest mode asks for it.
 Independent references:
 
 * the truncated-Fourier-series model of the same gearbox over the long period
-  (:func:`validation.faults.steady.periodic_system`) integrated by DOP853
+  (:func:`validation.faults.steady.long_period_system`) integrated by DOP853
   (:func:`floquet.longperiod.harmonic.long_period_monodromy`: no knots, no collocation, no
   repetition), converging in its harmonics.  On the sinusoidal testbed the healthy
   stiffness is exact in both models, so the exponents themselves are compared; the series
@@ -334,14 +334,14 @@ def test_streamed_product_is_the_plain_time_ordered_product():
     sys.path.insert(0, str(__import__("pathlib").Path(__file__).parent))
     from test_localfault import _chain
 
-    from floquet.longperiod.localfault import _intervals, _knot_block, _streamed_monodromy
-    from floquet.monodromy import _ScaledState
+    from floquet._propagate import ScaledState
+    from floquet.longperiod._knots import knot_block, knot_intervals, streamed_monodromy
 
     s = _chain()
-    st = _ScaledState(s.mean_system())
-    keys, labels = _intervals(s, 0.0)
+    st = ScaledState(s.mean_system())
+    keys, labels = knot_intervals(s, 0.0)
     Nb = s.knots // s.repeats
-    block, _ = _knot_block(st, s, keys, 3)
+    block, _ = knot_block(st, s, keys, 3)
     E = block(keys)
     per_period = 8
     Phi, seq = np.eye(2 * s.n), []
@@ -350,8 +350,8 @@ def test_streamed_product_is_the_plain_time_ordered_product():
             seq.append(Phi)
         Phi = E[lab] @ Phi
     for pp in (0, per_period):
-        Phi2, kinds, samples = _streamed_monodromy(block, keys, labels, Nb, s.repeats,
-                                                   2 * s.n, pp, chunk=1)
+        Phi2, kinds, samples = streamed_monodromy(block, keys, labels, Nb, s.repeats,
+                                                  2 * s.n, pp, chunk=1)
         assert kinds == 2
         assert np.abs(Phi2 - Phi).max() <= 1e-13 * np.abs(Phi).max()
         if pp:

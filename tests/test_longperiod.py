@@ -211,10 +211,10 @@ def test_wrong_repetition_is_refused_or_changes_the_answer(faulted):
     with pytest.raises(ValueError, match="labels"):
         sub_interval_labels(s, P, labels=[0, 1, 2])
     # the product with that wrong repetition (bypassing the check) is not the monodromy
-    from floquet.monodromy import _propagators, _ScaledState
+    from floquet._propagate import ScaledState, sub_interval_propagators
 
-    st = _ScaledState(s)
-    E, _ = _propagators(st, np.arange(P) * TH, TH, 1e-11, 1e-13)
+    st = ScaledState(s)
+    E, _ = sub_interval_propagators(st, np.arange(P) * TH, TH, 1e-11, 1e-13)
     good = st.to_physical(repeated_product(dict(enumerate(E)), LABELS))
     bad = st.to_physical(repeated_product(dict(enumerate(E)), [0, 0, 0, 3, 4, 0]))
     assert _matched(np.linalg.eigvals(good), ref.multipliers) < 1e-9

@@ -46,6 +46,12 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.sparse.linalg as spla
 
+from floquet._propagate import ScaledState, sub_interval_propagators
+from floquet.hill import match_exponents
+from floquet.monodromy import monodromy, monodromy_result
+from floquet.result import STABLE_TOL
+from floquet.rigid import split_rigid_body
+
 __all__ = [
     "LowRankResponse",
     "lowrank_periodic_response",
@@ -429,24 +435,21 @@ class LongPeriodFloquet:
 def _repeated_monodromy(system, rep: Repetition, rtol: float, atol: float, unfold,
                         rigid_body: str, stable_tol: float):
     """FloquetResult of the monodromy assembled from the distinct sub-intervals."""
-    from floquet.monodromy import _finish, _propagators, _ScaledState
-    from floquet.rigid import split_rigid_body
-
     note, r = "", 0
     system_e = system
     if rigid_body == "deflate":
         split = split_rigid_body(system)
         system_e, r, note = split.system, split.count, split.note
-    st = _ScaledState(system_e)
+    st = ScaledState(system_e)
     h = system.period / rep.n_intervals
-    E, info = _propagators(st, rep.distinct * h, h, rtol, atol)
+    E, info = sub_interval_propagators(st, rep.distinct * h, h, rtol, atol)
     if E is None:
         Phi = None
     else:
         Phi = repeated_product(dict(zip(rep.distinct.tolist(), E, strict=True)), rep.labels)
     info["repetition"] = {"intervals": rep.n_intervals, "distinct": int(rep.distinct.size),
                           "difference": rep.difference}
-    return _finish(system, system_e, st, Phi, info, r, note, unfold, stable_tol)
+    return monodromy_result(system, system_e, st, Phi, info, r, note, unfold, stable_tol)
 
 
 def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
@@ -481,10 +484,6 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
     -------
     LongPeriodFloquet
     """
-    from floquet.hill import match_exponents
-    from floquet.monodromy import monodromy
-    from floquet.result import STABLE_TOL
-
     tic = time.perf_counter()
     atol = kw.pop("atol", None)
     rep = None

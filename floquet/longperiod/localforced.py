@@ -4,20 +4,20 @@ The forced counterpart of :mod:`floquet.longperiod.localfault`:
 
     M x'' + C x' + (K_b(t) + sum_i delta_i(t) w_i w_i^T) x = f_0 + sum_j F_j beta_j(t),
 
-with the :class:`~floquet.longperiod.localfault.LocallyPerturbedSystem` ``K_b`` (harmonics, period
-``T_b``) and ``delta_i`` (piecewise linear on the uniform knot grid over ``T = N_rep T_b``),
-a constant load ``f_0`` and, optionally, forcing patterns ``F_j`` whose amplitudes
+with the :class:`~floquet.longperiod.localfault.LocallyPerturbedSystem` ``K_b`` (harmonics,
+period ``T_b``) and ``delta_i`` (piecewise linear on the uniform knot grid over ``T = N_rep
+T_b``), a constant load ``f_0`` and, optionally, forcing patterns ``F_j`` whose amplitudes
 ``beta_j`` are piecewise linear on the same knots, or products of two such functions
 (``forcing_factors``).  Nothing is expanded in a Fourier series.
 
-Per knot interval the solution is an affine map ``y(t_{k+1}) = E_k y(t_k) + g_k`` of the
-state.  Both come from the exponential Gauss collocation of :class:`floquet.longperiod.localfault.
-_Collocation` applied to the state augmented by a constant, ``[y, 1]``: the forcing is one
-more column of the low-rank time-varying part (``U``: the patterns, ``V``: the constant),
-its amplitude at the ``Q`` Gauss nodes in the collocation system.  A piecewise-linear
-``beta`` is interpolated exactly by ``Q >= 2`` nodes (a product of two by ``Q >= 3``),
-so the order stays ``2 Q``; the intervals with equal coefficients (base phase, ``delta``
-and the forcing at both ends) share one map, as in the Floquet route.
+Per knot interval the solution is an affine map ``y(t_{k+1}) = E_k y(t_k) + g_k`` of the state.
+Both come from the exponential Gauss collocation of
+:class:`floquet.longperiod._knots.Collocation` applied to the state augmented by a constant,
+``[y, 1]``: the forcing is one more column of the low-rank time-varying part (``U``: the
+patterns, ``V``: the constant), its amplitude at the ``Q`` Gauss nodes in the collocation
+system.  A piecewise-linear ``beta`` is interpolated exactly by ``Q >= 2`` nodes (a product of
+two by ``Q >= 3``), so the order stays ``2 Q``; the intervals with equal coefficients (base
+phase, ``delta`` and the forcing at both ends) share one map, as in the Floquet route.
 
 The periodic boundary value ``y(0) = Phi(T) y(0) + g`` is one linear solve; ``Phi`` and
 ``g`` are the ordered product of the maps.  Base periods of the same kind share their
@@ -41,13 +41,13 @@ samples (knots and interval midpoints, the midpoints by the maps over half an in
 and that of the ``N`` knots alone (the aliasing of the returned transform is smaller).
 ``success`` when both are at most ``tol``.
 
-Limits: as :mod:`floquet.longperiod.localfault` (diagonalisable mean state matrix, ``|lambda| h <=
-20``) and no rigid-body motions (a load would accelerate them): deflate first.  Cost:
-about ``2 N_b`` + (fault-window knots) products of ``(2n+1)`` matrices, two sweeps of
-the ``N`` knots with ``2 N_rep`` columns, the collocation of the ``q`` distinct intervals
-at ``Q`` and ``Q + 2`` nodes (and ``Q + 2`` over half intervals, to the midpoints);
-memory ``8 q (3 Q + 4) (r + 1 + n_f) (2n + 1)`` bytes for their factors (460 MB on the
-63-DOF testbed with a cracked gear, ``q`` = 11670) plus the sampled outputs.
+Limits: as :mod:`floquet.longperiod.localfault` (diagonalisable mean state matrix, ``|lambda| h
+<= 20``) and no rigid-body motions (a load would accelerate them): deflate first.  Cost: about
+``2 N_b`` + (fault-window knots) products of ``(2n+1)`` matrices, two sweeps of the ``N`` knots
+with ``2 N_rep`` columns, the collocation of the ``q`` distinct intervals at ``Q`` and ``Q + 2``
+nodes (and ``Q + 2`` over half intervals, to the midpoints); memory ``8 q (3 Q + 4) (r + 1 +
+n_f) (2n + 1)`` bytes for their factors (460 MB on the 63-DOF testbed with a cracked gear, ``q``
+= 11670) plus the sampled outputs.
 """
 
 from __future__ import annotations
@@ -59,13 +59,11 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from floquet._propagate import ScaledState
 from floquet.errors import ShapeError
-from floquet.longperiod.localfault import (
-    KEY_RTOL,
-    LocallyPerturbedSystem,
-    _Collocation,
-    _time_varying,
-)
+from floquet.longperiod._knots import KEY_RTOL, Collocation, time_varying_factors
+from floquet.longperiod.localfault import LocallyPerturbedSystem
+from floquet.rigid import split_rigid_body
 
 __all__ = ["LocalPeriodicResponse", "local_periodic_response"]
 
@@ -209,7 +207,7 @@ class _Maps:
         Nb = N // sysm.repeats
         self.h = sysm.period / N
         self.r = sysm.vectors.shape[0]
-        U, V, f = _time_varying(st, sysm.vectors)
+        U, V, f = time_varying_factors(st, sysm.vectors)
         self.f = f
         self.nf = B.shape[1]
         self.ru = U.shape[1]
@@ -240,7 +238,7 @@ class _Maps:
         f, h, r, nf, ru = self.f, self.h, self.r, self.nf, self.ru
         r1, r2 = f.rank
         ri, ro = self.U.shape[1], self.V.shape[1]
-        col = _Collocation(self.A0, self.U, self.V, h * length, Q)
+        col = Collocation(self.A0, self.U, self.V, h * length, Q)
         q = self.distinct
         SZ = np.empty((q, Q * ri, self.A0.shape[0]))
         for a in range(0, q, CHUNK):
@@ -265,8 +263,9 @@ class _Maps:
 
     @staticmethod
     def _factors(col, S):
-        """``S Z`` (P, Q ri, m1) of the collocation (:meth:`_Collocation.propagators`
-        without forming ``E0 + G S Z``)."""
+        """``S Z`` (P, Q ri, m1) of the collocation
+        (:meth:`floquet.longperiod._knots.Collocation.propagators` without forming
+        ``E0 + G S Z``)."""
         P, Q, ri, ro = S.shape
         KS = np.einsum("pqab,nqbc->npqac", col.K, S)
         Mb = -KS.transpose(0, 1, 3, 2, 4).reshape(P, Q * ro, Q * ro)
@@ -353,17 +352,13 @@ def _sweep(fine, coarse, labs, Y, D, Ra=None, half=None):
 def _solve(sysm, f0, F, beta, factors, R, Q):
     """Outputs at the knots (N, p) with ``Q + 2`` nodes and their first-order change to
     ``Q`` nodes, and info."""
-    from floquet.monodromy import _ScaledState
-    from floquet.rigid import split_rigid_body
-
     mean = sysm.mean_system()
     split = split_rigid_body(mean)
     if split.count:
         raise ValueError(f"system: {split.count} rigid-body motion(s) in the mean system; "
                          "project them out first (a load would accelerate them)")
-    st = _ScaledState(mean)
-    centred = LocallyPerturbedSystem(mean, sysm.repeats, sysm.vectors,
-                                     sysm.values - sysm.values.mean(axis=1, keepdims=True))
+    st = ScaledState(mean)
+    centred = sysm.centred()
     n, m = st.n, 2 * st.n
     m1 = m + 1
     # forcing in the scaled state: [0; L^-1 f / s]; column 0 the constant load

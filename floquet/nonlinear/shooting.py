@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.integrate import solve_ivp
 
+from floquet.nonlinear.hbm import HBMSolution
 from floquet.nonlinear.system import NonlinearSystem
 
 __all__ = ["ShootingResult", "shooting", "integrate_period"]
@@ -188,8 +189,6 @@ def shooting(system: NonlinearSystem, omega: float, initial, *, period_multiple:
     tol : float
         On ``|y(T) - y(0)|_inf`` relative to the orbit's extent in x and x'.
     """
-    from floquet.nonlinear.hbm import HBMSolution
-
     if not (np.isfinite(omega) and omega > 0):
         raise ValueError(f"omega = {omega!r}: expected a frequency > 0 (rad/s)")
     n = system.n

@@ -24,15 +24,15 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import scipy.linalg as sla
 
-from floquet.nonlinear.hbm import HBMSolution
+from floquet._propagate import MAGNUS4_NODES, magnus4_step, ordered_product
+from floquet.hill import hill
+from floquet.nonlinear.hbm import HarmonicBalance, HBMSolution
 from floquet.nonlinear.system import NonlinearSystem
+from floquet.system import PeriodicSystem
 
 __all__ = ["orbit_monodromy", "orbit_multipliers", "hill_multipliers", "classify",
            "critical_multiplier"]
-
-_G = math.sqrt(3) / 6
 
 
 def _orbit_u(sol: HBMSolution, t):
@@ -41,8 +41,6 @@ def _orbit_u(sol: HBMSolution, t):
 
 def _switch_times(system: NonlinearSystem, sol: HBMSolution):
     """[(t, i, db)] of the orbit's contact switches with a damping jump, sorted."""
-    from floquet.nonlinear.hbm import HarmonicBalance
-
     hb = HarmonicBalance(system, sol.harmonics, sol.period_multiple, sol.n_samples)
     nu = sol.omega / sol.period_multiple
     out = []
@@ -60,8 +58,6 @@ def _switch_times(system: NonlinearSystem, sol: HBMSolution):
 
 def _region_times(system, sol):
     """All switch times (also those without a damping jump): segment boundaries."""
-    from floquet.nonlinear.hbm import HarmonicBalance
-
     hb = HarmonicBalance(system, sol.harmonics, sol.period_multiple, sol.n_samples)
     nu = sol.omega / sol.period_multiple
     ts = []
@@ -124,13 +120,9 @@ def orbit_monodromy(system: NonlinearSystem, sol: HBMSolution, n_steps: int | No
                   for i, law in enumerate(system.laws)]
         k = max(1, math.ceil((b - a) / h_target))
         h = (b - a) / k
-        t1 = a + h * (0.5 - _G) + h * np.arange(k)
-        t2 = a + h * (0.5 + _G) + h * np.arange(k)
-        A1, A2 = A_at(t1, region), A_at(t2, region)
-        Om = 0.5 * h * (A1 + A2) + (math.sqrt(3) / 12) * h * h * (A2 @ A1 - A1 @ A2)
-        E = sla.expm(Om)
-        for j in range(k):
-            Phi = E[j] @ Phi
+        t1 = a + h * MAGNUS4_NODES[0] + h * np.arange(k)
+        t2 = a + h * MAGNUS4_NODES[1] + h * np.arange(k)
+        Phi = ordered_product(magnus4_step(A_at(t1, region), A_at(t2, region), h), Phi)
         for i, db in jump_at.get(round(b / T, 12), []) + (
                 jump_at.get(0.0, []) if b == T else []):
             S = np.eye(2 * n)
@@ -168,8 +160,6 @@ def hill_multipliers(system: NonlinearSystem, sol: HBMSolution, harmonics: int |
                      n_samples: int | None = None):
     """Floquet multipliers of the orbit by Hill's method (:func:`floquet.hill`) on the
     harmonics of the linearization (the full-state HBM Jacobian); returns (mu, FloquetResult)."""
-    from floquet import PeriodicSystem, hill
-
     H = int(harmonics or max(2 * sol.harmonics, 8))
     ah, bh = _coefficient_series(system, sol, n_samples)
     W = system.W

@@ -10,9 +10,10 @@ in the state ``y = [x, x', 1]`` (the forcing in the last column) by the fourth-o
 method on a grid that contains every sample point of the tabulated stiffnesses and
 pitch-error parts (the kinks of the interpolants) and the output times: per step
 ``Omega = h/2 (A_1 + A_2) + sqrt(3)/12 h^2 [A_2, A_1]`` at the two Gauss points,
-``y <- expm(Omega) y``.  No Fourier series and no harmonic truncation are involved: it is
-independent of the harmonic balance of :mod:`validation.spectrum.faulted` except for the
-model matrices and the stiffness / transmission-error functions it evaluates.
+``y <- expm(Omega) y`` (:func:`floquet.magnus4_step`).  No Fourier series and no harmonic
+truncation are involved: it is independent of the harmonic balance of
+:mod:`validation.spectrum.faulted` except for the model matrices and the stiffness /
+transmission-error functions it evaluates.
 
 The step matrices repeat every long period, so the integration over ``N`` periods from the
 static deflection is done as ``y(N T) = Phi^N y(0)`` with the one-period propagator ``Phi``
@@ -29,7 +30,8 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.linalg
+
+from floquet import magnus4_step
 
 __all__ = ["IntegratedPeriod", "integrate_to_steady_state", "line_errors"]
 
@@ -145,7 +147,7 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
         edges = np.concatenate([(edges[:-1, None] + np.diff(edges)[:, None] * fr).ravel(),
                                 edges[-1:]])
         out_idx = out_idx * substeps
-    c = math.sqrt(3) / 6
+    c = math.sqrt(3) / 6  # the Gauss points of magnus4_step about each step's midpoint
 
     def steps(j0, j1):  # per-matrix BLAS calls: faster than the batched ones here
         a, b = edges[j0:j1], edges[j0 + 1:j1 + 1]
@@ -153,8 +155,7 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
         tm = 0.5 * (a + b)
         A1, A2 = A_at(tm - c * h), A_at(tm + c * h)
         for hk, a1, a2 in zip(h, A1, A2, strict=True):
-            om = 0.5 * hk * (a1 + a2) + (math.sqrt(3) / 12 * hk * hk) * (a2 @ a1 - a1 @ a2)
-            yield scipy.linalg.expm(om)
+            yield magnus4_step(a1, a2, hk)
 
     nstep = edges.size - 1
     out_set = {int(j): q for q, j in enumerate(out_idx)}
