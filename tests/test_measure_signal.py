@@ -7,7 +7,7 @@ import scipy.stats
 
 from validation.measure.signal import (
     _dof,
-    find_peaks,
+    find_lines,
     order_track,
     peak_estimator_error,
     shaft_angle,
@@ -77,7 +77,7 @@ def test_peak_estimator_on_known_sinusoids():
     k = int(np.argmax(p.amplitude))
     assert abs(p.f[k] - f0) > 0.1 * p.resolution_hz
     assert p.amplitude[k] < 0.95
-    pk = find_peaks(p, min_snr_db=20)
+    pk = find_lines(p, min_snr_db=20)
     assert abs(pk.frequency_hz[0] - f0) < 1e-3 * p.resolution_hz
     assert pk.amplitude[0] == pytest.approx(1.0, rel=1e-3)
 
@@ -87,7 +87,7 @@ def test_peak_in_noise_and_snr():
     rng = np.random.default_rng(4)
     t = np.arange(50000) / fs
     x = 0.2 * np.sin(2 * np.pi * 777.7 * t) + rng.standard_normal(t.size) * 0.05
-    pk = find_peaks(welch_psd(x, fs, resolution_hz=5.0))
+    pk = find_lines(welch_psd(x, fs, resolution_hz=5.0))
     assert len(pk) == 1
     assert pk.frequency_hz[0] == pytest.approx(777.7, abs=0.05 * 5.0)
     assert pk.amplitude[0] == pytest.approx(0.2, rel=0.05)
@@ -114,7 +114,7 @@ def test_order_tracking_of_a_runup():
     osp = order_track(x, fs, fn, t0, t1, samples_per_rev=64)
     k7 = np.argmin(np.abs(osp.orders - 7))
     assert osp.amplitude[k7] == pytest.approx(1.0, rel=0.02)
-    pk = find_peaks(welch_psd(np.sin(7 * theta), fs, resolution_hz=fs / t.size))
+    pk = find_lines(welch_psd(np.sin(7 * theta), fs, resolution_hz=fs / t.size))
     # negative control: in time the order smears over 70-210 Hz, no line stands out
     assert np.max(pk.amplitude, initial=0.0) < 0.5
 

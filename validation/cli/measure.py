@@ -101,7 +101,7 @@ def cmd_identify(args) -> int:
 
 def cmd_compare(args) -> int:
     """Run ``gearbox-floquet compare`` (:func:`validation.measure.compare.run_compare`)."""
-    return run_compare(args)
+    return run_compare(args, gearbox_from_args(args))
 
 
 def register(subparsers) -> None:

@@ -23,6 +23,11 @@ from __future__ import annotations
 import math
 import os
 
+from models.gears.derived import gear_mass
+from models.gears.geometry import fundamental_hz
+from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+from validation.amm.model import build_amm
+
 __all__ = ["RequestError", "memory_budget", "check_request", "hill_bytes",
            "simulate_bytes", "MAX_PERIOD_RATIO", "MAX_MODES_PER_PLANE"]
 
@@ -76,8 +81,6 @@ def _n_dof(gb, model: str, modes_per_plane: int, basis: str, elements_per_shaft:
            top: bool = True):
     """DOF count (exact for the AMM bases, a lower bound for the beam model) and, with
     ``top``, the AMM's highest natural frequency (Hz) at mean mesh stiffness."""
-    from validation.amm.model import build_amm
-
     beam = 4 * (elements_per_shaft + 1) * len(gb.shafts)  # bending DOFs, a lower bound
     try:
         amm = build_amm(gb, modes_per_plane, basis)
@@ -105,8 +108,6 @@ def check_request(gb, analysis: str, options: dict | None = None) -> None:
         The analysis's keyword options (``model``, ``modes_per_plane``, ``harmonics``,
         ``duration``, ...), defaults as in :mod:`validation.analyses`.
     """
-    from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
-
     o = dict(options or {})
     model = o.get("model", "amm")
     mpp = o.get("modes_per_plane", DEFAULT_MODES_PER_PLANE)
@@ -114,7 +115,6 @@ def check_request(gb, analysis: str, options: dict | None = None) -> None:
         raise RequestError(f"modes_per_plane = {mpp}: expected at most {MAX_MODES_PER_PLANE} "
                            "(the free-free beam functions overflow double precision near 225; "
                            "8-16 converge every mode below 10 kHz)")
-    from models.gears.derived import gear_mass
 
     for i, g in enumerate(gb.gears):  # warned at load (geometry-only studies use them)
         gm = gear_mass(gb, g.name)
@@ -135,8 +135,6 @@ def check_request(gb, analysis: str, options: dict | None = None) -> None:
                       o.get("elements_per_shaft", 16), top=analysis == "floquet")
     budget = memory_budget()
     if analysis == "floquet":
-        from models.gears.geometry import fundamental_hz
-
         f0 = fundamental_hz(gb)
         ratio = 0.0 if f_top is None else f_top / f0
         if ratio > MAX_PERIOD_RATIO:

@@ -5,7 +5,7 @@ from validation.measure.description import Channel, Measurement, MeasurementErro
 from validation.measure.identify import IdentifyError, identify, make_parameters
 from validation.measure.readers import Record, read_measurement
 from validation.measure.sensors import check_sensors, sensor_catalogue
-from validation.measure.signal import find_peaks, find_resonances, welch_psd
+from validation.measure.signal import find_lines, find_resonances, welch_psd
 from validation.measure.targets import load_targets
 
 __all__ = [
@@ -16,7 +16,7 @@ __all__ = [
     "Record",
     "check_sensors",
     "compare_record",
-    "find_peaks",
+    "find_lines",
     "find_resonances",
     "identify",
     "load_measurement",

@@ -26,6 +26,8 @@ from pathlib import Path
 import numpy as np
 
 from models.description.gearbox import Gearbox, dumps_gearbox
+from models.exudyn.impacts import impact_simulation
+from models.exudyn.sensors import exudyn_signals
 from validation.measure.synthetic import ImpactResponse
 
 __all__ = ["beam_impact_response", "cache_dir"]
@@ -80,8 +82,6 @@ def beam_impact_response(gb: Gearbox, duration: float, sensors, *, elements_per_
             return ImpactResponse(np.array(d["t"]), sig, float(d["fs"]),
                                   np.array(d["impact_times"]),
                                   float(d["min_contact_margin"]), None, gb)
-    from models.exudyn.impacts import impact_simulation
-    from models.exudyn.sensors import exudyn_signals
 
     out = impact_simulation(gb, duration, sample_rate_hz=sample_rate_hz,
                             impact_interval=impact_interval, impulse=impulse, seed=seed,

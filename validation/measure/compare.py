@@ -5,13 +5,13 @@ Interface of a predicted line (duck-typed; :class:`validation.spectrum.healthy.L
 ``frequency_hz`` (Hz), ``amplitude`` (peak amplitude of the line in ``unit``, NaN when not
 predicted), ``unit`` (SI), ``origin`` (label), ``kind`` (``"mesh"``, ``"forced"``,
 ``"basis"``, ``"sideband"``).  :func:`predict_lines` gets them from
-:func:`validation.spectrum.healthy.predict_spectrum`; without that module it falls back to
-:func:`fallback_lines` (frequencies only, amplitudes NaN, said in the message).
+:func:`validation.spectrum.healthy.predict_spectrum`; :func:`fallback_lines` gives the
+frequencies only (amplitudes NaN).
 
 Per channel (Welch PSD at the measurement's ``resolution_hz``, default 1 Hz):
 
 * measured peaks: lines standing 10 dB above the running-median floor
-  (:func:`~validation.measure.signal.find_peaks`, two-bin Hann interpolation) and resonances
+  (:func:`~validation.measure.signal.find_lines`, two-bin Hann interpolation) and resonances
   (:func:`~validation.measure.signal.find_resonances`), merged within two bins; a local
   maximum inside a resonance's half-power band counts as that resonance unless it stands
   20 dB above the floor;
@@ -32,8 +32,29 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import dataclass, field
+from pathlib import Path
 
 import numpy as np
+
+from models.description.gearbox import with_value
+from models.gears.geometry import fundamental_hz, mesh_frequencies_hz, shaft_speed_ratios
+from models.sensors import resolve
+from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
+from validation.common.jsonify import json_ready, json_text
+from validation.measure.description import load_measurement
+from validation.measure.identify import frequency_shift, model_frequencies
+from validation.measure.readers import read_measurement
+from validation.measure.report import compare_figure, compare_markdown, to_html
+from validation.measure.sensors import check_sensors
+from validation.measure.signal import (
+    constant_speed_angle,
+    find_lines,
+    find_resonances,
+    shaft_angle,
+    tach_pulses,
+    welch_psd,
+)
+from validation.spectrum import predict_spectrum
 
 __all__ = ["PredictedLine", "ChannelComparison", "CompareResult", "predict_lines",
            "fallback_lines", "compare_record", "shaft_angle_of", "run_compare"]
@@ -54,15 +75,9 @@ def fallback_lines(gb, sensors, fmax: float, speed_rpm: float, n_sidebands: int 
     """Line frequencies without amplitudes: mesh-fundamental multiples (mesh harmonics
     labelled), damped natural frequencies at mean stiffness (the basis frequencies to within
     the periodic shift) and their sidebands ``+- j f0``."""
-    from models.description.gearbox import with_value
-    from models.gears.geometry import fundamental_hz, mesh_frequencies_hz
-    from validation.measure.identify import frequency_shift, model_frequencies
-
     gb = with_value(gb, "operating.speed_rpm", float(speed_rpm))
     f0 = fundamental_hz(gb)
     meshf = mesh_frequencies_hz(gb)
-    from models.sensors import resolve
-
     units = {s.name: s.unit for s in resolve(gb, sensors)}
     fn = model_frequencies(gb)
     d, _ = frequency_shift(gb, fn, "damped")
@@ -98,13 +113,6 @@ def predict_lines(gb, sensors, *, model: str = "amm", excitation: str = "load",
     gives its own lines only.
     """
     rpm = gb.operating.speed_rpm if speed_rpm is None else speed_rpm
-    try:
-        from validation.spectrum.healthy import predict_spectrum
-    except ImportError:
-        return (fallback_lines(gb, sensors, fmax, rpm),
-                "fallback prediction (validation.spectrum.healthy not available): mesh-fundamental "
-                "multiples, damped natural frequencies and their sidebands; amplitudes not "
-                "predicted")
     res = predict_spectrum(gb, list(sensors), model=model, speed_rpm=rpm,
                            excitation=excitation, fmax_hz=fmax)
     out = {k: list(v.lines) for k, v in res.sensors.items()}
@@ -156,8 +164,6 @@ class CompareResult:
 
     def plot(self, name: str, path):
         """Measured amplitude spectrum of one channel with the predicted lines overlaid."""
-        from validation.measure.report import compare_figure
-
         return compare_figure(self.channels[name], path, self.prediction)
 
 
@@ -168,9 +174,7 @@ def _tolerance(kind: str, f: float, res: float, rel_tol: float) -> float:
 
 
 def _measured_peaks(psd, fmax):
-    from validation.measure.signal import find_peaks, find_resonances
-
-    lines = find_peaks(psd, min_snr_db=10.0, fmin=2 * psd.resolution_hz, fmax=fmax)
+    lines = find_lines(psd, min_snr_db=10.0, fmin=2 * psd.resolution_hz, fmax=fmax)
     res = find_resonances(psd, fmin=2 * psd.resolution_hz, fmax=fmax)
     # a resonance wider than the window shows local maxima on its top: those within its
     # half-power band are the resonance, unless they stand 20 dB above the floor (a line)
@@ -192,8 +196,6 @@ def compare_record(record, lines_by_sensor: dict, *, fmax: float | None = None,
                    rel_tol: float = 0.01, strong: float = 0.1, resolution_hz: float = 1.0,
                    prediction: str = "", speed_rpm: float = math.nan) -> CompareResult:
     """Compare every vibration channel of a record with the lines of its sensor."""
-    from validation.measure.signal import welch_psd
-
     t0 = time.perf_counter()
     out = {}
     n_unexplained = 0
@@ -258,9 +260,6 @@ def _speed(record, gb):
     meas = record.measurement
     if meas.speed_rpm is not None:
         return meas.speed_rpm, ""
-    from models.gears.geometry import shaft_speed_ratios
-    from validation.measure.signal import tach_pulses
-
     tach = record.tachometer
     tp = tach_pulses(tach.x, tach.fs)
     if tp.size < 3:
@@ -286,9 +285,6 @@ def shaft_angle_of(record, gb, shaft: str):
 
     Returns (angle(t) in rad, t_first, t_last) as :func:`validation.measure.signal.shaft_angle`.
     """
-    from models.gears.geometry import shaft_speed_ratios
-    from validation.measure.signal import constant_speed_angle, shaft_angle, tach_pulses
-
     ratio = shaft_speed_ratios(gb)
     if shaft not in ratio:
         raise ValueError(f"shaft = {shaft!r}: expected one of {', '.join(ratio)}")
@@ -301,19 +297,9 @@ def shaft_angle_of(record, gb, shaft: str):
                        float(ratio[shaft] / ratio[seen]))
 
 
-def run_compare(args) -> int:
-    """The ``compare`` command (see :mod:`validation.cli.measure`)."""
-    from pathlib import Path
-
-    from validation.cli.options import gearbox_from_args as _gearbox
-    from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
-    from validation.common.jsonify import json_ready, json_text
-    from validation.measure.description import load_measurement
-    from validation.measure.readers import read_measurement
-    from validation.measure.report import compare_figure, compare_markdown, to_html
-    from validation.measure.sensors import check_sensors
-
-    gb = _gearbox(args)  # --config and --set
+def run_compare(args, gb) -> int:
+    """The ``compare`` command (see :mod:`validation.cli.measure`) on the description ``gb``
+    (``--config`` and ``--set``, loaded by the command line)."""
     meas = load_measurement(args.measurement)
     check_sensors(meas, gb)
     res_hz = meas.resolution_hz or 1.0

@@ -25,6 +25,22 @@ from pathlib import Path
 
 import numpy as np
 
+from models.exudyn import exudyn_natural_frequencies
+from models.testbed import testbed
+from validation.measure.beam_truth import beam_impact_response
+from validation.measure.compare import compare_record, fallback_lines
+from validation.measure.description import load_measurement
+from validation.measure.identify import (
+    Targets,
+    apply,
+    identify,
+    make_parameters,
+    model_frequencies,
+)
+from validation.measure.readers import read_measurement
+from validation.measure.synthetic import write_measurement
+from validation.measure.targets import targets_from_measurement
+
 __all__ = ["SPECS", "FACTORS", "WRONG", "SENSORS", "FMIN", "FMAX", "DURATION", "RESOLUTION_HZ",
            "write_beam_measurement", "bias_floor_natural", "model_form_error", "run", "main"]
 
@@ -49,9 +65,6 @@ NOISE = 0.02
 def write_beam_measurement(gb, folder: Path, *, duration: float = DURATION, seed: int = 0):
     """Simulate ``gb`` with the beam model and write ``meas.csv`` + ``meas.toml`` (with
     ``resolution_hz``) to ``folder``; returns (TOML path, ImpactResponse)."""
-    from validation.measure.beam_truth import beam_impact_response
-    from validation.measure.synthetic import write_measurement
-
     r = beam_impact_response(gb, duration, SENSORS, seed=seed)
     folder.mkdir(parents=True, exist_ok=True)
     path = write_measurement(folder, r, gb.operating.speed_rpm, noise=NOISE, seed=seed + 4,
@@ -64,8 +77,6 @@ def write_beam_measurement(gb, folder: Path, *, duration: float = DURATION, seed
 
 def _beam_frequencies(gb, fmin: float, fmax: float, elements_per_shaft: int) -> np.ndarray:
     """The beam-element model's natural frequencies (Hz) of ``gb`` in ``(fmin, fmax)``."""
-    from models.exudyn.build import exudyn_natural_frequencies
-
     fb = np.asarray(exudyn_natural_frequencies(
         gb, model="beam", fix_motor=gb.motor.drive == "speed",
         elements_per_shaft=elements_per_shaft)["frequencies_hz"])
@@ -75,8 +86,6 @@ def _beam_frequencies(gb, fmin: float, fmax: float, elements_per_shaft: int) -> 
 def bias_floor_natural(gb, params, fmax: float = FMAX, elements_per_shaft: int = 8):
     """Identification on the unchanged description's beam-model natural frequencies (no
     signal processing): the model-form part of the bias floor.  Returns IdentifyResult."""
-    from validation.measure.identify import Targets, identify
-
     fb = _beam_frequencies(gb, FMIN, fmax, elements_per_shaft)
     return identify(gb, params, Targets(fb, tuple(f"beam{k + 1}" for k in range(fb.size))))
 
@@ -88,8 +97,6 @@ def model_form_error(gb, fmin: float = FMIN, fmax: float = FMAX,
     AMM model's natural frequencies of ``gb`` in ``(fmin, fmax)`` (each beam frequency
     paired with the nearest AMM one).  A property of the two discretizations of the same
     description, measured before any identification."""
-    from validation.measure.identify import model_frequencies
-
     fb = _beam_frequencies(gb, fmin, fmax, elements_per_shaft)
     fa = np.asarray(model_frequencies(gb))
     near = fa[np.abs(fa[None, :] - fb[:, None]).argmin(axis=1)]
@@ -98,13 +105,6 @@ def model_form_error(gb, fmin: float = FMIN, fmax: float = FMAX,
 
 def run(out: Path | None = None, duration: float = DURATION) -> dict:
     """The whole demonstration; returns the numbers (see the module docstring)."""
-    from models import testbed
-    from validation.measure.compare import compare_record, fallback_lines
-    from validation.measure.description import load_measurement
-    from validation.measure.identify import apply, identify, make_parameters
-    from validation.measure.readers import read_measurement
-    from validation.measure.targets import targets_from_measurement
-
     out = Path("out/identify-demo") if out is None else Path(out)
     gb = testbed()
     params = make_parameters(gb, SPECS)

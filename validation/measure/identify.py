@@ -68,7 +68,14 @@ import numpy as np
 import scipy.linalg
 import scipy.optimize
 
+from floquet import hill
+from floquet.reduction import reduce_modal
 from models.description.gearbox import DescriptionError, Gearbox, gearbox_to_dict, with_value
+from models.gears import derived
+from validation.amm.model import build_amm
+from validation.analyses import FLOQUET_CUTOFF_HZ
+from validation.measure.pairing import mac, nearest_pairs, pair_global, track
+from validation.measure.sensors import sensor_row
 
 __all__ = [
     "IdentifyError",
@@ -157,8 +164,6 @@ def parameter_value(gb: Gearbox, path: str) -> float:
     if isinstance(v, int | float) and not isinstance(v, bool):
         return float(v)
     parts = path.split(".")
-    from models.gears import derived
-
     if v is None and len(parts) == 4 and parts[0] == "meshes" and parts[2:] == ["stiffness",
                                                                                   "mean"]:
         names = [m.name for m in gb.meshes]
@@ -211,8 +216,6 @@ def apply(gb: Gearbox, params, values) -> Gearbox:
 
 # --------------------------------------------------------------------------- model
 def _build(gb: Gearbox):
-    from validation.amm.model import build_amm
-
     # the motor as it is driven: a prescribed speed holds the motor angle (as in simulate
     # and the spectrum command); a torque-driven train keeps its rigid-body mode (left out)
     return build_amm(gb, fix_motor=gb.motor.drive == "speed")
@@ -228,17 +231,6 @@ def _eig(amm):
 def model_frequencies(gb: Gearbox) -> np.ndarray:
     """Natural frequencies (Hz) at mean mesh stiffness, rigid-body modes left out."""
     return _eig(_build(gb))[2]
-
-
-def track(phi_ref: np.ndarray, M: np.ndarray, phi: np.ndarray) -> np.ndarray:
-    """Order of the modes ``phi`` (n, m) that follows the reference modes' identities:
-    index (m_ref,) by :func:`scipy.optimize.linear_sum_assignment` on ``1 - MAC`` with
-    the mass-weighted cross-orthogonality ``(phi_ref^T M phi)^2`` (mass-normalized modes)."""
-    c = (phi_ref.T @ M @ phi) ** 2
-    rows, cols = scipy.optimize.linear_sum_assignment(1 - c)
-    order = np.empty(phi_ref.shape[1], int)
-    order[rows] = cols
-    return order
 
 
 def frequency_sensitivities(gb: Gearbox, params, values=None, h: float = 1e-4,
@@ -310,10 +302,6 @@ def frequency_shift(gb: Gearbox, f_nat: np.ndarray, quantity: str) -> tuple[np.n
         ev = np.linalg.eigvals(A)
         fb = np.sort(ev.imag[ev.imag > 0]) / (2 * np.pi)
         return _match(f_nat, fb), ""
-    from floquet import hill
-    from floquet.reduction import reduce_modal
-    from validation.analyses import FLOQUET_CUTOFF_HZ
-
     # the default Floquet route's reduction (modes below 6 kHz plus the static correction
     # of the others), then Hill raised in H until the basis exponents settle
     red = reduce_modal(amm.to_periodic_system(), FLOQUET_CUTOFF_HZ)
@@ -345,8 +333,6 @@ def model_shapes(amm, phi: np.ndarray, f: np.ndarray, sensors) -> np.ndarray:
     """Mode shapes at the sensors (n_modes, n_sensors) for harmonic motion ``phi e^{iwt}``:
     ``(c_x + i w c_v) (i w)^d phi``, taken real as ``Re`` of the undamped part times the
     sign of ``i^d`` (its magnitude, ``|...|``, is what a PSD peak sees)."""
-    from validation.measure.sensors import sensor_row
-
     out = np.zeros((phi.shape[1], len(sensors)))
     w = 2 * np.pi * f
     for s, name in enumerate(sensors):
@@ -354,103 +340,6 @@ def model_shapes(amm, phi: np.ndarray, f: np.ndarray, sensors) -> np.ndarray:
         fac = w**d * (-1.0 if d % 4 == 2 else 1.0)
         out[:, s] = (cx @ phi) * fac
     return out
-
-
-def mac(a: np.ndarray, b: np.ndarray) -> np.ndarray:
-    """Modal assurance criterion between rows of a (m, s) and rows of b (k, s): (m, k)."""
-    num = np.abs(a @ b.T) ** 2
-    den = np.outer(np.sum(a * a, 1), np.sum(b * b, 1))
-    return num / np.where(den > 0, den, np.inf)
-
-
-def nearest_pairs(f_meas, f_model, *, outlier: float = 0.03, rel_floor: float = 2e-3,
-                  mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0,
-                  min_mac: float = 0.0):
-    """One-to-one assignment at fixed parameters (the cost of :func:`pair_global` at its
-    point); targets farther than ``outlier`` from their mode, or with a MAC below
-    ``min_mac``, are -1."""
-    f_meas = np.asarray(f_meas, float)
-    rel = (f_meas[:, None] - f_model[None, :]) / f_meas[:, None]
-    cost = np.minimum(rel**2, outlier**2)
-    if mac_matrix is not None:
-        cost = cost + mac_weight * (1 - mac_matrix) * outlier**2
-    rows, cols = scipy.optimize.linear_sum_assignment(cost / rel_floor**2)
-    assign = np.full(f_meas.size, -1)
-    assign[rows] = cols
-    assign[np.abs(rel[np.arange(f_meas.size), assign]) > outlier] = -1
-    if mac_matrix is not None:
-        assign[mac_matrix[np.arange(f_meas.size), assign] < min_mac] = -1
-    return assign
-
-
-def pair_global(f_meas, f0, S, lo, hi, *, n_starts: int = 48, rel_floor: float = 2e-3,
-                outlier: float = 0.03, max_iter: int = 20, seed: int = 0, init=None,
-                mac_matrix: np.ndarray | None = None, mac_weight: float = 1.0,
-                min_mac: float = 0.0):
-    """Joint pairing and linearized fit from several starts (sensitivity-aware assignment).
-
-    With the model linearized in the log-parameters, ``f(x) = f0 + S x``, alternate the
-    assignment (:func:`scipy.optimize.linear_sum_assignment` on ``((f_meas - f(x)) /
-    (rel_floor f_meas))^2``) and the bounded linear least-squares fit of ``x`` to it
-    (:func:`scipy.optimize.lsq_linear`) until the assignment repeats, from ``x = 0`` and
-    ``n_starts`` Sobol points in the bounds.  Targets farther than ``outlier`` (relative)
-    from their mode are left out of the fit and marked -1 (a spurious or heavily damped
-    peak must not pull the pairing); the assignment with the smallest truncated-quadratic
-    score ``sum min(r^2, outlier^2)`` wins.  With ``mac_matrix`` (m, n_modes) between the
-    measured and the model shapes, ``mac_weight (1 - MAC) outlier^2`` is added to every
-    pair's cost and score (a MAC of 0 costs as much as an outlier), and a pair whose MAC is
-    below ``min_mac`` is left out like an outlier (a frequency match with the wrong shape
-    must not carry the fit).  Costs no model
-    evaluation.  Returns (assignment (m,), x (n,), score).
-    """
-    macc = 0.0 if mac_matrix is None else mac_weight * (1 - mac_matrix) * outlier**2
-    f_meas = np.asarray(f_meas, float)
-    starts = [np.zeros(len(lo))]
-    if n_starts > 0:
-        import scipy.stats.qmc
-
-        u = scipy.stats.qmc.Sobol(len(lo), seed=seed).random(n_starts)
-        starts += list(lo + u * (hi - lo))
-    def _score(assign, x):
-        full = np.maximum(assign, 0)
-        r = (f0[full] + S[full] @ x - f_meas) / f_meas
-        r[assign < 0] = outlier
-        extra = 0.0
-        if mac_matrix is not None:
-            k = np.flatnonzero(assign >= 0)
-            extra = float(np.sum(macc[k, assign[k]]))
-        return float(np.sum(np.minimum(r**2, outlier**2))) + extra
-
-    best = (None, None, np.inf)
-    if init is not None:  # the current assignment, kept unless another scores better
-        best = (np.asarray(init), np.zeros(len(lo)), _score(np.asarray(init),
-                                                           np.zeros(len(lo))))
-    for x in starts:
-        prev = None
-        for _ in range(max_iter):
-            f = f0 + S @ x
-            rel = (f_meas[:, None] - f[None, :]) / f_meas[:, None]
-            cost = (np.minimum(rel**2, outlier**2) + macc) / rel_floor**2
-            rows, cols = scipy.optimize.linear_sum_assignment(cost)
-            assign = np.full(f_meas.size, -1)
-            assign[rows] = cols
-            r_all = np.abs(rel[np.arange(f_meas.size), assign])
-            assign[r_all > outlier] = -1
-            if mac_matrix is not None:
-                assign[mac_matrix[np.arange(f_meas.size), assign] < min_mac] = -1
-            if prev is not None and np.array_equal(assign, prev):
-                break
-            prev = assign
-            use = assign >= 0
-            if use.sum() < len(lo):
-                break
-            A = S[assign[use]] / f_meas[use, None]
-            b = (f_meas[use] - f0[assign[use]]) / f_meas[use]
-            x = scipy.optimize.lsq_linear(A, b, bounds=(lo, hi)).x
-        score = _score(assign, x)
-        if score < best[2] - 1e-15:
-            best = (assign, x, score)
-    return best
 
 
 # --------------------------------------------------------------------------- result
@@ -570,6 +459,70 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         Fewer targets than parameters, or fewer pairs than parameters.
     """
     t0 = time.perf_counter()
+    params, fm = _checked_input(params, targets, quantity, model_error)
+    n = len(params)
+    start = np.array([p.start for p in params])
+    lo = np.array([p.log_bounds[0] for p in params])
+    hi = np.array([p.log_bounds[1] for p in params])
+    messages = []
+
+    f0, S0, phi0, amm0 = frequency_sensitivities(gb, params, start, h)
+    # the model runs at the measured speed (the Floquet frequencies depend on it)
+    gb_run = gb if targets.speed_rpm is None or targets.speed_rpm == gb.operating.speed_rpm \
+        else with_value(gb, "operating.speed_rpm", float(targets.speed_rpm))
+    delta0, msg = frequency_shift(gb_run, f0, quantity)
+    if msg:
+        messages.append(msg)
+    # sensitivity-aware start: joint linearized pairing and fit from several starts
+    pairs, x_lin, _ = pair_global(fm, f0 + delta0, S0, lo, hi, n_starts=n_starts,
+                                  min_mac=min_mac, outlier=outlier,
+                                  mac_matrix=_target_mac(targets, amm0, phi0, f0))
+    model = _FitModel(gb, params, start, h, phi0)
+    fit = _fit(model, gb_run, targets, quantity, pairs, delta0, np.clip(x_lin, lo, hi),
+               lo, hi, max_outer=max_outer, outlier=outlier, min_mac=min_mac)
+    messages += fit.messages
+    x, pairs, delta = fit.x, fit.pairs, fit.delta
+    f1, S1, phi1, amm1 = model.evaluate(x)
+    macm = _target_mac(targets, amm1, phi1, f1)
+    macs = None if macm is None else np.where(
+        pairs >= 0, macm[np.arange(fm.size), np.maximum(pairs, 0)], np.nan)
+    use = pairs >= 0
+    p_use, f_use = pairs[use], fm[use]
+    r = (f1[p_use] + delta[p_use] - f_use) / f_use
+    st = _statistics(r, S1[p_use] / f_use[:, None], precision, model_error,
+                     max_relative_uncertainty)
+    values = start * np.exp(x)
+    undetermined = tuple(p.path for p, ok in zip(params, st["identifiable"], strict=True)
+                         if not ok)
+    at_bound = [p.path for p, xv, a, b in zip(params, x, lo, hi, strict=True)
+                if min(xv - a, b - xv) < 1e-6]
+    messages += _verdict_notes(targets, pairs, at_bound, undetermined, fit.settled, max_outer,
+                               outlier, min_mac, m=int(use.sum()), n=n)
+    sol = fit.sol
+    ok = bool(sol is not None and sol.success and fit.settled and not undetermined
+              and int(use.sum()) > n)
+    msg = (f"{'converged' if sol is not None and sol.success else 'NOT converged'}: "
+           f"{sol.message if sol is not None else ''}"
+           + ("; " + "; ".join(messages) if messages else ""))
+    return IdentifyResult(
+        parameters=params, identified=values, uncertainty=values * st["rel_unc"],
+        identifiable=st["identifiable"], targets=targets, pairs=pairs,
+        model_before_hz=np.where(pairs >= 0, (f0 + delta0)[np.maximum(pairs, 0)], np.nan),
+        model_after_hz=np.where(pairs >= 0, (f1 + delta)[np.maximum(pairs, 0)], np.nan),
+        mac=macs, residual_rms_hz=float(np.sqrt(np.mean((r * f_use) ** 2))),
+        residual_rms_rel=float(np.sqrt(np.mean(r**2))), singular_values=st["sv"],
+        singular_vectors=st["Vt"].T, correlation=st["corr"], undetermined=undetermined,
+        gearbox=apply(gb, params, values), quantity=quantity, success=ok, message=msg,
+        nfev=int(fit.nfev), outer_iterations=fit.outer, seconds=time.perf_counter() - t0,
+        extra={"relative_uncertainty": st["rel_unc"], "distance": np.full(fm.size, np.nan),
+               "at_bound": at_bound, "uncertainty_statistical": values * st["rel_unc_stat"],
+               "model_error": model_error},
+    )
+
+
+def _checked_input(params, targets: Targets, quantity: str, model_error: float):
+    """``(params, f_meas)`` after the checks of :func:`identify`'s input (IdentifyError
+    naming the bad one)."""
     if not (math.isfinite(model_error) and 0.0 <= model_error < 0.5):
         raise IdentifyError(f"--model-error = {model_error!r}: expected a relative frequency "
                             "uncertainty >= 0 and < 0.5 (e.g. 0.005 for 0.5 %)")
@@ -582,61 +535,76 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
     if fm.size < n:
         raise IdentifyError(f"--targets: {fm.size} target frequencies for {n} parameters: "
                             "expected at least as many targets as parameters")
-    start = np.array([p.start for p in params])
-    lo = np.array([p.log_bounds[0] for p in params])
-    hi = np.array([p.log_bounds[1] for p in params])
-    messages = []
+    return params, fm
 
-    f0, S0, phi0, amm0 = frequency_sensitivities(gb, params, start, h)
-    # the model runs at the measured speed (the Floquet frequencies depend on it)
-    gb_run = gb if targets.speed_rpm is None or targets.speed_rpm == gb.operating.speed_rpm \
-        else with_value(gb, "operating.speed_rpm", float(targets.speed_rpm))
-    delta, msg = frequency_shift(gb_run, f0, quantity)
-    delta0 = delta
-    if msg:
-        messages.append(msg)
-    shapes = targets.shapes
-    dist = np.full(fm.size, np.nan)
 
-    # sensitivity-aware start: joint linearized pairing and fit from several starts
-    def mac_of(amm_, phi_, f_):
-        if shapes is None:
-            return None
-        ms = model_shapes(amm_, phi_, f_, targets.sensors)
-        if targets.magnitude:
-            ms = np.abs(ms)
-        return mac(shapes, ms)
+def _target_mac(targets: Targets, amm, phi, f):
+    """MAC (m, n_modes) between the targets' shapes and the model's at the sensors (of
+    magnitudes when the targets' shapes are), or None without target shapes."""
+    if targets.shapes is None:
+        return None
+    ms = model_shapes(amm, phi, f, targets.sensors)
+    if targets.magnitude:
+        ms = np.abs(ms)
+    return mac(targets.shapes, ms)
 
-    macm = mac_of(amm0, phi0, f0)
-    pairs, x_lin, _ = pair_global(fm, f0 + delta, S0, lo, hi, n_starts=n_starts,
-                                  min_mac=min_mac,
-                                  outlier=outlier, mac_matrix=macm)
-    x = np.clip(x_lin, lo, hi)
-    nfev = 0
-    cache: dict = {}
-    fcache: dict = {}
 
-    def evaluate(xv):
+class _FitModel:
+    """The model at log-parameters ``x``: its frequencies (tracked to the start modes
+    ``phi0``) and, with sensitivities, :func:`frequency_sensitivities`, each cached for
+    the last ``x`` asked for (the optimizer asks for the residual and the Jacobian at the
+    same point)."""
+
+    def __init__(self, gb, params, start, h, phi0):
+        self.gb, self.params, self.start, self.h, self.phi0 = gb, params, start, h, phi0
+        self.cache: dict = {}
+        self.fcache: dict = {}
+
+    def evaluate(self, xv):
+        """``(f, S, phi, amm)`` of :func:`frequency_sensitivities` at ``x``."""
         key = tuple(np.round(xv, 14))
-        if key not in cache:
-            cache.clear()
-            cache[key] = frequency_sensitivities(gb, params, start * np.exp(xv), h, phi0)
-        return cache[key]
+        if key not in self.cache:
+            self.cache.clear()
+            self.cache[key] = frequency_sensitivities(self.gb, self.params,
+                                                      self.start * np.exp(xv), self.h,
+                                                      self.phi0)
+        return self.cache[key]
 
-    def frequencies(xv):
+    def frequencies(self, xv):
+        """Natural frequencies (Hz) at ``x`` in the start modes' order."""
         key = tuple(np.round(xv, 14))
-        if key in cache:
-            return cache[key][0]
-        if key not in fcache:
-            fcache.clear()
-            amm = _build(apply(gb, params, start * np.exp(xv)))
+        if key in self.cache:
+            return self.cache[key][0]
+        if key not in self.fcache:
+            self.fcache.clear()
+            amm = _build(apply(self.gb, self.params, self.start * np.exp(xv)))
             _, phi, f = _eig(amm)
-            fcache[key] = f[track(phi0, amm.M, phi)]
-        return fcache[key]
+            self.fcache[key] = f[track(self.phi0, amm.M, phi)]
+        return self.fcache[key]
 
-    sol = None
-    outer = 0
-    settled = False
+
+@dataclass
+class _Fit:
+    """The outcome of :func:`_fit`."""
+
+    x: np.ndarray
+    pairs: np.ndarray
+    delta: np.ndarray
+    sol: object
+    nfev: int
+    outer: int
+    settled: bool
+    messages: list
+
+
+def _fit(model: _FitModel, gb_run, targets: Targets, quantity, pairs, delta, x, lo, hi, *,
+         max_outer, outlier, min_mac) -> _Fit:
+    """The outer iterations of :func:`identify`: a bounded least-squares fit on the pairs,
+    then the frequency shift and the pairing (nearest modes) anew at the fit, until
+    neither changes (at most ``max_outer`` times)."""
+    fm = np.asarray(targets.frequency_hz, float)
+    n = len(model.params)
+    sol, nfev, outer, settled, messages = None, 0, 0, False, []
     for outer in range(1, max_outer + 1):  # noqa: B007 (outer is reported)
         use = pairs >= 0
         if use.sum() < n:
@@ -647,24 +615,25 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
         d_use = delta[p_use]
 
         def fun(xv, p_use=p_use, f_use=f_use, d_use=d_use):
-            f = frequencies(xv)
+            f = model.frequencies(xv)
             return (f[p_use] + d_use - f_use) / f_use
 
         def jac(xv, p_use=p_use, f_use=f_use):
-            return evaluate(xv)[1][p_use] / f_use[:, None]
+            return model.evaluate(xv)[1][p_use] / f_use[:, None]
 
         sol = scipy.optimize.least_squares(fun, x, jac=jac, bounds=(lo, hi), method="trf",
                                            x_scale=1.0, xtol=1e-12, ftol=1e-12, gtol=1e-12,
                                            max_nfev=60)
         nfev += sol.nfev
         x = sol.x
-        f1, S1, phi1, amm1 = evaluate(x)
-        delta_new, msg = frequency_shift(apply(gb_run, params, start * np.exp(x)), f1,
-                                         quantity)
+        f1, S1, phi1, amm1 = model.evaluate(x)
+        delta_new, msg = frequency_shift(apply(gb_run, model.params, model.start * np.exp(x)),
+                                         f1, quantity)
         if msg:
             messages.append(msg)
-        macm = mac_of(amm1, phi1, f1)  # re-pair at the fit: nearest modes, no move
-        new_pairs = nearest_pairs(fm, f1 + delta_new, outlier=outlier, mac_matrix=macm,
+        # re-pair at the fit: nearest modes, no move
+        new_pairs = nearest_pairs(fm, f1 + delta_new, outlier=outlier,
+                                  mac_matrix=_target_mac(targets, amm1, phi1, f1),
                                   min_mac=min_mac)
         shift_changed = np.max(np.abs(delta_new - delta) / f1, initial=0.0) > 1e-7
         delta = delta_new
@@ -672,18 +641,15 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
             settled = True
             break
         pairs = new_pairs
+    return _Fit(x, pairs, delta, sol, nfev, outer, settled, messages)
 
-    f1, S1, phi1, amm1 = evaluate(x)
-    macm = mac_of(amm1, phi1, f1)
-    macs = None if macm is None else np.where(
-        pairs >= 0, macm[np.arange(fm.size), np.maximum(pairs, 0)], np.nan)
-    use = pairs >= 0
-    p_use, f_use = pairs[use], fm[use]
-    model_after = np.where(pairs >= 0, (f1 + delta)[np.maximum(pairs, 0)], np.nan)
-    before = np.where(pairs >= 0, (f0 + delta0)[np.maximum(pairs, 0)], np.nan)
-    r = (f1[p_use] + delta[p_use] - f_use) / f_use
-    J = S1[p_use] / f_use[:, None]
-    m = int(use.sum())
+
+def _statistics(r, J, precision, model_error, max_relative_uncertainty) -> dict:
+    """Uncertainty and identifiability from the relative residuals ``r`` (m,) and the
+    relative Jacobian ``J`` (m, n) at the fit (module docstring): ``sv``, ``Vt``, ``corr``,
+    ``rel_unc`` (with ``model_error``), ``rel_unc_stat`` (the residual's alone) and
+    ``identifiable`` (n,)."""
+    m, n = J.shape
     U, sv, Vt = np.linalg.svd(J, full_matrices=False)
     JtJinv = np.linalg.pinv(J.T @ J, rcond=1e-13)
     d = np.sqrt(np.abs(np.diag(JtJinv)))
@@ -700,37 +666,27 @@ def identify(gb: Gearbox, params, targets: Targets, *, quantity: str = "natural"
     corr_bad = np.array([any(abs(corr[j, k]) > 0.99 for k in range(n) if k != j)
                          for j in range(n)])
     identifiable = (rel_unc_floor < max_relative_uncertainty) & ~carried & ~corr_bad
-    values = start * np.exp(x)
-    unc = values * rel_unc
-    undetermined = tuple(p.path for p, ok in zip(params, identifiable, strict=True) if not ok)
-    at_bound = [p.path for p, xv, a, b in zip(params, x, lo, hi, strict=True)
-                if min(xv - a, b - xv) < 1e-6]
+    return {"sv": sv, "Vt": Vt, "corr": corr, "rel_unc": rel_unc, "rel_unc_stat": rel_unc_stat,
+            "identifiable": identifiable}
+
+
+def _verdict_notes(targets: Targets, pairs, at_bound, undetermined, settled, max_outer,
+                   outlier, min_mac, m, n) -> list[str]:
+    """The result message's notes: parameters at a bound or not determined, a pairing that
+    did not settle, unpaired targets, no residual degrees of freedom."""
+    notes = []
     if at_bound:
-        messages.append(f"at a bound: {', '.join(at_bound)}")
+        notes.append(f"at a bound: {', '.join(at_bound)}")
     if undetermined:
-        messages.append(f"not determined by these targets: {', '.join(undetermined)}")
+        notes.append(f"not determined by these targets: {', '.join(undetermined)}")
     if not settled:
-        messages.append(f"pairing did not settle in {max_outer} outer iterations")
-    unpaired = [targets.labels[k] for k in range(fm.size) if pairs[k] < 0]
+        notes.append(f"pairing did not settle in {max_outer} outer iterations")
+    unpaired = [targets.labels[k] for k in range(len(pairs)) if pairs[k] < 0]
     if unpaired:
         why = f"more than {100 * outlier:g} % from every reachable mode" + (
-            "" if shapes is None else f" or MAC below {min_mac:g}")
-        messages.append(f"unpaired targets ({why}): {', '.join(unpaired)}")
+            "" if targets.shapes is None else f" or MAC below {min_mac:g}")
+        notes.append(f"unpaired targets ({why}): {', '.join(unpaired)}")
     if m == n:
-        messages.append(f"as many pairs as parameters ({m}): no residual degrees of freedom, "
-                        "uncertainty undetermined (NaN); add targets")
-    ok = bool(sol is not None and sol.success and settled and not undetermined and m > n)
-    msg = (f"{'converged' if sol is not None and sol.success else 'NOT converged'}: "
-           f"{sol.message if sol is not None else ''}"
-           + ("; " + "; ".join(messages) if messages else ""))
-    return IdentifyResult(
-        parameters=params, identified=values, uncertainty=unc, identifiable=identifiable,
-        targets=targets, pairs=pairs, model_before_hz=before, model_after_hz=model_after,
-        mac=macs, residual_rms_hz=float(np.sqrt(np.mean((r * f_use) ** 2))),
-        residual_rms_rel=float(np.sqrt(np.mean(r**2))), singular_values=sv,
-        singular_vectors=Vt.T, correlation=corr, undetermined=undetermined,
-        gearbox=apply(gb, params, values), quantity=quantity, success=ok, message=msg,
-        nfev=int(nfev), outer_iterations=outer, seconds=time.perf_counter() - t0,
-        extra={"relative_uncertainty": rel_unc, "distance": dist, "at_bound": at_bound,
-               "uncertainty_statistical": values * rel_unc_stat, "model_error": model_error},
-    )
+        notes.append(f"as many pairs as parameters ({m}): no residual degrees of freedom, "
+                     "uncertainty undetermined (NaN); add targets")
+    return notes

@@ -10,6 +10,8 @@ from pathlib import Path
 
 import numpy as np
 
+from validation.figures import save
+
 __all__ = ["markdown_table", "to_html", "identify_markdown", "identify_figure", "compare_markdown",
            "compare_figure"]
 
@@ -101,7 +103,6 @@ def identify_figure(res, path: Path) -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from validation.figures import save
 
     fig, (a1, a2) = plt.subplots(1, 2, figsize=(11, 4), gridspec_kw={"width_ratios": [3, 1]})
     fm = res.targets.frequency_hz
@@ -160,7 +161,6 @@ def compare_figure(c, path: Path, prediction: str = "") -> str:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    from validation.figures import save
 
     fig, ax = plt.subplots(figsize=(11, 4.5))
     p = c.psd

@@ -9,13 +9,12 @@ the mesh force at its mean stiffness).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
-
 import numpy as np
 
+from models.sensors import HOUSING_MASS_KG, Sensor, resolve, sensors
 from validation.measure.description import UNITS, Measurement, MeasurementError
 
-__all__ = ["Sensor", "QUANTITY", "sensor_catalogue", "sensor_row", "check_sensors"]
+__all__ = ["QUANTITY", "sensor_catalogue", "sensor_quantity", "sensor_row", "check_sensors"]
 
 #: Quantity (a key of :data:`validation.measure.description.UNITS`) of each sensor kind.
 QUANTITY = {
@@ -30,26 +29,20 @@ QUANTITY = {
 }
 
 
-@dataclass(frozen=True)
-class Sensor:
-    name: str
-    quantity: str
-    unit: str  # SI unit
-    kind: str
-
-
 def sensor_catalogue(gb) -> dict[str, Sensor]:
-    """All sensor names of a gearbox description (:func:`models.sensors.sensors`)."""
-    from models.sensors import sensors
+    """All sensors of a gearbox description by name (:func:`models.sensors.sensors`)."""
+    return {s.name: s for s in sensors(gb)}
 
-    return {s.name: Sensor(s.name, QUANTITY[s.kind], s.unit, s.kind) for s in sensors(gb)}
+
+def sensor_quantity(sensor: Sensor) -> str:
+    """The measured quantity of a sensor: a key of
+    :data:`validation.measure.description.UNITS` (``"force"`` for a mesh force, ...)."""
+    return QUANTITY[sensor.kind]
 
 
 def sensor_row(amm, name: str, housing_mass_kg: float | None = None):
     """Rows ``(c_x, c_v)`` (n,) and derivative order ``d`` of a sensor (see the module
     docstring)."""
-    from models.sensors import HOUSING_MASS_KG, resolve
-
     s = resolve(amm.gearbox, [name])[0]
     n = amm.n
     cx, cv = np.zeros(n), np.zeros(n)
@@ -82,8 +75,9 @@ def check_sensors(meas: Measurement, gb) -> None:
             hint = ", ".join(near[:6] or list(cat)[:6])
             raise MeasurementError(f"{ch.where}.sensor", ch.sensor,
                                    f"a sensor of gearbox {gb.name!r} ({hint}, ...)")
-        if UNITS[ch.unit][0] != s.quantity:
-            fits = [u for u, (q, _) in UNITS.items() if q == s.quantity]
+        quantity = sensor_quantity(s)
+        if UNITS[ch.unit][0] != quantity:
+            fits = [u for u, (q, _) in UNITS.items() if q == quantity]
             raise MeasurementError(f"{ch.where}.unit", ch.unit,
-                                   f"a unit of {s.quantity.replace('_', ' ')} for sensor "
+                                   f"a unit of {quantity.replace('_', ' ')} for sensor "
                                    f"{s.name!r} ({', '.join(fits)})")

@@ -48,7 +48,7 @@ __all__ = [
     "OrderSpectrum",
     "TSA",
     "welch_psd",
-    "find_peaks",
+    "find_lines",
     "find_resonances",
     "interpolate_peak",
     "tach_pulses",
@@ -195,10 +195,12 @@ def interpolate_peak(mag: np.ndarray, k: int, df: float) -> tuple[float, float]:
     return (k + side * d) * df, float(mag[k] * gain)
 
 
-def find_peaks(psd: PSD, *, min_snr_db: float = 10.0, fmin: float = 0.0,
+def find_lines(psd: PSD, *, min_snr_db: float = 10.0, fmin: float = 0.0,
                fmax: float | None = None, floor_bins: int = 51, max_peaks: int = 100,
                ) -> Peaks:
-    """Peaks standing ``min_snr_db`` above the running-median noise floor of the PSD."""
+    """Spectral lines of a PSD: peaks standing ``min_snr_db`` above its running-median noise
+    floor (broadband resonances: :func:`find_resonances`; the peaks of a model's amplitude
+    spectrum: :func:`validation.spectrum.sampled.find_peaks`)."""
     fmax = psd.f[-1] if fmax is None else fmax
     floor = scipy.ndimage.median_filter(psd.psd, size=floor_bins, mode="nearest")
     floor = np.maximum(floor, np.finfo(float).tiny)
@@ -272,7 +274,7 @@ def find_resonances(psd: PSD, *, min_prominence_db: float = 6.0, min_width_bins:
 
 def peak_estimator_error(n_lines: int = 20, fs: float = 20000.0, seconds: float = 2.0,
                          resolution_hz: float = 5.0, seed: int = 0):
-    """Largest frequency error (bins) and relative amplitude error of :func:`find_peaks` on
+    """Largest frequency error (bins) and relative amplitude error of :func:`find_lines` on
     a sum of sinusoids at random off-bin frequencies and amplitudes, no noise."""
     rng = np.random.default_rng(seed)
     t = np.arange(int(fs * seconds)) / fs
@@ -282,7 +284,7 @@ def peak_estimator_error(n_lines: int = 20, fs: float = 20000.0, seconds: float 
     amp = rng.uniform(0.1, 2.0, n_lines)
     ph = rng.uniform(0, 2 * np.pi, n_lines)
     x = (amp[:, None] * np.sin(2 * np.pi * fr[:, None] * t + ph[:, None])).sum(0)
-    pk = find_peaks(welch_psd(x, fs, resolution_hz), min_snr_db=20.0)
+    pk = find_lines(welch_psd(x, fs, resolution_hz), min_snr_db=20.0)
     j = np.array([np.argmin(np.abs(pk.frequency_hz - f)) for f in fr])
     ferr = np.max(np.abs(pk.frequency_hz[j] - fr)) / resolution_hz
     aerr = np.max(np.abs(pk.amplitude[j] / amp - 1))

@@ -27,6 +27,10 @@ import numpy as np
 import scipy.linalg
 
 from models.description.gearbox import Gearbox
+from validation.amm.model import build_amm
+from validation.amm.simulate import simulate
+from validation.common.io import write_text_atomic
+from validation.measure.sensors import sensor_catalogue, sensor_row
 
 __all__ = ["ImpactResponse", "impact_response", "write_measurement", "compare_with_simulate"]
 
@@ -108,9 +112,6 @@ def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period
         resonances).
     seed : int
     """
-    from validation.amm.model import build_amm
-    from validation.measure.sensors import sensor_row
-
     amm = build_amm(gb, fix_motor=True)
     n = amm.n
     P = samples_per_period
@@ -187,9 +188,6 @@ def compare_with_simulate(gb: Gearbox, duration: float = 0.01, seed: int = 0) ->
     """Largest difference of the mesh deflections between :func:`impact_response` (no impacts
     after t = 0, started from a kicked static state) and :func:`validation.amm.simulate.simulate`
     (LSODA at rtol 1e-10), relative to their dynamic range."""
-    from validation.amm.model import build_amm
-    from validation.amm.simulate import simulate
-
     amm = build_amm(gb, fix_motor=True)
     n = amm.n
     P = 110
@@ -218,9 +216,6 @@ def write_measurement(folder: Path, response: ImpactResponse, speed_rpm: float, 
     """Write ``meas.csv`` (a column per sensor, seeded Gaussian noise of ``noise`` times each
     channel's RMS) and ``meas.toml``; returns the TOML path.  ``extra`` maps more column
     names to ``(sensor, samples)`` (e.g. an injected line)."""
-    from validation.common.io import write_text_atomic
-    from validation.measure.sensors import sensor_catalogue
-
     folder = Path(folder)
     rng = np.random.default_rng(seed)
     cols = {}

@@ -23,15 +23,18 @@ from pathlib import Path
 
 import numpy as np
 
+from models.gears.geometry import fundamental_hz
+from validation.measure.description import load_measurement
 from validation.measure.identify import IdentifyError, Targets
+from validation.measure.readers import read_measurement
+from validation.measure.sensors import check_sensors, sensor_catalogue
+from validation.measure.signal import find_resonances, welch_psd
 
 __all__ = ["read_targets_csv", "targets_from_measurement", "load_targets"]
 
 
 def read_targets_csv(path: str | Path, gb) -> Targets:
     """Read ``modes.csv`` (see the module docstring)."""
-    from validation.measure.sensors import sensor_catalogue
-
     p = Path(path)
     try:
         with open(p, newline="") as fh:
@@ -86,12 +89,6 @@ def targets_from_measurement(path: str | Path, gb, *, fmax: float | None = None,
                              fmin: float | None = None) -> Targets:
     """Resonance frequencies of a measurement (see the module docstring) between ``fmin``
     (default two bins) and ``fmax`` (default 0.4 x the sample rate), Hz."""
-    from models.gears.geometry import fundamental_hz
-    from validation.measure.description import load_measurement
-    from validation.measure.readers import read_measurement
-    from validation.measure.sensors import check_sensors
-    from validation.measure.signal import find_resonances, welch_psd
-
     meas = load_measurement(path)
     check_sensors(meas, gb)
     res = meas.resolution_hz or 1.0
