@@ -19,10 +19,10 @@ from validation.common.io import atomic_folder, write_json_atomic
 from validation.common.jsonify import json_ready, json_text
 from validation.nonlinear.gearbox import nonlinear_data, plot_nonlinear
 
-__all__ = ["parse_speeds", "register", "cmd_nonlinear"]
+__all__ = ["parse_speed_range", "register", "cmd_nonlinear"]
 
 
-def parse_speeds(text: str) -> tuple[float, float, int]:
+def parse_speed_range(text: str) -> tuple[float, float, int]:
     """``"START:STOP:N"`` (rpm) -> (start, stop, n); one clear error otherwise."""
     try:
         a, b, n = split_range(text)
@@ -79,7 +79,7 @@ def _text(d: dict) -> str:
 
 def cmd_nonlinear(args) -> int:
     """Run ``gearbox-floquet nonlinear``; exit status 0 when every branch converged."""
-    speeds = parse_speeds(args.speeds)
+    speeds = parse_speed_range(args.speeds)
     gb = gearbox_from_args(args)  # --config and --set
     d = nonlinear_data(gb, speeds, load=args.load, harmonics=args.harmonics,
                        harmonic_tol=args.harmonic_tol, stability=not args.no_stability)

@@ -1,5 +1,8 @@
 """``START:STOP:N`` speed ranges of the command line (shared by ``campbell`` and
-``nonlinear``; each command words its own error message and range rules)."""
+``nonlinear``; each command words its own error message and range rules):
+:func:`validation.cli.campbell.parse_speeds` gives the speeds of a Campbell diagram (a range
+or a list, ascending), :func:`validation.cli.nonlinear.parse_speed_range` the interval of a
+continuation (``START`` may exceed ``STOP``)."""
 
 from __future__ import annotations
 
