@@ -32,7 +32,11 @@ import time
 
 import numpy as np
 
-from floquet.nonlinear import HarmonicBalance
+from floquet.nonlinear import HarmonicBalance, continuation, harmonic_balance
+from models.description.gearbox import SpeedProfile
+from models.exudyn.build import simulate_exudyn
+from models.gears.geometry import fundamental_hz
+from validation.nonlinear.gearbox import gearbox_system, with_load
 
 __all__ = ["exudyn_steady_dte", "predicted_orbit", "cross_check"]
 
@@ -43,10 +47,6 @@ def exudyn_steady_dte(gb, speed_rpm: float, duration: float, periods: int = 20,
     """DTE RMS, peak-to-peak and contact-loss fraction per mesh over the last ``periods``
     fundamental periods of an Exudyn run ending at ``speed_rpm`` (held after a linear ramp
     from ``ramp_from`` over ``ramp_time`` when given)."""
-    from models.description.gearbox import SpeedProfile
-    from models.exudyn.build import simulate_exudyn
-    from models.gears.geometry import fundamental_hz
-
     if ramp_from is not None:
         prof = SpeedProfile((0.0, float(ramp_time), float(duration)),
                             (float(ramp_from), float(speed_rpm), float(speed_rpm)))
@@ -120,9 +120,6 @@ def cross_check(gb, speeds_rpm, hysteresis_rpm=None, load: float | None = None,
     branch_speeds : (start, stop, n), optional
         Continuation range for the predictions (default around the checked speeds).
     """
-    from floquet.nonlinear import continuation
-    from validation.nonlinear.gearbox import gearbox_system, with_load
-
     gb = with_load(gb, load)
     allsp = list(speeds_rpm) + ([hysteresis_rpm] if hysteresis_rpm else [])
     lo, hi = (min(allsp) * 0.9, max(allsp) * 1.1) if branch_speeds is None else branch_speeds[:2]
@@ -142,8 +139,6 @@ def cross_check(gb, speeds_rpm, hysteresis_rpm=None, load: float | None = None,
         if sol is None:
             return {"speed_rpm": sp, "side": side, "passed": False,
                     "message": "no stable predicted orbit at this speed"}
-        from floquet.nonlinear import harmonic_balance
-
         ref = harmonic_balance(full, sp * to, harmonics, initial=sol, harmonic_tol=np.inf)
         row = {"speed_rpm": sp, "side": side, "exudyn": ex, "predicted_dte_rms": {},
                "rel_error": {}, "predicted_contact_loss_fraction": {}}

@@ -88,9 +88,13 @@ def write_report(res, gb) -> None:
         "",
         "What is checked: the Exudyn gearbox models against the independent assumed-mode "
         "model (V1), the Floquet response of a piecewise-constant system against direct "
-        "integration (V2), Hill basis frequencies and sidebands against FFT peaks of "
-        "simulated responses (V3), the behaviour under a speed profile (V4) and the Floquet "
-        "solvers on equations with known exponents (V5). Each check states its criterion; "
+        "integration (V2), the predicted spectral lines per sensor (AMM Floquet) against "
+        "the spectra of the simulated Exudyn beam model (V3), every frame of a speed ramp "
+        "against the Floquet prediction at its speed (V4), the Floquet solvers on "
+        "equations with known exponents (V5), the sidebands and condition indicators of a "
+        "tooth root crack against its depth and the faulted Floquet prediction against "
+        "time integration (V6), and nonlinear backlash continuation branches and their "
+        "stability against time integration (V7). Each check states its criterion; "
         "the numbers are in the tables and in `summary.json`.",
         "",
         "## The gearbox",

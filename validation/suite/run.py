@@ -1,4 +1,4 @@
-"""The cross-validation suite: run V1-V5, write the report, figures and summary.json."""
+"""The cross-validation suite: run V1-V7, write the report, figures and summary.json."""
 
 from __future__ import annotations
 
@@ -11,6 +11,7 @@ from pathlib import Path
 
 from models.description.gearbox import Gearbox
 from validation.suite.cases import CASES, CaseResult, Check, get_case
+from validation.suite.report import write_report
 
 __all__ = ["SuiteResult", "run_suite"]
 
@@ -70,15 +71,13 @@ def _runner(case_id: str, gb: Gearbox, quick: bool, out: Path, say):
 
 def run_suite(gb: Gearbox, quick: bool = False, out: Path | str = "out/validate",
               cases=None, progress: bool = True) -> SuiteResult:
-    """Run the validation cases (default all, V1..V5) and write ``out/report.md``,
+    """Run the validation cases (default all, V1..V7) and write ``out/report.md``,
     ``out/summary.json`` and the PNG figures.  A case that raises is recorded as failed
     (with the error) and the others still run.
 
     The suite validates the healthy model of the description: its ``[[faults]]`` are
     removed, with a warning (V6 applies its own faults; a faulted gearbox has no mesh-period
     Floquet system and the symbolic Exudyn route refuses faults)."""
-    from validation.suite.report import write_report
-
     if gb.faults:
         names = ", ".join(f"{f.type} on {f.gear}" for f in gb.faults)
         warnings.warn(f"validate: the description's [[faults]] ({names}) are not used: the "

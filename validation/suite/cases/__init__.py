@@ -1,4 +1,4 @@
-"""Validation cases V1-V5 (DESIGN, "Validation cases"); each module has ``run(...)``.
+"""Validation cases V1-V7 (DESIGN, "Validation cases"); each module has ``run(...)``.
 
 ``CASES`` maps the case id to its module name; :func:`get_case` imports it lazily.
 """
@@ -23,7 +23,7 @@ CASES = {
 
 
 def get_case(case_id: str):
-    """The module of a case (``V1``..``V5``); unknown ids raise ``ValueError``."""
+    """The module of a case (``V1``..``V7``); unknown ids raise ``ValueError``."""
     if case_id not in CASES:
         raise ValueError(f"case = {case_id!r}: expected one of {', '.join(CASES)}")
     return importlib.import_module(f"{__name__}.{CASES[case_id]}")

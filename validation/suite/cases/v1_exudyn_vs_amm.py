@@ -33,8 +33,13 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
+from floquet import hill
 from models.description.gearbox import Gearbox
+from models.exudyn.build import exudyn_natural_frequencies, exudyn_periodic_system, simulate_exudyn
 from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+from validation.amm.model import build_amm
+from validation.amm.simulate import simulate
+from validation.figures import pyplot, save
 from validation.suite.cases.base import CaseResult, Check, check_max
 
 TITLE = "V1 Exudyn models vs the standalone AMM model"
@@ -66,28 +71,14 @@ def _amm_index(h, amm, coordinates):
                      for name in amm.dof_names])
 
 
-def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
-        reference_gearbox: Gearbox | None = None) -> CaseResult:
-    """Run V1.  The AMM reference is built from ``reference_gearbox`` (default ``gb``): a
-    deliberately different description makes the checks fail."""
-    from floquet import hill
-    from models.exudyn.build import (
-        exudyn_natural_frequencies,
-        exudyn_periodic_system,
-        simulate_exudyn,
-    )
-    from validation.amm.model import build_amm
-    from validation.amm.simulate import simulate
+def _frequency_checks(gb: Gearbox, ref: Gearbox, elements: int, step):
+    """1. Natural frequencies at mean stiffness: Exudyn modal vs AMM (round-off) and
+    Exudyn beam vs the converged AMM (shear correction).
 
-    t0 = time.perf_counter()
-    step = progress or (lambda msg: None)
-    checks, tables, figs = [], [], []
-    mpp = DEFAULT_MODES_PER_PLANE
-    elements = 8 if quick else 16
-
-    # 1. natural frequencies
+    Returns ``(checks, table, figure_data)``; ``figure_data`` holds the frequencies (Hz)
+    and limits :func:`_frequency_figure` draws."""
     step("V1: natural frequencies (AMM, Exudyn modal, Exudyn beam)")
-    ref = gb if reference_gearbox is None else reference_gearbox
+    mpp = DEFAULT_MODES_PER_PLANE
     amm = build_amm(ref)
     modal = amm.natural_frequencies()
     f_amm = modal.frequencies_hz
@@ -100,13 +91,13 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     lam = scipy.linalg.eigvalsh(amm.K_mean, amm.M)
     f_max = float(np.sqrt(lam.max()) / (2 * np.pi))
     roundoff = np.maximum(1e-10, 100 * np.finfo(float).eps * (f_max / f_amm[:n_mod]) ** 2)
-    checks.append(Check(
+    checks = [Check(
         "modal_vs_amm_frequencies", bool(np.all(e_mod <= roundoff)),
         f"relative difference of the lowest {n_mod} natural frequencies, Exudyn modal vs AMM "
         f"(same {DEFAULT_BASIS} basis, {mpp} modes/plane) <= max(1e-10, 100 eps "
         "(f_max/f_i)^2)",
         {"max_error": float(e_mod.max()), "max_error_over_limit": float(np.max(e_mod / roundoff)),
-         "f_max_hz": f_max}))
+         "f_max_hz": f_max})]
     shear = _shear_estimate(ref)
     n_beam = 12
     e_beam = _match(f_beam, f_conv)[:n_beam]
@@ -119,13 +110,18 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     rows = [[i + 1, f"{f_amm[i]:.2f}", f"{f_mod[i]:.2f}", f"{f_conv[i]:.2f}",
              f"{f_beam[i]:.2f}", f"{100 * (f_beam[i] / f_conv[i] - 1):+.2f}"]
             for i in range(min(15, len(f_beam)))]
-    tables.append(("Natural frequencies at mean mesh stiffness (Hz)",
-                   ["#", f"AMM default ({amm.n} DOF)", "Exudyn modal", "AMM converged",
-                    f"Exudyn beam {elements} el.", "beam vs converged (%)"], rows))
+    table = ("Natural frequencies at mean mesh stiffness (Hz)",
+             ["#", f"AMM default ({amm.n} DOF)", "Exudyn modal", "AMM converged",
+              f"Exudyn beam {elements} el.", "beam vs converged (%)"], rows)
+    figure_data = {"f_amm": f_amm, "f_mod": f_mod, "f_conv": f_conv, "f_beam": f_beam,
+                   "roundoff": roundoff, "beam_limit": 1.3 * shear}
+    return checks, table, figure_data
 
-    # 2. linearized mesh coupling at sampled phases (the paper's 24-DOF basis)
+
+def _coupling_check(gb: Gearbox, amm_fixed, quick: bool, step):
+    """2. The linearized mesh coupling at sampled phases (the paper's 24-DOF basis):
+    Exudyn's sampled stiffness against the AMM's.  Returns ``(check, sampled system)``."""
     step("V1: linearized stiffness at sampled phases")
-    amm_fixed = build_amm(ref, 3, "modes", fix_motor=True)
     n_samples = 16 if quick else 64
     system, h, samples = exudyn_periodic_system(gb, "modal", n_samples=n_samples,
                                                 return_handle=True, modes_per_plane=3,
@@ -136,11 +132,15 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         Ka = amm_fixed.K(t)
         dK = (Ka - amm_fixed.K0)  # the mesh part: sum_i k_i(t) w_i w_i^T
         errs.append(np.abs(K[np.ix_(idx, idx)] - Ka).max() / np.abs(dK).max())
-    checks.append(check_max("linearized_mesh_coupling", errs, 1e-10,
-                            "max |K_exudyn(t) - K_amm(t)| / max |mesh part of K_amm(t)| over "
-                            f"{n_samples} phases"))
+    check = check_max("linearized_mesh_coupling", errs, 1e-10,
+                      "max |K_exudyn(t) - K_amm(t)| / max |mesh part of K_amm(t)| over "
+                      f"{n_samples} phases")
+    return check, system
 
-    # 3. Floquet basis frequencies
+
+def _floquet_check(amm_fixed, system, quick: bool, step):
+    """3. Hill basis frequencies of the AMM and of the sampled Exudyn modal system.
+    Returns ``(check, table)``."""
     H = 12 if quick else 16
     step(f"V1: Hill (H={H}) of AMM and of the sampled Exudyn modal system")
     ra = hill(amm_fixed.to_periodic_system(), harmonics=H)
@@ -148,15 +148,21 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     ok = bool(ra.success and re.success)
     fa, fe = np.sort(ra.positive_frequencies_hz), np.sort(re.positive_frequencies_hz)
     e_fl = _match(fe, fa) if ok and fa.size == fe.size else np.array([np.inf])
-    checks.append(Check("floquet_basis_frequencies", ok and float(e_fl.max()) <= 1e-10,
-                        f"Hill (H={H}) basis frequencies of Exudyn modal vs AMM agree to 1e-10 "
-                        "(same equations, same truncation; both bases identified)",
-                        {"max_rel_difference": float(e_fl.max()), "amm_message": ra.message,
-                         "exudyn_message": re.message, "hill_size": int(ra.hill_size)}))
-    tables.append((f"Floquet basis frequencies (Hz), Hill H={H}", ["AMM", "Exudyn modal"],
-                   [[f"{a:.3f}", f"{b:.3f}"] for a, b in zip(fa, fe, strict=False)]))
+    check = Check("floquet_basis_frequencies", ok and float(e_fl.max()) <= 1e-10,
+                  f"Hill (H={H}) basis frequencies of Exudyn modal vs AMM agree to 1e-10 "
+                  "(same equations, same truncation; both bases identified)",
+                  {"max_rel_difference": float(e_fl.max()), "amm_message": ra.message,
+                   "exudyn_message": re.message, "hill_size": int(ra.hill_size)})
+    table = (f"Floquet basis frequencies (Hz), Hill H={H}", ["AMM", "Exudyn modal"],
+             [[f"{a:.3f}", f"{b:.3f}"] for a, b in zip(fa, fe, strict=False)])
+    return check, table
 
-    # 4. time response
+
+def _response_check(gb: Gearbox, amm_fixed, quick: bool, step):
+    """4. Time responses: Exudyn modal (h and h/2) against the AMM simulation.
+
+    Returns ``(check, t, pairs)``: ``t`` (n,) s and ``pairs`` ``{signal: (exudyn, amm)}``
+    for :func:`_response_figure`."""
     duration = 0.06 if quick else 0.2
     step(f"V1: time response, {duration:g} s at {gb.operating.speed_rpm:g} rpm")
     h_step = 12.5e-6
@@ -183,22 +189,41 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         est = 4.0 / 3.0 * np.sqrt(np.mean((a[half] - a2[half]) ** 2)) / ac
         vals[name] = {"difference": float(e), "step_error_estimate": float(est)}
         ratios.append(e / (2 * est) if est > 0 else np.inf)
-    checks.append(check_max("time_response", ratios, 1.0,
-                            "RMS difference over the second half / RMS of the AMM vibration, "
-                            "divided by twice the Richardson estimate of Exudyn's step error "
-                            f"(h = {h_step * 1e6:g} us vs h/2)",
-                            {**vals, "duration_s": duration, "step_s": h_step,
-                             "exudyn_realtime_factor": float(ex["realtime_factor"]),
-                             "amm_realtime_factor": float(sa.simulated_per_wall)}))
-    pairs = {k: v[:2] for k, v in pairs.items()}
-    ancf_checks, ancf_table = _ancf_checks(gb, ref, f_conv, quick, step)  # issue 16
+    check = check_max("time_response", ratios, 1.0,
+                      "RMS difference over the second half / RMS of the AMM vibration, "
+                      "divided by twice the Richardson estimate of Exudyn's step error "
+                      f"(h = {h_step * 1e6:g} us vs h/2)",
+                      {**vals, "duration_s": duration, "step_s": h_step,
+                       "exudyn_realtime_factor": float(ex["realtime_factor"]),
+                       "amm_realtime_factor": float(sa.simulated_per_wall)})
+    return check, sa.t[:n], {k: v[:2] for k, v in pairs.items()}
+
+
+def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
+        reference_gearbox: Gearbox | None = None) -> CaseResult:
+    """Run V1.  The AMM reference is built from ``reference_gearbox`` (default ``gb``): a
+    deliberately different description makes the checks fail."""
+    t0 = time.perf_counter()
+    step = progress or (lambda msg: None)
+    elements = 8 if quick else 16
+    ref = gb if reference_gearbox is None else reference_gearbox
+    checks, freq_table, fdata = _frequency_checks(gb, ref, elements, step)
+    amm_fixed = build_amm(ref, 3, "modes", fix_motor=True)
+    coupling, system = _coupling_check(gb, amm_fixed, quick, step)
+    floquet, floquet_table = _floquet_check(amm_fixed, system, quick, step)
+    response, t, pairs = _response_check(gb, amm_fixed, quick, step)
+    checks += [coupling, floquet, response]
+    tables = [freq_table, floquet_table]
+    ancf_checks, ancf_table = _ancf_checks(gb, ref, fdata["f_conv"], quick, step)  # issue 16
     checks += ancf_checks
     tables.append(ancf_table)
+    figs = []
     if out is not None:
         out = Path(out)
-        figs.append(_frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements, roundoff,
-                                      1.3 * shear))
-        figs.append(_response_figure(out, sa.t[:n], pairs))
+        figs.append(_frequency_figure(out, fdata["f_amm"], fdata["f_mod"], fdata["f_conv"],
+                                      fdata["f_beam"], elements, fdata["roundoff"],
+                                      fdata["beam_limit"]))
+        figs.append(_response_figure(out, t, pairs))
         checks = [Check(c.name, c.passed, c.criterion, c.values,
                         (figs[0],) if "frequencies" in c.name else (figs[1],)
                         if c.name == "time_response" else ()) for c in checks]
@@ -209,9 +234,7 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
 
 def _frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements, roundoff=None,
                       beam_limit=None) -> str:
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
+    plt = pyplot()
 
     n = min(16, len(f_beam), len(f_amm))
     k = np.arange(1, n + 1)
@@ -240,9 +263,7 @@ def _frequency_figure(out, f_amm, f_mod, f_conv, f_beam, elements, roundoff=None
 
 
 def _response_figure(out, t, pairs) -> str:
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
+    plt = pyplot()
 
     fig, axes = plt.subplots(len(pairs), 1, figsize=(8, 5), sharex=True)
     for ax, (name, (a, b)) in zip(axes, pairs.items(), strict=True):
@@ -258,8 +279,6 @@ def _response_figure(out, t, pairs) -> str:
 def _ancf_checks(gb: Gearbox, ref: Gearbox, f_conv, quick: bool, step) -> tuple:
     """V1 rows of the ANCF shafts (issue 16): the same mesh as the beam shafts, and made
     shear-rigid and h^2-extrapolated against the converged (Euler-Bernoulli) AMM."""
-    from models.exudyn.build import exudyn_natural_frequencies
-
     n = 14
     elements = 8 if quick else 16
     step(f"V1: ANCF shafts ({elements} and {2 * elements} elements/shaft)")

@@ -32,8 +32,9 @@ from scipy.integrate import solve_ivp
 
 from floquet import PeriodicSystem
 from floquet.response import floquet_response
-from models.gears.derived import gear_mass, torsion_springs
+from models.gears.derived import gear_mass, mesh_mean_stiffness, torsion_springs
 from models.gears.mesh_stiffness import RectangularStiffness
+from validation.figures import pyplot, save
 from validation.suite.cases.base import CaseResult, check_max
 
 TITLE = "V2 Floquet response of the 4-DOF gear pair vs direct integration"
@@ -51,8 +52,6 @@ def gear_pair_system(gb):
     I = np.array([gb.motor.inertia, gear_mass(gb, g1.name).polar_inertia,
                   gear_mass(gb, g2.name).polar_inertia, gb.load.inertia])
     k3, c3 = gb.load.coupling_stiffness, gb.load.coupling_damping
-    from models.gears.derived import mesh_mean_stiffness
-
     kmean = mesh_mean_stiffness(gb, 0)
     rect = RectangularStiffness.from_contact_ratio(kmean, CONTACT_RATIO)
     w = np.array([0.0, r1, -r2, 0.0])
@@ -174,9 +173,7 @@ def run(gb, quick: bool = False, out: Path | None = None, reference_gearbox=None
 
 
 def _figure(out: Path, curves, info) -> str:
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
+    plt = pyplot()
 
     fig, axes = plt.subplots(3, len(curves), figsize=(10, 7), sharex="col", squeeze=False)
     for j, (label, (t, xr, xf, vr, vf, ex, ev)) in enumerate(curves.items()):

@@ -93,6 +93,7 @@ explained (coverage to the power of the number of peaks).
 
 from __future__ import annotations
 
+import dataclasses
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -100,6 +101,15 @@ from pathlib import Path
 import numpy as np
 
 from models.description.gearbox import Gearbox, with_value
+from models.exudyn.build import exudyn_natural_frequencies, exudyn_periodic_system, simulate_exudyn
+from models.exudyn.sensors import exudyn_outputs, exudyn_signals
+from models.gears.derived import mesh_stiffness_model
+from models.gears.mesh_stiffness import ConstantStiffness, SinusoidalStiffness
+from models.sensors import amm_outputs, mesh_stiffness_harmonics, sensors
+from validation.amm.model import build_amm
+from validation.figures import pyplot, save
+from validation.spectrum.healthy import default_sensors, predict_spectrum
+from validation.spectrum.sampled import amplitude_spectrum, find_peaks
 from validation.suite.cases.base import CaseResult, Check
 
 TITLE = "V3 Predicted lines per sensor (AMM Floquet) vs the Exudyn beam model's spectra"
@@ -124,8 +134,6 @@ def linear_variant(gb: Gearbox) -> Gearbox:
 def v3_sensors(gb: Gearbox) -> list[str]:
     """Stage 1 mesh deflection, housing acceleration Z at the bearing nearest to stage 1's
     driven gear, stage 1 driver's angular velocity."""
-    from validation.spectrum.healthy import default_sensors
-
     return default_sensors(gb) + [f"{gb.meshes[0].driver}.angular_velocity"]
 
 
@@ -152,10 +160,6 @@ class Match:
 
 
 def _simulate(lin: Gearbox, duration: float, elements: int, fs: float):
-    from models.exudyn.build import simulate_exudyn
-    from models.gears.derived import mesh_stiffness_model
-    from models.gears.mesh_stiffness import ConstantStiffness, SinusoidalStiffness
-
     key = (repr(lin), duration, elements, fs)
     hit = _SIM_CACHE.get(key)
     if hit is not None:
@@ -185,9 +189,6 @@ def offset_db(t, decay, offset_hz, accuracy_hz) -> float:
 def model_frequencies(lin: Gearbox, elements: int):
     """Undamped natural frequencies (mean mesh stiffness, ascending) of the AMM and of the
     beam model: (f_amm, f_beam)."""
-    from models.exudyn.build import exudyn_natural_frequencies
-    from validation.amm.model import build_amm
-
     fix = lin.motor.drive == "speed"
     fa = build_amm(lin, 3, fix_motor=fix).natural_frequencies().frequencies_hz
     fb = exudyn_natural_frequencies(lin, model="beam", fix_motor=fix,
@@ -297,11 +298,6 @@ def model_modes(lin: Gearbox, names, elements: int, fmax: float):
     :func:`_modes_and_signature`) and the MAC pairing of the AMM modes to the beam's:
     ``(amm, beam, partner (m_a,) int (-1: none), mac (m_a,))``; the signature is the
     vector of every gear-centre displacement, mesh deflection and bearing force."""
-    from models.exudyn.build import exudyn_periodic_system
-    from models.exudyn.sensors import exudyn_outputs
-    from models.sensors import amm_outputs, sensors
-    from validation.amm.model import build_amm
-
     fix = lin.motor.drive == "speed"
     common = [x.name for x in sensors(lin) if x.kind in
               ("displacement", "mesh_deflection", "bearing_force")]
@@ -320,8 +316,6 @@ def model_modes(lin: Gearbox, names, elements: int, fmax: float):
                       for m in amm.mesh_models])
     F = kmean * np.abs(Wa @ np.linalg.solve(K0, amm.f))
     # relative stiffness harmonics k_ij / k_i0 of each mesh on the harmonics of f0
-    from models.sensors import mesh_stiffness_harmonics
-
     H = int(np.ceil(fmax / amm.fundamental_hz)) + 1
     eps = {}
     for i, (mm, hh) in enumerate(zip(amm.mesh_models, amm.harmonics, strict=True)):
@@ -473,17 +467,51 @@ def _db(a, b):
     return float(20 * np.log10(max(a, 1e-300) / max(b, 1e-300)))
 
 
-def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
-        prediction_gearbox: Gearbox | None = None, elements_per_shaft: int = 8,
-        rel_height: float = 1e-3) -> CaseResult:
-    """Run V3.  ``prediction_gearbox`` (default ``gb``) is the description the prediction
-    is computed from: a deliberately different one makes the check fail."""
-    from models.exudyn.sensors import exudyn_signals
-    from validation.spectrum.healthy import predict_spectrum
-    from validation.spectrum.sampled import amplitude_spectrum, find_peaks
+@dataclass(frozen=True)
+class _Setup:
+    """What every check of a V3 run uses: the prediction, the Exudyn record and the two
+    models' modes (frequencies in Hz, times in s)."""
 
-    t0 = time.perf_counter()
-    step = progress or (lambda msg: None)
+    names: list
+    pred: object  # validation.spectrum.healthy.SpectrumResult
+    sim: dict
+    sig: dict  # sensor name -> record (n,)
+    t: np.ndarray  # record times from 0 (n,)
+    h: float  # Exudyn step
+    fa: np.ndarray  # AMM natural frequencies up to twice the band
+    fb: np.ndarray  # beam natural frequencies paired by order with fa
+    model_rel: float  # largest relative difference fb / fa - 1 in the band
+    modes: tuple  # model_modes(...)
+    zeta: np.ndarray  # damping ratio per mode
+    excitation: list  # mesh line frequencies
+    fs: float
+    fmax: float
+    duration: float
+    elements: int
+    rel_height: float
+
+
+def _damping_ratios(pred, names, fa, n_modes: int) -> np.ndarray:
+    """Damping ratio per mode from the Floquet decay rates (modes not seen in any sensor:
+    the smallest, the sharpest resonance), padded to ``n_modes``; pairing as in
+    match_peaks."""
+    sig_mode = {}
+    for nm in names:
+        for ln in pred.sensors[nm].lines:
+            if ln.mode:
+                sig_mode[ln.mode] = ln.decay_rate
+    fbas = np.asarray(pred.basis_frequencies_hz)
+    zeta = np.array([sig_mode[k + 1] / (2 * np.pi * fbas[k]) if k + 1 in sig_mode and
+                     k < fbas.size else np.nan for k in range(fa.size)])
+    zeta = np.where(np.isfinite(zeta), zeta, np.nanmin(zeta) if np.isfinite(zeta).any()
+                    else 0.01)
+    return np.concatenate([zeta, np.full(max(0, n_modes - zeta.size), float(np.min(zeta)))])
+
+
+def _setup(gb: Gearbox, quick: bool, step, prediction_gearbox, elements_per_shaft: int,
+           rel_height: float) -> _Setup:
+    """The prediction (AMM Floquet, transient from the static deflection), the Exudyn beam
+    record and the modes of both models."""
     lin = linear_variant(gb)
     pred_gb = linear_variant(prediction_gearbox) if prediction_gearbox is not None else lin
     fs = 20000.0
@@ -504,97 +532,92 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     fa, fb = fa[fa < 2 * fmax], fb[fa < 2 * fmax]
     inband = fa < fmax
     model_rel = float(np.max(np.abs(fb[inband] / fa[inband] - 1)))
-    # damping ratio per mode from the Floquet decay rates (modes not seen in any sensor:
-    # the smallest, the sharpest resonance); pairing as in match_peaks
-    sig_mode = {}
-    for nm in names:
-        for ln in pred.sensors[nm].lines:
-            if ln.mode:
-                sig_mode[ln.mode] = ln.decay_rate
-    fbas = np.asarray(pred.basis_frequencies_hz)
-    zeta = np.array([sig_mode[k + 1] / (2 * np.pi * fbas[k]) if k + 1 in sig_mode and
-                     k < fbas.size else np.nan for k in range(fa.size)])
-    zeta = np.where(np.isfinite(zeta), zeta, np.nanmin(zeta) if np.isfinite(zeta).any()
-                    else 0.01)
     modes = model_modes(lin, names, elements_per_shaft, 2 * fmax)
-    zeta = np.concatenate([zeta, np.full(max(0, modes[0][0].size - zeta.size),
-                                         float(np.min(zeta)))])
+    zeta = _damping_ratios(pred, names, fa, modes[0][0].size)
     excitation = sorted({ln.frequency_hz for nm in names for ln in pred.sensors[nm].lines
                          if ln.kind == "mesh"})
-    checks, tables, specs, matched = [], [], {}, {}
-    all_matches = []
-    cov_all = []
-    for nm in names:
-        x = sig[nm]
-        s = amplitude_spectrum(x, fs)
-        specs[nm] = s
-        pf, pa = find_peaks(s, rel_height=rel_height, prominence_db=10.0, fmin=20.0,
-                            fmax=fmax)
-        lines = list(pred.sensors[nm].lines)
-        thr = rel_height * (pa.max() if pa.size else 0.0) * 10 ** (-FREE_DB / 20)
-        m, exp, tol = match_peaks(pf, pa, lines, t, s.resolution_hz, h, fa, fb, thr)
-        from dataclasses import replace as _replace
+    return _Setup(names, pred, sim, sig, t, h, fa, fb, model_rel, modes, zeta, excitation,
+                  fs, fmax, duration, elements_per_shaft, rel_height)
 
-        m2 = []
-        for x in m:
-            if x.line is None:
-                m2.append(x)
-                continue
-            f_bin = float(s.f[np.argmin(np.abs(s.f - x.peak_hz))])
-            e_bin, adb, est, mdl = amplitude_band(x, lines, t, f_bin, modes, zeta,
-                                                  excitation, names.index(nm), h,
-                                                  fmax)
-            ddb = np.nan
-            k = (x.line.mode or 0) - 1
-            if x.line.kind in ("basis", "sideband") and 0 <= k < modes[2].size \
-                    and modes[2][k] >= 0:
-                sA, sB = modes[4]
-                ddb = damping_db(t, x.line.decay_rate, sA[k], sB[modes[2][k]],
-                                 x.peak_hz - f_bin)
-            m2.append(_replace(x, expected_bin=e_bin, amp_db=adb, estimator_db=est,
-                               model_db=mdl, damping_db=ddb))
-            if x.line.kind in ("basis", "sideband"):
-                # free lines: their frequency comes from the record (the estimator's
-                # accuracy enters the bin amplitude), and the models' modal damping
-                # differs (the record effect, damping_db, adds to the participation ratio)
-                m2[-1] = _replace(
-                    m2[-1], first_order_db=mdl,
-                    model_db=mdl + (abs(ddb) if np.isfinite(ddb) else np.inf),
-                    estimator_db=est + offset_db(t, x.line.decay_rate, x.peak_hz - f_bin,
-                                                 ESTIMATOR_BINS * s.resolution_hz))
-        m = m2
-        matched[nm] = (m, lines, exp)
-        all_matches += m
-        bad = [x for x in m if x.line is None]
-        cov = coverage(lines, exp, tol, thr, 20.0, fmax)
-        cov_all.append(cov)
-        checks.append(Check(
-            f"peaks_explained[{nm}]", bool(pred.success and m and not bad),
-            f"every significant peak (> {rel_height:g} of max, 10 dB prominence, 20-{fmax:g} "
-            f"Hz) explained by a predicted line of comparable strength (within "
-            f"{SENSITIVE_DB:g} dB) at its frequency: forced lines within {ESTIMATOR_BINS:g} "
-            "bin (0.5 with a neighbour within 4 bins), free lines within that plus the "
-            "integrator's period error plus the models' difference of that mode's frequency "
-            f"(up to {model_rel:.2%})",
-            {"peaks": len(m), "unexplained": len(bad),
-             "unexplained_hz": [round(x.peak_hz, 2) for x in bad],
-             "max_abs_deviation_over_tolerance": max(
-                 (abs(x.deviation_hz) / x.tolerance_hz for x in m if x.line), default=np.nan),
-             "max_abs_db": max((abs(x.db) for x in m if x.line), default=np.nan),
-             "coverage": cov, "chance_all_explained": cov ** len(m) if m else np.nan}))
-        tables.append((f"Peaks of {nm} ({pred.sensors[nm].unit})",
-                       ["peak (Hz)", "amplitude", "predicted in bin", "origin", "kind",
-                        "dev (Hz)", "tol (Hz)", "dB", "band: estimator + model (dB)"],
-                       [[f"{x.peak_hz:.2f}", f"{x.peak_amplitude:.3g}",
-                         f"{x.expected_bin:.3g}",
-                         x.line.origin if x.line else "UNEXPLAINED",
-                         x.line.kind if x.line else "", f"{x.deviation_hz:+.2f}",
-                         f"{x.tolerance_hz:.2f}", f"{x.amp_db:+.1f}",
-                         f"{x.estimator_db:.2f} + {x.model_db:.2f}"] for x in m]))
+
+def _with_bands(st: _Setup, m, s, lines, nm) -> list:
+    """The matches ``m`` of sensor ``nm`` with their derived amplitude bands."""
+    t, modes = st.t, st.modes
+    m2 = []
+    for x in m:
+        if x.line is None:
+            m2.append(x)
+            continue
+        f_bin = float(s.f[np.argmin(np.abs(s.f - x.peak_hz))])
+        e_bin, adb, est, mdl = amplitude_band(x, lines, t, f_bin, modes, st.zeta,
+                                              st.excitation, st.names.index(nm), st.h,
+                                              st.fmax)
+        ddb = np.nan
+        k = (x.line.mode or 0) - 1
+        if x.line.kind in ("basis", "sideband") and 0 <= k < modes[2].size \
+                and modes[2][k] >= 0:
+            sA, sB = modes[4]
+            ddb = damping_db(t, x.line.decay_rate, sA[k], sB[modes[2][k]],
+                             x.peak_hz - f_bin)
+        m2.append(dataclasses.replace(x, expected_bin=e_bin, amp_db=adb, estimator_db=est,
+                                      model_db=mdl, damping_db=ddb))
+        if x.line.kind in ("basis", "sideband"):
+            # free lines: their frequency comes from the record (the estimator's
+            # accuracy enters the bin amplitude), and the models' modal damping
+            # differs (the record effect, damping_db, adds to the participation ratio)
+            m2[-1] = dataclasses.replace(
+                m2[-1], first_order_db=mdl,
+                model_db=mdl + (abs(ddb) if np.isfinite(ddb) else np.inf),
+                estimator_db=est + offset_db(t, x.line.decay_rate, x.peak_hz - f_bin,
+                                             ESTIMATOR_BINS * s.resolution_hz))
+    return m2
+
+
+def _sensor_check(st: _Setup, nm: str):
+    """The peaks of sensor ``nm`` against the predicted lines.
+
+    Returns ``(check, table, spectrum, (matches, lines, expected), coverage)``."""
+    rel_height, fmax, pred = st.rel_height, st.fmax, st.pred
+    s = amplitude_spectrum(st.sig[nm], st.fs)
+    pf, pa = find_peaks(s, rel_height=rel_height, prominence_db=10.0, fmin=20.0, fmax=fmax)
+    lines = list(pred.sensors[nm].lines)
+    thr = rel_height * (pa.max() if pa.size else 0.0) * 10 ** (-FREE_DB / 20)
+    m, exp, tol = match_peaks(pf, pa, lines, st.t, s.resolution_hz, st.h, st.fa, st.fb, thr)
+    m = _with_bands(st, m, s, lines, nm)
+    bad = [x for x in m if x.line is None]
+    cov = coverage(lines, exp, tol, thr, 20.0, fmax)
+    check = Check(
+        f"peaks_explained[{nm}]", bool(pred.success and m and not bad),
+        f"every significant peak (> {rel_height:g} of max, 10 dB prominence, 20-{fmax:g} "
+        f"Hz) explained by a predicted line of comparable strength (within "
+        f"{SENSITIVE_DB:g} dB) at its frequency: forced lines within {ESTIMATOR_BINS:g} "
+        "bin (0.5 with a neighbour within 4 bins), free lines within that plus the "
+        "integrator's period error plus the models' difference of that mode's frequency "
+        f"(up to {st.model_rel:.2%})",
+        {"peaks": len(m), "unexplained": len(bad),
+         "unexplained_hz": [round(x.peak_hz, 2) for x in bad],
+         "max_abs_deviation_over_tolerance": max(
+             (abs(x.deviation_hz) / x.tolerance_hz for x in m if x.line), default=np.nan),
+         "max_abs_db": max((abs(x.db) for x in m if x.line), default=np.nan),
+         "coverage": cov, "chance_all_explained": cov ** len(m) if m else np.nan})
+    table = (f"Peaks of {nm} ({pred.sensors[nm].unit})",
+             ["peak (Hz)", "amplitude", "predicted in bin", "origin", "kind",
+              "dev (Hz)", "tol (Hz)", "dB", "band: estimator + model (dB)"],
+             [[f"{x.peak_hz:.2f}", f"{x.peak_amplitude:.3g}",
+               f"{x.expected_bin:.3g}",
+               x.line.origin if x.line else "UNEXPLAINED",
+               x.line.kind if x.line else "", f"{x.deviation_hz:+.2f}",
+               f"{x.tolerance_hz:.2f}", f"{x.amp_db:+.1f}",
+               f"{x.estimator_db:.2f} + {x.model_db:.2f}"] for x in m])
+    return check, table, s, (m, lines, exp), cov
+
+
+def _forced_check(all_matches) -> Check:
+    """The amplitudes of the matched forced (mesh) lines within their derived bands."""
     sel = [x for x in all_matches if x.line is not None and x.line.kind in ("mesh", "forced")]
     judged = [x for x in sel if np.isfinite(x.derived_db)]
     bad_f = [x for x in judged if abs(x.amp_db) > x.derived_db]
-    checks.append(Check(
+    return Check(
         "forced_line_amplitudes", bool(judged and not bad_f),
         "every matched forced line with a derived band within it (peak-bin amplitude against "
         "the prediction in that bin): estimator band (leakage of every other predicted line "
@@ -609,15 +632,18 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
          "undetermined_band": [f"{x.peak_hz:.1f} Hz" for x in sel if x not in judged],
          "derived_bands_db": {f"{x.peak_hz:.1f}": round(x.derived_db, 2) for x in judged},
          "max_abs_db_over_band": max((abs(x.amp_db) / x.derived_db for x in judged
-                                      if x.derived_db > 0), default=np.nan)}))
-    all_free = [x for x in all_matches if x.line is not None and x.line.kind in
-                ("basis", "sideband")]
+                                      if x.derived_db > 0), default=np.nan)})
+
+
+def _free_check(all_free) -> Check:
+    """The amplitudes of the matched free lines of paired, isolated modes within their
+    derived bands."""
     # judged: lines of paired, isolated modes (band_db == FREE_DB: a one-to-one partner in
     # the beam model, no neighbour closer than the models' frequency difference, no
     # comparable line within 4 bins) with a derived band
     free_j = [x for x in all_free if x.band_db == FREE_DB and np.isfinite(x.derived_db)]
     bad_free = [x for x in free_j if abs(x.amp_db) > x.derived_db]
-    checks.append(Check(
+    return Check(
         "free_line_amplitudes", bool(free_j and not bad_free),
         "every matched free line of a paired, isolated mode within its derived band "
         "(peak-bin amplitude against the prediction in that bin): estimator band (leakage "
@@ -639,28 +665,55 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
          "max_abs_db_over_band": max((abs(x.amp_db) / x.derived_db for x in free_j
                                       if x.derived_db > 0), default=np.nan),
          "damping_db": {f"{x.peak_hz:.1f} Hz mode {x.line.mode}": round(x.damping_db, 2)
-                        for x in all_free if np.isfinite(x.damping_db)}}))
-    n_free = len(all_free)  # peaks explained by free lines
-    checks.append(Check(
+                        for x in all_free if np.isfinite(x.damping_db)}})
+
+
+def _free_seen_check(st: _Setup, n_free: int) -> Check:
+    """At least 3 peaks explained by free Floquet lines."""
+    return Check(
         "free_lines_seen", n_free >= 3,
         "at least 3 peaks explained by free Floquet lines (basis or sideband): the check "
         "is not only about the forced mesh lines",
-        {"free_line_peaks": n_free, "model_frequency_difference": model_rel,
-         "resolution_hz": 1.0 / duration, "record_s": duration,
-         "beam_elements_per_shaft": elements_per_shaft, "step_s": h,
-         "prediction": pred.message, "reduction": pred.details.get("reduction"),
-         "exudyn_realtime_factor": sim.get("realtime_factor")}))
+        {"free_line_peaks": n_free, "model_frequency_difference": st.model_rel,
+         "resolution_hz": 1.0 / st.duration, "record_s": st.duration,
+         "beam_elements_per_shaft": st.elements, "step_s": st.h,
+         "prediction": st.pred.message, "reduction": st.pred.details.get("reduction"),
+         "exudyn_realtime_factor": st.sim.get("realtime_factor")})
+
+
+def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
+        prediction_gearbox: Gearbox | None = None, elements_per_shaft: int = 8,
+        rel_height: float = 1e-3) -> CaseResult:
+    """Run V3.  ``prediction_gearbox`` (default ``gb``) is the description the prediction
+    is computed from: a deliberately different one makes the check fail."""
+    t0 = time.perf_counter()
+    step = progress or (lambda msg: None)
+    st = _setup(gb, quick, step, prediction_gearbox, elements_per_shaft, rel_height)
+    checks, tables, specs, matched = [], [], {}, {}
+    all_matches = []
+    cov_all = []
+    for nm in st.names:
+        check, table, specs[nm], matched[nm], cov = _sensor_check(st, nm)
+        checks.append(check)
+        tables.append(table)
+        all_matches += matched[nm][0]
+        cov_all.append(cov)
+    checks.append(_forced_check(all_matches))
+    all_free = [x for x in all_matches if x.line is not None and x.line.kind in
+                ("basis", "sideband")]
+    checks.append(_free_check(all_free))
+    checks.append(_free_seen_check(st, len(all_free)))  # peaks explained by free lines
     figs = ()
     if out is not None:
-        units = {nm: pred.sensors[nm].unit for nm in names}
-        fig = _spectra_figure(Path(out), specs, matched, fmax, gb.operating.speed_rpm,
+        units = {nm: st.pred.sensors[nm].unit for nm in st.names}
+        fig = _spectra_figure(Path(out), specs, matched, st.fmax, gb.operating.speed_rpm,
                               elements_per_shaft, units)
         figs = (fig,)
         checks = [Check(c.name, c.passed, c.criterion, c.values, figs) for c in checks]
     notes = __doc__.split("\n", 1)[1].strip() + (
-        f"\n\nRecord {duration:g} s (resolution {1 / duration:.2f} Hz) at {fs:g} Hz, beam "
-        f"mesh {elements_per_shaft} elements per shaft, model frequency difference "
-        f"{model_rel:.2%}, band coverage per sensor "
+        f"\n\nRecord {st.duration:g} s (resolution {1 / st.duration:.2f} Hz) at {st.fs:g} Hz, "
+        f"beam mesh {elements_per_shaft} elements per shaft, model frequency difference "
+        f"{st.model_rel:.2%}, band coverage per sensor "
         + ", ".join(f"{c:.1%}" for c in cov_all) + ".")
     return CaseResult("V3", TITLE, tuple(checks), figs, notes=notes, tables=tuple(tables),
                       wall_time_s=time.perf_counter() - t0)
@@ -668,9 +721,7 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
 
 def _spectra_figure(out: Path, specs, matched, fmax, rpm, elements, units) -> str:
     """Simulated spectra with the predicted lines at their expected amplitudes."""
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
+    plt = pyplot()
 
     colors = {"mesh": "C3", "forced": "C2", "basis": "C0", "sideband": "C1"}
     fig, axes = plt.subplots(len(specs), 1, figsize=(9, 2.8 * len(specs)), squeeze=False)

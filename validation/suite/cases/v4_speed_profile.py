@@ -61,8 +61,20 @@ from pathlib import Path
 
 import numpy as np
 
+from floquet import hill
+from floquet.reduction import reduce_modal
+from floquet.stability import campbell, stability_map
 from models.description.gearbox import Gearbox, SpeedProfile, with_value
+from models.sensors import amm_outputs
+from models.shaft_basis import DEFAULT_BASIS
+from validation.amm.model import build_amm
+from validation.amm.ramp import period_error_hz, reduced_basis, simulate_reduced
+from validation.analyses import FLOQUET_CUTOFF_HZ
+from validation.figures import pyplot, save
+from validation.spectrum.healthy import predict_spectrum
+from validation.spectrum.sampled import spectrogram
 from validation.suite.cases.base import CaseResult, Check, check_max
+from validation.suite.cases.v3_spectra import linear_variant
 
 TITLE = "V4 Speed ramp: every frame against the Floquet prediction at its speed"
 
@@ -97,8 +109,6 @@ def _predictions(lin: Gearbox, rpms, fmax: float, sensors, cutoff):
     """Lines of each sensor at each speed: ``{sensor: (free, forced)}`` with free =
     {(mode, harmonic): (signed f_k + j f0 (ns,), amplitude (ns,), decay (ns,))} and forced =
     {harmonic: amplitude (ns,)}."""
-    from validation.spectrum.healthy import predict_spectrum
-
     out = {nm: ({}, {}) for nm in sensors}
     ns = len(rpms)
     for i, r in enumerate(rpms):
@@ -152,13 +162,6 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     """Run V4.  ``prediction_gearbox`` / ``prediction_profile`` (default: the simulated
     ones) give the predicted tracks: a wrong one makes the track checks fail;
     ``sweeps=False`` skips the Campbell diagram and the stability map."""
-    from models.shaft_basis import DEFAULT_BASIS
-    from validation.amm.model import build_amm
-    from validation.amm.ramp import period_error_hz, reduced_basis, simulate_reduced
-    from validation.analyses import FLOQUET_CUTOFF_HZ
-    from validation.spectrum.sampled import spectrogram
-    from validation.suite.cases.v3_spectra import linear_variant
-
     t0 = time.perf_counter()
     step = progress or (lambda msg: None)
     lin = linear_variant(gb)
@@ -178,8 +181,6 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
                            lowest_dropped_hz=dropped)
     h_step = 1.0 / fs / SUBSTEPS
     sensors = track_sensors(lin)
-    from models.sensors import amm_outputs
-
     rows = np.asarray(amm_outputs(amm, sensors, 1).rows[0]).real
     n = amm.n
     sig = {nm: res.x @ rows[i, :n] + res.v @ rows[i, n:] for i, nm in enumerate(sensors)}
@@ -229,8 +230,6 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
                                         mesh_h, f0_per_rpm, track_info, fmax))
     checks = [Check(c.name, c.passed, c.criterion, c.values, tuple(figs)) for c in checks]
     if sweeps:
-        from floquet.reduction import reduce_modal
-
         system = reduce_modal(amm.to_periodic_system(), cutoff).system
         f_ref = amm.natural_frequencies().frequencies_hz[:12]
         orders = amm.mesh_orders
@@ -245,6 +244,35 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
         f"({1 / tw:g} Hz bins, 75 % overlap); predictions at {ns} speeds.")
     return CaseResult("V4", TITLE, tuple(checks), tuple(figs), notes=notes,
                       wall_time_s=time.perf_counter() - t0)
+
+
+def _ringing_passages(free, forced, pprof, rpms, speed, tc, half, f0_per_rpm):
+    """Resonance passages: a forced line (>= 1 % of the sensor's strongest) sweeping
+    through a basis frequency leaves the mode ringing, a free response the quasi-stationary
+    prediction does not contain (amplitude unknown); lines within 3 bins of a ringing mode
+    (less both drifts) are not checked until it has decayed by 100.
+
+    Returns ``(RF, RT, RS)``: per passage the mode's frequency at the frames (np, nf) Hz,
+    the passage time (np,) s and the mode's decay rate (np,) 1/s."""
+    strong = [h for h in forced if forced[h].max() >= 0.01 * max(
+        (v.max() for v in forced.values()), default=0.0)]
+    tt = np.linspace(0.0, float(tc[-1] + half), 4001)
+    f0t = f0_per_rpm * pprof.speed_rpm(tt)
+    ringing = []  # (f_m at the frames (nf,), t_passage, decay)
+    for (_mode, j), v in free.items():
+        if j != 0:
+            continue
+        fm = np.interp(pprof.speed_rpm(tt), rpms, v[0])
+        for h in strong:
+            sgn = np.sign(h * f0t - fm)
+            idx = np.flatnonzero(sgn[1:] != sgn[:-1])
+            if idx.size:
+                ringing.append((np.interp(speed, rpms, v[0]), float(tt[idx[0]]),
+                                float(np.mean(v[2]))))
+    RF = np.array([r[0] for r in ringing]).reshape(len(ringing), tc.size)
+    RT = np.array([r[1] for r in ringing])
+    RS = np.array([r[2] for r in ringing])
+    return RF, RT, RS
 
 
 def _floquet_track_check(nm, x, fs, tw, phi0, pprof, f0_per_rpm, rpms, free, forced,
@@ -273,28 +301,7 @@ def _floquet_track_check(nm, x, fs, tw, phi0, pprof, f0_per_rpm, rpms, free, for
     vis = A * np.exp(-Sg * tc[None, :])
     hj = np.array(sorted(forced), float)
     AF = np.array([np.interp(speed, rpms, forced[int(j)]) for j in hj]).reshape(hj.size, -1)
-    # resonance passages: a forced line (>= 1 % of the sensor's strongest) sweeping through
-    # a basis frequency leaves the mode ringing, a free response the quasi-stationary
-    # prediction does not contain (amplitude unknown); lines within 3 bins of a ringing
-    # mode (less both drifts) are not checked until it has decayed by 100
-    strong = [h for h in forced if forced[h].max() >= 0.01 * max(
-        (v.max() for v in forced.values()), default=0.0)]
-    tt = np.linspace(0.0, float(tc[-1] + half), 4001)
-    f0t = f0_per_rpm * pprof.speed_rpm(tt)
-    ringing = []  # (f_m at the frames (nf,), t_passage, decay)
-    for (_mode, j), v in free.items():
-        if j != 0:
-            continue
-        fm = np.interp(pprof.speed_rpm(tt), rpms, v[0])
-        for h in strong:
-            sgn = np.sign(h * f0t - fm)
-            idx = np.flatnonzero(sgn[1:] != sgn[:-1])
-            if idx.size:
-                ringing.append((np.interp(speed, rpms, v[0]), float(tt[idx[0]]),
-                                float(np.mean(v[2]))))
-    RF = np.array([r[0] for r in ringing]).reshape(len(ringing), tc.size)
-    RT = np.array([r[1] for r in ringing])
-    RS = np.array([r[2] for r in ringing])
+    RF, RT, RS = _ringing_passages(free, forced, pprof, rpms, speed, tc, half, f0_per_rpm)
     floors = {}
     errs, worst, used = [], [], []
     skipped_ringing = 0
@@ -399,9 +406,6 @@ def _ridge(f, z, band) -> float:
 
 def _sweeps(system, rpm0, rpm1, f0_per_rpm, f_ref, orders, H, quick, out, step):
     """Campbell diagram (basis frequencies stay) and stability map; (checks, figures)."""
-    from floquet import hill
-    from floquet.stability import campbell, stability_map
-
     checks, figs = [], []
     n_speeds = 6 if quick else 30
     rpms = (np.linspace(rpm0, 1.2 * rpm1, n_speeds) if quick
@@ -450,10 +454,7 @@ def _spectrogram_figure(out, res, sig, sensors, fs, tw, pprof, mesh_h, f0_per_rp
                         track_info, fmax) -> str:
     """Spectrograms of the track sensors with the predicted Floquet tracks at each frame's
     speed (marker size: predicted level) and the frame/line pairs that were checked."""
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
-    from validation.spectrum.sampled import spectrogram
+    plt = pyplot()
 
     units = {nm: ("m" if nm.endswith(".deflection") else "m/s^2") for nm in sensors}
     fig, axes = plt.subplots(1 + len(sensors), 1, figsize=(8.5, 3 + 3.2 * len(sensors)),
@@ -502,9 +503,7 @@ def _spectrogram_figure(out, res, sig, sensors, fs, tw, pprof, mesh_h, f0_per_rp
 
 
 def _campbell_figure(out, rpms, low, ok, f0_per_rpm, orders, rpm_ref) -> str:
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
+    plt = pyplot()
 
     fig, ax = plt.subplots(figsize=(7, 5.5))
     fmax = 3000.0
@@ -534,9 +533,7 @@ def _campbell_figure(out, rpms, low, ok, f0_per_rpm, orders, rpm_ref) -> str:
 
 
 def _stability_figure(out, rpms, variations, smap, rpm_ref) -> str:
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
+    plt = pyplot()
 
     g = np.asarray(smap.max_growth_rate, float)
     fig, ax = plt.subplots(figsize=(7, 4))

@@ -20,6 +20,7 @@ import numpy as np
 from scipy.special import mathieu_a, mathieu_b
 
 from floquet import PeriodicSystem, hill, monodromy
+from validation.figures import pyplot, save
 from validation.suite.cases.base import CaseResult, Check, check_max
 
 TITLE = "V5 Floquet exponents of classical periodic equations"
@@ -127,9 +128,7 @@ def run(quick: bool = False, out: Path | None = None, harmonics: int = 12) -> Ca
 
 def _chart(out: Path, quick: bool) -> str:
     """Ince-Strutt chart: max |multiplier| over (q, a) with scipy's transition curves."""
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
+    plt = pyplot()
 
     nq, na = (40, 50) if quick else (90, 110)
     q = np.linspace(0.0, 4.0, nq)

@@ -58,6 +58,13 @@ from pathlib import Path
 import numpy as np
 
 from models.description.gearbox import Gearbox
+from validation.amm.model import build_amm
+from validation.amm.simulate import simulate
+from validation.faults.indicators import fm4, kurtosis, order_amplitudes, residual_signal, tsa
+from validation.faults.integration import integrate_to_steady_state, line_errors
+from validation.faults.steady import diagnosis_gearbox, housing_signal, with_noise
+from validation.figures import pyplot, save
+from validation.spectrum.healthy import default_sensors, predict_spectrum
 from validation.suite.cases.base import CaseResult, Check
 
 TITLE = "V6 Tooth root crack: sidebands and indicators vs depth; Floquet prediction vs simulation"
@@ -82,8 +89,6 @@ def _crack(gb, depth):
 
 
 def _signal(gb, depth, rpm, seed, **kw):
-    from validation.faults.steady import diagnosis_gearbox, housing_signal
-
     g = diagnosis_gearbox(gb, _crack(gb, depth), speed_rpm=rpm)
     return housing_signal(g, _gear(gb), REVOLUTIONS, SAMPLES, noise_rms=NOISE_RMS, seed=seed,
                           **kw)
@@ -95,8 +100,6 @@ def _seed(rpm, seed):
 
 
 def _sideband_sum(avg, z):
-    from validation.faults.indicators import order_amplitudes
-
     A = order_amplitudes(avg)
     return float(A[z - N_SIDEBANDS: z].sum() + A[z + 1: z + N_SIDEBANDS + 1].sum())
 
@@ -113,11 +116,6 @@ def spectrum_vs_integration(gb, depth=SPECTRUM_DEPTH, rpm=1710.0, prediction_gea
     its figure), per-sensor ``errors`` and ``limits`` (relative to the strongest line),
     ``passed``, and the ``integration`` (reusable for another prediction)."""
     from dataclasses import replace
-
-    from validation.amm.model import build_amm
-    from validation.faults.integration import integrate_to_steady_state, line_errors
-    from validation.faults.steady import diagnosis_gearbox
-    from validation.spectrum.healthy import default_sensors, predict_spectrum
 
     step = progress or (lambda msg: None)
     g = diagnosis_gearbox(gb, _crack(gb, depth), speed_rpm=rpm, stiffness_model=None)
@@ -160,9 +158,6 @@ def prediction_vs_simulation(gb, depth, rpm, revolutions, prediction_gearbox=Non
     ``simulation``: the ``"simulation"`` entry of an earlier result on the same ``gb``,
     depth and speed, reused instead of integrating again (to compare another prediction).
     """
-    from validation.amm.simulate import simulate
-    from validation.faults.steady import diagnosis_gearbox, housing_signal
-
     step = progress or (lambda msg: None)
     sim_sig = _signal(gb, depth, rpm, 0, max_frequency_hz=2000.0)  # model and sensor only
     pred_gb = gb if prediction_gearbox is None else prediction_gearbox
@@ -214,9 +209,6 @@ def prediction_vs_simulation(gb, depth, rpm, revolutions, prediction_gearbox=Non
 def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
         prediction_gearbox: Gearbox | None = None) -> CaseResult:
     """Run V6 on ``gb`` (the testbed by default in the suite)."""
-    from validation.faults.indicators import fm4, kurtosis, order_amplitudes, residual_signal, tsa
-    from validation.faults.steady import with_noise
-
     t0 = time.perf_counter()
     step = progress or (lambda msg: None)
     depths = DEPTHS_QUICK if quick else DEPTHS
@@ -325,9 +317,7 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
 
 
 def _figure(out: Path, rows, pv, thr) -> str:
-    import matplotlib.pyplot as plt
-
-    from validation.figures import save
+    plt = pyplot()
 
     fig, axes = plt.subplots(1, 3, figsize=(13, 3.8))
     for j, (rpm, per) in enumerate(rows.items()):

@@ -35,11 +35,14 @@ from scipy.integrate import odeint
 
 from floquet.nonlinear import (
     BacklashLaw,
+    HarmonicBalance,
     NonlinearSystem,
     continuation,
     harmonic_balance,
+    orbit_multipliers,
     switch_period_doubling,
 )
+from validation.figures import pyplot, save
 from validation.suite.cases.base import CaseResult, Check
 
 TITLE = "V7 Nonlinear backlash: continuation branches and stability vs time integration"
@@ -137,8 +140,6 @@ def _stable_values(branch, w, system=None):
     """RMS of the stable segments of a branch at frequency w (all of them): the orbit
     re-solved at w (Newton from the interpolated bracketing orbits) when ``system`` is
     given, else interpolated linearly."""
-    from floquet.nonlinear import HarmonicBalance
-
     p, r, st = branch.parameter, branch.rms[:, 0], branch.stable
     out = []
     hb = None if system is None else HarmonicBalance(system, branch.harmonics,
@@ -241,8 +242,6 @@ def parametric_checks(gp: GearPair = PARAMETRIC, w_test: float = 2.03, rms_tol: 
         return checks, data
     # the T-orbit at w_test: unstable through a multiplier near -1 (real, < -1)
     solT = harmonic_balance(sysm, w_test, 12)
-    from floquet.nonlinear import orbit_multipliers
-
     muT = orbit_multipliers(sysm, solT)
     crit = muT[0]
     checks.append(Check("T_orbit_unstable_multiplier_minus_one",
@@ -315,8 +314,7 @@ def run(gb=None, quick: bool = False, out: Path | None = None, progress=None) ->
 
 
 def _figure(out: Path, br, up, down, pdata) -> str:
-    from validation.figures import plt, save
-
+    plt = pyplot()
     fig, ax = plt.subplots(1, 2, figsize=(11, 4.2))
     for b in (br,):
         r, st = b.rms[:, 0], b.stable
