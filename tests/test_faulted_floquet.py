@@ -38,11 +38,11 @@ def _series_exponents(gb, top_hz, fix_motor=False):
     ``top_hz``), reduced at CUTOFF, by DOP853 over the whole period."""
     from floquet.reduction import reduce_modal
     from validation.amm.model import build_amm
-    from validation.faults.steady import long_fundamental_hz, periodic_system
+    from validation.faults.steady import long_fundamental_hz, long_period_system
 
     model = build_amm(gb, fix_motor=fix_motor)
     f0 = long_fundamental_hz(model)
-    red = reduce_modal(periodic_system(model, n_harmonics=int(np.ceil(top_hz / f0))), CUTOFF)
+    red = reduce_modal(long_period_system(model, n_harmonics=int(np.ceil(top_hz / f0))), CUTOFF)
     r = long_period_monodromy(red.system, tol=1e-8, rtol=1e-8, n_steps=64)
     assert r.success, r.message
     return _exponents(r.result)

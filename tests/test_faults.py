@@ -192,7 +192,7 @@ def test_transmission_errors():
 
 def test_long_period_harmonics_reassemble_K():
     from validation.amm.model import build_amm
-    from validation.faults.steady import long_fundamental_hz, periodic_system
+    from validation.faults.steady import long_fundamental_hz, long_period_system
 
     gb = _with_faults([dict(gear="gear1", type="crack", tooth=1, depth=1e-3)])
     model = build_amm(gb, 2, basis="modes", fix_motor=True)
@@ -201,7 +201,7 @@ def test_long_period_harmonics_reassemble_K():
     f_shaft = model.mesh_frequencies_hz[0] / 32
     assert f0 == pytest.approx(math.gcd(round(f_shaft * 1e6), round(
         model.mesh_frequencies_hz[1] * 1e6)) / 1e6, rel=1e-9)
-    sys_ = periodic_system(model, n_harmonics=int(round(40 * model.mesh_frequencies_hz[0]
+    sys_ = long_period_system(model, n_harmonics=int(round(40 * model.mesh_frequencies_hz[0]
                                                         / f0)))
     t = np.array([0.0013, 0.0171])
     ph = model.phases(t)

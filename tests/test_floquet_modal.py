@@ -9,7 +9,7 @@ from scipy.integrate import solve_ivp
 from floquet import PeriodicSystem
 from floquet.forced import periodic_response
 from floquet.modal import Outputs, floquet_modes
-from validation.spectrum.check import _state_blocks
+from validation.spectrum.check import state_blocks
 
 _system = two_dof_periodic_system
 
@@ -25,7 +25,7 @@ def _outputs(sysm):
 def _integrate(sysm, y0, t, force=None, rtol=1e-12):
     """DOP853 on y' = A(t) y + [0, M^-1 f] (A(t) from its harmonics, precomputed)."""
     n = sysm.n
-    jj, blocks, Minv = _state_blocks(sysm)
+    jj, blocks, Minv = state_blocks(sysm)
     b = np.zeros(2 * n)
     if force is not None:
         b[n:] = Minv @ force

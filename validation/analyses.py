@@ -7,25 +7,58 @@ a batch task is one description and one options dict, picklable both ways.
 
 from __future__ import annotations
 
+import io
+import warnings
 from pathlib import Path
 
 import numpy as np
 
+from floquet import analyze, hill, monodromy
+from floquet.reduction import reduce_modal
 from models.description.gearbox import Gearbox
+from models.gears.geometry import mesh_frequencies_hz
+from models.gears.transmission_error import describe_faults, faults_note
 from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+from validation.amm.model import STIFFNESS_TOL, build_amm
+from validation.amm.simulate import simulate
+from validation.common.io import write_json_atomic, write_text_atomic
+from validation.common.jsonify import json_ready
+from validation.faults.floquet import (
+    FLOQUET_CUTOFF_HZ,
+    faulted_floquet_data,
+    has_stiffness_faults,
+    has_tabulated_stiffness,
+)
+from validation.figures import grouped_spectra_figure
+from validation.spectrum.marks import (
+    SpectrumResolutionWarning,
+    group_signals,
+    predicted_lines,
+    resolution_note,
+)
+from validation.spectrum.sampled import amplitude_spectrum, find_peaks
 
 __all__ = [
     "MODELS",
-    "ANALYSES",
+    "FLOQUET_CUTOFF_HZ",
+    "MONODROMY_RTOL",
+    "MONODROMY_CHECK_RTOL",
     "periodic_system",
     "modes_data",
     "floquet_data",
     "simulate_data",
     "simulate_to_dir",
-    "run_analysis",
 ]
 
 MODELS = ("amm", "exudyn-beam", "exudyn-modal", "exudyn-ancf")
+
+
+def _exudyn():
+    """:mod:`models.exudyn.build`, imported when an Exudyn model is asked for: its builder
+    modules are needed neither by the AMM analyses nor at the command line's start-up."""
+    from models.exudyn import build
+
+    return build
 
 
 def _check_model(model: str) -> str:
@@ -45,15 +78,11 @@ def periodic_system(gb: Gearbox, model: str = "amm",
     """
     _check_model(model)
     if model == "amm":
-        from validation.amm.model import build_amm
-
         return build_amm(gb, modes_per_plane, basis, fix_motor=fix_motor).to_periodic_system()
-    from models.exudyn.build import exudyn_periodic_system
-
     opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
         else {"elements_per_shaft": elements_per_shaft}
-    return exudyn_periodic_system(gb, model=model, n_samples=n_samples, fix_motor=fix_motor,
-                                  **opts)
+    return _exudyn().exudyn_periodic_system(gb, model=model, n_samples=n_samples,
+                                            fix_motor=fix_motor, **opts)
 
 
 def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
@@ -61,8 +90,6 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
     """Natural frequencies at mean mesh stiffness (JSON keys of DESIGN ``modes``)."""
     _check_model(model)
     if model == "amm":
-        from validation.amm.model import build_amm
-
         amm = build_amm(gb, modes_per_plane, basis)
         r = amm.natural_frequencies()
         return {
@@ -77,26 +104,20 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
             "torsional_fraction": r.torsional_fraction,
             "labels": list(r.labels),
         }
-    from models.exudyn.build import exudyn_natural_frequencies
-
     if model == "exudyn-modal":
-        r = exudyn_natural_frequencies(gb, model="modal", modes_per_plane=modes_per_plane,
-                                       basis=basis)
+        r = _exudyn().exudyn_natural_frequencies(gb, model="modal",
+                                                 modes_per_plane=modes_per_plane, basis=basis)
         r.update(modes_per_plane=modes_per_plane, basis=basis)
     else:
-        r = exudyn_natural_frequencies(gb, model=model.removeprefix("exudyn-"),
-                                       elements_per_shaft=elements_per_shaft)
+        r = _exudyn().exudyn_natural_frequencies(gb, model=model.removeprefix("exudyn-"),
+                                                 elements_per_shaft=elements_per_shaft)
         r.update(elements_per_shaft=elements_per_shaft)
     r["model"] = model
     return r
 
 
-#: Default modal cutoff of the Floquet analyses (Hz): the mean system's modes below it plus
-#: the static correction of the rest (:func:`floquet.reduction.reduce_modal`).  2 x the
-#: 3 kHz band of interest: on the testbed (64 DOF -> 36) the exponents below 3 kHz move by
-#: < 1e-4 (relative) against the unreduced model, 10x below the basis's own 7e-4, while the
-#: monodromy is ~10x cheaper.
-FLOQUET_CUTOFF_HZ = 6000.0
+# FLOQUET_CUTOFF_HZ, the default modal cutoff of the Floquet analyses (6 kHz), is defined in
+# validation.faults.floquet (its local-fault route uses it too) and re-exported here.
 #: Integration tolerances of the default monodromy route and of its error check (a run 100x
 #: tighter, so the difference estimates the reported run's own error; the batched
 #: integration's multiplier error scales about like rtol: 4e-8 at 1e-10 on the testbed).
@@ -131,17 +152,8 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
 
     Non-convergence is reported in ``success``/``message``.
     """
-    from floquet import analyze, hill, monodromy
-    from floquet.reduction import reduce_modal
-
     if method not in ("auto", "hill", "monodromy"):
         raise ValueError(f"method = {method!r}: expected 'auto', 'hill' or 'monodromy'")
-    from validation.faults.floquet import (
-        faulted_floquet_data,
-        has_stiffness_faults,
-        has_tabulated_stiffness,
-    )
-
     if model == "amm" and not has_stiffness_faults(gb) and harmonics is None and \
             method in ("auto", "monodromy") and has_tabulated_stiffness(gb):
         # tabulated (potential-energy) stiffness: piecewise linear, its series converges
@@ -189,8 +201,6 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
     # as many harmonics as STIFFNESS_TOL asks, capped): its truncation error is reported
     trunc = 0.0
     if model == "amm" and not full.is_piecewise:
-        from validation.amm.model import STIFFNESS_TOL, build_amm
-
         amm = build_amm(gb, modes_per_plane, basis)
         trunc = float(amm.stiffness_truncation(max(full.K_harmonics)).max())
         if trunc > STIFFNESS_TOL:
@@ -230,9 +240,6 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     translations (m), mesh deflections (m) and bearing forces (N) on a uniform grid."""
     _check_model(model)
     if model == "amm":
-        from validation.amm.model import build_amm
-        from validation.amm.simulate import simulate
-
         amm = build_amm(gb, modes_per_plane, basis, fix_motor=gb.motor.drive == "speed")
         r = simulate(amm, duration, dt_out=1.0 / sample_rate_hz,
                      profile=True if profile else None)
@@ -255,12 +262,10 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
             sig[f"{label}.force_z"] = fb[:, 1]
         return {"model": model, "t": r.t, "signals": sig, "wall_time_s": r.wall_time,
                 "realtime_factor": r.simulated_per_wall, "method": r.method}
-    from models.exudyn.build import simulate_exudyn
-
     opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
         else {"elements_per_shaft": elements_per_shaft}
-    out = simulate_exudyn(gb, model=model.removeprefix("exudyn-"), duration=duration,
-                          sample_rate_hz=sample_rate_hz, **opts)
+    out = _exudyn().simulate_exudyn(gb, model=model.removeprefix("exudyn-"),
+                                    duration=duration, sample_rate_hz=sample_rate_hz, **opts)
     # the same signal names as the AMM branch
     names = {"gear_angular_velocity": ("angular_velocity",), "gear_translation": ("y", "z"),
              "mesh_deflection": ("deflection",), "mesh_force": ("force",),
@@ -283,13 +288,7 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     """Run :func:`simulate_data` and write ``timeseries.csv``, ``spectra.csv``,
     ``summary.json`` and ``spectra.png`` into ``out`` (each file written atomically).
     Returns a one-line summary."""
-    from validation.common.io import write_json_atomic, write_text_atomic
-    from validation.common.jsonify import json_ready
-    from validation.spectrum.sampled import amplitude_spectrum, find_peaks
-
     d = simulate_data(gb, model=model, duration=duration, **options)
-    from models.gears.transmission_error import describe_faults, faults_note  # faults applied
-
     out = Path(out)
     t, sig = d["t"], d["signals"]
     names = list(sig)
@@ -306,17 +305,6 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
     for k, s in specs.items():
         fp, ap = find_peaks(s)
         peaks[k] = {"frequencies_hz": fp[:30], "amplitudes": ap[:30]}
-    import warnings
-
-    from models.gears.geometry import mesh_frequencies_hz
-    from validation.figures import grouped_spectra_figure
-    from validation.spectrum.marks import (
-        SpectrumResolutionWarning,
-        group_signals,
-        predicted_lines,
-        resolution_note,
-    )
-
     record_s = float(t[half][-1] - t[half][0] + (t[1] - t[0]))
     note = resolution_note(gb, record_s)
     if note:
@@ -341,40 +329,6 @@ def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,
 
 
 def _csv(header, table) -> str:
-    import io
-
     buf = io.StringIO()
     np.savetxt(buf, table, delimiter=",", header=",".join(header), comments="", fmt="%.10g")
     return buf.getvalue()
-
-
-ANALYSES = ("modes", "floquet", "simulate", "dataset")
-
-
-def run_analysis(gb: Gearbox, analysis: str, options: dict | None = None) -> dict:
-    """One sweep case: ``analysis`` in :data:`ANALYSES` with keyword ``options``; returns
-    a JSON-ready dict whose scalar entries go into the sweep's summary table."""
-    options = dict(options or {})
-    if analysis == "modes":
-        return modes_data(gb, **options)
-    if analysis == "floquet":
-        return floquet_data(gb, **options)
-    if analysis == "simulate":
-        from validation.spectrum.sampled import amplitude_spectrum
-
-        d = simulate_data(gb, **options)
-        t = d["t"]
-        fs = 1.0 / (t[1] - t[0])
-        half = t >= t[0] + 0.5 * (t[-1] - t[0])
-        out = {"model": d["model"], "wall_time_s": d["wall_time_s"],
-               "realtime_factor": d["realtime_factor"]}
-        for k, v in d["signals"].items():
-            s = amplitude_spectrum(v[half], fs)
-            out[f"{k}.rms"] = float(np.sqrt(np.mean((v[half] - v[half].mean()) ** 2)))
-            out[f"{k}.peak_hz"] = float(s.f[np.argmax(s.amplitude)])
-        return out
-    if analysis == "dataset":  # labelled diagnosis data (validation.sweep.dataset)
-        from validation.sweep.dataset import dataset_case
-
-        return dataset_case(gb, **options)
-    raise ValueError(f"analysis = {analysis!r}: expected one of {', '.join(ANALYSES)}")

@@ -219,7 +219,7 @@ class RevolutionStiffness:
     ``k(p) = sum_j c_j exp(2 pi i j p / cycles)`` (:meth:`revolution_coefficients`, exact
     for the interpolant).  :meth:`coefficients` in mesh harmonics is refused: the mesh
     period is not a period of this stiffness (use
-    :func:`validation.faults.steady.periodic_system`).
+    :func:`validation.faults.steady.long_period_system`).
     """
 
     samples: tuple[float, ...]

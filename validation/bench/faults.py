@@ -56,7 +56,7 @@ from models import testbed
 from validation.amm.model import build_amm
 from validation.analyses import FLOQUET_CUTOFF_HZ
 from validation.faults.floquet import local_fault_system
-from validation.faults.steady import diagnosis_gearbox, long_fundamental_hz, periodic_system
+from validation.faults.steady import diagnosis_gearbox, long_fundamental_hz, long_period_system
 from validation.sweep.batch import cpu_efficiency, host_parallel_efficiency, run_sweep
 from validation.sweep.file import sweep_from_dict
 
@@ -89,7 +89,7 @@ def faulted_testbed_system(max_frequency_hz: float | None = None,
     model = build_amm(gb)
     f0 = long_fundamental_hz(model)
     top = float(max_frequency_hz or cutoff)
-    full = periodic_system(model, n_harmonics=int(np.ceil(top / f0)))
+    full = long_period_system(model, n_harmonics=int(np.ceil(top / f0)))
     red = reduce_modal(full, cutoff)
     info = {"full_n_dof": model.n, "n_dof": red.system.n, "modes": red.n_modes,
             "static_correction": red.n_static, "cutoff_hz": cutoff,
@@ -150,7 +150,7 @@ def bench_long_period_modes_basis(quick: bool = False) -> dict:
     model = build_amm(gb, 3, basis="modes", fix_motor=True)
     f0 = long_fundamental_hz(model)
     top = 1000.0 if quick else float(model.natural_frequencies().frequencies_hz.max())
-    system = periodic_system(model, n_harmonics=int(np.ceil(top / f0)))
+    system = long_period_system(model, n_harmonics=int(np.ceil(top / f0)))
     t = time.perf_counter()
     r = long_period_monodromy(system, tol=1e-8, rtol=1e-6, atol=1e-13, n_steps=64)
     return {"seconds": time.perf_counter() - t, "error_estimate": r.error_estimate,

@@ -29,7 +29,7 @@ from validation.amm.model import build_amm
 from validation.spectrum.check import (
     interpolated_white_psd,
     montecarlo_psd,
-    _state_blocks,
+    state_blocks,
     welch_relative_std,
 )
 
@@ -61,7 +61,7 @@ def bench_steady_state(quick: bool = False) -> dict:
     # time the integration over a few periods
     from scipy.integrate import solve_ivp
 
-    js, blocks, Minv = _state_blocks(system)
+    js, blocks, Minv = state_blocks(system)
     w, T, n = system.omega, system.period, system.n
     b = np.concatenate([np.zeros(n), Minv @ amm.f])
 

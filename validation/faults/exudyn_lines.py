@@ -41,6 +41,13 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from models.exudyn.build import exudyn_natural_frequencies, simulate_exudyn
+from models.gears.geometry import shaft_speeds_hz
+from models.gears.transmission_error import fault_fundamental_hz
+from models.testbed import testbed
+from validation.amm.model import build_amm
+from validation.faults.steady import diagnosis_gearbox, steady_state
+
 __all__ = ["FaultLineComparison", "compare_fault_lines", "SAMPLES_PER_PERIOD"]
 
 SAMPLES_PER_PERIOD = 3600
@@ -100,9 +107,6 @@ class FaultLineComparison:
 
 
 def _paired_frequencies(gb, model: str, modes_per_plane: int, elements_per_shaft: int):
-    from models.exudyn.build import exudyn_natural_frequencies
-    from validation.amm.model import build_amm
-
     fa = build_amm(gb, modes_per_plane, fix_motor=True).natural_frequencies().frequencies_hz
     opts = ({"modes_per_plane": modes_per_plane} if model == "modal"
             else {"elements_per_shaft": elements_per_shaft})
@@ -139,13 +143,6 @@ def compare_fault_lines(gb=None, gear: str = "gear1", tooth: int = 0, depth: flo
         Other faults instead of the crack (``gear`` still names the mesh and the sideband
         spacing), e.g. a runout.
     """
-    from models.exudyn.build import simulate_exudyn
-    from models.gears.geometry import shaft_speeds_hz
-    from models.gears.transmission_error import fault_fundamental_hz
-    from models.testbed import testbed
-    from validation.amm.model import build_amm
-    from validation.faults.steady import diagnosis_gearbox, steady_state
-
     base = testbed() if gb is None else gb
     crack = (list(faults) if faults is not None else
              [{"gear": gear, "type": "crack", "tooth": int(tooth), "depth": float(depth)}])

@@ -29,15 +29,31 @@ import math
 
 import numpy as np
 
-__all__ = ["has_stiffness_faults", "has_tabulated_stiffness", "knot_stiffness",
-           "local_fault_system",
-           "faulted_floquet_data"]
+from floquet import PeriodicSystem
+from floquet.longperiod.localfault import LocallyPerturbedSystem, local_fault_monodromy
+from floquet.period import common_fundamental
+from floquet.reduction import reduce_modal
+from floquet.rigid import split_rigid_body
+from models.gears.derived import mesh_stiffness_model
+from models.gears.faults import STIFFNESS_TYPES
+from models.gears.mesh_stiffness import TabulatedStiffness
+from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+from validation.amm.model import STIFFNESS_TOL, build_amm
+
+__all__ = ["FLOQUET_CUTOFF_HZ", "has_stiffness_faults", "has_tabulated_stiffness",
+           "knot_stiffness", "local_fault_system", "faulted_floquet_data"]
+
+#: Default modal cutoff of the Floquet analyses (Hz): the mean system's modes below it plus
+#: the static correction of the rest (:func:`floquet.reduction.reduce_modal`).  2 x the
+#: 3 kHz band of interest: on the testbed (64 DOF -> 36) the exponents below 3 kHz move by
+#: < 1e-4 (relative) against the unreduced model, 10x below the basis's own 7e-4, while the
+#: monodromy is ~10x cheaper.  (Defined here, below :mod:`validation.analyses`, which
+#: re-exports it: the local-fault route takes it as its default too.)
+FLOQUET_CUTOFF_HZ = 6000.0
 
 
 def has_stiffness_faults(gb) -> bool:
     """Whether a fault of the description changes a mesh stiffness."""
-    from models.gears.faults import STIFFNESS_TYPES
-
     return any(f.type in STIFFNESS_TYPES for f in getattr(gb, "faults", ()))
 
 
@@ -45,9 +61,6 @@ def has_tabulated_stiffness(gb) -> bool:
     """Whether a healthy mesh stiffness of the description is tabulated (the
     potential-energy model or samples): piecewise linear, its Fourier series converges
     slowly, so the exact route of this module applies to it too."""
-    from models.gears.derived import mesh_stiffness_model
-    from models.gears.mesh_stiffness import TabulatedStiffness
-
     healthy = dataclasses.replace(gb, faults=())
     return any(isinstance(mesh_stiffness_model(healthy, i), TabulatedStiffness)
                for i in range(len(gb.meshes)))
@@ -56,8 +69,6 @@ def has_tabulated_stiffness(gb) -> bool:
 def _stiffness_cycles(gb, i: int) -> int:
     """Period (mesh cycles) of mesh ``i``'s stiffness: the lcm of the teeth of its gears
     with stiffness faults (1 without)."""
-    from models.gears.faults import STIFFNESS_TYPES
-
     m = gb.meshes[i]
     p = 1
     for f in getattr(gb, "faults", ()):
@@ -100,10 +111,6 @@ def knot_stiffness(gb, faulted, healthy, f0: float, stiffness_cycles, *,
         ``grids`` (their own knot counts), ``N`` (common knots), ``values`` (r, N) the
         variations at the knots, ``truncation`` (largest series truncation error).
     """
-    from floquet import PeriodicSystem
-    from models.gears.mesh_stiffness import TabulatedStiffness
-    from validation.amm.model import STIFFNESS_TOL
-
     n_h = healthy.harmonics_for(STIFFNESS_TOL)
     K = {0: healthy.K0.astype(complex)}
     knot_meshes, grids, series = [], [], []
@@ -162,7 +169,7 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
         AMM options (default the project's).
     cutoff_hz : float, optional
         Modal cutoff of the reduction (Hz; None: the Floquet default,
-        :data:`validation.analyses.FLOQUET_CUTOFF_HZ`; 0 keeps all).
+        :data:`FLOQUET_CUTOFF_HZ`; 0 keeps all).
     fix_motor : bool
         Motor angle removed (prescribed speed, :func:`validation.amm.model.build_amm`): no
         rigid-body mode to deflate.
@@ -176,13 +183,6 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
         ``knot_meshes``, ``series_meshes``, ``rigid_body_modes``, ``base_harmonics``,
         ``stiffness_truncation_error`` (of the series meshes).
     """
-    from floquet.longperiod.localfault import LocallyPerturbedSystem
-    from floquet.period import common_fundamental
-    from floquet.reduction import reduce_modal
-    from floquet.rigid import split_rigid_body
-    from validation.amm.model import build_amm
-    from validation.analyses import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE, FLOQUET_CUTOFF_HZ
-
     if not (has_stiffness_faults(gb) or has_tabulated_stiffness(gb)):
         raise ValueError("faults: the description has no stiffness fault (crack, spall, "
                          "chipped, missing) and no tabulated mesh stiffness; use the "
@@ -241,9 +241,6 @@ def faulted_floquet_data(gb, modes_per_plane: int | None = None, basis: str | No
     Multipliers below round-off of the largest over the long period (strongly damped modes)
     are not determined: NaN, counted in ``message`` and ``undetermined``.
     """
-    from floquet.longperiod.localfault import local_fault_monodromy
-    from validation.amm.model import STIFFNESS_TOL
-
     system, info = local_fault_system(gb, modes_per_plane, basis, cutoff_hz)
     r = local_fault_monodromy(system, tol=tol)
     res = r.result

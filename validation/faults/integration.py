@@ -32,6 +32,10 @@ from dataclasses import dataclass
 import numpy as np
 
 from floquet import magnus4_step
+from models.gears.transmission_error import mesh_transmission_error
+from models.sensors import amm_outputs
+from validation.amm.simulate import static_state
+from validation.faults.steady import long_fundamental_hz
 
 __all__ = ["IntegratedPeriod", "integrate_to_steady_state", "line_errors"]
 
@@ -109,9 +113,6 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
     substeps : int
         Magnus steps per grid interval.
     """
-    from models.gears.transmission_error import mesh_transmission_error
-    from validation.faults.steady import long_fundamental_hz
-
     if not model.fix_motor:
         raise ValueError("integrate_to_steady_state: expected a model with the motor speed "
                          "prescribed (fix_motor=True)")
@@ -172,8 +173,6 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
         raise ValueError(f"integrate_to_steady_state: Floquet multiplier {mu:.6g} >= 1: no "
                          "decaying transients (unstable or undamped)")
     N = max(1, int(math.ceil(math.log(decay_tol) / math.log(mu))))
-    from validation.amm.simulate import static_state
-
     y = np.zeros(2 * n + 1)  # the static deflection at t = 0, at rest
     y[:n] = static_state(model, model.phases(0.0))
     y[2 * n] = 1.0
@@ -190,8 +189,6 @@ def line_errors(prediction, period: IntegratedPeriod, model) -> dict:
     forces): ``max_k |2 |Y_k| - A_k|`` over its lines, relative to its strongest line, with
     ``Y_k`` the integrated period's harmonics (:meth:`IntegratedPeriod.harmonics`); and the
     integrated amplitude spectrum ``(f (K,), 2 |Y_k| (K,))`` up to the band."""
-    from models.sensors import amm_outputs
-
     names = list(prediction.sensors)
     out = amm_outputs(model, names, 1)
     R = np.asarray(out.rows[0]).real

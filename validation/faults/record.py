@@ -23,6 +23,8 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from validation.amm.simulate import static_state
+
 __all__ = ["FromRestRecord", "from_rest_record"]
 
 
@@ -81,8 +83,6 @@ def from_rest_record(model, rows, derivative, *, periods: int, samples: int,
     substeps : int
         Magnus steps per grid interval (the error estimate: a run with twice as many).
     """
-    from validation.amm.simulate import static_state
-
     gb = model.gearbox
     if any(f.type in ("runout", "pitch_error") for f in gb.faults):
         raise ValueError("from_rest_record: transmission-error faults are not handled")

@@ -8,7 +8,7 @@ the testbed at 1710 rpm).  This module gives, for an :class:`validation.amm.mode
 * :func:`stiffness_series` -- the mean stiffness and the Fourier coefficients of each mesh's
   stiffness variation in harmonics of the long fundamental (exact coefficients of the
   interpolated/closed-form models);
-* :func:`periodic_system` -- a :class:`floquet.PeriodicSystem` over the long period;
+* :func:`long_period_system` -- a :class:`floquet.PeriodicSystem` over the long period;
 * :func:`steady_state` -- the periodic response to the static load by the low-rank harmonic
   balance of :func:`floquet.longperiod.harmonic.lowrank_periodic_response` (meshes in contact, no
   backlash; the linear in-contact model of :mod:`validation.amm.model`);
@@ -25,11 +25,19 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floquet import PeriodicSystem
+from floquet.longperiod.harmonic import lowrank_periodic_response
+from floquet.period import common_fundamental
+from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
+from models.gears.faults import SAMPLES_PER_CYCLE, mesh_period_cycles, transmission_error
+from models.gears.geometry import shaft_speeds_hz
+from validation.amm.model import build_amm
+
 __all__ = [
     "HOUSING_MASS",
     "long_fundamental_hz",
     "stiffness_series",
-    "periodic_system",
+    "long_period_system",
     "steady_state",
     "transmission_error_load",
     "transmission_error_force",
@@ -46,8 +54,6 @@ HOUSING_MASS = 10.0
 
 
 def _cycles(model, i: int) -> int:
-    from models.gears.faults import mesh_period_cycles
-
     return math.lcm(int(getattr(model.mesh_models[i], "cycles", 1)),
                     mesh_period_cycles(model.gearbox, i))
 
@@ -56,8 +62,6 @@ def long_fundamental_hz(model) -> float:
     """Common fundamental (Hz) of the meshes and their fault periods:
     ``gcd(f_mesh_i / cycles_i)`` (cycles_i: lcm of the teeth of the mesh's faulty gears,
     stiffness or transmission-error faults; 1 for healthy meshes)."""
-    from floquet.period import common_fundamental
-
     f = [float(fm) / _cycles(model, i) for i, fm in enumerate(model.mesh_frequencies_hz)]
     return float(common_fundamental(f))
 
@@ -79,8 +83,6 @@ def _te_coefficients(gb, i: int, cycles: int, m_max: int) -> np.ndarray | None:
     part as the periodic linear interpolant of its samples at
     :data:`models.gears.faults.SAMPLES_PER_CYCLE` phases per cycle (exact coefficients of the
     interpolant: the function the time integrators evaluate)."""
-    from models.gears.faults import SAMPLES_PER_CYCLE, transmission_error
-
     m = gb.meshes[i]
     mine = [f for f in gb.faults if f.type in ("runout", "pitch_error")
             and f.gear in (m.driver, m.driven)]
@@ -124,8 +126,6 @@ def transmission_error_force(model, i: int, n_harmonics: int,
     e_i(t)``, the stiffness times the unloaded transmission error of mesh ``i`` (runout,
     pitch errors); empty without such faults on the mesh.  The product's coefficients are
     the convolution of the two exact series (truncated at twice the kept harmonics)."""
-    from models.gears.faults import SAMPLES_PER_CYCLE
-
     f0 = _fundamental(model, fundamental_hz)
     cycles = _cycles(model, i)
     h = int(round(float(model.mesh_frequencies_hz[i]) / cycles / f0))
@@ -140,7 +140,7 @@ def transmission_error_force(model, i: int, n_harmonics: int,
     if e is None or not np.any(e):
         return {}
     k = _stiffness_revolution_coefficients(model.mesh_models[i], cycles, m_max)
-    import scipy.signal
+    import scipy.signal  # heavy (about 1 s): imported when used
 
     g = scipy.signal.fftconvolve(k, e)  # index m + 2 m_max
     return {int(m_ * h): complex(g[2 * m_max + m_]) for m_ in range(m_keep + 1)}
@@ -194,11 +194,9 @@ def stiffness_series(model, n_harmonics: int, fundamental_hz: float | None = Non
     return mean, c
 
 
-def periodic_system(model, n_harmonics: int | None = None):
+def long_period_system(model, n_harmonics: int | None = None):
     """A :class:`floquet.PeriodicSystem` of an AMM model over the long period, harmonics up
     to ``n_harmonics`` of the long fundamental (default: 4 x the highest mesh frequency)."""
-    from floquet import PeriodicSystem
-
     f0 = long_fundamental_hz(model)
     if n_harmonics is None:
         n_harmonics = int(4 * float(np.max(model.mesh_frequencies_hz)) / f0)
@@ -218,8 +216,6 @@ def steady_state(model, n_harmonics: int | None = None, max_frequency_hz: float 
     """Periodic steady state of the in-contact model under its static load, in harmonics
     -H..H of the long fundamental (or of ``fundamental_hz``, a divisor of it; H from
     ``max_frequency_hz`` unless given): a :class:`floquet.longperiod.harmonic.LowRankResponse`."""
-    from floquet.longperiod.harmonic import lowrank_periodic_response
-
     f0 = _fundamental(model, fundamental_hz)
     H = n_harmonics or int(max_frequency_hz / f0)
     mean, c = stiffness_series(model, 2 * H, f0)
@@ -251,8 +247,6 @@ def diagnosis_gearbox(gb, faults=(), speed_rpm: float | None = None,
     in-contact model) and on the ``stiffness_model`` (default the potential-energy
     stiffness; None keeps the description's), optional speed and load torque.  Healthy and
     faulted variants differ only by the faults."""
-    from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
-
     d = gearbox_to_dict(gb)
     for m in d["meshes"]:
         m["backlash"] = 0.0
@@ -307,15 +301,10 @@ def housing_signal(gb, gear: str, revolutions: int = 20, samples_per_revolution:
     gear, from the periodic steady state (:func:`steady_state`) of the AMM model
     (``basis``, ``modes_per_plane``; the motor speed prescribed), plus white Gaussian sensor
     noise of rms ``noise_rms`` (m/s^2) from ``numpy.random.default_rng(seed)``."""
-    from models.gears.geometry import shaft_speeds_hz
-    from validation.amm.model import build_amm
-
     model = build_amm(gb, modes_per_plane, basis=basis, fix_motor=True)
     g = gb.gear(gear)
     f_shaft = shaft_speeds_hz(gb)[g.shaft]
     f_long = long_fundamental_hz(model)
-    from floquet.period import common_fundamental
-
     f_c = float(common_fundamental([f_long, f_shaft]))
     R = int(round(f_shaft / f_c))  # gear revolutions per common period
     n = int(samples_per_revolution)

@@ -21,11 +21,29 @@ import numpy as np
 import scipy.signal
 from scipy.integrate import solve_ivp
 
-__all__ = ["MonteCarloPSD", "interpolated_white_psd", "montecarlo_psd",
+from floquet import analyze
+
+__all__ = ["MonteCarloPSD", "interpolated_white_psd", "montecarlo_psd", "state_blocks",
            "steady_state_by_integration", "welch_relative_std"]
 
 
-def _state_blocks(system):
+def state_blocks(system):
+    """The first-order form ``y' = sum_j A_j exp(i j w t) y`` of a periodic system.
+
+    Parameters
+    ----------
+    system : floquet.PeriodicSystem
+        ``M x'' + C(t) x' + K(t) x = f``, n DOF.
+
+    Returns
+    -------
+    harmonics : ndarray (q,) float
+        The harmonics ``j`` of the stiffness and damping.
+    blocks : ndarray (q, 2n, 2n) complex
+        ``A_j`` on the state ``[x, x']``.
+    Minv : ndarray (n, n)
+        The inverse mass matrix.
+    """
     n = system.n
     Minv = np.linalg.inv(system.M)
     js = sorted(set(system.K_harmonics) | set(system.C_harmonics))
@@ -58,10 +76,8 @@ def steady_state_by_integration(system, forcing: dict, decay_tol: float = 1e-6,
     -------
     harmonics (samples,), coefficients (samples, 2n), seconds (wall), t_end (s)
     """
-    from floquet import analyze
-
     n = system.n
-    js, blocks, Minv = _state_blocks(system)
+    js, blocks, Minv = state_blocks(system)
     F = dict(forcing)
     for j in [j for j in F if j > 0]:
         F.setdefault(-j, np.conj(F[j]))
@@ -144,7 +160,7 @@ def montecarlo_psd(system, B, rows, sigma: float, substeps: int, segment_s: floa
     n = system.n
     B = np.asarray(B, float).reshape(n, -1)
     m = B.shape[1]
-    js, blocks, Minv = _state_blocks(system)
+    js, blocks, Minv = state_blocks(system)
     w, T = system.omega, system.period
     dt = T / substeps
     Bh = np.zeros((2 * n, m))

@@ -54,11 +54,37 @@ Exudyn models.
 
 from __future__ import annotations
 
+import dataclasses
 import math
+import time
 
 import numpy as np
+import scipy.linalg
 
-__all__ = ["faulted_spectrum", "line_origins", "shaft_generators", "unsupported"]
+from floquet.longperiod.harmonic import lowrank_periodic_response
+from models.description.gearbox import with_value
+from models.sensors import HOUSING_MASS_KG, amm_outputs, resolve
+from validation.amm.model import build_amm
+from validation.faults.floquet import has_tabulated_stiffness
+from validation.faults.steady import (
+    long_fundamental_hz,
+    stiffness_series,
+    transmission_error_force,
+    transmission_error_load,
+)
+from validation.spectrum.faulted_knots import knot_spectrum, knots_applicable
+from validation.spectrum.lines import (
+    SensorSpectrum,
+    SpectrumResult,
+    default_sensors,
+    describe_fault,
+    harmonic_lines,
+    line_origins,
+    shaft_generators,
+)
+
+__all__ = ["compare_routes", "faulted_spectrum", "line_origins", "shaft_generators",
+           "unsupported"]
 
 
 def unsupported(gb, model: str, excitation: str) -> str | None:
@@ -76,154 +102,8 @@ def unsupported(gb, model: str, excitation: str) -> str | None:
     return None
 
 
-def shaft_generators(gb, f0: float, speed_rpm: float) -> list[tuple[str, int]]:
-    """``(name, harmonic)`` of each shaft carrying a faulty gear: ``"gear1 shaft order"``
-    and its rotation frequency as a multiple of ``f0`` (gears on one shaft joined by /)."""
-    from models.gears.geometry import shaft_speeds_hz
-
-    speeds = shaft_speeds_hz(gb, speed_rpm)
-    per_shaft: dict[str, list[str]] = {}
-    for f in gb.faults:
-        s = gb.gear(f.gear).shaft
-        names = per_shaft.setdefault(s, [])
-        if f.gear not in names:
-            names.append(f.gear)
-    out = []
-    for s, names in per_shaft.items():
-        h = float(speeds[s]) / f0
-        if abs(h - round(h)) > 1e-6 * h:
-            raise ValueError(f"shaft {s!r}: {float(speeds[s]):g} Hz is not a harmonic of "
-                             f"f0 = {f0:g} Hz")
-        out.append((f"{'/'.join(names)} shaft order", int(round(h))))
-    return out
-
-
-def _mesh_combination(j: int, mesh_names, mesh_h, h_h: int, reach: int = 12):
-    """Fewest mesh orders ``sum a_i h_i = j h_h`` (|a_i| <= reach), as a label, or None."""
-    hs = [int(h) for h in mesh_h]
-    best = None
-    grids = np.stack(np.meshgrid(*[np.arange(-reach, reach + 1)] * len(hs),
-                                 indexing="ij"), -1).reshape(-1, len(hs)) \
-        if len(hs) <= 3 else np.zeros((0, len(hs)), int)
-    if grids.size:
-        hit = grids[grids @ np.array(hs) == j * h_h]
-        if hit.size:
-            cost = np.abs(hit).sum(axis=1)
-            best = hit[np.lexsort((-hit.max(axis=1), cost))[0]]
-    if best is None:
-        return None
-    pos = [(a, nm) for a, nm in zip(best, mesh_names, strict=True) if a > 0]
-    neg = [(-a, nm) for a, nm in zip(best, mesh_names, strict=True) if a < 0]
-    text = " + ".join(f"{nm} mesh x{a}" for a, nm in pos)
-    if neg:
-        text += "".join(f" - {nm} mesh x{a}" for a, nm in neg)
-    return text
-
-
-def _fewest_orders(k: int, h_h: int, gh, rank):
-    """``(rank, cost, j, orders)`` minimising ``rank(j)``, then ``sum |s_g|``, then j, over
-    ``k = j h_h + sum_g s_g gh_g`` with ``j >= 0``, or None; the orders of all generators
-    but the last within a box (vectorized), the last one solved for."""
-    if not gh:
-        return None
-    g = len(gh)
-    last = int(gh[-1])
-    if g == 1:
-        S = np.zeros((1, 0), int)
-    else:
-        per = int(max(2, min(2 * max(gh) + 2, 20000 ** (1 / (g - 1)))))
-        S = np.stack(np.meshgrid(*[np.arange(-per, per + 1)] * (g - 1), indexing="ij"),
-                     -1).reshape(-1, g - 1)
-    base = k - S @ np.asarray(gh[:-1], int)
-    c0 = np.abs(S).sum(axis=1)
-    best = None
-    for j in range(0, k // h_h + last + 2):
-        rr = base - j * h_h
-        ok = rr % last == 0
-        if not ok.any():
-            continue
-        sl = rr[ok] // last
-        cost = c0[ok] + np.abs(sl)
-        i = int(np.argmin(cost))
-        key = (rank(j), int(cost[i]), j)
-        if best is None or key < best[:3]:
-            best = (*key, tuple(int(v) for v in S[ok][i]) + (int(sl[i]),))
-    return best
-
-
-def line_origins(harmonics, mesh_names, mesh_h, generators, f0: float):
-    """``(origin, kind)`` of each line ``k f0`` (see the module docstring).
-
-    Parameters
-    ----------
-    harmonics : sequence of int (>= 1)
-    mesh_names : sequence of str
-    mesh_h : sequence of int
-        Each mesh frequency as a multiple of ``f0``.
-    generators : list of (name, harmonic)
-        Shaft orders of the faulty gears (:func:`shaft_generators`).
-    f0 : float
-        The long fundamental (Hz), for the fallback label.
-    """
-    mesh_h = [int(h) for h in mesh_h]
-    h_h = math.gcd(*mesh_h)
-    carriers: dict[int, tuple[str, str]] = {}
-
-    def carrier(j):
-        if j not in carriers:
-            k = j * h_h
-            parts = [f"{nm} mesh x{k // h}" for nm, h in zip(mesh_names, mesh_h, strict=True)
-                     if k % h == 0]
-            if parts:
-                carriers[j] = (" = ".join(parts), "mesh")
-            else:
-                lab = _mesh_combination(j, mesh_names, mesh_h, h_h)
-                carriers[j] = (lab or f"{j} x {h_h * f0:.6g} Hz", "forced")
-        return carriers[j]
-
-    gh = [int(h) for _, h in generators]
-    out = []
-    for k in harmonics:
-        k = int(k)
-        if k % h_h == 0:
-            out.append(carrier(k // h_h))
-            continue
-        best = _fewest_orders(k, h_h, gh, lambda j: 0 if j == 0 or carrier(j)[1] == "mesh"
-                              else 1)
-        if best is None:
-            out.append((f"{k} f0", "forced"))
-            continue
-        _, _, j, orders = best
-        terms = [(s, nm) for s, (nm, _) in zip(orders, generators, strict=True) if s]
-        if j == 0 and len(terms) == 1 and terms[0][0] > 0:
-            s, nm = terms[0]
-            out.append((f"{nm} x{s}", "forced"))
-            continue
-        text = carrier(j)[0] if j else ""
-        for s, nm in terms:
-            sign = "+" if s > 0 else "-"
-            text = (f"{text} {sign} {abs(s)} x {nm}" if text
-                    else f"{'' if s > 0 else '-'}{abs(s)} x {nm}")
-        out.append((text, "sideband" if j else "forced"))
-    return out
-
-
-def _describe(f) -> str:
-    sizes = ", ".join(f"{k} {getattr(f, k):g}" for k in ("depth", "angle_deg", "length",
-                                                           "width", "amplitude")
-                      if getattr(f, k) is not None)
-    return f"{f.type} on {f.gear} tooth {f.tooth}" + (f" ({sizes}, SI)" if sizes else "")
-
-
 def _solve(amm, f0: float, H: int, rtol: float):
     """Low-rank harmonic balance at H harmonics; the free rotation projected out."""
-    import dataclasses
-
-    import scipy.linalg
-
-    from floquet.longperiod.harmonic import lowrank_periodic_response
-    from validation.faults.steady import stiffness_series, transmission_error_load
-
     mean, c = stiffness_series(amm, 2 * H, f0)
     K = amm.K0 + (amm.W.T * mean) @ amm.W
     load = transmission_error_load(amm, H, f0)
@@ -243,9 +123,6 @@ def _solve(amm, f0: float, H: int, rtol: float):
 
 def _sensor_harmonics(amm, resp, sel, mean, c, f0, housing_mass_kg):
     """Fourier coefficients Y (H+1, p) for k = 0..H of each sensor."""
-    from models.sensors import amm_outputs
-    from validation.faults.steady import transmission_error_force
-
     H = (resp.harmonics.size - 1) // 2
     kk = np.arange(H + 1)
     w = 1j * kk * resp.omega
@@ -321,26 +198,17 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     validation.spectrum.healthy.SpectrumResult
     """
     if route == "auto":
-        from validation.faults.floquet import has_tabulated_stiffness
-        from validation.spectrum.faulted_knots import knots_applicable
-
         route = ("knots" if not return_response and has_tabulated_stiffness(gb)
                  and knots_applicable(gb) else "harmonic-balance")
     if route == "knots":
         if return_response:
             raise ValueError("return_response: not available on route 'knots'")
-        from validation.spectrum.faulted_knots import knot_spectrum
-
         return knot_spectrum(gb, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
                              basis=basis, housing_mass_kg=housing_mass_kg,
                              min_relative=min_relative, tol=tol)
     if route != "harmonic-balance":
         raise ValueError(f"route = {route!r}: expected 'auto', 'harmonic-balance' or "
                          "'knots'")
-    from validation.amm.model import build_amm
-    from validation.faults.steady import long_fundamental_hz
-    from validation.spectrum.healthy import Line, SensorSpectrum, SpectrumResult
-
     kw = {} if basis is None else {"basis": basis}
     amm = build_amm(gb, modes_per_plane, fix_motor=gb.motor.drive == "speed",
                     speed_rpm=rpm, **kw)
@@ -364,7 +232,6 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
                 or max_frequency_hz is not None):
             break
         coarse, Y2, H, f_trunc = resp, Y, 2 * H, 2 * f_trunc
-    ks = np.arange(1, kmax + 1)
     mesh_h = [int(round(float(fm) / f0)) for fm in amm.mesh_frequencies_hz]
     gens = shaft_generators(gb, f0, rpm)
     amps = 2 * np.abs(Y[1: kmax + 1])  # (kmax, p)
@@ -373,12 +240,8 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
     sensors, est = {}, {}
     for i, s in enumerate(sel):
         top = float(amps[:, i].max(initial=0.0))
-        keep = ks[amps[:, i] >= min_relative * top] if top > 0 else ks[:0]
-        labels = line_origins(keep, amm.mesh_names, mesh_h, gens, f0)
-        lines = [Line(float(k * f0), float(amps[k - 1, i]), s.unit, o, kd, None, int(k))
-                 for k, (o, kd) in zip(keep, labels, strict=True)]
-        lines.sort(key=lambda ln: -ln.amplitude)
-        sensors[s.name] = SensorSpectrum(s.name, s.unit, tuple(lines))
+        sensors[s.name] = SensorSpectrum(s.name, s.unit, harmonic_lines(
+            amps[:, i], s.unit, f0, amm.mesh_names, mesh_h, gens, min_relative))
         est[s.name] = float(trunc[:, i].max(initial=0.0) / top) if top > 0 else 0.0
         ok &= est[s.name] <= tol
     worst = max(est.values(), default=0.0)
@@ -392,7 +255,7 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
                    amm.fundamental_hz), "truncation_estimate": est,
                "truncation_band_hz": float(kmax * f0), "truncation_tol": float(tol),
                "residual": resp.residual, "n_dof": amm.n,
-               "faults": [_describe(f) for f in gb.faults],
+               "faults": [describe_fault(f) for f in gb.faults],
                "shaft_orders": {nm: h * f0 for nm, h in gens}, "reduction": None,
                "steady_state_error": worst}
     res = SpectrumResult(rpm, f0, "load", "amm", sensors,
@@ -400,3 +263,58 @@ def faulted_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: in
                                   strict=True)),
                          np.zeros(0), float(fmax_hz), ok, msg, details=details)
     return (res, resp, amm) if return_response else res
+
+
+def compare_routes(gb, speeds_rpm, sensors=None, fmax_hz: float = 5000.0, **kw) -> list:
+    """Side by side, per speed: the knot route
+    (:func:`validation.spectrum.faulted_knots.knot_spectrum`) and :func:`faulted_spectrum`
+    with its default route (what :func:`validation.spectrum.healthy.predict_spectrum` gives
+    the load excitation of a faulted description) on the same description, sensors and
+    band.
+
+    Parameters
+    ----------
+    gb : Gearbox
+        With ``[[faults]]``.
+    speeds_rpm : sequence of float
+        Motor speeds (rpm).
+    sensors : sequence of str, optional
+        Sensor names (default :func:`validation.spectrum.lines.default_sensors`).
+    fmax_hz : float
+        The band's upper end (Hz).
+    **kw
+        Options of :func:`validation.spectrum.faulted_knots.knot_spectrum`.
+
+    Returns
+    -------
+    list of dict
+        Per speed ``{"speed_rpm", "knots_s", "hb_s", "knots_success", "hb_success",
+        "knots_estimate", "hb_estimate", "difference"}`` (times in s; estimates and the
+        largest line difference relative to each sensor's strongest line, worst sensor;
+        lines left out count as 0).
+    """
+    rows = []
+    for rpm in speeds_rpm:
+        g = with_value(gb, "operating.speed_rpm", float(rpm))
+        sel = resolve(g, sensors or default_sensors(g))
+        tic = time.perf_counter()
+        kn = knot_spectrum(g, sel, float(rpm), fmax_hz, housing_mass_kg=HOUSING_MASS_KG,
+                           **kw)
+        t_kn = time.perf_counter() - tic
+        tic = time.perf_counter()
+        hb = faulted_spectrum(g, resolve(g, [s.name for s in sel]), float(rpm), fmax_hz,
+                              housing_mass_kg=HOUSING_MASS_KG)
+        t_hb = time.perf_counter() - tic
+        diff = 0.0
+        for nm, s in hb.sensors.items():
+            a = {ln.harmonic: ln.amplitude for ln in s.lines}
+            b = {ln.harmonic: ln.amplitude for ln in kn.sensors[nm].lines}
+            top = max(a.values())
+            diff = max(diff, max(abs(a.get(k, 0.0) - b.get(k, 0.0))
+                                 for k in set(a) | set(b)) / top)
+        rows.append({"speed_rpm": float(rpm), "knots_s": t_kn, "hb_s": t_hb,
+                     "knots_success": kn.success, "hb_success": hb.success,
+                     "knots_estimate": max(kn.details["truncation_estimate"].values()),
+                     "hb_estimate": max(hb.details["truncation_estimate"].values()),
+                     "difference": diff})
+    return rows

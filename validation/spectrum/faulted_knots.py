@@ -36,9 +36,9 @@ description (potential-energy stiffness, 1.5 mm crack on gear 3, 2280 rpm, 23-DO
 8.8e-9 off a 320 kHz harmonic balance whose own estimate is 5.7e-7 (1.2e-9 off a 640 kHz
 one with the knots alone).
 
-Measured side by side in one run (:func:`compare_routes`; V6 description, 1.5 mm crack on
-gear 1, default 63-DOF basis, default sensors, 5 kHz band, 2-core machine under load,
-load average 1.2-1.4):
+Measured side by side in one run (:func:`validation.spectrum.faulted.compare_routes`; V6
+description, 1.5 mm crack on gear 1, default 63-DOF basis, default sensors, 5 kHz band,
+2-core machine under load, load average 1.2-1.4):
 
 =========  ==========  =========  ===========================  ======================
 speed      knot route  harmonic   estimate knots / HB          largest line
@@ -63,17 +63,33 @@ import math
 import time
 
 import numpy as np
+import scipy.linalg
 
-__all__ = ["compare_routes", "knot_load_system", "knot_spectrum", "knots_applicable"]
+from floquet.longperiod.localfault import LocallyPerturbedSystem
+from floquet.longperiod.localforced import local_periodic_response
+from floquet.reduction import reduce_modal
+from models.gears.derived import mesh_stiffness_model
+from models.gears.faults import SAMPLES_PER_CYCLE
+from models.gears.mesh_stiffness import TabulatedStiffness
+from models.gears.transmission_error import mesh_transmission_error
+from models.sensors import amm_outputs
+from validation.amm.model import STIFFNESS_TOL, build_amm
+from validation.faults.floquet import knot_stiffness
+from validation.faults.steady import long_fundamental_hz
+from validation.spectrum.lines import (
+    SensorSpectrum,
+    SpectrumResult,
+    describe_fault,
+    harmonic_lines,
+    shaft_generators,
+)
+
+__all__ = ["forcing_options", "knot_load_system", "knot_spectrum", "knots_applicable"]
 
 
 def knots_applicable(gb) -> bool:
     """Whether the knot route takes ``gb``: some mesh stiffness is tabulated or faulted,
     and no transmission-error fault sits on a mesh whose stiffness is a series."""
-    from models.gears.derived import mesh_stiffness_model
-    from models.gears.mesh_stiffness import TabulatedStiffness
-    from models.gears.transmission_error import mesh_transmission_error
-
     any_knot = False
     for i in range(len(gb.meshes)):
         mf = mesh_stiffness_model(gb, i)
@@ -114,16 +130,6 @@ def knot_load_system(gb, rpm: float, modes_per_plane: int = 3, basis: str | None
         ``values`` k_i and ``factors`` e_i at the knots, ``e`` mesh -> e at the knots,
         ``interpolation``: the runout's relative interpolation bound).
     """
-    import scipy.linalg
-
-    from floquet.longperiod.localfault import LocallyPerturbedSystem
-    from floquet.reduction import reduce_modal
-    from models.gears.faults import SAMPLES_PER_CYCLE
-    from models.gears.transmission_error import mesh_transmission_error
-    from validation.amm.model import build_amm
-    from validation.faults.floquet import knot_stiffness
-    from validation.faults.steady import long_fundamental_hz
-
     kw = {} if basis is None else {"basis": basis}
     fix = gb.motor.drive == "speed"
     faulted = build_amm(gb, modes_per_plane, fix_motor=fix, speed_rpm=rpm, **kw)
@@ -204,20 +210,84 @@ def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int =
     ``"faulted knot-interval steady state"``, ``details["truncation_estimate"]`` the
     per-sensor collocation + aliasing estimate, also split in ``collocation_estimate`` and
     ``aliasing_estimate``)."""
-    from floquet.longperiod.localforced import local_periodic_response
-    from models.sensors import amm_outputs
-    from validation.amm.model import STIFFNESS_TOL
-    from validation.spectrum.faulted import _describe, line_origins, shaft_generators
-    from validation.spectrum.healthy import Line, SensorSpectrum, SpectrumResult
-
     tic = time.perf_counter()
     system, load, B, amm, info = knot_load_system(gb, rpm, modes_per_plane, basis,
                                                   cutoff_hz)
     f0 = float(info["fundamental_hz"])
-    n = amm.n
     sel = tuple(sel)
     other = [s for s in sel if s.kind != "mesh_force"]
     forces = [s for s in sel if s.kind == "mesh_force"]
+    rows, deriv = _knot_rows(amm, B, other, forces, housing_mass_kg)
+    kmax = int(math.floor(fmax_hz / f0 + 1e-9))
+    te = info["transmission_error"]
+    resp = local_periodic_response(system, load, rows=np.array(rows), nodes=nodes,
+                                   tol=np.inf, max_harmonic=kmax, **forcing_options(te))
+    lines_of = _KnotLines(amm, resp.t, other, forces, deriv, te,
+                          [amm.mesh_names.index(nm) for nm in info["knot_meshes"]], f0, kmax)
+    Y = lines_of(resp.y, resp.mid)  # knots and midpoints: the returned lines
+    Yn = lines_of(resp.y)  # the knots alone: the aliasing estimate
+    Yc = Y + lines_of(resp.coarse) - Yn  # Q nodes
+    amps = 2 * np.abs(Y[1:])
+    top = amps.max(axis=0)
+    scale = np.where(top > 0, top, 1.0)
+    col = 2 * np.abs(Y[1:] - Yc[1:]).max(axis=0) / scale
+    ali = 2 * np.abs(Y[1:] - Yn[1:]).max(axis=0) / scale
+    interp = 0.0 if te is None else float(te["interpolation"])
+    mesh_h = [int(round(float(fm) / f0)) for fm in amm.mesh_frequencies_hz]
+    gens = shaft_generators(gb, f0, rpm)
+    order = [*other, *forces]  # columns of lines_of
+    sensors, est, est_c, est_a = {}, {}, {}, {}
+    ok = info["stiffness_truncation_error"] <= STIFFNESS_TOL
+    for s in sel:
+        i = order.index(s)
+        sensors[s.name] = SensorSpectrum(s.name, s.unit, harmonic_lines(
+            amps[:, i], s.unit, f0, amm.mesh_names, mesh_h, gens, min_relative))
+        est_c[s.name], est_a[s.name] = float(col[i]), float(ali[i])
+        est[s.name] = float(col[i] + ali[i] + interp)
+        ok &= est[s.name] <= tol
+    worst = max(est.values(), default=0.0)
+    msg = _knot_message(info, resp, system.knots, f0, kmax, nodes, worst, tol)
+    details = {"route": "faulted knot-interval steady state", "knots": int(system.knots),
+               "distinct_intervals": resp.info["intervals"],
+               "base_period_kinds": resp.info["base_period_kinds"],
+               "fault_fundamental_hz": f0,
+               "healthy_fundamental_hz": float(amm.fundamental_hz),
+               "truncation_estimate": est, "collocation_estimate": est_c,
+               "aliasing_estimate": est_a, "truncation_band_hz": float(kmax * f0),
+               "truncation_tol": float(tol), "n_dof": int(system.n),
+               "faults": [describe_fault(f) for f in gb.faults],
+               "shaft_orders": {nm: h * f0 for nm, h in gens},
+               "reduction": _knot_reduction(info, cutoff_hz, amm.n),
+               "steady_state_error": worst, "wall_time_s": time.perf_counter() - tic}
+    return SpectrumResult(rpm, f0, "load", "amm", sensors,
+                          dict(zip(amm.mesh_names, amm.mesh_frequencies_hz.tolist(),
+                                   strict=True)),
+                          np.zeros(0), float(fmax_hz), bool(ok), msg, details=details)
+
+
+def forcing_options(te) -> dict:
+    """The transmission-error forcing of :func:`knot_load_system` (``info
+    ["transmission_error"]``, or None) as the keyword options of
+    :func:`floquet.longperiod.localforced.local_periodic_response` (``forcing_vectors``,
+    ``forcing_values``, ``forcing_factors``; empty without)."""
+    return ({} if te is None else
+            {"forcing_vectors": te["vectors"], "forcing_values": te["values"],
+             "forcing_factors": te["factors"]})
+
+
+def _knot_reduction(info, cutoff_hz, full_n_dof: int):
+    """``details["reduction"]`` of the knot route: None unless reduced at ``cutoff_hz``."""
+    return ({"cutoff_hz": float(cutoff_hz), "modes": info["modes"],
+             "static_correction": info["static_correction"],
+             "full_n_dof": full_n_dof} if cutoff_hz else None)
+
+
+def _knot_rows(amm, B, other, forces, housing_mass_kg: float):
+    """Output rows (on the reduced state ``[z, z']``, ``x = B z``) sampled at the knots:
+    per sensor that is not a mesh force its row, per mesh force two rows (its mesh
+    deflection ``u`` and rate ``u'``; the force ``k(t) u + c u'`` is formed from their
+    lines).  Returns ``(rows, derivative)``, the derivative order of each non-force row."""
+    n = amm.n
     rows, deriv = [], []
     if other:
         out = amm_outputs(amm, [s.name for s in other], 1, housing_mass_kg)
@@ -231,79 +301,54 @@ def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int =
     for s in forces:  # mesh deflection u and its rate, the force k(t) u + c u' below
         wB = amm.W[s.index] @ B
         rows += [np.concatenate([wB, 0 * wB]), np.concatenate([0 * wB, wB])]
-    N = system.knots
-    kmax = int(math.floor(fmax_hz / f0 + 1e-9))
-    te = info["transmission_error"]
-    forcing = ({} if te is None else
-               {"forcing_vectors": te["vectors"], "forcing_values": te["values"],
-                "forcing_factors": te["factors"]})
-    resp = local_periodic_response(system, load, rows=np.array(rows), nodes=nodes,
-                                   tol=np.inf, max_harmonic=kmax, **forcing)
-    interp = 0.0 if te is None else float(te["interpolation"])
-    t = resp.t
+    return rows, deriv
 
-    w = 2j * np.pi * f0 * np.arange(kmax + 1)
-    dv = np.array(deriv, int)
-    knot_meshes = [amm.mesh_names.index(nm) for nm in info["knot_meshes"]]
-    force_k = {}  # per force sensor: the stiffness at the knots and whether it is a table
-    for s in forces:
-        mm = amm.mesh_models[s.index]
-        force_k[s.name] = np.asarray(mm.value(t * float(amm.mesh_frequencies_hz[s.index])),
-                                     float)
 
-    mid_k = {nm: 0.5 * (k + np.roll(k, -1)) for nm, k in force_k.items()}
-    mid_e = ({} if te is None else
-             {i: 0.5 * (e + np.roll(e, -1)) for i, e in te["e"].items()})
+def _interleave(a, b):
+    """Rows of ``a`` and ``b`` alternately (knots and interval midpoints)."""
+    out = np.empty((2 * a.shape[0],) + a.shape[1:])
+    out[0::2], out[1::2] = a, b
+    return out
 
-    def interleave(a, b):
-        out = np.empty((2 * a.shape[0],) + a.shape[1:])
-        out[0::2], out[1::2] = a, b
-        return out
 
-    def lines_of(y, mid=None):
-        """Lines 0..kmax from the knot samples ``y`` (N, p), with ``mid`` the midpoint
-        samples too (2N points); stiffness and transmission error on the same points."""
-        z = y if mid is None else interleave(y, mid)
+class _KnotLines:
+    """Lines 0..kmax of every sensor from samples of the rows of :func:`_knot_rows`:
+    ``lines_of(y)`` from the knot samples ``y`` (N, rows), ``lines_of(y, mid)`` with the
+    interval midpoints too (2N points); the stiffness and transmission error of a mesh
+    force on the same points.  Columns: the non-force sensors, then the forces."""
+
+    def __init__(self, amm, t, other, forces, deriv, te, knot_meshes, f0: float, kmax: int):
+        self.amm, self.other, self.forces, self.te = amm, other, forces, te
+        self.knot_meshes, self.kmax = knot_meshes, kmax
+        self.w = 2j * np.pi * f0 * np.arange(kmax + 1)
+        self.dv = np.array(deriv, int)
+        # per force sensor: the stiffness at the knots, and at the interval midpoints
+        self.force_k = {s.name: np.asarray(amm.mesh_models[s.index].value(
+            t * float(amm.mesh_frequencies_hz[s.index])), float) for s in forces}
+        self.mid_k = {nm: 0.5 * (k + np.roll(k, -1)) for nm, k in self.force_k.items()}
+        self.mid_e = ({} if te is None else
+                      {i: 0.5 * (e + np.roll(e, -1)) for i, e in te["e"].items()})
+
+    def __call__(self, y, mid=None):
+        kmax, p = self.kmax, len(self.other)
+        z = y if mid is None else _interleave(y, mid)
         Z = np.fft.fft(z, axis=0) / z.shape[0]
-        Y = Z[: kmax + 1, :len(other)] * w[:, None] ** dv[None, :]
-        cols = [Y]
-        for j, s in enumerate(forces):
-            u, du = Z[:, len(other) + 2 * j], Z[:, len(other) + 2 * j + 1]
-            k = force_k[s.name] if mid is None else interleave(force_k[s.name],
-                                                               mid_k[s.name])
-            e = None if te is None else te["e"].get(s.index)
+        cols = [Z[: kmax + 1, :p] * self.w[:, None] ** self.dv[None, :]]
+        for j, s in enumerate(self.forces):
+            u, du = Z[:, p + 2 * j], Z[:, p + 2 * j + 1]
+            k = self.force_k[s.name] if mid is None else _interleave(self.force_k[s.name],
+                                                                     self.mid_k[s.name])
+            e = None if self.te is None else self.te["e"].get(s.index)
             if e is not None and mid is not None:
-                e = interleave(e, mid_e[s.index])
-            cols.append(_force_lines(u, du, k, e, s.index in knot_meshes,
-                                     float(amm.mesh_damping[s.index]), kmax)[:, None])
+                e = _interleave(e, self.mid_e[s.index])
+            cols.append(_force_lines(u, du, k, e, s.index in self.knot_meshes,
+                                     float(self.amm.mesh_damping[s.index]), kmax)[:, None])
         return np.hstack(cols)
 
-    order = [*other, *forces]  # columns of lines_of
-    Y = lines_of(resp.y, resp.mid)  # knots and midpoints: the returned lines
-    Yn = lines_of(resp.y)  # the knots alone: the aliasing estimate
-    Yc = Y + lines_of(resp.coarse) - Yn  # Q nodes
-    amps = 2 * np.abs(Y[1:])
-    top = amps.max(axis=0)
-    scale = np.where(top > 0, top, 1.0)
-    col = 2 * np.abs(Y[1:] - Yc[1:]).max(axis=0) / scale
-    ali = 2 * np.abs(Y[1:] - Yn[1:]).max(axis=0) / scale
-    ks = np.arange(1, kmax + 1)
-    mesh_h = [int(round(float(fm) / f0)) for fm in amm.mesh_frequencies_hz]
-    gens = shaft_generators(gb, f0, rpm)
-    sensors, est, est_c, est_a = {}, {}, {}, {}
-    ok = info["stiffness_truncation_error"] <= STIFFNESS_TOL
-    for s in sel:
-        i = order.index(s)
-        keep = ks[amps[:, i] >= min_relative * top[i]] if top[i] > 0 else ks[:0]
-        labels = line_origins(keep, amm.mesh_names, mesh_h, gens, f0)
-        lines = [Line(float(k * f0), float(amps[k - 1, i]), s.unit, o, kd, None, int(k))
-                 for k, (o, kd) in zip(keep, labels, strict=True)]
-        lines.sort(key=lambda ln: -ln.amplitude)
-        sensors[s.name] = SensorSpectrum(s.name, s.unit, tuple(lines))
-        est_c[s.name], est_a[s.name] = float(col[i]), float(ali[i])
-        est[s.name] = float(col[i] + ali[i] + interp)
-        ok &= est[s.name] <= tol
-    worst = max(est.values(), default=0.0)
+
+def _knot_message(info, resp, N: int, f0: float, kmax: int, nodes: int, worst: float,
+                  tol: float) -> str:
+    """The knot route's one-line message: sizes, the estimate, the series truncation."""
     msg = (f"faulted steady state (knot intervals: {N} knots over 1/{f0:g} s, "
            f"{resp.info['intervals']} distinct, Gauss collocation {nodes} vs {nodes + 2} "
            f"nodes): estimate (collocation + aliasing) of the lines to {kmax * f0:.0f} Hz "
@@ -312,61 +357,7 @@ def knot_spectrum(gb, sel, rpm: float, fmax_hz: float, *, modes_per_plane: int =
     if info["stiffness_truncation_error"] > STIFFNESS_TOL:
         msg += (f"; series-mesh stiffness truncated: {info['stiffness_truncation_error']:.1e}"
                 f" > {STIFFNESS_TOL:.0e}")
-    details = {"route": "faulted knot-interval steady state", "knots": int(N),
-               "distinct_intervals": resp.info["intervals"],
-               "base_period_kinds": resp.info["base_period_kinds"],
-               "fault_fundamental_hz": f0,
-               "healthy_fundamental_hz": float(amm.fundamental_hz),
-               "truncation_estimate": est, "collocation_estimate": est_c,
-               "aliasing_estimate": est_a, "truncation_band_hz": float(kmax * f0),
-               "truncation_tol": float(tol), "n_dof": int(system.n),
-               "faults": [_describe(f) for f in gb.faults],
-               "shaft_orders": {nm: h * f0 for nm, h in gens},
-               "reduction": ({"cutoff_hz": float(cutoff_hz), "modes": info["modes"],
-                              "static_correction": info["static_correction"],
-                              "full_n_dof": n} if cutoff_hz else None),
-               "steady_state_error": worst, "wall_time_s": time.perf_counter() - tic}
-    return SpectrumResult(rpm, f0, "load", "amm", sensors,
-                          dict(zip(amm.mesh_names, amm.mesh_frequencies_hz.tolist(),
-                                   strict=True)),
-                          np.zeros(0), float(fmax_hz), bool(ok), msg, details=details)
-
-
-def compare_routes(gb, speeds_rpm, sensors=None, fmax_hz: float = 5000.0, **kw) -> list:
-    """Side by side, per speed: the knot route and the harmonic balance
-    (:func:`validation.spectrum.healthy.predict_spectrum`) on the same description, sensors and
-    band; each row ``{"speed_rpm", "knots_s", "hb_s", "knots_success", "hb_success",
-    "knots_estimate", "hb_estimate", "difference"}`` (estimates and the largest line
-    difference relative to each sensor's strongest line, worst sensor; lines left out
-    count as 0).  ``kw`` goes to :func:`knot_spectrum`."""
-    from models.description.gearbox import with_value
-    from models.sensors import HOUSING_MASS_KG, resolve
-    from validation.spectrum.healthy import default_sensors, predict_spectrum
-
-    rows = []
-    for rpm in speeds_rpm:
-        g = with_value(gb, "operating.speed_rpm", float(rpm))
-        sel = resolve(g, sensors or default_sensors(g))
-        tic = time.perf_counter()
-        kn = knot_spectrum(g, sel, float(rpm), fmax_hz, housing_mass_kg=HOUSING_MASS_KG,
-                           **kw)
-        t_kn = time.perf_counter() - tic
-        tic = time.perf_counter()
-        hb = predict_spectrum(g, [s.name for s in sel], fmax_hz=fmax_hz)
-        t_hb = time.perf_counter() - tic
-        diff = 0.0
-        for nm, s in hb.sensors.items():
-            a = {ln.harmonic: ln.amplitude for ln in s.lines}
-            b = {ln.harmonic: ln.amplitude for ln in kn.sensors[nm].lines}
-            top = max(a.values())
-            diff = max(diff, max(abs(a.get(k, 0.0) - b.get(k, 0.0))
-                                 for k in set(a) | set(b)) / top)
-        rows.append({"speed_rpm": float(rpm), "knots_s": t_kn, "hb_s": t_hb,
-                     "knots_success": kn.success, "hb_success": hb.success,
-                     "knots_estimate": max(kn.details["truncation_estimate"].values()),
-                     "hb_estimate": max(hb.details["truncation_estimate"].values()),
-                     "difference": diff})
-    return rows
+    return msg
 
 
 def _pl_coefficients(samples, idx):
@@ -405,7 +396,7 @@ def _force_lines(U, dU, k, e, tabulated: bool, c: float, kmax: int):
     coefficients convolved with those of ``u``; ``k e``, the product of two knot-linear
     functions, by its exact coefficients (:func:`_pl_product_coefficients`).  A series
     stiffness (smooth) by the samples of the product."""
-    import scipy.signal
+    import scipy.signal  # heavy (about 1 s): imported when used
 
     N, Nu = k.size, U.size
     if not tabulated:

@@ -74,8 +74,26 @@ state's Fourier sum at ``t = 0`` (see :func:`initial_offset`).
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
+
+from floquet.longperiod.localforced import local_periodic_response
+from floquet.longperiod.localmodal import local_fault_transient
+from floquet.longperiod.modal import long_period_transient
+from floquet.modal import Outputs
+from floquet.reduction import reduce_modal
+from models.sensors import amm_outputs
+from validation.amm.simulate import static_state
+from validation.faults.steady import long_fundamental_hz, long_period_system, stiffness_series
+from validation.spectrum.faulted import faulted_spectrum
+from validation.spectrum.faulted_knots import (
+    forcing_options,
+    knot_load_system,
+    knot_spectrum,
+    knots_applicable,
+)
+from validation.spectrum.lines import SensorSpectrum, SpectrumResult, free_lines
 
 __all__ = ["faulted_transient_spectrum", "faulted_transient_model", "initial_offset"]
 
@@ -83,10 +101,6 @@ __all__ = ["faulted_transient_spectrum", "faulted_transient_model", "initial_off
 def _outputs(amm, sel, f0: float, n_harmonics: int, housing_mass_kg: float):
     """Output rows (floquet.modal.Outputs) of the sensors on the full AMM state, mesh forces
     with the faulted stiffness series (harmonics of the long f0)."""
-    from floquet.modal import Outputs
-    from models.sensors import amm_outputs
-    from validation.faults.steady import stiffness_series
-
     n = amm.n
     p = len(sel)
     rows = {0: np.zeros((p, 2 * n), complex)}
@@ -122,17 +136,13 @@ def faulted_transient_model(amm, sel, fmax_hz: float, housing_mass_kg: float,
     reduced), the outputs on the reduced state, and a dict (stiffness harmonics, the
     reduction's sizes or None).  ``stiffness_span_hz``: the stiffness series up to this
     frequency instead of the healthy route's span."""
-    from floquet.modal import Outputs
-    from floquet.reduction import reduce_modal
-    from validation.faults.steady import long_fundamental_hz, periodic_system
-
     f0 = long_fundamental_hz(amm)
     f0_h = float(amm.fundamental_hz)
     hmax = int(max(amm.harmonics))
     # the healthy route's stiffness span: n_harmonics of the healthy fundamental
     H_h = min(400, max(4 * hmax, int(math.ceil(2 * fmax_hz / f0_h))))
     Hs = int(round((H_h * f0_h if stiffness_span_hz is None else stiffness_span_hz) / f0))
-    system = periodic_system(amm, n_harmonics=Hs)
+    system = long_period_system(amm, n_harmonics=Hs)
     outputs = _outputs(amm, sel, f0, Hs, housing_mass_kg)
     n = amm.n
     basis = np.eye(n)
@@ -171,8 +181,6 @@ def initial_offset(amm, resp, basis, initial: str) -> np.ndarray:
     n = amm.n
     y0 = np.zeros(2 * n)
     if initial == "static":
-        from validation.amm.simulate import static_state
-
         y0[:n] = static_state(amm, amm.phases(0.0))
     xp = np.real(resp.X.sum(axis=0))
     vp = np.real((1j * resp.harmonics * resp.omega) @ resp.X)
@@ -193,12 +201,6 @@ def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
     ``k(t) u + c u'`` with the lines of ``k u`` the convolution of ``k``'s exact Fourier
     coefficients (the knot interpolant's) with those of ``u``.
     Returns ``(transient, info)``."""
-    from floquet.longperiod.localforced import local_periodic_response
-    from floquet.longperiod.localmodal import local_fault_transient
-    from floquet.modal import Outputs
-    from models.sensors import amm_outputs
-    from validation.spectrum.faulted_knots import knot_load_system
-
     cut = None if cutoff_hz is None else (2.0 * fmax_hz if cutoff_hz == -1.0
                                           else float(cutoff_hz))
     system, load, B, amm, info = knot_load_system(gb, rpm, modes_per_plane, basis, cut)
@@ -248,16 +250,11 @@ def _knot_free(gb, sel, rpm: float, fmax_hz: float, modes_per_plane, basis,
 
     # the reduced system's own steady state at t = 0 (exact: the state at the first knot),
     # transmission-error forcing included
-    te = info.get("transmission_error")
-    forcing = ({} if te is None else
-               {"forcing_vectors": te["vectors"], "forcing_values": te["values"],
-                "forcing_factors": te["factors"]})
     ss = local_periodic_response(system, load, rows=np.eye(2 * r), nodes=nodes, tol=np.inf,
-                                 max_harmonic=1, **forcing)
+                                 max_harmonic=1,
+                                 **forcing_options(info.get("transmission_error")))
     y0 = np.zeros(2 * r)
     if initial == "static":
-        from validation.amm.simulate import static_state
-
         G = B.T @ amm.M @ B
         y0[:r] = np.linalg.solve(G, B.T @ amm.M @ static_state(amm, amm.phases(0.0)))
     mods = dict(modulated_rows=D, modulation=modulation) if forces else {}
@@ -277,8 +274,6 @@ def _route(gb, route):
     take ``gb`` (:func:`validation.spectrum.faulted_knots.knots_applicable`: a transmission-error
     fault on a mesh whose stiffness is a series)."""
     if route is None:
-        from validation.spectrum.faulted_knots import knots_applicable
-
         return "knots" if knots_applicable(gb) else "series"
     if route not in ("knots", "series"):
         raise ValueError(f"route = {route!r}: expected 'knots' or 'series'")
@@ -362,18 +357,10 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
     -------
     validation.spectrum.healthy.SpectrumResult
     """
-    import time
-
-    from floquet.longperiod.modal import long_period_transient
-    from validation.spectrum.faulted import faulted_spectrum
-    from validation.spectrum.healthy import SensorSpectrum, SpectrumResult, _free_lines
-
     tic = time.perf_counter()
     sel = tuple(sel)
     route = _route(gb, route)
     if route == "knots":
-        from validation.spectrum.faulted_knots import knot_spectrum
-
         load = knot_spectrum(gb, sel, rpm, fmax_hz, modes_per_plane=modes_per_plane,
                              basis=basis, housing_mass_kg=housing_mass_kg, min_relative=0.0,
                              tol=tol)
@@ -410,7 +397,7 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
     sensors = {}
     for i, s in enumerate(sel):
         lines = list(load.sensors[s.name].lines)
-        lines += _free_lines(tr.lines, i, s.unit, f0, fmax_hz, numbers)
+        lines += free_lines(tr.lines, i, s.unit, f0, fmax_hz, numbers)
         lines.sort(key=lambda ln: -ln.amplitude)
         if lines:
             top = lines[0].amplitude

@@ -12,6 +12,9 @@
 
 from __future__ import annotations
 
+from models.gears.geometry import mesh_frequencies_hz, shaft_speeds_hz
+from validation.amm.model import build_amm
+
 __all__ = ["SIGNAL_GROUPS", "group_signals", "predicted_lines", "resolution_note",
            "SpectrumResolutionWarning"]
 
@@ -44,9 +47,6 @@ def group_signals(names) -> tuple[list[tuple[str, str, list[str]]], list[str]]:
 def predicted_lines(gb, fmax_hz: float, modes_per_plane=None, basis=None) -> dict:
     """Frequencies (Hz) to mark below ``fmax_hz``: ``{"mesh harmonics": [(f, label)],
     "basis frequencies": [f], "sidebands |f_k +- f_mesh|": [f]}``."""
-    from models.gears.geometry import mesh_frequencies_hz
-    from validation.amm.model import build_amm
-
     meshf = mesh_frequencies_hz(gb)
     mesh = [(h * f, f"{name} {h}x") for name, f in meshf.items() for h in (1, 2, 3)
             if h * f <= fmax_hz]
@@ -62,8 +62,6 @@ def predicted_lines(gb, fmax_hz: float, modes_per_plane=None, basis=None) -> dic
 
 def resolution_note(gb, record_s: float) -> str | None:
     """A warning text when bins of ``1 / record_s`` cannot separate shaft orders."""
-    from models.gears.geometry import shaft_speeds_hz
-
     speeds = shaft_speeds_hz(gb)
     name, slowest = min(speeds.items(), key=lambda kv: kv[1])
     df = 1.0 / record_s

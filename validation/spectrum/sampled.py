@@ -5,7 +5,6 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.signal
 
 __all__ = ["Spectrum", "amplitude_spectrum", "find_peaks", "spectrogram"]
 
@@ -54,6 +53,8 @@ def find_peaks(spec: Spectrum, rel_height: float = 1e-3, prominence_db: float = 
     """Significant peaks of a spectrum: above ``rel_height`` times the largest amplitude
     and ``prominence_db`` above their surroundings.  Returns (frequencies, amplitudes),
     ascending in frequency."""
+    import scipy.signal  # heavy (about 1 s): imported when used, not with the module
+
     a = spec.amplitude
     sel = (spec.f >= fmin) & (spec.f <= (fmax if fmax is not None else spec.f[-1]))
     db = 20 * np.log10(np.maximum(a, 1e-300))
@@ -78,6 +79,8 @@ def find_peaks(spec: Spectrum, rel_height: float = 1e-3, prominence_db: float = 
 
 def spectrogram(x, fs: float, window_s: float, overlap: float = 0.75):
     """Short-time amplitude spectra: returns (t (k,), f (m,), amplitude (m, k))."""
+    import scipy.signal  # heavy (about 1 s): imported when used, not with the module
+
     nper = max(16, int(round(window_s * fs)))
     f, t, Z = scipy.signal.stft(np.asarray(x, float), fs=fs, window="hann", nperseg=nper,
                                 noverlap=int(overlap * nper), detrend="constant",
