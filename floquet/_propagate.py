@@ -295,7 +295,9 @@ class BatchedRHS:
 
         ``Y = R Psi R^-1``: ``A_0`` becomes (block) diagonal and the time-varying part stays a
         rank-``r`` update, so a right-hand side costs ``O((2 + 2 r) m^2 P)`` instead of
-        ``O(n m^2 P)``.  Not used when the eigenvector matrix is ill-conditioned.
+        ``O(n m^2 P)``.  Not used when the eigenvector matrix is ill-conditioned.  (Not
+        :func:`floquet._linalg.real_modal_form`: its phase-normalised pairs change the
+        integrated monodromy of the testbed by 1e-11, the DOP853 tolerance.)
         """
         m, n = self.m, self.n
         lam, X = np.linalg.eig(self.A0)

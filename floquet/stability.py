@@ -244,78 +244,15 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
     else:
         raise ValueError(f"rigid_body: expected 'deflate' or 'keep', got {rigid_body!r}")
     op = hill_operator(sys_e, harmonics)
-    p = 2 * sys_e.n
-    ns = f.size
-    ex = np.full((ns, p), np.nan + 0j)
-    ok = np.zeros(ns, dtype=bool)
-    msgs = [""] * ns
-    eigs, basis = [None] * ns, [None] * ns
-    opts = dict(strategy_options or {})
     dense = method == "dense" or (method == "auto" and auto_method(op, dense_max) == "dense")
     parts = DenseParts(op) if dense else None
     if route not in ("hill", "monodromy", "auto"):
         raise ValueError(f"route: expected 'hill', 'monodromy' or 'auto', got {route!r}")
-    point_seconds = np.zeros(ns)
-    routes = np.array(["hill"] * ns, dtype=object)
-    lam0 = np.linalg.eigvals(op.mean)  # scaled mean state matrix: same eigenvalues
-    decay = float(max(-lam0.real.min(initial=0.0), 0.0))
-    cost = {"hill": None, "monodromy": None}  # seconds; monodromy at fundamental f_ref
-    f_ref = float(f.max())
-    order = np.argsort(f)
-    if route == "auto":  # time the Hill point first (lowest f), then the monodromy (highest)
-        order = np.concatenate([order[:1], order[:0:-1]])
-
-    def mono_point(fi):
-        res = monodromy(sys_e.with_period(1.0 / fi), rtol=rtol, atol=rtol * 1e-2,
-                        unfold="centroid", rigid_body="keep", stable_tol=stable_tol)
-        bad = (not res.success) or bool(np.any(res.get("unreliable", False)))
-        return res, bad
-
-    for i in order:
-        fi = f[i]
-        tp = time.perf_counter()
-        w = 2 * np.pi * fi
-        use = route
-        if route == "auto":
-            if decay / fi > 30.0:
-                use = "hill"
-            elif cost["hill"] is None:
-                use = "hill"
-            elif cost["monodromy"] is None:
-                use = "monodromy"
-            else:
-                use = "monodromy" if cost["monodromy"] * f_ref / fi < cost["hill"] else "hill"
-        if use == "monodromy":
-            t1 = time.perf_counter()
-            res, bad = mono_point(fi)
-            if cost["monodromy"] is None:
-                cost["monodromy"] = (time.perf_counter() - t1) * fi / f_ref
-            if not bad or route == "monodromy":
-                ex[i] = res.exponents
-                ok[i] = not bad
-                routes[i] = "monodromy"
-                msgs[i] = "" if not bad else res.message
-                eigs[i], basis[i] = np.zeros(0, complex), np.zeros(0, bool)
-                point_seconds[i] = time.perf_counter() - tp
-                continue
-        t1 = time.perf_counter()
-        fields = solve_and_select(op, w, p, strategy, opts, method, around_hz, k, dense_max, parts)
-        if cost["hill"] is None:
-            cost["hill"] = time.perf_counter() - t1
-        u = fields["unfolded_exponents"]
-        problems = fields["problems"]
-        if u.size == p and not problems:
-            ex[i] = u
-            ok[i] = True
-        elif fields["partial"] and u.size:
-            ex[i, : min(u.size, p)] = u[:p]
-            ok[i] = not problems
-        msgs[i] = "; ".join(problems)
-        if keep_eigenvalues:
-            eigs[i] = fields["eigenvalues"]
-            basis[i] = fields["is_basis"]
-        point_seconds[i] = time.perf_counter() - tp
+    hill_args = (strategy, dict(strategy_options or {}), method, around_hz, k, dense_max, parts)
+    sweep = _CampbellSweep(sys_e, op, f, route, hill_args, rtol, stable_tol, keep_eigenvalues)
+    sweep.run()
     T = 1.0 / f
+    ex, ok = sweep.ex, sweep.ok
     with np.errstate(invalid="ignore"):
         growth = ex.real
         mg = np.nanmax(np.where(np.isnan(growth), -np.inf, growth), axis=1)
@@ -328,18 +265,104 @@ def campbell(system: PeriodicSystem, fundamentals_hz, *, harmonics: int = 8,
         max_growth_rate=mg,
         stable=stable & ok,
         success=ok,
-        messages=msgs,
+        messages=sweep.msgs,
         harmonics=int(harmonics),
         hill_size=op.size,
         rigid_body=r,
         seconds=time.perf_counter() - t0,
-        point_seconds=point_seconds,
-        routes=routes,
+        point_seconds=sweep.point_seconds,
+        routes=sweep.routes,
     )
     if keep_eigenvalues:
-        out["eigenvalues"] = _stack(eigs)
-        out["is_basis"] = _stack(basis, fill=False)
+        out["eigenvalues"] = _stack(sweep.eigs)
+        out["is_basis"] = _stack(sweep.basis, fill=False)
     return out
+
+
+class _CampbellSweep:
+    """The points of a :func:`campbell` sweep, each by Hill or by the monodromy (``route``).
+
+    Fills ``ex`` (ns, p), ``ok``, ``msgs``, ``eigs``, ``basis``, ``point_seconds`` and
+    ``routes`` per fundamental; ``route="auto"`` times the first Hill point (lowest
+    fundamental) and the first monodromy point (highest) and picks the cheaper per point.
+    """
+
+    def __init__(self, sys_e, op, f, route, hill_args, rtol, stable_tol, keep_eigenvalues):
+        self.sys_e, self.op, self.f, self.route = sys_e, op, f, route
+        self.hill_args, self.rtol, self.stable_tol = hill_args, rtol, stable_tol
+        self.keep_eigenvalues = keep_eigenvalues
+        p, ns = 2 * sys_e.n, f.size
+        self.p = p
+        self.ex = np.full((ns, p), np.nan + 0j)
+        self.ok = np.zeros(ns, dtype=bool)
+        self.msgs = [""] * ns
+        self.eigs, self.basis = [None] * ns, [None] * ns
+        self.point_seconds = np.zeros(ns)
+        self.routes = np.array(["hill"] * ns, dtype=object)
+        lam0 = np.linalg.eigvals(op.mean)  # scaled mean state matrix: same eigenvalues
+        self.decay = float(max(-lam0.real.min(initial=0.0), 0.0))
+        self.cost = {"hill": None, "monodromy": None}  # seconds; monodromy at f_ref
+        self.f_ref = float(f.max())
+
+    def run(self):
+        order = np.argsort(self.f)
+        if self.route == "auto":  # time the Hill point first (lowest f), then the monodromy
+            order = np.concatenate([order[:1], order[:0:-1]])
+        for i in order:
+            tp = time.perf_counter()
+            if self._choose(self.f[i]) != "monodromy" or not self._monodromy_point(i):
+                self._hill_point(i)
+            self.point_seconds[i] = time.perf_counter() - tp
+
+    def _choose(self, fi) -> str:
+        if self.route != "auto":
+            return self.route
+        cost = self.cost
+        if self.decay / fi > 30.0 or cost["hill"] is None:
+            return "hill"
+        if cost["monodromy"] is None:
+            return "monodromy"
+        return "monodromy" if cost["monodromy"] * self.f_ref / fi < cost["hill"] else "hill"
+
+    def _monodromy_point(self, i) -> bool:
+        """The monodromy at point ``i``; False when it is to be replaced by Hill."""
+        fi = self.f[i]
+        t1 = time.perf_counter()
+        res = monodromy(self.sys_e.with_period(1.0 / fi), rtol=self.rtol,
+                        atol=self.rtol * 1e-2, unfold="centroid", rigid_body="keep",
+                        stable_tol=self.stable_tol)
+        bad = (not res.success) or bool(np.any(res.get("unreliable", False)))
+        if self.cost["monodromy"] is None:
+            self.cost["monodromy"] = (time.perf_counter() - t1) * fi / self.f_ref
+        if bad and self.route != "monodromy":
+            return False
+        self.ex[i] = res.exponents
+        self.ok[i] = not bad
+        self.routes[i] = "monodromy"
+        self.msgs[i] = "" if not bad else res.message
+        self.eigs[i], self.basis[i] = np.zeros(0, complex), np.zeros(0, bool)
+        return True
+
+    def _hill_point(self, i):
+        p = self.p
+        t1 = time.perf_counter()
+        strategy, opts, method, around_hz, k, dense_max, parts = self.hill_args
+        fields = solve_and_select(self.op, 2 * np.pi * self.f[i], p, strategy, opts, method,
+                                  around_hz, k, dense_max, parts)
+        if self.cost["hill"] is None:
+            self.cost["hill"] = time.perf_counter() - t1
+        u = fields["unfolded_exponents"]
+        problems = fields["problems"]
+        if u.size == p and not problems:
+            self.ex[i] = u
+            self.ok[i] = True
+        elif fields["partial"] and u.size:
+            self.ex[i, : min(u.size, p)] = u[:p]
+            self.ok[i] = not problems
+        self.msgs[i] = "; ".join(problems)
+        if self.keep_eigenvalues:
+            self.eigs[i] = fields["eigenvalues"]
+            self.basis[i] = fields["is_basis"]
 
 
 def _stack(rows, fill=np.nan):

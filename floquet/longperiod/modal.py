@@ -52,6 +52,7 @@ import scipy.linalg as sla
 from scipy.integrate import DOP853
 from scipy.optimize import linear_sum_assignment
 
+from floquet._linalg import real_modal_form
 from floquet.errors import ShapeError
 from floquet.modal import Outputs, TransientLines
 from floquet.monodromy import unfold_exponents
@@ -156,49 +157,6 @@ class _Modal:
 def _harmonic_blocks(system: PeriodicSystem, which: str) -> dict:
     h = system.K_harmonics if which == "K" else system.C_harmonics
     return {int(j): np.asarray(v) for j, v in h.items() if int(j) > 0 and np.any(v)}
-
-
-def real_modal_form(A: np.ndarray):
-    """Real modal form of ``A`` (m, m): ``A Psi = Psi B`` with ``B`` block diagonal.
-
-    A complex pair ``sigma +- i omega`` with eigenvector ``v = a + i b`` gives the columns
-    ``[a, b]`` and the block ``[[sigma, omega], [-omega, sigma]]`` (any phase of ``v``
-    does; the one making ``v^T v`` real makes ``a`` and ``b`` orthogonal, the best
-    conditioned), a real eigenvalue its normalised eigenvector.
-
-    Returns
-    -------
-    Psi : (m, m) array
-    diag, off : lists of float
-        ``B[i, i]`` and ``B[i, partner[i]]``.
-    partner : list of int
-        The other column of each pair (itself for a real eigenvalue).
-    lam : (m,) complex array
-        The eigenvalues of ``A`` (:func:`numpy.linalg.eig` order).
-    """
-    lam, X = np.linalg.eig(A)
-    cols, diag, off, partner = [], [], [], []
-    used = np.zeros(lam.size, bool)
-    for k in np.argsort(-lam.imag, kind="stable"):
-        if used[k]:
-            continue
-        used[k] = True
-        v = X[:, k] / np.linalg.norm(X[:, k])
-        if lam[k].imag > 0:
-            j = int(np.argmin(np.where(used, np.inf, np.abs(lam - np.conj(lam[k])))))
-            used[j] = True
-            v = v * np.exp(-0.5j * np.angle(v @ v))
-            r = len(cols)
-            cols += [v.real, v.imag]
-            diag += [lam[k].real, lam[k].real]
-            off += [lam[k].imag, -lam[k].imag]
-            partner += [r + 1, r]
-        else:
-            cols.append(np.real(v) / np.linalg.norm(np.real(v)))
-            diag.append(lam[k].real)
-            off.append(0.0)
-            partner.append(len(cols) - 1)
-    return np.array(cols).T, diag, off, partner, lam
 
 
 def _modal_setup(system: PeriodicSystem, split) -> _Modal:

@@ -240,6 +240,45 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     -------
     Branch
     """
+    fixed = _checked_range(parameter, start, stop, omega, force_scale, predictor)
+    direction = 1.0 if stop > start else -1.0
+    hb = HarmonicBalance(system, harmonics, period_multiple, n_samples)
+    w0, s0 = (start, fixed) if parameter == "omega" else (fixed, start)
+    if initial is not None:
+        U0 = hb.embed(initial.coefficients, initial.harmonics, initial.period_multiple)
+    else:
+        U0 = hb.initial_guess(w0, s0)
+    L = hb.length_scale(w0, s0)
+    U0, ok, it, r = hb.newton(U0, w0, s0, tol, 40, L)
+    p_ref = abs(stop - start)
+    prob = _Problem(hb, parameter, fixed, _scales(hb, U0, L) if scales is None else scales,
+                    p_ref)
+    if not ok:
+        msg = (f"no converged orbit at the start {parameter} = {start:.6g} "
+               f"(|R|/L = {r:.2e} after {it} Newton iterations)")
+        return Branch(parameter, np.array([]), [], None, None, [], False, msg,
+                      np.array([], bool), period_multiple, harmonics, np.array([]))
+    lo, hi = (min(start, stop), max(start, stop)) if bounds is None else \
+        (min(bounds), max(bounds))
+    run = _Continuation(
+        system, hb, prob, step=0.01 if step is None else step,
+        max_step=0.2 if max_step is None else max_step,
+        min_step=1e-6 if min_step is None else min_step, max_points=max_points, tol=tol,
+        harmonic_tol=harmonic_tol, stability=stability, monodromy_steps=monodromy_steps,
+        max_iter=max_iter, bounds=(lo, hi), max_parameter_step=max_parameter_step,
+        predictor=predictor, callback=callback)
+    y = np.concatenate([U0 / prob.L, [start / p_ref]])
+    t = _tangent(prob.J(y), np.concatenate([np.zeros(y.size - 1), [direction]]))
+    if orientation is not None:
+        o = np.asarray(orientation, float).reshape(-1) / prob.L
+        if t[:-1] @ o < 0:
+            t = -t
+    run.march(y, t)
+    return run.branch(harmonics, period_multiple)
+
+
+def _checked_range(parameter, start, stop, omega, force_scale, predictor) -> float:
+    """The arguments of :func:`continuation` checked; returns the fixed parameter's value."""
     if predictor not in ("quadratic", "tangent"):
         raise ValueError(f"predictor = {predictor!r}: expected 'quadratic' or 'tangent'")
     if parameter not in PARAMETERS:
@@ -258,182 +297,215 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
         fixed = omega
     if start == stop:
         raise ValueError(f"start = stop = {start:g}: expected a range")
-    direction = 1.0 if stop > start else -1.0
-    hb = HarmonicBalance(system, harmonics, period_multiple, n_samples)
-    w0, s0 = (start, fixed) if parameter == "omega" else (fixed, start)
-    if initial is not None:
-        U0 = hb.embed(initial.coefficients, initial.harmonics, initial.period_multiple)
-    else:
-        U0 = hb.initial_guess(w0, s0)
-    L = hb.length_scale(w0, s0)
-    U0, ok, it, r = hb.newton(U0, w0, s0, tol, 40, L)
-    p_ref = abs(stop - start)
-    prob = _Problem(hb, parameter, fixed, _scales(hb, U0, L) if scales is None else scales,
-                    p_ref)
-    step = 0.01 if step is None else step
-    max_step = 0.2 if max_step is None else max_step
-    min_step = 1e-6 if min_step is None else min_step
+    return fixed
 
-    sols, params, mults, stab, trunc_ok, arc = [], [], [], [], [], []
-    stats = {"corrector_iterations": 0, "rejected_angle": 0, "rejected_newton": 0}
-    corners = []
-    bifs: list[Bifurcation] = []
-    messages = []
 
-    def record(y, s_arc, r=None):
+class _Continuation:
+    """The march of :func:`continuation` along a branch: the points, their multipliers, the
+    folds, bifurcations and corners found, the step control and the final message."""
+
+    def __init__(self, system, hb, prob, *, step, max_step, min_step, max_points, tol,
+                 harmonic_tol, stability, monodromy_steps, max_iter, bounds,
+                 max_parameter_step, predictor, callback):
+        self.system, self.hb, self.prob = system, hb, prob
+        self.step, self.max_step, self.min_step = step, max_step, min_step
+        self.max_points, self.tol, self.harmonic_tol = max_points, tol, harmonic_tol
+        self.stability, self.monodromy_steps = stability, monodromy_steps
+        self.max_iter, self.bounds = max_iter, bounds
+        self.max_parameter_step, self.predictor, self.callback = (max_parameter_step,
+                                                                  predictor, callback)
+        self.sols, self.params, self.mults, self.stab, self.trunc_ok, self.arc = (
+            [], [], [], [], [], [])
+        self.stats = {"corrector_iterations": 0, "rejected_angle": 0, "rejected_newton": 0}
+        self.corners = []
+        self.bifs: list[Bifurcation] = []
+        self.success, self.stop_msg, self.end_msg = True, "", ""
+
+    def record(self, y, s_arc, r=None):
+        """Store the converged point ``y`` at arclength ``s_arc`` (residual ``r``)."""
+        prob = self.prob
         U, p = prob.split(y)
         w, s = prob.params(p)
         r = float(np.linalg.norm(prob.R(y), np.inf)) if r is None else float(r)
-        sol = hb.solution(U, w, s, True, 0, r)
-        sols.append(sol)
-        params.append(p)
-        arc.append(s_arc)
-        trunc_ok.append(sol.truncation_error <= harmonic_tol)
-        if stability:
-            mu = orbit_multipliers(system, sol, monodromy_steps)
-            mults.append(mu)
-            stab.append(_unstable_signature(mu) == 0)
-        if callback is not None:
-            callback(sol)
+        sol = self.hb.solution(U, w, s, True, 0, r)
+        self.sols.append(sol)
+        self.params.append(p)
+        self.arc.append(s_arc)
+        self.trunc_ok.append(sol.truncation_error <= self.harmonic_tol)
+        if self.stability:
+            mu = orbit_multipliers(self.system, sol, self.monodromy_steps)
+            self.mults.append(mu)
+            self.stab.append(_unstable_signature(mu) == 0)
+        if self.callback is not None:
+            self.callback(sol)
 
-    if not ok:
-        msg = (f"no converged orbit at the start {parameter} = {start:.6g} "
-               f"(|R|/L = {r:.2e} after {it} Newton iterations)")
-        return Branch(parameter, np.array([]), [], None, None, [], False, msg,
-                      np.array([], bool), period_multiple, harmonics, np.array([]))
-    y = np.concatenate([U0 / prob.L, [start / p_ref]])
-    t = _tangent(prob.J(y), np.concatenate([np.zeros(y.size - 1), [direction]]))
-    if orientation is not None:
-        o = np.asarray(orientation, float).reshape(-1) / prob.L
-        if t[:-1] @ o < 0:
-            t = -t
-    record(y, 0.0)
-    h, s_arc = step, 0.0
-    curv = None
-    success, stop_msg = True, ""
-    lo, hi = (min(start, stop), max(start, stop)) if bounds is None else \
-        (min(bounds), max(bounds))
-    end_msg = ""
-    while True:
-        if len(sols) >= max_points:
-            success = False
-            stop_msg = f"max_points = {max_points} reached at {parameter} = {params[-1]:.6g}"
-            break
-        accepted = False
-        while not accepted:
-            if max_parameter_step and t[-1] != 0:
-                h = min(h, max_parameter_step / (abs(t[-1]) * p_ref))
-            yp = y + h * t
-            if curv is not None:  # second-order predictor along the last turn of the tangent
-                yp = yp + 0.5 * h * h * curv
-            yc = yp.copy()
-            conv = False
+    def march(self, y, t):
+        """Points from the converged ``y`` with tangent ``t`` until the parameter leaves the
+        bounds, ``max_points`` is reached or the step falls below ``min_step``."""
+        name = self.prob.name
+        self.record(y, 0.0)
+        h, s_arc = self.step, 0.0
+        curv = None
+        while True:
+            if len(self.sols) >= self.max_points:
+                self.success = False
+                self.stop_msg = (f"max_points = {self.max_points} reached at {name} = "
+                                 f"{self.params[-1]:.6g}")
+                break
+            found = self._step(y, t, h, curv)
+            if found is None:
+                break
+            yc, tn, Rv, k, h = found
+            self._fold(y, yc, t, tn, h)
+            cos_turn = float(np.clip(tn @ t, -1.0, 1.0))
+            curv = (tn - t) / h if self.predictor == "quadratic" else None
+            y, t = yc, tn
+            s_arc += h
+            self.record(y, s_arc, np.linalg.norm(Rv, np.inf))
+            if self.stability and len(self.mults) >= 2:
+                self._multiplier_crossing()
+            h = self._next_step(h, k + 1, cos_turn)
+            if self._left_bounds():
+                break
+
+    def _step(self, y, t, h, curv):
+        """One accepted step, halving ``h`` after each rejected corrector: ``(y, tangent,
+        residual, last iteration index, h)``, or None (stop message set) below
+        ``min_step``."""
+        while True:
+            if self.max_parameter_step and t[-1] != 0:
+                h = min(h, self.max_parameter_step / (abs(t[-1]) * self.prob.p_ref))
+            conv, yc, Rv, tn, k, reason = self._correct(y, t, h, curv)
+            self.stats["corrector_iterations"] += k + 1
+            if conv:
+                return yc, tn, Rv, k, h
+            self.stats["rejected_" + ("angle" if reason.startswith("tangent")
+                                      else "newton")] += 1
+            h *= 0.5
+            if h < self.min_step:
+                self.success = False
+                self.stop_msg = (f"continuation stopped at {self.prob.name} = "
+                                 f"{self.params[-1]:.6g}: {reason} down to the minimum step "
+                                 f"{self.min_step:g}")
+                return None
+
+    def _correct(self, y, t, h, curv):
+        """Predictor and Newton corrector of one step of length ``h``: ``(converged, y,
+        residual, tangent, last iteration index, reason of a rejection)``."""
+        prob, tol, max_iter = self.prob, self.tol, self.max_iter
+        yp = y + h * t
+        if curv is not None:  # second-order predictor along the last turn of the tangent
+            yp = yp + 0.5 * h * h * curv
+        yc = yp.copy()
+        conv = False
+        Rv, Jc = prob.RJ(yc)
+        for k in range(max_iter):  # noqa: B007 (k counts the iterations after)
+            res = np.concatenate([Rv, [t @ (yc - yp)]])
+            dy = np.linalg.solve(np.vstack([Jc, t]), -res)
+            yc = yc + dy
+            small = np.linalg.norm(dy, np.inf) < 1e2 * tol
+            # the Jacobian at the new iterate is needed for the next step or, once
+            # converged, for the tangent (exact at the accepted point)
             Rv, Jc = prob.RJ(yc)
-            for k in range(max_iter):  # noqa: B007 (k counts the iterations after)
-                res = np.concatenate([Rv, [t @ (yc - yp)]])
-                dy = np.linalg.solve(np.vstack([Jc, t]), -res)
-                yc = yc + dy
-                small = np.linalg.norm(dy, np.inf) < 1e2 * tol
-                # the Jacobian at the new iterate is needed for the next step or, once
-                # converged, for the tangent (exact at the accepted point)
-                Rv, Jc = prob.RJ(yc)
-                if small and np.linalg.norm(Rv, np.inf) < tol:
-                    conv = True
-                    break
-            reason = ""
-            if conv:
-                tn = _tangent(Jc, t)
-                if tn @ t < 0.9:
-                    ang = math.degrees(math.acos(max(-1.0, min(1.0, float(tn @ t)))))
-                    if h <= CORNER_STEP:
-                        # the turn persists down to a tiny step: a corner of the branch
-                        # (a non-smooth system: grazing contact), accepted and noted
-                        corners.append((float(yc[-1] * p_ref), ang))
-                    else:
-                        conv, reason = False, f"tangent turned by {ang:.0f} deg"
-            else:
-                rn = np.linalg.norm(Rv, np.inf)
-                reason = (f"corrector did not converge in {max_iter} iterations "
-                          f"(|R|/L = {rn:.1e})")
-            stats["corrector_iterations"] += k + 1
-            if conv:
-                accepted = True
-            else:
-                stats["rejected_" + ("angle" if reason.startswith("tangent") else "newton")] += 1
-                h *= 0.5
-                if h < min_step:
-                    success = False
-                    stop_msg = (f"continuation stopped at {parameter} = {params[-1]:.6g}: "
-                                f"{reason} down to the minimum step {min_step:g}")
-                    break
-        if not accepted:
-            break
-        # fold: sign change of dp/ds
+            if small and np.linalg.norm(Rv, np.inf) < tol:
+                conv = True
+                break
+        reason, tn = "", None
+        if conv:
+            tn = _tangent(Jc, t)
+            if tn @ t < 0.9:
+                ang = math.degrees(math.acos(max(-1.0, min(1.0, float(tn @ t)))))
+                if h <= CORNER_STEP:
+                    # the turn persists down to a tiny step: a corner of the branch
+                    # (a non-smooth system: grazing contact), accepted and noted
+                    self.corners.append((float(yc[-1] * prob.p_ref), ang))
+                else:
+                    conv, reason = False, f"tangent turned by {ang:.0f} deg"
+        else:
+            rn = np.linalg.norm(Rv, np.inf)
+            reason = (f"corrector did not converge in {max_iter} iterations "
+                      f"(|R|/L = {rn:.1e})")
+        return conv, yc, Rv, tn, k, reason
+
+    def _fold(self, y, yc, t, tn, h):
+        """A fold between ``y`` and ``yc``: sign change of dp/ds."""
         if np.sign(tn[-1]) != np.sign(t[-1]) and min(abs(t[-1]), abs(tn[-1])) > 1e-9:
-            pf = _hermite_fold(y[-1], yc[-1], t[-1], tn[-1], h) * p_ref
-            bifs.append(Bifurcation("fold", float(pf), len(sols) - 1, complex(1.0), "tangent",
-                                    "max" if t[-1] > 0 else "min"))
-        cos_turn = float(np.clip(tn @ t, -1.0, 1.0))
-        curv = (tn - t) / h if predictor == "quadratic" else None
-        y, t = yc, tn
-        s_arc += h
-        record(y, s_arc, np.linalg.norm(Rv, np.inf))
-        if stability and len(mults) >= 2:
-            n0, n1 = _unstable_signature(mults[-2]), _unstable_signature(mults[-1])
-            if n0 != n1:
-                m0, m1 = mults[-2], mults[-1]
-                cross = _crossing_multiplier(m0, m1)
-                if cross is None or abs(abs(cross) - abs(m0[0])) < 1e-12 or \
-                        abs(abs(cross) - abs(m1[0])) < 1e-12:
-                    # the largest multiplier crossed: located by regula falsi
-                    pb, crit = _refine_crossing(hb, prob, system, sols[-2], sols[-1], m0, m1,
-                                                monodromy_steps, tol)
-                else:
-                    # another one crossed (the largest stays outside): classified by it,
-                    # located halfway
-                    pb, crit = 0.5 * (params[-2] + params[-1]), cross
-                kind = classify(crit)
-                if kind == "fold" and any(b.type == "fold" and b.index == len(sols) - 2
-                                          for b in bifs):
-                    pass  # already located by the tangent
-                else:
-                    bifs.append(Bifurcation(kind, float(pb), len(sols) - 2, complex(crit),
-                                            "multipliers"))
-        k_used = k + 1
+            pf = _hermite_fold(y[-1], yc[-1], t[-1], tn[-1], h) * self.prob.p_ref
+            self.bifs.append(Bifurcation("fold", float(pf), len(self.sols) - 1, complex(1.0),
+                                         "tangent", "max" if t[-1] > 0 else "min"))
+
+    def _multiplier_crossing(self):
+        """A bifurcation between the last two points: a change of the number of
+        multipliers outside the unit circle, classified and located."""
+        mults, sols, params, bifs = self.mults, self.sols, self.params, self.bifs
+        n0, n1 = _unstable_signature(mults[-2]), _unstable_signature(mults[-1])
+        if n0 == n1:
+            return
+        m0, m1 = mults[-2], mults[-1]
+        cross = _crossing_multiplier(m0, m1)
+        if cross is None or abs(abs(cross) - abs(m0[0])) < 1e-12 or \
+                abs(abs(cross) - abs(m1[0])) < 1e-12:
+            # the largest multiplier crossed: located by regula falsi
+            pb, crit = _refine_crossing(self.hb, self.prob, self.system, sols[-2], sols[-1],
+                                        m0, m1, self.monodromy_steps, self.tol)
+        else:
+            # another one crossed (the largest stays outside): classified by it,
+            # located halfway
+            pb, crit = 0.5 * (params[-2] + params[-1]), cross
+        kind = classify(crit)
+        if kind == "fold" and any(b.type == "fold" and b.index == len(sols) - 2
+                                  for b in bifs):
+            return  # already located by the tangent
+        bifs.append(Bifurcation(kind, float(pb), len(sols) - 2, complex(crit),
+                                "multipliers"))
+
+    def _next_step(self, h, k_used, cos_turn):
+        """Step control by the corrector's iteration count and the turn of the tangent."""
         f_iter = 1.5 if k_used <= 3 else (0.7 if k_used >= 6 else 1.0)
         # the turn of the tangent over the step (rejected beyond 26 deg) aimed at TURN_DEG
         turn = math.degrees(math.acos(cos_turn))
         f_turn = min(2.0, max(0.5, TURN_DEG / turn)) if turn > 0 else 2.0
-        h = min(max(h * min(f_iter, f_turn), min_step), max_step)
-        p_now = params[-1]
+        return min(max(h * min(f_iter, f_turn), self.min_step), self.max_step)
+
+    def _left_bounds(self) -> bool:
+        lo, hi = self.bounds
+        p_now = self.params[-1]
         if p_now > hi or p_now < lo:
             side = "upper" if p_now > hi else "lower"
-            end_msg = (f"left the range through its {side} end ({parameter} = {p_now:.6g}) "
-                       f"after {len(sols)} points")
-            break
-    bifs = _merge_folds(bifs)
-    par = np.array(params)
-    # keep the first point past the end too (it closes the curve), but say so
-    tok = np.array(trunc_ok, bool)
-    if not np.all(tok):
-        bad = par[~tok]
-        success = False
-        messages.append(f"harmonic count H = {harmonics} too small for harmonic_tol = "
-                        f"{harmonic_tol:g} at {int((~tok).sum())} point(s), "
-                        f"{parameter} = {bad.min():.6g}..{bad.max():.6g}")
-    if corners:
-        stats["corners"] = corners
-        messages.append(f"{len(corners)} corner(s) of the branch (the tangent turned by "
-                        f"{max(a for _, a in corners):.0f} deg or less over an arclength "
-                        f"<= {CORNER_STEP:g}) at {parameter} = "
-                        + ", ".join(f"{p:.6g}" for p, _ in corners[:3]))
-    if stop_msg:
-        messages.insert(0, stop_msg)
-    if not messages:
-        messages.append(end_msg or f"{len(sols)} points")
-    return Branch(parameter, par, sols, np.array(stab) if stability else None,
-                  mults if stability else None, bifs, success, "; ".join(messages), tok,
-                  period_multiple, harmonics, np.array(arc), stats)
+            self.end_msg = (f"left the range through its {side} end ({self.prob.name} = "
+                            f"{p_now:.6g}) after {len(self.sols)} points")
+            return True
+        return False
+
+    def branch(self, harmonics: int, period_multiple: int) -> Branch:
+        """The :class:`Branch` of the points found, with its success and message."""
+        name, stats, corners = self.prob.name, self.stats, self.corners
+        bifs = _merge_folds(self.bifs)
+        par = np.array(self.params)
+        success = self.success
+        messages = []
+        # keep the first point past the end too (it closes the curve), but say so
+        tok = np.array(self.trunc_ok, bool)
+        if not np.all(tok):
+            bad = par[~tok]
+            success = False
+            messages.append(f"harmonic count H = {harmonics} too small for harmonic_tol = "
+                            f"{self.harmonic_tol:g} at {int((~tok).sum())} point(s), "
+                            f"{name} = {bad.min():.6g}..{bad.max():.6g}")
+        if corners:
+            stats["corners"] = corners
+            messages.append(f"{len(corners)} corner(s) of the branch (the tangent turned by "
+                            f"{max(a for _, a in corners):.0f} deg or less over an arclength "
+                            f"<= {CORNER_STEP:g}) at {name} = "
+                            + ", ".join(f"{p:.6g}" for p, _ in corners[:3]))
+        if self.stop_msg:
+            messages.insert(0, self.stop_msg)
+        if not messages:
+            messages.append(self.end_msg or f"{len(self.sols)} points")
+        stability = self.stability
+        return Branch(name, par, self.sols, np.array(self.stab) if stability else None,
+                      self.mults if stability else None, bifs, success, "; ".join(messages),
+                      tok, period_multiple, harmonics, np.array(self.arc), stats)
 
 
 def _crossing_multiplier(m0, m1):
