@@ -474,8 +474,8 @@ def long_period_monodromy(system, *, tol: float = 1e-8, rtol: float = 1e-9,
         Cut the period into ``intervals`` sub-intervals and integrate only the distinct
         ones (:func:`sub_interval_labels`, threshold ``repeat_rtol``, ``repeat_samples``
         per sub-interval; ``labels`` declares the repetition instead, checked the same
-        way).  When none repeats, a system given
-        by harmonics takes the plain batched route with ``n_steps`` sub-intervals.
+        way).  When none repeats, a system given by harmonics takes the plain batched
+        route with ``n_steps`` sub-intervals.
     **kw
         ``atol``, ``unfold``, ``rigid_body``, ``stable_tol`` as in
         :func:`floquet.monodromy`.

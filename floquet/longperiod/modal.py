@@ -93,10 +93,10 @@ class LongPeriodTransient:
     success : bool
         The integrations succeeded, at least one mode is determined, no mode was left out
         as inaccurate (modes below round-off are left out and named, not a failure), the
-        reported modes meet ``tol`` and ``tail`` is at
-        most :func:`transient_result`'s ``tail_max`` (1e-4 here; not used by
-        :func:`floquet.longperiod.localmodal.local_fault_transient`, which compares every other
-        sample instead).
+        reported modes meet ``tol`` and ``tail`` is at most :func:`transient_result`'s
+        ``tail_max`` (1e-4 here; not used by
+        :func:`floquet.longperiod.localmodal.local_fault_transient`, which compares every
+        other sample instead).
     message : str
     wall_time_s : float
     info : dict
