@@ -46,7 +46,6 @@ import time
 from dataclasses import dataclass
 
 import numpy as np
-from scipy.signal import fftconvolve
 
 from floquet._linalg import real_modal_form
 from floquet._propagate import ScaledState
@@ -278,6 +277,8 @@ class _OutputRows:
         """Fold the hidden outputs' lines into theirs: conv(g_i, lines of D_i y)."""
         if run is None or not self.mod.size:
             return run
+        from scipy.signal import fftconvolve  # lazy: scipy.signal takes ~1 s to import
+
         p, Ps = self.p, self.Ps
         lam_r, mu_r, st_r, amp, hs = run
         out = amp[:p].copy()
