@@ -29,11 +29,11 @@ CHUNK = 512
 def knot_intervals(sysm, rtol_zero: float):
     """Distinct knot intervals of ``sysm`` (a
     :class:`~floquet.longperiod.localfault.LocallyPerturbedSystem`): ``labels`` (N,) into
-    ``keys`` (q, 1 + 2r): base-phase index,
-    the ``delta`` at the start and at the end.  The values are first rounded to multiples of
-    :data:`KEY_RTOL` times the largest ``|delta|`` (samples of the same stiffness computed
-    at different times differ by round-off; the rounded values are the ones integrated), and
-    values below ``rtol_zero`` times the largest are set to zero."""
+    ``keys`` (q, 1 + 2r): base-phase index, the ``delta`` at the start and at the end.  The
+    values are first rounded to multiples of :data:`KEY_RTOL` times the largest ``|delta|``
+    (samples of the same stiffness computed at different times differ by round-off; the
+    rounded values are the ones integrated), and values below ``rtol_zero`` times the
+    largest are set to zero."""
     d = sysm.values.copy()
     scale = float(np.abs(d).max(initial=0.0))
     if scale > 0:
