@@ -31,6 +31,8 @@ import numpy as np
 import scipy.linalg as sla
 import scipy.sparse.linalg as spla
 
+from floquet._linalg import range_bases
+
 __all__ = ["LowRankParts", "lowrank_parts", "modal_apply", "rayleigh_eigs"]
 
 #: Largest condition number of the mean system's eigenvector matrix ``X`` accepted.
@@ -124,12 +126,7 @@ def lowrank_parts(blocks: dict, H: int, max_rank_fraction: float = 0.25,
     m = A0.shape[0]
     var = {d: A for d, A in blocks.items() if d != 0 and abs(d) <= 2 * H and np.any(A)}
     if var:
-        R = np.hstack(list(var.values()))
-        Cm = np.vstack(list(var.values()))
-        u, sv, _ = np.linalg.svd(R, full_matrices=False)
-        U = u[:, sv > tol * sv[0]]
-        _, sv2, wh = np.linalg.svd(Cm, full_matrices=False)
-        W = wh[sv2 > tol * sv2[0]].conj().T
+        U, W = range_bases(var.values(), tol)
     else:
         U = np.zeros((m, 0), complex)
         W = np.zeros((m, 0), complex)
