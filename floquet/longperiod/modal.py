@@ -53,6 +53,7 @@ from scipy.integrate import DOP853
 from scipy.optimize import linear_sum_assignment
 
 from floquet._linalg import real_modal_form
+from floquet._propagate import ScaledState
 from floquet.errors import ShapeError
 from floquet.modal import Outputs, TransientLines
 from floquet.monodromy import unfold_exponents
@@ -162,17 +163,9 @@ def _harmonic_blocks(system: PeriodicSystem, which: str) -> dict:
 def _modal_setup(system: PeriodicSystem, split) -> _Modal:
     se = split.system
     n = se.n
-    M = np.asarray(se.M, float)
-    L = np.linalg.cholesky(M)
-    Li = sla.solve_triangular(L, np.eye(n), lower=True)
-    K0 = Li @ np.real(se.K_harmonic(0)) @ Li.T
-    C0 = Li @ np.real(se.C_harmonic(0)) @ Li.T
-    s = float(np.sqrt(np.linalg.norm(K0, 2))) or 1.0
-    A0 = np.zeros((2 * n, 2 * n))
-    A0[:n, n:] = s * np.eye(n)
-    A0[n:, :n] = -K0 / s
-    A0[n:, n:] = -C0
-    Psi, diag, off, partner, lam = real_modal_form(A0)
+    st = ScaledState(se)
+    L, Li, s = st.L, st.Li, st.s
+    Psi, diag, off, partner, lam = real_modal_form(st.mean_block())
     Psi_inv = np.linalg.inv(Psi)
     # the variation dA_j = [[0, 0], [-K_j / s, -C_j]] (scaled): its column range (lower
     # block) and row space, from the Gram sums over the harmonics (real bases: dA(t) real)
