@@ -74,6 +74,7 @@ from models.description.gearbox import DescriptionError, Gearbox, gearbox_to_dic
 from models.gears import derived
 from validation.amm.model import build_amm
 from validation.analyses import FLOQUET_CUTOFF_HZ
+from validation.common.paths import value_at
 from validation.measure.pairing import mac, nearest_pairs, pair_global, track
 from validation.measure.sensors import sensor_row
 
@@ -132,35 +133,10 @@ def parse_param(text: str) -> tuple[str, float, float]:
     return path.strip(), lo_v, hi_v
 
 
-def _lookup(gb: Gearbox, path: str):
-    node = gearbox_to_dict(gb)
-    for token in path.split("."):
-        name, idx = token, None
-        if "[" in token and token.endswith("]"):
-            name, idx = token[:-1].split("[", 1)
-        for key in ([name] if idx is None else [name, int(idx)]):
-            if isinstance(node, list):
-                if isinstance(key, str):
-                    names = [item.get("name") for item in node]
-                    if key not in names:
-                        return None
-                    key = names.index(key)
-                if not 0 <= key < len(node):
-                    return None
-                node = node[key]
-            elif isinstance(node, dict):
-                if key not in node:
-                    return None
-                node = node[key]
-            else:
-                return None
-    return node
-
-
 def parameter_value(gb: Gearbox, path: str) -> float:
     """Current value of a numeric field; a mesh's omitted ``stiffness.mean`` and a gear's
     omitted mass properties are their derived values (ISO 6336 mean, steel disc)."""
-    v = _lookup(gb, path)
+    v = value_at(gearbox_to_dict(gb), path)
     if isinstance(v, int | float) and not isinstance(v, bool):
         return float(v)
     parts = path.split(".")

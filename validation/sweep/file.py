@@ -46,6 +46,7 @@ from models.testbed import testbed
 from validation import __version__
 from validation.analyses import MODELS
 from validation.common.jsonify import canonical_json
+from validation.common.paths import value_at
 from validation.sweep.registry import ANALYSES, analysis_options
 
 __all__ = [
@@ -151,25 +152,6 @@ def case_hash(analysis: str, model: str, options: dict, grid_values: dict, base:
 
 
 # ----------------------------------------------------------------------------- paths
-def _get_path(d: dict, path: str):
-    """The value at a dotted description path in the plain-dict form (None if absent)."""
-    node = d
-    for token in path.split("."):
-        keys = [token]
-        if "[" in token and token.endswith("]"):
-            name, idx = token[:-1].split("[", 1)
-            keys = [name, int(idx)]
-        for key in keys:
-            if isinstance(node, list) and isinstance(key, str):
-                names = [item.get("name") for item in node]
-                key = names.index(key)
-            try:
-                node = node[key]
-            except (KeyError, IndexError, TypeError):
-                return None
-    return node
-
-
 def _flatten_grid(grid: dict, prefix: str = "") -> list[tuple[str, Any]]:
     out = []
     for key, value in grid.items():
@@ -395,7 +377,7 @@ def _check_grid_value(base_gb, path: str, value):
     except (ValueError, TypeError, IndexError) as exc:
         raise SweepError(f"grid.{path} = {value!r}: expected a path into the gearbox "
                          f"description ({exc})") from None
-    stored = _get_path(gearbox_to_dict(variant), path)
+    stored = value_at(gearbox_to_dict(variant), path)
     return value if stored is None else stored
 
 
