@@ -17,11 +17,13 @@ under ``non_finite`` in the case file, never written as if it were a valid value
 Executors: ``workers=1`` runs in this process (easy debugging); more workers use a
 ``concurrent.futures.ProcessPoolExecutor`` (single-threaded BLAS so that workers do not
 oversubscribe the cores; forked from this process on Linux when it runs no other thread,
-so that they do not import the package again, else spawned: :data:`START_METHOD`);
+so that they do not import the package again, else spawned:
+:data:`validation.sweep.pool.START_METHOD`);
 ``scheduler=ADDRESS`` submits the same task function to a Dask distributed cluster (the
 ``distributed`` extra; the workers need this package installed).  The serial part of a
 sweep is kept small: workers encode their results' JSON themselves (the parent writes the
-text), cases that share a model (:func:`_share_key`: a ``dataset`` case's seeds) go to one
+text), cases that share a model (a ``dataset`` case's seeds: the share key of its analysis in
+:mod:`validation.sweep.registry`) go to one
 worker together, and :attr:`SweepResult.accounting` tells where the CPU time went.
 
 Faults: a case whose own run raises is recorded as failed, with its error.  A worker
@@ -35,6 +37,13 @@ sweep whose cluster has had no worker for ``dask_timeout_s`` stops with
 complete record of its case (hash, analysis, model, a result or an error) does not count
 as finished.  Grids above ``max_cases`` (:data:`MAX_CASES`) are refused before anything
 is expanded or written.
+
+Modules: this one runs a sweep (:func:`run_sweep`) and measures its parallel efficiency;
+:mod:`validation.sweep.file` checks the sweep file and expands its cases,
+:mod:`validation.sweep.registry` names what each analysis runs, :mod:`validation.sweep.pool`
+and :mod:`validation.sweep.cluster` execute the cases, :mod:`validation.sweep.records`
+writes and reads the case files and the summary, :mod:`validation.sweep.accounting` tells
+where the CPU time went.
 """
 
 

@@ -116,6 +116,8 @@ def single_threaded_blas_env():
 
 # ----------------------------------------------------------------------------- executors
 def iter_in_process(todo):
+    """Yield ``(case, outcome)`` of each ``(case, task)`` of ``todo``, run in this process
+    (:func:`pool_case`), in order."""
     for case, task in todo:
         yield case, pool_case(task)
 
