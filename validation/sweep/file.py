@@ -266,6 +266,18 @@ def sweep_from_dict(d: dict, base_dir: str | Path | None = None,
     SweepError
         One line naming the offending item.
     """
+    _check_tables(d)
+    sw = dict(d["sweep"])
+    analysis, model, label, config, options = _sweep_table(sw, name)
+    base_gb, config_path = _base_description(config, base_dir)
+    grid = _grid(d["grid"], sw, analysis, base_gb)
+    return SweepSpec(analysis=analysis, model=model, options=options, grid=grid,
+                     base=gearbox_to_dict(base_gb), config=config_path, name=label,
+                     source=source)
+
+
+def _check_tables(d) -> None:
+    """The file holds the tables [sweep] and [grid] and nothing else."""
     if not isinstance(d, dict):
         raise SweepError(f"sweep file: expected tables [sweep] and [grid], got {type(d).__name__}")
     for key in d:
@@ -277,7 +289,11 @@ def sweep_from_dict(d: dict, base_dir: str | Path | None = None,
         raise SweepError("grid: missing table [grid] (dotted description paths = lists)")
     if not isinstance(d["grid"], dict):
         raise SweepError(f"grid = {d['grid']!r}: expected a table")
-    sw = dict(d["sweep"])
+
+
+def _sweep_table(sw: dict, name: str):
+    """``(analysis, model, label, config, options)`` of the [sweep] table ``sw`` (its
+    analysis options checked); the named keys are taken out of ``sw``, the options stay."""
     analysis = sw.pop("analysis", None)
     if analysis is None:
         raise SweepError(f"sweep.analysis: missing (one of {', '.join(ANALYSES)})")
@@ -291,28 +307,31 @@ def sweep_from_dict(d: dict, base_dir: str | Path | None = None,
     options = {}
     for key, value in sw.items():
         options[key] = check_option(analysis, key, value)
+    return analysis, model, label, config, options
 
-    # base description
+
+def _base_description(config, base_dir):
+    """``(gearbox, config_path)``: the description of ``sweep.config`` (relative to
+    ``base_dir``), or the testbed without one (path None)."""
     if config is None:
-        base_gb = testbed()
-        config_path = None
-    else:
-        if not isinstance(config, str) or not config:
-            raise SweepError(f"sweep.config = {config!r}: expected a file name")
-        p = Path(config)
-        if not p.is_absolute():
-            p = Path(base_dir or ".") / p
-        config_path = str(p)
-        try:
-            base_gb = load_gearbox(p)
-        except DescriptionError as exc:
-            if exc.path == "config":
-                raise SweepError(f"sweep.config = {config!r}: expected {exc.expected}") from None
-            raise SweepError(f"sweep.config = {config!r}: {exc}") from None
-    base = gearbox_to_dict(base_gb)
+        return testbed(), None
+    if not isinstance(config, str) or not config:
+        raise SweepError(f"sweep.config = {config!r}: expected a file name")
+    p = Path(config)
+    if not p.is_absolute():
+        p = Path(base_dir or ".") / p
+    try:
+        return load_gearbox(p), str(p)
+    except DescriptionError as exc:
+        if exc.path == "config":
+            raise SweepError(f"sweep.config = {config!r}: expected {exc.expected}") from None
+        raise SweepError(f"sweep.config = {config!r}: {exc}") from None
 
-    # grid
-    items = _flatten_grid(d["grid"])
+
+def _grid(table: dict, sw: dict, analysis: str, base_gb) -> tuple:
+    """The checked grid ``((path, values), ...)`` in file order: each path once, each a
+    non-empty list of distinct values, normalised (:func:`_grid_value`)."""
+    items = _flatten_grid(table)
     if not items:
         raise SweepError("grid: empty (expected at least one description path = [values])")
     grid = []
@@ -325,28 +344,29 @@ def sweep_from_dict(d: dict, base_dir: str | Path | None = None,
             raise SweepError(f"grid.{path} = {values!r}: expected a list of values")
         if not values:
             raise SweepError(f"grid.{path} = []: expected a non-empty list of values")
-        normalised = []
-        for v in values:
-            if path.startswith(OPTION_PREFIX):
-                opt = path[len(OPTION_PREFIX):]
-                if opt in sw:
-                    raise SweepError(f"grid.{path}: also set in [sweep] as {opt} = {sw[opt]!r}")
-                if opt == "model":
-                    nv = check_model(v, where=f"grid.{path}")
-                elif opt in SWEEP_KEYS:
-                    raise SweepError(f"grid.{path}: only analysis options and the model "
-                                     "can be swept")
-                else:
-                    nv = check_option(analysis, opt, v, where="grid.sweep")
-            else:
-                nv = _check_grid_value(base_gb, path, v)
-            normalised.append(nv)
+        normalised = [_grid_value(path, v, sw, analysis, base_gb) for v in values]
         dup = _first_duplicate(normalised)
         if dup is not None:
             raise SweepError(f"grid.{path}: value {dup!r} given twice")
         grid.append((path, tuple(normalised)))
-    return SweepSpec(analysis=analysis, model=model, options=options, grid=tuple(grid),
-                     base=base, config=config_path, name=label, source=source)
+    return tuple(grid)
+
+
+def _grid_value(path: str, v, sw: dict, analysis: str, base_gb):
+    """One grid value, checked and normalised: a swept option (``sweep.NAME``, not also in
+    [sweep] ``sw``) as the analysis takes it, a description value as the description
+    stores it (:func:`_check_grid_value`)."""
+    if not path.startswith(OPTION_PREFIX):
+        return _check_grid_value(base_gb, path, v)
+    opt = path[len(OPTION_PREFIX):]
+    if opt in sw:
+        raise SweepError(f"grid.{path}: also set in [sweep] as {opt} = {sw[opt]!r}")
+    if opt == "model":
+        return check_model(v, where=f"grid.{path}")
+    if opt in SWEEP_KEYS:
+        raise SweepError(f"grid.{path}: only analysis options and the model "
+                         "can be swept")
+    return check_option(analysis, opt, v, where="grid.sweep")
 
 
 _PATH_ERRORS = ("a known key (", "a path into", "a known item name", "an index below")
