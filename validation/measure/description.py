@@ -172,7 +172,25 @@ def measurement_from_dict(d: dict, base: Path | None = None) -> Measurement:
     """
     base = Path(".") if base is None else Path(base)
     _keys("", d, ("measurement", "channels"))
-    m = _keys("measurement", d.get("measurement", {}), _MEAS_KEYS)
+    speed, tach, ppr, shaft, res, name = _measurement_table(
+        _keys("measurement", d.get("measurement", {}), _MEAS_KEYS))
+    items = d.get("channels")
+    if not isinstance(items, list) or not items:
+        raise MeasurementError("channels", items, "a non-empty list of [[channels]] tables")
+    names: set = set()
+    chans = [_channel(i, c, base, names, tach) for i, c in enumerate(items)]
+    if tach is not None and tach not in names:
+        raise MeasurementError("measurement.tachometer", tach,
+                               f"the name of a channel ({', '.join(sorted(names))})")
+    if not any(c.name != tach for c in chans):
+        raise MeasurementError("channels", len(chans), "at least one vibration channel")
+    return Measurement(channels=tuple(chans), speed_rpm=speed, tachometer=tach,
+                       pulses_per_rev=ppr, shaft=shaft, resolution_hz=res, name=name)
+
+
+def _measurement_table(m: dict):
+    """``(speed_rpm, tachometer, pulses_per_rev, shaft, resolution_hz, name)`` of the
+    checked [measurement] table (a speed or a tachometer channel, not both)."""
     speed = m.get("speed_rpm")
     tach = m.get("tachometer")
     if speed is None and tach is None:
@@ -194,76 +212,73 @@ def measurement_from_dict(d: dict, base: Path | None = None) -> Measurement:
     res = m.get("resolution_hz")
     if res is not None:
         res = _num("measurement.resolution_hz", res, gt=0, unit="Hz")
-    name = _str("measurement.name", m.get("name", "measurement"))
+    return speed, tach, ppr, shaft, res, _str("measurement.name", m.get("name", "measurement"))
 
-    items = d.get("channels")
-    if not isinstance(items, list) or not items:
-        raise MeasurementError("channels", items, "a non-empty list of [[channels]] tables")
-    chans = []
-    names = set()
-    for i, c in enumerate(items):
-        p = f"channels[{i}]"
-        _keys(p, c, _CHAN_KEYS)
-        for req in ("file", "column", "unit"):
-            if req not in c:
-                raise MeasurementError(f"{p}.{req}", None, "a value (required)")
-        file = Path(_str(f"{p}.file", c["file"]))
-        if file.suffix.lower() not in SUFFIXES:
-            raise MeasurementError(f"{p}.file", str(file),
-                                   f"a file ending in one of {', '.join(SUFFIXES)}")
-        if not file.is_absolute():
-            file = base / file
-        column = _column(f"{p}.column", c["column"])
-        unit = _str(f"{p}.unit", c["unit"])
-        if unit not in UNITS:
-            raise MeasurementError(f"{p}.unit", unit, f"one of {', '.join(UNITS)}")
-        cname = _str(f"{p}.name", c.get("name", str(column)))
-        if cname in names:
-            if "name" in c:
-                raise MeasurementError(f"{p}.name", cname, "a unique channel name")
-            k = 2
-            while f"{cname}_{k}" in names:
-                k += 1
-            cname = f"{cname}_{k}"
-        names.add(cname)
-        sensor = c.get("sensor")
-        is_tach = cname == tach
-        if sensor is None and not is_tach:
-            raise MeasurementError(f"{p}.sensor", None,
-                                   "a sensor name (required except on the tachometer)")
-        if sensor is not None:
-            sensor = _str(f"{p}.sensor", sensor)
-        if is_tach and UNITS[unit][0] not in ("voltage", "dimensionless"):
-            raise MeasurementError(f"{p}.unit", unit, "'V' or '1' on the tachometer channel")
-        fs, tcol = c.get("sample_rate"), c.get("time_column")
-        if fs is not None and tcol is not None:
-            raise MeasurementError(f"{p}.time_column", tcol,
-                                   "either sample_rate or time_column, not both")
-        if fs is not None:
-            fs = _num(f"{p}.sample_rate", fs, gt=0, unit="Hz")
-        if tcol is not None:
-            tcol = _column(f"{p}.time_column", tcol)
-        suffix = file.suffix.lower()
-        if fs is None and tcol is None and suffix not in (".wav", ".uff", ".unv", ".tdms"):
-            raise MeasurementError(f"{p}.sample_rate", None,
-                                   "sample_rate or time_column (one is required for "
-                                   f"{suffix} files)")
-        scale = _num(f"{p}.scale", c.get("scale", 1.0))
-        if scale == 0:
-            raise MeasurementError(f"{p}.scale", scale, "a non-zero number")
-        full = c.get("full_scale")
-        if full is not None:
-            full = _num(f"{p}.full_scale", full, gt=0, unit=unit)
-        chans.append(Channel(name=cname, file=file, column=column, unit=unit, sensor=sensor,
-                             sample_rate=fs, time_column=tcol, scale=scale, full_scale=full,
-                             index=i))
-    if tach is not None and tach not in names:
-        raise MeasurementError("measurement.tachometer", tach,
-                               f"the name of a channel ({', '.join(sorted(names))})")
-    if not any(c.name != tach for c in chans):
-        raise MeasurementError("channels", len(chans), "at least one vibration channel")
-    return Measurement(channels=tuple(chans), speed_rpm=speed, tachometer=tach,
-                       pulses_per_rev=ppr, shaft=shaft, resolution_hz=res, name=name)
+
+def _channel(i: int, c, base: Path, names: set, tach) -> Channel:
+    """The checked ``channels[i]`` table ``c``: its file (relative to ``base``), column,
+    unit, a unique name (added to ``names``; a default name gets ``_2``, ``_3``, ...), the
+    sensor (none only on the tachometer ``tach``), sampling, scale and full scale."""
+    p = f"channels[{i}]"
+    _keys(p, c, _CHAN_KEYS)
+    for req in ("file", "column", "unit"):
+        if req not in c:
+            raise MeasurementError(f"{p}.{req}", None, "a value (required)")
+    file = Path(_str(f"{p}.file", c["file"]))
+    if file.suffix.lower() not in SUFFIXES:
+        raise MeasurementError(f"{p}.file", str(file),
+                               f"a file ending in one of {', '.join(SUFFIXES)}")
+    if not file.is_absolute():
+        file = base / file
+    column = _column(f"{p}.column", c["column"])
+    unit = _str(f"{p}.unit", c["unit"])
+    if unit not in UNITS:
+        raise MeasurementError(f"{p}.unit", unit, f"one of {', '.join(UNITS)}")
+    cname = _str(f"{p}.name", c.get("name", str(column)))
+    if cname in names:
+        if "name" in c:
+            raise MeasurementError(f"{p}.name", cname, "a unique channel name")
+        k = 2
+        while f"{cname}_{k}" in names:
+            k += 1
+        cname = f"{cname}_{k}"
+    names.add(cname)
+    sensor = c.get("sensor")
+    is_tach = cname == tach
+    if sensor is None and not is_tach:
+        raise MeasurementError(f"{p}.sensor", None,
+                               "a sensor name (required except on the tachometer)")
+    if sensor is not None:
+        sensor = _str(f"{p}.sensor", sensor)
+    if is_tach and UNITS[unit][0] not in ("voltage", "dimensionless"):
+        raise MeasurementError(f"{p}.unit", unit, "'V' or '1' on the tachometer channel")
+    fs, tcol = _sampling(p, c, file.suffix.lower())
+    scale = _num(f"{p}.scale", c.get("scale", 1.0))
+    if scale == 0:
+        raise MeasurementError(f"{p}.scale", scale, "a non-zero number")
+    full = c.get("full_scale")
+    if full is not None:
+        full = _num(f"{p}.full_scale", full, gt=0, unit=unit)
+    return Channel(name=cname, file=file, column=column, unit=unit, sensor=sensor,
+                   sample_rate=fs, time_column=tcol, scale=scale, full_scale=full, index=i)
+
+
+def _sampling(p: str, c: dict, suffix: str):
+    """``(sample_rate, time_column)`` of channel table ``c`` (at ``p``): one of them, or
+    neither for the formats that carry their own sampling (wav, uff/unv, tdms)."""
+    fs, tcol = c.get("sample_rate"), c.get("time_column")
+    if fs is not None and tcol is not None:
+        raise MeasurementError(f"{p}.time_column", tcol,
+                               "either sample_rate or time_column, not both")
+    if fs is not None:
+        fs = _num(f"{p}.sample_rate", fs, gt=0, unit="Hz")
+    if tcol is not None:
+        tcol = _column(f"{p}.time_column", tcol)
+    if fs is None and tcol is None and suffix not in (".wav", ".uff", ".unv", ".tdms"):
+        raise MeasurementError(f"{p}.sample_rate", None,
+                               "sample_rate or time_column (one is required for "
+                               f"{suffix} files)")
+    return fs, tcol
 
 
 def loads_measurement(text: str, base: Path | None = None) -> Measurement:
