@@ -117,35 +117,63 @@ def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period
     P = samples_per_period
     fs = P * amm.fundamental_hz
     steps = int(round(duration * fs))
-    Phis = _transitions(amm, P, substeps)
-    Minv = np.linalg.inv(amm.M)
     rng = np.random.default_rng(seed)
-    # impulse distribution: every bearing point in y and z, every gear in torsion
-    B = []
-    for i in range(len(gb.bearings)):
-        b = gb.bearings[i]
-        B.extend(amm.station_rows(b.shaft, b.position))
-    for g in gb.gears:
-        e = np.zeros(n)
-        e[amm.index(f"theta.{g.name}")] = 0.05  # 50 mm lever
-        B.append(e)
-    B = np.array(B)
-    times = []
-    t = impact_interval * rng.uniform(0.2, 0.5)
-    while t < duration:
-        times.append(t)
-        t += impact_interval * rng.uniform(0.7, 1.3)
+    B = _impact_points(amm, gb)
+    times = _impact_times(rng, duration, impact_interval)
     hit_steps = {int(round(tt * fs)): None for tt in times}
     rows = {s: sensor_row(amm, s) for s in sensors}
-    x0 = _static(amm)
-    z = np.concatenate([x0, np.zeros(n), [1.0]])
-    X = np.empty((steps, n))
-    V = np.empty((steps, n))
     # band-limit the excitation: forces projected on the modes below band_hz (mean
     # stiffness), so that no mode above the Nyquist frequency is excited and aliased
     lam, phi = scipy.linalg.eigh(amm.K_mean, amm.M)
     low = np.sqrt(np.abs(lam)) / (2 * np.pi) < (0.3 * fs if band_hz is None else band_hz)
     proj = phi[:, low] @ phi[:, low].T  # = M^-1 restricted to the low modes
+    z = np.concatenate([_static(amm), np.zeros(n), [1.0]])
+    X, V = _march(_transitions(amm, P, substeps), z, steps, B, proj, fs, rng, force_rms,
+                  impulse, hit_steps)
+    sig = _sensor_signals(amm, rows, X, V, fs, P)
+    u = X @ amm.W.T - amm.backlash_half
+    u_static = amm.W @ _static(amm) - amm.backlash_half
+    margin = float(np.min(u / u_static))
+    if margin <= 0:
+        raise ValueError(f"impulse = {impulse!r}: the meshes separate (u/u_static down to "
+                         f"{margin:.3g}); expected hits small enough to stay in contact")
+    return ImpactResponse(np.arange(steps) / fs, sig, float(fs), np.array(times), margin,
+                          X if keep_state else None, gb)
+
+
+def _impact_points(amm, gb: Gearbox) -> np.ndarray:
+    """Force distribution rows (n_points, n): every bearing point in y and z, every gear
+    in torsion (a force on a 50 mm lever)."""
+    B = []
+    for i in range(len(gb.bearings)):
+        b = gb.bearings[i]
+        B.extend(amm.station_rows(b.shaft, b.position))
+    for g in gb.gears:
+        e = np.zeros(amm.n)
+        e[amm.index(f"theta.{g.name}")] = 0.05  # 50 mm lever
+        B.append(e)
+    return np.array(B)
+
+
+def _impact_times(rng, duration: float, impact_interval: float) -> list[float]:
+    """Impact times (s) in ``[0, duration)``: the first after 0.2-0.5 intervals, then
+    every ``impact_interval`` jittered by +-30 %."""
+    times = []
+    t = impact_interval * rng.uniform(0.2, 0.5)
+    while t < duration:
+        times.append(t)
+        t += impact_interval * rng.uniform(0.7, 1.3)
+    return times
+
+
+def _march(Phis, z, steps, B, proj, fs, rng, force_rms, impulse, hit_steps):
+    """March the state ``z`` ([x, v, 1]) over ``steps`` samples with the one-sample
+    transitions ``Phis`` (one per sample of the period), adding the random forces and the
+    hits' velocity changes; returns the coordinates and rates ``(X, V)`` (steps, n)."""
+    P = len(Phis)
+    n = B.shape[1]
+    X = np.empty((steps, n))
+    V = np.empty((steps, n))
     G = proj @ B.T / fs  # velocity change per sample from a unit force
     chunk = 4096
     for k in range(steps):
@@ -158,30 +186,30 @@ def impact_response(gb: Gearbox, duration: float, sensors, *, samples_per_period
         X[k] = z[:n]
         V[k] = z[n:2 * n]
         z = Phis[k % P] @ z
-    tt = np.arange(steps) / fs
-    sig = {}
+    return X, V
+
+
+def _sensor_signals(amm, rows: dict, X, V, fs: float, P: int) -> dict:
+    """Each sensor's signal from its rows ``(c_x, c_v, d)`` on the coordinates, rates and
+    (when a sensor needs them) accelerations of the linear periodic model."""
+    steps = X.shape[0]
     acc_needed = any(d + bool(np.any(cv)) >= 2 for _, cv, d in rows.values())
     if acc_needed:
+        Minv = np.linalg.inv(amm.M)
         Kt = [amm.K(k / fs) for k in range(P)]
         Aacc = np.empty_like(X)
         for k in range(P):
             sl = slice(k, steps, P)
             Aacc[sl] = (_load(amm, k / fs) - X[sl] @ Kt[k].T - V[sl] @ amm.C.T) @ Minv.T
     levels = (X, V, Aacc if acc_needed else None)
+    sig = {}
     for s, (cx, cv, d) in rows.items():
         sig[s] = levels[d] @ cx
         if np.any(cv):
             if d >= 2:
                 raise ValueError(f"sensor {s!r}: a rate term on an acceleration level")
             sig[s] = sig[s] + levels[d + 1] @ cv
-    u = X @ amm.W.T - amm.backlash_half
-    u_static = amm.W @ _static(amm) - amm.backlash_half
-    margin = float(np.min(u / u_static))
-    if margin <= 0:
-        raise ValueError(f"impulse = {impulse!r}: the meshes separate (u/u_static down to "
-                         f"{margin:.3g}); expected hits small enough to stay in contact")
-    return ImpactResponse(tt, sig, float(fs), np.array(times), margin,
-                          X if keep_state else None, gb)
+    return sig
 
 
 def compare_with_simulate(gb: Gearbox, duration: float = 0.01, seed: int = 0) -> float:
