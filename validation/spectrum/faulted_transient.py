@@ -365,11 +365,9 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
                              basis=basis, housing_mass_kg=housing_mass_kg, min_relative=0.0,
                              tol=tol)
         t_load = time.perf_counter() - tic
-        forced_top = [max((ln.amplitude for ln in load.sensors[s.name].lines), default=0.0)
-                      for s in sel]
         tr, kinfo = _knot_free(gb, sel, rpm, fmax_hz, modes_per_plane, basis,
-                               housing_mass_kg, cutoff_hz, initial, tol, nodes, forced_top)
-        f0 = load.fundamental_hz
+                               housing_mass_kg, cutoff_hz, initial, tol, nodes,
+                               _forced_top(load, sel))
         extra = {"route": "faulted knot-interval steady state + knot-interval Floquet modes",
                  "reduction": kinfo["reduction"], "n_dof": kinfo["n_dof"],
                  "full_n_dof": kinfo["full_n_dof"], "knots": kinfo["knots"]}
@@ -380,20 +378,47 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
                                            max_frequency_hz=max_frequency_hz,
                                            return_response=True)
         t_load = time.perf_counter() - tic
-        f0 = load.fundamental_hz
         system, outputs, B, info = faulted_transient_model(amm, sel, fmax_hz,
                                                            housing_mass_kg, cutoff_hz)
         dy = initial_offset(amm, resp, B, initial)
-        forced_top = [max((ln.amplitude for ln in load.sensors[s.name].lines),
-                          default=0.0) for s in sel]
         tr = long_period_transient(system, dy, outputs, rtol=rtol, refine=refine, tol=tol,
-                                   intervals=intervals, fmax_hz=fmax_hz, scale=forced_top)
+                                   intervals=intervals, fmax_hz=fmax_hz,
+                                   scale=_forced_top(load, sel))
         extra = {"route": "faulted low-rank harmonic balance + long-period Floquet modes",
                  "stiffness_harmonics": info["stiffness_harmonics"],
                  "stiffness_span_hz": info["stiffness_span_hz"],
                  "reduction": info["reduction"], "n_dof": int(system.n),
                  "full_n_dof": int(amm.n)}
+    f0 = load.fundamental_hz
     numbers, key = _numbers(tr)
+    sensors = _sensor_spectra(load, tr, sel, f0, fmax_hz, numbers, min_relative)
+    basis_f = np.array([key[k].imag / (2 * np.pi) if np.isfinite(tr.lines.exponents[k])
+                        else np.nan for k in sorted(numbers, key=numbers.get)])
+    left = _left_out_text(tr, numbers, key)
+    ok = bool(load.success and tr.success)
+    msg = f"steady state: {load.message}; modes: {tr.message}" + (f"; {left}" if left else "")
+    details = dict(load.details)
+    details.update(extra)
+    details.update({"initial": initial, "free_route": route, "modes_tail": tr.tail,
+                    **_free_line_details(tr, sel, numbers),
+                    "samples_per_period": tr.samples, "wall_time_s": time.perf_counter() - tic,
+                    "steady_state_s": t_load, "modes_s": tr.wall_time_s,
+                    "integration": tr.info})
+    return SpectrumResult(rpm, f0, "transient", "amm", sensors, load.mesh_frequencies_hz,
+                          basis_f, float(fmax_hz), ok, msg, details=details)
+
+
+def _forced_top(load, sel) -> list:
+    """Each sensor's strongest forced line (its unit; 0 without lines): the scale of the
+    free lines' tolerance."""
+    return [max((ln.amplitude for ln in load.sensors[s.name].lines), default=0.0)
+            for s in sel]
+
+
+def _sensor_spectra(load, tr, sel, f0: float, fmax_hz: float, numbers,
+                    min_relative: float) -> dict:
+    """Per sensor the forced lines of ``load`` plus the free lines of ``tr``, strongest
+    first, those below ``min_relative`` of the strongest left out."""
     sensors = {}
     for i, s in enumerate(sel):
         lines = list(load.sensors[s.name].lines)
@@ -403,26 +428,18 @@ def faulted_transient_spectrum(gb, sel, rpm: float, fmax_hz: float, *,
             top = lines[0].amplitude
             lines = [ln for ln in lines if ln.amplitude >= min_relative * top]
         sensors[s.name] = SensorSpectrum(s.name, s.unit, tuple(lines))
-    basis_f = np.array([key[k].imag / (2 * np.pi) if np.isfinite(tr.lines.exponents[k])
-                        else np.nan for k in sorted(numbers, key=numbers.get)])
-    left = _left_out_text(tr, numbers, key)
-    ok = bool(load.success and tr.success)
-    msg = f"steady state: {load.message}; modes: {tr.message}" + (f"; {left}" if left else "")
-    details = dict(load.details)
-    details.update(extra)
-    # the estimate of the reported modes' lines (the left-out ones carry theirs too); NaN
-    # where no mode is reported
+    return sensors
+
+
+def _free_line_details(tr, sel, numbers) -> dict:
+    """``free_error_estimate`` (per sensor, the estimate of the reported modes' lines
+    relative to its strongest forced line; the left-out ones carry theirs too; NaN where no
+    mode is reported) and ``left_out_modes`` (mode numbers per reason)."""
     reported = np.array(tr.status) == "ok"
-    details.update({
-        "initial": initial, "free_route": route,
-        "modes_tail": tr.tail, "free_error_estimate": {
-            s.name: (float(np.max(tr.error_estimate[i, reported]) / tr.scale[i])
-                     if tr.scale[i] > 0 else 0.0) if reported.any() else float("nan")
-            for i, s in enumerate(sel)},
+    return {"free_error_estimate": {
+        s.name: (float(np.max(tr.error_estimate[i, reported]) / tr.scale[i])
+                 if tr.scale[i] > 0 else 0.0) if reported.any() else float("nan")
+        for i, s in enumerate(sel)},
         "left_out_modes": {kind: [numbers[k] for k, st in enumerate(tr.status)
                                   if st == kind and k in numbers]
-                           for kind in ("underflow", "inaccurate")},
-        "samples_per_period": tr.samples, "wall_time_s": time.perf_counter() - tic,
-        "steady_state_s": t_load, "modes_s": tr.wall_time_s, "integration": tr.info})
-    return SpectrumResult(rpm, f0, "transient", "amm", sensors, load.mesh_frequencies_hz,
-                          basis_f, float(fmax_hz), ok, msg, details=details)
+                           for kind in ("underflow", "inaccurate")}}
