@@ -1,0 +1,439 @@
+"""Koopman-Hill projection: the monodromy matrix from the exponential of the Hill matrix.
+
+Bayer & Leine, "Sorting-free Hill-based stability analysis of periodic solutions through
+Koopman analysis", Nonlinear Dyn 111 (2023), and "Explicit error bounds and guaranteed
+convergence of the Koopman-Hill projection stability method for linear time-periodic
+dynamics" (2025).
+
+With ``y(t) = sum_j c_j(t) exp(i j w t)`` the equation ``y' = A(t) y`` holds when the
+coefficients obey ``c' = Hill c`` with the Hill matrix of :mod:`floquet.hill`
+(``Hill[j, k] = A_{j-k} - i j w delta_jk``).  Starting from ``c_0(0) = y(0)`` (all other
+blocks zero: the projection ``W``) and evaluating at ``t = T``, where every
+``exp(i j w T) = 1`` (the projection ``C``: the sum of the blocks), gives the monodromy
+
+    Phi(T) = C exp(Hill T) W,
+
+exact for the untruncated Hill matrix and converging in the truncation ``H`` (exponentially
+for analytic coefficients, algebraically for jumps: a rectangular stiffness gives
+``Phi`` to ``O(1/H)`` and the multipliers to about ``O(1/H^2)``).  No eigenvalue is
+sorted or selected: the exponents are the logarithms of the eigenvalues of ``Phi``, unfolded
+like those of :func:`floquet.monodromy`.
+
+Computation.  For real coefficients the Hill matrix is centro-Hermitian and
+``B = Q^H Hill Q`` is real (:class:`floquet.hill.DenseParts`); since ``C`` and ``W`` are
+invariant under the block reversal, ``C Q`` and ``Q^H W`` are ``C`` and ``W`` up to the
+scalars ``(1 + i)/sqrt 2`` and ``(1 - i)/sqrt 2`` whose product is 1, so
+``Phi = C exp(B T) W`` with a real exponential.  Only the ``2n`` columns ``exp(B T) W`` are
+needed: ``exp(B h)`` is formed once by the degree-13 Pade approximant at a step ``h`` small
+enough to need no scaling, squared a few times where that is cheaper, and then applied
+``T / h`` times to the ``2n`` columns (matrix-times-thin-block products instead of the
+``log2(||B T||)`` full squarings of :func:`scipy.linalg.expm`).
+
+Truncation error estimate.  The Hill matrices at ``H1 = H/2`` and ``H2 = H/4`` are the
+central sub-matrices of the one at ``H``; their monodromies cost ``1/8`` and ``1/64`` of the
+main one.  With ``d1 = |mu_H - mu_H1|`` (largest matched multiplier difference) the estimate
+is ``2 d1``: ``d1`` alone bounds the error at ``H`` whenever halving the truncation at least
+doubles the error (any rate ``H^-p``, ``p >= 1``, and exponential convergence), the factor 2
+is a margin for the pre-asymptotic range.  It over-estimates by about ``2 / (2^p - 1)`` for
+an algebraic rate (3x for the multipliers of a rectangular stiffness) and by far more for
+an exponential one.  ``d2 = |mu_H1 - mu_H2|`` checks that the differences shrink
+(``d1 < d2``); otherwise the truncation is not yet in its converging range and ``success``
+is False.  Limitation: a difference of two truncations cannot see an error that stalls
+between them; the multipliers of a rectangular wave whose jumps do not sit at rational
+fractions of the period with small denominators converge irregularly (plateaus), and
+there the estimate can fall below the error (measured: by up to 1.8x at H = 32 for
+Meissner with durations 1.2 s and 0.9 s).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+import scipy.linalg as sla
+
+from floquet._propagate import ScaledState
+from floquet.hill import match_exponents
+from floquet.monodromy import monodromy_result
+from floquet.result import STABLE_TOL, FloquetResult
+from floquet.rigid import split_rigid_body
+from floquet.system import PeriodicSystem
+
+__all__ = ["KhpLevel", "hill_real_form", "koopman_hill", "projected_monodromy",
+           "scaled_harmonics"]
+
+#: Largest 1-norm of ``B h`` for which the degree-13 Pade approximant needs no scaling
+#: (Higham 2005, theta_13).
+THETA13 = 5.371920351148152
+#: Factor on the difference to the truncation H/2 in the error estimate.
+SAFETY = 2.0
+#: Up to this size ``exp(B T) X`` is :func:`scipy.linalg.expm` times ``X``.
+SMALL = 96
+_PADE13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
+           1187353796428800.0, 129060195264000.0, 10559470521600.0, 670442572800.0,
+           33522128640.0, 1323241920.0, 40840800.0, 960960.0, 16380.0, 182.0, 1.0)
+
+
+# ------------------------------------------------------------------ the Hill matrix
+def scaled_harmonics(st: ScaledState, top: int) -> np.ndarray:
+    """Scaled state-matrix harmonics ``A_d``, ``d = -top..top``, as one array.
+
+    Parameters
+    ----------
+    st : floquet._propagate.ScaledState
+        The scaled state ``[L^T x, L^T x' / s]`` of the system (the scaling of
+        :func:`floquet.hill_operator`).
+    top : int
+        Highest harmonic index.
+
+    Returns
+    -------
+    ndarray, complex, shape (2 top + 1, 2n, 2n)
+        ``A[top + d]`` is the harmonic ``d`` (1/s); the piecewise coefficients are evaluated
+        analytically for all ``d`` at once.
+    """
+    system, n = st.system, st.n
+    d = np.arange(-top, top + 1)
+    if system.is_piecewise:
+        tb = system.breakpoints
+        w, T = system.omega, system.period
+        dz = np.where(d == 0, 1, d)[:, None]
+        f = (np.exp(-1j * dz * w * tb[None, :-1]) - np.exp(-1j * dz * w * tb[None, 1:])) / (
+            1j * dz * w * T)
+        f[d == 0] = np.diff(tb) / T
+        Kp = np.array([p.K for p in system.pieces], dtype=float)
+        Cp = np.array([p.C for p in system.pieces], dtype=float)
+        Kd = np.einsum("dp,pij->dij", f, Kp)
+        Cd = np.einsum("dp,pij->dij", f, Cp)
+    else:
+        zero = np.zeros((n, n))
+        Kd = np.array([system.K_harmonics.get(int(j), zero) for j in d], dtype=complex)
+        Cd = np.array([system.C_harmonics.get(int(j), zero) for j in d], dtype=complex)
+    A = np.zeros((d.size, 2 * n, 2 * n), dtype=complex)
+    A[:, n:, :n] = -(st.Li @ Kd @ st.Li.T) / st.s
+    A[:, n:, n:] = -(st.Li @ Cd @ st.Li.T)
+    A[top, :n, n:] = st.s * np.eye(n)
+    return A
+
+
+def hill_real_form(blocks: np.ndarray, H: int, omega: float) -> np.ndarray:
+    """Dense real form ``Q^H Hill Q`` of the Hill matrix at truncation ``H``.
+
+    Parameters
+    ----------
+    blocks : ndarray, complex, shape (4H + 1, m, m)
+        Harmonics ``A_d``, ``d = -2H..2H`` (:func:`scaled_harmonics`) of a real system.
+    H : int
+    omega : float
+        Fundamental (rad/s).
+
+    Returns
+    -------
+    ndarray, float, shape (N, N), ``N = (2H + 1) m``
+        ``Q = (I + i P) / sqrt 2`` with the block reversal ``P``; the real form at a smaller
+        truncation ``H'`` is its central sub-matrix (rows and columns of the blocks
+        ``|j| <= H'``).
+    """
+    m = blocks.shape[1]
+    nb = 2 * H + 1
+    j = np.arange(nb)
+    G = blocks[(j[:, None] - j[None, :]) + 2 * H]  # (nb, nb, m, m): A_{j-k}
+    A = G.transpose(0, 2, 1, 3).reshape(nb * m, nb * m)
+    A[np.diag_indices_from(A)] += np.repeat(-1j * omega * np.arange(-H, H + 1), m)
+    perm = (np.arange(nb * m).reshape(nb, m)[::-1]).ravel()
+    APm = A[:, perm]
+    return 0.5 * (A + APm[perm, :]).real - 0.5 * (APm - A[perm, :]).imag
+
+
+# ------------------------------------------------------------------ the exponential action
+def _pade13(A: np.ndarray) -> np.ndarray:
+    """``exp(A)`` by the degree-13 Pade approximant, unscaled (``||A||_1 <= THETA13``)."""
+    b = _PADE13
+    eye = np.eye(A.shape[0])
+    A2 = A @ A
+    A4 = A2 @ A2
+    A6 = A2 @ A4
+    U = A @ (A6 @ (b[13] * A6 + b[11] * A4 + b[9] * A2)
+             + b[7] * A6 + b[5] * A4 + b[3] * A2 + b[1] * eye)
+    V = A6 @ (b[12] * A6 + b[10] * A4 + b[8] * A2) + b[6] * A6 + b[4] * A4 + b[2] * A2
+    V[np.diag_indices_from(V)] += b[0]
+    return np.linalg.solve(V - U, V + U)
+
+
+def _plan(norm: float, N: int, m: int) -> tuple[int, int]:
+    """``(squarings k, applications p)``: ``exp(B T) = (exp(B T / (p 2^k))^(2^k))^p``.
+
+    Cost model: a square product ``N^3``; one application to the ``m`` columns ``N^2 m``,
+    counted at least ``8`` columns wide (thin products run at a fraction of the peak).
+    """
+    steps = max(1, int(np.ceil(norm / THETA13)))
+    ratio = max(m, 8) / N
+    best = None
+    for k in range(int(np.ceil(np.log2(steps))) + 1):
+        p = int(np.ceil(steps / 2 ** k))
+        cost = k + p * ratio
+        if best is None or cost < best[0]:
+            best = (cost, k, p)
+    return best[1], best[2]
+
+
+def exp_columns(B: np.ndarray, T: float, X: np.ndarray) -> np.ndarray:
+    """``exp(B T) X`` for a dense square ``B`` and a thin block ``X``.
+
+    Parameters
+    ----------
+    B : ndarray, shape (N, N)
+    T : float
+        Time (s).
+    X : ndarray, shape (N, m)
+
+    Returns
+    -------
+    ndarray, shape (N, m)
+    """
+    N, m = X.shape
+    if N <= SMALL:  # the fixed cost of the Python steps exceeds the products
+        return sla.expm(B * T) @ X
+    k, p = _plan(float(np.abs(B).sum(axis=0).max()) * T, N, m)
+    E = _pade13(B * (T / (p * 2 ** k)))
+    for _ in range(k):
+        E = E @ E
+    for _ in range(p):
+        X = E @ X
+    return X
+
+
+# ------------------------------------------------------------------ the projection
+class KhpLevel:
+    """The Koopman-Hill monodromy at one truncation.
+
+    Attributes
+    ----------
+    harmonics : int
+        ``H``.
+    monodromy : ndarray, shape (m, m)
+        ``Phi_H`` on the scaled state.
+    multipliers : ndarray, complex, shape (m,)
+    seconds : float
+        Wall time of the exponential (s).
+    """
+
+    def __init__(self, harmonics: int, monodromy: np.ndarray, seconds: float):
+        self.harmonics = harmonics
+        self.monodromy = monodromy
+        self.multipliers = np.linalg.eigvals(monodromy)
+        self.seconds = seconds
+
+
+def projected_monodromy(B: np.ndarray, H: int, Hs, m: int, T: float) -> list[KhpLevel]:
+    """``Phi_h = C exp(B_h T) W`` for each truncation ``h`` in ``Hs`` (all ``<= H``).
+
+    Parameters
+    ----------
+    B : ndarray, float, shape ((2H + 1) m, (2H + 1) m)
+        Real form of the Hill matrix at ``H`` (:func:`hill_real_form`).
+    H : int
+    Hs : sequence of int
+        Truncations, each the central sub-matrix of ``B``.
+    m : int
+        State size ``2n``.
+    T : float
+        Period (s).
+
+    Returns
+    -------
+    list of KhpLevel, in the order of ``Hs``
+    """
+    out = []
+    for h in Hs:
+        t0 = time.perf_counter()
+        lo, hi = (H - h) * m, (H + h + 1) * m
+        Bh = B[lo:hi, lo:hi]
+        X = np.zeros((hi - lo, m))
+        X[h * m:(h + 1) * m] = np.eye(m)
+        Y = exp_columns(Bh, T, X)
+        Phi = Y.reshape(2 * h + 1, m, m).sum(axis=0)
+        out.append(KhpLevel(h, Phi, time.perf_counter() - t0))
+    return out
+
+
+def _multiplier_distance(a: np.ndarray, b: np.ndarray) -> float:
+    ia, ib = match_exponents(a, b)
+    return float(np.abs(a[ia] - b[ib]).max(initial=0.0))
+
+
+def truncation_estimate(levels: list[KhpLevel]) -> dict:
+    """Truncation error estimate of the first level from the two coarser ones.
+
+    ``d1`` (``H`` against ``H1``) bounds the error at ``H`` when halving the truncation at
+    least doubles the error (any rate ``H^-p``, ``p >= 1``, or exponential): then
+    ``e(H) <= e(H1) / 2 <= (d1 + e(H)) / 2``.  The estimate is ``SAFETY * d1`` (the margin
+    covers the pre-asymptotic range, measured: the projected Meissner monodromy, rate 1,
+    has ``d1 = 0.75 e(H)``).  The third level checks that the differences shrink
+    (``r = d1 / d2 < 1``); below ``1e2 eps max(1, |mu|)`` round-off limits both.
+
+    Parameters
+    ----------
+    levels : list of KhpLevel
+        Truncations ``H > H1 > H2`` (at least two for an estimate, three for the check).
+
+    Returns
+    -------
+    dict
+        ``error_estimate`` (multipliers, absolute), ``monodromy_error_estimate`` (largest
+        entry of ``Phi``, scaled state), ``rate_ratio`` ``r`` (NaN with fewer than three
+        levels) and ``asymptotic`` (``r < 1``).
+    """
+    out = {"error_estimate": np.nan, "monodromy_error_estimate": np.nan,
+           "rate_ratio": np.nan, "asymptotic": False}
+    if len(levels) < 2:
+        return out
+    a, b = levels[0], levels[1]
+    floor = 1e2 * np.finfo(float).eps * max(1.0, float(np.abs(a.multipliers).max()))
+    d1 = _multiplier_distance(a.multipliers, b.multipliers)
+    out["error_estimate"] = max(SAFETY * d1, floor)
+    out["monodromy_error_estimate"] = max(
+        SAFETY * float(np.abs(a.monodromy - b.monodromy).max()), floor)
+    if len(levels) >= 3:
+        d2 = _multiplier_distance(b.multipliers, levels[2].multipliers)
+        r = d1 / d2 if d2 > floor else (0.0 if d1 <= floor else np.inf)
+        out["rate_ratio"] = r
+        out["asymptotic"] = bool(r < 1)
+    return out
+
+
+def _coarser(H: int) -> list[int]:
+    """Truncations of the estimate: ``H, H // 2, H // 4`` (distinct, ``>= 0``)."""
+    hs = [H]
+    for h in (H // 2, H // 4):
+        h = min(h, hs[-1] - 1)
+        if h >= 0:
+            hs.append(h)
+    return hs
+
+
+def _check_harmonics(harmonics) -> int | None:
+    if isinstance(harmonics, str):
+        if harmonics != "auto":
+            raise ValueError(f"harmonics: expected an integer >= 0 or 'auto', got {harmonics!r}")
+        return None
+    if isinstance(harmonics, bool) or not isinstance(harmonics, int | np.integer) or (
+            harmonics < 0):
+        raise ValueError(f"harmonics: expected an integer >= 0 or 'auto', got {harmonics!r}")
+    return int(harmonics)
+
+
+def _levels_at(st: ScaledState, H: int, estimate: bool) -> tuple[list[KhpLevel], float]:
+    """The levels of truncation ``H`` (and its coarser ones) and the assembly time (s)."""
+    t0 = time.perf_counter()
+    blocks = scaled_harmonics(st, 2 * H)
+    B = hill_real_form(blocks, H, st.system.omega)
+    t_asm = time.perf_counter() - t0
+    hs = _coarser(H) if estimate else [H]
+    return projected_monodromy(B, H, hs, 2 * st.n, st.system.period), t_asm
+
+
+def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
+                 max_harmonics: int = 256, start_harmonics: int | None = None,
+                 estimate: bool = True, unfold="mean", rigid_body: str = "deflate",
+                 stable_tol: float = STABLE_TOL) -> FloquetResult:
+    """Floquet multipliers and exponents by the Koopman-Hill projection.
+
+    Parameters
+    ----------
+    system : PeriodicSystem
+        Real coefficients (given by harmonics, samples or pieces).
+    harmonics : int or "auto"
+        Truncation ``H`` (Hill size ``(2H + 1) 2n``), or ``"auto"``: double H from
+        ``start_harmonics`` (default ``max(4, highest harmonic of the system)``) until the
+        error estimate is below ``tol``, at most ``max_harmonics``.
+    tol : float
+        Required accuracy of the multipliers (absolute; they are O(1)): ``success`` and
+        ``converged`` are False when ``error_estimate > tol``.
+    max_harmonics, start_harmonics : int
+        Limits of ``harmonics="auto"``.
+    estimate : bool
+        Estimate the truncation error from the truncations ``H/2`` and ``H/4`` (about 14 %
+        more work).  Without it ``error_estimate`` is NaN and ``success`` False.
+    unfold : "mean", None, FloquetResult or array_like
+        Reference exponents for unfolding, as in :func:`floquet.monodromy`.
+    rigid_body : {"deflate", "keep"}
+        As in :func:`floquet.hill`.
+    stable_tol : float
+        Tolerance of ``stable`` on ``|multiplier| - 1``.
+
+    Returns
+    -------
+    FloquetResult
+        As :func:`floquet.monodromy` (``monodromy`` on ``[x, x']``, ``exponents``,
+        ``folded_exponents``, ``multipliers``, ``unreliable``), with ``method="khp"`` and
+        ``harmonics``, ``hill_size``, ``error_estimate`` (multipliers),
+        ``monodromy_error_estimate`` (entries of the scaled monodromy), ``converged``,
+        ``convergence`` (per truncation: harmonics, seconds, multipliers), ``seconds``.
+    """
+    t0 = time.perf_counter()
+    if not isinstance(system, PeriodicSystem):
+        raise TypeError("system: expected a PeriodicSystem")
+    if rigid_body not in ("deflate", "keep"):
+        raise ValueError(f"rigid_body: expected 'deflate' or 'keep', got {rigid_body!r}")
+    if not (tol > 0):
+        raise ValueError(f"tol: expected a positive number, got {tol!r}")
+    H = _check_harmonics(harmonics)
+    r, note, sys_e = 0, "", system
+    if rigid_body == "deflate":
+        split = split_rigid_body(system)
+        sys_e, r, note = split.system, split.count, split.note
+    st = ScaledState(sys_e)
+    if H is None:
+        levels, est, H = _auto_levels(st, tol, max_harmonics, start_harmonics)
+    else:
+        levels, _ = _levels_at(st, H, estimate)
+        est = truncation_estimate(levels) if estimate else truncation_estimate(levels[:1])
+    info = {"method": "khp", "success": True, "harmonics": H}
+    res = monodromy_result(system, sys_e, st, levels[0].monodromy, info, r, note, unfold,
+                           stable_tol)
+    return _finish(res, levels, est, H, 2 * sys_e.n, tol, t0)
+
+
+def _auto_levels(st: ScaledState, tol: float, max_harmonics: int, start: int | None):
+    """Double H until the estimate meets ``tol``; ``(levels, estimate, H)``."""
+    top = st.system.max_harmonic
+    H = start if start is not None else max(4, min(top or 4, max_harmonics))
+    H = min(_check_harmonics(H), max_harmonics)
+    while True:
+        levels, _ = _levels_at(st, H, True)
+        est = truncation_estimate(levels)
+        if est["error_estimate"] <= tol and est["asymptotic"] or H >= max_harmonics:
+            return levels, est, H
+        H = min(2 * H, max_harmonics)
+
+
+def _finish(res: FloquetResult, levels, est: dict, H: int, m: int, tol: float,
+            t0: float) -> FloquetResult:
+    """Method name, truncation fields, error estimate and the honest ``success``."""
+    err = est["error_estimate"]
+    converged = bool(err <= tol and est["asymptotic"])
+    msgs = [f"Koopman-Hill projection at H={H}"]
+    if np.isfinite(err):
+        msgs.append(f"multiplier truncation error estimate {err:.1e} (from H="
+                    + ", ".join(str(lv.harmonics) for lv in levels[1:]) + ")"
+                    + ("" if converged else f" above tol {tol:g}"))
+        if not est["asymptotic"]:
+            msgs.append("the coarser truncations do not converge (estimate unreliable): "
+                        "increase harmonics")
+    else:
+        msgs.append("truncation error not estimated")
+    if res.message and res.message != "monodromy computed":
+        msgs.append(res.message)
+    res["method"] = "khp"
+    res["harmonics"] = H
+    res["hill_size"] = (2 * H + 1) * m
+    res["error_estimate"] = err
+    res["monodromy_error_estimate"] = est["monodromy_error_estimate"]
+    res["converged"] = converged
+    res["convergence"] = [{"harmonics": lv.harmonics, "seconds": lv.seconds,
+                           "multipliers": lv.multipliers} for lv in levels]
+    res["success"] = bool(res.success and converged)
+    res["message"] = "; ".join(msgs)
+    res["seconds"] = time.perf_counter() - t0
+    return res
