@@ -16,6 +16,11 @@ import numpy as np
 from floquet import analyze, hill, monodromy
 from floquet.reduction import reduce_modal
 from models.description.gearbox import Gearbox
+from models.exudyn.build import (
+    exudyn_natural_frequencies,
+    exudyn_periodic_system,
+    simulate_exudyn,
+)
 from models.gears.geometry import mesh_frequencies_hz
 from models.gears.transmission_error import describe_faults, faults_note
 from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
@@ -53,14 +58,6 @@ __all__ = [
 MODELS = ("amm", "exudyn-beam", "exudyn-modal", "exudyn-ancf")
 
 
-def _exudyn():
-    """:mod:`models.exudyn.build`, imported when an Exudyn model is asked for: its builder
-    modules are needed neither by the AMM analyses nor at the command line's start-up."""
-    from models.exudyn import build
-
-    return build
-
-
 def _check_model(model: str) -> str:
     if model not in MODELS:
         raise ValueError(f"model = {model!r}: expected one of {', '.join(MODELS)}")
@@ -81,8 +78,8 @@ def periodic_system(gb: Gearbox, model: str = "amm",
         return build_amm(gb, modes_per_plane, basis, fix_motor=fix_motor).to_periodic_system()
     opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
         else {"elements_per_shaft": elements_per_shaft}
-    return _exudyn().exudyn_periodic_system(gb, model=model, n_samples=n_samples,
-                                            fix_motor=fix_motor, **opts)
+    return exudyn_periodic_system(gb, model=model, n_samples=n_samples, fix_motor=fix_motor,
+                                  **opts)
 
 
 def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
@@ -105,12 +102,12 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
             "labels": list(r.labels),
         }
     if model == "exudyn-modal":
-        r = _exudyn().exudyn_natural_frequencies(gb, model="modal",
-                                                 modes_per_plane=modes_per_plane, basis=basis)
+        r = exudyn_natural_frequencies(gb, model="modal", modes_per_plane=modes_per_plane,
+                                       basis=basis)
         r.update(modes_per_plane=modes_per_plane, basis=basis)
     else:
-        r = _exudyn().exudyn_natural_frequencies(gb, model=model.removeprefix("exudyn-"),
-                                                 elements_per_shaft=elements_per_shaft)
+        r = exudyn_natural_frequencies(gb, model=model.removeprefix("exudyn-"),
+                                       elements_per_shaft=elements_per_shaft)
         r.update(elements_per_shaft=elements_per_shaft)
     r["model"] = model
     return r
@@ -264,8 +261,8 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
                 "realtime_factor": r.simulated_per_wall, "method": r.method}
     opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
         else {"elements_per_shaft": elements_per_shaft}
-    out = _exudyn().simulate_exudyn(gb, model=model.removeprefix("exudyn-"),
-                                    duration=duration, sample_rate_hz=sample_rate_hz, **opts)
+    out = simulate_exudyn(gb, model=model.removeprefix("exudyn-"), duration=duration,
+                          sample_rate_hz=sample_rate_hz, **opts)
     # the same signal names as the AMM branch
     names = {"gear_angular_velocity": ("angular_velocity",), "gear_translation": ("y", "z"),
              "mesh_deflection": ("deflection",), "mesh_force": ("force",),
