@@ -8,41 +8,53 @@ dynamics" (2025).
 With ``y(t) = sum_j c_j(t) exp(i j w t)`` the equation ``y' = A(t) y`` holds when the
 coefficients obey ``c' = Hill c`` with the Hill matrix of :mod:`floquet.hill`
 (``Hill[j, k] = A_{j-k} - i j w delta_jk``).  Starting from ``c_0(0) = y(0)`` (all other
-blocks zero: the projection ``W``) and evaluating at ``t = T``, where every
-``exp(i j w T) = 1`` (the projection ``C``: the sum of the blocks), gives the monodromy
+blocks zero: the projection ``W``) and evaluating the series at ``t`` (the projection
+``C(t) = [exp(i j w t) I]_j``) gives the fundamental matrix
 
-    Phi(T) = C exp(Hill T) W,
+    Phi(t, 0) = C(t) exp(Hill t) W,     Phi(T) = C exp(Hill T) W,  C = C(T) = [I ... I],
 
-exact for the untruncated Hill matrix and converging in the truncation ``H`` (exponentially
-for analytic coefficients, algebraically for jumps: a rectangular stiffness gives
-``Phi`` to ``O(1/H)`` and the multipliers to about ``O(1/H^2)``).  No eigenvalue is
-sorted or selected: the exponents are the logarithms of the eigenvalues of ``Phi``, unfolded
-like those of :func:`floquet.monodromy`.
+exact for the untruncated Hill matrix and converging in the truncation ``H``.  No eigenvalue
+is sorted or selected: the exponents are the logarithms of the eigenvalues of ``Phi``,
+unfolded like those of :func:`floquet.monodromy`.
 
-Computation.  For real coefficients the Hill matrix is centro-Hermitian and
-``B = Q^H Hill Q`` is real (:class:`floquet.hill.DenseParts`); since ``C`` and ``W`` are
-invariant under the block reversal, ``C Q`` and ``Q^H W`` are ``C`` and ``W`` up to the
-scalars ``(1 + i)/sqrt 2`` and ``(1 - i)/sqrt 2`` whose product is 1, so
-``Phi = C exp(B T) W`` with a real exponential.  Only the ``2n`` columns ``exp(B T) W`` are
-needed: ``exp(B h)`` is formed once by the degree-13 Pade approximant at a step ``h`` small
-enough to need no scaling, squared a few times where that is cheaper, and then applied
-``T / h`` times to the ``2n`` columns (matrix-times-thin-block products instead of the
-``log2(||B T||)`` full squarings of :func:`scipy.linalg.expm`).
+Stepped projection (``steps="auto"``, the default).  The system shifted by ``s``,
+``A(t + s)``, has the harmonics ``A_d exp(i d w s)`` and so the Hill matrix
+``D_s Hill D_s^-1`` with ``D_s = diag(exp(i j w s))``; its projection over a short time
+``h`` is ``C(h) D_s exp(Hill h) D_s^-1 W = C(s + h) exp(Hill h) W`` (``D_s^-1 W = W``).
+Cutting the period into ``P`` equal intervals, every interval's propagator comes from the
+SAME ``2n`` columns ``Y = exp(Hill h) W``:
+
+    Phi(T) = prod_k Phi(t_(k+1), t_k),    Phi(t_(k+1), t_k) = sum_j exp(i j w t_(k+1)) Y_j.
+
+``h`` is chosen with ``||Hill h||_1 <= STEP_NORM`` so that ``Y`` is a short Taylor series of
+thin products (about 20 products of the Hill matrix with ``2n`` columns, no ``N^3`` work at
+all), and the ``P`` small propagators are multiplied pairwise.  Measured against the closed
+forms: for a rectangular stiffness the multipliers converge like ``H^-3`` (as Hill's
+eigenvalues) where the one-interval formula gives ``H^-2``, and for the damped Mathieu
+equation H = 4 reaches 2e-13 where the one-interval formula has 3e-4; the matrix itself
+converges like ``1/H`` for a jump in both.  ``steps="single"`` is the one-interval formula,
+``exp(B T)`` by unscaled degree-13 Pade steps applied to the ``2n`` columns
+(:func:`exp_columns`).
+
+Real form.  For real coefficients the Hill matrix is centro-Hermitian and
+``B = Q^H Hill Q``, ``Q = (I + i P) / sqrt 2`` with the block reversal ``P``, is real
+(:func:`hill_real_form`).  ``W`` is invariant under ``P`` (``Q^H W = (1 - i) W / sqrt 2``)
+and ``C(t) Q = [(exp(i j w t) + i exp(-i j w t)) / sqrt 2]_j``, so
+``C(t) exp(Hill t) W = sum_j (cos j w t + sin j w t) [exp(B t) W]_j``: real arithmetic only.
 
 Truncation error estimate.  The Hill matrices at ``H1 = H/2`` and ``H2 = H/4`` are the
-central sub-matrices of the one at ``H``; their monodromies cost ``1/8`` and ``1/64`` of the
-main one.  With ``d1 = |mu_H - mu_H1|`` (largest matched multiplier difference) the estimate
-is ``2 d1``: ``d1`` alone bounds the error at ``H`` whenever halving the truncation at least
-doubles the error (any rate ``H^-p``, ``p >= 1``, and exponential convergence), the factor 2
-is a margin for the pre-asymptotic range.  It over-estimates by about ``2 / (2^p - 1)`` for
-an algebraic rate (3x for the multipliers of a rectangular stiffness) and by far more for
-an exponential one.  ``d2 = |mu_H1 - mu_H2|`` checks that the differences shrink
-(``d1 < d2``); otherwise the truncation is not yet in its converging range and ``success``
-is False.  Limitation: a difference of two truncations cannot see an error that stalls
-between them; the multipliers of a rectangular wave whose jumps do not sit at rational
-fractions of the period with small denominators converge irregularly (plateaus), and
-there the estimate can fall below the error (measured: by up to 1.8x at H = 32 for
-Meissner with durations 1.2 s and 0.9 s).
+central sub-matrices of the one at ``H``; their monodromies cost a fraction of the main one.
+With ``d1 = |mu_H - mu_H1|`` (largest matched multiplier difference) the estimate is
+``2 d1``: ``d1`` alone bounds the error at ``H`` whenever halving the truncation at least
+doubles the error (any rate ``H^-p``, ``p >= 1``, and exponential convergence), the factor
+2 is a margin for the pre-asymptotic range.  It over-estimates by about ``2 (2^p - 1)``
+for an algebraic rate (measured 14x for the multipliers of a rectangular stiffness, rate 3;
+the matrix estimate, rate 1, 1.1-1.6x) and by far more for an exponential one.
+``d2 = |mu_H1 - mu_H2|`` checks that the differences shrink (``d1 < d2``); otherwise the
+truncation is not in its converging range and ``success`` is False.  A difference of two
+truncations cannot see an error that stalls between them (not observed with the stepped
+projection; the one-interval formula's multipliers stall for jumps at 1.2 s of 2.1 s, where
+its estimate fell 1.8x below the error at H = 32).
 """
 
 from __future__ import annotations
@@ -59,12 +71,14 @@ from floquet.result import STABLE_TOL, FloquetResult
 from floquet.rigid import split_rigid_body
 from floquet.system import PeriodicSystem
 
-__all__ = ["KhpLevel", "hill_real_form", "koopman_hill", "projected_monodromy",
-           "scaled_harmonics"]
+__all__ = ["KhpLevel", "exp_columns", "hill_real_form", "koopman_hill", "projected_monodromy",
+           "scaled_harmonics", "taylor_columns", "truncation_estimate"]
 
 #: Largest 1-norm of ``B h`` for which the degree-13 Pade approximant needs no scaling
 #: (Higham 2005, theta_13).
 THETA13 = 5.371920351148152
+#: Largest 1-norm of the Hill matrix times the sub-interval of the stepped projection.
+STEP_NORM = 1.0
 #: Factor on the difference to the truncation H/2 in the error estimate.
 SAFETY = 2.0
 #: Up to this size ``exp(B T) X`` is :func:`scipy.linalg.expm` times ``X``.
@@ -225,8 +239,54 @@ class KhpLevel:
         self.seconds = seconds
 
 
-def projected_monodromy(B: np.ndarray, H: int, Hs, m: int, T: float) -> list[KhpLevel]:
-    """``Phi_h = C exp(B_h T) W`` for each truncation ``h`` in ``Hs`` (all ``<= H``).
+def taylor_columns(A: np.ndarray, X: np.ndarray, max_terms: int = 60) -> np.ndarray:
+    """``exp(A) X`` by its Taylor series on the thin block ``X`` (for ``||A||_1 <~ 1``).
+
+    Parameters
+    ----------
+    A : ndarray, shape (N, N)
+    X : ndarray, shape (N, m)
+    max_terms : int
+
+    Returns
+    -------
+    ndarray, shape (N, m)
+        Summed until a term falls below the round-off of the sum.
+    """
+    Y = X.copy()
+    term = X
+    for k in range(1, max_terms + 1):
+        term = (A @ term) / k
+        Y += term
+        if np.abs(term).max() <= 1e-17 * np.abs(Y).max():
+            break
+    return Y
+
+
+def _tree_product(F: np.ndarray) -> np.ndarray:
+    """``F[P-1] ... F[1] F[0]`` of a stack (P, m, m) by pairwise batched products."""
+    while F.shape[0] > 1:
+        if F.shape[0] % 2:
+            F = np.concatenate([F, np.eye(F.shape[1])[None]], axis=0)
+        F = F[1::2] @ F[0::2]
+    return F[0]
+
+
+def _stepped(Bh: np.ndarray, h: int, m: int, T: float, omega: float) -> np.ndarray:
+    """``Phi(T) = prod_k Phi(t_(k+1), t_k)`` from one short-time exponential (see module)."""
+    N = Bh.shape[0]
+    P = max(1, int(np.ceil(float(np.abs(Bh).sum(axis=0).max()) * T / STEP_NORM)))
+    X = np.zeros((N, m))
+    X[h * m:(h + 1) * m] = np.eye(m)
+    Y = taylor_columns(Bh * (T / P), X).reshape(2 * h + 1, m * m)
+    phase = np.outer(np.arange(1, P + 1) * (T / P), omega * np.arange(-h, h + 1))
+    F = ((np.cos(phase) + np.sin(phase)) @ Y).reshape(P, m, m)
+    return _tree_product(F)
+
+
+def projected_monodromy(B: np.ndarray, H: int, Hs, m: int, T: float, omega: float,
+                        steps: str = "auto") -> list[KhpLevel]:
+    """``Phi_h`` of the Koopman-Hill projection for each truncation ``h`` in ``Hs``.
 
     Parameters
     ----------
@@ -234,25 +294,35 @@ def projected_monodromy(B: np.ndarray, H: int, Hs, m: int, T: float) -> list[Khp
         Real form of the Hill matrix at ``H`` (:func:`hill_real_form`).
     H : int
     Hs : sequence of int
-        Truncations, each the central sub-matrix of ``B``.
+        Truncations (each ``<= H``), each the central sub-matrix of ``B``.
     m : int
         State size ``2n``.
     T : float
         Period (s).
+    omega : float
+        Fundamental (rad/s).
+    steps : {"auto", "single"}
+        ``"auto"``: the period in ``P`` sub-intervals with ``||B T / P||_1 <= STEP_NORM``,
+        one short-time exponential for all of them (module docstring); ``"single"``: the
+        one-interval formula ``C exp(B T) W``.
 
     Returns
     -------
     list of KhpLevel, in the order of ``Hs``
     """
+    if steps not in ("auto", "single"):
+        raise ValueError(f"steps: expected 'auto' or 'single', got {steps!r}")
     out = []
     for h in Hs:
         t0 = time.perf_counter()
         lo, hi = (H - h) * m, (H + h + 1) * m
         Bh = B[lo:hi, lo:hi]
-        X = np.zeros((hi - lo, m))
-        X[h * m:(h + 1) * m] = np.eye(m)
-        Y = exp_columns(Bh, T, X)
-        Phi = Y.reshape(2 * h + 1, m, m).sum(axis=0)
+        if steps == "auto":
+            Phi = _stepped(Bh, h, m, T, omega)
+        else:
+            X = np.zeros((hi - lo, m))
+            X[h * m:(h + 1) * m] = np.eye(m)
+            Phi = exp_columns(Bh, T, X).reshape(2 * h + 1, m, m).sum(axis=0)
         out.append(KhpLevel(h, Phi, time.perf_counter() - t0))
     return out
 
@@ -323,20 +393,22 @@ def _check_harmonics(harmonics) -> int | None:
     return int(harmonics)
 
 
-def _levels_at(st: ScaledState, H: int, estimate: bool) -> tuple[list[KhpLevel], float]:
+def _levels_at(st: ScaledState, H: int, estimate: bool,
+               steps: str) -> tuple[list[KhpLevel], float]:
     """The levels of truncation ``H`` (and its coarser ones) and the assembly time (s)."""
     t0 = time.perf_counter()
     blocks = scaled_harmonics(st, 2 * H)
     B = hill_real_form(blocks, H, st.system.omega)
     t_asm = time.perf_counter() - t0
     hs = _coarser(H) if estimate else [H]
-    return projected_monodromy(B, H, hs, 2 * st.n, st.system.period), t_asm
+    return projected_monodromy(B, H, hs, 2 * st.n, st.system.period, st.system.omega,
+                               steps), t_asm
 
 
 def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
                  max_harmonics: int = 256, start_harmonics: int | None = None,
-                 estimate: bool = True, unfold="mean", rigid_body: str = "deflate",
-                 stable_tol: float = STABLE_TOL) -> FloquetResult:
+                 estimate: bool = True, steps: str = "auto", unfold="mean",
+                 rigid_body: str = "deflate", stable_tol: float = STABLE_TOL) -> FloquetResult:
     """Floquet multipliers and exponents by the Koopman-Hill projection.
 
     Parameters
@@ -352,6 +424,11 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         ``converged`` are False when ``error_estimate > tol``.
     max_harmonics, start_harmonics : int
         Limits of ``harmonics="auto"``.
+    steps : {"auto", "single"}
+        ``"auto"`` (default): the stepped projection, the period cut into sub-intervals
+        that all use one short-time exponential of the Hill matrix; ``"single"``: the
+        one-interval formula ``C exp(Hill T) W`` (the published one; slower and, at equal
+        H, less accurate in the multipliers).
     estimate : bool
         Estimate the truncation error from the truncations ``H/2`` and ``H/4`` (about 14 %
         more work).  Without it ``error_estimate`` is NaN and ``success`` False.
@@ -385,23 +462,24 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         sys_e, r, note = split.system, split.count, split.note
     st = ScaledState(sys_e)
     if H is None:
-        levels, est, H = _auto_levels(st, tol, max_harmonics, start_harmonics)
+        levels, est, H = _auto_levels(st, tol, max_harmonics, start_harmonics, steps)
     else:
-        levels, _ = _levels_at(st, H, estimate)
+        levels, _ = _levels_at(st, H, estimate, steps)
         est = truncation_estimate(levels) if estimate else truncation_estimate(levels[:1])
-    info = {"method": "khp", "success": True, "harmonics": H}
+    info = {"method": "khp", "success": True, "harmonics": H, "steps": steps}
     res = monodromy_result(system, sys_e, st, levels[0].monodromy, info, r, note, unfold,
                            stable_tol)
     return _finish(res, levels, est, H, 2 * sys_e.n, tol, t0)
 
 
-def _auto_levels(st: ScaledState, tol: float, max_harmonics: int, start: int | None):
+def _auto_levels(st: ScaledState, tol: float, max_harmonics: int, start: int | None,
+                 steps: str):
     """Double H until the estimate meets ``tol``; ``(levels, estimate, H)``."""
     top = st.system.max_harmonic
     H = start if start is not None else max(4, min(top or 4, max_harmonics))
     H = min(_check_harmonics(H), max_harmonics)
     while True:
-        levels, _ = _levels_at(st, H, True)
+        levels, _ = _levels_at(st, H, True, steps)
         est = truncation_estimate(levels)
         if est["error_estimate"] <= tol and est["asymptotic"] or H >= max_harmonics:
             return levels, est, H

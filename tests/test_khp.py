@@ -80,8 +80,10 @@ def test_damped_mathieu_shift():
     und = koopman_hill(mathieu(a - z * z, q), harmonics=20)
     dmp = koopman_hill(mathieu(a, q, z), harmonics=20)
     assert und.success and dmp.success
-    ia, ib = match_exponents(und.exponents - z, dmp.exponents)
-    np.testing.assert_allclose(dmp.exponents[ib], und.exponents[ia] - z, atol=1e-10)
+    # inside the first tongue: real multipliers, the growth rates shift by -zeta
+    np.testing.assert_allclose(np.sort(dmp.exponents.real), np.sort(und.exponents.real) - z,
+                               atol=1e-10)
+    assert mult_error(dmp.multipliers, und.multipliers * np.exp(-z * np.pi)) < 1e-10
 
 
 def test_mathieu_tongue_is_unstable():
@@ -94,12 +96,13 @@ def test_mathieu_tongue_is_unstable():
 def test_mathieu_exponential_convergence():
     P = mathieu_reference(3.0, 3.0, 0.1)
     errs = [mult_error(koopman_hill(mathieu(3.0, 3.0, 0.1), harmonics=H).multipliers,
-                       np.linalg.eigvals(P)) for H in (4, 8, 12)]
-    assert errs[0] > 1e3 * errs[1] > 1e6 * errs[2] * 1e-3
-    assert errs[2] < 1e-11
+                       np.linalg.eigvals(P)) for H in (2, 3, 4, 6)]
+    assert errs[0] > 10 * errs[1] > 100 * errs[2]
+    assert errs[3] < 1e-11
 
 
-@pytest.mark.parametrize("k1,k2,d1,d2", [(1.0, 2.5, 1.0, 1.0), (3.2, 1.4, np.pi, np.pi)])
+@pytest.mark.parametrize("k1,k2,d1,d2", [(1.0, 2.5, 1.0, 1.0), (3.2, 1.4, np.pi, np.pi),
+                                         (1.0, 2.5, 1.2, 0.9)])
 def test_meissner_closed_form_and_rates(k1, k2, d1, d2):
     P = transfer(k2, d2) @ transfer(k1, d1)
     mu = np.linalg.eigvals(P)
@@ -108,27 +111,36 @@ def test_meissner_closed_form_and_rates(k1, k2, d1, d2):
     e_phi = np.array([np.abs(r.monodromy - P).max() for r in res])
     e_mu = np.array([mult_error(r.multipliers, mu) for r in res])
     assert np.all(np.diff(e_phi) < 0) and np.all(np.diff(e_mu) < 0)
-    # a jump in k: the projected monodromy converges like 1/H, the multipliers like 1/H^2
+    # a jump in k: the projected monodromy converges like 1/H, the multipliers of the
+    # stepped projection like 1/H^3 (as Hill's eigenvalues)
     p_phi = -np.polyfit(np.log(Hs), np.log(e_phi), 1)[0]
     p_mu = -np.polyfit(np.log(Hs), np.log(e_mu), 1)[0]
     assert 0.8 < p_phi < 1.3, p_phi
-    assert 1.6 < p_mu < 2.6, p_mu
+    assert 2.5 < p_mu < 3.5, p_mu
     # the estimates bound the errors, and not by orders of magnitude (algebraic regime)
     for r, e, ep in zip(res, e_mu, e_phi, strict=True):
-        assert e <= r.error_estimate <= 10 * e
-        assert ep <= r.monodromy_error_estimate <= 10 * ep
-        assert not r.success  # 1e-5 .. 1e-4 is far from the default tol 1e-8
+        assert e <= r.error_estimate <= 30 * e
+        assert ep <= r.monodromy_error_estimate <= 3 * ep
+        assert not r.success  # 1e-7 .. 1e-5 is above the default tol 1e-8
 
 
-def test_meissner_irregular_breakpoints_stay_within_a_small_factor():
-    """Jumps at 1.2 s of 2.1 s: the multiplier error stalls between some truncations (the
-    documented limitation of a two-truncation difference); the estimate stays within 2x."""
-    P = transfer(2.5, 0.9) @ transfer(1.0, 1.2)
+def test_single_interval_formula():
+    """steps="single": C expm(Hill T) W, the published one-interval projection; multipliers
+    ~1/H^2 for a jump (slower than the stepped projection), the estimate still bounds them
+    where the convergence is regular."""
+    P = transfer(1.4, np.pi) @ transfer(3.2, np.pi)
     mu = np.linalg.eigvals(P)
+    errs = []
     for H in (16, 32, 64):
-        r = koopman_hill(meissner(1.0, 2.5, 1.2, 0.9), harmonics=H)
-        assert mult_error(r.multipliers, mu) <= 2 * r.error_estimate
-        assert np.abs(r.monodromy - P).max() <= r.monodromy_error_estimate
+        r = koopman_hill(meissner(3.2, 1.4, np.pi, np.pi), harmonics=H, steps="single")
+        errs.append(mult_error(r.multipliers, mu))
+        assert errs[-1] <= r.error_estimate
+        stepped = koopman_hill(meissner(3.2, 1.4, np.pi, np.pi), harmonics=H)
+        assert mult_error(stepped.multipliers, mu) < errs[-1]
+    p = -np.polyfit(np.log([16, 32, 64]), np.log(errs), 1)[0]
+    assert 1.6 < p < 2.6, p
+    with pytest.raises(ValueError):
+        koopman_hill(meissner(3.2, 1.4, np.pi, np.pi), harmonics=4, steps="many")
 
 
 def test_chain_against_exact_piecewise_monodromy():
