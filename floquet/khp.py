@@ -133,6 +133,10 @@ def scaled_harmonics(st: ScaledState, top: int) -> np.ndarray:
 def hill_real_form(blocks: np.ndarray, H: int, omega: float) -> np.ndarray:
     """Dense real form ``Q^H Hill Q`` of the Hill matrix at truncation ``H``.
 
+    With ``A_-d = conj(A_d)`` (real coefficients) the real form is Toeplitz plus Hankel:
+    ``B[j, k] = Re A_(j-k) - Im A_(j+k) + j w I [k = -j]`` (harmonic indices ``-H..H``),
+    assembled from sliding views of the harmonics (one pass over ``N^2``).
+
     Parameters
     ----------
     blocks : ndarray, complex, shape (4H + 1, m, m)
@@ -150,13 +154,16 @@ def hill_real_form(blocks: np.ndarray, H: int, omega: float) -> np.ndarray:
     """
     m = blocks.shape[1]
     nb = 2 * H + 1
+    win = np.lib.stride_tricks.sliding_window_view
+    # Toeplitz: Re A_(j-k) = Rr[2H - j + k] with Rr the reversed harmonics
+    toe = win(np.ascontiguousarray(blocks.real[::-1]), nb, axis=0)[::-1]  # (j, a, b, k)
+    han = win(np.ascontiguousarray(blocks.imag), nb, axis=0)  # Im A_(j+k): (j, a, b, k)
+    out = np.empty((nb, m, nb, m))
+    np.subtract(toe.transpose(0, 1, 3, 2), han.transpose(0, 1, 3, 2), out=out)
     j = np.arange(nb)
-    G = blocks[(j[:, None] - j[None, :]) + 2 * H]  # (nb, nb, m, m): A_{j-k}
-    A = G.transpose(0, 2, 1, 3).reshape(nb * m, nb * m)
-    A[np.diag_indices_from(A)] += np.repeat(-1j * omega * np.arange(-H, H + 1), m)
-    perm = (np.arange(nb * m).reshape(nb, m)[::-1]).ravel()
-    APm = A[:, perm]
-    return 0.5 * (A + APm[perm, :]).real - 0.5 * (APm - A[perm, :]).imag
+    for a in range(m):
+        out[j, a, nb - 1 - j, a] += omega * (j - H)
+    return out.reshape(nb * m, nb * m)
 
 
 # ------------------------------------------------------------------ the exponential action
@@ -251,15 +258,19 @@ def taylor_columns(A: np.ndarray, X: np.ndarray, max_terms: int = 60) -> np.ndar
     Returns
     -------
     ndarray, shape (N, m)
-        Summed until a term falls below the round-off of the sum.
+        The series to the first degree ``q`` whose remainder bound
+        ``a^(q+1) / (q+1)! e^a`` (``a = ||A||_1``) is below ``2^-56``.
     """
+    a = float(np.abs(A).sum(axis=0).max())
+    q, bound = 0, np.exp(a)
+    while q < max_terms and bound > 2.0 ** -56:
+        q += 1
+        bound *= a / q
     Y = X.copy()
     term = X
-    for k in range(1, max_terms + 1):
+    for k in range(1, q + 1):
         term = (A @ term) / k
         Y += term
-        if np.abs(term).max() <= 1e-17 * np.abs(Y).max():
-            break
     return Y
 
 
@@ -280,7 +291,8 @@ def _stepped(Bh: np.ndarray, h: int, m: int, T: float, omega: float) -> np.ndarr
     X[h * m:(h + 1) * m] = np.eye(m)
     Y = taylor_columns(Bh * (T / P), X).reshape(2 * h + 1, m * m)
     phase = np.outer(np.arange(1, P + 1) * (T / P), omega * np.arange(-h, h + 1))
-    F = ((np.cos(phase) + np.sin(phase)) @ Y).reshape(P, m, m)
+    # cos x + sin x = sqrt 2 sin(x + pi/4)
+    F = ((np.sqrt(2.0) * np.sin(phase + np.pi / 4)) @ Y).reshape(P, m, m)
     return _tree_product(F)
 
 

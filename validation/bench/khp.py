@@ -7,7 +7,8 @@ installed):
 ``floquet.small_system_ms``
     Damped Mathieu ``x'' + 0.1 x' + (1 - 1.6 cos 2t) x = 0``: the fastest of the project's
     routes (:func:`floquet.analyze`, :func:`floquet.monodromy`, :func:`floquet.hill` at
-    H = 6, :func:`floquet.koopman_hill` at H = 16) whose multipliers are within
+    H = 6, :func:`floquet.koopman_hill` at H = 6 and with ``harmonics="auto"`` at
+    ``tol = SMALL_ACCURACY``) that reports success and whose multipliers are within
     ``SMALL_ACCURACY`` (the peer's accuracy, 2.0e-11) of a DOP853 reference at
     ``rtol = 1e-13`` (ms).  Every route's time and error is in the details.
 ``floquet.khp_meissner_h32``, ``floquet.khp_meissner_h128``
@@ -75,7 +76,8 @@ def _small_system(repeat: int) -> dict:
         "analyze": lambda: analyze(s),
         "monodromy": lambda: monodromy(s),
         "hill_h6": lambda: hill(s, harmonics=6),
-        "khp_h16": lambda: koopman_hill(s, harmonics=16),
+        "khp_h6": lambda: koopman_hill(s, harmonics=6),
+        "khp_auto": lambda: koopman_hill(s, harmonics="auto", tol=SMALL_ACCURACY),
     }
     out = {}
     for name, fn in routes.items():
@@ -84,7 +86,7 @@ def _small_system(repeat: int) -> dict:
                      "success": bool(res.success)}
         if name.startswith("khp"):
             out[name]["error_estimate"] = float(res.error_estimate)
-    ok = [v["ms"] for v in out.values() if v["error"] <= SMALL_ACCURACY]
+    ok = [v["ms"] for v in out.values() if v["error"] <= SMALL_ACCURACY and v["success"]]
     return {"routes": out, "best_ms": min(ok) if ok else float("nan")}
 
 
