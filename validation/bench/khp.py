@@ -33,7 +33,7 @@ from floquet import PeriodicSystem, analyze, hill, match_exponents, monodromy
 from floquet.khp import koopman_hill
 from validation.bench.systems import min_time
 
-__all__ = ["SMALL_ACCURACY", "bench_khp", "chain_case", "damped_mathieu_case",
+__all__ = ["SMALL_ACCURACY", "bench_khp", "chain_case", "damped_mathieu_case", "exact_matrix",
            "meissner_case", "multiplier_error", "main"]
 
 #: The peer's multiplier accuracy on the damped Mathieu case (ClassicalHill, H = 4).

@@ -12,7 +12,9 @@ The peer's equations, mapped onto the project's cases (the multipliers are invar
 the time shifts involved):
 
 * damped Mathieu ``x'' + 0.1 x' + (1 - 1.6 cos 2t) x = 0``: ``MathieuODE(a=1, b=-1.6,
-  omega=2, damping=0.1)``;
+  omega=2, damping=0.1)`` (inside the first tongue: real negative multipliers, which the
+  peer's imaginary-part sorting of ``ClassicalHill`` does not handle), and the stable
+  ``x'' + 0.1 x' + (3 - 2 cos 2t) x = 0``;
 * Meissner ``x'' + (2.3 + 0.9 sgn cos t) x = 0``: ``SmoothedMeissner(smoothing=0, a=2.3,
   b=0.9, omega=1)``;
 * the 8-DOF chain: a first-order ODE written here on the peer's ``AbstractODE`` (state
@@ -87,6 +89,9 @@ def peer_cases(sk) -> list[tuple]:
         ("damped Mathieu", damped_mathieu_case(),
          ltp.MathieuODE(t=0, x=np.zeros(2), a=1.0, b=-1.6, omega=2.0, damping=0.1),
          2.0, (4, 6)),
+        ("damped Mathieu, stable", damped_mathieu_case(3.0, 1.0, 0.05),
+         ltp.MathieuODE(t=0, x=np.zeros(2), a=3.0, b=-2.0, omega=2.0, damping=0.1),
+         2.0, (4, 6)),
         ("Meissner", meissner_case(),
          ltp.SmoothedMeissner(0, np.zeros(2), smoothing=0, a=2.3, b=0.9, omega=1.0),
          1.0, (32, 128)),
@@ -94,11 +99,15 @@ def peer_cases(sk) -> list[tuple]:
     ]
 
 
-def _peer_multipliers(sk, ode, omega: float, H: int, method: str):
-    fourier = sk["Fourier"](N_HBM=H, L_DFT=max(1024, 8 * H), n_dof=ode.n_dof,
-                            real_formulation=True)
+def _peer_multipliers(sk, ode, omega: float, H: int, method: str, jumps: bool):
+    # samples: enough for the products of the harmonics of a smooth system; a jump is only
+    # seen through its samples, so many there (the peer's examples use 1024)
+    samples = max(1024, 8 * H) if jumps else 8 * H + 8
+    fourier = sk["Fourier"](N_HBM=H, L_DFT=samples, n_dof=ode.n_dof, real_formulation=True)
     if method == "khp":
         stab = sk["KoopmanHillProjection"](fourier)
+        plain = stab.C_time
+        stab.C_time = lambda t_over_period: plain(float(t_over_period))  # int.is_integer: 3.12
     else:
         stab = sk["ClassicalHill"](fourier, "imaginary")
     hbm = sk["HBMSystem"](ode=ode, omega=omega, fourier=fourier,
@@ -109,6 +118,9 @@ def _peer_multipliers(sk, ode, omega: float, H: int, method: str):
 
 
 def _import_peer():
+    import typing
+    if not hasattr(typing, "override"):  # the peer uses typing.override (Python >= 3.12)
+        typing.override = lambda f: f
     import skhippr  # noqa: F401  (the reason printed when missing)
     from skhippr.cycles.hbm import HBMSystem
     from skhippr.Fourier import Fourier
@@ -131,7 +143,8 @@ def _compare(sk, system, ode, omega: float, H: int, exact, repeat: int) -> None:
     for label, method in (("peer KoopmanHillProjection", "khp"),
                           ("peer ClassicalHill", "hill")):
         try:
-            t, mu = min_time(lambda m=method: _peer_multipliers(sk, ode, omega, H, m), repeat)
+            t, mu = min_time(lambda m=method: _peer_multipliers(sk, ode, omega, H, m,
+                                                                system.is_piecewise), repeat)
             print(_row(label, t, multiplier_error(mu, exact)))
         except Exception as exc:  # the peer's API may drift: report it and go on
             print(f"    {label:<26} failed: {type(exc).__name__}: {exc}")
