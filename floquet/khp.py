@@ -42,19 +42,22 @@ Real form.  For real coefficients the Hill matrix is centro-Hermitian and
 and ``C(t) Q = [(exp(i j w t) + i exp(-i j w t)) / sqrt 2]_j``, so
 ``C(t) exp(Hill t) W = sum_j (cos j w t + sin j w t) [exp(B t) W]_j``: real arithmetic only.
 
-Truncation error estimate.  The Hill matrices at ``H1 = H/2`` and ``H2 = H/4`` are the
-central sub-matrices of the one at ``H``; their monodromies cost a fraction of the main one.
-With ``d1 = |mu_H - mu_H1|`` (largest matched multiplier difference) the estimate is
-``2 d1``: ``d1`` alone bounds the error at ``H`` whenever halving the truncation at least
-doubles the error (any rate ``H^-p``, ``p >= 1``, and exponential convergence), the factor
-2 is a margin for the pre-asymptotic range.  It over-estimates by about ``2 (2^p - 1)``
-for an algebraic rate (measured 14x for the multipliers of a rectangular stiffness, rate 3;
-the matrix estimate, rate 1, 1.1-1.6x) and by far more for an exponential one.
-``d2 = |mu_H1 - mu_H2|`` checks that the differences shrink (``d1 < d2``); otherwise the
-truncation is not in its converging range and ``success`` is False.  A difference of two
-truncations cannot see an error that stalls between them (not observed with the stepped
-projection; the one-interval formula's multipliers stall for jumps at 1.2 s of 2.1 s, where
-its estimate fell 1.8x below the error at H = 32).
+Truncation error estimate.  The Hill matrices at ``H/2``, ``H/4`` and ``H/8`` are central
+sub-matrices of the one at ``H``; their monodromies cost about a third more in all (the
+stepped projection costs ``~H^2``).  With ``d1 = |mu_H - mu_H/2|`` (largest matched
+multiplier difference) the estimate is ``2 d1``: ``d1`` alone bounds the error at ``H``
+whenever halving the truncation at least doubles the error (any rate ``H^-p``, ``p >= 1``,
+and exponential convergence), the factor 2 is a margin for the pre-asymptotic range.  It
+over-estimates by about ``2 (2^p - 1)`` for an algebraic rate (measured 14x for the
+multipliers of a rectangular stiffness, rate 3; the matrix estimate, rate 1, 1.1-1.6x).
+For coefficients with finitely many harmonics (exponential convergence) whose differences
+``d1, d2, d3`` to the next coarser levels shrink faster than geometrically, the estimate is
+``2 d1 r1`` with ``r1 = d1 / d2`` (still above the model error ``d1 r1^2``; measured on the
+24-DOF gearbox testbed at H = 16: 2e-7 for a true 2e-10).  ``r1 < 1`` is required
+(otherwise the truncation is not in its converging range and ``success`` is False).  A
+difference of two truncations cannot see an error that stalls between them (not observed
+with the stepped projection; the one-interval formula's multipliers stall for jumps at
+1.2 s of 2.1 s, where its estimate fell 1.8x below the error at H = 32).
 """
 
 from __future__ import annotations
@@ -344,50 +347,69 @@ def _multiplier_distance(a: np.ndarray, b: np.ndarray) -> float:
     return float(np.abs(a[ia] - b[ib]).max(initial=0.0))
 
 
-def truncation_estimate(levels: list[KhpLevel]) -> dict:
-    """Truncation error estimate of the first level from the two coarser ones.
+def truncation_estimate(levels: list[KhpLevel], analytic: bool = False) -> dict:
+    """Truncation error estimate of the first level from the coarser ones.
 
-    ``d1`` (``H`` against ``H1``) bounds the error at ``H`` when halving the truncation at
-    least doubles the error (any rate ``H^-p``, ``p >= 1``, or exponential): then
+    ``d1 = |mu_H - mu_H1|`` bounds the error at ``H`` when halving the truncation at least
+    doubles the error (any rate ``H^-p``, ``p >= 1``, or exponential): then
     ``e(H) <= e(H1) / 2 <= (d1 + e(H)) / 2``.  The estimate is ``SAFETY * d1`` (the margin
     covers the pre-asymptotic range, measured: the projected Meissner monodromy, rate 1,
-    has ``d1 = 0.75 e(H)``).  The third level checks that the differences shrink
-    (``r = d1 / d2 < 1``); below ``1e2 eps max(1, |mu|)`` round-off limits both.
+    has ``d1 = 0.75 e(H)``).  For ``analytic`` coefficients (finitely many harmonics, where
+    the projection converges exponentially) whose differences ``d1, d2, d3`` (``H/8`` the
+    fourth level) shrink faster than geometrically, ``r1 = d1/d2 <= (d2/d3)^1.5``, the
+    estimate is ``SAFETY * d1 * r1``: for ``e(H) = c rho^H`` the error is ``d1 r1^2``, so
+    this still over-estimates by ``1 / r1``.  ``r1 < 1`` is the check that the truncation is
+    in its converging range; below ``1e2 eps max(1, |mu|)`` round-off limits all of them.
 
     Parameters
     ----------
     levels : list of KhpLevel
-        Truncations ``H > H1 > H2`` (at least two for an estimate, three for the check).
+        Truncations ``H > H/2 > H/4 > H/8`` (at least two for an estimate, three for the
+        check, four for the analytic refinement).
+    analytic : bool
+        The coefficients have finitely many harmonics (not piecewise).
 
     Returns
     -------
     dict
         ``error_estimate`` (multipliers, absolute), ``monodromy_error_estimate`` (largest
-        entry of ``Phi``, scaled state), ``rate_ratio`` ``r`` (NaN with fewer than three
-        levels) and ``asymptotic`` (``r < 1``).
+        entry of ``Phi``, scaled state, always ``SAFETY`` times its difference to ``H/2``),
+        ``rate_ratio`` ``r1`` (NaN with fewer than three levels), ``asymptotic``
+        (``r1 < 1``) and ``regime`` (``"algebraic"`` or ``"geometric"``).
     """
     out = {"error_estimate": np.nan, "monodromy_error_estimate": np.nan,
-           "rate_ratio": np.nan, "asymptotic": False}
+           "rate_ratio": np.nan, "asymptotic": False, "regime": "algebraic"}
     if len(levels) < 2:
         return out
-    a, b = levels[0], levels[1]
+    a = levels[0]
     floor = 1e2 * np.finfo(float).eps * max(1.0, float(np.abs(a.multipliers).max()))
-    d1 = _multiplier_distance(a.multipliers, b.multipliers)
-    out["error_estimate"] = max(SAFETY * d1, floor)
+    d = [_multiplier_distance(x.multipliers, y.multipliers)
+         for x, y in zip(levels[:-1], levels[1:], strict=True)]
+    out["error_estimate"] = max(SAFETY * d[0], floor)
     out["monodromy_error_estimate"] = max(
-        SAFETY * float(np.abs(a.monodromy - b.monodromy).max()), floor)
-    if len(levels) >= 3:
-        d2 = _multiplier_distance(b.multipliers, levels[2].multipliers)
-        r = d1 / d2 if d2 > floor else (0.0 if d1 <= floor else np.inf)
-        out["rate_ratio"] = r
-        out["asymptotic"] = bool(r < 1)
+        SAFETY * float(np.abs(a.monodromy - levels[1].monodromy).max()), floor)
+    if len(d) < 2:
+        return out
+    r1 = _ratio(d[0], d[1], floor)
+    out["rate_ratio"] = r1
+    out["asymptotic"] = bool(r1 < 1)
+    if analytic and len(d) >= 3 and r1 < 1 and r1 <= _ratio(d[1], d[2], floor) ** 1.5:
+        out["regime"] = "geometric"
+        out["error_estimate"] = max(SAFETY * d[0] * r1, floor)
     return out
 
 
+def _ratio(x: float, y: float, floor: float) -> float:
+    """``x / y`` of two differences, 0 when both are at round-off, inf when only ``y``."""
+    if y > floor:
+        return x / y
+    return 0.0 if x <= floor else np.inf
+
+
 def _coarser(H: int) -> list[int]:
-    """Truncations of the estimate: ``H, H // 2, H // 4`` (distinct, ``>= 0``)."""
+    """Truncations of the estimate: ``H, H // 2, H // 4, H // 8`` (distinct, ``>= 0``)."""
     hs = [H]
-    for h in (H // 2, H // 4):
+    for h in (H // 2, H // 4, H // 8):
         h = min(h, hs[-1] - 1)
         if h >= 0:
             hs.append(h)
@@ -428,9 +450,9 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
     system : PeriodicSystem
         Real coefficients (given by harmonics, samples or pieces).
     harmonics : int or "auto"
-        Truncation ``H`` (Hill size ``(2H + 1) 2n``), or ``"auto"``: double H from
-        ``start_harmonics`` (default ``max(4, highest harmonic of the system)``) until the
-        error estimate is below ``tol``, at most ``max_harmonics``.
+        Truncation ``H`` (Hill size ``(2H + 1) 2n``), or ``"auto"``: raise H by half (at
+        least 2) from ``start_harmonics`` (default ``max(4, highest harmonic of the
+        system)``) until the error estimate is below ``tol``, at most ``max_harmonics``.
     tol : float
         Required accuracy of the multipliers (absolute; they are O(1)): ``success`` and
         ``converged`` are False when ``error_estimate > tol``.
@@ -442,8 +464,9 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         one-interval formula ``C exp(Hill T) W`` (the published one; slower and, at equal
         H, less accurate in the multipliers).
     estimate : bool
-        Estimate the truncation error from the truncations ``H/2`` and ``H/4`` (about 14 %
-        more work).  Without it ``error_estimate`` is NaN and ``success`` False.
+        Estimate the truncation error from the truncations ``H/2``, ``H/4`` and ``H/8``
+        (about a third more work: the cost grows like ``H^2``).  Without it
+        ``error_estimate`` is NaN and ``success`` False.
     unfold : "mean", None, FloquetResult or array_like
         Reference exponents for unfolding, as in :func:`floquet.monodromy`.
     rigid_body : {"deflate", "keep"}
@@ -473,11 +496,12 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         split = split_rigid_body(system)
         sys_e, r, note = split.system, split.count, split.note
     st = ScaledState(sys_e)
+    analytic = not sys_e.is_piecewise
     if H is None:
         levels, est, H = _auto_levels(st, tol, max_harmonics, start_harmonics, steps)
     else:
         levels, _ = _levels_at(st, H, estimate, steps)
-        est = truncation_estimate(levels) if estimate else truncation_estimate(levels[:1])
+        est = truncation_estimate(levels if estimate else levels[:1], analytic)
     info = {"method": "khp", "success": True, "harmonics": H, "steps": steps}
     res = monodromy_result(system, sys_e, st, levels[0].monodromy, info, r, note, unfold,
                            stable_tol)
@@ -486,16 +510,17 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
 
 def _auto_levels(st: ScaledState, tol: float, max_harmonics: int, start: int | None,
                  steps: str):
-    """Double H until the estimate meets ``tol``; ``(levels, estimate, H)``."""
+    """Raise H by half (at least 2) until the estimate meets ``tol``;
+    ``(levels, estimate, H)``."""
     top = st.system.max_harmonic
     H = start if start is not None else max(4, min(top or 4, max_harmonics))
     H = min(_check_harmonics(H), max_harmonics)
     while True:
         levels, _ = _levels_at(st, H, True, steps)
-        est = truncation_estimate(levels)
+        est = truncation_estimate(levels, not st.system.is_piecewise)
         if est["error_estimate"] <= tol and est["asymptotic"] or H >= max_harmonics:
             return levels, est, H
-        H = min(2 * H, max_harmonics)
+        H = min(max(H + 2, -(-3 * H // 2)), max_harmonics)
 
 
 def _finish(res: FloquetResult, levels, est: dict, H: int, m: int, tol: float,
@@ -505,8 +530,8 @@ def _finish(res: FloquetResult, levels, est: dict, H: int, m: int, tol: float,
     converged = bool(err <= tol and est["asymptotic"])
     msgs = [f"Koopman-Hill projection at H={H}"]
     if np.isfinite(err):
-        msgs.append(f"multiplier truncation error estimate {err:.1e} (from H="
-                    + ", ".join(str(lv.harmonics) for lv in levels[1:]) + ")"
+        msgs.append(f"multiplier truncation error estimate {err:.1e} ({est['regime']}, from "
+                    "H=" + ", ".join(str(lv.harmonics) for lv in levels[1:]) + ")"
                     + ("" if converged else f" above tol {tol:g}"))
         if not est["asymptotic"]:
             msgs.append("the coarser truncations do not converge (estimate unreliable): "
@@ -520,6 +545,7 @@ def _finish(res: FloquetResult, levels, est: dict, H: int, m: int, tol: float,
     res["hill_size"] = (2 * H + 1) * m
     res["error_estimate"] = err
     res["monodromy_error_estimate"] = est["monodromy_error_estimate"]
+    res["error_regime"] = est["regime"]
     res["converged"] = converged
     res["convergence"] = [{"harmonics": lv.harmonics, "seconds": lv.seconds,
                            "multipliers": lv.multipliers} for lv in levels]

@@ -221,3 +221,24 @@ def test_input_errors():
         koopman_hill(s, tol=0.0)
     with pytest.raises(ValueError):
         koopman_hill(s, rigid_body="drop")
+
+
+def test_harmonic_multi_dof_against_monodromy():
+    """A 3-DOF chain with a two-harmonic mesh stiffness (finitely many harmonics: the
+    geometric regime of the estimate), against a tight batched monodromy."""
+    n = 3
+    K0 = 2 * np.eye(n) - np.eye(n, k=1) - np.eye(n, k=-1)
+    v = np.zeros((n, n))
+    v[:2, :2] = [[1.0, -1.0], [-1.0, 1.0]]
+    s = PeriodicSystem.from_harmonics(np.diag([1.0, 2.0, 1.5]), 0.02 * K0,
+                                      {0: K0, 1: 0.3 * v, 2: 0.1j * v}, 2.0)
+    ref = monodromy(s, rtol=1e-13, atol=1e-15)
+    for H in (2, 4, 6, 8, 12):
+        r = koopman_hill(s, harmonics=H, tol=1e-9)
+        err = mult_error(r.multipliers, ref.multipliers)
+        assert err <= max(r.error_estimate, 1e-11), (H, err, r.error_estimate)
+        assert r.success == (H >= 6)
+        if H == 8:
+            assert r.error_regime == "geometric"
+    assert err < 1e-10
+    np.testing.assert_allclose(r.monodromy, ref.monodromy, atol=1e-9)
