@@ -51,9 +51,10 @@ and exponential convergence), the factor 2 is a margin for the pre-asymptotic ra
 over-estimates by about ``2 (2^p - 1)`` for an algebraic rate (measured 14x for the
 multipliers of a rectangular stiffness, rate 3; the matrix estimate, rate 1, 1.1-1.6x).
 For coefficients with finitely many harmonics (exponential convergence) whose differences
-``d1, d2, d3`` to the next coarser levels shrink faster than geometrically, the estimate is
-``2 d1 r1`` with ``r1 = d1 / d2`` (still above the model error ``d1 r1^2``; measured on the
-24-DOF gearbox testbed at H = 16: 2e-7 for a true 2e-10).  ``r1 < 1`` is required
+``d1, d2, d3`` to the next coarser levels shrink by a non-increasing factor per halving
+(``r1 = d1 / d2 <= d2 / d3``), the estimate is ``2 d1 r1`` (above the exponential model's
+error ``d1 r1^2``; measured on the gearbox testbed, 36 DOF, at H = 18: 2e-7 for a true
+2e-10).  ``r1 < 1`` is required
 (otherwise the truncation is not in its converging range and ``success`` is False).  A
 difference of two truncations cannot see an error that stalls between them (not observed
 with the stepped projection; the one-interval formula's multipliers stall for jumps at
@@ -355,11 +356,13 @@ def truncation_estimate(levels: list[KhpLevel], analytic: bool = False) -> dict:
     ``e(H) <= e(H1) / 2 <= (d1 + e(H)) / 2``.  The estimate is ``SAFETY * d1`` (the margin
     covers the pre-asymptotic range, measured: the projected Meissner monodromy, rate 1,
     has ``d1 = 0.75 e(H)``).  For ``analytic`` coefficients (finitely many harmonics, where
-    the projection converges exponentially) whose differences ``d1, d2, d3`` (``H/8`` the
-    fourth level) shrink faster than geometrically, ``r1 = d1/d2 <= (d2/d3)^1.5``, the
-    estimate is ``SAFETY * d1 * r1``: for ``e(H) = c rho^H`` the error is ``d1 r1^2``, so
-    this still over-estimates by ``1 / r1``.  ``r1 < 1`` is the check that the truncation is
-    in its converging range; below ``1e2 eps max(1, |mu|)`` round-off limits all of them.
+    the projection converges at least exponentially in the asymptotic range) whose
+    differences ``d1, d2, d3`` (``H/8`` the fourth level) shrink by a non-increasing
+    factor per halving, ``r1 = d1/d2 <= d2/d3``, the next halving is taken to shrink the
+    error by at most ``r1`` too and the estimate is ``SAFETY * d1 * r1`` (for
+    ``e(H) = c rho^H`` the error is ``d1 r1^2``: still an over-estimate by ``1 / r1``).
+    ``r1 < 1`` is the check that the truncation is in its converging range; below
+    ``1e2 eps max(1, |mu|)`` round-off limits all of them.
 
     Parameters
     ----------
@@ -393,7 +396,7 @@ def truncation_estimate(levels: list[KhpLevel], analytic: bool = False) -> dict:
     r1 = _ratio(d[0], d[1], floor)
     out["rate_ratio"] = r1
     out["asymptotic"] = bool(r1 < 1)
-    if analytic and len(d) >= 3 and r1 < 1 and r1 <= _ratio(d[1], d[2], floor) ** 1.5:
+    if analytic and len(d) >= 3 and r1 < 1 and r1 <= _ratio(d[1], d[2], floor):
         out["regime"] = "geometric"
         out["error_estimate"] = max(SAFETY * d[0] * r1, floor)
     return out
