@@ -448,10 +448,14 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
                  rigid_body: str = "deflate", stable_tol: float = STABLE_TOL) -> FloquetResult:
     """Floquet multipliers and exponents by the Koopman-Hill projection.
 
+    Cost (stepped): the dense real Hill matrix (``N = (2H + 1) 2n``) and about 20 products
+    of it with ``2n`` columns, ``O(N^2 n)``; no ``O(N^3)`` factorization or eigen-solve.
+
     Parameters
     ----------
     system : PeriodicSystem
-        Real coefficients (given by harmonics, samples or pieces).
+        Given by harmonics, samples or pieces (the pieces' harmonics exactly); a system
+        from a function is taken by its Fourier series.
     harmonics : int or "auto"
         Truncation ``H`` (Hill size ``(2H + 1) 2n``), or ``"auto"``: raise H by half (at
         least 2) from ``start_harmonics`` (default ``max(4, highest harmonic of the
@@ -483,8 +487,10 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         As :func:`floquet.monodromy` (``monodromy`` on ``[x, x']``, ``exponents``,
         ``folded_exponents``, ``multipliers``, ``unreliable``), with ``method="khp"`` and
         ``harmonics``, ``hill_size``, ``error_estimate`` (multipliers),
-        ``monodromy_error_estimate`` (entries of the scaled monodromy), ``converged``,
-        ``convergence`` (per truncation: harmonics, seconds, multipliers), ``seconds``.
+        ``monodromy_error_estimate`` (entries of the scaled monodromy), ``error_regime``
+        (``"algebraic"`` or ``"geometric"``, see :func:`truncation_estimate`),
+        ``converged``, ``convergence`` (per truncation: harmonics, seconds, multipliers),
+        ``seconds``.
     """
     t0 = time.perf_counter()
     if not isinstance(system, PeriodicSystem):
