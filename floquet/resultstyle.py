@@ -14,8 +14,15 @@ arrays and the JSON metadata that ``_metadata()`` returned.  The NPZ file holds 
 by name plus ``__meta__``: a JSON text with the class name, the format version, the units
 and descriptions of every array, and the metadata (names, flags, scalars).
 
-Numpy only: pandas is imported inside :meth:`ResultStyle.to_dataframe` (optional; a clear
-``ImportError`` without it) and matplotlib only inside :func:`figure_axes`.
+:class:`ResultBunch` is the generic result of this style for results that are mappings: a
+dict with attribute access (SciPy's :class:`~scipy.optimize.OptimizeResult`) whose arrays,
+scalars and units are found from its entries, so a function that returned a dict returns a
+named bunch with the same keys and values and every caller (``res["key"]``, JSON of its
+content) keeps working.
+
+Numpy and SciPy's result bunch only: pandas is imported inside
+:meth:`ResultStyle.to_dataframe` (optional; a clear ``ImportError`` without it) and
+matplotlib only inside :func:`figure_axes`.
 """
 
 from __future__ import annotations
@@ -26,10 +33,12 @@ import os
 import tempfile
 from dataclasses import dataclass
 from pathlib import Path
+from typing import ClassVar
 
 import numpy as np
+from scipy.optimize import OptimizeResult
 
-__all__ = ["Quantity", "ResultStyle", "figure_axes", "FORMAT_VERSION"]
+__all__ = ["Quantity", "ResultStyle", "ResultBunch", "figure_axes", "FORMAT_VERSION"]
 
 FORMAT_VERSION = 1
 
@@ -171,6 +180,193 @@ class ResultStyle:
         """The units recorded in a saved NPZ file, by array name."""
         with np.load(Path(path), allow_pickle=False) as z:
             return json.loads(str(z["__meta__"]))["units"]
+
+
+_SCALAR_TYPES = (bool, int, float, complex, str, np.generic)
+
+
+def _is_array(v) -> bool:
+    """An entry saved as an NPZ array: a numpy array of numbers, flags or text, not 0-D."""
+    return isinstance(v, np.ndarray) and v.ndim >= 1 and v.dtype.kind in "biufcUS"
+
+
+def _is_array_group(v) -> bool:
+    """A non-empty dict whose values are all arrays (e.g. signals by name)."""
+    return isinstance(v, dict) and bool(v) and all(
+        isinstance(k, str) and _is_array(a) for k, a in v.items())
+
+
+def _is_scalar(v) -> bool:
+    return isinstance(v, _SCALAR_TYPES) or (isinstance(v, np.ndarray) and v.ndim == 0)
+
+
+def _is_column(v) -> bool:
+    """A 1-D array, or a list / tuple of scalars: a column of a table."""
+    if isinstance(v, np.ndarray):
+        return v.ndim == 1
+    return isinstance(v, list | tuple) and bool(v) and all(_is_scalar(x) for x in v)
+
+
+def _format_scalar(v) -> str:
+    if isinstance(v, np.ndarray | np.generic):
+        v = v.item()
+    return str(v) if isinstance(v, bool | int | str) else f"{v:.4g}"
+
+
+def _to_meta(v):
+    """A JSON-storable copy of a non-array entry (complex as ``{"__complex__": [re, im]}``).
+
+    Raises
+    ------
+    TypeError
+        For an object JSON cannot hold (the entry is then left out of the file).
+    """
+    if isinstance(v, dict):
+        return {str(k): _to_meta(x) for k, x in v.items()}
+    if isinstance(v, list | tuple):
+        return [_to_meta(x) for x in v]
+    if isinstance(v, np.ndarray):
+        if v.dtype.kind not in "biufcUS":
+            raise TypeError(f"cannot store an array of dtype {v.dtype}")
+        return _to_meta(v.tolist())
+    if isinstance(v, np.generic):
+        v = v.item()
+    if isinstance(v, complex):
+        return {"__complex__": [v.real, v.imag]}
+    if v is None or isinstance(v, bool | int | float | str):
+        return v
+    raise TypeError(f"cannot store a {type(v).__name__}")
+
+
+def _from_meta(v):
+    if isinstance(v, dict):
+        if set(v) == {"__complex__"}:
+            re, im = v["__complex__"]
+            return complex(re, im)
+        return {k: _from_meta(x) for k, x in v.items()}
+    if isinstance(v, list):
+        return [_from_meta(x) for x in v]
+    return v
+
+
+class ResultBunch(ResultStyle, OptimizeResult):
+    """A result that is a mapping: a dict with attribute access, in the shared result style.
+
+    ``res["key"]`` and ``res.key`` both work; ``dict(res)`` and JSON of its content are
+    those of the plain dict it replaces.  Subclasses name a result and say what its arrays
+    are through two class attributes:
+
+    ``UNITS : dict[str, str]``
+        The unit of an entry (``"-"`` dimensionless); entries not listed show ``""``.  For
+        a group of arrays (a dict of arrays, e.g. ``signals``) the group's name gives the
+        unit of all its members unless ``"group/member"`` is listed.
+    ``DESCRIPTIONS : dict[str, str]``
+        A short meaning of an entry.
+
+    The display lists the scalar entries (``success`` and ``message`` first when present);
+    :meth:`to_dataframe` is the table of the 1-D entries of one length (the length of the
+    first 1-D entry; ``INDEX`` names an entry to use as the index, else the row number);
+    :meth:`save` writes every array, every group of arrays (as ``group/member``) and,
+    as JSON metadata, every other entry JSON can hold (numbers, text, flags, ``None``,
+    lists, nested dicts; tuples come back as lists; entries JSON cannot hold are left out
+    and named in the file's metadata under ``not_saved``).
+    """
+
+    UNITS: ClassVar[dict[str, str]] = {}
+    DESCRIPTIONS: ClassVar[dict[str, str]] = {}
+    INDEX: ClassVar[str | None] = None
+
+    # ------------------------------------------------------------------ contents
+    def _unit(self, key: str) -> str:
+        if key in self.UNITS:
+            return self.UNITS[key]
+        group = key.split("/", 1)[0]
+        return self.UNITS.get(group, "") if "/" in key else ""
+
+    def _description(self, key: str) -> str:
+        return self.DESCRIPTIONS.get(key, self.DESCRIPTIONS.get(key.split("/", 1)[0], ""))
+
+    def _summary(self) -> str:
+        parts = []
+        msg = self.get("message")
+        if isinstance(msg, str) and msg:
+            one = " ".join(msg.split())
+            parts.append(one if len(one) <= 60 else one[:57] + "...")
+        for k, v in self.items():
+            if k in ("success", "message") or not _is_scalar(v):
+                continue
+            if isinstance(v, str) and (len(v) > 40 or "\n" in v):
+                continue
+            unit = self._unit(k)
+            unit = f" {unit}" if unit and unit != "-" else ""
+            parts.append(f"{k}={_format_scalar(v)}{unit}")
+        arrays = len(self._quantities())
+        if arrays:
+            parts.append(f"{arrays} array{'s' if arrays > 1 else ''}")
+        shown = parts[:8]
+        if len(parts) > 8:
+            shown.append(f"+{len(parts) - 8} more")
+        return ", ".join(shown) if shown else "empty"
+
+    def _quantities(self) -> dict[str, Quantity]:
+        q = {}
+        for k, v in self.items():
+            if _is_array(v):
+                q[k] = Quantity(v, self._unit(k), self._description(k))
+            elif _is_array_group(v):
+                for m, a in v.items():
+                    name = f"{k}/{m}"
+                    q[name] = Quantity(a, self._unit(name), self._description(name))
+        return q
+
+    def _columns(self):
+        cols = {k: v for k, v in self.items() if _is_column(v)}
+        if not cols:
+            raise ValueError(f"{type(self).__name__} has no 1-D entries to tabulate")
+        if self.INDEX is not None and self.INDEX in cols:
+            n = len(cols[self.INDEX])
+        else:
+            n = len(next(iter(cols.values())))
+        cols = {k: v for k, v in cols.items() if len(v) == n}
+        if self.INDEX in cols:
+            iname = self.INDEX
+            index = Quantity(np.asarray(cols.pop(iname)), self._unit(iname),
+                             self._description(iname))
+        else:
+            iname, index = "row", Quantity(np.arange(n), "-", "row number")
+        return (iname, index), {k: Quantity(np.asarray(v), self._unit(k), self._description(k))
+                                for k, v in cols.items()}
+
+    def _metadata(self) -> dict:
+        entries, not_saved, groups = {}, [], {}
+        for k, v in self.items():
+            if _is_array(v):
+                continue
+            if _is_array_group(v):
+                groups[k] = list(v)
+                continue
+            try:
+                entries[k] = _to_meta(v)
+            except TypeError:
+                not_saved.append(k)
+        return {"order": list(self), "entries": entries, "groups": groups,
+                "not_saved": not_saved}
+
+    @classmethod
+    def _from_saved(cls, arrays: dict[str, np.ndarray], meta: dict):
+        md = meta.get("metadata", {})
+        entries = {k: _from_meta(v) for k, v in md.get("entries", {}).items()}
+        groups = {g: {m: arrays[f"{g}/{m}"] for m in members}
+                  for g, members in md.get("groups", {}).items()}
+        out = {}
+        for k in md.get("order", []):
+            if k in arrays:
+                out[k] = arrays[k]
+            elif k in groups:
+                out[k] = groups[k]
+            elif k in entries:
+                out[k] = entries[k]
+        return cls(out)
 
 
 def figure_axes(ax=None, nrows: int = 1, sharex: bool = True, height: float = 2.6):
