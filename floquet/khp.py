@@ -263,8 +263,11 @@ def taylor_columns(A: np.ndarray, X: np.ndarray, max_terms: int = 60) -> np.ndar
     -------
     ndarray, shape (N, m)
         The series to the first degree ``q`` whose remainder bound
-        ``a^(q+1) / (q+1)! e^a`` (``a = ||A||_1``) is below ``2^-56``.
+        ``a^(q+1) / (q+1)! e^a`` (``a = ||A||_1``) is below ``2^-56``; up to ``SMALL``
+        rows :func:`scipy.linalg.expm` times ``X``.
     """
+    if A.shape[0] <= SMALL:  # one call instead of the Python loop of thin products
+        return sla.expm(A) @ X
     a = float(np.abs(A).sum(axis=0).max())
     q, bound = 0, np.exp(a)
     while q < max_terms and bound > 2.0 ** -56:
