@@ -250,25 +250,28 @@ class KhpLevel:
         self.seconds = seconds
 
 
-def taylor_columns(A: np.ndarray, X: np.ndarray, max_terms: int = 60) -> np.ndarray:
-    """``exp(A) X`` by its Taylor series on the thin block ``X`` (for ``||A||_1 <~ 1``).
+def taylor_columns(A: np.ndarray, X: np.ndarray, h: float = 1.0,
+                   max_terms: int = 60) -> np.ndarray:
+    """``exp(A h) X`` by its Taylor series on the thin block ``X`` (for ``||A h||_1 <~ 1``).
 
     Parameters
     ----------
     A : ndarray, shape (N, N)
+        Not copied or scaled (the products carry ``h``).
     X : ndarray, shape (N, m)
+    h : float
     max_terms : int
 
     Returns
     -------
     ndarray, shape (N, m)
         The series to the first degree ``q`` whose remainder bound
-        ``a^(q+1) / (q+1)! e^a`` (``a = ||A||_1``) is below ``2^-56``; up to ``SMALL``
+        ``a^(q+1) / (q+1)! e^a`` (``a = ||A h||_1``) is below ``2^-56``; up to ``SMALL``
         rows :func:`scipy.linalg.expm` times ``X``.
     """
     if A.shape[0] <= SMALL:  # one call instead of the Python loop of thin products
-        return sla.expm(A) @ X
-    a = float(np.abs(A).sum(axis=0).max())
+        return sla.expm(A * h) @ X
+    a = float(np.abs(A).sum(axis=0).max()) * abs(h)
     q, bound = 0, np.exp(a)
     while q < max_terms and bound > 2.0 ** -56:
         q += 1
@@ -276,7 +279,7 @@ def taylor_columns(A: np.ndarray, X: np.ndarray, max_terms: int = 60) -> np.ndar
     Y = X.copy()
     term = X
     for k in range(1, q + 1):
-        term = (A @ term) / k
+        term = (A @ term) * (h / k)
         Y += term
     return Y
 
@@ -296,7 +299,7 @@ def _stepped(Bh: np.ndarray, h: int, m: int, T: float, omega: float) -> np.ndarr
     P = max(1, int(np.ceil(float(np.abs(Bh).sum(axis=0).max()) * T / STEP_NORM)))
     X = np.zeros((N, m))
     X[h * m:(h + 1) * m] = np.eye(m)
-    Y = taylor_columns(Bh * (T / P), X).reshape(2 * h + 1, m * m)
+    Y = taylor_columns(Bh, X, T / P).reshape(2 * h + 1, m * m)
     phase = np.outer(np.arange(1, P + 1) * (T / P), omega * np.arange(-h, h + 1))
     # cos x + sin x = sqrt 2 sin(x + pi/4)
     F = ((np.sqrt(2.0) * np.sin(phase + np.pi / 4)) @ Y).reshape(P, m, m)
