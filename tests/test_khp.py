@@ -18,6 +18,7 @@ from floquet import PeriodicSystem, hill_operator, monodromy
 from floquet._propagate import ScaledState
 from floquet.hill import match_exponents
 from floquet.khp import hill_real_form, koopman_hill, scaled_harmonics
+from validation.suite.cases.v5_classical import meissner_trace
 
 
 def mathieu(a, q, zeta=0.0):
@@ -242,3 +243,29 @@ def test_harmonic_multi_dof_against_monodromy():
             assert r.error_regime == "geometric"
     assert err < 1e-10
     np.testing.assert_allclose(r.monodromy, ref.monodromy, atol=1e-9)
+
+
+@pytest.mark.parametrize("a,b", [(1.0, 0.3), (2.3, 0.9), (4.1, 1.5), (0.8, 0.5)])
+def test_v5_meissner_trace(a, b):
+    """V5's closed-form Meissner trace (stiffness a + b, then a - b, pi each)."""
+    s = PeriodicSystem.piecewise(np.eye(1), np.zeros((1, 1)),
+                                 [np.array([[a + b]]), np.array([[a - b]])], [np.pi, np.pi])
+    r = koopman_hill(s, harmonics=64, tol=1e-4)
+    assert r.success, r.message
+    tr = float(np.sum(r.multipliers).real)
+    # the trace is the sum of two multipliers: at most twice their error
+    assert abs(tr - meissner_trace(a, b)) <= 2 * r.error_estimate
+
+
+@pytest.mark.parametrize("q", [0.5, 1.0, 2.0])
+def test_v5_mathieu_tongues(q):
+    """V5's classification: 1e-3 (1 + q) outside the first two tongues stable, their centres
+    unstable (scipy's mathieu_a / mathieu_b)."""
+    eps = 1e-3
+    for order in (1, 2):
+        lo, hi = mathieu_b(order, q), mathieu_a(order, q)
+        for a, stable in ((0.5 * (lo + hi), False), (lo - eps * (1 + q), True),
+                          (hi + eps * (1 + q), True)):
+            r = koopman_hill(mathieu(a, q), harmonics="auto", tol=1e-10)
+            assert r.success, r.message
+            assert (np.abs(r.multipliers).max() <= 1 + 1e-7) == stable, (q, order, a)
