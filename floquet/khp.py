@@ -241,13 +241,17 @@ class KhpLevel:
     multipliers : ndarray, complex, shape (m,)
     seconds : float
         Wall time of the exponential (s).
+    samples : ndarray, shape (P, m, m), or None
+        ``Phi(t_k)`` at ``t_k = k T / P`` (``samples[0]`` the identity), when requested.
     """
 
-    def __init__(self, harmonics: int, monodromy: np.ndarray, seconds: float):
+    def __init__(self, harmonics: int, monodromy: np.ndarray, seconds: float,
+                 samples: np.ndarray | None = None):
         self.harmonics = harmonics
         self.monodromy = monodromy
         self.multipliers = np.linalg.eigvals(monodromy)
         self.seconds = seconds
+        self.samples = samples
 
 
 def taylor_columns(A: np.ndarray, X: np.ndarray, h: float = 1.0,
@@ -293,8 +297,9 @@ def _tree_product(F: np.ndarray) -> np.ndarray:
     return F[0]
 
 
-def _stepped(Bh: np.ndarray, h: int, m: int, T: float, omega: float) -> np.ndarray:
-    """``Phi(T) = prod_k Phi(t_(k+1), t_k)`` from one short-time exponential (see module)."""
+def _stepped(Bh: np.ndarray, h: int, m: int, T: float, omega: float, samples: bool = False):
+    """``Phi(T) = prod_k Phi(t_(k+1), t_k)`` from one short-time exponential (see module);
+    ``(Phi, None)`` or, with ``samples``, ``(Phi, Phi(t_k) for k < P)``."""
     N = Bh.shape[0]
     P = max(1, int(np.ceil(float(np.abs(Bh).sum(axis=0).max()) * T / STEP_NORM)))
     X = np.zeros((N, m))
@@ -303,11 +308,17 @@ def _stepped(Bh: np.ndarray, h: int, m: int, T: float, omega: float) -> np.ndarr
     phase = np.outer(np.arange(1, P + 1) * (T / P), omega * np.arange(-h, h + 1))
     # cos x + sin x = sqrt 2 sin(x + pi/4)
     F = ((np.sqrt(2.0) * np.sin(phase + np.pi / 4)) @ Y).reshape(P, m, m)
-    return _tree_product(F)
+    if not samples:
+        return _tree_product(F), None
+    S = np.empty((P, m, m))
+    S[0] = np.eye(m)
+    for k in range(1, P):
+        S[k] = F[k - 1] @ S[k - 1]
+    return F[P - 1] @ S[P - 1], S
 
 
 def projected_monodromy(B: np.ndarray, H: int, Hs, m: int, T: float, omega: float,
-                        steps: str = "auto") -> list[KhpLevel]:
+                        steps: str = "auto", samples: bool = False) -> list[KhpLevel]:
     """``Phi_h`` of the Koopman-Hill projection for each truncation ``h`` in ``Hs``.
 
     Parameters
@@ -327,6 +338,9 @@ def projected_monodromy(B: np.ndarray, H: int, Hs, m: int, T: float, omega: floa
         ``"auto"``: the period in ``P`` sub-intervals with ``||B T / P||_1 <= STEP_NORM``,
         one short-time exponential for all of them (module docstring); ``"single"``: the
         one-interval formula ``C exp(B T) W``.
+    samples : bool
+        Keep the stepped projection's ``Phi(t_k)`` of the first truncation (for the
+        centroid unfolding of :func:`floquet.monodromy.monodromy_result`).
 
     Returns
     -------
@@ -339,13 +353,14 @@ def projected_monodromy(B: np.ndarray, H: int, Hs, m: int, T: float, omega: floa
         t0 = time.perf_counter()
         lo, hi = (H - h) * m, (H + h + 1) * m
         Bh = B[lo:hi, lo:hi]
+        S = None
         if steps == "auto":
-            Phi = _stepped(Bh, h, m, T, omega)
+            Phi, S = _stepped(Bh, h, m, T, omega, samples and not out)
         else:
             X = np.zeros((hi - lo, m))
             X[h * m:(h + 1) * m] = np.eye(m)
             Phi = exp_columns(Bh, T, X).reshape(2 * h + 1, m, m).sum(axis=0)
-        out.append(KhpLevel(h, Phi, time.perf_counter() - t0))
+        out.append(KhpLevel(h, Phi, time.perf_counter() - t0, S))
     return out
 
 
@@ -436,8 +451,8 @@ def _check_harmonics(harmonics) -> int | None:
     return int(harmonics)
 
 
-def _levels_at(st: ScaledState, H: int, estimate: bool,
-               steps: str) -> tuple[list[KhpLevel], float]:
+def _levels_at(st: ScaledState, H: int, estimate: bool, steps: str,
+               samples: bool) -> tuple[list[KhpLevel], float]:
     """The levels of truncation ``H`` (and its coarser ones) and the assembly time (s)."""
     t0 = time.perf_counter()
     blocks = scaled_harmonics(st, 2 * H)
@@ -445,12 +460,12 @@ def _levels_at(st: ScaledState, H: int, estimate: bool,
     t_asm = time.perf_counter() - t0
     hs = _coarser(H) if estimate else [H]
     return projected_monodromy(B, H, hs, 2 * st.n, st.system.period, st.system.omega,
-                               steps), t_asm
+                               steps, samples), t_asm
 
 
 def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
                  max_harmonics: int = 256, start_harmonics: int | None = None,
-                 estimate: bool = True, steps: str = "auto", unfold="mean",
+                 estimate: bool = True, steps: str = "auto", unfold="centroid",
                  rigid_body: str = "deflate", stable_tol: float = STABLE_TOL) -> FloquetResult:
     """Floquet multipliers and exponents by the Koopman-Hill projection.
 
@@ -480,8 +495,12 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         Estimate the truncation error from the truncations ``H/2``, ``H/4`` and ``H/8``
         (about a third more work: the cost grows like ``H^2``).  Without it
         ``error_estimate`` is NaN and ``success`` False.
-    unfold : "mean", None, FloquetResult or array_like
-        Reference exponents for unfolding, as in :func:`floquet.monodromy`.
+    unfold : "centroid", "mean", None, FloquetResult or array_like
+        Unfolding of the imaginary parts, as in :func:`floquet.monodromy`: ``"centroid"``
+        (default) applies Hill's eigenvector-centred criterion to the Floquet solutions
+        sampled at the stepped projection's nodes (the same basis as :func:`floquet.hill`
+        and :func:`floquet.analyze`; ``steps="single"`` has no samples and falls back to
+        ``"mean"``, the time-averaged system's eigenvalues).
     rigid_body : {"deflate", "keep"}
         As in :func:`floquet.hill`.
     stable_tol : float
@@ -512,26 +531,29 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         sys_e, r, note = split.system, split.count, split.note
     st = ScaledState(sys_e)
     analytic = not sys_e.is_piecewise
+    samples = isinstance(unfold, str) and unfold == "centroid"
     if H is None:
-        levels, est, H = _auto_levels(st, tol, max_harmonics, start_harmonics, steps)
+        levels, est, H = _auto_levels(st, tol, max_harmonics, start_harmonics, steps, samples)
     else:
-        levels, _ = _levels_at(st, H, estimate, steps)
+        levels, _ = _levels_at(st, H, estimate, steps, samples)
         est = truncation_estimate(levels if estimate else levels[:1], analytic)
     info = {"method": "khp", "success": True, "harmonics": H, "steps": steps}
+    if levels[0].samples is not None:
+        info["samples"] = levels[0].samples
     res = monodromy_result(system, sys_e, st, levels[0].monodromy, info, r, note, unfold,
                            stable_tol)
     return _finish(res, levels, est, H, 2 * sys_e.n, tol, t0)
 
 
 def _auto_levels(st: ScaledState, tol: float, max_harmonics: int, start: int | None,
-                 steps: str):
+                 steps: str, samples: bool):
     """Raise H by half (at least 2) until the estimate meets ``tol``;
     ``(levels, estimate, H)``."""
     top = st.system.max_harmonic
     H = start if start is not None else max(4, min(top or 4, max_harmonics))
     H = min(_check_harmonics(H), max_harmonics)
     while True:
-        levels, _ = _levels_at(st, H, True, steps)
+        levels, _ = _levels_at(st, H, True, steps, samples)
         est = truncation_estimate(levels, not st.system.is_piecewise)
         if est["error_estimate"] <= tol and est["asymptotic"] or H >= max_harmonics:
             return levels, est, H

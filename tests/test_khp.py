@@ -14,7 +14,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.special import mathieu_a, mathieu_b
 
-from floquet import PeriodicSystem, hill_operator, monodromy
+from floquet import PeriodicSystem, hill, hill_operator, monodromy
 from floquet._propagate import ScaledState
 from floquet.hill import match_exponents
 from floquet.khp import hill_real_form, koopman_hill, scaled_harmonics
@@ -269,3 +269,25 @@ def test_v5_mathieu_tongues(q):
             r = koopman_hill(mathieu(a, q), harmonics="auto", tol=1e-10)
             assert r.success, r.message
             assert (np.abs(r.multipliers).max() <= 1 + 1e-7) == stable, (q, order, a)
+
+
+def test_centroid_unfolding_gives_the_hill_basis():
+    """The default unfolding (Hill's eigenvector-centred criterion on the Floquet solutions
+    sampled at the stepped projection's nodes) gives Hill's basis exponents."""
+    rng = np.random.default_rng(3)
+    n = 5
+    X = rng.standard_normal((n, n))
+    M = np.diag(rng.uniform(0.5, 2.0, n))
+    K0 = 400.0 * (X @ X.T / n + np.eye(n))
+    g1, g2 = rng.standard_normal(n), rng.standard_normal(n)
+    K3 = 20.0 * np.outer(g1, g1) * (0.5 - 0.3j)
+    K5 = 15.0 * np.outer(g2, g2) * (0.2 + 0.4j)
+    s = PeriodicSystem.from_harmonics(M, 0.001 * K0 + 0.05 * M,
+                                      {0: K0, 3: K3, 5: K5}, 2 * np.pi / 3.0)
+    h = hill(s, harmonics=30)
+    assert h.success, h.message
+    r = koopman_hill(s, harmonics=24, tol=1e-8)
+    assert r.success, r.message
+    assert np.abs(r.centroids).max() < 0.5
+    assert mult_error(r.exponents, h.unfolded_exponents) < 1e-6 * np.abs(h.exponents).max()
+    assert mult_error(r.multipliers, h.multipliers) < 1e-8
