@@ -85,6 +85,8 @@ THETA13 = 5.371920351148152
 STEP_NORM = 1.0
 #: Factor on the difference to the truncation H/2 in the error estimate.
 SAFETY = 2.0
+#: Largest dense Hill matrix (rows) built: 8000 rows are 512 MB.
+MAX_SIZE = 8000
 #: Up to this size ``exp(B T) X`` is :func:`scipy.linalg.expm` times ``X``.
 SMALL = 96
 _PADE13 = (64764752532480000.0, 32382376266240000.0, 7771770303897600.0,
@@ -485,7 +487,7 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         Required accuracy of the multipliers (absolute; they are O(1)): ``success`` and
         ``converged`` are False when ``error_estimate > tol``.
     max_harmonics, start_harmonics : int
-        Limits of ``harmonics="auto"``.
+        Limits of ``harmonics="auto"`` (which also stops below :data:`MAX_SIZE` rows).
     steps : {"auto", "single"}
         ``"auto"`` (default): the stepped projection, the period cut into sub-intervals
         that all use one short-time exponential of the Hill matrix; ``"single"``: the
@@ -516,6 +518,12 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
         (``"algebraic"`` or ``"geometric"``, see :func:`truncation_estimate`),
         ``converged``, ``convergence`` (per truncation: harmonics, seconds, multipliers),
         ``seconds``.
+
+    Raises
+    ------
+    ValueError
+        Invalid options, or a fixed ``harmonics`` whose Hill matrix exceeds
+        :data:`MAX_SIZE` rows.
     """
     t0 = time.perf_counter()
     if not isinstance(system, PeriodicSystem):
@@ -535,6 +543,9 @@ def koopman_hill(system: PeriodicSystem, harmonics=16, *, tol: float = 1e-8,
     if H is None:
         levels, est, H = _auto_levels(st, tol, max_harmonics, start_harmonics, steps, samples)
     else:
+        if (2 * H + 1) * 2 * sys_e.n > MAX_SIZE:
+            raise ValueError(f"harmonics: H={H} gives a Hill matrix of {(2 * H + 1) * 2 * sys_e.n}"
+                             f" rows, more than MAX_SIZE={MAX_SIZE} (dense)")
         levels, _ = _levels_at(st, H, estimate, steps, samples)
         est = truncation_estimate(levels if estimate else levels[:1], analytic)
     info = {"method": "khp", "success": True, "harmonics": H, "steps": steps}
@@ -552,12 +563,15 @@ def _auto_levels(st: ScaledState, tol: float, max_harmonics: int, start: int | N
     top = st.system.max_harmonic
     H = start if start is not None else max(4, min(top or 4, max_harmonics))
     H = min(_check_harmonics(H), max_harmonics)
+    m = 2 * st.n
+    top_H = min(max_harmonics, max(0, (MAX_SIZE // m - 1) // 2))
+    H = min(H, top_H)
     while True:
         levels, _ = _levels_at(st, H, True, steps, samples)
         est = truncation_estimate(levels, not st.system.is_piecewise)
-        if est["error_estimate"] <= tol and est["asymptotic"] or H >= max_harmonics:
+        if est["error_estimate"] <= tol and est["asymptotic"] or H >= top_H:
             return levels, est, H
-        H = min(max(H + 2, -(-3 * H // 2)), max_harmonics)
+        H = min(max(H + 2, -(-3 * H // 2)), top_H)
 
 
 def _finish(res: FloquetResult, levels, est: dict, H: int, m: int, tol: float,

@@ -14,7 +14,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.special import mathieu_a, mathieu_b
 
-from floquet import PeriodicSystem, hill, hill_operator, monodromy
+from floquet import PeriodicSystem, hill, hill_operator, khp, monodromy
 from floquet._propagate import ScaledState
 from floquet.hill import match_exponents
 from floquet.khp import hill_real_form, koopman_hill, scaled_harmonics
@@ -291,3 +291,13 @@ def test_centroid_unfolding_gives_the_hill_basis():
     assert np.abs(r.centroids).max() < 0.5
     assert mult_error(r.exponents, h.unfolded_exponents) < 1e-6 * np.abs(h.exponents).max()
     assert mult_error(r.multipliers, h.multipliers) < 1e-8
+
+
+def test_dense_size_limit(monkeypatch):
+    s = chain()
+    with pytest.raises(ValueError, match="MAX_SIZE"):
+        koopman_hill(s, harmonics=400)
+    monkeypatch.setattr(khp, "MAX_SIZE", 200)
+    r = koopman_hill(meissner(1.0, 2.5, 1.0, 1.0), harmonics="auto", tol=1e-15,
+                     max_harmonics=10**6)
+    assert not r.success and r.hill_size <= 200
