@@ -29,6 +29,8 @@ KEYS = (
     "hill.modes8_s",
     "hill.assembly_share",
     "floquet.beam_model_s",
+    "floquet.beam_model_16_s",
+    "floquet.beam_model_error",
     "exudyn.ancf_over_modal",
     "floquet.long_period_s",
     "floquet.long_period_error",

@@ -62,8 +62,8 @@ __all__ = ["BENCHMARKS", "TARGETS", "run_bench"]
 
 #: Target of each figure, ``(key, relation, bound)``.
 TARGETS = (
-    ("exudyn.symbolic_over_floor", "<=", 2.0),
-    ("exudyn.python_over_floor", "<=", 5.0),
+    ("exudyn.symbolic_over_floor", "<=", 1.5),  # the README's Performance table
+    ("exudyn.python_over_floor", "<=", 4.0),
     ("floquet.speedup", ">=", 20.0),
     ("floquet.max_multiplier_error", "<=", 1e-8),
     ("campbell.over_single", "<=", 1.0),
@@ -78,7 +78,9 @@ TARGETS = (
     ("spectrum.psd_over_montecarlo", "<=", 0.01),
     ("hill.default_model_s", "<=", 30.0),  # issue 9 (validation.bench.hill)
     ("hill.modes8_s", "<=", 60.0),
-    ("floquet.beam_model_s", "<=", 60.0),
+    ("floquet.beam_model_s", "<=", 10.0),  # 8 elements per shaft
+    ("floquet.beam_model_16_s", "<=", 30.0),  # 16, the command line's default
+    ("floquet.beam_model_error", "<=", 1e-6),  # vs the monodromy (validation.bench.hill)
 )
 
 
@@ -357,7 +359,7 @@ FIGURES = (
     ("nonlinear", lambda n: {"nonlinear.over_brute_force": float(n["ratio"])}),
     ("measure", _measure_figures),
     ("spectrum", _spectrum_figures),
-    ("hill", lambda h: dict(h["figures"])),  # hill.*, floquet.beam_model_s (issue 9)
+    ("hill", lambda h: dict(h["figures"])),  # hill.*, floquet.beam_model_* (issue 9)
 )
 
 
