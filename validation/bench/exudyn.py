@@ -141,7 +141,8 @@ def exudyn_timings(gearbox=None, duration: float = 0.05, step: float = 1e-5,
     modes_per_plane : int, optional
         Ritz functions per shaft and plane (modal routes); default the builder's.
     repeat : int
-        Runs per route; the fastest is reported (less noise from other processes).
+        Runs per route, interleaved (every route once, then again); the fastest of each
+        route is reported (less noise from other processes).
     profile : bool
         Also run every route of :data:`PROFILE_ROUTES` and measure ``callback_us``.
 
@@ -161,14 +162,16 @@ def exudyn_timings(gearbox=None, duration: float = 0.05, step: float = 1e-5,
     table = dict(ROUTES, **PROFILE_ROUTES)
     names = list(routes) + ([r for r in PROFILE_ROUTES if r not in routes] if profile else [])
     wall, cpu, n_ode2, newton, runs = {}, {}, {}, {}, {}
-    for name in names:
-        model, mesh, opts = table[name]
-        best = None
-        for _ in range(max(1, int(repeat))):
+    fastest = {}
+    for _ in range(max(1, int(repeat))):  # interleaved: each repeat runs every route once
+        for name in names:
+            model, mesh, opts = table[name]
             r = _run(gearbox, model, mesh, opts, duration, step, elements_per_shaft,
                      modes_per_plane)
-            if best is None or r["wall_time_s"] < best["wall_time_s"]:
-                best = r
+            if name not in fastest or r["wall_time_s"] < fastest[name]["wall_time_s"]:
+                fastest[name] = r
+    for name in names:
+        best = fastest[name]
         wall[name] = best["wall_time_s"]
         cpu[name] = best.get("cpu_time_s", float("nan"))
         n_ode2[name] = best["n_ode2"]
