@@ -1,8 +1,10 @@
 """The analyses behind the CLI and the sweeps: one gearbox description in, plain data out.
 
 Each function takes a checked :class:`models.Gearbox` and keyword options, dispatches on
-the model name (:data:`MODELS`) and returns a JSON-ready dict (numpy arrays allowed), so
-a batch task is one description and one options dict, picklable both ways.
+the model name (:data:`MODELS`) and returns a result bunch (:mod:`validation.common.results`:
+a dict with attribute access in the shared result style, numpy arrays allowed, JSON-ready
+through :func:`validation.common.jsonify.json_ready`), so a batch task is one description and
+one options dict, picklable both ways.
 """
 
 from __future__ import annotations
@@ -28,6 +30,7 @@ from validation.amm.model import STIFFNESS_TOL, build_amm
 from validation.amm.simulate import simulate
 from validation.common.io import write_json_atomic, write_text_atomic
 from validation.common.jsonify import json_ready
+from validation.common.results import FloquetData, ModesData, SimulateData
 from validation.faults.floquet import (
     FLOQUET_CUTOFF_HZ,
     faulted_floquet_data,
@@ -83,13 +86,13 @@ def periodic_system(gb: Gearbox, model: str = "amm",
 
 
 def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
-               basis: str = DEFAULT_BASIS, elements_per_shaft: int = 16) -> dict:
+               basis: str = DEFAULT_BASIS, elements_per_shaft: int = 16) -> ModesData:
     """Natural frequencies at mean mesh stiffness (JSON keys of DESIGN ``modes``)."""
     _check_model(model)
     if model == "amm":
         amm = build_amm(gb, modes_per_plane, basis)
         r = amm.natural_frequencies()
-        return {
+        return ModesData({
             "model": model,
             "basis": basis,
             "modes_per_plane": modes_per_plane,
@@ -100,7 +103,7 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
             "damped_frequencies_hz": r.damped_frequencies_hz,
             "torsional_fraction": r.torsional_fraction,
             "labels": list(r.labels),
-        }
+        })
     if model == "exudyn-modal":
         r = exudyn_natural_frequencies(gb, model="modal", modes_per_plane=modes_per_plane,
                                        basis=basis)
@@ -110,7 +113,7 @@ def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_M
                                        elements_per_shaft=elements_per_shaft)
         r.update(elements_per_shaft=elements_per_shaft)
     r["model"] = model
-    return r
+    return ModesData(r)
 
 
 # FLOQUET_CUTOFF_HZ, the default modal cutoff of the Floquet analyses (6 kHz), is defined in
@@ -124,7 +127,7 @@ MONODROMY_RTOL, MONODROMY_CHECK_RTOL = 1e-11, 1e-13
 def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonics=None,
                  modes_per_plane: int = DEFAULT_MODES_PER_PLANE, basis: str = DEFAULT_BASIS,
                  elements_per_shaft: int = 16, tol: float = 1e-8,
-                 cutoff_hz: float | None = FLOQUET_CUTOFF_HZ) -> dict:
+                 cutoff_hz: float | None = FLOQUET_CUTOFF_HZ) -> FloquetData:
     """Floquet exponents of the linear periodic model (JSON keys of DESIGN ``floquet``).
 
     ``method``:
@@ -204,7 +207,7 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
             success = False
             message += (f"; mesh stiffness series truncated: relative RMS error {trunc:.1e} "
                         f"> {STIFFNESS_TOL:.0e}")
-    return {
+    return FloquetData({
         "model": model,
         "method": method,
         "fundamental_hz": 1.0 / system.period,
@@ -225,14 +228,14 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
         "route": str(res.get("route", res.get("method", method))),
         "error_estimate": float(res.get("error_estimate", res.get("monodromy_difference",
                                                                    np.nan))),
-    }
+    })
 
 
 def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
                   sample_rate_hz: float = 20000.0,
                   modes_per_plane: int = DEFAULT_MODES_PER_PLANE, basis: str = DEFAULT_BASIS,
                   elements_per_shaft: int = 16,
-                  profile: bool = False) -> dict:
+                  profile: bool = False) -> SimulateData:
     """Time response: gear angular velocities (rad/s, vibration part), gear-centre
     translations (m), mesh deflections (m) and bearing forces (N) on a uniform grid."""
     _check_model(model)
@@ -257,8 +260,9 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
             label = b.name or f"bearing{i}"
             sig[f"{label}.force_y"] = fb[:, 0]
             sig[f"{label}.force_z"] = fb[:, 1]
-        return {"model": model, "t": r.t, "signals": sig, "wall_time_s": r.wall_time,
-                "realtime_factor": r.simulated_per_wall, "method": r.method}
+        return SimulateData({"model": model, "t": r.t, "signals": sig,
+                             "wall_time_s": r.wall_time,
+                             "realtime_factor": r.simulated_per_wall, "method": r.method})
     opts = {"modes_per_plane": modes_per_plane, "basis": basis} if model == "exudyn-modal" \
         else {"elements_per_shaft": elements_per_shaft}
     out = simulate_exudyn(gb, model=model.removeprefix("exudyn-"), duration=duration,
@@ -275,9 +279,9 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
             v = np.asarray(v).reshape(nt, -1)
             for j, label in enumerate(labels[: v.shape[1]]):
                 sig[f"{name}.{label}"] = v[:, j]
-    return {"model": model, "t": np.asarray(out["t"]), "signals": sig,
-            "wall_time_s": out["wall_time_s"], "realtime_factor": out["realtime_factor"],
-            "method": "exudyn"}
+    return SimulateData({"model": model, "t": np.asarray(out["t"]), "signals": sig,
+                         "wall_time_s": out["wall_time_s"],
+                         "realtime_factor": out["realtime_factor"], "method": "exudyn"})
 
 
 def simulate_to_dir(gb: Gearbox, model: str = "amm", duration: float = 0.5,

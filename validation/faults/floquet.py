@@ -39,6 +39,7 @@ from models.gears.faults import STIFFNESS_TYPES
 from models.gears.mesh_stiffness import TabulatedStiffness
 from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
 from validation.amm.model import STIFFNESS_TOL, build_amm
+from validation.common.results import FloquetData
 
 __all__ = ["FLOQUET_CUTOFF_HZ", "has_stiffness_faults", "has_tabulated_stiffness",
            "knot_stiffness", "local_fault_system", "faulted_floquet_data"]
@@ -232,7 +233,7 @@ def local_fault_system(gb, modes_per_plane: int | None = None, basis: str | None
 
 
 def faulted_floquet_data(gb, modes_per_plane: int | None = None, basis: str | None = None,
-                         cutoff_hz: float | None = None, tol: float = 1e-8) -> dict:
+                         cutoff_hz: float | None = None, tol: float = 1e-8) -> FloquetData:
     """Floquet exponents of a gearbox with stiffness faults over the long period, or of a
     healthy one with tabulated stiffness over its period (keys of
     :func:`validation.analyses.floquet_data`; ``route`` ``local-fault monodromy`` or
@@ -257,7 +258,7 @@ def faulted_floquet_data(gb, modes_per_plane: int | None = None, basis: str | No
         reduction = {"cutoff_hz": float(info["cutoff_hz"]), "modes": info["modes"],
                      "static_correction": info["static_correction"],
                      "full_n_dof": info["full_n_dof"]}
-    return {
+    return FloquetData({
         "model": "amm",
         "method": "monodromy",
         "fundamental_hz": float(info["fundamental_hz"]),
@@ -283,4 +284,4 @@ def faulted_floquet_data(gb, modes_per_plane: int | None = None, basis: str | No
         "undetermined": int(np.sum(~np.isfinite(mu))),
         "long_period": {k: v for k, v in info.items()
                         if k not in ("cutoff_hz", "stiffness_truncation_error")},
-    }
+    })
