@@ -28,12 +28,32 @@ import time
 
 import numpy as np
 
+from floquet.resultstyle import ResultBunch
 from models.description.gearbox import Gearbox
 from models.exudyn.builder import build_exudyn_gearbox, new_system
 from models.exudyn.static import solve_static_state, static_initial_state
 from models.gears.transmission_error import describe_faults, faults_note
 
-__all__ = ["AllocationCheck", "default_simulation_settings", "simulate_exudyn"]
+__all__ = ["AllocationCheck", "ExudynSimulation", "default_simulation_settings",
+           "simulate_exudyn"]
+
+
+class ExudynSimulation(ResultBunch):
+    """The time response of :func:`simulate_exudyn`: a dict with attribute access.
+
+    Keys: ``t`` (n_t,) s; ``gear_angular_velocity`` {gear: (n_t,) rad/s};
+    ``gear_translation`` {gear: (n_t, 2) m}; ``mesh_deflection`` {mesh: (n_t,) m};
+    ``mesh_force`` {mesh: (n_t,) N}; ``bearing_force`` {bearing: (n_t, 2) N}; with runout or
+    pitch errors ``mesh_transmission_error`` {mesh: (n_t,) m}; ``faults``, ``wall_time_s``,
+    ``cpu_time_s``, ``realtime_factor``, ``model``, ``mesh_function``, ``n_ode2``,
+    ``newton`` and, when asked, ``handle`` (not saved by :meth:`save`).
+    """
+
+    UNITS = {"t": "s", "gear_angular_velocity": "rad/s", "gear_translation": "m",
+             "mesh_deflection": "m", "mesh_force": "N", "bearing_force": "N",
+             "mesh_transmission_error": "m", "wall_time_s": "s", "cpu_time_s": "s"}
+    DESCRIPTIONS = {"t": "output times", "gear_translation": "gear centre (y, z)",
+                    "bearing_force": "bearing force (y, z)"}
 
 
 def default_simulation_settings(duration: float = 0.05, step: float | None = None,
@@ -118,7 +138,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
                     static_start: bool = True, newton_absolute_tolerance: float = 1e-4,
                     newton_relative_tolerance: float = 1e-8, simulation_settings=None,
                     return_handle: bool = False, static_solve: bool = False,
-                    **build_options) -> dict:
+                    **build_options) -> ExudynSimulation:
     """Time response of an Exudyn gearbox model on a uniform time grid.
 
     Parameters
@@ -166,11 +186,11 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
 
     Returns
     -------
-    dict
-        :meth:`ExudynGearbox.outputs` plus ``faults`` (one line per fault applied, empty
-        when healthy), with runout or pitch errors ``mesh_transmission_error`` ({mesh:
-        (n_t,)} m), ``wall_time_s``, ``cpu_time_s`` (of this
-        process, less sensitive to other load), ``realtime_factor`` (simulated seconds per
+    ExudynSimulation
+        A dict with attribute access: :meth:`ExudynGearbox.outputs` plus ``faults``
+        (one line per fault applied, empty when healthy), with runout or pitch errors
+        ``mesh_transmission_error`` ({mesh: (n_t,)} m), ``wall_time_s``, ``cpu_time_s`` (of
+        this process, less sensitive to other load), ``realtime_factor`` (simulated seconds per
         wall second), ``model``, ``mesh_function``, ``n_ode2``, ``newton``
         (``iterations``, ``steps``, ``iterations_per_step``, ``jacobian_updates``,
         ``rejected_modified_newton``, ``allocations_per_iteration``) and, with
@@ -202,7 +222,7 @@ def simulate_exudyn(gearbox: Gearbox, model: str = "modal", duration: float = 0.
                newton=_newton_statistics(h.mbs, n_alloc))
     if return_handle:
         out["handle"] = h
-    return out
+    return ExudynSimulation(out)
 
 
 def _check_simulation(gearbox, model, mesh_function, static_start, static_solve) -> str:
