@@ -14,11 +14,12 @@ arrays and the JSON metadata that ``_metadata()`` returned.  The NPZ file holds 
 by name plus ``__meta__``: a JSON text with the class name, the format version, the units
 and descriptions of every array, and the metadata (names, flags, scalars).
 
-:class:`ResultBunch` is the generic result of this style for results that are mappings: a
-dict with attribute access (SciPy's :class:`~scipy.optimize.OptimizeResult`) whose arrays,
-scalars and units are found from its entries, so a function that returned a dict returns a
-named bunch with the same keys and values and every caller (``res["key"]``, JSON of its
-content) keeps working.
+:class:`EntriesStyle` finds the three methods from a result's named entries and the units a
+class lists in ``UNITS``.  Its two forms: :class:`ResultBunch`, for results that are mappings,
+a dict with attribute access (SciPy's :class:`~scipy.optimize.OptimizeResult`), so a function
+that returned a dict returns a named bunch with the same keys and values and every caller
+(``res["key"]``, JSON of its content) keeps working; and :class:`ResultFields`, for frozen
+dataclass results, whose fields are the entries.
 
 Numpy and SciPy's result bunch only: pandas is imported inside
 :meth:`ResultStyle.to_dataframe` (optional; a clear ``ImportError`` without it) and
@@ -31,14 +32,15 @@ import html
 import json
 import os
 import tempfile
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import ClassVar
 
 import numpy as np
 from scipy.optimize import OptimizeResult
 
-__all__ = ["Quantity", "ResultStyle", "ResultBunch", "figure_axes", "FORMAT_VERSION"]
+__all__ = ["Quantity", "ResultStyle", "EntriesStyle", "ResultBunch", "ResultFields",
+           "figure_axes", "FORMAT_VERSION"]
 
 FORMAT_VERSION = 1
 
@@ -249,12 +251,11 @@ def _from_meta(v):
     return v
 
 
-class ResultBunch(ResultStyle, OptimizeResult):
-    """A result that is a mapping: a dict with attribute access, in the shared result style.
+class EntriesStyle(ResultStyle):
+    """The result style found from a result's named entries (base of the two forms below).
 
-    ``res["key"]`` and ``res.key`` both work; ``dict(res)`` and JSON of its content are
-    those of the plain dict it replaces.  Subclasses name a result and say what its arrays
-    are through two class attributes:
+    A subclass gives ``_entries()`` (name -> value, in order) and says what its arrays are
+    through class attributes:
 
     ``UNITS : dict[str, str]``
         The unit of an entry (``"-"`` dimensionless); entries not listed show ``""``.  For
@@ -262,12 +263,13 @@ class ResultBunch(ResultStyle, OptimizeResult):
         unit of all its members unless ``"group/member"`` is listed.
     ``DESCRIPTIONS : dict[str, str]``
         A short meaning of an entry.
+    ``INDEX : str or None``
+        The entry used as the index of :meth:`to_dataframe` (else the row number).
 
-    The display lists the scalar entries (``success`` and ``message`` first when present);
-    :meth:`to_dataframe` is the table of the 1-D entries of one length (the length of the
-    first 1-D entry; ``INDEX`` names an entry to use as the index, else the row number);
-    :meth:`save` writes every array, every group of arrays (as ``group/member``) and,
-    as JSON metadata, every other entry JSON can hold (numbers, text, flags, ``None``,
+    The repr lists the status, the message and the scalar entries; :meth:`to_dataframe` is
+    the table of the 1-D entries of one length (that of ``INDEX``, else of the first 1-D
+    entry); :meth:`save` writes every array, every group of arrays (as ``group/member``)
+    and, as JSON metadata, every other entry JSON can hold (numbers, text, flags, ``None``,
     lists, nested dicts; tuples come back as lists; entries JSON cannot hold are left out
     and named in the file's metadata under ``not_saved``).
     """
@@ -275,6 +277,9 @@ class ResultBunch(ResultStyle, OptimizeResult):
     UNITS: ClassVar[dict[str, str]] = {}
     DESCRIPTIONS: ClassVar[dict[str, str]] = {}
     INDEX: ClassVar[str | None] = None
+
+    def _entries(self) -> dict:
+        raise NotImplementedError
 
     # ------------------------------------------------------------------ contents
     def _unit(self, key: str) -> str:
@@ -287,12 +292,13 @@ class ResultBunch(ResultStyle, OptimizeResult):
         return self.DESCRIPTIONS.get(key, self.DESCRIPTIONS.get(key.split("/", 1)[0], ""))
 
     def _summary(self) -> str:
+        entries = self._entries()
         parts = []
-        msg = self.get("message")
+        msg = entries.get("message")
         if isinstance(msg, str) and msg:
             one = " ".join(msg.split())
             parts.append(one if len(one) <= 60 else one[:57] + "...")
-        for k, v in self.items():
+        for k, v in entries.items():
             if k in ("success", "message") or not _is_scalar(v):
                 continue
             if isinstance(v, str) and (len(v) > 40 or "\n" in v):
@@ -310,7 +316,7 @@ class ResultBunch(ResultStyle, OptimizeResult):
 
     def _quantities(self) -> dict[str, Quantity]:
         q = {}
-        for k, v in self.items():
+        for k, v in self._entries().items():
             if _is_array(v):
                 q[k] = Quantity(v, self._unit(k), self._description(k))
             elif _is_array_group(v):
@@ -320,7 +326,7 @@ class ResultBunch(ResultStyle, OptimizeResult):
         return q
 
     def _columns(self):
-        cols = {k: v for k, v in self.items() if _is_column(v)}
+        cols = {k: v for k, v in self._entries().items() if _is_column(v)}
         if not cols:
             raise ValueError(f"{type(self).__name__} has no 1-D entries to tabulate")
         if self.INDEX is not None and self.INDEX in cols:
@@ -339,7 +345,7 @@ class ResultBunch(ResultStyle, OptimizeResult):
 
     def _metadata(self) -> dict:
         entries, not_saved, groups = {}, [], {}
-        for k, v in self.items():
+        for k, v in self._entries().items():
             if _is_array(v):
                 continue
             if _is_array_group(v):
@@ -349,11 +355,12 @@ class ResultBunch(ResultStyle, OptimizeResult):
                 entries[k] = _to_meta(v)
             except TypeError:
                 not_saved.append(k)
-        return {"order": list(self), "entries": entries, "groups": groups,
+        return {"order": list(self._entries()), "entries": entries, "groups": groups,
                 "not_saved": not_saved}
 
-    @classmethod
-    def _from_saved(cls, arrays: dict[str, np.ndarray], meta: dict):
+    @staticmethod
+    def _saved_entries(arrays: dict[str, np.ndarray], meta: dict) -> dict:
+        """The entries read back from a file :meth:`save` wrote, in their order."""
         md = meta.get("metadata", {})
         entries = {k: _from_meta(v) for k, v in md.get("entries", {}).items()}
         groups = {g: {m: arrays[f"{g}/{m}"] for m in members}
@@ -366,7 +373,45 @@ class ResultBunch(ResultStyle, OptimizeResult):
                 out[k] = groups[k]
             elif k in entries:
                 out[k] = entries[k]
-        return cls(out)
+        return out
+
+
+class ResultBunch(EntriesStyle, OptimizeResult):
+    """A result that is a mapping: a dict with attribute access, in the shared result style.
+
+    ``res["key"]`` and ``res.key`` both work; ``dict(res)`` and JSON of its content are
+    those of the plain dict it replaces.  Subclasses name a result and give the ``UNITS``,
+    ``DESCRIPTIONS`` (and ``INDEX``) of :class:`EntriesStyle`.  :meth:`load` gives back the
+    saved entries (those JSON cannot hold are missing).
+    """
+
+    def _entries(self) -> dict:
+        return self
+
+    @classmethod
+    def _from_saved(cls, arrays: dict[str, np.ndarray], meta: dict):
+        return cls(cls._saved_entries(arrays, meta))
+
+
+class ResultFields(EntriesStyle):
+    """The shared result style for a (frozen) dataclass result: its fields are the entries.
+
+    Mix it in before the dataclass decorator's generated methods take the repr: declare the
+    class ``@dataclass(frozen=True, repr=False)`` so :meth:`ResultStyle.__repr__` is used.
+    :meth:`load` builds the object from the saved fields; a field JSON cannot hold (e.g. a
+    nested result object) makes it refuse with a ValueError naming it.
+    """
+
+    def _entries(self) -> dict:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    @classmethod
+    def _from_saved(cls, arrays: dict[str, np.ndarray], meta: dict):
+        lost = meta.get("metadata", {}).get("not_saved", [])
+        if lost:
+            raise ValueError(f"{cls.__name__}.load: the file lacks the field(s) "
+                             f"{', '.join(lost)} (not storable in an NPZ file)")
+        return cls(**cls._saved_entries(arrays, meta))
 
 
 def figure_axes(ax=None, nrows: int = 1, sharex: bool = True, height: float = 2.6):

@@ -1,12 +1,14 @@
-"""The generic result bunch: a dict with attribute access in the shared result style."""
+"""The generic result forms of the shared style: the bunch (a dict with attribute access) and
+the dataclass fields."""
 
 import json
 import pickle
+from dataclasses import dataclass
 
 import numpy as np
 import pytest
 
-from floquet.resultstyle import ResultBunch, ResultStyle
+from floquet.resultstyle import ResultBunch, ResultFields, ResultStyle
 from validation.common.jsonify import json_ready, json_text
 
 
@@ -121,3 +123,32 @@ def test_json_of_a_bunch_is_that_of_the_plain_dict():
     assert json_text(r) == json_text(plain)
     small = DemoData(a=1, b=[1.0, 2.0], c={"x": "y"})
     assert json.dumps(small) == json.dumps({"a": 1, "b": [1.0, 2.0], "c": {"x": "y"}})
+
+
+@dataclass(frozen=True, repr=False)
+class DemoFields(ResultFields):
+    """A frozen dataclass result in the shared style."""
+
+    UNITS = {"f": "Hz", "amplitude": "m"}
+
+    f: np.ndarray
+    amplitude: np.ndarray
+    resolution_hz: float
+    label: str = "x"
+
+
+def test_dataclass_result_fields(tmp_path):
+    r = DemoFields(np.array([1.0, 2.0]), np.array([0.1, 0.2]), 1.0)
+    assert repr(r) == "<DemoFields: resolution_hz=1, label=x, 2 arrays>"
+    assert "<code>f</code></td><td>2</td><td>Hz" in r._repr_html_()
+    back = DemoFields.load(r.save(tmp_path / "f.npz"))
+    assert type(back) is DemoFields and back.resolution_hz == 1.0 and back.label == "x"
+    np.testing.assert_array_equal(back.amplitude, r.amplitude)
+    with pytest.raises(ValueError, match="lacks the field.*label"):
+        DemoFields.load(DemoFields(r.f, r.amplitude, 1.0, object()).save(tmp_path / "g"))
+
+
+def test_dataclass_result_table():
+    pytest.importorskip("pandas")
+    df = DemoFields(np.array([1.0, 2.0]), np.array([0.1, 0.2]), 1.0).to_dataframe()
+    assert list(df.columns) == ["f", "amplitude"] and df.attrs["units"]["amplitude"] == "m"
