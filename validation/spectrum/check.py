@@ -22,6 +22,7 @@ import scipy.signal
 from scipy.integrate import solve_ivp
 
 from floquet import analyze
+from floquet.resultstyle import ResultFields
 
 __all__ = ["MonteCarloPSD", "interpolated_white_psd", "montecarlo_psd", "state_blocks",
            "steady_state_by_integration", "welch_relative_std"]
@@ -123,10 +124,15 @@ def welch_relative_std(averages: int, bins: int = 1) -> float:
     return float(np.sqrt(1.08 * 1.944 / (averages * max(bins, 1))))
 
 
-@dataclass(frozen=True)
-class MonteCarloPSD:
+@dataclass(frozen=True, repr=False)
+class MonteCarloPSD(ResultFields):
     """Welch estimate: ``frequency_hz`` (nf,), ``value`` (nf, p), ``averages``, ``seconds``,
     ``dt``, ``sigma``."""
+
+    UNITS = {"frequency_hz": "Hz", "seconds": "s", "dt": "s"}
+    DESCRIPTIONS = {"value": "output PSD per row (output unit^2 / Hz)",
+                    "seconds": "wall time of the simulation"}
+    INDEX = "frequency_hz"
 
     frequency_hz: np.ndarray
     value: np.ndarray

@@ -6,11 +6,13 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floquet.resultstyle import ResultFields
+
 __all__ = ["Spectrum", "amplitude_spectrum", "find_peaks", "spectrogram"]
 
 
-@dataclass(frozen=True)
-class Spectrum:
+@dataclass(frozen=True, repr=False)
+class Spectrum(ResultFields):
     """One-sided amplitude spectrum.
 
     Attributes
@@ -23,6 +25,10 @@ class Spectrum:
     resolution_hz : float
         Bin spacing 1 / (record length) (Hz).
     """
+
+    UNITS = {"f": "Hz", "resolution_hz": "Hz"}
+    DESCRIPTIONS = {"f": "bin frequencies", "amplitude": "sinusoid amplitude per bin (Hann)"}
+    INDEX = "f"
 
     f: np.ndarray
     amplitude: np.ndarray
