@@ -282,13 +282,15 @@ class EntriesStyle(ResultStyle):
         raise NotImplementedError
 
     # ------------------------------------------------------------------ contents
-    def _unit(self, key: str) -> str:
+    def _unit(self, key) -> str:
+        key = str(key)
         if key in self.UNITS:
             return self.UNITS[key]
         group = key.split("/", 1)[0]
         return self.UNITS.get(group, "") if "/" in key else ""
 
-    def _description(self, key: str) -> str:
+    def _description(self, key) -> str:
+        key = str(key)
         return self.DESCRIPTIONS.get(key, self.DESCRIPTIONS.get(key.split("/", 1)[0], ""))
 
     def _summary(self) -> str:
