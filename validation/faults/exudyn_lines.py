@@ -41,6 +41,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from floquet.resultstyle import ResultFields
 from models.exudyn.build import exudyn_natural_frequencies, simulate_exudyn
 from models.gears.geometry import shaft_speeds_hz
 from models.gears.transmission_error import fault_fundamental_hz
@@ -53,8 +54,8 @@ __all__ = ["FaultLineComparison", "compare_fault_lines", "SAMPLES_PER_PERIOD"]
 SAMPLES_PER_PERIOD = 3600
 
 
-@dataclass(frozen=True)
-class FaultLineComparison:
+@dataclass(frozen=True, repr=False)
+class FaultLineComparison(ResultFields):
     """Line-by-line comparison; arrays (n_lines,).
 
     Attributes
@@ -78,6 +79,12 @@ class FaultLineComparison:
     simulation : dict
         The Exudyn result analysed (to reuse, e.g. against another reference).
     """
+
+    UNITS = {"f0_hz": "Hz", "harmonic": "-", "frequency_hz": "Hz", "db": "dB",
+             "relative_difference": "-", "near_resonance": "-", "band_db": "dB"}
+    DESCRIPTIONS = {"reference": "AMM Hann line coefficient (signal unit)",
+                    "simulated": "Exudyn Hann line coefficient (signal unit)"}
+    INDEX = "harmonic"
 
     model: str
     signal: str

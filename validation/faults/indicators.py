@@ -39,8 +39,11 @@ from dataclasses import dataclass
 import numpy as np
 from scipy.interpolate import CubicSpline
 
+from floquet.resultstyle import ResultBunch, ResultFields
+
 __all__ = [
     "TSAResult",
+    "FaultIndicators",
     "tsa",
     "order_amplitudes",
     "residual_signal",
@@ -57,8 +60,8 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class TSAResult:
+@dataclass(frozen=True, repr=False)
+class TSAResult(ResultFields):
     """Time-synchronous average of one shaft.
 
     Attributes
@@ -71,6 +74,10 @@ class TSAResult:
     angle : (n,) array
         Shaft angle of the samples (revolutions, 0 .. (n-1)/n).
     """
+
+    UNITS = {"shaft_hz": "Hz", "angle": "rev"}
+    DESCRIPTIONS = {"average": "one revolution's average (signal units)"}
+    INDEX = "angle"
 
     average: np.ndarray
     n_revolutions: int
@@ -237,11 +244,24 @@ def sideband_energy_ratio(average, teeth: int, harmonic: int = 1, n_sidebands: i
     return float(side / A[m]) if A[m] > 0 else float("nan")
 
 
-def indicators(x, fs: float, shaft_hz: float, teeth: int, samples_per_revolution=None) -> dict:
-    """All indicators of one signal for one shaft/gear: a flat dict of floats."""
+class FaultIndicators(ResultBunch):
+    """The condition indicators of one signal (:func:`indicators`): a flat mapping of floats.
+
+    ``rms``, ``tsa_rms`` (signal units), ``kurtosis``, ``fm0``, ``fm4``, ``na4``, ``m6a``,
+    ``sideband_level`` (signal units), ``sideband_energy_ratio`` (dimensionless) and
+    ``n_revolutions`` averaged.
+    """
+
+    UNITS = {"kurtosis": "-", "fm0": "-", "fm4": "-", "na4": "-", "m6a": "-",
+             "sideband_energy_ratio": "-"}
+
+
+def indicators(x, fs: float, shaft_hz: float, teeth: int,
+               samples_per_revolution=None) -> FaultIndicators:
+    """All indicators of one signal for one shaft/gear: a flat mapping of floats."""
     avg = tsa(x, fs, shaft_hz, samples_per_revolution)
     lo, hi = sideband_level(avg, teeth)
-    return {
+    return FaultIndicators({
         "rms": rms(x),
         "kurtosis": kurtosis(x),
         "tsa_rms": rms(avg.average),
@@ -252,4 +272,4 @@ def indicators(x, fs: float, shaft_hz: float, teeth: int, samples_per_revolution
         "sideband_level": lo + hi,
         "sideband_energy_ratio": sideband_energy_ratio(avg, teeth),
         "n_revolutions": avg.n_revolutions,
-    }
+    })

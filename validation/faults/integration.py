@@ -32,16 +32,17 @@ from dataclasses import dataclass
 import numpy as np
 
 from floquet import magnus4_step
+from floquet.resultstyle import ResultBunch, ResultFields
 from models.gears.transmission_error import mesh_transmission_error
 from models.sensors import amm_outputs
 from validation.amm.simulate import static_state
 from validation.faults.steady import long_fundamental_hz
 
-__all__ = ["IntegratedPeriod", "integrate_to_steady_state", "line_errors"]
+__all__ = ["IntegratedPeriod", "LineErrors", "integrate_to_steady_state", "line_errors"]
 
 
-@dataclass(frozen=True)
-class IntegratedPeriod:
+@dataclass(frozen=True, repr=False)
+class IntegratedPeriod(ResultFields):
     """The last long period of a long integration.
 
     Attributes
@@ -55,6 +56,10 @@ class IntegratedPeriod:
     wall_time_s : float
     steps_per_period : int
     """
+
+    UNITS = {"t": "s", "transient": "-", "wall_time_s": "s"}
+    DESCRIPTIONS = {"x": "displacement (P, n)", "v": "velocity (P, n)"}
+    INDEX = "t"
 
     t: np.ndarray
     x: np.ndarray
@@ -184,7 +189,18 @@ def integrate_to_steady_state(model, *, samples: int = 4096, decay_tol: float = 
                             time.perf_counter() - tic, int(nstep))
 
 
-def line_errors(prediction, period: IntegratedPeriod, model) -> dict:
+class LineErrors(ResultBunch):
+    """Per sensor (:func:`line_errors`): ``{"error": float, "f": (K,) Hz, "amplitude": (K,)}``."""
+
+    def _summary(self) -> str:
+        if not self:
+            return "no sensors"
+        worst = max(self, key=lambda k: self[k]["error"])
+        return (f"{len(self)} sensors, largest line error {self[worst]['error']:.3g} "
+                f"of the strongest line ({worst})")
+
+
+def line_errors(prediction, period: IntegratedPeriod, model) -> LineErrors:
     """Per sensor of a :class:`validation.spectrum.healthy.SpectrumResult` (AMM sensors except mesh
     forces): ``max_k |2 |Y_k| - A_k|`` over its lines, relative to its strongest line, with
     ``Y_k`` the integrated period's harmonics (:meth:`IntegratedPeriod.harmonics`); and the
@@ -207,4 +223,4 @@ def line_errors(prediction, period: IntegratedPeriod, model) -> dict:
         a[0] /= 2
         err = max(abs(a[k] - v) for k, v in lines.items()) / top
         res[nm] = {"error": float(err), "f": f, "amplitude": a}
-    return res
+    return LineErrors(res)

@@ -23,13 +23,14 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 
+from floquet.resultstyle import ResultFields
 from validation.amm.simulate import static_state
 
 __all__ = ["FromRestRecord", "from_rest_record"]
 
 
-@dataclass(frozen=True)
-class FromRestRecord:
+@dataclass(frozen=True, repr=False)
+class FromRestRecord(ResultFields):
     """Sensor record from ``t = 0``.
 
     Attributes
@@ -40,6 +41,10 @@ class FromRestRecord:
     steps_per_period : int
     wall_time_s : float
     """
+
+    UNITS = {"t": "s", "period": "s", "wall_time_s": "s"}
+    DESCRIPTIONS = {"y": "outputs (K, p)"}
+    INDEX = "t"
 
     t: np.ndarray
     y: np.ndarray

@@ -28,6 +28,7 @@ import numpy as np
 from floquet import PeriodicSystem
 from floquet.longperiod.harmonic import lowrank_periodic_response
 from floquet.period import common_fundamental
+from floquet.resultstyle import ResultFields
 from models.description.gearbox import gearbox_from_dict, gearbox_to_dict
 from models.gears.faults import SAMPLES_PER_CYCLE, mesh_period_cycles, transmission_error
 from models.gears.geometry import shaft_speeds_hz
@@ -265,14 +266,17 @@ def diagnosis_gearbox(gb, faults=(), speed_rpm: float | None = None,
     return gearbox_from_dict(d)
 
 
-@dataclass(frozen=True)
-class HousingSignal:
+@dataclass(frozen=True, repr=False)
+class HousingSignal(ResultFields):
     """A housing acceleration record of the periodic steady state plus sensor noise.
 
     ``x`` (m/s^2) sampled at ``fs`` = ``samples_per_revolution * shaft_hz``, starting at
     t = 0 (the gear's tooth 0 at the pitch point); ``clean`` without noise.  Harmonics above
     the Nyquist frequency are left out (an ideal anti-aliasing filter).
     """
+
+    UNITS = {"x": "m/s^2", "clean": "m/s^2", "fs": "Hz", "shaft_hz": "Hz", "noise_rms": "m/s^2"}
+    DESCRIPTIONS = {"x": "housing acceleration with noise", "clean": "without noise"}
 
     x: np.ndarray
     clean: np.ndarray
