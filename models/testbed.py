@@ -23,7 +23,7 @@ def testbed() -> Gearbox:
 
 
 def paper_testbed_toml() -> str:
-    """TOML text of the testbed calibrated to the paper's four basis frequencies (issue 11;
+    """TOML text of the testbed calibrated to the paper's four basis frequencies (
     the derivation and its identifiability caveat are in its comments)."""
     return files("models").joinpath("paper_testbed.toml").read_text()
 

@@ -423,7 +423,7 @@ def test_parallel_efficiency_reports_times():
     assert 0 < r["speedup"] < 1.5 * r["workers"]
 
 
-# ------------------------------------------------- serial work of the parent (issue 12)
+# ------------------------------------------------- serial work of the parent
 def test_case_file_text_spliced_from_the_worker_equals_encoding_the_record():
     from validation.sweep.records import RESULT_SLOT as _RESULT_SLOT
     from validation.sweep.records import record_text as _record_text

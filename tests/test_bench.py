@@ -1,4 +1,4 @@
-"""`gearbox-floquet bench --quick --json`: every figure of issue 6 present and finite.
+"""`gearbox-floquet bench --quick --json`: every figure present and finite.
 
 The targets themselves are not tested (timings depend on the machine); see validation.bench.run.
 """

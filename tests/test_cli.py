@@ -1,4 +1,4 @@
-"""The command line: JSON contracts of DESIGN, files written, bad input as one clear line."""
+"""The command line: the JSON contracts of the README's commands, files written, bad input as one clear line."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""The beam model's static start is its own equilibrium (V3's free-line cause, issue 10).
+"""The beam model's static start is its own equilibrium (V3's free-line cause).
 
 The linear static solution gives beam nodes small rotation vectors; Exudyn's
 ``NodeRigidBodyRxyz`` parameters are Tait-Bryan angles, so with the shafts' static wind-up

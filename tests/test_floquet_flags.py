@@ -1,4 +1,4 @@
-"""Honest flags of the Floquet routes (issue 9 item 4, issue 15 defect 1) and the fast Hill solver.
+"""Honest flags of the Floquet routes and the fast Hill solver.
 
 * Hill's ``stable`` comes from all Hill eigenvalues: an unstable exponent the basis selection
   misses still makes the gearbox unstable, and an incomplete or unresolved basis is a failure
@@ -34,7 +34,7 @@ def _gearbox(tmp_path, subs):
     return load_gearbox(str(p))
 
 
-UNSTABLE = [  # issue 15: zero damping, 2600 rpm, 90 % stiffness variation
+UNSTABLE = [  # zero damping, 2600 rpm, 90 % stiffness variation
     (r"^(damping_[yz]|torsional_damping|coupling_damping|damping_ratio) = .*", r"\1 = 0.0"),
     (r"^speed_rpm = .*", "speed_rpm = 2600.0"),
     (r"variation = 0\.15", "variation = 0.9"),

@@ -60,7 +60,7 @@ def test_testbed_kinematics_1710_rpm():
     assert f["stage1"] == pytest.approx(912.0, rel=1e-12)
     assert f["stage2"] == pytest.approx(547.2, rel=1e-12)
     assert fundamental_hz(gb) == pytest.approx(182.4, rel=1e-12)
-    # the meshes are harmonics 5 and 3 of the fundamental (DESIGN)
+    # the meshes are harmonics 5 and 3 of the fundamental
     harm = {g.name: g.harmonic for g in mesh_geometry(gb)}
     assert harm == {"stage1": 5, "stage2": 3}
 

@@ -61,7 +61,7 @@ def test_rectangular_fourier_vs_quadrature(eps):
     for j in range(13):
         ref = _quad_coeff(model.value, j, pts)
         assert abs(c[j] - ref) < 1e-9 * max(scale, abs(ref)), (j, c[j], ref)
-    # DESIGN's closed form for 1 < eps < 2: (k_d - k_s) sin(j pi (eps - 1)) / (j pi)
+    # the closed form for 1 < eps < 2: (k_d - k_s) sin(j pi (eps - 1)) / (j pi)
     if eps < 2:
         j = np.arange(1, 13)
         assert np.allclose(c[1:].real, scale * np.sin(j * np.pi * (eps - 1)) / (j * np.pi),

@@ -1,4 +1,4 @@
-"""floquet.nonlinear: harmonic balance, shooting, stability, continuation (issue 13).
+"""floquet.nonlinear: harmonic balance, shooting, stability, continuation.
 
 References: the Duffing amplitude equation (closed form of the one-harmonic balance), finite
 differences of the residual, shooting by event-located time integration (independent of the

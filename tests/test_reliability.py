@@ -1,4 +1,4 @@
-"""Reliability (issue 15): bad input is one line and exit 2 with nothing written,
+"""Reliability: bad input is one line and exit 2 with nothing written,
 implausible input warns with the likely fix, requests too large are refused with their
 estimate before anything is allocated, and the CLI's output is valid and never mixed.
 
@@ -457,7 +457,7 @@ def _umask() -> int:
     return m
 
 
-# ------------------------------------------------------- issue 9 item 7: permissions
+# --------------------------------------------------------------------- permissions
 @pytest.mark.parametrize("mask, mode", [(0o022, 0o644), (0o027, 0o640), (0o077, 0o600)])
 def test_written_files_get_the_umask_permissions(tmp_path, mask, mode):
     from validation.common.io import write_text_atomic

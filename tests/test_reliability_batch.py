@@ -1,4 +1,4 @@
-"""Reliability of sweeps (issue 15, defects 3, 4 and 8): a dead worker does not poison a
+"""Reliability of sweeps: a dead worker does not poison a
 sweep, a Dask cluster without workers ends the sweep with the finished cases kept, a
 result file that is not a complete record does not count, huge grids are refused at once.
 """

@@ -1,4 +1,4 @@
-"""simulate flags a diverging response (issue 15, defect 7).
+"""simulate flags a diverging response.
 
 Reproduction: an unstable operating point integrated for 0.5 s exited 0 with mesh forces
 570x nominal.  Here a single spur pair (no backlash, no damping, 40 % sinusoidal mesh

@@ -302,7 +302,7 @@ def test_odeint_piecewise_and_divergence():
         simulate(unstable, 0.5, n_out=101, method="odeint", max_deflection=1e-3)
 
 
-# ------------------------------------------------------------------ faults (issue 12)
+# ------------------------------------------------------------------ faults
 def _faulted(faults, **kw):
     d = gearbox_to_dict(_gearbox(**kw))
     d["faults"] = faults

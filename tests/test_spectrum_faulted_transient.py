@@ -322,7 +322,7 @@ def _config(tmp_path, depth):
 
 @pytest.mark.slow
 def test_cli_transient_on_a_vanishing_crack_gives_the_healthy_lines(tmp_path, capsys):
-    """`spectrum --excitation transient --json --out` on a 0.1 um crack: issue 10's JSON
+    """`spectrum --excitation transient --json --out` on a 0.1 um crack: the spectrum command's JSON
     keys, free lines (basis / sideband, with mode, harmonic and decay rate) beside the
     forced ones, the left-out modes named in the message, the figure written; and the
     lines are the healthy route's (182.4 Hz period, its own monodromy, modal shapes and

@@ -1,4 +1,4 @@
-"""V3's free-line amplitude check on derived per-line bands (issue 10).
+"""V3's free-line amplitude check on derived per-line bands.
 
 The band of a free line is the estimator's (leakage of the other predicted lines, the
 frequency estimator's 0.1-bin accuracy through the Hann kernel) plus the model's (first-

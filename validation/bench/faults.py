@@ -1,4 +1,4 @@
-"""Benchmarks of issue 12: the long-period Floquet solve and the dataset sweep.
+"""Benchmarks of the tooth-fault routes: the long-period Floquet solve and the dataset sweep.
 
 ``floquet.long_period_s``
     Wall time of :func:`floquet.longperiod.localfault.local_fault_monodromy` on the faulted

@@ -1,4 +1,4 @@
-"""Hill and beam-model Floquet figures of issue 9 for :mod:`validation.bench.run`.
+"""Hill and beam-model Floquet figures for :mod:`validation.bench.run`.
 
 ``hill.default_model_s``
     ``gearbox-floquet floquet --method hill`` on the default model (converged in H).

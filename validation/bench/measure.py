@@ -1,4 +1,4 @@
-"""Benchmarks of issue 11 (called by :func:`validation.bench.run.run_bench`).
+"""Benchmarks of compare and identify (called by :func:`validation.bench.run.run_bench`).
 
 ``identify.frequencies_s``
     Wall time of :func:`validation.measure.identify.identify` fitting five parameters

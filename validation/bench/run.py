@@ -68,7 +68,7 @@ TARGETS = (
     ("floquet.max_multiplier_error", "<=", 1e-8),
     ("campbell.over_single", "<=", 1.0),
     ("batch.parallel_efficiency", ">=", 0.8),
-    ("floquet.long_period_s", "<=", 10.0),  # issue 12 (validation.bench.faults)
+    ("floquet.long_period_s", "<=", 10.0),  # validation.bench.faults
     ("floquet.long_period_error", "<=", 1e-8),
     ("dataset.parallel_efficiency", ">=", 0.8),
     ("nonlinear.over_brute_force", "<=", 1 / 30),
@@ -76,7 +76,7 @@ TARGETS = (
     ("compare.per_minute_of_signal_s", "<=", 10.0),
     ("spectrum.steady_state_over_integration", "<=", 0.01),
     ("spectrum.psd_over_montecarlo", "<=", 0.01),
-    ("hill.default_model_s", "<=", 30.0),  # issue 9 (validation.bench.hill)
+    ("hill.default_model_s", "<=", 30.0),  # validation.bench.hill
     ("hill.modes8_s", "<=", 60.0),
     ("floquet.beam_model_s", "<=", 10.0),  # 8 elements per shaft
     ("floquet.beam_model_16_s", "<=", 30.0),  # 16, the command line's default
@@ -297,11 +297,11 @@ BENCHMARKS = {
     "exudyn": bench_exudyn,
     "vs_standalone": bench_vs_standalone,
     "batch": bench_batch,
-    "faults": bench_faults,  # issue 12
-    "nonlinear": bench_nonlinear,  # issue 13
-    "measure": bench_measure,  # issue 11
-    "spectrum": bench_spectrum,  # issue 10
-    "hill": bench_hill,  # issue 9
+    "faults": bench_faults,
+    "nonlinear": bench_nonlinear,
+    "measure": bench_measure,
+    "spectrum": bench_spectrum,
+    "hill": bench_hill,
 }
 
 
@@ -310,9 +310,9 @@ def _exudyn_figures(ex: dict) -> dict:
         "exudyn.python_over_floor": float(ex["python_over_floor"]),
         "exudyn.symbolic_over_floor": float(ex["symbolic_over_floor"]),
         "exudyn.beam_over_modal": float(ex["beam_over_modal"]),
-        "exudyn.ancf_over_modal": float(ex.get("ancf_over_modal", math.nan)),  # issue 16
+        "exudyn.ancf_over_modal": float(ex.get("ancf_over_modal", math.nan)),  # ANCF shafts
         "exudyn.ancf_realtime_factor": float(ex.get("realtime_factor", {}).get(
-            "ancf_python", math.nan)),  # simulated s per wall s, ANCF shafts (issue 16)
+            "ancf_python", math.nan)),  # simulated s per wall s, ANCF shafts
     }
 
 
@@ -359,7 +359,7 @@ FIGURES = (
     ("nonlinear", lambda n: {"nonlinear.over_brute_force": float(n["ratio"])}),
     ("measure", _measure_figures),
     ("spectrum", _spectrum_figures),
-    ("hill", lambda h: dict(h["figures"])),  # hill.*, floquet.beam_model_* (issue 9)
+    ("hill", lambda h: dict(h["figures"])),  # hill.*, floquet.beam_model_*
 )
 
 
@@ -399,7 +399,7 @@ def _table(fig: dict, details: dict) -> str:
 
 
 def run_bench(quick: bool = False, only=None) -> dict:
-    """Measure every figure of issue 6 (or those of the benchmarks named in ``only``).
+    """Measure every figure (or those of the benchmarks named in ``only``).
 
     Parameters
     ----------

@@ -1,4 +1,4 @@
-"""Benchmark figures of the spectrum prediction (issue 10), measured side by side.
+"""Benchmark figures of the spectrum prediction, measured side by side.
 
 ``steady_state_over_integration``
     Wall time of the periodic steady state under the load on the testbed AMM (harmonic

@@ -1,4 +1,4 @@
-"""Command line: ``gearbox-floquet COMMAND [options]`` (see DESIGN, "Command line").
+"""Command line: ``gearbox-floquet COMMAND [options]`` (README, "Command line").
 
 Every command defaults to the embedded testbed.  Bad input exits with status 2 and one
 line ``gearbox-floquet: error: <field path> = <value>: expected ...``, never a traceback:

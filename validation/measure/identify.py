@@ -354,7 +354,7 @@ class IdentifyResult:
     extra: dict = field(default_factory=dict)
 
     def to_dict(self) -> dict:
-        """The ``--json`` form (see issue 11)."""
+        """The ``--json`` form (``identify --json``)."""
         t = self.targets
         return {
             "parameters": [

@@ -133,7 +133,7 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
                    f_max_hz: float | None = None, period_doubling: bool = True,
                    check_reduction: bool = True, max_step: float = 0.05,
                    monodromy_steps: int | None = None) -> dict:
-    """Frequency-response curves of the DTE over speed (JSON layout of issue 13).
+    """Frequency-response curves of the DTE over speed (the ``nonlinear --json`` layout).
 
     Returns
     -------

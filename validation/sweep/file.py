@@ -1,6 +1,6 @@
 """Sweep files: parse and check a TOML sweep definition, expand and hash its cases.
 
-A sweep file has two tables (DESIGN, "Sweeps")::
+A sweep file has two tables (README, "Command line")::
 
     [sweep]
     analysis = "modes"          # modes | floquet | simulate

@@ -1,4 +1,4 @@
-"""Validation cases V1-V7 (DESIGN, "Validation cases"); each module has ``run(...)``.
+"""Validation cases V1-V7 (README, "Validation"); each module has ``run(...)``.
 
 ``CASES`` maps the case id to its module name; :func:`get_case` imports it lazily.
 """

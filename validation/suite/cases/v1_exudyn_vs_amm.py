@@ -214,7 +214,7 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     response, t, pairs = _response_check(gb, amm_fixed, quick, step)
     checks += [coupling, floquet, response]
     tables = [freq_table, floquet_table]
-    ancf_checks, ancf_table = _ancf_checks(gb, ref, fdata["f_conv"], quick, step)  # issue 16
+    ancf_checks, ancf_table = _ancf_checks(gb, ref, fdata["f_conv"], quick, step)
     checks += ancf_checks
     tables.append(ancf_table)
     figs = []
@@ -277,7 +277,7 @@ def _response_figure(out, t, pairs) -> str:
 
 
 def _ancf_checks(gb: Gearbox, ref: Gearbox, f_conv, quick: bool, step) -> tuple:
-    """V1 rows of the ANCF shafts (issue 16): the same mesh as the beam shafts, and made
+    """V1 rows of the ANCF shafts: the same mesh as the beam shafts, and made
     shear-rigid and h^2-extrapolated against the converged (Euler-Bernoulli) AMM."""
     n = 14
     elements = 8 if quick else 16

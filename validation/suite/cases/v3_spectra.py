@@ -65,7 +65,7 @@ gear 1's angular velocity against 3.2).  Negative control of the free-line bands
 beam simulation from the static start used before (below) fails them (mode 4 -2.8 / -3.0
 dB against 1.5 / 1.2, mode 12 +13 against 2.7; tests/test_v3_free_lines.py).
 
-Cause of the free-line differences, measured (issue 10): (1) damping: the beam model lost
+Cause of the free-line differences, measured: (1) damping: the beam model lost
 the shafts' torsional damping (Exudyn's ``ObjectBeamGeometricallyExact`` drops the section
 damping matrix); mended in ``models.exudyn.build`` (one torsional dashpot per segment
 between stations, as the AMM has it).  (2) the start: the beam simulation started from the
