@@ -1,4 +1,4 @@
-"""The command line: the JSON contracts of the README's commands, files written, bad input as one clear line."""
+"""The command line: JSON contracts of the commands, files written, bad input as one line."""
 
 from __future__ import annotations
 

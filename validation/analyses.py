@@ -87,7 +87,7 @@ def periodic_system(gb: Gearbox, model: str = "amm",
 
 def modes_data(gb: Gearbox, model: str = "amm", modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
                basis: str = DEFAULT_BASIS, elements_per_shaft: int = 16) -> ModesData:
-    """Natural frequencies at mean mesh stiffness (the JSON keys of ``gearbox-floquet modes --json``)."""
+    """Natural frequencies at mean mesh stiffness (the keys of ``modes --json``)."""
     _check_model(model)
     if model == "amm":
         amm = build_amm(gb, modes_per_plane, basis)
@@ -128,7 +128,7 @@ def floquet_data(gb: Gearbox, model: str = "amm", method: str = "auto", harmonic
                  modes_per_plane: int = DEFAULT_MODES_PER_PLANE, basis: str = DEFAULT_BASIS,
                  elements_per_shaft: int = 16, tol: float = 1e-8,
                  cutoff_hz: float | None = FLOQUET_CUTOFF_HZ) -> FloquetData:
-    """Floquet exponents of the linear periodic model (the JSON keys of ``gearbox-floquet floquet --json``).
+    """Floquet exponents of the linear periodic model (the keys of ``floquet --json``).
 
     ``method``:
 
