@@ -37,10 +37,9 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
-import scipy.interpolate
-import scipy.ndimage
-import scipy.signal
-import scipy.stats
+
+# scipy.signal, .stats, .ndimage and .interpolate (about 0.5 s together) are imported in the
+# functions that use them: the command line imports this module at start-up.
 
 __all__ = [
     "PSD",
@@ -129,6 +128,8 @@ def welch_psd(x, fs: float, resolution_hz: float | None = None, *, window: str =
     ``resolution_hz`` sets the segment length ``round(fs / resolution_hz)`` (default: 8
     segments in the record).  Raises ValueError when the record is shorter than one segment.
     """
+    import scipy.signal
+    import scipy.stats
     x = np.asarray(x, float)
     n = x.size
     if resolution_hz is None:
@@ -201,6 +202,8 @@ def find_lines(psd: PSD, *, min_snr_db: float = 10.0, fmin: float = 0.0,
     """Spectral lines of a PSD: peaks standing ``min_snr_db`` above its running-median noise
     floor (broadband resonances: :func:`find_resonances`; the peaks of a model's amplitude
     spectrum: :func:`validation.spectrum.sampled.find_peaks`)."""
+    import scipy.ndimage
+    import scipy.signal
     fmax = psd.f[-1] if fmax is None else fmax
     floor = scipy.ndimage.median_filter(psd.psd, size=floor_bins, mode="nearest")
     floor = np.maximum(floor, np.finfo(float).tiny)
@@ -236,6 +239,8 @@ def find_resonances(psd: PSD, *, min_prominence_db: float = 6.0, min_width_bins:
     ``amplitude`` holds the peak PSD (unit^2/Hz), ``snr_db`` the prominence, ``width_hz``
     the half-power bandwidth (~ 2 zeta f for a single mode, at least one bin).
     """
+    import scipy.ndimage
+    import scipy.signal
     fmax = psd.f[-1] if fmax is None else fmax
     p = scipy.ndimage.median_filter(psd.psd, size=smooth_bins, mode="nearest")
     db = 10 * np.log10(np.maximum(p, np.finfo(float).tiny))
@@ -305,6 +310,7 @@ def tach_pulses(x, fs: float, level: float | None = None) -> np.ndarray:
 def shaft_angle(pulse_times, pulses_per_rev: int = 1, ratio: float = 1.0):
     """Monotone interpolant angle(t) (rad) of a shaft turning ``ratio`` times as fast as the
     tachometer's shaft, from the pulse times; returns (angle function, t_first, t_last)."""
+    import scipy.interpolate
     tp = np.asarray(pulse_times, float)
     if tp.size < 4:
         raise ValueError(f"tachometer: {tp.size} pulses found: expected >= 4")
@@ -325,6 +331,7 @@ class OrderSpectrum:
 
 
 def _resample_to_angle(x, fs, angle_fn, t0, t1, samples_per_rev):
+    import scipy.interpolate
     t = np.arange(x.size) / fs
     inside = (t >= t0) & (t <= t1)
     th = angle_fn(t[inside])
