@@ -23,6 +23,7 @@ from floquet.auto import analyze, converged_hill
 from floquet.errors import FloquetInputError, IncommensurateError, PeriodError, ShapeError
 from floquet.exudyn import from_exudyn
 from floquet.hill import HillOperator, hill, hill_operator, match_exponents
+from floquet.khp import koopman_hill
 from floquet.monodromy import fold_exponents, monodromy, monodromy_matrix, unfold_exponents
 from floquet.period import common_fundamental, gear_train_frequencies, harmonic_numbers
 from floquet.response import ResponseResult, floquet_response
@@ -73,6 +74,7 @@ __all__ = [
     "hill",
     "hill_operator",
     "is_stable",
+    "koopman_hill",
     "magnus4_exponent",
     "magnus4_step",
     "match_exponents",

@@ -33,11 +33,17 @@ import time
 import numpy as np
 
 from floquet.hill import hill, match_exponents
+from floquet.khp import koopman_hill
 from floquet.monodromy import monodromy
 from floquet.result import STABLE_TOL, FloquetResult
 from floquet.system import PeriodicSystem
 
-__all__ = ["analyze", "converged_hill", "predict_harmonics"]
+__all__ = ["KHP_MAX_DOF", "analyze", "converged_hill", "predict_harmonics"]
+
+#: Systems given by harmonics with at most this many DOF try :func:`floquet.koopman_hill`
+#: first (measured: damped Mathieu 2.6 ms against 11 ms by the monodromy; a 5-DOF system
+#: 56 ms against 35 ms, so larger systems keep the monodromy).
+KHP_MAX_DOF = 2
 
 
 def analyze(system: PeriodicSystem, *, tol: float = 1e-8, rtol: float = 1e-10,
@@ -70,13 +76,23 @@ def analyze(system: PeriodicSystem, *, tol: float = 1e-8, rtol: float = 1e-10,
         As :func:`floquet.monodromy` (``method="monodromy"``, ``centroids``: residual harmonic
         centroid of each basis exponent, within +-0.5 when the unfolding is unambiguous),
         plus ``route`` (``"monodromy"`` or ``"hill"``), ``error_estimate`` (float),
-        ``converged`` (bool or None), ``seconds``.
+        ``converged`` (bool or None), ``seconds``.  A system given by harmonics with at
+        most :data:`KHP_MAX_DOF` DOF goes by :func:`floquet.koopman_hill` (``harmonics=
+        "auto"`` to ``tol``) first; when that succeeds its result is returned with
+        ``route="khp"``.
     """
     if not isinstance(system, PeriodicSystem):
         raise TypeError("system: expected a PeriodicSystem")
     if not (tol > 0):
         raise ValueError(f"tol: expected a positive number, got {tol!r}")
     t0 = time.perf_counter()
+    if system.n <= KHP_MAX_DOF and system.source in ("harmonics", "samples"):
+        res = koopman_hill(system, harmonics="auto", tol=tol, max_harmonics=32,
+                           rigid_body=rigid_body, stable_tol=stable_tol)
+        if res.success:
+            res["route"] = "khp"
+            res["seconds"] = time.perf_counter() - t0
+            return res
     res = monodromy(system, rtol=rtol, atol=rtol * 1e-2, unfold="centroid",
                     rigid_body=rigid_body, stable_tol=stable_tol)
     lost = bool(np.any(res.get("unreliable", False)))

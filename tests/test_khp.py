@@ -14,7 +14,7 @@ import pytest
 from scipy.integrate import solve_ivp
 from scipy.special import mathieu_a, mathieu_b
 
-from floquet import PeriodicSystem, hill, hill_operator, khp, monodromy
+from floquet import PeriodicSystem, analyze, hill, hill_operator, khp, monodromy
 from floquet._propagate import ScaledState
 from floquet.hill import match_exponents
 from floquet.khp import hill_real_form, koopman_hill, scaled_harmonics
@@ -301,3 +301,16 @@ def test_dense_size_limit(monkeypatch):
     r = koopman_hill(meissner(1.0, 2.5, 1.0, 1.0), harmonics="auto", tol=1e-15,
                      max_harmonics=10**6)
     assert not r.success and r.hill_size <= 200
+
+
+def test_analyze_takes_khp_for_tiny_harmonic_systems():
+    """floquet.analyze routes systems given by harmonics with at most KHP_MAX_DOF DOF by the
+    projection (measured cheaper there); piecewise and larger systems keep the monodromy."""
+    a, q, z = 1.0, 0.8, 0.05
+    res = analyze(mathieu(a, q, z))
+    assert res.route == "khp" and res.method == "khp" and res.success, res.message
+    assert res.error_estimate <= 1e-8
+    P = mathieu_reference(a, q, z)
+    assert mult_error(res.multipliers, np.linalg.eigvals(P)) < 1e-10
+    assert analyze(meissner(1.0, 2.5, 1.2, 0.9)).route == "monodromy"
+    assert analyze(chain(3)).route == "monodromy"

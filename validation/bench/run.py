@@ -52,6 +52,7 @@ from validation.amm.simulate import simulate
 from validation.bench.exudyn import exudyn_timings
 from validation.bench.faults import bench_faults
 from validation.bench.hill import bench_hill
+from validation.bench.khp import bench_khp
 from validation.bench.measure import bench_measure
 from validation.bench.nonlinear import bench_nonlinear
 from validation.bench.spectrum import bench_spectrum
@@ -302,6 +303,7 @@ BENCHMARKS = {
     "measure": bench_measure,
     "spectrum": bench_spectrum,
     "hill": bench_hill,
+    "khp": bench_khp,
 }
 
 
@@ -360,6 +362,7 @@ FIGURES = (
     ("measure", _measure_figures),
     ("spectrum", _spectrum_figures),
     ("hill", lambda h: dict(h["figures"])),  # hill.*, floquet.beam_model_*
+    ("khp", lambda k: dict(k["figures"])),  # floquet.small_system_ms, floquet.khp_*
 )
 
 
