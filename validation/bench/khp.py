@@ -10,7 +10,9 @@ installed):
     H = 6, :func:`floquet.koopman_hill` at H = 6 and with ``harmonics="auto"`` at
     ``tol = SMALL_ACCURACY``) that reports success and whose multipliers are within
     ``SMALL_ACCURACY`` (the peer's accuracy, 2.0e-11) of a DOP853 reference at
-    ``rtol = 1e-13`` (ms).  Every route's time and error is in the details.
+    ``rtol = 1e-13`` (ms).  Every route's time and error is in the details (:func:`floquet.
+    analyze` itself takes the projection first on systems this small,
+    :data:`floquet.auto.KHP_MAX_DOF`).
 ``floquet.khp_meissner_h32``, ``floquet.khp_meissner_h128``
     Meissner ``x'' + (a + b sgn cos t) x = 0`` (a = 2.3, b = 0.9; stiffness 3.2 then 1.4,
     pi each): the time of :func:`floquet.koopman_hill` over the time of :func:`floquet.hill`
@@ -22,7 +24,7 @@ installed):
 The details hold each side's time, its multiplier error against the exact reference
 (closed form / :func:`floquet.monodromy`'s piecewise exponentials) and the KHP error
 estimate.  Timings are the minimum over repeats; ``python -m validation.bench.khp``
-prints the table.
+prints the table with the errors, ``gearbox-floquet bench --only khp`` the figures.
 """
 
 from __future__ import annotations
