@@ -10,8 +10,8 @@ installed):
     H = 6, :func:`floquet.koopman_hill` at H = 6 and with ``harmonics="auto"`` at
     ``tol = SMALL_ACCURACY``) that reports success and whose multipliers are within
     ``SMALL_ACCURACY`` (the peer's accuracy, 2.0e-11) of a DOP853 reference at
-    ``rtol = 1e-13`` (ms).  Every route's time and error is in the details (:func:`floquet.
-    analyze` itself takes the projection first on systems this small,
+    ``rtol = 1e-13`` (ms).  Every route's time and error is in the details
+    (:func:`floquet.analyze` itself takes the projection first on systems this small,
     :data:`floquet.auto.KHP_MAX_DOF`).
 ``floquet.khp_meissner_h32``, ``floquet.khp_meissner_h128``
     Meissner ``x'' + (a + b sgn cos t) x = 0`` (a = 2.3, b = 0.9; stiffness 3.2 then 1.4,
