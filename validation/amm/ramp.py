@@ -30,6 +30,9 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floquet.reduction import reduce_modal
+from validation.amm.simulate import SimulationError, nominal_rotation
+
 __all__ = ["RampResponse", "period_error_hz", "reduced_basis", "simulate_reduced"]
 
 
@@ -52,8 +55,6 @@ def reduced_basis(amm, cutoff_hz: float | None):
     """``(T (n, r), lowest dropped frequency)``: the basis of
     :func:`validation.spectrum.healthy.predict_spectrum`'s reduction (modes below ``cutoff_hz``,
     static correction on the mesh coupling vectors and the load); identity for None."""
-    from floquet.reduction import reduce_modal
-
     if cutoff_hz is None:
         return np.eye(amm.n), float("nan")
     rs = reduce_modal(amm.to_periodic_system(n_harmonics=4 * int(max(amm.harmonics))),
@@ -85,8 +86,6 @@ def simulate_reduced(amm, T, profile, duration: float, dt_out: float, substeps: 
     substeps : int
         Steps per output interval.
     """
-    from validation.amm.simulate import nominal_rotation
-
     if not amm.fix_motor:
         raise ValueError("amm: expected a model with the motor speed prescribed")
     if np.any(np.asarray(amm.backlash_half) != 0) or np.any(np.asarray(amm.mesh_damping)):
@@ -160,8 +159,6 @@ def simulate_reduced(amm, T, profile, duration: float, dt_out: float, substeps: 
             if (j + 1) % substeps == 0:
                 Y[(j + 1) // substeps] = y
     if not np.all(np.isfinite(Y)):
-        from validation.amm.simulate import SimulationError
-
         raise SimulationError("simulate_reduced: non-finite state")
     t_out = dt_out * np.arange(n_out)
     q = Y[:, :r] + q_ref
