@@ -33,17 +33,38 @@ import time
 import numpy as np
 
 from floquet.nonlinear import HarmonicBalance, continuation, harmonic_balance
+from floquet.resultstyle import ResultBunch
 from models.description.gearbox import SpeedProfile
 from models.exudyn.build import simulate_exudyn
 from models.gears.geometry import fundamental_hz
 from validation.nonlinear.gearbox import gearbox_system, with_load
 
-__all__ = ["exudyn_steady_dte", "predicted_orbit", "cross_check"]
+__all__ = ["SteadyDTE", "CrossCheck", "exudyn_steady_dte", "predicted_orbit", "cross_check"]
+
+
+class SteadyDTE(ResultBunch):
+    """DTE statistics of an Exudyn run per mesh (:func:`exudyn_steady_dte`): ``speed_rpm``,
+    ``wall_s``, and {mesh: value} maps ``dte_rms`` (m), ``dte_peak_to_peak`` (m),
+    ``contact_loss_fraction``, ``drift`` (relative RMS change over the window)."""
+
+    UNITS = {"speed_rpm": "rpm", "wall_s": "s"}
+
+
+class CrossCheck(ResultBunch):
+    """Exudyn steady states against the predicted branch (:func:`cross_check`): ``rows``
+    (per speed and side), ``tol``, ``passed``, ``folds_rpm``."""
+
+    def _summary(self) -> str:
+        rows = self.get("rows", [])
+        ok = sum(bool(r.get("passed")) for r in rows)
+        return (f"{'passed' if self.get('passed') else 'FAILED'}: {ok} of {len(rows)} rows "
+                f"within {self.get('tol', float('nan')):.3g}, folds at "
+                f"{self.get('folds_rpm', [])} rpm")
 
 
 def exudyn_steady_dte(gb, speed_rpm: float, duration: float, periods: int = 20,
                       ramp_from: float | None = None, ramp_time: float = 0.0,
-                      sample_rate_hz: float = 50000.0) -> dict:
+                      sample_rate_hz: float = 50000.0) -> SteadyDTE:
     """DTE RMS, peak-to-peak and contact-loss fraction per mesh over the last ``periods``
     fundamental periods of an Exudyn run ending at ``speed_rpm`` (held after a linear ramp
     from ``ramp_from`` over ``ramp_time`` when given)."""
@@ -78,7 +99,7 @@ def exudyn_steady_dte(gb, speed_rpm: float, duration: float, periods: int = 20,
         h = len(us) // 2
         r1, r2 = np.std(us[:h]), np.std(us[h:])
         res["drift"][name] = float(abs(r1 - r2) / max(r2, 1e-300))
-    return res
+    return SteadyDTE(res)
 
 
 def predicted_orbit(system, branch, omega: float, side: str):
@@ -107,7 +128,7 @@ def predicted_orbit(system, branch, omega: float, side: str):
 def cross_check(gb, speeds_rpm, hysteresis_rpm=None, load: float | None = None,
                 harmonics: int = 30, tol: float = 0.02, settle_s: float = 0.1,
                 periods: int = 20, ramp_rpm: float = 1000.0, ramp_s: float = 0.1,
-                sample_rate_hz: float = 50000.0, branch_speeds=None) -> dict:
+                sample_rate_hz: float = 50000.0, branch_speeds=None) -> CrossCheck:
     """Exudyn steady states against the predicted stable branch (see the module docstring).
 
     Parameters
@@ -163,8 +184,9 @@ def cross_check(gb, speeds_rpm, hysteresis_rpm=None, load: float | None = None,
             ex = exudyn_steady_dte(gb, hysteresis_rpm, dur, periods, ramp_from=start,
                                    ramp_time=ramp_s, sample_rate_hz=sample_rate_hz)
             rows.append(compare(hysteresis_rpm, ex, side))
-    return {"rows": rows, "tol": tol, "passed": all(r["passed"] for r in rows),
-            "folds_rpm": sorted({b.parameter / to for x in (br, br_above) for b in x.folds})}
+    return CrossCheck({"rows": rows, "tol": tol, "passed": all(r["passed"] for r in rows),
+                       "folds_rpm": sorted({b.parameter / to for x in (br, br_above)
+                                            for b in x.folds})})
 
 
 if __name__ == "__main__":  # pragma: no cover - long run

@@ -38,11 +38,12 @@ from floquet.nonlinear import (
     harmonic_balance,
     switch_period_doubling,
 )
+from floquet.resultstyle import ResultBunch
 from models.gears.geometry import fundamental_hz
 from validation.amm.model import build_amm
 from validation.figures import pyplot, save
 
-__all__ = ["gearbox_system", "nonlinear_data", "plot_nonlinear", "with_load"]
+__all__ = ["NonlinearData", "gearbox_system", "nonlinear_data", "plot_nonlinear", "with_load"]
 
 
 def with_load(gb, load: float | None):
@@ -128,16 +129,35 @@ def _branch_dict(branch, names, to_rpm, index):
     return d
 
 
+class NonlinearData(ResultBunch):
+    """Frequency-response curves of the DTE over speed (:func:`nonlinear_data`).
+
+    A dict with attribute access holding the JSON layout of the ``nonlinear`` command:
+    ``load_nm``, ``speeds_rpm``, ``harmonics``, ``harmonic_tol``, ``meshes``,
+    ``half_backlash_m``, ``stiffness_ratio``, ``model``, ``branches``, ``bifurcations``,
+    ``jump_speeds_rpm``, ``reduction_check`` (when checked), ``success``, ``message``.
+    """
+
+    UNITS = {"load_nm": "N m", "speeds_rpm": "rpm", "half_backlash_m": "m"}
+
+    def _summary(self) -> str:
+        return (f"{len(self.get('branches', []))} branches, "
+                f"{len(self.get('bifurcations', []))} bifurcations, "
+                f"jumps up {self.get('jump_speeds_rpm', {}).get('up', [])} rpm, "
+                f"down {self.get('jump_speeds_rpm', {}).get('down', [])} rpm")
+
+
 def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
                    harmonics: int = 30, harmonic_tol: float = 2e-3, stability: bool = True,
                    f_max_hz: float | None = None, period_doubling: bool = True,
                    check_reduction: bool = True, max_step: float = 0.05,
-                   monodromy_steps: int | None = None) -> dict:
+                   monodromy_steps: int | None = None) -> NonlinearData:
     """Frequency-response curves of the DTE over speed (the ``nonlinear --json`` layout).
 
     Returns
     -------
-    dict
+    NonlinearData
+        A dict with attribute access:
         ``branches`` (list: ``speed_rpm``, ``period_multiple``, ``dte_rms`` {mesh: m},
         ``dte_peak_to_peak``, ``contact_loss_fraction``, ``stable``, ...), ``bifurcations``
         (``type``, ``speed_rpm``, ``branch``), ``jump_speeds_rpm`` (``up``, ``down``),
@@ -225,7 +245,7 @@ def nonlinear_data(gb, speeds=(300.0, 3000.0, 200), load: float | None = None,
     ok = all(x.success for x in branches)
     out["success"] = bool(ok)
     out["message"] = "; ".join(notes)
-    return out
+    return NonlinearData(out)
 
 
 def plot_nonlinear(d: dict, path: Path) -> str:
