@@ -36,6 +36,7 @@ from pathlib import Path
 
 import numpy as np
 
+from floquet.resultstyle import ResultFields
 from models.description.gearbox import with_value
 from models.gears.geometry import fundamental_hz, mesh_frequencies_hz, shaft_speed_ratios
 from models.sensors import resolve
@@ -129,8 +130,11 @@ def predict_lines(gb, sensors, *, model: str = "amm", excitation: str = "load",
     return out, note
 
 
-@dataclass(frozen=True)
-class ChannelComparison:
+@dataclass(frozen=True, repr=False)
+class ChannelComparison(ResultFields):
+    """One channel of :func:`compare_record`: its PSD, measured peaks, missed lines."""
+
+    UNITS = {"resolution_hz": "Hz"}
     name: str
     sensor: str
     unit: str
@@ -147,8 +151,15 @@ class ChannelComparison:
                 "missed_lines": self.missed_lines}
 
 
-@dataclass(frozen=True)
-class CompareResult:
+@dataclass(frozen=True, repr=False)
+class CompareResult(ResultFields):
+    """A measurement against the predicted lines (:func:`compare_record`), per channel."""
+
+    UNITS = {"speed_rpm": "rpm", "seconds": "s"}
+
+    def _summary(self) -> str:
+        msg = " ".join(str(self.message).split())
+        return f"{len(self.channels)} channels, {self.prediction}, {self.speed_rpm:.6g} rpm, {msg}"
     channels: dict
     prediction: str
     speed_rpm: float

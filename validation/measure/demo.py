@@ -25,6 +25,7 @@ from pathlib import Path
 
 import numpy as np
 
+from floquet.resultstyle import ResultBunch
 from models.exudyn import exudyn_natural_frequencies
 from models.testbed import testbed
 from validation.measure.beam_truth import beam_impact_response
@@ -42,7 +43,8 @@ from validation.measure.synthetic import write_measurement
 from validation.measure.targets import targets_from_measurement
 
 __all__ = ["SPECS", "FACTORS", "WRONG", "SENSORS", "FMIN", "FMAX", "DURATION", "RESOLUTION_HZ",
-           "write_beam_measurement", "bias_floor_natural", "model_form_error", "run", "main"]
+           "write_beam_measurement", "bias_floor_natural", "model_form_error", "run", "main",
+           "DemoData"]
 
 SPECS = [("bearings.intermediate-a.stiffness_z", 5e7, 2e8),
          ("bearings.output-a.stiffness_y", 5e7, 2e8),
@@ -103,7 +105,14 @@ def model_form_error(gb, fmin: float = FMIN, fmax: float = FMAX,
     return float(np.sqrt(np.mean(((near - fb) / fb) ** 2)))
 
 
-def run(out: Path | None = None, duration: float = DURATION) -> dict:
+class DemoData(ResultBunch):
+    """The numbers of the identification demonstration (:func:`run`); ``results`` holds the
+    :class:`validation.measure.identify.IdentifyResult` objects (not saved by ``save``)."""
+
+    UNITS = {"targets_hz": "Hz", "model_hz": "Hz"}
+
+
+def run(out: Path | None = None, duration: float = DURATION) -> DemoData:
     """The whole demonstration; returns the numbers (see the module docstring)."""
     out = Path("out/identify-demo") if out is None else Path(out)
     gb = testbed()
@@ -129,7 +138,7 @@ def run(out: Path | None = None, duration: float = DURATION) -> dict:
                                               gb.operating.speed_rpm), fmax=FMAX,
                           resolution_hz=RESOLUTION_HZ)
     peaks = [p for c in cmp_.channels.values() for p in c.peaks]
-    data = {
+    data = DemoData({
         "parameters": [p.path for p in params], "start": start, "true": true,
         "identified": fit.identified, "uncertainty": fit.uncertainty,
         "model_error": me, "uncertainty_total": full.uncertainty,
@@ -145,7 +154,7 @@ def run(out: Path | None = None, duration: float = DURATION) -> dict:
         "message": fit.message, "floor_message": res["unchanged"]["fit"].message,
         "results": {"variant": fit, "unchanged": res["unchanged"]["fit"], "wrong": wrong,
                     "natural": nat},
-    }
+    })
     (out / "report.md").write_text(markdown(data))
     return data
 

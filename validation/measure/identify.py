@@ -70,6 +70,7 @@ import scipy.optimize
 
 from floquet import hill
 from floquet.reduction import reduce_modal
+from floquet.resultstyle import ResultFields
 from models.description.gearbox import DescriptionError, Gearbox, gearbox_to_dict, with_value
 from models.gears import derived
 from validation.amm.model import build_amm
@@ -319,8 +320,8 @@ def model_shapes(amm, phi: np.ndarray, f: np.ndarray, sensors) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- result
-@dataclass(frozen=True)
-class IdentifyResult:
+@dataclass(frozen=True, repr=False)
+class IdentifyResult(ResultFields):
     """Outcome of :func:`identify` (all frequencies in Hz, parameters in SI units).
 
     ``uncertainty`` is the standard uncertainty (1 sigma, linearized, from the residual);
@@ -328,6 +329,19 @@ class IdentifyResult:
     every parameter is identifiable, the pairing settled and the uncertainty is determined
     (more pairs than parameters: a residual degree of freedom).
     """
+
+    UNITS = {"model_before_hz": "Hz", "model_after_hz": "Hz", "residual_rms_hz": "Hz",
+             "residual_rms_rel": "-", "mac": "-", "correlation": "-", "seconds": "s"}
+    DESCRIPTIONS = {"identified": "identified parameter values (SI)",
+                    "uncertainty": "standard uncertainty, 1 sigma (SI)",
+                    "pairs": "model mode per target, -1 unpaired"}
+
+    def _summary(self) -> str:
+        vals = ", ".join(f"{p.path}={v:.4g}" for p, v in zip(self.parameters, self.identified,
+                                                              strict=True))
+        msg = " ".join(str(self.message).split())
+        return (f"{vals}; residual {self.residual_rms_rel:.3g} relative over "
+                f"{len(self.targets)} targets, {msg}")
 
     parameters: tuple[Parameter, ...]
     identified: np.ndarray

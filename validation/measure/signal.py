@@ -38,6 +38,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floquet.resultstyle import ResultFields
+
 # scipy.signal, .stats, .ndimage and .interpolate (about 0.5 s together) are imported in the
 # functions that use them: the command line imports this module at start-up.
 
@@ -58,8 +60,8 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True)
-class PSD:
+@dataclass(frozen=True, repr=False)
+class PSD(ResultFields):
     """Welch power spectral density and the averaged line amplitudes.
 
     Attributes
@@ -84,6 +86,13 @@ class PSD:
     overlap : float
     confidence : float
     """
+
+    UNITS = {"f": "Hz", "resolution_hz": "Hz", "enbw_hz": "Hz", "overlap": "-",
+             "confidence": "-", "fs": "Hz"}
+    DESCRIPTIONS = {"psd": "one-sided PSD (unit^2 / Hz)", "lower": "confidence interval, low",
+                    "upper": "confidence interval, high",
+                    "amplitude": "sinusoid amplitude per bin, sqrt(2 S) (unit)"}
+    INDEX = "f"
 
     f: np.ndarray
     psd: np.ndarray
@@ -162,13 +171,16 @@ def welch_psd(x, fs: float, resolution_hz: float | None = None, *, window: str =
                nover / nper, confidence, float(fs))
 
 
-@dataclass(frozen=True)
-class Peaks:
+@dataclass(frozen=True, repr=False)
+class Peaks(ResultFields):
     """Peaks of an amplitude spectrum, ascending in frequency.
 
     ``frequency_hz`` and ``amplitude`` are interpolated (two-bin Hann estimator), ``snr_db``
     is the peak's PSD over the local noise floor.
     """
+
+    UNITS = {"frequency_hz": "Hz", "snr_db": "dB", "resolution_hz": "Hz", "width_hz": "Hz"}
+    INDEX = "frequency_hz"
 
     frequency_hz: np.ndarray
     amplitude: np.ndarray
@@ -319,9 +331,12 @@ def shaft_angle(pulse_times, pulses_per_rev: int = 1, ratio: float = 1.0):
     return fn, float(tp[0]), float(tp[-1])
 
 
-@dataclass(frozen=True)
-class OrderSpectrum:
+@dataclass(frozen=True, repr=False)
+class OrderSpectrum(ResultFields):
     """Amplitude spectrum over orders of a shaft (multiples of its rotation frequency)."""
+
+    UNITS = {"orders": "-", "order_resolution": "-", "revolutions": "rev"}
+    INDEX = "orders"
 
     orders: np.ndarray
     amplitude: np.ndarray
@@ -356,13 +371,16 @@ def order_track(x, fs: float, angle_fn, t0: float, t1: float, samples_per_rev: i
     return OrderSpectrum(p.f, p.amplitude, 1.0 / rps, samples_per_rev, float(n_rev))
 
 
-@dataclass(frozen=True)
-class TSA:
+@dataclass(frozen=True, repr=False)
+class TSA(ResultFields):
     """Time-synchronous average over whole revolutions of a shaft.
 
     ``angle`` (samples_per_rev,) in rad, ``average`` (samples_per_rev,) in the signal's unit,
     ``revolutions`` averaged, ``residual_rms`` the RMS of what is not synchronous.
     """
+
+    UNITS = {"angle": "rad"}
+    INDEX = "angle"
 
     angle: np.ndarray
     average: np.ndarray

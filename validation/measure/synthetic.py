@@ -26,6 +26,7 @@ from pathlib import Path
 import numpy as np
 import scipy.linalg
 
+from floquet.resultstyle import ResultFields
 from models.description.gearbox import Gearbox
 from validation.amm.model import build_amm
 from validation.amm.simulate import simulate
@@ -35,9 +36,13 @@ from validation.measure.sensors import sensor_catalogue, sensor_row
 __all__ = ["ImpactResponse", "impact_response", "write_measurement", "compare_with_simulate"]
 
 
-@dataclass(frozen=True)
-class ImpactResponse:
+@dataclass(frozen=True, repr=False)
+class ImpactResponse(ResultFields):
     """Sampled sensor signals of :func:`impact_response` (SI units)."""
+
+    UNITS = {"t": "s", "fs": "Hz", "impact_times": "s", "min_contact_margin": "-"}
+    DESCRIPTIONS = {"signals": "sensor signals by name (SI units)",
+                    "min_contact_margin": "smallest u / u_static over meshes and samples"}
 
     t: np.ndarray
     signals: dict
