@@ -12,7 +12,10 @@ import multiprocessing
 import time
 from concurrent.futures import ProcessPoolExecutor
 
-__all__ = ["cpu_usage", "run_accounting", "cpu_efficiency", "host_parallel_efficiency"]
+from floquet.resultstyle import ResultBunch
+
+__all__ = ["CpuEfficiency", "cpu_usage", "run_accounting", "cpu_efficiency",
+           "host_parallel_efficiency"]
 
 
 def cpu_usage() -> tuple[float, float]:
@@ -59,7 +62,14 @@ def run_accounting(usage0, usage1, serial_cpu, rows, t_stream, wall, local,
             "start_method": start_method}
 
 
-def cpu_efficiency(accounting: dict, workers: int) -> dict:
+class CpuEfficiency(ResultBunch):
+    """The Amdahl estimate of :func:`cpu_efficiency` (times in CPU seconds)."""
+
+    UNITS = {"serial_s": "s", "parallel_s": "s", "serial_fraction": "-", "t1_est_s": "s",
+             "tN_est_s": "s", "imbalance": "-", "efficiency": "-", "efficiency_balanced": "-"}
+
+
+def cpu_efficiency(accounting: dict, workers: int) -> CpuEfficiency:
     """Parallel efficiency on ``workers`` idle cores estimated from a run's CPU times
     (:attr:`SweepResult.accounting`), by Amdahl's law: independent of other load on the
     host, unlike the wall-clock ratio.
@@ -73,10 +83,11 @@ def cpu_efficiency(accounting: dict, workers: int) -> dict:
 
     Returns
     -------
-    dict
-        ``serial_s``, ``parallel_s``, ``serial_fraction`` = S / (S + P), ``t1_est_s``,
-        ``tN_est_s``, ``imbalance`` = max_i P_i / (P / workers), ``efficiency`` =
-        t1 / (workers tN), ``efficiency_balanced`` (the same with P / workers).
+    CpuEfficiency
+        A dict with attribute access: ``serial_s``, ``parallel_s``, ``serial_fraction`` =
+        S / (S + P), ``t1_est_s``, ``tN_est_s``, ``imbalance`` = max_i P_i / (P / workers),
+        ``efficiency`` = t1 / (workers tN), ``efficiency_balanced`` (the same with
+        P / workers).
     """
     a = accounting
     serial = a["startup_cpu_s"] + a["exit_cpu_s"] + a["parent_cpu_s"]
@@ -85,12 +96,14 @@ def cpu_efficiency(accounting: dict, workers: int) -> dict:
     biggest = max(split) if len(split) == workers else par / workers
     t1, tn = serial + par, serial + biggest
     balanced = serial + par / workers
-    return {"serial_s": serial, "parallel_s": par,
-            "serial_fraction": serial / t1 if t1 > 0 else float("nan"),
-            "t1_est_s": t1, "tN_est_s": tn,
-            "imbalance": biggest / (par / workers) if par > 0 else float("nan"),
-            "efficiency": t1 / (workers * tn) if tn > 0 else float("nan"),
-            "efficiency_balanced": t1 / (workers * balanced) if balanced > 0 else float("nan")}
+    nan = float("nan")
+    return CpuEfficiency({
+        "serial_s": serial, "parallel_s": par,
+        "serial_fraction": serial / t1 if t1 > 0 else nan,
+        "t1_est_s": t1, "tN_est_s": tn,
+        "imbalance": biggest / (par / workers) if par > 0 else nan,
+        "efficiency": t1 / (workers * tn) if tn > 0 else nan,
+        "efficiency_balanced": t1 / (workers * balanced) if balanced > 0 else nan})
 
 
 def _spin(n: int) -> int:

@@ -57,6 +57,7 @@ import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from floquet.resultstyle import ResultBunch, ResultFields
 from validation.common.io import write_json_atomic, write_text_atomic
 from validation.common.jsonify import (
     jsonable,  # the one converter (validation.common.jsonify), importable from here
@@ -115,6 +116,7 @@ __all__ = [
     "N_FREQUENCY_COLUMNS",
     "MAX_CHUNK",
     "cpu_efficiency",
+    "ParallelEfficiency",
 ]
 
 MAX_CASES = 10_000  # larger grids need max_cases= / --max-cases
@@ -122,13 +124,15 @@ SUMMARY_INTERVAL_S = 1.0  # summary.csv is rewritten at most this often (and at 
 
 
 # ----------------------------------------------------------------------------- results
-@dataclass(frozen=True)
-class CaseOutcome:
+@dataclass(frozen=True, repr=False)
+class CaseOutcome(ResultFields):
     """One case of a sweep after the run.
 
     ``status`` is ``"ok"`` or ``"failed"``; ``computed`` tells whether it ran in this call
     (False: its result file existed and was left untouched).
     """
+
+    UNITS = {"wall_time_s": "s"}
 
     hash: str
     index: int
@@ -140,8 +144,8 @@ class CaseOutcome:
     error: str | None = None
 
 
-@dataclass(frozen=True)
-class SweepResult:
+@dataclass(frozen=True, repr=False)
+class SweepResult(ResultFields):
     """What :func:`run_sweep` did.
 
     Attributes
@@ -188,6 +192,8 @@ class SweepResult:
     n_not_run: int = 0
     pool_restarts: int = 0
     accounting: dict = field(default_factory=dict, compare=False, repr=False)
+
+    UNITS = {"wall_time_s": "s"}
 
     @property
     def n_ok(self) -> int:
@@ -473,9 +479,17 @@ def bench_spec(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 10,
     return sweep_from_dict({"sweep": sweep, "grid": {"operating.speed_rpm": speeds}})
 
 
+class ParallelEfficiency(ResultBunch):
+    """The measurement of :func:`parallel_efficiency` (wall and CPU times in s)."""
+
+    UNITS = {"t1_s": "s", "tN_s": "s", "speedup": "-", "efficiency": "-", "case_time_s": "s",
+             "efficiency_cpu": "-", "serial_fraction": "-", "serial_s": "s", "parallel_s": "s",
+             "host_efficiency": "-", "relative_efficiency": "-"}
+
+
 def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: int = 10,
                         duration: float = 0.2, workers: int = 2, repeats: int = 1,
-                        host_check: bool = True) -> dict:
+                        host_check: bool = True) -> ParallelEfficiency:
     """Measure the same sweep on 1 and on ``workers`` local worker processes.
 
     Both runs use the process pool (``workers`` processes vs one worker process, each
@@ -506,8 +520,9 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
 
     Returns
     -------
-    dict
-        ``t1_s``, ``tN_s`` and ``t{workers}_s`` (wall times), ``workers``, ``n_cases``,
+    ParallelEfficiency
+        A dict with attribute access: ``t1_s``, ``tN_s`` and ``t{workers}_s`` (wall
+        times), ``workers``, ``n_cases``,
         ``speedup`` = t1 / tN, ``efficiency`` = t1 / (workers tN), ``case_time_s`` (mean
         per-case time of the serial run), ``analysis`` and, with ``host_check``,
         ``host_efficiency`` (the same ratio for a pure-Python busy loop, mean of before
@@ -541,9 +556,9 @@ def parallel_efficiency(n_cases: int = 8, analysis: str = "floquet", harmonics: 
             if w == 1:
                 case_time = sum(c.wall_time_s for c in res.cases) / max(1, len(res.cases))
     t1, tn = min(times[1]), min(times[workers])
-    out = {"analysis": analysis, "n_cases": n_cases, "workers": workers,
-           "t1_s": t1, "tN_s": tn, f"t{workers}_s": tn, "speedup": t1 / tn,
-           "efficiency": t1 / (workers * tn), "case_time_s": case_time}
+    out = ParallelEfficiency({"analysis": analysis, "n_cases": n_cases, "workers": workers,
+                              "t1_s": t1, "tN_s": tn, f"t{workers}_s": tn, "speedup": t1 / tn,
+                              "efficiency": t1 / (workers * tn), "case_time_s": case_time})
     est = cpu_efficiency(acct, workers)
     out.update(efficiency_cpu=est["efficiency"], serial_fraction=est["serial_fraction"],
                serial_s=est["serial_s"], parallel_s=est["parallel_s"], accounting=acct)

@@ -41,13 +41,14 @@ from pathlib import Path
 
 import numpy as np
 
+from floquet.resultstyle import ResultBunch
 from models.description.gearbox import gearbox_to_dict
 from validation.common.jsonify import canonical_json
 from validation.faults.indicators import indicators
 from validation.faults.steady import diagnosis_gearbox, housing_signal, with_noise
 
 __all__ = ["FAULT_TYPES", "LABEL_COLUMNS", "dataset_case", "clean_signal", "share_key",
-           "export"]
+           "export", "DatasetCase"]
 
 FAULT_TYPES = ("crack", "spall", "chipped", "missing", "runout", "pitch_error")
 LABEL_COLUMNS = ("fault_type", "fault_size", "speed_rpm", "load_torque", "seed", "rms",
@@ -81,12 +82,22 @@ def _fault(fault_type, fault_size, gear, tooth, length):
     return [f]
 
 
+class DatasetCase(ResultBunch):
+    """One labelled case of :func:`dataset_case`: the labels, the steady state's status, the
+    indicators of :func:`validation.faults.indicators.indicators` and (when kept) ``signal``,
+    the noisy housing acceleration (m/s^2)."""
+
+    UNITS = {"fault_size": "m", "speed_rpm": "rpm", "load_torque": "N m", "noise_rms": "m/s^2",
+             "fs_hz": "Hz", "shaft_hz": "Hz", "signal": "m/s^2"}
+    DESCRIPTIONS = {"signal": "housing acceleration with sensor noise"}
+
+
 def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: str | None = None,
                  tooth: int = 0, seed: int = 0, noise_rms: float = 0.01, revolutions: int = 20,
                  samples_per_revolution: int = 1024, length: float = 1.0e-3,
                  max_frequency_hz: float = 16000.0, direction: int = 1,
-                 keep_signal: bool = True, model: str = "amm") -> dict:
-    """One labelled case (see the module docstring); a JSON-ready dict.  Only the AMM model
+                 keep_signal: bool = True, model: str = "amm") -> DatasetCase:
+    """One labelled case (see the module docstring); a JSON-ready mapping.  Only the AMM model
     (``model = "amm"``, the ``modes`` basis, 3 per plane) computes the steady state."""
     if model != "amm":
         raise ValueError(f"model = {model!r}: the dataset analysis supports 'amm' only")
@@ -112,7 +123,7 @@ def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: s
         raise RuntimeError(f"dataset case: steady state not converged: {sig.response.message}")
     if keep_signal:
         out["signal"] = sig.x
-    return out
+    return DatasetCase(out)
 
 
 def clean_signal(g, gear: str, revolutions: int, samples_per_revolution: int,

@@ -17,12 +17,13 @@ from typing import Any
 
 import numpy as np
 
+from floquet.resultstyle import ResultBunch
 from validation.analyses import floquet_data, modes_data, simulate_data
 from validation.spectrum.sampled import amplitude_spectrum
 from validation.sweep.dataset import dataset_case, share_key
 
 __all__ = ["SweepAnalysis", "SWEEP_ANALYSES", "ANALYSES", "WARM_ALL", "analysis_for",
-           "analysis_options", "run_analysis", "simulate_summary"]
+           "analysis_options", "run_analysis", "simulate_summary", "SimulateSummary"]
 
 #: Modules every pool worker imports when it starts (besides an analysis' own ``warm``).
 WARM_ALL = ("validation.analyses", "validation.common.limits")
@@ -55,7 +56,13 @@ class SweepAnalysis:
     warm: tuple[str, ...] = ()
 
 
-def simulate_summary(gb, **options) -> dict:
+class SimulateSummary(ResultBunch):
+    """The ``simulate`` sweep case (:func:`simulate_summary`): scalars per signal."""
+
+    UNITS = {"wall_time_s": "s"}
+
+
+def simulate_summary(gb, **options) -> SimulateSummary:
     """The ``simulate`` sweep case: :func:`validation.analyses.simulate_data` reduced to
     scalars per signal over the second half of the record.
 
@@ -68,10 +75,10 @@ def simulate_summary(gb, **options) -> dict:
 
     Returns
     -------
-    dict
-        ``model``, ``wall_time_s``, ``realtime_factor`` and per signal ``<name>.rms`` (its
-        RMS about the mean, in the signal's unit) and ``<name>.peak_hz`` (frequency of the
-        largest amplitude-spectrum line, Hz).
+    SimulateSummary
+        A dict with attribute access: ``model``, ``wall_time_s``, ``realtime_factor`` and
+        per signal ``<name>.rms`` (its RMS about the mean, in the signal's unit) and
+        ``<name>.peak_hz`` (frequency of the largest amplitude-spectrum line, Hz).
     """
     d = simulate_data(gb, **options)
     t = d["t"]
@@ -83,7 +90,7 @@ def simulate_summary(gb, **options) -> dict:
         s = amplitude_spectrum(v[half], fs)
         out[f"{k}.rms"] = float(np.sqrt(np.mean((v[half] - v[half].mean()) ** 2)))
         out[f"{k}.peak_hz"] = float(s.f[np.argmax(s.amplitude)])
-    return out
+    return SimulateSummary(out)
 
 
 SWEEP_ANALYSES: dict[str, SweepAnalysis] = {
