@@ -9,6 +9,7 @@ import warnings
 from dataclasses import dataclass, replace
 from pathlib import Path
 
+from floquet.resultstyle import ResultFields
 from models.description.gearbox import Gearbox
 from validation.suite.cases import CASES, CaseResult, Check, get_case
 from validation.suite.report import write_report
@@ -16,9 +17,17 @@ from validation.suite.report import write_report
 __all__ = ["SuiteResult", "run_suite"]
 
 
-@dataclass(frozen=True)
-class SuiteResult:
+@dataclass(frozen=True, repr=False)
+class SuiteResult(ResultFields):
     """Outcome of :func:`run_suite`."""
+
+    UNITS = {"wall_time_s": "s"}
+
+    def _summary(self) -> str:
+        n = len(self.checks)
+        bad = sum(not k.passed for _, k in self.checks)
+        return (f"{'PASSED' if self.passed else 'FAILED'}: {n - bad} of {n} checks in "
+                f"{len(self.cases)} cases, {self.wall_time_s:.3g} s")
 
     cases: tuple[CaseResult, ...]
     out: Path

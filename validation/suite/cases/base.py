@@ -6,14 +6,18 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from floquet.resultstyle import ResultFields
 from validation.common.jsonify import NON_FINITE_NOTE, jsonable
 
 __all__ = ["Check", "CaseResult", "check_max"]
 
 
-@dataclass(frozen=True)
-class Check:
+@dataclass(frozen=True, repr=False)
+class Check(ResultFields):
     """One pass/fail check: ``criterion`` says what was required, ``values`` the numbers."""
+
+    def _summary(self) -> str:
+        return f"{self.name} {'passed' if self.passed else 'FAILED'}: {self.criterion}"
 
     name: str
     passed: bool
@@ -44,9 +48,16 @@ def check_max(name: str, errors, limit: float, what: str, values: dict | None = 
     return Check(name, ok, f"{what} <= {limit:g}", vals, tuple(figures))
 
 
-@dataclass(frozen=True)
-class CaseResult:
+@dataclass(frozen=True, repr=False)
+class CaseResult(ResultFields):
     """The outcome of one validation case."""
+
+    UNITS = {"wall_time_s": "s"}
+
+    def _summary(self) -> str:
+        ok = sum(c.passed for c in self.checks)
+        return (f"{self.case} {'passed' if self.passed else 'FAILED'}: {ok} of "
+                f"{len(self.checks)} checks, {self.wall_time_s:.3g} s")
 
     case: str
     title: str
