@@ -31,16 +31,23 @@ from dataclasses import dataclass
 import numpy as np
 
 from floquet.reduction import reduce_modal
+from floquet.resultstyle import ResultFields
 from validation.amm.simulate import SimulationError, nominal_rotation
 
 __all__ = ["RampResponse", "period_error_hz", "reduced_basis", "simulate_reduced"]
 
 
-@dataclass(frozen=True)
-class RampResponse:
+@dataclass(frozen=True, repr=False)
+class RampResponse(ResultFields):
     """``t`` (n_t,) s; ``x``, ``v`` (n_t, n) full coordinates and velocities (m, rad);
     ``u_mesh`` (n_t, n_mesh) mesh deflections (m); ``motor_speed_rpm`` (n_t,);
     ``n_reduced`` (size of q); ``lowest_dropped_hz``."""
+
+    UNITS = {"t": "s", "u_mesh": "m", "motor_speed_rpm": "rpm", "lowest_dropped_hz": "Hz"}
+    DESCRIPTIONS = {"x": "full coordinates (n_t, n), m and rad",
+                    "v": "full velocities (n_t, n), m/s and rad/s",
+                    "u_mesh": "mesh deflections (n_t, n_mesh)"}
+    INDEX = "t"
 
     t: np.ndarray
     x: np.ndarray
