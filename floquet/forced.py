@@ -51,6 +51,7 @@ from scipy.integrate import solve_ivp
 from floquet._propagate import ScaledState, scaled_monodromy, state_matrix_function
 from floquet.errors import ShapeError
 from floquet.modal import FloquetModes, Outputs
+from floquet.resultstyle import ResultFields
 from floquet.rigid import split_rigid_body
 from floquet.system import PeriodicSystem
 
@@ -160,8 +161,8 @@ def _hbm_matrix(se: PeriodicSystem, H: int, Omega: float = 0.0, parts=None):
 
 
 # ---------------------------------------------------------------------------- steady state
-@dataclass(frozen=True, eq=False)
-class PeriodicResponse:
+@dataclass(frozen=True, eq=False, repr=False)
+class PeriodicResponse(ResultFields):
     """Periodic steady state ``y(t) = sum_j Y_j exp(i j w t)``, ``y = [x, x']``.
 
     Attributes
@@ -192,6 +193,10 @@ class PeriodicResponse:
     success: bool
     message: str
     seconds: float = 0.0
+
+    UNITS = {"harmonics": "-", "omega": "rad/s", "error_estimate": "-", "seconds": "s"}
+    DESCRIPTIONS = {"harmonics": "kept harmonics -J..J",
+                    "state": "Fourier coefficients Y_j of the state [x, x'] (m, m/s)"}
 
     @property
     def n(self) -> int:
@@ -432,8 +437,8 @@ def harmonic_transfer(system, B, outputs: Outputs, frequencies_hz, orders=(0,), 
     return out
 
 
-@dataclass(frozen=True, eq=False)
-class PSDResult:
+@dataclass(frozen=True, eq=False, repr=False)
+class PSDResult(ResultFields):
     """Time-averaged one-sided output PSD.
 
     Attributes
@@ -453,6 +458,21 @@ class PSDResult:
     outputs: tuple
     units: tuple
     orders: tuple
+
+    UNITS = {"frequency_hz": "Hz", "orders": "-"}
+    DESCRIPTIONS = {"value": "one-sided PSD per output (output unit^2 / Hz)"}
+    INDEX = "frequency_hz"
+
+    def _summary(self) -> str:
+        f = self.frequency_hz
+        band = f", {f[0]:.4g}-{f[-1]:.4g} Hz" if f.size else ""
+        return f"{f.size} frequencies{band}, outputs {', '.join(map(str, self.outputs))}"
+
+    @classmethod
+    def _from_saved(cls, arrays: dict[str, np.ndarray], meta: dict) -> PSDResult:
+        e = cls._saved_entries(arrays, meta)
+        return cls(e["frequency_hz"], e["value"], tuple(e["outputs"]), tuple(e["units"]),
+                   tuple(e["orders"]))
 
     def band_average(self, edges_hz) -> np.ndarray:
         """Mean PSD in the bands ``[edges[i], edges[i+1])``: (nb, p)."""

@@ -50,6 +50,7 @@ from floquet._propagate import ScaledState, scaled_monodromy
 from floquet.errors import ShapeError
 from floquet.hill import hill, hill_operator
 from floquet.result import order_exponents
+from floquet.resultstyle import ResultFields
 from floquet.rigid import split_rigid_body
 from floquet.system import PeriodicSystem
 
@@ -241,8 +242,8 @@ class TransientLines:
                 "phase": np.angle(a[sel][order])}
 
 
-@dataclass(frozen=True, eq=False)
-class FloquetModes:
+@dataclass(frozen=True, eq=False, repr=False)
+class FloquetModes(ResultFields):
     """Right and left periodic Floquet shapes of the basis exponents.
 
     Attributes
@@ -282,6 +283,19 @@ class FloquetModes:
     tail: float
     success: bool
     message: str
+
+    UNITS = {"exponents": "rad/s", "harmonics": "-", "right": "-", "left": "-", "period": "s",
+             "omega": "rad/s", "tail": "-"}
+    DESCRIPTIONS = {"exponents": "basis Floquet exponents", "right": "right shape coefficients",
+                    "left": "left shape coefficients",
+                    "R": "M-orthonormal rigid-body vectors",
+                    "M": "mass matrix (kg, kg m^2 by coordinate)"}
+
+    def _summary(self) -> str:
+        f = self.frequencies_hz[np.isfinite(self.frequencies_hz)]
+        band = f", {f.min():.4g}-{f.max():.4g} Hz" if f.size else ""
+        return (f"{self.exponents.size} modes{band}, {self.harmonics.size} harmonics, "
+                f"method={self.method}, tail={self.tail:.3g}")
 
     @property
     def n(self) -> int:

@@ -30,6 +30,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from floquet.resultstyle import ResultFields
+
 __all__ = [
     "STRATEGIES",
     "HillModes",
@@ -39,8 +41,8 @@ __all__ = [
 ]
 
 
-@dataclass(frozen=True, eq=False)
-class HillModes:
+@dataclass(frozen=True, eq=False, repr=False)
+class HillModes(ResultFields):
     """Hill eigenpairs prepared for a selection strategy.
 
     Attributes
@@ -64,6 +66,15 @@ class HillModes:
     centroids: np.ndarray
     H: int
     omega: float
+
+    UNITS = {"eigenvalues": "rad/s", "vectors": "-", "energies": "-", "centroids": "-",
+             "H": "-", "omega": "rad/s"}
+    DESCRIPTIONS = {"eigenvalues": "Hill eigenvalues", "vectors": "unit eigenvectors by block",
+                    "energies": "block energy fractions", "centroids": "harmonic centroids"}
+
+    def _summary(self) -> str:
+        return (f"{self.eigenvalues.size} eigenpairs, H={self.H}, "
+                f"omega={self.omega:.4g} rad/s")
 
     @classmethod
     def from_eig(cls, eigenvalues, vectors, H: int, omega: float) -> HillModes:
