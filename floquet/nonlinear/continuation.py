@@ -27,6 +27,7 @@ import numpy as np
 from floquet.nonlinear.hbm import HarmonicBalance, HBMSolution
 from floquet.nonlinear.stability import classify, orbit_multipliers
 from floquet.nonlinear.system import NonlinearSystem
+from floquet.resultstyle import ResultFields
 
 __all__ = ["Bifurcation", "Branch", "continuation", "subharmonic_fraction",
            "switch_period_doubling"]
@@ -55,8 +56,8 @@ class Bifurcation:
     turn: str = ""
 
 
-@dataclass(frozen=True, eq=False)
-class Branch:
+@dataclass(frozen=True, eq=False, repr=False)
+class Branch(ResultFields):
     """A continued branch of periodic orbits.
 
     Attributes
@@ -87,6 +88,17 @@ class Branch:
     harmonics: int = 0
     arclength: np.ndarray = field(default=None, repr=False)
     stats: dict = field(default_factory=dict, repr=False)
+
+    UNITS = {"stable": "-", "truncation_ok": "-", "period_multiple": "-", "harmonics": "-",
+             "arclength": "-"}
+    DESCRIPTIONS = {"parameter": "continuation parameter (unit of parameter_name)",
+                    "arclength": "scaled arclength of the points"}
+
+    def _summary(self) -> str:
+        p = np.asarray(self.parameter, float)
+        span = f" {p[0]:.4g}..{p[-1]:.4g}" if p.size else ""
+        return (f"{len(self)} points, {self.parameter_name}{span}, H={self.harmonics}, "
+                f"{len(self.folds)} folds, {len(self.bifurcations)} bifurcations")
 
     def __len__(self) -> int:
         return len(self.solutions)

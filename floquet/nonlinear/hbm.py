@@ -31,6 +31,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from floquet.nonlinear.system import NonlinearSystem
+from floquet.resultstyle import ResultFields
 
 __all__ = ["HarmonicBalance", "HBMSolution", "harmonic_balance"]
 
@@ -535,8 +536,8 @@ class HarmonicBalance:
         )
 
 
-@dataclass(frozen=True, eq=False)
-class HBMSolution:
+@dataclass(frozen=True, eq=False, repr=False)
+class HBMSolution(ResultFields):
     """A periodic orbit from harmonic balance.
 
     Attributes
@@ -568,6 +569,17 @@ class HBMSolution:
     smoothing: tuple
     laws: tuple = field(repr=False)
     message: str = ""
+
+    UNITS = {"omega": "rad/s", "force_scale": "-", "period_multiple": "-", "harmonics": "-",
+             "coefficients": "m", "residual": "-", "truncation_error": "-"}
+    DESCRIPTIONS = {"coefficients": "real Fourier coefficients of the element deflections u",
+                    "state_harmonics": "complex harmonics X_k of the coordinates x"}
+
+    def _summary(self) -> str:
+        return (f"omega={self.omega:.4g} rad/s, force_scale={self.force_scale:.4g}, "
+                f"H={self.harmonics}, period x{self.period_multiple}, "
+                f"rms={np.max(self.rms, initial=0.0):.4g} m, "
+                f"truncation_error={self.truncation_error:.3g}, iterations={self.iterations}")
 
     @property
     def period(self) -> float:

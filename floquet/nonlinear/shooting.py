@@ -21,12 +21,13 @@ from scipy.integrate import solve_ivp
 
 from floquet.nonlinear.hbm import HBMSolution
 from floquet.nonlinear.system import NonlinearSystem
+from floquet.resultstyle import ResultFields
 
 __all__ = ["ShootingResult", "shooting", "integrate_period"]
 
 
-@dataclass(frozen=True)
-class ShootingResult:
+@dataclass(frozen=True, repr=False)
+class ShootingResult(ResultFields):
     """Periodic orbit by shooting.
 
     Attributes
@@ -53,6 +54,18 @@ class ShootingResult:
     n_switches: int
     t: np.ndarray = None
     y: np.ndarray = None
+
+    UNITS = {"period": "s", "omega": "rad/s", "period_multiple": "-",
+             "multipliers": "-", "t": "s"}
+    DESCRIPTIONS = {"y0": "state [x, x'] at t = 0 on the orbit (m, m/s)",
+                    "multipliers": "Floquet multipliers, by descending modulus",
+                    "y": "states along the orbit (m, m/s)"}
+
+    def _summary(self) -> str:
+        mu = np.max(np.abs(self.multipliers), initial=0.0)
+        return (f"period={self.period:.4g} s, omega={self.omega:.4g} rad/s, "
+                f"max |mu|={mu:.4g}, stable={self.stable}, iterations={self.iterations}, "
+                f"switches={self.n_switches}")
 
     @property
     def stable(self) -> bool:
