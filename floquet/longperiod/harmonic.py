@@ -50,6 +50,7 @@ from floquet._propagate import ScaledState, sub_interval_propagators
 from floquet.hill import match_exponents
 from floquet.monodromy import monodromy, monodromy_result
 from floquet.result import STABLE_TOL
+from floquet.resultstyle import ResultFields
 from floquet.rigid import split_rigid_body
 
 __all__ = [
@@ -408,8 +409,8 @@ def repeated_product(propagators, labels) -> np.ndarray:
 
 
 # --------------------------------------------------------------------------- Floquet
-@dataclass(frozen=True)
-class LongPeriodFloquet:
+@dataclass(frozen=True, repr=False)
+class LongPeriodFloquet(ResultFields):
     """Floquet exponents over a long period with an error estimate.
 
     ``error_estimate``: max over the determined multipliers of ``|mu - mu_ref|`` between
@@ -430,6 +431,9 @@ class LongPeriodFloquet:
     message: str
     wall_time_s: float
     repetition: Repetition | None = None
+
+    UNITS = {"error_estimate": "-", "tol": "-", "wall_time_s": "s"}
+    DESCRIPTIONS = {"error_estimate": "max |mu - mu_ref| of the determined multipliers"}
 
 
 def _repeated_monodromy(system, rep: Repetition, rtol: float, atol: float, unfold,
