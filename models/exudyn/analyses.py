@@ -8,15 +8,27 @@ from __future__ import annotations
 import numpy as np
 
 from floquet.exudyn import from_exudyn
+from floquet.resultstyle import ResultBunch
 from models.description.gearbox import Gearbox
 from models.exudyn.builder import build_exudyn_gearbox, new_system
 from models.gears.transmission_error import faults_note
 
-__all__ = ["exudyn_natural_frequencies", "exudyn_periodic_system"]
+__all__ = ["ExudynFrequencies", "exudyn_natural_frequencies", "exudyn_periodic_system"]
+
+
+class ExudynFrequencies(ResultBunch):
+    """The natural frequencies of :func:`exudyn_natural_frequencies` (a dict with attribute
+    access: ``model``, ``frequencies_hz``, ``rigid_body_modes``, ``n_dof``)."""
+
+    UNITS = {"frequencies_hz": "Hz", "rigid_body_modes": "-", "n_dof": "-"}
+    DESCRIPTIONS = {"frequencies_hz": "undamped natural frequencies, ascending, rigid-body "
+                                      "modes left out"}
+    INDEX = "frequencies_hz"
 
 
 def exudyn_natural_frequencies(gearbox: Gearbox, model: str = "modal", fix_motor: bool = False,
-                               rigid_tol_hz: float = 0.5, **build_options) -> dict:
+                               rigid_tol_hz: float = 0.5,
+                               **build_options) -> ExudynFrequencies:
     """Undamped natural frequencies (Hz) at mean mesh stiffness (linear, in contact).
 
     Parameters
@@ -34,8 +46,9 @@ def exudyn_natural_frequencies(gearbox: Gearbox, model: str = "modal", fix_motor
 
     Returns
     -------
-    dict
-        ``model``, ``frequencies_hz`` (ascending, ndarray), ``rigid_body_modes``, ``n_dof``.
+    ExudynFrequencies
+        A dict with attribute access: ``model``, ``frequencies_hz`` (ascending, ndarray),
+        ``rigid_body_modes``, ``n_dof``.
     """
     shafts = model.removeprefix("exudyn-")
     SC, mbs = new_system()
@@ -48,9 +61,9 @@ def exudyn_natural_frequencies(gearbox: Gearbox, model: str = "modal", fix_motor
                                       ignoreAlgebraicEquations=bool(cons))
     f = np.sort(np.asarray(f))
     rigid = f < rigid_tol_hz
-    return {"model": f"exudyn-{shafts}", "frequencies_hz": f[~rigid],
-            "rigid_body_modes": int(rigid.sum()),
-            "n_dof": int(mbs.systemData.ODE2Size()) - len(cons)}
+    return ExudynFrequencies({"model": f"exudyn-{shafts}", "frequencies_hz": f[~rigid],
+                              "rigid_body_modes": int(rigid.sum()),
+                              "n_dof": int(mbs.systemData.ODE2Size()) - len(cons)})
 
 
 def exudyn_periodic_system(gearbox: Gearbox, model: str = "modal", n_samples: int = 64,
