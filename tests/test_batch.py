@@ -445,6 +445,9 @@ def test_sweep_accounting_against_the_kernels_clocks(tmp_path, monkeypatch):
     import validation.sweep.pool as pool
     from validation.sweep.batch import cpu_efficiency
 
+    # forked workers explicitly: "auto" falls back to spawn when another thread runs in this
+    # process, and an earlier Dask test leaves distributed's offload thread behind
+    monkeypatch.setattr(pool, "START_METHOD", "fork")
     r = run_sweep(MODES_2X2, tmp_path / "w2", workers=2, progress=False)
     # the same sweep on spawned workers (macOS, Windows, a threaded parent): the same
     # results; spawned workers import the package again, forked ones start with it
