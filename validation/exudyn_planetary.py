@@ -404,7 +404,7 @@ def exudyn_carrier_frame_samples(gb, n_samples: int = 16, stage_index: int = 0,
     return M_r, np.array(Cs), np.array(Ks), period
 
 
-def compare_floquet(gb, n_samples: int = 16, mesh_damping_ratio: float = 0.05,
+def compare_floquet(gb, n_samples: int = 16, mesh_damping_ratio: float | None = None,
                     exudyn_gb=None) -> ResultBunch:
     """Floquet multipliers of the Exudyn stage's sampled carrier-frame linearization
     (:func:`exudyn_carrier_frame_samples`, a trigonometric interpolant: exact for sinusoidal
@@ -417,7 +417,9 @@ def compare_floquet(gb, n_samples: int = 16, mesh_damping_ratio: float = 0.05,
     ----------
     gb : Gearbox
     n_samples : int
-    mesh_damping_ratio : float
+    mesh_damping_ratio : float, optional
+        Override of the stage's mesh damping; default None: the description's own
+        (:func:`models.core.planetary_ltp.stage_mesh_damping`, the rule every analysis uses).
     exudyn_gb : Gearbox, optional
         Description of the Exudyn side only (a negative control); default ``gb``.
 
