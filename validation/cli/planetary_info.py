@@ -16,6 +16,7 @@ from fractions import Fraction
 
 from models.gears.derived import mesh_mean_stiffness
 from models.gears.geometry import contact_ratio, motor_hz
+from models.gears.planetary_faults import fault_period_cycles, stage_fault_targets
 from models.gears.planetary_kinematics import frequency_gcd, train_speed_ratios
 from models.gears.planetary_phasing import (
     planetary_mesh_geometry,
@@ -72,8 +73,9 @@ def planetary_info_data(gb) -> dict:
         ``contact_ratios``, ``mean_mesh_stiffness_n_per_m``; ``fundamental_hz`` (Hz),
         ``fundamental_of_motor`` (exact fraction, text), ``period_s``; ``overall_ratio`` and
         ``overall_ratio_exact`` (load shaft speed / motor speed); ``planetary`` (one dict
-        per stage, Hz and cycles); ``faults``; ``fault_fundamental_hz`` and
-        ``mesh_period_cycles`` NaN with ``undetermined`` naming why when faults are given.
+        per stage, Hz and cycles); ``faults``; ``fault_fundamental_hz`` (Hz, the faulted
+        gearbox's exact common fundamental) and ``mesh_period_cycles`` (parallel mesh cycles
+        per that period; each stage's ``fault_period_mesh_cycles``).
     """
     ratio, stages = train_speed_ratios(gb)
     f = motor_hz(gb, None)
@@ -109,11 +111,28 @@ def planetary_info_data(gb) -> dict:
     d["overall_ratio"] = float(abs(ratio[gb.load.shaft]))
     d["overall_ratio_exact"] = str(abs(Fraction(ratio[gb.load.shaft])))
     if gb.faults:
-        d["fault_fundamental_hz"] = math.nan
-        d["mesh_period_cycles"] = [math.nan] * len(gb.meshes)
-        d["undetermined"] = ["fault_fundamental_hz and mesh_period_cycles: faults with "
-                             "planetary stages need the planetary model"]
+        _fault_period(gb, d, orders, ratio, stages, f)
     return d
+
+
+def _fault_period(gb, d: dict, orders: dict, ratio: dict, stages, f_motor: float) -> None:
+    """The faulted gearbox's exact period into ``d``: the common fundamental of the parallel
+    mesh frequencies, every stage's mesh frequency over its fault period ``L`` (the lcm of
+    the faulted members' teeth, :func:`models.gears.planetary_faults.fault_period_cycles`),
+    the carrier frequencies and the faulty parallel gears' revolutions."""
+    targets = stage_fault_targets(gb)
+    gear = {g.name: g for g in gb.gears}
+    fault_orders = list(orders.values())
+    for f in gb.faults:
+        if f.gear not in targets:
+            fault_orders.append(abs(ratio[gear[f.gear].shaft]))
+    for i, kin in enumerate(stages):
+        fault_orders += [kin.mesh / fault_period_cycles(gb, i), kin.carrier - kin.ring]
+    f0 = frequency_gcd(fault_orders)
+    d["fault_fundamental_hz"] = float(f0) * f_motor
+    d["mesh_period_cycles"] = [int(orders[m.name] / f0) for m in gb.meshes]
+    for item, kin in zip(d["planetary"], stages, strict=True):
+        item["fault_period_mesh_cycles"] = int(kin.mesh / f0)
 
 
 def planetary_info_lines(d: dict) -> list[str]:
