@@ -17,6 +17,7 @@ from models.core import ElementOptions, gearbox_elements
 from models.description.gearbox import Gearbox
 from models.exudyn.connectors import add_drive_and_load
 from models.exudyn.handle import ExudynGearbox
+from models.exudyn.helical import add_thrust_bearings
 from models.exudyn.mesh_elements import add_meshes
 from models.exudyn.outputs import add_graphics, add_quantity_sensors
 from models.exudyn.rotor_loads import add_rotor_loads
@@ -124,16 +125,13 @@ def build_exudyn_gearbox(mbs, gearbox: Gearbox, shafts: str = "beam",
     """
     import exudyn.itemInterface as eii  # noqa: N813
 
-    if any(g.is_helical for g in gearbox.gears):  # no silent spur model of a helical mesh
-        raise ValueError(f"gears[{next(i for i, g in enumerate(gearbox.gears) if g.is_helical)}]"
-                         ".helix_angle_deg: the Exudyn models take spur gears only in this "
-                         "version (the helical mesh coupling is in the AMM)")
     drive = _checked_drive(gearbox, shafts, mesh_function, drive)
     h = _new_handle(mbs, gearbox, shafts, speed_rpm,
                     dict(elements_per_shaft=elements_per_shaft, modes_per_plane=modes_per_plane,
                          basis=basis, shear_correction=shear_correction, ancf=ancf,
                          gyroscopic=gyroscopic))
     add_structure(mbs, eii, h, shafts, h.info["build_options"])
+    add_thrust_bearings(mbs, eii, h)  # axial DOFs of the helical meshes, if described
     add_drive_and_load(mbs, eii, h, drive)
     add_meshes(mbs, eii, h, mesh_function, linear_mesh=linear_mesh,
                constant_mesh_stiffness=constant_mesh_stiffness,

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import numpy as np
 
+from models.core.axial import axial_shafts
 from models.exudyn.kinds import register_support, support_realisation
 
 __all__ = [
@@ -107,9 +108,10 @@ def add_node_supports_and_rotors(mbs, eii, h, pmap, ground, senses,
 
     Each support of the core (bearings) through its kind's realisation
     (:func:`models.exudyn.kinds.support_realisation`); the node of each shaft's first
-    support also holds the axial motion.  The motor and load rotors have one coordinate
-    each, the physical rotation about +x, coupled to the shaft node's rotation coordinate
-    ``theta_coordinate``.  Shared by the beam and ANCF shafts.
+    support also holds the axial motion, but on a shaft with a thrust bearing (its axial
+    spring-dampers: :func:`models.exudyn.helical.add_thrust_bearings`).  The motor and load
+    rotors have one coordinate each, the physical rotation about +x, coupled to the shaft
+    node's rotation coordinate ``theta_coordinate``.  Shared by the beam and ANCF shafts.
 
     Parameters
     ----------
@@ -129,7 +131,7 @@ def add_node_supports_and_rotors(mbs, eii, h, pmap, ground, senses,
         Node coordinate of the shaft's rotation about x.
     """
     el = h.info["elements"]
-    held = set()
+    held = set(axial_shafts(h.gearbox))  # on thrust bearings: the axial springs hold them
     for s in el.supports:
         support_realisation(s.kind, h.model)(mbs, eii, h, pmap, s, ground)
         point = el.points[s.point]

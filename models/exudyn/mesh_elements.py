@@ -41,6 +41,7 @@ from models.exudyn.mesh import (
     python_meshes_jacobian,
 )
 from models.exudyn.point_maps import coupling_terms
+from models.gears.helical import SlicedStiffness
 
 __all__ = [
     "MeshWeights",
@@ -91,10 +92,15 @@ def symbolic_variation(mesh, gb: Gearbox, law: MeshLaw) -> float:
     Raises
     ------
     NotImplementedError
-        Stiffness model other than constant or sinusoidal, or a speed profile.
+        Stiffness model other than constant or sinusoidal, a speed profile, or a helical
+        mesh (its sliced law).
     """
     if law.constant or mesh.stiffness.model == "constant":
         return 0.0
+    if isinstance(law.stiffness, SlicedStiffness):
+        raise NotImplementedError(
+            f"mesh_function='symbolic': mesh {mesh.name!r} is helical (its stiffness is the "
+            "description's law sliced over the face); use mesh_function='python'")
     if mesh.stiffness.model != "sinusoidal" or gb.operating.profile is not None:
         raise NotImplementedError(
             f"mesh_function='symbolic' supports constant or sinusoidal stiffness at constant "
@@ -134,6 +140,8 @@ def coupling_mesh_terms(pmap, points: dict, mesh: CoreMesh) -> list:
 
 
 register_mesh("spur", coupling_mesh_terms)
+# the helical kind's coupling carries its axial and tilt terms (models.exudyn.helical)
+register_mesh("helical", coupling_mesh_terms)
 
 
 @dataclass(frozen=True)
