@@ -131,8 +131,13 @@ def lumped_planetary(stage, sun_drives: bool = True,
     Raises
     ------
     ValueError
-        A member without ``mass`` or ``polar_inertia`` (named by its field path).
+        A member without ``mass`` or ``polar_inertia`` (named by its field path); a helical
+        stage (``helix_angle_deg`` > 0: :mod:`models.core.planetary_helical`).
     """
+    if getattr(stage, "is_helical", False):
+        raise ValueError(f"{path}.helix_angle_deg: {stage.helix_angle_deg:g}; expected a spur "
+                         "stage for the planar lumped model (a helical stage is the "
+                         "three-dimensional model of models.core.planetary_helical)")
     geo = planetary_mesh_geometry(stage, sun_drives)
     alpha = math.radians(stage.pressure_angle_deg)
     rb = {name: stage.module * getattr(stage, name).teeth * math.cos(alpha) / 2

@@ -33,6 +33,18 @@ Mesh damping (one rule for every analysis, :func:`models.core.planetary_ltp.stag
 sun-planet and ring-planet dampers ``2 zeta sqrt(k_mean m_e)``), as the parallel meshes'
 ``damping`` / ``damping_ratio``; neither given: no mesh damping (0, as theirs).
 
+Helical stages (the three-dimensional model of :mod:`models.core.planetary_helical`):
+``helix_angle_deg`` (reference helix angle beta in [0, 45), at the pitch circle of ``module``)
+and ``sun_hand`` (``"left"`` / ``"right"``; the planets have the opposite hand, the ring the
+planets' hand: the only pairing that meshes).  Unlike a ``[[gears]]`` entry, a stage's
+``module`` and ``pressure_angle_deg`` stay the TRANSVERSE ones (the section the planar model
+and its phasing use): ``m_t = m_n / cos(beta)``, ``tan(alpha_t) = tan(alpha_n) / cos(beta)``
+from the normal ones.  Members gain ``axial_stiffness`` / ``axial_damping`` (thrust support),
+``tilt_stiffness`` / ``tilt_damping`` (about each diameter) and ``diametral_inertia``; the
+planets ``bearing_axial_stiffness`` / ``bearing_axial_damping`` and ``bearing_tilt_stiffness``
+/ ``bearing_tilt_damping`` (relative to the carrier) and ``diametral_inertia``.  The planar
+model ignores them (they are decoupled from it at beta = 0).
+
 The checks across fields (:func:`check_planetary_references`, :func:`check_planetary_physics`)
 refuse in one line naming the field: ``Z_r != Z_s + 2 Z_p`` without profile shifts, planets whose
 tip circles overlap, N < 2, angles outside [0, 360) or repeated, explicit angles that do not
@@ -108,6 +120,12 @@ class PlanetaryMember:
     profile_shift: float = 0.0
     addendum_coefficient: float = 1.0
     transducer: RingTransducer | None = None  # ring only
+    # helical stages (models.core.planetary_helical): axial and tilt supports, tilt inertia
+    axial_stiffness: float | None = None  # N/m, thrust support along the axis
+    axial_damping: float | None = None  # N s/m
+    tilt_stiffness: float | None = None  # N m/rad, about each of two diameters
+    tilt_damping: float | None = None  # N m s/rad
+    diametral_inertia: float | None = None  # kg m^2 about a diameter (polar / 2 when None)
 
 
 @dataclass(frozen=True)
@@ -123,6 +141,13 @@ class PlanetSet:
     bearing_damping: float = 0.0  # N s/m
     profile_shift: float = 0.0
     addendum_coefficient: float = 1.0
+    # helical stages (models.core.planetary_helical): the planet bearing along the axis and
+    # in tilt (planet relative to the carrier), the planet's tilt inertia
+    bearing_axial_stiffness: float | None = None  # N/m
+    bearing_axial_damping: float | None = None  # N s/m
+    bearing_tilt_stiffness: float | None = None  # N m/rad, about the radial and tangential axes
+    bearing_tilt_damping: float | None = None  # N m s/rad
+    diametral_inertia: float | None = None  # kg m^2 about a diameter (polar / 2 when None)
 
 
 @dataclass(frozen=True)
@@ -143,10 +168,20 @@ class PlanetaryStage:
     ring_mesh: MeshStiffness = field(default_factory=MeshStiffness)
     mesh_damping: float | None = None  # N s/m, every sun-planet and ring-planet mesh
     mesh_damping_ratio: float | None = None  # zeta of 2 zeta sqrt(k_mean m_e); None: 0
+    # helical stage: reference helix angle (deg, at the transverse pitch circle of ``module``)
+    # and the sun's hand ("left" / "right"); planets the opposite hand, the ring the planets'
+    helix_angle_deg: float | None = None
+    sun_hand: str | None = None
 
     @property
     def planet_count(self) -> int:
         return self.planet.count
+
+    @property
+    def is_helical(self) -> bool:
+        """A helix angle > 0 (the three-dimensional model of
+        :mod:`models.core.planetary_helical`)."""
+        return bool(self.helix_angle_deg)
 
     def achievable_step_deg(self) -> float:
         """Planet angles that assemble are multiples of ``360 / (Z_s + Z_r)`` degrees."""
@@ -198,7 +233,24 @@ def _member(path, d, read, kind):
         addendum_coefficient=read.num(f"{path}.addendum_coefficient",
                                       d.get("addendum_coefficient", 1.0), ge=0.25, le=2),
         transducer=_transducer(f"{path}.transducer", d.get("transducer"), read, kind),
+        **_optional_fields(path, d, read, _MEMBER_3D),
     )
+
+
+#: Optional fields of the helical (three-dimensional) model: name -> (upper limit, unit).
+_MEMBER_3D = {"axial_stiffness": (1e18, "N/m"), "axial_damping": (1e12, "N s/m"),
+              "tilt_stiffness": (1e18, "N m/rad"), "tilt_damping": (1e12, "N m s/rad"),
+              "diametral_inertia": (1e9, "kg m^2")}
+_PLANET_3D = {"bearing_axial_stiffness": (1e18, "N/m"),
+              "bearing_axial_damping": (1e12, "N s/m"),
+              "bearing_tilt_stiffness": (1e18, "N m/rad"),
+              "bearing_tilt_damping": (1e12, "N m s/rad"), "diametral_inertia": (1e9, "kg m^2")}
+
+
+def _optional_fields(path, d, read, spec) -> dict:
+    """The optional non-negative fields of ``spec`` present in ``d`` (None when absent)."""
+    return {k: read.opt(read.num, f"{path}.{k}", d.get(k), ge=0, le=top, unit=unit)
+            for k, (top, unit) in spec.items()}
 
 
 def _transducer(path, d, read, kind):
@@ -249,7 +301,22 @@ def _planets(path, d, read):
                                le=1),
         addendum_coefficient=read.num(f"{path}.addendum_coefficient",
                                       d.get("addendum_coefficient", 1.0), ge=0.25, le=2),
+        **_optional_fields(path, d, read, _PLANET_3D),
     )
+
+
+def _helix(path, d, read) -> dict:
+    """``helix_angle_deg`` in [0, 45) and ``sun_hand`` (required when the angle is > 0)."""
+    beta = read.opt(read.num, f"{path}.helix_angle_deg", d.get("helix_angle_deg"), ge=0,
+                    lt=45, unit="deg")
+    hand = d.get("sun_hand")
+    if hand is not None:
+        hand = read.str(f"{path}.sun_hand", hand, ("left", "right"))
+    if beta and hand is None:
+        raise DescriptionError(f"{path}.sun_hand", None,
+                               f"'left' or 'right' (the sun's hand of the helical stage, "
+                               f"helix_angle_deg = {beta:g}; planets opposite, ring as planets)")
+    return {"helix_angle_deg": beta, "sun_hand": hand}
 
 
 def _stage(path, d, read):
@@ -275,6 +342,7 @@ def _stage(path, d, read):
         sun_mesh=read.stiffness(f"{path}.sun_mesh", d.get("sun_mesh", {})),
         ring_mesh=read.stiffness(f"{path}.ring_mesh", d.get("ring_mesh", {})),
         **_mesh_damping(path, d, read),
+        **_helix(path, d, read),
     )
 
 
