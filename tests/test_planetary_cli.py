@@ -59,7 +59,9 @@ def test_floquet_json_names_the_route_and_matches_the_modes(capsys):
 
 @pytest.mark.parametrize("argv, words", [
     (("modes", "--model", "exudyn-beam"), "--model = 'exudyn-beam'"),
-    (("simulate",), "planetary stages"),
+    (("simulate", "--model", "exudyn-beam"), "--model exudyn-beam: the time simulation of a "
+     "stand-alone planetary stage"),
+    (("campbell", "--whirl"), "--whirl: a stand-alone planetary stage has no shafts"),
     (("floquet", "--set", "operating.speed_rpm=0"), "operating.speed_rpm = 0.0: expected a "
      "speed > 0"),
 ])
@@ -86,13 +88,11 @@ def test_missing_member_mass_is_named(capsys, tmp_path, command):
     (["compare", "missing-meas.toml"],
      "the ring transducer's predicted lines against a measured record"),
     (["identify", "--targets", "modes.csv", "--out", ""],
-     "fitting a planetary stage's parameters to measured frequencies"),
-    (["simulate"], "the CLI time simulation of a planetary stage")])
+     "fitting a planetary stage's parameters to measured frequencies")])
 def test_commands_not_built_refuse_naming_what(capsys, tmp_path, argv, what):
     code, out, err = run(capsys, *argv, "--config", CONFIG)
     assert code == 2 and out == "" and err.strip().count("\n") == 0
     assert f"planetary stages: {argv[0]} is not built for them in this version ({what})" in err
     # control: the same command on the parallel testbed (no --config) goes past this refusal
-    if argv[0] != "simulate":
-        code, out, err = run(capsys, *argv)
-        assert "planetary stages" not in err
+    code, out, err = run(capsys, *argv)
+    assert "planetary stages" not in err

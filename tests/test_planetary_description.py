@@ -239,7 +239,7 @@ def test_analyses_refuse_planetary_in_one_line(command, tmp_path, capsys):
     assert main([command, "--config", str(path)]) == 2
     err = capsys.readouterr().err.strip()
     assert err.count("\n") == 0
-    if command in ("modes", "floquet", "spectrum"):
+    if command in ("modes", "floquet", "spectrum", "simulate", "campbell"):
         # these take a stand-alone stage (the lumped model): this description gives no
         # member masses, refused naming the first missing one
         assert "planetary[0].carrier.mass: None; expected a value (kg or kg m^2)" in err

@@ -39,6 +39,7 @@ from validation.cli.options import (
     positive_float,
     positive_int,
 )
+from validation.cli.planetary_campbell import cmd_stage_campbell
 from validation.cli.planetary_chain import cmd_chain_campbell
 from validation.cli.speeds import split_range
 from validation.common.io import atomic_folder, check_out_folder, write_text_atomic
@@ -310,6 +311,8 @@ def cmd_campbell(args) -> int:
     """Run ``gearbox-floquet campbell``; exit status 0 on success (see :func:`campbell_data`)."""
     speeds = parse_speeds(args.speeds)
     gb = gearbox_from_args(args)
+    if gb.planetary and not gb.meshes:  # a stand-alone planetary stage
+        return cmd_stage_campbell(args, gb, speeds)
     if gb.planetary:  # a planetary stage joined to parallel stages
         return cmd_chain_campbell(args, gb, speeds)
     check_request(gb, "floquet", args)
@@ -373,6 +376,9 @@ def register(subparsers) -> None:
     sp.add_argument("--whirl", action="store_true",
                     help="also the gyroscopic modes at mean mesh stiffness at each speed, "
                     "labelled forward / backward whirl (AMM only)")
+    sp.add_argument("--no-gyroscopic", action="store_true",
+                    help="a stand-alone planetary stage without the carrier rotation's "
+                    "gyroscopic and centripetal terms (its lines are then flat)")
     sp.add_argument("--out", default=None, metavar="DIR",
                     help="write campbell.json and campbell.png to DIR")
     sp.set_defaults(func=cmd_campbell)

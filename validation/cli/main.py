@@ -191,6 +191,9 @@ def cmd_floquet(args) -> int:
 def cmd_simulate(args) -> int:
     """Time response at the operating point, written to ``--out``."""
     gb = gearbox_from_args(args)
+    if is_planetary_only(gb):  # a stand-alone planetary stage: its ring transducer's record
+        from validation.cli.planetary_simulate import cmd_planetary_simulate
+        return cmd_planetary_simulate(args, gb)
     check_request(gb, "simulate", args, duration=args.duration)
     final = Path(args.out)
     # only a folder holding nothing but what simulate wrote (listed in its marker) is

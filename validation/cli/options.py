@@ -26,18 +26,19 @@ PLANETARY_COMMANDS = ("config", "info", "check")
 #: The analyses that take a planetary stage joined to parallel stages (floquet: its reason).
 PLANETARY_CHAIN_COMMANDS = ("modes", "campbell", "floquet")
 #: The analyses that take a stand-alone planetary stage (no parallel meshes) in this version.
-PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum")
+PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum", "campbell", "simulate")
 #: What is not built for the commands a planetary description is refused by (the message).
 PLANETARY_NOT_BUILT = {
     "compare": "the ring transducer's predicted lines against a measured record",
     "identify": "fitting a planetary stage's parameters to measured frequencies",
-    "dataset-export": "a dataset sweeping a planetary stage's faults",
-    "simulate": "the CLI time simulation of a planetary stage",
-    "campbell": "the Campbell diagram of a stand-alone stage",
+    "simulate": "the time simulation of a stage joined to parallel stages",
+    "spectrum": "the housing spectrum of a stage joined to parallel stages",
 }
 #: The analyses that take a helical description (AMM model) in this version.
 HELICAL_COMMANDS = ("modes", "floquet", "spectrum", "simulate", "campbell", "nonlinear",
                     "identify")
+#: The analyses that take a helical description on --model exudyn-beam / exudyn-modal too.
+HELICAL_EXUDYN_COMMANDS = ("modes", "floquet", "simulate")
 #: What is not built for the commands a helical description is refused by (the message).
 HELICAL_NOT_BUILT = {
     "compare": "the axial channels of a measured record against the predicted lines",
@@ -141,9 +142,10 @@ def gearbox_from_args(args):
             command in PLANETARY_STAGE_COMMANDS and not gb.meshes) and not (
             command in PLANETARY_CHAIN_COMMANDS and gb.meshes):
         raise CLIError(f"planetary stages: {command} is not built for them in this version "
-                       f"({PLANETARY_NOT_BUILT.get(command, 'no planetary model')}); config, "
-                       "info, modes, floquet and spectrum take a stand-alone stage, modes, "
-                       "campbell and floquet one joined to parallel stages")
+                       f"({PLANETARY_NOT_BUILT.get(command, 'no planetary model')}); "
+                       f"{', '.join(PLANETARY_COMMANDS + PLANETARY_STAGE_COMMANDS)} take a "
+                       f"stand-alone stage, {', '.join(PLANETARY_CHAIN_COMMANDS)} one joined "
+                       "to parallel stages")
     if any(g.is_helical for g in gb.gears) and command not in PLANETARY_COMMANDS:
         model = getattr(args, "model", None) or "amm"
         if command not in HELICAL_COMMANDS:
@@ -151,10 +153,12 @@ def gearbox_from_args(args):
                            "version "
                            f"({HELICAL_NOT_BUILT.get(command, 'no helical model')}); "
                            f"{', '.join(HELICAL_COMMANDS)} take them, with --model amm")
-        if model != "amm":
+        if model != "amm" and not (command in HELICAL_EXUDYN_COMMANDS
+                                   and model in ("exudyn-beam", "exudyn-modal")):
             raise CLIError(f"--model {model}: the helical mesh coupling (axial DOFs, tilting "
-                           f"moments) is in the AMM only in this version; {command} on a "
-                           "helical description takes --model amm")
+                           f"moments) is in the AMM and, for {', '.join(HELICAL_EXUDYN_COMMANDS)}"
+                           f", the Exudyn beam and modal models in this version; {command} on "
+                           "a helical description takes --model amm")
     return gb
 
 

@@ -23,8 +23,8 @@ from validation.cli.options import CLIError, emit
 from validation.common.results import FloquetData, ModesData, once_per_pair
 from validation.exudyn_planetary import exudyn_planetary_modes
 
-__all__ = ["is_planetary_only", "planetary_modes_data", "planetary_floquet_data",
-           "cmd_planetary_modes", "cmd_planetary_floquet", "MODEL_NOTE"]
+__all__ = ["is_planetary_only", "check_lumped_members", "planetary_modes_data",
+           "planetary_floquet_data", "cmd_planetary_modes", "cmd_planetary_floquet", "MODEL_NOTE"]
 
 MODEL_NOTE = ("stand-alone planetary stage, lumped members on their supports (Lin & Parker "
               "1999); the shafts, motor and load of the description are not coupled to it")
@@ -59,6 +59,12 @@ def _check(gb, args, exudyn: bool = False) -> None:
                        "planetary stage is not built (its period is "
                        f"{fault_period_cycles(gb, 0)} mesh cycles; spectrum takes it); expected "
                        "a healthy stage")
+    check_lumped_members(gb)
+
+
+def check_lumped_members(gb) -> None:
+    """Refuse (one line naming the field) a stage member without the mass or polar inertia
+    of the lumped planetary model."""
     st = gb.planetary[0]
     for member in ("carrier", "ring", "sun", "planet"):
         for fld in ("mass", "polar_inertia"):
