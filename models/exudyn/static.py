@@ -14,11 +14,34 @@ from models.exudyn.builder import build_exudyn_gearbox, new_system
 from models.exudyn.handle import ExudynGearbox
 from models.exudyn.shafts import finite_rotation_parameters
 
-__all__ = ["solve_static_state", "static_initial_state"]
+__all__ = ["STATIC_RELATIVE_TOLERANCE_PER_ELEMENT", "solve_static_state",
+           "static_initial_state"]
+
+
+#: Newton's relative tolerance of :func:`solve_static_state` per beam element of a shaft.
+#: The residual stalls after the first Newton step at a round-off floor of the beam
+#: elements' internal forces (strains from node positions: ~eps E A x / l_e, growing with
+#: the number of elements); measured on the loaded testbed, relative to the initial
+#: residual (1.6e3): 3.6e-10, 1.3e-9, 2.9e-9, 0.7-1.2e-8 at 8, 16, 32, 64 elements per
+#: shaft, where a fixed 1e-10 fails from 16 elements.  1e-9 per element stays 5-22x above
+#: the floor; the residual it accepts (<= 1e-4 N at 64 elements) moves the equilibrium by
+#: less than 1e-11 m through the bearings and meshes (>= 1e7 N/m).
+STATIC_RELATIVE_TOLERANCE_PER_ELEMENT = 1e-9
+
+
+def _static_relative_tolerance(handle: ExudynGearbox) -> float:
+    """Newton's relative tolerance of the static solve: 1e-10, or for beam shafts
+    :data:`STATIC_RELATIVE_TOLERANCE_PER_ELEMENT` times the elements per shaft when larger
+    (above the round-off floor)."""
+    if handle.model != "beam":
+        return 1e-10
+    n = int(handle.info.get("build_options", {}).get("elements_per_shaft", 16))
+    return max(1e-10, STATIC_RELATIVE_TOLERANCE_PER_ELEMENT * n)
 
 
 def solve_static_state(handle: ExudynGearbox, time: float = 0.0,
-                       absolute_tolerance: float = 1e-6) -> np.ndarray:
+                       absolute_tolerance: float = 1e-6,
+                       relative_tolerance: float | None = None) -> np.ndarray:
     """The nonlinear static equilibrium at the mesh phase of ``time`` by Exudyn's static
     solver (Newton, one load step of negligible duration so the mesh laws stay at
     ``time``), started from the system's initial coordinates (e.g. those of
@@ -33,6 +56,10 @@ def solve_static_state(handle: ExudynGearbox, time: float = 0.0,
     absolute_tolerance : float
         Newton's residual bound per coordinate (N, N m); the loaded testbed's round-off
         floor is ~1e-7 (see :func:`simulate_exudyn` on tolerances).
+    relative_tolerance : float, optional
+        Newton's residual reduction from the initial residual (converged when either
+        tolerance is met); default 1e-10, for beam shafts 1e-9 per element per shaft
+        (:data:`STATIC_RELATIVE_TOLERANCE_PER_ELEMENT`: above the round-off floor).
 
     Returns
     -------
@@ -51,7 +78,8 @@ def solve_static_state(handle: ExudynGearbox, time: float = 0.0,
     st.numberOfLoadSteps = 1
     st.loadStepStart = float(time)
     st.loadStepDuration = 1e-9
-    st.newton.relativeTolerance = 1e-10
+    st.newton.relativeTolerance = float(relative_tolerance) if relative_tolerance \
+        is not None else _static_relative_tolerance(handle)
     st.newton.absoluteTolerance = float(absolute_tolerance)
     st.newton.maxIterations = 25
     st.verboseMode = 0
