@@ -229,3 +229,71 @@ def test_dataset_analysis_refuses_a_planetary_description(gb):
         dataset_case(gb, fault_size=1e-4)
     with pytest.raises(ValueError, match=r"^model = 'exudyn-beam'"):  # control: its own check
         dataset_case(gb, model="exudyn-beam")
+
+
+# ------------------------------------------------------------------ star stage (carrier held)
+def _star(gb, faults=(), positions=None):
+    """The shipped stage with the carrier held (its torsional spring and damper moved from
+    the ring to the carrier) and the ring on the output shaft."""
+    d = gearbox_to_dict(gb)
+    p = d["planetary"][0]
+    p["held"] = "carrier"
+    p["ring"]["shaft"], p["ring"]["position"] = p["carrier"].pop("shaft"), \
+        p["carrier"].pop("position")
+    p["carrier"]["torsional_stiffness"] = p["ring"].pop("torsional_stiffness")
+    p["carrier"]["torsional_damping"] = p["ring"].pop("torsional_damping")
+    if positions is not None:
+        p["planet"]["positions_deg"] = list(positions)
+    d["faults"] = list(faults)
+    return gearbox_from_dict(d)
+
+
+#: the harmonic balance's residual tolerance: the symmetry-breaking part measured follows it
+#: (4.9e-13, 4.3e-14 of the strongest line at 1e-12, 1e-14), so the limits are 100 RTOL
+RTOL = 1e-13
+
+
+def _equal_weight_lines(g):
+    """Line amplitudes ``|sum_n F_nl|`` (planets weighted equally) of the faulted star
+    stage's ring-mesh forces, ``l`` in harmonics of ``f_m / L``."""
+    from models.gears.planetary_faults import fault_pulses
+    from validation.spectrum.planetary_faulted import faulted_ring_forces
+
+    case = planetary_load_case(g, 0)
+    L, pulses = fault_pulses(case.model, g.planetary[0], stage_faults(g, 0), True)
+    l, F, res = faulted_ring_forces(case, pulses, L, 8 * L, rtol=RTOL)
+    assert res.success
+    keep = l > 0
+    return L, l[keep], np.abs(F[:, keep].sum(axis=0))
+
+
+def test_star_stage_healthy_long_period_is_the_mesh_period_steady_state(gb):
+    star = _star(gb)
+    ref = planetary_spectrum(star)
+    h = faulted_planetary_spectrum(star, period_cycles=26)
+    assert ref.success and h.success and h.carrier_hz == 0
+    got = {int(k) // 26: a for k, a in zip(h.orders, h.amplitudes, strict=True) if k % 26 == 0}
+    diff = max(abs(a - got[int(k)]) for k, a in zip(ref.orders, ref.amplitudes, strict=True))
+    assert diff / ref.amplitudes.max() < 1e-8  # measured 5.8e-11: two exact routes
+    off = h.amplitudes[h.orders % 26 != 0].max(initial=0.0)
+    assert off / ref.amplitudes.max() < 1e-12  # planets fixed in space: mesh harmonics only
+
+
+def test_star_stage_sun_fault_converges_and_keeps_the_cyclic_symmetry(gb):
+    """A sun tooth meets the N equally spaced, fixed planets at equal intervals of a sun
+    revolution and planet n's mesh phase is the same shift (``Z_s psi_n / 2 pi`` mesh cycles):
+    the planets' summed force repeats N times per sun revolution, so it has lines only at
+    multiples of ``N f_s`` (``l % N == 0`` in units of ``f_m / Z_s``), and the mesh line
+    ``l = Z_s`` (26, not a multiple of 4) cancels exactly."""
+    fault = {"gear": "stage.sun", "type": "missing", "tooth": 3}
+    s = faulted_planetary_spectrum(_star(gb, [fault]))
+    assert s.success and s.period_cycles == 26, s.message
+    assert s.amplitudes[np.array(s.kinds) == "fault"].max() > 1e-3 * s.amplitudes.max()
+    L, l, a = _equal_weight_lines(_star(gb, [fault]))
+    assert L == 26
+    assert a[l % 4 != 0].max() < 100 * RTOL * a.max()
+    assert a[l == 26][0] < 100 * RTOL * a.max()
+    assert a[l == 4][0] > 1e-3 * a.max()  # the sun fault frequency N f_s itself
+    # control: one planet 3 deg off its place breaks the symmetry far above round-off
+    _, l2, a2 = _equal_weight_lines(_star(gb, [fault], positions=(0, 93, 180, 270)))
+    assert a2[l2 % 4 != 0].max() > 1e-4 * a2.max()

@@ -15,9 +15,18 @@ the elastic coordinates by the low-rank harmonic balance
 the transducer's window: with the ring held the line at ``(m L + l Z_r) f_c / L`` collects
 ``c_m sum_n exp(i m (psi_n - theta_s)) F_nl`` (the planets pass at ``f_c``; ``f_0 = Z_r f_c /
 L``); with the carrier held the line at ``l f_0`` is ``sum_n T(psi_n - theta_s) F_nl``. ``H``
-covers the band plus two mesh harmonics; the result's ``error_estimate`` is the largest change
-of a line (relative to the strongest) when ``H`` is raised by two more mesh harmonics, and the
-result is a success when that is below ``tol`` and the harmonic balance converged.
+starts at the band plus four mesh harmonics; the result's ``error_estimate`` is the largest
+change of a line (relative to the strongest) when ``H`` is raised by four more mesh harmonics,
+``H`` raised that way until the change is below ``tol`` (at most 4x the first ``H``: the lines
+near the band's top converge about as ``1/H^2``, the mesh force being the truncated stiffness
+series times the truncated deflection series), and the result is a success when the change is
+below ``tol`` and the harmonic balance converged.
+
+The harmonic balance runs in the stage's elastic coordinates (the rigid-body rotation of the
+drive train left out): that is the full model exactly when no damper acts on a rigid-body
+mode; a torsional damper to ground on an otherwise free member couples it (measured: 4e-7 of
+the strongest line against the mesh-period route on a star stage with the ring's damper kept
+and its spring removed; 5.8e-11 without it).
 
 Lines whose strongest part has ``l`` a multiple of ``L`` are the healthy stage's (named as in
 :mod:`validation.spectrum.planetary`); the others are fault lines, kind ``fault``, named
@@ -212,14 +221,23 @@ def faulted_planetary_spectrum(gb, stage_index: int = 0, *, speed_rpm: float | N
     fmax = float(fmax_hz) if fmax_hz is not None else 3.5 * case.mesh_hz
     f0 = case.mesh_hz / L
     H = int(math.ceil(fmax / f0)) + 4 * L
-    out = []
-    for HH in (H, H + 4 * L):
-        l, F, res = faulted_ring_forces(case, pulses, L, HH, rtol)
-        out.append((_lines(case, tw, l, F, L, fmax), res))
-    (ks, tot, bl, bm), res = out[1]
-    amp = 2 * np.abs(tot)
-    change = float(np.abs(amp - 2 * np.abs(out[0][0][1])).max() / max(amp.max(), 1e-300))
-    ok = bool(res.success and out[0][1].success and change <= tol)
+    h_cap = 4 * H  # the lines near the band's top converge ~1/H^2 (the mesh force is the
+    # stiffness series times the deflection series, both truncated): raise H until they agree
+
+    def solve(hh):
+        ll, F, rr = faulted_ring_forces(case, pulses, L, hh, rtol)
+        return _lines(case, tw, ll, F, L, fmax), rr
+
+    prev = solve(H)
+    while True:
+        cur = solve(H + 4 * L)
+        amp = 2 * np.abs(cur[0][1])
+        change = float(np.abs(amp - 2 * np.abs(prev[0][1])).max() / max(amp.max(), 1e-300))
+        if change <= tol or H + 8 * L > h_cap or not (cur[1].success and prev[1].success):
+            break
+        H, prev = H + 4 * L, cur
+    (ks, tot, bl, bm), res = cur
+    ok = bool(res.success and prev[1].success and change <= tol)
     unit = case.carrier_hz / L if case.carrier_hz else f0
     freqs = ks * unit
     named = [_name(stage.name, int(a), int(b), L, case.planet_count) for a, b in zip(bl, bm,
