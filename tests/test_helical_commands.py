@@ -108,7 +108,7 @@ def test_compare_and_exudyn_refuse_in_one_line(tmp_path):
     meas = tmp_path / "meas.toml"
     meas.write_text("x = 1\n")
     for argv, text in ((["compare", "--config", path, str(meas)], "compare does not take"),
-                       (["simulate", "--config", path, "--model", "exudyn-modal", "--out",
+                       (["spectrum", "--config", path, "--model", "exudyn-modal", "--out",
                          str(tmp_path / "s")], "--model exudyn-modal: the helical")):
         r = subprocess.run(CLI + argv, capture_output=True, text=True)
         assert r.returncode == 2 and r.stdout == "" and r.stderr.strip().count("\n") == 0
@@ -116,16 +116,21 @@ def test_compare_and_exudyn_refuse_in_one_line(tmp_path):
     assert not (tmp_path / "s").exists()
 
 
-def test_exudyn_builder_refuses_helical_gears():
+def test_exudyn_builder_refuses_symbolic_helical_mesh():
+    # the Exudyn models take helical meshes (tests/test_exudyn_helical.py) but for the
+    # symbolic route, whose sinusoid is the description's, not the sliced law
     import pytest
 
     from models.exudyn import build_exudyn_gearbox, new_system
 
-    with pytest.raises(ValueError, match=r"gears\[0\].helix_angle_deg: the Exudyn models"):
+    with pytest.raises(NotImplementedError, match=r"helical.*mesh_function='python'"):
         build_exudyn_gearbox(new_system()[1], gearbox_from_dict(helical_dict()),
-                             shafts="modal")
-    # control: the spur testbed builds
-    assert build_exudyn_gearbox(new_system()[1], testbed(), shafts="modal") is not None
+                             shafts="modal", mesh_function="symbolic")
+    # control: the Python route builds it, the symbolic route the spur testbed
+    assert build_exudyn_gearbox(new_system()[1], gearbox_from_dict(helical_dict()),
+                                shafts="modal") is not None
+    assert build_exudyn_gearbox(new_system()[1], testbed(), shafts="modal",
+                                mesh_function="symbolic") is not None
 
 
 def _sweep_f(tmp_path, d, name):

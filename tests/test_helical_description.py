@@ -145,7 +145,7 @@ def test_cli_info_and_refusal(tmp_path):
     assert bad.returncode == 2 and bad.stdout == "" and bad.stderr.strip().count("\n") == 0
     assert "helical gears: compare does not take a helical description" in bad.stderr
     assert not (tmp_path / "sim").exists()
-    bad = subprocess.run(run + ["modes", "--config", str(path), "--model", "exudyn-beam"],
+    bad = subprocess.run(run + ["modes", "--config", str(path), "--model", "exudyn-ancf"],
                          capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stdout == "" and bad.stderr.strip().count("\n") == 0
-    assert "--model exudyn-beam: the helical mesh coupling" in bad.stderr
+    assert "--model exudyn-ancf: the helical mesh coupling" in bad.stderr
