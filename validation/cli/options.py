@@ -26,14 +26,13 @@ PLANETARY_COMMANDS = ("config", "info", "check")
 #: The analyses that take a planetary stage joined to parallel stages (floquet: its reason).
 PLANETARY_CHAIN_COMMANDS = ("modes", "campbell", "floquet")
 #: The analyses that take a stand-alone planetary stage (no parallel meshes) in this version.
-PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum")
+PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum", "campbell", "simulate")
 #: What is not built for the commands a planetary description is refused by (the message).
 PLANETARY_NOT_BUILT = {
     "compare": "the ring transducer's predicted lines against a measured record",
     "identify": "fitting a planetary stage's parameters to measured frequencies",
-    "dataset-export": "a dataset sweeping a planetary stage's faults",
-    "simulate": "the CLI time simulation of a planetary stage",
-    "campbell": "the Campbell diagram of a stand-alone stage",
+    "simulate": "the time simulation of a stage joined to parallel stages",
+    "spectrum": "the housing spectrum of a stage joined to parallel stages",
 }
 #: The analyses that take a helical description (AMM model) in this version.
 HELICAL_COMMANDS = ("modes", "floquet", "spectrum", "simulate", "campbell", "nonlinear",
@@ -143,9 +142,10 @@ def gearbox_from_args(args):
             command in PLANETARY_STAGE_COMMANDS and not gb.meshes) and not (
             command in PLANETARY_CHAIN_COMMANDS and gb.meshes):
         raise CLIError(f"planetary stages: {command} is not built for them in this version "
-                       f"({PLANETARY_NOT_BUILT.get(command, 'no planetary model')}); config, "
-                       "info, modes, floquet and spectrum take a stand-alone stage, modes, "
-                       "campbell and floquet one joined to parallel stages")
+                       f"({PLANETARY_NOT_BUILT.get(command, 'no planetary model')}); "
+                       f"{', '.join(PLANETARY_COMMANDS + PLANETARY_STAGE_COMMANDS)} take a "
+                       f"stand-alone stage, {', '.join(PLANETARY_CHAIN_COMMANDS)} one joined "
+                       "to parallel stages")
     if any(g.is_helical for g in gb.gears) and command not in PLANETARY_COMMANDS:
         model = getattr(args, "model", None) or "amm"
         if command not in HELICAL_COMMANDS:
