@@ -15,8 +15,8 @@ from test_bench import quick_bench_figures
 from validation.bench.run import BENCHMARKS, TARGETS
 
 #: The benchmarks this file runs.
-GROUPS = ("planetary", "planetary_spectrum", "planetary_exudyn", "grc", "helical", "bearings",
-          "bearing_dataset")
+GROUPS = ("planetary", "planetary_spectrum", "planetary_exudyn", "grc", "grc_helical", "helical",
+          "bearings", "bearing_dataset")
 
 #: Prefixes of their figures' keys.
 PREFIXES = ("planetary.", "helical.", "bearing.")

@@ -34,6 +34,11 @@ How the frames are joined (stated, and what it assumes):
   an anisotropic bearing (``stiffness_y != stiffness_z``) or a fixed-frame mesh on that shaft
   would make the coupling periodic at the carrier frequency (a rotation ``R(Omega t)``
   between the frames) and is refused in one line naming the field.
+- **Axial translations join directly** (a helical stage, :mod:`models.core.planetary_helical`):
+  the axis of the stage's frame is ``z_hat = sigma x_hat``, so a member on a shaft with a thrust
+  bearing (the shaft's rigid axial DOF ``<shaft>.x``, :mod:`models.core.axial`) takes
+  ``z_j = sigma x_shaft``: exact and constant (the axis is the same in both frames).  Its tilts
+  stay on their ``tilt_stiffness`` (not joined to the shaft's bending slopes).
 - **The rest.**  The held member with ``torsional_stiffness = 0`` is rigidly held (its ``u``
   removed); otherwise it turns on that stiffness (``torsional_stiffness / r^2`` on ``u``).  A
   held member on a shaft, a second stage, a stage whose shafts are not split into one train
@@ -69,9 +74,9 @@ from models.core.assembly import (
     coupling_rows,
     gearbox_elements,
 )
+from models.core.axial import add_shaft_axial_masses, axial_dofs, thrust_supports
 from models.core.elements import ElementOptions
-from models.core.planetary import planetary_matrices
-from models.core.planetary_ltp import planetary_ltp
+from models.core.planetary_helical import stage_gyroscopic, stage_ltp
 from models.core.ritz import ritz_layout, shaft_bases, shaft_bending_matrices
 from models.description.errors import DescriptionError
 from models.gears.planetary_kinematics import frequency_gcd, train_speed_ratios
@@ -129,9 +134,14 @@ def _side(gb, shafts: set, motor, load, modes_per_plane, basis, theory) -> _Side
         bow=())
     elements = gearbox_elements(sub, ElementOptions(lump_shaft_inertia=True))
     bases = shaft_bases(sub, modes_per_plane, basis, theory)
-    layout = ritz_layout(sub, bases)
+    axial = axial_dofs(sub)  # thrust-supported shafts (helical gears): their axial DOF
+    if axial:
+        elements = dataclasses.replace(elements, supports=elements.supports
+                                       + thrust_supports(sub))
+    layout = ritz_layout(sub, bases, axial or None)
     n = layout.n
     M, K, C = np.zeros((n, n)), np.zeros((n, n)), np.zeros((n, n))
+    add_shaft_axial_masses(M, layout.index, sub)
     for s in sub.shafts:
         Ms, Ks = shaft_bending_matrices(s, bases[s.name], theory)
         for plane in "yz":
@@ -311,11 +321,15 @@ def chain_mode_labels(chain: PlanetaryChain, shapes) -> tuple[tuple[str, ...], n
     share = e[chain.planetary].sum(axis=0) / tot
     names = chain.dof_names
     idx = {nm: i for i, nm in enumerate(names)}
+    # a helical stage: tilts count with the translations, axial motion with the rotations
+    # (Eritenel & Parker's translational-tilting and rotational-axial types)
     central_t = [idx[nm] for nm in names if any(nm.endswith(f".{m}.{c}") for m in
-                 ("sun", "ring", "carrier") for c in ("x", "y")) and chain.planetary[idx[nm]]]
+                 ("sun", "ring", "carrier") for c in ("x", "y", "tx", "ty"))
+                 and chain.planetary[idx[nm]]]
     central_u = [i for i, nm in enumerate(names) if chain.planetary[i] and (
-        nm.startswith("theta.") or any(nm.endswith(f".{m}.u") for m in ("sun", "ring",
-                                                                      "carrier")))]
+        nm.startswith("theta.") or any(nm.endswith(f".{m}.{c}") for m in ("sun", "ring",
+                                                                          "carrier")
+                                       for c in ("u", "z")))]
     planets = [[idx[nm] for nm in names if f".planet{j}." in nm and chain.planetary[idx[nm]]]
                for j in range(chain.planet_count)]
     m_pl = np.diag(chain.M)[planets[0]]
@@ -451,9 +465,11 @@ def planetary_chain(gb, *, modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
     b = _side(gb, c_l, _stand_in("motor", gb, members["l"], sense_l), gb.load,
               modes_per_plane, basis, shaft_theory)
     f_motor = gb.operating.speed_rpm / 60.0
-    ltp = planetary_ltp(st, max(float(kin.mesh) * f_motor, 1e-9),
-                        mesh_damping_ratio=mesh_damping_ratio,
-                        sun_drives=kin.input_member == "sun")
+    thrust = {b.shaft for b in gb.bearings if b.axial_stiffness}  # members' axial joins
+    ltp = stage_ltp(st, max(float(kin.mesh) * f_motor, 1e-9),
+                    mesh_damping_ratio=mesh_damping_ratio, sun_drives=kin.input_member == "sun",
+                    axial_joined=[mb for mb in (m_mb, l_mb) if members[
+                        "m" if mb == m_mb else "l"].shaft in thrust])
     return _assemble(gb, st, kin, motor_sense, (a, m_mb, c_m), (b, l_mb, c_l), ltp,
                      (tuple(join_translations), float(join_angle)))
 
@@ -540,6 +556,13 @@ def _assemble(gb, st, kin, motor_sense, side_m, side_l, ltp, join) -> PlanetaryC
         T[u, :] = 0.0
         T[u, theta] = radius[mb] * sigma * s
         drop.append(u)
+        names_side = names_a if mb == m_mb else names_b
+        x_name = f"{getattr(st, mb).shaft}.x"  # the axis z_hat = sigma x_hat: z = sigma x
+        if f"{pre}.{mb}.z" in full and x_name in names_side:
+            z = full.index(f"{pre}.{mb}.z")
+            T[z, :] = 0.0
+            T[z, names_side.index(x_name) + (0 if mb == m_mb else na)] = sigma
+            drop.append(z)
     sides = {m_mb: (a, 0), l_mb: (b, na)}
     drop += _join_translations(gb, st, ltp, sides, join, sigma, (T, K, C), full, na + nb)
     held = getattr(st, st.held)
@@ -561,7 +584,7 @@ def _assemble(gb, st, kin, motor_sense, side_m, side_l, ltp, join) -> PlanetaryC
     orders += [m.order * scale_b for m in b.meshes]
     orders += [kin.mesh] * ltp.W.shape[0]
     W_all = np.vstack([W_par, W_lp]) @ T
-    _, _, g_lp, kom_lp = planetary_matrices(ltp.params)
+    g_lp, kom_lp = stage_gyroscopic(ltp)
     G, K_om = block(0 * a.M, 0 * b.M, g_lp), block(0 * a.M, 0 * b.M, kom_lp)
     laws = tuple([m.stiffness for m in a.meshes] + [m.stiffness for m in b.meshes]
                  + [m.law for m in ltp.meshes])

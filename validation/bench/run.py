@@ -55,6 +55,8 @@ from validation.bench.bearings import bench_bearings
 from validation.bench.exudyn import exudyn_timings
 from validation.bench.faults import bench_faults
 from validation.bench.grc import bench_grc
+from validation.bench.grc_helical import TARGETS as GRC_HELICAL_TARGETS
+from validation.bench.grc_helical import bench_grc_helical
 from validation.bench.helical import bench_helical
 from validation.bench.hill import bench_hill
 from validation.bench.khp import bench_khp
@@ -122,6 +124,7 @@ TARGETS = (
     ("floquet.khp_chain_h15", "<=", 0.12),
     ("bearing.record_over_spring_damper", "<=", 5.0),  # validation.bench.bearings
     *BEARING_DATASET_TARGETS,  # bearing.dataset_* (validation.bench.bearing_dataset)
+    *GRC_HELICAL_TARGETS,  # planetary.grc_helical_* (validation.bench.grc_helical)
 )
 
 
@@ -350,6 +353,7 @@ BENCHMARKS = {
     "planetary": bench_planetary,
     "planetary_exudyn": bench_planetary_exudyn,
     "grc": bench_grc,
+    "grc_helical": bench_grc_helical,
     "bearings": bench_bearings,
     "bearing_dataset": bench_bearing_dataset,
 }
@@ -420,6 +424,7 @@ FIGURES = (
     ("planetary", lambda p: dict(p["figures"])),  # planetary.* (validation.bench.planetary)
     ("planetary_exudyn", lambda p: dict(p["figures"])),  # validation.bench.planetary_exudyn
     ("grc", lambda g: dict(g["figures"])),  # planetary.grc_* (validation.bench.grc)
+    ("grc_helical", lambda g: dict(g["figures"])),  # validation.bench.grc_helical
     ("bearings", lambda b: dict(b["figures"])),  # bearing.* (validation.bench.bearings)
     ("bearing_dataset", lambda b: dict(b["figures"])),  # validation.bench.bearing_dataset
 )

@@ -1,0 +1,71 @@
+"""GRC 750 kW with its helix angles, for :mod:`validation.bench.run`.
+
+``models/examples/grc_750kw_helical.toml``: the helical planetary stage (three-dimensional
+lumped model, :mod:`models.core.planetary_helical`) joined to the two helical parallel stages,
+through the command line's analyses (:mod:`validation.cli.planetary_chain`), measured side by
+side with the spur example ``grc_750kw.toml`` in the same run:
+
+``planetary.grc_helical_modes_s``
+    :func:`validation.cli.planetary_chain.chain_modes_data` (``gearbox-floquet modes``).
+``planetary.grc_helical_floquet_s``
+    :func:`validation.cli.planetary_chain.chain_floquet_data` (``gearbox-floquet floquet``:
+    the quasi-periodic Hill method; its flags in ``details["floquet"]``).
+``planetary.grc_helical_modes_over_spur``, ``planetary.grc_helical_floquet_over_spur``
+    Those times over the spur example's (informational: the helical model has more DOFs,
+    the axial and tilt coordinates).
+
+Timings are the minimum over repeats (the machine may be shared).
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+from models import load_gearbox
+from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
+from validation.cli.planetary_chain import chain_floquet_data, chain_modes_data
+
+__all__ = ["GRC_HELICAL_EXAMPLE", "TARGETS", "bench_grc_helical"]
+
+_EXAMPLES = Path(__file__).resolve().parents[2] / "models" / "examples"
+#: The shipped helical GRC example.
+GRC_HELICAL_EXAMPLE = _EXAMPLES / "grc_750kw_helical.toml"
+#: Targets of the figures (the planetary targets of the issue: modes < 1 s, floquet < 10 s).
+TARGETS = (("planetary.grc_helical_modes_s", "<=", 1.0),
+           ("planetary.grc_helical_floquet_s", "<=", 10.0))
+
+
+def bench_grc_helical(quick: bool = False) -> dict:
+    """Measure the keys above; returns ``{"figures": {...}, "details": {...}}``."""
+    books = {"helical": load_gearbox(GRC_HELICAL_EXAMPLE),
+             "spur": load_gearbox(_EXAMPLES / "grc_750kw.toml")}
+    times = {(b, c): math.inf for b in books for c in ("modes", "floquet")}
+    out = {}
+    for _ in range(2 if quick else 3):
+        for b, gb in books.items():
+            for c, fn in (("modes", lambda g: chain_modes_data(g, DEFAULT_MODES_PER_PLANE,
+                                                               DEFAULT_BASIS)),
+                          ("floquet", chain_floquet_data)):
+                t0 = time.perf_counter()
+                out[b, c] = fn(gb)
+                times[b, c] = min(times[b, c], time.perf_counter() - t0)
+    figures = {
+        "planetary.grc_helical_modes_s": times["helical", "modes"],
+        "planetary.grc_helical_floquet_s": times["helical", "floquet"],
+        "planetary.grc_helical_modes_over_spur": times["helical", "modes"]
+        / times["spur", "modes"],
+        "planetary.grc_helical_floquet_over_spur": times["helical", "floquet"]
+        / times["spur", "floquet"],
+    }
+    fq = out["helical", "floquet"]
+    details = {"n_dof": {b: int(out[b, "modes"]["n_dof"]) for b in books},
+               "floquet": {k: fq[k] for k in ("route", "success", "stable", "change",
+                                              "edge_energy", "max_growth_rate", "modes_kept",
+                                              "hill_size", "harmonics")}}
+    if not fq["success"]:
+        figures["planetary.grc_helical_floquet_s"] = math.nan
+        details["undetermined"] = ["planetary.grc_helical_floquet_s: the quasi-periodic Hill "
+                                   "method did not meet its tolerance: " + fq["message"]]
+    return {"figures": figures, "details": details}
