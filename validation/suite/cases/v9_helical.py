@@ -19,10 +19,17 @@ one thrust bearing per shaft: ``models/examples/testbed_helical.toml``):
   1.6e-8), and 1e-6 / 1e-4 of the difference at 1e-4 deg (linear in beta, to 1e-3);
 * ``axial_modes_decouple``: the spur testbed with thrust bearings has axial modes at
   ``sqrt(k_a / (rho A L + sum m_gear)) / 2 pi`` per shaft (closed form), 1e-9;
-* ``wrong_hand_refused``: the same hand on stage 1's pair is refused naming ``gears[1].hand``.
+* ``wrong_hand_refused``: the same hand on stage 1's pair is refused naming ``gears[1].hand``;
+* AMM against Exudyn on the same helical testbed (:mod:`validation.suite.cases.
+  v9_helical_exudyn`): ``exudyn_modal_vs_amm_frequencies`` (same equations, round-off),
+  ``amm_vs_exudyn_beam_frequencies`` (the beam model, axially stiffened to the AMM's rigid
+  shafts, h^2-extrapolated; limit its refinement change plus the AMM basis' convergence),
+  ``exudyn_floquet_exponents`` (the sampled Exudyn linearization vs the AMM, Hill at the
+  same truncation, 1e-9) and ``exudyn_time_response`` (stage-1 mesh deflection and input
+  axial displacement, limit twice the Richardson estimate of Exudyn's step error).
 
 Not in this version: the ISO 6336 helical stiffness against a published worked example (none
-found to quote), and AMM against Exudyn (the Exudyn models do not take helical meshes yet).
+found to quote).
 """
 
 from __future__ import annotations
@@ -124,10 +131,13 @@ def wrong_hand_path(hands=("right", "right", "left", "right")) -> str:
     return ""
 
 
-def run(gb=None, quick: bool = False, out: Path | None = None, progress=None) -> CaseResult:
+def run(gb=None, quick: bool = False, out: Path | None = None, progress=None,
+        exudyn_description: dict | None = None) -> CaseResult:
     """Run the V9 checks (the suite's ``gb`` is not used: the case builds the helical
-    testbed; ``quick`` changes nothing, the case takes a few seconds)."""
-    del gb, quick, out
+    testbed; ``quick`` changes nothing, the case takes a few seconds).  The Exudyn models
+    are built from ``exudyn_description`` (a description dict; default the AMM's helical
+    testbed): a different one makes the AMM-vs-Exudyn checks fail."""
+    del gb, quick
     t0 = time.perf_counter()
     say = progress or (lambda msg: None)
     say("V9 helical: thrust from a 0.01 s AMM simulation")
@@ -153,7 +163,35 @@ def run(gb=None, quick: bool = False, out: Path | None = None, progress=None) ->
     path = wrong_hand_path()
     checks.append(Check("wrong_hand_refused", path == "gears[1].hand",
                         "the same hand on stage 1 refused at gears[1].hand", {"path": path}))
-    notes = ("ISO 6336 helical stiffness against a published worked example and AMM against "
-             "Exudyn are not in this case (no example found; Exudyn has no helical mesh yet)")
-    return CaseResult("V9", TITLE, tuple(checks), (), notes,
+    exudyn_checks, tables, figs = exudyn_part(say, out, exudyn_description)
+    checks += exudyn_checks
+    notes = ("ISO 6336 helical stiffness against a published worked example is not in this "
+             "case (no example found to quote)")
+    return CaseResult("V9", TITLE, tuple(checks), figs, notes, tables=tables,
                       wall_time_s=time.perf_counter() - t0)
+
+
+def exudyn_part(say, out: Path | None = None, exudyn_description: dict | None = None):
+    """The AMM-vs-Exudyn checks on the helical testbed: ``(checks, tables, figures)``
+    (:mod:`validation.suite.cases.v9_helical_exudyn`)."""
+    from validation.suite.cases import v9_helical_exudyn as vx  # Exudyn stack, lazily
+
+    gb_amm = gearbox_from_dict(helical_testbed_dict())
+    gb_ex = gb_amm if exudyn_description is None else gearbox_from_dict(exudyn_description)
+    say("V9 helical: natural frequencies, Exudyn modal and beam vs AMM")
+    checks = [vx.modal_frequency_check(gb_amm, gb_ex)]
+    beam, fdata = vx.beam_frequency_check(gb_amm, gb_ex)
+    checks.append(beam)
+    say("V9 helical: Floquet exponents of the sampled Exudyn system vs AMM")
+    checks.append(vx.floquet_check(gb_amm, gb_ex))
+    say(f"V9 helical: time response, {vx.RESPONSE_DURATION:g} s, Exudyn modal vs AMM")
+    response, t, pairs = vx.response_check(gb_amm, gb_ex)
+    checks.append(response)
+    rows = [[i + 1, f"{a:.3f}", f"{b:.3f}", f"{100 * (a / b - 1):+.5f}", f"{100 * lim:.5f}"]
+            for i, (a, b, lim) in enumerate(zip(fdata["f_amm"], fdata["f_beam"],
+                                                fdata["limit"], strict=True))]
+    tables = (("Helical testbed: natural frequencies at mean mesh stiffness (Hz)",
+               ["#", "AMM Timoshenko, distributed torsion", "Exudyn beam extrapolated",
+                "difference (%)", "limit (%)"], rows),)
+    figs = () if out is None else (vx.response_figure(Path(out), t, pairs),)
+    return checks, tables, figs

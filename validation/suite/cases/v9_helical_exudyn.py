@@ -31,6 +31,7 @@ Units: Hz, s, m.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import scipy.linalg
@@ -52,6 +53,7 @@ __all__ = [
     "exudyn_variant",
     "floquet_check",
     "modal_frequency_check",
+    "response_figure",
     "response_check",
 ]
 
@@ -254,3 +256,39 @@ def response_check(gb_amm, gb_exudyn, duration: float = RESPONSE_DURATION,
         f"Richardson estimate of Exudyn's step error (h = {step * 1e6:g} us vs h/2)",
         {**vals, "duration_s": duration, "step_s": step})
     return check, sa.t[:n], pairs
+
+
+def response_figure(out, t, pairs) -> str:
+    """``v9_time_response.png``: each signal over the compared second half of the record
+    (AMM and Exudyn) and, below it, the difference Exudyn - AMM with Exudyn's step-error
+    estimate ``4/3 (x_h - x_(h/2))``.  ``pairs`` as :func:`response_check` returns it."""
+    from validation.figures import pyplot, save  # matplotlib, lazily
+
+    plt = pyplot()
+    t = np.asarray(t)
+    window = slice(t.size // 2, t.size)
+    tw = t[window] * 1e3
+    fig, axes = plt.subplots(2 * len(pairs), 1, figsize=(8.5, 2.2 * 2 * len(pairs)),
+                             sharex=True, layout="constrained",
+                             gridspec_kw={"height_ratios": [3, 2] * len(pairs)})
+    for i, (name, (a, b, a2)) in enumerate(pairs.items()):
+        ax, ad = axes[2 * i], axes[2 * i + 1]
+        ax.plot(tw, b[window], "k-", lw=1.6, label="AMM (scipy odeint, rtol 1e-9)")
+        ax.plot(tw, a[window], "C1--", lw=1.0, label="Exudyn modal (generalized-alpha, h)")
+        ax.set_ylabel(name, fontsize=8)
+        ax.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2), useOffset=False)
+        ax.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+        ad.plot(tw, 4.0 / 3.0 * (a - a2)[window], "-", color="C0", lw=3.0, alpha=0.35,
+                label="Exudyn step-error estimate\n4/3 (x_h - x_h/2)")
+        ad.plot(tw, (a - b)[window], "C3-", lw=0.9, label="Exudyn - AMM")
+        ad.axhline(0.0, color="0.6", lw=0.5)
+        unit = name[name.rfind("("):] if "(" in name else ""
+        ad.set_ylabel(f"difference {unit}", fontsize=8)
+        ad.ticklabel_format(axis="y", style="sci", scilimits=(-2, 2))
+        ad.legend(fontsize=7, loc="upper left", bbox_to_anchor=(1.01, 1.0), frameon=False)
+    axes[-1].set_xlabel("time (ms)")
+    axes[-1].set_xlim(tw[0], tw[-1])
+    fig.suptitle("Helical testbed, static start at the operating speed: the compared second "
+                 f"half of a {t[-1] * 1e3:.0f} ms record (h = {RESPONSE_STEP * 1e6:g} us)",
+                 fontsize=9)
+    return save(fig, Path(out) / "v9_time_response.png")
