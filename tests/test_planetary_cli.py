@@ -86,11 +86,15 @@ def test_missing_member_mass_is_named(capsys, tmp_path, command):
 
 @pytest.mark.parametrize("argv, what", [
     (["compare", "missing-meas.toml"],
-     "the ring transducer's predicted lines against a measured record"),
+     "the ring transducer's predicted lines of a stage joined to parallel stages against a "
+     "measured record"),
     (["identify", "--targets", "modes.csv", "--out", ""],
-     "fitting a planetary stage's parameters to measured frequencies")])
+     "fitting a joined model's parameters to measured frequencies")])
 def test_commands_not_built_refuse_naming_what(capsys, tmp_path, argv, what):
-    code, out, err = run(capsys, *argv, "--config", CONFIG)
+    # a stand-alone stage takes compare and identify now; a stage joined to parallel stages
+    # (the GRC example) is refused naming what is not built
+    grc = str(files("models") / "examples" / "grc_750kw.toml")
+    code, out, err = run(capsys, *argv, "--config", grc)
     assert code == 2 and out == "" and err.strip().count("\n") == 0
     assert f"planetary stages: {argv[0]} is not built for them in this version ({what})" in err
     # control: the same command on the parallel testbed (no --config) goes past this refusal

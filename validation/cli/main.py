@@ -46,6 +46,7 @@ from validation.cli.planetary import (
 )
 from validation.cli.planetary_chain import cmd_chain_floquet, cmd_chain_modes
 from validation.cli.planetary_info import planetary_info_lines
+from validation.cli.planetary_simulate import cmd_planetary_simulate
 from validation.common.io import atomic_folder, write_text_atomic
 from validation.common.progress import activity
 from validation.common.results import once_per_pair
@@ -192,7 +193,6 @@ def cmd_simulate(args) -> int:
     """Time response at the operating point, written to ``--out``."""
     gb = gearbox_from_args(args)
     if is_planetary_only(gb):  # a stand-alone planetary stage: its ring transducer's record
-        from validation.cli.planetary_simulate import cmd_planetary_simulate
         return cmd_planetary_simulate(args, gb)
     check_request(gb, "simulate", args, duration=args.duration)
     final = Path(args.out)

@@ -17,6 +17,7 @@ from pathlib import Path
 from models.description import dumps_gearbox
 from validation.analyses import MODELS
 from validation.cli.options import add_set_option, gearbox_from_args, positive_float
+from validation.cli.planetary import is_planetary_only
 from validation.common.io import (
     atomic_folder,
     check_out_folder,
@@ -33,6 +34,8 @@ from validation.measure.identify import (
     make_parameters,
     parse_param,
 )
+from validation.measure.planetary_compare import run_planetary_compare
+from validation.measure.planetary_identify import planetary_identify
 from validation.measure.predicted import EXCITATIONS
 from validation.measure.report import identify_figure, identify_markdown, to_html
 from validation.measure.targets import load_targets
@@ -94,10 +97,18 @@ def cmd_identify(args) -> int:
         specs += read_param_file(args.params)
     params = make_parameters(gb, specs)
     peak_range = {k: v for k, v in (("fmax", args.fmax), ("fmin", args.fmin)) if v}
+    if is_planetary_only(gb) and str(args.targets).endswith(".toml"):
+        raise IdentifyError(f"--targets = {args.targets!r}: expected modes.csv or the JSON of "
+                            "`modes --json` for a planetary stage (a measurement's peaks are "
+                            "picked at the shafts' sensors)")
     targets = load_targets(args.targets, gb, **(peak_range if str(args.targets).endswith(
         ".toml") else {}))
-    res = identify(gb, params, targets, quantity=args.quantity,
-                   model_error=args.model_error)
+    if is_planetary_only(gb):  # a stand-alone planetary stage: the lumped stage's modes
+        res = planetary_identify(gb, params, targets, quantity=args.quantity,
+                                 model_error=args.model_error)
+    else:
+        res = identify(gb, params, targets, quantity=args.quantity,
+                       model_error=args.model_error)
     data = json_ready(res.to_dict())
     header = ["identified by gearbox-floquet identify from " + str(args.targets)]
     for p, v, u in zip(res.parameters, res.identified, res.uncertainty, strict=True):
@@ -129,7 +140,10 @@ def cmd_identify(args) -> int:
 
 def cmd_compare(args) -> int:
     """Run ``gearbox-floquet compare`` (:func:`validation.measure.compare.run_compare`)."""
-    return run_compare(args, gearbox_from_args(args))
+    gb = gearbox_from_args(args)
+    if is_planetary_only(gb):  # a stand-alone planetary stage: its ring transducer's lines
+        return run_planetary_compare(args, gb)
+    return run_compare(args, gb)
 
 
 def register(subparsers) -> None:

@@ -24,13 +24,15 @@ __all__ = ["CLIError", "positive_int", "positive_float", "nonnegative_float",
 #: The commands that take a description with planetary stages in this version.
 PLANETARY_COMMANDS = ("config", "info", "check")
 #: The analyses that take a planetary stage joined to parallel stages (floquet: its reason).
-PLANETARY_CHAIN_COMMANDS = ("modes", "campbell", "floquet")
+PLANETARY_CHAIN_COMMANDS = ("modes", "campbell", "floquet", "spectrum")
 #: The analyses that take a stand-alone planetary stage (no parallel meshes) in this version.
-PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum", "campbell", "simulate")
+PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum", "campbell", "simulate", "compare",
+                            "identify")
 #: What is not built for the commands a planetary description is refused by (the message).
 PLANETARY_NOT_BUILT = {
-    "compare": "the ring transducer's predicted lines against a measured record",
-    "identify": "fitting a planetary stage's parameters to measured frequencies",
+    "compare": "the ring transducer's predicted lines of a stage joined to parallel stages "
+               "against a measured record",
+    "identify": "fitting a joined model's parameters to measured frequencies",
     "simulate": "the time simulation of a stage joined to parallel stages",
     "spectrum": "the housing spectrum of a stage joined to parallel stages",
 }
@@ -146,6 +148,14 @@ def gearbox_from_args(args):
                        f"{', '.join(PLANETARY_COMMANDS + PLANETARY_STAGE_COMMANDS)} take a "
                        f"stand-alone stage, {', '.join(PLANETARY_CHAIN_COMMANDS)} one joined "
                        "to parallel stages")
+    helical = [i for i, st in enumerate(getattr(gb, "planetary", ())) if st.is_helical]
+    model = getattr(args, "model", None) or "amm"
+    if helical and command not in PLANETARY_COMMANDS and (model != "amm" or not gb.meshes):
+        i = helical[0]
+        raise CLIError(f"planetary[{i}].helix_angle_deg = {gb.planetary[i].helix_angle_deg:g}: "
+                       f"{command} --model {model} has no helical planetary model in this "
+                       "version (the three-dimensional stage is in the AMM chain: a stage "
+                       "joined to parallel stages, --model amm)")
     if any(g.is_helical for g in gb.gears) and command not in PLANETARY_COMMANDS:
         model = getattr(args, "model", None) or "amm"
         if command not in HELICAL_COMMANDS:

@@ -22,6 +22,8 @@ from models.core.planetary import planetary_modes
 from models.gears.planetary_kinematics import train_speed_ratios
 from validation.cli.options import CLIError, json_text
 from validation.cli.planetary import check_lumped_members
+from validation.cli.planetary_chain import CAMPBELL_DEFAULT_SPEEDS
+from validation.common.io import atomic_folder, check_out_folder, write_text_atomic
 
 __all__ = ["stage_campbell_data", "stage_campbell_figure", "cmd_stage_campbell",
            "STAGE_CAMPBELL_FILES"]
@@ -178,9 +180,6 @@ def stage_campbell_figure(data: dict, path, fmax_hz=None) -> Path:
 def cmd_stage_campbell(args, gb, speeds) -> int:
     """``campbell`` of a stand-alone stage (``speeds`` in rpm as parsed; 20-120 % of the
     operating speed when ``--speeds`` was left at the parser's default)."""
-    from validation.cli.planetary_chain import CAMPBELL_DEFAULT_SPEEDS
-    from validation.common.io import atomic_folder, check_out_folder, write_text_atomic
-
     if len(gb.planetary) != 1:
         raise CLIError(f"planetary: {len(gb.planetary)} stages; expected one stand-alone "
                        "stage for its Campbell diagram")

@@ -51,6 +51,7 @@ from validation.cli.planetary import check_lumped_members
 from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
 from validation.common.jsonify import json_ready
 from validation.common.results import ResultBunch
+from validation.figures import pyplot, save
 from validation.spectrum.planetary import planetary_spectrum, simulated_lines, transducer_window
 
 __all__ = ["PLANETARY_SIMULATE_FILES", "simulate_stage", "cmd_planetary_simulate"]
@@ -145,8 +146,6 @@ def _csv(header, rows) -> str:
 
 
 def _figure(res, path) -> None:
-    from validation.figures import pyplot, save
-
     fig, (a1, a2) = pyplot().subplots(2, 1, figsize=(9, 7))
     one = res.t < 1.0 / res.carrier_hz
     a1.plot(res.t[one] * 1e3, res.signal[one], lw=0.6, color="C0")
