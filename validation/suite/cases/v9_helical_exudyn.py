@@ -142,9 +142,20 @@ def _axial_residual(gb, factor: float) -> float:
     return out
 
 
-def beam_frequency_check(gb_amm, gb_exudyn, factor: float = AXIAL_FACTOR) -> tuple[Check, dict]:
+def beam_frequency_check(gb_amm, gb_exudyn, factor: float = AXIAL_FACTOR,
+                         built_factor: float | None = None) -> tuple[Check, dict]:
     """The AMM (Timoshenko, distributed torsion) vs the extrapolated Exudyn beam model, within
     the beam's refinement change and the AMM basis' convergence (module docstring).
+
+    Parameters
+    ----------
+    gb_amm, gb_exudyn : Gearbox
+        The AMM's and the Exudyn model's descriptions.
+    factor : float
+        The beams' ``EA`` factor of the check (its axial residual in the limit).
+    built_factor : float, optional
+        The factor the beams are built with (default ``factor``; another one is a negative
+        control: 1 leaves the beams' axial flexibility in).
 
     Returns
     -------
@@ -152,7 +163,8 @@ def beam_frequency_check(gb_amm, gb_exudyn, factor: float = AXIAL_FACTOR) -> tup
         ``{"f_amm", "f_beam", "limit"}`` (BEAM_MODES,) Hz, Hz, relative.
     """
     n = BEAM_MODES
-    fb = {ne: beam_frequencies(gb_exudyn, ne, factor)[:n] for ne in BEAM_ELEMENTS}
+    built = factor if built_factor is None else built_factor
+    fb = {ne: beam_frequencies(gb_exudyn, ne, built)[:n] for ne in BEAM_ELEMENTS}
     e1, e2, e3 = (fb[ne] for ne in BEAM_ELEMENTS)
     coarse, f_beam = e2 + (e2 - e1) / 3, e3 + (e3 - e2) / 3
     beam_err = np.abs(f_beam / coarse - 1)
