@@ -83,17 +83,19 @@ def test_simulate_lines_agree_with_the_steady_state(simulated):
 
 
 # ----------------------------------------------------------------------------- compare
-def _record(simulated, tmp_path, repeats=40, noise=0.05, seed=1):
+def _record(simulated, tmp_path, repeats=40, noise=0.05, seed=1, unit="N"):
     """The simulated revolution repeated (the settled signal's period is one revolution)
-    with seeded white noise (N rms), and its measurement description."""
+    with seeded white noise (N rms), and its measurement description; in m/s^2 the force
+    over the housing mass."""
     ts = np.genfromtxt(simulated / "timeseries.csv", delimiter=",", names=True)
     x = np.tile(ts["ring_sensor"], repeats)
     x = x + np.random.default_rng(seed).normal(0.0, noise, x.size)
+    x = x / (HOUSING_MASS_KG if unit == "m/s^2" else 1.0)
     np.savetxt(tmp_path / "ring.csv", x[:, None], delimiter=",", header="ring", comments="")
     fs = 8 * F_MESH
     meas = tmp_path / "meas.toml"
     meas.write_text(f'[measurement]\nspeed_rpm = 3000.0\nresolution_hz = 2.0\n\n[[channels]]\n'
-                    f'file = "ring.csv"\ncolumn = "ring"\nsensor = "ring_sensor"\nunit = "N"\n'
+                    f'file = "ring.csv"\ncolumn = "ring"\nsensor = "ring_sensor"\nunit = "{unit}"\n'
                     f'sample_rate = {fs!r}\n')
     return meas
 
@@ -116,6 +118,12 @@ def test_compare_a_simulated_record_explains_every_peak(simulated, tmp_path, cap
     assert not any(abs(p["frequency_hz"] - F_MESH) < 3.0 for p in peaks)
     assert {p.name for p in (tmp_path / "cmp").iterdir()} >= {"report.md", "compare.json",
                                                              "ring.png"}
+    # the same record as the housing-acceleration proxy (m/s^2): the lines over the mass
+    (tmp_path / "acc").mkdir()
+    acc = _record(simulated, tmp_path / "acc", unit="m/s^2")
+    code, out, err = run(capsys, "compare", acc, "--config", CONFIG, "--json", "--out", "")
+    assert code == 0, err
+    assert json.loads(out)["channels"]["ring"]["unit"] == "m/s^2"
     # controls: the same record against a stage with 3 planets, and with 30 / 32 sun /
     # planet teeth (Z_r = 94 kept): unexplained peaks and missed lines fail the verdict
     text = Path(CONFIG).read_text()
@@ -303,6 +311,7 @@ def test_compare_bad_input_one_line(tmp_path, capsys, case, words):
     (["simulate", "--duration", "0.01", "--set", "planetary[0].sun.mass=-1"],
      "planetary[0].sun.mass"),
     (["campbell", "--model", "exudyn-modal"], "--model exudyn-modal: the Campbell diagram"),
+    (["simulate", "--duration", "1e4"], "--duration = 10000: expected <= "),
 ])
 def test_other_commands_bad_input_one_line(tmp_path, capsys, argv, words):
     modes = _targets(tmp_path)

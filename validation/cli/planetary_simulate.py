@@ -42,6 +42,7 @@ from pathlib import Path
 
 import numpy as np
 
+from models.core.planetary_ltp import stage_operating_point
 from models.core.planetary_transducer import sensor_signal
 from models.gears.planetary_faults import stage_faults
 from models.sensors import HOUSING_MASS_KG
@@ -50,6 +51,7 @@ from validation.cli.options import CLIError
 from validation.cli.planetary import check_lumped_members
 from validation.common.io import atomic_folder, write_json_atomic, write_text_atomic
 from validation.common.jsonify import json_ready
+from validation.common.progress import activity
 from validation.common.results import ResultBunch
 from validation.figures import pyplot, save
 from validation.spectrum.planetary import planetary_spectrum, simulated_lines, transducer_window
@@ -61,6 +63,22 @@ PLANETARY_SIMULATE_FILES = ("timeseries.csv", "spectra.csv", "summary.json", "sp
                             "measurement.toml", SIMULATE_MARKER)
 #: DOP853 relative tolerance, decay of the start transient, samples per mesh cycle
 RTOL, TRANSIENT, SAMPLES_PER_MESH = 1e-6, 1e-6, 8
+#: largest memory of the sampled states (bytes) a simulation may ask for
+MAX_BYTES = 1.0e9
+
+
+def _check_size(gb, duration: float) -> None:
+    """Refuse a ``--duration`` whose sampled states would exceed :data:`MAX_BYTES`."""
+    op = stage_operating_point(gb, 0)
+    n = 3 * (3 + gb.planetary[0].planet.count)
+    revs = max(1, math.ceil(duration * op["carrier_hz"] - 1e-9))
+    nt = SAMPLES_PER_MESH * op["mesh_frequency_hz"] / op["carrier_hz"] * revs
+    need = 8.0 * nt * (3 * n + gb.planetary[0].planet.count)
+    if need > MAX_BYTES:
+        most = MAX_BYTES / need * revs / op["carrier_hz"]
+        raise CLIError(f"--duration = {duration:g}: expected <= {most:.3g} s for a planetary "
+                       f"stage ({revs} carrier revolutions would hold {need / 1e9:.3g} GB of "
+                       f"sampled states; limit {MAX_BYTES / 1e9:g} GB)")
 
 
 def _check(gb, args) -> None:
@@ -83,6 +101,7 @@ def _check(gb, args) -> None:
         raise CLIError(f"planetary[0].held = {gb.planetary[0].held!r}: expected 'ring' for the "
                        "simulation at the ring transducer (a star stage's planets do not "
                        "pass it: the record spans whole carrier revolutions)")
+    _check_size(gb, args.duration)
 
 
 def simulate_stage(gb, duration: float, *, rtol: float = RTOL,
@@ -189,7 +208,8 @@ def cmd_planetary_simulate(args, gb) -> int:
     simulated lines agree with the steady state's to 1e-3 of the strongest."""
     _check(gb, args)
     final = Path(args.out)
-    with atomic_folder(final, replaceable=PLANETARY_SIMULATE_FILES) as tmp:
+    with atomic_folder(final, replaceable=PLANETARY_SIMULATE_FILES) as tmp, \
+            activity(f"simulate: planetary stage {gb.planetary[0].name}, {args.duration:g} s"):
         res = simulate_stage(gb, args.duration)
         n_p = res.ring_forces.shape[0]
         rows = np.column_stack([res.t, res.signal, res.signal / HOUSING_MASS_KG,

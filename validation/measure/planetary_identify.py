@@ -39,6 +39,9 @@ __all__ = ["planetary_identify", "CONSISTENT", "PRECISION"]
 PRECISION = 1e-3
 #: largest relative residual RMS over ``max(precision, model_error)`` of a consistent fit
 CONSISTENT = 3.0
+#: the model line of the message
+MODEL_NOTE = ("model: the lumped planetary stage at mean mesh stiffness (Lin & Parker 1999), "
+              "the description's shafts, motor and load not coupled to it")
 
 
 def planetary_identify(gb, params, targets, *, quantity: str = "natural",
@@ -91,7 +94,9 @@ def planetary_identify(gb, params, targets, *, quantity: str = "natural",
     }
     ok = all(v[0] for v in checks.values())
     failed = [v[1] for k, v in checks.items() if not v[0] and k != "converged"]
-    msg = res.message + ("; planetary stage: FAILED: " + "; ".join(failed) if failed else
+    note = res.extra.get("motor_note")
+    msg = res.message.replace(f"model: {note}", MODEL_NOTE) if note else res.message
+    msg = msg + ("; planetary stage: FAILED: " + "; ".join(failed) if failed else
                          "; planetary stage: every target paired, inside the bounds, residual "
                          "consistent")
     return dataclasses.replace(res, success=ok, message=msg,
