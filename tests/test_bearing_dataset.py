@@ -98,3 +98,43 @@ def test_bearing_sweep_bad_options_one_line(tmp_path, a, b, words):
     with pytest.raises((SweepError, ValueError)):
         run_sweep(text, tmp_path / "out", workers=1, progress=False)
     assert not (tmp_path / "out").exists()
+
+
+def test_healthy_cases_share_one_record(monkeypatch):
+    # a healthy record does not depend on the requested location, spall width, slip or
+    # seed (the seed only seeds the sensor noise added afterwards): the example's healthy
+    # cases go to one worker (share_key) and are integrated once there (healthy_record)
+    import validation.sweep.bearing_dataset as bd
+
+    spec = load_sweep(EXAMPLES / "bearing_dataset.toml")
+    tasks = [c.task(spec.base) for c in spec.cases()]
+    keys = {}
+    for t in tasks:
+        keys.setdefault(bd.share_key(t), []).append(t)
+    healthy = [g for g in keys.values() if g[0]["options"].get("fault_size") == 0]
+    # 3 locations x 2 speeds healthy: one group per speed; every spall case alone
+    assert sorted(len(g) for g in healthy) == [3, 3]
+    assert len(keys) == 2 + 6
+    assert len({t["grid"]["operating.speed_rpm"] for t in healthy[0]}) == 1
+    calls = []
+    real = bd.simulate_bearing_fault
+
+    def counted(*a, **k):
+        calls.append(k)
+        return real(*a, **k)
+
+    monkeypatch.setattr(bd, "simulate_bearing_fault", counted)
+    monkeypatch.setattr(bd, "_CACHE", {})
+    gb = load_gearbox(EXAMPLES / "bearing_6205.toml")
+    kw = {"bearing": "input-motor-side", "fault_size": 0.0, "duration": 0.01, "fs": 12000.0}
+    a = bd.bearing_dataset_case(gb, location="outer", seed=0, **kw)
+    b = bd.bearing_dataset_case(gb, location="inner", seed=0, slip_percent=1.0, **kw)
+    c = bd.bearing_dataset_case(gb, location="element", seed=3, noise_rms=0.05, **kw)
+    assert len(calls) == 1
+    assert np.array_equal(a.signal, b.signal) and b.fault_type == "bearing_inner"
+    assert not np.array_equal(a.signal, c.signal) and c.noise_rms == 0.05
+    # the noise-free part is the same record: the difference is the seeded noise alone
+    assert abs(np.std(c.signal - a.signal) - 0.05) < 0.02
+    # negative control: another tolerance is another record, integrated afresh
+    d = bd.bearing_dataset_case(gb, location="outer", rtol=1e-7, **kw)
+    assert len(calls) == 2 and not np.array_equal(a.signal, d.signal)

@@ -123,10 +123,13 @@ class RollingBearingForces:
     load_angles : dict, optional
         Bearing index -> angle (rad) of its static load: the default centre of its defect
         and the cage's angle at ``t = 0``.
+    compiled : bool
+        Evaluate the law with the compiled kernel (:mod:`validation.amm.rolling_kernel`,
+        default) or with numpy (the reference it is tested against): the same equations.
     """
 
     def __init__(self, model, gb, motor_angle=None, duration: float = 10.0,
-                 load_angles: dict | None = None):
+                 load_angles: dict | None = None, compiled: bool = True):
         self.gb, self.model = gb, model
         self.indices = [i for i, b in enumerate(gb.bearings) if b.rolling is not None]
         if motor_angle is None:
@@ -147,6 +150,10 @@ class RollingBearingForces:
         kl = np.concatenate(klin) if klin else np.zeros(0)
         self.RtKlR = (self.R.T * kl) @ self.R
         self._stack()
+        self.law = None
+        if compiled and self.nb:
+            from validation.amm.rolling_kernel import CompiledLaw  # numba: imported lazily
+            self.law = CompiledLaw(self)
 
     @staticmethod
     def _part(i, r, law, shaft_ratio, duration, load_angle):
@@ -261,18 +268,40 @@ class RollingBearingForces:
 
     def bearing_loads(self, t: float, x) -> np.ndarray:
         """``F(u)`` (N, (n_b, 2)): the radial load each rolling bearing carries at ``t``."""
+        if self.law is not None:
+            return self.law.loads(t, self.R @ np.asarray(x, float)).reshape(self.nb, 2)
         cs, sn, d = self._contacts(t, np.asarray(x, float))
         q = self._element_loads(d)
         return np.stack([np.bincount(self.bidx, q * cs, self.nb),
                          np.bincount(self.bidx, q * sn, self.nb)], axis=1)
 
+    def loads_along(self, t, x) -> np.ndarray:
+        """:meth:`bearing_loads` (N, (n_t, n_b, 2)) at times ``t`` (s, (n_t,)) with the
+        coordinates ``x`` (n_t, n) of each time (e.g. a simulation's output)."""
+        t, x = np.asarray(t, float), np.asarray(x, float)
+        if self.law is not None:
+            return self.law.loads_along(t, x @ self.R.T).reshape(t.size, self.nb, 2)
+        return np.array([self.bearing_loads(tk, xk) for tk, xk in zip(t, x, strict=True)]
+                        ).reshape(t.size, self.nb, 2)
+
     def __call__(self, t, x, v):
+        if self.law is not None:
+            return self.RtKlR @ x - self.R.T @ self.law.loads(t, self.R @ x)
         cs, sn, d = self._contacts(t, x)
         q = self._element_loads(d)
         return self.RtKlR @ x - self.RyT @ (q * cs) - self.RzT @ (q * sn)
 
+    def premultiplied(self, Minv, x_ref):
+        """The compiled in-place terms of the first-order system in ``y = [x - x_ref, v]``
+        (:meth:`validation.amm.rolling_kernel.CompiledLaw.premultiplied`), or None on the
+        numpy path (:func:`validation.amm.state_force.with_state_force` then calls
+        :meth:`__call__` and :meth:`jacobian`)."""
+        return None if self.law is None else self.law.premultiplied(Minv, x_ref, self.RtKlR)
+
     def tangent(self, t: float, x) -> np.ndarray:
         """Block-diagonal tangent stiffness ``dF/du`` (N/m, (2 n_b, 2 n_b))."""
+        if self.law is not None:
+            return self.law.tangent(t, self.R @ np.asarray(x, float))
         cs, sn, d = self._contacts(t, np.asarray(x, float))
         w = self.e_n * self.e_K * d ** (self.e_n - 1) * self.e_ca ** 2 * (d > 0)
         kt = np.zeros((2 * self.nb, 2 * self.nb))
@@ -321,12 +350,12 @@ def _healthy(gb):
     return dataclasses.replace(gb, bearings=bs)
 
 
-def _static_linearization(gb, modes_per_plane, basis, speed_rpm):
+def _static_linearization(gb, modes_per_plane, basis, speed_rpm, compiled=True):
     """Per rolling bearing index: its static load (N, (2,)) and tangent stiffness (N/m,
     (2, 2)) with healthy bearings at ``t = 0``, from the model with the description's
     springs."""
     model = described_amm(_spring_description(gb), modes_per_plane, basis, speed_rpm=speed_rpm)
-    forces = RollingBearingForces(model, _healthy(gb), duration=1.0)
+    forces = RollingBearingForces(model, _healthy(gb), duration=1.0, compiled=compiled)
     x = rolling_static_state(model, forces)
     loads, kt = forces.bearing_loads(0.0, x), forces.tangent(0.0, x)
     return {i: (loads[j], kt[2 * j:2 * j + 2, 2 * j:2 * j + 2])
@@ -371,7 +400,7 @@ class RollingSimulation(ResultBunch):
 
 def simulate_rolling(gb, duration: float, *, modes_per_plane: int = 3,
                      basis: str = "enriched", speed_rpm: float | None = None, profile=None,
-                     **options) -> RollingSimulation:
+                     compiled: bool = True, **options) -> RollingSimulation:
     """Integrate the AMM model of ``gb`` with its rolling bearings' nonlinear forces.
 
     Parameters
@@ -386,6 +415,9 @@ def simulate_rolling(gb, duration: float, *, modes_per_plane: int = 3,
         Motor speed (default the description's).
     profile : SpeedProfile or True, optional
         Motor speed profile (``True``: the description's ``operating.profile``).
+    compiled : bool
+        The bearings' law compiled (default) or in numpy (the reference): see
+        :class:`RollingBearingForces`.
     **options
         Other keywords of :func:`validation.amm.simulate.simulate` (``dt_out``, ``n_out``,
         ``rtol``, ``method``, ...).
@@ -409,16 +441,16 @@ def simulate_rolling(gb, duration: float, *, modes_per_plane: int = 3,
         profile = gb.operating.profile
         if profile is None:
             raise ValueError("profile = True: the description has no operating.profile")
-    lin = _static_linearization(gb, modes_per_plane, basis, speed_rpm)
+    lin = _static_linearization(gb, modes_per_plane, basis, speed_rpm, compiled)
     gb_lin = _spring_description(gb, {i: (k[0, 0], k[1, 1]) for i, (_, k) in lin.items()})
     model = described_amm(gb_lin, modes_per_plane, basis, speed_rpm=speed_rpm)
     angles = {i: math.atan2(w[1], w[0]) for i, (w, _) in lin.items()}
     motor = None if profile is None else profile.angle
     t0 = float(options.get("t0", 0.0))
-    forces = RollingBearingForces(model, gb, motor, t0 + float(duration), angles)
+    forces = RollingBearingForces(model, gb, motor, t0 + float(duration), angles, compiled)
     x0 = rolling_static_state(model, forces, t0)
     sim = simulate(model, duration, profile=profile, x0=x0, state_force=forces, **options)
-    loads = np.array([forces.bearing_loads(t, x) for t, x in zip(sim.t, sim.x, strict=True)])
+    loads = forces.loads_along(sim.t, sim.x)
     disp = (sim.x @ forces.R.T).reshape(sim.t.size, forces.nb, 2)
     damp = np.array([[gb.bearings[i].damping_y, gb.bearings[i].damping_z]
                      for i in forces.indices])
@@ -456,7 +488,8 @@ def simulate_bearing_fault(gb=None, *, bearing=0, location: str | None = "outer"
                            duration: float = 1.0, fs: float = 20000.0,
                            speed_rpm: float | None = None, geometry=None, seed: int = 0,
                            noise: float = 0.0, modes_per_plane: int = 3,
-                           basis: str = "modes", rtol: float = 1e-7) -> BearingFaultRecord:
+                           basis: str = "modes", rtol: float = 1e-7,
+                           compiled: bool = True) -> BearingFaultRecord:
     """Simulate a record of a gearbox with a (faulted) rolling-element bearing.
 
     Parameters
@@ -499,6 +532,9 @@ def simulate_bearing_fault(gb=None, *, bearing=0, location: str | None = "outer"
         the ``enriched`` default of the other analyses).
     rtol : float
         Integrator tolerance.
+    compiled : bool
+        The bearings' law compiled (default) or in numpy (the reference implementation of
+        the same equations, :class:`RollingBearingForces`).
 
     Returns
     -------
@@ -531,7 +567,7 @@ def simulate_bearing_fault(gb=None, *, bearing=0, location: str | None = "outer"
     if not (isinstance(fs, int | float) and math.isfinite(fs) and fs > 0):
         raise ValueError(f"fs = {fs!r}: expected a sample rate > 0 (Hz)")
     res = simulate_rolling(gb, duration, modes_per_plane=modes_per_plane, basis=basis,
-                           speed_rpm=speed_rpm, dt_out=1.0 / fs, rtol=rtol)
+                           speed_rpm=speed_rpm, dt_out=1.0 / fs, rtol=rtol, compiled=compiled)
     j = res.bearing_indices.index(i)
     a = res.load_angle[j]
     sig = res.housing_forces[:, j] @ np.array([math.cos(a), math.sin(a)])

@@ -24,8 +24,32 @@ def with_state_force(rhs, jac, Minv, state_force, x_ref):
         ``(t, x, v) -> (n,)`` generalized force (N, N m).
     x_ref : (n,) array
         The reference state the integrated coordinates are measured from.
+
+    Notes
+    -----
+    A ``state_force`` with a method ``premultiplied(Minv, x_ref)`` that returns
+    ``(add_rhs, add_jac)`` (not None) supplies the same terms in place instead:
+    ``add_rhs(t, y, out)`` adds ``M^-1 F`` to ``out[n:]``, ``add_jac(t, y, J)`` adds
+    ``M^-1 dF/dx`` to ``J[n:, :n]`` (no velocity dependence), e.g. the compiled law of
+    :mod:`validation.amm.rolling_kernel`.
     """
     n = x_ref.size
+    fast = getattr(state_force, "premultiplied", None)
+    fast = fast(Minv, x_ref) if fast is not None else None
+    if fast is not None:  # in-place terms (a compiled law): same equations, fewer calls
+        add_rhs, add_jac = fast
+
+        def rhs_p(t, y):
+            out = rhs(t, y)
+            add_rhs(t, y, out)
+            return out
+
+        def jac_p(t, y):
+            J = jac(t, y)
+            add_jac(t, y, J)
+            return J
+
+        return rhs_p, jac_p
     sf_jac = getattr(state_force, "jacobian", None)
 
     def rhs_s(t, y):

@@ -21,6 +21,13 @@ seeded white sensor noise.  The records are written and exported as the gear ``d
 shaft's speed; ``rms``, ``kurtosis``, ``crest_factor``: of the record (m/s^2, Pearson's, peak
 over RMS)
 
+Healthy cases (``fault_size = 0``) that differ only by the options a healthy record does not
+depend on (``location``, ``width_deg``, ``slip_percent``, ``angle_deg``; ``seed`` and
+``noise_rms`` only seed and scale the sensor noise added afterwards) share one simulated
+record: :func:`share_key` sends them to one worker and the worker keeps the record of the last
+:data:`CACHE_SIZE` healthy cases (:func:`healthy_record`), so e.g. the example's 3 healthy
+cases per speed (one per requested location) are integrated once.
+
 The bearing without ``[bearings.rolling]`` in the description gets the SKF 6205 geometry
 (:data:`validation.amm.rolling.SKF_6205`, the Case Western Reserve drive-end bearing); the
 example ``examples/bearing_dataset.toml`` states it in its description.
@@ -28,6 +35,7 @@ example ``examples/bearing_dataset.toml`` states it in its description.
 
 from __future__ import annotations
 
+import hashlib
 import math
 
 import numpy as np
@@ -35,14 +43,22 @@ import numpy as np
 from floquet.resultstyle import ResultBunch
 from models.sensors import HOUSING_MASS_KG
 from validation.amm.rolling import SKF_6205, simulate_bearing_fault
+from validation.common.jsonify import canonical_json
 
 __all__ = ["BEARING_LABELS", "BEARING_SIGNAL", "BearingDatasetCase", "bearing_dataset_case",
-           "check_bearing_sweep_options"]
+           "check_bearing_sweep_options", "healthy_record", "share_key", "CACHE_SIZE"]
 
 #: the bearing labels and frequencies a case adds to the gear dataset's columns
 BEARING_LABELS = ("location", "width_deg", "slip_percent", "bearing", "crest_factor", "ftf",
                   "bpfo", "bpfi", "bsf")
 _LOCATIONS = ("outer", "inner", "element")
+#: healthy records a worker keeps (:func:`healthy_record`)
+CACHE_SIZE = 4
+#: options a healthy record does not depend on (module docstring)
+_HEALTHY_FREE = ("location", "width_deg", "slip_percent", "angle_deg", "seed", "noise_rms",
+                 "keep_signal")
+_CACHE: dict = {}
+_FAULT_SIZE = 20e-6  # m: bearing_dataset_case's default spall depth
 #: what the exported signal of a bearing_dataset sweep is (the manifest's ``signal``)
 BEARING_SIGNAL = ("housing acceleration proxy (force of the faulted bearing on the housing "
                   "along its static load / models.sensors.HOUSING_MASS_KG), time integration "
@@ -76,12 +92,12 @@ def _check(location, fault_size, noise_rms, duration, fs):
                              f"({'s' if name == 'duration' else 'Hz'})")
 
 
-def bearing_dataset_case(gb, location: str = "outer", fault_size: float = 20e-6,
+def bearing_dataset_case(gb, location: str = "outer", fault_size: float = _FAULT_SIZE,
                          width_deg: float = 10.0, slip_percent: float = 0.0, bearing=0,
                          seed: int = 0, noise_rms: float = 0.0, duration: float = 0.5,
                          fs: float = 12000.0, angle_deg: float | None = None,
                          rtol: float = 1e-6, keep_signal: bool = True,
-                         model: str = "amm") -> BearingDatasetCase:
+                         model: str = "amm", compiled: bool = True) -> BearingDatasetCase:
     """One labelled bearing-fault record (module docstring).
 
     Parameters
@@ -112,6 +128,9 @@ def bearing_dataset_case(gb, location: str = "outer", fault_size: float = 20e-6,
         Keep the record in the result (the export needs it).
     model : str
         ``"amm"`` only (the time integration with rolling-element forces).
+    compiled : bool
+        The bearing law compiled (default) or in numpy (the reference implementation of the
+        same equations; :class:`validation.amm.rolling.RollingBearingForces`).
 
     Returns
     -------
@@ -127,11 +146,15 @@ def bearing_dataset_case(gb, location: str = "outer", fault_size: float = 20e-6,
                          "only (the time integration with rolling-element forces)")
     _check(location, fault_size, noise_rms, duration, fs)
     healthy = fault_size == 0
-    rec = simulate_bearing_fault(gb, bearing=bearing, location=None if healthy else location,
-                                 depth=float(fault_size), width_deg=float(width_deg),
-                                 angle_deg=angle_deg, slip_percent=float(slip_percent),
-                                 duration=float(duration), fs=float(fs), seed=int(seed),
-                                 rtol=float(rtol))
+    if healthy:
+        rec = healthy_record(gb, bearing, float(duration), float(fs), float(rtol),
+                             bool(compiled))
+    else:
+        rec = simulate_bearing_fault(gb, bearing=bearing, location=location,
+                                     depth=float(fault_size), width_deg=float(width_deg),
+                                     angle_deg=angle_deg, slip_percent=float(slip_percent),
+                                     duration=float(duration), fs=float(fs), seed=int(seed),
+                                     rtol=float(rtol), compiled=bool(compiled))
     x = np.asarray(rec.signal, float) / HOUSING_MASS_KG
     if noise_rms > 0:
         x = x + np.random.default_rng([int(seed), 1]).normal(0.0, float(noise_rms), x.size)
@@ -154,6 +177,42 @@ def bearing_dataset_case(gb, location: str = "outer", fault_size: float = 20e-6,
     return BearingDatasetCase(out)
 
 
+def healthy_record(gb, bearing, duration: float, fs: float, rtol: float,
+                   compiled: bool = True):
+    """The healthy bearing's record (:func:`validation.amm.rolling.simulate_bearing_fault`
+    with ``location=None``, no noise), kept for the next :data:`CACHE_SIZE` calls with the
+    same description and arguments in this process.
+
+    Returns
+    -------
+    BearingFaultRecord
+        Without its ``simulation`` (the kept part: ``t``, ``signal``, ``fs``, ``shaft_hz``,
+        ``frequencies``, ``labels``).
+    """
+    key = hashlib.sha256(repr((gb, bearing, duration, fs, rtol, compiled)).encode()).hexdigest()
+    rec = _CACHE.pop(key, None)
+    if rec is None:
+        rec = simulate_bearing_fault(gb, bearing=bearing, location=None, duration=duration,
+                                     fs=fs, rtol=rtol, compiled=compiled)
+        rec = type(rec)({k: v for k, v in rec.items() if k != "simulation"})
+    _CACHE[key] = rec  # most recent last
+    while len(_CACHE) > CACHE_SIZE:
+        _CACHE.pop(next(iter(_CACHE)))
+    return rec
+
+
+def share_key(task: dict) -> str:
+    """Cases of a ``bearing_dataset`` sweep (:meth:`validation.sweep.file.Case.task`) with
+    the same key go to one worker: the healthy cases that share a record (module
+    docstring); every faulted case has its own key."""
+    opts = dict(task["options"])
+    if opts.get("fault_size", _FAULT_SIZE) != 0:  # options at their default are omitted
+        return task["hash"]
+    opts = {k: v for k, v in opts.items() if k not in _HEALTHY_FREE}
+    return hashlib.sha256(canonical_json([task["base"], task["grid"], task["model"],
+                                          task["analysis"], opts]).encode()).hexdigest()
+
+
 def _bad_value(gb, name: str, v) -> str | None:
     """What a bearing_dataset option value should be, or None when it is fine."""
     num = isinstance(v, int | float) and not isinstance(v, bool) and math.isfinite(v)
@@ -174,7 +233,7 @@ def _bad_value(gb, name: str, v) -> str | None:
             return f"a bearing name ({', '.join(n for n in names if n)}) or an index"
     if name == "width_deg" and not (num and v > 0):
         return "a number > 0 (degrees)"
-    if name == "keep_signal" and not isinstance(v, bool):
+    if name in ("keep_signal", "compiled") and not isinstance(v, bool):
         return "true or false"
     return None
 

@@ -21,6 +21,7 @@ from floquet.resultstyle import ResultBunch
 from validation.analyses import floquet_data, modes_data, simulate_data
 from validation.spectrum.sampled import amplitude_spectrum
 from validation.sweep.bearing_dataset import bearing_dataset_case
+from validation.sweep.bearing_dataset import share_key as bearing_share_key
 from validation.sweep.dataset import dataset_case, share_key
 from validation.sweep.planetary_dataset import planetary_dataset_case
 from validation.sweep.rotor_dataset import rotor_dataset_case
@@ -107,7 +108,7 @@ SWEEP_ANALYSES: dict[str, SweepAnalysis] = {
                                    "floquet.longperiod.harmonic")),
     # labelled rolling-element bearing faults (validation.sweep.bearing_dataset)
     "bearing_dataset": SweepAnalysis("bearing_dataset", bearing_dataset_case,
-                                     bearing_dataset_case,
+                                     bearing_dataset_case, share_key=bearing_share_key,
                                      warm=("validation.sweep.bearing_dataset",
                                            "validation.amm.rolling")),
     # labelled unbalance / misalignment records (validation.sweep.rotor_dataset)
