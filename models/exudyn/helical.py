@@ -74,6 +74,8 @@ class AxialPointMap:
         self.axial_nodes = dict(axial_nodes)
 
     def __getattr__(self, name):
+        if name == "pmap":  # not yet set (copy, unpickling): no recursion
+            raise AttributeError(name)
         return getattr(self.pmap, name)
 
     def terms(self, point, coordinate: str) -> list | None:
