@@ -57,6 +57,8 @@ from validation.bench.faults import bench_faults
 from validation.bench.grc import bench_grc
 from validation.bench.grc_helical import TARGETS as GRC_HELICAL_TARGETS
 from validation.bench.grc_helical import bench_grc_helical
+from validation.bench.grc_spectrum import TARGETS as GRC_SPECTRUM_TARGETS
+from validation.bench.grc_spectrum import bench_grc_spectrum
 from validation.bench.helical import bench_helical
 from validation.bench.hill import bench_hill
 from validation.bench.khp import bench_khp
@@ -125,6 +127,7 @@ TARGETS = (
     ("bearing.record_over_spring_damper", "<=", 5.0),  # validation.bench.bearings
     *BEARING_DATASET_TARGETS,  # bearing.dataset_* (validation.bench.bearing_dataset)
     *GRC_HELICAL_TARGETS,  # planetary.grc_helical_* (validation.bench.grc_helical)
+    *GRC_SPECTRUM_TARGETS,  # planetary.grc_spectrum_* (validation.bench.grc_spectrum)
 )
 
 
@@ -354,6 +357,7 @@ BENCHMARKS = {
     "planetary_exudyn": bench_planetary_exudyn,
     "grc": bench_grc,
     "grc_helical": bench_grc_helical,
+    "grc_spectrum": bench_grc_spectrum,
     "bearings": bench_bearings,
     "bearing_dataset": bench_bearing_dataset,
 }
@@ -425,6 +429,7 @@ FIGURES = (
     ("planetary_exudyn", lambda p: dict(p["figures"])),  # validation.bench.planetary_exudyn
     ("grc", lambda g: dict(g["figures"])),  # planetary.grc_* (validation.bench.grc)
     ("grc_helical", lambda g: dict(g["figures"])),  # validation.bench.grc_helical
+    ("grc_spectrum", lambda g: dict(g["figures"])),  # validation.bench.grc_spectrum
     ("bearings", lambda b: dict(b["figures"])),  # bearing.* (validation.bench.bearings)
     ("bearing_dataset", lambda b: dict(b["figures"])),  # validation.bench.bearing_dataset
 )

@@ -81,6 +81,9 @@ def cmd_spectrum(args) -> int:
     gb = gearbox_from_args(args)
     if is_planetary_only(gb):  # a stand-alone planetary stage: its ring transducer's lines
         return cmd_planetary_spectrum(args, gb)
+    if getattr(gb, "planetary", ()):  # joined to parallel stages: the chain's housing lines
+        from validation.cli.planetary_chain_spectrum import cmd_chain_spectrum
+        return cmd_chain_spectrum(args, gb)
     if any(b.rolling is not None for b in gb.bearings):  # two-frequency steady state
         from validation.cli.rolling_spectrum import cmd_rolling_spectrum
         return cmd_rolling_spectrum(args, gb)
