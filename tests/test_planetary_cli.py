@@ -87,11 +87,9 @@ def test_missing_member_mass_is_named(capsys, tmp_path, command):
 @pytest.mark.parametrize("argv, what", [
     (["compare", "missing-meas.toml"],
      "the ring transducer's predicted lines of a stage joined to parallel stages against a "
-     "measured record"),
-    (["identify", "--targets", "modes.csv", "--out", ""],
-     "fitting a joined model's parameters to measured frequencies")])
+     "measured record")])
 def test_commands_not_built_refuse_naming_what(capsys, tmp_path, argv, what):
-    # a stand-alone stage takes compare and identify now; a stage joined to parallel stages
+    # a stand-alone stage takes compare now; a stage joined to parallel stages
     # (the GRC example) is refused naming what is not built
     grc = str(files("models") / "examples" / "grc_750kw.toml")
     code, out, err = run(capsys, *argv, "--config", grc)

@@ -217,7 +217,38 @@ def test_identify_recovers_injected_stiffnesses(tmp_path, capsys):
                              *extra, "--json", "--out", "")
         assert code == 1, err
         d = json.loads(out)
-        assert not d["success"] and "planetary stage: FAILED" in d["message"]
+        assert not d["success"] and "planetary model: FAILED" in d["message"]
+
+
+@pytest.mark.slow
+def test_identify_on_the_grc_chain_recovers_injected_stiffnesses(tmp_path, capsys):
+    """The joined GRC model (planetary stage + two parallel stages): a planet-bearing and an
+    intermediate-shaft bearing stiffness from 14 natural frequencies with 5e-4 scatter."""
+    grc = str(ROOT / "models" / "examples" / "grc_750kw.toml")
+    from models.core.planetary_chain import planetary_chain
+
+    truth = {"planetary[0].planet.bearing_stiffness": 2.6e9, "bearings.ims-a.stiffness_y": 1.5e9}
+    gb = load_gearbox(grc)
+    for path, v in truth.items():
+        gb = with_value(gb, path, v)
+    f = planetary_chain(gb).modes().frequencies
+    f = np.unique(np.round(f[f > 1.0], 6))[:14]
+    f = f * (1 + 5e-4 * np.random.default_rng(0).standard_normal(f.size))
+    targets = tmp_path / "grc_modes.csv"
+    targets.write_text("frequency_hz\n" + "\n".join(f"{v:.6f}" for v in f) + "\n")
+    params = ("--param", "planetary[0].planet.bearing_stiffness=5e8:1e10",
+              "--param", "bearings.ims-a.stiffness_y=3e8:1e10")
+    code, out, err = run(capsys, "identify", "--config", grc, "--targets", targets, *params,
+                         "--json", "--out", "")
+    assert code == 0, err
+    for p in json.loads(out)["parameters"]:
+        assert abs(p["identified"] - truth[p["path"]]) < 3 * p["uncertainty"]
+        assert p["uncertainty"] < 0.02 * truth[p["path"]]
+    # control: the GRC with four planets does not reach the targets
+    code, out, err = run(capsys, "identify", "--config", grc, "--targets", targets, *params,
+                         "--set", "planetary[0].planet.count=4", "--json", "--out", "")
+    assert code == 1, err
+    assert not json.loads(out)["success"]
 
 
 # ----------------------------------------------------------------------------- campbell
@@ -335,11 +366,10 @@ def test_simulate_refuses_a_faulted_stage(tmp_path, capsys):
     assert not (tmp_path / "o").exists()
 
 
-def test_chain_compare_identify_simulate_refused_naming_what(capsys):
+def test_chain_compare_simulate_refused_naming_what(capsys):
     grc = str(ROOT / "models" / "examples" / "grc_750kw.toml")
-    for argv in (["compare", "m.toml"], ["identify", "--targets", "modes.csv"],
-                 ["simulate"]):
+    for argv in (["compare", "m.toml"], ["simulate"]):
         code, out, err = run(capsys, *argv, "--config", grc)
         assert code == 2 and out == "" and err.strip().count("\n") == 0
         assert f"planetary stages: {argv[0]} is not built for them" in err
-        assert "joined to parallel stages" in err or "joined model" in err
+        assert "joined to parallel stages" in err

@@ -97,13 +97,13 @@ def cmd_identify(args) -> int:
         specs += read_param_file(args.params)
     params = make_parameters(gb, specs)
     peak_range = {k: v for k, v in (("fmax", args.fmax), ("fmin", args.fmin)) if v}
-    if is_planetary_only(gb) and str(args.targets).endswith(".toml"):
+    if gb.planetary and str(args.targets).endswith(".toml"):
         raise IdentifyError(f"--targets = {args.targets!r}: expected modes.csv or the JSON of "
                             "`modes --json` for a planetary stage (a measurement's peaks are "
                             "picked at the shafts' sensors)")
     targets = load_targets(args.targets, gb, **(peak_range if str(args.targets).endswith(
         ".toml") else {}))
-    if is_planetary_only(gb):  # a stand-alone planetary stage: the lumped stage's modes
+    if gb.planetary:  # a planetary stage, alone or joined: its lumped / joined model's modes
         res = planetary_identify(gb, params, targets, quantity=args.quantity,
                                  model_error=args.model_error)
     else:

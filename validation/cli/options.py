@@ -24,7 +24,7 @@ __all__ = ["CLIError", "positive_int", "positive_float", "nonnegative_float",
 #: The commands that take a description with planetary stages in this version.
 PLANETARY_COMMANDS = ("config", "info", "check")
 #: The analyses that take a planetary stage joined to parallel stages (floquet: its reason).
-PLANETARY_CHAIN_COMMANDS = ("modes", "campbell", "floquet", "spectrum")
+PLANETARY_CHAIN_COMMANDS = ("modes", "campbell", "floquet", "spectrum", "identify")
 #: The analyses that take a stand-alone planetary stage (no parallel meshes) in this version.
 PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum", "campbell", "simulate", "compare",
                             "identify")
@@ -32,7 +32,6 @@ PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum", "campbell", "simulat
 PLANETARY_NOT_BUILT = {
     "compare": "the ring transducer's predicted lines of a stage joined to parallel stages "
                "against a measured record",
-    "identify": "fitting a joined model's parameters to measured frequencies",
     "simulate": "the time simulation of a stage joined to parallel stages",
     "spectrum": "the housing spectrum of a stage joined to parallel stages",
 }

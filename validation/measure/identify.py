@@ -86,7 +86,7 @@ from validation.measure.pairing import (
     pair_surrogate,
     track,
 )
-from validation.measure.planetary_fit_model import stage_fit_model
+from validation.measure.planetary_fit_model import planetary_fit_model
 from validation.measure.sensors import sensor_row
 
 __all__ = [
@@ -210,8 +210,8 @@ def apply(gb: Gearbox, params, values) -> Gearbox:
 def _build(gb: Gearbox, free_drive: bool = False):
     # the model every command builds (validation.amm.drive): a prescribed speed holds the
     # motor angle; a torque-driven train (or free_drive) keeps its rigid-body mode (left out)
-    if getattr(gb, "planetary", ()) and not gb.meshes:  # a stand-alone planetary stage
-        return stage_fit_model(gb)
+    if getattr(gb, "planetary", ()):  # a planetary stage, alone or joined to parallel stages
+        return planetary_fit_model(gb, free_drive)
     return described_amm(gb, free_drive=free_drive)
 
 

@@ -1,12 +1,15 @@
-"""``gearbox-floquet identify`` on a stand-alone planetary stage: the stage's parameters fitted
-to measured natural frequencies with the identify machinery (:func:`validation.measure.identify
-.identify`: log-parameter trust-region fit, analytic eigenvalue sensitivities, the joint
-pairing, the linearized uncertainty).
+"""``gearbox-floquet identify`` on a planetary description (a stand-alone stage, or a stage
+joined to parallel stages): its parameters fitted to measured natural frequencies with the
+identify machinery (:func:`validation.measure.identify.identify`: log-parameter trust-region
+fit, analytic eigenvalue sensitivities, the joint pairing, the linearized uncertainty).
 
 Model: the lumped Lin & Parker (1999) stage at mean mesh stiffness
 (:func:`validation.measure.planetary_fit_model.stage_fit_model`: ``M``, ``K_mean`` and, for
 ``--quantity damped``, ``C`` with the stage's dampers), the matrices of ``modes`` on the stage
-(the rigid-body mode of a free sun / carrier left out).  Parameters are description paths such as
+(the rigid-body mode of a free sun / carrier left out).  A stage joined to parallel stages: the
+joined model of ``modes`` on it (:func:`models.core.planetary_chain.planetary_chain`, the
+motor as ``motor.drive`` says; paths of the parallel stages too, e.g.
+``bearings.ims-a.stiffness_y``).  Parameters are description paths such as
 ``planetary[0].planet.bearing_stiffness``, ``planetary[0].sun_mesh.mean``,
 ``planetary[0].ring.support_stiffness``.  A translational pair (two modes at one frequency) is
 one measured frequency; a parameter that keeps the stage's cyclic symmetry keeps the pair
@@ -52,7 +55,7 @@ def planetary_identify(gb, params, targets, *, quantity: str = "natural",
     Parameters
     ----------
     gb : Gearbox
-        One stand-alone planetary stage.
+        One planetary stage, alone or joined to parallel stages.
     params : sequence of Parameter
     targets : Targets
         Frequencies only (no mode shapes).
@@ -75,14 +78,14 @@ def planetary_identify(gb, params, targets, *, quantity: str = "natural",
                             f"{', '.join(targets.sensors)}: expected frequencies only for a "
                             "planetary stage (no sensor rows on the lumped stage)")
     res = identify(gb, params, targets, quantity=quantity, model_error=model_error,
-                   precision=precision, free_drive=False, **options)
+                   precision=precision, **options)
     at_bound = list(res.extra.get("at_bound", []))
     unpaired = [res.targets.labels[k] for k in np.flatnonzero(np.asarray(res.pairs) < 0)]
     limit = CONSISTENT * max(precision, model_error)
     checks = {
         "converged": (bool(res.success), "identify's verdict: converged, identifiable, "
                       "settled, more pairs than parameters"),
-        "all_targets_paired": (not unpaired, "every target paired with a mode of the stage"
+        "all_targets_paired": (not unpaired, "every target paired with a mode of the model"
                                + (f" (left out: {', '.join(unpaired[:6])})" if unpaired
                                   else "")),
         "inside_bounds": (not at_bound, "no parameter at a bound"
@@ -95,9 +98,10 @@ def planetary_identify(gb, params, targets, *, quantity: str = "natural",
     ok = all(v[0] for v in checks.values())
     failed = [v[1] for k, v in checks.items() if not v[0] and k != "converged"]
     note = res.extra.get("motor_note")
-    msg = res.message.replace(f"model: {note}", MODEL_NOTE) if note else res.message
-    msg = msg + ("; planetary stage: FAILED: " + "; ".join(failed) if failed else
-                         "; planetary stage: every target paired, inside the bounds, residual "
-                         "consistent")
+    msg = res.message.replace(f"model: {note}", MODEL_NOTE) if note and not gb.meshes else \
+        res.message
+    msg = msg + ("; planetary model: FAILED: " + "; ".join(failed) if failed else
+                 "; planetary model: every target paired, inside the bounds, residual "
+                 "consistent")
     return dataclasses.replace(res, success=ok, message=msg,
                                extra=dict(res.extra, checks=checks))
