@@ -255,3 +255,44 @@ def test_grc_helical_example_loads_and_round_trips():
     assert [g.helix_angle_deg for g in gb.gears] == [14.0] * 4
     assert math.isclose(st.module * math.cos(math.radians(7.5)), 0.010, rel_tol=1e-12)
     assert gearbox_from_dict(gearbox_to_dict(gb)) == gb
+
+
+# ------------------------------------------------------------------ periodic model
+def _hill_vs_mean(lp_stage, eps_beta):
+    """Largest relative distance (-) of the Floquet exponents of the stage's periodic model
+    (sinusoidal laws, variation 0.3, sliced over the face) from the mean system's
+    eigenvalues; the face width sets the overlap ratio ``b sin(beta) / (pi m_n)``."""
+    from floquet import PeriodicSystem, hill
+
+    beta = 20.0
+    m_n = lp_stage.module * math.cos(math.radians(beta))
+    b = eps_beta * math.pi * m_n / math.sin(math.radians(beta))
+    law = rep(lp_stage.sun_mesh, model="sinusoidal", variation=0.3)
+    st = rep(stage3d(lp_stage, beta, tilts=True), face_width=b, sun_mesh=law,
+             ring_mesh=rep(lp_stage.ring_mesh, model="sinusoidal", variation=0.3),
+             mesh_damping_ratio=0.02,
+             carrier=rep(stage3d(lp_stage, beta).carrier, torsional_stiffness=1e6))
+    ltp = helical_planetary_ltp(st, 900.0)
+    res = hill(PeriodicSystem.from_harmonics(ltp.M, ltp.C, ltp.K_harmonics(2), ltp.period),
+               harmonics=4)
+    n = ltp.n
+    a = np.block([[np.zeros((n, n)), np.eye(n)],
+                  [-np.linalg.solve(ltp.M, ltp.K_mean), -np.linalg.solve(ltp.M, ltp.C)]])
+    lam = np.linalg.eigvals(a)
+    lam = lam[lam.imag > 0]
+    ex = np.asarray(res.exponents)
+    ex = ex[ex.imag > 0]
+    w = 2 * math.pi / ltp.period
+    # each mean eigenvalue against the nearest exponent folded by multiples of the mesh
+    # frequency (the Hill basis picks one representative of each family)
+    folds = ex[:, None] + 1j * w * np.arange(-3, 4)[None, :]
+    return max(float(np.min(np.abs(folds - v)) / abs(v)) for v in lam)
+
+
+def test_integer_overlap_ratio_removes_the_parametric_excitation(lp_stage):
+    """At an integer overlap ratio the sliced mesh stiffness is constant (the classic
+    result): the helical stage's Floquet exponents are the mean system's eigenvalues to
+    round-off (limit 1e-9).  Control: overlap ratio 0.5 (variation kept at 2 / pi of the
+    spur one) moves them by more than 1e-5."""
+    assert _hill_vs_mean(lp_stage, 1.0) < 1e-9
+    assert _hill_vs_mean(lp_stage, 0.5) > 1e-5
