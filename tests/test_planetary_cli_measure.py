@@ -275,12 +275,13 @@ def test_campbell_gyroscopic_split_matches_perturbation_theory(capsys):
     omega = np.asarray(d["carrier_speed_rad_s"])
     assert np.allclose(omega, 2 * np.pi * F_C * np.array([300, 600]) / 3000, rtol=1e-12)
     split = F[:, i + 1] - F[:, i]
-    # first order in Omega; the next term is O(Omega / omega_0) ~ 1e-3 relative here
-    assert np.allclose(split, coef * omega, rtol=1e-2)
+    # first order in Omega; the neglected order is at most Omega / omega_0 = 1.5e-3 at 600
+    # rpm (measured 2e-7 and 8e-7: the pair's second-order shifts are alike)
+    assert np.allclose(split, coef * omega, rtol=3e-3)
     # a single (rotational) mode moves to second order: 4x for twice the speed
     j = d["labels"].index("planetary rotational")
     s = F[:, j] - rest[j]
-    assert abs(s[1] / s[0] - 4.0) < 0.1
+    assert abs(s[1] / s[0] - 4.0) < 4e-3  # measured 3.9999992
     # control: without the gyroscopic and centripetal terms nothing moves, and the pair's
     # split is not the perturbation prediction
     code, out, err = run(capsys, "campbell", "--config", CONFIG, "--speeds", speeds, "--json",
@@ -289,7 +290,7 @@ def test_campbell_gyroscopic_split_matches_perturbation_theory(capsys):
     d0 = json.loads(out)
     F0 = np.asarray(d0["frequencies_hz"])
     assert d0["largest_shift_hz"] == 0.0 and np.array_equal(F0, np.tile(rest, (2, 1)))
-    assert not np.allclose(F0[:, i + 1] - F0[:, i], coef * omega, rtol=1e-2)
+    assert not np.allclose(F0[:, i + 1] - F0[:, i], coef * omega, rtol=3e-3)
 
 
 def test_campbell_figure_written(tmp_path, capsys):
