@@ -115,11 +115,38 @@ def _tangent(th, u, bidx, ef, bp, sstart, sfactor, sgrid, svals, kt):
         kt[2 * b + 1, 2 * b] = kt[2 * b, 2 * b + 1]
 
 
+#: entries of the header of the packed integer array (:func:`_pack`)
+_HEADER = 17
+
+
 @numba.njit(cache=True)
-def _add_accelerations(th, y, out, n, u0, R, c0, A, B, bidx, ef, bp, sstart, sfactor,
-                       sgrid, svals):
+def _views(P, I):
+    """The arrays packed by :func:`_pack` into ``P`` (float) and ``I`` (int): one call
+    passes two arrays instead of a dozen (a compiled function's call cost grows with its
+    arguments)."""
+    n, m, nb, ne, g, w = I[0], I[1], I[2], I[3], I[4], I[5]
+    o = I[6:_HEADER]
+    u0 = P[o[0]:o[0] + m]
+    R = P[o[1]:o[1] + m * n].reshape((m, n))
+    c0 = P[o[2]:o[2] + n]
+    A = P[o[3]:o[3] + n * n].reshape((n, n))
+    B = P[o[4]:o[4] + n * m].reshape((n, m))
+    ef = P[o[5]:o[5] + ne * 6].reshape((ne, 6))
+    bp = P[o[6]:o[6] + nb * 10].reshape((nb, 10))
+    sstart = P[o[7]:o[7] + nb * w].reshape((nb, w))
+    sfactor = P[o[8]:o[8] + nb * w].reshape((nb, w))
+    sgrid = P[o[9]:o[9] + nb * g].reshape((nb, g))
+    svals = P[o[10]:o[10] + nb * g].reshape((nb, g))
+    bidx = I[_HEADER:_HEADER + ne]
+    return n, u0, R, c0, A, B, bidx, ef, bp, sstart, sfactor, sgrid, svals
+
+
+@numba.njit(cache=True)
+def _add_accelerations(th, y, out, P, I):
     """``out[n:] += c0 + A y[:n] - B F(u0 + R y[:n])`` (the rolling bearings' part of the
-    accelerations: ``A = M^-1 R^T K_lin R``, ``B = M^-1 R^T``, ``c0 = A x_ref``)."""
+    accelerations: ``A = M^-1 R^T K_lin R``, ``B = M^-1 R^T``, ``c0 = A x_ref``,
+    ``u0 = R x_ref``; packed in ``P``, ``I``)."""
+    n, u0, R, c0, A, B, bidx, ef, bp, sstart, sfactor, sgrid, svals = _views(P, I)
     m = R.shape[0]
     u = np.empty(m)
     for i in range(m):
@@ -139,11 +166,40 @@ def _add_accelerations(th, y, out, n, u0, R, c0, A, B, bidx, ef, bp, sstart, sfa
 
 
 @numba.njit(cache=True)
+def _tangent_at(th, y, P, I, kt):
+    """:func:`_tangent` at the displacements ``u0 + R y[:n]`` (packed as in
+    :func:`_add_accelerations`)."""
+    n, u0, R, c0, A, B, bidx, ef, bp, sstart, sfactor, sgrid, svals = _views(P, I)
+    m = R.shape[0]
+    u = np.empty(m)
+    for i in range(m):
+        acc = u0[i]
+        for j in range(n):
+            acc += R[i, j] * y[j]
+        u[i] = acc
+    _tangent(th, u, bidx, ef, bp, sstart, sfactor, sgrid, svals, kt)
+
+
+@numba.njit(cache=True)
 def _loads_along(th, U, bidx, ef, bp, sstart, sfactor, sgrid, svals, out):
     """:func:`_loads` at each motor angle ``th[k]`` with displacements ``U[k]`` into
     ``out[k]`` ((n_t, 2 n_b))."""
     for k in range(th.size):
         _loads(th[k], U[k], bidx, ef, bp, sstart, sfactor, sgrid, svals, out[k])
+
+
+def _pack(law_args, u0, R, c0, A, B):
+    """``(P, I)``: the law's arrays and the integration's matrices in one float and one
+    int array (:func:`_views`)."""
+    bidx, ef, bp, sstart, sfactor, sgrid, svals = law_args
+    n, m = A.shape[0], R.shape[0]
+    parts = [u0, R, c0, A, B, ef, bp, sstart, sfactor, sgrid, svals]
+    sizes = [np.asarray(a).size for a in parts]
+    offsets = np.concatenate([[0], np.cumsum(sizes)[:-1]]).astype(np.int64)
+    P = np.concatenate([np.ascontiguousarray(a, dtype=float).ravel() for a in parts])
+    head = [n, m, bp.shape[0], bidx.size, sgrid.shape[1], sstart.shape[1], *offsets]
+    I = np.concatenate([np.array(head, dtype=np.int64), bidx.astype(np.int64)])
+    return P, I
 
 
 def _pad(rows, width):
@@ -241,18 +297,17 @@ class CompiledLaw:
         """
         n = x_ref.size
         R = self.R
-        A = np.ascontiguousarray(Minv @ RtKlR)
-        B = np.ascontiguousarray(Minv @ R.T)
-        c0 = A @ x_ref
-        u0 = R @ x_ref
-        args, theta = self.args, self._theta
+        A = Minv @ RtKlR
+        B = Minv @ R.T
+        P, I = _pack(self.args, R @ x_ref, R, A @ x_ref, A, B)
+        angle, nb2 = self.motor_angle, 2 * self.nb
 
         def add_rhs(t, y, out):
-            _add_accelerations(theta(t), y, out, n, u0, R, c0, A, B, *args)
+            _add_accelerations(float(angle(t)), y, out, P, I)
 
         def add_jac(t, y, J):
-            kt = np.empty((2 * self.nb, 2 * self.nb))
-            _tangent(theta(t), u0 + R @ y[:n], *args, kt)
+            kt = np.empty((nb2, nb2))
+            _tangent_at(float(angle(t)), y, P, I, kt)
             J[n:, :n] += A - B @ kt @ R
 
         return add_rhs, add_jac
