@@ -16,6 +16,7 @@ from validation.cli.main import main
 from validation.measure.bearing_compare import (
     bearing_envelope_lines,
     explain_envelope,
+    mesh_modulation_lines,
     parse_bearing_fault,
 )
 
@@ -169,3 +170,34 @@ def test_compare_command_bad_input(tmp_path, bf, capsys):
     rc = main(["compare", m, "--analysis", "envelope", "--out", str(out)])  # the testbed
     err = capsys.readouterr().err.strip()
     assert rc == 2 and "rolling-element bearing" in err and not out.exists()
+
+
+def test_mesh_modulated_train_explained_by_its_folded_sidebands(bf, lines):
+    """A BPFO train whose impacts are amplitude-modulated at a mesh frequency above the
+    range searched (958.4 Hz, the testbed's stage 1 at 1797 rpm) shows the sidebands folded
+    by the impact rate, |k BPFO +- f_m| (9 BPFO - f_m = 7.9 Hz, ...): the mesh-modulation
+    lines explain them at the closed-form frequencies; controls: without them they are
+    unexplained, and a modulation at 1.03 f_m (not the mesh) is not explained by them.
+    (The squared envelope of ``1 + m cos`` has ``2 f_m`` too: the mesh's second harmonic.)"""
+    f_m = 32 * SHAFT_HZ
+    top = 5.5 * bf.bpfo
+    mod = mesh_modulation_lines(lines, {"stage1": f_m}, top, mesh_harmonics=2)
+    x = impulses(bf.bpfo, am=0.5, mod_hz=f_m)
+    res = explain_envelope(x, FS, lines + mod, declared=[("drive-end", "outer")])
+    assert res.success, res.message
+    side = [p for p in res.peaks if "mesh stage1" in p["origin"]]
+    assert sum("mesh stage1 x1" in p["origin"] for p in side) >= 6
+    for p in side:  # within a bin of |k BPFO +- m f_m| (0.5 Hz bins)
+        k, m = p["harmonic"], 1 if "mesh stage1 x1" in p["origin"] else 2
+        assert min(abs(p["frequency_hz"] - abs(k * bf.bpfo + s * m * f_m))
+                   for s in (-1, 1)) <= res.resolution_hz
+    assert res.chance < 1e-3
+    plain = explain_envelope(x, FS, lines, declared=[("drive-end", "outer")])
+    assert not plain.checks["peaks_explained"][0]
+    off = explain_envelope(impulses(bf.bpfo, am=0.5, mod_hz=1.03 * f_m), FS, lines + mod,
+                           declared=[("drive-end", "outer")])
+    assert not off.checks["peaks_explained"][0]
+    # the sidebands join only when the carriers' lines leave a peak unexplained
+    clean = explain_envelope(impulses(bf.bpfo), FS, lines + mod,
+                             declared=[("drive-end", "outer")])
+    assert clean.success and len(clean.lines) == len(lines)

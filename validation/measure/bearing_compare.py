@@ -27,7 +27,14 @@ explains.  Per channel:
   five harmonics of BPFO explained are no better than chance at 0.01 (0.031); real bearings
   slip by 1-2 %,
   which moves the lines below the kinematic ones and smears them: raise ``rel_tol`` for
-  such records and accept the weaker chance figure);
+  such records and accept the weaker chance figure); the meshes' frequencies and their
+  harmonics (``mesh`` lines, :data:`MESH_HARMONICS`);
+* the mesh-modulation sidebands (:func:`mesh_modulation_lines`): a defect's impacts are
+  amplitude-modulated by the bearing's mesh-frequency load, giving ``|k F +- m f_mesh|``
+  (on the AMM's own outer-race record, anti-aliased, 21 of 38 peaks, e.g. 9 BPFO -
+  f_stage1 = 7.9 Hz); they join only when the lines above leave a significant peak
+  unexplained, and then only those of the families whose fundamental is seen (the chance
+  figure then uses the coverage of the larger set);
 * each peak is explained by the most likely line within its tolerance (Gaussian frequency
   error with the tolerance as its scale) or *unexplained*;
 * a *declared* fault (a ``[bearings.rolling.defect]`` of the description, or ``compare
@@ -52,7 +59,7 @@ import numpy as np
 
 from floquet.resultstyle import ResultFields, figure_axes
 from models.bearings.description import rolling_frequencies
-from models.gears.geometry import shaft_speed_ratios
+from models.gears.geometry import mesh_frequencies_hz, shaft_speed_ratios
 from models.sensors import resolve
 from validation.measure.envelope import (
     EnvelopeSpectrum,
@@ -67,7 +74,8 @@ from validation.measure.significance import band_coverage, chance_of_explaining
 __all__ = ["ANALYSES", "BearingLine", "EnvelopeComparison", "FAULT_FAMILIES",
            "bearing_envelope_lines", "declared_faults", "resolve_analysis",
            "envelope_compare", "envelope_markdown", "envelope_text", "merge_envelope",
-           "gearbox_bearing_lines", "parse_bearing_fault", "explain_envelope",
+           "gearbox_bearing_lines", "mesh_modulation_lines", "parse_bearing_fault",
+           "explain_envelope", "MESH_HARMONICS", "MODULATED",
            "FALSE_ALARM", "REL_TOL", "CHANCE_MAX", "FLOOR_BINS", "SIDELOBE_BINS"]
 
 #: relative frequency tolerance of a predicted envelope line (at least two bins)
@@ -93,24 +101,37 @@ ANALYSES = ("auto", "spectrum", "envelope", "both")
 @dataclass(frozen=True)
 class BearingLine:
     """One predicted envelope line: ``family`` (``ftf``, ``bpfo``, ``bpfi``, ``2bsf``,
-    ``shaft``), ``harmonic``, ``sideband`` (-1, 0, +1 times the modulating frequency),
-    ``bearing`` (its name; the shaft's name for ``shaft`` lines)."""
+    ``shaft``, ``mesh``), ``harmonic``, ``sideband`` (-1, 0, +1 times the modulating
+    frequency), ``bearing`` (its name; the shaft's name for ``shaft`` lines, the mesh's for
+    ``mesh`` lines).  ``modulation`` names a mesh harmonic (``"mesh stage1 x1"``) whose
+    sideband of the carrier ``harmonic x family`` the line is (:func:`mesh_modulation_lines`;
+    ``folded``: the difference was negative, the line is ``f_mesh - k F``): such a line is
+    *conditional*, predicted only when its carrier family's fundamental is seen."""
 
     frequency_hz: float
     family: str
     harmonic: int
     bearing: str
     sideband: int = 0
+    modulation: str = ""
+    folded: bool = False
 
     @property
     def origin(self) -> str:
         if self.family == "shaft":
             return f"{self.bearing} shaft x{self.harmonic}"
+        if self.family == "mesh":
+            return f"mesh {self.bearing} x{self.harmonic}"
+        carrier = f"{self.bearing} {self.family.upper()} x{self.harmonic}"
+        if self.modulation:
+            if self.folded:
+                return f"{self.modulation} - {carrier}"
+            return f"{carrier} {'+' if self.sideband > 0 else '-'} {self.modulation}"
         mod = {"bpfi": "f_r", "2bsf": "FTF"}.get(self.family, "")
         m = abs(self.sideband)
         sb = "" if not m else \
             f" {'+' if self.sideband > 0 else '-'} {'' if m == 1 else f'{m} '}{mod}"
-        return f"{self.bearing} {self.family.upper()} x{self.harmonic}{sb}"
+        return f"{carrier}{sb}"
 
 
 def bearing_envelope_lines(freqs, bearing: str, harmonics: int = 3,
@@ -153,10 +174,72 @@ def bearing_envelope_lines(freqs, bearing: str, harmonics: int = 3,
     return lines
 
 
-def gearbox_bearing_lines(gb, speed_rpm: float, harmonics: int = 3) -> list[BearingLine]:
+#: carrier families whose impacts the meshes modulate (:func:`mesh_modulation_lines`)
+MODULATED = ("bpfo", "bpfi", "2bsf")
+#: harmonics of each mesh frequency taken as modulating the impacts
+MESH_HARMONICS = 2
+
+
+def mesh_modulation_lines(lines, meshes: dict, f_max: float,
+                          mesh_harmonics: int = MESH_HARMONICS) -> list[BearingLine]:
+    """The envelope lines of a defect's impacts amplitude-modulated by the gear meshes.
+
+    The load a bearing carries varies at the mesh frequencies of the gears its shaft and the
+    train it is coupled to carry, so each impact's strength depends on the mesh phase at its
+    instant: an impulse train at ``F`` with amplitude ``1 + m cos(2 pi f_m t_k)``.  Its
+    envelope spectrum is the train's lines ``k F`` and their sidebands ``k F +- f_m``: with
+    ``f_m`` above the range searched (the testbed's 575 and 958 Hz against BPFO 107 Hz),
+    the sidebands inside it are ``|k F - f_m|`` for the carriers ``k F`` near ``f_m``
+    (``f_m`` folded by the impact rate: 958.4 - 9 x 107.4 = -7.9 Hz and ``k F - 7.9`` for
+    every ``k``).
+
+    Parameters
+    ----------
+    lines : list of BearingLine
+        The carrier families' lines (:func:`bearing_envelope_lines`): the fundamentals
+        (harmonic 1, no sideband) of :data:`MODULATED` families are the carriers.
+    meshes : dict
+        Mesh name -> mesh frequency (Hz) at the measured speed.
+    f_max : float
+        Highest envelope frequency searched (Hz).
+    mesh_harmonics : int
+        Harmonics ``1 .. mesh_harmonics`` of each mesh frequency (>= 0; 0: none).
+
+    Returns
+    -------
+    list of BearingLine
+        ``family`` and ``bearing`` the carrier's, ``harmonic`` the carrier's ``k``
+        (``k >= 1``), ``sideband`` +-1, ``modulation`` ``"mesh <name> x<m>"``; only lines
+        in ``(0, f_max]``.
+    """
+    if isinstance(mesh_harmonics, bool) or not isinstance(mesh_harmonics, int) \
+            or mesh_harmonics < 0:
+        raise ValueError(f"mesh_harmonics = {mesh_harmonics!r}: expected a whole number >= 0")
+    out = []
+    for c in lines:
+        if c.family not in MODULATED or c.harmonic != 1 or c.sideband or c.modulation:
+            continue
+        F = c.frequency_hz
+        for name, fm1 in meshes.items():
+            for m in range(1, mesh_harmonics + 1):
+                fm, label = m * abs(fm1), f"mesh {name} x{m}"
+                for k in range(1, int((fm + f_max) / F) + 1):
+                    for s in (-1, 1):
+                        f = k * F + s * fm
+                        if 0 < abs(f) <= f_max:
+                            out.append(BearingLine(abs(f), c.family, k, c.bearing, s, label,
+                                                   f < 0))
+    return out
+
+
+def gearbox_bearing_lines(gb, speed_rpm: float, harmonics: int = 3,
+                          mesh_harmonics: int = MESH_HARMONICS) -> list[BearingLine]:
     """The envelope lines of every rolling-element bearing of a description at the motor
     speed ``speed_rpm`` (rpm), each at its shaft's speed (inner ring on the shaft, outer ring
-    in the housing); the shaft lines once per shaft."""
+    in the housing); the shaft lines once per shaft; the mesh frequencies' harmonics
+    ``1 .. mesh_harmonics`` (``mesh`` lines) and the conditional mesh-modulation sidebands
+    of each carrier (:func:`mesh_modulation_lines`) up to the range's top
+    (:func:`explain_envelope`)."""
     ratio = shaft_speed_ratios(gb)
     out, shafts = [], set()
     for i, b in enumerate(gb.bearings):
@@ -167,7 +250,13 @@ def gearbox_bearing_lines(gb, speed_rpm: float, harmonics: int = 3) -> list[Bear
         shafts.add(b.shaft)
         out += bearing_envelope_lines(f, b.name or f"bearing{i}", harmonics,
                                       b.shaft if new_shaft else None)
-    return out
+    if not out or not mesh_harmonics:
+        return out
+    meshes = mesh_frequencies_hz(gb, speed_rpm)
+    top = _range_top(out)
+    mesh = [BearingLine(m * abs(fm), "mesh", m, name) for name, fm in meshes.items()
+            for m in range(1, mesh_harmonics + 1) if m * abs(fm) <= top]
+    return out + mesh + mesh_modulation_lines(out, meshes, top, mesh_harmonics)
 
 
 def parse_bearing_fault(text, path: str = "--bearing-fault") -> tuple[str, str]:
@@ -253,10 +342,11 @@ class EnvelopeComparison(ResultFields):
                 label=f"threshold (false alarm {self.false_alarm:g} over the range)")
         top = 1.25 * float(np.max(sp.amplitude[sel], initial=0.0)) or 1.0
         names = {"ftf": "FTF", "bpfo": "BPFO", "bpfi": "BPFI (+- f_r)", "2bsf": "2 BSF (+- FTF)",
-                 "shaft": "shaft"}
+                 "shaft": "shaft", "mesh": "mesh", "mod": "k x carrier +- mesh"}
         for i, fam in enumerate(names):
             fr = [ln.frequency_hz for ln in self.lines
-                  if ln.family == fam and lo <= ln.frequency_hz <= hi]
+                  if (ln.family == fam and not ln.modulation or fam == "mod" and ln.modulation)
+                  and lo <= ln.frequency_hz <= hi]
             if fr:
                 ax.vlines(fr, 0.9 * top, top, colors=f"C{i}", lw=1.5,
                           label=f"predicted {names[fam]} lines ({len(fr)}, top ticks)")
@@ -358,6 +448,7 @@ def _range_top(lines) -> float:
     """``(H + 1/2)`` times the lowest characteristic fundamental (BPFO, BPFI, 2 BSF) of the
     lines, ``H`` their highest harmonic: every family has at most its ``H`` predicted
     harmonics below (FTF and shaft harmonics above ``H`` are not predicted)."""
+    lines = [ln for ln in lines if not ln.modulation and ln.family != "mesh"]
     h = max(ln.harmonic for ln in lines)
     f1 = [ln.frequency_hz for ln in lines
           if ln.harmonic == 1 and ln.sideband == 0 and ln.family in ("bpfo", "bpfi", "2bsf")]
@@ -381,7 +472,11 @@ def explain_envelope(x, fs: float, lines, *, declared=(), name: str = "signal", 
     fs : float
         Sample rate (Hz).
     lines : list of BearingLine
-        Predicted lines (:func:`gearbox_bearing_lines`, :func:`bearing_envelope_lines`).
+        Predicted lines (:func:`gearbox_bearing_lines`, :func:`bearing_envelope_lines`);
+        those with a ``modulation`` (:func:`mesh_modulation_lines`) join only when the
+        others leave a significant peak unexplained, and then those of the carriers whose
+        fundamental is a significant peak (in the coverage too: the chance figure is that
+        of the larger set of lines).
     declared : sequence of (bearing, location)
         Faults the record is known to hold: each one's fundamental must be seen.
     name : str
@@ -412,6 +507,11 @@ def explain_envelope(x, fs: float, lines, *, declared=(), name: str = "signal", 
         if isinstance(v, bool) or not isinstance(v, int | float) or not 0 < v < 1:
             raise ValueError(f"{what} = {v!r}: expected a number 0 < x < 1")
     x = np.asarray(x, float)
+    conditional = [ln for ln in lines if ln.modulation]
+    lines = [ln for ln in lines if not ln.modulation]
+    if not lines:
+        raise ValueError("lines: expected carrier lines besides the mesh-modulation "
+                         "sidebands (bearing_envelope_lines)")
     freq = np.array([ln.frequency_hz for ln in lines])
     f_hi = _range_top(lines)
     y = cepstral_prewhitening(x) if prewhiten else x
@@ -426,8 +526,19 @@ def explain_envelope(x, fs: float, lines, *, declared=(), name: str = "signal", 
     tol = np.maximum(2 * df, rel_tol * freq)
     sel = (spec.f >= f_lo) & (spec.f <= f_hi)
     thr = _threshold(spec, sel, false_alarm)
+    idx = _peaks(spec, thr, sel)
+    base_ok = all(np.any(np.abs(spec.f[i] - freq) <= tol) for i in idx)
+    if conditional and not base_ok:
+        # a peak the carriers do not explain: the mesh sidebands of the carriers whose
+        # fundamental is seen join the lines (and the coverage the chance figure uses)
+        seen = {(ln.bearing, ln.family) for ln, f, t in zip(lines, freq, tol, strict=True)
+                if ln.family in MODULATED and ln.harmonic == 1 and ln.sideband == 0
+                and any(abs(spec.f[i] - f) <= t for i in idx)}
+        lines = lines + [ln for ln in conditional if (ln.bearing, ln.family) in seen]
+        freq = np.array([ln.frequency_hz for ln in lines])
+        tol = np.maximum(2 * df, rel_tol * freq)
     peaks = []
-    for i in _peaks(spec, thr, sel):
+    for i in idx:
         a = float(spec.amplitude[i])
         peaks.append({"frequency_hz": float(spec.f[i]), "amplitude": a,
                       "over_threshold_db": float(20 * math.log10(a / thr[i])),
@@ -508,7 +619,7 @@ def declared_faults(gb, extra=None) -> list[tuple[str, str]]:
 
 def envelope_compare(record, gb, speed_rpm: float, declared=(), *, harmonics: int = 5,
                      rel_tol: float = REL_TOL, false_alarm: float = FALSE_ALARM,
-                     prewhiten: bool = False) -> dict:
+                     prewhiten: bool = False, mesh_harmonics: int = MESH_HARMONICS) -> dict:
     """:func:`explain_envelope` on every vibration channel of ``record``, with the lines of
     every rolling-element bearing of ``gb`` at ``speed_rpm`` (rpm).  A declared fault is
     required on the channels whose sensor is on its bearing, or, when none is, on every
@@ -519,7 +630,7 @@ def envelope_compare(record, gb, speed_rpm: float, declared=(), *, harmonics: in
     dict
         Channel name -> :class:`EnvelopeComparison`.
     """
-    lines = gearbox_bearing_lines(gb, speed_rpm, harmonics)
+    lines = gearbox_bearing_lines(gb, speed_rpm, harmonics, mesh_harmonics)
     targets = {}
     for name, d in record.vibration.items():
         targets[name] = resolve(gb, [d.channel.sensor])[0].target
@@ -613,7 +724,9 @@ def envelope_markdown(env: dict, figures: dict | None = None, checks: dict | Non
         "significant above the threshold of the local noise floor (false-alarm probability",
         "over the range searched) and explained by the nearest predicted bearing line within",
         "max(2 bins, rel_tol f): FTF, BPFO, BPFI (+- 1-3 f_r), 2 BSF (+- 1-3 FTF), shaft",
-        "harmonics; a declared fault's characteristic line must be seen."]), ""]
+        "and mesh harmonics, and, where a family's fundamental is seen, its harmonics'",
+        "sidebands at the mesh harmonics (the impacts modulated by the mesh load); a",
+        "declared fault's characteristic line must be seen."]), ""]
     for k, e in env.items():
         out += [f"### {k}", "", e.message + ".", ""]
         if figures and k in figures:

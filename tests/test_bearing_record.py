@@ -1,0 +1,113 @@
+"""Anti-aliased AMM bearing records (validation.amm.bearing_record) and compare explaining
+the AMM's own outer-race record by the predicted lines (validation.measure.bearing_compare).
+"""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from validation.amm.bearing_record import antialias_decimate, bearing_fault_record
+
+EXAMPLE = Path(__file__).resolve().parents[1] / "examples" / "bearing_6205.toml"
+FS_IN = 48000.0
+
+
+def _tone(f, n=24000):
+    t = np.arange(n) / FS_IN
+    return t, np.sin(2 * np.pi * f * t)
+
+
+def _amplitude(t, y, f):
+    a = np.column_stack([np.cos(2 * np.pi * f * t), np.sin(2 * np.pi * f * t)])
+    return float(np.hypot(*np.linalg.lstsq(a, y, rcond=None)[0]))
+
+
+def test_decimation_keeps_the_band_and_folds_nothing():
+    # in the pass band (to 0.45 x 12 kHz): the tone itself at the kept instants, to the
+    # filter's ripple (1e-5 at 100 dB; limit 1e-4)
+    t, x = _tone(4000.0)
+    y, skip = antialias_decimate(x, FS_IN, 4)
+    ts = t[skip::4][:y.size]
+    assert np.max(np.abs(y - np.sin(2 * np.pi * 4000.0 * ts))) < 1e-4
+    # 7 kHz is above the record's 6 kHz Nyquist: its alias at 5 kHz is 100 dB down
+    t, x = _tone(7000.0)
+    y, skip = antialias_decimate(x, FS_IN, 4)
+    assert _amplitude(t[skip::4][:y.size], y, 5000.0) < 1e-5
+    # negative control: sampling at 12 kHz without the filter folds it at full amplitude
+    assert _amplitude(t[::4], x[::4], 5000.0) > 0.99
+
+
+def test_bad_input_one_line():
+    for kw, word in (({"oversample": 0}, "oversample"), ({"settle": -1.0}, "settle"),
+                     ({"fs": 0.0}, "fs")):
+        with pytest.raises(ValueError, match=word) as exc:
+            bearing_fault_record(duration=0.01, **kw)
+        assert "\n" not in str(exc.value)
+    with pytest.raises(ValueError, match="factor"):
+        antialias_decimate(np.zeros(1000), FS_IN, 0)
+
+
+@pytest.fixture(scope="module")
+def outer_record():
+    from models.description import load_gearbox
+
+    gb = load_gearbox(EXAMPLE)
+    rec = bearing_fault_record(gb, bearing="input-motor-side", location="outer",
+                               duration=1.0, settle=0.1, fs=12000.0, speed_rpm=1797.0)
+    return gb, rec
+
+
+@pytest.mark.slow
+def test_compare_explains_the_amm_outer_race_record(outer_record):
+    """The AMM's outer-race spall (SKF 6205, 1797 rpm, 20 um, 1 s at 12 kHz anti-aliased):
+    every significant envelope peak is a predicted line (BPFO x1-5 and the mesh-modulation
+    sidebands |k BPFO +- m f_mesh|), better than chance.  Controls: without the mesh
+    sidebands the peaks at |k BPFO - f_mesh| stay unexplained; the lines at 1.1 times the
+    speed fail; an inner-race fault declared fails (BPFI missing); the same simulation
+    sampled at 12 kHz without the filter has unexplained peaks at |fs - n BPFO| (folded
+    ball-pass harmonics beating with the in-band ones)."""
+    from validation.measure.bearing_compare import explain_envelope, gearbox_bearing_lines
+
+    gb, rec = outer_record
+    decl = [("input-motor-side", "outer")]
+    res = explain_envelope(rec.signal, rec.fs, gearbox_bearing_lines(gb, 1797.0, 5),
+                           declared=decl)
+    assert res.success, res.message
+    assert res.chance < 1e-4
+    bpfo = rec.frequencies.bpfo
+    assert sorted({p["harmonic"] for p in res.peaks if p["origin"].endswith(
+        tuple(f"BPFO x{k}" for k in range(1, 6)))}) == [1, 2, 3, 4, 5]
+    mesh = {"stage1": 32 * 1797.0 / 60, "stage2": 19.2 * 1797.0 / 60}
+    side = [p for p in res.peaks if "mesh stage" in p["origin"] and "BPFO" in p["origin"]]
+    assert len(side) >= 10
+    # control 1: the carriers alone leave the mesh sidebands unexplained
+    plain = explain_envelope(rec.signal, rec.fs, gearbox_bearing_lines(gb, 1797.0, 5, 0),
+                             declared=decl)
+    un = [p["frequency_hz"] for p in plain.peaks if p["status"] == "unexplained"]
+    assert len(un) >= 5 and not plain.success
+    for f in un:  # each one a folded mesh sideband (within two bins)
+        assert min(abs(f - abs(k * bpfo - m * fm)) for k in range(0, 25) for m in (1, 2)
+                   for fm in mesh.values()) <= 2 * plain.resolution_hz, f
+    # control 2: the lines at 1.1 times the speed
+    fast = explain_envelope(rec.signal, rec.fs, gearbox_bearing_lines(gb, 1.1 * 1797.0, 5),
+                            declared=decl)
+    assert not fast.success and fast.missing
+    # control 3: an inner-race fault declared
+    inner = explain_envelope(rec.signal, rec.fs, gearbox_bearing_lines(gb, 1797.0, 5),
+                             declared=[("input-motor-side", "inner")])
+    assert not inner.success and inner.missing[0]["family"] == "bpfi"
+    # control 4: the integrator's output sampled at 12 kHz, no anti-alias filter
+    sim = rec.simulation
+    a = float(sim.load_angle[0])
+    raw = sim.housing_forces[:, 0] @ np.array([math.cos(a), math.sin(a)])
+    keep = sim.t >= 0.1
+    alias = explain_envelope(raw[keep][::4][:rec.signal.size], rec.fs,
+                             gearbox_bearing_lines(gb, 1797.0, 5), declared=decl)
+    un = [p["frequency_hz"] for p in alias.peaks if p["status"] == "unexplained"]
+    assert not alias.success and un
+    assert any(min(abs(f - abs(rec.fs - n * bpfo) - k * bpfo) for n in range(100, 125)
+                   for k in range(-6, 7)) <= 2 * alias.resolution_hz for f in un)
