@@ -141,6 +141,36 @@ def test_compare_a_simulated_record_explains_every_peak(simulated, tmp_path, cap
         assert not d["checks"]["no_missed_lines"]["passed"]
 
 
+@pytest.mark.slow
+def test_compare_a_faulted_record_needs_the_fault(tmp_path, capsys):
+    """A missing sun tooth's record (the planetary_dataset's housing-acceleration proxy, 8
+    fault periods of 13 revolutions, seeded noise) is explained by the faulted stage's lines;
+    control: the healthy stage leaves the fault's lines (multiples of f_c / 13) unexplained."""
+    from validation.sweep.planetary_dataset import planetary_dataset_case
+
+    gb = load_gearbox(CONFIG)
+    r = planetary_dataset_case(gb, fault_member="sun", fault_size=1.0, revolutions=13 * 8,
+                               noise_rms=0.01, seed=2)
+    np.savetxt(tmp_path / "rec.csv", r["signal"][:, None], delimiter=",", header="ring",
+               comments="")
+    meas = tmp_path / "meas.toml"
+    meas.write_text(f'[measurement]\nspeed_rpm = 3000.0\nresolution_hz = 0.25\n[[channels]]\n'
+                    f'file = "rec.csv"\ncolumn = "ring"\nsensor = "ring_sensor"\n'
+                    f'unit = "m/s^2"\nsample_rate = {float(r["fs_hz"])!r}\n')
+    faulted = tmp_path / "faulted.toml"
+    faulted.write_text(Path(CONFIG).read_text() + '\n[[faults]]\ngear = "stage.sun"\n'
+                       'type = "missing"\ntooth = 0\n')
+    code, out, err = run(capsys, "compare", meas, "--config", faulted, "--json", "--out", "")
+    assert code == 0, err
+    d = json.loads(out)
+    assert d["success"] and d["details"]["explained"] == d["details"]["peaks"] > 50
+    code, out, err = run(capsys, "compare", meas, "--config", CONFIG, "--json", "--out", "")
+    assert code == 1, err
+    d = json.loads(out)
+    assert not d["checks"]["all_peaks_explained"]["passed"]
+    assert d["details"]["unexplained"] > d["details"]["explained"]
+
+
 # ----------------------------------------------------------------------------- dataset-export
 @pytest.mark.slow
 def test_dataset_export_record_matches_the_time_simulation(simulated, tmp_path, capsys):
