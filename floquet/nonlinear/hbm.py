@@ -253,11 +253,10 @@ class HarmonicBalance:
         ng, S = self.ng, self.S
         R = np.zeros((S, ng, S, ng))
         R[0, :, 0, :] = Hk[0].real
-        for k in range(1, self.H + 1):
-            a, b = 2 * k - 1, 2 * k
-            Hr, Hi = Hk[k].real, Hk[k].imag
-            R[a, :, a, :], R[a, :, b, :] = Hr, -Hi
-            R[b, :, a, :], R[b, :, b, :] = Hi, Hr
+        a = np.arange(1, S, 2)  # Re c_k, k = 1..H (Im c_k: a + 1)
+        Hr, Hi = Hk[1:].real, Hk[1:].imag  # (H, ng, ng)
+        R[a, :, a, :], R[a, :, a + 1, :] = Hr, -Hi
+        R[a + 1, :, a, :], R[a + 1, :, a + 1, :] = Hi, Hr
         return R.reshape(S * ng, S * ng)
 
     def _apply_H(self, Hk, G):
@@ -361,8 +360,12 @@ class HarmonicBalance:
         nu = omega / self.m
         S, ng = self.S, self.ng
         Gam = np.zeros((S, ng, S, ng))
+        # F diag(a) E + nu F diag(b) E' from the harmonics of a and b (exact: the sample
+        # sums of e^{i q theta} are those of the DFT for |q| <= 2H < N)
+        ahat = np.fft.rfft(a, axis=0)[:2 * self.H + 1] / self.N
+        bhat = np.fft.rfft(b, axis=0)[:2 * self.H + 1] / self.N
         for i in range(ng):
-            Gi = self.F @ (a[:, i, None] * self.E) + nu * (self.F @ (b[:, i, None] * self.Ed))
+            Gi = self._product_matrix(ahat[:, i], bhat[:, i], nu)
             imp = self.switch_impulses(U, omega, i) if switch_terms else []
             if imp:
                 th, amp = np.array(imp).T
@@ -372,6 +375,34 @@ class HarmonicBalance:
                 Gi = Gi + (fr.T * (amp / (2 * np.pi))) @ e
             Gam[:, i, :, i] = Gi
         return Gam.reshape(S * ng, S * ng)
+
+    def _product_matrix(self, ahat, bhat, nu: float):
+        """(S, S) real: the coefficients of ``a(theta) u + nu b(theta) du/dtheta`` from those
+        of ``u`` (the layout of :meth:`basis`), given the harmonics ``ahat``, ``bhat``
+        (2H + 1,) complex (q = 0..2H) of ``a`` and ``b``: the same matrix as
+        ``F diag(a) E + nu F diag(b) E'`` on the samples, without the (S, N) products."""
+        H = self.H
+        key = ("product_index", H)
+        if key not in self._rec:
+            j = np.arange(H + 1)[:, None]
+            l = np.arange(1, H + 1)[None, :]
+            self._rec[key] = (j, l, np.abs(j - l), j - l < 0, j + l)
+        j, l, dmi, neg, dpl = self._rec[key]
+
+        def at(c, q, qneg):
+            # c_q for q = j - l (negative: conj c_-q) and j + l (<= 2H)
+            return np.where(qneg, np.conj(c[q]), c[q])
+
+        am, ap = at(ahat, dmi, neg), ahat[dpl]
+        bm, bp = at(bhat, dmi, neg), bhat[dpl]
+        out = np.empty((H + 1, S := 2 * H + 1), complex)
+        out[:, 0] = ahat[j[:, 0]]
+        out[:, 1::2] = am + ap + (1j * nu) * l * (bm - bp)
+        out[:, 2::2] = 1j * (am - ap) - nu * l * (bm + bp)
+        G = np.empty((S, S))
+        G[0] = out[0].real
+        G[1::2], G[2::2] = out[1:].real, out[1:].imag
+        return G
 
     def jacobian(self, U, omega: float, switch_terms: bool = False):
         """dR/dU = I + H(omega) dG/dU."""
@@ -417,8 +448,12 @@ class HarmonicBalance:
         if u is None:
             u = self.E @ Ug
         d = u - level
-        d1 = np.roll(d, -1)
-        idx = np.flatnonzero((np.sign(d) != np.sign(d1)) & (d != d1))
+        d1 = np.empty_like(d)  # d shifted by one sample (np.roll(d, -1), without its cost)
+        d1[:-1], d1[-1] = d[1:], d[0]
+        sg = np.sign(d)
+        sg1 = np.empty_like(sg)
+        sg1[:-1], sg1[-1] = sg[1:], sg[0]
+        idx = np.flatnonzero((sg != sg1) & (d != d1))
         if not idx.size:
             return []
         th = self.theta[idx] + (2 * np.pi / self.N) * d[idx] / (d[idx] - d1[idx])

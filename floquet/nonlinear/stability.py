@@ -74,33 +74,30 @@ def _engine(system: NonlinearSystem, sol: HBMSolution) -> HarmonicBalance:
     return system._cache[key]
 
 
+def _switches(system: NonlinearSystem, sol: HBMSolution):
+    """``(jumps, times)``: [(t, i, db)] of the orbit's contact switches with a damping jump,
+    sorted, and all switch times (also those without a damping jump: the segment
+    boundaries), sorted; each switch point's crossings located once."""
+    hb = _engine(system, sol)
+    nu = sol.omega / sol.period_multiple
+    jumps, times = [], []
+    for i, law in enumerate(system.laws):
+        Ug = sol.coefficients[:, i]
+        for p, sp in enumerate(tuple(getattr(law, "switch_points", ()))):
+            th = hb.crossings(Ug, sp)
+            times += [a / nu for a in th]
+            dj = law.velocity_jump(p)
+            if dj == 0 or not th:
+                continue
+            th = np.asarray(th)
+            slope = hb.basis(th)[1] @ Ug
+            jumps += [(a / nu, i, dj * np.sign(b)) for a, b in zip(th, slope, strict=True)]
+    return sorted(jumps), sorted(times)
+
+
 def _switch_times(system: NonlinearSystem, sol: HBMSolution):
     """[(t, i, db)] of the orbit's contact switches with a damping jump, sorted."""
-    hb = _engine(system, sol)
-    nu = sol.omega / sol.period_multiple
-    out = []
-    for i, law in enumerate(system.laws):
-        for p, sp in enumerate(tuple(getattr(law, "switch_points", ()))):
-            dj = law.velocity_jump(p)
-            if dj == 0:
-                continue
-            Ug = sol.coefficients[:, i]
-            th = np.asarray(hb.crossings(Ug, sp))
-            if th.size:
-                slope = hb.basis(th)[1] @ Ug
-                out += [(a / nu, i, dj * np.sign(b)) for a, b in zip(th, slope, strict=True)]
-    return sorted(out)
-
-
-def _region_times(system, sol):
-    """All switch times (also those without a damping jump): segment boundaries."""
-    hb = _engine(system, sol)
-    nu = sol.omega / sol.period_multiple
-    ts = []
-    for i, law in enumerate(system.laws):
-        for sp in tuple(getattr(law, "switch_points", ())):
-            ts += [th / nu for th in hb.crossings(sol.coefficients[:, i], sp)]
-    return sorted(ts)
+    return _switches(system, sol)[0]
 
 
 def _state_matrix_factory(system: NonlinearSystem, sol: HBMSolution):
@@ -140,8 +137,8 @@ def orbit_monodromy(system: NonlinearSystem, sol: HBMSolution, n_steps: int | No
     if n_steps is None:
         n_steps = max(32 * sol.period_multiple, 2 * (2 * sol.harmonics + 1))
     A_at, MW = _state_matrix_factory(system, sol)
-    jumps = _switch_times(system, sol)
-    edges = sorted(set([0.0, T] + [t for t in _region_times(system, sol) if 0 < t < T]))
+    jumps, times = _switches(system, sol)
+    edges = sorted(set([0.0, T] + [t for t in times if 0 < t < T]))
     jump_at = {}
     for t, i, db in jumps:
         jump_at.setdefault(round(t / T, 12), []).append((i, db))
@@ -288,6 +285,42 @@ def _hbm_coefficients(system, hb: HarmonicBalance, sol: HBMSolution):
     return ah, bh
 
 
+def _state_constants(system):
+    """``(A_0, M^-1 W^T)`` of the linearization's state matrix (the mean linear part),
+    computed once per system (it is frozen)."""
+    if "state_constants" not in system._cache:
+        n = system.n
+        Minv = system._cache.get("Minv")
+        if Minv is None:
+            Minv = system._cache["Minv"] = np.linalg.inv(system.M)
+        A0 = np.zeros((2 * n, 2 * n))
+        A0[:n, n:] = np.eye(n)
+        A0[n:, :n] = -Minv @ system.K_lin
+        A0[n:, n:] = -Minv @ system.C_lin
+        system._cache["state_constants"] = (A0, Minv @ system.W.T)
+    return system._cache["state_constants"]
+
+
+_LAYOUTS: dict = {}
+
+
+def _hill_layout(H: int, m: int):
+    """Index arrays of the Hill matrix of ``H`` harmonics and block size ``m`` (cached):
+    the coefficient harmonics ``k = -2H..2H`` and their sign mask, the Toeplitz index
+    ``D`` (S, S), the diagonal ``idx``, the positive / negative harmonics' blocks and the
+    diagonal's ``k I`` (S, m, m)."""
+    key = (H, m)
+    if key not in _LAYOUTS:
+        S = 2 * H + 1
+        k = np.arange(-2 * H, 2 * H + 1)
+        idx = np.arange(S)
+        D = idx[:, None] - idx[None, :] + 2 * H  # (j + H) - (l + H) + 2H
+        pos, neg = H + np.arange(1, H + 1), H - np.arange(1, H + 1)
+        kdiag = np.arange(-H, H + 1)[:, None, None] * np.eye(m)
+        _LAYOUTS[key] = (k, k[:, None] < 0, D, idx, pos, neg, kdiag)
+    return _LAYOUTS[key]
+
+
 def _hill_real_matrix(system, ah, bh, H: int, nu: float):
     """The Hill matrix of the orbit's linearization on the state ``z = [x, x']`` in the real
     harmonic layout ``[z_0, Re z_1, Im z_1, ..., Re z_H, Im z_H]`` ((2H+1) 2n square, real):
@@ -297,29 +330,19 @@ def _hill_real_matrix(system, ah, bh, H: int, nu: float):
     and its leading ``(2H'+1) 2n`` rows and columns are the Hill matrix of ``H' < H``."""
     n = system.n
     m = 2 * n
-    Minv = system._cache.get("Minv")
-    if Minv is None:
-        Minv = system._cache["Minv"] = np.linalg.inv(system.M)
     W = system.W
-    MW = Minv @ W.T
-    A0 = np.zeros((m, m))
-    A0[:n, n:] = np.eye(n)
-    A0[n:, :n] = -Minv @ system.K_lin
-    A0[n:, n:] = -Minv @ system.C_lin
+    A0, MW = _state_constants(system)
     S = 2 * H + 1
-    k = np.arange(-2 * H, 2 * H + 1)
-    ak = np.where(k[:, None] >= 0, ah[np.abs(k)], np.conj(ah[np.abs(k)]))  # (4H+1, n_g)
-    bk = np.where(k[:, None] >= 0, bh[np.abs(k)], np.conj(bh[np.abs(k)]))
+    k, kneg, D, idx, pos, neg, kdiag = _hill_layout(H, m)
+    ak = np.where(kneg, np.conj(ah[np.abs(k)]), ah[np.abs(k)])  # (4H+1, n_g)
+    bk = np.where(kneg, np.conj(bh[np.abs(k)]), bh[np.abs(k)])
     Bk = np.zeros((k.size, m, m), complex)
     Bk[:, n:, :n] = np.einsum("ng,kg,gm->knm", MW, ak, W)
     Bk[:, n:, n:] = np.einsum("ng,kg,gm->knm", MW, bk, W)
-    idx = np.arange(S)
-    D = idx[:, None] - idx[None, :] + 2 * H  # (j + H) - (l + H) + 2H
     A = -Bk[D]  # (S, S, m, m), harmonics -H..H in block order
-    A[idx, idx] += A0[None] - 1j * nu * np.arange(-H, H + 1)[:, None, None] * np.eye(m)
+    A[idx, idx] += A0[None] - 1j * nu * kdiag
     # to the real layout: columns c0, Re_k = (c_k + c_-k), Im_k = i (c_k - c_-k); rows
     # c0, (r_k + r_-k) / 2, (r_k - r_-k) / (2 i)
-    pos, neg = H + np.arange(1, H + 1), H - np.arange(1, H + 1)
     cols = np.empty((S, S, m, m), complex)
     cols[:, 0] = A[:, H]
     cols[:, 1::2] = A[:, pos] + A[:, neg]
@@ -345,13 +368,38 @@ def _complex_vectors(V, H: int, m: int):
 def _select(A, H: int, m: int, nu: float, period: float):
     """Basis multipliers (m,) of the real-layout Hill matrix by the eigenvector-centred
     selection, or None when it does not find ``m`` families."""
+    sel = _select_exponents(A, H, m, nu, period)
+    return None if sel is None else sel[0]
+
+
+def _select_exponents(A, H: int, m: int, nu: float, period: float):
+    """``(multipliers, exponents)`` (m,) each, by descending modulus of the multipliers, of
+    the real-layout Hill matrix by the eigenvector-centred selection, or None when it does
+    not find ``m`` families."""
     lam, V = np.linalg.eig(A)
     modes = HillModes.from_eig(lam, _complex_vectors(V, H, m), H, nu)
     mask = get_strategy("eigenvector")(modes, m)
     if mask.sum() != m:
         return None
-    mu = np.exp(modes.eigenvalues[mask] * period)
-    return mu[np.argsort(-np.abs(mu))]
+    lam = modes.eigenvalues[mask]
+    mu = np.exp(lam * period)
+    order = np.argsort(-np.abs(mu))
+    return mu[order], lam[order]
+
+
+def _truncation_change(A, n2: int, lam, period: float) -> float:
+    """Largest change of the multipliers ``exp(lam T)`` of the selected exponents ``lam``
+    (m,) from the Hill matrix ``A`` to its leading ``n2`` rows and columns (the truncation
+    ``H' < H``): each exponent against its own image there, the eigenvalues of the leading
+    block matched one to one to ``lam`` by least total distance (exponents, not multipliers:
+    the same member of the family, not another member whose multiplier is equal only in the
+    limit).  Eigenvalues only: the selection of ``H`` already names the families, so the
+    eigenvectors of ``H'`` add nothing (``H'``'s own eigenvector-centred selection picks the
+    same members wherever its centroids are not tied; measured on the gear pair's branch:
+    the same route at every point, the change within round-off)."""
+    lam2 = np.linalg.eigvals(A[:n2, :n2])
+    ia, ib = match_exponents(lam, lam2)
+    return float(np.max(np.abs(np.exp(lam[ia] * period) - np.exp(lam2[ib] * period))))
 
 
 def hbm_multipliers(system: NonlinearSystem, sol: HBMSolution, hb: HarmonicBalance | None = None,
@@ -414,24 +462,20 @@ def hbm_multipliers(system: NonlinearSystem, sol: HBMSolution, hb: HarmonicBalan
         for h in levels:
             # the truncation h' < h is the leading (2h' + 1) m rows and columns
             A = _hill_real_matrix(system, ah, bh, h, nu)
-            mu = _select(A, h, m, nu, sol.period)
+            sel = _select_exponents(A, h, m, nu, sol.period)
             h2 = h - max(2, h // 4)
             used = h
-            if mu is None:
+            if sel is None:
                 reason = f"the basis selection did not find 2n families at H = {h}"
                 continue
-            # convergence in H: the basis multipliers against those selected from the
-            # Hill matrix of h' < h (its leading blocks), matched one to one
+            mu, lam = sel
+            # convergence in H: the selected exponents against their images in the Hill
+            # matrix of h' < h (its leading blocks); the change scaled to the error of h
+            # for an algebraic convergence ~ 1 / h^2 (measured with the jumps of the
+            # linearization at contact switches: ~ h^-2.5; smooth coefficients converge
+            # faster, so this overestimates there)
             n2 = (2 * h2 + 1) * m
-            mu2 = _select(A[:n2, :n2], h2, m, nu, sol.period)
-            if mu2 is None:
-                reason = f"the basis selection did not find 2n families at H = {h2}"
-                continue
-            ia, ib = match_exponents(mu, mu2)
-            # the change, scaled to the error of h for an algebraic convergence ~ 1 / h^2
-            # (measured with the jumps of the linearization at contact switches: ~ h^-2.5;
-            # smooth coefficients converge faster, so this overestimates there)
-            change = float(np.max(np.abs(mu[ia] - mu2[ib]))) * h2 ** 2 / (h ** 2 - h2 ** 2)
+            change = _truncation_change(A, n2, lam, sol.period) * h2 ** 2 / (h ** 2 - h2 ** 2)
             margin = abs(float(np.abs(mu[0])) - 1.0)
             if change > tol:
                 reason = f"multipliers changed by {change:.1e} > tol = {tol:g} from H = {h2}"

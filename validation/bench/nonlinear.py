@@ -98,25 +98,30 @@ def gear_pair_case():
     return sysm, {"harmonics": g["harmonics"], "max_parameter_step": g["max_parameter_step"]}
 
 
-def bench_nonlinear_stability(rounds: int = 3) -> dict:
+def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dict:
     """Continuation with stability (the default: Hill on the HBM Jacobian with the monodromy
     fallback, at every 8th point and where the bisection of
     :func:`floquet.nonlinear.adaptive.adaptive_multipliers` needs them) against the same
-    without stability, with the Hill route at every point (``stability_stride=1``) and with
-    the monodromy at every point, on :data:`GEAR_PAIR`; ``rounds`` alternating rounds in
-    this process, medians.
+    without stability on :data:`GEAR_PAIR`: ``rounds`` alternating rounds in this process
+    (the order of the two runs swapped every round, so that a drift of the machine's load
+    does not favour one), medians and the spread of the per-round ratios; then, for the
+    references, the Hill route at every point (``stability_stride=1``) and the monodromy at
+    every point, ``reference_rounds`` each.
 
     Returns
     -------
     dict
-        ``without_s``, ``hill_s`` (the default), ``every_point_s``, ``monodromy_s``
-        (medians), ``points``, ``stability_share`` (stability time over the total of the
-        default run, from its ``stats``), ``points_per_s`` (with stability),
-        ``with_over_without``, ``every_point_over_without``, ``monodromy_over_without``,
-        the default run's point counts by route (``hill_points``, ``monodromy_points``,
-        ``inferred_points``), ``stable_as_every_point`` (its stability equals the every-point
-        run's at every point) and the bifurcations of the runs (``bifurcations_hill``,
-        ``bifurcations_every_point``, ``bifurcations_monodromy``).
+        ``without_s``, ``hill_s`` (the default, with stability: absolute seconds),
+        ``every_point_s``, ``monodromy_s`` (medians), ``points``, ``stability_share``
+        (stability time over the total of the default run, median over the rounds of its
+        ``stats``), ``points_per_s`` (with stability), ``with_over_without`` (median of the
+        rounds' ratios, each with / without of the same round), ``with_over_without_rounds``
+        (each round's), ``ratio_spread`` (their min, max), ``ratio_of_medians``,
+        ``every_point_over_without``, ``monodromy_over_without``, the
+        default run's point counts by route (``hill_points``, ``monodromy_points``,
+        ``inferred_points``), ``stable_as_every_point`` (its stability equals the
+        every-point run's at every point) and the bifurcations of the runs
+        (``bifurcations_hill``, ``bifurcations_every_point``, ``bifurcations_monodromy``).
     """
     sysm, opts = gear_pair_case()
     a, b = GEAR_PAIR["start"], GEAR_PAIR["stop"]
@@ -125,25 +130,36 @@ def bench_nonlinear_stability(rounds: int = 3) -> dict:
             "monodromy": dict(stability=True, stability_method="monodromy",
                               stability_stride=1)}
     times = {k: [] for k in runs}
-    last = {}
+    last, shares = {}, []
+
+    def timed(k):
+        tic = time.perf_counter()
+        last[k] = continuation(sysm, a, b, **opts, **runs[k])
+        times[k].append(time.perf_counter() - tic)
+
     continuation(sysm, a, b, stability=True, **opts)  # warm-up (imports, caches)
-    for _ in range(rounds):
-        for k, kw in runs.items():
-            tic = time.perf_counter()
-            last[k] = continuation(sysm, a, b, **opts, **kw)
-            times[k].append(time.perf_counter() - tic)
+    for r in range(rounds):
+        for k in (("without", "hill") if r % 2 == 0 else ("hill", "without")):
+            timed(k)
+        shares.append(float(last["hill"].stats["stability_s"]) / times["hill"][-1])
+    for _ in range(reference_rounds):
+        timed("every_point")
+        timed("monodromy")
     med = {k: float(np.median(v)) for k, v in times.items()}
+    ratios = [h / w for h, w in zip(times["hill"], times["without"], strict=True)]
     st = last["hill"].stats
-    share = float(st["stability_s"]) / med["hill"]
 
     def bifs(k):
         return [(x.type, x.parameter) for x in last[k].bifurcations]
 
     return {"without_s": med["without"], "hill_s": med["hill"],
             "every_point_s": med["every_point"], "monodromy_s": med["monodromy"],
-            "points": len(last["hill"]), "stability_share": share,
+            "points": len(last["hill"]), "stability_share": float(np.median(shares)),
             "points_per_s": len(last["hill"]) / med["hill"],
-            "with_over_without": med["hill"] / med["without"],
+            "with_over_without": float(np.median(ratios)),
+            "with_over_without_rounds": ratios,
+            "ratio_spread": (float(min(ratios)), float(max(ratios))),
+            "ratio_of_medians": med["hill"] / med["without"],
             "every_point_over_without": med["every_point"] / med["without"],
             "monodromy_over_without": med["monodromy"] / med["without"],
             "hill_points": int(st["stability_hill"]),
@@ -177,7 +193,7 @@ def bench_nonlinear(quick: bool = False, n: int | None = None,
     # compares like with like: amplitudes only (the brute force gives no stability); the
     # run with stability (the Floquet multipliers where the adaptive route needs them,
     # 32 Magnus steps per period) is reported beside it.
-    stab = bench_nonlinear_stability(1 if quick else 3)
+    stab = bench_nonlinear_stability(1 if quick else 9)
     tic = time.perf_counter()
     opts = dict(harmonics=10, harmonic_tol=2e-2, period_doubling=False,
                 check_reduction=False, max_step=1.0)
