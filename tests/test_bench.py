@@ -16,7 +16,7 @@ import pytest
 
 #: The benchmarks this file runs (validation.bench.run.BENCHMARKS' parallel-stage ones).
 GROUPS = ("floquet", "campbell", "exudyn", "vs_standalone", "batch", "faults", "nonlinear",
-          "measure", "spectrum", "hill", "khp", "shafts")
+          "measure", "spectrum", "hill", "khp", "shafts", "beam_reference")
 
 KEYS = (
     "exudyn.python_over_floor",

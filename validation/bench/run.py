@@ -49,6 +49,8 @@ from models import testbed
 from models.exudyn.build import simulate_exudyn
 from validation.amm.model import build_amm
 from validation.amm.simulate import simulate
+from validation.bench.beam_reference import TARGETS as BEAM_REFERENCE_TARGETS
+from validation.bench.beam_reference import bench_beam_reference
 from validation.bench.bearing_dataset import TARGETS as BEARING_DATASET_TARGETS
 from validation.bench.bearing_dataset import bench_bearing_dataset
 from validation.bench.bearings import bench_bearings
@@ -126,6 +128,7 @@ TARGETS = (
     ("floquet.khp_chain_h15", "<=", 0.12),
     ("bearing.record_over_spring_damper", "<=", 5.0),  # validation.bench.bearings
     *BEARING_DATASET_TARGETS,  # bearing.dataset_* (validation.bench.bearing_dataset)
+    *BEAM_REFERENCE_TARGETS,  # beam.* (validation.bench.beam_reference)
     *GRC_HELICAL_TARGETS,  # planetary.grc_helical_* (validation.bench.grc_helical)
     *GRC_SPECTRUM_TARGETS,  # planetary.grc_spectrum_* (validation.bench.grc_spectrum)
 )
@@ -360,6 +363,7 @@ BENCHMARKS = {
     "grc_spectrum": bench_grc_spectrum,
     "bearings": bench_bearings,
     "bearing_dataset": bench_bearing_dataset,
+    "beam_reference": bench_beam_reference,
 }
 
 
@@ -432,6 +436,7 @@ FIGURES = (
     ("grc_spectrum", lambda g: dict(g["figures"])),  # validation.bench.grc_spectrum
     ("bearings", lambda b: dict(b["figures"])),  # bearing.* (validation.bench.bearings)
     ("bearing_dataset", lambda b: dict(b["figures"])),  # validation.bench.bearing_dataset
+    ("beam_reference", lambda b: dict(b["figures"])),  # beam.* (bench.beam_reference)
 )
 
 

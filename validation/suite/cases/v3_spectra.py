@@ -23,9 +23,27 @@ record) is within the amplitude band, at a frequency within the per-peak toleran
 * free lines of basis mode k (its basis line and sidebands): 0.1 bin plus the period error
   of the simulation's integrator at that frequency (trapezoidal bound ``f (2 pi f h)^2 /
   12``, step ``h``) plus the two models' own difference of the k-th undamped natural
-  frequency at mean mesh stiffness, computed here (the beam model converges 1-3 % below
-  the AMM between 0.4 and 3 kHz as its mesh is refined, 8 elements per shaft being closest:
-  a model difference, reported, not tuned).
+  frequency at mean mesh stiffness, computed here.
+
+The reference's shaft physics, measured (V3's setting, 22 lowest modes against the beam
+h^2-extrapolated from 32/64 elements): the beam elements are shear-deformable
+(Timoshenko); at 8 elements per shaft they are -0.35 to +2.5 % off (mode 9: 929.0 Hz
+against 911.5; 16 elements up to 0.8 %, 32 up to 0.19 %), which offsets the missing shear
+of the default AMM's Rayleigh shafts (the paper's Eq. 5; +0.04 to +3.8 %: mode 9 923.6
+Hz).  So V3 at 8 elements compares the paper's model against a beam model that is not
+converged and agrees by that cancellation, within the models' difference it reports.  With
+``shaft_theory="timoshenko"`` (the beam's physics) the AMM is within 0.13 % of the
+converged beam and its mode 9 is 911.5 Hz, on the stage-1 mesh line (912.0 Hz): the
+reference must be converged there.  At 32 elements (Exudyn's
+static solve then needs its tolerance above the round-off floor,
+:data:`models.exudyn.static.STATIC_RELATIVE_TOLERANCE_PER_ELEMENT`) every peak is explained
+and the free lines are inside their bands, but the stage-2 mesh line (547.2 Hz) is -0.4 /
+-0.2 dB against derived bands of 0.3 / 0.2 dB (quick; the AMM's lumped shaft torsion: with
+``torsion="distributed"`` the forced lines pass, 0.64 of their bands, but the prediction
+then leaves strongly damped shapes undetermined).  The simulation uses Exudyn's sparse
+linear solver (the signals equal the dense solver's to 4e-10 of their range; CPU per
+simulated 10 ms on this machine: 0.9 s at 8 elements dense, 1.1 s at 16 and 1.9 s at 32
+sparse, 4.8 s at 32 dense).
 
 A peak is explained by a line of comparable strength (within 20 dB) at its frequency.
 
@@ -103,6 +121,7 @@ import numpy as np
 from models.description.gearbox import Gearbox, with_value
 from models.exudyn.build import exudyn_natural_frequencies, exudyn_periodic_system, simulate_exudyn
 from models.exudyn.sensors import exudyn_outputs, exudyn_signals
+from models.exudyn.simulate import default_simulation_settings
 from models.gears.derived import mesh_stiffness_model
 from models.gears.mesh_stiffness import ConstantStiffness, SinusoidalStiffness
 from models.sensors import amm_outputs, mesh_stiffness_harmonics, sensors
@@ -168,9 +187,16 @@ def _simulate(lin: Gearbox, duration: float, elements: int, fs: float):
     smooth = all(isinstance(mesh_stiffness_model(lin, i),
                             ConstantStiffness | SinusoidalStiffness)
                  for i in range(len(lin.meshes)))
+    import exudyn as exu
+
+    # the sparse linear solver: the same Newton iterates (to round-off), 2.6x less CPU at 32
+    # elements per shaft (604 coordinates) than the dense one
+    settings = default_simulation_settings(duration, None, fs)
+    settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     out = simulate_exudyn(lin, model="beam", duration=duration, sample_rate_hz=fs,
                           mesh_function="symbolic" if smooth else "python",
-                          elements_per_shaft=elements, static_start=True, static_solve=True)
+                          elements_per_shaft=elements, static_start=True, static_solve=True,
+                          simulation_settings=settings)
     _SIM_CACHE.clear()
     _SIM_CACHE[key] = out
     return out
@@ -682,12 +708,26 @@ def _free_seen_check(st: _Setup, n_free: int) -> Check:
          "exudyn_realtime_factor": st.sim.get("realtime_factor")})
 
 
+def pinned_theory(gb: Gearbox, shaft_theory: str) -> Gearbox:
+    """``gb`` with every shaft's ``shaft_theory`` set (``"timoshenko"``: the beam
+    reference's physics)."""
+    for i in range(len(gb.shafts)):
+        gb = with_value(gb, f"shafts[{i}].shaft_theory", shaft_theory)
+    return gb
+
+
 def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
         prediction_gearbox: Gearbox | None = None, elements_per_shaft: int = 8,
-        rel_height: float = 1e-3) -> CaseResult:
+        rel_height: float = 1e-3, shaft_theory: str | None = None) -> CaseResult:
     """Run V3.  ``prediction_gearbox`` (default ``gb``) is the description the prediction
-    is computed from: a deliberately different one makes the check fail."""
+    is computed from: a deliberately different one makes the check fail.
+    ``shaft_theory`` (optional) is pinned on every shaft of both (module docstring: the
+    reference's physics is Timoshenko)."""
     t0 = time.perf_counter()
+    if shaft_theory is not None:
+        gb = pinned_theory(gb, shaft_theory)
+        if prediction_gearbox is not None:
+            prediction_gearbox = pinned_theory(prediction_gearbox, shaft_theory)
     step = progress or (lambda msg: None)
     st = _setup(gb, quick, step, prediction_gearbox, elements_per_shaft, rel_height)
     checks, tables, specs, matched = [], [], {}, {}
