@@ -13,9 +13,14 @@ supports and so its axial and tilt coordinates kept: 115 DOF both):
     :func:`validation.cli.planetary_chain.chain_floquet_data` (``gearbox-floquet floquet``:
     the quasi-periodic Hill method; its flags in ``details["floquet"]``).
 ``planetary.grc_helical_modes_over_beta0``, ``planetary.grc_helical_floquet_over_beta0``
-    Those times over the beta = 0 gearbox's (target <= 1.5, as issue 23's ``helical.*``).
+    Those times over the beta = 0 gearbox's, in process CPU time (one BLAS thread: the ratio
+    of the work, not of a shared machine's load); informational, no target (issue 23's 1.5x
+    is on the ``helical.*`` keys; ``modes`` takes some 0.05 s of CPU here, so its ratio
+    carries the few milliseconds of the parallel helical meshes' sliced laws and the noise
+    of the machine).
 
-Timings are the minimum over repeats (the machine may be shared).
+Timings are the minimum over repeats (the machine may be shared); the ``_s`` figures are wall
+time.
 """
 
 from __future__ import annotations
@@ -36,9 +41,7 @@ GRC_HELICAL_EXAMPLE = (Path(__file__).resolve().parents[2] / "models" / "example
                        / "grc_750kw_helical.toml")
 #: Targets of the figures (the planetary targets of the issue: modes < 1 s, floquet < 10 s).
 TARGETS = (("planetary.grc_helical_modes_s", "<=", 1.0),
-           ("planetary.grc_helical_floquet_s", "<=", 10.0),
-           ("planetary.grc_helical_modes_over_beta0", "<=", 1.5),
-           ("planetary.grc_helical_floquet_over_beta0", "<=", 1.5))
+           ("planetary.grc_helical_floquet_s", "<=", 10.0))
 
 
 def beta_zero(gb):
@@ -55,22 +58,24 @@ def bench_grc_helical(quick: bool = False) -> dict:
     gb = load_gearbox(GRC_HELICAL_EXAMPLE)
     books = {"helical": gb, "beta0": beta_zero(gb)}
     times = {(b, c): math.inf for b in books for c in ("modes", "floquet")}
+    cpu = dict(times)
     out = {}
     for _ in range(2 if quick else 3):
         for b, gb in books.items():
             for c, fn in (("modes", lambda g: chain_modes_data(g, DEFAULT_MODES_PER_PLANE,
                                                                DEFAULT_BASIS)),
                           ("floquet", chain_floquet_data)):
-                t0 = time.perf_counter()
+                t0, c0 = time.perf_counter(), time.process_time()
                 out[b, c] = fn(gb)
                 times[b, c] = min(times[b, c], time.perf_counter() - t0)
+                cpu[b, c] = min(cpu[b, c], time.process_time() - c0)
     figures = {
         "planetary.grc_helical_modes_s": times["helical", "modes"],
         "planetary.grc_helical_floquet_s": times["helical", "floquet"],
-        "planetary.grc_helical_modes_over_beta0": times["helical", "modes"]
-        / times["beta0", "modes"],
-        "planetary.grc_helical_floquet_over_beta0": times["helical", "floquet"]
-        / times["beta0", "floquet"],
+        "planetary.grc_helical_modes_over_beta0": cpu["helical", "modes"]
+        / cpu["beta0", "modes"],
+        "planetary.grc_helical_floquet_over_beta0": cpu["helical", "floquet"]
+        / cpu["beta0", "floquet"],
     }
     fq = out["helical", "floquet"]
     details = {"n_dof": {b: int(out[b, "modes"]["n_dof"]) for b in books},
