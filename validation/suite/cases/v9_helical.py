@@ -48,6 +48,8 @@ from models.gears.helical import SlicedStiffness
 from models.gears.mesh_stiffness import RectangularStiffness
 from models.testbed import testbed
 from validation.amm.drive import described_amm
+from validation.analyses import simulate_data
+from validation.suite.cases import v9_helical_exudyn as vx
 from validation.suite.cases.base import CaseResult, Check, check_max
 
 TITLE = "V9 Helical gears: closed forms, overlap cancellation, spur limit, hand check"
@@ -72,8 +74,6 @@ def helical_testbed_dict(beta: float = 20.0, hands=HANDS, thrust: bool = True) -
 def axial_force_ratio(hands=HANDS) -> tuple[float, float]:
     """(mean thrust at the input thrust bearing / (sin(beta_b) mean normal force of stage 1),
     the thrust's ripple std / |mean|) of a 0.01 s AMM simulation."""
-    from validation.analyses import simulate_data  # the time-simulation stack, lazily
-
     gb = gearbox_from_dict(helical_testbed_dict(hands=hands))
     s = simulate_data(gb, duration=0.01)["signals"]
     fx, fn = s["input-motor-side.force_x"], s["stage1.force"]
@@ -174,8 +174,6 @@ def run(gb=None, quick: bool = False, out: Path | None = None, progress=None,
 def exudyn_part(say, out: Path | None = None, exudyn_description: dict | None = None):
     """The AMM-vs-Exudyn checks on the helical testbed: ``(checks, tables, figures)``
     (:mod:`validation.suite.cases.v9_helical_exudyn`)."""
-    from validation.suite.cases import v9_helical_exudyn as vx  # Exudyn stack, lazily
-
     gb_amm = gearbox_from_dict(helical_testbed_dict())
     gb_ex = gb_amm if exudyn_description is None else gearbox_from_dict(exudyn_description)
     say("V9 helical: natural frequencies, Exudyn modal and beam vs AMM")

@@ -42,6 +42,7 @@ from models.exudyn.builder import build_exudyn_gearbox, new_system
 from models.exudyn.helical import axial_stiffen_beams
 from validation.amm.model import build_amm
 from validation.amm.simulate import simulate
+from validation.figures import pyplot, save
 from validation.suite.cases.base import Check, check_max
 
 __all__ = [
@@ -274,8 +275,6 @@ def response_figure(out, t, pairs) -> str:
     """``v9_time_response.png``: each signal over the compared second half of the record
     (AMM and Exudyn) and, below it, the difference Exudyn - AMM with Exudyn's step-error
     estimate ``4/3 (x_h - x_(h/2))``.  ``pairs`` as :func:`response_check` returns it."""
-    from validation.figures import pyplot, save  # matplotlib, lazily
-
     plt = pyplot()
     t = np.asarray(t)
     window = slice(t.size // 2, t.size)
