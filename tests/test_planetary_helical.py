@@ -296,3 +296,15 @@ def test_integer_overlap_ratio_removes_the_parametric_excitation(lp_stage):
     spur one) moves them by more than 1e-5."""
     assert _hill_vs_mean(lp_stage, 1.0) < 1e-9
     assert _hill_vs_mean(lp_stage, 0.5) > 1e-5
+
+
+def test_shipped_helical_lin_parker_example_has_the_proved_structure():
+    """models/examples/lin_parker_helical.toml (N = 4): 12 rotational-axial, 12 pairs of
+    translational-tilting and 6 planet modes, none mixed (the structure test above is its
+    control's reference)."""
+    from models.core.planetary_helical_modes import helical_planetary_modes
+
+    st = load_gearbox(EXAMPLES / "lin_parker_helical.toml").planetary[0]
+    r = helical_planetary_modes(st, rtol=1e-6)
+    counts = Counter(r.mode_types)
+    assert counts == {"rotational-axial": 12, "translational-tilting": 24, "planet": 6}
