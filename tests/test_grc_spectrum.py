@@ -124,6 +124,7 @@ def test_matrix_free_lattice_solve_equals_the_assembled_one(spectrum):
     assert np.abs(c.X - b.X).max() > 1e-3 * np.abs(b.X[1:]).max()
 
 
+@pytest.mark.slow
 def test_steady_state_against_time_integration(grc, spectrum):
     """DOP853 (rtol 1e-7, the laws' values in time, the window in time) over one carrier
     revolution (2.716 s) from the steady state's own state at t = 0 (a wrong steady state

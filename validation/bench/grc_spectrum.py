@@ -11,10 +11,14 @@ in one run (``models/examples/grc_750kw.toml``, the rated 3979 N m on the genera
 ``planetary.grc_spectrum_speedup``
     Wall time of the time integration
     (:func:`validation.amm.planetary_chain_simulate.simulate_chain`, DOP853 at
-    :data:`RTOL` from the static deflection, :data:`SETTLE_S` s to settle -- the chain's
-    planetary rotational mode at 172.04 Hz, 0.46 Hz under the intermediate mesh line, decays
-    at 1.58 1/s -- then :data:`REVOLUTIONS` carrier revolutions at 4096 Hz) over the steady
-    state's (target >= 30), the lines of the two within 1 %.
+    :data:`RTOL` from the static deflection, :data:`SETTLE_S` s to settle, then
+    :data:`REVOLUTIONS` carrier revolutions (19.0 s; the intermediate mesh lines on their
+    bins) at 4096 Hz) over the steady state's (target >= 30), the lines of the two within
+    1 %.  The chain's planetary rotational mode at 172.04 Hz, 0.46 Hz under the intermediate
+    mesh line, decays at 1.58 1/s: after 2 s its transient is 4 % of its start, 8.7 bins from
+    the line, where the Hann window's leakage is below 1e-3 (measured: 1.8e-4 after 2 s, the
+    same as after 8 s at rtol 1e-9 with 1.4e-5; the largest difference is the high-speed x2
+    line at the integrator's tolerance).
 ``planetary.grc_spectrum_line_error``
     The largest relative difference of the compared lines (those above 1 % of each sensor's
     strongest dynamic line, 13 sensors) between the two records read by one estimator (Hann
@@ -22,7 +26,8 @@ in one run (``models/examples/grc_750kw.toml``, the rated 3979 N m on the genera
     <= 0.01).
 
 ``quick`` (the smoke test): one revolution after 2 s, the figures of that shorter record (not
-the targets' measurement: the 172.04 Hz transient is not settled; said in ``details``).
+the targets' measurement: the 172.04 Hz transient 1.25 bins from the line; said in
+``details``).
 """
 
 from __future__ import annotations
@@ -44,7 +49,7 @@ TARGETS = (
     ("planetary.grc_spectrum_line_error", "<=", 0.01),
 )
 #: The time route: DOP853 tolerance, settling (s) and whole carrier revolutions recorded.
-RTOL, SETTLE_S, REVOLUTIONS = 1e-7, 8.0, 7
+RTOL, SETTLE_S, REVOLUTIONS = 1e-7, 2.0, 7
 
 GRC_EXAMPLE = Path(__file__).resolve().parents[2] / "models" / "examples" / "grc_750kw.toml"
 
@@ -68,8 +73,9 @@ def bench_grc_spectrum(quick: bool = False) -> dict:
                "lines_compared": chk.compared, "estimator_error": chk.estimator_error,
                "cpu_speedup": cpu_time / cpu, "steady_cpu_s": cpu, "nfev": chk.nfev}
     if quick:
-        details["note"] = ("quick: 1 revolution after 2 s (the 172.04 Hz transient not "
-                           "settled): not the targets' measurement")
+        details["note"] = ("quick: 1 revolution after 2 s (the 172.04 Hz transient 1.25 "
+                           "bins from the intermediate mesh line): not the targets' "
+                           "measurement")
     if not sp.success:
         details["undetermined"] = ["planetary.grc_spectrum_s: the lattice did not converge: "
                                    + sp.message]

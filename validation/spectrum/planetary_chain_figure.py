@@ -16,7 +16,7 @@ _STYLES = {"forced": ("C2", "^", "static ring-mesh load swept past (planet-pass 
 
 
 def default_panels(res) -> list:
-    """The transducer, then the bearing with the strongest line on each of two shafts."""
+    """The transducer, then the bearing with the strongest line on each of three shafts."""
     tr = res.details.get("transducer")
     out = [tr] if tr in res.sensors else []
     best: dict[str, tuple[float, str]] = {}
@@ -30,18 +30,20 @@ def default_panels(res) -> list:
         top = float(np.max(s["amplitudes"]))
         if top > best.get(shaft, (-1.0, ""))[0]:
             best[shaft] = (top, nm)
-    picks = sorted(best.values(), reverse=True)[:2]
+    picks = sorted(best.values(), reverse=True)[:3]
     return out + [nm for _, nm in picks]
 
 
-def _panel(ax, res, sensor, count, simulated, fmin=None, fmax=None, floor_rel=1e-5):
+def _panel(ax, res, sensor, count, simulated, fmin=None, fmax=None, floor_rel=1e-4,
+           prefix=""):
     s = res.sensors[sensor]
     f, a = np.asarray(s["frequencies_hz"]), np.asarray(s["amplitudes"])
     lo = 0.0 if fmin is None else fmin
     hi = res.fmax_hz if fmax is None else fmax
     inside = (f >= lo) & (f <= hi)
     top = float(a[inside].max(initial=0.0))
-    floor = floor_rel * top
+    dyn = inside & (np.array(s["kinds"]) != "forced")
+    floor = floor_rel * (float(a[dyn].max()) if dyn.any() else top)
     keep = inside & (a >= floor)
     for kind, (color, marker, label) in _STYLES.items():
         sel = keep & (np.array(s["kinds"]) == kind)
@@ -56,11 +58,20 @@ def _panel(ax, res, sensor, count, simulated, fmin=None, fmax=None, floor_rel=1e
         ax.plot(fs[ok], am[ok], ".", color="k", ms=2.5,
                 label="time integration, FFT bins at the lines")
     idx = np.flatnonzero(keep)
-    for i in idx[np.argsort(-a[idx])][:count]:
-        ax.annotate(s["origins"][i], (f[i], a[i]), fontsize=6, rotation=35,
-                    xytext=(3, 3), textcoords="offset points")
+    done: list[float] = []
+    for i in idx[np.argsort(-a[idx])]:  # the strongest, one label per 2 % of the axis
+        if len(done) == count:
+            break
+        if any(abs(f[i] - g) < 0.02 * (hi - lo) for g in done):
+            continue
+        done.append(float(f[i]))
+        text = s["origins"][i]
+        if prefix and text.startswith(prefix):
+            text = text[len(prefix):].strip() or prefix
+        ax.annotate(text, (f[i], a[i]), fontsize=5.5, rotation=90, ha="center",
+                    va="bottom", xytext=(0, 3), textcoords="offset points")
     ax.set_yscale("log")
-    ax.set_ylim(floor, 30 * top)
+    ax.set_ylim(floor, top * (top / floor) ** 1.1)  # room above for the labels
     ax.set_xlim(lo, hi)
     ax.set_xlabel("frequency (Hz)")
     ax.set_ylabel("line amplitude (N, peak)")
@@ -90,7 +101,8 @@ def chain_spectrum_figure(res, path=None, sensors=None, count: int = 10, simulat
             if best:
                 fc = best[0]["frequency_hz"]
                 w = 8.5 * res.planet_pass_hz
-                _panel(axes[k], res, nm, count, simulated, fc - w, fc + w, floor_rel=1e-4)
+                _panel(axes[k], res, nm, count, simulated, fc - w, fc + w, floor_rel=1e-4,
+                       prefix=best[0]["origin"])
                 axes[k].set_title(f"{nm} around {best[0]['origin']} ({fc:.5g} Hz): the "
                                   f"planet-pass sidebands ({res.planet_pass_hz:.4g} Hz)",
                                   fontsize=9)
@@ -100,7 +112,7 @@ def chain_spectrum_figure(res, path=None, sensors=None, count: int = 10, simulat
     fig.suptitle(f"planetary chain under load, quasi-periodic steady state (mesh "
                  f"frequencies {base}; H = {res.harmonics}, change to H + 1 "
                  f"{res.change:.1e})", fontsize=9)
-    fig.tight_layout()
+    fig.tight_layout(rect=(0, 0, 1, 0.985))
     if path is None:
         return fig
     save(fig, path)
