@@ -360,7 +360,8 @@ class PlanetaryModes(ResultFields):
         coloured by mode type; returns the figure (matplotlib imported here)."""
         fig, (ax,) = figure_axes(ax)
         styles = {"rotational": ("C0", "o"), "translational": ("C1", "s"),
-                  "planet": ("C2", "^"), "mixed": ("C3", "x"), "unclassified": ("C7", ".")}
+                  "planet": ("C2", "^"), "mixed": ("C3", "x"), "unclassified": ("C7", "."),
+                  "rotational-axial": ("C0", "o"), "translational-tilting": ("C1", "s")}
         for kind in dict.fromkeys(self.mode_types):
             f = self.of_type(kind)
             mult = [self.multiplicity[int(np.argmin(np.abs(self.frequencies - x)))] for x in f]
