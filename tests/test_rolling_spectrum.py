@@ -77,3 +77,24 @@ def test_without_the_stiffness_variation_there_is_no_bpfo_line(runs):
         assert k_flat.get(k, 0.0) <= 1e-14 * mesh
     p, s, _, _ = _line(by, "1 BPFO (input-motor-side)")
     assert s > 0.5 * p > 1e3 * k_flat.get((0, 1), 0.0) + 1e-15
+
+
+@pytest.mark.slow
+def test_mesh_lines_converge_with_the_enriched_basis(runs):
+    """The mesh lines depend on the AMM basis through the model (the time integration of
+    each model agrees with its own lines, the test above at 2 modes per plane): the
+    enriched basis is converged (3 and 4 functions per plane agree to 2e-6, limit 1e-4; 2
+    and 3 differ by 2.5e-3 on stage 1's x1); negative control: 2 free-free modes per plane, the
+    old default, are 80 % low on stage 2's x1 (3.0e-9 m against 1.53e-8)."""
+    gb = load_gearbox(EXAMPLE)
+    lines = {}
+    for mpp in (3, 4):
+        res = rolling_steady_state(gb, harmonics=(10, 8), modes_per_plane=mpp,
+                                   basis="enriched")
+        assert res.success, res.message
+        lines[mpp] = {ln["origin"]: ln["along_load"][0] for ln in res.lines}
+    for name in ("mesh stage1 x1", "mesh stage2 x1", "1 BPFO (input-motor-side)"):
+        assert abs(lines[4][name] - lines[3][name]) <= 1e-4 * lines[4][name], name
+    _, _, by = runs
+    modes2 = by["mesh stage2 x1"][0]["along_load"][0]
+    assert modes2 < 0.5 * lines[3]["mesh stage2 x1"]

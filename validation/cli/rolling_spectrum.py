@@ -7,6 +7,10 @@ harmonic balance on ``(f_0, BPFO)``, linearized about the static load; the outpu
 (``method``).  Output: the strongest lines of the bearing's displacement along its static
 load (frequency, amplitude in m, origin ``mesh stage1 x1 - 1 BPFO (<bearing>)``); ``--json``
 the same as a dict; ``--out DIR`` ``spectrum.json``, ``lines.csv`` and ``spectrum.png``.
+The basis is ``--basis`` (default the project's, ``enriched``: the mesh lines are converged
+there; with the ``modes`` basis they move with ``--modes-per-plane``, stage 2's x1 3.0e-9 m at
+2, 1.04e-8 at 3, 1.41e-8 at 4 against 1.532e-8 enriched, the nonlinear simulation agreeing
+with each to 1.2e-3: ``docs/bearings.md``).
 Refusals (one line, exit 2): another ``--model`` or ``--excitation``, a defect, a sensor,
 several rolling bearings, a speed <= 0.
 """
@@ -19,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 
+from models.shaft_basis import DEFAULT_BASIS
 from validation.cli.options import CLIError
 from validation.common.io import (
     atomic_folder,
@@ -120,7 +125,7 @@ def cmd_rolling_spectrum(args, gb) -> int:
         check_out_folder(args.out, ROLLING_SPECTRUM_FILES)
     res = rolling_steady_state(gb, speed_rpm=args.speed_rpm,
                                modes_per_plane=args.modes_per_plane,
-                               basis=args.basis or "modes", fmax_hz=args.fmax)
+                               basis=args.basis or DEFAULT_BASIS, fmax_hz=args.fmax)
     rows = _rows(res, args.fmax)
     big = max((r["amplitude_m"] for r in rows), default=0.0)
     rows = [r for r in rows if r["amplitude_m"] >= 1e-6 * big]

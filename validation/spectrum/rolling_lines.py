@@ -35,6 +35,7 @@ import numpy as np
 from floquet.quasiforced import quasi_forced_response
 from floquet.quasiperiodic import QuasiPeriodicSystem
 from floquet.resultstyle import ResultBunch
+from models.shaft_basis import DEFAULT_BASIS, DEFAULT_MODES_PER_PLANE
 from validation.amm.drive import described_amm
 from validation.amm.rolling import (
     RollingBearingForces,
@@ -167,8 +168,9 @@ def _second_order(forces, x_s, res, qs, rows, fb_hz, h_rel=1e-3):
     return out
 
 
-def rolling_linear_system(gb, *, speed_rpm: float | None = None, modes_per_plane: int = 2,
-                          basis: str = "modes", harmonics=None, fmax_hz: float = 2000.0,
+def rolling_linear_system(gb, *, speed_rpm: float | None = None,
+                          modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
+                          basis: str = DEFAULT_BASIS, harmonics=None, fmax_hz: float = 2000.0,
                           bearing_variation: bool = True, n_samples: int = 256) -> dict:
     """The AMM model of ``gb`` linearized about its static state (module doc): the
     quasi-periodic system of ``xi`` on ``omega = 2 pi (f_0, f_b)`` and its forcing.
@@ -222,8 +224,9 @@ def rolling_linear_system(gb, *, speed_rpm: float | None = None, modes_per_plane
             "x_s": x_s, "angles": angles, "fb_hz": fb[0], "names": names, "Fh": Fh, "Kh": Kh}
 
 
-def rolling_steady_state(gb, *, speed_rpm: float | None = None, modes_per_plane: int = 2,
-                         basis: str = "modes", harmonics=None, fmax_hz: float = 2000.0,
+def rolling_steady_state(gb, *, speed_rpm: float | None = None,
+                         modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
+                         basis: str = DEFAULT_BASIS, harmonics=None, fmax_hz: float = 2000.0,
                          tol: float = 1e-4,
                          bearing_variation: bool = True, n_samples: int = 256,
                          min_relative: float = 1e-9) -> RollingLines:
@@ -236,7 +239,13 @@ def rolling_steady_state(gb, *, speed_rpm: float | None = None, modes_per_plane:
     speed_rpm : float, optional
         Motor speed (default the description's).
     modes_per_plane, basis
-        AMM basis (:func:`validation.amm.model.build_amm`).
+        AMM basis (:func:`validation.amm.model.build_amm`; default the project's, 3 and
+        ``enriched``).  The mesh lines depend on it through the model, not the method: on
+        ``examples/bearing_6205.toml`` stage 2's x1 is 3.0e-9 m with 2 ``modes`` per
+        plane, 1.04e-8 with 3, 1.41e-8 with 4, 1.49e-8 with 6, and 1.532e-8 with the
+        ``enriched`` basis at 2, 3 and 4 (converged to 4 digits); the AMM time integration
+        of each of these models agrees with its own lines to 1.2e-3 (stage 1 and 2 x1,
+        BPFO).  The ``modes`` basis with 2 per plane is 80 % low on stage 2's x1.
     harmonics : (int, int), optional
         Lattice truncation: harmonics of the mesh fundamental and of BPFO (total degree);
         default ``(ceil(fmax_hz / f_0) + 1, 6)``.
