@@ -171,6 +171,43 @@ def test_compare_a_faulted_record_needs_the_fault(tmp_path, capsys):
     assert d["details"]["unexplained"] > d["details"]["explained"]
 
 
+def test_compare_takes_the_speed_from_a_tachometer(tmp_path, capsys):
+    """A healthy record (the planetary_dataset signal, 40 revolutions) with a 1 pulse/rev
+    tachometer on the motor shaft: the speed read from it is 3000 rpm and the verdict that of
+    the stated speed; control: the same pulses read as 2 per revolution (1500 rpm) leave the
+    peaks unexplained."""
+    from validation.sweep.planetary_dataset import planetary_dataset_case
+
+    r = planetary_dataset_case(load_gearbox(CONFIG), fault_size=0.0, revolutions=40,
+                               noise_rms=0.01, seed=4)
+    x, fs = r["signal"], float(r["fs_hz"])
+    t = np.arange(x.size) / fs
+    tach = 5.0 * (np.sin(2 * np.pi * 50.0 * t + 0.3) > 0)  # the sun's input shaft at 50 Hz
+    np.savetxt(tmp_path / "rec.csv", np.column_stack([x, tach]), delimiter=",",
+               header="ring,tach", comments="")
+    ring = (f'[[channels]]\nfile = "rec.csv"\ncolumn = "ring"\nsensor = "ring_sensor"\n'
+            f'unit = "m/s^2"\nsample_rate = {fs!r}\n')
+    tach_ch = f'[[channels]]\nfile = "rec.csv"\ncolumn = "tach"\nunit = "V"\nsample_rate = {fs!r}\n'
+    res = {}
+    for key, head in (("speed", "speed_rpm = 3000.0\n"),
+                      ("tach1", 'tachometer = "tach"\npulses_per_rev = 1\n'),
+                      ("tach2", 'tachometer = "tach"\npulses_per_rev = 2\n')):
+        meas = tmp_path / f"{key}.toml"
+        meas.write_text(f"[measurement]\n{head}resolution_hz = 2.0\n{ring}"
+                        + (tach_ch if key != "speed" else ""))
+        code, out, err = run(capsys, "compare", meas, "--config", CONFIG, "--json", "--out", "")
+        assert code in (0, 1), err
+        res[key] = (code, json.loads(out))
+    assert res["tach1"][1]["speed_rpm"] == pytest.approx(3000.0, rel=1e-4)
+    assert "speed from the tachometer" in res["tach1"][1]["message"]
+    assert res["tach1"][0] == res["speed"][0]
+    assert res["tach1"][1]["details"]["explained"] == res["speed"][1]["details"]["explained"]
+    assert res["speed"][1]["checks"]["all_peaks_explained"]["passed"]
+    code, d = res["tach2"]
+    assert code == 1 and d["speed_rpm"] == pytest.approx(1500.0, rel=1e-4)
+    assert not d["checks"]["all_peaks_explained"]["passed"]
+
+
 # ----------------------------------------------------------------------------- dataset-export
 @pytest.mark.slow
 def test_dataset_export_record_matches_the_time_simulation(simulated, tmp_path, capsys):
