@@ -107,6 +107,34 @@ def test_only_planet_pass_orders_at_the_transducer(grc, spectrum):
     assert _off_multiples(bad) > 1e-3
 
 
+def _largest_change(a, b):
+    """Largest relative difference of ``a``'s lines above 1 % of each sensor's strongest
+    dynamic line against the same lines of ``b``."""
+    worst = 0.0
+    for s, la in a.sensors.items():
+        lb = b.sensors[s]
+        amp = np.asarray(la["amplitudes"])
+        top = amp[np.array([k != "forced" for k in la["kinds"]])].max()
+        pos = {tuple(k): i for i, k in enumerate(np.asarray(lb["keys"]))}
+        for i in np.flatnonzero(amp >= 0.01 * top):
+            j = pos[tuple(np.asarray(la["keys"])[i])]
+            worst = max(worst, abs(lb["amplitudes"][j] - amp[i]) / amp[i])
+    return worst
+
+
+def test_reduced_basis_against_the_full_chain(grc, spectrum):
+    """The default basis (modes below 2 x the band plus the static correction, 55 of 95
+    DOF) against all 95 DOF: the lines within 0.3 % (measured 0.13 %, the high-speed x2
+    line at a bearing).  Control: the same modes without the static correction miss by more
+    than 1 %."""
+    full = chain_spectrum(grc, cutoff_hz=1e9)
+    assert full.details["reduced_dof"] == 95 and spectrum.details["reduced_dof"] < 60
+    assert _largest_change(spectrum, full) < 3e-3
+    bare = chain_spectrum(grc, harmonics=3, static_correction=False)
+    full3 = chain_spectrum(full.case, harmonics=3)
+    assert _largest_change(bare, full3) > 0.01
+
+
 def test_matrix_free_lattice_solve_equals_the_assembled_one(spectrum):
     """floquet.quasisolve (matrix-free GMRES) against floquet.quasiforced (the assembled
     sparse operator) on the reduced GRC chain, H = 3: 1e-10.  Control: the planetary

@@ -4,10 +4,11 @@ in one run (``models/examples/grc_750kw.toml``, the rated 3979 N m on the genera
 
 ``planetary.grc_spectrum_s``
     Wall time of :func:`validation.spectrum.planetary_chain_spectrum.chain_spectrum` from the
-    description (the joined 95-DOF chain, its reduction to the modes below 1452 Hz plus the
-    static correction (50 DOF), the lattice |k|_1 <= 5 and its check at 6, the lines at the
-    ring transducer and the 12 bearing forces): what ``gearbox-floquet spectrum`` computes
-    (target <= 30 s; minimum over repeats).
+    description (the joined 95-DOF chain, its reduction to the modes below 2904 Hz plus the
+    static correction (55 DOF; its lines within 0.13 % of the full chain's), the lattice
+    |k|_1 <= 5 and its check at 6, the lines at the ring transducer and the 12 bearing
+    forces): what ``gearbox-floquet spectrum`` computes (target <= 30 s; minimum over
+    repeats).
 ``planetary.grc_spectrum_speedup``
     Wall time of the time integration
     (:func:`validation.amm.planetary_chain_simulate.simulate_chain`, DOP853 at
@@ -16,9 +17,9 @@ in one run (``models/examples/grc_750kw.toml``, the rated 3979 N m on the genera
     bins) at 4096 Hz) over the steady state's (target >= 30), the lines of the two within
     1 %.  The chain's planetary rotational mode at 172.04 Hz, 0.46 Hz under the intermediate
     mesh line, decays at 1.58 1/s: after 2 s its transient is 4 % of its start, 8.7 bins from
-    the line, where the Hann window's leakage is below 1e-3 (measured: 1.8e-4 after 2 s, the
-    same as after 8 s at rtol 1e-9 with 1.4e-5; the largest difference is the high-speed x2
-    line at the integrator's tolerance).
+    the line, where the Hann window's leakage is below 1e-3 (measured on the 50-DOF basis:
+    1.8e-4 after 2 s at rtol 1e-7, 1.4e-5 after 8 s at rtol 1e-9; the largest difference is
+    the high-speed x2 line, at the integrator's tolerance).
 ``planetary.grc_spectrum_line_error``
     The largest relative difference of the compared lines (those above 1 % of each sensor's
     strongest dynamic line, 13 sensors) between the two records read by one estimator (Hann

@@ -70,8 +70,10 @@ __all__ = ["ChainLoadCase", "ChainSpectrum", "chain_load_case", "chain_spectrum"
 
 #: Default band: this times the fastest mesh frequency (the GRC: 1452 Hz, high-speed x2).
 DEFAULT_FMAX_FACTOR = 2.2
-#: Default modal cut-off: this times the band (plus the static correction).
-DEFAULT_CUTOFF_FACTOR = 1.0
+#: Default modal cut-off: this times the band (plus the static correction).  The GRC: 2904 Hz,
+#: 55 of 95 DOF, the lines above 1 % of each sensor's strongest within 0.13 % of the full
+#: chain's (1.0 x the band: 50 DOF, 0.67 %).
+DEFAULT_CUTOFF_FACTOR = 2.0
 #: Default lattice truncation (total degree).
 DEFAULT_HARMONICS = 5
 #: Parts of a transducer line below this fraction of the largest part are left out (the
@@ -167,15 +169,15 @@ def _bearing_rows(gb, chain, modes_per_plane, basis) -> dict:
     return out
 
 
-def _reduction(chain, K_mean, force, cutoff_hz: float) -> np.ndarray:
-    """Modes of ``(K_mean, M)`` below ``cutoff_hz`` and the static correction of the rest on
-    the load and the mesh rows, M-orthonormal, shape (n, r)."""
+def _reduction(chain, K_mean, force, cutoff_hz: float, static: bool = True) -> np.ndarray:
+    """Modes of ``(K_mean, M)`` below ``cutoff_hz`` and (``static``) the static correction of
+    the rest on the load and the mesh rows, M-orthonormal, shape (n, r)."""
     M = chain.M
     w2, V = scipy.linalg.eigh(K_mean, M)
     f = np.sqrt(np.clip(w2, 0.0, None)) / (2 * np.pi)
     keep = f <= cutoff_hz
     Em = V[:, keep]
-    if keep.all():
+    if keep.all() or not static:
         return Em
     B = np.column_stack([force, chain.W.T])
     R = np.linalg.solve(K_mean, B) - Em @ ((Em.T @ B) / w2[keep][:, None])
@@ -188,7 +190,8 @@ def _reduction(chain, K_mean, force, cutoff_hz: float) -> np.ndarray:
 def chain_load_case(gb, *, cutoff_hz: float | None = None, fmax_hz: float | None = None,
                     modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
                     basis: str = DEFAULT_BASIS, transducer: TransducerWindow | None = None,
-                    rotation: bool = True, phases=None) -> ChainLoadCase:
+                    rotation: bool = True, phases=None,
+                    static_correction: bool = True) -> ChainLoadCase:
     """The chain of ``gb`` under its load, reduced (module docstring).
 
     Parameters
@@ -207,6 +210,9 @@ def chain_load_case(gb, *, cutoff_hz: float | None = None, fmax_hz: float | None
         The carrier rotation's gyroscopic and centripetal terms.
     phases : array_like, shape (2N,), optional
         The stage's mesh phases (cycles) instead of Parker & Lin's (a study's variation).
+    static_correction : bool
+        Add the static correction of the modes above the cut-off (default; without it the
+        basis is the modes alone).
 
     Returns
     -------
@@ -229,7 +235,7 @@ def chain_load_case(gb, *, cutoff_hz: float | None = None, fmax_hz: float | None
     fmax = _fmax(chain, fmax_hz)
     cut = DEFAULT_CUTOFF_FACTOR * fmax if cutoff_hz is None else float(cutoff_hz)
     _, _, K0 = full.mean()
-    E = _reduction(chain, 0.5 * (K0 + K0.T), f, cut)
+    E = _reduction(chain, 0.5 * (K0 + K0.T), f, cut, static_correction)
     system = full.project(E)
     names = tuple(st.name if any(nm.startswith(f"{st.name}.") for nm in group) else group[0]
                   for group in info["frequency_names"])
