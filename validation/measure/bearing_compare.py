@@ -341,14 +341,17 @@ class EnvelopeComparison(ResultFields):
         ax.plot(sp.f[sel], self.threshold[sel], lw=0.8, ls="--", color="k",
                 label=f"threshold (false alarm {self.false_alarm:g} over the range)")
         top = 1.25 * float(np.max(sp.amplitude[sel], initial=0.0)) or 1.0
+        floor = float(np.nanmin(self.threshold[sel], initial=top)) / 10 if sel.any() else 0.0
+        log = 0 < floor < top  # log: the weak sidebands next to the carriers stay visible
+        t0, t1 = (top, 2.0 * top) if log else (0.9 * top, top)
         names = {"ftf": "FTF", "bpfo": "BPFO", "bpfi": "BPFI (+- f_r)", "2bsf": "2 BSF (+- FTF)",
-                 "shaft": "shaft", "mesh": "mesh", "mod": "k x carrier +- mesh"}
+                 "shaft": "shaft", "mesh": "mesh", "mod": "mesh sideband"}
         for i, fam in enumerate(names):
             fr = [ln.frequency_hz for ln in self.lines
                   if (ln.family == fam and not ln.modulation or fam == "mod" and ln.modulation)
                   and lo <= ln.frequency_hz <= hi]
             if fr:
-                ax.vlines(fr, 0.9 * top, top, colors=f"C{i}", lw=1.5,
+                ax.vlines(fr, t0, t1, colors=f"C{i}", lw=1.5,
                           label=f"predicted {names[fam]} lines ({len(fr)}, top ticks)")
         for status, mk, c in (("explained", "o", "g"), ("unexplained", "x", "r")):
             pk = [p for p in self.peaks if p["status"] == status]
@@ -356,7 +359,11 @@ class EnvelopeComparison(ResultFields):
                     mfc="none", mec=c, mew=1.5, ms=7, ls="none",
                     label=f"significant peak, {status} ({len(pk)})")
         ax.set_xlim(lo, hi + 0.02 * (hi - lo))
-        ax.set_ylim(0, 1.02 * top)
+        if log:
+            ax.set_yscale("log")
+            ax.set_ylim(floor, 2.1 * top)
+        else:
+            ax.set_ylim(0, 1.02 * top)
         unit = "(signal unit)^2" if sp.squared else "signal unit"
         ax.set_xlabel("envelope frequency (Hz)")
         ax.set_ylabel(f"amplitude {unit}")
@@ -366,7 +373,7 @@ class EnvelopeComparison(ResultFields):
                      f"{'success' if self.success else 'FAILED'}", fontsize=9)
         ax.legend(fontsize=7, loc="upper center", bbox_to_anchor=(0.5, -0.2), ncol=3)
         if path is not None:
-            fig.savefig(path, dpi=110)
+            fig.savefig(path, dpi=110, bbox_inches="tight")
         return fig
 
 
