@@ -98,9 +98,10 @@ from scipy.optimize import brentq
 
 from models.description.gearbox import SpeedProfile
 from models.gears.geometry import shaft_speed_ratios
-from models.gears.mesh_stiffness import RectangularStiffness, scalar_function
+from models.gears.mesh_stiffness import RectangularStiffness
 from models.gears.transmission_error import describe_faults, mesh_transmission_error
 from models.testbed import testbed
+from validation.amm.mesh_laws import law_function
 from validation.amm.model import build_amm
 from validation.amm.simulation_result import SimulationError, SimulationResult
 from validation.amm.state_force import with_state_force
@@ -532,7 +533,7 @@ def _rhs_and_jacobian(eq: _Equations, x_ref, seg: dict, alpha_on: bool):
     right-hand side."""
     n, nm, W, cm, B, drive, a_alpha = eq.n, eq.nm, eq.W, eq.cm, eq.B, eq.drive, eq.a_alpha
     efun = eq.efun
-    kfun = [scalar_function(m) for m in eq.mesh_models]
+    kfun = [law_function(m) for m in eq.mesh_models]
     G = np.block([[np.zeros((n, n)), np.eye(n)], [-eq.A_K0, -eq.A_Cs]])
     g0 = np.concatenate([np.zeros(n), eq.a_f - eq.A_K0 @ x_ref])
     Wy = np.block([[W, np.zeros((nm, n))], [np.zeros((nm, n)), W]])

@@ -33,6 +33,7 @@ from pathlib import Path
 from models import gearbox_from_dict, load_gearbox
 from models.description.schema import Gearbox, gearbox_to_dict
 from validation.analyses import floquet_data, modes_data
+from validation.bench.helical_simulate import simulate_figures
 from validation.spectrum.healthy import predict_spectrum
 
 __all__ = ["EQUAL_H", "HELICAL_EXAMPLE", "bench_helical", "spur_twin"]
@@ -85,4 +86,7 @@ def bench_helical(quick: bool = False) -> dict:
         "spectrum_success": {k: bool(out["spectrum", k].success) for k, _ in variants},
         "repeat": repeat,
     }
+    sim_figures, sim_details = simulate_figures(helical, spur, repeat)  # helical.simulate_*
+    figures.update(sim_figures)
+    details.update(sim_details)
     return {"figures": figures, "details": details}

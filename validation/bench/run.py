@@ -108,6 +108,7 @@ TARGETS = (
     ("helical.modes_over_spur", "<=", 1.5),  # validation.bench.helical: beta = 20 deg over
     ("helical.floquet_over_spur", "<=", 1.5),  # the same gearbox at beta = 0, same DOFs
     ("helical.spectrum_over_spur", "<=", 1.5),
+    ("helical.simulate_over_spur", "<=", 1.5),  # validation.bench.helical_simulate
     ("planetary.modes_s", "<=", 1.0),  # validation.bench.planetary: the lumped stage
     ("planetary.floquet_s", "<=", 10.0),
     ("planetary.grc_modes_s", "<=", 1.0),  # validation.bench.grc: the joined GRC chain
