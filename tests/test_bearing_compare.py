@@ -15,6 +15,7 @@ from models.testbed import testbed_toml
 from validation.cli.main import main
 from validation.measure.bearing_compare import (
     bearing_envelope_lines,
+    compliance_lines,
     explain_envelope,
     mesh_modulation_lines,
     parse_bearing_fault,
@@ -201,3 +202,27 @@ def test_mesh_modulated_train_explained_by_its_folded_sidebands(bf, lines):
     clean = explain_envelope(impulses(bf.bpfo), FS, lines + mod,
                              declared=[("drive-end", "outer")])
     assert clean.success and len(clean.lines) == len(lines)
+
+
+def test_inner_race_train_modulated_by_the_varying_compliance(bf, lines):
+    """A BPFI train whose impacts are modulated at BPFO (the element set's load sharing,
+    at an inner-race impact Z times the spall's phase: BPFO = Z f_r - BPFI) shows
+    |k BPFI +- BPFO|, which compliance_lines explains at the closed-form frequencies;
+    control: without those lines the peaks are unexplained; the same lines do not explain
+    a modulation at 1.05 BPFO."""
+    top = 5.5 * bf.bpfo
+    extra = compliance_lines(lines, {"drive-end": bf.bpfo}, {"drive-end": SHAFT_HZ}, top)
+    x = impulses(bf.bpfi, am=0.3, mod_hz=bf.bpfo)
+    res = explain_envelope(x, FS, lines + extra, declared=[("drive-end", "inner")])
+    assert res.success, res.message
+    side = [p for p in res.peaks if "(BPFO)" in p["origin"]]
+    assert len(side) >= 4
+    for p in side:
+        assert min(abs(p["frequency_hz"] - abs(p["harmonic"] * bf.bpfi + s * bf.bpfo))
+                   for s in (-1, 1)) <= res.resolution_hz
+    assert res.chance <= 0.01  # measured 1.3e-3 (coverage with the BPFO sidebands)
+    plain = explain_envelope(x, FS, lines, declared=[("drive-end", "inner")])
+    assert not plain.checks["peaks_explained"][0]
+    off = explain_envelope(impulses(bf.bpfi, am=0.3, mod_hz=1.05 * bf.bpfo), FS,
+                           lines + extra, declared=[("drive-end", "inner")])
+    assert not off.checks["peaks_explained"][0]

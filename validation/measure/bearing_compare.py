@@ -34,7 +34,9 @@ explains.  Per channel:
   (on the AMM's own outer-race record, anti-aliased, 21 of 38 peaks, e.g. 9 BPFO -
   f_stage1 = 7.9 Hz); they join only when the lines above leave a significant peak
   unexplained, and then only those of the families whose fundamental is seen (the chance
-  figure then uses the coverage of the larger set);
+  figure then uses the coverage of the larger set); likewise an inner-race defect's
+  impacts modulated by the varying compliance, ``|k BPFI +- (BPFO + b f_r)|``
+  (:func:`compliance_lines`);
 * each peak is explained by the most likely line within its tolerance (Gaussian frequency
   error with the tolerance as its scale) or *unexplained*;
 * a *declared* fault (a ``[bearings.rolling.defect]`` of the description, or ``compare
@@ -74,7 +76,8 @@ from validation.measure.significance import band_coverage, chance_of_explaining
 __all__ = ["ANALYSES", "BearingLine", "EnvelopeComparison", "FAULT_FAMILIES",
            "bearing_envelope_lines", "declared_faults", "resolve_analysis",
            "envelope_compare", "envelope_markdown", "envelope_text", "merge_envelope",
-           "gearbox_bearing_lines", "mesh_modulation_lines", "parse_bearing_fault",
+           "gearbox_bearing_lines", "mesh_modulation_lines", "compliance_lines",
+           "parse_bearing_fault",
            "explain_envelope", "MESH_HARMONICS", "MODULATED",
            "FALSE_ALARM", "REL_TOL", "CHANCE_MAX", "FLOOR_BINS", "SIDELOBE_BINS"]
 
@@ -232,6 +235,39 @@ def mesh_modulation_lines(lines, meshes: dict, f_max: float,
     return out
 
 
+def compliance_lines(lines, bpfo: dict, shaft_hz: dict, f_max: float,
+                     sidebands: int = 3) -> list[BearingLine]:
+    """An inner-race defect's impacts modulated by the varying compliance: the lines
+    ``|k BPFI +- (BPFO + b f_r)|``, ``|b| <= sidebands``.
+
+    The element set's load sharing varies at BPFO; at an inner-race impact an element sits
+    on the spall, so the set's phase there is ``Z`` times the spall's (``BPFO = Z f_r -
+    BPFI``): the impacts are modulated at ``BPFO`` (and its load-zone sidebands ``b f_r``),
+    sampled at BPFI.  On the AMM's inner-race record (anti-aliased, 1797 rpm) 11 of its 18
+    peaks beyond BPFI +- 1-3 f_r (2 BPFI - 7 f_r = BPFI + 2 f_r - BPFO = 114.7 Hz, ...).
+    Conditional lines (``modulation`` ``"BPFO + b f_r"``) of the ``bpfi`` carriers.
+
+    Parameters: ``lines`` (the ``bpfi`` fundamentals among them are the carriers),
+    ``bpfo`` and ``shaft_hz`` (bearing name -> Hz), ``f_max`` (highest envelope frequency
+    searched, Hz), ``sidebands`` (largest ``|b|``).  Returns a list of BearingLine.
+    """
+    out = []
+    for c in lines:
+        if c.family != "bpfi" or c.harmonic != 1 or c.sideband or c.modulation:
+            continue
+        F, fo, fr = c.frequency_hz, bpfo[c.bearing], shaft_hz[c.bearing]
+        for b in range(-sidebands, sidebands + 1):
+            fm = fo + b * fr
+            label = "BPFO" if not b else f"BPFO {'+' if b > 0 else '-'} {abs(b)} f_r"
+            for k in range(1, int((fm + f_max) / F) + 1):
+                for s in (-1, 1):
+                    f = k * F + s * fm
+                    if 0 < abs(f) <= f_max:
+                        out.append(BearingLine(abs(f), "bpfi", k, c.bearing, s,
+                                               f"({label})", f < 0))
+    return out
+
+
 def gearbox_bearing_lines(gb, speed_rpm: float, harmonics: int = 3,
                           mesh_harmonics: int = MESH_HARMONICS) -> list[BearingLine]:
     """The envelope lines of every rolling-element bearing of a description at the motor
@@ -241,22 +277,26 @@ def gearbox_bearing_lines(gb, speed_rpm: float, harmonics: int = 3,
     of each carrier (:func:`mesh_modulation_lines`) up to the range's top
     (:func:`explain_envelope`)."""
     ratio = shaft_speed_ratios(gb)
-    out, shafts = [], set()
+    out, shafts, bpfo, fr = [], set(), {}, {}
     for i, b in enumerate(gb.bearings):
         if b.rolling is None:
             continue
         f = rolling_frequencies(b.rolling, speed_rpm / 60.0 * float(ratio[b.shaft]))
         new_shaft = b.shaft not in shafts
         shafts.add(b.shaft)
-        out += bearing_envelope_lines(f, b.name or f"bearing{i}", harmonics,
-                                      b.shaft if new_shaft else None)
-    if not out or not mesh_harmonics:
+        name = b.name or f"bearing{i}"
+        bpfo[name], fr[name] = f.bpfo, f.shaft_hz
+        out += bearing_envelope_lines(f, name, harmonics, b.shaft if new_shaft else None)
+    if not out:
         return out
-    meshes = mesh_frequencies_hz(gb, speed_rpm)
     top = _range_top(out)
+    extra = compliance_lines(out, bpfo, fr, top)
+    if not mesh_harmonics:
+        return out + extra
+    meshes = mesh_frequencies_hz(gb, speed_rpm)
     mesh = [BearingLine(m * abs(fm), "mesh", m, name) for name, fm in meshes.items()
             for m in range(1, mesh_harmonics + 1) if m * abs(fm) <= top]
-    return out + mesh + mesh_modulation_lines(out, meshes, top, mesh_harmonics)
+    return out + mesh + extra + mesh_modulation_lines(out, meshes, top, mesh_harmonics)
 
 
 def parse_bearing_fault(text, path: str = "--bearing-fault") -> tuple[str, str]:
