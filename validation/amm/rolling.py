@@ -22,6 +22,11 @@ its tangent stiffness at the static load), and :class:`RollingBearingForces` is 
 is the static equilibrium of the nonlinear model (:func:`rolling_static_state`, Newton steps
 around :func:`validation.amm.simulate.static_state`).
 
+The law is evaluated by a compiled kernel (:mod:`validation.amm.rolling_kernel`, numba; one
+call per right-hand side adds ``M^-1 F`` to the accelerations in place); ``compiled=False``
+evaluates the same equations in numpy, the reference the kernel is tested against (to 1e-12,
+and records within the integrator's error: ``tests/test_rolling_kernel.py``).
+
 Periods: the ball-pass frequencies are in general incommensurate with the mesh frequencies,
 so a description with rolling bearings is analysed by time integration only; ``floquet``,
 ``spectrum`` and the other periodic analyses refuse it in one line naming the bearing
