@@ -42,7 +42,9 @@ def _x1_prediction(gb):
     return amm, G[0, 0][:, 0] + 1j * G[0, 0][:, 1], exc.frequency_hz
 
 
-def test_exudyn_rotor_loads_listed_and_refused_on_beam():
+def test_exudyn_rotor_loads_listed_on_modal_and_beam():
+    """The same excitations listed on the modal and the beam model (the beam and ANCF
+    routes are checked in tests/test_rotor_exudyn_beam.py)."""
     from models.exudyn import build_exudyn_gearbox, new_system
 
     gb = _with(unbalance=[UNBALANCE],
@@ -54,9 +56,9 @@ def test_exudyn_rotor_loads_listed_and_refused_on_beam():
     f_in = h.info["rotor_loads"][0]["frequency_hz"]
     assert h.info["rotor_loads"][1]["frequency_hz"] == pytest.approx(2 * f_in, rel=1e-12)
     _, mbs = new_system()
-    with pytest.raises(NotImplementedError, match="exudyn-beam"):
-        build_exudyn_gearbox(mbs, gb, shafts="beam", elements_per_shaft=4, sensors=False,
-                             graphics=False)
+    hb = build_exudyn_gearbox(mbs, gb, shafts="beam", elements_per_shaft=4, sensors=False,
+                              graphics=False)
+    assert hb.info["rotor_loads"] == h.info["rotor_loads"]
 
 
 @pytest.mark.slow
