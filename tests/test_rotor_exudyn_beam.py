@@ -161,6 +161,74 @@ def test_unbalance_x1_line_beam_against_amm_phase_and_sense():
         assert _rel(y32, 2 * y_amm) > tol  # mass doubled
 
 
+#: per excitation kind: its table and the gear that sees it
+KINDS = {
+    "station unbalance": ({"unbalance": [{"shaft": "input", "position": 0.05, "mass": 1e-3,
+                                          "radius": 0.02, "phase_deg": 40.0}]}, "gear1"),
+    "misalignment (2x force and moment)": ({"misalignment": [
+        {"coupling": "motor", "parallel_offset": 1e-4, "angular_offset": 1e-3,
+         "phase_deg": 10.0}]}, "gear1"),
+    "misalignment (moment only)": ({"misalignment": [
+        {"coupling": "load", "angular_offset": 1e-3, "phase_deg": 10.0}]}, "gear4"),
+    "bow": ({"bow": [BOW]}, "gear4"),
+}
+
+
+def _timoshenko(**tables):
+    """The testbed with ``tables``, every shaft Timoshenko (the beams' theory)."""
+    d = gearbox_to_dict(testbed())
+    d.update(tables)
+    d["shafts"] = [{**s, "shaft_theory": "timoshenko"} for s in d["shafts"]]
+    return gearbox_from_dict(d)
+
+
+def _line(gb, model, elements, gear):
+    """A gear's complex line (2,) of the first rotor excitation at mean mesh stiffness."""
+    from models.exudyn.rotor_loads import rotor_force_vector
+
+    h = _built(gb, model, elements)
+    M, K, C, keep = _matrices(h)
+    nu = h.info["rotor_loads"][0]["frequency_hz"]
+    w = 2 * np.pi * nu
+    z = np.zeros(K.shape[0])
+    F = rotor_force_vector(h, 0.0, z) - 1j * rotor_force_vector(h, 0.25 / nu, z)
+    X = np.zeros(K.shape[0], complex)
+    X[keep] = np.linalg.solve((K - w * w * M + 1j * w * C)[np.ix_(keep, keep)], F[keep])
+    ty, tz = h.gear_translation_terms[gear]
+    return np.array([h.row(ty) @ X, h.row(tz) @ X])
+
+
+def _amm_line(gb, gear, modes=3, conjugate=False):
+    amm = build_amm(gb, modes, fix_motor=motor_held(gb), gyroscopic=False)
+    exc = amm_rotor_forces(amm)[0]
+    F = np.conj(exc.force) if conjugate else exc.force
+    w = 2 * np.pi * exc.frequency_hz
+    return amm.gear_translation_rows(gear) @ np.linalg.solve(
+        amm.K_mean - w * w * amm.M + 1j * w * amm.C, F)
+
+
+@pytest.mark.parametrize("kind,model", [(k, "beam") for k in KINDS]
+                         + [("misalignment (moment only)", "ancf")])
+def test_each_rotor_excitation_line_on_beams_against_amm(kind, model):
+    """The complex line (x1; x2 for misalignment) of a station unbalance between nodes
+    (shared linearly), a misalignment's 2x force and moment, a moment alone, and a bow, at
+    mean mesh stiffness, 32 elements, against the Timoshenko AMM: within 1.5 x the
+    refinement error |u_16 - u_32| / 3 + the AMM's basis error (3 against 5 functions;
+    1.6e-3 for the bow's least-squares fit).  Measured: 1.5e-3 (limit 2.3e-3), 1.5e-5
+    (2.2e-4), 2.0e-5 (1.8e-4), 8.5e-4 (2.8e-3).  Negative control: the AMM's force turning
+    the other way."""
+    tables, gear = KINDS[kind]
+    gb = _timoshenko(**tables)
+    y_amm = _amm_line(gb, gear)
+    basis = _rel(_amm_line(gb, gear, 5), y_amm)
+    y16, y32 = (_line(gb, model, n, gear) for n in (16, 32))
+    tol = 1.5 * _rel(y16, y32) / 3 + basis
+    err = _rel(y32, y_amm)
+    print(f"{kind} on {model}: line vs AMM {err:.2e} (limit {tol:.2e})")
+    assert err < tol
+    assert _rel(y32, _amm_line(gb, gear, conjugate=True)) > tol
+
+
 def _bow_static(gb, model, elements, flip_z=False):
     """The output shaft's nodal (y, z) deflection (2, n_nodes) under the bow's force at
     t = 0 on the model without meshes (each shaft on its bearings alone), and x (n_nodes,)."""
