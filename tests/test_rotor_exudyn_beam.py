@@ -103,6 +103,32 @@ def test_rotor_loads_listed_on_beam_and_ancf():
         assert f_out == pytest.approx(8.55, rel=1e-12)
 
 
+def test_moments_integrated_on_wound_up_beam_and_ancf():
+    """A short Exudyn run of the misalignment (force and moment at the load coupling) and
+    the bow on beam and ANCF shafts, from the static (wound-up) state: finite, and the
+    moments' generalized forces at the run's state differ from the small-rotation ones by
+    at most the nodes' wind-up angle (a rotation of the moment by it; 0.04 rad at the load;
+    measured 0.3-0.4 % of the largest force).  A run of the user function in the solver;
+    the transform itself is checked (with its control) by the virtual-work test below."""
+    from models.exudyn import simulate_exudyn
+    from models.exudyn.rotor_loads import rotor_force_vector
+
+    gb = _with(misalignment=[{"coupling": "load", "parallel_offset": 1e-4,
+                              "angular_offset": 1e-3}], bow=[BOW])
+    for model, n, twist in (("beam", 4, 3), ("ancf", 8, 5)):
+        r = simulate_exudyn(gb, model, duration=1e-3, sample_rate_hz=20000,
+                            elements_per_shaft=n, return_handle=True)
+        h = r.handle
+        assert np.all(np.isfinite(r.gear_translation["gear4"]))
+        q = np.asarray(h.mbs.systemData.GetODE2Coordinates())
+        z = np.zeros_like(q)
+        f1, f0 = rotor_force_vector(h, 5e-4, q), rotor_force_vector(h, 5e-4, z)
+        wind = max(abs(q[h.coordinate(nd, twist)]) for nodes in h.shaft_nodes.values()
+                   for nd in nodes)
+        change = np.max(np.abs(f1 - f0)) / np.max(np.abs(f0))
+        assert 0 < change <= 1.1 * wind
+
+
 def test_unbalance_static_force_deflects_beam_as_amm():
     """A constant force of the unbalance's magnitude m r Omega^2 in its direction (the
     rotor force at t = 0) deflects gear 1 on the beam and ANCF models (16 elements) as on
