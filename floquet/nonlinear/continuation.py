@@ -36,7 +36,12 @@ from floquet.nonlinear.adaptive import (
     unstable_count,
 )
 from floquet.nonlinear.hbm import HarmonicBalance, HBMSolution
-from floquet.nonlinear.stability import classify, hbm_multipliers, orbit_multipliers
+from floquet.nonlinear.stability import (
+    SMALL_STATE_HILL_ROWS,
+    classify,
+    hbm_multipliers,
+    orbit_multipliers,
+)
 from floquet.nonlinear.system import NonlinearSystem
 from floquet.resultstyle import ResultFields
 
@@ -254,12 +259,16 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
         (:func:`~floquet.nonlinear.adaptive.adaptive_multipliers`); the other points'
         stability is inferred (``Branch.stability_source``, NaN multipliers).
         ``stability_stride=1``: every point computed.
-    stability_method : {"hill", "monodromy"}
+    stability_method : {"hill", "monodromy", "auto"}
         ``"hill"`` (default): Hill's method on the HBM Jacobian with the monodromy as the
         fallback where its selection or convergence in H is not determined
         (:func:`~floquet.nonlinear.stability.hbm_multipliers`); ``"monodromy"``: the Magnus
-        monodromy (the reference).  ``stats`` counts the points of each route
-        (``stability_hill``, ``stability_monodromy``) and the time spent (``stability_s``).
+        monodromy (the reference); ``"auto"``: ``"hill"``, except at orbits with contact
+        loss of a small state whose Hill matrix has more than
+        :data:`~floquet.nonlinear.stability.SMALL_STATE_HILL_ROWS` rows, where the
+        monodromy is cheaper (and more accurate) and answers directly.  ``stats`` counts
+        the points of each route (``stability_hill``, ``stability_monodromy``) and the time
+        spent (``stability_s``).
     stability_tol : float
         Error estimate accepted from the Hill route's convergence in H (absolute, on the
         multipliers); above it the monodromy answers.
@@ -285,9 +294,9 @@ def continuation(system: NonlinearSystem, start: float, stop: float, *,
     Branch
     """
     fixed = _checked_range(parameter, start, stop, omega, force_scale, predictor)
-    if stability_method not in ("hill", "monodromy"):
-        raise ValueError(f"stability_method = {stability_method!r}: expected 'hill' or "
-                         "'monodromy'")
+    if stability_method not in ("hill", "monodromy", "auto"):
+        raise ValueError(f"stability_method = {stability_method!r}: expected 'hill', "
+                         "'monodromy' or 'auto'")
     direction = 1.0 if stop > start else -1.0
     hb = HarmonicBalance(system, harmonics, period_multiple, n_samples)
     w0, s0 = (start, fixed) if parameter == "omega" else (fixed, start)
@@ -591,8 +600,11 @@ def _multiplier_route(system, hb, method: str, tol: float, steps):
     if method == "monodromy":
         return lambda sol: (orbit_multipliers(system, sol, steps), "monodromy")
 
+    rows = SMALL_STATE_HILL_ROWS if method == "auto" else None
+
     def by_hill(sol):
-        r = hbm_multipliers(system, sol, hb, tol=tol, monodromy_steps=steps)
+        r = hbm_multipliers(system, sol, hb, tol=tol, monodromy_steps=steps,
+                            small_state_rows=rows)
         return r.multipliers, r.route
 
     return by_hill

@@ -59,6 +59,16 @@ __all__ = ["orbit_monodromy", "orbit_multipliers", "hill_multipliers", "hbm_mult
 #: series (:func:`floquet.magnus.small_expm`), larger ones from ``scipy.linalg.expm``.
 SMALL_STATE = 8
 
+#: ``stability_method="auto"`` of the continuation: at an orbit with contact loss and a state
+#: of at most :data:`SMALL_STATE`, the monodromy instead of a Hill matrix of more rows than
+#: this.  Measured on the V7 gear pair (2 states, every 4th orbit with contact loss over
+#: Omega 0.5-1.2, one BLAS thread, process time, load ~6): Hill (both truncations) 1.5 /
+#: 1.8 / 2.8 / 4.5 / 10.9 ms at 26 / 34 / 50 / 66 / 98 rows against the monodromy's
+#: 1.5-2.3 ms, equal near 26-34.  The monodromy (default steps) is also the more accurate
+#: route there: against 4000 steps its multipliers are within 1.7e-6 at those orbits, Hill's
+#: at H = 16 within 3.8e-3 (median 1.7e-4; it converges like H^-2.5 with the jumps).
+SMALL_STATE_HILL_ROWS = 30
+
 
 def _orbit_u(sol: HBMSolution, t):
     return sol.u(t), sol.du(t)
@@ -110,9 +120,10 @@ def _state_matrix_factory(system: NonlinearSystem, sol: HBMSolution):
     A0[n:, n:] = -Minv @ Cl
     MW = Minv @ W.T  # (n, n_g)
 
-    def A_at(t, region):
+    def A_at(t, region, u=None, du=None):
         t = np.atleast_1d(t)
-        u, du = _orbit_u(sol, t)
+        if u is None:
+            u, du = _orbit_u(sol, t)
         tau = sol.omega * t
         _, a, b = system.nonlinear_force(tau, u, du, region=region)
         out = np.broadcast_to(A0, (t.size, 2 * n, 2 * n)).copy()
@@ -143,20 +154,28 @@ def orbit_monodromy(system: NonlinearSystem, sol: HBMSolution, n_steps: int | No
     for t, i, db in jumps:
         jump_at.setdefault(round(t / T, 12), []).append((i, db))
     h_target = T / n_steps
-    omegas, segments = [], []
+    omegas, segments, nodes = [], [], []
     for a, b in zip(edges[:-1], edges[1:], strict=True):
         if b - a <= 0:
             continue
-        mid = 0.5 * (a + b)
-        u_mid = sol.u(np.array([mid]))[0]
-        region = [np.asarray(law.region(u_mid[i])) if hasattr(law, "region") else None
-                  for i, law in enumerate(system.laws)]
         k = max(1, math.ceil((b - a) / h_target))
         h = (b - a) / k
-        t1 = a + h * MAGNUS4_NODES[0] + h * np.arange(k)
-        t2 = a + h * MAGNUS4_NODES[1] + h * np.arange(k)
-        omegas.append(magnus4_exponent(A_at(t1, region), A_at(t2, region), h))
+        t12 = np.concatenate([a + h * MAGNUS4_NODES[0] + h * np.arange(k),
+                              a + h * MAGNUS4_NODES[1] + h * np.arange(k)])
+        nodes.append((0.5 * (a + b), k, h, t12))
         segments.append(b)
+    # the orbit at every segment's mid-point and Magnus nodes in one evaluation each
+    u_mid = sol.u(np.array([nd[0] for nd in nodes]))
+    t_all = np.concatenate([nd[3] for nd in nodes])
+    u_all, du_all = _orbit_u(sol, t_all)
+    start = 0
+    for j, (_, k, h, t12) in enumerate(nodes):
+        region = [np.asarray(law.region(u_mid[j, i])) if hasattr(law, "region") else None
+                  for i, law in enumerate(system.laws)]
+        sl = slice(start, start + 2 * k)
+        start += 2 * k
+        A12 = A_at(t12, region, u_all[sl], du_all[sl])
+        omegas.append(magnus4_exponent(A12[:k], A12[k:], h))
     # the steps' exponentials: for a small state in one batched Taylor series (one scaling
     # for all: the Python cost of a call per step dominates there), else by scipy's
     # expm (its scaling per matrix keeps the stiff gearbox modes to round-off: a common
@@ -404,7 +423,8 @@ def _truncation_change(A, n2: int, lam, period: float) -> float:
 
 def hbm_multipliers(system: NonlinearSystem, sol: HBMSolution, hb: HarmonicBalance | None = None,
                     *, tol: float = 1e-3, dense_max: int = 800,
-                    monodromy_steps: int | None = None, fallback: bool = True) -> HBMStability:
+                    monodromy_steps: int | None = None, fallback: bool = True,
+                    small_state_rows: int | None = None) -> HBMStability:
     """Floquet multipliers of a harmonic-balance orbit from the Hill matrix of its HBM
     Jacobian, with the monodromy route as the fallback.
 
@@ -427,6 +447,12 @@ def hbm_multipliers(system: NonlinearSystem, sol: HBMSolution, hb: HarmonicBalan
         Magnus steps of the fallback (:func:`orbit_monodromy`).
     fallback : bool
         False: return NaN multipliers instead of falling back (tests of the Hill route).
+    small_state_rows : int, optional
+        With contact loss (Hill only at the orbit's own ``H``) and a state of at most
+        :data:`SMALL_STATE`: above this many Hill rows the monodromy answers directly
+        (:data:`SMALL_STATE_HILL_ROWS`: there it is the cheaper route, and the more accurate
+        one, Hill converging like ``H^-2.5`` with the jumps); None (default): Hill first.
+        Only with ``fallback``.
 
     Returns
     -------
@@ -447,6 +473,12 @@ def hbm_multipliers(system: NonlinearSystem, sol: HBMSolution, hb: HarmonicBalan
         # lower H can miss the coupling harmonics of a mesh entirely)
         reason = (f"contact loss: the Hill matrix at the orbit's H = {H} has "
                   f"{(2 * H + 1) * m} rows > dense_max = {dense_max}")
+        levels = []
+    if levels and jumps and fallback and small_state_rows is not None and \
+            m <= SMALL_STATE and (2 * H + 1) * m > small_state_rows:
+        reason = (f"contact loss: the monodromy of a state of {m} is cheaper than the Hill "
+                  f"matrix at the orbit's H = {H} ({(2 * H + 1) * m} rows > "
+                  f"small_state_rows = {small_state_rows})")
         levels = []
     if levels:
         ah, bh = coef[:2] if coef is not None else _hbm_coefficients(system, hb, sol)

@@ -102,9 +102,11 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
     """Continuation with stability (the default: Hill on the HBM Jacobian with the monodromy
     fallback, at every 8th point and where the bisection of
     :func:`floquet.nonlinear.adaptive.adaptive_multipliers` needs them) against the same
-    without stability on :data:`GEAR_PAIR`: ``rounds`` alternating rounds in this process
-    (the order of the two runs swapped every round, so that a drift of the machine's load
-    does not favour one), medians and the spread of the per-round ratios; then, for the
+    without stability on :data:`GEAR_PAIR`, and ``stability_method="auto"`` (the monodromy
+    at the orbits with contact loss, Hill elsewhere): ``rounds`` alternating rounds in this
+    process (the order of the three runs rotated every round, so that a drift of the
+    machine's load does not favour one), medians and the spread of the per-round ratios;
+    then, for the
     references, the Hill route at every point (``stability_stride=1``) and the monodromy at
     every point, ``reference_rounds`` each.
 
@@ -117,7 +119,9 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
         ``stats``), ``points_per_s`` (with stability), ``with_over_without`` (median of the
         rounds' ratios, each with / without of the same round), ``with_over_without_rounds``
         (each round's), ``ratio_spread`` (their min, max), ``ratio_of_medians``,
-        ``every_point_over_without``, ``monodromy_over_without``, the
+        ``auto_s``, ``auto_over_without``, ``auto_ratio_spread``, ``auto_points_per_s``,
+        ``auto_stable_as_every_point``, ``bifurcations_auto`` (the same for the auto
+        route), ``every_point_over_without``, ``monodromy_over_without``, the
         default run's point counts by route (``hill_points``, ``monodromy_points``,
         ``inferred_points``), ``stable_as_every_point`` (its stability equals the
         every-point run's at every point) and the bifurcations of the runs
@@ -126,6 +130,7 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
     sysm, opts = gear_pair_case()
     a, b = GEAR_PAIR["start"], GEAR_PAIR["stop"]
     runs = {"without": dict(stability=False), "hill": dict(stability=True),
+            "auto": dict(stability=True, stability_method="auto"),
             "every_point": dict(stability=True, stability_stride=1),
             "monodromy": dict(stability=True, stability_method="monodromy",
                               stability_stride=1)}
@@ -138,8 +143,9 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
         times[k].append(time.perf_counter() - tic)
 
     continuation(sysm, a, b, stability=True, **opts)  # warm-up (imports, caches)
+    cycle = ("without", "hill", "auto")
     for r in range(rounds):
-        for k in (("without", "hill") if r % 2 == 0 else ("hill", "without")):
+        for k in cycle[r % 3:] + cycle[:r % 3]:
             timed(k)
         shares.append(float(last["hill"].stats["stability_s"]) / times["hill"][-1])
     for _ in range(reference_rounds):
@@ -147,6 +153,7 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
         timed("monodromy")
     med = {k: float(np.median(v)) for k, v in times.items()}
     ratios = [h / w for h, w in zip(times["hill"], times["without"], strict=True)]
+    auto = [h / w for h, w in zip(times["auto"], times["without"], strict=True)]
     st = last["hill"].stats
 
     def bifs(k):
@@ -160,6 +167,12 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
             "with_over_without_rounds": ratios,
             "ratio_spread": (float(min(ratios)), float(max(ratios))),
             "ratio_of_medians": med["hill"] / med["without"],
+            "auto_s": med["auto"], "auto_over_without": float(np.median(auto)),
+            "auto_ratio_spread": (float(min(auto)), float(max(auto))),
+            "auto_points_per_s": len(last["auto"]) / med["auto"],
+            "auto_stable_as_every_point": bool(np.array_equal(last["auto"].stable,
+                                                              last["every_point"].stable)),
+            "bifurcations_auto": bifs("auto"),
             "every_point_over_without": med["every_point"] / med["without"],
             "monodromy_over_without": med["monodromy"] / med["without"],
             "hill_points": int(st["stability_hill"]),
