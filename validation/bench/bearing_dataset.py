@@ -21,8 +21,9 @@ rolling-element spall of 20 um and the healthy bearing. Each is run with the com
     issue's target: a 100-case dataset on 2 cores in under 10 minutes, >= 600 cases per hour.
 ``bearing.dataset_parallel_efficiency``
     ``sum of the 4 cases' own wall times (each measured in its worker) / (2 x dataset
-    wall)``: 1 when the two workers never wait nor slow each other (the pool's start-up
-    and the imbalance of 4 cases over 2 workers; other load slows the cases too).
+    wall)``: 1 when the two workers never wait nor slow each other (the pool's start-up,
+    numba's import and cache load included, and the imbalance of 4 cases over 2 workers;
+    other load slows the cases too).
 ``bearing.dataset_cases_per_hour_dedicated``
     ``2 x 3600 / mean CPU time of a case`` (each case's process CPU time in its worker): the
     rate on two cores with nothing else running, the figure the wall rate tends to on an idle
@@ -54,6 +55,7 @@ CASES = (("outer", 20e-6), ("inner", 20e-6), ("element", 20e-6), ("outer", 0.0))
 OPTIONS = {"bearing": "input-motor-side", "width_deg": 10.0, "slip_percent": 1.0,
            "noise_rms": 0.05}
 _EXAMPLE = Path(__file__).resolve().parents[2] / "examples" / "bearing_6205.toml"
+_WARM: set = set()  # the laws a worker has run once
 
 
 def _record(location, duration: float, compiled: bool) -> tuple[float, float]:
@@ -68,6 +70,9 @@ def _case(case, duration: float, compiled: bool) -> tuple[float, float]:
     from models.description import load_gearbox
     from validation.sweep.bearing_dataset import bearing_dataset_case
 
+    if compiled not in _WARM:  # imports, numba's compiled cache: the worker's start-up
+        simulate_bearing_fault(location="outer", duration=0.002, compiled=compiled)
+        _WARM.add(compiled)
     gb = load_gearbox(_EXAMPLE)
     tic, cpu = time.perf_counter(), time.process_time()
     bearing_dataset_case(gb, location=case[0], fault_size=case[1], duration=duration,
