@@ -150,7 +150,11 @@ def rotor_excitations(gb, layout, speed_rpm: float,
     for i, bw in enumerate(getattr(gb, "bow", ())):
         sh = gb.shaft(bw.shaft)
         s = 1 if spin[sh.name] >= 0 else -1
-        _, Ks = shaft_bending_matrices(sh, layout.bases[sh.name], shaft_theory)
+        basis = layout.bases[sh.name]
+        # the model's theory when not given: a basis built with shear is Timoshenko's (the
+        # stiffness is all the bow needs: Euler-Bernoulli and Rayleigh share it)
+        theory = shaft_theory or ("timoshenko" if basis.shear > 0 else None)
+        _, Ks = shaft_bending_matrices(sh, basis, theory)
         fq = Ks @ bow_coefficients(layout, sh, 1.0)  # per unit amplitude, one plane
         ry, rz = np.zeros(layout.n), np.zeros(layout.n)
         ry[layout.plane_indices(sh.name, "y")] = fq
