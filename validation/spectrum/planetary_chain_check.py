@@ -51,7 +51,7 @@ class ChainCheck(ResultBunch):
     ``error``), ``compared`` (count), ``record_s``, ``settle_s``, ``rtol``,
     ``steady_s`` (the steady state's wall time, s), ``time_s`` (the time integration's),
     ``speedup`` (``time_s / steady_s``), ``success`` (``line_error <= tol``), ``tol``,
-    ``message``.
+    ``message``, ``nfev`` (the integrator's right-hand side evaluations).
     """
 
     UNITS = {"record_s": "s", "settle_s": "s", "steady_s": "s", "time_s": "s",
