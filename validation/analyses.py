@@ -353,7 +353,8 @@ def simulate_data(gb: Gearbox, model: str = "amm", duration: float = 0.5,
              "gear_acceleration": ("acceleration_y", "acceleration_z"),
              "mesh_deflection": ("deflection",), "mesh_force": ("force",),
              "mesh_transmission_error": ("transmission_error",),
-             "bearing_force": ("force_y", "force_z")}
+             "bearing_force": ("force_y", "force_z"),
+             "gear_axial": ("x",), "bearing_force_x": ("force_x",)}  # thrust bearings
     sig = {}
     nt = np.asarray(out["t"]).size
     for key, labels in names.items():

@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from models.description.gearbox import Gearbox
+from models.exudyn.outputs import axial_outputs
 
 __all__ = ["ExudynGearbox"]
 
@@ -234,4 +235,5 @@ class ExudynGearbox:
             if corr is not None:  # a rolling-element bearing: Hertzian load for the spring
                 f = f + corr(t, Q @ ry, Q @ rz)
             out["bearing_force"][gb.bearings[i].name or f"bearing{i}"] = f
+        out.update(axial_outputs(self, Q, V))  # thrust bearings: gear_axial, bearing_force_x
         return out

@@ -43,7 +43,7 @@ import numpy as np
 from models.gears.geometry import shaft_centres
 
 __all__ = ["QUANTITY_SENSORS", "add_gear_centre_sensors", "add_quantity_sensors",
-           "add_graphics", "gear_centre_signals", "plot_quantity"]
+           "add_graphics", "axial_outputs", "gear_centre_signals", "plot_quantity"]
 
 #: sensor name -> unit of its components
 QUANTITY_SENSORS = {"mesh_deflection": "m", "mesh_force": "N", "bearing_force": "N"}
@@ -121,6 +121,37 @@ def add_quantity_sensors(handle) -> dict:
     handle.sensors.update(out)
     handle.info["sensor_labels"] = labels
     add_gear_centre_sensors(handle)
+    return out
+
+
+def axial_outputs(handle, Q, V) -> dict:
+    """The axial time series of a model with thrust bearings (helical meshes), from the
+    stored coordinates ``Q`` and velocities ``V`` (n_t, n) of ``handle.outputs``.
+
+    Returns
+    -------
+    dict
+        ``gear_axial`` {gear: (n_t,) m}, the axial displacement of every gear on a shaft with
+        a thrust bearing (beam and ANCF shafts: the gear node's x; modal shafts: the shaft's
+        rigid axial node, the AMM's ``<gear>.x``); ``bearing_force_x`` {bearing: (n_t,) N},
+        the axial force ``k_a x + c_a x'`` each thrust bearing transmits to the housing
+        (the AMM's ``<bearing>.force_x``).  ``{}`` without thrust bearings (the spur
+        model's outputs unchanged).
+    """
+    gb = handle.gearbox
+    thrust = handle.info.get("thrust_terms", [])
+    if not thrust:
+        return {}
+    out = {"gear_axial": {}, "bearing_force_x": {}}
+    el, pmap = handle.info["elements"], handle.info["point_map"]
+    held = {gb.bearings[i].shaft for i, _, _, _ in thrust}
+    for body in el.bodies:
+        point = el.points[body.point]
+        if body.name in handle.gear_translation_terms and point.shaft in held:
+            out["gear_axial"][body.name] = Q @ handle.row(pmap.terms(point, "x"))
+    for i, terms, k, c in thrust:
+        r = handle.row(terms)
+        out["bearing_force_x"][gb.bearings[i].name or f"bearing{i}"] = k * (Q @ r) + c * (V @ r)
     return out
 
 
