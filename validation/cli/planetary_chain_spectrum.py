@@ -11,7 +11,8 @@ strongest bearing on each of two shafts in the text, every sensor in JSON), the 
 ``--json`` the result's dictionary; ``--out DIR`` ``spectrum.json``, ``lines.csv``,
 ``spectrum.png``.  No time integration under the figure by default (a record of whole
 carrier revolutions takes minutes); ``--simulate S`` other than the parser's default
-integrates ``round(S f_c)`` revolutions (at least one) and marks its FFT bins.
+integrates ``round(S f_c)`` revolutions (at least one) from the static deflection after 8 s
+of settling and marks its FFT bins (Hann window) at the lines.
 
 Refused in one line, exit 2, nothing written: another ``--model`` than ``amm``, another
 ``--excitation`` than ``load``, an unknown sensor (the valid names listed), ``--speed-rpm
@@ -88,7 +89,7 @@ def _simulated(res, args):
     from validation.spectrum.planetary_chain_check import compare_chain
 
     revs = max(1, int(round(s * res.carrier_hz)))
-    chk = compare_chain(res, revolutions=revs, settle_s=2.0)
+    chk = compare_chain(res, revolutions=revs, settle_s=8.0)  # the 172 Hz mode to 3e-6
     sim = {nm: (np.array([d["frequency_hz"] for d in v]), np.array([d["time_bin"]
                                                                     for d in v]))
            for nm, v in chk.lines.items()}
