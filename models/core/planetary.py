@@ -43,6 +43,7 @@ import numpy as np
 from scipy.linalg import eig, eigh
 
 from floquet.resultstyle import ResultFields, figure_axes
+from models.bearings.planet import planet_bearing_stiffness
 from models.gears.planetary_mesh import stage_stiffness_laws
 from models.gears.planetary_phasing import planetary_mesh_geometry
 
@@ -80,6 +81,9 @@ class LumpedPlanetary:
         The matching dampers (N s/m; ``c_theta / r^2`` on ``u``); zero by default.
     c_bearing : float
         Planet bearing damping (N s/m), radial and tangential; zero by default.
+    k_bearing_matrix : tuple of 2 tuples of 2 float, optional
+        A rolling planet bearing's linearized stiffness (N/m) in each planet's radial /
+        tangential axes (:mod:`models.bearings.planet`); None: ``k_bearing`` on both.
     """
 
     mass: tuple
@@ -95,6 +99,7 @@ class LumpedPlanetary:
     c_support: tuple = (0.0, 0.0, 0.0)
     c_rotation: tuple = (0.0, 0.0, 0.0)
     c_bearing: float = 0.0
+    k_bearing_matrix: tuple | None = None
 
     @property
     def planet_count(self) -> int:
@@ -105,8 +110,9 @@ class LumpedPlanetary:
         return 9 + 3 * len(self.psi)
 
 
-def lumped_planetary(stage, sun_drives: bool = True,
-                     path: str = "planetary[0]") -> LumpedPlanetary:
+def lumped_planetary(stage, sun_drives: bool = True, path: str = "planetary[0]", *,
+                     sun_torque: float | None = None,
+                     carrier_speed: float = 0.0) -> LumpedPlanetary:
     """The lumped parameters of a described ``[[planetary]]`` stage.
 
     Base radii ``m Z cos(alpha) / 2`` of sun, ring and planet and the working centre
@@ -127,12 +133,18 @@ def lumped_planetary(stage, sun_drives: bool = True,
         The flank in contact (sets the working geometry of :func:`planetary_mesh_geometry`).
     path : str
         The stage's description path, for messages.
+    sun_torque, carrier_speed : float, optional
+        The static planet load of a rolling planet bearing (``planet.rolling``): sun torque
+        (N m) and carrier speed (rad/s); its Hertz law linearized there replaces
+        ``bearing_stiffness`` (:func:`models.bearings.planet.planet_bearing_stiffness`;
+        :func:`models.bearings.planet.planet_bearing_operating` reads them from a description).
 
     Raises
     ------
     ValueError
-        A member without ``mass`` or ``polar_inertia`` (named by its field path); a helical
-        stage (``helix_angle_deg`` > 0: :mod:`models.core.planetary_helical`).
+        A rolling planet bearing without ``sun_torque``; a member without ``mass`` or
+        ``polar_inertia`` (named by its field path); a helical stage (``helix_angle_deg`` >
+        0: :mod:`models.core.planetary_helical`).
     """
     if getattr(stage, "is_helical", False):
         raise ValueError(f"{path}.helix_angle_deg: {stage.helix_angle_deg:g}; expected a spur "
@@ -164,7 +176,20 @@ def lumped_planetary(stage, sun_drives: bool = True,
         c_support=tuple(float(m.support_damping) for m in members),
         c_rotation=tuple(float(m.torsional_damping) / rb[name] ** 2
                          for m, name in zip(members, CENTRAL, strict=True)),
-        c_bearing=float(stage.planet.bearing_damping))
+        c_bearing=float(stage.planet.bearing_damping),
+        k_bearing_matrix=_rolling_bearing(stage, sun_drives, path, sun_torque, carrier_speed))
+
+
+def _rolling_bearing(stage, sun_drives, path, sun_torque, carrier_speed):
+    """The rolling planet bearing's 2 x 2 stiffness as nested tuples, or None."""
+    if getattr(stage.planet, "rolling", None) is None:
+        return None
+    if sun_torque is None:
+        raise ValueError(f"{path}.planet.rolling: no static planet load; expected sun_torque "
+                         "(N m) to linearize the Hertz law at (planet_bearing_operating(gb) "
+                         "reads it from load.torque)")
+    k = planet_bearing_stiffness(stage, sun_torque, carrier_speed, sun_drives, path)
+    return tuple(tuple(float(v) for v in row) for row in k)
 
 
 @dataclass(frozen=True)
@@ -223,9 +248,15 @@ def planetary_springs(p: LumpedPlanetary) -> list[PlanetarySpring]:
         tangential[0:3] = (-math.sin(psi), math.cos(psi), 1.0)
         tangential[z + 1] = -1.0
         out += [PlanetarySpring("sun_mesh", j, p.k_sun_mesh, 0.0, sun),
-                PlanetarySpring("ring_mesh", j, p.k_ring_mesh, 0.0, ring),
-                PlanetarySpring("bearing", j, p.k_bearing, p.c_bearing, radial),
-                PlanetarySpring("bearing", j, p.k_bearing, p.c_bearing, tangential)]
+                PlanetarySpring("ring_mesh", j, p.k_ring_mesh, 0.0, ring)]
+        if p.k_bearing_matrix is None:
+            out += [PlanetarySpring("bearing", j, p.k_bearing, p.c_bearing, radial),
+                    PlanetarySpring("bearing", j, p.k_bearing, p.c_bearing, tangential)]
+        else:  # principal springs of the 2 x 2 (isotropic damping stays isotropic)
+            lam, vec = np.linalg.eigh(np.asarray(p.k_bearing_matrix, float))
+            out += [PlanetarySpring("bearing", j, float(lam[i]), p.c_bearing,
+                                    vec[0, i] * radial + vec[1, i] * tangential)
+                    for i in range(2)]
     return out
 
 

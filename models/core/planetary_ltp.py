@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 import numpy as np
 import scipy.linalg
 
+from models.bearings.planet import planet_bearing_operating
 from models.core.planetary import (
     LumpedPlanetary,
     lumped_planetary,
@@ -319,7 +320,8 @@ def mesh_damping_note(stage, path: str = "planetary[0]") -> str:
 def planetary_ltp(stage, mesh_frequency_hz: float, *, carrier_speed: float = 0.0,
                   gyroscopic: bool = False, mesh_damping_ratio: float | None = None,
                   mesh_damping: tuple[float, float] | None = None, sun_drives: bool = True,
-                  positions_rad=None, laws=None, phases=None) -> PlanetaryLTP:
+                  positions_rad=None, laws=None, phases=None,
+                  sun_torque: float | None = None) -> PlanetaryLTP:
     """The linear time-periodic model of a stand-alone planetary stage (lumped members).
 
     Parameters
@@ -346,6 +348,9 @@ def planetary_ltp(stage, mesh_frequency_hz: float, *, carrier_speed: float = 0.0
         Stiffness laws instead of :func:`stage_stiffness_laws` of the description.
     phases : array_like, shape (2N,), optional
         Mesh phases (cycles) instead of Parker & Lin's (e.g. all 0: planets in phase).
+    sun_torque : float, optional
+        Sun torque (N m) of a rolling planet bearing's static load (with ``carrier_speed``;
+        :func:`models.core.planetary.lumped_planetary`).
 
     Returns
     -------
@@ -359,7 +364,8 @@ def planetary_ltp(stage, mesh_frequency_hz: float, *, carrier_speed: float = 0.0
                                                and mesh_damping_ratio >= 0):
         raise ValueError(f"mesh_damping_ratio = {mesh_damping_ratio!r}: expected a finite "
                          "ratio >= 0")
-    p = lumped_planetary(stage, sun_drives)
+    p = lumped_planetary(stage, sun_drives, sun_torque=sun_torque,
+                         carrier_speed=carrier_speed)
     if positions_rad is not None:
         psi = np.asarray(positions_rad, float).reshape(-1)
         if psi.size != p.planet_count:
@@ -439,4 +445,5 @@ def planetary_ltp_of(gb, index: int = 0, **options) -> PlanetaryLTP:
     op = stage_operating_point(gb, index)
     options.setdefault("carrier_speed", op["carrier_speed"])
     options.setdefault("sun_drives", op["sun_drives"])
+    options.setdefault("sun_torque", planet_bearing_operating(gb, index).get("sun_torque"))
     return planetary_ltp(gb.planetary[index], op["mesh_frequency_hz"], **options)

@@ -566,4 +566,4 @@ def parse_gearbox(d: dict) -> Gearbox:
 
 # the field readers the planetary stages are read with (same messages and units)
 _READERS = types.SimpleNamespace(num=_num, int=_int, teeth=_teeth, str=_str, name=_name,
-                                 opt=_opt, table=_table, stiffness=_stiffness)
+                                 opt=_opt, table=_table, stiffness=_stiffness, rolling=_rolling)

@@ -59,7 +59,7 @@ import math
 from dataclasses import dataclass, field
 
 from models.description.errors import DescriptionError
-from models.description.schema import MeshStiffness
+from models.description.schema import MeshStiffness, RollingElements
 from models.gears.planetary_kinematics import MEMBERS, train_speed_ratios
 from models.gears.planetary_phasing import planetary_mesh_geometry
 
@@ -148,6 +148,9 @@ class PlanetSet:
     bearing_tilt_stiffness: float | None = None  # N m/rad, about the radial and tangential axes
     bearing_tilt_damping: float | None = None  # N m s/rad
     diametral_inertia: float | None = None  # kg m^2 about a diameter (polar / 2 when None)
+    # a rolling-element planet bearing (the [bearings.rolling] fields): its Hertz law,
+    # linearized at the static planet load, replaces bearing_stiffness (models.bearings.planet)
+    rolling: RollingElements | None = None
 
 
 @dataclass(frozen=True)
@@ -301,8 +304,21 @@ def _planets(path, d, read):
                                le=1),
         addendum_coefficient=read.num(f"{path}.addendum_coefficient",
                                       d.get("addendum_coefficient", 1.0), ge=0.25, le=2),
+        rolling=_planet_rolling(f"{path}.rolling", d.get("rolling"), read),
         **_optional_fields(path, d, read, _PLANET_3D),
     )
+
+
+def _planet_rolling(path, d, read):
+    """The planet bearing's ``rolling`` table, read as ``[bearings.rolling]`` (same fields and
+    checks); a localized defect is not built for planet bearings (refused naming it)."""
+    if d is None:
+        return None
+    if isinstance(d, dict) and "defect" in d:
+        raise DescriptionError(f"{path}.defect", d["defect"],
+                               "no defect on a planet bearing (localized defects are built for "
+                               "shaft bearings only in this version)")
+    return read.rolling(path, d)
 
 
 def _helix(path, d, read) -> dict:

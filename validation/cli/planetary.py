@@ -15,7 +15,8 @@ from __future__ import annotations
 
 import numpy as np
 
-from models.core.planetary import planetary_modes
+from models.bearings.planet import planet_bearing_operating
+from models.core.planetary import lumped_planetary, planetary_modes
 from models.core.planetary_ltp import mesh_damping_note, planetary_ltp_of, stage_operating_point
 from models.gears.planetary_faults import fault_period_cycles, stage_faults
 from validation.amm.planetary import planetary_floquet
@@ -82,7 +83,7 @@ def planetary_modes_data(gb, model: str = "amm") -> ModesData:
     if model == EXUDYN_MODEL:
         res = exudyn_planetary_modes(gb.planetary[0])
     else:
-        res = planetary_modes(gb.planetary[0])
+        res = planetary_modes(lumped_planetary(gb.planetary[0], **planet_bearing_operating(gb, 0)))
     f = np.asarray(res.frequencies)
     keep = f > 0
     note = EXUDYN_NOTE if model == EXUDYN_MODEL else MODEL_NOTE

@@ -14,6 +14,12 @@ from __future__ import annotations
 import math
 from fractions import Fraction
 
+from models.bearings.planet import (
+    planet_bearing_frequencies,
+    planet_bearing_load,
+    planet_bearing_operating,
+    planet_bearing_stiffness,
+)
 from models.gears.derived import mesh_mean_stiffness
 from models.gears.geometry import contact_ratio, motor_hz
 from models.gears.planetary_faults import fault_period_cycles, stage_fault_targets
@@ -106,13 +112,71 @@ def planetary_info_data(gb) -> dict:
         "fault_fundamental_hz": float(f0) * f,
         "mesh_period_cycles": [1] * len(gb.meshes),
     }
-    for item, kin in zip(d["planetary"], stages, strict=True):
+    for i, (item, kin) in enumerate(zip(d["planetary"], stages, strict=True)):
         item["mesh_harmonic"] = int(kin.mesh / f0)
+        if gb.planetary[i].planet.rolling is not None:
+            item["planet_bearing"] = _planet_bearing_data(gb, i, item)
     d["overall_ratio"] = float(abs(ratio[gb.load.shaft]))
     d["overall_ratio_exact"] = str(abs(Fraction(ratio[gb.load.shaft])))
     if gb.faults:
         _fault_period(gb, d, orders, ratio, stages, f)
     return d
+
+
+def _planet_bearing_data(gb, index: int, item: dict) -> dict:
+    """A rolling planet bearing's frequencies (carrier frame and fixed frame), static load
+    and linearized stiffness (:mod:`models.bearings.planet`)."""
+    st = gb.planetary[index]
+    v = item["speeds_hz"]
+    fr = planet_bearing_frequencies(st.planet.rolling, v["planet_relative_to_carrier"],
+                                    v["carrier"])
+    op = planet_bearing_operating(gb, index)
+    sun_drives = item["input_member"] == "sun"
+    ld = planet_bearing_load(st, op["sun_torque"], op["carrier_speed"], sun_drives)
+    out = {"frequencies_hz": {k: getattr(fr, k) for k in fr.UNITS},
+           "fixed_frame_hz": {k: list(v) for k, v in fr.fixed_frame().items()},
+           "origins": dict(fr.DESCRIPTIONS),
+           "sun_torque_n_m": op["sun_torque"], "load_n": ld.resultant.tolist(),
+           "load_magnitude_n": ld.magnitude, "centrifugal_load_n": ld.centrifugal_load,
+           "load_zone_angle_deg": ld.zone_angle_deg}
+    try:
+        k = planet_bearing_stiffness(st, op["sun_torque"], op["carrier_speed"], sun_drives,
+                                     f"planetary[{index}]")
+        out["stiffness_n_per_m"] = k.tolist()
+        out["stiffness_note"] = "Hertz law linearized at the static planet load"
+    except ValueError as exc:
+        out["stiffness_n_per_m"] = [[math.nan, math.nan], [math.nan, math.nan]]
+        out["stiffness_note"] = f"undetermined: {exc}"
+    return out
+
+
+def _planet_bearing_lines(b: dict) -> list[str]:
+    f, x = b["frequencies_hz"], b["fixed_frame_hz"]
+    fc = f["carrier_hz"]
+
+    def both(key):
+        return (f"{f[key]:.4f} Hz (fixed frame {x[key][0]:.4f} / {x[key][1]:.4f} Hz, "
+                f"-/+ carrier {fc:.4f} Hz)")
+
+    k = b["stiffness_n_per_m"]
+    return [
+        "    planet bearing (rolling, pin fixed on the carrier, planet "
+        f"{f['planet_relative_hz']:.4f} Hz relative to it; load fixed in the carrier frame, "
+        "zone fixed on the pin):",
+        f"      varying compliance Z f_cage {both('compliance_hz')}; cage {f['cage_hz']:.4f} "
+        "Hz relative to the pin",
+        f"      pin (inner-race) defect {both('inner_defect_hz')}, in the load zone always "
+        "(no modulation)",
+        f"      planet (outer-race) defect {both('outer_defect_hz')}, modulated at "
+        f"{f['outer_modulation_hz']:.4f} Hz (through the zone once per relative revolution)",
+        f"      element defect 2 BSF {both('element_defect_hz')}, modulated at "
+        f"{f['element_modulation_hz']:.4f} Hz (the cage)",
+        f"      static load {b['load_magnitude_n']:.4g} N (sun torque {b['sun_torque_n_m']:.4g} "
+        f"N m, centrifugal {b['centrifugal_load_n']:.4g} N), zone at "
+        f"{b['load_zone_angle_deg']:.2f} deg from the radial axis; stiffness radial "
+        f"{k[0][0]:.4g}, tangential {k[1][1]:.4g}, cross {k[0][1]:.4g} N/m "
+        f"({b['stiffness_note']})",
+    ]
 
 
 def _fault_period(gb, d: dict, orders: dict, ratio: dict, stages, f_motor: float) -> None:
@@ -158,6 +222,8 @@ def planetary_info_lines(d: dict) -> list[str]:
             f"{p:.4f}" for p in s["sun_planet_phases"]) + "; ring-planet " + ", ".join(
             f"{p:.4f}" for p in s["ring_planet_phases"])
             + f"; sun-ring {s['sun_ring_phase']:.4f}")
+        if "planet_bearing" in s:
+            lines += _planet_bearing_lines(s["planet_bearing"])
     if "overall_ratio" in d:
         lines.append(f"  load / motor speed {d['overall_ratio']:.5g} ({d['overall_ratio_exact']}), "
                      f"common fundamental = motor x {d['fundamental_of_motor']}, period "
