@@ -21,15 +21,18 @@ direction of travel).
   located switches, else the HBM's own samples as ``dR/dU`` sees them) on the full state,
   in a real harmonic layout (real eigenproblem, a third of the complex one's time); dense
   eigenvalues, the basis chosen by the project's eigenvector-centred selection
-  (:mod:`floquet.selection`) and its convergence in H checked against the basis selected from
-  the leading ``H' = H - max(2, H // 4)`` blocks of the same matrix; H is raised from
+  (:mod:`floquet.selection`) and its convergence in H checked against the eigenvalues of the
+  leading ``H' = H - max(2, H // 4)`` blocks of the same matrix (each selected exponent
+  against its own image there, matched one to one; eigenvalues only); H is raised from
   ``max(4, H_orbit / 4)`` by doubling to the orbit's ``H_orbit`` until that change is below
   ``tol`` (a smooth linearization, no contact loss, needs few blocks, at least twice its
   highest harmonic; with contact loss only the orbit's own ``H_orbit``, whose change from
   ``3 H_orbit / 4`` spans the mesh harmonics: a lower truncation's change can miss them).  Where the
   selection is not determined (a family missing, the change from ``H'`` to ``H`` above
   ``tol``, the stability verdict within that change of the unit circle, or a Hill matrix
-  above ``dense_max`` rows) the monodromy route answers instead, and the result says which.
+  above ``dense_max`` rows) the monodromy route answers instead, and the result says which;
+  with ``small_state_rows`` (the continuation's ``stability_method="auto"``) it answers
+  directly at orbits with contact loss of a small state, where it is the cheaper route.
 * :func:`classify`: fold (+1), period doubling (-1) or Neimark-Sacker (complex pair) from the
   critical multiplier.
 """

@@ -36,6 +36,16 @@ moduli bounded by its own rate (:mod:`floquet.nonlinear.adaptive`) computes the 
 ``nonlinear --json`` command (defaults: H = 30, 449 points) alternating with the tree before
 (d49f2b4), load 9-10: 230 / 223 s before, 129 / 125 s now (monodromy at 120 points instead of
 260), the same speeds, stable flags and DTE.
+
+The gear pair's stability (:func:`bench_nonlinear_stability`, 9 rotated rounds, load 9-11 on
+2 cores: wall ratios spread 0.8-1.55, so the process-time ratios are quoted too): the tree
+before (cf65fef) and this one, 9 alternating rounds each in its own process: with / without
+1.24 / 1.25 (process time; without 1.37 -> 1.09 s, with 1.69 -> 1.34 s: the HBM Jacobian
+from the harmonics of a, b makes the march ~20 % faster, the stability ~20 % cheaper: the
+same ratio); ``stability_method="auto"`` (the monodromy at the orbits with contact loss)
+1.15 wall / 1.20 process time in the same rounds as 1.27 / 1.26 for the default.  The
+testbed continuation of ``over_brute_force`` (200 speeds, 420 points) 3.24 -> 3.03 s
+process time, the same points and DTE to 12 digits.
 """
 
 from __future__ import annotations
@@ -119,6 +129,8 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
         ``stats``), ``points_per_s`` (with stability), ``with_over_without`` (median of the
         rounds' ratios, each with / without of the same round), ``with_over_without_rounds``
         (each round's), ``ratio_spread`` (their min, max), ``ratio_of_medians``,
+        ``cpu_with_over_without``, ``cpu_auto_over_without`` (the same from the process
+        time: less disturbed by other processes on a loaded machine),
         ``auto_s``, ``auto_over_without``, ``auto_ratio_spread``, ``auto_points_per_s``,
         ``auto_stable_as_every_point``, ``bifurcations_auto`` (the same for the auto
         route), ``every_point_over_without``, ``monodromy_over_without``, the
@@ -135,12 +147,14 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
             "monodromy": dict(stability=True, stability_method="monodromy",
                               stability_stride=1)}
     times = {k: [] for k in runs}
+    cpu = {k: [] for k in runs}
     last, shares = {}, []
 
     def timed(k):
-        tic = time.perf_counter()
+        tic, cic = time.perf_counter(), time.process_time()
         last[k] = continuation(sysm, a, b, **opts, **runs[k])
         times[k].append(time.perf_counter() - tic)
+        cpu[k].append(time.process_time() - cic)
 
     continuation(sysm, a, b, stability=True, **opts)  # warm-up (imports, caches)
     cycle = ("without", "hill", "auto")
@@ -154,6 +168,10 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
     med = {k: float(np.median(v)) for k, v in times.items()}
     ratios = [h / w for h, w in zip(times["hill"], times["without"], strict=True)]
     auto = [h / w for h, w in zip(times["auto"], times["without"], strict=True)]
+
+    def cpu_ratio(k):
+        return float(np.median([h / w for h, w in zip(cpu[k], cpu["without"], strict=True)]))
+
     st = last["hill"].stats
 
     def bifs(k):
@@ -167,6 +185,8 @@ def bench_nonlinear_stability(rounds: int = 9, reference_rounds: int = 1) -> dic
             "with_over_without_rounds": ratios,
             "ratio_spread": (float(min(ratios)), float(max(ratios))),
             "ratio_of_medians": med["hill"] / med["without"],
+            "cpu_with_over_without": cpu_ratio("hill"),
+            "cpu_auto_over_without": cpu_ratio("auto"),
             "auto_s": med["auto"], "auto_over_without": float(np.median(auto)),
             "auto_ratio_spread": (float(min(auto)), float(max(auto))),
             "auto_points_per_s": len(last["auto"]) / med["auto"],
