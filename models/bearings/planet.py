@@ -40,6 +40,7 @@ radial / tangential axes, anisotropic when the law is (stiffer along the load th
 
 from __future__ import annotations
 
+import functools
 import math
 from dataclasses import dataclass
 
@@ -56,9 +57,12 @@ __all__ = ["PlanetBearingFrequencies", "PlanetBearingLoad", "planet_bearing_freq
            "planet_bearing_load", "planet_bearing_stiffness", "planet_bearing_operating",
            "stage_sun_torque", "CAGE_SAMPLES"]
 
-#: Cage angles per element-pass period in the mean stiffness (the trapezoidal mean of a smooth
-#: periodic function; its error is below 1e-9 relative on the shipped example at 32).
-CAGE_SAMPLES = 32
+#: Cage angles per element-pass period in the mean stiffness. With clearance the loaded set
+#: switches inside the period, so the equally spaced mean converges at first order: on the
+#: shipped example (14 rollers, 5 um clearance) 128 samples are within 2.8e-4 (relative, largest
+#: entry) of 4096 (32: 1.7e-3, 256: 1.0e-4), 0.2 s; without clearance 32 are within 4.1e-5
+#: of 2048 (contact is lost only at +-90 deg from the load).
+CAGE_SAMPLES = 128
 
 
 @dataclass(frozen=True, repr=False)
@@ -207,11 +211,18 @@ def planet_bearing_stiffness(stage, sun_torque: float, carrier_speed: float = 0.
                          "a load torque (load.torque) to linearize the Hertz law at")
     law = hertz_law(rolling, f"{path}.planet.rolling")
     # the load_zone convention: the inner ring (pin) is pushed by -load relative to the planet
-    cs = stiffness_over_cage_angle(-ld.resultant, rolling.elements, law.constant, law.exponent,
-                                   rolling.radial_clearance, rolling.contact_angle_deg,
-                                   samples=samples)
-    k = np.asarray(cs.mean, float)
+    k = np.array(_mean_stiffness(tuple(-ld.resultant), rolling.elements, law.constant,
+                                 law.exponent, rolling.radial_clearance,
+                                 rolling.contact_angle_deg, int(samples)))
     return 0.5 * (k + k.T)
+
+
+@functools.lru_cache(maxsize=64)
+def _mean_stiffness(load, z, constant, exponent, clearance, contact_angle_deg, samples):
+    """The cage-averaged 2 x 2 (nested tuples; cached: every model build of a stage asks)."""
+    cs = stiffness_over_cage_angle(np.array(load), z, constant, exponent, clearance,
+                                   contact_angle_deg, samples=samples)
+    return tuple(tuple(float(v) for v in row) for row in cs.mean)
 
 
 def stage_sun_torque(gb, index: int = 0) -> float:
