@@ -37,10 +37,13 @@ def test_v3_offset_db_closed_form():
 
 
 @pytest.mark.slow
-def test_v3_free_lines_fail_from_the_old_static_start(monkeypatch):
-    """The derived bands see the start error: from the old start modes 4 and 12 lie far
-    outside them (measured -2.8 / -3.0 dB against bands 1.5 / 1.2, +13 against 2.7); from
-    the equilibrium every judged free line is inside (the V3 pass test)."""
+@pytest.mark.parametrize("setting", ["paper", "converged"])
+def test_v3_free_lines_fail_from_the_old_static_start(monkeypatch, setting):
+    """The derived bands see the start error.  V3's settings before (the descriptions'
+    Rayleigh shafts against an 8-element beam): from the old start modes 4 and 12 lie far
+    outside them (measured -2.8 / -3.0 dB against bands 1.5 / 1.2, +13 against 2.7).  V3's
+    default (Timoshenko pinned, 32-element beam): mode 4 -2.35 / -2.82 dB against 1.18 /
+    0.81.  From the equilibrium every judged free line is inside (the V3 pass test)."""
     import models.exudyn.simulate as es
     import models.exudyn.static as eb
     from validation.suite.cases import v3_spectra as v3
@@ -49,8 +52,16 @@ def test_v3_free_lines_fail_from_the_old_static_start(monkeypatch):
     monkeypatch.setattr(eb, "finite_rotation_parameters", lambda h, q: np.array(q, float))
     monkeypatch.setattr(es, "solve_static_state",
                         lambda h, time=0.0, absolute_tolerance=1e-6: eb.static_initial_state(h))
-    r = get_case("V3").run(testbed(), quick=True)
+    opts = {"elements_per_shaft": 8, "shaft_theory": None} if setting == "paper" else {}
+    r = get_case("V3").run(testbed(), quick=True, **opts)
     c = _free(r)
     assert not c.passed
     modes = {s.split(" mode ")[1].split()[0] for s in c.values["outside"]}
-    assert {"4", "12"} <= modes, c.values["outside"]
+    if setting == "paper":
+        assert {"4", "12"} <= modes, c.values["outside"]
+    else:
+        assert "4" in modes, c.values["outside"]
+        for s in c.values["outside"]:
+            if " mode 4 " in s:  # not marginal: beyond 1.5 times its band (measured 2.0, 3.5)
+                db, band = float(s.split(" dB")[0].split()[-1]), float(s.split("band ")[1][:-1])
+                assert abs(db) > 1.5 * band, s

@@ -25,25 +25,16 @@ record) is within the amplitude band, at a frequency within the per-peak toleran
   12``, step ``h``) plus the two models' own difference of the k-th undamped natural
   frequency at mean mesh stiffness, computed here.
 
-The reference's shaft physics, measured (V3's setting, 22 lowest modes against the beam
-h^2-extrapolated from 32/64 elements): the beam elements are shear-deformable
-(Timoshenko); at 8 elements per shaft they are -0.35 to +2.5 % off (mode 9: 929.0 Hz
-against 911.5; 16 elements up to 0.8 %, 32 up to 0.19 %), which offsets the missing shear
-of the default AMM's Rayleigh shafts (the paper's Eq. 5; +0.04 to +3.8 %: mode 9 923.6
-Hz).  So V3 at 8 elements compares the paper's model against a beam model that is not
-converged and agrees by that cancellation, within the models' difference it reports.  With
-``shaft_theory="timoshenko"`` (the beam's physics) the AMM is within 0.13 % of the
-converged beam and its mode 9 is 911.5 Hz, on the stage-1 mesh line (912.0 Hz): the
-reference must be converged there.  At 32 elements (Exudyn's
-static solve then needs its tolerance above the round-off floor,
-:data:`models.exudyn.static.STATIC_RELATIVE_TOLERANCE_PER_ELEMENT`) every peak is explained
-and the free lines are inside their bands, but the stage-2 mesh line (547.2 Hz) is -0.4 /
--0.2 dB against derived bands of 0.3 / 0.2 dB (quick; the AMM's lumped shaft torsion: with
-``torsion="distributed"`` the forced lines pass, 0.64 of their bands, but the prediction
-then leaves strongly damped shapes undetermined).  The simulation uses Exudyn's sparse
-linear solver (the signals equal the dense solver's to 4e-10 of their range; CPU per
-simulated 10 ms on this machine: 0.9 s at 8 elements dense, 1.1 s at 16 and 1.9 s at 32
-sparse, 4.8 s at 32 dense).
+Shaft physics, measured (22 lowest modes against the beam h^2-extrapolated from 32/64
+elements): the Timoshenko beams at 8 elements are -0.35 to +2.5 % off (16: 0.8 %, 32: 0.19 %),
+offsetting the default Rayleigh AMM's missing shear (+0.04 to +3.8 %): V3 at 8 elements
+agreed by that cancellation.  So V3 pins ``shaft_theory="timoshenko"`` (the beam's physics;
+AMM within 0.13 %; mode 9 then on the stage-1 mesh line, 911.5 / 912.0 Hz) and converges
+the reference: 32 elements per shaft.  Lumped against distributed torsion also moves forced lines
+(547.2 Hz: -0.36 / -0.16 / -0.16 dB per sensor; the 32-element beam -0.4 / -0.2 / -0.2):
+the forced model band adds that change of the prediction (:func:`torsion_lumping_db`).
+Exudyn's sparse solver (as the dense one to 4e-10; CPU per 10 ms at 32 elements 2.2 s, dense
+4.8 s, 8 elements dense 0.65 s).
 
 A peak is explained by a line of comparable strength (within 20 dB) at its frequency.
 
@@ -76,37 +67,31 @@ lines of paired, isolated modes (a MAC partner in the beam model, no neighbour c
 the two models' difference of its frequency: close modes mix their shapes and cannot be
 paired one to one, here modes 10/11, 2.9 Hz apart; no comparable line within 4 bins).
 
-Measured: quick (0.15 s), every judged line inside its band, forced |dB| / band at most
-0.58, free at most 0.54 (11 free lines: modes 1-5, 7; mode 7 -1.6 dB against 2.9, of which
-damping 1.7); full (0.4 s), see the report (forced 0.58, free 0.5-0.8: mode 8 +1.9 dB in
-gear 1's angular velocity against 3.2).  Negative control of the free-line bands: the
-beam simulation from the static start used before (below) fails them (mode 4 -2.8 / -3.0
-dB against 1.5 / 1.2, mode 12 +13 against 2.7; tests/test_v3_free_lines.py).
+Measured: quick (0.15 s; 36 s CPU), every judged line inside its band, forced |dB| / band
+at most 0.64, free at most 0.70 (12 free-line peaks); before, Rayleigh at 8 elements: 0.58 /
+0.54, full run forced 0.58, free 0.5-0.8 (full not re-measured at 32).  Negative control
+of the free-line bands: the beam simulation from the static start used before (below) fails
+them (Rayleigh, 8 elements: mode 4 -2.8 / -3.0 dB against 1.5 / 1.2, mode 12 +13 against
+2.7; tests/test_v3_free_lines.py).
 
-Cause of the free-line differences, measured: (1) damping: the beam model lost
-the shafts' torsional damping (Exudyn's ``ObjectBeamGeometricallyExact`` drops the section
-damping matrix); mended in ``models.exudyn.build`` (one torsional dashpot per segment
-between stations, as the AMM has it).  (2) the start: the beam simulation started from the
-linear static deflection with its small rotations taken as the nodes' Tait-Bryan angles
-(``NodeRigidBodyRxyz``); with the shafts' static wind-up (0.01-0.04 rad) those describe
-tilts turned by the wind-up angle, 2.6e-6 rad (1 %) off the beam's equilibrium.  The
-static load is linear, so the free lines (the small difference between the static start
-and the periodic state) took a free vibration of that size: modes 4 -2.6 dB, 11 +9, 12
-+10, 14 +12, 15 +15, 21/22 +26/+28 against the beam model's own Floquet prediction, all
-shrinking with the load torque (a tenth of it: modes 4-15 within 2.6 dB), and gone when the
-simulation starts from the beam's equilibrium (Exudyn's static solver): then the Exudyn
-run and a trapezoidal integration of the beam's linearization (same start, same step) give
-the same fitted lines within 0.1 dB.  Mended in ``models.exudyn.shafts``
-(:func:`~models.exudyn.shafts.finite_rotation_parameters`, 99 % of the offset) and, for
-V3, ``simulate_exudyn(static_solve=True)`` (the rest).  The shafts do not spin in the
-beam model (vibration coordinates about the nominal rotation), so there are no gyroscopic
-terms to miss.  Excluded before: generalized-alpha's numerical damping (below 0.02 1/s up to
-3 kHz at rho_inf = 0.9, h = 12.5 us), the record treatment (a least-squares fit gives the
-same differences as the FFT).
-The tables give every peak's dB
-difference.  The report gives each peak's match, the coverage of the band by the tolerance
-windows of the significant lines and the chance that every peak of a random set would be
-explained (coverage to the power of the number of peaks).
+Cause of the free-line differences, measured: (1) damping: Exudyn's
+``ObjectBeamGeometricallyExact`` drops the section damping matrix; mended in
+``models.exudyn.build`` (one torsional dashpot per segment between stations, as the AMM).
+(2) the start: the linear static deflection's small rotations taken as the nodes' Tait-Bryan
+angles (``NodeRigidBodyRxyz``) describe, with the shafts' static wind-up (0.01-0.04 rad),
+tilts turned by the wind-up angle, 2.6e-6 rad (1 %) off the equilibrium; the free lines took
+a free vibration of that size (modes 4 -2.6 dB, 11 +9, 12 +10, 14 +12, 15 +15, 21/22
++26/+28 against the beam's own Floquet prediction, shrinking with the load torque), gone from
+the beam's equilibrium: then the Exudyn run and a trapezoidal integration of the beam's
+linearization (same start and step) give the same fitted lines within 0.1 dB.  Mended by
+:func:`~models.exudyn.shafts.finite_rotation_parameters` (99 % of the offset) and
+``simulate_exudyn(static_solve=True)`` (the rest).  The beam shafts do not spin (vibration
+coordinates about the nominal rotation): no gyroscopic terms to miss.  Excluded before:
+generalized-alpha's numerical damping (below 0.02 1/s to 3 kHz at rho_inf = 0.9, h = 12.5
+us), the record treatment (a least-squares fit gives the same differences as the FFT).
+The tables give every peak's dB difference; the report each peak's match, the band's
+coverage by the significant lines' tolerance windows and the chance that every peak of a
+random set would be explained (coverage to the power of the number of peaks).
 """
 
 from __future__ import annotations
@@ -173,6 +158,7 @@ class Match:
     model_db: float = np.inf  # derived band: AMM vs beam (first-order estimate)
     damping_db: float = np.nan  # free lines: beam-over-AMM effect of the modal damping
     first_order_db: float = np.inf  # free lines: the participation ratio part of model_db
+    torsion_db: float = 0.0  # forced lines: lumped -> distributed torsion (model_db part)
 
     @property
     def derived_db(self) -> float:
@@ -189,8 +175,7 @@ def _simulate(lin: Gearbox, duration: float, elements: int, fs: float):
                  for i in range(len(lin.meshes)))
     import exudyn as exu
 
-    # the sparse linear solver: the same Newton iterates (to round-off), 2.6x less CPU at 32
-    # elements per shaft (604 coordinates) than the dense one
+    # sparse linear solver: as the dense one to round-off, 2.1x less CPU at 32 elements
     settings = default_simulation_settings(duration, None, fs)
     settings.linearSolver.solverType = exu.LinearSolverType.EigenSparse
     out = simulate_exudyn(lin, model="beam", duration=duration, sample_rate_hz=fs,
@@ -211,6 +196,24 @@ def offset_db(t, decay, offset_hz, accuracy_hz) -> float:
     g0 = float(hann_bin_gain(t, decay, offset_hz)[0])
     g = hann_bin_gain(t, decay, np.array([offset_hz - accuracy_hz, offset_hz + accuracy_hz]))
     return float(np.max(np.abs(20 * np.log10(np.maximum(g, 1e-300) / max(g0, 1e-300)))))
+
+
+def torsion_lumping_db(pred_gb: Gearbox, names, fmax: float) -> dict:
+    """The prediction's own change (dB) of each forced line when the shafts' torsion is
+    distributed instead of lumped (the beam reference's torsion): ``{(sensor, harmonic):
+    dB}``; empty when every shaft's torsion is already distributed."""
+    if all(sh.torsion == "distributed" for sh in pred_gb.shafts):
+        return {}
+    dist = pred_gb
+    for i in range(len(pred_gb.shafts)):
+        dist = with_value(dist, f"shafts[{i}].torsion", "distributed")
+    out = {}
+    preds = [predict_spectrum(g, names, excitation="load", fmax_hz=fmax, min_relative=1e-7)
+             for g in (pred_gb, dist)]
+    for nm in names:
+        a, b = ({ln.harmonic: ln.amplitude for ln in p.sensors[nm].lines} for p in preds)
+        out.update({(nm, j): _db(b[j], a[j]) for j in a if j in b})
+    return out
 
 
 def model_frequencies(lin: Gearbox, elements: int):
@@ -516,6 +519,7 @@ class _Setup:
     duration: float
     elements: int
     rel_height: float
+    torsion_db: dict  # torsion_lumping_db(...)
 
 
 def _damping_ratios(pred, names, fa, n_modes: int) -> np.ndarray:
@@ -563,8 +567,9 @@ def _setup(gb: Gearbox, quick: bool, step, prediction_gearbox, elements_per_shaf
     zeta = _damping_ratios(pred, names, fa, modes[0][0].size)
     excitation = sorted({ln.frequency_hz for nm in names for ln in pred.sensors[nm].lines
                          if ln.kind == "mesh"})
+    tors = torsion_lumping_db(pred_gb, names, fmax)
     return _Setup(names, pred, sim, sig, t, h, fa, fb, model_rel, modes, zeta, excitation,
-                  fs, fmax, duration, elements_per_shaft, rel_height)
+                  fs, fmax, duration, elements_per_shaft, rel_height, tors)
 
 
 def _with_bands(st: _Setup, m, s, lines, nm) -> list:
@@ -586,8 +591,10 @@ def _with_bands(st: _Setup, m, s, lines, nm) -> list:
             sA, sB = modes[4]
             ddb = damping_db(t, x.line.decay_rate, sA[k], sB[modes[2][k]],
                              x.peak_hz - f_bin)
+        tdb = abs(st.torsion_db.get((nm, x.line.harmonic), 0.0)) \
+            if x.line.kind in ("mesh", "forced") else 0.0
         m2.append(dataclasses.replace(x, expected_bin=e_bin, amp_db=adb, estimator_db=est,
-                                      model_db=mdl, damping_db=ddb))
+                                      model_db=mdl + tdb, damping_db=ddb, torsion_db=tdb))
         if x.line.kind in ("basis", "sideband"):
             # free lines: their frequency comes from the record (the estimator's
             # accuracy enters the bin amplitude), and the models' modal damping
@@ -709,20 +716,18 @@ def _free_seen_check(st: _Setup, n_free: int) -> Check:
 
 
 def pinned_theory(gb: Gearbox, shaft_theory: str) -> Gearbox:
-    """``gb`` with every shaft's ``shaft_theory`` set (``"timoshenko"``: the beam
-    reference's physics)."""
+    """``gb`` with every shaft's ``shaft_theory`` set (``"timoshenko"``: the beam's)."""
     for i in range(len(gb.shafts)):
         gb = with_value(gb, f"shafts[{i}].shaft_theory", shaft_theory)
     return gb
 
 
 def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None,
-        prediction_gearbox: Gearbox | None = None, elements_per_shaft: int = 8,
-        rel_height: float = 1e-3, shaft_theory: str | None = None) -> CaseResult:
+        prediction_gearbox: Gearbox | None = None, elements_per_shaft: int = 32,
+        rel_height: float = 1e-3, shaft_theory: str | None = "timoshenko") -> CaseResult:
     """Run V3.  ``prediction_gearbox`` (default ``gb``) is the description the prediction
-    is computed from: a deliberately different one makes the check fail.
-    ``shaft_theory`` (optional) is pinned on every shaft of both (module docstring: the
-    reference's physics is Timoshenko)."""
+    is computed from: a deliberately different one makes the check fail.  ``shaft_theory``
+    is pinned on every shaft of both (the beam reference's; None keeps the descriptions')."""
     t0 = time.perf_counter()
     if shaft_theory is not None:
         gb = pinned_theory(gb, shaft_theory)
