@@ -44,11 +44,15 @@ from validation.amm.rolling import (
     rolling_static_state,
 )
 
-__all__ = ["RollingLines", "rolling_steady_state", "rolling_linear_system", "fit_lines", "METHOD"]
+__all__ = ["RollingLines", "rolling_steady_state", "rolling_linear_system", "fit_lines",
+           "merge_frequencies", "rational_relations", "METHOD", "METHOD_SEVERAL"]
 
 #: the route named in every result
 METHOD = ("two-frequency harmonic balance (mesh f_m, ball pass BPFO of {names}), "
           "linearized about the static load")
+#: the route with several distinct element-pass frequencies
+METHOD_SEVERAL = ("{d}-frequency harmonic balance (mesh f_m, ball passes BPFO of {names}), "
+                  "linearized about the static load")
 
 
 class RollingLines(ResultBunch):
@@ -60,10 +64,13 @@ class RollingLines(ResultBunch):
     (:class:`floquet.quasiforced.QuasiForcedResponse` of ``xi``), ``static_state``
     (``x_s``), ``lines`` (list of dict: ``k``, ``frequency_hz``, ``origin``, ``amplitude``
     ((2 n_b,), m: one-sided amplitude of each rolling bearing's displacement y, z),
-    ``along_load`` ((n_b,), m: along its static load), ``second_order`` ((2,), m: the
+    ``along_load`` ((n_b,), m: along its static load), ``second_order`` ((2 n_b,), m: the
     response to the Hertzian force's quadratic term of the first-order lines, the size of
-    the linearization error)), ``bearing_stiffness_variation`` ({bearing: peak-to-peak /
-    mean of the tangent stiffness along the load}), ``model`` (the AMM model), ``forces``
+    the linearization error)), ``base_frequencies_hz`` ((1 + m,), Hz: f_0 and the distinct
+    element-pass frequencies), ``frequency_names``, ``rational_relations`` (list of
+    ``(a, c, p, q)``: ``p f_a = q f_c`` among the distinct ones),
+    ``bearing_stiffness_variation`` ({bearing: peak-to-peak / mean of the tangent stiffness
+    along the load}), ``model`` (the AMM model), ``forces``
     (:class:`validation.amm.rolling.RollingBearingForces`).
     """
 
@@ -98,6 +105,80 @@ def _bearing_series(forces, x_s, fb_hz, n_samples):
     Fh = np.fft.fft(F, axis=0) / n_samples
     Kh = np.fft.fft(K, axis=0) / n_samples
     return Fh, Kh
+
+
+def merge_frequencies(fb_hz, rtol: float = 1e-9):
+    """Distinct element-pass frequencies of the rolling bearings, in order of first
+    appearance, and each bearing's direction index.
+
+    Bearings whose frequencies agree to ``rtol`` (the same geometry on one shaft) share a
+    frequency direction: their stiffness series add.  Rational relations between distinct
+    frequencies (the same bearing on shafts geared by tooth ratios) are kept as separate
+    directions: see :func:`rational_relations`.
+
+    Parameters
+    ----------
+    fb_hz : sequence of float
+        Element-pass frequency of each rolling bearing (Hz).
+    rtol : float
+        Relative tolerance of "equal".
+
+    Returns
+    -------
+    freqs : list of float
+        Distinct frequencies (Hz).
+    group : list of int
+        Direction index (0-based, into ``freqs``) of each bearing.
+    """
+    freqs, group = [], []
+    for f in fb_hz:
+        hit = [a for a, g in enumerate(freqs) if abs(f - g) <= rtol * max(abs(f), abs(g))]
+        if hit:
+            group.append(hit[0])
+        else:
+            freqs.append(float(f))
+            group.append(len(freqs) - 1)
+    return freqs, group
+
+
+def rational_relations(freqs_hz, max_order: int = 20, rtol: float = 1e-9) -> list:
+    """Small-integer relations ``p f_a = q f_c`` (``p + q <= max_order``, coprime) between
+    the distinct frequencies, within ``rtol``: list of ``(a, c, p, q)``.
+
+    The lattice keeps such frequencies as independent directions: the forced steady state
+    is the torus solution evaluated on the trajectory (unique for a damped system; lines of
+    distinct lattice vectors on one frequency are added as complex amplitudes), so it is
+    exact whatever the relation; only the lines' naming then has several lattice vectors.
+    """
+    out = []
+    for a in range(len(freqs_hz)):
+        for c in range(a + 1, len(freqs_hz)):
+            r = freqs_hz[c] / freqs_hz[a]
+            for q in range(1, max_order):
+                p = round(r * q)
+                if p >= 1 and p + q <= max_order and math.gcd(p, q) == 1 and \
+                        abs(p / q - r) <= rtol * r:
+                    out.append((a, c, p, q))
+                    break
+    return out
+
+
+def _series_per_direction(forces, x_s, freqs, group, n_samples):
+    """Per frequency direction: the Fourier series over its period ``1 / f_a`` of the
+    Hertzian force (``(n_samples, 2 n_b)``) and tangent (``(n_samples, 2 n_b, 2 n_b)``) of
+    the bearings of that direction (the others' blocks zero); each bearing's block depends
+    on its own cage angle only."""
+    out = []
+    for a, fa in enumerate(freqs):
+        sel = np.concatenate([[2 * b, 2 * b + 1] for b, g in enumerate(group) if g == a])
+        t = np.arange(n_samples) / (n_samples * fa)
+        F = np.zeros((n_samples, 2 * forces.nb))
+        K = np.zeros((n_samples, 2 * forces.nb, 2 * forces.nb))
+        for i, tt in enumerate(t):
+            F[i, sel] = forces.bearing_loads(tt, x_s).reshape(-1)[sel]
+            K[i][np.ix_(sel, sel)] = forces.tangent(tt, x_s)[np.ix_(sel, sel)]
+        out.append((np.fft.fft(F, axis=0) / n_samples, np.fft.fft(K, axis=0) / n_samples))
+    return out
 
 
 def fit_lines(t, y, frequencies_hz) -> np.ndarray:
@@ -136,30 +217,34 @@ def _codes(k: np.ndarray, span: int) -> np.ndarray:
 
 
 def _second_order(forces, x_s, res, qs, rows, fb_hz, h_rel=1e-3):
-    """Per lattice line: the response (m, (L, 2)) at the bearing to the Hertzian force's
-    quadratic term ``1/2 F''[u, u]`` of the first-order lines ``u_k = R xi_k`` (cage-mean
-    second derivative, through the mean system): the size of what the linearization leaves
-    out, e.g. the product of the BPFO and mesh displacements at mesh +- BPFO."""
+    """Per lattice line: the response (m, (L, 2 n_b)) at the bearings to the Hertzian
+    force's quadratic term ``1/2 F''[u, u]`` of the first-order lines ``u_k = R xi_k``
+    (cage-mean second derivative of each bearing, through the mean system): the size of
+    what the linearization leaves out, e.g. the product of the BPFO and mesh displacements
+    at mesh +- BPFO.  ``fb_hz``: each bearing's element-pass frequency (Hz, (n_b,))."""
     u_s = rows @ x_s
     h = h_rel * max(float(np.abs(u_s).max()), 1e-12)
-    t = np.arange(16) / (16 * fb_hz)
-    D = np.zeros((2, 2, 2))     # D[a] = d K_b / d u_a (cage mean)
-    for a in range(2):
-        dx = np.linalg.lstsq(rows, h * np.eye(2)[a], rcond=None)[0]
-        D[a] = np.mean([(forces.tangent(tt, x_s + dx) - forces.tangent(tt, x_s - dx))[:2, :2]
-                        for tt in t], axis=0) / (2 * h)
-    U = res.X @ rows.T                         # (L, 2)
+    nb = rows.shape[0] // 2
+    U = res.X @ rows.T                         # (L, 2 n_b)
     nodes = res.nodes
     span = 2 * int(np.abs(nodes).max()) + 1
     code = {int(c): i for i, c in enumerate(_codes(nodes, span))}
     pair = _codes((nodes[:, None, :] + nodes[None, :, :]).reshape(-1, nodes.shape[1]), span)
     idx = np.array([code.get(int(c), -1) for c in pair])
-    Q = 0.5 * np.einsum("abc,ib,jc->ija", D, U, U).reshape(-1, 2)
-    f2 = np.zeros((nodes.shape[0], 2), complex)
     ok = idx >= 0
-    np.add.at(f2, idx[ok], Q[ok])
+    f2 = np.zeros((nodes.shape[0], 2 * nb), complex)
+    for b in range(nb):
+        sl = slice(2 * b, 2 * b + 2)
+        t = np.arange(16) / (16 * fb_hz[b])
+        D = np.zeros((2, 2, 2))     # D[a] = d K_b / d u_a (cage mean)
+        for a in range(2):
+            dx = np.linalg.lstsq(rows, h * np.eye(2 * nb)[2 * b + a], rcond=None)[0]
+            D[a] = np.mean([(forces.tangent(tt, x_s + dx) - forces.tangent(tt, x_s - dx))[sl, sl]
+                            for tt in t], axis=0) / (2 * h)
+        Q = 0.5 * np.einsum("abc,ib,jc->ija", D, U[:, sl], U[:, sl]).reshape(-1, 2)
+        np.add.at(f2[:, sl], idx[ok], Q[ok])
     M, C, K = qs.mean()
-    out = np.zeros((nodes.shape[0], 2))
+    out = np.zeros((nodes.shape[0], 2 * nb))
     for m, w in enumerate(res.line_frequencies):
         if not np.any(f2[m]):
             continue
@@ -171,7 +256,8 @@ def _second_order(forces, x_s, res, qs, rows, fb_hz, h_rel=1e-3):
 def rolling_linear_system(gb, *, speed_rpm: float | None = None,
                           modes_per_plane: int = DEFAULT_MODES_PER_PLANE,
                           basis: str = DEFAULT_BASIS, harmonics=None, fmax_hz: float = 2000.0,
-                          bearing_variation: bool = True, n_samples: int = 256) -> dict:
+                          bearing_variation: bool = True, n_samples: int = 256,
+                          frozen=()) -> dict:
     """The AMM model of ``gb`` linearized about its static state (module doc): the
     quasi-periodic system of ``xi`` on ``omega = 2 pi (f_0, f_b)`` and its forcing.
 
@@ -200,28 +286,51 @@ def rolling_linear_system(gb, *, speed_rpm: float | None = None,
     w_motor = model.speed_rpm / 60.0
     fb = [forces.parts[b]["cage_order"] * w_motor * forces.parts[b]["Z"]
           for b in range(forces.nb)]
-    if forces.nb != 1:
-        raise ValueError(f"gb.bearings: {forces.nb} rolling bearings; this route carries one "
-                         "element-pass frequency (one rolling bearing)")
     names = [gb.bearings[i].name or f"bearing{i}" for i in forces.indices]
-    Fh, Kh = _bearing_series(forces, x_s, fb[0], n_samples)
+    freqs, group = merge_frequencies(fb)
+    m_dir = len(freqs)
     if harmonics is None:
-        harmonics = (int(math.ceil(fmax_hz / f0)) + 1, 6)
+        harmonics = (int(math.ceil(fmax_hz / f0)) + 1,) + (6,) * m_dir
     H = [int(h) for h in harmonics]
+    if len(H) != 1 + m_dir:
+        raise ValueError(f"harmonics: expected {1 + m_dir} integers (mesh and "
+                         f"{m_dir} ball-pass frequencies), got {harmonics!r}")
+    if forces.nb == 1:
+        Fh, Kh = _bearing_series(forces, x_s, fb[0], n_samples)
+        series = [(Fh, Kh)]
+    else:
+        series = _series_per_direction(forces, x_s, freqs, group, n_samples)
     Kamm = model.K_harmonics(max(H[0], int(model.harmonics.max())))
     R, RtKlR = forces.R, forces.RtKlR
-    Kq = {(j, 0): v.copy() for j, v in Kamm.items() if j >= 0}
-    Kq[(0, 0)] = Kq[(0, 0)] - RtKlR + R.T @ Kh[0].real @ R
-    F = {(j, 0): -(v @ x_s) for j, v in Kamm.items() if j >= 0}
-    F[(0, 0)] = F[(0, 0)] + model.f + RtKlR @ x_s - R.T @ Fh[0].real
+    zero = (0,) * (1 + m_dir)
+    Kq = {(j,) + zero[1:]: v.copy() for j, v in Kamm.items() if j >= 0}
+    F = {(j,) + zero[1:]: -(v @ x_s) for j, v in Kamm.items() if j >= 0}
+    K0 = sum(Kh_a[0].real for _, Kh_a in series)
+    F0 = sum(Fh_a[0].real for Fh_a, _ in series)
+    Kq[zero] = Kq[zero] - RtKlR + R.T @ K0 @ R
+    F[zero] = F[zero] + model.f + RtKlR @ x_s - R.T @ F0
+    unknown = set(frozen) - set(names)
+    if unknown:
+        raise ValueError(f"frozen: {sorted(unknown)!r}: expected names of rolling bearings "
+                         f"{names!r}")
+    for b, nm in enumerate(names):
+        if nm in frozen:     # held at its cage-mean stiffness and force
+            Fh_a, Kh_a = series[group[b]]
+            series[group[b]] = (Fh_a.copy(), Kh_a.copy())
+            series[group[b]][0][1:, 2 * b:2 * b + 2] = 0.0
+            series[group[b]][1][1:, 2 * b:2 * b + 2, 2 * b:2 * b + 2] = 0.0
     if bearing_variation:
-        for m in range(1, min(H[1] + 2, n_samples // 2)):
-            Kq[(0, m)] = R.T @ Kh[m] @ R
-            F[(0, m)] = -(R.T @ Fh[m])
+        for a, (Fh_a, Kh_a) in enumerate(series):
+            for m in range(1, min(H[1 + a] + 2, n_samples // 2)):
+                key = tuple(m if c == 1 + a else 0 for c in range(1 + m_dir))
+                Kq[key] = R.T @ Kh_a[m] @ R
+                F[key] = -(R.T @ Fh_a[m])
     qs = QuasiPeriodicSystem.from_harmonics(model.M, model.C, Kq,
-                                            [2 * math.pi * f0, 2 * math.pi * fb[0]])
+                                            [2 * math.pi * f0] + [2 * math.pi * v for v in freqs])
+    Fh, Kh = series[0] if forces.nb == 1 else (None, None)
     return {"system": qs, "forcing": F, "harmonics": H, "model": model, "forces": forces,
-            "x_s": x_s, "angles": angles, "fb_hz": fb[0], "names": names, "Fh": Fh, "Kh": Kh}
+            "x_s": x_s, "angles": angles, "fb_hz": fb[0], "names": names, "Fh": Fh, "Kh": Kh,
+            "bearing_hz": fb, "frequencies_hz": freqs, "group": group, "series": series}
 
 
 def rolling_steady_state(gb, *, speed_rpm: float | None = None,
@@ -229,13 +338,17 @@ def rolling_steady_state(gb, *, speed_rpm: float | None = None,
                          basis: str = DEFAULT_BASIS, harmonics=None, fmax_hz: float = 2000.0,
                          tol: float = 1e-4,
                          bearing_variation: bool = True, n_samples: int = 256,
-                         min_relative: float = 1e-9) -> RollingLines:
+                         min_relative: float = 1e-9, frozen=()) -> RollingLines:
     """The two-frequency steady state of ``gb`` with its rolling bearings (module doc).
 
     Parameters
     ----------
     gb : Gearbox
-        With at least one ``[bearings.rolling]`` (one element-pass frequency, healthy).
+        With at least one healthy ``[bearings.rolling]``.  Each distinct element-pass
+        frequency is one more base frequency: ``omega = 2 pi (f_0, f_b1, ..., f_bm)``;
+        bearings with equal ones (to 1e-9) share a direction
+        (:func:`merge_frequencies`); rational relations between distinct ones are named in
+        the message and kept as independent directions (:func:`rational_relations`).
     speed_rpm : float, optional
         Motor speed (default the description's).
     modes_per_plane, basis
@@ -246,9 +359,9 @@ def rolling_steady_state(gb, *, speed_rpm: float | None = None,
         ``enriched`` basis at 2, 3 and 4 (converged to 4 digits); the AMM time integration
         of each of these models agrees with its own lines to 1.2e-3 (stage 1 and 2 x1,
         BPFO).  The ``modes`` basis with 2 per plane is 80 % low on stage 2's x1.
-    harmonics : (int, int), optional
-        Lattice truncation: harmonics of the mesh fundamental and of BPFO (total degree);
-        default ``(ceil(fmax_hz / f_0) + 1, 6)``.
+    harmonics : sequence of 1 + m int, optional
+        Lattice truncation: harmonics of the mesh fundamental and of each distinct BPFO
+        (total degree); default ``(ceil(fmax_hz / f_0) + 1, 6, ..., 6)``.
     fmax_hz : float
         Highest frequency of interest (Hz): sets the default truncation.
     tol : float
@@ -260,6 +373,9 @@ def rolling_steady_state(gb, *, speed_rpm: float | None = None,
         Samples of the bearing law per element-pass period.
     min_relative : float
         Lines below this fraction of the largest are not listed.
+    frozen : collection of str
+        Names of rolling bearings held at their cage-mean stiffness and force (the control
+        without one bearing's varying compliance); empty: none.
 
     Returns
     -------
@@ -267,39 +383,60 @@ def rolling_steady_state(gb, *, speed_rpm: float | None = None,
     """
     lin = rolling_linear_system(gb, speed_rpm=speed_rpm, modes_per_plane=modes_per_plane,
                                 basis=basis, harmonics=harmonics, fmax_hz=fmax_hz,
-                                bearing_variation=bearing_variation, n_samples=n_samples)
+                                bearing_variation=bearing_variation, n_samples=n_samples,
+                                frozen=frozen)
     qs, F, H, model, forces = (lin[k] for k in ("system", "forcing", "harmonics", "model",
                                                  "forces"))
-    x_s, angles, fb, names, Kh = lin["x_s"], lin["angles"], [lin["fb_hz"]], lin["names"], \
-        lin["Kh"]
+    x_s, angles, fb, names = lin["x_s"], lin["angles"], lin["bearing_hz"], lin["names"]
+    group, freqs = lin["group"], lin["frequencies_hz"]
+    dir_names = [", ".join(nm for nm, g in zip(names, group, strict=True) if g == a)
+                 for a in range(len(freqs))]
     f0 = model.fundamental_hz
     res = quasi_forced_response(qs, F, H, tol=tol)
     rows = forces.R
-    band = _second_order(forces, x_s, res, qs, rows, fb[0])
+    band = _second_order(forces, x_s, res, qs, rows, fb)
     pos = {tuple(k): i for i, k in enumerate(res.nodes)}
     e = np.array([[math.cos(angles[i]), math.sin(angles[i])] for i in forces.indices])
     mesh_h = dict(zip(model.mesh_names, (int(h) for h in model.harmonics), strict=True))
     lines = []
     for ln in res.lines(rows, min_relative):
         k = ln["k"]
-        if k[0] < 0 or (k[0] == 0 and k[1] < 0):
+        first = next((v for v in k if v), 0)
+        if first < 0:
             k = tuple(-v for v in k)
-        amp = ln["amplitude"]
-        along = np.abs(e[0] @ (rows @ res.coefficient(ln["k"]))) * \
-            (1 if ln["frequency_hz"] == 0 else 2)
+        fac = 1 if ln["frequency_hz"] == 0 else 2
+        c = res.coefficient(ln["k"])
+        along = np.array([np.abs(e[b] @ (rows[2 * b:2 * b + 2] @ c)) * fac
+                          for b in range(forces.nb)])
         lines.append({"k": k, "frequency_hz": ln["frequency_hz"],
-                      "origin": _origin(k, mesh_h, names), "amplitude": amp,
-                      "along_load": np.array([along]),
-                      "second_order": (1 if ln["frequency_hz"] == 0 else 2)
-                      * band[pos[tuple(ln["k"])]]})
-    ka = np.array([e[0] @ Kh_t[:2, :2] @ e[0] for Kh_t in
-                   np.fft.ifft(Kh, axis=0).real * n_samples])
-    method = METHOD.format(names=", ".join(names))
+                      "origin": _origin(k, mesh_h, dir_names), "amplitude": ln["amplitude"],
+                      "along_load": along, "second_order": fac * band[pos[tuple(ln["k"])]]})
+    variation = {}
+    for b, nm in enumerate(names):
+        Kh = lin["series"][group[b]][1][:, 2 * b:2 * b + 2, 2 * b:2 * b + 2]
+        ka = np.array([e[b] @ Kh_t @ e[b] for Kh_t in
+                       np.fft.ifft(Kh, axis=0).real * n_samples])
+        variation[nm] = float(np.ptp(ka) / np.mean(ka))
+    if len(freqs) == 1:
+        method = METHOD.format(names=dir_names[0])
+    else:
+        method = METHOD_SEVERAL.format(d=1 + len(freqs), names="; ".join(dir_names))
+    rel = rational_relations(freqs)
+    msg = f"{method}: {res.message}"
+    if len(set(group)) < len(group):
+        msg += "; bearings with one element-pass frequency share a direction"
+    if rel:
+        msg += ("; rational relations " + ", ".join(
+            f"{p} BPFO ({dir_names[a]}) = {q} BPFO ({dir_names[c]})" for a, c, p, q in rel)
+            + " kept as independent directions (the forced steady state is the torus "
+            "solution on the trajectory: exact; lines on one frequency added)")
     return RollingLines(
-        method=method, success=bool(res.success),
-        message=f"{method}: {res.message}", fundamental_hz=f0,
+        method=method, success=bool(res.success), message=msg, fundamental_hz=f0,
         mesh_frequencies_hz=dict(zip(model.mesh_names, model.mesh_frequencies_hz.tolist(),
                                      strict=True)),
-        bpfo_hz=dict(zip(names, fb, strict=True)), bearings=names, response=res,
+        bpfo_hz=dict(zip(names, fb, strict=True)), bearings=names,
+        base_frequencies_hz=np.array([f0] + list(freqs)),
+        frequency_names=["mesh fundamental"] + [f"BPFO ({nm})" for nm in dir_names],
+        rational_relations=rel, response=res,
         static_state=x_s, lines=lines, model=model, forces=forces, system=qs,
-        bearing_stiffness_variation={names[0]: float(np.ptp(ka) / np.mean(ka))})
+        bearing_stiffness_variation=variation)
