@@ -138,3 +138,53 @@ def test_healthy_cases_share_one_record(monkeypatch):
     # negative control: another tolerance is another record, integrated afresh
     d = bd.bearing_dataset_case(gb, location="outer", rtol=1e-7, **kw)
     assert len(calls) == 2 and not np.array_equal(a.signal, d.signal)
+
+
+def _hann_amplitudes(v):
+    """Amplitude spectrum with the periodic Hann window of the record's own length, so that
+    a record and a finer sampling of the same times estimate the same window integral."""
+    w = 0.5 - 0.5 * np.cos(2 * np.pi * np.arange(v.size) / v.size)
+    return np.abs(np.fft.rfft((v - v.mean()) * w)) * 2 / w.sum()
+
+
+def test_dataset_record_is_anti_aliased():
+    """A dataset case's record (outer-race spall, 0.1 s at 12 kHz) against the same
+    simulation's output at 48 kHz, unfiltered, over the same instants (the truth): in the
+    pass band (to 0.45 fs) the spectra agree to the filter's ripple (1e-5 of the strongest
+    line), the BPFO lines x1-5 to 1e-5 of themselves, and nowhere up to fs / 2 does the
+    record exceed the truth by more than that (the filter only takes away; folded content
+    would add).  Negative control: the same 48 kHz output sampled at 12 kHz without the
+    filter (the old path) misses all three by > 1e-3 (the Hertzian contact's content above
+    fs / 2, ~30 dB under the strongest line, folds into the band)."""
+    from models.sensors import HOUSING_MASS_KG
+    from validation.amm.antialias import filter_margin
+    from validation.amm.rolling import simulate_bearing_fault
+    from validation.sweep.bearing_dataset import bearing_dataset_case
+
+    gb = load_gearbox(EXAMPLES / "bearing_6205.toml")
+    fs, dur, opts = 12000.0, 0.1, {"bearing": "input-motor-side", "width_deg": 10.0}
+    case = bearing_dataset_case(gb, location="outer", duration=dur, fs=fs, **opts)
+    assert case["n_samples"] == round(dur * fs) and case["fs_hz"] == fs
+    assert case["antialias"].startswith("Kaiser FIR low-pass at 4 x fs")
+    assert case["passband_hz"] == 0.45 * fs and case["stopband_db"] == 100.0
+    margin = filter_margin(fs)
+    ref = simulate_bearing_fault(gb, location="outer", duration=dur + 2 * margin, fs=4 * fs,
+                                 rtol=1e-6, **opts)
+    start = int(np.searchsorted(ref.t, ref.t[0] + margin - 0.5 / (4 * fs)))
+    x, truth48 = case["signal"], ref.signal / HOUSING_MASS_KG
+    # the record's first sample is one of the 4 instants at 48 kHz from the margin on: the one
+    # where the record is nearest the unfiltered output (elsewhere it is a quarter step off)
+    s0 = min(range(start, start + 4),
+             key=lambda s: float(np.std(truth48[s:s + 4 * x.size:4] - x)))
+    true = _hann_amplitudes(truth48[s0:s0 + 4 * x.size])[:x.size // 2 + 1]
+    f = np.fft.rfftfreq(x.size, 1 / fs)
+    band = (f > 3 / dur) & (f < 0.45 * fs)        # above the mean's window spread
+    top = true[band].max()
+    k = np.round(np.arange(1, 6) * case["bpfo"] * dur).astype(int)
+    errors = {}
+    for name, rec in (("filtered", x), ("plain", truth48[s0:s0 + 4 * x.size:4])):
+        a = _hann_amplitudes(rec)
+        errors[name] = (np.max(np.abs(a - true)[band]) / top, np.max(a - true) / top,
+                        np.max(np.abs(a[k] - true[k]) / true[k]))
+    assert max(errors["filtered"]) < 1e-5, errors
+    assert min(errors["plain"]) > 1e-3, errors

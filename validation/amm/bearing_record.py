@@ -11,8 +11,9 @@ with them at ``fs - 112 BPFO = 24.9 Hz`` (and ``111 BPFO - fs`` = 82.5 Hz) and t
 ``BPFO`` multiples, sidebands no bearing line predicts.  A data-acquisition system filters
 before it samples; :func:`bearing_fault_record` does the same: the simulation's output at
 ``oversample`` times ``fs``, a linear-phase Kaiser low-pass (flat to ``PASS_FRACTION fs``,
-``ATTENUATION_DB`` down from ``fs / 2``), then every ``oversample``-th sample.  The
-integration is the same (its steps are set by its tolerance, not by the output grid).
+``ATTENUATION_DB`` down from ``fs / 2``), then every ``oversample``-th sample
+(:mod:`validation.amm.antialias`).  The integration is the same (its steps are set by its
+tolerance, not by the output grid).
 """
 
 from __future__ import annotations
@@ -21,72 +22,18 @@ import math
 
 import numpy as np
 
+from validation.amm.antialias import (
+    ATTENUATION_DB,
+    OVERSAMPLE,
+    PASS_FRACTION,
+    antialias_decimate,
+    antialias_note,
+    filter_margin,
+)
 from validation.amm.rolling import BearingFaultRecord, simulate_bearing_fault
 
 __all__ = ["antialias_decimate", "bearing_fault_record", "OVERSAMPLE", "PASS_FRACTION",
            "ATTENUATION_DB"]
-
-#: output samples of the simulation per record sample
-OVERSAMPLE = 4
-#: the record is flat (ripple 10^(-ATTENUATION_DB / 20)) up to this fraction of its rate
-PASS_FRACTION = 0.45
-#: attenuation (dB) from half the record's rate up
-ATTENUATION_DB = 100.0
-
-
-def _lowpass(fs_in: float, fs_out: float, attenuation_db: float, pass_fraction: float):
-    from scipy import signal
-
-    width = (0.5 - pass_fraction) * fs_out
-    numtaps, beta = signal.kaiserord(attenuation_db, width / (0.5 * fs_in))
-    return signal.firwin(numtaps | 1, (pass_fraction * fs_out + 0.5 * fs_out) / 2,
-                         window=("kaiser", beta), fs=fs_in)
-
-
-def antialias_decimate(x, fs_in: float, factor: int, *, attenuation_db: float = ATTENUATION_DB,
-                       pass_fraction: float = PASS_FRACTION) -> tuple[np.ndarray, int]:
-    """Low-pass and keep every ``factor``-th sample (module docstring).
-
-    Parameters
-    ----------
-    x : (N,) array
-        Signal sampled at ``fs_in`` (Hz).
-    fs_in : float
-        Its sample rate (Hz).
-    factor : int
-        Decimation factor (>= 1); the output rate is ``fs_in / factor``.
-    attenuation_db : float
-        Stop-band attenuation (dB) from half the output rate up, and the pass-band ripple
-        ``10^(-attenuation_db / 20)``.
-    pass_fraction : float
-        Pass-band edge as a fraction of the output rate (< 0.5).
-
-    Returns
-    -------
-    y : (M,) array
-        The decimated signal, ``y[i]`` at input sample ``skip + factor i`` (zero phase).
-    skip : int
-        Input samples dropped at the start: the filter's half length on each side is left
-        out (there the filter would see the record's edge).
-    """
-    if isinstance(factor, bool) or not isinstance(factor, int) or factor < 1:
-        raise ValueError(f"factor = {factor!r}: expected a whole number >= 1")
-    if not 0 < pass_fraction < 0.5:
-        raise ValueError(f"pass_fraction = {pass_fraction!r}: expected 0 < x < 0.5")
-    x = np.asarray(x, float)
-    if factor == 1:
-        return x.copy(), 0
-    from scipy.signal import fftconvolve
-
-    h = _lowpass(float(fs_in), float(fs_in) / factor, attenuation_db, pass_fraction)
-    half = h.size // 2
-    if x.size <= 2 * half + factor:
-        raise ValueError(f"x = array of {x.size} samples: expected more than the filter's "
-                         f"{h.size} taps ({2 * half + factor} samples)")
-    mean = float(np.mean(x))
-    y = fftconvolve(x - mean, h, mode="valid") + mean   # y[j] centred on x[j + half]
-    skip = half + (-half) % factor                       # keep the original sample grid
-    return y[skip - half::factor], skip
 
 
 def bearing_fault_record(gb=None, *, duration: float = 1.0, fs: float = 20000.0,
@@ -117,8 +64,11 @@ def bearing_fault_record(gb=None, *, duration: float = 1.0, fs: float = 20000.0,
     Returns
     -------
     BearingFaultRecord
-        As :func:`simulate_bearing_fault` (``t`` from ``settle``), ``labels`` with
-        ``antialias`` (the filter in words) and ``settle_s``.
+        As :func:`simulate_bearing_fault` (``t`` from ``settle`` plus the filter's margin
+        :func:`validation.amm.antialias.filter_margin`, ``duration fs`` samples), ``labels`` with
+        ``antialias`` (the filter in words), ``oversample``, ``passband_hz`` (the flat band's
+        edge, Hz; NaN without a filter), ``stopband_db`` (attenuation from ``fs / 2``, dB;
+        NaN without a filter) and ``settle_s``.
     """
     if isinstance(oversample, bool) or not isinstance(oversample, int) or oversample < 1:
         raise ValueError(f"oversample = {oversample!r}: expected a whole number >= 1")
@@ -128,23 +78,22 @@ def bearing_fault_record(gb=None, *, duration: float = 1.0, fs: float = 20000.0,
     if not (isinstance(settle, int | float) and math.isfinite(settle) and settle >= 0):
         raise ValueError(f"settle = {settle!r}: expected a time >= 0 (s)")
     fs_sim = float(fs) * oversample
-    margin = 0.0
-    if oversample > 1:
-        margin = (_lowpass(fs_sim, fs, ATTENUATION_DB, PASS_FRACTION).size // 2
-                  + 2 * oversample) / fs_sim
+    margin = filter_margin(fs, oversample)
     rec = simulate_bearing_fault(gb, duration=settle + duration + 2 * margin, fs=fs_sim,
                                  seed=seed, noise=0.0, **options)
     t0 = float(rec.t[0])
     y, skip = antialias_decimate(rec.signal, fs_sim, oversample)
     t = rec.t[skip::oversample][:y.size]
-    keep = (t >= t0 + settle - 1e-12) & (t < t0 + settle + duration - 1e-12)
+    start, tol = t0 + settle + margin, 0.5 / fs_sim  # the filter's margin before the record
+    keep = (t >= start - tol) & (t < start + duration - tol)
     t, y = t[keep], y[keep]
     if noise > 0:
         y = y + np.random.default_rng(seed + 1).normal(0.0, noise, y.size)
-    how = ("none (the integrator's output at fs)" if oversample == 1 else
-           f"Kaiser FIR low-pass at {oversample} x fs, flat to {PASS_FRACTION:g} fs, "
-           f"{ATTENUATION_DB:g} dB from fs / 2")
+    how = antialias_note(oversample)
     return BearingFaultRecord(
         t=t, signal=y, fs=float(fs), shaft_hz=rec.shaft_hz, frequencies=rec.frequencies,
-        labels={**rec.labels, "antialias": how, "settle_s": float(settle)},
+        labels={**rec.labels, "antialias": how, "oversample": oversample,
+                "passband_hz": PASS_FRACTION * fs if oversample > 1 else math.nan,
+                "stopband_db": ATTENUATION_DB if oversample > 1 else math.nan,
+                "settle_s": float(settle)},
         simulation=rec.simulation)

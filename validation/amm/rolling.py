@@ -46,6 +46,14 @@ from models.bearings.description import hertz_law, rolling_frequencies
 from models.description.schema import BearingDefect, RollingElements
 from models.gears.geometry import shaft_speed_ratios
 from models.testbed import testbed
+from validation.amm.antialias import (
+    ATTENUATION_DB,
+    OVERSAMPLE,
+    PASS_FRACTION,
+    antialias_decimate,
+    antialias_note,
+    filter_margin,
+)
 from validation.amm.drive import described_amm
 from validation.amm.simulate import simulate, static_state
 from validation.common.results import SimulateData
@@ -595,12 +603,21 @@ def rolling_simulate_data(gb, duration: float, sample_rate_hz: float, modes_per_
     for a description with rolling bearings: the same names, the bearing forces those the
     bearings transmit to the housing (Hertzian load plus damper for the rolling ones).
 
+    The signals are anti-aliased (:mod:`validation.amm.antialias`): the integration's output
+    at :data:`OVERSAMPLE` times ``sample_rate_hz``, a Kaiser FIR low-pass flat to 0.45 of the
+    rate and 100 dB down from half of it, every :data:`OVERSAMPLE`-th sample kept (the
+    Hertzian contact's ball-pass harmonics above half the rate would fold into the band).
+    The integration runs :func:`filter_margin` longer on each side; ``t`` starts there.
+
     Returns
     -------
     validation.common.results.SimulateData
+        With ``antialias`` (the filter in words), ``passband_hz`` and ``stopband_db``.
     """
-    res = simulate_rolling(gb, duration, modes_per_plane=modes_per_plane, basis=basis,
-                           profile=True if profile else None, dt_out=1.0 / sample_rate_hz)
+    fs_sim = float(sample_rate_hz) * OVERSAMPLE
+    margin = filter_margin(sample_rate_hz)
+    res = simulate_rolling(gb, duration + 2 * margin, modes_per_plane=modes_per_plane,
+                           basis=basis, profile=True if profile else None, dt_out=1.0 / fs_sim)
     r, amm = res.simulation, res.model
     sig = {}
     for g in gb.gears:
@@ -618,7 +635,16 @@ def rolling_simulate_data(gb, duration: float, sample_rate_hz: float, modes_per_
         label = b.name or f"bearing{i}"
         sig[f"{label}.force_y"] = fb[:, 0]
         sig[f"{label}.force_z"] = fb[:, 1]
-    return SimulateData({"model": "amm", **variant, "t": r.t, "signals": sig,
+    names = list(sig)
+    y, skip = antialias_decimate(np.column_stack([sig[k] for k in names]), fs_sim, OVERSAMPLE)
+    t = r.t[skip::OVERSAMPLE][:y.shape[0]]
+    tol = 0.5 / fs_sim
+    keep = (t >= r.t[0] + margin - tol) & (t < r.t[0] + margin + duration + tol)
+    sig = {k: y[keep, j] for j, k in enumerate(names)}
+    return SimulateData({"model": "amm", **variant, "t": t[keep], "signals": sig,
+                         "antialias": antialias_note(OVERSAMPLE),
+                         "passband_hz": PASS_FRACTION * sample_rate_hz,
+                         "stopband_db": ATTENUATION_DB,
                          "wall_time_s": r.wall_time, "realtime_factor": r.simulated_per_wall,
                          "method": r.method,
                          "rolling_bearings": "nonlinear Hertzian force (time integration; "

@@ -19,7 +19,15 @@ seeded white sensor noise.  The records are written and exported as the gear ``d
 ``seed``, ``noise_rms``
 ``shaft_hz``, ``ftf``, ``bpfo``, ``bpfi``, ``bsf``: the bearing's frequencies (Hz) at its
 shaft's speed; ``rms``, ``kurtosis``, ``crest_factor``: of the record (m/s^2, Pearson's, peak
-over RMS)
+over RMS), i.e. of the anti-aliased record
+``antialias``, ``passband_hz``, ``stopband_db``: how the record was sampled.  The records are
+anti-aliased as an acquisition system's: the integrator's dense output at ``oversample`` (4)
+times ``fs``, a linear-phase Kaiser FIR low-pass flat to ``0.45 fs`` (``passband_hz``; ripple
+1e-5) and 100 dB down from ``fs / 2`` (``stopband_db``), then every 4th sample
+(:func:`validation.amm.bearing_record.bearing_fault_record`); the simulation runs the filter's
+half length (5.4 ms at 12 kHz) longer on each side.  Without it the Hertzian contact's
+ball-pass harmonics above ``fs / 2`` fold into the band (``oversample = 1``: the plain
+output, ``antialias = "none ..."``, ``passband_hz`` and ``stopband_db`` NaN).
 
 Healthy cases (``fault_size = 0``) that differ only by the options a healthy record does not
 depend on (``location``, ``width_deg``, ``slip_percent``, ``angle_deg``; ``seed`` and
@@ -42,7 +50,9 @@ import numpy as np
 
 from floquet.resultstyle import ResultBunch
 from models.sensors import HOUSING_MASS_KG
-from validation.amm.rolling import SKF_6205, simulate_bearing_fault
+from validation.amm.antialias import OVERSAMPLE
+from validation.amm.bearing_record import bearing_fault_record
+from validation.amm.rolling import SKF_6205
 from validation.common.jsonify import canonical_json
 
 __all__ = ["BEARING_LABELS", "BEARING_SIGNAL", "BearingDatasetCase", "bearing_dataset_case",
@@ -50,7 +60,7 @@ __all__ = ["BEARING_LABELS", "BEARING_SIGNAL", "BearingDatasetCase", "bearing_da
 
 #: the bearing labels and frequencies a case adds to the gear dataset's columns
 BEARING_LABELS = ("location", "width_deg", "slip_percent", "bearing", "crest_factor", "ftf",
-                  "bpfo", "bpfi", "bsf")
+                  "bpfo", "bpfi", "bsf", "antialias", "passband_hz", "stopband_db")
 _LOCATIONS = ("outer", "inner", "element")
 #: healthy records a worker keeps (:func:`healthy_record`)
 CACHE_SIZE = 4
@@ -62,7 +72,9 @@ _FAULT_SIZE = 20e-6  # m: bearing_dataset_case's default spall depth
 #: what the exported signal of a bearing_dataset sweep is (the manifest's ``signal``)
 BEARING_SIGNAL = ("housing acceleration proxy (force of the faulted bearing on the housing "
                   "along its static load / models.sensors.HOUSING_MASS_KG), time integration "
-                  "with the rolling-element forces + noise")
+                  "with the rolling-element forces, through the anti-alias filter of the "
+                  "'antialias' label (default: Kaiser FIR at 4 x fs, flat to 0.45 fs, 100 dB "
+                  "from fs / 2, decimated), + noise")
 
 
 class BearingDatasetCase(ResultBunch):
@@ -72,7 +84,7 @@ class BearingDatasetCase(ResultBunch):
     UNITS = {"fault_size": "m", "width_deg": "deg", "slip_percent": "%", "speed_rpm": "rpm",
              "load_torque": "N m", "noise_rms": "m/s^2", "fs_hz": "Hz", "shaft_hz": "Hz",
              "ftf": "Hz", "bpfo": "Hz", "bpfi": "Hz", "bsf": "Hz", "rms": "m/s^2",
-             "signal": "m/s^2"}
+             "passband_hz": "Hz", "stopband_db": "dB", "signal": "m/s^2"}
     DESCRIPTIONS = {"signal": "housing acceleration proxy (bearing force / housing mass) "
                     "with sensor noise"}
 
@@ -97,7 +109,8 @@ def bearing_dataset_case(gb, location: str = "outer", fault_size: float = _FAULT
                          seed: int = 0, noise_rms: float = 0.0, duration: float = 0.5,
                          fs: float = 12000.0, angle_deg: float | None = None,
                          rtol: float = 1e-6, keep_signal: bool = True,
-                         model: str = "amm", compiled: bool = True) -> BearingDatasetCase:
+                         model: str = "amm", compiled: bool = True,
+                         oversample: int = OVERSAMPLE) -> BearingDatasetCase:
     """One labelled bearing-fault record (module docstring).
 
     Parameters
@@ -131,6 +144,11 @@ def bearing_dataset_case(gb, location: str = "outer", fault_size: float = _FAULT
     compiled : bool
         The bearing law compiled (default) or in numpy (the reference implementation of the
         same equations; :class:`validation.amm.rolling.RollingBearingForces`).
+    oversample : int
+        The integrator's output at ``oversample fs``, anti-alias filtered and decimated to
+        ``fs`` (:func:`validation.amm.bearing_record.bearing_fault_record`; default 4: flat
+        to 0.45 fs, 100 dB from fs / 2); 1: the output at ``fs``, no filter (folded content
+        above ``fs / 2``).
 
     Returns
     -------
@@ -145,16 +163,20 @@ def bearing_dataset_case(gb, location: str = "outer", fault_size: float = _FAULT
         raise ValueError(f"model = {model!r}: the bearing_dataset analysis supports 'amm' "
                          "only (the time integration with rolling-element forces)")
     _check(location, fault_size, noise_rms, duration, fs)
+    bad = _bad_value(gb, "oversample", oversample)
+    if bad:
+        raise ValueError(f"oversample = {oversample!r}: expected {bad}")
     healthy = fault_size == 0
     if healthy:
         rec = healthy_record(gb, bearing, float(duration), float(fs), float(rtol),
-                             bool(compiled))
+                             bool(compiled), int(oversample))
     else:
-        rec = simulate_bearing_fault(gb, bearing=bearing, location=location,
-                                     depth=float(fault_size), width_deg=float(width_deg),
-                                     angle_deg=angle_deg, slip_percent=float(slip_percent),
-                                     duration=float(duration), fs=float(fs), seed=int(seed),
-                                     rtol=float(rtol), compiled=bool(compiled))
+        rec = bearing_fault_record(gb, bearing=bearing, location=location,
+                                   depth=float(fault_size), width_deg=float(width_deg),
+                                   angle_deg=angle_deg, slip_percent=float(slip_percent),
+                                   duration=float(duration), fs=float(fs), seed=int(seed),
+                                   rtol=float(rtol), compiled=bool(compiled),
+                                   oversample=int(oversample))
     x = np.asarray(rec.signal, float) / HOUSING_MASS_KG
     if noise_rms > 0:
         x = x + np.random.default_rng([int(seed), 1]).normal(0.0, float(noise_rms), x.size)
@@ -171,6 +193,8 @@ def bearing_dataset_case(gb, location: str = "outer", fault_size: float = _FAULT
         "ftf": float(f.ftf), "bpfo": float(f.bpfo), "bpfi": float(f.bpfi), "bsf": float(f.bsf),
         "rms": rms, "kurtosis": float(np.mean(xc ** 4) / rms ** 4) if rms > 0 else math.nan,
         "crest_factor": float(np.max(np.abs(xc)) / rms) if rms > 0 else math.nan,
+        "antialias": rec.labels["antialias"], "passband_hz": rec.labels["passband_hz"],
+        "stopband_db": rec.labels["stopband_db"],
     }
     if keep_signal:
         out["signal"] = x
@@ -178,10 +202,10 @@ def bearing_dataset_case(gb, location: str = "outer", fault_size: float = _FAULT
 
 
 def healthy_record(gb, bearing, duration: float, fs: float, rtol: float,
-                   compiled: bool = True):
-    """The healthy bearing's record (:func:`validation.amm.rolling.simulate_bearing_fault`
-    with ``location=None``, no noise), kept for the next :data:`CACHE_SIZE` calls with the
-    same description and arguments in this process.
+                   compiled: bool = True, oversample: int = OVERSAMPLE):
+    """The healthy bearing's record (:func:`validation.amm.bearing_record.bearing_fault_record`
+    with ``location=None``, no noise, anti-aliased from ``oversample fs``), kept for the next
+    :data:`CACHE_SIZE` calls with the same description and arguments in this process.
 
     Returns
     -------
@@ -189,11 +213,12 @@ def healthy_record(gb, bearing, duration: float, fs: float, rtol: float,
         Without its ``simulation`` (the kept part: ``t``, ``signal``, ``fs``, ``shaft_hz``,
         ``frequencies``, ``labels``).
     """
-    key = hashlib.sha256(repr((gb, bearing, duration, fs, rtol, compiled)).encode()).hexdigest()
+    key = hashlib.sha256(repr((gb, bearing, duration, fs, rtol, compiled, oversample))
+                         .encode()).hexdigest()
     rec = _CACHE.pop(key, None)
     if rec is None:
-        rec = simulate_bearing_fault(gb, bearing=bearing, location=None, duration=duration,
-                                     fs=fs, rtol=rtol, compiled=compiled)
+        rec = bearing_fault_record(gb, bearing=bearing, location=None, duration=duration,
+                                   fs=fs, rtol=rtol, compiled=compiled, oversample=oversample)
         rec = type(rec)({k: v for k, v in rec.items() if k != "simulation"})
     _CACHE[key] = rec  # most recent last
     while len(_CACHE) > CACHE_SIZE:
@@ -235,6 +260,8 @@ def _bad_value(gb, name: str, v) -> str | None:
         return "a number > 0 (degrees)"
     if name in ("keep_signal", "compiled") and not isinstance(v, bool):
         return "true or false"
+    if name == "oversample" and not (isinstance(v, int) and not isinstance(v, bool) and v >= 1):
+        return "a whole number >= 1 (1: no anti-alias filter)"
     return None
 
 
