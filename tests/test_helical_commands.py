@@ -107,7 +107,8 @@ def test_compare_and_exudyn_refuse_in_one_line(tmp_path):
     path = _write(tmp_path, helical_dict())
     meas = tmp_path / "meas.toml"
     meas.write_text("x = 1\n")
-    for argv, text in ((["compare", "--config", path, str(meas)], "compare does not take"),
+    for argv, text in ((["compare", "--config", path, str(meas), "--model", "exudyn-modal"],
+                        "--model exudyn-modal: the helical"),
                        (["spectrum", "--config", path, "--model", "exudyn-modal", "--out",
                          str(tmp_path / "s")], "--model exudyn-modal: the helical")):
         r = subprocess.run(CLI + argv, capture_output=True, text=True)

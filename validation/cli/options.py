@@ -37,14 +37,11 @@ PLANETARY_NOT_BUILT = {
 }
 #: The analyses that take a helical description (AMM model) in this version.
 HELICAL_COMMANDS = ("modes", "floquet", "spectrum", "simulate", "campbell", "nonlinear",
-                    "identify")
+                    "identify", "compare", "dataset-export")
 #: The analyses that take a helical description on --model exudyn-beam / exudyn-modal too.
 HELICAL_EXUDYN_COMMANDS = ("modes", "floquet", "simulate")
 #: What is not built for the commands a helical description is refused by (the message).
-HELICAL_NOT_BUILT = {
-    "compare": "the axial channels of a measured record against the predicted lines",
-    "dataset-export": "a dataset sweeping helical gearboxes",
-}
+HELICAL_NOT_BUILT: dict[str, str] = {}
 
 
 class CLIError(ValueError):

@@ -19,6 +19,10 @@ workers and Dask as for every sweep).  :func:`export` then writes, from a sweep 
                              ``fs_hz``, ``shaft_hz``, ``teeth`` and the labels
 ``dataset/manifest.json``    files, their SHA-256, row count, columns and units, the sweep
 
+A helical description adds the labels ``helix_angle_deg``, ``overlap_ratio`` and
+``thrust_bearing`` and the axial record ``/<case>/housing_acceleration_x``
+(:mod:`validation.sweep.helical_dataset`).
+
 Cases that differ only by ``seed`` (and ``noise_rms``) share the steady state: a worker
 keeps the last few noise-free records (:func:`clean_signal`, keyed by the description and
 the record's options) and adds each case's seeded noise to it, bit for bit the record
@@ -50,6 +54,13 @@ from validation.common.jsonify import canonical_json
 from validation.faults.indicators import indicators
 from validation.faults.steady import diagnosis_gearbox, housing_signal, with_noise
 from validation.sweep.bearing_dataset import BEARING_LABELS, BEARING_SIGNAL
+from validation.sweep.helical_dataset import (
+    AXIAL_SIGNAL,
+    HELICAL_LABELS,
+    axial_record,
+    helical_labels,
+    thrust_bearing,
+)
 from validation.sweep.planetary_dataset import PLANETARY_LABELS, PLANETARY_SIGNAL
 from validation.sweep.rotor_dataset import ROTOR_LABELS
 
@@ -61,7 +72,8 @@ LABEL_COLUMNS = ("fault_type", "fault_size", "speed_rpm", "load_torque", "seed",
                  "kurtosis", "fm0", "fm4", "na4", "m6a", "sideband_energy_ratio")
 UNITS = {"fault_size": "m (crack depth, lost width, amplitude; 1 for missing)",
          "speed_rpm": "rpm (motor)", "load_torque": "N m (output)", "rms": "m/s^2",
-         "sideband_level": "m/s^2", "fs_hz": "Hz"}
+         "sideband_level": "m/s^2", "fs_hz": "Hz", "helix_angle_deg": "deg",
+         "overlap_ratio": "-", AXIAL_SIGNAL: "m/s^2"}
 #: Noise-free records kept per process (:func:`clean_signal`).
 CACHE_SIZE = 2
 _CACHE: dict = {}
@@ -227,8 +239,10 @@ class DatasetCase(ResultBunch):
     the noisy housing acceleration (m/s^2)."""
 
     UNITS = {"fault_size": "m", "speed_rpm": "rpm", "load_torque": "N m", "noise_rms": "m/s^2",
-             "fs_hz": "Hz", "shaft_hz": "Hz", "signal": "m/s^2"}
-    DESCRIPTIONS = {"signal": "housing acceleration with sensor noise"}
+             "fs_hz": "Hz", "shaft_hz": "Hz", "signal": "m/s^2", "signal_x": "m/s^2",
+             "helix_angle_deg": "deg", "overlap_ratio": "-"}
+    DESCRIPTIONS = {"signal": "housing acceleration with sensor noise",
+                    "signal_x": "axial housing acceleration at the thrust bearing (helical)"}
 
 
 def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: str | None = None,
@@ -261,6 +275,14 @@ def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: s
         "steady_state_message": sig.response.message,
     }
     out.update({k: float(v) for k, v in ind.items()})
+    hel = helical_labels(gb, gear)
+    if hel:  # helical gears: labels and the axial record (validation.sweep.helical_dataset)
+        out.update(hel)
+        tb = thrust_bearing(gb, gear)
+        if tb is not None:
+            out["thrust_bearing"] = gb.bearings[tb].name or f"bearing{tb}"
+            if keep_signal:
+                out["signal_x"] = axial_record(sig, tb, float(noise_rms), int(seed))
     if not sig.response.success:
         raise RuntimeError(f"dataset case: steady state not converged: {sig.response.message}")
     if keep_signal:
@@ -354,9 +376,12 @@ def _read_cases(sweep_dir: Path):
         row.update({k: res[k] for k in BEARING_LABELS if k in res})  # bearing_dataset cases
         row.update({k: res[k] for k in ROTOR_LABELS if k in res})  # rotor_dataset cases
         row.update({k: res[k] for k in PLANETARY_LABELS if k in res})  # planetary_dataset
+        row.update({k: res[k] for k in HELICAL_LABELS if k in res})  # helical gears
         rows.append(row)
         try:
-            signals[name] = (np.asarray(res["signal"], float), row)
+            signals[name] = (np.asarray(res["signal"], float), row,
+                             None if "signal_x" not in res else
+                             np.asarray(res["signal_x"], float))
         except (TypeError, ValueError) as exc:
             raise ExportError(f"{p}: result.signal: expected a list of numbers ({exc})") \
                 from None
@@ -412,13 +437,16 @@ def export(sweep_dir, out=None) -> dict:
 
     def write_h5(tmp):
         with h5py.File(tmp, "w") as h5:
-            for name, (x, row) in signals.items():
+            for name, (x, row, xa) in signals.items():
                 grp = h5.create_group(name)
                 ds = grp.create_dataset("housing_acceleration", data=x, compression="gzip")
                 ds.attrs["units"] = "m/s^2"
                 for k, v in row.items():
                     if v is not None:
                         ds.attrs[k] = v
+                if xa is not None:  # a helical case's axial record
+                    dx = grp.create_dataset(AXIAL_SIGNAL, data=xa, compression="gzip")
+                    dx.attrs["units"] = "m/s^2"
 
     atomic("signals.h5", write_h5)
     spec = sweep_dir / "sweep.json"
