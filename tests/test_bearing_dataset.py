@@ -117,13 +117,13 @@ def test_healthy_cases_share_one_record(monkeypatch):
     assert len(keys) == 2 + 6
     assert len({t["grid"]["operating.speed_rpm"] for t in healthy[0]}) == 1
     calls = []
-    real = bd.simulate_bearing_fault
+    real = bd.bearing_fault_record  # the integration (and its anti-alias filter)
 
     def counted(*a, **k):
         calls.append(k)
         return real(*a, **k)
 
-    monkeypatch.setattr(bd, "simulate_bearing_fault", counted)
+    monkeypatch.setattr(bd, "bearing_fault_record", counted)
     monkeypatch.setattr(bd, "_CACHE", {})
     gb = load_gearbox(EXAMPLES / "bearing_6205.toml")
     kw = {"bearing": "input-motor-side", "fault_size": 0.0, "duration": 0.01, "fs": 12000.0}

@@ -30,6 +30,11 @@ rolling-element spall of 20 um and the healthy bearing. Each is run with the com
     machine.
 ``bearing.dataset_numpy_cases_per_hour``, ``bearing.dataset_speedup``
     The same 4 cases with the numpy law on 2 workers, and the compiled over numpy rate.
+``bearing.dataset_unfiltered_cases_per_hour``, ``bearing.antialias_cost_cpu``
+    The same 4 cases (compiled law) sampled without the anti-alias filter
+    (``oversample=1``: the integrator's output at ``fs``, the records before the filter) on
+    2 workers, and the filtered over unfiltered mean CPU time of a case (the filtered path
+    integrates ``2 filter_margin`` = 10.8 ms more per record and outputs 4 x the samples).
 ``bearing.load_average``
     The 1-minute load average of the machine at the end of the measurement (2 cores: above
     2 the cases share their cores with other work).
@@ -65,7 +70,7 @@ def _record(location, duration: float, compiled: bool) -> tuple[float, float]:
     return time.perf_counter() - tic, time.process_time() - cpu
 
 
-def _case(case, duration: float, compiled: bool) -> tuple[float, float]:
+def _case(case, duration: float, compiled: bool, oversample: int = 4) -> tuple[float, float]:
     """Wall and CPU time (s) of one dataset case (module docstring), run where called."""
     from models.description import load_gearbox
     from validation.sweep.bearing_dataset import bearing_dataset_case
@@ -76,15 +81,15 @@ def _case(case, duration: float, compiled: bool) -> tuple[float, float]:
     gb = load_gearbox(_EXAMPLE)
     tic, cpu = time.perf_counter(), time.process_time()
     bearing_dataset_case(gb, location=case[0], fault_size=case[1], duration=duration,
-                         compiled=compiled, **OPTIONS)
+                         compiled=compiled, oversample=oversample, **OPTIONS)
     return time.perf_counter() - tic, time.process_time() - cpu
 
 
-def _dataset(duration: float, compiled: bool, workers: int) -> dict:
+def _dataset(duration: float, compiled: bool, workers: int, oversample: int = 4) -> dict:
     tic = time.perf_counter()
     with ProcessPoolExecutor(max_workers=workers) as pool:
         times = list(pool.map(_case, CASES, [duration] * len(CASES),
-                              [compiled] * len(CASES)))
+                              [compiled] * len(CASES), [oversample] * len(CASES)))
     wall = time.perf_counter() - tic
     cpu = [c for _, c in times]
     return {"wall": wall, "case_wall": [w for w, _ in times], "case_cpu": cpu,
@@ -95,15 +100,16 @@ def _dataset(duration: float, compiled: bool, workers: int) -> dict:
 
 def bench_bearing_dataset(quick: bool = False, workers: int = 2) -> dict:
     """One record compiled and numpy in this process, then the 4-case dataset on ``workers``
-    processes, compiled and numpy (module docstring).
+    processes: compiled, compiled without the anti-alias filter, and numpy (module
+    docstring).
 
     Returns
     -------
     dict
-        ``figures`` (``bearing.*`` of the module docstring), ``compiled`` and ``numpy`` (per
-        dataset: ``wall``, ``case_wall``, ``case_cpu`` (s), ``per_hour``, ``efficiency``,
-        ``dedicated``), ``load_average`` (1, 5, 15 min at the start and at the end),
-        ``duration_s``, ``workers``.
+        ``figures`` (``bearing.*`` of the module docstring), ``compiled``, ``unfiltered``
+        and ``numpy`` (per dataset: ``wall``, ``case_wall``, ``case_cpu`` (s),
+        ``per_hour``, ``efficiency``, ``dedicated``), ``load_average`` (1, 5, 15 min at the
+        start and at the end), ``duration_s``, ``workers``.
     """
     duration = 0.05 if quick else 0.5
     load0 = os.getloadavg()
@@ -111,6 +117,7 @@ def bench_bearing_dataset(quick: bool = False, workers: int = 2) -> dict:
     one, one_cpu = _record("outer", duration, True)
     _, ref_cpu = _record("outer", duration, False)
     comp = _dataset(duration, True, workers)
+    plain = _dataset(duration, True, workers, oversample=1)
     ref = _dataset(duration, False, workers)
     load1 = os.getloadavg()
     return {"figures": {"bearing.fault_record_s": one, "bearing.fault_record_cpu_s": one_cpu,
@@ -121,6 +128,10 @@ def bench_bearing_dataset(quick: bool = False, workers: int = 2) -> dict:
                         "bearing.dataset_cases_per_hour_dedicated": comp["dedicated"],
                         "bearing.dataset_numpy_cases_per_hour": ref["per_hour"],
                         "bearing.dataset_speedup": comp["per_hour"] / ref["per_hour"],
+                        "bearing.dataset_unfiltered_cases_per_hour": plain["per_hour"],
+                        "bearing.antialias_cost_cpu": (sum(comp["case_cpu"])
+                                                       / sum(plain["case_cpu"])),
                         "bearing.load_average": load1[0]},
-            "compiled": comp, "numpy": ref, "load_average": (load0, load1),
+            "compiled": comp, "unfiltered": plain, "numpy": ref,
+            "load_average": (load0, load1),
             "duration_s": duration, "workers": workers}
