@@ -28,6 +28,10 @@ Example::
     count = 3
     bearing_stiffness = 1e9
 
+A rolling-element planet bearing: ``[planetary.planet.rolling]`` with the fields and checks of
+``[bearings.rolling]`` (the same reader; no ``defect`` here); its Hertz law linearized at the
+static planet load replaces ``bearing_stiffness`` (:mod:`models.bearings.planet`).
+
 Mesh damping (one rule for every analysis, :func:`models.core.planetary_ltp.stage_mesh_damping`):
 ``mesh_damping`` (N s/m, each of the 2N meshes) or ``mesh_damping_ratio`` (``zeta``, the
 sun-planet and ring-planet dampers ``2 zeta sqrt(k_mean m_e)``), as the parallel meshes'

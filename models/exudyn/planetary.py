@@ -346,6 +346,10 @@ def build_exudyn_planetary(mbs, stage, kinematics: PlanetaryKinematicsInput | No
             mbs.AddObject(ei.CoordinateSpringDamper(
                 markerNumbers=[g_coord, angle], stiffness=kt, damping=ct,
                 springForceUserFunction=0 if w == 0 else _nominal_spring(w)))
+    if getattr(stage.planet, "rolling", None) is not None:
+        raise ValueError(f"{stage.name}.planet.rolling: a rolling planet bearing; expected the "
+                         "spring-damper planet bearing in the Exudyn stage (the rolling "
+                         "bearing's linearized stiffness is the lumped model's: --model amm)")
     kp, cp = float(stage.planet.bearing_stiffness), float(stage.planet.bearing_damping)
     for j, ps in enumerate(psi):
         pin = mbs.AddMarker(ei.MarkerBodyPosition(

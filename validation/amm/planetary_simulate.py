@@ -39,6 +39,7 @@ import numpy as np
 from scipy.integrate import solve_ivp
 
 from floquet.resultstyle import ResultFields
+from models.bearings.planet import planet_bearing_operating
 from models.core.planetary_ltp import PlanetaryLTP, planetary_ltp
 from models.gears.mesh_stiffness import RectangularStiffness, SinusoidalStiffness
 from models.gears.planetary_kinematics import train_speed_ratios
@@ -167,7 +168,8 @@ def planetary_load_case(gb, stage_index: int = 0, *, speed_rpm: float | None = N
     sun_drives = kin.input_member == "sun"
     mesh_hz = float(kin.mesh) * f_motor
     model = planetary_ltp(stage, mesh_hz, mesh_damping_ratio=mesh_damping_ratio,
-                          sun_drives=sun_drives, positions_rad=positions_rad, phases=phases)
+                          sun_drives=sun_drives, positions_rad=positions_rad, phases=phases,
+                          **planet_bearing_operating(gb, stage_index))
     rb = dict(model.radii)
     rb["carrier"] = planetary_mesh_geometry(stage, sun_drives).centre_distance
     sense = 1 if kin.sun - kin.carrier > 0 else -1  # the lumped model's positive sense
