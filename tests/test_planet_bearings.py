@@ -41,6 +41,7 @@ from models.description.loading import gearbox_from_dict, load_gearbox
 from models.description.schema import gearbox_to_dict
 from models.description.writing import dumps_gearbox
 from models.gears.planetary_phasing import planetary_mesh_geometry
+from validation.amm.planetary_simulate import planetary_load_case
 from validation.cli.main import main
 
 EXAMPLE = "models/examples/lin_parker_rolling_planets.toml"
@@ -261,3 +262,16 @@ def test_no_load_is_refused_naming_the_field_and_info_says_undetermined(gb, tmp_
     b = json.loads(capsys.readouterr().out)["planetary"][0]["planet_bearing"]
     assert b["stiffness_note"].startswith("undetermined")
     assert all(v is None for row in b["stiffness_n_per_m"] for v in row)  # NaN as null
+
+
+def test_every_command_s_stage_has_the_same_planet_bearing_and_exudyn_refuses(gb, capsys):
+    case = planetary_load_case(gb)  # spectrum and simulate
+    ref = planetary_ltp_of(gb, 0)  # floquet
+    assert np.array_equal(case.model.K0, ref.K0)
+    modes = planetary_modes(lumped_planetary(gb.planetary[0], **planet_bearing_operating(gb)))
+    assert np.allclose(modes.frequencies, planetary_modes(ref.params).frequencies, rtol=1e-12)
+    spring = load_gearbox(SPRING)  # control: the spring-damper stage differs
+    assert not np.allclose(planetary_load_case(spring).model.K0, case.model.K0)
+    assert main(["modes", "--config", EXAMPLE, "--model", "exudyn-modal"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "lp99.planet.rolling: a rolling planet bearing" in err
