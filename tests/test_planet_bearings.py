@@ -275,3 +275,27 @@ def test_every_command_s_stage_has_the_same_planet_bearing_and_exudyn_refuses(gb
     assert main(["modes", "--config", EXAMPLE, "--model", "exudyn-modal"]) == 2
     err = capsys.readouterr().err.strip()
     assert "\n" not in err and "lp99.planet.rolling: a rolling planet bearing" in err
+
+
+def test_fixed_transducer_sees_the_carrier_frame_line_beside_the_carrier_rotation(gb):
+    # a force fixed in direction in the carrier frame, its magnitude varying at the compliance
+    # frequency, turned by the carrier: the housing's x component by FFT (5 s: 0.2 Hz bins,
+    # every line on a bin, no window needed)
+    st = gb.planetary[0]
+    fr = planet_bearing_frequencies(st.planet.rolling, 10.0, 3.0)  # f_p 10 Hz, carrier 3 Hz
+    assert fr.compliance_hz == pytest.approx(81.2, rel=1e-12)
+    fs, n = 1024, 5 * 1024
+    t = np.arange(n) / fs
+    mag = 1 + 0.3 * np.cos(2 * np.pi * fr.compliance_hz * t)
+    spec = np.abs(np.fft.rfft(mag * np.cos(2 * np.pi * fr.carrier_hz * t + 0.4))) * 2 / n
+    freq = np.fft.rfftfreq(n, 1 / fs)
+
+    def at(f):
+        return spec[int(np.argmin(np.abs(freq - f)))]
+
+    lo, hi = fr.fixed_frame()["compliance_hz"]
+    assert (lo, hi) == pytest.approx((78.2, 84.2), rel=1e-12)
+    assert at(lo) == pytest.approx(0.15, rel=1e-9) and at(hi) == pytest.approx(0.15, rel=1e-9)
+    assert at(fr.carrier_hz) == pytest.approx(1.0, rel=1e-9)
+    # negative control: nothing at the carrier-frame frequency itself
+    assert at(fr.compliance_hz) < 1e-9
