@@ -8,17 +8,16 @@ import sys
 
 import numpy as np
 import pytest
+from cli_run import run_main as cli
 
 from models import load_gearbox, testbed
 
 
-def cli(*args, timeout=300):
-    return subprocess.run([sys.executable, "-m", "validation.cli", *args], capture_output=True,
-                          text=True, timeout=timeout)
-
-
 def test_info_json_gives_the_testbed_kinematics():
-    r = cli("info", "--json")
+    """The program itself (``python -m validation.cli``, a subprocess); the other tests call
+    its ``main`` in this process (tests/cli_run.py)."""
+    r = subprocess.run([sys.executable, "-m", "validation.cli", "info", "--json"],
+                       capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr
     d = json.loads(r.stdout)
     assert d["shaft_speeds_hz"] == pytest.approx([28.5, 11.4, 8.55], rel=1e-12)

@@ -7,11 +7,10 @@ its harmonics grow, so its exponents must approach the local-fault route's.
 """
 
 import json
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_run import run_main
 
 from floquet.hill import match_exponents
 from floquet.longperiod.harmonic import long_period_monodromy
@@ -128,8 +127,8 @@ def test_healthy_tabulated_stiffness_converging_series():
 
 
 def _cli(*args):
-    return subprocess.run([sys.executable, "-m", "validation.cli", *args],
-                          capture_output=True, text=True, timeout=300)
+    """The command line's ``main`` in this process (tests/cli_run.py)."""
+    return run_main(*args)
 
 
 def test_cli_floquet_on_a_faulted_description(faulted_toml):

@@ -10,11 +10,10 @@ the direct assembly.
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
 
 import numpy as np
 import pytest
+from cli_run import run_main
 
 from models import gearbox_from_dict, gearbox_to_dict, testbed, with_value
 from models.description.gearbox import DescriptionError
@@ -77,9 +76,7 @@ def test_bad_fault_at_the_cli_is_one_line_exit_2(tmp_path):
         "tooth = 80\ndepth = 0.001\n"
     cfg = tmp_path / "bad.toml"
     cfg.write_text(text)
-    out = subprocess.run([sys.executable, "-m", "validation.cli", "info", "--config",
-    str(cfg)],
-                         capture_output=True, text=True, timeout=120)
+    out = run_main("info", "--config", cfg)  # main() in this process: tests/cli_run.py
     assert out.returncode == 2
     lines = [ln for ln in out.stderr.strip().splitlines() if ln]
     assert len(lines) == 1 and "faults[0].tooth = 80" in lines[0], out.stderr
