@@ -41,6 +41,40 @@ def test_decimation_keeps_the_band_and_folds_nothing():
     assert _amplitude(t[::4], x[::4], 5000.0) > 0.99
 
 
+def test_columns_are_filtered_alike():
+    """Several signals at once (the ``simulate`` command's path): each column as alone; a
+    7 kHz tone in one column does not fold into the 12 kHz record while a 4 kHz tone in the
+    other is kept to the ripple.  Control: plain subsampling folds the 7 kHz tone at full
+    amplitude to 5 kHz."""
+    t, lo = _tone(4000.0)
+    _, hi = _tone(7000.0)
+    y, skip = antialias_decimate(np.column_stack([lo, hi]), FS_IN, 4)
+    ts = t[skip::4][:y.shape[0]]
+    assert y.shape[1] == 2
+    assert np.max(np.abs(y[:, 0] - antialias_decimate(lo, FS_IN, 4)[0])) < 1e-12
+    assert np.max(np.abs(y[:, 0] - np.sin(2 * np.pi * 4000.0 * ts))) < 1e-4
+    assert _amplitude(ts, y[:, 1], 5000.0) < 1e-5
+    assert _amplitude(t[::4], hi[::4], 5000.0) > 0.99
+
+
+def test_simulate_with_rolling_bearings_is_anti_aliased():
+    """The ``simulate`` command's signals with a rolling bearing (20 ms at 20 kHz): on the
+    record's grid from the filter's margin on (duration x fs + 1 samples, as the other
+    models), with the filter named in the result."""
+    from models.description import load_gearbox
+    from validation.amm.antialias import filter_margin
+    from validation.amm.rolling import rolling_simulate_data
+
+    gb = load_gearbox(EXAMPLE)
+    d = rolling_simulate_data(gb, 0.02, 20000.0, 2, "modes", False, {})
+    t = d["t"]
+    assert t.size == 401 and np.allclose(np.diff(t), 1 / 20000.0, rtol=0, atol=1e-9)
+    assert 0 <= t[0] - filter_margin(20000.0) < 1 / 20000.0  # the first record instant
+    assert d["antialias"].startswith("Kaiser FIR low-pass at 4 x fs")
+    assert d["passband_hz"] == 9000.0 and d["stopband_db"] == 100.0
+    assert all(v.shape == t.shape for v in d["signals"].values())
+
+
 def test_bad_input_one_line():
     for kw, word in (({"oversample": 0}, "oversample"), ({"settle": -1.0}, "settle"),
                      ({"fs": 0.0}, "fs")):

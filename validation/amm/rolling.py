@@ -638,8 +638,8 @@ def rolling_simulate_data(gb, duration: float, sample_rate_hz: float, modes_per_
     names = list(sig)
     y, skip = antialias_decimate(np.column_stack([sig[k] for k in names]), fs_sim, OVERSAMPLE)
     t = r.t[skip::OVERSAMPLE][:y.shape[0]]
-    tol = 0.5 / fs_sim
-    keep = (t >= r.t[0] + margin - tol) & (t < r.t[0] + margin + duration + tol)
+    first = int(np.searchsorted(t, r.t[0] + margin - 0.5 / fs_sim))
+    keep = slice(first, first + int(math.floor(duration * sample_rate_hz + 1e-9)) + 1)
     sig = {k: y[keep, j] for j, k in enumerate(names)}
     return SimulateData({"model": "amm", **variant, "t": t[keep], "signals": sig,
                          "antialias": antialias_note(OVERSAMPLE),
