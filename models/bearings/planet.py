@@ -179,8 +179,9 @@ def planet_bearing_load(stage, sun_torque: float, carrier_speed: float = 0.0,
     alpha = math.radians(stage.pressure_angle_deg)
     r_bs = stage.module * stage.sun.teeth * math.cos(alpha) / 2
     f = abs(float(sun_torque)) / (stage.planet.count * r_bs)
-    mesh = f * np.array([math.sin(geo.alpha_sun) - math.sin(geo.alpha_ring),
-                         math.cos(geo.alpha_sun) + math.cos(geo.alpha_ring)])
+    mesh = f * np.array([math.sin(geo.alpha_sun) - math.sin(geo.alpha_ring),  # the loaded
+                         (1.0 if sun_drives else -1.0)  # flanks: the other pair's mirror
+                         * (math.cos(geo.alpha_sun) + math.cos(geo.alpha_ring))])
     mass = stage.planet.mass or 0.0
     cf = mass * geo.centre_distance * float(carrier_speed) ** 2
     load = mesh + np.array([cf, 0.0])

@@ -17,6 +17,15 @@ counter-clockwise positive. The deflections of the springs, compression positive
 - ring-planet mesh, line at ``psi_rn = psi_n + alpha_r``:
   ``d_rn = -x_r sin psi_rn + y_r cos psi_rn + zeta_n sin alpha_r - eta_n cos alpha_r + u_r -
   u_n``;
+- these are the flanks loaded when the sun's torque acts in the sense of its rotation
+  relative to the carrier (the sun drives: ``flank = +1``). When the carrier or the ring
+  drives (``flank = -1``) the other flank of every tooth carries the load, the mirror image:
+  ``d_B(q) = -d_A(q; alpha -> -alpha)`` for both meshes (a sun rotation that closes one flank
+  opens the other; a planet's tangential motion changes sign under the mirror, its radial
+  motion does not): the sun line at ``psi_n + alpha_s``, the ring line at ``psi_n - alpha_r``,
+  every coefficient's sign reversed but the planet's radial one. The frequencies of
+  equally spaced stages are the same; static deflections (compressions on the loaded flanks),
+  the mesh force directions and the planet bearing loads follow the flank;
 - planet bearing (the pin on the carrier at ``a e_r(psi_n)``, stiffness ``k_p`` radially and
   tangentially): ``x_c cos psi_n + y_c sin psi_n - zeta_n`` and
   ``-x_c sin psi_n + y_c cos psi_n + u_c - eta_n``;
@@ -84,6 +93,9 @@ class LumpedPlanetary:
     k_bearing_matrix : tuple of 2 tuples of 2 float, optional
         A rolling planet bearing's linearized stiffness (N/m) in each planet's radial /
         tangential axes (:mod:`models.bearings.planet`); None: ``k_bearing`` on both.
+    flank : int
+        The loaded flank pair (module docstring): +1 Lin & Parker's sun-driving lines (the
+        default), -1 the other flanks (the carrier or the ring drives).
     """
 
     mass: tuple
@@ -100,6 +112,12 @@ class LumpedPlanetary:
     c_rotation: tuple = (0.0, 0.0, 0.0)
     c_bearing: float = 0.0
     k_bearing_matrix: tuple | None = None
+    flank: int = 1
+
+    def __post_init__(self):
+        if self.flank not in (1, -1):
+            raise ValueError(f"flank: {self.flank!r}; expected +1 (sun-driving flanks) or -1 "
+                             "(the other flanks: carrier or ring driving)")
 
     @property
     def planet_count(self) -> int:
@@ -120,17 +138,19 @@ def lumped_planetary(stage, sun_drives: bool = True, path: str = "planetary[0]",
     angles from :func:`models.gears.planetary_phasing.planetary_mesh_geometry`; mean mesh
     stiffnesses from ``sun_mesh.mean`` / ``ring_mesh.mean`` (ISO 6336-1 when left out).
     The planet angles are the description's (from planet 0 in the sense of the sun's rotation
-    relative to the carrier), taken counter-clockwise, with Lin & Parker's lines of action
-    (sun at ``psi_n - alpha_s``, ring at ``psi_n + alpha_r``). Equally spaced stages do not
-    depend on that pairing (the other flank pair is the mirror image: the same frequencies);
-    unequally spaced ones do (0.7 Hz on the example with a planet 10 deg off), and the pairing
-    is Lin & Parker's, not derived from ``sun_drives`` (which sets the working geometry only).
+    relative to the carrier), taken counter-clockwise. The loaded flanks follow
+    ``sun_drives``: Lin & Parker's lines of action (sun at ``psi_n - alpha_s``, ring at
+    ``psi_n + alpha_r``, ``flank = +1``) when the sun drives, their mirror image
+    (``flank = -1``, module docstring) when the carrier or the ring does. Equally spaced
+    stages have the same frequencies on either pair; unequally spaced ones do not (0.7 Hz on
+    the example with a planet 10 deg off).
 
     Parameters
     ----------
     stage : models.description.planetary.PlanetaryStage
     sun_drives : bool
-        The flank in contact (sets the working geometry of :func:`planetary_mesh_geometry`).
+        The flank in contact: the working geometry of :func:`planetary_mesh_geometry` and
+        the lines of action (``flank`` +1 when True, -1 when False).
     path : str
         The stage's description path, for messages.
     sun_torque, carrier_speed : float, optional
@@ -177,7 +197,8 @@ def lumped_planetary(stage, sun_drives: bool = True, path: str = "planetary[0]",
         c_rotation=tuple(float(m.torsional_damping) / rb[name] ** 2
                          for m, name in zip(members, CENTRAL, strict=True)),
         c_bearing=float(stage.planet.bearing_damping),
-        k_bearing_matrix=_rolling_bearing(stage, sun_drives, path, sun_torque, carrier_speed))
+        k_bearing_matrix=_rolling_bearing(stage, sun_drives, path, sun_torque, carrier_speed),
+        flank=1 if sun_drives else -1)
 
 
 def _rolling_bearing(stage, sun_drives, path, sun_torque, carrier_speed):
@@ -220,7 +241,9 @@ class PlanetarySpring:
 
 def planetary_springs(p: LumpedPlanetary) -> list[PlanetarySpring]:
     """Every spring of the lumped model (deflections of the module docstring): the nine
-    supports, then per planet its sun mesh, ring mesh, radial and tangential bearing."""
+    supports, then per planet its sun mesh, ring mesh, radial and tangential bearing; the mesh
+    rows on the loaded flanks ``p.flank`` (the other flanks' ``-(rows with alpha -> -alpha)``).
+    """
     n = p.size
     out = []
     for i, (ks, kr, cs, cr) in enumerate(zip(p.k_support, p.k_rotation, p.c_support,
@@ -231,16 +254,17 @@ def planetary_springs(p: LumpedPlanetary) -> list[PlanetarySpring]:
             out.append(PlanetarySpring("support", -1, k, c, row))
     ss, cs, sr, cr = (math.sin(p.alpha_s), math.cos(p.alpha_s), math.sin(p.alpha_r),
                       math.cos(p.alpha_r))
+    f = float(p.flank)  # -(row with alpha -> -alpha): sin(-alpha) = -sin(alpha) is exact
     for j, psi in enumerate(p.psi):
         z = 9 + 3 * j
         sun = np.zeros(n)
-        a = psi - p.alpha_s
-        sun[6:9] = (-math.sin(a), math.cos(a), 1.0)
-        sun[z:z + 3] = (-ss, -cs, 1.0)
+        a = psi - f * p.alpha_s
+        sun[6:9] = (-f * math.sin(a), f * math.cos(a), f)
+        sun[z:z + 3] = (-ss, -f * cs, f)
         ring = np.zeros(n)
-        a = psi + p.alpha_r
-        ring[3:6] = (-math.sin(a), math.cos(a), 1.0)
-        ring[z:z + 3] = (sr, -cr, -1.0)
+        a = psi + f * p.alpha_r
+        ring[3:6] = (-f * math.sin(a), f * math.cos(a), f)
+        ring[z:z + 3] = (sr, -f * cr, -f)
         radial = np.zeros(n)
         radial[0:2] = (math.cos(psi), math.sin(psi))
         radial[z] = -1.0

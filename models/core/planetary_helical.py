@@ -32,6 +32,8 @@ For Lin & Parker's rows both the sun's (sun mesh) and the ring's (ring mesh) fla
 on the sun mesh and ``-h_r sin(beta_b) = +h_s sin(beta_b)`` on the ring mesh: equal loads on
 a planet's two meshes push it axially by opposite amounts (no net thrust on a planet, a
 tilting couple instead), and the sun carries ``tan(beta_b)`` times its tangential force.
+On the other flanks (carrier or ring driving: the planar rows' ``flank = -1``) ``sigma = -1``
+and both ``n_z`` change sign: the thrust reverses with the torque.
 
 **Deflection** along n (compression positive), the rigid-body velocity ``d + theta x rho``
 of each member at the pitch point P (``rho`` from the member's centre to P in the plane,
@@ -305,8 +307,9 @@ def helical_planetary(stage, sun_drives: bool = True, *, tilts: bool | None = No
 
 
 def normal_axial_components(hp: HelicalPlanetary) -> tuple[float, float]:
-    """``n_z`` of the sun-planet and ring-planet mesh normals (module docstring)."""
-    s = math.sin(hp.beta_b)
+    """``n_z`` of the sun-planet and ring-planet mesh normals (module docstring; ``sigma``
+    the planar rows' ``flank``)."""
+    s = math.sin(hp.beta_b) * hp.planar.flank
     return -hp.hands["sun"] * s, -hp.hands["ring"] * s
 
 

@@ -28,7 +28,11 @@ FIXED frame; nothing is written in the carrier frame:
   (``P`` centre positions, ``t(beta) = (-sin beta, cos beta)``, ``r`` base radii; zero in the
   nominal rigid motion, where the planets orbit at ``a`` and the members turn at the
   kinematic speeds), and the force is ``F_j = k_j(t) d_j + c_j d_j'`` with ``d_j'`` the total
-  time derivative (the line's turning included).
+  time derivative (the line's turning included).  These are the sun-driving flanks; when the
+  carrier or the ring drives (``sun_drives`` False) the other flanks carry the load, the
+  mirror image of :mod:`models.core.planetary`: ``d = -d(alpha -> -alpha)``, the sun line at
+  ``psi_n + alpha_s + Omega t``, the ring line at ``psi_n - alpha_r + Omega t``, the
+  translation and angle terms of both compressions negated (the constants unchanged).
 
 What is shared with the lumped carrier-frame model (:mod:`models.core.planetary_ltp`): the
 description, its working geometry (:func:`models.gears.planetary_phasing.planetary_mesh_geometry`)
@@ -246,7 +250,8 @@ def _geometry(stage, sun_drives: bool) -> dict:
     radii = {m: stage.module * getattr(stage, m).teeth * math.cos(alpha) / 2
              for m in ("sun", "ring", "planet")}
     radii["carrier"] = float(geo.centre_distance)
-    return {"radii": radii, "alpha_s": float(geo.alpha_sun), "alpha_r": float(geo.alpha_ring)}
+    return {"radii": radii, "alpha_s": float(geo.alpha_sun), "alpha_r": float(geo.alpha_ring),
+            "flank": 1.0 if sun_drives else -1.0}
 
 
 def _check_members(stage) -> None:
@@ -409,8 +414,9 @@ class _MeshForces:
         self.k_mean = np.array([m.mean for m in self.meshes])
         self.c = np.array([damping[0]] * n_p + [damping[1]] * n_p, float)
         self.ref = np.concatenate([h.reference(nm) for nm in h.body_names])
-        # line angles at t = 0 (the direction is (-sin, cos) of the angle + Omega t)
-        self.beta = np.concatenate([h.psi - geo["alpha_s"], h.psi + geo["alpha_r"]])
+        # line angles at t = 0 (the direction is flank (-sin, cos) of the angle + Omega t)
+        fl = self.flank = float(geo.get("flank", 1.0))
+        self.beta = np.concatenate([h.psi - fl * geo["alpha_s"], h.psi + fl * geo["alpha_r"]])
         self.const = np.array([a * math.sin(geo["alpha_s"])] * n_p
                               + [-a * math.sin(geo["alpha_r"])] * n_p)
         central = {"sun": 0, "ring": 1}
@@ -419,10 +425,10 @@ class _MeshForces:
         self.rows_idx = np.arange(2 * n_p)
         self.rot = np.zeros((2 * n_p, self.n))  # the angle rows (constant)
         for j in range(n_p):
-            self.rot[j, 2] = r["sun"]
-            self.rot[j, 3 * (3 + j) + 2] = r["planet"]
-            self.rot[n_p + j, 5] = r["ring"]
-            self.rot[n_p + j, 3 * (3 + j) + 2] = -r["planet"]
+            self.rot[j, 2] = fl * r["sun"]
+            self.rot[j, 3 * (3 + j) + 2] = fl * r["planet"]
+            self.rot[n_p + j, 5] = fl * r["ring"]
+            self.rot[n_p + j, 3 * (3 + j) + 2] = -fl * r["planet"]
         self.rot_rate = self.om * (self.rot.sum(axis=1))  # d/dt of the -Omega t terms
 
         # the distinct laws, each evaluated once per call at its meshes' delayed phases
@@ -441,10 +447,16 @@ class _MeshForces:
             k[idx] = law.value(self.f_m * t - ph)
         return k
 
+    def _directions(self, t: float):
+        """``(t_x, t_y)`` (2N each) of the lines at time ``t``, signed by the flank."""
+        ang = self.beta + self.om * t
+        if self.flank == 1.0:
+            return -np.sin(ang), np.cos(ang)
+        return self.flank * -np.sin(ang), self.flank * np.cos(ang)
+
     def rows(self, t: float):
         """``W(t)`` (2N, n) of the translations and angles and ``W'(t)``."""
-        ang = self.beta + self.om * t
-        tx, ty = -np.sin(ang), np.cos(ang)
+        tx, ty = self._directions(t)
         W = self.rot.copy()
         Wd = np.zeros_like(W)
         i, b, p = self.rows_idx, 3 * self.first, 3 * self.planet
@@ -458,8 +470,7 @@ class _MeshForces:
         ``(t_x, t_y)`` at time ``t`` from the stacked coordinates and velocities."""
         x = (np.asarray(q, float) + self.ref).reshape(-1, 3)
         v = np.asarray(q_t, float).reshape(-1, 3)
-        ang = self.beta + self.om * t
-        tx, ty = -np.sin(ang), np.cos(ang)
+        tx, ty = self._directions(t)
         rel = x[self.first, :2] - x[self.planet, :2]
         vrel = v[self.first, :2] - v[self.planet, :2]
         d = (self.rot @ x.reshape(-1) + self.const - t * self.rot_rate
