@@ -48,11 +48,18 @@ def _gb(faults, stiffness="potential_energy"):
     return diagnosis_gearbox(testbed(), faults, stiffness_model=stiffness)
 
 
+#: The local-fault results of this module by their inputs: several tests compare against the
+#: same gearbox's (the 1 mm crack on gear 1, on either testbed); read only.
+_LOCAL: dict = {}
+
+
 def _local(gb, **kw):
     kw.setdefault("cutoff_hz", CUTOFF)
-    system, info = local_fault_system(gb, **kw)
-    r = local_fault_monodromy(system)
-    return r, info, system
+    key = (gb, tuple(sorted(kw.items())))  # the description itself (a Gearbox's repr is short)
+    if key not in _LOCAL:
+        system, info = local_fault_system(gb, **kw)
+        _LOCAL[key] = (local_fault_monodromy(system), info, system)
+    return _LOCAL[key]
 
 
 def _rational_gcd(values):
