@@ -436,8 +436,8 @@ def test_simulate_refuses_a_faulted_stage(tmp_path, capsys):
 
 def test_chain_compare_simulate_refused_naming_what(capsys):
     grc = str(ROOT / "models" / "examples" / "grc_750kw.toml")
-    for argv in (["compare", "m.toml"], ["simulate"]):
+    for argv, what in ((["compare", "m.toml"], "m.toml"),
+                       (["simulate"], "--duration = 0.5: expected >= 2.716 s (one carrier")):
         code, out, err = run(capsys, *argv, "--config", grc)
         assert code == 2 and out == "" and err.strip().count("\n") == 0
-        assert f"planetary stages: {argv[0]} is not built for them" in err
-        assert "joined to parallel stages" in err
+        assert what in err

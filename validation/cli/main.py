@@ -45,6 +45,7 @@ from validation.cli.planetary import (
     is_planetary_only,
 )
 from validation.cli.planetary_chain import cmd_chain_floquet, cmd_chain_modes
+from validation.cli.planetary_chain_simulate import cmd_chain_simulate
 from validation.cli.planetary_info import planetary_info_lines
 from validation.cli.planetary_simulate import cmd_planetary_simulate
 from validation.common.io import atomic_folder, write_text_atomic
@@ -194,6 +195,8 @@ def cmd_simulate(args) -> int:
     gb = gearbox_from_args(args)
     if is_planetary_only(gb):  # a stand-alone planetary stage: its ring transducer's record
         return cmd_planetary_simulate(args, gb)
+    if gb.planetary:  # a planetary stage joined to parallel stages: the chain's record
+        return cmd_chain_simulate(args, gb)
     check_request(gb, "simulate", args, duration=args.duration)
     final = Path(args.out)
     # only a folder holding nothing but what simulate wrote (listed in its marker) is

@@ -34,6 +34,7 @@ from validation.measure.identify import (
     make_parameters,
     parse_param,
 )
+from validation.measure.planetary_chain_compare import run_chain_compare
 from validation.measure.planetary_compare import run_planetary_compare
 from validation.measure.planetary_identify import planetary_identify
 from validation.measure.predicted import EXCITATIONS
@@ -143,6 +144,8 @@ def cmd_compare(args) -> int:
     gb = gearbox_from_args(args)
     if is_planetary_only(gb):  # a stand-alone planetary stage: its ring transducer's lines
         return run_planetary_compare(args, gb)
+    if gb.planetary:  # a planetary stage joined to parallel stages: the chain's lines
+        return run_chain_compare(args, gb)
     return run_compare(args, gb)
 
 

@@ -24,17 +24,13 @@ __all__ = ["CLIError", "positive_int", "positive_float", "nonnegative_float",
 #: The commands that take a description with planetary stages in this version.
 PLANETARY_COMMANDS = ("config", "info", "check")
 #: The analyses that take a planetary stage joined to parallel stages (floquet: its reason).
-PLANETARY_CHAIN_COMMANDS = ("modes", "campbell", "floquet", "spectrum", "identify")
+PLANETARY_CHAIN_COMMANDS = ("modes", "campbell", "floquet", "spectrum", "identify",
+                            "simulate", "compare")
 #: The analyses that take a stand-alone planetary stage (no parallel meshes) in this version.
 PLANETARY_STAGE_COMMANDS = ("modes", "floquet", "spectrum", "campbell", "simulate", "compare",
                             "identify")
 #: What is not built for the commands a planetary description is refused by (the message).
-PLANETARY_NOT_BUILT = {
-    "compare": "the ring transducer's predicted lines of a stage joined to parallel stages "
-               "against a measured record",
-    "simulate": "the time simulation of a stage joined to parallel stages",
-    "spectrum": "the housing spectrum of a stage joined to parallel stages",
-}
+PLANETARY_NOT_BUILT: dict[str, str] = {}
 #: The analyses that take a helical description (AMM model) in this version.
 HELICAL_COMMANDS = ("modes", "floquet", "spectrum", "simulate", "campbell", "nonlinear",
                     "identify", "compare", "dataset-export")
