@@ -32,14 +32,23 @@ import scipy.linalg as sla
 from floquet.quasiperiodic import QuasiPeriodicSystem, quasi_hill
 from floquet.resultstyle import ResultBunch
 from floquet.system import PeriodicSystem
-from validation.spectrum.rolling_lines import rolling_linear_system
+from models.bearings.description import rolling_frequencies
+from models.gears.geometry import shaft_speed_ratios
+from validation.spectrum.rolling_lines import (
+    merge_frequencies,
+    rational_relations,
+    rolling_linear_system,
+)
 
 __all__ = ["RollingFloquet", "rolling_floquet", "rolling_quasi_system", "mesh_periodic_system",
-           "reduction_basis", "ROUTE", "DEFAULT_HARMONICS"]
+           "reduction_basis", "ROUTE", "ROUTE_SEVERAL", "DEFAULT_HARMONICS"]
 
 #: the route named in every result
 ROUTE = ("quasi-periodic hill (mesh f0, ball pass BPFO of {names}), linearized about the "
          "static load")
+#: the route with several distinct element-pass frequencies
+ROUTE_SEVERAL = ("quasi-periodic hill (mesh f0, ball passes BPFO of {names}), linearized about "
+                 "the static load")
 #: lattice truncation (mesh fundamental, element-pass frequency) when none is given
 DEFAULT_HARMONICS = (16, 8)
 
@@ -65,15 +74,31 @@ class RollingFloquet(ResultBunch):
              "seconds": "s"}
 
 
-def _check_h(harmonics) -> tuple[int, int]:
+def _check_h(harmonics) -> tuple[int, ...] | None:
+    """``(H_mesh, H_b1, ...)`` (``H_mesh >= 1``, each ``H_b >= 2``) or None (the default,
+    once the number of frequency directions is known)."""
     if harmonics is None:
-        return DEFAULT_HARMONICS
+        return None
     h = list(np.atleast_1d(harmonics))
-    if len(h) != 2 or any(isinstance(v, bool) or not isinstance(v, int | np.integer)
-                          for v in h) or h[0] < 1 or h[1] < 2:
-        raise ValueError(f"harmonics: expected (H_mesh >= 1, H_bpfo >= 2) integers, got "
+    if len(h) < 2 or any(isinstance(v, bool) or not isinstance(v, int | np.integer)
+                         for v in h) or h[0] < 1 or min(h[1:]) < 2:
+        raise ValueError(f"harmonics: expected (H_mesh >= 1, H_bpfo >= 2, ...) integers, got "
                          f"{harmonics!r}")
-    return int(h[0]), int(h[1])
+    return tuple(int(v) for v in h)
+
+
+def _default_h(m: int) -> tuple[int, ...]:
+    """The default lattice for ``m`` distinct element-pass frequencies."""
+    return DEFAULT_HARMONICS if m == 1 else (DEFAULT_HARMONICS[0],) + (6,) + (4,) * (m - 1)
+
+
+def _directions(gb) -> int:
+    """Number of distinct element-pass frequencies of the rolling bearings (orders of the
+    motor speed: the cage order times the number of elements, as the bearing forces)."""
+    ratio = shaft_speed_ratios(gb)
+    orders = [rolling_frequencies(b.rolling, 1.0).ftf * abs(float(ratio[b.shaft]))
+              * b.rolling.elements for b in gb.bearings if b.rolling is not None]
+    return len(merge_frequencies(orders)[0])
 
 
 def rolling_quasi_system(gb, harmonics=None, *, speed_rpm: float | None = None,
@@ -102,24 +127,53 @@ def rolling_quasi_system(gb, harmonics=None, *, speed_rpm: float | None = None,
         ``bearing_harmonics`` and ``bearing_series_tail``.
     """
     H = _check_h(harmonics)
+    m = _directions(gb)
+    if H is None:
+        H = _default_h(m)
+    if len(H) != 1 + m:
+        raise ValueError(f"harmonics: expected {1 + m} integers (mesh and {m} ball-pass "
+                         f"frequencies), got {harmonics!r}")
     if not np.isfinite(variation_scale):
         raise ValueError(f"variation_scale: expected a finite number, got {variation_scale!r}")
     lin = rolling_linear_system(gb, speed_rpm=speed_rpm, modes_per_plane=modes_per_plane,
-                                basis=basis, harmonics=(H[0], H[1] - 2),
+                                basis=basis, harmonics=(H[0],) + tuple(h - 2 for h in H[1:]),
                                 bearing_variation=bearing_variation)
     qs = lin["system"]
-    Kh = {k: (v * variation_scale if k[1] != 0 else v) for k, v in qs.K_harmonics.items()}
+    Kh = {k: (v * variation_scale if any(k[1:]) else v) for k, v in qs.K_harmonics.items()}
     qs = QuasiPeriodicSystem.from_harmonics(qs.M, qs.C_harmonics, Kh, qs.omega)
-    kb = lin["Kh"]
-    tail = float(np.abs(kb[H[1] - 1]).max() / np.abs(kb[1]).max()) if np.any(kb[1]) else 0.0
+    tails = []
+    for a, (_, kb) in enumerate(lin["series"]):
+        tails.append(float(np.abs(kb[H[1 + a] - 1]).max() / np.abs(kb[1]).max())
+                     if np.any(kb[1]) else 0.0)
     return dict(lin, system=qs, harmonics=H, bearing_harmonics=H[1] - 1,
-                bearing_series_tail=tail)
+                bearing_series_tail=tails[0], bearing_harmonics_all=[h - 1 for h in H[1:]],
+                bearing_series_tails=tails)
+
+
+def _relations_note(lin, freqs, dir_names, varied) -> str:
+    """The message's account of rational relations ``p f_a = q f_c`` between distinct
+    element-pass frequencies.  On such a frequency vector the lattice (the torus lift) has
+    the exponents of every relative cage phase of the two bearings (arbitrary in a machine:
+    it depends on where the elements stood at start-up); they differ only through coupling
+    chains of order ``p + q`` in the bearing variation, bounded by ``v ** (p + q)`` with
+    ``v`` the largest harmonic of the stiffness variation relative to the mean."""
+    rel = rational_relations(freqs)
+    if not rel or not varied:
+        return ""
+    K0 = np.abs(lin["series"][0][1][0]).max()
+    v = max(float(np.abs(kb[1:kb.shape[0] // 2]).max()) for _, kb in lin["series"]) / K0
+    order = min(p + q for *_, p, q in rel)
+    return ("; rational relations " + ", ".join(
+        f"{p} BPFO ({dir_names[a]}) = {q} BPFO ({dir_names[c]})" for a, c, p, q in rel)
+        + f" kept as independent directions: the exponents' dependence on the bearings' "
+        f"relative cage phase enters at order {order} in the variation ({v:.2g} of the "
+        f"mean per harmonic: <= {v ** order:.1g} relative)")
 
 
 def mesh_periodic_system(system: QuasiPeriodicSystem) -> PeriodicSystem:
     """A system without bearing harmonics (all ``K_(j, 0)``) as the periodic system on the
     mesh period ``2 pi / omega_0``; refuses one that varies at the second frequency."""
-    if any(k[1] != 0 and np.any(v) for k, v in system.K_harmonics.items()):
+    if any(any(k[1:]) and np.any(v) for k, v in system.K_harmonics.items()):
         raise ValueError("system: varies at the element-pass frequency; the mesh period is "
                          "not a period of it")
     K = {k[0]: v for k, v in system.K_harmonics.items()}
@@ -174,14 +228,28 @@ def rolling_floquet(gb, harmonics=None, *, speed_rpm: float | None = None,
             raise ValueError(f"cutoff_hz: expected a frequency > 0 (Hz), got {cutoff_hz!r}")
         qs = qs.project(reduction_basis(qs, cutoff_hz))
     res = quasi_hill(qs, H, tol=tol)
-    route = ROUTE.format(names=", ".join(names))
-    f0, fb = lin["model"].fundamental_hz, lin["fb_hz"]
-    cut = (f"bearing stiffness series to harmonic {lin['bearing_harmonics']} of BPFO (its "
-           f"last / first = {lin['bearing_series_tail']:.2g})" if bearing_variation and
-           variation_scale != 0 else "bearing at its cage-mean stiffness")
+    f0, freqs, group = lin["model"].fundamental_hz, lin["frequencies_hz"], lin["group"]
+    dir_names = [", ".join(nm for nm, g in zip(names, group, strict=True) if g == a)
+                 for a in range(len(freqs))]
+    varied = bearing_variation and variation_scale != 0
+    if len(freqs) == 1:
+        route = ROUTE.format(names=", ".join(names))
+        fb = lin["fb_hz"]
+        cut = (f"bearing stiffness series to harmonic {lin['bearing_harmonics']} of BPFO (its "
+               f"last / first = {lin['bearing_series_tail']:.2g})" if varied
+               else "bearing at its cage-mean stiffness")
+        head = f"BPFO {fb:.6g} Hz"
+    else:
+        route = ROUTE_SEVERAL.format(names="; ".join(dir_names))
+        cut = ("bearing stiffness series to harmonics " + ", ".join(
+            f"{h} of BPFO ({nm}) (last / first {t:.2g})" for h, nm, t in
+            zip(lin["bearing_harmonics_all"], dir_names, lin["bearing_series_tails"],
+                strict=True)) if varied else "bearings at their cage-mean stiffness")
+        head = "BPFO " + ", ".join(f"{f:.6g}" for f in freqs) + " Hz"
+        cut += _relations_note(lin, freqs, dir_names, varied)
     red = (f"{qs.n} of {n_full} DOF: the modes below {cutoff_hz:g} Hz and their static "
            "correction" if cutoff_hz else f"all {n_full} DOF")
-    msg = (f"{route}: BPFO {fb:.6g} Hz, mesh fundamental {f0:.6g} Hz (no common period: the "
+    msg = (f"{route}: {head}, mesh fundamental {f0:.6g} Hz (no common period: the "
            f"mesh period is not used); {cut}; {red}; {res['message']}")
     return RollingFloquet(
         model="amm", route=route, method="quasi-periodic hill", success=bool(res["success"]),
@@ -190,8 +258,10 @@ def rolling_floquet(gb, harmonics=None, *, speed_rpm: float | None = None,
         frequencies_hz=res["frequencies_hz"], stable=bool(res["stable"]),
         stability_determined=bool(res["stability_determined"] and res["success"]),
         max_growth_rate=res["max_growth_rate"], fundamental_hz=f0,
-        bpfo_hz={names[0]: fb}, base_frequencies_hz=np.array([f0, fb]),
-        frequency_names=[["mesh fundamental"], [f"BPFO ({names[0]})"]], harmonics=list(H),
+        bpfo_hz=dict(zip(names, lin["bearing_hz"], strict=True)),
+        base_frequencies_hz=np.array([f0] + list(freqs)),
+        frequency_names=[["mesh fundamental"]] + [[f"BPFO ({nm})"] for nm in dir_names],
+        harmonics=list(H),
         bearing_harmonics=lin["bearing_harmonics"],
         bearing_series_tail=lin["bearing_series_tail"], variation_scale=float(variation_scale),
         bearing_variation=bool(bearing_variation), lattice_size=res["lattice_size"],

@@ -55,8 +55,11 @@ def _check(gb, args) -> None:
             raise CLIError(f"bearings[{i}].rolling.defect: the two-frequency steady state is "
                            "of a healthy bearing (a spall's impacts: `simulate`)")
     if sum(b.rolling is not None for b in gb.bearings) != 1:
-        raise CLIError("bearings[].rolling: more than one rolling bearing; the two-frequency "
-                       "route carries one ball-pass frequency in this version")
+        raise CLIError("bearings[].rolling: more than one rolling bearing; the command "
+                       "carries one ball-pass frequency in this version (several: "
+                       "validation.spectrum.rolling_lines.rolling_steady_state, one base "
+                       "frequency per distinct BPFO; its assembled operator is too large "
+                       "for the command's default enriched basis)")
     if args.speed_rpm is not None and not args.speed_rpm > 0:
         raise CLIError(f"--speed-rpm = {args.speed_rpm:g}: expected a speed > 0")
 
