@@ -33,6 +33,43 @@ from validation.bench.nonlinear import GEAR_PAIR, gear_pair_case
 __all__ = ["main", "pyharm_branch"]
 
 
+def _cell_fraction(d):
+    """Cell average of ``d > 0`` on each sample of a periodic sequence ``d`` (nti,), with
+    ``d`` linear between samples and the cell half a spacing either side (the rule of
+    :meth:`floquet.nonlinear.HarmonicBalance.force_samples`).
+
+    Returns ``(avg (nti,), j, lo, di, up)``: the average, the samples ``j`` next to a sign
+    change (elsewhere the average is ``d > 0`` and its derivative 0) and there the
+    derivatives ``d avg_j / d d_{j-1}``, ``/ d d_j``, ``/ d d_{j+1}``.
+
+    Point sampling of the damping switch makes the residual jump by about ``c u' / nti``
+    whenever a switch passes a sample; Newton then cycles between the two sides of a jump
+    (this is what stalled pyHarm's branch at Omega 0.74).  The cell average is continuous
+    in ``d``."""
+    pos = d > 0
+    avg = pos.astype(float)
+    ch = pos != np.roll(pos, 1)  # ch[j]: sign change between samples j-1 and j
+    j = np.flatnonzero(ch | np.roll(ch, -1))
+    if not j.size:
+        return avg, j, j * 0.0, j * 0.0, j * 0.0
+    n = d.size
+    dj = d[j]
+    dl, dr = 0.5 * (d[j - 1] + dj), 0.5 * (d[(j + 1) % n] + dj)
+
+    def frac(x0, x1):
+        den = np.abs(x0) + np.abs(x1)
+        mixed = (x0 > 0) != (x1 > 0)
+        safe = np.where(mixed & (den > 0), den, 1.0)
+        f = np.where(mixed, np.maximum(x0, x1) / safe, (x0 > 0) * 1.0)
+        return f, np.where(mixed, np.abs(x1) / safe**2, 0.0), np.where(
+            mixed, np.abs(x0) / safe**2, 0.0)
+
+    f1, f1a, f1b = frac(dl, dj)
+    f2, f2a, f2b = frac(dj, dr)
+    avg[j] = 0.5 * (f1 + f2)
+    return avg, j, 0.25 * f1a, 0.5 * (0.5 * f1a + f1b + f2a + 0.5 * f2b), 0.25 * f2b
+
+
 def _element_class():
     """The gear pair's mesh law as a pyHarm NodeToNodeElement (built on first use: pyHarm
     is imported only here)."""
@@ -40,7 +77,9 @@ def _element_class():
 
     class GearPairMesh(NodeToNodeElement):
         """``k (1 + eps cos tau) f(u) + c s(u) u' - F`` (dead zone ``|u| <= uc``, ratio
-        ``lam``), tau the phase of the period's time samples."""
+        ``lam``), tau the phase of the period's time samples; the damping indicator ``s``
+        cell-averaged at the contact switches (:func:`_cell_fraction`, as in
+        gearbox-floquet's HBM), so that residual and Jacobian are continuous / consistent."""
 
         factory_keyword: str = "GearPairMesh"
 
@@ -50,6 +89,8 @@ def _element_class():
             self.uc, self.lam, self.F = float(d["uc"]), float(d["lam"]), float(d["F"])
             nti = self.D["ft"].shape[1]
             self.kt = self.k * (1 + self.eps * np.cos(2 * np.pi * np.arange(nti) / nti))
+            self.E = np.ascontiguousarray(self.D["ft"].T)  # (nti, 2H + 1): d u_t / d x
+            self.Ed = self.E @ self.nabla  # d u'_t / d x over omega
 
         def __flag_update__(self):
             self.flag_nonlinear = True
@@ -62,47 +103,52 @@ def _element_class():
             x = xg[self.indices]
             P = self.Pdir[0] @ (self.Pslave - self.Pmaster)
             d = P @ x
-            DFT, DTF = self.D["ft"], self.D["tf"]
-            u = d @ DFT
-            dv = self.nabla @ d
-            v = om * (dv @ DFT)
+            u, dv = self.E @ d, self.Ed @ d
             uc, lam = self.uc, self.lam
-            r = np.where(u > uc, 2, np.where(u < -uc, 0, 1))
-            s = np.where(r == 1, lam, 1.0)
-            off = np.where(r == 2, -(1 - lam) * uc, np.where(r == 0, (1 - lam) * uc, 0.0))
-            return P, DFT, DTF, u, v, dv, s, off
+            s = np.where(np.abs(u) > uc, 1.0, lam)
+            off = np.where(u > uc, -(1 - lam) * uc, np.where(u < -uc, (1 - lam) * uc, 0.0))
+            hi = _cell_fraction(u - uc)  # contact on the drive flank
+            back = _cell_fraction(-uc - u)  # contact on the back flank
+            seff = lam + (1 - lam) * (hi[0] + back[0])
+            return P, u, dv, s, off, seff, hi, back
 
         def evalResidual(self, xg, om):
-            P, DFT, DTF, u, v, _, s, off = self._parts(xg, om)
-            g = self.kt * (s * u + off) + self.c * s * v - self.F
-            self.R = P.T @ (g @ DTF)
+            P, u, dv, s, off, seff, _, _ = self._parts(xg, om)
+            g = self.kt * (s * u + off) + self.c * seff * (om * dv) - self.F
+            self.R = P.T @ (g @ self.D["tf"])
             return self.R
 
         def evalJacobian(self, xg, om):
-            P, DFT, DTF, _, _, dv, s, _ = self._parts(xg, om)
-            a, b = self.kt * s, self.c * s
-            Ju = (DFT @ (a[:, None] * DTF)).T
-            Jv = (DFT @ (b[:, None] * DTF)).T @ (om * self.nabla)
-            self.J = P.T @ (Ju + Jv) @ P
-            self.dJdom = P.T @ ((b * (dv @ DFT)) @ DTF)
+            P, u, dv, s, _, seff, hi, back = self._parts(xg, om)
+            E, n = self.E, self.E.shape[0]
+            # d g_t / d x: the stiffness and the damping with the cell-averaged indicator,
+            # plus, at the samples next to a switch, the derivative of the cell fraction
+            # (d/du of the drive flank's, minus that of the back flank's: argument -uc - u)
+            G = (self.kt * s)[:, None] * E + (om * self.c * seff)[:, None] * self.Ed
+            w = self.c * (1 - self.lam) * om * dv
+            for (_, j, lo, di, up), sign in ((hi, 1.0), (back, -1.0)):
+                if j.size:
+                    wj = sign * w[j]
+                    G[j] += ((wj * lo)[:, None] * E[j - 1] + (wj * di)[:, None] * E[j]
+                             + (wj * up)[:, None] * E[(j + 1) % n])
+            self.J = P.T @ (self.D["tf"].T @ G) @ P
+            self.dJdom = P.T @ ((self.c * seff * dv) @ self.D["tf"])
             return self.J, self.dJdom
 
     return GearPairMesh
 
 
-def pyharm_branch(nti: int = 256, max_solutions: int = 1000):
-    """One pyHarm continuation of the gear pair: ``(omega (n,), rms (n,), seconds)``
-    (stopped at ``max_solutions`` solutions, accepted or not, if it has not left the
-    range by then)."""
-    import logging
-
-    from pyHarm.Maestro import Maestro
-
-    logging.disable(logging.CRITICAL)
+def pyharm_model(nti: int = 1024, max_solutions: int = 1000, ds_max: float = 1e-2) -> dict:
+    """pyHarm's input dictionary for the gear pair of :data:`GEAR_PAIR`: ``nti`` time
+    samples a period (1024: the sample count of gearbox-floquet's HBM at ``H = 16``, so that
+    both solve the same discrete equations), arc length with the tangent predictor, steps
+    ``1e-5 <= ds <= ds_max`` (the norm of the whole unknown vector), Newton with 15
+    iterations a step to ``1e-9``, stopped at ``max_solutions`` solutions or when Omega
+    leaves the range."""
     g = GEAR_PAIR
-    model = {
+    return {
         "plugin": [_element_class()],
-        "system": {"type": "Base", "nh": g["harmonics"], "nti": nti,
+        "system": {"type": "Base", "nh": g["harmonics"], "nti": int(nti),
                    "adim": {"status": False, "lc": 1.0, "wc": 1.0}},
         "substructures": {"gp": {"matrix": {"M": np.array([[1.0]]), "C": np.array([[0.0]]),
                                             "K": np.array([[0.0]]), "G": np.array([[0.0]])},
@@ -111,36 +157,70 @@ def pyharm_branch(nti: int = 256, max_solutions: int = 1000):
                                 "k": 1.0, "eps": g["eps"], "c": g["c"], "uc": 1.0, "lam": 0.0,
                                 "F": g["load"]}},
         "analysis": {"frf": {"study": "frf", "puls_inf": g["start"], "puls_sup": g["stop"],
-                             "ds0": 1e-2, "ds_min": 1e-5, "ds_max": 5e-2,
+                             "ds0": 1e-2, "ds_min": 1e-5, "ds_max": float(ds_max),
                              "stopper": "solnumber",
-                             "stopper_options": {"max_solutions": max_solutions},
+                             "stopper_options": {"max_solutions": int(max_solutions)},
                              "solver": "NewtonRaphson",
                              "solver_options": {"max_iter": 15, "tol_residual": 1e-9,
                                                 "tol_delta_x": 1e-9},
                              "verbose": False}},
     }
-    tic = time.perf_counter()
-    M = Maestro(model)
-    x0 = np.zeros(2 * g["harmonics"] + 1)
-    x0[0] = 1.0 + g["load"]  # the static deflection in contact
-    M.operate(x0)
-    sec = time.perf_counter() - tic
-    sols = [s for s in M.nls["frf"].SolList if s.flag_accepted]
+
+
+def pyharm_maestro(nti: int = 1024, max_solutions: int = 1000, ds_max: float = 1e-2):
+    """pyHarm's ``Maestro`` of :func:`pyharm_model`, built in a temporary directory (pyHarm
+    writes its context directory ``.pyHarm/`` into the working directory)."""
+    import contextlib
+    import logging
+    import tempfile
+
+    from pyHarm.Maestro import Maestro
+
+    logging.disable(logging.CRITICAL)
+    with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+        return Maestro(pyharm_model(nti, max_solutions, ds_max))
+
+
+def pyharm_branch(nti: int = 1024, max_solutions: int = 1000, ds_max: float = 1e-2):
+    """One pyHarm continuation of the gear pair: ``(omega (n,), rms (n,), seconds,
+    solutions)`` of the accepted solutions (``solutions``: all, accepted or not; stopped at
+    ``max_solutions`` if it has not left the range by then).  The time includes building
+    pyHarm's system (as gearbox-floquet's includes its set-up)."""
+    import contextlib
+    import tempfile
+
+    g = GEAR_PAIR
+    with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+        tic = time.perf_counter()
+        M = pyharm_maestro(nti, max_solutions, ds_max)
+        x0 = np.zeros(2 * g["harmonics"] + 1)
+        x0[0] = 1.0 + g["load"]  # the static deflection in contact
+        M.operate(x0)
+        sec = time.perf_counter() - tic
+    every = M.nls["frf"].SolList
+    sols = [s for s in every if s.flag_accepted]
     om = np.array([s.x[-1] for s in sols])
     rms = np.array([np.sqrt(0.5 * np.sum(s.x[1:-1] ** 2)) for s in sols])
-    return om, rms, sec
+    return om, rms, sec, len(every)
 
 
 def _turns(p):
-    """Parameter values where a sequence turns back (sign changes of its increments)."""
+    """Parameter values where a sequence turns back: at each sign change of the increments,
+    the extremum of the parabola through the three points around the turn (in the point
+    index: equal arc-length steps are pyHarm's rule between step-size changes)."""
     d = np.diff(p)
-    idx = np.flatnonzero(np.sign(d[1:]) != np.sign(d[:-1]))
-    return [float(p[i + 1]) for i in idx]
+    out = []
+    for i in np.flatnonzero(np.sign(d[1:]) != np.sign(d[:-1])):
+        a, b, c = p[i], p[i + 1], p[i + 2]
+        den = a - 2 * b + c
+        out.append(float(b - 0.125 * (c - a) ** 2 / den) if den != 0 else float(b))
+    return out
 
 
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     rounds = int(argv[0]) if argv else 3
+    ds_max = float(argv[1]) if len(argv) > 1 else 1e-2
     try:
         import pyHarm  # noqa: F401
     except ImportError as exc:
@@ -149,42 +229,41 @@ def main(argv=None) -> int:
         return 0
     sysm, opts = gear_pair_case()
     a, b = GEAR_PAIR["start"], GEAR_PAIR["stop"]
-    t = {"gearbox-floquet, stability": [], "gearbox-floquet, no stability": [],
-         "pyHarm 1.2.2, no stability": []}
+    names = ("gearbox-floquet, stability", "gearbox-floquet, no stability",
+             "pyHarm 1.2.2, no stability")
+    t = {k: [] for k in names}
     res = {}
-    pyharm_branch()  # warm-up: numba and imports
+    pyharm_branch(max_solutions=3)  # warm-up: imports
     continuation(sysm, a, b, **opts)
     for _ in range(rounds):
         tic = time.perf_counter()
         res["s"] = continuation(sysm, a, b, stability=True, **opts)
-        t["gearbox-floquet, stability"].append(time.perf_counter() - tic)
+        t[names[0]].append(time.perf_counter() - tic)
         tic = time.perf_counter()
         res["n"] = continuation(sysm, a, b, stability=False, **opts)
-        t["gearbox-floquet, no stability"].append(time.perf_counter() - tic)
-        om, rms, sec = pyharm_branch()
-        res["p"] = (om, rms)
-        t["pyHarm 1.2.2, no stability"].append(sec)
+        t[names[1]].append(time.perf_counter() - tic)
+        om, rms, sec, n_all = pyharm_branch(ds_max=ds_max)
+        res["p"] = (om, rms, n_all)
+        t[names[2]].append(sec)
     rows = []
-    for name, key in (("gearbox-floquet, stability", "s"),
-                      ("gearbox-floquet, no stability", "n")):
+    for name, key in zip(names[:2], "sn", strict=True):
         br = res[key]
-        folds = sorted(f.parameter for f in br.folds)
-        rows.append((name, float(np.median(t[name])), len(br), folds))
-    om, _ = res["p"]
+        rows.append((name, t[name], len(br), sorted(f.parameter for f in br.folds)))
+    om, _, n_all = res["p"]
     turns = _turns(om)
-    rows.append(("pyHarm 1.2.2, no stability", float(np.median(t["pyHarm 1.2.2, no stability"])),
-                 len(om), sorted(set(round(x, 5) for x in turns))[:6]))
-    ref = rows[2][1]
-    print(f"gear pair: Omega {a}..{b}, H = {GEAR_PAIR['harmonics']}, medians of {rounds} "
-          "alternating rounds")
-    for name, sec, n, folds in rows:
-        print(f"  {name:<32} {sec:7.3f} s ({sec / ref:5.2f} x pyHarm)  {n:4d} points  folds "
-              + ", ".join(f"{f:.5f}" for f in folds))
+    rows.append((names[2], t[names[2]], len(om), sorted(turns)))
+    ref = float(np.median(t[names[2]]))
+    print(f"gear pair: Omega {a}..{b}, H = {GEAR_PAIR['harmonics']}, medians (min-max) of "
+          f"{rounds} alternating rounds in one process; pyHarm ds_max {ds_max:g}")
+    for name, ts, n, folds in rows:
+        sec = float(np.median(ts))
+        print(f"  {name:<30} {sec:7.3f} s ({min(ts):.3f}-{max(ts):.3f}; {sec / ref:5.2f} x "
+              f"pyHarm)  {n:4d} points  folds " + ", ".join(f"{f:.5f}" for f in folds))
     covered = bool(om.size and om.max() >= b * (1 - 1e-6))
-    print(f"  pyHarm reached Omega {om.min():.5f}..{om.max():.5f} with {len(turns)} turns of "
-          f"its branch: {'the whole range' if covered else 'NOT the whole range'}"
-          + ("" if covered else " (stopped at its solution limit; a zig-zag of turns is a "
-             "stalled continuation, not folds)"))
+    print(f"  pyHarm: {n_all} solutions ({len(om)} accepted), Omega {om.min():.5f}.."
+          f"{om.max():.5f}, {len(turns)} turns: "
+          + ("the whole range" if covered else "NOT the whole range (stopped at its solution "
+             "limit; a zig-zag of turns is a stalled continuation, not folds)"))
     return 0
 
 
