@@ -5,8 +5,6 @@ from __future__ import annotations
 
 import dataclasses
 import json
-import subprocess
-import sys
 
 import pytest
 from gearbox_cases import without_damping
@@ -17,12 +15,18 @@ from validation.suite.cases import get_case
 pytestmark = pytest.mark.slow
 
 
-def test_validate_quick_end_to_end(tmp_path):
+def test_validate_quick_end_to_end(tmp_path, capsys):
+    """``gearbox-floquet validate --quick`` through the command line's ``main`` in this
+    process (the command itself, ``python -m validation.cli`` and the installed script, is
+    run by tests/test_cli.py and .ci/run): the simulations the cases keep (V3's beam model,
+    V4's ramp) then serve the good runs of the tests below instead of being run again."""
+    from validation.cli.main import main
+
     out = tmp_path / "val"
-    r = subprocess.run([sys.executable, "-m", "validation.cli", "validate", "--quick",
-                        "--out", str(out)], capture_output=True, text=True, timeout=900)
-    assert r.returncode == 0, r.stdout + r.stderr
-    assert "validation PASSED" in r.stdout
+    code = main(["validate", "--quick", "--out", str(out)])
+    r = capsys.readouterr()
+    assert code == 0, r.out + r.err
+    assert "validation PASSED" in r.out
     summary = json.loads((out / "summary.json").read_text())
     assert summary["passed"] is True and summary["quick"] is True
     names = {c["name"] for c in summary["checks"]}

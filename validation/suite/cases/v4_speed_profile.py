@@ -135,6 +135,36 @@ def _predictions(lin: Gearbox, rpms, fmax: float, sensors, cutoff):
     return out
 
 
+#: The last simulation of :func:`_simulate`, by its inputs.
+_SIM_CACHE: dict = {}
+
+
+def _simulate(lin: Gearbox, prof: SpeedProfile, cutoff: float, fs: float, step):
+    """The reduced AMM of ``lin`` under the speed profile ``prof`` and its simulation
+    (trapezoidal, :data:`SUBSTEPS` steps per sample): ``(amm, T, lowest dropped Hz,
+    result)``.  The last one is kept: a run with another prediction (gearbox or profile)
+    simulates the same system, and gets the same arrays back."""
+    key = (lin, prof, cutoff, fs, SUBSTEPS)  # the description itself: its repr is a summary
+    try:
+        hit = _SIM_CACHE.get(key)
+    except TypeError:  # a description holding an unhashable value: not kept
+        hit, key = None, None
+    if hit is not None:
+        return hit
+    lin_p = replace(lin, operating=replace(lin.operating, profile=prof))
+    amm = build_amm(lin_p, 3, fix_motor=motor_held(lin))
+    T, dropped = reduced_basis(amm, cutoff)
+    t_end = prof.times_s[-1]
+    step(f"V4: simulating the speed profile {prof.speeds_rpm[0]:g} -> {prof.speeds_rpm[-1]:g} "
+         f"rpm ({t_end:g} s, {amm.n} DOF reduced to {T.shape[1]} at {cutoff:g} Hz)")
+    res = simulate_reduced(amm, T, prof, t_end, 1.0 / fs, substeps=SUBSTEPS,
+                           lowest_dropped_hz=dropped)
+    _SIM_CACHE.clear()
+    if key is not None:
+        _SIM_CACHE[key] = (amm, T, dropped, res)
+    return amm, T, dropped, res
+
+
 def _frames(x, fs, window, hop):
     """Frame start indices and centre times of a record (no padding)."""
     n = int(round(window * fs))
@@ -172,17 +202,9 @@ def run(gb: Gearbox, quick: bool = False, out: Path | None = None, progress=None
     rpm1 = gb.operating.speed_rpm
     prof = ramp_profile(rpm1, quick)
     rpm0 = prof.speeds_rpm[0]
-    t_end = prof.times_s[-1]
-    lin_p = replace(lin, operating=replace(lin.operating, profile=prof))
-    fix = motor_held(lin)
-    amm = build_amm(lin_p, 3, fix_motor=fix)
     cutoff = FLOQUET_CUTOFF_HZ
-    T, dropped = reduced_basis(amm, cutoff)
     fs = 20000.0
-    step(f"V4: simulating the speed profile {rpm0:g} -> {rpm1:g} rpm ({t_end:g} s, "
-         f"{amm.n} DOF reduced to {T.shape[1]} at {cutoff:g} Hz)")
-    res = simulate_reduced(amm, T, prof, t_end, 1.0 / fs, substeps=SUBSTEPS,
-                           lowest_dropped_hz=dropped)
+    amm, T, dropped, res = _simulate(lin, prof, cutoff, fs, step)
     h_step = 1.0 / fs / SUBSTEPS
     sensors = track_sensors(lin)
     rows = np.asarray(amm_outputs(amm, sensors, 1).rows[0]).real
