@@ -14,6 +14,9 @@ records of the dataset) and :func:`validation.amm.rolling.rolling_simulate_data`
 
 from __future__ import annotations
 
+import functools
+import math
+
 import numpy as np
 
 __all__ = ["antialias_decimate", "antialias_note", "filter_margin", "lowpass_taps",
@@ -27,22 +30,35 @@ PASS_FRACTION = 0.45
 ATTENUATION_DB = 100.0
 
 
+@functools.lru_cache(maxsize=16)
 def lowpass_taps(fs_in: float, fs_out: float, attenuation_db: float = ATTENUATION_DB,
                  pass_fraction: float = PASS_FRACTION) -> np.ndarray:
     """The Kaiser-window FIR (odd length, linear phase) at input rate ``fs_in`` (Hz): flat to
     ``pass_fraction fs_out``, ``attenuation_db`` down from ``fs_out / 2``.
 
+    Kaiser's design formulas (those of ``scipy.signal.kaiserord`` and ``firwin``, in numpy:
+    importing ``scipy.signal`` costs a sweep worker 0.6 s of CPU).
+
     Returns
     -------
     (n_taps,) array
-        The taps (unit gain at 0 Hz).
+        The taps (unit gain at 0 Hz; read-only, shared between calls).
     """
-    from scipy import signal
-
-    width = (0.5 - pass_fraction) * fs_out
-    numtaps, beta = signal.kaiserord(attenuation_db, width / (0.5 * fs_in))
-    return signal.firwin(numtaps | 1, (pass_fraction * fs_out + 0.5 * fs_out) / 2,
-                         window=("kaiser", beta), fs=fs_in)
+    a = float(attenuation_db)
+    width = (0.5 - pass_fraction) * fs_out / (0.5 * fs_in)  # transition, of the Nyquist
+    if a > 50:
+        beta = 0.1102 * (a - 8.7)
+    elif a > 21:
+        beta = 0.5842 * (a - 21) ** 0.4 + 0.07886 * (a - 21)
+    else:
+        beta = 0.0
+    numtaps = int(math.ceil((a - 7.95) / 2.285 / (math.pi * width) + 1)) | 1
+    cut = (pass_fraction * fs_out + 0.5 * fs_out) / 2 / (0.5 * fs_in)  # of the Nyquist
+    m = np.arange(numtaps) - (numtaps - 1) / 2
+    h = cut * np.sinc(cut * m) * np.kaiser(numtaps, beta)
+    h /= h.sum()
+    h.flags.writeable = False
+    return h
 
 
 def filter_margin(fs: float, oversample: int = OVERSAMPLE) -> float:
@@ -96,15 +112,25 @@ def antialias_decimate(x, fs_in: float, factor: int, *, attenuation_db: float = 
     x = np.asarray(x, float)
     if factor == 1:
         return x.copy(), 0
-    from scipy.signal import fftconvolve
-
     h = lowpass_taps(float(fs_in), float(fs_in) / factor, attenuation_db, pass_fraction)
     half = h.size // 2
     if x.shape[0] <= 2 * half + factor:
         raise ValueError(f"x = array of {x.shape[0]} samples: expected more than the filter's "
                          f"{h.size} taps ({2 * half + factor} samples)")
     mean = np.mean(x, axis=0)
-    hh = h if x.ndim == 1 else h.reshape((-1,) + (1,) * (x.ndim - 1))
-    y = fftconvolve(x - mean, hh, mode="valid", axes=0) + mean  # y[j] centred on x[j + half]
+    y = _convolve_valid(x - mean, h) + mean  # y[j] centred on x[j + half]
     skip = half + (-half) % factor                               # keep the original grid
     return y[skip - half::factor], skip
+
+
+def _convolve_valid(x: np.ndarray, h: np.ndarray) -> np.ndarray:
+    """``x`` (time along axis 0) convolved with ``h``, the fully overlapped part only
+    (``scipy.signal.fftconvolve(..., mode="valid")`` along axis 0), by FFT."""
+    from scipy import fft
+
+    n = x.shape[0] + h.size - 1
+    nfft = fft.next_fast_len(n, real=True)
+    hf = fft.rfft(h, nfft)
+    hf = hf if x.ndim == 1 else hf.reshape((-1,) + (1,) * (x.ndim - 1))
+    y = fft.irfft(fft.rfft(x, nfft, axis=0) * hf, nfft, axis=0)
+    return y[h.size - 1:x.shape[0]]

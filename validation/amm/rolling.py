@@ -531,7 +531,9 @@ def simulate_bearing_fault(gb=None, *, bearing=0, location: str | None = "outer"
     duration : float
         Record length (s).
     fs : float
-        Sample rate (Hz) of the returned record.
+        Sample rate (Hz) of the returned record: the integrator's output at those instants,
+        no anti-alias filter (content above ``fs / 2`` folds into the band;
+        :func:`validation.amm.bearing_record.bearing_fault_record` filters and decimates).
     speed_rpm : float, optional
         Motor speed (default the description's operating speed).
     geometry : RollingElements, optional
