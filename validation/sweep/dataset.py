@@ -23,6 +23,18 @@ A helical description adds the labels ``helix_angle_deg``, ``overlap_ratio`` and
 ``thrust_bearing`` and the axial record ``/<case>/housing_acceleration_x``
 (:mod:`validation.sweep.helical_dataset`).
 
+The steady state keeps the harmonics up to ``max_frequency_hz`` (the mesh stiffness series to
+twice that); the PEM law's pair changes make its series converge slowly, and the parametric
+coupling carries a truncation error down to the mesh lines (the spur testbed's 912 Hz line
++32 % at 6 kHz, 0.8 % at 16 kHz against 32 kHz).  Each case labels it: ``truncation_error``
+is the relative rms difference of the noise-free record from the one at twice the band
+(``2 max_frequency_hz``, H vs 2H), the estimate of the record's own truncation error (on the
+spur testbed 0.062 at 8 kHz, 0.0034 at 16 kHz, against 0.065 and 0.0037 measured from a
+64 kHz record);
+``period_revolutions`` is the gear's revolutions per common period of the steady state and
+``whole_periods`` whether the record holds a whole number of them (FFT-bin line readings of
+a record that does not leak).
+
 Cases that differ only by ``seed`` (and ``noise_rms``) share the steady state: a worker
 keeps the last few noise-free records (:func:`clean_signal`, keyed by the description and
 the record's options) and adds each case's seeded noise to it, bit for bit the record
@@ -64,7 +76,8 @@ from validation.sweep.helical_dataset import (
 from validation.sweep.planetary_dataset import PLANETARY_LABELS, PLANETARY_SIGNAL
 from validation.sweep.rotor_dataset import ROTOR_LABELS
 
-__all__ = ["FAULT_TYPES", "LABEL_COLUMNS", "dataset_case", "clean_signal", "share_key",
+__all__ = ["FAULT_TYPES", "LABEL_COLUMNS", "RECORD_LABELS", "dataset_case", "clean_signal",
+           "clean_record", "truncation_error", "share_key",
            "export", "DatasetCase", "check_sweep_options", "ExportError"]
 
 FAULT_TYPES = ("crack", "spall", "chipped", "missing", "runout", "pitch_error")
@@ -73,7 +86,11 @@ LABEL_COLUMNS = ("fault_type", "fault_size", "speed_rpm", "load_torque", "seed",
 UNITS = {"fault_size": "m (crack depth, lost width, amplitude; 1 for missing)",
          "speed_rpm": "rpm (motor)", "load_torque": "N m (output)", "rms": "m/s^2",
          "sideband_level": "m/s^2", "fs_hz": "Hz", "helix_angle_deg": "deg",
-         "overlap_ratio": "-", AXIAL_SIGNAL: "m/s^2"}
+         "overlap_ratio": "-", AXIAL_SIGNAL: "m/s^2",
+         "truncation_error": "- (relative rms, record at max_frequency_hz vs twice it)",
+         "period_revolutions": "revolutions of the gear per common period"}
+#: Labels of every gear case on the steady state's truncation and period (export columns).
+RECORD_LABELS = ("truncation_error", "period_revolutions", "whole_periods")
 #: Noise-free records kept per process (:func:`clean_signal`).
 CACHE_SIZE = 2
 _CACHE: dict = {}
@@ -240,7 +257,7 @@ class DatasetCase(ResultBunch):
 
     UNITS = {"fault_size": "m", "speed_rpm": "rpm", "load_torque": "N m", "noise_rms": "m/s^2",
              "fs_hz": "Hz", "shaft_hz": "Hz", "signal": "m/s^2", "signal_x": "m/s^2",
-             "helix_angle_deg": "deg", "overlap_ratio": "-"}
+             "helix_angle_deg": "deg", "overlap_ratio": "-", "truncation_error": "-"}
     DESCRIPTIONS = {"signal": "housing acceleration with sensor noise",
                     "signal_x": "axial housing acceleration at the thrust bearing (helical)"}
 
@@ -260,10 +277,11 @@ def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: s
 
     gear = gear or gb.meshes[0].driver
     g = diagnosis_gearbox(gb, _fault(fault_type, fault_size, gear, tooth, length))
-    sig = with_noise(clean_signal(g, gear, int(revolutions), int(samples_per_revolution),
-                                  max_frequency_hz=float(max_frequency_hz),
-                                  direction=int(direction)),
-                     float(noise_rms), int(seed))
+    clean, trunc = clean_record(g, gear, int(revolutions), int(samples_per_revolution),
+                                max_frequency_hz=float(max_frequency_hz),
+                                direction=int(direction))
+    sig = with_noise(clean, float(noise_rms), int(seed))
+    period = int(round(sig.shaft_hz / (sig.response.omega / (2 * math.pi))))
     ind = indicators(sig.x, sig.fs, sig.shaft_hz, sig.teeth, sig.samples_per_revolution)
     out = {
         "fault_type": fault_type, "fault_size": float(fault_size), "gear": gear,
@@ -273,6 +291,8 @@ def dataset_case(gb, fault_type: str = "crack", fault_size: float = 0.0, gear: s
         "teeth": int(sig.teeth), "n_samples": int(sig.x.size),
         "steady_state_ok": bool(sig.response.success),
         "steady_state_message": sig.response.message,
+        "truncation_error": trunc, "period_revolutions": period,
+        "whole_periods": int(revolutions) % period == 0,
     }
     out.update({k: float(v) for k, v in ind.items()})
     hel = helical_labels(gb, gear)
@@ -296,17 +316,39 @@ def clean_signal(g, gear: str, revolutions: int, samples_per_revolution: int,
     noise, from this process's cache when the same description and options were asked
     for last (the last :data:`CACHE_SIZE` are kept); :func:`validation.faults.steady.with_noise`
     then gives the record of a seed, the same bits as ``housing_signal`` with that seed."""
+    return clean_record(g, gear, revolutions, samples_per_revolution, max_frequency_hz,
+                        direction)[0]
+
+
+def clean_record(g, gear: str, revolutions: int, samples_per_revolution: int,
+                 max_frequency_hz: float, direction: int):
+    """``(signal, truncation_error)``: :func:`clean_signal` and its
+    :func:`truncation_error` (cached together)."""
     key = hashlib.sha256(canonical_json([gearbox_to_dict(g), gear, revolutions,
                                          samples_per_revolution, max_frequency_hz,
                                          direction]).encode()).hexdigest()
-    sig = _CACHE.pop(key, None)
-    if sig is None:
+    hit = _CACHE.pop(key, None)
+    if hit is None:
         sig = housing_signal(g, gear, revolutions, samples_per_revolution, noise_rms=0.0,
                              seed=0, max_frequency_hz=max_frequency_hz, direction=direction)
-    _CACHE[key] = sig  # most recent last
+        fine = housing_signal(g, gear, revolutions, samples_per_revolution, noise_rms=0.0,
+                              seed=0, max_frequency_hz=2 * max_frequency_hz,
+                              direction=direction)
+        hit = (sig, truncation_error(sig.clean, fine.clean))
+    _CACHE[key] = hit  # most recent last
     while len(_CACHE) > CACHE_SIZE:
         _CACHE.pop(next(iter(_CACHE)))
-    return sig
+    return hit
+
+
+def truncation_error(x, x_fine) -> float:
+    """Relative rms difference ``||x - x_fine|| / ||x_fine||`` of a noise-free record ``x``
+    (shape (n,), m/s^2) from the same record with twice the harmonics ``x_fine``: the
+    estimate of the harmonic truncation error of ``x`` (H vs 2H; the series converges, the
+    error of ``x_fine`` is well below); NaN for an all-zero record."""
+    x, x_fine = np.asarray(x, float), np.asarray(x_fine, float)
+    norm = float(np.linalg.norm(x_fine))
+    return float(np.linalg.norm(x - x_fine) / norm) if norm > 0 else math.nan
 
 
 def share_key(task: dict) -> str:
@@ -377,6 +419,7 @@ def _read_cases(sweep_dir: Path):
         row.update({k: res[k] for k in ROTOR_LABELS if k in res})  # rotor_dataset cases
         row.update({k: res[k] for k in PLANETARY_LABELS if k in res})  # planetary_dataset
         row.update({k: res[k] for k in HELICAL_LABELS if k in res})  # helical gears
+        row.update({k: res[k] for k in RECORD_LABELS if k in res})  # truncation, period
         rows.append(row)
         try:
             signals[name] = (np.asarray(res["signal"], float), row,
