@@ -13,6 +13,13 @@ period.  Its exponents come from :func:`floquet.quasi_hill` on ``omega = 2 pi (f
 ``success`` only when they agree to ``tol`` from ``H`` to ``H + e_a`` in each direction.
 No Floquet result on the mesh period is given (it is not a period of this model).
 
+Several rolling bearings: one more direction per distinct element-pass frequency,
+``omega = 2 pi (f_0, f_b1, ..., f_bm)``, the lattice ``(H_mesh, H_b1, ..., H_bm)`` (default
+``(16, 6, 4, ...)``), ``success`` only when converged from ``H`` to ``H + e_a`` in every
+direction.  Rational relations ``p f_a = q f_c`` (the same bearing on geared shafts) are kept
+as independent directions: the lattice then holds the exponents of every relative cage
+phase, which differ only at order ``p + q`` in the bearing variation (bound in the message).
+
 Truncation: the lattice ``H = (H_mesh, H_b)`` (total degree); the bearing stiffness series
 is cut at harmonic ``H_b - 1`` of ``f_b`` (the lattice reaches past the coefficient's
 harmonics, so the ``H + e_a`` check measures the lattice truncation of that series); the cut

@@ -23,7 +23,14 @@ linearization error, measured against the nonlinear time integration in the test
 contact loss of elements that ``xi`` would cause.
 
 Several rolling bearings on shafts of different speeds give several element-pass
-frequencies: each is one more frequency direction (``d = 1 + number of distinct ones``).
+frequencies: each is one more frequency direction (``d = 1 + number of distinct ones``;
+bearings with equal ones, the same geometry on one shaft, share a direction and their series
+add).  Each bearing's law is sampled over its own element-pass period (its block depends on
+its own cage angle only).  The same bearing on shafts geared by tooth ratios gives
+frequencies in rational ratios (10 : 4 : 3 on the testbed): they are kept as independent
+directions, which is exact for this linear forced steady state (the torus solution evaluated
+on the trajectory; lattice vectors landing on one frequency are added as complex
+amplitudes); the message names the relations.
 """
 
 from __future__ import annotations
