@@ -292,7 +292,13 @@ def simulate_planetary(ltp: PlanetaryLoadCase, revolutions: int = 1, *,
                          "integer mesh order (ring held)")
     t_rev = 1.0 / ltp.carrier_hz
     if settle_s is None:
-        need = math.log(1.0 / transient) / slowest_decay(ltp)
+        rate = slowest_decay(ltp)
+        if not (math.isfinite(rate) and rate > 0):
+            raise ValueError(f"mesh damping: the stage's slowest mode decays at {rate:g} 1/s, "
+                             "so its start transient never settles; expected damping on "
+                             "every mode (e.g. planetary[i].mesh_damping_ratio > 0) or a "
+                             "stated settle_s")
+        need = math.log(1.0 / transient) / rate
         settle_s = math.ceil(need / t_rev) * t_rev
     n, model = ltp.n, ltp.model
     q0 = np.linalg.lstsq(model.K_mean, ltp.force, rcond=None)[0]
