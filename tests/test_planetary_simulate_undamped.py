@@ -8,10 +8,10 @@ from __future__ import annotations
 
 from importlib.resources import files
 
-from validation.amm.planetary_simulate import planetary_load_case, slowest_decay
-from validation.cli.main import main
 from models.description.loading import gearbox_from_dict, load_gearbox
 from models.description.schema import gearbox_to_dict
+from validation.amm.planetary_simulate import planetary_load_case, slowest_decay
+from validation.cli.main import main
 
 UNDAMPED = str(files("models") / "examples" / "lin_parker_1999.toml")
 
