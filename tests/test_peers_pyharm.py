@@ -98,13 +98,23 @@ def test_residual_vanishes_at_our_hbm_orbits(ours, pyharm):
 
 
 @pytest.mark.slow
-def test_pyharm_traces_the_whole_branch_with_our_folds(ours):
+def test_pyharm_traces_the_whole_branch_with_our_folds(ours, monkeypatch):
     # pyHarm's folds from the parabola through its three points around each turn, arc-length
     # steps <= 0.02: their error is a fraction of the step, so within 2e-3 of ours (located
     # on a cubic interpolant of steps <= 0.01); V7 accepts the sweep jumps within 1.5 %.
-    om, _, _, n_all = pp.pyharm_branch(ds_max=2e-2, max_solutions=400)
+    om, _, _, n_all = pp.pyharm_branch(ds_max=2e-2, max_solutions=200)
     assert om.min() <= GEAR_PAIR["start"] + 1e-12 and om.max() >= GEAR_PAIR["stop"], n_all
     turns = sorted(pp._turns(om))
     folds = sorted(f.parameter for f in ours.folds)
     assert len(turns) == len(folds) == 2, (turns, folds)
     assert np.max(np.abs(np.subtract(turns, folds))) < 2e-3, (turns, folds)
+
+    # control: the damping switch point-sampled (no cell average): the residual jumps as a
+    # switch passes a sample, Newton cycles and the branch stalls on its unstable part
+    def pointwise(d):
+        j = np.zeros(0, int)
+        return (d > 0) * 1.0, j, j * 0.0, j * 0.0, j * 0.0
+
+    monkeypatch.setattr(pp, "_cell_fraction", pointwise)
+    om, _, _, _ = pp.pyharm_branch(ds_max=2e-2, max_solutions=200)
+    assert om.max() < GEAR_PAIR["stop"] and len(pp._turns(om)) > 2

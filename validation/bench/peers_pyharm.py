@@ -171,32 +171,35 @@ def pyharm_maestro(nti: int = 1024, max_solutions: int = 1000, ds_max: float = 1
     """pyHarm's ``Maestro`` of :func:`pyharm_model`, built in a temporary directory (pyHarm
     writes its context directory ``.pyHarm/`` into the working directory)."""
     import contextlib
+    import io
     import logging
     import tempfile
 
     from pyHarm.Maestro import Maestro
 
     logging.disable(logging.CRITICAL)
-    with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+    with (tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp),
+          contextlib.redirect_stdout(io.StringIO())):  # its notice that the plugin overrides
         return Maestro(pyharm_model(nti, max_solutions, ds_max))
 
 
 def pyharm_branch(nti: int = 1024, max_solutions: int = 1000, ds_max: float = 1e-2):
     """One pyHarm continuation of the gear pair: ``(omega (n,), rms (n,), seconds,
     solutions)`` of the accepted solutions (``solutions``: all, accepted or not; stopped at
-    ``max_solutions`` if it has not left the range by then).  The time includes building
-    pyHarm's system (as gearbox-floquet's includes its set-up)."""
+    ``max_solutions`` if it has not left the range by then); ``seconds`` is ``(wall,
+    process)`` time, including the building of pyHarm's system (as gearbox-floquet's
+    includes its set-up)."""
     import contextlib
     import tempfile
 
     g = GEAR_PAIR
     with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
-        tic = time.perf_counter()
+        tic, cic = time.perf_counter(), time.process_time()
         M = pyharm_maestro(nti, max_solutions, ds_max)
         x0 = np.zeros(2 * g["harmonics"] + 1)
         x0[0] = 1.0 + g["load"]  # the static deflection in contact
         M.operate(x0)
-        sec = time.perf_counter() - tic
+        sec = (time.perf_counter() - tic, time.process_time() - cic)
     every = M.nls["frf"].SolList
     sols = [s for s in every if s.flag_accepted]
     om = np.array([s.x[-1] for s in sols])
@@ -232,33 +235,40 @@ def main(argv=None) -> int:
     names = ("gearbox-floquet, stability", "gearbox-floquet, no stability",
              "pyHarm 1.2.2, no stability")
     t = {k: [] for k in names}
+    cpu = {k: [] for k in names}
     res = {}
     pyharm_branch(max_solutions=3)  # warm-up: imports
     continuation(sysm, a, b, **opts)
+
+    def ours(name, key, stability):
+        tic, cic = time.perf_counter(), time.process_time()
+        res[key] = continuation(sysm, a, b, stability=stability, **opts)
+        t[name].append(time.perf_counter() - tic)
+        cpu[name].append(time.process_time() - cic)
+
     for _ in range(rounds):
-        tic = time.perf_counter()
-        res["s"] = continuation(sysm, a, b, stability=True, **opts)
-        t[names[0]].append(time.perf_counter() - tic)
-        tic = time.perf_counter()
-        res["n"] = continuation(sysm, a, b, stability=False, **opts)
-        t[names[1]].append(time.perf_counter() - tic)
+        ours(names[0], "s", True)
+        ours(names[1], "n", False)
         om, rms, sec, n_all = pyharm_branch(ds_max=ds_max)
         res["p"] = (om, rms, n_all)
-        t[names[2]].append(sec)
+        t[names[2]].append(sec[0])
+        cpu[names[2]].append(sec[1])
     rows = []
     for name, key in zip(names[:2], "sn", strict=True):
         br = res[key]
-        rows.append((name, t[name], len(br), sorted(f.parameter for f in br.folds)))
+        rows.append((name, len(br), sorted(f.parameter for f in br.folds)))
     om, _, n_all = res["p"]
     turns = _turns(om)
-    rows.append((names[2], t[names[2]], len(om), sorted(turns)))
-    ref = float(np.median(t[names[2]]))
+    rows.append((names[2], len(om), sorted(turns)))
+    ref, cref = float(np.median(t[names[2]])), float(np.median(cpu[names[2]]))
     print(f"gear pair: Omega {a}..{b}, H = {GEAR_PAIR['harmonics']}, medians (min-max) of "
-          f"{rounds} alternating rounds in one process; pyHarm ds_max {ds_max:g}")
-    for name, ts, n, folds in rows:
-        sec = float(np.median(ts))
-        print(f"  {name:<30} {sec:7.3f} s ({min(ts):.3f}-{max(ts):.3f}; {sec / ref:5.2f} x "
-              f"pyHarm)  {n:4d} points  folds " + ", ".join(f"{f:.5f}" for f in folds))
+          f"{rounds} alternating rounds in one process; pyHarm ds_max {ds_max:g}; wall and "
+          "process time")
+    for name, n, folds in rows:
+        sec, cs = float(np.median(t[name])), float(np.median(cpu[name]))
+        print(f"  {name:<30} wall {sec:6.3f} s ({min(t[name]):.3f}-{max(t[name]):.3f}, "
+              f"{sec / ref:4.2f} x pyHarm)  process {cs:6.3f} s ({cs / cref:4.2f} x)  {n:4d} "
+              "points  folds " + ", ".join(f"{f:.5f}" for f in folds))
     covered = bool(om.size and om.max() >= b * (1 - 1e-6))
     print(f"  pyHarm: {n_all} solutions ({len(om)} accepted), Omega {om.min():.5f}.."
           f"{om.max():.5f}, {len(turns)} turns: "
