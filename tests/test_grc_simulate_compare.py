@@ -114,19 +114,19 @@ def test_compare_explains_the_simulated_record(record, tmp_path, capsys):
     code, out, err = run(capsys, "compare", meas, "--config", GRC, "--out", tmp_path / "c")
     assert code == 0, out + err
     d = json.loads((tmp_path / "c" / "compare.json").read_text())
-    assert d["success"] and all(v[0] for v in d["checks"].values())
+    assert d["success"] and all(v["passed"] for v in d["checks"].values())
     assert set(d["checks"]) >= {"all_peaks_explained"}
     peaks = [p for c in d["channels"].values() for p in c["peaks"]]
     assert len(peaks) > 100 and all(p["status"] == "explained" for p in peaks)
     origins = {p["origin"] for p in d["channels"]["ring_sensor"]["peaks"]}
-    assert {"intermediate mesh x1", "planetary mesh x1"} <= origins
-    assert any("planet-pass" in o for o in origins)
+    assert {"intermediate mesh x1", "planetary mesh x1",
+            "planetary mesh x1 + intermediate mesh x1"} <= origins
     # control: the same record against the GRC with 4 planets
     code, out, err = run(capsys, "compare", meas, "--config", GRC, "--set",
                          "planetary[0].planet.count=4", "--json")
     assert code == 1
     d = json.loads(out)
-    assert not d["success"] and not d["checks"]["all_peaks_explained"][0]
+    assert not d["success"] and not d["checks"]["all_peaks_explained"]["passed"]
     un = [p for c in d["channels"].values() for p in c["peaks"] if p["status"] == "unexplained"]
     assert len(un) > 50
 

@@ -10,10 +10,11 @@ the static deflection under the mean stiffness at rest.  The first :data:`SETTLE
 are integrated and not recorded (the start transient: the 172 Hz planetary rotational mode,
 1.25 bins from the intermediate mesh line, is left at ~3e-6 after 8 s; the generator's
 2.42 Hz coupling mode decays far slower but its lines are off the compared bins), then
-``ceil(duration f_c)`` whole carrier revolutions are sampled at the multiple of ``f_c``
-nearest above 4096 Hz.  The GRC's carrier turns at 22.09 rpm: a revolution is 2.716 s, and
-one costs ~15 s of CPU (~5 s per integrated second, measured on this machine: 712 607
-right-hand sides for 4.7 s), the settling ~40 s more; wall time on a loaded machine is 2-3x.
+``ceil(duration f_c - 0.01)`` whole carrier revolutions (at least one) are sampled at the
+multiple of ``f_c`` nearest above 4096 Hz.  The GRC's carrier turns at 22.09 rpm: a
+revolution is 2.716 s, and one costs ~15 s of CPU (~5 s per integrated second, measured on
+this machine: 712 607 right-hand sides for 4.7 s), the settling ~40 s more; wall time on a
+loaded machine is 2-3x.
 
 Files in ``--out``:
 
@@ -77,8 +78,16 @@ START = "static"
 TOL = 1e-2
 #: largest memory of the sampled states (bytes) a simulation may ask for
 MAX_BYTES = 1.0e9
+#: a duration within this fraction of a revolution above a whole number is rounded down
+ROUND_REV = 0.01
 #: the GRC's CPU cost per integrated second (s / s), measured
 CPU_PER_SECOND = 5.3
+
+
+def _revolutions(duration: float, carrier_hz: float) -> int:
+    """Whole carrier revolutions recorded for ``duration`` (s): rounded up, except within
+    :data:`ROUND_REV` of a revolution (a duration typed to 4 digits)."""
+    return max(1, math.ceil(duration * carrier_hz - ROUND_REV))
 
 
 def _carrier_hz(gb) -> float:
@@ -105,12 +114,12 @@ def _check(gb, args) -> None:
                        "(its planets pass the ring transducer)")
     fc = _carrier_hz(gb)
     per_rev = CPU_PER_SECOND / fc
-    if args.duration < 1.0 / fc * (1 - 1e-9):
+    if args.duration < (1.0 - ROUND_REV) / fc:
         raise CLIError(f"--duration = {args.duration:g}: expected >= {1.0 / fc:.4g} s (one "
                        f"carrier revolution at {60 * fc:.4g} rpm; the record spans whole "
                        f"revolutions, each ~{per_rev:.0f} s of CPU, plus ~"
                        f"{CPU_PER_SECOND * SETTLE_S:.0f} s for the {SETTLE_S:g} s settling)")
-    revs = math.ceil(args.duration * fc - 1e-9)
+    revs = _revolutions(args.duration, fc)
     nt = revs * math.ceil(SAMPLE_HZ / fc)
     need = 8.0 * nt * (2 * 95 + 2 * 60)  # full coordinates and the reduced states
     if need > MAX_BYTES:
@@ -152,7 +161,7 @@ def simulate_chain_record(gb, duration: float, *, settle_s: float | None = None,
     case = chain_load_case(gb)
     spec = chain_spectrum(case)
     fc = case.carrier_hz
-    revs = max(1, math.ceil(duration * fc - 1e-9))
+    revs = _revolutions(duration, fc)
     fs = math.ceil(SAMPLE_HZ / fc) * fc
     if start == "steady":
         initial = steady_state_at(spec, 0.0)
