@@ -2,10 +2,14 @@
 as gearbox-floquet's HBM, with a consistent Jacobian, and pyHarm traces the whole branch with
 both folds.  Skipped where pyHarm (the optional extra ``peers``) is not importable."""
 
+import contextlib
+import tempfile
+
 import numpy as np
 import pytest
 
-pytest.importorskip("pyHarm", reason="pyHarm (optional extra 'peers') is not installed")
+with tempfile.TemporaryDirectory() as _tmp, contextlib.chdir(_tmp):  # it writes .pyHarm/
+    pytest.importorskip("pyHarm", reason="pyHarm (optional extra 'peers') is not installed")
 
 from floquet.nonlinear import continuation  # noqa: E402
 from validation.bench import peers_pyharm as pp  # noqa: E402

@@ -220,12 +220,23 @@ def _turns(p):
     return out
 
 
+def _import_pyharm():
+    """``import pyHarm`` in a temporary directory (the import writes ``.pyHarm/`` into the
+    working directory)."""
+    import contextlib
+    import importlib
+    import tempfile
+
+    with tempfile.TemporaryDirectory() as tmp, contextlib.chdir(tmp):
+        return importlib.import_module("pyHarm")
+
+
 def main(argv=None) -> int:
     argv = sys.argv[1:] if argv is None else argv
     rounds = int(argv[0]) if argv else 3
     ds_max = float(argv[1]) if len(argv) > 1 else 1e-2
     try:
-        import pyHarm  # noqa: F401
+        _import_pyharm()
     except ImportError as exc:
         print(f"peers_pyharm: skipped, pyHarm is not importable ({exc}); "
               "install the optional extra: pip install 'gearbox-floquet[peers]'")
