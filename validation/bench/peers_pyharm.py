@@ -3,18 +3,23 @@ pair of :data:`validation.bench.nonlinear.GEAR_PAIR`; runs only where ``import p
 (the optional extra ``peers``: ``pip install gearbox-floquet[peers]``), else it prints the
 reason and exits 0.
 
-``python -m validation.bench.peers_pyharm [rounds]`` prints, per solver, the median wall time
-of ``rounds`` alternating rounds in this process (one BLAS thread is the caller's business:
-``OPENBLAS_NUM_THREADS=1``), the number of points and the folds (pyHarm: the turning points
-of its branch in Omega; gearbox-floquet: located on the cubic Hermite interpolant), for:
+``python -m validation.bench.peers_pyharm [rounds [ds_max]]`` prints, per solver, the median
+wall and process time of ``rounds`` alternating rounds in this process (one BLAS thread is
+the caller's business: ``OPENBLAS_NUM_THREADS=1``), the number of points and the folds
+(pyHarm: the turns of its branch in Omega, each refined by a parabola through its three
+points; gearbox-floquet: located on the cubic Hermite interpolant), for:
 
 * gearbox-floquet :func:`floquet.nonlinear.continuation` with stability (Hill's method on the
   HBM Jacobian, monodromy fallback) and without;
 * pyHarm 1.2.2 FRF continuation (arc length, tangent predictor, its Newton solver with 15
-  iterations a step, at most ``max_solutions`` solutions), without stability (pyHarm
+  iterations a step, steps up to ``ds_max``, default 0.01), without stability (pyHarm
   computes none), the gear pair's law written here as a pyHarm element:
-  ``g = k (1 + eps cos Omega t) f(u) + c s(u) u' - F`` on the AFT time samples, with its
-  analytic Jacobian, the unit mass as a substructure.
+  ``g = k (1 + eps cos Omega t) f(u) + c s(u) u' - F`` on the AFT time samples (1024, as
+  gearbox-floquet's HBM at ``H = 16``), the damping indicator ``s`` cell-averaged at the
+  contact switches as in gearbox-floquet's HBM (point-sampled, the residual jumps whenever
+  a switch passes a sample and pyHarm's branch stalls on its unstable part), with its
+  analytic Jacobian, the unit mass as a substructure.  pyHarm runs in a temporary
+  directory (it writes ``.pyHarm/`` into the working directory).
 
 The equation is V7's nondimensional gear pair ``u'' + c s(u) u' + (1 + eps cos w t) f(u) = F``
 (:class:`validation.suite.cases.v7_nonlinear.GearPair`).  Both solve ``H = 16`` harmonics.
