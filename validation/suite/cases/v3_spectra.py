@@ -22,8 +22,9 @@ record) is within the amplitude band, at a frequency within the per-peak toleran
   tenth of its amplitude lies within 4 bins (overlapping Hann main lobes bias the peak);
 * free lines of basis mode k (its basis line and sidebands): 0.1 bin plus the period error
   of the simulation's integrator at that frequency (trapezoidal bound ``f (2 pi f h)^2 /
-  12``, step ``h``) plus the two models' own difference of the k-th undamped natural
-  frequency at mean mesh stiffness, computed here.
+  12``, step ``h``) plus the two models' own difference of mode k's undamped natural
+  frequency at mean mesh stiffness, computed here, the modes paired by shape (the beam's
+  axial modes, 2854 Hz, which the AMM cannot have, left out; :func:`model_modes`).
 
 Shaft physics, measured (22 lowest modes against the beam h^2-extrapolated from 32/64
 elements): the Timoshenko beams at 8 elements are -0.35 to +2.5 % off (16: 0.8 %, 32: 0.19 %),
@@ -104,7 +105,7 @@ from pathlib import Path
 import numpy as np
 
 from models.description.gearbox import Gearbox, with_value
-from models.exudyn.build import exudyn_natural_frequencies, exudyn_periodic_system, simulate_exudyn
+from models.exudyn.build import exudyn_periodic_system, simulate_exudyn
 from models.exudyn.sensors import exudyn_outputs, exudyn_signals
 from models.exudyn.simulate import default_simulation_settings
 from models.gears.derived import mesh_stiffness_model
@@ -116,6 +117,7 @@ from validation.figures import pyplot, save
 from validation.spectrum.healthy import default_sensors, predict_spectrum
 from validation.spectrum.sampled import amplitude_spectrum, find_peaks
 from validation.suite.cases.base import CaseResult, Check
+from validation.suite.cases.mode_pairing import axial_fractions, pair_modes, pairing_summary
 
 TITLE = "V3 Predicted lines per sensor (AMM Floquet) vs the Exudyn beam model's spectra"
 
@@ -216,17 +218,6 @@ def torsion_lumping_db(pred_gb: Gearbox, names, fmax: float) -> dict:
     return out
 
 
-def model_frequencies(lin: Gearbox, elements: int):
-    """Undamped natural frequencies (mean mesh stiffness, ascending) of the AMM and of the
-    beam model: (f_amm, f_beam)."""
-    fix = motor_held(lin)
-    fa = build_amm(lin, 3, fix_motor=fix).natural_frequencies().frequencies_hz
-    fb = exudyn_natural_frequencies(lin, model="beam", fix_motor=fix,
-                                    elements_per_shaft=elements)["frequencies_hz"]
-    m = min(fa.size, fb.size)
-    return np.asarray(fa[:m]), np.asarray(fb[:m])
-
-
 def match_peaks(pf, pa, lines, t, df, h, fa, fb, threshold=0.0):
     """Match each peak to the predicted line that explains it (see the module doc).
 
@@ -242,9 +233,9 @@ def match_peaks(pf, pa, lines, t, df, h, fa, fb, threshold=0.0):
                     for ln in lines])
     fl = np.array([ln.frequency_hz for ln in lines])
     free = np.array([ln.kind in ("basis", "sideband") for ln in lines])
-    shift = np.abs(fb - fa)
-    mode_shift = np.array([shift[ln.mode - 1] if ln.mode and ln.mode <= shift.size else
-                           np.inf for ln in lines])
+    shift = np.abs(fb - fa)  # NaN: a mode without a partner (frequency tolerance inf)
+    mode_shift = np.array([shift[ln.mode - 1] if ln.mode and ln.mode <= shift.size and
+                           np.isfinite(shift[ln.mode - 1]) else np.inf for ln in lines])
     # a line with a neighbour within 4 bins (Hann main lobes +-2 bins overlap) of at least
     # a tenth of its own expected amplitude (or visible, for a line itself below the
     # detection threshold): the peak's frequency and amplitude are biased by the leakage
@@ -325,8 +316,10 @@ def _modes_and_signature(K, M, rows_x, rows_v, sig_rows, mesh_rows, fmax):
 
 def model_modes(lin: Gearbox, names, elements: int, fmax: float):
     """The AMM's and the beam model's mean-stiffness modes with participations (see
-    :func:`_modes_and_signature`) and the MAC pairing of the AMM modes to the beam's:
-    ``(amm, beam, partner (m_a,) int (-1: none), mac (m_a,))``; the signature is the
+    :func:`_modes_and_signature`; ``beam[4]``: each mode's axial kinetic-energy fraction)
+    and the one-to-one pairing of the AMM modes to the beam's by shape, the beam's axial
+    modes left out (:func:`~validation.suite.cases.mode_pairing.pair_modes`):
+    ``(amm, beam, partner (m_a,) int (-1: none), mac (m_a,), decay)``; the signature is the
     vector of every gear-centre displacement, mesh deflection and bearing force."""
     fix = motor_held(lin)
     common = [x.name for x in sensors(lin) if x.kind in
@@ -364,10 +357,12 @@ def model_modes(lin: Gearbox, names, elements: int, fmax: float):
     Wb = np.asarray(exudyn_outputs(h, meshes, keep, 1).rows[0]).real[:, :nb]
     B = _modes_and_signature(np.real(sysb.K_harmonics[0]), sysb.M, Rb[:, :nb], Rb[:, nb:],
                              Cb, Wb, 1.3 * fmax)
+    axial = np.isin(keep, [h.coordinate(nd, 0) for nds in h.shaft_nodes.values() for nd in nds])
+    B = B + (axial_fractions(np.real(sysb.K_harmonics[0]), sysb.M, axial, 1.3 * fmax),)
     mac = np.abs(A[3].T @ B[3]) ** 2  # (m_a, m_b)
-    partner = np.argmax(mac, axis=1) if mac.size else np.zeros(0, int)
-    best = mac[np.arange(mac.shape[0]), partner] if mac.size else np.zeros(0)
-    partner = np.where(best >= MAC_MIN, partner, -1)
+    partner = pair_modes(A[0], B[0], mac, B[4], MAC_MIN)[0]
+    best = np.where(partner >= 0, mac[np.arange(mac.shape[0]), np.maximum(partner, 0)]
+                    if mac.size else 0.0, 0.0)
     decay = (modal_decay_rates(sysa.M, np.real(sysa.C_harmonics.get(0, 0 * sysa.M)), K0,
                                fmax),
              modal_decay_rates(sysb.M, np.real(sysb.C_harmonics.get(0, 0 * sysb.M)),
@@ -509,8 +504,8 @@ class _Setup:
     t: np.ndarray  # record times from 0 (n,)
     h: float  # Exudyn step
     fa: np.ndarray  # AMM natural frequencies up to twice the band
-    fb: np.ndarray  # beam natural frequencies paired by order with fa
-    model_rel: float  # largest relative difference fb / fa - 1 in the band
+    fb: np.ndarray  # beam frequencies paired by shape with fa (NaN: no partner)
+    model_rel: float  # largest relative difference fb / fa - 1 in the band (paired)
     modes: tuple  # model_modes(...)
     zeta: np.ndarray  # damping ratio per mode
     excitation: list  # mesh line frequencies
@@ -520,6 +515,7 @@ class _Setup:
     elements: int
     rel_height: float
     torsion_db: dict  # torsion_lumping_db(...)
+    pairing: dict  # axial beam modes left out, unpaired AMM modes, smallest MAC (in band)
 
 
 def _damping_ratios(pred, names, fa, n_modes: int) -> np.ndarray:
@@ -558,18 +554,19 @@ def _setup(gb: Gearbox, quick: bool, step, prediction_gearbox, elements_per_shaf
     sig = exudyn_signals(sim, names)
     t = np.asarray(sim["t"]) - float(sim["t"][0])
     h = 0.25 / fs  # simulate_exudyn's default step
-    fa, fb = model_frequencies(lin, elements_per_shaft)
-    # modes up to twice the band (paired by order; far above, the pairing means nothing)
-    fa, fb = fa[fa < 2 * fmax], fb[fa < 2 * fmax]
-    inband = fa < fmax
-    model_rel = float(np.max(np.abs(fb[inband] / fa[inband] - 1)))
     modes = model_modes(lin, names, elements_per_shaft, 2 * fmax)
+    # modes up to twice the band; the beam's paired by shape, its axial modes left out
+    fa, (fB, axial), partner = modes[0][0], modes[1][0::4], modes[2]
+    fb = np.where(partner >= 0, fB[np.maximum(partner, 0)], np.nan)
+    inband = fa < fmax
+    model_rel = float(np.nanmax(np.abs(fb[inband] / fa[inband] - 1)))
+    pairing = pairing_summary(fB, axial, partner, modes[3], inband)
     zeta = _damping_ratios(pred, names, fa, modes[0][0].size)
     excitation = sorted({ln.frequency_hz for nm in names for ln in pred.sensors[nm].lines
                          if ln.kind == "mesh"})
     tors = torsion_lumping_db(pred_gb, names, fmax)
     return _Setup(names, pred, sim, sig, t, h, fa, fb, model_rel, modes, zeta, excitation,
-                  fs, fmax, duration, elements_per_shaft, rel_height, tors)
+                  fs, fmax, duration, elements_per_shaft, rel_height, tors, pairing)
 
 
 def _with_bands(st: _Setup, m, s, lines, nm) -> list:
@@ -709,6 +706,8 @@ def _free_seen_check(st: _Setup, n_free: int) -> Check:
         "at least 3 peaks explained by free Floquet lines (basis or sideband): the check "
         "is not only about the forced mesh lines",
         {"free_line_peaks": n_free, "model_frequency_difference": st.model_rel,
+         "model_pairing": "by shape (MAC over the common outputs, one to one); the beam's "
+                          "axial modes (no AMM counterpart) left out", **st.pairing,
          "resolution_hz": 1.0 / st.duration, "record_s": st.duration,
          "beam_elements_per_shaft": st.elements, "step_s": st.h,
          "prediction": st.pred.message, "reduction": st.pred.details.get("reduction"),
