@@ -27,9 +27,11 @@ from models.core.planetary import (
 )
 from models.core.planetary_helical import helical_planetary, helical_springs
 from models.core.planetary_ltp import planetary_ltp
+from models.core.planetary_transducer import transfer, window, window_coefficients
 from models.description.loading import load_gearbox
 from models.gears.planetary_phasing import planetary_mesh_geometry
 from validation.amm.planetary_simulate import planetary_load_case
+from validation.spectrum.planetary import transducer_window
 
 EXAMPLES = files("models") / "examples"
 
@@ -338,3 +340,41 @@ def test_exudyn_time_response_of_the_carrier_driven_grc_stage(grc):
                                 reference_case=bad_ref)
     assert not bad.passed
     assert bad.error > 5 * bad.limit  # measured 5.9e-2: 9 times
+
+
+@pytest.mark.parametrize("example", ["grc_750kw", "planetary_transducer"])
+@pytest.mark.parametrize("direction", ["radial", "tangential"])
+def test_ring_transducer_projects_the_force_the_ring_meshes_put_on_the_ring(example,
+                                                                           direction):
+    """The transducer's projection g(phi) times the mesh force is the ring's mesh force
+    (Newton's third law of the loaded flank's mesh force, from the static solution) along the
+    transducer's direction, on either flank pair; its Fourier coefficients are T's (a 4096
+    point quadrature of the smooth window: round-off). Control on the GRC: the sun-driving
+    window's projection misses (the line psi + alpha_r, not psi - alpha_r)."""
+    gb = load_gearbox(str(EXAMPLES / f"{example}.toml"))
+    case = planetary_load_case(gb)
+    p = case.model.params
+    tw = transducer_window(gb.planetary[0], case, angle_deg=0.0, width_deg=180.0,
+                           direction=direction)
+    assert tw.flank == p.flank
+    q, springs = _static(p, case.force)
+    ring = [s for s in springs if s.kind == "ring_mesh"]
+    full, wrong = (dataclasses.replace(tw, width=2 * math.pi, flank=fl) for fl in (p.flank, 1))
+    miss = 0.0
+    for theta in np.radians([10.0, 37.0, 200.0]):  # no planet opposite (the window's zero)
+        e = (np.array([math.cos(theta), math.sin(theta)]) if direction == "radial"
+             else np.array([-math.sin(theta), math.cos(theta)]))
+        for s in ring:
+            f = s.stiffness * (s.row @ q)
+            on_ring = -f * s.row[3:5]
+            phi = p.psi[s.planet] - theta
+            g = float(transfer(phi, full) / window(phi, 2 * math.pi))
+            assert g * f == pytest.approx(on_ring @ e, rel=1e-12, abs=1e-12 * abs(f))
+            g_a = float(transfer(phi, wrong) / window(phi, 2 * math.pi))
+            miss = max(miss, abs(g_a * f - on_ring @ e) / abs(f))
+    if p.flank == -1:  # 2 |cos(phi)| sin(alpha_r) radially, 2 |sin(phi)| sin(alpha_r) across
+        assert miss > 0.5 * math.sin(p.alpha_r)
+    phi = np.linspace(-np.pi, np.pi, 4096, endpoint=False)
+    m = np.arange(-6, 7)
+    c = np.array([np.mean(transfer(phi, tw) * np.exp(-1j * k * phi)) for k in m])
+    np.testing.assert_allclose(window_coefficients(m, tw), c, rtol=0, atol=1e-12)

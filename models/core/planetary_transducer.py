@@ -50,6 +50,7 @@ only when ``Z_r / N`` is an integer (McFadden & Smith).
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from dataclasses import dataclass
 
@@ -78,12 +79,17 @@ class TransducerWindow:
         One of :data:`DIRECTIONS`.
     alpha_r : float
         Ring-planet (working) pressure angle (rad), for the projection.
+    flank : int
+        The loaded flanks (:class:`models.core.planetary.LumpedPlanetary`): +1 the force on
+        the ring along ``-e(psi_n + alpha_r)``; -1 (carrier or ring driving) along
+        ``+e(psi_n - alpha_r)``, the projection ``-g(phi; -alpha_r)``.
     """
 
     angle: float
     width: float
     direction: str = "radial"
     alpha_r: float = 0.0
+    flank: int = 1
 
     def __post_init__(self):
         if not 0.0 < self.width <= 2 * math.pi + 1e-12:
@@ -91,6 +97,8 @@ class TransducerWindow:
         if self.direction not in DIRECTIONS:
             raise ValueError(f"transducer.direction: {self.direction!r}; expected one of "
                              f"{', '.join(DIRECTIONS)}")
+        if self.flank not in (1, -1):
+            raise ValueError(f"transducer.flank: {self.flank!r}; expected +1 or -1")
 
 
 def _wrap(phi):
@@ -117,11 +125,13 @@ def window(phi, width: float) -> np.ndarray:
 
 
 def _projection(phi, tw: TransducerWindow):
+    if tw.direction == "line_of_action":
+        return np.ones_like(np.asarray(phi, float))
+    if tw.flank == -1:  # the other flanks' line: -g(phi; -alpha_r)
+        return -_projection(phi, dataclasses.replace(tw, alpha_r=-tw.alpha_r, flank=1))
     if tw.direction == "radial":
         return np.sin(np.asarray(phi, float) + tw.alpha_r)
-    if tw.direction == "tangential":
-        return -np.cos(np.asarray(phi, float) + tw.alpha_r)
-    return np.ones_like(np.asarray(phi, float))
+    return -np.cos(np.asarray(phi, float) + tw.alpha_r)
 
 
 def transfer(phi, tw: TransducerWindow) -> np.ndarray:
@@ -146,6 +156,8 @@ def window_coefficients(m, tw: TransducerWindow) -> np.ndarray:
     -------
     complex ndarray, the shape of ``m``
     """
+    if tw.flank == -1 and tw.direction != "line_of_action":  # -g(phi; -alpha_r)
+        return -window_coefficients(m, dataclasses.replace(tw, alpha_r=-tw.alpha_r, flank=1))
     m = np.asarray(m, float)
     k = 2 * np.pi / tw.width
     hann = ((0.5, 0.0), (0.25, k), (0.25, -k))

@@ -63,7 +63,8 @@ def transducer_window(stage, ltp, angle_deg=None, width_deg=None,
     ang = angle_deg if angle_deg is not None else (td.angle_deg if td else 0.0)
     wid = width_deg if width_deg is not None else (td.width_deg if td else 180.0)
     dr = direction if direction is not None else (td.direction if td else "radial")
-    return TransducerWindow(math.radians(ang), math.radians(wid), dr, ltp.alpha_r)
+    return TransducerWindow(math.radians(ang), math.radians(wid), dr, ltp.alpha_r,
+                            ltp.model.params.flank)
 
 
 def _stiffness_order(ltp, cap: int) -> tuple[int, float]:
