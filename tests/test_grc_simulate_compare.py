@@ -123,8 +123,8 @@ def test_compare_explains_the_simulated_record(record, tmp_path, capsys):
             "planetary mesh x1 + intermediate mesh x1"} <= origins
     # control: the same record against the GRC with 4 planets
     code, out, err = run(capsys, "compare", meas, "--config", GRC, "--set",
-                         "planetary[0].planet.count=4", "--json")
-    assert code == 1
+                         "planetary[0].planet.count=4", "--json", "--out", "")
+    assert code == 1, err
     d = json.loads(out)
     assert not d["success"] and not d["checks"]["all_peaks_explained"]["passed"]
     un = [p for c in d["channels"].values() for p in c["peaks"] if p["status"] == "unexplained"]

@@ -86,15 +86,14 @@ def test_missing_member_mass_is_named(capsys, tmp_path, command):
 
 @pytest.mark.parametrize("argv, what", [
     (["compare", "missing-meas.toml"],
-     "the ring transducer's predicted lines of a stage joined to parallel stages against a "
-     "measured record")])
+     "measurement = 'missing-meas.toml': expected a readable file")])
 def test_commands_not_built_refuse_naming_what(capsys, tmp_path, argv, what):
-    # a stand-alone stage takes compare now; a stage joined to parallel stages
-    # (the GRC example) is refused naming what is not built
+    # a stage joined to parallel stages (the GRC example) takes compare now: it goes past
+    # the planetary refusal to the measurement, refused in one line
     grc = str(files("models") / "examples" / "grc_750kw.toml")
     code, out, err = run(capsys, *argv, "--config", grc)
     assert code == 2 and out == "" and err.strip().count("\n") == 0
-    assert f"planetary stages: {argv[0]} is not built for them in this version ({what})" in err
+    assert what in err and "planetary stages" not in err
     # control: the same command on the parallel testbed (no --config) goes past this refusal
     code, out, err = run(capsys, *argv)
     assert "planetary stages" not in err
