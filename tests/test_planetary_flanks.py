@@ -25,7 +25,7 @@ from models.core.planetary import (
     planetary_modes,
     planetary_springs,
 )
-from models.core.planetary_helical import helical_planetary, helical_springs
+from models.core.planetary_helical import helical_matrices, helical_planetary, helical_springs
 from models.core.planetary_ltp import planetary_ltp
 from models.core.planetary_transducer import transfer, window, window_coefficients
 from models.description.loading import load_gearbox
@@ -378,3 +378,35 @@ def test_ring_transducer_projects_the_force_the_ring_meshes_put_on_the_ring(exam
     m = np.arange(-6, 7)
     c = np.array([np.mean(transfer(phi, tw) * np.exp(-1j * k * phi)) for k in m])
     np.testing.assert_allclose(window_coefficients(m, tw), c, rtol=0, atol=1e-12)
+
+
+def test_helical_other_flanks_are_the_mirror_image_of_the_opposite_hand():
+    """Reflecting the helical stage about the plane of planet 0's radius and the axis (y ->
+    -y) maps its other flanks with hand h onto the sun-driving flanks with hand -h and the
+    planets at -psi: every mesh row and the whole stiffness matrix satisfy W_B = W_A' M and
+    K_B = M K_A' M (M: y, u, eta, the tilts about x and about the planets' radii change sign),
+    to round-off. Control: the other flanks' transverse rows with the sun-driving axial
+    components (the thrust not reversed) break it by O(sin beta_b)."""
+    gb = load_gearbox(str(EXAMPLES / "grc_750kw_helical.toml"))
+    st = gb.planetary[0]
+    st = dataclasses.replace(st, sun=dataclasses.replace(st.sun, axial_stiffness=1e9),
+                             carrier=dataclasses.replace(st.carrier, axial_stiffness=1e9))
+    hb = helical_planetary(st, False)
+    assert hb.planar.flank == -1 and hb.tilts
+    ha = dataclasses.replace(hb, planar=dataclasses.replace(hb.planar, flank=1,
+                                                            psi=tuple(-v for v in hb.planar.psi)),
+                             hands={k: -v for k, v in hb.hands.items()})
+    sign = np.ones(hb.size)
+    sign[1:hb.planar.size:3] = -1.0  # y of the central members, eta of the planets
+    sign[2:hb.planar.size:3] = -1.0  # u
+    for b in range(3 + hb.planet_count):
+        sign[hb.index(b) + 1] = -1.0  # tilt about x (central) / about the radius (planets)
+    mesh_b = np.array([s.row for s in helical_springs(hb) if s.kind.endswith("mesh")])
+    mesh_a = np.array([s.row for s in helical_springs(ha) if s.kind.endswith("mesh")])
+    np.testing.assert_allclose(mesh_b, mesh_a * sign, rtol=0, atol=1e-14)
+    kb, ka = helical_matrices(hb)[1], helical_matrices(ha)[1]
+    np.testing.assert_allclose(kb, sign[:, None] * ka * sign[None, :], rtol=0,
+                               atol=1e-12 * np.abs(kb).max())
+    bad = mesh_b.copy()
+    bad[:, hb.planar.size:] *= -1.0
+    assert np.max(np.abs(bad - mesh_a * sign)) > 0.5 * math.sin(hb.beta_b)
