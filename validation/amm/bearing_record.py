@@ -65,7 +65,8 @@ def bearing_fault_record(gb=None, *, duration: float = 1.0, fs: float = 20000.0,
     -------
     BearingFaultRecord
         As :func:`simulate_bearing_fault` (``t`` from ``settle`` plus the filter's margin
-        :func:`validation.amm.antialias.filter_margin`, ``duration fs`` samples), ``labels`` with
+        :func:`validation.amm.antialias.filter_margin`, ``duration fs + 1`` samples as the
+        plain record's grid), ``labels`` with
         ``antialias`` (the filter in words), ``oversample``, ``passband_hz`` (the flat band's
         edge, Hz; NaN without a filter), ``stopband_db`` (attenuation from ``fs / 2``, dB;
         NaN without a filter) and ``settle_s``.
@@ -84,8 +85,8 @@ def bearing_fault_record(gb=None, *, duration: float = 1.0, fs: float = 20000.0,
     t0 = float(rec.t[0])
     y, skip = antialias_decimate(rec.signal, fs_sim, oversample)
     t = rec.t[skip::oversample][:y.size]
-    start, tol = t0 + settle + margin, 0.5 / fs_sim  # the filter's margin before the record
-    keep = (t >= start - tol) & (t < start + duration - tol)
+    first = int(np.searchsorted(t, t0 + settle + margin - 0.5 / fs_sim))  # after the margin
+    keep = slice(first, first + int(math.floor(duration * fs + 1e-9)) + 1)  # as the plain grid
     t, y = t[keep], y[keep]
     if noise > 0:
         y = y + np.random.default_rng(seed + 1).normal(0.0, noise, y.size)
