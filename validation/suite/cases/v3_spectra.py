@@ -425,7 +425,7 @@ def amplitude_band(m, lines, t, f_bin, modes, zeta, excitation_hz, isens, h_step
     """
     A, B, partner, _mac = modes[:4]
     fA, SA, GA, _sa, F, EPS = A
-    fB, SB, GB, _sb = B
+    fB, SB, GB, _sb = B[:4]
     ln = m.line
     fl = np.array([x.frequency_hz for x in lines])
     sg = np.array([x.decay_rate for x in lines])
