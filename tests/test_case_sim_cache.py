@@ -32,3 +32,23 @@ def test_v4_simulation_kept_per_description_not_per_summary(monkeypatch):
     slower = v4.ramp_profile(lin.operating.speed_rpm, True, start_fraction=0.5)
     v4._simulate(stiffer, slower, FLOQUET_CUTOFF_HZ, 20000.0, lambda msg: None)
     assert len(calls) == 3  # another profile: simulated anew
+
+
+def test_v3_beam_simulation_kept_per_description_not_per_summary(monkeypatch):
+    from validation.suite.cases import v3_spectra as v3
+
+    calls = []
+
+    def fake_simulate_exudyn(gb, **kw):
+        calls.append(gb)
+        return object()
+
+    monkeypatch.setattr(v3, "simulate_exudyn", fake_simulate_exudyn)
+    monkeypatch.setattr(v3, "_SIM_CACHE", {})
+    lin = linear_variant(testbed())
+    stiffer = with_value(lin, "bearings[2].stiffness_y", 1.05 * lin.bearings[2].stiffness_y)
+    assert repr(stiffer) == repr(lin) and stiffer != lin
+    first = v3._simulate(lin, 0.01, 8, 20000.0)
+    assert v3._simulate(lin, 0.01, 8, 20000.0) is first and len(calls) == 1  # reused
+    other = v3._simulate(stiffer, 0.01, 8, 20000.0)
+    assert len(calls) == 2 and other is not first and calls[-1] is stiffer  # control: anew

@@ -168,7 +168,7 @@ class Match:
 
 
 def _simulate(lin: Gearbox, duration: float, elements: int, fs: float):
-    key = (repr(lin), duration, elements, fs)
+    key = (lin, duration, elements, fs)  # the description itself: its repr is a summary
     hit = _SIM_CACHE.get(key)
     if hit is not None:
         return hit
