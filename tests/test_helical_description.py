@@ -137,13 +137,16 @@ def test_cli_info_and_refusal(tmp_path):
     assert "tilt stiffness unused by the models in this version" in ok.stdout
     # modes, floquet and spectrum take a helical description on the AMM
     # (tests/test_helical_coupling.py); other commands and models refuse it in one line
-    # (simulate, campbell, nonlinear and identify take it since: tests/test_helical_commands.py)
+    # (simulate, campbell, nonlinear, identify, compare and dataset-export take it since:
+    # tests/test_helical_commands.py)
     meas = tmp_path / "meas.toml"
     meas.write_text("x = 1\n")
     bad = subprocess.run(run + ["compare", "--config", str(path), str(meas), "--out",
                                 str(tmp_path / "sim")], capture_output=True, text=True)
     assert bad.returncode == 2 and bad.stdout == "" and bad.stderr.strip().count("\n") == 0
-    assert "helical gears: compare does not take a helical description" in bad.stderr
+    # compare takes a helical description since (tests/test_helical_compare.py): the bad
+    # measurement file is what it refuses, naming the key
+    assert "x = 1: expected no such key" in bad.stderr
     assert not (tmp_path / "sim").exists()
     bad = subprocess.run(run + ["modes", "--config", str(path), "--model", "exudyn-ancf"],
                          capture_output=True, text=True)
